@@ -1,0 +1,220 @@
+// tempomesh info: what a mesh file or a sequence holds.
+#include "commands.h"
+
+#include "tempomesh/core/error.h"
+#include "tempomesh/core/geometry.h"
+#include "tempomesh/core/progress.h"
+#include "tempomesh/core/topology.h"
+#include "tempomesh/io/gltf.h"
+#include "tempomesh/io/sequence.h"
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <memory>
+#include <set>
+
+namespace tempomesh::cli {
+namespace {
+
+using nlohmann::json;
+
+json vec_json(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
+
+json mesh_json(const Mesh& mesh) {
+  const BoundingBox box = bounding_box(mesh);
+  const TopologyReport t = analyze_topology(mesh);
+  const EdgeStats e = edge_stats(mesh);
+  return {
+      {"vertices", t.vertices},
+      {"faces", t.faces},
+      {"uvs", mesh.uvs.size()},
+      {"normals", mesh.normals.size()},
+      {"colors", mesh.has_colors()},
+      {"texture", mesh.texture_path},
+      {"bbox", {{"min", vec_json(box.min)}, {"max", vec_json(box.max)}, {"diagonal", box.diagonal()}}},
+      {"units_guess", guess_units(box.diagonal())},
+      {"area", surface_area(mesh)},
+      {"edges", {{"count", e.count}, {"min", e.min}, {"mean", e.mean}, {"max", e.max}, {"stddev", e.stddev}}},
+      {"components", t.components},
+      {"boundary_edges", t.boundary_edges},
+      {"non_manifold_edges", t.non_manifold_edges},
+      {"non_manifold_vertices", t.non_manifold_vertices},
+      {"isolated_vertices", t.isolated_vertices},
+      {"degenerate_faces", t.degenerate_faces},
+      {"uv_charts", t.uv_charts},
+      {"uv_seam_edges", t.uv_seam_edges},
+      {"euler_characteristic", t.euler_characteristic},
+      {"closed", t.closed()},
+      {"manifold", t.manifold()},
+  };
+}
+
+void print_mesh(const json& j) {
+  auto line = [](const char* key, const std::string& value) { std::printf("  %-22s %s\n", key, value.c_str()); };
+  line("vertices", fmt::format("{}", j["vertices"].get<std::size_t>()));
+  line("faces", fmt::format("{}", j["faces"].get<std::size_t>()));
+  const auto uvs = j["uvs"].get<std::size_t>();
+  line("uvs", uvs ? fmt::format("{} ({} charts, {} seam edges)", uvs, j["uv_charts"].get<std::size_t>(),
+                                j["uv_seam_edges"].get<std::size_t>())
+                  : std::string("none"));
+  line("normals", fmt::format("{}", j["normals"].get<std::size_t>()));
+  line("vertex colours", j["colors"].get<bool>() ? "yes" : "no");
+  const std::string tex = j["texture"].get<std::string>();
+  line("texture", tex.empty() ? "none" : tex);
+  const auto& b = j["bbox"];
+  line("bbox min", fmt::format("{:.6g} {:.6g} {:.6g}", b["min"][0].get<double>(), b["min"][1].get<double>(), b["min"][2].get<double>()));
+  line("bbox max", fmt::format("{:.6g} {:.6g} {:.6g}", b["max"][0].get<double>(), b["max"][1].get<double>(), b["max"][2].get<double>()));
+  line("bbox diagonal", fmt::format("{:.6g} (units look like {})", b["diagonal"].get<double>(), j["units_guess"].get<std::string>()));
+  line("area", fmt::format("{:.6g}", j["area"].get<double>()));
+  const auto& e = j["edges"];
+  line("edges", fmt::format("{} (length min {:.4g}, mean {:.4g}, max {:.4g})", e["count"].get<std::size_t>(),
+                            e["min"].get<double>(), e["mean"].get<double>(), e["max"].get<double>()));
+  line("components", fmt::format("{}", j["components"].get<std::size_t>()));
+  line("boundary edges", fmt::format("{}", j["boundary_edges"].get<std::size_t>()));
+  line("non-manifold edges", fmt::format("{}", j["non_manifold_edges"].get<std::size_t>()));
+  line("non-manifold vertices", fmt::format("{}", j["non_manifold_vertices"].get<std::size_t>()));
+  line("isolated vertices", fmt::format("{}", j["isolated_vertices"].get<std::size_t>()));
+  line("degenerate faces", fmt::format("{}", j["degenerate_faces"].get<std::size_t>()));
+  line("closed / manifold", fmt::format("{} / {}", j["closed"].get<bool>() ? "yes" : "no", j["manifold"].get<bool>() ? "yes" : "no"));
+}
+
+struct InfoArgs {
+  std::vector<std::string> inputs;
+  std::string clip;
+  double fps = 30.0;
+  bool json = false;
+  bool per_frame = false;
+};
+
+void run_info(const InfoArgs& args) {
+  SequenceOptions so;
+  so.gltf.clip = args.clip;
+  so.gltf.fps = args.fps;
+  Sequence seq = args.inputs.size() == 1
+                     ? Sequence::open(args.inputs[0], so)
+                     : Sequence::from_files({args.inputs.begin(), args.inputs.end()}, so);
+  json clips = json::array();
+  for (const std::string& in : args.inputs) {
+    std::string ext = std::filesystem::path(in).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    if ((ext == ".glb" || ext == ".gltf") && args.inputs.size() == 1) {
+      GltfAnimationOptions go = so.gltf;
+      const GltfAnimation anim(in, go);
+      for (const GltfClip& c : anim.clips()) {
+        clips.push_back({{"name", c.name}, {"seconds", c.duration},
+                         {"frames", static_cast<std::size_t>(std::floor(c.duration * args.fps + 1e-9)) + 1}});
+      }
+    }
+  }
+
+  if (seq.size() == 1 && seq.kind() == "file") {
+    const Mesh mesh = seq.load(0);
+    json j = mesh_json(mesh);
+    j["file"] = seq.frame_name(0);
+    if (!clips.empty()) j["clips"] = clips;
+    if (args.json) {
+      std::printf("%s\n", j.dump(2).c_str());
+    } else {
+      std::printf("%s\n", seq.frame_name(0).c_str());
+      print_mesh(j);
+    }
+    return;
+  }
+
+  // A sequence: read every frame, one at a time.
+  ProgressBar bar("info", seq.size());
+  json frames = json::array();
+  std::size_t vmin = SIZE_MAX, vmax = 0, fmin = SIZE_MAX, fmax = 0, changes = 0;
+  std::set<std::size_t> face_counts;
+  Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
+  std::size_t prev_faces = 0;
+  bool all_closed = true, all_manifold = true, all_uv = true, single = true;
+  for (std::size_t i = 0; i < seq.size(); ++i) {
+    const Mesh mesh = seq.load(i);
+    json j = mesh_json(mesh);
+    j["frame"] = i;
+    j["file"] = seq.frame_name(i);
+    const std::size_t nv = mesh.positions.size(), nf = mesh.faces.size();
+    vmin = std::min(vmin, nv);
+    vmax = std::max(vmax, nv);
+    fmin = std::min(fmin, nf);
+    fmax = std::max(fmax, nf);
+    face_counts.insert(nf);
+    if (i > 0 && nf != prev_faces) ++changes;
+    prev_faces = nf;
+    const BoundingBox box = bounding_box(mesh);
+    lo = lo.cwiseMin(box.min);
+    hi = hi.cwiseMax(box.max);
+    all_closed = all_closed && j["closed"].get<bool>();
+    all_manifold = all_manifold && j["manifold"].get<bool>();
+    all_uv = all_uv && mesh.has_uvs();
+    single = single && j["components"].get<std::size_t>() == 1;
+    frames.push_back(std::move(j));
+    bar.update(i + 1);
+  }
+  bar.finish();
+  const double diag = (hi - lo).norm();
+  json summary = {{"input", args.inputs.size() == 1 ? args.inputs[0] : fmt::format("{} files", args.inputs.size())},
+                  {"kind", seq.kind()},
+                  {"frames", seq.size()},
+                  {"fps", seq.fps() > 0 ? json(seq.fps()) : json(nullptr)},
+                  {"vertices", {{"min", vmin}, {"max", vmax}}},
+                  {"faces", {{"min", fmin}, {"max", fmax}, {"distinct_counts", face_counts.size()}, {"changes", changes}}},
+                  {"bbox", {{"min", vec_json(lo)}, {"max", vec_json(hi)}, {"diagonal", diag}}},
+                  {"units_guess", guess_units(diag)},
+                  {"all_uv", all_uv},
+                  {"all_closed", all_closed},
+                  {"all_manifold", all_manifold},
+                  {"all_single_component", single}};
+  if (!clips.empty()) summary["clips"] = clips;
+  if (args.json) {
+    summary["per_frame"] = frames;
+    std::printf("%s\n", summary.dump(2).c_str());
+    return;
+  }
+  std::printf("%s  (%s, %zu frames%s)\n", summary["input"].get<std::string>().c_str(), seq.kind().c_str(), seq.size(),
+              seq.fps() > 0 ? fmt::format(" at {} fps", seq.fps()).c_str() : "");
+  std::printf("  %-22s %zu .. %zu\n", "vertices", vmin, vmax);
+  std::printf("  %-22s %zu .. %zu (%zu distinct counts, changes between %zu frame pairs)\n", "faces", fmin, fmax,
+              face_counts.size(), changes);
+  std::printf("  %-22s %.6g %.6g %.6g .. %.6g %.6g %.6g\n", "bbox (all frames)", lo.x(), lo.y(), lo.z(), hi.x(), hi.y(), hi.z());
+  std::printf("  %-22s %.6g (units look like %s)\n", "bbox diagonal", diag, guess_units(diag));
+  std::printf("  %-22s %s\n", "UVs in every frame", all_uv ? "yes" : "no");
+  std::printf("  %-22s %s / %s / %s\n", "closed/manifold/1 comp.", all_closed ? "all" : "not all",
+              all_manifold ? "all" : "not all", single ? "all" : "not all");
+  if (!clips.empty()) {
+    std::printf("  %-22s", "clips");
+    for (const auto& c : clips) std::printf(" %s (%.2f s)", c["name"].get<std::string>().c_str(), c["seconds"].get<double>());
+    std::printf("\n");
+  }
+  if (args.per_frame) {
+    std::printf("\n  %6s %8s %8s %8s %5s %8s %6s  %s\n", "frame", "verts", "faces", "uvs", "comp", "boundary", "nm-e", "file");
+    for (const auto& j : frames) {
+      std::printf("  %6zu %8zu %8zu %8zu %5zu %8zu %6zu  %s\n", j["frame"].get<std::size_t>(), j["vertices"].get<std::size_t>(),
+                  j["faces"].get<std::size_t>(), j["uvs"].get<std::size_t>(), j["components"].get<std::size_t>(),
+                  j["boundary_edges"].get<std::size_t>(), j["non_manifold_edges"].get<std::size_t>(),
+                  j["file"].get<std::string>().c_str());
+    }
+  }
+}
+
+}  // namespace
+
+void add_info(CLI::App& app) {
+  auto args = std::make_shared<InfoArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "info",
+      "Describe a mesh (.obj .ply .off .gltf .glb .drc) or a sequence: a folder, a printf\n"
+      "pattern such as frames/%05d.obj, several files, or an animated glTF (baked at --fps).");
+  cmd->add_option("inputs", args->inputs, "Mesh file, folder, pattern or files")->required();
+  cmd->add_option("--clip", args->clip, "glTF animation clip (name or index; default: the first)");
+  cmd->add_option("--fps", args->fps, "Frames per second for baking a glTF clip")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_flag("--frames", args->per_frame, "List every frame of a sequence");
+  cmd->add_flag("--json", args->json, "Print a JSON report on stdout (per frame for sequences)");
+  cmd->callback([args] { run_info(*args); });
+}
+
+}  // namespace tempomesh::cli

@@ -1,0 +1,37 @@
+// tempomesh: 4D volumetric video toolkit, command-line front end.
+#include "commands.h"
+
+#include "tempomesh/core/error.h"
+
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <exception>
+
+int main(int argc, char** argv) {
+  CLI::App app{"tempomesh: temporally consistent, compressed 4D volumetric video"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "tempomesh 0.1.0");
+  tempomesh::cli::add_info(app);
+  tempomesh::cli::add_sample(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    // One line, like every other error, and CLI11's own exit code.
+    std::fprintf(stderr, "tempomesh: error: %s (see --help)\n", e.what());
+    return e.get_exit_code() != 0 ? e.get_exit_code() : 1;
+  } catch (const tempomesh::Error& e) {
+    std::fprintf(stderr, "tempomesh: error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "tempomesh: internal error: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}

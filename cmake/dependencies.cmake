@@ -1,0 +1,16 @@
+# Every dependency comes from a Debian 12 package (see scripts/setup.sh).
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(draco REQUIRED)
+find_path(TINYGLTF_INCLUDE_DIR tiny_gltf.h REQUIRED)  # header only, see src/tempomesh/CMakeLists.txt
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(Threads REQUIRED)
+find_path(STB_INCLUDE_DIR stb_image_write.h PATH_SUFFIXES stb REQUIRED)
+if(TEMPOMESH_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+endif()
+if(TEMPOMESH_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  find_package(tinyobjloader REQUIRED)  # the peer our OBJ reader is measured against
+endif()

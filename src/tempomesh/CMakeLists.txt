@@ -1,0 +1,29 @@
+# One static library per pipeline stage, each with a tempomesh:: alias.
+function(tempomesh_stage name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
+  add_library(tempomesh_${name} STATIC ${ARG_SOURCES})
+  add_library(tempomesh::${name} ALIAS tempomesh_${name})
+  target_include_directories(tempomesh_${name} PUBLIC ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(tempomesh_${name} PUBLIC ${ARG_PUBLIC} PRIVATE tempomesh_options ${ARG_PRIVATE})
+endfunction()
+
+tempomesh_stage(core
+  SOURCES core/mesh.cpp core/geometry.cpp core/topology.cpp core/progress.cpp
+  PUBLIC Eigen3::Eigen
+  PRIVATE fmt::fmt)
+
+tempomesh_stage(io
+  SOURCES io/io.cpp io/obj.cpp io/ply.cpp io/off.cpp io/draco.cpp io/gltf.cpp io/sequence.cpp
+          io/detail/tiny_gltf_impl.cpp
+  PUBLIC tempomesh::core
+  PRIVATE fmt::fmt draco::draco nlohmann_json::nlohmann_json)
+# tinygltf is compiled here from Debian's header (its shared library's ABI does
+# not match a C++20 build); images are never decoded, so stb is left out.
+target_compile_definitions(tempomesh_io PRIVATE TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE)
+set_source_files_properties(io/detail/tiny_gltf_impl.cpp PROPERTIES COMPILE_OPTIONS "-w")
+
+tempomesh_stage(sample
+  SOURCES sample/sample.cpp
+  PUBLIC tempomesh::core
+  PRIVATE tempomesh::io fmt::fmt nlohmann_json::nlohmann_json Threads::Threads stb)
+target_include_directories(tempomesh_sample PRIVATE ${STB_INCLUDE_DIR})

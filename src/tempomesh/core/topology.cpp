@@ -1,0 +1,189 @@
+#include "tempomesh/core/topology.h"
+
+#include <algorithm>
+#include <numeric>
+
+namespace tempomesh {
+namespace {
+
+/// Union-find with path halving and union by size.
+class DisjointSets {
+ public:
+  explicit DisjointSets(std::size_t n) : parent_(n), size_(n, 1) {
+    std::iota(parent_.begin(), parent_.end(), 0u);
+  }
+  std::uint32_t find(std::uint32_t x) {
+    while (parent_[x] != x) {
+      parent_[x] = parent_[parent_[x]];
+      x = parent_[x];
+    }
+    return x;
+  }
+  void unite(std::uint32_t a, std::uint32_t b) {
+    a = find(a);
+    b = find(b);
+    if (a == b) return;
+    if (size_[a] < size_[b]) std::swap(a, b);
+    parent_[b] = a;
+    size_[a] += size_[b];
+  }
+
+ private:
+  std::vector<std::uint32_t> parent_;
+  std::vector<std::uint32_t> size_;
+};
+
+/// One directed half-edge keyed by its undirected edge, for sorting.
+struct HalfEdgeKey {
+  std::uint64_t key;  // (min << 32) | max
+  std::uint32_t face;
+  std::uint8_t corner;  // the edge runs from corner to corner + 1
+};
+
+std::vector<HalfEdgeKey> sorted_half_edges(const Mesh& mesh) {
+  std::vector<HalfEdgeKey> h;
+  h.reserve(3 * mesh.faces.size());
+  for (std::uint32_t f = 0; f < mesh.faces.size(); ++f) {
+    const Tri& t = mesh.faces[f];
+    for (std::uint8_t k = 0; k < 3; ++k) {
+      const std::uint64_t a = t[k];
+      const std::uint64_t b = t[(k + 1) % 3];
+      h.push_back({(std::min(a, b) << 32) | std::max(a, b), f, k});
+    }
+  }
+  std::sort(h.begin(), h.end(), [](const HalfEdgeKey& x, const HalfEdgeKey& y) {
+    return x.key != y.key ? x.key < y.key : x.face < y.face;
+  });
+  return h;
+}
+
+template <typename Fn>
+void for_each_edge_group(const std::vector<HalfEdgeKey>& h, Fn&& fn) {
+  for (std::size_t i = 0; i < h.size();) {
+    std::size_t j = i + 1;
+    while (j < h.size() && h[j].key == h[i].key) ++j;
+    fn(i, j);
+    i = j;
+  }
+}
+
+}  // namespace
+
+std::vector<Edge> unique_edges(const Mesh& mesh) {
+  const std::vector<HalfEdgeKey> h = sorted_half_edges(mesh);
+  std::vector<Edge> edges;
+  edges.reserve(h.size() / 2 + 1);
+  for_each_edge_group(h, [&](std::size_t i, std::size_t j) {
+    edges.push_back({static_cast<std::uint32_t>(h[i].key >> 32),
+                     static_cast<std::uint32_t>(h[i].key & 0xffffffffu),
+                     static_cast<std::uint32_t>(j - i)});
+  });
+  return edges;
+}
+
+std::vector<std::uint32_t> face_components(const Mesh& mesh, std::size_t* count) {
+  DisjointSets sets(mesh.positions.size());
+  for (const Tri& t : mesh.faces) {
+    sets.unite(t[0], t[1]);
+    sets.unite(t[1], t[2]);
+  }
+  std::vector<std::uint32_t> label_of_root(mesh.positions.size(), UINT32_MAX);
+  std::vector<std::uint32_t> labels(mesh.faces.size());
+  std::uint32_t next = 0;
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    std::uint32_t& l = label_of_root[sets.find(mesh.faces[f][0])];
+    if (l == UINT32_MAX) l = next++;
+    labels[f] = l;
+  }
+  if (count) *count = next;
+  return labels;
+}
+
+TopologyReport analyze_topology(const Mesh& mesh) {
+  TopologyReport r;
+  r.vertices = mesh.positions.size();
+  r.faces = mesh.faces.size();
+  const std::vector<HalfEdgeKey> h = sorted_half_edges(mesh);
+
+  // Corners (3f + k) around a vertex are joined across each manifold edge; a
+  // vertex whose corners fall into more than one set is a non-manifold vertex
+  // (several fans meeting at a point, or faces glued along a non-manifold edge).
+  DisjointSets corners(3 * mesh.faces.size());
+  const bool with_uv = !mesh.uvs.empty() && mesh.uv_faces.size() == mesh.faces.size();
+  DisjointSets charts(with_uv ? mesh.uvs.size() : 0);
+  for_each_edge_group(h, [&](std::size_t i, std::size_t j) {
+    ++r.edges;
+    const std::size_t n = j - i;
+    if (n == 1) ++r.boundary_edges;
+    if (n >= 3) ++r.non_manifold_edges;
+    if (n != 2) return;
+    const HalfEdgeKey& a = h[i];
+    const HalfEdgeKey& b = h[i + 1];
+    const Tri& ta = mesh.faces[a.face];
+    const Tri& tb = mesh.faces[b.face];
+    const std::uint32_t u = ta[a.corner];
+    const std::uint32_t w = ta[(a.corner + 1) % 3];
+    auto corner_of = [&](const Tri& t, std::uint32_t face, std::uint32_t v) {
+      const std::uint32_t k = t[0] == v ? 0u : (t[1] == v ? 1u : 2u);
+      return 3 * face + k;
+    };
+    corners.unite(corner_of(ta, a.face, u), corner_of(tb, b.face, u));
+    corners.unite(corner_of(ta, a.face, w), corner_of(tb, b.face, w));
+    if (with_uv) {
+      const std::uint32_t ua = mesh.uv_faces[a.face][corner_of(ta, a.face, u) % 3];
+      const std::uint32_t wa = mesh.uv_faces[a.face][corner_of(ta, a.face, w) % 3];
+      const std::uint32_t ub = mesh.uv_faces[b.face][corner_of(tb, b.face, u) % 3];
+      const std::uint32_t wb = mesh.uv_faces[b.face][corner_of(tb, b.face, w) % 3];
+      if (ua != ub || wa != wb) ++r.uv_seam_edges;
+    }
+  });
+
+  std::vector<std::uint32_t> first_root(mesh.positions.size(), UINT32_MAX);
+  std::vector<std::uint8_t> counted(mesh.positions.size(), 0);
+  for (std::uint32_t f = 0; f < mesh.faces.size(); ++f) {
+    for (std::uint32_t k = 0; k < 3; ++k) {
+      const std::uint32_t v = mesh.faces[f][k];
+      const std::uint32_t root = corners.find(3 * f + k);
+      if (first_root[v] == UINT32_MAX) {
+        first_root[v] = root;
+      } else if (first_root[v] != root && !counted[v]) {
+        counted[v] = 1;
+        ++r.non_manifold_vertices;
+      }
+    }
+  }
+  std::size_t used = 0;
+  for (std::uint32_t root : first_root) used += root != UINT32_MAX;
+  r.isolated_vertices = r.vertices - used;
+  face_components(mesh, &r.components);
+
+  if (with_uv) {
+    for (const Tri& t : mesh.uv_faces) {
+      charts.unite(t[0], t[1]);
+      charts.unite(t[1], t[2]);
+    }
+    std::vector<std::uint8_t> seen(mesh.uvs.size(), 0);
+    for (const Tri& t : mesh.uv_faces) {
+      const std::uint32_t root = charts.find(t[0]);
+      if (!seen[root]) {
+        seen[root] = 1;
+        ++r.uv_charts;
+      }
+    }
+  }
+
+  // A face is degenerate when its height is below 1e-6 of its longest edge.
+  for (const Tri& t : mesh.faces) {
+    const Vec3& a = mesh.positions[t[0]];
+    const Vec3 e0 = mesh.positions[t[1]] - a;
+    const Vec3 e1 = mesh.positions[t[2]] - a;
+    const double longest =
+        std::max({e0.squaredNorm(), e1.squaredNorm(), (e1 - e0).squaredNorm()});
+    if (e0.cross(e1).norm() <= 1e-6 * longest || longest == 0.0) ++r.degenerate_faces;
+  }
+  r.euler_characteristic = static_cast<long>(used) - static_cast<long>(r.edges) +
+                           static_cast<long>(r.faces);
+  return r;
+}
+
+}  // namespace tempomesh

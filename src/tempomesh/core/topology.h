@@ -1,0 +1,49 @@
+// Combinatorial structure of a mesh: edges, components, manifoldness.
+#pragma once
+
+#include "tempomesh/core/mesh.h"
+
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+namespace tempomesh {
+
+/// One undirected edge (v0 < v1) and how many faces use it.
+struct Edge {
+  std::uint32_t v0 = 0;
+  std::uint32_t v1 = 0;
+  std::uint32_t face_count = 0;
+};
+
+/// The unique undirected edges of the mesh, sorted by (v0, v1).
+std::vector<Edge> unique_edges(const Mesh& mesh);
+
+/// Label of the connected component (through shared vertices) of every face;
+/// labels are 0..count-1 in order of first appearance. Returns the labels and `count`.
+std::vector<std::uint32_t> face_components(const Mesh& mesh, std::size_t* count);
+
+/// What `analyze_topology` finds.
+struct TopologyReport {
+  std::size_t vertices = 0;
+  std::size_t faces = 0;
+  std::size_t edges = 0;                  ///< Unique undirected edges.
+  std::size_t boundary_edges = 0;         ///< Edges with one face.
+  std::size_t non_manifold_edges = 0;     ///< Edges with three or more faces.
+  std::size_t non_manifold_vertices = 0;  ///< Vertices whose faces form more than one fan.
+  std::size_t isolated_vertices = 0;      ///< Vertices no face uses.
+  std::size_t components = 0;             ///< Connected components of the faces.
+  std::size_t degenerate_faces = 0;       ///< Faces of (near) zero area, relative to the mean edge.
+  std::size_t uv_charts = 0;              ///< Connected components in UV index space (0 without UVs).
+  std::size_t uv_seam_edges = 0;          ///< Interior edges whose two faces disagree on UV indices.
+  long euler_characteristic = 0;          ///< V - E + F over the used vertices.
+
+  [[nodiscard]] bool closed() const { return boundary_edges == 0; }
+  [[nodiscard]] bool manifold() const { return non_manifold_edges == 0 && non_manifold_vertices == 0; }
+};
+
+/// Counts edges, boundaries, non-manifold elements, components and UV charts.
+/// Runs in O(F log F).
+TopologyReport analyze_topology(const Mesh& mesh);
+
+}  // namespace tempomesh

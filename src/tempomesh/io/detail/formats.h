@@ -1,0 +1,43 @@
+// Per-format entry points behind read_mesh / write_mesh (internal).
+#pragma once
+
+#include "tempomesh/core/mesh.h"
+#include "tempomesh/io/io.h"
+
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+namespace tempomesh::detail {
+
+Mesh read_obj(const std::filesystem::path& path, const ReadOptions& options);
+Mesh read_ply(const std::filesystem::path& path, const ReadOptions& options);
+Mesh read_off(const std::filesystem::path& path, const ReadOptions& options);
+Mesh read_draco(const std::filesystem::path& path, const ReadOptions& options);
+Mesh read_gltf_scene(const std::filesystem::path& path, const ReadOptions& options);
+
+void write_obj(const std::filesystem::path& path, const Mesh& mesh, const WriteOptions& options);
+void write_ply(const std::filesystem::path& path, const Mesh& mesh, const WriteOptions& options);
+void write_off(const std::filesystem::path& path, const Mesh& mesh, const WriteOptions& options);
+
+/// The whole file as bytes; throws IoError naming the path when it cannot be read.
+std::string read_file(const std::filesystem::path& path);
+/// Writes `data` to `path` through a temporary file renamed into place, so a
+/// failed write leaves no partial output.
+void write_file(const std::filesystem::path& path, std::string_view data);
+
+/// Appends the shortest text that reads back as exactly `x` (as a float when
+/// `x` is a float value, which keeps float data short).
+void append_number(std::string& out, double x);
+
+/// Parses a decimal number at the start of `s` (a leading '+' allowed);
+/// returns the characters consumed, 0 when there is no number.
+std::size_t parse_number(std::string_view s, double* value);
+/// Parses a decimal integer at the start of `s`; returns characters consumed or 0.
+std::size_t parse_integer(std::string_view s, long long* value);
+
+/// Removes faces that repeat a vertex index (with their UV/normal triangles).
+/// Returns how many were removed.
+std::size_t drop_index_degenerate_faces(Mesh& mesh);
+
+}  // namespace tempomesh::detail

@@ -1,0 +1,167 @@
+#include "tempomesh/io/io.h"
+
+#include "tempomesh/core/error.h"
+#include "tempomesh/io/detail/formats.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+
+namespace tempomesh {
+namespace {
+
+std::string lower_extension(const std::filesystem::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext;
+}
+
+}  // namespace
+
+const std::vector<std::string>& readable_extensions() {
+  static const std::vector<std::string> exts = {".obj", ".ply", ".off", ".gltf", ".glb", ".drc"};
+  return exts;
+}
+
+bool is_mesh_file(const std::filesystem::path& path) {
+  const auto& exts = readable_extensions();
+  return std::find(exts.begin(), exts.end(), lower_extension(path)) != exts.end();
+}
+
+Mesh read_mesh(const std::filesystem::path& path, const ReadOptions& options) {
+  const std::string ext = lower_extension(path);
+  std::error_code ec;
+  if (!is_mesh_file(path)) {
+    throw IoError(fmt::format("{}: unknown mesh format '{}' (expected one of .obj .ply .off "
+                              ".gltf .glb .drc)",
+                              path.string(), ext));
+  }
+  if (!std::filesystem::exists(path, ec)) {
+    throw IoError(fmt::format("{}: no such file", path.string()));
+  }
+  if (std::filesystem::is_directory(path, ec)) {
+    throw IoError(fmt::format("{}: is a directory, not a mesh file", path.string()));
+  }
+  Mesh mesh;
+  if (ext == ".obj") mesh = detail::read_obj(path, options);
+  else if (ext == ".ply") mesh = detail::read_ply(path, options);
+  else if (ext == ".off") mesh = detail::read_off(path, options);
+  else if (ext == ".drc") mesh = detail::read_draco(path, options);
+  else mesh = detail::read_gltf_scene(path, options);
+  detail::drop_index_degenerate_faces(mesh);
+  try {
+    validate(mesh, path.string());
+  } catch (const MeshError& e) {
+    throw IoError(e.what());
+  }
+  return mesh;
+}
+
+void write_mesh(const std::filesystem::path& path, const Mesh& mesh, const WriteOptions& options) {
+  const std::string ext = lower_extension(path);
+  if (ext == ".obj") detail::write_obj(path, mesh, options);
+  else if (ext == ".ply") detail::write_ply(path, mesh, options);
+  else if (ext == ".off") detail::write_off(path, mesh, options);
+  else {
+    throw IoError(fmt::format("{}: cannot write format '{}' (expected .obj, .ply or .off)",
+                              path.string(), ext));
+  }
+}
+
+namespace detail {
+
+std::string read_file(const std::filesystem::path& path) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) throw IoError(fmt::format("{}: cannot open: {}", path.string(), std::strerror(errno)));
+  std::string data;
+  char buf[1 << 16];
+  std::size_t n;
+  if (std::fseek(f, 0, SEEK_END) == 0) {
+    const long size = std::ftell(f);
+    if (size > 0) data.reserve(static_cast<std::size_t>(size));
+    std::fseek(f, 0, SEEK_SET);
+  }
+  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) data.append(buf, n);
+  const bool failed = std::ferror(f) != 0;
+  std::fclose(f);
+  if (failed) throw IoError(fmt::format("{}: read error", path.string()));
+  return data;
+}
+
+void write_file(const std::filesystem::path& path, std::string_view data) {
+  const std::filesystem::path tmp = path.string() + ".part";
+  std::FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (!f) {
+    throw IoError(fmt::format("{}: cannot create: {}", path.string(), std::strerror(errno)));
+  }
+  const bool ok = std::fwrite(data.data(), 1, data.size(), f) == data.size();
+  const bool closed = std::fclose(f) == 0;
+  std::error_code ec;
+  if (!ok || !closed) {
+    std::filesystem::remove(tmp, ec);
+    throw IoError(fmt::format("{}: write failed", path.string()));
+  }
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::filesystem::remove(tmp, ec);
+    throw IoError(fmt::format("{}: cannot move into place: {}", path.string(), ec.message()));
+  }
+}
+
+void append_number(std::string& out, double x) {
+  char buf[32];
+  std::to_chars_result r;
+  const float xf = static_cast<float>(x);
+  if (static_cast<double>(xf) == x) r = std::to_chars(buf, buf + sizeof buf, xf);
+  else r = std::to_chars(buf, buf + sizeof buf, x);
+  out.append(buf, r.ptr);
+}
+
+std::size_t parse_number(std::string_view s, double* value) {
+  const char* begin = s.data();
+  const char* end = s.data() + s.size();
+  const char* p = begin;
+  if (p != end && *p == '+') ++p;
+  const auto r = std::from_chars(p, end, *value);
+  if (r.ec == std::errc::invalid_argument) return 0;
+  if (r.ec == std::errc::result_out_of_range) *value = HUGE_VAL;  // caught as non-finite
+  return static_cast<std::size_t>(r.ptr - begin);
+}
+
+std::size_t parse_integer(std::string_view s, long long* value) {
+  const char* begin = s.data();
+  const char* end = s.data() + s.size();
+  const char* p = begin;
+  if (p != end && *p == '+') ++p;
+  const auto r = std::from_chars(p, end, *value);
+  if (r.ec != std::errc()) return 0;
+  return static_cast<std::size_t>(r.ptr - begin);
+}
+
+std::size_t drop_index_degenerate_faces(Mesh& mesh) {
+  std::size_t kept = 0;
+  const bool uv = mesh.uv_faces.size() == mesh.faces.size();
+  const bool nrm = mesh.normal_faces.size() == mesh.faces.size();
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    const Tri& t = mesh.faces[f];
+    if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) continue;
+    mesh.faces[kept] = t;
+    if (uv) mesh.uv_faces[kept] = mesh.uv_faces[f];
+    if (nrm) mesh.normal_faces[kept] = mesh.normal_faces[f];
+    ++kept;
+  }
+  const std::size_t dropped = mesh.faces.size() - kept;
+  mesh.faces.resize(kept);
+  if (uv) mesh.uv_faces.resize(kept);
+  if (nrm) mesh.normal_faces.resize(kept);
+  return dropped;
+}
+
+}  // namespace detail
+}  // namespace tempomesh

@@ -1,0 +1,47 @@
+// Reading and writing single meshes; the format follows the file extension.
+#pragma once
+
+#include "tempomesh/core/mesh.h"
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace tempomesh {
+
+/// Options for `read_mesh`.
+struct ReadOptions {
+  /// glTF: merge vertices with identical positions (glTF splits them at UV and
+  /// normal seams) so that the surface is one connected manifold; UVs keep
+  /// their own indices. Default on.
+  bool weld_positions = true;
+  /// Keep normals found in the file. Default on.
+  bool read_normals = true;
+};
+
+/// Reads `.obj` (+ `.mtl`), `.ply`, `.off`, `.gltf`/`.glb` (the default scene, as
+/// one mesh) or `.drc`. Polygons are fan-triangulated; faces that repeat a
+/// vertex index are dropped. The result passes `validate`. Throws `IoError`
+/// whose message starts with the path (and the line or element at fault).
+Mesh read_mesh(const std::filesystem::path& path, const ReadOptions& options = {});
+
+/// Options for `write_mesh`.
+struct WriteOptions {
+  bool write_uvs = true;      ///< Write UVs (OBJ `vt`, PLY texcoords) when the mesh has them.
+  bool write_normals = true;  ///< Write normals when the mesh has them.
+  bool write_colors = true;   ///< PLY: write vertex colours when the mesh has them.
+};
+
+/// Writes `.obj` (with a `.mtl` beside it when the mesh has a texture), binary
+/// little-endian `.ply` or `.off`. Coordinates are written exactly (shortest
+/// round-trip form). Throws `IoError` on an unknown extension or a write failure.
+void write_mesh(const std::filesystem::path& path, const Mesh& mesh,
+                const WriteOptions& options = {});
+
+/// True when `read_mesh` knows the extension of `path` (case-insensitive).
+bool is_mesh_file(const std::filesystem::path& path);
+
+/// The extensions `read_mesh` accepts, lower case with the dot.
+const std::vector<std::string>& readable_extensions();
+
+}  // namespace tempomesh

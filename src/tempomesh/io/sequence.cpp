@@ -1,0 +1,166 @@
+#include "tempomesh/io/sequence.h"
+
+#include "tempomesh/core/error.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <regex>
+
+namespace tempomesh {
+namespace {
+
+namespace fs = std::filesystem;
+
+bool is_gltf(const fs::path& p) {
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext == ".gltf" || ext == ".glb";
+}
+
+/// Turns the file-name part of a printf pattern (one %d / %0Nd / %Nd) into a regex.
+std::regex pattern_regex(const std::string& name, const std::string& spec) {
+  std::string re;
+  int conversions = 0;
+  for (std::size_t i = 0; i < name.size(); ++i) {
+    const char c = name[i];
+    if (c == '%') {
+      if (i + 1 < name.size() && name[i + 1] == '%') {
+        re += '%';
+        ++i;
+        continue;
+      }
+      std::size_t j = i + 1;
+      while (j < name.size() && std::isdigit(static_cast<unsigned char>(name[j]))) ++j;
+      if (j >= name.size() || (name[j] != 'd' && name[j] != 'i' && name[j] != 'u')) {
+        throw IoError(fmt::format("{}: pattern needs an integer conversion such as %05d", spec));
+      }
+      re += "([0-9]+)";
+      ++conversions;
+      i = j;
+    } else if (std::string_view(".^$|()[]{}*+?\\").find(c) != std::string_view::npos) {
+      re += '\\';
+      re += c;
+    } else {
+      re += c;
+    }
+  }
+  if (conversions != 1) throw IoError(fmt::format("{}: pattern must hold exactly one %d conversion", spec));
+  return std::regex(re);
+}
+
+}  // namespace
+
+bool natural_less(const std::string& a, const std::string& b) {
+  std::size_t i = 0, j = 0;
+  while (i < a.size() && j < b.size()) {
+    const bool da = std::isdigit(static_cast<unsigned char>(a[i])) != 0;
+    const bool db = std::isdigit(static_cast<unsigned char>(b[j])) != 0;
+    if (da && db) {
+      std::size_t ie = i, je = j;
+      while (ie < a.size() && std::isdigit(static_cast<unsigned char>(a[ie]))) ++ie;
+      while (je < b.size() && std::isdigit(static_cast<unsigned char>(b[je]))) ++je;
+      // Compare numerically without overflow: strip leading zeros, then length, then digits.
+      std::size_t is = i, js = j;
+      while (is + 1 < ie && a[is] == '0') ++is;
+      while (js + 1 < je && b[js] == '0') ++js;
+      if (ie - is != je - js) return ie - is < je - js;
+      const int c = a.compare(is, ie - is, b, js, je - js);
+      if (c != 0) return c < 0;
+      if (ie - i != je - j) return ie - i < je - j;  // "5" before "005"
+      i = ie;
+      j = je;
+    } else {
+      if (a[i] != b[j]) return a[i] < b[j];
+      ++i;
+      ++j;
+    }
+  }
+  return a.size() - i < b.size() - j;
+}
+
+Sequence Sequence::from_files(std::vector<fs::path> files, const SequenceOptions& options) {
+  Sequence s;
+  s.kind_ = "files";
+  s.options_ = options;
+  s.files_ = std::move(files);
+  return s;
+}
+
+Sequence Sequence::open(const std::string& spec, const SequenceOptions& options) {
+  Sequence s;
+  s.options_ = options;
+  std::error_code ec;
+  const fs::path path(spec);
+  if (spec.find('%') != std::string::npos) {
+    s.kind_ = "pattern";
+    const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
+    if (!fs::is_directory(dir, ec)) throw IoError(fmt::format("{}: folder '{}' does not exist", spec, dir.string()));
+    const std::regex re = pattern_regex(path.filename().string(), spec);
+    std::vector<std::pair<unsigned long long, fs::path>> found;
+    for (const auto& entry : fs::directory_iterator(dir, ec)) {
+      std::smatch m;
+      const std::string name = entry.path().filename().string();
+      if (entry.is_regular_file(ec) && std::regex_match(name, m, re)) {
+        const std::string digits = m[1].str();
+        if (digits.size() > 18) continue;
+        found.emplace_back(std::stoull(digits), entry.path());
+      }
+    }
+    std::sort(found.begin(), found.end());
+    for (auto& f : found) s.files_.push_back(std::move(f.second));
+    if (s.files_.empty()) throw IoError(fmt::format("{}: no file matches the pattern", spec));
+    return s;
+  }
+  if (fs::is_directory(path, ec)) {
+    s.kind_ = "folder";
+    for (const auto& entry : fs::directory_iterator(path, ec)) {
+      if (entry.is_regular_file(ec) && is_mesh_file(entry.path())) s.files_.push_back(entry.path());
+    }
+    std::sort(s.files_.begin(), s.files_.end(), [](const fs::path& a, const fs::path& b) {
+      return natural_less(a.filename().string(), b.filename().string());
+    });
+    if (s.files_.empty()) throw IoError(fmt::format("{}: folder holds no mesh files (.obj .ply .off .gltf .glb .drc)", spec));
+    return s;
+  }
+  if (!fs::exists(path, ec)) throw IoError(fmt::format("{}: no such file or folder", spec));
+  if (!is_mesh_file(path)) {
+    throw IoError(fmt::format("{}: unknown mesh format '{}' (expected one of .obj .ply .off .gltf .glb .drc)",
+                              spec, path.extension().string()));
+  }
+  if (is_gltf(path)) {
+    auto anim = std::make_shared<const GltfAnimation>(path, options.gltf);
+    if (anim->clip_index() >= 0) {
+      s.kind_ = "gltf clip";
+      s.fps_ = options.gltf.fps;
+      s.gltf_name_ = fmt::format("{}#{}", path.filename().string(),
+                                 anim->clips()[static_cast<std::size_t>(anim->clip_index())].name);
+      s.gltf_ = std::move(anim);
+      return s;
+    }
+  }
+  s.kind_ = "file";
+  s.files_.push_back(path);
+  return s;
+}
+
+std::size_t Sequence::size() const { return gltf_ ? gltf_->frame_count() : files_.size(); }
+
+std::string Sequence::frame_name(std::size_t i) const {
+  if (gltf_) return fmt::format("{}@{}", gltf_name_, i);
+  return files_.at(i).string();
+}
+
+Mesh Sequence::load(std::size_t i) const {
+  if (i >= size()) throw IoError(fmt::format("frame {} out of range (sequence has {})", i, size()));
+  if (!gltf_) return read_mesh(files_[i], options_.read);
+  Mesh mesh = gltf_->frame(i);
+  try {
+    validate(mesh, frame_name(i));
+  } catch (const MeshError& e) {
+    throw IoError(e.what());
+  }
+  return mesh;
+}
+
+}  // namespace tempomesh

@@ -1,0 +1,60 @@
+// A sequence of mesh frames, loaded one frame at a time.
+#pragma once
+
+#include "tempomesh/core/mesh.h"
+#include "tempomesh/io/gltf.h"
+#include "tempomesh/io/io.h"
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace tempomesh {
+
+/// Options for `Sequence::open`.
+struct SequenceOptions {
+  ReadOptions read;           ///< How each frame file is read.
+  GltfAnimationOptions gltf;  ///< Clip and fps when the input is one animated glTF file.
+};
+
+/// Frames of a 4D capture. Frames are read on demand by `load`, so memory does
+/// not grow with the length of the sequence.
+class Sequence {
+ public:
+  /// Opens one of:
+  /// - a folder: every mesh file in it (by extension), sorted numerically
+  ///   (`2.obj` before `10.obj`);
+  /// - a printf pattern such as `frames/%05d.obj` or `mesh_%d.ply`: the files
+  ///   of that folder that match, sorted by their number;
+  /// - a `.gltf`/`.glb` file with animations: the clip baked at `options.gltf.fps`;
+  /// - any other mesh file: a sequence of one frame.
+  /// Throws IoError when nothing matches or the input does not exist.
+  static Sequence open(const std::string& spec, const SequenceOptions& options = {});
+
+  /// A sequence of the given files, in the given order.
+  static Sequence from_files(std::vector<std::filesystem::path> files, const SequenceOptions& options = {});
+
+  [[nodiscard]] std::size_t size() const;
+  /// File name of frame `i` (for a baked glTF clip: `file.glb#clip@frame`).
+  [[nodiscard]] std::string frame_name(std::size_t i) const;
+  /// Reads frame `i`. Throws IoError naming the frame's file on bad input.
+  [[nodiscard]] Mesh load(std::size_t i) const;
+  /// What the sequence was opened from ("folder", "pattern", "gltf clip", "file", "files").
+  [[nodiscard]] const std::string& kind() const { return kind_; }
+  /// Frames per second when the source knows it (a glTF clip), else 0.
+  [[nodiscard]] double fps() const { return fps_; }
+
+ private:
+  std::string kind_;
+  double fps_ = 0.0;
+  SequenceOptions options_;
+  std::vector<std::filesystem::path> files_;
+  std::shared_ptr<const GltfAnimation> gltf_;  // shared so Sequence stays copyable
+  std::string gltf_name_;
+};
+
+/// Orders strings by their digit runs' numeric values: "2.obj" < "10.obj".
+bool natural_less(const std::string& a, const std::string& b);
+
+}  // namespace tempomesh

@@ -1,0 +1,495 @@
+#include "tempomesh/sample/sample.h"
+
+#include "tempomesh/core/error.h"
+#include "tempomesh/core/topology.h"
+#include "tempomesh/io/io.h"
+
+#include <Eigen/Geometry>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <stb_image_write.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <fstream>
+#include <numbers>
+#include <thread>
+#include <unordered_map>
+
+namespace tempomesh {
+namespace {
+
+using Affine = Eigen::Isometry3d;
+constexpr double kPi = std::numbers::pi;
+
+struct Bone {
+  int parent;
+  Vec3 pivot;  // rest-space joint position
+};
+
+struct Capsule {
+  Vec3 a, b;
+  double radius;
+  int bone;
+  int chart;  // atlas tile
+};
+
+// Bones: 0 root, 1 torso, 2 head, 3/4 left upper/lower arm, 5/6 right arm,
+// 7/8 left thigh/shin, 9/10 right leg.
+const std::array<Bone, 11> kBones = {{
+    {-1, {0, 0, 0}},         {0, {0, 950, 0}},     {1, {0, 1450, 0}},
+    {1, {200, 1370, 0}},     {3, {246, 1112, 0}},  {1, {-200, 1370, 0}},
+    {5, {-246, 1112, 0}},    {0, {95, 950, 0}},    {7, {100, 520, 0}},
+    {0, {-95, 950, 0}},      {9, {-100, 520, 0}},
+}};
+
+std::vector<Capsule> make_capsules() {
+  std::vector<Capsule> c = {
+      {{0, 1000, 0}, {0, 1320, 0}, 150, 1, 0},     // torso
+      {{-60, 1260, 10}, {60, 1260, 10}, 120, 1, 1},  // chest
+      {{-85, 950, 0}, {85, 950, 0}, 115, 0, 2},    // hips
+      {{0, 1390, 0}, {0, 1480, 0}, 52, 2, 3},      // neck
+      {{0, 1585, 10}, {0, 1600, 15}, 105, 2, 4},   // head
+      {{0, 1570, 100}, {0, 1560, 112}, 22, 2, 4},  // nose
+  };
+  for (int side : {1, -1}) {
+    const double s = side;
+    const int arm = side > 0 ? 3 : 5;
+    const int leg = side > 0 ? 7 : 9;
+    const int tile = side > 0 ? 5 : 10;
+    c.push_back({{s * 200, 1360, 0}, {s * 245, 1120, 0}, 48, arm, tile});          // upper arm
+    c.push_back({{s * 247, 1110, 0}, {s * 290, 880, 5}, 40, arm + 1, tile + 1});   // forearm
+    c.push_back({{s * 298, 830, 15}, {s * 305, 790, 25}, 44, arm + 1, tile + 2});  // hand
+    c.push_back({{s * 95, 930, 0}, {s * 100, 535, 0}, 72, leg, tile + 3});         // thigh
+    c.push_back({{s * 100, 520, 0}, {s * 105, 110, -5}, 52, leg + 1, tile + 4});   // shin
+    c.push_back({{s * 105, 60, -30}, {s * 112, 48, 140}, 42, leg + 1, tile + 4});  // foot
+  }
+  c.push_back({{-180, 1380, 0}, {180, 1380, 0}, 60, 1, 15});  // shoulders
+  return c;
+}
+
+const std::vector<Capsule>& capsules() {
+  static const std::vector<Capsule> c = make_capsules();
+  return c;
+}
+
+double capsule_distance(const Vec3& q, const Capsule& c) {
+  const Vec3 ab = c.b - c.a;
+  const double t = std::clamp((q - c.a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+  return (q - (c.a + t * ab)).norm() - c.radius;
+}
+
+double smooth_min(double a, double b, double k) {
+  const double h = std::max(k - std::abs(a - b), 0.0) / k;
+  return std::min(a, b) - h * h * k * 0.25;
+}
+
+/// Signed distance (approximately) of the rest-pose figure; negative inside.
+double rest_field(const Vec3& q) {
+  double d = 1e30;
+  for (const Capsule& c : capsules()) d = smooth_min(d, capsule_distance(q, c), 45.0);
+  return d;
+}
+
+/// Bone transforms (posed = T * rest) at time t seconds.
+std::array<Affine, kBones.size()> pose_at(double t, double motion) {
+  const double w = 2.0 * kPi * t / 2.0;  // 2 s cycle
+  std::array<Eigen::Quaterniond, kBones.size()> rot;
+  const Vec3 X = Vec3::UnitX(), Y = Vec3::UnitY();
+  auto aa = [&](double angle, const Vec3& axis) { return Eigen::Quaterniond(Eigen::AngleAxisd(motion * angle, axis)); };
+  // Arms lifted a little further from the body (not scaled by motion).
+  const Eigen::Quaterniond abduct_left(Eigen::AngleAxisd(0.05, Vec3::UnitZ()));
+  const Eigen::Quaterniond abduct_right(Eigen::AngleAxisd(-0.05, Vec3::UnitZ()));
+  rot[0] = aa(0.6 * std::sin(0.5 * w), Y);                      // body turning
+  rot[1] = aa(0.18 * std::sin(w) + 0.1, X);                     // torso bending forward
+  rot[2] = aa(0.25 * std::sin(2 * w), X);                       // head nodding
+  rot[3] = abduct_left * aa(0.7 * std::sin(w), X);                          // left shoulder swing
+  rot[4] = aa(-0.5 - 0.6 * (1 + std::sin(w + 1.0)) / 2, X);     // left elbow bend
+  rot[5] = abduct_right * aa(-0.7 * std::sin(w), X);                         // right shoulder swing
+  rot[6] = aa(-0.5 - 0.6 * (1 + std::sin(w + 1.0 + kPi)) / 2, X);
+  rot[7] = aa(-0.5 * std::sin(w), X);                           // left hip swing
+  rot[8] = aa(0.2 + 0.6 * std::max(0.0, std::sin(w - 0.5)), X); // left knee
+  rot[9] = aa(0.5 * std::sin(w), X);
+  rot[10] = aa(0.2 + 0.6 * std::max(0.0, std::sin(w - 0.5 + kPi)), X);
+  std::array<Affine, kBones.size()> T;
+  for (std::size_t b = 0; b < kBones.size(); ++b) {
+    Affine local = Affine::Identity();
+    local.translate(kBones[b].pivot);
+    local.rotate(rot[b]);
+    local.translate(-kBones[b].pivot);
+    if (b == 0) {
+      // Sway sideways and bob as the figure steps.
+      const Vec3 sway(motion * 40.0 * std::sin(w), motion * 15.0 * std::abs(std::sin(w)), 0.0);
+      local.pretranslate(sway);
+    }
+    T[b] = kBones[b].parent < 0 ? local : T[static_cast<std::size_t>(kBones[b].parent)] * local;
+  }
+  return T;
+}
+
+/// Linear blend skinning of rest points: each point follows its nearby bones,
+/// weighted by its distance to their capsules, so joints bend smoothly.
+class Skinning {
+ public:
+  explicit Skinning(const std::array<Affine, kBones.size()>& T) : T_(T) {}
+
+  [[nodiscard]] Vec3 operator()(const Vec3& q) const {
+    constexpr double kSigma = 18.0;  // blend width, mm
+    const auto& caps = capsules();
+    std::array<double, 32> d;
+    double dmin = 1e30;
+    for (std::size_t i = 0; i < caps.size(); ++i) {
+      d[i] = capsule_distance(q, caps[i]);
+      dmin = std::min(dmin, d[i]);
+    }
+    std::array<double, kBones.size()> wb{};
+    for (std::size_t i = 0; i < caps.size(); ++i) {
+      const double x = (d[i] - dmin) / kSigma;
+      if (x < 12.0) wb[static_cast<std::size_t>(caps[i].bone)] += std::exp(-x);
+    }
+    Vec3 p = Vec3::Zero();
+    double sum = 0.0;
+    for (std::size_t b = 0; b < wb.size(); ++b) {
+      if (wb[b] == 0.0) continue;
+      p += wb[b] * (T_[b] * q);
+      sum += wb[b];
+    }
+    return p / sum;
+  }
+
+ private:
+  std::array<Affine, kBones.size()> T_;
+};
+
+/// Marching tetrahedra (six Kuhn tetrahedra per cube, so neighbouring cubes
+/// share face diagonals and the surface is closed and manifold).
+/// Polygonizes the rest shape on a grid of spacing h whose origin is moved by `shift`.
+Mesh polygonize(const Vec3& lo, const Vec3& hi, double h, const Vec3& shift) {
+  const Vec3 origin = lo - Vec3::Constant(2 * h) + shift;
+  const int nx = static_cast<int>(std::ceil((hi.x() - origin.x()) / h)) + 3;
+  const int ny = static_cast<int>(std::ceil((hi.y() - origin.y()) / h)) + 3;
+  const int nz = static_cast<int>(std::ceil((hi.z() - origin.z()) / h)) + 3;
+  auto id = [&](int i, int j, int k) {
+    return static_cast<std::int64_t>(i) + static_cast<std::int64_t>(nx) * (j + static_cast<std::int64_t>(ny) * k);
+  };
+  auto pos = [&](int i, int j, int k) { return Vec3(origin + h * Vec3(i, j, k)); };
+  std::vector<double> f(static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny) * static_cast<std::size_t>(nz));
+  {
+    const unsigned threads = std::max(1u, std::min(4u, std::thread::hardware_concurrency()));
+    std::vector<std::thread> pool;
+    for (unsigned t = 0; t < threads; ++t) {
+      pool.emplace_back([&, t] {
+        for (int k = static_cast<int>(t); k < nz; k += static_cast<int>(threads))
+          for (int j = 0; j < ny; ++j)
+            for (int i = 0; i < nx; ++i) {
+              double v = rest_field(pos(i, j, k));
+              if (std::abs(v) < 1e-7 * h) v = 1e-7 * h;  // keep the surface off grid points
+              f[static_cast<std::size_t>(id(i, j, k))] = v;
+            }
+      });
+    }
+    for (auto& th : pool) th.join();
+  }
+  Mesh out;
+  std::unordered_map<std::int64_t, std::uint32_t> edge_vertex;
+  auto edge_point = [&](std::int64_t a, const Vec3& pa, std::int64_t b, const Vec3& pb) -> std::uint32_t {
+    const std::int64_t key = a * static_cast<std::int64_t>(f.size()) + b;
+    const auto it = edge_vertex.find(key);
+    if (it != edge_vertex.end()) return it->second;
+    const double fa = f[static_cast<std::size_t>(a)], fb = f[static_cast<std::size_t>(b)];
+    const double t = fa / (fa - fb);
+    const Vec3 p = pa + t * (pb - pa);
+    const auto v = static_cast<std::uint32_t>(out.positions.size());
+    out.positions.push_back(p);
+    edge_vertex.emplace(key, v);
+    return v;
+  };
+  static const int kPerm[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+  for (int k = 0; k + 1 < nz; ++k)
+    for (int j = 0; j + 1 < ny; ++j)
+      for (int i = 0; i + 1 < nx; ++i) {
+        // Skip cubes the surface cannot cross.
+        bool neg = false, posv = false;
+        for (int c = 0; c < 8; ++c) {
+          const double v = f[static_cast<std::size_t>(id(i + (c & 1), j + ((c >> 1) & 1), k + (c >> 2)))];
+          (v < 0 ? neg : posv) = true;
+        }
+        if (!neg || !posv) continue;
+        for (const auto& perm : kPerm) {
+          std::array<int, 3> g[4];
+          g[0] = {i, j, k};
+          for (int s = 1; s < 4; ++s) {
+            g[s] = g[s - 1];
+            g[s][static_cast<std::size_t>(perm[s - 1])] += 1;
+          }
+          std::int64_t gid[4];
+          Vec3 gp[4];
+          double gv[4];
+          int inside = 0;
+          for (int s = 0; s < 4; ++s) {
+            gid[s] = id(g[s][0], g[s][1], g[s][2]);
+            gp[s] = pos(g[s][0], g[s][1], g[s][2]);
+            gv[s] = f[static_cast<std::size_t>(gid[s])];
+            inside += gv[s] < 0;
+          }
+          if (inside == 0 || inside == 4) continue;
+          auto ev = [&](int a, int b) {
+            return gid[a] < gid[b] ? edge_point(gid[a], gp[a], gid[b], gp[b]) : edge_point(gid[b], gp[b], gid[a], gp[a]);
+          };
+          std::vector<int> in, outv;
+          for (int s = 0; s < 4; ++s) (gv[s] < 0 ? in : outv).push_back(s);
+          auto emit = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c, const Vec3& inside_point) {
+            const Vec3& pa = out.positions[a];
+            const Vec3 n = (out.positions[b] - pa).cross(out.positions[c] - pa);
+            const Vec3 centre = (pa + out.positions[b] + out.positions[c]) / 3.0;
+            if (n.dot(centre - inside_point) < 0) std::swap(b, c);
+            out.faces.push_back({a, b, c});
+          };
+          if (in.size() == 1 || in.size() == 3) {
+            const auto& lone = in.size() == 1 ? in : outv;
+            const auto& rest = in.size() == 1 ? outv : in;
+            const Vec3 ip = in.size() == 1 ? gp[in[0]] : (gp[in[0]] + gp[in[1]] + gp[in[2]]) / 3.0;
+            emit(ev(lone[0], rest[0]), ev(lone[0], rest[1]), ev(lone[0], rest[2]), ip);
+          } else {
+            const std::uint32_t a = ev(in[0], outv[0]), b = ev(in[0], outv[1]);
+            const std::uint32_t c = ev(in[1], outv[1]), d = ev(in[1], outv[0]);
+            const Vec3 ip = 0.5 * (gp[in[0]] + gp[in[1]]);
+            emit(a, b, c, ip);
+            emit(a, c, d, ip);
+          }
+        }
+      }
+  return out;
+}
+
+/// Atlas tile (4 x 4) of a capsule chart and the UV of a rest point in it.
+Vec2 chart_uv(const Capsule& c, const Vec3& q, double angle_offset) {
+  const Vec3 axis = (c.b - c.a).normalized();
+  Vec3 ref = std::abs(axis.dot(Vec3::UnitZ())) < 0.9 ? Vec3::UnitZ() : Vec3::UnitX();
+  ref = (ref - ref.dot(axis) * axis).normalized();
+  const Vec3 side = axis.cross(ref);
+  const Vec3 d = q - c.a;
+  const double theta = std::atan2(d.dot(side), d.dot(ref)) + angle_offset;  // (-pi, pi] (+2pi on a wrap)
+  const double len = (c.b - c.a).norm();
+  const double s = std::clamp((d.dot(axis) + c.radius * 1.6) / (len + 3.2 * c.radius), 0.0, 1.0);
+  const double u = std::clamp((theta + kPi) / (2 * kPi + 1.2), 0.0, 1.0);
+  const int tile = c.chart;
+  const double tu = (tile % 4) * 0.25, tv = (tile / 4) * 0.25;
+  return {tu + 0.01 + 0.23 * u, tv + 0.01 + 0.23 * s};
+}
+
+/// Gives every face a chart (the capsule nearest its rest centroid) and UVs
+/// in it; corners shared by faces of different charts or across a wrap get
+/// their own UVs, as a capture's texture atlas has.
+void assign_uvs(Mesh& mesh, const std::vector<Vec3>& rest) {
+  const auto& caps = capsules();
+  std::unordered_map<std::uint64_t, std::uint32_t> uv_of;  // (vertex, chart, wrap) -> uv index
+  mesh.uvs.clear();
+  mesh.uv_faces.clear();
+  mesh.uv_faces.reserve(mesh.faces.size());
+  for (const Tri& t : mesh.faces) {
+    const Vec3 centroid = (rest[t[0]] + rest[t[1]] + rest[t[2]]) / 3.0;
+    std::size_t best = 0;
+    double best_d = 1e30;
+    for (std::size_t i = 0; i < caps.size(); ++i) {
+      const double d = capsule_distance(centroid, caps[i]);
+      if (d < best_d) {
+        best_d = d;
+        best = i;
+      }
+    }
+    const Capsule& c = caps[best];
+    // A face straddling the angular cut of its chart gets its low corners wrapped by 2pi.
+    double theta[3];
+    const Vec3 axis = (c.b - c.a).normalized();
+    Vec3 ref = std::abs(axis.dot(Vec3::UnitZ())) < 0.9 ? Vec3::UnitZ() : Vec3::UnitX();
+    ref = (ref - ref.dot(axis) * axis).normalized();
+    const Vec3 side = axis.cross(ref);
+    for (int k = 0; k < 3; ++k) {
+      const Vec3 d = rest[t[static_cast<std::size_t>(k)]] - c.a;
+      theta[k] = std::atan2(d.dot(side), d.dot(ref));
+    }
+    const bool wraps = *std::max_element(theta, theta + 3) - *std::min_element(theta, theta + 3) > kPi;
+    Tri uvt;
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t v = t[static_cast<std::size_t>(k)];
+      const int wrap = wraps && theta[k] < 0 ? 1 : 0;
+      const std::uint64_t key = (std::uint64_t{v} << 8) | (best << 1) | static_cast<std::uint64_t>(wrap);
+      auto [it, inserted] = uv_of.emplace(key, static_cast<std::uint32_t>(mesh.uvs.size()));
+      if (inserted) mesh.uvs.push_back(chart_uv(c, rest[v], wrap ? 2 * kPi : 0.0));
+      uvt[static_cast<std::size_t>(k)] = it->second;
+    }
+    mesh.uv_faces.push_back(uvt);
+  }
+}
+
+std::pair<Vec3, Vec3> rest_bounds() {
+  Vec3 lo = Vec3::Constant(1e30), hi = Vec3::Constant(-1e30);
+  for (const Capsule& c : capsules()) {
+    for (const Vec3& p : {c.a, c.b}) {
+      lo = lo.cwiseMin(p - Vec3::Constant(c.radius + 5));
+      hi = hi.cwiseMax(p + Vec3::Constant(c.radius + 5));
+    }
+  }
+  return {lo, hi};
+}
+
+/// Deterministic sub-cell shift of frame i's grid (a low-discrepancy sequence).
+Vec3 grid_shift(std::size_t i, double h) {
+  const double n = static_cast<double>(i);
+  auto frac = [](double x) { return x - std::floor(x); };
+  return h * Vec3(frac(0.5 + n * 0.7548776662), frac(0.5 + n * 0.5698402910), frac(0.5 + n * 0.3247179572));
+}
+
+/// Keeps the largest connected component (a small feature cut by the grid
+/// can leave a floater of a few vertices).
+void keep_largest_component(Mesh& mesh) {
+  std::size_t count = 0;
+  const std::vector<std::uint32_t> label = face_components(mesh, &count);
+  if (count <= 1) return;
+  std::vector<std::size_t> size(count, 0);
+  for (std::uint32_t l : label) ++size[l];
+  const auto keep = static_cast<std::uint32_t>(std::max_element(size.begin(), size.end()) - size.begin());
+  std::vector<std::uint32_t> remap(mesh.positions.size(), UINT32_MAX);
+  Mesh out;
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    if (label[f] != keep) continue;
+    Tri t = mesh.faces[f];
+    for (std::uint32_t& v : t) {
+      if (remap[v] == UINT32_MAX) {
+        remap[v] = static_cast<std::uint32_t>(out.positions.size());
+        out.positions.push_back(mesh.positions[v]);
+      }
+      v = remap[v];
+    }
+    out.faces.push_back(t);
+  }
+  mesh = std::move(out);
+}
+
+SampleFrame make_frame(const std::array<Affine, kBones.size()>& T, double h, const Vec3& shift, double time) {
+  const auto [lo, hi] = rest_bounds();
+  SampleFrame frame;
+  frame.mesh = polygonize(lo, hi, h, shift);
+  keep_largest_component(frame.mesh);
+  // The rest mesh's vertices are the ground truth; the frame is that mesh skinned.
+  frame.rest = frame.mesh.positions;
+  const Skinning skin(T);
+  for (Vec3& v : frame.mesh.positions) v = skin(v);
+  frame.time = time;
+  assign_uvs(frame.mesh, frame.rest);
+  return frame;
+}
+
+}  // namespace
+
+SampleFigure::SampleFigure(const SampleOptions& options) : options_(options) {
+  if (options.frames == 0) throw Error("sample: frames must be at least 1");
+  if (options.target_faces < 500 || options.target_faces > 5'000'000) {
+    throw Error("sample: target faces must be between 500 and 5000000");
+  }
+  if (!(options.fps > 0.0)) throw Error("sample: fps must be positive");
+  // Faces grow as 1/h^2: measure once on a coarse grid, then scale.
+  const auto T = pose_at(0.0, 0.0);
+  spacing_ = 40.0;
+  for (int round = 0; round < 2; ++round) {
+    const SampleFrame f = make_frame(T, spacing_, Vec3::Constant(0.5 * spacing_), 0.0);
+    if (f.mesh.faces.empty()) throw Error("sample: calibration produced no surface");
+    spacing_ *= std::sqrt(static_cast<double>(f.mesh.faces.size()) / static_cast<double>(options.target_faces));
+  }
+}
+
+SampleFrame SampleFigure::frame(std::size_t index) const {
+  const double t = static_cast<double>(index) / options_.fps;
+  return make_frame(pose_at(t, options_.motion), spacing_, grid_shift(index, spacing_), t);
+}
+
+Vec3 SampleFigure::pose(const Vec3& rest, std::size_t index) const {
+  return Skinning(pose_at(static_cast<double>(index) / options_.fps, options_.motion))(rest);
+}
+
+double SampleFigure::rest_distance(const Vec3& q) { return rest_field(q); }
+
+SampleFrame SampleFigure::rest_frame() const {
+  return make_frame(pose_at(0.0, 0.0), spacing_, Vec3::Constant(0.5 * spacing_), 0.0);
+}
+
+std::vector<std::uint8_t> sample_texture(std::uint32_t size) {
+  std::vector<std::uint8_t> img(static_cast<std::size_t>(size) * size * 3);
+  for (std::uint32_t y = 0; y < size; ++y)
+    for (std::uint32_t x = 0; x < size; ++x) {
+      const double u = (x + 0.5) / size, v = 1.0 - (y + 0.5) / size;  // image rows run top-down
+      const int tile = static_cast<int>(u * 4) + 4 * static_cast<int>(v * 4);
+      // One hue per tile, a checker of 16 x 16 squares per tile, darker on the lines.
+      const double hue = tile / 16.0 * 6.0;
+      const double r = std::clamp(std::abs(hue - 3.0) - 1.0, 0.0, 1.0);
+      const double g = std::clamp(2.0 - std::abs(hue - 2.0), 0.0, 1.0);
+      const double b = std::clamp(2.0 - std::abs(hue - 4.0), 0.0, 1.0);
+      const bool checker = (static_cast<int>(u * 64) + static_cast<int>(v * 64)) % 2 == 0;
+      const double shade = checker ? 0.95 : 0.7;
+      std::uint8_t* px = &img[(static_cast<std::size_t>(y) * size + x) * 3];
+      px[0] = static_cast<std::uint8_t>(255 * (0.25 + 0.75 * r) * shade);
+      px[1] = static_cast<std::uint8_t>(255 * (0.25 + 0.75 * g) * shade);
+      px[2] = static_cast<std::uint8_t>(255 * (0.25 + 0.75 * b) * shade);
+    }
+  return img;
+}
+
+SampleWriteResult write_sample(const std::filesystem::path& dir, const SampleOptions& options,
+                               const std::function<void(std::size_t)>& progress) {
+  namespace fs = std::filesystem;
+  const SampleFigure figure(options);
+  std::error_code ec;
+  fs::create_directories(dir / "frames", ec);
+  fs::create_directories(dir / "rest", ec);
+  if (ec) throw IoError(fmt::format("{}: cannot create folder: {}", dir.string(), ec.message()));
+  const fs::path texture = dir / "frames" / "texture.png";
+  const std::vector<std::uint8_t> img = sample_texture(options.texture_size);
+  const int size = static_cast<int>(options.texture_size);
+  if (!stbi_write_png(texture.c_str(), size, size, 3, img.data(), size * 3)) {
+    throw IoError(fmt::format("{}: cannot write texture", texture.string()));
+  }
+  SampleWriteResult result;
+  result.grid_spacing = figure.grid_spacing();
+  result.min_faces = result.min_vertices = SIZE_MAX;
+  nlohmann::json frames = nlohmann::json::array();
+  for (std::size_t i = 0; i < options.frames; ++i) {
+    SampleFrame f = figure.frame(i);
+    f.mesh.texture_path = texture.string();
+    f.mesh.material_name = "figure";
+    const std::string name = fmt::format("{:05d}", i);
+    write_mesh(dir / "frames" / (name + ".obj"), f.mesh);
+    Mesh rest;
+    rest.positions = f.rest;
+    rest.faces = f.mesh.faces;
+    WriteOptions wo;
+    wo.write_uvs = false;
+    write_mesh(dir / "rest" / (name + ".ply"), rest, wo);
+    result.min_faces = std::min(result.min_faces, f.mesh.faces.size());
+    result.max_faces = std::max(result.max_faces, f.mesh.faces.size());
+    result.min_vertices = std::min(result.min_vertices, f.mesh.positions.size());
+    result.max_vertices = std::max(result.max_vertices, f.mesh.positions.size());
+    frames.push_back({{"frame", i}, {"time", f.time}, {"vertices", f.mesh.positions.size()},
+                      {"faces", f.mesh.faces.size()}});
+    ++result.frames;
+    if (progress) progress(i + 1);
+  }
+  nlohmann::json meta = {
+      {"generator", "tempomesh sample"},
+      {"units", "mm"},
+      {"up", "+Y"},
+      {"fps", options.fps},
+      {"frames", options.frames},
+      {"target_faces", options.target_faces},
+      {"motion", options.motion},
+      {"grid_spacing_mm", figure.grid_spacing()},
+      {"layout",
+       {{"frames", "frames/%05d.obj (+ .mtl, texture.png)"},
+        {"ground_truth", "rest/%05d.ply: frame's triangles with each vertex at its rest-pose point"}}},
+      {"per_frame", frames}};
+  std::ofstream(dir / "sample.json") << meta.dump(2) << '\n';
+  return result;
+}
+
+}  // namespace tempomesh

@@ -1,0 +1,82 @@
+// The built-in sample capture: a deterministic, articulated synthetic figure
+// polygonized anew every frame, with exact ground-truth correspondences.
+#pragma once
+
+#include "tempomesh/core/mesh.h"
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <vector>
+
+namespace tempomesh {
+
+/// Options of the sample sequence. Units are millimetres, Y up, +Z forward.
+struct SampleOptions {
+  std::size_t frames = 60;           ///< Number of frames.
+  std::size_t target_faces = 20000;  ///< Approximate faces per frame (sets the grid spacing).
+  double fps = 30.0;                 ///< Frame rate; the walk cycle lasts 2 s.
+  double motion = 1.0;               ///< Scale of every joint angle (0: a still figure).
+  std::uint32_t texture_size = 1024; ///< Side of the square texture atlas, pixels.
+};
+
+/// One generated frame.
+struct SampleFrame {
+  Mesh mesh;               ///< Posed surface (mm) with UVs; its own triangulation.
+  std::vector<Vec3> rest;  ///< For each vertex of `mesh`, the rest-pose point it comes from (mm).
+  double time = 0.0;       ///< Seconds since frame 0.
+};
+
+/// A humanoid made of 20 capsules blended smoothly, on 11 bones. Frame i is
+/// the rest shape polygonized by marching tetrahedra on a grid shifted by a
+/// different sub-cell offset every frame (so vertex count, order and
+/// triangulation differ from frame to frame, as in a real capture), then
+/// posed at time i / fps by linear blend skinning.
+///
+/// Each vertex's rest-space point (`SampleFrame::rest`) is its ground truth:
+/// two vertices of different frames with equal rest points correspond, and
+/// any rest point maps to its posed position in every frame.
+class SampleFigure {
+ public:
+  /// Calibrates the grid spacing for `options.target_faces` (set-up work).
+  explicit SampleFigure(const SampleOptions& options = {});
+
+  [[nodiscard]] SampleFrame frame(std::size_t index) const;
+  /// Rest-pose surface, polygonized on the unshifted grid.
+  [[nodiscard]] SampleFrame rest_frame() const;
+  /// Where rest-space point `rest` is in frame `index` (mm): the ground-truth
+  /// position of a tracked point in every frame.
+  [[nodiscard]] Vec3 pose(const Vec3& rest, std::size_t index) const;
+  /// Signed distance (approximately) from rest-space point `q` to the rest
+  /// surface, negative inside, mm.
+  [[nodiscard]] static double rest_distance(const Vec3& q);
+  /// Grid spacing used by the polygonizer, mm.
+  [[nodiscard]] double grid_spacing() const { return spacing_; }
+  [[nodiscard]] const SampleOptions& options() const { return options_; }
+
+ private:
+  SampleOptions options_;
+  double spacing_ = 10.0;
+};
+
+/// RGB texture atlas of the sample figure (`size` x `size`, row-major from the top).
+std::vector<std::uint8_t> sample_texture(std::uint32_t size);
+
+/// What `write_sample` wrote.
+struct SampleWriteResult {
+  std::size_t frames = 0;
+  std::size_t min_faces = 0;
+  std::size_t max_faces = 0;
+  std::size_t min_vertices = 0;
+  std::size_t max_vertices = 0;
+  double grid_spacing = 0.0;
+};
+
+/// Writes the sample to `dir`: `frames/00000.obj` (+ `.mtl`) ... with
+/// `frames/texture.png`, the ground truth `rest/00000.ply` (the same
+/// triangles with rest-pose positions) and `sample.json` describing it.
+/// `progress(done)` is called after each frame when given.
+SampleWriteResult write_sample(const std::filesystem::path& dir, const SampleOptions& options = {},
+                               const std::function<void(std::size_t)>& progress = {});
+
+}  // namespace tempomesh

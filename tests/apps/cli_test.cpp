@@ -1,0 +1,120 @@
+// End-to-end checks of the tempomesh command line: exit codes and messages.
+#include "support/shapes.h"
+#include "tempomesh/io/io.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <array>
+#include <cstdio>
+#include <sys/wait.h>
+
+namespace tempomesh {
+namespace {
+
+struct CliResult {
+  int code = -1;
+  std::string out;  // stdout
+  std::string err;  // stderr
+};
+
+CliResult run(const std::string& args, const test::TempDir& dir) {
+  const auto err_path = dir / "stderr.txt";
+  const std::string cmd = std::string(TEMPOMESH_CLI) + " " + args + " 2>" + err_path.string() + " </dev/null";
+  CliResult r;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf;
+  std::size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+  const int status = pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream in(err_path);
+  r.err.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  return r;
+}
+
+/// The command fails with one line on stderr that names `file` and says `what`.
+void expect_failure(const std::string& args, const test::TempDir& dir, const std::string& file, const std::string& what) {
+  const CliResult r = run(args, dir);
+  EXPECT_NE(r.code, 0) << args;
+  EXPECT_NE(r.code, -1) << args << " crashed";
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find(file), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(what), std::string::npos) << r.err;
+  EXPECT_TRUE(r.out.empty()) << r.out;
+}
+
+TEST(Cli, HelpForEveryVerb) {
+  test::TempDir dir;
+  for (const char* verb : {"info", "sample"}) {
+    const CliResult r = run(std::string(verb) + " --help", dir);
+    EXPECT_EQ(r.code, 0) << verb;
+    EXPECT_NE(r.out.find("--json"), std::string::npos) << verb;
+  }
+  EXPECT_NE(run("", dir).code, 0);
+  EXPECT_NE(run("frobnicate", dir).code, 0);
+}
+
+TEST(Cli, InfoOnAMesh) {
+  test::TempDir dir;
+  write_mesh(dir / "cube.obj", test::cube(2.0, true));
+  const CliResult text = run((dir / "cube.obj").string(), dir);  // no verb
+  EXPECT_NE(text.code, 0);
+  const CliResult r = run("info " + (dir / "cube.obj").string(), dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("vertices               8"), std::string::npos) << r.out;
+  const CliResult j = run("info --json " + (dir / "cube.obj").string(), dir);
+  ASSERT_EQ(j.code, 0) << j.err;
+  const auto doc = nlohmann::json::parse(j.out);
+  EXPECT_EQ(doc["vertices"], 8);
+  EXPECT_EQ(doc["faces"], 12);
+  EXPECT_EQ(doc["uvs"], 24);
+  EXPECT_EQ(doc["uv_charts"], 6);
+  EXPECT_EQ(doc["components"], 1);
+  EXPECT_EQ(doc["closed"], true);
+  EXPECT_DOUBLE_EQ(doc["area"].get<double>(), 24.0);
+}
+
+TEST(Cli, SampleThenInfoOnTheSequence) {
+  test::TempDir dir;
+  const CliResult s = run("sample --frames 3 --faces 2000 --texture-size 32 --json -o " + (dir / "s").string(), dir);
+  ASSERT_EQ(s.code, 0) << s.err;
+  EXPECT_EQ(nlohmann::json::parse(s.out)["frames"], 3);
+  const CliResult r = run("info --json " + (dir / "s/frames/%05d.obj").string(), dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto doc = nlohmann::json::parse(r.out);
+  EXPECT_EQ(doc["frames"], 3);
+  EXPECT_EQ(doc["kind"], "pattern");
+  EXPECT_EQ(doc["all_closed"], true);
+  EXPECT_EQ(doc["all_manifold"], true);
+  EXPECT_EQ(doc["all_uv"], true);
+  EXPECT_EQ(doc["per_frame"].size(), 3u);
+  EXPECT_EQ(doc["units_guess"], "mm");
+}
+
+TEST(Cli, BadInputGivesOneLineAndNonZeroExit) {
+  test::TempDir dir;
+  const std::string tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+  expect_failure("info " + (dir / "nope.obj").string(), dir, "nope.obj", "no such file");
+  expect_failure("info " + dir.write("m.xyz", "1 2 3").string(), dir, "m.xyz", "unknown mesh format");
+  expect_failure("info " + dir.write("e.obj", "").string(), dir, "e.obj", "no vertices");
+  expect_failure("info " + dir.write("nan.obj", tri + "v nan 1 1\nf 1 2 3\n").string(), dir, "nan.obj", "line 4");
+  expect_failure("info " + dir.write("inf.off", "OFF\n3 1 0\n0 0 0\ninf 0 0\n0 1 0\n3 0 1 2\n").string(), dir, "inf.off", "non-finite");
+  expect_failure("info " + dir.write("r.obj", tri + "f 1 2 9\n").string(), dir, "r.obj", "out of range");
+  expect_failure("info " + dir.write("n.obj", tri + "f 1 2 -9\n").string(), dir, "n.obj", "out of range");
+  expect_failure("info " + dir.write("f2.obj", tri + "f 1 2\n").string(), dir, "f2.obj", "at least 3");
+  std::string ply = "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                    "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
+  ply += std::string(36, '\0');
+  expect_failure("info " + dir.write("t.ply", ply + "\x03").string(), dir, "t.ply", "truncated");
+  std::string lie = ply;
+  lie.replace(lie.find("vertex 3"), 8, "vertex 300000000");
+  expect_failure("info " + dir.write("lie.ply", lie).string(), dir, "lie.ply", "300000000");
+  expect_failure("info " + dir.write("bad.drc", "DRACO garbage bytes").string(), dir, "bad.drc", "Draco");
+  expect_failure("info " + (dir / "frames_%04d.obj").string(), dir, "frames_%04d.obj", "no file matches");
+  expect_failure("sample --frames 0 -o " + (dir / "x").string(), dir, "frames", "");
+}
+
+}  // namespace
+}  // namespace tempomesh

@@ -1,0 +1,122 @@
+#include "support/shapes.h"
+#include "tempomesh/core/topology.h"
+
+#include <gtest/gtest.h>
+
+namespace tempomesh {
+namespace {
+
+Mesh translated(Mesh m, const Vec3& d) {
+  for (Vec3& p : m.positions) p += d;
+  return m;
+}
+
+Mesh merged(const Mesh& a, const Mesh& b) {
+  Mesh m = a;
+  const auto off = static_cast<std::uint32_t>(a.positions.size());
+  m.positions.insert(m.positions.end(), b.positions.begin(), b.positions.end());
+  for (Tri t : b.faces) m.faces.push_back({t[0] + off, t[1] + off, t[2] + off});
+  return m;
+}
+
+TEST(Topology, ClosedSphere) {
+  const Mesh m = test::icosphere(2);
+  const TopologyReport r = analyze_topology(m);
+  EXPECT_EQ(r.vertices, 162u);
+  EXPECT_EQ(r.faces, 320u);
+  EXPECT_EQ(r.edges, 480u);
+  EXPECT_EQ(r.boundary_edges, 0u);
+  EXPECT_EQ(r.non_manifold_edges, 0u);
+  EXPECT_EQ(r.non_manifold_vertices, 0u);
+  EXPECT_EQ(r.components, 1u);
+  EXPECT_EQ(r.euler_characteristic, 2);
+  EXPECT_TRUE(r.closed());
+  EXPECT_TRUE(r.manifold());
+}
+
+TEST(Topology, OpenGridHasBoundary) {
+  const TopologyReport r = analyze_topology(test::grid(4));
+  EXPECT_EQ(r.boundary_edges, 16u);
+  EXPECT_EQ(r.euler_characteristic, 1);
+  EXPECT_EQ(r.uv_charts, 1u);
+  EXPECT_EQ(r.uv_seam_edges, 0u);
+  EXPECT_FALSE(r.closed());
+  EXPECT_TRUE(r.manifold());
+}
+
+TEST(Topology, ComponentsAndIsolatedVertices) {
+  Mesh m = merged(test::cube(), translated(test::icosphere(1), Vec3(5, 0, 0)));
+  m.positions.emplace_back(9, 9, 9);  // used by no face
+  const TopologyReport r = analyze_topology(m);
+  EXPECT_EQ(r.components, 2u);
+  EXPECT_EQ(r.isolated_vertices, 1u);
+  std::size_t count = 0;
+  const auto labels = face_components(m, &count);
+  EXPECT_EQ(count, 2u);
+  EXPECT_EQ(labels.front(), 0u);
+  EXPECT_EQ(labels.back(), 1u);
+}
+
+TEST(Topology, NonManifoldEdge) {
+  // Three triangles sharing the edge (0, 1).
+  Mesh m;
+  m.positions = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0.5, 1, 0), Vec3(0.5, -1, 0), Vec3(0.5, 0, 1)};
+  m.faces = {{0, 1, 2}, {1, 0, 3}, {0, 1, 4}};
+  const TopologyReport r = analyze_topology(m);
+  EXPECT_EQ(r.non_manifold_edges, 1u);
+  EXPECT_FALSE(r.manifold());
+}
+
+TEST(Topology, NonManifoldVertexBowtie) {
+  // Two triangles touching at vertex 0 only.
+  Mesh m;
+  m.positions = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(-1, 0, 0), Vec3(-1, -1, 0)};
+  m.faces = {{0, 1, 2}, {0, 3, 4}};
+  const TopologyReport r = analyze_topology(m);
+  EXPECT_EQ(r.non_manifold_edges, 0u);
+  EXPECT_EQ(r.non_manifold_vertices, 1u);
+  EXPECT_EQ(r.components, 1u);
+}
+
+TEST(Topology, TwoCubesSharingACorner) {
+  const Mesh m = merged(test::cube(), translated(test::cube(), Vec3(1, 1, 1)));
+  Mesh glued = m;
+  // Weld vertex 7 of the first cube (1,1,1) with vertex 0 of the second.
+  for (Tri& t : glued.faces)
+    for (auto& v : t)
+      if (v == 8) v = 7;
+  const TopologyReport r = analyze_topology(glued);
+  EXPECT_EQ(r.non_manifold_vertices, 1u);
+  EXPECT_EQ(r.isolated_vertices, 1u);
+  EXPECT_EQ(r.components, 1u);
+}
+
+TEST(Topology, UvSeamsKeepTheSurfaceConnected) {
+  const Mesh m = test::cube(1.0, true);
+  const TopologyReport r = analyze_topology(m);
+  EXPECT_EQ(r.components, 1u);
+  EXPECT_TRUE(r.closed());
+  EXPECT_EQ(r.uv_charts, 6u);
+  EXPECT_EQ(r.uv_seam_edges, 12u);  // every cube edge; face diagonals are inside charts
+}
+
+TEST(Topology, UniqueEdgesCountFaces) {
+  const auto edges = unique_edges(test::grid(1));
+  ASSERT_EQ(edges.size(), 5u);
+  std::size_t interior = 0;
+  for (const Edge& e : edges) {
+    EXPECT_LT(e.v0, e.v1);
+    interior += e.face_count == 2;
+  }
+  EXPECT_EQ(interior, 1u);
+}
+
+TEST(Topology, DegenerateFacesAreCounted) {
+  Mesh m = test::cube();
+  m.positions.emplace_back(0.5, 0, 0);
+  m.faces.push_back({0, 8, 1});  // collinear, zero area (also makes a non-manifold edge)
+  EXPECT_EQ(analyze_topology(m).degenerate_faces, 1u);
+}
+
+}  // namespace
+}  // namespace tempomesh

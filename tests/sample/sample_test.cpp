@@ -1,0 +1,137 @@
+#include "support/shapes.h"
+#include "tempomesh/core/topology.h"
+#include "tempomesh/io/io.h"
+#include "tempomesh/io/sequence.h"
+#include "tempomesh/sample/sample.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+namespace tempomesh {
+namespace {
+
+Vec3 bounding_box_of(const std::vector<Vec3>& points) {
+  Vec3 lo = points.front(), hi = points.front();
+  for (const Vec3& p : points) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  return hi - lo;
+}
+
+SampleOptions small_options() {
+  SampleOptions o;
+  o.frames = 4;
+  o.target_faces = 20000;
+  o.texture_size = 64;
+  return o;
+}
+
+TEST(Sample, FramesAreClosedManifoldSurfacesNearTheTargetSize) {
+  const SampleFigure fig(small_options());
+  for (std::size_t i = 0; i < 3; ++i) {
+    const SampleFrame f = fig.frame(i);
+    EXPECT_NO_THROW(validate(f.mesh, "sample"));
+    const TopologyReport t = analyze_topology(f.mesh);
+    EXPECT_TRUE(t.closed()) << "frame " << i;
+    EXPECT_TRUE(t.manifold()) << "frame " << i;
+    EXPECT_EQ(t.components, 1u);
+    EXPECT_EQ(t.euler_characteristic, 2);  // a sphere-like figure
+    EXPECT_NEAR(static_cast<double>(f.mesh.faces.size()), 20000.0, 0.25 * 20000.0);
+    EXPECT_EQ(f.rest.size(), f.mesh.positions.size());
+    ASSERT_TRUE(f.mesh.has_uvs());
+    EXPECT_GT(t.uv_charts, 10u);
+    for (const Vec2& uv : f.mesh.uvs) {
+      EXPECT_GE(uv.minCoeff(), 0.0);
+      EXPECT_LE(uv.maxCoeff(), 1.0);
+    }
+  }
+}
+
+TEST(Sample, EveryFrameIsTriangulatedAnew) {
+  const SampleFigure fig(small_options());
+  const SampleFrame a = fig.frame(0), b = fig.frame(1);
+  // The grid moves: no vertex of frame 1 coincides with one of frame 0.
+  std::size_t same = 0;
+  for (std::size_t i = 0; i < std::min<std::size_t>(200, b.mesh.positions.size()); ++i)
+    for (const Vec3& p : a.mesh.positions) same += (p - b.mesh.positions[i]).norm() < 1e-9;
+  EXPECT_EQ(same, 0u);
+}
+
+TEST(Sample, IsDeterministic) {
+  const SampleFigure f1(small_options()), f2(small_options());
+  const SampleFrame a = f1.frame(2), b = f2.frame(2);
+  EXPECT_EQ(a.mesh.positions, b.mesh.positions);
+  EXPECT_EQ(a.mesh.faces, b.mesh.faces);
+  EXPECT_EQ(a.rest, b.rest);
+}
+
+TEST(Sample, FiguresMove) {
+  const SampleFigure fig(small_options());
+  const SampleFrame a = fig.frame(0), b = fig.frame(3);
+  // The hands and feet travel: bounding boxes differ by more than the grid spacing.
+  const Vec3 d = (bounding_box_of(a.mesh.positions) - bounding_box_of(b.mesh.positions)).cwiseAbs();
+  EXPECT_GT(d.maxCoeff(), fig.grid_spacing());
+}
+
+TEST(Sample, GroundTruthRestPointsLieOnTheRestSurface) {
+  const SampleFigure fig(small_options());
+  const double h = fig.grid_spacing();
+  for (std::size_t i : {1u, 3u}) {
+    const SampleFrame f = fig.frame(i);
+    double worst = 0.0, sum = 0.0;
+    for (const Vec3& r : f.rest) {
+      const double d = std::abs(SampleFigure::rest_distance(r));
+      worst = std::max(worst, d);
+      sum += d;
+    }
+    // Vertices are interpolated on grid edges: off the exact surface by a
+    // small fraction of the grid spacing only.
+    EXPECT_LT(sum / static_cast<double>(f.rest.size()), 0.04 * h) << "frame " << i;
+    EXPECT_LT(worst, 0.4 * h) << "frame " << i;
+  }
+}
+
+TEST(Sample, GroundTruthMapsPointsBetweenFrames) {
+  const SampleFigure fig(small_options());
+  const SampleFrame a = fig.frame(0), b = fig.frame(3);
+  // Posing frame 0's rest points gives frame 0's vertices exactly.
+  for (std::size_t v = 0; v < a.rest.size(); v += 97) EXPECT_LT((fig.pose(a.rest[v], 0) - a.mesh.positions[v]).norm(), 1e-9);
+  // Frame 0's points posed at frame 3 lie on frame 3's surface (which is
+  // triangulated differently), while their frame-0 positions do not.
+  double on = 0.0, off = 0.0;
+  int n = 0;
+  for (std::size_t v = 0; v < a.rest.size(); v += 211, ++n) {
+    on += test::point_mesh_distance(fig.pose(a.rest[v], 3), b.mesh);
+    off += test::point_mesh_distance(a.mesh.positions[v], b.mesh);
+  }
+  EXPECT_LT(on / n, 0.05 * fig.grid_spacing());
+  EXPECT_GT(off / n, 0.5 * fig.grid_spacing());
+}
+
+TEST(Sample, WritesFramesGroundTruthAndTexture) {
+  test::TempDir dir;
+  std::size_t calls = 0;
+  const SampleWriteResult r = write_sample(dir.path(), small_options(), [&](std::size_t) { ++calls; });
+  EXPECT_EQ(r.frames, 4u);
+  EXPECT_EQ(calls, 4u);
+  EXPECT_TRUE(std::filesystem::exists(dir / "frames/texture.png"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "sample.json"));
+  const Sequence frames = Sequence::open((dir.path() / "frames").string());
+  const Sequence truth = Sequence::open((dir.path() / "rest/%05d.ply").string());
+  ASSERT_EQ(frames.size(), 4u);
+  ASSERT_EQ(truth.size(), 4u);
+  const Mesh m = frames.load(2), g = truth.load(2);
+  EXPECT_EQ(m.faces, g.faces);
+  EXPECT_EQ(m.positions.size(), g.positions.size());
+  EXPECT_TRUE(m.has_uvs());
+  EXPECT_EQ(std::filesystem::path(m.texture_path).filename(), "texture.png");
+  // Written frames equal generated ones (exact round trip).
+  const SampleFrame f = SampleFigure(small_options()).frame(2);
+  EXPECT_EQ(m.positions, f.mesh.positions);
+  for (std::size_t v = 0; v < f.rest.size(); ++v) EXPECT_LT((g.positions[v] - f.rest[v]).norm(), 1e-3);
+}
+
+}  // namespace
+}  // namespace tempomesh
