@@ -1,1 +1,4 @@
-
+# Benchmarks on the real data in TEMPOMESH_DATA_DIR (see docs/BENCHMARKS.md).
+add_executable(io_bench io_bench.cpp)
+target_link_libraries(io_bench PRIVATE tempomesh::io benchmark::benchmark tinyobjloader::tinyobjloader tempomesh_options)
+target_compile_definitions(io_bench PRIVATE TEMPOMESH_DATA_DIR="${TEMPOMESH_DATA_DIR}")

@@ -49,8 +49,27 @@ class LineCursor {
   std::size_t line_ = 0;
 };
 
+/// Where in the file a statement is; formatted only when an error is reported.
+struct Where {
+  const std::string& file;
+  std::size_t line;
+};
+
+}  // namespace
+}  // namespace tempomesh::detail
+
+template <>
+struct fmt::formatter<tempomesh::detail::Where> : fmt::formatter<std::string_view> {
+  auto format(const tempomesh::detail::Where& w, fmt::format_context& ctx) const {
+    return fmt::format_to(ctx.out(), "{}: line {}", w.file, w.line);
+  }
+};
+
+namespace tempomesh::detail {
+namespace {
+
 /// Parses up to `max` numbers separated by spaces; returns how many were read.
-int parse_numbers(std::string_view s, double* out, int max, const std::string& where) {
+int parse_numbers(std::string_view s, double* out, int max, const Where& where) {
   int n = 0;
   s = skip_space(s);
   while (!s.empty() && n < max) {
@@ -67,8 +86,7 @@ int parse_numbers(std::string_view s, double* out, int max, const std::string& w
 }
 
 /// Resolves a 1-based or negative (relative) OBJ index against `count` defined elements.
-std::uint32_t resolve_index(long long i, std::size_t count, const char* what,
-                            const std::string& where) {
+std::uint32_t resolve_index(long long i, std::size_t count, const char* what, const Where& where) {
   long long r = i > 0 ? i - 1 : static_cast<long long>(count) + i;
   if (i == 0 || r < 0 || r >= static_cast<long long>(count)) {
     throw IoError(fmt::format("{}: {} index {} out of range ({} defined so far)", where, what, i,
@@ -115,7 +133,7 @@ Mesh read_obj(const std::filesystem::path& path, const ReadOptions& options) {
   bool any_face_uv = false;
   bool any_face_without_uv = false;
   std::vector<std::uint32_t> pv, pt, pn;  // one polygon's corners
-  auto where = [&] { return fmt::format("{}: line {}", file, lines.line()); };
+  auto where = [&] { return Where{file, lines.line()}; };
 
   while (lines.next(&line)) {
     line = skip_space(line);
