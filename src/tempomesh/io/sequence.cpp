@@ -5,7 +5,6 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <regex>
 
 namespace tempomesh {
 namespace {
@@ -18,35 +17,50 @@ bool is_gltf(const fs::path& p) {
   return ext == ".gltf" || ext == ".glb";
 }
 
-/// Turns the file-name part of a printf pattern (one %d / %0Nd / %Nd) into a regex.
-std::regex pattern_regex(const std::string& name, const std::string& spec) {
-  std::string re;
+/// The file-name part of a printf pattern with one integer conversion
+/// (%d, %i, %u, optionally with a width such as %05d), split around it.
+struct NamePattern {
+  std::string prefix;
+  std::string suffix;
+
+  /// The frame number of `name`, or -1 when it does not match.
+  [[nodiscard]] long long match(const std::string& name) const {
+    if (name.size() <= prefix.size() + suffix.size()) return -1;
+    if (name.compare(0, prefix.size(), prefix) != 0) return -1;
+    if (name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0) return -1;
+    const std::string digits = name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
+    if (digits.size() > 18 || !std::all_of(digits.begin(), digits.end(), [](unsigned char c) { return std::isdigit(c); })) {
+      return -1;
+    }
+    return std::stoll(digits);
+  }
+};
+
+NamePattern parse_pattern(const std::string& name, const std::string& spec) {
+  NamePattern p;
+  std::string* out = &p.prefix;
   int conversions = 0;
   for (std::size_t i = 0; i < name.size(); ++i) {
-    const char c = name[i];
-    if (c == '%') {
-      if (i + 1 < name.size() && name[i + 1] == '%') {
-        re += '%';
-        ++i;
-        continue;
-      }
-      std::size_t j = i + 1;
-      while (j < name.size() && std::isdigit(static_cast<unsigned char>(name[j]))) ++j;
-      if (j >= name.size() || (name[j] != 'd' && name[j] != 'i' && name[j] != 'u')) {
-        throw IoError(fmt::format("{}: pattern needs an integer conversion such as %05d", spec));
-      }
-      re += "([0-9]+)";
-      ++conversions;
-      i = j;
-    } else if (std::string_view(".^$|()[]{}*+?\\").find(c) != std::string_view::npos) {
-      re += '\\';
-      re += c;
-    } else {
-      re += c;
+    if (name[i] != '%') {
+      *out += name[i];
+      continue;
     }
+    if (i + 1 < name.size() && name[i + 1] == '%') {
+      *out += '%';
+      ++i;
+      continue;
+    }
+    std::size_t j = i + 1;
+    while (j < name.size() && std::isdigit(static_cast<unsigned char>(name[j]))) ++j;
+    if (j >= name.size() || (name[j] != 'd' && name[j] != 'i' && name[j] != 'u')) {
+      throw IoError(fmt::format("{}: pattern needs an integer conversion such as %05d", spec));
+    }
+    ++conversions;
+    out = &p.suffix;
+    i = j;
   }
   if (conversions != 1) throw IoError(fmt::format("{}: pattern must hold exactly one %d conversion", spec));
-  return std::regex(re);
+  return p;
 }
 
 }  // namespace
@@ -96,16 +110,12 @@ Sequence Sequence::open(const std::string& spec, const SequenceOptions& options)
     s.kind_ = "pattern";
     const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
     if (!fs::is_directory(dir, ec)) throw IoError(fmt::format("{}: folder '{}' does not exist", spec, dir.string()));
-    const std::regex re = pattern_regex(path.filename().string(), spec);
-    std::vector<std::pair<unsigned long long, fs::path>> found;
+    const NamePattern pattern = parse_pattern(path.filename().string(), spec);
+    std::vector<std::pair<long long, fs::path>> found;
     for (const auto& entry : fs::directory_iterator(dir, ec)) {
-      std::smatch m;
-      const std::string name = entry.path().filename().string();
-      if (entry.is_regular_file(ec) && std::regex_match(name, m, re)) {
-        const std::string digits = m[1].str();
-        if (digits.size() > 18) continue;
-        found.emplace_back(std::stoull(digits), entry.path());
-      }
+      if (!entry.is_regular_file(ec)) continue;
+      const long long number = pattern.match(entry.path().filename().string());
+      if (number >= 0) found.emplace_back(number, entry.path());
     }
     std::sort(found.begin(), found.end());
     for (auto& f : found) s.files_.push_back(std::move(f.second));
