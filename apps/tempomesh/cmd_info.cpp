@@ -5,7 +5,6 @@
 #include "tempomesh/core/geometry.h"
 #include "tempomesh/core/progress.h"
 #include "tempomesh/core/topology.h"
-#include "tempomesh/io/gltf.h"
 #include "tempomesh/io/sequence.h"
 
 #include <fmt/format.h>
@@ -97,17 +96,9 @@ void run_info(const InfoArgs& args) {
                      ? Sequence::open(args.inputs[0], so)
                      : Sequence::from_files({args.inputs.begin(), args.inputs.end()}, so);
   json clips = json::array();
-  for (const std::string& in : args.inputs) {
-    std::string ext = std::filesystem::path(in).extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-    if ((ext == ".glb" || ext == ".gltf") && args.inputs.size() == 1) {
-      GltfAnimationOptions go = so.gltf;
-      const GltfAnimation anim(in, go);
-      for (const GltfClip& c : anim.clips()) {
-        clips.push_back({{"name", c.name}, {"seconds", c.duration},
-                         {"frames", static_cast<std::size_t>(std::floor(c.duration * args.fps + 1e-9)) + 1}});
-      }
-    }
+  for (const GltfClip& c : seq.clips()) {
+    clips.push_back({{"name", c.name}, {"seconds", c.duration},
+                     {"frames", static_cast<std::size_t>(std::floor(c.duration * args.fps + 1e-9)) + 1}});
   }
 
   if (seq.size() == 1 && seq.kind() == "file") {

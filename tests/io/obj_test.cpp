@@ -1,3 +1,4 @@
+#include "support/expect.h"
 #include "support/shapes.h"
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/topology.h"
@@ -9,16 +10,7 @@ namespace tempomesh {
 namespace {
 
 /// Expects read_mesh(path) to throw IoError whose message holds every fragment.
-void expect_read_error(const std::filesystem::path& path, std::initializer_list<const char*> fragments) {
-  try {
-    (void)read_mesh(path);
-    ADD_FAILURE() << path << " was accepted";
-  } catch (const IoError& e) {
-    const std::string msg = e.what();
-    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
-    for (const char* f : fragments) EXPECT_NE(msg.find(f), std::string::npos) << "'" << f << "' not in: " << msg;
-  }
-}
+using test::expect_read_error;
 
 TEST(Obj, ReadsPositionsUvsNormalsAndPolygons) {
   test::TempDir dir;

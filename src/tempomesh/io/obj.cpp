@@ -248,35 +248,9 @@ void write_obj(const std::filesystem::path& path, const Mesh& mesh, const WriteO
   mtl_path.replace_extension(".mtl");
   const std::string material_name = mesh.material_name.empty() ? "material0" : mesh.material_name;
   if (material) out += fmt::format("mtllib {}\nusemtl {}\n", mtl_path.filename().string(), material_name);
-  for (const Vec3& p : mesh.positions) {
-    out += "v ";
-    append_number(out, p.x());
-    out += ' ';
-    append_number(out, p.y());
-    out += ' ';
-    append_number(out, p.z());
-    out += '\n';
-  }
-  if (uv) {
-    for (const Vec2& t : mesh.uvs) {
-      out += "vt ";
-      append_number(out, t.x());
-      out += ' ';
-      append_number(out, t.y());
-      out += '\n';
-    }
-  }
-  if (nrm) {
-    for (const Vec3& n : mesh.normals) {
-      out += "vn ";
-      append_number(out, n.x());
-      out += ' ';
-      append_number(out, n.y());
-      out += ' ';
-      append_number(out, n.z());
-      out += '\n';
-    }
-  }
+  for (const Vec3& p : mesh.positions) append_line(out, "v", p);
+  if (uv) for (const Vec2& t : mesh.uvs) append_line(out, "vt", t);
+  if (nrm) for (const Vec3& n : mesh.normals) append_line(out, "vn", n);
   for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
     out += 'f';
     for (int k = 0; k < 3; ++k) {

@@ -154,6 +154,8 @@ Sequence Sequence::open(const std::string& spec, const SequenceOptions& options)
   return s;
 }
 
+std::vector<GltfClip> Sequence::clips() const { return gltf_ ? gltf_->clips() : std::vector<GltfClip>{}; }
+
 std::size_t Sequence::size() const { return gltf_ ? gltf_->frame_count() : files_.size(); }
 
 std::string Sequence::frame_name(std::size_t i) const {

@@ -44,6 +44,8 @@ class Sequence {
   [[nodiscard]] const std::string& kind() const { return kind_; }
   /// Frames per second when the source knows it (a glTF clip), else 0.
   [[nodiscard]] double fps() const { return fps_; }
+  /// Every animation clip of the glTF file the sequence bakes (empty otherwise).
+  [[nodiscard]] std::vector<GltfClip> clips() const;
 
  private:
   std::string kind_;

@@ -30,6 +30,18 @@ void write_file(const std::filesystem::path& path, std::string_view data);
 /// `x` is a float value, which keeps float data short).
 void append_number(std::string& out, double x);
 
+/// Appends `prefix`, then the coefficients of `v` separated by spaces, then a newline:
+/// one OBJ/OFF text line such as "v 1 2 3".
+template <typename Vector>
+void append_line(std::string& out, std::string_view prefix, const Vector& v) {
+  out += prefix;
+  for (Eigen::Index k = 0; k < v.size(); ++k) {
+    if (k > 0 || !prefix.empty()) out += ' ';
+    append_number(out, v[k]);
+  }
+  out += '\n';
+}
+
 /// Parses a decimal number at the start of `s` (a leading '+' allowed);
 /// returns the characters consumed, 0 when there is no number.
 std::size_t parse_number(std::string_view s, double* value);
