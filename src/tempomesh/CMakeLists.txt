@@ -27,3 +27,11 @@ tempomesh_stage(sample
   PUBLIC tempomesh::core
   PRIVATE tempomesh::io fmt::fmt nlohmann_json::nlohmann_json Threads::Threads stb)
 target_include_directories(tempomesh_sample PRIVATE ${STB_INCLUDE_DIR})
+
+tempomesh_stage(eval
+  SOURCES eval/bvh.cpp eval/sampling.cpp eval/metrics.cpp eval/error_map.cpp eval/plot.cpp
+          eval/detail/easy_font.cpp
+  PUBLIC tempomesh::core
+  PRIVATE tempomesh::io fmt::fmt Threads::Threads stb)
+target_include_directories(tempomesh_eval PRIVATE ${STB_INCLUDE_DIR} ${NANOFLANN_INCLUDE_DIR})
+set_source_files_properties(eval/detail/easy_font.cpp PROPERTIES COMPILE_OPTIONS "-w")

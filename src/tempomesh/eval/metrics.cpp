@@ -1,0 +1,156 @@
+#include "tempomesh/eval/metrics.h"
+
+#include "tempomesh/core/error.h"
+#include "tempomesh/core/geometry.h"
+#include "tempomesh/core/parallel.h"
+
+#include <fmt/format.h>
+#include <nanoflann.hpp>
+
+#include <cmath>
+#include <limits>
+
+namespace tempomesh {
+namespace {
+
+/// nanoflann adaptor over a vector of points.
+struct PointCloudAdaptor {
+  const std::vector<Vec3>& points;
+  [[nodiscard]] std::size_t kdtree_get_point_count() const { return points.size(); }
+  [[nodiscard]] double kdtree_get_pt(std::size_t i, std::size_t dim) const { return points[i][static_cast<Eigen::Index>(dim)]; }
+  template <class Box>
+  bool kdtree_get_bbox(Box&) const {
+    return false;
+  }
+};
+
+using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, PointCloudAdaptor>,
+                                                   PointCloudAdaptor, 3, std::size_t>;
+
+/// Squared point-to-point and point-to-plane errors of `from` against its nearest neighbour in `to`.
+void nearest_errors(const SurfaceSamples& from, const SurfaceSamples& to, double* mse_point, double* mse_plane) {
+  PointCloudAdaptor adaptor{to.points};
+  KdTree tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(10));
+  tree.buildIndex();
+  std::vector<double> d1(from.points.size()), d2(from.points.size());
+  parallel_for(from.points.size(), [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      std::size_t idx = 0;
+      double dist_sq = 0.0;
+      tree.knnSearch(from.points[i].data(), 1, &idx, &dist_sq);
+      const Vec3 err = from.points[i] - to.points[idx];
+      d1[i] = err.squaredNorm();
+      const double plane = err.dot(to.normals[idx]);
+      d2[i] = plane * plane;
+    }
+  });
+  double s1 = 0.0, s2 = 0.0;
+  for (std::size_t i = 0; i < d1.size(); ++i) {
+    s1 += d1[i];
+    s2 += d2[i];
+  }
+  *mse_point = s1 / static_cast<double>(d1.size());
+  *mse_plane = s2 / static_cast<double>(d2.size());
+}
+
+Psnr make_psnr(double test_to_ref, double ref_to_test, double peak) {
+  Psnr p;
+  p.mse_test_to_ref = test_to_ref;
+  p.mse_ref_to_test = ref_to_test;
+  p.mse = std::max(test_to_ref, ref_to_test);
+  p.psnr = p.mse > 0.0 ? 10.0 * std::log10(3.0 * peak * peak / p.mse) : std::numeric_limits<double>::infinity();
+  return p;
+}
+
+/// Unsigned distances from every sample to a surface: mean, RMS and max.
+void one_way(const SurfaceSamples& s, const TriangleBvh& to, double* mean, double* rms, double* max) {
+  const CloudToMesh c = cloud_to_mesh(s.points, to);
+  *mean = c.stats.mean_abs;
+  *rms = c.stats.rms;
+  *max = c.stats.max_abs;
+}
+
+}  // namespace
+
+DistanceStats distance_stats(const std::vector<double>& d) {
+  DistanceStats s;
+  s.count = d.size();
+  if (d.empty()) return s;
+  double sum = 0.0, sum_abs = 0.0, sum_sq = 0.0;
+  for (double x : d) {
+    sum += x;
+    sum_abs += std::abs(x);
+    sum_sq += x * x;
+    s.max_abs = std::max(s.max_abs, std::abs(x));
+  }
+  const double n = static_cast<double>(d.size());
+  s.mean = sum / n;
+  s.mean_abs = sum_abs / n;
+  s.rms = std::sqrt(sum_sq / n);
+  // Two-pass variance: exact even when the mean is large against the spread.
+  double var = 0.0;
+  for (double x : d) var += (x - s.mean) * (x - s.mean);
+  s.stddev = std::sqrt(var / n);
+  return s;
+}
+
+double SurfaceDistance::rms() const {
+  const double a = static_cast<double>(test_samples), b = static_cast<double>(ref_samples);
+  if (a + b == 0) return 0.0;
+  return std::sqrt((a * rms_test_to_ref * rms_test_to_ref + b * rms_ref_to_test * rms_ref_to_test) / (a + b));
+}
+
+CloudToMesh cloud_to_mesh(const std::vector<Vec3>& points, const TriangleBvh& reference, SignRule rule) {
+  if (reference.face_count() == 0) throw MeshError("cloud-to-mesh distance: the reference has no faces");
+  CloudToMesh r;
+  r.distances.resize(points.size());
+  parallel_for(points.size(), [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      const ClosestPoint c = reference.closest(points[i]);
+      r.distances[i] = (rule == SignRule::nearest_face ? c.face_sign : c.sign) * c.distance;
+    }
+  });
+  r.stats = distance_stats(r.distances);
+  return r;
+}
+
+DistanceStats correspondence_error(const std::vector<Vec3>& test, const std::vector<Vec3>& truth) {
+  if (test.size() != truth.size()) {
+    throw MeshError(fmt::format("ground truth has {} vertices, the test mesh {}", truth.size(), test.size()));
+  }
+  std::vector<double> d(test.size());
+  for (std::size_t i = 0; i < test.size(); ++i) d[i] = (test[i] - truth[i]).norm();
+  return distance_stats(d);
+}
+
+Comparison compare(const Mesh& reference, const Mesh& test, const CompareOptions& options, const Mesh* ground_truth) {
+  if (reference.empty()) throw MeshError("reference mesh is empty");
+  if (test.empty()) throw MeshError("test mesh is empty");
+  Comparison r;
+  r.ref_diagonal = bounding_box(reference).diagonal();
+  r.peak = options.peak > 0.0 ? options.peak : r.ref_diagonal;
+  const TriangleBvh ref_bvh(reference);
+  r.c2m = cloud_to_mesh(test.positions, ref_bvh, options.sign);
+  if (options.surface) {
+    const TriangleBvh test_bvh(test);
+    // One seed for both, as MPEG's metric samples both meshes the same way:
+    // a mesh compared with itself gets the same points and zero error.
+    const SurfaceSamples ref_s = sample_surface(reference, options.sampling);
+    const SurfaceSamples test_s = sample_surface(test, options.sampling);
+    SurfaceDistance sd;
+    sd.ref_samples = ref_s.points.size();
+    sd.test_samples = test_s.points.size();
+    one_way(test_s, ref_bvh, &sd.mean_test_to_ref, &sd.rms_test_to_ref, &sd.max_test_to_ref);
+    one_way(ref_s, test_bvh, &sd.mean_ref_to_test, &sd.rms_ref_to_test, &sd.max_ref_to_test);
+    r.surface = sd;
+    double p_tr = 0, l_tr = 0, p_rt = 0, l_rt = 0;
+    nearest_errors(test_s, ref_s, &p_tr, &l_tr);
+    nearest_errors(ref_s, test_s, &p_rt, &l_rt);
+    r.d1 = make_psnr(p_tr, p_rt, r.peak);
+    r.d2 = make_psnr(l_tr, l_rt, r.peak);
+  }
+  if (ground_truth) r.correspondence = correspondence_error(test.positions, ground_truth->positions);
+  return r;
+}
+
+}  // namespace tempomesh

@@ -1,0 +1,87 @@
+// Accuracy metrics: CloudCompare's cloud-to-mesh distance, symmetric surface
+// distance, MPEG D1/D2 PSNR, and correspondence error against ground truth.
+#pragma once
+
+#include "tempomesh/core/mesh.h"
+#include "tempomesh/eval/bvh.h"
+#include "tempomesh/eval/sampling.h"
+
+#include <optional>
+#include <vector>
+
+namespace tempomesh {
+
+/// Statistics of a list of (possibly signed) distances, in mesh units.
+struct DistanceStats {
+  std::size_t count = 0;
+  double mean = 0.0;      ///< Mean of the signed values.
+  double stddev = 0.0;    ///< Population standard deviation of the signed values.
+  double mean_abs = 0.0;  ///< Mean of |d|.
+  double rms = 0.0;       ///< sqrt(mean of d^2).
+  double max_abs = 0.0;   ///< Largest |d|.
+};
+DistanceStats distance_stats(const std::vector<double>& d);
+
+/// Cloud-to-mesh distance as CloudCompare's C2M computes it.
+struct CloudToMesh {
+  std::vector<double> distances;  ///< Per query point, signed by the reference's normals (+ outside).
+  DistanceStats stats;
+};
+/// How a cloud-to-mesh distance gets its sign.
+enum class SignRule {
+  nearest_face,   ///< The normal of the nearest triangle, as CloudCompare's C2M does (default).
+  pseudo_normal,  ///< The angle-weighted pseudo-normal of the nearest face, edge or vertex: exact inside/outside.
+};
+
+/// Distance from every point to the nearest point on `reference`'s triangles,
+/// signed by `rule` (+ on the side the normals point to). Parallel over points.
+CloudToMesh cloud_to_mesh(const std::vector<Vec3>& points, const TriangleBvh& reference,
+                          SignRule rule = SignRule::nearest_face);
+
+/// Distances between two surfaces, both densely sampled, measured both ways.
+struct SurfaceDistance {
+  std::size_t ref_samples = 0, test_samples = 0;
+  double mean_test_to_ref = 0.0, mean_ref_to_test = 0.0;
+  double rms_test_to_ref = 0.0, rms_ref_to_test = 0.0;
+  double max_test_to_ref = 0.0, max_ref_to_test = 0.0;
+  [[nodiscard]] double mean() const { return 0.5 * (mean_test_to_ref + mean_ref_to_test); }
+  [[nodiscard]] double rms() const;
+  [[nodiscard]] double hausdorff() const { return std::max(max_test_to_ref, max_ref_to_test); }
+};
+
+/// MPEG-style point-cloud PSNR over surface samples (pc_error's D1 and D2).
+struct Psnr {
+  double mse_test_to_ref = 0.0;  ///< Mean squared error of test samples against reference samples.
+  double mse_ref_to_test = 0.0;
+  double mse = 0.0;               ///< The worse (larger) direction.
+  double psnr = 0.0;              ///< 10 log10(3 peak^2 / mse), dB; +inf when mse is 0.
+};
+
+/// Options for `compare`.
+struct CompareOptions {
+  SamplingOptions sampling;  ///< Surface samples per mesh (same options for both; deterministic).
+  double peak = 0.0;         ///< PSNR peak; 0 means the reference's bounding-box diagonal.
+  bool surface = true;       ///< Compute the symmetric surface distance and D1/D2 (needs sampling).
+  SignRule sign = SignRule::nearest_face;  ///< Sign of the C2M distances.
+};
+
+/// Everything `compare` measures for one (reference, test) pair.
+struct Comparison {
+  double ref_diagonal = 0.0;  ///< Bounding-box diagonal of the reference, the unit of every "fraction".
+  double peak = 0.0;
+  CloudToMesh c2m;            ///< Test vertices to the reference surface.
+  std::optional<SurfaceDistance> surface;
+  std::optional<Psnr> d1, d2;
+  std::optional<DistanceStats> correspondence;  ///< When ground truth is given.
+};
+
+/// Compares `test` against `reference`. With `ground_truth` (a mesh whose
+/// vertex i is where test vertex i should be), also the correspondence error.
+/// Throws MeshError on an empty mesh or a ground truth of the wrong size.
+Comparison compare(const Mesh& reference, const Mesh& test, const CompareOptions& options = {},
+                   const Mesh* ground_truth = nullptr);
+
+/// Distances |test_i - truth_i|: the error of a tracked vertex against where it should be.
+DistanceStats correspondence_error(const std::vector<Vec3>& test, const std::vector<Vec3>& truth);
+
+}  // namespace tempomesh
