@@ -8,7 +8,10 @@ packages=(
   libeigen3-dev libnanoflann-dev libdraco-dev draco libtinygltf-dev nlohmann-json3-dev
   libcli11-dev libfmt-dev libstb-dev
   libgtest-dev libgmock-dev libbenchmark-dev libtinyobjloader-dev
+  cloudcompare
 )
+# cloudcompare is the reference the eval stage is checked against (tests/eval);
+# its tests skip with a message if it is missing.
 
 missing=()
 for p in "${packages[@]}"; do

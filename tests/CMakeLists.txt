@@ -27,3 +27,8 @@ tempomesh_test(cli_test apps/cli_test.cpp tempomesh::io nlohmann_json::nlohmann_
 add_dependencies(cli_test tempomesh)
 tempomesh_test(shared_data_test data/shared_data_test.cpp tempomesh::io)
 add_dependencies(shared_data_test tempomesh)
+tempomesh_test(eval_bvh_test eval/bvh_test.cpp tempomesh::eval)
+tempomesh_test(eval_metrics_test eval/metrics_test.cpp tempomesh::eval)
+tempomesh_test(eval_plot_test eval/plot_test.cpp tempomesh::eval tempomesh::io stb)
+target_include_directories(eval_plot_test PRIVATE ${STB_INCLUDE_DIR})
+tempomesh_test(eval_cloudcompare_test eval/cloudcompare_test.cpp tempomesh::eval tempomesh::io)

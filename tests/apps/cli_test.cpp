@@ -47,7 +47,7 @@ void expect_failure(const std::string& args, const test::TempDir& dir, const std
 
 TEST(Cli, HelpForEveryVerb) {
   test::TempDir dir;
-  for (const char* verb : {"info", "sample"}) {
+  for (const char* verb : {"eval", "info", "sample"}) {
     const CliResult r = run(std::string(verb) + " --help", dir);
     EXPECT_EQ(r.code, 0) << verb;
     EXPECT_NE(r.out.find("--json"), std::string::npos) << verb;
@@ -114,6 +114,52 @@ TEST(Cli, BadInputGivesOneLineAndNonZeroExit) {
   expect_failure("info " + dir.write("bad.drc", "DRACO garbage bytes").string(), dir, "bad.drc", "Draco");
   expect_failure("info " + (dir / "frames_%04d.obj").string(), dir, "frames_%04d.obj", "no file matches");
   expect_failure("sample --frames 0 -o " + (dir / "x").string(), dir, "frames", "");
+}
+
+TEST(Cli, EvalReportsDistancesAndPictures) {
+  test::TempDir dir;
+  Mesh a = test::icosphere(3, 100.0), b = a;
+  for (Vec3& p : b.positions) p *= 1.01;  // 1 unit outside everywhere
+  write_mesh(dir / "ref.ply", a);
+  write_mesh(dir / "test.obj", b);
+  const CliResult r = run("eval --json --samples 20000 --ref " + (dir / "ref.ply").string() + " --test " + (dir / "test.obj").string() +
+                              " --gt " + (dir / "ref.ply").string() + " --error-map " + (dir / "map.ply").string() +
+                              " --histogram " + (dir / "h.svg").string() + " --plot " + (dir / "p.png").string(),
+                          dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto doc = nlohmann::json::parse(r.out);
+  const auto& f = doc["per_frame"][0];
+  EXPECT_NEAR(f["c2m"]["mean"].get<double>(), 1.0, 0.02);
+  EXPECT_GT(f["c2m"]["mean"].get<double>(), 0.0);
+  EXPECT_NEAR(f["correspondence"]["mean_abs"].get<double>(), 1.0, 1e-5);  // the PLY holds floats
+  EXPECT_NEAR(f["c2m"]["fraction_of_diagonal"]["mean"].get<double>(), f["c2m"]["mean"].get<double>() / f["ref_diagonal"].get<double>(), 1e-12);
+  EXPECT_GT(f["d1"]["psnr_db"].get<double>(), 20.0);
+  EXPECT_EQ(doc["summary"]["frames"], 1);
+  EXPECT_EQ(doc["summary"]["units"], "cm");
+  for (const char* out : {"map.ply", "h.svg", "p.png"}) EXPECT_TRUE(std::filesystem::exists(dir / out)) << out;
+  EXPECT_EQ(read_mesh(dir / "map.ply").colors.size(), b.positions.size());
+  const CliResult text = run("eval --no-surface --ref " + (dir / "ref.ply").string() + " --test " + (dir / "test.obj").string(), dir);
+  ASSERT_EQ(text.code, 0) << text.err;
+  EXPECT_NE(text.out.find("units: cm"), std::string::npos) << text.out;
+}
+
+TEST(Cli, EvalBadInput) {
+  test::TempDir dir;
+  std::filesystem::create_directories(dir / "a");
+  std::filesystem::create_directories(dir / "b");
+  write_mesh(dir / "a/0.obj", test::cube());
+  write_mesh(dir / "a/1.obj", test::cube());
+  write_mesh(dir / "b/0.obj", test::cube());
+  const std::string a = (dir / "a").string(), b = (dir / "b").string(), cube = (dir / "a/0.obj").string();
+  expect_failure("eval --ref " + a + " --test " + b, dir, "has 2 frames", "paired frame by frame");
+  expect_failure("eval --ref " + cube + " --test " + (dir / "none.ply").string(), dir, "none.ply", "no such file");
+  expect_failure("eval --ref " + cube + " --test " + dir.write("e.obj", "").string(), dir, "e.obj", "no vertices");
+  expect_failure("eval --ref " + dir.write("nan.off", "OFF\n3 1 0\n0 0 0\nnan 0 0\n0 1 0\n3 0 1 2\n").string() + " --test " + cube, dir,
+                 "nan.off", "non-finite");
+  expect_failure("eval --ref " + cube + " --test " + cube + " --gt " + dir.write("g.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n").string(),
+                 dir, "frame 0", "ground truth has 3 vertices");
+  expect_failure("eval --ref " + cube + " --test " + cube + " --plot " + (dir / "p.gif").string(), dir, "p.gif", ".svg or .png");
+  expect_failure("eval --ref " + cube, dir, "--test", "required");
 }
 
 }  // namespace

@@ -6,7 +6,6 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
-#include <unordered_map>
 
 namespace tempomesh {
 namespace {
@@ -62,9 +61,8 @@ TriangleBvh::TriangleBvh(const Mesh& mesh) {
   // Pseudo-normals (angle-weighted at vertices, summed face normals on edges).
   const std::vector<Vec3> fn = face_normals(mesh);
   std::vector<Vec3> vn(mesh.positions.size(), Vec3::Zero());
-  std::unordered_map<std::uint64_t, Vec3> en;
-  en.reserve(nf * 2);
-  auto edge_key = [](std::uint64_t a, std::uint64_t b) { return (std::min(a, b) << 32) | std::max(a, b); };
+  // Edge pseudo-normals: half-edges sorted by their undirected edge, face normals summed per edge.
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> half(3 * nf);  // (edge key, 3 f + k)
   for (std::size_t f = 0; f < nf; ++f) {
     const Tri& t = mesh.faces[f];
     for (int k = 0; k < 3; ++k) {
@@ -73,8 +71,18 @@ TriangleBvh::TriangleBvh(const Mesh& mesh) {
       const double n1 = e1.norm(), n2 = e2.norm();
       const double angle = n1 > 0 && n2 > 0 ? std::acos(std::clamp(e1.dot(e2) / (n1 * n2), -1.0, 1.0)) : 0.0;
       vn[t[k]] += angle * fn[f];
-      en[edge_key(t[k], t[(k + 1) % 3])] += fn[f];
+      const std::uint64_t a = t[k], b = t[(k + 1) % 3];
+      half[3 * f + static_cast<std::size_t>(k)] = {(std::min(a, b) << 32) | std::max(a, b), static_cast<std::uint32_t>(3 * f + static_cast<std::size_t>(k))};
     }
+  }
+  std::sort(half.begin(), half.end());
+  std::vector<Vec3> en(3 * nf);  // per half-edge: the pseudo-normal of its edge
+  for (std::size_t i = 0; i < half.size();) {
+    std::size_t j = i;
+    Vec3 sum = Vec3::Zero();
+    for (; j < half.size() && half[j].first == half[i].first; ++j) sum += fn[half[j].second / 3];
+    for (std::size_t k = i; k < j; ++k) en[half[k].second] = sum;
+    i = j;
   }
   std::vector<std::uint32_t> order(nf);
   std::iota(order.begin(), order.end(), 0u);
@@ -98,7 +106,7 @@ TriangleBvh::TriangleBvh(const Mesh& mesh) {
     face_normal_[i] = fn[f];
     for (int k = 0; k < 3; ++k) {
       vertex_normal_[i][k] = vn[t[k]];
-      edge_normal_[i][k] = en[edge_key(t[k], t[(k + 1) % 3])];
+      edge_normal_[i][k] = en[3 * f + static_cast<std::size_t>(k)];
     }
   }
   // Node boxes, bottom-up over the (now ordered) triangles.

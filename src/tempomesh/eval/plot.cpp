@@ -238,6 +238,16 @@ void write_plot(const std::filesystem::path& path, const std::vector<PlotSeries>
   for (std::size_t k : o.key_frames) {
     if (k < n) canvas->line(f.px(static_cast<double>(k)), f.py(f.y0), f.px(static_cast<double>(k)), f.py(f.y1), Color{150, 150, 150}, 1);
   }
+  // Legend box in the top-right corner, drawn over the curves after them.
+  auto legend = [&] {
+    canvas->rect(f.w - f.right - 178, f.top, 176, 8 + 20 * static_cast<double>(series.size()), Color{255, 255, 255});
+    for (std::size_t i = 0; i < series.size(); ++i) {
+      const Color col = kPalette[i % kPalette.size()];
+      const double ly = f.top + 12 + 20 * static_cast<double>(i);
+      canvas->line(f.w - f.right - 170, ly, f.w - f.right - 145, ly, col, 3);
+      canvas->text(f.w - f.right - 140, ly, series[i].name, 13, Anchor::start, kBlack);
+    }
+  };
   for (std::size_t i = 0; i < series.size(); ++i) {
     const Color col = kPalette[i % kPalette.size()];
     const auto& v = series[i].values;
@@ -247,10 +257,8 @@ void write_plot(const std::filesystem::path& path, const std::vector<PlotSeries>
       }
     }
     if (v.size() == 1 && std::isfinite(v[0])) canvas->rect(f.px(0) - 3, f.py(v[0]) - 3, 6, 6, col);
-    const double ly = f.top + 12 + 20 * static_cast<double>(i);
-    canvas->line(f.w - f.right - 170, ly, f.w - f.right - 145, ly, col, 3);
-    canvas->text(f.w - f.right - 140, ly, series[i].name, 13, Anchor::start, kBlack);
   }
+  legend();
   if (!o.key_frames.empty()) {
     canvas->text(f.left + 8, f.top + 10, "grey lines: key frames", 11, Anchor::start, kDark);
   }

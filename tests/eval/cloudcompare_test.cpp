@@ -1,0 +1,96 @@
+// Our C2M against CloudCompare's on real pairs from ../shared/data: signed mean
+// and standard deviation must agree within 1 % (or 1e-4 of the reference's
+// bounding-box diagonal, whichever is larger). Skips when CloudCompare or the
+// data is absent (scripts/setup.sh installs Debian's cloudcompare).
+#include "support/shapes.h"
+#include "tempomesh/core/geometry.h"
+#include "tempomesh/eval/metrics.h"
+#include "tempomesh/io/io.h"
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <cstdlib>
+#include <regex>
+
+namespace tempomesh {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path data_dir() {
+  if (const char* env = std::getenv("TEMPOMESH_DATA")) return env;
+  return TEMPOMESH_DATA_DIR;
+}
+
+bool have_cloudcompare() { return std::system("command -v CloudCompare >/dev/null 2>&1") == 0; }
+
+/// Runs CloudCompare's C2M (test cloud = vertices of `test`, against mesh `ref`) and
+/// returns the mean and standard deviation it prints.
+std::array<double, 2> cloudcompare_c2m(const fs::path& test, const fs::path& ref, const test::TempDir& dir) {
+  const fs::path log = dir / "cc.log";
+  const std::string cmd = "cd '" + dir.path().string() + "' && QT_QPA_PLATFORM=offscreen CloudCompare -SILENT -AUTO_SAVE OFF -O '" +
+                          test.string() + "' -O '" + ref.string() + "' -c2m_dist > '" + log.string() + "' 2>&1";
+  EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  std::ifstream in(log);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::smatch m;
+  const std::regex re(R"(Mean distance = ([-0-9.eE+]+) / std deviation = ([-0-9.eE+]+))");
+  if (!std::regex_search(text, m, re)) {
+    ADD_FAILURE() << "no C2M figures in CloudCompare's output:\n" << text;
+    return {0, 0};
+  }
+  return {std::stod(m[1].str()), std::stod(m[2].str())};
+}
+
+struct Pair {
+  const char* name;
+  fs::path test, ref;
+};
+
+void check_pair(const Pair& p, const test::TempDir& dir) {
+  SCOPED_TRACE(p.name);
+  const Mesh test = read_mesh(p.test), ref = read_mesh(p.ref);
+  const CloudToMesh ours = cloud_to_mesh(test.positions, TriangleBvh(ref));
+  const auto [cc_mean, cc_std] = cloudcompare_c2m(p.test, p.ref, dir);
+  const double floor = 1e-4 * bounding_box(ref).diagonal();
+  EXPECT_NEAR(ours.stats.mean, cc_mean, std::max(0.01 * std::abs(cc_mean), floor));
+  EXPECT_NEAR(ours.stats.stddev, cc_std, std::max(0.01 * cc_std, floor));
+  std::printf("[ %s ] ours mean %.6g std %.6g | CloudCompare mean %.6g std %.6g\n", p.name, ours.stats.mean,
+              ours.stats.stddev, cc_mean, cc_std);
+}
+
+TEST(CloudCompareAgreement, ToscaCatPoses) {
+  const fs::path cat = data_dir() / "tosca_cat_kernelmatching";
+  if (!fs::exists(cat)) GTEST_SKIP() << "data not found: " << cat;
+  if (!have_cloudcompare()) GTEST_SKIP() << "CloudCompare is not installed (apt-get install cloudcompare)";
+  test::TempDir dir;
+  check_pair({"cat6 vs cat0", cat / "cat6.off", cat / "cat0.off"}, dir);
+  check_pair({"cat0_5k (remeshed) vs cat0", cat / "cat0_5k.off", cat / "cat0.off"}, dir);
+  check_pair({"cat0 vs cat0_5k (remeshed)", cat / "cat0.off", cat / "cat0_5k.off"}, dir);
+}
+
+TEST(CloudCompareAgreement, LiamFrames) {
+  const fs::path liam = data_dir() / "liam_volumetric_uvol/geometry_draco";
+  if (!fs::exists(liam)) GTEST_SKIP() << "data not found: " << liam;
+  if (!have_cloudcompare()) GTEST_SKIP() << "CloudCompare is not installed (apt-get install cloudcompare)";
+  test::TempDir dir;
+  // CloudCompare does not read Draco: both get the same frames as PLY.
+  for (const char* f : {"00000", "00010", "00120", "00125"}) write_mesh(dir / (std::string(f) + ".ply"), read_mesh(liam / (std::string(f) + ".drc")));
+  check_pair({"Liam 10 vs 0", dir / "00010.ply", dir / "00000.ply"}, dir);
+  check_pair({"Liam 125 vs 120 (re-meshed block)", dir / "00125.ply", dir / "00120.ply"}, dir);
+}
+
+TEST(CloudCompareAgreement, CraneFrames) {
+  const fs::path tar = data_dir() / "vlasic2008_crane/crane.tar.xz";
+  if (!fs::exists(tar)) GTEST_SKIP() << "data not found: " << tar;
+  if (!have_cloudcompare()) GTEST_SKIP() << "CloudCompare is not installed (apt-get install cloudcompare)";
+  test::TempDir dir;
+  const std::string cmd = "tar -xJf '" + tar.string() + "' -C '" + dir.path().string() + "' crane/mesh_0000.obj crane/mesh_0030.obj";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  check_pair({"crane 30 vs 0", dir / "crane/mesh_0030.obj", dir / "crane/mesh_0000.obj"}, dir);
+}
+
+}  // namespace
+}  // namespace tempomesh

@@ -1,0 +1,137 @@
+#include "support/shapes.h"
+#include "tempomesh/core/error.h"
+#include "tempomesh/core/geometry.h"
+#include "tempomesh/eval/metrics.h"
+#include "tempomesh/eval/sampling.h"
+
+#include <gtest/gtest.h>
+
+namespace tempomesh {
+namespace {
+
+Mesh moved(Mesh m, const Vec3& d) {
+  for (Vec3& p : m.positions) p += d;
+  return m;
+}
+
+CompareOptions quick() {
+  CompareOptions o;
+  o.sampling.count = 50000;
+  return o;
+}
+
+TEST(Stats, KnownValues) {
+  const DistanceStats s = distance_stats({-1.0, 1.0, 3.0, -3.0});
+  EXPECT_DOUBLE_EQ(s.mean, 0.0);
+  EXPECT_DOUBLE_EQ(s.mean_abs, 2.0);
+  EXPECT_DOUBLE_EQ(s.rms, std::sqrt(5.0));
+  EXPECT_DOUBLE_EQ(s.stddev, std::sqrt(5.0));
+  EXPECT_DOUBLE_EQ(s.max_abs, 3.0);
+  const DistanceStats big = distance_stats({1e9 + 1, 1e9 - 1});
+  EXPECT_NEAR(big.stddev, 1.0, 1e-6);  // no cancellation
+}
+
+TEST(Sampling, DeterministicAreaProportionalOnTheSurface) {
+  const Mesh m = test::cube(2.0);
+  SamplingOptions o;
+  o.count = 12000;
+  const SurfaceSamples a = sample_surface(m, o), b = sample_surface(m, o);
+  EXPECT_EQ(a.points, b.points);
+  EXPECT_NEAR(static_cast<double>(a.points.size()), 12000.0, 300.0);
+  std::size_t top = 0;
+  for (std::size_t i = 0; i < a.points.size(); ++i) {
+    const Vec3& p = a.points[i];
+    const double to_surface = std::min({p.x(), 2 - p.x(), p.y(), 2 - p.y(), p.z(), 2 - p.z()});
+    EXPECT_NEAR(to_surface, 0.0, 1e-12);
+    top += p.z() == 2.0;
+  }
+  EXPECT_NEAR(static_cast<double>(top) / static_cast<double>(a.points.size()), 1.0 / 6.0, 0.02);
+  o.seed = 2;
+  EXPECT_NE(sample_surface(m, o).points, a.points);
+  o.density = 100.0;  // 24 area units
+  EXPECT_NEAR(static_cast<double>(sample_surface(m, o).points.size()), 2400.0, 150.0);
+}
+
+TEST(Compare, MeshAgainstItselfIsZero) {
+  const Mesh m = test::icosphere(3, 5.0);
+  const Comparison c = compare(m, m, quick());
+  EXPECT_EQ(c.c2m.stats.max_abs, 0.0);
+  ASSERT_TRUE(c.surface && c.d1 && c.d2);
+  EXPECT_LT(c.surface->hausdorff(), 1e-12);
+  EXPECT_EQ(c.d1->mse, 0.0);
+  EXPECT_TRUE(std::isinf(c.d1->psnr));
+}
+
+TEST(Compare, ConcentricSpheres) {
+  // Test sphere of radius 1.1 around a finely tessellated unit sphere: +0.1 everywhere.
+  const Mesh ref = test::icosphere(5, 1.0);
+  const Mesh test = test::icosphere(3, 1.1);
+  const Comparison c = compare(ref, test, quick());
+  EXPECT_NEAR(c.c2m.stats.mean, 0.1, 1e-3);  // ref is inscribed: vertices are 0.1 to 0.1012 away
+  EXPECT_LT(c.c2m.stats.stddev, 1e-3);
+  EXPECT_GT(c.c2m.stats.mean, 0.0);  // outside the reference: positive
+  // Inside instead: negative.
+  const Comparison in = compare(ref, test::icosphere(3, 0.9), quick());
+  EXPECT_NEAR(in.c2m.stats.mean, -0.1, 1.5e-3);
+  EXPECT_NEAR(c.surface->mean(), 0.1, 5e-3);  // the test's flat faces dip inside radius 1.1
+}
+
+TEST(Compare, PlaneOffsetByAKnownDistance) {
+  Mesh ref = test::grid(20);
+  for (Vec3& p : ref.positions) p *= 10.0;
+  const Mesh test = moved(ref, Vec3(0, 0, 0.25));
+  const Comparison c = compare(ref, test, quick());
+  EXPECT_NEAR(c.c2m.stats.mean, 0.25, 1e-12);
+  EXPECT_NEAR(c.c2m.stats.stddev, 0.0, 1e-12);
+  EXPECT_NEAR(c.c2m.stats.rms, 0.25, 1e-12);
+  EXPECT_NEAR(c.surface->mean(), 0.25, 1e-9);
+  EXPECT_NEAR(c.surface->hausdorff(), 0.25, 1e-9);
+  // Same samples on both planes (same seed, same triangulation): D1 = D2 = 0.25^2, so
+  // PSNR = 10 log10(3 p^2 / 0.0625) with p the diagonal of the 10 x 10 plane.
+  const double p = std::sqrt(200.0);
+  EXPECT_NEAR(c.d1->mse, 0.0625, 1e-9);
+  EXPECT_NEAR(c.d2->mse, 0.0625, 1e-9);
+  EXPECT_NEAR(c.d1->psnr, 10 * std::log10(3 * p * p / 0.0625), 1e-6);
+  CompareOptions o = quick();
+  o.peak = 1.0;
+  EXPECT_NEAR(compare(ref, test, o).d1->psnr, 10 * std::log10(3.0 / 0.0625), 1e-6);
+  // Below the plane: the normals (+z) make it negative.
+  EXPECT_NEAR(compare(ref, moved(ref, Vec3(0, 0, -0.5)), quick()).c2m.stats.mean, -0.5, 1e-12);
+}
+
+TEST(Compare, TranslatedCopy) {
+  const Mesh ref = test::icosphere(4, 1.0);
+  const Mesh test = moved(ref, Vec3(0.05, 0, 0));
+  const Comparison c = compare(ref, test, quick(), &ref);
+  // Every vertex moved by exactly 0.05: the correspondence error sees it all,
+  // surface distances only the normal component.
+  ASSERT_TRUE(c.correspondence);
+  EXPECT_NEAR(c.correspondence->mean_abs, 0.05, 1e-12);
+  EXPECT_NEAR(c.correspondence->max_abs, 0.05, 1e-12);
+  EXPECT_LT(c.c2m.stats.mean_abs, 0.05);
+  EXPECT_GT(c.c2m.stats.mean_abs, 0.02);
+  EXPECT_NEAR(c.surface->hausdorff(), 0.05, 3e-3);
+  EXPECT_NEAR(std::abs(c.c2m.stats.mean), 0.0, 2e-3);  // half in front, half behind
+}
+
+TEST(Compare, SlidingIsInvisibleToSurfaceDistanceButNotToCorrespondence) {
+  // Rotating a sphere about its centre keeps the surface; only ground truth sees it.
+  const Mesh ref = test::icosphere(4, 1.0);
+  Mesh spun = ref;
+  const Eigen::AngleAxisd r(0.1, Vec3::UnitZ());
+  for (Vec3& p : spun.positions) p = r * p;
+  const Comparison c = compare(ref, spun, quick(), &ref);
+  EXPECT_LT(c.surface->rms(), 0.01);
+  EXPECT_GT(c.correspondence->mean_abs, 0.05);
+}
+
+TEST(Compare, Errors) {
+  const Mesh m = test::cube();
+  EXPECT_THROW(compare(Mesh{}, m), MeshError);
+  EXPECT_THROW(compare(m, Mesh{}), MeshError);
+  const Mesh small = test::icosphere(0);
+  EXPECT_THROW(compare(m, m, quick(), &small), MeshError);  // ground truth of the wrong size
+}
+
+}  // namespace
+}  // namespace tempomesh

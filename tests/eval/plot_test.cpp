@@ -1,0 +1,96 @@
+#include "support/shapes.h"
+#include "tempomesh/core/error.h"
+#include "tempomesh/eval/error_map.h"
+#include "tempomesh/eval/plot.h"
+#include "tempomesh/io/io.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <stb_image.h>
+
+namespace tempomesh {
+namespace {
+
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+TEST(ErrorMap, ColourRamp) {
+  EXPECT_EQ(error_color(0.0, 1.0), (Rgb{0, 200, 0}));
+  EXPECT_EQ(error_color(1.0, 1.0), (Rgb{230, 0, 0}));
+  EXPECT_EQ(error_color(5.0, 1.0), (Rgb{230, 0, 0}));  // saturates
+  EXPECT_EQ(error_color(-1.0, 1.0), (Rgb{0, 0, 255}));
+  EXPECT_EQ(error_color(0.5, 1.0), (Rgb{255, 230, 0}));
+}
+
+TEST(ErrorMap, WritesColouredPly) {
+  test::TempDir dir;
+  const Mesh m = test::cube();
+  std::vector<double> d(8, 0.0);
+  d[3] = 2.0;
+  d[4] = -2.0;
+  write_error_map(dir / "map.ply", m, d, 1.0);
+  const Mesh r = read_mesh(dir / "map.ply");
+  ASSERT_EQ(r.colors.size(), 8u);
+  EXPECT_EQ(r.colors[3], (Rgb{230, 0, 0}));
+  EXPECT_EQ(r.colors[4], (Rgb{0, 0, 255}));
+  EXPECT_EQ(r.colors[0], (Rgb{0, 200, 0}));
+  EXPECT_EQ(r.faces, m.faces);
+  EXPECT_THROW(write_error_map(dir / "bad.ply", m, {1.0}, 1.0), MeshError);
+}
+
+TEST(Plot, HistogramSvgHasAxesAndLabels) {
+  test::TempDir dir;
+  std::vector<double> v;
+  for (int i = -500; i <= 500; ++i) v.push_back(0.001 * i);
+  HistogramOptions o;
+  o.x_label = "signed distance (mm)";
+  o.bins = 20;
+  write_histogram(dir / "h.svg", v, o);
+  const std::string svg = slurp(dir / "h.svg");
+  EXPECT_NE(svg.find("<svg"), std::string::npos);
+  EXPECT_NE(svg.find("signed distance (mm)"), std::string::npos);
+  EXPECT_NE(svg.find(">count<"), std::string::npos);
+  EXPECT_NE(svg.find("n = 1001"), std::string::npos);
+  // One bar per bin (plus the background rectangle).
+  std::size_t rects = 0;
+  for (std::size_t p = svg.find("<rect"); p != std::string::npos; p = svg.find("<rect", p + 1)) ++rects;
+  EXPECT_EQ(rects, 21u);
+}
+
+TEST(Plot, PngIsARealImage) {
+  test::TempDir dir;
+  PlotOptions o;
+  o.width = 640;
+  o.height = 400;
+  o.key_frames = {0, 5};
+  write_plot(dir / "p.png", {{"a", {1, 2, 3, 2, 1, 0.5, 1}}, {"b", {0.1, 0.2, 0.1, 0.3, 0.2, 0.1, 0.0}}}, o);
+  int w = 0, h = 0, n = 0;
+  unsigned char* img = stbi_load((dir / "p.png").c_str(), &w, &h, &n, 3);
+  ASSERT_NE(img, nullptr);
+  EXPECT_EQ(w, 640);
+  EXPECT_EQ(h, 400);
+  // Some pixels carry the first series' colour (31, 119, 180), most are white.
+  std::size_t blue = 0, white = 0;
+  for (int i = 0; i < w * h; ++i) {
+    const unsigned char* p = img + 3 * i;
+    blue += p[0] == 31 && p[1] == 119 && p[2] == 180;
+    white += p[0] == 255 && p[1] == 255 && p[2] == 255;
+  }
+  stbi_image_free(img);
+  EXPECT_GT(blue, 300u);
+  EXPECT_GT(white, static_cast<std::size_t>(w * h) / 2);
+}
+
+TEST(Plot, BadInput) {
+  test::TempDir dir;
+  EXPECT_THROW(write_plot(dir / "p.gif", {{"a", {1, 2}}}), IoError);
+  EXPECT_THROW(write_plot(dir / "p.svg", {}), MeshError);
+  EXPECT_THROW(write_histogram(dir / "h.svg", {}), MeshError);
+  EXPECT_THROW(write_histogram(dir / "no/such/dir/h.svg", {1.0}), IoError);
+}
+
+}  // namespace
+}  // namespace tempomesh
