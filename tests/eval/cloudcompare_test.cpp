@@ -12,7 +12,6 @@
 #include <array>
 #include <cstdio>
 #include <cstdlib>
-#include <regex>
 
 namespace tempomesh {
 namespace {
@@ -35,13 +34,14 @@ std::array<double, 2> cloudcompare_c2m(const fs::path& test, const fs::path& ref
   EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
   std::ifstream in(log);
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  std::smatch m;
-  const std::regex re(R"(Mean distance = ([-0-9.eE+]+) / std deviation = ([-0-9.eE+]+))");
-  if (!std::regex_search(text, m, re)) {
+  // "[ComputeDistances] Mean distance = 13.831643 / std deviation = 8.912110"
+  const std::string mean_key = "Mean distance = ", std_key = "std deviation = ";
+  const std::size_t a = text.rfind(mean_key), b = text.rfind(std_key);
+  if (a == std::string::npos || b == std::string::npos || b < a) {
     ADD_FAILURE() << "no C2M figures in CloudCompare's output:\n" << text;
     return {0, 0};
   }
-  return {std::stod(m[1].str()), std::stod(m[2].str())};
+  return {std::stod(text.substr(a + mean_key.size())), std::stod(text.substr(b + std_key.size()))};
 }
 
 struct Pair {
