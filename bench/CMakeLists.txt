@@ -1,8 +1,10 @@
 # Benchmarks on the real data in TEMPOMESH_DATA_DIR (see docs/BENCHMARKS.md).
 add_executable(io_bench io_bench.cpp)
 target_link_libraries(io_bench PRIVATE tempomesh::io benchmark::benchmark tinyobjloader::tinyobjloader tempomesh_options)
+target_include_directories(io_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(io_bench PRIVATE TEMPOMESH_DATA_DIR="${TEMPOMESH_DATA_DIR}")
 
 add_executable(eval_bench eval_bench.cpp)
 target_link_libraries(eval_bench PRIVATE tempomesh::eval tempomesh::io benchmark::benchmark tempomesh_options)
+target_include_directories(eval_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(eval_bench PRIVATE TEMPOMESH_DATA_DIR="${TEMPOMESH_DATA_DIR}")

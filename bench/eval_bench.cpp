@@ -4,6 +4,8 @@
 #include "tempomesh/eval/metrics.h"
 #include "tempomesh/io/io.h"
 
+#include "support/data.h"
+
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
@@ -14,10 +16,7 @@ namespace {
 namespace fs = std::filesystem;
 using namespace tempomesh;
 
-fs::path data_dir() {
-  if (const char* env = std::getenv("TEMPOMESH_DATA")) return env;
-  return TEMPOMESH_DATA_DIR;
-}
+using tempomesh::test::data_dir;
 
 bool load_pair(benchmark::State& state, const fs::path& a, const fs::path& b, Mesh* ma, Mesh* mb) {
   if (!fs::exists(a) || !fs::exists(b)) {

@@ -2,6 +2,8 @@
 // tinyobjloader on the same file. Run: build/bench/io_bench
 #include "tempomesh/io/io.h"
 
+#include "support/data.h"
+
 #include <benchmark/benchmark.h>
 #include <tiny_obj_loader.h>
 
@@ -14,10 +16,7 @@ namespace {
 namespace fs = std::filesystem;
 using tempomesh::Mesh;
 
-fs::path data_dir() {
-  if (const char* env = std::getenv("TEMPOMESH_DATA")) return env;
-  return TEMPOMESH_DATA_DIR;
-}
+using tempomesh::test::data_dir;
 
 const fs::path kLiam = data_dir() / "liam_volumetric_uvol/geometry_draco/00000.drc";
 const fs::path kCat = data_dir() / "tosca_cat_kernelmatching/cat0.off";

@@ -8,6 +8,8 @@
 #include "tempomesh/io/io.h"
 #include "tempomesh/io/sequence.h"
 
+#include "support/data.h"
+
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -17,10 +19,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path data_dir() {
-  if (const char* env = std::getenv("TEMPOMESH_DATA")) return env;
-  return TEMPOMESH_DATA_DIR;
-}
+using test::data_dir;
 
 #define REQUIRE_DATA(rel)                                                                     \
   const fs::path data_path = data_dir() / (rel);                                              \

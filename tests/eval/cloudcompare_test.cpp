@@ -7,6 +7,8 @@
 #include "tempomesh/eval/metrics.h"
 #include "tempomesh/io/io.h"
 
+#include "support/data.h"
+
 #include <gtest/gtest.h>
 
 #include <array>
@@ -18,10 +20,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path data_dir() {
-  if (const char* env = std::getenv("TEMPOMESH_DATA")) return env;
-  return TEMPOMESH_DATA_DIR;
-}
+using test::data_dir;
 
 bool have_cloudcompare() { return std::system("command -v CloudCompare >/dev/null 2>&1") == 0; }
 
