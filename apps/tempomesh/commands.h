@@ -7,6 +7,7 @@ namespace tempomesh::cli {
 
 void add_eval(CLI::App& app);
 void add_info(CLI::App& app);
+void add_remesh(CLI::App& app);
 void add_sample(CLI::App& app);
 
 }  // namespace tempomesh::cli

@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "tempomesh 0.1.0");
   tempomesh::cli::add_eval(app);
   tempomesh::cli::add_info(app);
+  tempomesh::cli::add_remesh(app);
   tempomesh::cli::add_sample(app);
   try {
     app.parse(argc, argv);

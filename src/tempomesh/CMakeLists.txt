@@ -35,3 +35,8 @@ tempomesh_stage(eval
   PRIVATE tempomesh::io fmt::fmt Threads::Threads stb)
 target_include_directories(tempomesh_eval PRIVATE ${STB_INCLUDE_DIR} ${NANOFLANN_INCLUDE_DIR})
 set_source_files_properties(eval/detail/easy_font.cpp PROPERTIES COMPILE_OPTIONS "-w")
+
+tempomesh_stage(remesh
+  SOURCES remesh/remesh.cpp
+  PUBLIC tempomesh::core
+  PRIVATE tempomesh::eval OpenMeshCore)

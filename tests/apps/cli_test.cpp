@@ -47,7 +47,7 @@ void expect_failure(const std::string& args, const test::TempDir& dir, const std
 
 TEST(Cli, HelpForEveryVerb) {
   test::TempDir dir;
-  for (const char* verb : {"eval", "info", "sample"}) {
+  for (const char* verb : {"eval", "info", "remesh", "sample"}) {
     const CliResult r = run(std::string(verb) + " --help", dir);
     EXPECT_EQ(r.code, 0) << verb;
     EXPECT_NE(r.out.find("--json"), std::string::npos) << verb;
@@ -141,6 +141,22 @@ TEST(Cli, EvalReportsDistancesAndPictures) {
   const CliResult text = run("eval --no-surface --ref " + (dir / "ref.ply").string() + " --test " + (dir / "test.obj").string(), dir);
   ASSERT_EQ(text.code, 0) << text.err;
   EXPECT_NE(text.out.find("units: cm"), std::string::npos) << text.out;
+}
+
+TEST(Cli, RemeshWritesAndReports) {
+  test::TempDir dir;
+  write_mesh(dir / "s.obj", test::icosphere(4, 50.0));
+  const CliResult r = run("remesh --json --target-ratio 0.5 --samples 20000 " + (dir / "s.obj").string() + " -o " + (dir / "r.ply").string(), dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto doc = nlohmann::json::parse(r.out);
+  EXPECT_EQ(doc["vertices_in"], 2562);
+  EXPECT_NEAR(doc["vertices_out"].get<double>(), 1281.0, 400.0);
+  EXPECT_GT(doc["fraction_min_angle_ok"].get<double>(), 0.9);
+  EXPECT_LT(doc["hausdorff_fraction_of_diagonal"].get<double>(), 0.01);
+  EXPECT_EQ(read_mesh(dir / "r.ply").faces.size(), doc["faces_out"].get<std::size_t>());
+  expect_failure("remesh " + (dir / "none.obj").string() + " -o " + (dir / "x.obj").string(), dir, "none.obj", "no such file");
+  expect_failure("remesh " + (dir / "s.obj").string() + " -o " + (dir / "x.stl").string(), dir, "x.stl", "cannot write");
+  EXPECT_NE(run("remesh --target-edge 1 --target-ratio 0.5 " + (dir / "s.obj").string() + " -o " + (dir / "x.obj").string(), dir).code, 0);
 }
 
 TEST(Cli, EvalBadInput) {

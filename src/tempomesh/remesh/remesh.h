@@ -1,0 +1,58 @@
+// Isotropic, angle-controlled remeshing that keeps boundaries, sharp
+// features and UV seams (the paper's Section 3.3).
+#pragma once
+
+#include "tempomesh/core/mesh.h"
+
+#include <cstddef>
+
+namespace tempomesh {
+
+/// Options for `remesh`. Lengths are in the mesh's units, angles in degrees.
+struct RemeshOptions {
+  /// Target edge length; 0 derives it from `target_vertices` or `target_ratio`.
+  double target_edge = 0.0;
+  /// Target vertex count; used when `target_edge` is 0 and this is > 0.
+  std::size_t target_vertices = 0;
+  /// Target vertex count as a fraction of the input's; used when both above are 0. Default 0.5 (the paper's halving).
+  double target_ratio = 0.5;
+  /// Split / collapse / flip / relax / project rounds. Default 5.
+  int iterations = 5;
+  /// Triangles with an angle below `min_angle` or above `max_angle` get a final flip/collapse pass.
+  double min_angle = 30.0;
+  double max_angle = 120.0;
+  /// Edges whose faces meet at a dihedral angle above this are kept as features; 0 turns it off. Default 60.
+  double feature_angle = 60.0;
+  /// Keep UV seams as constrained edges so every output triangle lies in one UV chart. Default on.
+  bool keep_uv_seams = true;
+};
+
+/// Figures `remesh` reports.
+struct RemeshReport {
+  std::size_t vertices_in = 0, faces_in = 0, vertices_out = 0, faces_out = 0;
+  double target_edge = 0.0;
+  double min_angle = 0.0, max_angle = 0.0;  ///< Over all output triangles, degrees.
+  double fraction_min_angle_ok = 0.0;       ///< Share of output triangles whose smallest angle >= options.min_angle.
+  double edge_mean = 0.0, edge_stddev = 0.0;
+  std::size_t feature_edges = 0;            ///< Constrained edges in the output (seams, features, boundary).
+  std::size_t non_manifold_faces_split = 0; ///< Input faces that had to get their own vertices (repair).
+  double seconds = 0.0;
+};
+
+/// The remeshed surface and what was done.
+struct RemeshResult {
+  Mesh mesh;
+  RemeshReport report;
+};
+
+/// Remeshes `input` (Botsch and Kobbelt's isotropic scheme: split edges longer
+/// than 4/3 L, collapse those shorter than 4/5 L, flip towards valence 6,
+/// tangential relaxation, projection onto the input; then a pass on the
+/// triangles outside the angle bounds). Boundaries, feature edges and UV seams
+/// are constrained: they are split and collapsed only along themselves and
+/// never flipped or moved off their lines. UVs of the output are interpolated
+/// inside each triangle's source chart; the texture path is kept. Throws
+/// MeshError on an empty input.
+RemeshResult remesh(const Mesh& input, const RemeshOptions& options = {});
+
+}  // namespace tempomesh

@@ -1,0 +1,225 @@
+#include "support/data.h"
+#include "support/shapes.h"
+#include "tempomesh/core/error.h"
+#include "tempomesh/core/geometry.h"
+#include "tempomesh/core/topology.h"
+#include "tempomesh/eval/bvh.h"
+#include "tempomesh/eval/metrics.h"
+#include "tempomesh/eval/sampling.h"
+#include "tempomesh/io/io.h"
+#include "tempomesh/remesh/remesh.h"
+
+#include <gtest/gtest.h>
+
+namespace tempomesh {
+namespace {
+
+/// UV of the point of `m` nearest to p (interpolated in the nearest face).
+Vec2 uv_at(const Mesh& m, const TriangleBvh& bvh, const Vec3& p) {
+  const ClosestPoint c = bvh.closest(p);
+  const Tri& t = m.uv_faces[c.face];
+  return c.barycentric[0] * m.uvs[t[0]] + c.barycentric[1] * m.uvs[t[1]] + c.barycentric[2] * m.uvs[t[2]];
+}
+
+/// A sphere with a longitude/latitude UV map: a seam along one meridian, poles as chart corners.
+Mesh uv_sphere() {
+  Mesh m = test::icosphere(4, 1.0);
+  m.uv_faces.clear();
+  std::map<std::pair<std::uint32_t, int>, std::uint32_t> index;
+  for (const Tri& t : m.faces) {
+    double u[3];
+    for (int k = 0; k < 3; ++k) {
+      const Vec3& p = m.positions[t[k]];
+      u[k] = std::atan2(p.y(), p.x()) / (2 * M_PI) + 0.5;
+    }
+    const bool wraps = *std::max_element(u, u + 3) - *std::min_element(u, u + 3) > 0.5;
+    Tri uvt;
+    for (int k = 0; k < 3; ++k) {
+      const int wrap = wraps && u[k] < 0.5 ? 1 : 0;
+      const auto [it, inserted] = index.emplace(std::pair{t[k], wrap}, static_cast<std::uint32_t>(m.uvs.size()));
+      if (inserted) {
+        const Vec3& p = m.positions[t[k]];
+        m.uvs.emplace_back(0.8 * (u[k] + wrap), std::acos(std::clamp(p.z(), -1.0, 1.0)) / M_PI);
+      }
+      uvt[k] = it->second;
+    }
+    m.uv_faces.push_back(uvt);
+  }
+  return m;
+}
+
+TEST(Remesh, HalvesASphereIntoWellShapedTriangles) {
+  Mesh in = test::icosphere(4, 1.0);
+  // Make the input irregular: squash it into an ellipsoid and jitter along the surface.
+  for (Vec3& p : in.positions) p.z() *= 0.7;
+  RemeshOptions o;
+  o.target_ratio = 0.5;
+  o.keep_uv_seams = false;
+  const RemeshResult r = remesh(in, o);
+  validate(r.mesh, "remeshed");
+  const TopologyReport t = analyze_topology(r.mesh);
+  EXPECT_TRUE(t.closed());
+  EXPECT_TRUE(t.manifold());
+  EXPECT_EQ(t.components, 1u);
+  EXPECT_EQ(t.euler_characteristic, 2);
+  const double n_in = static_cast<double>(in.positions.size());
+  EXPECT_NEAR(static_cast<double>(r.mesh.positions.size()), 0.5 * n_in, 0.2 * n_in);
+  EXPECT_GT(r.report.fraction_min_angle_ok, 0.9);
+  EXPECT_LT(r.report.edge_stddev / r.report.edge_mean, 0.3);
+  // Close to the input, and no face turned over.
+  CompareOptions co;
+  co.sampling.count = 50000;
+  const Comparison c = compare(in, r.mesh, co);
+  EXPECT_LT(c.surface->hausdorff(), 0.01 * c.ref_diagonal);
+  const TriangleBvh bvh(in);
+  const auto in_n = face_normals(in);
+  const auto out_n = face_normals(r.mesh);
+  for (std::size_t f = 0; f < r.mesh.faces.size(); ++f) {
+    const Tri& tri = r.mesh.faces[f];
+    const Vec3 centroid = (r.mesh.positions[tri[0]] + r.mesh.positions[tri[1]] + r.mesh.positions[tri[2]]) / 3.0;
+    EXPECT_GT(out_n[f].dot(in_n[bvh.closest(centroid).face]), 0.5) << "face " << f;
+  }
+}
+
+TEST(Remesh, TargetsAreHonoured) {
+  const Mesh in = test::icosphere(4, 1.0);
+  RemeshOptions o;
+  o.target_vertices = 600;
+  EXPECT_NEAR(static_cast<double>(remesh(in, o).mesh.positions.size()), 600.0, 150.0);
+  o = RemeshOptions{};
+  o.target_edge = 0.2;
+  const RemeshResult r = remesh(in, o);
+  EXPECT_NEAR(r.report.edge_mean, 0.2, 0.04);
+  EXPECT_DOUBLE_EQ(r.report.target_edge, 0.2);
+}
+
+TEST(Remesh, KeepsBoundaries) {
+  Mesh in = test::grid(30);  // open square, boundary of 120 edges, per-vertex UVs
+  for (Vec3& p : in.positions) p.z() = 0.1 * std::sin(3 * p.x()) * std::cos(2 * p.y());
+  RemeshOptions o;
+  o.target_ratio = 0.5;
+  const RemeshResult r = remesh(in, o);
+  const TopologyReport t = analyze_topology(r.mesh);
+  EXPECT_TRUE(t.manifold());
+  EXPECT_EQ(t.components, 1u);
+  EXPECT_GT(t.boundary_edges, 0u);
+  // Every boundary vertex of the output lies on the input's square outline, and
+  // the four corners are still there.
+  std::vector<int> count(r.mesh.positions.size(), 0);
+  for (const Edge& e : unique_edges(r.mesh)) {
+    if (e.face_count != 1) continue;
+    ++count[e.v0];
+    ++count[e.v1];
+  }
+  std::size_t corners = 0;
+  for (std::size_t v = 0; v < count.size(); ++v) {
+    if (!count[v]) continue;
+    const Vec3& p = r.mesh.positions[v];
+    const double to_outline = std::min({p.x(), 1 - p.x(), p.y(), 1 - p.y()});
+    EXPECT_LT(std::abs(to_outline), 1e-12) << p.transpose();
+    corners += (p.x() == 0 || p.x() == 1) && (p.y() == 0 || p.y() == 1);
+  }
+  EXPECT_EQ(corners, 4u);
+}
+
+TEST(Remesh, UvSeamsAreKeptAndUvsMatchTheInput) {
+  const Mesh in = uv_sphere();
+  const TopologyReport ti = analyze_topology(in);
+  ASSERT_GT(ti.uv_seam_edges, 0u);
+  RemeshOptions o;
+  o.target_ratio = 0.5;
+  const RemeshResult r = remesh(in, o);
+  validate(r.mesh, "remeshed");
+  const TopologyReport t = analyze_topology(r.mesh);
+  EXPECT_EQ(t.components, 1u);
+  EXPECT_EQ(t.uv_charts, ti.uv_charts);
+  // UVs at random surface points of the output match the input's at the nearest point.
+  const TriangleBvh in_bvh(in), out_bvh(r.mesh);
+  SamplingOptions so;
+  so.count = 3000;
+  const SurfaceSamples s = sample_surface(r.mesh, so);
+  // The input's seam edges: across them the UV map jumps, so points right next
+  // to a seam are left out, and so are the poles, where the map is singular.
+  std::vector<std::pair<Vec3, Vec3>> seam;
+  {
+    std::map<std::pair<std::uint32_t, std::uint32_t>, std::pair<std::uint32_t, std::uint32_t>> first;  // edge -> uv pair
+    for (std::size_t f = 0; f < in.faces.size(); ++f)
+      for (int k = 0; k < 3; ++k) {
+        const std::uint32_t a = in.faces[f][k], b = in.faces[f][(k + 1) % 3];
+        const std::uint32_t ua = in.uv_faces[f][k], ub = in.uv_faces[f][(k + 1) % 3];
+        const auto key = std::minmax(a, b);
+        const auto uv = a < b ? std::pair{ua, ub} : std::pair{ub, ua};
+        const auto [it, inserted] = first.emplace(key, uv);
+        if (!inserted && it->second != uv) seam.emplace_back(in.positions[a], in.positions[b]);
+      }
+  }
+  ASSERT_FALSE(seam.empty());
+  auto near_seam = [&](const Vec3& p) {
+    for (const auto& [a, b] : seam) {
+      const double u = std::clamp((p - a).dot(b - a) / (b - a).squaredNorm(), 0.0, 1.0);
+      if ((p - (a + u * (b - a))).norm() < 0.03) return true;
+    }
+    return false;
+  };
+  double worst = 0.0;
+  std::size_t checked = 0;
+  for (std::size_t i = 0; i < s.points.size(); ++i) {
+    if (std::abs(s.points[i].z()) > 0.95 || near_seam(s.points[i])) continue;
+    ++checked;
+    const Tri& ut = r.mesh.uv_faces[s.faces[i]];
+    const Tri& pt = r.mesh.faces[s.faces[i]];
+    // Barycentrics of the sample in its own output face.
+    const Vec3 bary = closest_point_on_triangle(s.points[i], r.mesh.positions[pt[0]], r.mesh.positions[pt[1]], r.mesh.positions[pt[2]]);
+    const Vec2 ours = bary[0] * r.mesh.uvs[ut[0]] + bary[1] * r.mesh.uvs[ut[1]] + bary[2] * r.mesh.uvs[ut[2]];
+    const Vec2 theirs = uv_at(in, in_bvh, s.points[i]);
+    worst = std::max(worst, (ours - theirs).norm());
+  }
+  // Output triangles are flat where the input was curved: allow a few hundredths of the atlas.
+  EXPECT_GT(checked, s.points.size() / 2);
+  EXPECT_LT(worst, 0.03);
+  (void)out_bvh;
+}
+
+TEST(Remesh, RepairsNonManifoldInputWithoutCrashing) {
+  // Two spheres glued at one vertex plus a dangling fin sharing an edge three ways.
+  Mesh a = test::icosphere(3, 1.0), b = test::icosphere(3, 1.0);
+  const auto off = static_cast<std::uint32_t>(a.positions.size());
+  for (Vec3& p : b.positions) p.x() += 2.0;
+  a.positions.insert(a.positions.end(), b.positions.begin(), b.positions.end());
+  for (Tri t : b.faces) a.faces.push_back({t[0] + off, t[1] + off, t[2] + off});
+  const Tri f0 = a.faces[0];
+  a.positions.emplace_back(0, 0, 3);
+  a.faces.push_back({f0[0], f0[1], static_cast<std::uint32_t>(a.positions.size() - 1)});
+  const RemeshResult r = remesh(a, RemeshOptions{});
+  EXPECT_GT(r.report.non_manifold_faces_split, 0u);
+  EXPECT_NO_THROW(validate(r.mesh, "remeshed"));
+  for (const Vec3& p : r.mesh.positions) EXPECT_TRUE(p.allFinite());
+}
+
+TEST(Remesh, Errors) {
+  EXPECT_THROW(remesh(Mesh{}), MeshError);
+  RemeshOptions o;
+  o.target_vertices = 2;
+  EXPECT_THROW(remesh(test::cube(), o), MeshError);
+}
+
+TEST(Remesh, RealFramesStayManifoldWithTheirCharts) {
+  const auto liam = test::data_dir() / "liam_volumetric_uvol/geometry_draco/00000.drc";
+  const auto cat = test::data_dir() / "tosca_cat_kernelmatching/cat0.off";
+  if (!std::filesystem::exists(liam) || !std::filesystem::exists(cat)) GTEST_SKIP() << "data not found: " << liam;
+  const Mesh l = read_mesh(liam);
+  const RemeshResult rl = remesh(l, RemeshOptions{});
+  const TopologyReport tl = analyze_topology(rl.mesh);
+  EXPECT_TRUE(tl.closed());
+  EXPECT_TRUE(tl.manifold());
+  EXPECT_EQ(tl.components, analyze_topology(l).components);
+  EXPECT_GT(rl.report.fraction_min_angle_ok, 0.9);
+  EXPECT_LT(rl.mesh.positions.size(), l.positions.size() * 7 / 10);
+  const Mesh c = read_mesh(cat);
+  const RemeshResult rc = remesh(c, RemeshOptions{});
+  EXPECT_EQ(analyze_topology(rc.mesh).boundary_edges > 0, true);  // TOSCA's holes stay holes
+  EXPECT_GT(rc.report.fraction_min_angle_ok, 0.9);
+}
+
+}  // namespace
+}  // namespace tempomesh
