@@ -40,3 +40,6 @@ tempomesh_stage(remesh
   SOURCES remesh/remesh.cpp
   PUBLIC tempomesh::core
   PRIVATE tempomesh::eval OpenMeshCore)
+# GCC 12 reports a false -Wmaybe-uninitialized inside OpenMesh's property
+# vectors when building with the sanitizers; it is not in our code.
+set_source_files_properties(remesh/remesh.cpp PROPERTIES COMPILE_OPTIONS "-Wno-maybe-uninitialized")
