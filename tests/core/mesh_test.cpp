@@ -92,6 +92,18 @@ TEST(Geometry, DegenerateFaceHasZeroNormal) {
   EXPECT_DOUBLE_EQ(surface_area(m), 0.0);
 }
 
+TEST(Geometry, TriangleAngles) {
+  const auto [lo, hi] = triangle_angle_range(Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0.5, std::sqrt(0.75), 0));
+  EXPECT_NEAR(lo, M_PI / 3, 1e-12);
+  EXPECT_NEAR(hi, M_PI / 3, 1e-12);
+  const auto [rlo, rhi] = triangle_angle_range(Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0));
+  EXPECT_NEAR(rlo, M_PI / 4, 1e-12);
+  EXPECT_NEAR(rhi, M_PI / 2, 1e-12);
+  const auto [dlo, dhi] = triangle_angle_range(Vec3(0, 0, 0), Vec3(0, 0, 0), Vec3(0, 1, 0));
+  EXPECT_EQ(dlo, 0.0);  // a corner with a zero-length side
+  EXPECT_LE(dhi, M_PI);
+}
+
 TEST(Geometry, UnitsGuess) {
   EXPECT_STREQ(guess_units(1.9), "m");
   EXPECT_STREQ(guess_units(190.0), "cm");

@@ -56,6 +56,19 @@ std::vector<Vec3> vertex_normals(const Mesh& mesh) {
   return normals;
 }
 
+std::pair<double, double> triangle_angle_range(const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3* p[3] = {&a, &b, &c};
+  double lo = 10.0, hi = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    const Vec3 u = *p[(i + 1) % 3] - *p[i], v = *p[(i + 2) % 3] - *p[i];
+    const double nu = u.norm(), nv = v.norm();
+    const double angle = nu > 0 && nv > 0 ? std::acos(std::clamp(u.dot(v) / (nu * nv), -1.0, 1.0)) : 0.0;
+    lo = std::min(lo, angle);
+    hi = std::max(hi, angle);
+  }
+  return {lo, hi};
+}
+
 EdgeStats edge_stats(const Mesh& mesh) {
   EdgeStats stats;
   const std::vector<Edge> edges = unique_edges(mesh);

@@ -3,6 +3,7 @@
 
 #include "tempomesh/core/mesh.h"
 
+#include <utility>
 #include <vector>
 
 namespace tempomesh {
@@ -27,6 +28,9 @@ std::vector<Vec3> face_normals(const Mesh& mesh);
 
 /// Area-weighted unit normal of each vertex (zero for unreferenced vertices); #V entries.
 std::vector<Vec3> vertex_normals(const Mesh& mesh);
+
+/// Smallest and largest interior angle of triangle (a, b, c), radians (0 at a degenerate corner).
+std::pair<double, double> triangle_angle_range(const Vec3& a, const Vec3& b, const Vec3& c);
 
 /// Length statistics over the mesh's unique undirected edges, in file units.
 struct EdgeStats {

@@ -51,15 +51,7 @@ std::pair<double, double> face_angles(const OMesh& m, FH f) {
   Vec3 p[3];
   int k = 0;
   for (VH v : m.fv_range(f)) p[k++] = to_vec(m.point(v));
-  double lo = 10, hi = 0;
-  for (int i = 0; i < 3; ++i) {
-    const Vec3 a = p[(i + 1) % 3] - p[i], b = p[(i + 2) % 3] - p[i];
-    const double na = a.norm(), nb = b.norm();
-    const double ang = na > 0 && nb > 0 ? std::acos(std::clamp(a.dot(b) / (na * nb), -1.0, 1.0)) : 0.0;
-    lo = std::min(lo, ang);
-    hi = std::max(hi, ang);
-  }
-  return {lo, hi};
+  return triangle_angle_range(p[0], p[1], p[2]);
 }
 
 class Remesher {
@@ -485,17 +477,11 @@ RemeshResult remesh(const Mesh& input, const RemeshOptions& options) {
   rep.faces_out = r.mesh.faces.size();
   rep.min_angle = 180.0;
   std::size_t ok = 0;
+  constexpr double kDeg = 180.0 / std::numbers::pi;
   for (const Tri& t : r.mesh.faces) {
-    double lo = 180, hi = 0;
-    for (int i = 0; i < 3; ++i) {
-      const Vec3& p = r.mesh.positions[t[static_cast<std::size_t>(i)]];
-      const Vec3 a = r.mesh.positions[t[static_cast<std::size_t>((i + 1) % 3)]] - p;
-      const Vec3 b = r.mesh.positions[t[static_cast<std::size_t>((i + 2) % 3)]] - p;
-      const double na = a.norm(), nb = b.norm();
-      const double ang = na > 0 && nb > 0 ? std::acos(std::clamp(a.dot(b) / (na * nb), -1.0, 1.0)) * 180.0 / std::numbers::pi : 0.0;
-      lo = std::min(lo, ang);
-      hi = std::max(hi, ang);
-    }
+    auto [lo, hi] = triangle_angle_range(r.mesh.positions[t[0]], r.mesh.positions[t[1]], r.mesh.positions[t[2]]);
+    lo *= kDeg;
+    hi *= kDeg;
     rep.min_angle = std::min(rep.min_angle, lo);
     rep.max_angle = std::max(rep.max_angle, hi);
     ok += lo >= options.min_angle;
