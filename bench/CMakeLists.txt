@@ -8,3 +8,11 @@ add_executable(eval_bench eval_bench.cpp)
 target_link_libraries(eval_bench PRIVATE tempomesh::eval tempomesh::io benchmark::benchmark tempomesh_options)
 target_include_directories(eval_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(eval_bench PRIVATE TEMPOMESH_DATA_DIR="${TEMPOMESH_DATA_DIR}")
+
+# Optional: CGAL (GPL) is used by this comparison only, never by the product.
+option(TEMPOMESH_BENCH_CGAL "Build bench/remesh_vs_cgal against CGAL (GPL, libcgal-dev)" OFF)
+if(TEMPOMESH_BENCH_CGAL)
+  find_package(CGAL REQUIRED)
+  add_executable(remesh_vs_cgal remesh_vs_cgal.cpp)
+  target_link_libraries(remesh_vs_cgal PRIVATE tempomesh::remesh tempomesh::eval tempomesh::io CGAL::CGAL)
+endif()
