@@ -205,7 +205,6 @@ class Remesher {
     // A vertex on a line may only slide along it.
     if (on_line(v0) && !constrained(e)) return false;
     if (constrained(e) && !on_line(v1)) return false;
-    if (!mesh_.is_collapse_ok(h)) return false;
     const Vec3 p1 = to_vec(mesh_.point(v1));
     const double hi = 4.0 / 3.0 * L_;
     for (VH n : mesh_.vv_range(v0)) {
@@ -220,7 +219,7 @@ class Remesher {
       if (la <= 1e-12 * L_ * L_) return false;
       if (lb > 0 && before.dot(after) / (lb * la) < 0.5) return false;  // more than 60 degrees of turn
     }
-    return true;
+    return mesh_.is_collapse_ok(h);  // the link condition, last: it is the costliest test
   }
 
   void collapse_short() {
@@ -275,23 +274,39 @@ class Remesher {
   }
 
   void flip_valence() {
+    // Valences, kept up to date through the flips of this pass.
+    std::vector<int> valence(mesh_.n_vertices(), 0);
+    for (VH v : mesh_.vertices()) valence[static_cast<std::size_t>(v.idx())] = static_cast<int>(mesh_.valence(v));
     for (EH e : mesh_.edges()) {
       if (mesh_.status(e).deleted() || constrained(e) || !mesh_.is_flip_ok(e)) continue;
       const HH h0 = mesh_.halfedge_handle(e, 0), h1 = mesh_.halfedge_handle(e, 1);
       const VH a = mesh_.to_vertex_handle(h0), b = mesh_.to_vertex_handle(h1);
       const VH c = mesh_.to_vertex_handle(mesh_.next_halfedge_handle(h0));
       const VH d = mesh_.to_vertex_handle(mesh_.next_halfedge_handle(h1));
+      auto val = [&](VH v) -> int& { return valence[static_cast<std::size_t>(v.idx())]; };
       auto dev = [&](VH v, int delta) {
-        const int x = static_cast<int>(mesh_.valence(v)) + delta - target_valence(v);
+        const int x = val(v) + delta - target_valence(v);
         return x * x;
       };
       const int before = dev(a, 0) + dev(b, 0) + dev(c, 0) + dev(d, 0);
       const int after = dev(a, -1) + dev(b, -1) + dev(c, 1) + dev(d, 1);
-      if (after < before && flip_keeps_shape(e)) mesh_.flip(e);
+      if (after < before && flip_keeps_shape(e)) {
+        mesh_.flip(e);
+        --val(a);
+        --val(b);
+        ++val(c);
+        ++val(d);
+      }
     }
   }
 
   void relax_and_project() {
+    // Each vertex's weight in its neighbours' centroids: the area of its one-ring.
+    std::vector<double> area(mesh_.n_vertices(), 0.0);
+    for (FH f : mesh_.faces()) {
+      const double a = face_normal(mesh_, f).norm();
+      for (VH v : mesh_.fv_range(f)) area[static_cast<std::size_t>(v.idx())] += a;
+    }
     std::vector<Vec3> target(mesh_.n_vertices());
     for (VH v : mesh_.vertices()) {
       target[static_cast<std::size_t>(v.idx())] = to_vec(mesh_.point(v));
@@ -301,8 +316,7 @@ class Remesher {
       for (HH h : mesh_.voh_range(v)) {
         // Area-weighted centroid of the one-ring (weights: areas of the faces at each neighbour).
         const VH n = mesh_.to_vertex_handle(h);
-        double w = 0.0;
-        for (FH f : mesh_.vf_range(n)) w += face_normal(mesh_, f).norm();
+        const double w = area[static_cast<std::size_t>(n.idx())];
         centroid += w * to_vec(mesh_.point(n));
         weight += w;
       }
