@@ -23,6 +23,7 @@ struct RemeshArgs {
 };
 
 void run_remesh(RemeshArgs& a) {
+  check_writable_mesh_path(a.output);  // before reading and remeshing
   const Mesh in = read_mesh(a.input);
   RemeshResult r;
   try {

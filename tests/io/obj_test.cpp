@@ -103,6 +103,8 @@ TEST(Io, UnknownExtensionAndDirectory) {
   std::filesystem::create_directories(dir / "d.obj");
   EXPECT_THROW((void)read_mesh(dir / "d.obj"), IoError);
   EXPECT_THROW(write_mesh(dir / "out.stl", test::cube()), IoError);
+  EXPECT_THROW(check_writable_mesh_path(dir / "out.stl"), IoError);
+  EXPECT_NO_THROW(check_writable_mesh_path(dir / "OUT.PLY"));
   EXPECT_TRUE(is_mesh_file("a/B.DRC"));
   EXPECT_FALSE(is_mesh_file("a/b.mtl"));
 }

@@ -63,15 +63,20 @@ Mesh read_mesh(const std::filesystem::path& path, const ReadOptions& options) {
   return mesh;
 }
 
-void write_mesh(const std::filesystem::path& path, const Mesh& mesh, const WriteOptions& options) {
+void check_writable_mesh_path(const std::filesystem::path& path) {
   const std::string ext = lower_extension(path);
-  if (ext == ".obj") detail::write_obj(path, mesh, options);
-  else if (ext == ".ply") detail::write_ply(path, mesh, options);
-  else if (ext == ".off") detail::write_off(path, mesh, options);
-  else {
+  if (ext != ".obj" && ext != ".ply" && ext != ".off") {
     throw IoError(fmt::format("{}: cannot write format '{}' (expected .obj, .ply or .off)",
                               path.string(), ext));
   }
+}
+
+void write_mesh(const std::filesystem::path& path, const Mesh& mesh, const WriteOptions& options) {
+  check_writable_mesh_path(path);
+  const std::string ext = lower_extension(path);
+  if (ext == ".obj") detail::write_obj(path, mesh, options);
+  else if (ext == ".ply") detail::write_ply(path, mesh, options);
+  else detail::write_off(path, mesh, options);
 }
 
 namespace detail {

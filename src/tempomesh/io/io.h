@@ -38,6 +38,10 @@ struct WriteOptions {
 void write_mesh(const std::filesystem::path& path, const Mesh& mesh,
                 const WriteOptions& options = {});
 
+/// Throws the IoError `write_mesh` would throw for an extension it cannot write,
+/// so a command can refuse a bad output path before doing any work.
+void check_writable_mesh_path(const std::filesystem::path& path);
+
 /// True when `read_mesh` knows the extension of `path` (case-insensitive).
 bool is_mesh_file(const std::filesystem::path& path);
 
