@@ -1,7 +1,7 @@
 # Every dependency comes from a Debian 12 package (see scripts/setup.sh).
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(draco REQUIRED)
-find_package(OpenMesh REQUIRED)  # BSD-3: the half-edge mesh under remeshing
+
 find_path(TINYGLTF_INCLUDE_DIR tiny_gltf.h REQUIRED)  # header only, see src/tempomesh/CMakeLists.txt
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)

@@ -43,10 +43,15 @@ void run_remesh(RemeshArgs& a) {
       {"fraction_min_angle_ok", p.fraction_min_angle_ok}, {"min_angle_threshold_deg", a.options.min_angle},
       {"edge_mean", p.edge_mean}, {"edge_stddev", p.edge_stddev},
       {"edge_spread", p.edge_mean > 0 ? p.edge_stddev / p.edge_mean : 0.0},
-      {"constrained_edges", p.feature_edges}, {"repaired_non_manifold_faces", p.non_manifold_faces_split},
+      {"constrained_edges", p.feature_edges}, {"repaired", {{"degenerate_faces_dropped", p.degenerate_faces_dropped},
+                    {"non_manifold_edges_opened", p.non_manifold_edges_opened},
+                    {"non_manifold_vertices_split", p.non_manifold_vertices_split}}},
       {"hausdorff", c.surface->hausdorff()}, {"mean_distance", c.surface->mean()},
       {"hausdorff_fraction_of_diagonal", c.surface->hausdorff() / c.ref_diagonal},
-      {"seconds", p.seconds}};
+      {"seconds", p.seconds},
+      {"phase_seconds", {{"setup", p.phases.setup}, {"split", p.phases.split}, {"collapse", p.phases.collapse},
+                         {"flip", p.phases.flip}, {"relax_project", p.phases.relax}, {"angle_pass", p.phases.angle},
+                         {"uv_transfer", p.phases.uv}}}};
   if (a.json) {
     std::printf("%s\n", j.dump(2).c_str());
     return;

@@ -37,9 +37,6 @@ target_include_directories(tempomesh_eval PRIVATE ${STB_INCLUDE_DIR} ${NANOFLANN
 set_source_files_properties(eval/detail/easy_font.cpp PROPERTIES COMPILE_OPTIONS "-w")
 
 tempomesh_stage(remesh
-  SOURCES remesh/remesh.cpp
+  SOURCES remesh/halfedge.cpp remesh/remesh.cpp
   PUBLIC tempomesh::core
-  PRIVATE tempomesh::eval OpenMeshCore)
-# GCC 12 reports a false -Wmaybe-uninitialized inside OpenMesh's property
-# vectors when building with the sanitizers; it is not in our code.
-set_source_files_properties(remesh/remesh.cpp PROPERTIES COMPILE_OPTIONS "-Wno-maybe-uninitialized")
+  PRIVATE tempomesh::eval Threads::Threads)

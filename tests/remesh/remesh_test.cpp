@@ -162,6 +162,7 @@ TEST(Remesh, UvSeamsAreKeptAndUvsMatchTheInput) {
     return false;
   };
   double worst = 0.0;
+  Vec3 worst_at = Vec3::Zero();
   std::size_t checked = 0;
   for (std::size_t i = 0; i < s.points.size(); ++i) {
     if (std::abs(s.points[i].z()) > 0.95 || near_seam(s.points[i])) continue;
@@ -172,11 +173,14 @@ TEST(Remesh, UvSeamsAreKeptAndUvsMatchTheInput) {
     const Vec3 bary = closest_point_on_triangle(s.points[i], r.mesh.positions[pt[0]], r.mesh.positions[pt[1]], r.mesh.positions[pt[2]]);
     const Vec2 ours = bary[0] * r.mesh.uvs[ut[0]] + bary[1] * r.mesh.uvs[ut[1]] + bary[2] * r.mesh.uvs[ut[2]];
     const Vec2 theirs = uv_at(in, in_bvh, s.points[i]);
-    worst = std::max(worst, (ours - theirs).norm());
+    if ((ours - theirs).norm() > worst) {
+      worst = (ours - theirs).norm();
+      worst_at = s.points[i];
+    }
   }
   // Output triangles are flat where the input was curved: allow a few hundredths of the atlas.
   EXPECT_GT(checked, s.points.size() / 2);
-  EXPECT_LT(worst, 0.03);
+  EXPECT_LT(worst, 0.03) << "at " << worst_at.transpose();
   (void)out_bvh;
 }
 
@@ -191,7 +195,8 @@ TEST(Remesh, RepairsNonManifoldInputWithoutCrashing) {
   a.positions.emplace_back(0, 0, 3);
   a.faces.push_back({f0[0], f0[1], static_cast<std::uint32_t>(a.positions.size() - 1)});
   const RemeshResult r = remesh(a, RemeshOptions{});
-  EXPECT_GT(r.report.non_manifold_faces_split, 0u);
+  EXPECT_GT(r.report.non_manifold_vertices_split, 0u);
+  EXPECT_GT(r.report.non_manifold_edges_opened, 0u);
   EXPECT_NO_THROW(validate(r.mesh, "remeshed"));
   for (const Vec3& p : r.mesh.positions) EXPECT_TRUE(p.allFinite());
 }

@@ -56,17 +56,20 @@ std::vector<Vec3> vertex_normals(const Mesh& mesh) {
   return normals;
 }
 
-std::pair<double, double> triangle_angle_range(const Vec3& a, const Vec3& b, const Vec3& c) {
-  const Vec3* p[3] = {&a, &b, &c};
-  double lo = 10.0, hi = 0.0;
-  for (int i = 0; i < 3; ++i) {
-    const Vec3 u = *p[(i + 1) % 3] - *p[i], v = *p[(i + 2) % 3] - *p[i];
-    const double nu = u.norm(), nv = v.norm();
-    const double angle = nu > 0 && nv > 0 ? std::acos(std::clamp(u.dot(v) / (nu * nv), -1.0, 1.0)) : 0.0;
-    lo = std::min(lo, angle);
-    hi = std::max(hi, angle);
+std::pair<double, double> triangle_cos_range(const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 ab = b - a, bc = c - b, ca = a - c;
+  const double lab = ab.norm(), lbc = bc.norm(), lca = ca.norm();
+  if (!(lab > 0) || !(lbc > 0) || !(lca > 0)) {
+    // A zero side: that corner's angle is 0; the largest angle is read from the two others.
+    return {1.0, -1.0};
   }
-  return {lo, hi};
+  const double ca_ = -ab.dot(ca) / (lab * lca), cb = -bc.dot(ab) / (lbc * lab), cc = -ca.dot(bc) / (lca * lbc);
+  return {std::clamp(std::max({ca_, cb, cc}), -1.0, 1.0), std::clamp(std::min({ca_, cb, cc}), -1.0, 1.0)};
+}
+
+std::pair<double, double> triangle_angle_range(const Vec3& a, const Vec3& b, const Vec3& c) {
+  const auto [smallest, largest] = triangle_cos_range(a, b, c);
+  return {std::acos(smallest), std::acos(largest)};
 }
 
 EdgeStats edge_stats(const Mesh& mesh) {

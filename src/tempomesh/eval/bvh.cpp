@@ -12,9 +12,15 @@ namespace {
 
 constexpr std::uint32_t kLeafSize = 4;
 
-double box_distance_sq(const Vec3& p, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+double box_distance_sq(const Vec3& p, const Vec3& lo, const Vec3& hi) {
   const Vec3 d = (lo - p).cwiseMax(Vec3::Zero()).cwiseMax(p - hi);
   return d.squaredNorm();
+}
+
+/// Nodes of the tree over n triangles: median splits until at most kLeafSize remain.
+std::size_t node_count(std::uint32_t n) {
+  if (n <= kLeafSize) return 1;
+  return 1 + node_count(n / 2) + node_count(n - n / 2);
 }
 
 }  // namespace
@@ -56,84 +62,99 @@ Vec3 closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, cons
   return {1 - v - w, v, w};
 }
 
-TriangleBvh::TriangleBvh(const Mesh& mesh) {
-  const std::size_t nf = mesh.faces.size();
-  // Pseudo-normals (angle-weighted at vertices, summed face normals on edges).
-  const std::vector<Vec3> fn = face_normals(mesh);
-  std::vector<Vec3> vn(mesh.positions.size(), Vec3::Zero());
-  // Edge pseudo-normals: half-edges sorted by their undirected edge, face normals summed per edge.
-  std::vector<std::pair<std::uint64_t, std::uint32_t>> half(3 * nf);  // (edge key, 3 f + k)
-  for (std::size_t f = 0; f < nf; ++f) {
-    const Tri& t = mesh.faces[f];
-    for (int k = 0; k < 3; ++k) {
-      const Vec3& p = mesh.positions[t[k]];
-      const Vec3 e1 = mesh.positions[t[(k + 1) % 3]] - p, e2 = mesh.positions[t[(k + 2) % 3]] - p;
-      const double n1 = e1.norm(), n2 = e2.norm();
-      const double angle = n1 > 0 && n2 > 0 ? std::acos(std::clamp(e1.dot(e2) / (n1 * n2), -1.0, 1.0)) : 0.0;
-      vn[t[k]] += angle * fn[f];
-      const std::uint64_t a = t[k], b = t[(k + 1) % 3];
-      half[3 * f + static_cast<std::size_t>(k)] = {(std::min(a, b) << 32) | std::max(a, b), static_cast<std::uint32_t>(3 * f + static_cast<std::size_t>(k))};
-    }
-  }
-  std::sort(half.begin(), half.end());
-  std::vector<Vec3> en(3 * nf);  // per half-edge: the pseudo-normal of its edge
-  for (std::size_t i = 0; i < half.size();) {
-    std::size_t j = i;
-    Vec3 sum = Vec3::Zero();
-    for (; j < half.size() && half[j].first == half[i].first; ++j) sum += fn[half[j].second / 3];
-    for (std::size_t k = i; k < j; ++k) en[half[k].second] = sum;
-    i = j;
-  }
-  std::vector<std::uint32_t> order(nf);
-  std::iota(order.begin(), order.end(), 0u);
-  std::vector<Vec3> centroids(nf);
-  for (std::size_t f = 0; f < nf; ++f) {
-    const Tri& t = mesh.faces[f];
-    centroids[f] = (mesh.positions[t[0]] + mesh.positions[t[1]] + mesh.positions[t[2]]) / 3.0;
-  }
-  face_ = std::move(order);
-  nodes_.reserve(2 * nf / kLeafSize + 2);
+TriangleBvh::TriangleBvh(const Mesh& mesh, bool signs) : pos_(mesh.positions) {
+  const std::size_t nf = mesh.faces.size(), nv = mesh.positions.size();
+  face_.resize(nf);
+  std::iota(face_.begin(), face_.end(), 0u);
+  nodes_.reserve(node_count(static_cast<std::uint32_t>(nf)));
   nodes_.emplace_back();
-  if (nf > 0) build(0, static_cast<std::uint32_t>(nf), centroids);
-  tris_.resize(nf);
-  face_normal_.resize(nf);
-  vertex_normal_.resize(nf);
-  edge_normal_.resize(nf);
+  if (nf > 0) build(mesh);
+  tri_.resize(nf);
+  slot_.resize(nf);
   for (std::size_t i = 0; i < nf; ++i) {
-    const std::uint32_t f = face_[i];
-    const Tri& t = mesh.faces[f];
-    tris_[i] = {mesh.positions[t[0]], mesh.positions[t[1]], mesh.positions[t[2]]};
-    face_normal_[i] = fn[f];
-    for (int k = 0; k < 3; ++k) {
-      vertex_normal_[i][k] = vn[t[k]];
-      edge_normal_[i][k] = en[3 * f + static_cast<std::size_t>(k)];
-    }
+    tri_[i] = mesh.faces[face_[i]];
+    slot_[face_[i]] = static_cast<std::uint32_t>(i);
   }
   // Node boxes, bottom-up over the (now ordered) triangles.
   for (std::size_t n = nodes_.size(); n-- > 0;) {
     Node& node = nodes_[n];
+    Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
     if (node.count > 0) {
-      node.lo = Vec3::Constant(std::numeric_limits<double>::infinity());
-      node.hi = -node.lo;
       for (std::uint32_t i = node.first; i < node.first + node.count; ++i) {
-        for (const Vec3* v : {&tris_[i].a, &tris_[i].b, &tris_[i].c}) {
-          node.lo = node.lo.cwiseMin(*v);
-          node.hi = node.hi.cwiseMax(*v);
+        for (std::uint32_t v : tri_[i]) {
+          lo = lo.cwiseMin(pos_[v]);
+          hi = hi.cwiseMax(pos_[v]);
         }
       }
+      node.lo = lo;
+      node.hi = hi;
     } else if (nf > 0) {
       node.lo = nodes_[node.first].lo.cwiseMin(nodes_[node.first + 1].lo);
       node.hi = nodes_[node.first].hi.cwiseMax(nodes_[node.first + 1].hi);
     }
   }
+  if (!signs) return;
+  // Pseudo-normals (angle-weighted at vertices, summed face normals on edges).
+  const std::vector<Vec3> fn = face_normals(mesh);
+  std::vector<Vec3> vn(nv, Vec3::Zero());
+  for (std::size_t f = 0; f < nf; ++f) {
+    const Tri& t = mesh.faces[f];
+    for (int k = 0; k < 3; ++k) {
+      const Vec3& p = pos_[t[k]];
+      const Vec3 e1 = pos_[t[(k + 1) % 3]] - p, e2 = pos_[t[(k + 2) % 3]] - p;
+      const double n1 = e1.norm(), n2 = e2.norm();
+      const double angle = n1 > 0 && n2 > 0 ? std::acos(std::clamp(e1.dot(e2) / (n1 * n2), -1.0, 1.0)) : 0.0;
+      vn[t[k]] += angle * fn[f];
+    }
+  }
+  vertex_normal_.resize(nv);
+  for (std::size_t v = 0; v < nv; ++v) vertex_normal_[v] = vn[v].cast<float>();
+  // Edge pseudo-normals: the faces around each vertex (counting sort), searched for the edge's other end.
+  std::vector<std::uint32_t> first(nv + 1, 0), around(3 * nf);
+  for (const Tri& t : mesh.faces)
+    for (std::uint32_t v : t) ++first[v + 1];
+  for (std::size_t v = 0; v < nv; ++v) first[v + 1] += first[v];
+  for (std::size_t f = 0; f < nf; ++f)
+    for (std::uint32_t v : mesh.faces[f]) around[first[v]++] = static_cast<std::uint32_t>(f);
+  for (std::size_t v = nv; v > 0; --v) first[v] = first[v - 1];  // the fill moved each start to the next one's
+  first[0] = 0;
+  sign_.resize(nf);
+  for (std::size_t i = 0; i < nf; ++i) {
+    const std::uint32_t f = face_[i];
+    const Tri& t = mesh.faces[f];
+    sign_[i].face = fn[f].cast<float>();
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t a = t[k], b = t[(k + 1) % 3];
+      Vec3 sum = fn[f];
+      for (std::uint32_t j = first[a]; j < first[a + 1]; ++j) {
+        const std::uint32_t g = around[j];
+        const Tri& u = mesh.faces[g];
+        if (g != f && (u[0] == b || u[1] == b || u[2] == b)) sum += fn[g];
+      }
+      sign_[i].edge[k] = sum.cast<float>();
+    }
+  }
 }
 
-std::uint32_t TriangleBvh::build(std::uint32_t begin, std::uint32_t end, std::vector<Vec3>& centroids) {
+void TriangleBvh::build(const Mesh& mesh) {
+  // Median splits on the longest axis of the centroids' box, partitioning a
+  // compact copy of the centroids (contiguous, no indirection: cache-friendly).
+  struct Item {
+    float c[3];
+    std::uint32_t face;
+  };
+  const auto n = static_cast<std::uint32_t>(mesh.faces.size());
+  std::vector<Item> items(n);
+  for (std::uint32_t i = 0; i < n; ++i) {
+    const Tri& t = mesh.faces[i];
+    const Vec3 c = (pos_[t[0]] + pos_[t[1]] + pos_[t[2]]) / 3.0;
+    items[i] = {{static_cast<float>(c.x()), static_cast<float>(c.y()), static_cast<float>(c.z())}, i};
+  }
   // Iterative to keep the stack flat on large meshes; node 0 is the root.
   struct Task {
     std::uint32_t node, begin, end;
   };
-  std::vector<Task> stack = {{0, begin, end}};
+  std::vector<Task> stack = {{0, 0, n}};
   while (!stack.empty()) {
     const Task t = stack.back();
     stack.pop_back();
@@ -142,16 +163,20 @@ std::uint32_t TriangleBvh::build(std::uint32_t begin, std::uint32_t end, std::ve
       nodes_[t.node].count = t.end - t.begin;
       continue;
     }
-    Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
-    for (std::uint32_t i = t.begin; i < t.end; ++i) {
-      lo = lo.cwiseMin(centroids[face_[i]]);
-      hi = hi.cwiseMax(centroids[face_[i]]);
+    float lo[3] = {items[t.begin].c[0], items[t.begin].c[1], items[t.begin].c[2]}, hi[3] = {lo[0], lo[1], lo[2]};
+    for (std::uint32_t i = t.begin + 1; i < t.end; ++i) {
+      for (int k = 0; k < 3; ++k) {
+        lo[k] = std::min(lo[k], items[i].c[k]);
+        hi[k] = std::max(hi[k], items[i].c[k]);
+      }
     }
     int axis = 0;
-    (hi - lo).maxCoeff(&axis);
+    for (int k = 1; k < 3; ++k) {
+      if (hi[k] - lo[k] > hi[axis] - lo[axis]) axis = k;
+    }
     const std::uint32_t mid = t.begin + (t.end - t.begin) / 2;
-    std::nth_element(face_.begin() + t.begin, face_.begin() + mid, face_.begin() + t.end,
-                     [&](std::uint32_t a, std::uint32_t b) { return centroids[a][axis] < centroids[b][axis]; });
+    std::nth_element(items.begin() + t.begin, items.begin() + mid, items.begin() + t.end,
+                     [axis](const Item& a, const Item& b) { return a.c[axis] < b.c[axis]; });
     const auto left = static_cast<std::uint32_t>(nodes_.size());
     nodes_.emplace_back();
     nodes_.emplace_back();
@@ -160,16 +185,29 @@ std::uint32_t TriangleBvh::build(std::uint32_t begin, std::uint32_t end, std::ve
     stack.push_back({left, t.begin, mid});
     stack.push_back({left + 1, mid, t.end});
   }
-  return 0;
+  for (std::uint32_t i = 0; i < n; ++i) face_[i] = items[i].face;
 }
 
-ClosestPoint TriangleBvh::closest(const Vec3& p) const {
+ClosestPoint TriangleBvh::closest(const Vec3& p, std::uint32_t hint_face) const {
   ClosestPoint best;
   best.distance = std::numeric_limits<double>::infinity();
-  if (tris_.empty()) return best;
+  if (tri_.empty()) return best;
   double best_sq = std::numeric_limits<double>::infinity();
   std::uint32_t best_tri = 0;
   Vec3 best_bary = Vec3::Zero();
+  auto try_triangle = [&](std::uint32_t i) {
+    const Vec3& a = pos_[tri_[i][0]];
+    const Vec3& b = pos_[tri_[i][1]];
+    const Vec3& c = pos_[tri_[i][2]];
+    const Vec3 bary = closest_point_on_triangle(p, a, b, c);
+    const double d = (p - (bary[0] * a + bary[1] * b + bary[2] * c)).squaredNorm();
+    if (d < best_sq) {
+      best_sq = d;
+      best_tri = i;
+      best_bary = bary;
+    }
+  };
+  if (hint_face < slot_.size()) try_triangle(slot_[hint_face]);
   std::uint32_t stack[128];
   int top = 0;
   stack[top++] = 0;
@@ -177,17 +215,7 @@ ClosestPoint TriangleBvh::closest(const Vec3& p) const {
     const Node& node = nodes_[stack[--top]];
     if (box_distance_sq(p, node.lo, node.hi) >= best_sq) continue;
     if (node.count > 0) {
-      for (std::uint32_t i = node.first; i < node.first + node.count; ++i) {
-        const Triangle& t = tris_[i];
-        const Vec3 bary = closest_point_on_triangle(p, t.a, t.b, t.c);
-        const Vec3 q = bary[0] * t.a + bary[1] * t.b + bary[2] * t.c;
-        const double d = (p - q).squaredNorm();
-        if (d < best_sq) {
-          best_sq = d;
-          best_tri = i;
-          best_bary = bary;
-        }
-      }
+      for (std::uint32_t i = node.first; i < node.first + node.count; ++i) try_triangle(i);
       continue;
     }
     const Node& l = nodes_[node.first];
@@ -203,24 +231,26 @@ ClosestPoint TriangleBvh::closest(const Vec3& p) const {
       stack[top++] = node.first + 1;
     }
   }
-  const Triangle& t = tris_[best_tri];
+  const Tri& t = tri_[best_tri];
   best.distance = std::sqrt(best_sq);
-  best.point = best_bary[0] * t.a + best_bary[1] * t.b + best_bary[2] * t.c;
+  best.point = best_bary[0] * pos_[t[0]] + best_bary[1] * pos_[t[1]] + best_bary[2] * pos_[t[2]];
   best.face = face_[best_tri];
   best.barycentric = best_bary;
+  if (sign_.empty()) return best;
   // The feature the nearest point lies on picks the pseudo-normal.
   constexpr double kEps = 1e-12;
   const int zeros = (best_bary[0] <= kEps) + (best_bary[1] <= kEps) + (best_bary[2] <= kEps);
-  Vec3 normal = face_normal_[best_tri];
+  const SignNormals& s = sign_[best_tri];
+  Vec3 normal = s.face.cast<double>();
   if (zeros == 2) {
     const int k = best_bary[0] > kEps ? 0 : (best_bary[1] > kEps ? 1 : 2);
-    normal = vertex_normal_[best_tri][k];
+    normal = vertex_normal_[t[k]].cast<double>();
   } else if (zeros == 1) {
     const int opposite = best_bary[0] <= kEps ? 0 : (best_bary[1] <= kEps ? 1 : 2);
-    normal = edge_normal_[best_tri][(opposite + 1) % 3];  // edge from corner k+1 to k+2
+    normal = s.edge[(opposite + 1) % 3].cast<double>();  // edge from corner k+1 to k+2
   }
   best.sign = (p - best.point).dot(normal) < 0 ? -1.0 : 1.0;
-  best.face_sign = (p - best.point).dot(face_normal_[best_tri]) < 0 ? -1.0 : 1.0;
+  best.face_sign = (p - best.point).dot(s.face.cast<double>()) < 0 ? -1.0 : 1.0;
   return best;
 }
 

@@ -27,30 +27,38 @@ struct ClosestPoint {
 /// Keeps a reference to nothing: the mesh may be destroyed after construction.
 class TriangleBvh {
  public:
-  explicit TriangleBvh(const Mesh& mesh);
+  /// Builds the tree. Without `signs` no pseudo-normals are kept (less memory;
+  /// `sign` and `face_sign` of the results are then always +1).
+  explicit TriangleBvh(const Mesh& mesh, bool signs = true);
 
   /// Nearest point of the mesh to `p`. Thread-safe.
-  [[nodiscard]] ClosestPoint closest(const Vec3& p) const;
-  [[nodiscard]] std::size_t face_count() const { return tris_.size(); }
+  [[nodiscard]] ClosestPoint closest(const Vec3& p) const { return closest(p, UINT32_MAX); }
+  /// The same, with a guess: `hint_face` (a face index, or UINT32_MAX for
+  /// none) is tried first, which prunes most of the tree when the answer is
+  /// near it (a point that moved a little since its last query).
+  [[nodiscard]] ClosestPoint closest(const Vec3& p, std::uint32_t hint_face) const;
+  [[nodiscard]] std::size_t face_count() const { return tri_.size(); }
 
  private:
   struct Node {
-    Eigen::Vector3d lo, hi;
-    std::uint32_t first = 0;  // leaf: first triangle in order_; inner: left child (right = left + 1)
+    Vec3 lo, hi;
+    std::uint32_t first = 0;  // leaf: first triangle in tri_; inner: left child (right = left + 1)
     std::uint32_t count = 0;  // triangles in a leaf, 0 for an inner node
   };
-  struct Triangle {
-    Vec3 a, b, c;
+  /// Pseudo-normals of one triangle: its face, and its edges (k: corner k to k + 1).
+  struct SignNormals {
+    Eigen::Vector3f face;
+    Eigen::Vector3f edge[3];
   };
-  std::uint32_t build(std::uint32_t begin, std::uint32_t end, std::vector<Vec3>& centroids);
+  void build(const Mesh& mesh);
 
-  std::vector<Triangle> tris_;      // in leaf order
-  std::vector<std::uint32_t> face_; // original face index of tris_[i]
+  std::vector<Vec3> pos_;             // the mesh's positions
+  std::vector<Tri> tri_;              // vertex indices, in leaf order
+  std::vector<std::uint32_t> face_;   // original face index of tri_[i]
+  std::vector<std::uint32_t> slot_;   // leaf-order index of each original face
   std::vector<Node> nodes_;
-  // Pseudo-normals: per face, per face-corner (vertex) and per face-edge (k: corner k to k+1).
-  std::vector<Vec3> face_normal_;
-  std::vector<std::array<Vec3, 3>> vertex_normal_;
-  std::vector<std::array<Vec3, 3>> edge_normal_;
+  std::vector<SignNormals> sign_;     // per tri_ entry, when signs are kept
+  std::vector<Eigen::Vector3f> vertex_normal_;  // per vertex, angle-weighted, when signs are kept
 };
 
 /// Closest point on triangle (a, b, c) to p; returns the barycentric coordinates.

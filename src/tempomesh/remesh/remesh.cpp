@@ -2,363 +2,612 @@
 
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/geometry.h"
+#include "tempomesh/core/parallel.h"
 #include "tempomesh/core/topology.h"
 #include "tempomesh/eval/bvh.h"
+#include "tempomesh/remesh/halfedge.h"
 
-#include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
-
-#include <chrono>
-#include <cmath>
 #include <algorithm>
+#include <chrono>
+#include <exception>
+#include <thread>
+#include <cmath>
+#include <limits>
 #include <map>
 #include <memory>
-#include <numeric>
 #include <numbers>
+#include <numeric>
 #include <unordered_map>
 
 namespace tempomesh {
 namespace {
 
-struct Traits : public OpenMesh::DefaultTraits {
-  using Point = OpenMesh::Vec3d;
-  using Normal = OpenMesh::Vec3d;
-  VertexAttributes(OpenMesh::Attributes::Status);
-  EdgeAttributes(OpenMesh::Attributes::Status);
-  FaceAttributes(OpenMesh::Attributes::Status);
-  HalfedgeAttributes(OpenMesh::Attributes::Status | OpenMesh::Attributes::PrevHalfedge);
-};
-using OMesh = OpenMesh::TriMesh_ArrayKernelT<Traits>;
-using VH = OMesh::VertexHandle;
-using EH = OMesh::EdgeHandle;
-using HH = OMesh::HalfedgeHandle;
-using FH = OMesh::FaceHandle;
+constexpr std::uint32_t kNone = HalfedgeMesh::kNone;
 
-Vec3 to_vec(const OMesh::Point& p) { return {p[0], p[1], p[2]}; }
-OMesh::Point to_point(const Vec3& p) { return {p.x(), p.y(), p.z()}; }
+/// Turns by more than this (cosine) between a face's normal before and after
+/// an operation are refused: such a move folds the surface or crosses a seam.
+constexpr double kMaxTurnCos = 0.5;
 
-/// Unnormalised normal of face `f` with vertex `moved` placed at `at`.
-Vec3 face_normal_with(const OMesh& m, FH f, VH moved, const Vec3& at) {
-  Vec3 p[3];
-  int k = 0;
-  for (VH v : m.fv_range(f)) p[k++] = v == moved ? at : to_vec(m.point(v));
-  return (p[1] - p[0]).cross(p[2] - p[0]);
+/// Whether a face whose unnormalised normal goes from `before` to `after` stays acceptable:
+/// not newly degenerate, not turned by more than 60 degrees. Faces already degenerate may
+/// only get better.
+bool face_turn_ok(const Vec3& before, const Vec3& after, double min_area2) {
+  const double la = after.squaredNorm();
+  const double lb = before.squaredNorm();
+  if (lb <= min_area2) return true;  // already degenerate: anything is at least as good
+  if (la <= min_area2) return false;
+  const double d = before.dot(after);
+  return d > 0 && d * d > kMaxTurnCos * kMaxTurnCos * la * lb;
 }
 
-Vec3 face_normal(const OMesh& m, FH f) { return face_normal_with(m, f, VH(), Vec3::Zero()); }
+/// A BVH of the input (closest points only, no signs) built on its own thread.
+class BackgroundBvh {
+ public:
+  explicit BackgroundBvh(const Mesh& mesh)
+      : thread_([this, &mesh] {
+          try {
+            bvh_ = std::make_unique<TriangleBvh>(mesh, /*signs=*/false);
+          } catch (...) {
+            error_ = std::current_exception();
+          }
+        }) {}
+  BackgroundBvh(const BackgroundBvh&) = delete;
+  BackgroundBvh& operator=(const BackgroundBvh&) = delete;
+  ~BackgroundBvh() {
+    if (thread_.joinable()) thread_.join();
+  }
+  /// Waits for the build and frees the tree.
+  void release() {
+    if (thread_.joinable()) thread_.join();
+    bvh_.reset();
+  }
+  /// Waits for the build; rethrows what it threw.
+  const TriangleBvh& get() {
+    if (thread_.joinable()) thread_.join();
+    if (error_) std::rethrow_exception(error_);
+    return *bvh_;
+  }
 
-/// Smallest and largest angle of face `f`, radians.
-std::pair<double, double> face_angles(const OMesh& m, FH f) {
-  Vec3 p[3];
-  int k = 0;
-  for (VH v : m.fv_range(f)) p[k++] = to_vec(m.point(v));
-  return triangle_angle_range(p[0], p[1], p[2]);
+ private:
+  std::unique_ptr<TriangleBvh> bvh_;
+  std::exception_ptr error_;
+  std::thread thread_;  // last: starts once the members it writes exist
+};
+
+template <typename Fn>
+void timed(double& seconds, Fn&& fn) {
+  const auto start = std::chrono::steady_clock::now();
+  fn();
+  seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 class Remesher {
  public:
-  Remesher(const Mesh& input, const RemeshOptions& o, RemeshReport& report)
-      : in_(input), o_(o), report_(report), bvh_(input) {
-    build();
+  Remesher(const Mesh& input, const RemeshOptions& o, double L, RemeshReport& report, BackgroundBvh& bvh)
+      : in_(input), o_(o), report_(report), bvh_(bvh), m_(input.positions, input.faces) {
+    report_.degenerate_faces_dropped = m_.repairs().faces_dropped;
+    report_.non_manifold_edges_opened = m_.repairs().non_manifold_edges;
+    report_.non_manifold_vertices_split = m_.repairs().vertices_split;
+    mark_constraints(L);
   }
 
-  void run(double L) {
-    L_ = L;
+  /// The loop at edge length L. With `target_vertices` > 0, L is corrected
+  /// after the early rounds so that the vertex count comes out near it.
+  void run(double L, std::size_t target_vertices) {
+    set_length(L);
+    RemeshReport::Phases& t = report_.phases;
     for (int it = 0; it < o_.iterations; ++it) {
-      split_long();
-      collapse_short();
-      flip_valence();
-      relax_and_project();
+      timed(t.split, [&] { split_long(); });
+      timed(t.collapse, [&] {
+        collapse_short();
+        m_.compact();
+      });
+      timed(t.flip, [&] { flip_valence(); });
+      timed(t.relax, [&] { relax_and_project(); });
+      if (target_vertices > 0 && it + 2 < o_.iterations) {
+        const double ratio = static_cast<double>(m_.vertex_count()) / static_cast<double>(target_vertices);
+        set_length(L_ * std::clamp(std::sqrt(ratio), 0.85, 1.2));
+      }
     }
-    angle_pass();
-    mesh_.garbage_collection();
+    timed(t.angle, [&] {
+      angle_pass();
+      for (int round = 0; round < 3 && repair_bad_triangles(); ++round) angle_pass();
+      m_.compact();
+    });
   }
 
-  Mesh result() const {
-    Mesh out;
-    out.positions.reserve(mesh_.n_vertices());
-    for (VH v : mesh_.vertices()) out.positions.push_back(to_vec(mesh_.point(v)));
-    out.faces.reserve(mesh_.n_faces());
-    for (FH f : mesh_.faces()) {
-      Tri t;
-      int k = 0;
-      for (VH v : mesh_.fv_range(f)) t[static_cast<std::size_t>(k++)] = static_cast<std::uint32_t>(v.idx());
-      out.faces.push_back(t);
+  [[nodiscard]] double length() const { return L_; }
+
+  /// Mean and standard deviation of the edge lengths.
+  void edge_stats(double& mean, double& stddev) const {
+    double sum = 0.0, sum2 = 0.0;
+    std::size_t n = 0;
+    for (std::uint32_t h = 0; h < m_.halfedge_slots(); ++h) {
+      if (!live(h) || !m_.is_edge_representative(h)) continue;
+      const double l = m_.length(h);
+      sum += l;
+      sum2 += l * l;
+      ++n;
     }
-    return out;
+    mean = n ? sum / static_cast<double>(n) : 0.0;
+    stddev = n ? std::sqrt(std::max(0.0, sum2 / static_cast<double>(n) - mean * mean)) : 0.0;
   }
+  [[nodiscard]] Mesh result() const { return m_.to_mesh(); }
 
   /// Keys (min << 32 | max, output vertex indices) of the constrained edges of `result()`.
-  std::vector<std::uint64_t> constrained_edges() const {
+  [[nodiscard]] std::vector<std::uint64_t> constrained_edges() const {
     std::vector<std::uint64_t> keys;
-    for (EH e : mesh_.edges()) {
-      if (!constrained(e)) continue;
-      const HH h = mesh_.halfedge_handle(e, 0);
-      const std::uint64_t a = static_cast<std::uint64_t>(mesh_.from_vertex_handle(h).idx());
-      const std::uint64_t b = static_cast<std::uint64_t>(mesh_.to_vertex_handle(h).idx());
+    for (std::uint32_t h = 0; h < m_.halfedge_slots(); ++h) {
+      if (!m_.face_alive(HalfedgeMesh::face(h)) || !m_.is_edge_representative(h) || !m_.is_constrained(h)) continue;
+      const std::uint64_t a = m_.from(h), b = m_.to(h);
       keys.push_back((std::min(a, b) << 32) | std::max(a, b));
     }
     std::sort(keys.begin(), keys.end());
     return keys;
   }
 
-  std::size_t feature_edges() const {
-    std::size_t n = 0;
-    for (EH e : mesh_.edges()) n += mesh_.status(e).feature() || mesh_.is_boundary(e);
-    return n;
+ private:
+  void set_length(double L) {
+    L_ = L;
+    hi2_ = (4.0 / 3.0 * L) * (4.0 / 3.0 * L);
+    lo2_ = (4.0 / 5.0 * L) * (4.0 / 5.0 * L);
+    min_area2_ = 1e-24 * L * L * L * L;
+    max_error_ = o_.max_collapse_error * L;
+    cos_tip_ = o_.feature_angle > 0 ? std::cos(o_.feature_angle * std::numbers::pi / 180.0) : -2.0;
   }
 
- private:
-  [[nodiscard]] bool constrained(EH e) const { return mesh_.status(e).feature() || mesh_.is_boundary(e); }
-  /// A vertex on a constrained line (or a corner of several lines).
-  [[nodiscard]] bool on_line(VH v) const { return mesh_.status(v).feature() || mesh_.is_boundary(v); }
+  [[nodiscard]] bool live(std::uint32_t h) const { return m_.face_alive(HalfedgeMesh::face(h)); }
+  [[nodiscard]] Vec3 face_normal(std::uint32_t f) const {
+    const Vec3& a = m_.point(m_.from(3 * f));
+    return (m_.point(m_.from(3 * f + 1)) - a).cross(m_.point(m_.from(3 * f + 2)) - a);
+  }
 
-  void build() {
-    mesh_.reserve(in_.positions.size(), 3 * in_.faces.size(), in_.faces.size());
-    std::vector<VH> vh(in_.positions.size());
-    for (std::size_t i = 0; i < in_.positions.size(); ++i) vh[i] = mesh_.add_vertex(to_point(in_.positions[i]));
-    std::vector<FH> fh(in_.faces.size());
-    for (std::size_t f = 0; f < in_.faces.size(); ++f) {
-      const Tri& t = in_.faces[f];
-      fh[f] = mesh_.add_face(vh[t[0]], vh[t[1]], vh[t[2]]);
-      if (!fh[f].is_valid()) {
-        // A non-manifold configuration: give this face its own vertices.
-        const VH a = mesh_.add_vertex(to_point(in_.positions[t[0]]));
-        const VH b = mesh_.add_vertex(to_point(in_.positions[t[1]]));
-        const VH c = mesh_.add_vertex(to_point(in_.positions[t[2]]));
-        fh[f] = mesh_.add_face(a, b, c);
-        ++report_.non_manifold_faces_split;
-      }
-    }
-    // Constrained edges: UV seams and sharp features.
+  /// Marks UV seams and sharp features as constrained edges, then the
+  /// vertices on them. Where lines meet or end (not exactly two constrained
+  /// edges) vertices are locked; where a line turns by more than the feature
+  /// angle (the corners of a square's outline) they are pinned: never
+  /// smoothed, collapsed along the line only within the error bound. Feature lines shorter
+  /// than 2 L in all are dropped: at that resolution they are noise (a
+  /// capture's needle triangles), and their ends would lock vertices.
+  void mark_constraints(double L) {
     const bool uv = o_.keep_uv_seams && in_.has_uvs();
     const double cos_feature = o_.feature_angle > 0 ? std::cos(o_.feature_angle * std::numbers::pi / 180.0) : -2.0;
-    std::unordered_map<int, std::uint32_t> input_face;  // OpenMesh face -> input face
-    input_face.reserve(fh.size());
-    for (std::size_t f = 0; f < fh.size(); ++f) input_face[fh[f].idx()] = static_cast<std::uint32_t>(f);
-    auto uv_of = [&](FH f, VH v) {
-      const std::uint32_t fi = input_face.at(f.idx());
-      const Tri& t = in_.faces[fi];
-      for (int k = 0; k < 3; ++k) {
-        if (vh[t[static_cast<std::size_t>(k)]] == v) return in_.uv_faces[fi][static_cast<std::size_t>(k)];
-      }
-      return UINT32_MAX;  // a split-off non-manifold face
-    };
-    for (EH e : mesh_.edges()) {
-      if (mesh_.is_boundary(e)) continue;
-      const HH h0 = mesh_.halfedge_handle(e, 0), h1 = mesh_.halfedge_handle(e, 1);
-      const FH f0 = mesh_.face_handle(h0), f1 = mesh_.face_handle(h1);
-      bool feature = false;
-      if (uv) {
-        const VH a = mesh_.from_vertex_handle(h0), b = mesh_.to_vertex_handle(h0);
-        feature = uv_of(f0, a) != uv_of(f1, a) || uv_of(f0, b) != uv_of(f1, b);
-      }
+    const auto& origin = m_.face_origin();
+    auto uv_of = [&](std::uint32_t h) { return in_.uv_faces[origin[HalfedgeMesh::face(h)]][h % 3]; };
+    std::vector<std::uint32_t> dihedral;  // feature edges that are not seams
+    for (std::uint32_t h = 0; h < m_.halfedge_slots(); ++h) {
+      const std::uint32_t o = m_.opp(h);
+      if (o == kNone || o < h) continue;
+      const bool seam = uv && (uv_of(h) != uv_of(HalfedgeMesh::next(o)) || uv_of(HalfedgeMesh::next(h)) != uv_of(o));
+      bool feature = seam;
       if (!feature && cos_feature > -2.0) {
-        const Vec3 n0 = face_normal(mesh_, f0), n1 = face_normal(mesh_, f1);
+        const Vec3 n0 = face_normal(HalfedgeMesh::face(h)), n1 = face_normal(HalfedgeMesh::face(o));
         const double l = n0.norm() * n1.norm();
         feature = l > 0 && n0.dot(n1) / l < cos_feature;
       }
-      if (feature) mesh_.status(e).set_feature(true);
+      if (feature) m_.set_feature(h, true);
+      if (feature && !seam) dihedral.push_back(h);
     }
-    // Vertices on lines; corners are locked: where lines meet or end (not
-    // exactly two constrained edges) and where a line turns by more than the
-    // feature angle (the corners of a square's outline).
-    const double cos_turn = std::cos(std::max(o_.feature_angle, 30.0) * std::numbers::pi / 180.0);
-    for (VH v : mesh_.vertices()) {
-      int n = 0;
-      Vec3 dir[2];
-      for (HH h : mesh_.voh_range(v)) {
-        if (!constrained(mesh_.edge_handle(h))) continue;
-        if (n < 2) dir[n] = (to_vec(mesh_.point(mesh_.to_vertex_handle(h))) - to_vec(mesh_.point(v))).normalized();
-        ++n;
-      }
-      if (n > 0) mesh_.status(v).set_feature(true);
-      // Straight on: the two directions are opposite (dot -1); a turn of theta gives -cos(theta).
-      if (n > 0 && (n != 2 || -dir[0].dot(dir[1]) < cos_turn)) mesh_.status(v).set_locked(true);
-    }
-  }
-
-  void split_long() {
-    const double hi = 4.0 / 3.0 * L_;
-    const std::size_t n = mesh_.n_edges();
-    for (std::size_t i = 0; i < n; ++i) {
-      const EH e = mesh_.edge_handle(static_cast<int>(i));
-      if (mesh_.status(e).deleted() || mesh_.calc_edge_length(e) <= hi) continue;
-      const HH h = mesh_.halfedge_handle(e, 0);
-      const VH a = mesh_.from_vertex_handle(h), b = mesh_.to_vertex_handle(h);
-      const bool feature = mesh_.status(e).feature();
-      const VH m = mesh_.add_vertex((mesh_.point(a) + mesh_.point(b)) * 0.5);
-      mesh_.split(e, m);
-      if (feature || mesh_.is_boundary(m)) mesh_.status(m).set_feature(true);
-      if (feature) {
-        for (HH o : mesh_.voh_range(m)) {
-          const VH t = mesh_.to_vertex_handle(o);
-          if (t == a || t == b) mesh_.status(mesh_.edge_handle(o)).set_feature(true);
+    if (!dihedral.empty()) {
+      // Feature lines: edges joined at shared vertices (union-find), with their lengths.
+      std::vector<std::uint32_t> parent(m_.vertex_slots());
+      std::iota(parent.begin(), parent.end(), 0u);
+      auto find = [&](std::uint32_t x) {
+        while (parent[x] != x) x = parent[x] = parent[parent[x]];
+        return x;
+      };
+      for (std::uint32_t h : dihedral) parent[find(m_.from(h))] = find(m_.to(h));
+      std::vector<double> length(m_.vertex_slots(), 0.0);
+      for (std::uint32_t h : dihedral) length[find(m_.from(h))] += m_.length(h);
+      for (std::uint32_t h : dihedral) {
+        if (length[find(m_.from(h))] < 2.0 * L) {
+          m_.set_feature(h, false);
+          ++report_.short_features_dropped;
         }
       }
     }
+    std::vector<std::uint8_t> soft(m_.halfedge_slots(), 0);  // dihedral features (not seams, not boundaries)
+    for (std::uint32_t h : dihedral) {
+      if (m_.is_feature(h)) soft[h] = 1;
+    }
+    std::vector<int> count(m_.vertex_slots(), 0);
+    std::vector<std::uint8_t> hard(m_.vertex_slots(), 0);  // on a seam or boundary
+    std::vector<Vec3> dir(2 * m_.vertex_slots(), Vec3::Zero());
+    Mesh lines;  // the input's lines as segments (degenerate triangles a, b, b), for projecting line vertices
+    std::vector<std::uint32_t> line_vertex(m_.vertex_slots(), kNone);
+    auto line_index = [&](std::uint32_t v) {
+      if (line_vertex[v] == kNone) {
+        line_vertex[v] = static_cast<std::uint32_t>(lines.positions.size());
+        lines.positions.push_back(m_.point(v));
+      }
+      return line_vertex[v];
+    };
+    for (std::uint32_t h = 0; h < m_.halfedge_slots(); ++h) {
+      if (!m_.is_edge_representative(h) || !m_.is_constrained(h)) continue;
+      const std::uint32_t a = m_.from(h), b = m_.to(h);
+      const Vec3 d = (m_.point(b) - m_.point(a)).normalized();
+      if (count[a] < 2) dir[2 * a + static_cast<std::size_t>(count[a])] = d;
+      if (count[b] < 2) dir[2 * b + static_cast<std::size_t>(count[b])] = -d;
+      ++count[a];
+      ++count[b];
+      if (!soft[h]) hard[a] = hard[b] = 1;
+      const std::uint32_t la = line_index(a), lb = line_index(b);
+      lines.faces.push_back({la, lb, lb});
+    }
+    if (!lines.faces.empty()) line_bvh_ = std::make_unique<TriangleBvh>(lines, /*signs=*/false);
+    const double cos_turn = std::cos(std::max(o_.feature_angle, 30.0) * std::numbers::pi / 180.0);
+    for (std::uint32_t v = 0; v < m_.vertex_slots(); ++v) {
+      if (count[v] == 0) continue;
+      m_.set_on_line(v);
+      // The end of a seam stays where it is (else the charts on its two sides
+      // would merge). Seams and boundaries are not smoothed: a vertex moved
+      // along a jagged seam would cut its corners, and the texture across
+      // them. Their vertices, and the ends, junctions and sharp turns of
+      // feature lines, move only by collapses within the error bound.
+      // Straight on, the two directions are opposite (dot -1); a turn of
+      // theta gives -cos(theta).
+      if (count[v] == 1 && hard[v]) m_.set_locked(v);
+      else if (hard[v] || count[v] != 2 || -dir[2 * v].dot(dir[2 * v + 1]) < cos_turn) m_.set_pinned(v);
+    }
   }
 
-  [[nodiscard]] bool collapse_ok(HH h) {  // OpenMesh's is_collapse_ok is not const
-    const VH v0 = mesh_.from_vertex_handle(h), v1 = mesh_.to_vertex_handle(h);
-    const EH e = mesh_.edge_handle(h);
-    if (mesh_.status(v0).locked()) return false;
-    // A vertex on a line may only slide along it.
-    if (on_line(v0) && !constrained(e)) return false;
-    if (constrained(e) && !on_line(v1)) return false;
-    const Vec3 p1 = to_vec(mesh_.point(v1));
-    const double hi = 4.0 / 3.0 * L_;
-    for (VH n : mesh_.vv_range(v0)) {
-      if (n != v1 && (to_vec(mesh_.point(n)) - p1).norm() > hi) return false;
+  /// Splits every edge longer than 4/3 L at its midpoint, longest first, until none is left.
+  void split_long() {
+    std::vector<std::pair<double, std::uint32_t>> queue;
+    for (int round = 0; round < 8; ++round) {
+      queue.clear();
+      for (std::uint32_t h = 0; h < m_.halfedge_slots(); ++h) {
+        if (!live(h) || !m_.is_edge_representative(h)) continue;
+        const double l2 = m_.squared_length(h);
+        if (l2 > hi2_) queue.emplace_back(l2, h);
+      }
+      if (queue.empty()) return;
+      m_.reserve(queue.size(), 2 * queue.size());
+      std::sort(queue.begin(), queue.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+      for (const auto& [l2, h] : queue) {
+        if (m_.squared_length(h) <= hi2_) continue;  // an earlier split in this round shortened it
+        const bool feature = m_.is_feature(h);
+        const std::uint32_t v = m_.split(h, 0.5 * (m_.point(m_.from(h)) + m_.point(m_.to(h))));
+        if (feature) m_.set_on_line(v);
+      }
     }
-    // No face may flip or degenerate.
-    const FH fl = mesh_.face_handle(h), fr = mesh_.face_handle(mesh_.opposite_halfedge_handle(h));
-    for (FH f : mesh_.vf_range(v0)) {
-      if (f == fl || f == fr) continue;
-      const Vec3 before = face_normal(mesh_, f), after = face_normal_with(mesh_, f, v0, p1);
-      const double lb = before.norm(), la = after.norm();
-      if (la <= 1e-12 * L_ * L_) return false;
-      if (lb > 0 && before.dot(after) / (lb * la) < 0.5) return false;  // more than 60 degrees of turn
-    }
-    return mesh_.is_collapse_ok(h);  // the link condition, last: it is the costliest test
   }
 
+  /// Whether from(h) may be collapsed into to(h).
+  [[nodiscard]] bool collapse_ok(std::uint32_t h) {
+    const std::uint32_t v0 = m_.from(h), v1 = m_.to(h);
+    if (m_.locked(v0)) return false;
+    // A vertex on a line may only slide along it, and a line keeps its ends.
+    const bool constrained = m_.is_constrained(h);
+    if (m_.on_line(v0) && !constrained) return false;
+    if (constrained && !m_.on_line(v1)) return false;
+    const Vec3& p0 = m_.point(v0);
+    const Vec3& p1 = m_.point(v1);
+    const std::uint32_t f0 = HalfedgeMesh::face(h), o = m_.opp(h);
+    const std::uint32_t f1 = o == kNone ? kNone : HalfedgeMesh::face(o);
+    bool ok = true;
+    double nearest2 = std::numeric_limits<double>::infinity();
+    m_.for_each_outgoing(v0, [&](std::uint32_t g) {
+      if (!ok) return;
+      const std::uint32_t x = m_.to(g);
+      if (x != v1 && (m_.point(x) - p1).squaredNorm() > hi2_) ok = false;  // no new long edges
+      const std::uint32_t f = HalfedgeMesh::face(g);
+      if (f == f0 || f == f1) return;
+      const Vec3& px = m_.point(x);
+      const Vec3& py = m_.point(m_.from(HalfedgeMesh::prev(g)));
+      if (!face_turn_ok((px - p0).cross(py - p0), (px - p1).cross(py - p1), min_area2_)) ok = false;
+      // How far the removed point ends up from the surface: a tip cut off shows here.
+      const Vec3 w = closest_point_on_triangle(p0, p1, px, py);
+      nearest2 = std::min(nearest2, (p0 - (w[0] * p1 + w[1] * px + w[2] * py)).squaredNorm());
+      // The far end of a boundary fan has no outgoing edge of its own here.
+      if (m_.opp(HalfedgeMesh::prev(g)) == kNone && (py - p1).squaredNorm() > hi2_) ok = false;
+    });
+    if (!ok) return false;
+    double error = std::isfinite(nearest2) ? std::sqrt(nearest2) : 0.0;
+    if (constrained) {
+      // Sliding along its lines: each line now runs from v0's other neighbour on it straight to v1.
+      m_.for_each_outgoing(v0, [&](std::uint32_t g) {
+        auto line_error = [&](std::uint32_t w) {
+          if (w == v1) return;
+          const Vec3& pw = m_.point(w);
+          const double t = std::clamp((p0 - pw).dot(p1 - pw) / std::max((p1 - pw).squaredNorm(), 1e-300), 0.0, 1.0);
+          error = std::max(error, (p0 - (pw + t * (p1 - pw))).norm());
+        };
+        if (m_.is_constrained(g)) line_error(m_.to(g));
+        if (m_.is_boundary_halfedge(HalfedgeMesh::prev(g))) line_error(m_.from(HalfedgeMesh::prev(g)));
+      });
+    }
+    // Errors add up over the collapses of one pass: v0 may stand for points it absorbed earlier.
+    collapse_error_ = error + (error_.empty() ? 0.0 : error_[v0]);
+    if (collapse_error_ > max_error_) return false;
+    return m_.collapse_is_topologically_ok(h);
+  }
+
+  /// Collapses h after `collapse_ok(h)`, carrying the error bound over to the kept vertex.
+  void collapse_checked(std::uint32_t h) {
+    const std::uint32_t v1 = m_.to(h);
+    m_.collapse(h);
+    if (!error_.empty()) error_[v1] = std::max(error_[v1], collapse_error_);
+  }
+
+  /// Collapses edges shorter than 4/5 L, shortest first, into the endpoint the checks allow.
   void collapse_short() {
-    const double lo = 4.0 / 5.0 * L_;
-    const std::size_t n = mesh_.n_edges();
-    for (std::size_t i = 0; i < n; ++i) {
-      const EH e = mesh_.edge_handle(static_cast<int>(i));
-      if (mesh_.status(e).deleted() || mesh_.calc_edge_length(e) >= lo) continue;
-      const HH h0 = mesh_.halfedge_handle(e, 0), h1 = mesh_.halfedge_handle(e, 1);
-      if (collapse_ok(h0)) collapse(h0);
-      else if (collapse_ok(h1)) collapse(h1);
+    std::vector<std::pair<double, std::uint32_t>> queue;
+    for (std::uint32_t h = 0; h < m_.halfedge_slots(); ++h) {
+      if (!live(h) || !m_.is_edge_representative(h)) continue;
+      const double l2 = m_.squared_length(h);
+      if (l2 < lo2_) queue.emplace_back(l2, h);
     }
+    std::sort(queue.begin(), queue.end());
+    error_.assign(m_.vertex_slots(), 0.0);
+    for (const auto& [l2, h] : queue) {
+      if (!live(h) || m_.squared_length(h) >= lo2_) continue;
+      const std::uint32_t o = m_.opp(h);
+      // Remove the endpoint with fewer constraints first.
+      std::uint32_t first = h, second = o;
+      if (o != kNone && (m_.on_line(m_.from(h)) > m_.on_line(m_.to(h)))) std::swap(first, second);
+      if (collapse_ok(first)) collapse_checked(first);
+      else if (second != kNone && collapse_ok(second)) collapse_checked(second);
+    }
+    error_.clear();  // vertices are projected back onto the input before the next pass
   }
 
-  /// Collapses v0 into v1 along h. Each wing triangle (v0, v1, w) loses one of
-  /// its edges (v0, w) and (v1, w); whichever OpenMesh keeps must stay
-  /// constrained when either was, or a seam or feature line would be cut.
-  void collapse(HH h) {
-    const VH v0 = mesh_.from_vertex_handle(h), v1 = mesh_.to_vertex_handle(h);
-    VH wing[2];
-    bool keep[2] = {false, false};
-    const HH sides[2] = {h, mesh_.opposite_halfedge_handle(h)};
-    for (int s = 0; s < 2; ++s) {
-      if (mesh_.is_boundary(sides[s])) continue;
-      wing[s] = mesh_.to_vertex_handle(mesh_.next_halfedge_handle(sides[s]));
-      const HH a = mesh_.find_halfedge(v0, wing[s]), b = mesh_.find_halfedge(v1, wing[s]);
-      keep[s] = (a.is_valid() && mesh_.status(mesh_.edge_handle(a)).feature()) ||
-                (b.is_valid() && mesh_.status(mesh_.edge_handle(b)).feature());
-    }
-    mesh_.collapse(h);
-    for (int s = 0; s < 2; ++s) {
-      if (!keep[s]) continue;
-      const HH kept = mesh_.find_halfedge(v1, wing[s]);
-      if (kept.is_valid()) mesh_.status(mesh_.edge_handle(kept)).set_feature(true);
-    }
-  }
-
-  [[nodiscard]] int target_valence(VH v) const { return mesh_.is_boundary(v) ? 4 : 6; }
-
-  [[nodiscard]] bool flip_keeps_shape(EH e) const {
-    // The two new faces must face the same way as the two old ones.
-    const HH h0 = mesh_.halfedge_handle(e, 0), h1 = mesh_.halfedge_handle(e, 1);
-    const Vec3 a = to_vec(mesh_.point(mesh_.to_vertex_handle(h0)));
-    const Vec3 b = to_vec(mesh_.point(mesh_.to_vertex_handle(h1)));
-    const Vec3 c = to_vec(mesh_.point(mesh_.to_vertex_handle(mesh_.next_halfedge_handle(h0))));
-    const Vec3 d = to_vec(mesh_.point(mesh_.to_vertex_handle(mesh_.next_halfedge_handle(h1))));
-    const Vec3 n_old = (a - b).cross(c - b) + (b - a).cross(d - a);
-    const Vec3 n1 = (d - c).cross(a - c), n2 = (c - d).cross(b - d);
-    const double lo = n_old.norm();
-    if (lo <= 0) return false;
-    return n1.dot(n_old) > 0.5 * n1.norm() * lo && n2.dot(n_old) > 0.5 * n2.norm() * lo;
+  /// Whether flipping h's edge keeps both new faces facing the way the old ones did.
+  [[nodiscard]] bool flip_keeps_shape(std::uint32_t h) const {
+    const std::uint32_t o = m_.opp(h);
+    const Vec3& a = m_.point(m_.from(h));
+    const Vec3& b = m_.point(m_.to(h));
+    const Vec3& c = m_.point(m_.from(HalfedgeMesh::prev(h)));
+    const Vec3& d = m_.point(m_.from(HalfedgeMesh::prev(o)));
+    const Vec3 n_old = (b - a).cross(c - a) + (a - b).cross(d - b);
+    const Vec3 n1 = (c - d).cross(a - d), n2 = (d - c).cross(b - c);
+    return face_turn_ok(n_old, n1, min_area2_) && face_turn_ok(n_old, n2, min_area2_) && n1.squaredNorm() > min_area2_ &&
+           n2.squaredNorm() > min_area2_;
   }
 
   void flip_valence() {
-    // Valences, kept up to date through the flips of this pass.
-    std::vector<int> valence(mesh_.n_vertices(), 0);
-    for (VH v : mesh_.vertices()) valence[static_cast<std::size_t>(v.idx())] = static_cast<int>(mesh_.valence(v));
-    for (EH e : mesh_.edges()) {
-      if (mesh_.status(e).deleted() || constrained(e) || !mesh_.is_flip_ok(e)) continue;
-      const HH h0 = mesh_.halfedge_handle(e, 0), h1 = mesh_.halfedge_handle(e, 1);
-      const VH a = mesh_.to_vertex_handle(h0), b = mesh_.to_vertex_handle(h1);
-      const VH c = mesh_.to_vertex_handle(mesh_.next_halfedge_handle(h0));
-      const VH d = mesh_.to_vertex_handle(mesh_.next_halfedge_handle(h1));
-      auto val = [&](VH v) -> int& { return valence[static_cast<std::size_t>(v.idx())]; };
-      auto dev = [&](VH v, int delta) {
-        const int x = val(v) + delta - target_valence(v);
+    std::vector<int> valence(m_.vertex_slots());
+    for (std::uint32_t v = 0; v < m_.vertex_slots(); ++v) valence[v] = m_.vertex_alive(v) ? m_.valence(v) : 0;
+    auto target = [&](std::uint32_t v) { return m_.is_boundary_vertex(v) ? 4 : 6; };
+    for (std::uint32_t h = 0; h < m_.halfedge_slots(); ++h) {
+      const std::uint32_t o = m_.opp(h);
+      if (o == kNone || o < h || !live(h) || m_.is_feature(h)) continue;
+      const std::uint32_t a = m_.from(h), b = m_.to(h), c = m_.from(HalfedgeMesh::prev(h)), d = m_.from(HalfedgeMesh::prev(o));
+      auto dev = [&](std::uint32_t v, int delta) {
+        const int x = valence[v] + delta - target(v);
         return x * x;
       };
       const int before = dev(a, 0) + dev(b, 0) + dev(c, 0) + dev(d, 0);
       const int after = dev(a, -1) + dev(b, -1) + dev(c, 1) + dev(d, 1);
-      if (after < before && flip_keeps_shape(e)) {
-        mesh_.flip(e);
-        --val(a);
-        --val(b);
-        ++val(c);
-        ++val(d);
-      }
+      if (after >= before || valence[a] <= 3 || valence[b] <= 3 || c == d) continue;
+      if (!flip_keeps_shape(h) || m_.find_halfedge(c, d) != kNone) continue;
+      m_.flip(h);
+      --valence[a];
+      --valence[b];
+      ++valence[c];
+      ++valence[d];
     }
   }
 
+  /// Area-weighted tangential relaxation of the free vertices, then projection
+  /// onto the input; a move that would turn a face over is dropped. All
+  /// vertices move at once (from the old positions), in parallel.
   void relax_and_project() {
-    // Each vertex's weight in its neighbours' centroids: the area of its one-ring.
-    std::vector<double> area(mesh_.n_vertices(), 0.0);
-    for (FH f : mesh_.faces()) {
-      const double a = face_normal(mesh_, f).norm();
-      for (VH v : mesh_.fv_range(f)) area[static_cast<std::size_t>(v.idx())] += a;
-    }
-    std::vector<Vec3> target(mesh_.n_vertices());
-    for (VH v : mesh_.vertices()) {
-      target[static_cast<std::size_t>(v.idx())] = to_vec(mesh_.point(v));
-      if (mesh_.status(v).deleted() || on_line(v)) continue;
-      Vec3 centroid = Vec3::Zero(), normal = Vec3::Zero();
-      double weight = 0.0;
-      for (HH h : mesh_.voh_range(v)) {
-        // Area-weighted centroid of the one-ring (weights: areas of the faces at each neighbour).
-        const VH n = mesh_.to_vertex_handle(h);
-        const double w = area[static_cast<std::size_t>(n.idx())];
-        centroid += w * to_vec(mesh_.point(n));
-        weight += w;
+    const std::size_t nf = m_.face_slots(), nv = m_.vertex_slots();
+    normal_.resize(nf);
+    parallel_for(nf, [&](std::size_t b, std::size_t e) {
+      for (std::size_t f = b; f < e; ++f) normal_[f] = face_normal(static_cast<std::uint32_t>(f));
+    });
+    area_.resize(nv);
+    parallel_for(nv, [&](std::size_t b, std::size_t e) {
+      for (std::size_t v = b; v < e; ++v) {
+        double a = 0.0;
+        m_.for_each_outgoing(static_cast<std::uint32_t>(v), [&](std::uint32_t h) { a += normal_[HalfedgeMesh::face(h)].norm(); });
+        area_[v] = a;
       }
-      for (FH f : mesh_.vf_range(v)) normal += face_normal(mesh_, f);
-      if (!(weight > 0) || !(normal.norm() > 0)) continue;
-      centroid /= weight;
-      normal.normalize();
-      const Vec3 p = to_vec(mesh_.point(v));
-      const Vec3 d = centroid - p;
-      target[static_cast<std::size_t>(v.idx())] = p + d - normal * normal.dot(d);
-    }
-    for (VH v : mesh_.vertices()) {
-      if (mesh_.status(v).deleted() || on_line(v)) continue;
-      const Vec3 q = bvh_.closest(target[static_cast<std::size_t>(v.idx())]).point;
-      // A move that turns a face over would carry the vertex across a seam or fold the surface.
-      bool folds = false;
-      for (FH f : mesh_.vf_range(v)) {
-        const Vec3 before = face_normal(mesh_, f), after = face_normal_with(mesh_, f, v, q);
-        if (before.dot(after) <= 0.5 * before.norm() * after.norm()) {
-          folds = true;
-          break;
+    });
+    const TriangleBvh& bvh = bvh_.get();
+    moved_.assign(m_.points().begin(), m_.points().end());
+    hint_.resize(nv);
+    for (std::uint32_t v = 0; v < nv; ++v) hint_[v] = m_.tag(v);
+    parallel_for(nv, [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i) {
+        const auto v = static_cast<std::uint32_t>(i);
+        if (m_.pinned(v)) continue;
+        const Vec3& p = m_.point(v);
+        ClosestPoint c;
+        if (m_.on_line(v)) {
+          // Along its line: towards the midpoint of its two line neighbours, back onto the input's lines.
+          std::uint32_t ends[2] = {kNone, kNone};
+          int n = 0;
+          m_.for_each_outgoing(v, [&](std::uint32_t h) {
+            if (m_.is_constrained(h) && n < 2) ends[n++] = m_.to(h);
+            const std::uint32_t pr = HalfedgeMesh::prev(h);
+            if (m_.is_boundary_halfedge(pr) && n < 2) ends[n++] = m_.from(pr);
+          });
+          if (n != 2 || !line_bvh_) continue;
+          c = line_bvh_->closest(0.5 * (m_.point(ends[0]) + m_.point(ends[1])));
+          c.face = m_.tag(v);  // the hint stays an input face
+        } else {
+          Vec3 centroid = Vec3::Zero(), normal = Vec3::Zero();
+          double weight = 0.0;
+          m_.for_each_outgoing(v, [&](std::uint32_t h) {
+            const std::uint32_t n = m_.to(h);
+            centroid += area_[n] * m_.point(n);
+            weight += area_[n];
+            normal += normal_[HalfedgeMesh::face(h)];
+          });
+          if (!(weight > 0) || !(normal.squaredNorm() > 0)) continue;
+          normal.normalize();
+          // A tip (a face turned far from the mean normal) stays: relaxing it would wear it down.
+          bool tip = false;
+          m_.for_each_outgoing(v, [&](std::uint32_t h) {
+            const Vec3& fn = normal_[HalfedgeMesh::face(h)];
+            tip = tip || fn.dot(normal) < cos_tip_ * fn.norm();
+          });
+          if (tip) continue;
+          const Vec3 d = centroid / weight - p;
+          c = bvh.closest(p + d - normal * normal.dot(d), m_.tag(v));
+        }
+        const Vec3& q = c.point;
+        bool ok = true;
+        m_.for_each_outgoing(v, [&](std::uint32_t h) {
+          const Vec3& x = m_.point(m_.to(h));
+          const Vec3& y = m_.point(m_.from(HalfedgeMesh::prev(h)));
+          ok = ok && face_turn_ok(normal_[HalfedgeMesh::face(h)], (x - q).cross(y - q), min_area2_);
+        });
+        if (ok) {
+          moved_[v] = q;
+          hint_[v] = c.face;
         }
       }
-      if (!folds) mesh_.set_point(v, to_point(q));
+    }, 2048);
+    for (std::uint32_t v = 0; v < nv; ++v) {
+      m_.set_point(v, moved_[v]);
+      m_.set_tag(v, hint_[v]);  // the input face each vertex lies on: the next query's first guess
     }
   }
 
-  /// Flips and collapses on the triangles still outside [min_angle, max_angle].
-  void angle_pass() {
-    const double lo = o_.min_angle * std::numbers::pi / 180.0, hi = o_.max_angle * std::numbers::pi / 180.0;
+  [[nodiscard]] bool bad_face(std::uint32_t f, double cos_lo, double cos_hi) const {
+    const auto [smallest, largest] =
+        triangle_cos_range(m_.point(m_.from(3 * f)), m_.point(m_.from(3 * f + 1)), m_.point(m_.from(3 * f + 2)));
+    return smallest > cos_lo || largest < cos_hi;
+  }
+
+  /// Cosine of the smallest angle over v's faces with v placed at q (the
+  /// larger, the worse); 2 when a face would turn over or degenerate.
+  [[nodiscard]] double fan_worst_cos(std::uint32_t v, const Vec3& q) const {
+    const Vec3& p = m_.point(v);
+    double worst = -1.0;
+    bool ok = true;
+    m_.for_each_outgoing(v, [&](std::uint32_t h) {
+      const Vec3& x = m_.point(m_.to(h));
+      const Vec3& y = m_.point(m_.from(HalfedgeMesh::prev(h)));
+      ok = ok && face_turn_ok((x - p).cross(y - p), (x - q).cross(y - q), min_area2_);
+      worst = std::max(worst, triangle_cos_range(q, x, y).first);
+    });
+    return ok ? worst : 2.0;
+  }
+
+  /// Moves v where its faces' smallest angle is largest, among a few
+  /// candidates on the input surface: the tangential centroid of its
+  /// neighbours and, for each of its faces, the apex that would make that
+  /// face equilateral (along its line, for a line vertex: the midpoint of its
+  /// line neighbours). Only an improvement is kept. Gauss-Seidel.
+  void smooth_vertex(std::uint32_t v, const TriangleBvh& bvh) {
+    if (m_.pinned(v)) return;
+    const Vec3 p = m_.point(v);
+    double best = fan_worst_cos(v, p);
+    ClosestPoint chosen;
+    bool moved = false;
+    auto consider = [&](const ClosestPoint& c) {
+      const double w = fan_worst_cos(v, c.point);
+      if (w < best - 1e-9) {
+        best = w;
+        chosen = c;
+        moved = true;
+      }
+    };
+    if (m_.on_line(v)) {
+      std::uint32_t ends[2] = {kNone, kNone};
+      int n = 0;
+      m_.for_each_outgoing(v, [&](std::uint32_t h) {
+        if (m_.is_constrained(h) && n < 2) ends[n++] = m_.to(h);
+        const std::uint32_t pr = HalfedgeMesh::prev(h);
+        if (m_.is_boundary_halfedge(pr) && n < 2) ends[n++] = m_.from(pr);
+      });
+      if (n != 2 || !line_bvh_) return;
+      ClosestPoint c = line_bvh_->closest(0.5 * (m_.point(ends[0]) + m_.point(ends[1])));
+      c.face = m_.tag(v);
+      consider(c);
+    } else {
+      Vec3 centroid = Vec3::Zero(), normal = Vec3::Zero();
+      int n = 0;
+      m_.for_each_outgoing(v, [&](std::uint32_t h) {
+        centroid += m_.point(m_.to(h));
+        ++n;
+        normal += face_normal(HalfedgeMesh::face(h));
+      });
+      if (n == 0 || !(normal.squaredNorm() > 0)) return;
+      normal.normalize();
+      const Vec3 d = centroid / n - p;
+      consider(bvh.closest(p + d - normal * normal.dot(d), m_.tag(v)));
+      m_.for_each_outgoing(v, [&](std::uint32_t h) {
+        const Vec3& x = m_.point(m_.to(h));
+        const Vec3& y = m_.point(m_.from(HalfedgeMesh::prev(h)));
+        const Vec3 mid = 0.5 * (x + y), side = y - x;
+        Vec3 up = (p - mid) - side * (side.dot(p - mid) / side.squaredNorm());  // towards v, across x-y
+        if (!(up.squaredNorm() > 0)) return;
+        consider(bvh.closest(mid + up.normalized() * (std::sqrt(3.0) / 2.0 * side.norm()), m_.tag(v)));
+      });
+    }
+    if (!moved) return;
+    m_.set_point(v, chosen.point);
+    m_.set_tag(v, chosen.face);
+  }
+
+  /// One round on the triangles still outside the angle bounds: needles lose
+  /// their short edge (a checked collapse), then the corners of what is left
+  /// are smoothed. Returns whether any bad triangle was found.
+  bool repair_bad_triangles() {
+    const double cos_lo = std::cos(o_.min_angle * std::numbers::pi / 180.0), cos_hi = std::cos(o_.max_angle * std::numbers::pi / 180.0);
+    std::vector<std::uint32_t> bad;
+    for (std::uint32_t f = 0; f < m_.face_slots(); ++f) {
+      if (m_.face_alive(f) && bad_face(f, cos_lo, cos_hi)) bad.push_back(f);
+    }
+    if (bad.empty()) return false;
+    for (std::uint32_t f : bad) {
+      if (!m_.face_alive(f)) continue;
+      // A needle: one side much shorter than the two others.
+      std::uint32_t shortest = 3 * f;
+      double l[3];
+      for (std::uint32_t k = 0; k < 3; ++k) l[k] = m_.squared_length(3 * f + k);
+      for (std::uint32_t k = 1; k < 3; ++k) {
+        if (l[k] < l[shortest - 3 * f]) shortest = 3 * f + k;
+      }
+      const double ls = l[shortest - 3 * f], lmid = std::min(l[(shortest - 3 * f + 1) % 3], l[(shortest - 3 * f + 2) % 3]);
+      if (ls > 0.25 * lmid) continue;  // shorter than half the next side
+      const std::uint32_t o = m_.opp(shortest);
+      if (collapse_ok(shortest)) collapse_checked(shortest);
+      else if (o != kNone && collapse_ok(o)) collapse_checked(o);
+    }
+    const TriangleBvh& bvh = bvh_.get();
     for (int pass = 0; pass < 2; ++pass) {
-      for (EH e : mesh_.edges()) {
-        if (mesh_.status(e).deleted() || constrained(e) || !mesh_.is_flip_ok(e)) continue;
-        const FH f0 = mesh_.face_handle(mesh_.halfedge_handle(e, 0)), f1 = mesh_.face_handle(mesh_.halfedge_handle(e, 1));
-        const auto [a0, b0] = face_angles(mesh_, f0);
-        const auto [a1, b1] = face_angles(mesh_, f1);
-        if (std::min(a0, a1) >= lo && std::max(b0, b1) <= hi) continue;
-        if (!flip_keeps_shape(e)) continue;
-        const double before = std::min(a0, a1);
-        mesh_.flip(e);
-        const double after = std::min(face_angles(mesh_, f0).first, face_angles(mesh_, f1).first);
-        if (after <= before) mesh_.flip(e);  // no better: undo
+      for (std::uint32_t f : bad) {
+        if (!m_.face_alive(f)) continue;
+        for (std::uint32_t k = 0; k < 3; ++k) smooth_vertex(m_.from(3 * f + k), bvh);
+      }
+    }
+    return true;
+  }
+
+  /// Flips on the triangles still outside [min_angle, max_angle], kept where
+  /// they raise the smaller of the two faces' minimum angles.
+  void angle_pass() {
+    const double cos_lo = std::cos(o_.min_angle * std::numbers::pi / 180.0), cos_hi = std::cos(o_.max_angle * std::numbers::pi / 180.0);
+    auto cos_range = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c) { return triangle_cos_range(m_.point(a), m_.point(b), m_.point(c)); };
+    auto bad = [&](std::pair<double, double> r) { return r.first > cos_lo || r.second < cos_hi; };
+    const std::size_t nf = m_.face_slots();
+    std::vector<std::pair<double, double>> range(nf);
+    parallel_for(nf, [&](std::size_t b, std::size_t e) {
+      for (std::size_t f = b; f < e; ++f) {
+        const auto g = static_cast<std::uint32_t>(3 * f);
+        range[f] = m_.face_alive(static_cast<std::uint32_t>(f)) ? cos_range(m_.from(g), m_.from(g + 1), m_.from(g + 2)) : std::pair{0.0, 0.0};
+      }
+    });
+    for (int pass = 0; pass < 2; ++pass) {
+      for (std::uint32_t h = 0; h < m_.halfedge_slots(); ++h) {
+        const std::uint32_t o = m_.opp(h);
+        if (o == kNone || o < h || !live(h) || m_.is_feature(h)) continue;
+        const std::uint32_t f0 = HalfedgeMesh::face(h), f1 = HalfedgeMesh::face(o);
+        if (!bad(range[f0]) && !bad(range[f1])) continue;
+        if (!flip_keeps_shape(h) || !m_.flip_is_topologically_ok(h)) continue;
+        const std::uint32_t a = m_.from(h), b = m_.to(h), c = m_.from(HalfedgeMesh::prev(h)), d = m_.from(HalfedgeMesh::prev(o));
+        const auto r0 = cos_range(d, c, a), r1 = cos_range(c, d, b);  // the faces after the flip
+        if (std::max(r0.first, r1.first) >= std::max(range[f0].first, range[f1].first)) continue;  // smallest angle not raised
+        m_.flip(h);
+        range[f0] = r0;
+        range[f1] = r1;
       }
     }
   }
@@ -366,9 +615,14 @@ class Remesher {
   const Mesh& in_;
   RemeshOptions o_;
   RemeshReport& report_;
-  TriangleBvh bvh_;
-  OMesh mesh_;
-  double L_ = 1.0;
+  BackgroundBvh& bvh_;
+  HalfedgeMesh m_;
+  std::unique_ptr<TriangleBvh> line_bvh_;  // the input's constrained edges
+  double L_ = 1.0, hi2_ = 0.0, lo2_ = 0.0, min_area2_ = 0.0, max_error_ = 0.0, collapse_error_ = 0.0, cos_tip_ = -2.0;
+  std::vector<double> error_;  // per vertex, during a collapse pass: how far the points it absorbed may lie from the surface
+  std::vector<Vec3> normal_, moved_;
+  std::vector<std::uint32_t> hint_;
+  std::vector<double> area_;
 };
 
 /// Interpolates the input's UVs onto `out`.
@@ -380,7 +634,7 @@ class Remesher {
 /// centroid: on a seam inside one chart (where the input has two UVs for one
 /// point) that picks the side the face is on. Corners of one vertex with
 /// equal UVs share one UV index.
-void transfer_uvs(const Mesh& in, Mesh& out, const std::vector<std::uint64_t>& constrained) {
+void transfer_uvs(const Mesh& in, const TriangleBvh& all, Mesh& out, const std::vector<std::uint64_t>& constrained) {
   Mesh uv_mesh;
   uv_mesh.positions.resize(in.uvs.size());
   uv_mesh.faces = in.uv_faces;
@@ -407,7 +661,6 @@ void transfer_uvs(const Mesh& in, Mesh& out, const std::vector<std::uint64_t>& c
     parent[find(half[i].second)] = find(half[i + 1].second);
   }
   // Each region's chart by majority of its faces' nearest input faces.
-  const TriangleBvh all(in);
   std::unordered_map<std::uint32_t, std::unordered_map<std::uint32_t, std::size_t>> votes;
   auto centroid = [&](const Tri& t) { return Vec3((out.positions[t[0]] + out.positions[t[1]] + out.positions[t[2]]) / 3.0); };
   for (std::uint32_t f = 0; f < out.faces.size(); ++f) ++votes[find(f)][chart_of[all.closest(centroid(out.faces[f])).face]];
@@ -478,12 +731,25 @@ RemeshResult remesh(const Mesh& input, const RemeshOptions& options) {
     L = std::sqrt(2.0 * surface_area(input) / (std::sqrt(3.0) * n));
   }
   if (!(L > 0) || !std::isfinite(L)) throw MeshError("remesh: cannot derive a target edge length (zero area?)");
-  rep.target_edge = L;
-  Remesher remesher(input, options, rep);
-  remesher.run(L);
-  r.mesh = remesher.result();
-  rep.feature_edges = remesher.feature_edges();
-  if (input.has_uvs()) transfer_uvs(input, r.mesh, remesher.constrained_edges());
+  // The input's BVH is built on a second thread while the half-edge mesh is
+  // set up and the first split and collapse run; projection waits for it.
+  BackgroundBvh bvh(input);
+  std::unique_ptr<Remesher> remesher;
+  timed(rep.phases.setup, [&] { remesher = std::make_unique<Remesher>(input, options, L, rep, bvh); });
+  // An explicit edge length is kept as given; a vertex target steers the length.
+  const std::size_t target_n = options.target_edge > 0 ? 0
+                               : options.target_vertices > 0
+                                   ? options.target_vertices
+                                   : static_cast<std::size_t>(options.target_ratio * static_cast<double>(input.positions.size()));
+  remesher->run(L, target_n);
+  rep.target_edge = remesher->length();
+  r.mesh = remesher->result();
+  const std::vector<std::uint64_t> constrained = remesher->constrained_edges();
+  rep.feature_edges = constrained.size();
+  remesher->edge_stats(rep.edge_mean, rep.edge_stddev);
+  remesher.reset();  // its half-edge mesh and caches are not needed any more: keep the peak low
+  if (input.has_uvs()) timed(rep.phases.uv, [&] { transfer_uvs(input, bvh.get(), r.mesh, constrained); });
+  bvh.release();
   r.mesh.texture_path = input.texture_path;
   r.mesh.material_name = input.material_name;
   // Report.
@@ -501,9 +767,6 @@ RemeshResult remesh(const Mesh& input, const RemeshOptions& options) {
     ok += lo >= options.min_angle;
   }
   rep.fraction_min_angle_ok = r.mesh.faces.empty() ? 0.0 : static_cast<double>(ok) / static_cast<double>(r.mesh.faces.size());
-  const EdgeStats es = edge_stats(r.mesh);
-  rep.edge_mean = es.mean;
-  rep.edge_stddev = es.stddev;
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return r;
 }

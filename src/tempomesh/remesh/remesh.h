@@ -21,8 +21,14 @@ struct RemeshOptions {
   /// Triangles with an angle below `min_angle` or above `max_angle` get a final flip/collapse pass.
   double min_angle = 30.0;
   double max_angle = 120.0;
-  /// Edges whose faces meet at a dihedral angle above this are kept as features; 0 turns it off. Default 60.
-  double feature_angle = 60.0;
+  /// Edges whose faces meet at a dihedral angle above this are kept as features, and vertices
+  /// whose faces turn this far from their mean normal (tips) are not smoothed; 0 turns both off.
+  /// Default 80: on captured, organic surfaces only real creases and tips are that sharp.
+  double feature_angle = 80.0;
+  /// A collapse is refused when the vertex it removes would end up farther
+  /// than this (times the target edge) from the surface that replaces it:
+  /// tips and thin parts keep their vertices. Default 0.25; a large value turns it off.
+  double max_collapse_error = 0.25;
   /// Keep UV seams as constrained edges so every output triangle lies in one UV chart. Default on.
   bool keep_uv_seams = true;
 };
@@ -30,13 +36,22 @@ struct RemeshOptions {
 /// Figures `remesh` reports.
 struct RemeshReport {
   std::size_t vertices_in = 0, faces_in = 0, vertices_out = 0, faces_out = 0;
-  double target_edge = 0.0;
+  double target_edge = 0.0;                 ///< The edge length used (after steering towards a vertex target).
   double min_angle = 0.0, max_angle = 0.0;  ///< Over all output triangles, degrees.
   double fraction_min_angle_ok = 0.0;       ///< Share of output triangles whose smallest angle >= options.min_angle.
   double edge_mean = 0.0, edge_stddev = 0.0;
+  std::size_t short_features_dropped = 0;    ///< Input edges over the feature angle left free: on feature lines shorter than 2 target edges.
   std::size_t feature_edges = 0;            ///< Constrained edges in the output (seams, features, boundary).
-  std::size_t non_manifold_faces_split = 0; ///< Input faces that had to get their own vertices (repair).
+  // Repairs of the input (the remesher works around the rest: zero-area
+  // faces and duplicate points are collapsed away like any short edge).
+  std::size_t degenerate_faces_dropped = 0;      ///< Faces with a repeated vertex index.
+  std::size_t non_manifold_edges_opened = 0;     ///< Edges of more than two faces (or two of opposite orientation), left as boundary.
+  std::size_t non_manifold_vertices_split = 0;   ///< Extra vertex copies for vertices whose faces form several fans.
   double seconds = 0.0;
+  /// Where the time went (seconds): input BVH and half-edge set-up, the loop's four steps, final angle pass, UV transfer.
+  struct Phases {
+    double setup = 0, split = 0, collapse = 0, flip = 0, relax = 0, angle = 0, uv = 0;
+  } phases;
 };
 
 /// The remeshed surface and what was done.
