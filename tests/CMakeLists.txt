@@ -33,3 +33,4 @@ tempomesh_test(eval_plot_test eval/plot_test.cpp tempomesh::eval tempomesh::io s
 target_include_directories(eval_plot_test PRIVATE ${STB_INCLUDE_DIR})
 tempomesh_test(eval_cloudcompare_test eval/cloudcompare_test.cpp tempomesh::eval tempomesh::io)
 tempomesh_test(remesh_test remesh/remesh_test.cpp tempomesh::remesh tempomesh::eval tempomesh::io)
+tempomesh_test(remesh_halfedge_test remesh/halfedge_test.cpp tempomesh::remesh)

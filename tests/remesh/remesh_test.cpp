@@ -11,6 +11,9 @@
 
 #include <gtest/gtest.h>
 
+#include <map>
+#include <tuple>
+
 namespace tempomesh {
 namespace {
 
@@ -84,8 +87,12 @@ TEST(Remesh, HalvesASphereIntoWellShapedTriangles) {
 TEST(Remesh, TargetsAreHonoured) {
   const Mesh in = test::icosphere(4, 1.0);
   RemeshOptions o;
-  o.target_vertices = 600;
-  EXPECT_NEAR(static_cast<double>(remesh(in, o).mesh.positions.size()), 600.0, 150.0);
+  // The edge length is steered during the first rounds: the count lands within a few percent.
+  for (std::size_t n : {300u, 600u, 1200u}) {
+    o.target_vertices = n;
+    const RemeshResult r = remesh(in, o);
+    EXPECT_NEAR(static_cast<double>(r.mesh.positions.size()), static_cast<double>(n), 0.08 * static_cast<double>(n));
+  }
   o = RemeshOptions{};
   o.target_edge = 0.2;
   const RemeshResult r = remesh(in, o);
@@ -182,6 +189,103 @@ TEST(Remesh, UvSeamsAreKeptAndUvsMatchTheInput) {
   EXPECT_GT(checked, s.points.size() / 2);
   EXPECT_LT(worst, 0.03) << "at " << worst_at.transpose();
   (void)out_bvh;
+}
+
+TEST(Remesh, KeepsSharpEdgesAndCorners) {
+  // A cube of 2 x 12 x 12 squares per side: its 12 edges are 90-degree creases, its 8 corners tips.
+  Mesh in;
+  const int n = 12;
+  for (int axis = 0; axis < 3; ++axis)
+    for (int side = 0; side < 2; ++side) {
+      const auto base = static_cast<std::uint32_t>(in.positions.size());
+      for (int i = 0; i <= n; ++i)
+        for (int j = 0; j <= n; ++j) {
+          Vec3 p;
+          p[axis] = side;
+          p[(axis + 1) % 3] = static_cast<double>(i) / n;
+          p[(axis + 2) % 3] = static_cast<double>(j) / n;
+          in.positions.push_back(p);
+        }
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) {
+          const std::uint32_t a = base + static_cast<std::uint32_t>(i * (n + 1) + j), b = a + 1, c = a + n + 1, d = c + 1;
+          if (side) in.faces.push_back({a, c, d}), in.faces.push_back({a, d, b});
+          else in.faces.push_back({a, d, c}), in.faces.push_back({a, b, d});
+        }
+    }
+  // Weld the shared edge vertices of the six sides.
+  std::map<std::tuple<long, long, long>, std::uint32_t> index;
+  std::vector<std::uint32_t> remap(in.positions.size());
+  Mesh cube;
+  for (std::size_t v = 0; v < in.positions.size(); ++v) {
+    const Vec3& p = in.positions[v];
+    const auto key = std::tuple{std::lround(p.x() * n), std::lround(p.y() * n), std::lround(p.z() * n)};
+    const auto [it, inserted] = index.emplace(key, static_cast<std::uint32_t>(cube.positions.size()));
+    if (inserted) cube.positions.push_back(p);
+    remap[v] = it->second;
+  }
+  for (Tri t : in.faces) cube.faces.push_back({remap[t[0]], remap[t[1]], remap[t[2]]});
+  ASSERT_TRUE(analyze_topology(cube).closed());
+  RemeshOptions o;
+  o.target_ratio = 0.4;
+  const RemeshResult r = remesh(cube, o);
+  const TopologyReport t = analyze_topology(r.mesh);
+  EXPECT_TRUE(t.closed());
+  EXPECT_TRUE(t.manifold());
+  EXPECT_GT(r.report.feature_edges, 0u);
+  // Every output vertex stays on the cube, the corners are all still there, and
+  // no face leans across an edge: each lies in one side's plane.
+  std::size_t corners = 0;
+  for (const Vec3& p : r.mesh.positions) {
+    int on_faces = 0;
+    for (int k = 0; k < 3; ++k) on_faces += std::abs(p[k]) < 1e-9 || std::abs(p[k] - 1) < 1e-9;
+    EXPECT_GE(on_faces, 1) << p.transpose();
+    corners += on_faces == 3;
+  }
+  EXPECT_EQ(corners, 8u);
+  for (const Tri& f : r.mesh.faces) {
+    bool planar = false;
+    for (int k = 0; k < 3; ++k) {
+      const double c = r.mesh.positions[f[0]][k];
+      planar = planar || ((std::abs(c) < 1e-9 || std::abs(c - 1) < 1e-9) && std::abs(r.mesh.positions[f[1]][k] - c) < 1e-9 &&
+                          std::abs(r.mesh.positions[f[2]][k] - c) < 1e-9);
+    }
+    EXPECT_TRUE(planar);
+  }
+  CompareOptions co;
+  co.sampling.count = 20000;
+  EXPECT_LT(compare(cube, r.mesh, co).surface->hausdorff(), 1e-9);
+}
+
+TEST(Remesh, KeepsComponentsApartAndWorksAroundDegenerateFaces) {
+  // Two spheres (two components); one has duplicate points joined by zero-area
+  // faces, as captures have: a vertex split into two coincident copies.
+  Mesh a = test::icosphere(3, 1.0);
+  const Mesh b = test::icosphere(3, 1.0);
+  const auto off = static_cast<std::uint32_t>(a.positions.size());
+  for (const Vec3& p : b.positions) a.positions.push_back(p + Vec3(3, 0, 0));
+  for (Tri t : b.faces) a.faces.push_back({t[0] + off, t[1] + off, t[2] + off});
+  {
+    // Face (u, w, x) becomes (u', w, x), u' a copy of u at the same point, and two
+    // zero-area faces (u, w, u') and (u, u', x) close the surface again.
+    const Tri t0 = a.faces[0];
+    const auto copy = static_cast<std::uint32_t>(a.positions.size());
+    a.positions.push_back(a.positions[t0[0]]);
+    a.faces[0] = {copy, t0[1], t0[2]};
+    a.faces.push_back({t0[0], t0[1], copy});  // zero area: u and its copy coincide
+    a.faces.push_back({t0[0], copy, t0[2]});
+  }
+  const TopologyReport ti = analyze_topology(a);
+  ASSERT_GT(ti.degenerate_faces, 0u);
+  ASSERT_TRUE(ti.closed());
+  const RemeshResult r = remesh(a, RemeshOptions{});
+  const TopologyReport t = analyze_topology(r.mesh);
+  EXPECT_EQ(t.components, 2u);
+  EXPECT_TRUE(t.closed());
+  EXPECT_TRUE(t.manifold());
+  EXPECT_EQ(t.degenerate_faces, 0u);
+  for (const Vec3& p : r.mesh.positions) EXPECT_TRUE(p.allFinite());
+  EXPECT_GT(r.report.fraction_min_angle_ok, 0.98);
 }
 
 TEST(Remesh, RepairsNonManifoldInputWithoutCrashing) {

@@ -1,0 +1,192 @@
+#include "support/shapes.h"
+#include "tempomesh/core/topology.h"
+#include "tempomesh/remesh/halfedge.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <random>
+
+namespace tempomesh {
+namespace {
+
+constexpr std::uint32_t kNone = HalfedgeMesh::kNone;
+
+TEST(HalfedgeMesh, BuildsAClosedMeshWithEveryHalfEdgePaired) {
+  const Mesh s = test::icosphere(2);
+  const HalfedgeMesh m(s.positions, s.faces);
+  EXPECT_EQ(m.check(), "");
+  EXPECT_EQ(m.vertex_count(), s.positions.size());
+  EXPECT_EQ(m.face_count(), s.faces.size());
+  for (std::uint32_t h = 0; h < m.halfedge_slots(); ++h) EXPECT_NE(m.opp(h), kNone);
+  for (std::uint32_t v = 0; v < m.vertex_slots(); ++v) {
+    EXPECT_FALSE(m.is_boundary_vertex(v));
+    int n = 0;
+    m.for_each_neighbor(v, [&](std::uint32_t) { ++n; });
+    EXPECT_EQ(n, m.valence(v));
+  }
+  const HalfedgeMesh::Repairs& r = m.repairs();
+  EXPECT_EQ(r.faces_dropped + r.non_manifold_edges + r.vertices_split, 0u);
+}
+
+TEST(HalfedgeMesh, BoundaryFansAreWalkedFromEnd) {
+  const Mesh g = test::grid(4);  // 5 x 5 vertices
+  const HalfedgeMesh m(g.positions, g.faces);
+  EXPECT_EQ(m.check(), "");
+  std::size_t boundary = 0;
+  for (std::uint32_t v = 0; v < m.vertex_slots(); ++v) {
+    boundary += m.is_boundary_vertex(v);
+    // Neighbours counted through the fan equal the distinct edges at v.
+    int n = 0;
+    m.for_each_neighbor(v, [&](std::uint32_t) { ++n; });
+    EXPECT_EQ(n, m.valence(v)) << v;
+  }
+  EXPECT_EQ(boundary, 16u);
+}
+
+TEST(HalfedgeMesh, RepairsPolygonSoup) {
+  Mesh s = test::icosphere(1);
+  const auto base = static_cast<std::uint32_t>(s.positions.size());
+  // A face with a repeated index, a fin on an existing edge (three faces on it),
+  // and a second sphere touching the first at one shared vertex (two fans).
+  s.faces.push_back({s.faces[0][0], s.faces[0][0], s.faces[0][1]});
+  s.positions.emplace_back(0, 0, 3);
+  s.faces.push_back({s.faces[0][0], s.faces[0][1], base});
+  const Mesh t = test::icosphere(1);
+  const auto off = static_cast<std::uint32_t>(s.positions.size());
+  for (const Vec3& p : t.positions) s.positions.push_back(p + Vec3(2, 0, 0));
+  for (Tri f : t.faces) {
+    for (auto& i : f) i = i == 0 ? 0u : i + off;  // vertex 0 of both spheres is shared
+    s.faces.push_back(f);
+  }
+  const HalfedgeMesh m(s.positions, s.faces);
+  EXPECT_EQ(m.check(), "");
+  EXPECT_EQ(m.repairs().faces_dropped, 1u);
+  EXPECT_EQ(m.repairs().non_manifold_edges, 1u);
+  EXPECT_GE(m.repairs().vertices_split, 1u);
+  EXPECT_EQ(analyze_topology(m.to_mesh()).non_manifold_vertices, 0u);
+}
+
+TEST(HalfedgeMesh, SplitKeepsInvariantsAndConstraints) {
+  const Mesh s = test::icosphere(1);
+  HalfedgeMesh m(s.positions, s.faces);
+  const std::uint32_t h = 0, a = m.from(h), b = m.to(h);
+  m.set_feature(h, true);
+  const std::uint32_t v = m.split(h, 0.5 * (m.point(a) + m.point(b)));
+  EXPECT_EQ(m.check(), "");
+  EXPECT_EQ(m.face_count(), s.faces.size() + 2);
+  EXPECT_EQ(m.valence(v), 4);
+  EXPECT_TRUE(m.is_feature(m.find_halfedge(a, v)));
+  EXPECT_TRUE(m.is_feature(m.find_halfedge(v, b)));
+  EXPECT_EQ(m.find_halfedge(a, b), kNone);
+  int features = 0;
+  m.for_each_outgoing(v, [&](std::uint32_t g) { features += m.is_feature(g); });
+  EXPECT_EQ(features, 2);  // v -> b and v -> a (the partner of a -> v)
+  // On a boundary edge: one new face.
+  const Mesh g = test::grid(2);
+  HalfedgeMesh mg(g.positions, g.faces);
+  std::uint32_t boundary = kNone;
+  for (std::uint32_t k = 0; k < mg.halfedge_slots() && boundary == kNone; ++k) {
+    if (mg.is_boundary_halfedge(k)) boundary = k;
+  }
+  ASSERT_NE(boundary, kNone);
+  const std::uint32_t w = mg.split(boundary, 0.5 * (mg.point(mg.from(boundary)) + mg.point(mg.to(boundary))));
+  EXPECT_EQ(mg.check(), "");
+  EXPECT_TRUE(mg.is_boundary_vertex(w));
+  EXPECT_EQ(mg.face_count(), g.faces.size() + 1);
+}
+
+TEST(HalfedgeMesh, CollapseRefusesWhatWouldBreakTheManifold) {
+  // A tetrahedron: every collapse would leave two faces glued back to back.
+  Mesh t;
+  t.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  t.faces = {{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {0, 3, 2}};
+  HalfedgeMesh m(t.positions, t.faces);
+  ASSERT_EQ(m.check(), "");
+  for (std::uint32_t h = 0; h < m.halfedge_slots(); ++h) EXPECT_FALSE(m.collapse_is_topologically_ok(h));
+  // A lone triangle is all ear.
+  Mesh one;
+  one.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  one.faces = {{0, 1, 2}};
+  HalfedgeMesh m1(one.positions, one.faces);
+  for (std::uint32_t h = 0; h < 3; ++h) EXPECT_FALSE(m1.collapse_is_topologically_ok(h));
+}
+
+TEST(HalfedgeMesh, RandomOperationsKeepAValidManifold) {
+  for (const Mesh& s : {test::icosphere(3), test::grid(12)}) {
+    HalfedgeMesh m(s.positions, s.faces);
+    const auto euler = [&] {
+      const TopologyReport t = analyze_topology(m.to_mesh());
+      return t.euler_characteristic;
+    };
+    const long chi = euler();
+    std::mt19937 rng(7);
+    int splits = 0, collapses = 0, flips = 0;
+    for (int step = 0; step < 3000; ++step) {
+      const auto h = static_cast<std::uint32_t>(rng() % m.halfedge_slots());
+      if (!m.face_alive(HalfedgeMesh::face(h))) continue;
+      switch (rng() % 3) {
+        case 0:
+          m.split(h, 0.5 * (m.point(m.from(h)) + m.point(m.to(h))));
+          ++splits;
+          break;
+        case 1:
+          if (m.collapse_is_topologically_ok(h)) {
+            const std::uint32_t v1 = m.to(h);
+            m.collapse(h);
+            EXPECT_TRUE(m.vertex_alive(v1));
+            ++collapses;
+          }
+          break;
+        default:
+          if (m.flip_is_topologically_ok(h)) {
+            m.flip(h);
+            ++flips;
+          }
+      }
+      if (step % 500 == 0) {
+        ASSERT_EQ(m.check(), "") << "step " << step;
+        m.compact();
+        ASSERT_EQ(m.check(), "") << "after compaction, step " << step;
+      }
+    }
+    EXPECT_EQ(m.check(), "");
+    EXPECT_GT(splits, 500);
+    EXPECT_GT(collapses, 200);
+    EXPECT_GT(flips, 200);
+    // Operations change neither genus nor boundary count: the Euler characteristic stays.
+    EXPECT_EQ(euler(), chi);
+    const TopologyReport t = analyze_topology(m.to_mesh());
+    EXPECT_TRUE(t.manifold());
+    EXPECT_EQ(t.components, 1u);
+  }
+}
+
+TEST(HalfedgeMesh, FlipTurnsTheDiagonalOfAQuad) {
+  Mesh q;
+  q.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+  q.faces = {{0, 1, 2}, {0, 2, 3}};
+  HalfedgeMesh m(q.positions, q.faces);
+  const std::uint32_t h = m.find_halfedge(0, 2);
+  ASSERT_NE(h, kNone);
+  ASSERT_TRUE(m.flip_is_topologically_ok(h));
+  m.flip(h);
+  EXPECT_EQ(m.check(), "");
+  EXPECT_EQ(m.find_halfedge(0, 2), kNone);
+  EXPECT_TRUE(m.find_halfedge(1, 3) != kNone || m.find_halfedge(3, 1) != kNone);
+  EXPECT_FALSE(m.flip_is_topologically_ok(m.find_halfedge(0, 1)));  // a boundary edge
+  // In a closed icosahedron: the new edge exists in both directions.
+  const Mesh o = test::icosphere(0);
+  HalfedgeMesh mo(o.positions, o.faces);
+  const std::uint32_t g = 0, a = mo.from(g), b = mo.to(g);
+  const std::uint32_t c = mo.from(HalfedgeMesh::prev(g)), d = mo.from(HalfedgeMesh::prev(mo.opp(g)));
+  ASSERT_TRUE(mo.flip_is_topologically_ok(g));
+  mo.flip(g);
+  EXPECT_EQ(mo.check(), "");
+  EXPECT_EQ(mo.find_halfedge(a, b), kNone);
+  EXPECT_NE(mo.find_halfedge(c, d), kNone);
+  EXPECT_NE(mo.find_halfedge(d, c), kNone);
+}
+
+}  // namespace
+}  // namespace tempomesh
