@@ -189,13 +189,26 @@ void TriangleBvh::build(const Mesh& mesh) {
 }
 
 ClosestPoint TriangleBvh::closest(const Vec3& p, std::uint32_t hint_face) const {
+  return search(p, hint_face, [](std::uint32_t) { return true; });
+}
+
+ClosestPoint TriangleBvh::closest_in_group(const Vec3& p, std::uint32_t hint_face, const std::vector<std::uint32_t>& group,
+                                           std::uint32_t wanted) const {
+  return search(p, hint_face, [&](std::uint32_t f) { return group[f] == wanted; });
+}
+
+template <typename Accept>
+ClosestPoint TriangleBvh::search(const Vec3& p, std::uint32_t hint_face, Accept&& accept) const {
   ClosestPoint best;
   best.distance = std::numeric_limits<double>::infinity();
   if (tri_.empty()) return best;
   double best_sq = std::numeric_limits<double>::infinity();
   std::uint32_t best_tri = 0;
   Vec3 best_bary = Vec3::Zero();
+  bool found = false;
   auto try_triangle = [&](std::uint32_t i) {
+    if (!accept(face_[i])) return;
+    found = true;
     const Vec3& a = pos_[tri_[i][0]];
     const Vec3& b = pos_[tri_[i][1]];
     const Vec3& c = pos_[tri_[i][2]];
@@ -231,6 +244,7 @@ ClosestPoint TriangleBvh::closest(const Vec3& p, std::uint32_t hint_face) const 
       stack[top++] = node.first + 1;
     }
   }
+  if (!found) return best;
   const Tri& t = tri_[best_tri];
   best.distance = std::sqrt(best_sq);
   best.point = best_bary[0] * pos_[t[0]] + best_bary[1] * pos_[t[1]] + best_bary[2] * pos_[t[2]];

@@ -37,6 +37,11 @@ class TriangleBvh {
   /// none) is tried first, which prunes most of the tree when the answer is
   /// near it (a point that moved a little since its last query).
   [[nodiscard]] ClosestPoint closest(const Vec3& p, std::uint32_t hint_face) const;
+  /// The nearest point among the faces f with group[f] == wanted (`group`
+  /// has one entry per face), e.g. within one UV chart. Distance is infinite
+  /// when no face is in the group.
+  [[nodiscard]] ClosestPoint closest_in_group(const Vec3& p, std::uint32_t hint_face, const std::vector<std::uint32_t>& group,
+                                              std::uint32_t wanted) const;
   [[nodiscard]] std::size_t face_count() const { return tri_.size(); }
 
  private:
@@ -51,6 +56,8 @@ class TriangleBvh {
     Eigen::Vector3f edge[3];
   };
   void build(const Mesh& mesh);
+  template <typename Accept>
+  ClosestPoint search(const Vec3& p, std::uint32_t hint_face, Accept&& accept) const;
 
   std::vector<Vec3> pos_;             // the mesh's positions
   std::vector<Tri> tri_;              // vertex indices, in leaf order
