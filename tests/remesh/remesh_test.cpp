@@ -318,16 +318,46 @@ TEST(Remesh, RealFramesStayManifoldWithTheirCharts) {
   if (!std::filesystem::exists(liam) || !std::filesystem::exists(cat)) GTEST_SKIP() << "data not found: " << liam;
   const Mesh l = read_mesh(liam);
   const RemeshResult rl = remesh(l, RemeshOptions{});
-  const TopologyReport tl = analyze_topology(rl.mesh);
+  const TopologyReport tl = analyze_topology(rl.mesh), tin = analyze_topology(l);
   EXPECT_TRUE(tl.closed());
   EXPECT_TRUE(tl.manifold());
-  EXPECT_EQ(tl.components, analyze_topology(l).components);
-  EXPECT_GT(rl.report.fraction_min_angle_ok, 0.9);
-  EXPECT_LT(rl.mesh.positions.size(), l.positions.size() * 7 / 10);
+  EXPECT_EQ(tl.components, tin.components);
+  EXPECT_EQ(tl.degenerate_faces, 0u);  // the capture's 820 zero-area faces are gone
+  EXPECT_GE(tl.uv_charts, tin.uv_charts - 10);
+  EXPECT_GT(rl.report.fraction_min_angle_ok, 0.95);
+  // The vertex target (half the input's) is met to a few percent.
+  EXPECT_NEAR(static_cast<double>(rl.mesh.positions.size()), 0.5 * static_cast<double>(l.positions.size()),
+              0.05 * static_cast<double>(l.positions.size()));
+  // Texture: the UV at random points of the output against the input's UV at
+  // the nearest point, in texels of Liam's 1024 x 1024 texture. A small share
+  // of points lie next to a seam, where the nearest input point can be on the
+  // other chart; the bulk must be well under a texel.
+  const TriangleBvh bvh(l);
+  SamplingOptions so;
+  so.count = 20000;
+  const SurfaceSamples s = sample_surface(rl.mesh, so);
+  std::vector<double> texels;
+  for (std::size_t i = 0; i < s.points.size(); ++i) {
+    const Tri& pt = rl.mesh.faces[s.faces[i]];
+    const Tri& ut = rl.mesh.uv_faces[s.faces[i]];
+    const Vec3 b = closest_point_on_triangle(s.points[i], rl.mesh.positions[pt[0]], rl.mesh.positions[pt[1]], rl.mesh.positions[pt[2]]);
+    const Vec2 ours = b[0] * rl.mesh.uvs[ut[0]] + b[1] * rl.mesh.uvs[ut[1]] + b[2] * rl.mesh.uvs[ut[2]];
+    texels.push_back(1024.0 * (ours - uv_at(l, bvh, s.points[i])).norm());
+  }
+  std::sort(texels.begin(), texels.end());
+  EXPECT_LT(texels[texels.size() / 2], 0.5);
+  EXPECT_LT(texels[texels.size() * 95 / 100], 1.5);
+  EXPECT_LT(texels[texels.size() * 98 / 100], 3.0);
   const Mesh c = read_mesh(cat);
   const RemeshResult rc = remesh(c, RemeshOptions{});
-  EXPECT_EQ(analyze_topology(rc.mesh).boundary_edges > 0, true);  // TOSCA's holes stay holes
-  EXPECT_GT(rc.report.fraction_min_angle_ok, 0.9);
+  const TopologyReport tc = analyze_topology(rc.mesh);
+  EXPECT_GT(tc.boundary_edges, 0u);  // TOSCA's holes (the eyes) stay holes
+  EXPECT_TRUE(tc.manifold());
+  EXPECT_GT(rc.report.fraction_min_angle_ok, 0.995);
+  CompareOptions co;
+  co.sampling.count = 50000;
+  const Comparison cc = compare(c, rc.mesh, co);
+  EXPECT_LT(cc.surface->hausdorff(), 0.005 * cc.ref_diagonal);  // 0.75 of 223.5 measured
 }
 
 }  // namespace

@@ -282,6 +282,13 @@ class Remesher {
     const bool constrained = m_.is_constrained(h);
     if (m_.on_line(v0) && !constrained) return false;
     if (constrained && !m_.on_line(v1)) return false;
+    if (constrained) {
+      // A face bounded by constrained edges on all sides is a region of its own (a small UV chart): keep it.
+      auto enclosed = [&](std::uint32_t g) {
+        return m_.is_constrained(HalfedgeMesh::next(g)) && m_.is_constrained(HalfedgeMesh::prev(g));
+      };
+      if (enclosed(h) || (m_.opp(h) != kNone && enclosed(m_.opp(h)))) return false;
+    }
     const Vec3& p0 = m_.point(v0);
     const Vec3& p1 = m_.point(v1);
     const std::uint32_t f0 = HalfedgeMesh::face(h), o = m_.opp(h);
