@@ -5,7 +5,7 @@ set -euo pipefail
 
 packages=(
   g++ cmake ninja-build pkg-config git xz-utils
-  libeigen3-dev libnanoflann-dev libopenmesh-dev libdraco-dev draco libtinygltf-dev nlohmann-json3-dev
+  libeigen3-dev libnanoflann-dev libdraco-dev draco libtinygltf-dev nlohmann-json3-dev
   libcli11-dev libfmt-dev libstb-dev
   libgtest-dev libgmock-dev libbenchmark-dev libtinyobjloader-dev
   cloudcompare

@@ -43,7 +43,8 @@ void run_remesh(RemeshArgs& a) {
       {"fraction_min_angle_ok", p.fraction_min_angle_ok}, {"min_angle_threshold_deg", a.options.min_angle},
       {"edge_mean", p.edge_mean}, {"edge_stddev", p.edge_stddev},
       {"edge_spread", p.edge_mean > 0 ? p.edge_stddev / p.edge_mean : 0.0},
-      {"constrained_edges", p.feature_edges}, {"repaired", {{"degenerate_faces_dropped", p.degenerate_faces_dropped},
+      {"constrained_edges", p.feature_edges}, {"short_features_dropped", p.short_features_dropped},
+      {"repaired", {{"degenerate_faces_dropped", p.degenerate_faces_dropped},
                     {"non_manifold_edges_opened", p.non_manifold_edges_opened},
                     {"non_manifold_vertices_split", p.non_manifold_vertices_split}}},
       {"hausdorff", c.surface->hausdorff()}, {"mean_distance", c.surface->mean()},
@@ -86,6 +87,9 @@ void add_remesh(CLI::App& app) {
   cmd->add_option("--max-angle", a->options.max_angle, "Largest wanted angle, degrees")->capture_default_str()->check(CLI::Range(60.0, 180.0));
   cmd->add_option("--feature-angle", a->options.feature_angle, "Dihedral angle above which an edge is kept (0: off)")
       ->capture_default_str()->check(CLI::Range(0.0, 180.0));
+  cmd->add_option("--max-error", a->options.max_collapse_error,
+                  "Largest distance a collapse may put between a removed vertex and the surface, in target edges")
+      ->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_flag("!--no-uv-seams", a->options.keep_uv_seams, "Do not constrain UV seams");
   cmd->add_option("--samples", a->samples, "Surface samples for the distance report")->capture_default_str();
   cmd->add_flag("--json", a->json, "Print a JSON report on stdout");
