@@ -114,6 +114,12 @@ std::uint32_t HalfedgeMesh::add_face(std::uint32_t a, std::uint32_t b, std::uint
   return f;
 }
 
+void HalfedgeMesh::hand_over(std::uint32_t old_h, std::uint32_t new_h) {
+  link(new_h, opp_[old_h]);
+  hflag_[new_h] = hflag_[old_h];
+  hflag_[old_h] = 0;
+}
+
 std::uint32_t HalfedgeMesh::split(std::uint32_t h, const Vec3& p) {
   const std::uint32_t b = to(h);
   const std::uint32_t n = next(h), pr = prev(h), c = from(pr);
@@ -129,9 +135,7 @@ std::uint32_t HalfedgeMesh::split(std::uint32_t h, const Vec3& p) {
   // h's face (a, b, c) becomes (a, m, c); the new face is (m, b, c).
   const std::uint32_t g0 = 3 * add_face(m, b, c, origin_[face(h)]);
   vert_[n] = m;
-  link(g0 + 1, opp_[n]);  // b -> c
-  hflag_[g0 + 1] = hflag_[n];
-  hflag_[n] = 0;
+  hand_over(n, g0 + 1);   // b -> c moves to the new face
   link(n, g0 + 2);        // m -> c against c -> m
   hflag_[g0] = edge_flag;  // m -> b
   out_[m] = n;
@@ -141,9 +145,7 @@ std::uint32_t HalfedgeMesh::split(std::uint32_t h, const Vec3& p) {
     const std::uint32_t op = prev(o), d = from(op);
     const std::uint32_t g1 = 3 * add_face(b, m, d, origin_[face(o)]);
     vert_[o] = m;
-    link(g1 + 2, opp_[op]);  // d -> b
-    hflag_[g1 + 2] = hflag_[op];
-    hflag_[op] = 0;
+    hand_over(op, g1 + 2);   // d -> b moves to the new face
     link(op, g1 + 1);        // d -> m against m -> d
     hflag_[g1] = edge_flag;  // b -> m
     link(g0, g1);

@@ -161,6 +161,8 @@ class HalfedgeMesh {
     if (b != kNone) opp_[b] = a;
   }
   std::uint32_t add_face(std::uint32_t a, std::uint32_t b, std::uint32_t c, std::uint32_t origin);
+  /// new_h takes over old_h's opposite and feature flag (old_h is left unlinked, unflagged).
+  void hand_over(std::uint32_t old_h, std::uint32_t new_h);
 
   std::vector<Vec3> pos_;
   std::vector<std::uint32_t> out_;   // per vertex; kNone when dead

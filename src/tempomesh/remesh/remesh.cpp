@@ -426,16 +426,7 @@ class Remesher {
         ClosestPoint c;
         if (m_.on_line(v)) {
           // Along its line: towards the midpoint of its two line neighbours, back onto the input's lines.
-          std::uint32_t ends[2] = {kNone, kNone};
-          int n = 0;
-          m_.for_each_outgoing(v, [&](std::uint32_t h) {
-            if (m_.is_constrained(h) && n < 2) ends[n++] = m_.to(h);
-            const std::uint32_t pr = HalfedgeMesh::prev(h);
-            if (m_.is_boundary_halfedge(pr) && n < 2) ends[n++] = m_.from(pr);
-          });
-          if (n != 2 || !line_bvh_) continue;
-          c = line_bvh_->closest(0.5 * (m_.point(ends[0]) + m_.point(ends[1])));
-          c.face = m_.tag(v);  // the hint stays an input face
+          if (!line_target(v, c)) continue;
         } else {
           Vec3 centroid = Vec3::Zero(), normal = Vec3::Zero();
           double weight = 0.0;
@@ -482,6 +473,22 @@ class Remesher {
     return smallest > cos_lo || largest < cos_hi;
   }
 
+  /// The midpoint of line vertex v's two line neighbours, projected onto the
+  /// input's lines; false when v has not exactly two line neighbours.
+  [[nodiscard]] bool line_target(std::uint32_t v, ClosestPoint& c) const {
+    std::uint32_t ends[2] = {kNone, kNone};
+    int n = 0;
+    m_.for_each_outgoing(v, [&](std::uint32_t h) {
+      if (m_.is_constrained(h) && n < 2) ends[n++] = m_.to(h);
+      const std::uint32_t pr = HalfedgeMesh::prev(h);
+      if (m_.is_boundary_halfedge(pr) && n < 2) ends[n++] = m_.from(pr);
+    });
+    if (n != 2 || !line_bvh_) return false;
+    c = line_bvh_->closest(0.5 * (m_.point(ends[0]) + m_.point(ends[1])));
+    c.face = m_.tag(v);  // the hint stays an input face
+    return true;
+  }
+
   /// Cosine of the smallest angle over v's faces with v placed at q (the
   /// larger, the worse); 2 when a face would turn over or degenerate.
   [[nodiscard]] double fan_worst_cos(std::uint32_t v, const Vec3& q) const {
@@ -517,17 +524,8 @@ class Remesher {
       }
     };
     if (m_.on_line(v)) {
-      std::uint32_t ends[2] = {kNone, kNone};
-      int n = 0;
-      m_.for_each_outgoing(v, [&](std::uint32_t h) {
-        if (m_.is_constrained(h) && n < 2) ends[n++] = m_.to(h);
-        const std::uint32_t pr = HalfedgeMesh::prev(h);
-        if (m_.is_boundary_halfedge(pr) && n < 2) ends[n++] = m_.from(pr);
-      });
-      if (n != 2 || !line_bvh_) return;
-      ClosestPoint c = line_bvh_->closest(0.5 * (m_.point(ends[0]) + m_.point(ends[1])));
-      c.face = m_.tag(v);
-      consider(c);
+      ClosestPoint c;
+      if (line_target(v, c)) consider(c);
     } else {
       Vec3 centroid = Vec3::Zero(), normal = Vec3::Zero();
       int n = 0;
