@@ -40,3 +40,13 @@ tempomesh_stage(remesh
   SOURCES remesh/halfedge.cpp remesh/remesh.cpp
   PUBLIC tempomesh::core
   PRIVATE tempomesh::eval Threads::Threads)
+
+tempomesh_stage(correspond
+  SOURCES correspond/correspond.cpp
+  PUBLIC tempomesh::core tempomesh::eval
+  PRIVATE Threads::Threads)
+
+tempomesh_stage(deform
+  SOURCES deform/deform.cpp
+  PUBLIC tempomesh::core tempomesh::correspond tempomesh::eval
+  PRIVATE Threads::Threads)

@@ -192,39 +192,8 @@ TEST(Remesh, UvSeamsAreKeptAndUvsMatchTheInput) {
 }
 
 TEST(Remesh, KeepsSharpEdgesAndCorners) {
-  // A cube of 2 x 12 x 12 squares per side: its 12 edges are 90-degree creases, its 8 corners tips.
-  Mesh in;
-  const int n = 12;
-  for (int axis = 0; axis < 3; ++axis)
-    for (int side = 0; side < 2; ++side) {
-      const auto base = static_cast<std::uint32_t>(in.positions.size());
-      for (int i = 0; i <= n; ++i)
-        for (int j = 0; j <= n; ++j) {
-          Vec3 p;
-          p[axis] = side;
-          p[(axis + 1) % 3] = static_cast<double>(i) / n;
-          p[(axis + 2) % 3] = static_cast<double>(j) / n;
-          in.positions.push_back(p);
-        }
-      for (int i = 0; i < n; ++i)
-        for (int j = 0; j < n; ++j) {
-          const std::uint32_t a = base + static_cast<std::uint32_t>(i * (n + 1) + j), b = a + 1, c = a + n + 1, d = c + 1;
-          if (side) in.faces.push_back({a, c, d}), in.faces.push_back({a, d, b});
-          else in.faces.push_back({a, d, c}), in.faces.push_back({a, b, d});
-        }
-    }
-  // Weld the shared edge vertices of the six sides.
-  std::map<std::tuple<long, long, long>, std::uint32_t> index;
-  std::vector<std::uint32_t> remap(in.positions.size());
-  Mesh cube;
-  for (std::size_t v = 0; v < in.positions.size(); ++v) {
-    const Vec3& p = in.positions[v];
-    const auto key = std::tuple{std::lround(p.x() * n), std::lround(p.y() * n), std::lround(p.z() * n)};
-    const auto [it, inserted] = index.emplace(key, static_cast<std::uint32_t>(cube.positions.size()));
-    if (inserted) cube.positions.push_back(p);
-    remap[v] = it->second;
-  }
-  for (Tri t : in.faces) cube.faces.push_back({remap[t[0]], remap[t[1]], remap[t[2]]});
+  // A cube of 12 x 12 squares per side: its 12 edges are 90-degree creases, its 8 corners tips.
+  const Mesh cube = test::box(1, 1, 1, 1.0 / 12);
   ASSERT_TRUE(analyze_topology(cube).closed());
   RemeshOptions o;
   o.target_ratio = 0.4;

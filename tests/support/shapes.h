@@ -3,6 +3,8 @@
 
 #include "tempomesh/core/mesh.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -90,6 +92,43 @@ inline Mesh grid(int n) {
       m.faces.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
     }
   m.uv_faces = m.faces;
+  return m;
+}
+
+/// A closed box [0, sx] x [0, sy] x [0, sz] whose sides are grids of squares
+/// of side `step` (two triangles each), welded along the box's edges.
+inline Mesh box(double sx, double sy, double sz, double step) {
+  const int n[3] = {std::max(1, static_cast<int>(std::lround(sx / step))), std::max(1, static_cast<int>(std::lround(sy / step))),
+                    std::max(1, static_cast<int>(std::lround(sz / step)))};
+  const double size[3] = {sx, sy, sz};
+  Mesh m;
+  std::map<std::array<long, 3>, std::uint32_t> index;  // lattice coordinates -> vertex
+  auto vertex = [&](std::array<long, 3> c) {
+    const auto [it, inserted] = index.emplace(c, static_cast<std::uint32_t>(m.positions.size()));
+    if (inserted) {
+      m.positions.emplace_back(size[0] * static_cast<double>(c[0]) / n[0], size[1] * static_cast<double>(c[1]) / n[1],
+                               size[2] * static_cast<double>(c[2]) / n[2]);
+    }
+    return it->second;
+  };
+  for (int axis = 0; axis < 3; ++axis) {
+    const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+    for (int side = 0; side < 2; ++side)
+      for (int i = 0; i < n[u]; ++i)
+        for (int j = 0; j < n[v]; ++j) {
+          std::array<std::uint32_t, 4> q;
+          for (int c = 0; c < 4; ++c) {
+            std::array<long, 3> l;
+            l[axis] = side ? n[axis] : 0;
+            l[u] = i + (c == 1 || c == 2);
+            l[v] = j + (c >= 2);
+            q[c] = vertex(l);
+          }
+          // (u, v, axis) is right-handed: counter-clockwise seen from outside on the far side.
+          if (side) m.faces.push_back({q[0], q[1], q[2]}), m.faces.push_back({q[0], q[2], q[3]});
+          else m.faces.push_back({q[0], q[2], q[1]}), m.faces.push_back({q[0], q[3], q[2]});
+        }
+  }
   return m;
 }
 

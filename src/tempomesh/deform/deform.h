@@ -1,0 +1,78 @@
+// Non-rigid deformation of a key frame onto a target surface (the paper's
+// Section 3.5): an embedded deformation graph fitted as rigidly as possible
+// to closest-point correspondences, coarse to fine, then a per-vertex fine fit
+// so that surface detail matches.
+#pragma once
+
+#include "tempomesh/core/mesh.h"
+#include "tempomesh/correspond/correspond.h"
+#include "tempomesh/eval/bvh.h"
+
+#include <Eigen/SparseCholesky>
+
+#include <memory>
+#include <vector>
+
+namespace tempomesh {
+
+/// Options for `KeyFrameDeformer`. Lengths in mesh units.
+struct DeformOptions {
+  /// Geodesic spacing of the graph nodes; 0: 4 times the key's mean edge length.
+  double node_spacing = 0.0;
+  /// Nodes that move each vertex. Default 4.
+  int nodes_per_vertex = 4;
+  /// Regulariser weights, stiff to soft: each level runs until it converges.
+  /// Relative to the data term per node. Default {10, 1, 0.1}.
+  std::vector<double> stiffness = {10.0, 1.0, 0.1};
+  /// Alternating (rotation, translation) rounds per level at most. Default 15.
+  int iterations = 40;
+  /// A level stops when the nodes moved by less than this fraction of the node spacing (RMS). Default 1e-3.
+  double tolerance = 1e-3;
+  /// Pairs: point-to-plane share of the data term (the rest point-to-point). Default 0.8.
+  double point_to_plane = 0.8;
+  /// Per-vertex fine fit after the graph: rounds (0: off) and membrane stiffness
+  /// relative to the data term. Defaults 3 and 1.
+  int fine_iterations = 3;
+  double fine_stiffness = 1.0;
+  /// Bad-pair rejection. max_distance 0: 3 node spacings; sigma 0: one node spacing.
+  CorrespondOptions correspond;
+};
+
+/// What one `deform` call did.
+struct DeformReport {
+  int iterations = 0;          ///< Graph rounds over all levels.
+  bool converged = false;      ///< The last level met the tolerance.
+  std::size_t pairs = 0;       ///< Correspondences kept in the last round.
+  std::size_t rejected = 0;    ///< Pairs rejected in the last round (distance, normal, claims).
+  double fit_rms = 0.0;        ///< RMS distance of the kept pairs after the last round.
+  std::size_t folded_faces = 0;  ///< Faces whose normal turned by more than 90 degrees against the graph's rotation.
+  double seconds = 0.0;
+};
+
+/// Deforms one key frame onto a sequence of targets. Set-up (graph nodes,
+/// geodesic weights, the fine fit's factorisation pattern) is done once; each
+/// `deform` starts from the previous result (warm start, the paper's Figure 5).
+class KeyFrameDeformer {
+ public:
+  explicit KeyFrameDeformer(const Mesh& key, const DeformOptions& options = {});
+  ~KeyFrameDeformer();
+  KeyFrameDeformer(const KeyFrameDeformer&) = delete;
+  KeyFrameDeformer& operator=(const KeyFrameDeformer&) = delete;
+
+  /// Starts the graph from a rigid or similarity transform (e.g. from `align`).
+  void set_transform(const Similarity& s);
+  /// Fits the key to `target` and returns the key's vertices deformed onto it
+  /// (same count and order as the key's).
+  std::vector<Vec3> deform(const Mesh& target, const TriangleBvh& target_bvh, DeformReport* report = nullptr);
+  /// The key's vertices under the current graph alone (no fine fit).
+  [[nodiscard]] std::vector<Vec3> graph_positions() const;
+
+  [[nodiscard]] std::size_t node_count() const;
+  [[nodiscard]] double node_spacing() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace tempomesh
