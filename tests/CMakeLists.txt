@@ -36,3 +36,4 @@ tempomesh_test(remesh_test remesh/remesh_test.cpp tempomesh::remesh tempomesh::e
 tempomesh_test(remesh_halfedge_test remesh/halfedge_test.cpp tempomesh::remesh)
 tempomesh_test(correspond_test correspond/correspond_test.cpp tempomesh::correspond)
 tempomesh_test(deform_test deform/deform_test.cpp tempomesh::deform tempomesh::io)
+tempomesh_test(track_test track/track_test.cpp tempomesh::track tempomesh::sample tempomesh::eval)

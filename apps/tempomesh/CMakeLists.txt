@@ -1,3 +1,3 @@
-add_executable(tempomesh main.cpp cmd_eval.cpp cmd_info.cpp cmd_remesh.cpp cmd_sample.cpp)
-target_link_libraries(tempomesh PRIVATE tempomesh::core tempomesh::io tempomesh::sample tempomesh::eval tempomesh::remesh
+add_executable(tempomesh main.cpp cmd_eval.cpp cmd_info.cpp cmd_remesh.cpp cmd_sample.cpp cmd_track.cpp)
+target_link_libraries(tempomesh PRIVATE tempomesh::core tempomesh::io tempomesh::sample tempomesh::eval tempomesh::remesh tempomesh::track
                       tempomesh_options CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)

@@ -9,5 +9,6 @@ void add_eval(CLI::App& app);
 void add_info(CLI::App& app);
 void add_remesh(CLI::App& app);
 void add_sample(CLI::App& app);
+void add_track(CLI::App& app);
 
 }  // namespace tempomesh::cli

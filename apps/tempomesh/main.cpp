@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   tempomesh::cli::add_info(app);
   tempomesh::cli::add_remesh(app);
   tempomesh::cli::add_sample(app);
+  tempomesh::cli::add_track(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -50,3 +50,9 @@ tempomesh_stage(deform
   SOURCES deform/deform.cpp
   PUBLIC tempomesh::core tempomesh::correspond tempomesh::eval
   PRIVATE Threads::Threads)
+target_include_directories(tempomesh_deform PRIVATE ${NANOFLANN_INCLUDE_DIR})
+
+tempomesh_stage(track
+  SOURCES track/track.cpp
+  PUBLIC tempomesh::core tempomesh::correspond tempomesh::deform tempomesh::remesh
+  PRIVATE tempomesh::eval)

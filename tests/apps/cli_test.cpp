@@ -47,7 +47,7 @@ void expect_failure(const std::string& args, const test::TempDir& dir, const std
 
 TEST(Cli, HelpForEveryVerb) {
   test::TempDir dir;
-  for (const char* verb : {"eval", "info", "remesh", "sample"}) {
+  for (const char* verb : {"eval", "info", "remesh", "sample", "track"}) {
     const CliResult r = run(std::string(verb) + " --help", dir);
     EXPECT_EQ(r.code, 0) << verb;
     EXPECT_NE(r.out.find("--json"), std::string::npos) << verb;
@@ -157,6 +157,27 @@ TEST(Cli, RemeshWritesAndReports) {
   expect_failure("remesh " + (dir / "none.obj").string() + " -o " + (dir / "x.obj").string(), dir, "none.obj", "no such file");
   expect_failure("remesh " + (dir / "s.obj").string() + " -o " + (dir / "x.stl").string(), dir, "x.stl", "cannot write");
   EXPECT_NE(run("remesh --target-edge 1 --target-ratio 0.5 " + (dir / "s.obj").string() + " -o " + (dir / "x.obj").string(), dir).code, 0);
+}
+
+TEST(Cli, TrackWritesGroupsAndReports) {
+  test::TempDir dir;
+  ASSERT_EQ(run("sample --frames 4 --faces 4000 --texture-size 32 -o " + (dir / "s").string(), dir).code, 0);
+  const CliResult r = run("track --json --key-interval 2 " + (dir / "s/frames").string() + " -o " + (dir / "t").string(), dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto doc = nlohmann::json::parse(r.out);
+  EXPECT_EQ(doc["frames"], 4);
+  ASSERT_EQ(doc["per_frame"].size(), 4u);
+  EXPECT_TRUE(doc["per_frame"][0]["key"].get<bool>());
+  EXPECT_EQ(doc["per_frame"][0]["rule"], "first");
+  EXPECT_EQ(doc["per_frame"][2]["rule"], "interval");
+  // A deformed frame has its key's connectivity and UVs.
+  ASSERT_FALSE(doc["per_frame"][1]["key"].get<bool>());
+  const Mesh k = read_mesh(dir / "t/00000.obj"), f = read_mesh(dir / "t/00001.obj");
+  EXPECT_EQ(k.faces, f.faces);
+  EXPECT_EQ(k.uv_faces, f.uv_faces);
+  EXPECT_TRUE(k.has_uvs());
+  expect_failure("track " + (dir / "none").string() + " -o " + (dir / "x").string(), dir, "none", "");
+  expect_failure("track --format stl " + (dir / "s/frames").string() + " -o " + (dir / "x").string(), dir, "--format", "obj or ply");
 }
 
 TEST(Cli, EvalBadInput) {

@@ -7,6 +7,7 @@
 
 #include <Eigen/SVD>
 #include <Eigen/SparseCore>
+#include <nanoflann.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -18,6 +19,18 @@ namespace tempomesh {
 namespace {
 
 using SparseMatrix = Eigen::SparseMatrix<double>;
+
+/// nanoflann adaptor over a vector of points.
+struct Cloud {
+  const std::vector<Vec3>& points;
+  [[nodiscard]] std::size_t kdtree_get_point_count() const { return points.size(); }
+  [[nodiscard]] double kdtree_get_pt(std::size_t i, std::size_t dim) const { return points[i][static_cast<Eigen::Index>(dim)]; }
+  template <class Box>
+  bool kdtree_get_bbox(Box&) const {
+    return false;
+  }
+};
+using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Cloud>, Cloud, 3, std::size_t>;
 
 /// Vertex adjacency with edge lengths, compressed rows.
 struct Graph {
@@ -82,6 +95,11 @@ struct KeyFrameDeformer::Impl {
   SparseMatrix M;
   std::vector<std::pair<std::uint32_t, std::uint32_t>> pattern;  // (row, col) entries, row <= col not required
   Eigen::SimplicialLDLT<SparseMatrix> node_solver;
+  std::vector<std::uint32_t> data_slot;   // per vertex, k x k: index into M's values of (node a, node b)
+  std::vector<std::uint32_t> edge_slot;   // per node edge (j, l) in neighbours order: M(j, l)
+  std::vector<std::uint32_t> diag_slot;   // per node: M(j, j)
+  std::vector<std::uint32_t> fine_diag_slot;  // per vertex: the Laplacian's (v, v)
+  bool warm = false;                      // a deform call has run since the graph was set
   // Fine fit: vertex Laplacian pattern.
   SparseMatrix laplacian;
   Eigen::SimplicialLDLT<SparseMatrix> fine_solver;
@@ -202,7 +220,29 @@ struct KeyFrameDeformer::Impl {
     }
     M.resize(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(m));
     M.setFromTriplets(trip.begin(), trip.end());
+    M.makeCompressed();
     node_solver.analyzePattern(M);
+    auto slot_of = [&](const SparseMatrix& A, std::uint32_t r, std::uint32_t c) {
+      // Column-major: column c's rows are sorted.
+      const auto* inner = A.innerIndexPtr();
+      const auto b = A.outerIndexPtr()[c], e = A.outerIndexPtr()[c + 1];
+      const auto* it = std::lower_bound(inner + b, inner + e, static_cast<int>(r));
+      return static_cast<std::uint32_t>(it - inner);
+    };
+    diag_slot.resize(m);
+    for (std::uint32_t j = 0; j < m; ++j) {
+      diag_slot[j] = slot_of(M, j, j);
+      for (std::uint32_t l : neighbours[j]) edge_slot.push_back(slot_of(M, j, l));
+    }
+    data_slot.assign(n * static_cast<std::size_t>(k) * static_cast<std::size_t>(k), 0);
+    for (std::uint32_t v = 0; v < n; ++v)
+      for (int a = 0; a < k; ++a)
+        for (int b = 0; b < k; ++b) {
+          const std::size_t sa = v * static_cast<std::size_t>(k) + static_cast<std::size_t>(a);
+          const std::size_t sb = v * static_cast<std::size_t>(k) + static_cast<std::size_t>(b);
+          if (weight_of[sa] > 0 && weight_of[sb] > 0)
+            data_slot[sa * static_cast<std::size_t>(k) + static_cast<std::size_t>(b)] = slot_of(M, node_of[sa], node_of[sb]);
+        }
     // Fine fit: uniform Laplacian over the key's edges.
     std::vector<Eigen::Triplet<double>> lt;
     for (std::uint32_t v = 0; v < n; ++v) {
@@ -212,6 +252,9 @@ struct KeyFrameDeformer::Impl {
     }
     laplacian.resize(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
     laplacian.setFromTriplets(lt.begin(), lt.end());
+    laplacian.makeCompressed();
+    fine_diag_slot.resize(n);
+    for (std::uint32_t v = 0; v < n; ++v) fine_diag_slot[v] = slot_of(laplacian, v, v);
   }
 
   [[nodiscard]] Vec3 deformed(std::uint32_t v) const {
@@ -275,6 +318,7 @@ std::vector<Vec3> KeyFrameDeformer::graph_positions() const { return impl_->posi
 
 void KeyFrameDeformer::set_transform(const Similarity& s) {
   Impl& d = *impl_;
+  d.warm = false;  // a new start: the full stiffness schedule again
   for (std::size_t j = 0; j < d.g.size(); ++j) {
     d.R[j] = s.scale * s.rotation;  // a scaled rotation: the local steps turn it into a rotation again
     d.t[j] = s.apply(d.g[j]) - d.g[j];
@@ -297,12 +341,51 @@ std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh
     rep.pairs = pairs.size();
     rep.rejected = pairs.rejected_distance + pairs.rejected_normal + pairs.rejected_claim;
   };
+  // Reverse pairs: target vertices to their nearest deformed key vertex. They
+  // hold the key where closest points alone let it slide along the surface
+  // (a limb moving along its own axis), since the target's ends must be covered.
+  const std::vector<Vec3> target_vertex_normals = d.o.reverse_pairs ? vertex_normals(target) : std::vector<Vec3>{};
+  std::vector<std::uint32_t> reverse_from;
+  {
+    const std::size_t want = std::max<std::size_t>(1, n / 2);
+    const std::size_t step = std::max<std::size_t>(1, target.positions.size() / want);
+    for (std::size_t i = 0; i < target.positions.size(); i += step) reverse_from.push_back(static_cast<std::uint32_t>(i));
+  }
+  auto add_reverse_pairs = [&] {
+    Cloud cloud{x};
+    KdTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10));
+    tree.buildIndex();
+    const double cos_max = std::cos(co.max_normal_angle * M_PI / 180.0);
+    std::vector<std::uint32_t> nearest(reverse_from.size());
+    std::vector<double> dist(reverse_from.size());
+    parallel_for(reverse_from.size(), [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i) {
+        std::size_t idx = 0;
+        double d2 = 0.0;
+        tree.knnSearch(target.positions[reverse_from[i]].data(), 1, &idx, &d2);
+        nearest[i] = static_cast<std::uint32_t>(idx);
+        dist[i] = std::sqrt(d2);
+      }
+    });
+    for (std::size_t i = 0; i < reverse_from.size(); ++i) {
+      const std::uint32_t tv = reverse_from[i], v = nearest[i];
+      if (co.max_distance > 0 && dist[i] > co.max_distance) continue;
+      if (target_vertex_normals[tv].dot(nx[v]) < cos_max) continue;
+      pairs.source.push_back(v);
+      pairs.target.push_back(target.positions[tv]);
+      pairs.normal.push_back(target_vertex_normals[tv]);
+      pairs.weight.push_back(co.sigma > 0 ? std::exp(-dist[i] * dist[i] / (2 * co.sigma * co.sigma)) : 1.0);
+    }
+  };
   std::size_t node_edges = 0;
   for (const auto& l : d.neighbours) node_edges += l.size();
   Eigen::MatrixXd rhs(static_cast<Eigen::Index>(m), 3), sol;
   std::vector<Vec3> goal_of(n);
   std::vector<double> goal_w(n);
-  for (std::size_t level = 0; level < d.o.stiffness.size(); ++level) {
+  // Warm-started (the graph already fits the previous frame): the last, softest level only.
+  const std::size_t first_level = d.warm && !d.o.stiffness.empty() ? d.o.stiffness.size() - 1 : 0;
+  d.warm = true;
+  for (std::size_t level = first_level; level < d.o.stiffness.size(); ++level) {
     // The regulariser scaled to the data term: per node edge as much as per pair.
     const double lambda = d.o.stiffness[level] * static_cast<double>(n) / static_cast<double>(std::max<std::size_t>(1, node_edges));
     bool converged = false;
@@ -313,11 +396,11 @@ std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh
         for (std::size_t v = b; v < e; ++v) nx[v] = d.deformed_normal(static_cast<std::uint32_t>(v));
       });
       pair_up(x, nx);
+      if (d.o.reverse_pairs) add_reverse_pairs();
       // Global step: node translations with the rotations fixed.
-      for (Eigen::Index c = 0; c < d.M.outerSize(); ++c)
-        for (SparseMatrix::InnerIterator itm(d.M, c); itm; ++itm) itm.valueRef() = 0.0;
+      double* val = d.M.valuePtr();
+      std::fill(val, val + d.M.nonZeros(), 0.0);
       rhs.setZero();
-      auto add = [&](std::uint32_t a, std::uint32_t b, double v) { d.M.coeffRef(a, b) += v; };
       for (std::size_t i = 0; i < pairs.size(); ++i) {
         const std::uint32_t v = pairs.source[i];
         if (!d.moves(v)) continue;
@@ -329,27 +412,27 @@ std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh
         for (std::size_t a = 0; a < kk; ++a) {
           const double wa = d.weight_of[v * kk + a];
           if (wa == 0) continue;
-          const std::uint32_t ja = d.node_of[v * kk + a];
-          rhs.row(ja) += W * wa * b.transpose();
+          rhs.row(d.node_of[v * kk + a]) += W * wa * b.transpose();
           for (std::size_t bb = 0; bb < kk; ++bb) {
             const double wb = d.weight_of[v * kk + bb];
-            if (wb != 0) add(ja, d.node_of[v * kk + bb], W * wa * wb);
+            if (wb != 0) val[d.data_slot[(v * kk + a) * kk + bb]] += W * wa * wb;
           }
         }
       }
+      std::size_t e_at = 0;
       for (std::uint32_t j = 0; j < m; ++j) {
         for (std::uint32_t l : d.neighbours[j]) {
-          // || t_j - t_l - (I - R_j)(g_l - g_j) ||^2, each direction once.
+          // || t_j - t_l - (I - R_j)(g_l - g_j) ||^2 for each ordered pair (j, l). Both (j, l) and (l, j)
+          // add -lambda to entries (j, l) and (l, j); each entry is written once, from its own row's list.
           const Vec3 dj = (d.g[l] - d.g[j]) - d.R[j] * (d.g[l] - d.g[j]);
-          add(j, j, lambda);
-          add(l, l, lambda);
-          add(j, l, -lambda);
-          add(l, j, -lambda);
+          val[d.diag_slot[j]] += lambda;
+          val[d.diag_slot[l]] += lambda;
+          val[d.edge_slot[e_at++]] -= 2.0 * lambda;
           rhs.row(j) += lambda * dj.transpose();
           rhs.row(l) -= lambda * dj.transpose();
         }
         // A little damping towards the current state keeps nodes without pairs or neighbours in place.
-        add(j, j, 1e-6 * (1.0 + lambda));
+        val[d.diag_slot[j]] += 1e-6 * (1.0 + lambda);
         rhs.row(j) += 1e-6 * (1.0 + lambda) * d.t[j].transpose();
       }
       d.node_solver.factorize(d.M);
@@ -423,7 +506,7 @@ std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh
       }
       for (std::size_t v = 0; v < n; ++v) {
         const double w = wdiag[v] + 1e-6 * mu;  // unpaired vertices follow the membrane
-        A.coeffRef(static_cast<Eigen::Index>(v), static_cast<Eigen::Index>(v)) += w;
+        A.valuePtr()[d.fine_diag_slot[v]] += w;
         if (wdiag[v] == 0) b.row(static_cast<Eigen::Index>(v)) += 1e-6 * mu * x[v].transpose();
       }
       if (!d.fine_analyzed) {
@@ -440,16 +523,45 @@ std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh
       }
     }
   }
-  // Report: fit of the last pairs, folds against the graph.
+  // Faces the fine fit turned over against the graph: their corners, and the
+  // faces around them, go back to the graph's positions (a wider region each
+  // round); should folds remain, the graph's positions are returned.
+  auto count_folds = [&](std::vector<std::uint8_t>* mark) {
+    std::size_t folds = 0;
+    for (const Tri& f : d.key.faces) {
+      const Vec3 a = (graph[f[1]] - graph[f[0]]).cross(graph[f[2]] - graph[f[0]]);
+      const Vec3 b = (x[f[1]] - x[f[0]]).cross(x[f[2]] - x[f[0]]);
+      if (a.dot(b) >= 0) continue;
+      ++folds;
+      if (mark)
+        for (std::uint32_t v : f) (*mark)[v] = 1;
+    }
+    return folds;
+  };
+  std::vector<std::uint8_t> mark(n, 0);
+  for (int round = 0; round < 4 && count_folds(&mark) > 0; ++round) {
+    for (int grow = 0; grow <= round; ++grow) {
+      std::vector<std::uint8_t> wider = mark;
+      for (const Tri& f : d.key.faces) {
+        if (mark[f[0]] || mark[f[1]] || mark[f[2]])
+          for (std::uint32_t v : f) wider[v] = 1;
+      }
+      mark.swap(wider);
+    }
+    for (std::size_t v = 0; v < n; ++v) {
+      if (mark[v]) x[v] = graph[v];
+    }
+  }
+  rep.folded_faces = count_folds(nullptr);
+  if (rep.folded_faces > 0) {
+    x = graph;
+    rep.folded_faces = 0;
+  }
+  // Report: the fit of the final positions to their pairs.
   pair_up(x, nx);
   double sq = 0.0;
   for (std::size_t i = 0; i < pairs.size(); ++i) sq += (x[pairs.source[i]] - pairs.target[i]).squaredNorm();
   rep.fit_rms = pairs.size() ? std::sqrt(sq / static_cast<double>(pairs.size())) : 0.0;
-  for (const Tri& f : d.key.faces) {
-    const Vec3 a = (graph[f[1]] - graph[f[0]]).cross(graph[f[2]] - graph[f[0]]);
-    const Vec3 b = (x[f[1]] - x[f[0]]).cross(x[f[2]] - x[f[0]]);
-    rep.folded_faces += a.dot(b) < 0;
-  }
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (report) *report = rep;
   return x;

@@ -22,12 +22,16 @@ struct DeformOptions {
   /// Nodes that move each vertex. Default 4.
   int nodes_per_vertex = 4;
   /// Regulariser weights, stiff to soft: each level runs until it converges.
-  /// Relative to the data term per node. Default {10, 1, 0.1}.
+  /// Relative to the data term per node. Default {10, 1, 0.1}. Warm-started
+  /// calls (every one after the first) run the last level only.
   std::vector<double> stiffness = {10.0, 1.0, 0.1};
   /// Alternating (rotation, translation) rounds per level at most. Default 15.
   int iterations = 40;
   /// A level stops when the nodes moved by less than this fraction of the node spacing (RMS). Default 1e-3.
   double tolerance = 1e-3;
+  /// Also pair target vertices with their nearest deformed key vertex
+  /// (symmetric fitting: keeps the key from sliding along the surface). Default on.
+  bool reverse_pairs = true;
   /// Pairs: point-to-plane share of the data term (the rest point-to-point). Default 0.8.
   double point_to_plane = 0.8;
   /// Per-vertex fine fit after the graph: rounds (0: off) and membrane stiffness
@@ -45,7 +49,7 @@ struct DeformReport {
   std::size_t pairs = 0;       ///< Correspondences kept in the last round.
   std::size_t rejected = 0;    ///< Pairs rejected in the last round (distance, normal, claims).
   double fit_rms = 0.0;        ///< RMS distance of the kept pairs after the last round.
-  std::size_t folded_faces = 0;  ///< Faces whose normal turned by more than 90 degrees against the graph's rotation.
+  std::size_t folded_faces = 0;  ///< Faces still turned over against the graph after the fine fit's folds were put back.
   double seconds = 0.0;
 };
 

@@ -1,0 +1,110 @@
+// tempomesh track: group a sequence behind key frames and deform each key onto
+// the frames that follow it.
+#include "commands.h"
+
+#include "tempomesh/core/error.h"
+#include "tempomesh/core/progress.h"
+#include "tempomesh/io/io.h"
+#include "tempomesh/io/sequence.h"
+#include "tempomesh/track/track.h"
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+
+namespace tempomesh::cli {
+namespace {
+
+struct TrackArgs {
+  std::string input, output, format = "obj";
+  TrackOptions options;
+  bool json = false;
+};
+
+void run_track(TrackArgs& a) {
+  const Sequence seq = Sequence::open(a.input);
+  if (a.format != "obj" && a.format != "ply") throw Error(fmt::format("--format {}: expected obj or ply", a.format));
+  std::error_code ec;
+  std::filesystem::create_directories(a.output, ec);
+  if (ec) throw Error(fmt::format("{}: cannot create the output folder: {}", a.output, ec.message()));
+  Tracker tracker(a.options);
+  const auto start = std::chrono::steady_clock::now();
+  ProgressBar bar("track", seq.size());
+  nlohmann::json frames = nlohmann::json::array();
+  std::size_t keys = 0;
+  double deform_seconds = 0.0, error_sum = 0.0;
+  std::size_t deformed = 0;
+  for (std::size_t i = 0; i < seq.size(); ++i) {
+    const Mesh frame = seq.load(i);
+    TrackedFrame t;
+    try {
+      t = tracker.push(frame);
+    } catch (const MeshError& e) {
+      throw Error(fmt::format("frame {} ({}): {}", i, seq.frame_name(i), e.what()));
+    }
+    const std::string name = fmt::format("{:05d}.{}", i, a.format);
+    write_mesh(std::filesystem::path(a.output) / name, t.mesh);
+    keys += t.key;
+    if (!t.key) {
+      deform_seconds += t.seconds;
+      error_sum += t.error;
+      ++deformed;
+    }
+    frames.push_back({{"frame", i}, {"input", seq.frame_name(i)}, {"output", name}, {"key", t.key},
+                      {"rule", key_rule_name(t.rule)}, {"key_frame", t.key_index},
+                      {"input_faces", frame.faces.size()}, {"vertices", t.mesh.positions.size()},
+                      {"extreme_distance", t.extreme_distance}, {"deform_error", t.deform_error}, {"error_mean", t.error}, {"error_max", t.error_max},
+                      {"iterations", t.deform.iterations}, {"converged", t.deform.converged}, {"pairs", t.deform.pairs},
+                      {"fit_rms", t.deform.fit_rms}, {"seconds", t.seconds}, {"remesh_seconds", t.remesh_seconds}});
+    bar.update(i + 1);
+  }
+  bar.finish();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (a.json) {
+    const nlohmann::json j = {{"input", a.input}, {"output", a.output}, {"frames", seq.size()}, {"key_frames", keys},
+                              {"mean_error_deformed", deformed ? error_sum / static_cast<double>(deformed) : 0.0},
+                              {"deform_seconds_per_frame", deformed ? deform_seconds / static_cast<double>(deformed) : 0.0},
+                              {"seconds", seconds}, {"per_frame", frames}};
+    std::printf("%s\n", j.dump(2).c_str());
+    return;
+  }
+  std::printf("%s", fmt::format("{} -> {}: {} frames, {} key frames; deformed frames: mean distance to input {:.4g}, "
+                                "{:.3f} s each; {:.1f} s in all\n",
+                                a.input, a.output, seq.size(), keys,
+                                deformed ? error_sum / static_cast<double>(deformed) : 0.0,
+                                deformed ? deform_seconds / static_cast<double>(deformed) : 0.0, seconds).c_str());
+}
+
+}  // namespace
+
+void add_track(CLI::App& app) {
+  auto a = std::make_shared<TrackArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "track",
+      "Group the frames of INPUT behind key frames: remesh each key frame and deform it onto\n"
+      "the frames that follow (warm-started), so that a group shares one connectivity and UVs;\n"
+      "write OUTDIR/%05d.obj (or .ply).");
+  cmd->add_option("input", a->input, "Sequence: folder, printf pattern (frames/%05d.obj), file list or animated glTF")->required();
+  cmd->add_option("-o,--output", a->output, "Output folder")->required();
+  cmd->add_option("--key-interval", a->options.key_interval, "New key frame after this many frames")
+      ->capture_default_str()->check(CLI::Range(1, 100000));
+  cmd->add_option("--key-distance", a->options.key_distance,
+                  "New key frame when the six extreme points moved this far in sum (0: 20 cm in the sequence's units)")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  cmd->add_option("--key-face-delta", a->options.key_face_delta, "New key frame when the face count changed by more")
+      ->capture_default_str();
+  cmd->add_option("--max-error", a->options.max_error,
+                  "New key frame when the deformed key's mean distance to the frame exceeds this (0: 0.2 % of the diagonal or 0.2 mean edges)")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  cmd->add_option("--target-ratio", a->options.remesh.target_ratio, "Key frames are remeshed to this fraction of their vertices")
+      ->capture_default_str()->check(CLI::Range(0.001, 100.0));
+  cmd->add_option("--format", a->format, "Output format: obj or ply")->capture_default_str();
+  cmd->add_flag("--json", a->json, "Print a JSON report (per frame: key or not, rule, error, iterations, seconds)");
+  cmd->callback([a] { run_track(*a); });
+}
+
+}  // namespace tempomesh::cli

@@ -1,0 +1,122 @@
+#include "tempomesh/track/track.h"
+
+#include "tempomesh/core/error.h"
+#include "tempomesh/core/geometry.h"
+#include "tempomesh/eval/metrics.h"
+
+#include <chrono>
+#include <cmath>
+
+namespace tempomesh {
+
+const char* key_rule_name(KeyRule r) {
+  switch (r) {
+    case KeyRule::first: return "first";
+    case KeyRule::interval: return "interval";
+    case KeyRule::distance: return "distance";
+    case KeyRule::face_delta: return "face_delta";
+    case KeyRule::error: return "error";
+    default: return "none";
+  }
+}
+
+struct Tracker::Impl {
+  TrackOptions o;
+  std::size_t count = 0;
+  // The current key frame.
+  std::size_t key_index = 0;
+  Mesh key;                      // remeshed: the group's connectivity and UVs
+  std::size_t key_input_faces = 0;
+  ExtremePoints key_extremes;    // of the remeshed key: six of its vertices
+  std::unique_ptr<KeyFrameDeformer> deformer;
+  double key_distance = 0.0, max_error = 0.0;
+
+  TrackedFrame make_key(const Mesh& frame, std::size_t index, KeyRule rule) {
+    TrackedFrame out;
+    const auto start = std::chrono::steady_clock::now();
+    RemeshResult r = remesh(frame, o.remesh);
+    out.remesh_seconds = r.report.seconds;
+    key = std::move(r.mesh);
+    key_index = index;
+    key_input_faces = frame.faces.size();
+    key_extremes = extreme_points(key);
+    const BoundingBox box = bounding_box(frame);
+    const double diag = (box.max - box.min).norm();
+    if (o.key_distance > 0) {
+      key_distance = o.key_distance;
+    } else {
+      const std::string units = guess_units(diag);
+      key_distance = units == "mm" ? 200.0 : units == "cm" ? 20.0 : units == "m" ? 0.2 : 0.1 * diag;
+    }
+    max_error = o.max_error > 0 ? o.max_error : std::max(0.002 * diag, 0.2 * edge_stats(key).mean);
+    deformer = std::make_unique<KeyFrameDeformer>(key, o.deform);
+    out.mesh = key;
+    out.key = true;
+    out.rule = rule;
+    out.key_index = index;
+    const TriangleBvh bvh(frame, /*signs=*/false);
+    const DistanceStats s = cloud_to_mesh(key.positions, bvh).stats;
+    out.error = s.mean_abs;
+    out.error_max = s.max_abs;
+    out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return out;
+  }
+};
+
+Tracker::Tracker(const TrackOptions& options) : impl_(std::make_unique<Impl>()) {
+  if (options.key_interval < 1) throw MeshError("track: the key interval must be at least 1");
+  impl_->o = options;
+}
+
+Tracker::~Tracker() = default;
+
+TrackedFrame Tracker::push(const Mesh& frame) {
+  Impl& d = *impl_;
+  if (frame.empty()) throw MeshError("track: empty frame");
+  const std::size_t index = d.count++;
+  if (index == 0) return d.make_key(frame, index, KeyRule::first);
+  const auto start = std::chrono::steady_clock::now();
+  const std::size_t faces = frame.faces.size();
+  const std::size_t delta = faces > d.key_input_faces ? faces - d.key_input_faces : d.key_input_faces - faces;
+  KeyRule rule = KeyRule::none;
+  if (index - d.key_index >= static_cast<std::size_t>(d.o.key_interval)) rule = KeyRule::interval;
+  else if (delta > d.o.key_face_delta) rule = KeyRule::face_delta;
+  if (rule != KeyRule::none) return d.make_key(frame, index, rule);
+  const TriangleBvh bvh(frame, /*signs=*/false);
+  TrackedFrame out;
+  std::vector<Vec3> x = d.deformer->deform(frame, bvh, &out.deform);
+  const DistanceStats s = cloud_to_mesh(x, bvh).stats;
+  // The key's six extreme vertices, carried along by the deformation, against
+  // this frame's own extent along the same six directions (the key's axes,
+  // turned as the body turned): apart once the frame's shape has changed,
+  // whatever its motion. Measured along each direction (support values), so
+  // that two far-apart points tying for an extreme do not make it jump.
+  const Similarity turn = fit_similarity(d.key.positions, x, {}, false);
+  const Eigen::Matrix3d axes = turn.rotation * d.key_extremes.axes;
+  const ExtremePoints ep = extreme_points(frame, axes);
+  double moved = 0.0;
+  for (std::size_t i = 0; i < 6; ++i) {
+    const Vec3 dir = axes.col(static_cast<Eigen::Index>(i / 2));
+    moved += std::abs(dir.dot(ep.point[i] - x[d.key_extremes.vertex[i]]));
+  }
+  if (moved > d.key_distance) rule = KeyRule::distance;
+  else if (s.mean_abs > d.max_error || out.deform.folded_faces > 0) rule = KeyRule::error;  // a topology change or a lost track
+  if (rule != KeyRule::none) {
+    TrackedFrame key = d.make_key(frame, index, rule);
+    key.extreme_distance = moved;
+    key.deform = out.deform;
+    key.deform_error = s.mean_abs;
+    return key;
+  }
+  out.mesh = d.key;
+  out.mesh.positions = std::move(x);
+  out.key_index = d.key_index;
+  out.extreme_distance = moved;
+  out.deform_error = s.mean_abs;
+  out.error = s.mean_abs;
+  out.error_max = s.max_abs;
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return out;
+}
+
+}  // namespace tempomesh

@@ -1,0 +1,79 @@
+// Tracking (the paper's Sections 3.2 and 3.5): frames are grouped behind key
+// frames; each key frame is remeshed, and each following frame is the key
+// deformed onto it, starting from the previous frame's result, until a rule
+// calls for a new key frame.
+#pragma once
+
+#include "tempomesh/core/mesh.h"
+#include "tempomesh/correspond/correspond.h"
+#include "tempomesh/deform/deform.h"
+#include "tempomesh/remesh/remesh.h"
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace tempomesh {
+
+/// Options for `Tracker`. Lengths in the sequence's units.
+struct TrackOptions {
+  /// A new key frame after this many frames since the last one. Default 15.
+  int key_interval = 15;
+  /// ... or when the key's six extreme points, deformed onto the frame, are
+  /// farther than this in sum from the frame's own extent along their axes
+  /// (the shape changed: a limb moved out, an arm was raised). 0: 20 cm in the
+  /// sequence's units (`guess_units` of the bounding box), 10 % of the
+  /// bounding-box diagonal when the units are unknown.
+  double key_distance = 0.0;
+  /// ... or when the face counts of key and current frame differ by more than this. Default 1000.
+  std::size_t key_face_delta = 1000;
+  /// ... or when the deformed key misses the frame: mean unsigned distance of its
+  /// vertices to the frame above this. 0: 0.2 % of the key's bounding-box
+  /// diagonal or a fifth of its mean edge, whichever is larger.
+  double max_error = 0.0;
+  /// How key frames are remeshed (their connectivity and UVs are what the group shares).
+  RemeshOptions remesh;
+  /// How the key is deformed onto each frame.
+  DeformOptions deform;
+};
+
+/// Why a frame became a key frame.
+enum class KeyRule { none = 0, first, interval, distance, face_delta, error };
+const char* key_rule_name(KeyRule r);
+
+/// What tracking did with one frame.
+struct TrackedFrame {
+  Mesh mesh;                  ///< Key connectivity and UVs, this frame's positions.
+  bool key = false;
+  KeyRule rule = KeyRule::none;
+  std::size_t key_index = 0;  ///< The frame index of this frame's key frame.
+  /// Sum over the key's six extreme vertices, deformed, of how far this frame
+  /// reaches beyond (or short of) them along their axes (the key's, turned with the frame).
+  double extreme_distance = 0.0;
+  /// Mean distance of the deformed key to this frame (also when the frame then became a key).
+  double deform_error = 0.0;
+  double error = 0.0;         ///< Mean unsigned distance of the output's vertices to the input frame.
+  double error_max = 0.0;
+  DeformReport deform;        ///< For deformed frames.
+  double seconds = 0.0;       ///< Remeshing or deformation, this frame.
+  double remesh_seconds = 0.0;
+};
+
+/// Tracks a sequence frame by frame; only the current key and its deformer are
+/// held, never the whole sequence.
+class Tracker {
+ public:
+  explicit Tracker(const TrackOptions& options = {});
+  ~Tracker();
+  Tracker(const Tracker&) = delete;
+  Tracker& operator=(const Tracker&) = delete;
+
+  /// Takes the next input frame and returns it tracked.
+  TrackedFrame push(const Mesh& frame);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace tempomesh

@@ -1,0 +1,115 @@
+#include "tempomesh/core/error.h"
+#include "tempomesh/core/geometry.h"
+#include "tempomesh/eval/bvh.h"
+#include "tempomesh/eval/metrics.h"
+#include "tempomesh/sample/sample.h"
+#include "tempomesh/track/track.h"
+
+#include <gtest/gtest.h>
+
+namespace tempomesh {
+namespace {
+
+SampleOptions small_sample() {
+  SampleOptions o;
+  o.frames = 12;
+  o.target_faces = 8000;
+  return o;
+}
+
+std::vector<TrackedFrame> run(const SampleFigure& fig, std::size_t frames, const TrackOptions& o) {
+  Tracker t(o);
+  std::vector<TrackedFrame> out;
+  for (std::size_t i = 0; i < frames; ++i) out.push_back(t.push(fig.frame(i).mesh));
+  return out;
+}
+
+TEST(Track, KeyFramesComeByInterval) {
+  const SampleFigure fig(small_sample());
+  TrackOptions o;
+  o.key_interval = 3;
+  o.key_distance = 1e9;
+  o.max_error = 1e9;
+  const auto f = run(fig, 7, o);
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    EXPECT_EQ(f[i].key, i % 3 == 0) << i;
+    EXPECT_EQ(f[i].key_index, i - i % 3) << i;
+    if (i == 0) EXPECT_EQ(f[i].rule, KeyRule::first);
+    else if (i % 3 == 0) EXPECT_EQ(f[i].rule, KeyRule::interval);
+    else EXPECT_EQ(f[i].rule, KeyRule::none);
+  }
+  // A group shares the key's connectivity and UVs; only positions change.
+  EXPECT_EQ(f[1].mesh.faces, f[0].mesh.faces);
+  EXPECT_EQ(f[2].mesh.uv_faces, f[0].mesh.uv_faces);
+  EXPECT_EQ(f[2].mesh.uvs, f[0].mesh.uvs);
+  EXPECT_NE(f[2].mesh.positions, f[0].mesh.positions);
+  EXPECT_NE(f[3].mesh.faces, f[0].mesh.faces);  // a new key: its own remeshing
+}
+
+TEST(Track, OtherRulesFire) {
+  const SampleFigure fig(small_sample());
+  TrackOptions o;
+  o.key_face_delta = 0;  // every frame has its own face count
+  o.key_distance = 1e9;
+  o.max_error = 1e9;
+  auto f = run(fig, 3, o);
+  EXPECT_EQ(f[1].rule, KeyRule::face_delta);
+  EXPECT_EQ(f[2].rule, KeyRule::face_delta);
+  o = TrackOptions{};
+  o.key_distance = 1e-6;
+  o.max_error = 1e9;
+  f = run(fig, 2, o);
+  EXPECT_EQ(f[1].rule, KeyRule::distance);
+  EXPECT_GT(f[1].extreme_distance, 0.0);
+  o = TrackOptions{};
+  o.key_distance = 1e9;
+  o.max_error = 1e-6;
+  f = run(fig, 2, o);
+  EXPECT_EQ(f[1].rule, KeyRule::error);
+  EXPECT_GT(f[1].deform_error, 1e-6);
+  o = TrackOptions{};
+  o.key_interval = 0;
+  EXPECT_THROW(Tracker{o}, MeshError);
+}
+
+TEST(Track, FollowsTheSampleWithinTheIssueTargets) {
+  // Ground truth: a key vertex's rest point (interpolated from the key frame's
+  // input vertices) posed in each frame is where the tracked vertex belongs.
+  // The default sample (20 000 faces per frame). The first three frames after
+  // a key meet the issue's figures (correspondence <= 0.5 %, surface <= 0.05 %
+  // of the diagonal); later ones drift along the torso (see docs/BENCHMARKS.md).
+  const SampleFigure fig{SampleOptions{}};
+  TrackOptions o;
+  o.key_interval = 100;
+  o.key_distance = 1e9;
+  o.max_error = 1e9;
+  Tracker t(o);
+  const SampleFrame f0 = fig.frame(0);
+  const TrackedFrame k = t.push(f0.mesh);
+  const TriangleBvh bvh0(f0.mesh);
+  std::vector<Vec3> rest(k.mesh.positions.size());
+  for (std::size_t v = 0; v < rest.size(); ++v) {
+    const ClosestPoint c = bvh0.closest(k.mesh.positions[v]);
+    const Tri& tri = f0.mesh.faces[c.face];
+    rest[v] = c.barycentric[0] * f0.rest[tri[0]] + c.barycentric[1] * f0.rest[tri[1]] + c.barycentric[2] * f0.rest[tri[2]];
+  }
+  const BoundingBox box = bounding_box(f0.mesh);
+  const double diag = (box.max - box.min).norm();
+  for (std::size_t i = 1; i < 4; ++i) {
+    const SampleFrame fi = fig.frame(i);
+    const TrackedFrame r = t.push(fi.mesh);
+    ASSERT_FALSE(r.key) << i;
+    double err = 0.0;
+    for (std::size_t v = 0; v < rest.size(); ++v) err += (r.mesh.positions[v] - fig.pose(rest[v], i)).norm();
+    err /= static_cast<double>(rest.size());
+    EXPECT_LT(err, 0.005 * diag) << "frame " << i;  // correspondence error <= 0.5 % of the diagonal
+    CompareOptions co;
+    co.sampling.count = 100000;
+    const Comparison c = compare(fi.mesh, r.mesh, co);
+    EXPECT_LT(c.surface->mean(), 0.0005 * diag) << "frame " << i;  // surface distance <= 0.05 %
+    EXPECT_EQ(r.deform.folded_faces, 0u);
+  }
+}
+
+}  // namespace
+}  // namespace tempomesh
