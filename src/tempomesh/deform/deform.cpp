@@ -100,6 +100,7 @@ struct KeyFrameDeformer::Impl {
   std::vector<std::uint32_t> diag_slot;   // per node: M(j, j)
   std::vector<std::uint32_t> fine_diag_slot;  // per vertex: the Laplacian's (v, v)
   bool warm = false;                      // a deform call has run since the graph was set
+  std::vector<Vec3> prev_t;               // node translations one frame earlier (for the prediction)
   // Fine fit: vertex Laplacian pattern.
   SparseMatrix laplacian;
   Eigen::SimplicialLDLT<SparseMatrix> fine_solver;
@@ -319,6 +320,7 @@ std::vector<Vec3> KeyFrameDeformer::graph_positions() const { return impl_->posi
 void KeyFrameDeformer::set_transform(const Similarity& s) {
   Impl& d = *impl_;
   d.warm = false;  // a new start: the full stiffness schedule again
+  d.prev_t.clear();
   for (std::size_t j = 0; j < d.g.size(); ++j) {
     d.R[j] = s.scale * s.rotation;  // a scaled rotation: the local steps turn it into a rotation again
     d.t[j] = s.apply(d.g[j]) - d.g[j];
@@ -382,7 +384,54 @@ std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh
   Eigen::MatrixXd rhs(static_cast<Eigen::Index>(m), 3), sol;
   std::vector<Vec3> goal_of(n);
   std::vector<double> goal_w(n);
-  // Warm-started (the graph already fits the previous frame): the last, softest level only.
+  // Warm-started (the graph already fits the previous frame): first the whole
+  // key moves rigidly onto the frame (trimmed ICP: the body's walk and turn,
+  // which closest points alone recover slowly along the surface), then the
+  // last, softest level only.
+  if (d.warm && d.o.predict && d.prev_t.size() == m) {
+    // Constant velocity: the nodes carry on as they moved from the frame before.
+    for (std::size_t j = 0; j < m; ++j) {
+      const Vec3 step_t = d.t[j] - d.prev_t[j];
+      d.prev_t[j] = d.t[j];
+      d.t[j] += step_t;
+    }
+  } else {
+    d.prev_t = d.t;
+  }
+  if (d.warm && d.o.rigid_prefit > 0) {
+    x = d.positions();
+    const std::size_t step = std::max<std::size_t>(1, n / 3000);
+    std::vector<Vec3> from, to;
+    std::vector<double> dist;
+    for (int it = 0; it < d.o.rigid_prefit; ++it) {
+      from.clear();
+      to.clear();
+      dist.clear();
+      for (std::size_t v = 0; v < n; v += step) from.push_back(x[v]);
+      to.resize(from.size());
+      dist.resize(from.size());
+      parallel_for(from.size(), [&](std::size_t b, std::size_t e) {
+        for (std::size_t i = b; i < e; ++i) {
+          const ClosestPoint c = target_bvh.closest(from[i]);
+          to[i] = c.point;
+          dist[i] = c.distance;
+        }
+      });
+      std::vector<double> sorted = dist;
+      std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+      const double cut = 3.0 * sorted[sorted.size() / 2] + 1e-300;
+      std::vector<double> w(dist.size());
+      for (std::size_t i = 0; i < dist.size(); ++i) w[i] = dist[i] <= cut ? 1.0 : 0.0;
+      if (from.size() < 3) break;
+      const Similarity q = fit_similarity(from, to, w, false);
+      for (std::size_t j = 0; j < m; ++j) {
+        d.R[j] = q.rotation * d.R[j];
+        d.t[j] = q.apply(d.g[j] + d.t[j]) - d.g[j];
+      }
+      for (Vec3& p : x) p = q.apply(p);
+      if ((q.rotation - Eigen::Matrix3d::Identity()).norm() < 1e-6 && q.translation.norm() < 1e-4 * d.spacing) break;
+    }
+  }
   const std::size_t first_level = d.warm && !d.o.stiffness.empty() ? d.o.stiffness.size() - 1 : 0;
   d.warm = true;
   for (std::size_t level = first_level; level < d.o.stiffness.size(); ++level) {

@@ -29,6 +29,11 @@ struct DeformOptions {
   int iterations = 40;
   /// A level stops when the nodes moved by less than this fraction of the node spacing (RMS). Default 1e-3.
   double tolerance = 1e-3;
+  /// Warm-started calls start from a constant-velocity prediction of the graph. Default on.
+  bool predict = true;
+  /// Warm-started calls first move the whole key rigidly onto the target
+  /// (trimmed ICP rounds, 0: off). Default 10.
+  int rigid_prefit = 10;
   /// Also pair target vertices with their nearest deformed key vertex
   /// (symmetric fitting: keeps the key from sliding along the surface). Default on.
   bool reverse_pairs = true;
