@@ -16,3 +16,6 @@ if(TEMPOMESH_BENCH_CGAL)
   add_executable(remesh_vs_cgal remesh_vs_cgal.cpp)
   target_link_libraries(remesh_vs_cgal PRIVATE tempomesh::remesh tempomesh::eval tempomesh::io CGAL::CGAL)
 endif()
+
+add_executable(track_ground_truth track_ground_truth.cpp)
+target_link_libraries(track_ground_truth PRIVATE tempomesh::track tempomesh::sample tempomesh::eval tempomesh::io tempomesh_options)

@@ -4,10 +4,10 @@
 #include "tempomesh/core/geometry.h"
 #include "tempomesh/core/parallel.h"
 #include "tempomesh/core/topology.h"
+#include "tempomesh/eval/detail/point_kdtree.h"
 
 #include <Eigen/SVD>
 #include <Eigen/SparseCore>
-#include <nanoflann.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -20,17 +20,8 @@ namespace {
 
 using SparseMatrix = Eigen::SparseMatrix<double>;
 
-/// nanoflann adaptor over a vector of points.
-struct Cloud {
-  const std::vector<Vec3>& points;
-  [[nodiscard]] std::size_t kdtree_get_point_count() const { return points.size(); }
-  [[nodiscard]] double kdtree_get_pt(std::size_t i, std::size_t dim) const { return points[i][static_cast<Eigen::Index>(dim)]; }
-  template <class Box>
-  bool kdtree_get_bbox(Box&) const {
-    return false;
-  }
-};
-using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Cloud>, Cloud, 3, std::size_t>;
+using Cloud = detail::PointCloudAdaptor;
+using KdTree = detail::PointKdTree;
 
 /// Vertex adjacency with edge lengths, compressed rows.
 struct Graph {

@@ -3,9 +3,9 @@
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/geometry.h"
 #include "tempomesh/core/parallel.h"
+#include "tempomesh/eval/detail/point_kdtree.h"
 
 #include <fmt/format.h>
-#include <nanoflann.hpp>
 
 #include <cmath>
 #include <limits>
@@ -13,19 +13,8 @@
 namespace tempomesh {
 namespace {
 
-/// nanoflann adaptor over a vector of points.
-struct PointCloudAdaptor {
-  const std::vector<Vec3>& points;
-  [[nodiscard]] std::size_t kdtree_get_point_count() const { return points.size(); }
-  [[nodiscard]] double kdtree_get_pt(std::size_t i, std::size_t dim) const { return points[i][static_cast<Eigen::Index>(dim)]; }
-  template <class Box>
-  bool kdtree_get_bbox(Box&) const {
-    return false;
-  }
-};
-
-using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, PointCloudAdaptor>,
-                                                   PointCloudAdaptor, 3, std::size_t>;
+using detail::PointCloudAdaptor;
+using KdTree = detail::PointKdTree;
 
 /// Squared point-to-point and point-to-plane errors of `from` against its nearest neighbour in `to`.
 void nearest_errors(const SurfaceSamples& from, const SurfaceSamples& to, double* mse_point, double* mse_plane) {

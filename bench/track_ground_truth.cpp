@@ -1,0 +1,113 @@
+// Tracking accuracy against ground truth (issue 5), on sequences whose frames share one
+// connectivity (Vlasic crane, Sumner horse/elephant gallops): every frame is first
+// re-triangulated on its own (remeshed, as a capture would deliver it), tracked, and the
+// tracked key vertices are compared with their true positions, carried by barycentric
+// coordinates through the original connectivity. Also the built-in sample (exact rest points).
+// Usage: track_ground_truth FRAME_PATTERN FRAMES [KEY_RATIO]   e.g. /tmp/crane/mesh_%04d.obj 175 1.0
+//        track_ground_truth sample FRAMES [KEY_RATIO]
+// Prints one line per deformed frame and a summary, in % of the first frame's bounding-box diagonal.
+#include "tempomesh/core/geometry.h"
+#include "tempomesh/eval/metrics.h"
+#include "tempomesh/io/io.h"
+#include "tempomesh/remesh/remesh.h"
+#include "tempomesh/sample/sample.h"
+#include "tempomesh/track/track.h"
+
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+using namespace tempomesh;
+
+int main(int argc, char** argv) {
+  if (argc < 3) {
+    std::fprintf(stderr, "usage: %s FRAME_PATTERN|sample FRAMES [KEY_RATIO]\n", argv[0]);
+    return 2;
+  }
+  const std::string source = argv[1];
+  const int frames = std::atoi(argv[2]);
+  TrackOptions o;
+  if (argc > 3) o.remesh.target_ratio = std::atof(argv[3]);
+  const bool sample = source == "sample";
+  SampleOptions so;
+  so.frames = static_cast<std::size_t>(frames);
+  const SampleFigure figure(so);
+  try {
+    Tracker tracker(o);
+    Mesh truth_key;                        // the key frame's ground-truth mesh
+    std::vector<std::uint32_t> face;       // per tracked vertex: face of truth_key it lies on
+    std::vector<Vec3> bary, rest;          // ... its barycentrics; or (sample) its rest point
+    double diag = 0.0, corr_sum = 0.0, surf_sum = 0.0, secs = 0.0;
+    int n = 0, keys = 0;
+    for (int i = 0; i < frames; ++i) {
+      Mesh truth, input;
+      if (sample) {
+        SampleFrame f = figure.frame(static_cast<std::size_t>(i));
+        input = f.mesh;
+        truth = f.mesh;
+        truth_key.positions = f.rest;  // rest points per vertex of this frame
+        truth_key.faces = f.mesh.faces;
+      } else {
+        char name[1024];
+        std::snprintf(name, sizeof name, source.c_str(), i);
+        truth = read_mesh(name);
+        RemeshOptions ro;
+        ro.target_ratio = 0.8;
+        ro.iterations = 3;
+        input = remesh(truth, ro).mesh;  // an independent triangulation of this frame
+      }
+      if (i == 0) {
+        const BoundingBox b = bounding_box(truth);
+        diag = (b.max - b.min).norm();
+      }
+      const TrackedFrame t = tracker.push(input);
+      if (t.key) {
+        ++keys;
+        // Ground truth of the new key's vertices: where they lie on this frame's true surface.
+        const TriangleBvh bvh(sample ? input : truth);
+        face.clear();
+        bary.clear();
+        rest.clear();
+        for (const Vec3& p : t.mesh.positions) {
+          const ClosestPoint c = bvh.closest(p);
+          if (sample) {
+            const Tri& f = input.faces[c.face];
+            rest.push_back(c.barycentric[0] * truth_key.positions[f[0]] + c.barycentric[1] * truth_key.positions[f[1]] +
+                           c.barycentric[2] * truth_key.positions[f[2]]);
+          } else {
+            face.push_back(c.face);
+            bary.push_back(c.barycentric);
+          }
+        }
+        continue;
+      }
+      double err = 0.0;
+      for (std::size_t v = 0; v < t.mesh.positions.size(); ++v) {
+        Vec3 gt;
+        if (sample) {
+          gt = figure.pose(rest[v], static_cast<std::size_t>(i));
+        } else {
+          const Tri& f = truth.faces[face[v]];
+          gt = bary[v][0] * truth.positions[f[0]] + bary[v][1] * truth.positions[f[1]] + bary[v][2] * truth.positions[f[2]];
+        }
+        err += (t.mesh.positions[v] - gt).norm();
+      }
+      err /= static_cast<double>(t.mesh.positions.size());
+      CompareOptions co;
+      co.sampling.count = 100000;
+      const Comparison c = compare(truth, t.mesh, co);
+      std::printf("frame %d (key %zu): correspondence %.4f %%, surface %.4f %%, %.3f s, %d rounds\n", i, t.key_index,
+                  100 * err / diag, 100 * c.surface->mean() / diag, t.seconds, t.deform.iterations);
+      corr_sum += err;
+      surf_sum += c.surface->mean();
+      secs += t.seconds;
+      ++n;
+    }
+    std::printf("%d frames, %d key frames; deformed frames: correspondence %.4f %% of the diagonal, surface %.4f %%, %.3f s each\n",
+                frames, keys, n ? 100 * corr_sum / n / diag : 0.0, n ? 100 * surf_sum / n / diag : 0.0, n ? secs / n : 0.0);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "track_ground_truth: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
