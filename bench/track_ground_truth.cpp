@@ -3,8 +3,8 @@
 // re-triangulated on its own (remeshed, as a capture would deliver it), tracked, and the
 // tracked key vertices are compared with their true positions, carried by barycentric
 // coordinates through the original connectivity. Also the built-in sample (exact rest points).
-// Usage: track_ground_truth FRAME_PATTERN FRAMES [KEY_RATIO]   e.g. /tmp/crane/mesh_%04d.obj 175 1.0
-//        track_ground_truth sample FRAMES [KEY_RATIO]
+// Usage: track_ground_truth FRAME_PATTERN FRAMES [KEY_RATIO [FIRST]]   e.g. /tmp/crane/mesh_%04d.obj 175 1.0
+//        track_ground_truth sample FRAMES [KEY_RATIO]                  (FIRST: number of the first file, default 0)
 // Prints one line per deformed frame and a summary, in % of the first frame's bounding-box diagonal.
 #include "tempomesh/core/geometry.h"
 #include "tempomesh/eval/metrics.h"
@@ -21,13 +21,14 @@ using namespace tempomesh;
 
 int main(int argc, char** argv) {
   if (argc < 3) {
-    std::fprintf(stderr, "usage: %s FRAME_PATTERN|sample FRAMES [KEY_RATIO]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s FRAME_PATTERN|sample FRAMES [KEY_RATIO [FIRST]]\n", argv[0]);
     return 2;
   }
   const std::string source = argv[1];
   const int frames = std::atoi(argv[2]);
   TrackOptions o;
   if (argc > 3) o.remesh.target_ratio = std::atof(argv[3]);
+  const int first = argc > 4 ? std::atoi(argv[4]) : 0;
   const bool sample = source == "sample";
   SampleOptions so;
   so.frames = static_cast<std::size_t>(frames);
@@ -49,7 +50,7 @@ int main(int argc, char** argv) {
         truth_key.faces = f.mesh.faces;
       } else {
         char name[1024];
-        std::snprintf(name, sizeof name, source.c_str(), i);
+        std::snprintf(name, sizeof name, source.c_str(), first + i);
         truth = read_mesh(name);
         RemeshOptions ro;
         ro.target_ratio = 0.8;
