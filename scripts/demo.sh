@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs what is needed, builds, and runs the main job on the built-in sample
-# capture: write the sample sequence, then describe it.
-# (encode -> decode -> eval join this script as those verbs land.)
+# capture: write the sample sequence, describe it, track it (key frames remeshed,
+# the other frames the key deformed onto them), and measure the tracked frames
+# against the input. (encode -> decode join this script as those verbs land.)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -11,4 +12,6 @@ tm=build/apps/tempomesh/tempomesh
 out=${1:-out/sample}
 "$tm" sample -o "$out"
 "$tm" info "$out/frames/%05d.obj"
-echo "demo: sample capture in $out (frames/, ground truth in rest/)"
+"$tm" track "$out/frames" -o "$out/tracked"
+"$tm" eval --ref "$out/frames/%05d.obj" --test "$out/tracked/%05d.obj" --no-surface --plot "$out/tracked_error.svg"
+echo "demo: sample capture in $out (frames/, ground truth in rest/), tracked frames in $out/tracked/, error plot $out/tracked_error.svg"
