@@ -63,11 +63,13 @@ struct RemeshResult {
 /// Remeshes `input` (Botsch and Kobbelt's isotropic scheme: split edges longer
 /// than 4/3 L, collapse those shorter than 4/5 L, flip towards valence 6,
 /// tangential relaxation, projection onto the input; then a pass on the
-/// triangles outside the angle bounds). Boundaries, feature edges and UV seams
-/// are constrained: they are split and collapsed only along themselves and
-/// never flipped or moved off their lines. UVs of the output are interpolated
-/// inside each triangle's source chart; the texture path is kept. Throws
-/// MeshError on an empty input.
+/// triangles outside the angle bounds). Collapses are bounded in error
+/// (`max_collapse_error`). Boundaries, feature edges and UV seams are
+/// constrained: they are split and collapsed only along themselves and never
+/// flipped; feature-line vertices slide along the input's lines, seam and
+/// boundary vertices are not smoothed. UVs of the output are interpolated
+/// inside each triangle's source chart; the texture path is kept. The input is
+/// repaired on the way in (see RemeshReport). Throws MeshError on an empty input.
 RemeshResult remesh(const Mesh& input, const RemeshOptions& options = {});
 
 }  // namespace tempomesh
