@@ -40,9 +40,9 @@ struct DeformOptions {
   /// Pairs: point-to-plane share of the data term (the rest point-to-point). Default 0.8.
   double point_to_plane = 0.8;
   /// Per-vertex fine fit after the graph: rounds (0: off) and membrane stiffness
-  /// relative to the data term. Defaults 8 and 0.1.
-  int fine_iterations = 8;
-  double fine_stiffness = 0.1;
+  /// relative to the data term. Defaults 6 and 0.05.
+  int fine_iterations = 6;
+  double fine_stiffness = 0.05;
   /// Bad-pair rejection. max_distance 0: 3 node spacings; sigma 0: one node spacing.
   CorrespondOptions correspond;
 };
