@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <vector>
 
 namespace tempomesh::cli {
 namespace {
@@ -25,12 +26,37 @@ struct TrackArgs {
   bool json = false;
 };
 
+/// Files this run wrote; removed again (with the folder, if this run made it)
+/// unless `keep()` is called, so that a failed run leaves nothing behind.
+class Written {
+ public:
+  explicit Written(std::filesystem::path folder) : folder_(std::move(folder)) {
+    std::error_code ec;
+    created_ = !std::filesystem::exists(folder_, ec);
+    std::filesystem::create_directories(folder_, ec);
+    if (ec) throw Error(fmt::format("{}: cannot create the output folder: {}", folder_.string(), ec.message()));
+  }
+  Written(const Written&) = delete;
+  Written& operator=(const Written&) = delete;
+  ~Written() {
+    if (kept_) return;
+    std::error_code ec;
+    for (const auto& f : files_) std::filesystem::remove(f, ec);
+    if (created_) std::filesystem::remove(folder_, ec);
+  }
+  void add(std::filesystem::path f) { files_.push_back(std::move(f)); }
+  void keep() { kept_ = true; }
+
+ private:
+  std::filesystem::path folder_;
+  std::vector<std::filesystem::path> files_;
+  bool created_ = false, kept_ = false;
+};
+
 void run_track(TrackArgs& a) {
-  const Sequence seq = Sequence::open(a.input);
   if (a.format != "obj" && a.format != "ply") throw Error(fmt::format("--format {}: expected obj or ply", a.format));
-  std::error_code ec;
-  std::filesystem::create_directories(a.output, ec);
-  if (ec) throw Error(fmt::format("{}: cannot create the output folder: {}", a.output, ec.message()));
+  const Sequence seq = Sequence::open(a.input);
+  Written written(a.output);
   Tracker tracker(a.options);
   const auto start = std::chrono::steady_clock::now();
   ProgressBar bar("track", seq.size());
@@ -47,7 +73,10 @@ void run_track(TrackArgs& a) {
       throw Error(fmt::format("frame {} ({}): {}", i, seq.frame_name(i), e.what()));
     }
     const std::string name = fmt::format("{:05d}.{}", i, a.format);
-    write_mesh(std::filesystem::path(a.output) / name, t.mesh);
+    const std::filesystem::path path = std::filesystem::path(a.output) / name;
+    write_mesh(path, t.mesh);
+    written.add(path);
+    if (t.mesh.has_uvs() && a.format == "obj") written.add(std::filesystem::path(path).replace_extension(".mtl"));
     keys += t.key;
     if (!t.key) {
       deform_seconds += t.seconds;
@@ -63,6 +92,7 @@ void run_track(TrackArgs& a) {
     bar.update(i + 1);
   }
   bar.finish();
+  written.keep();
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (a.json) {
     const nlohmann::json j = {{"input", a.input}, {"output", a.output}, {"frames", seq.size()}, {"key_frames", keys},

@@ -178,6 +178,12 @@ TEST(Cli, TrackWritesGroupsAndReports) {
   EXPECT_TRUE(k.has_uvs());
   expect_failure("track " + (dir / "none").string() + " -o " + (dir / "x").string(), dir, "none", "");
   expect_failure("track --format stl " + (dir / "s/frames").string() + " -o " + (dir / "x").string(), dir, "--format", "obj or ply");
+  // A damaged frame stops the run with its name, and the frames written before it are removed again.
+  std::filesystem::create_directories(dir / "bad");
+  for (const char* name : {"00000.obj", "00001.obj"}) std::filesystem::copy_file(dir / "s/frames" / name, dir / "bad" / name);
+  std::ofstream(dir / "bad/00002.obj") << "v 0 0 0\nf 1 2 3\n";
+  expect_failure("track " + (dir / "bad").string() + " -o " + (dir / "out").string(), dir, "00002.obj", "");
+  EXPECT_FALSE(std::filesystem::exists(dir / "out"));
 }
 
 TEST(Cli, EvalBadInput) {
