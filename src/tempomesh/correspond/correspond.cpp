@@ -106,6 +106,33 @@ Similarity fit_similarity(const std::vector<Vec3>& from, const std::vector<Vec3>
   return s;
 }
 
+Similarity refine_icp(const std::vector<Vec3>& points, const TriangleBvh& target, const Similarity& start, int iterations,
+                      bool with_scale, double scale) {
+  Similarity s = start;
+  if (points.size() < 3) return s;
+  std::vector<Vec3> to(points.size());
+  std::vector<double> dist(points.size()), w(points.size());
+  for (int it = 0; it < iterations; ++it) {
+    parallel_for(points.size(), [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i) {
+        const ClosestPoint c = target.closest(s.apply(points[i]));
+        to[i] = c.point;
+        dist[i] = c.distance;
+      }
+    });
+    std::vector<double> d = dist;
+    std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
+    const double cut = 3.0 * d[d.size() / 2] + 1e-300;
+    for (std::size_t i = 0; i < dist.size(); ++i) w[i] = dist[i] <= cut ? 1.0 : 0.0;
+    const Similarity next = fit_similarity(points, to, w, with_scale);
+    const double change = (next.rotation - s.rotation).norm() + std::abs(next.scale - s.scale) +
+                          (next.translation - s.translation).norm() / (scale + 1e-300);
+    s = next;
+    if (change < 1e-9) break;
+  }
+  return s;
+}
+
 Alignment align(const Mesh& source, const Mesh& target, const TriangleBvh& target_bvh, const AlignOptions& options) {
   if (source.positions.size() < 3 || target.positions.size() < 3) throw MeshError("align: meshes need at least three vertices");
   const auto [as, cs] = principal_axes(source.positions);
@@ -156,19 +183,8 @@ Alignment align(const Mesh& source, const Mesh& target, const TriangleBvh& targe
       best.candidate = c;
     }
   }
-  // ICP: pairs beyond three times the median distance are left out.
-  for (int it = 0; it < options.icp_iterations; ++it) {
-    closest_all(best.transform);
-    std::vector<double> d = dist;
-    std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
-    const double cut = 3.0 * d[d.size() / 2] + 1e-300;
-    for (std::size_t i = 0; i < dist.size(); ++i) w[i] = dist[i] <= cut ? 1.0 : 0.0;
-    const Similarity next = fit_similarity(from, to, w, options.with_scale);
-    const double change = (next.rotation - best.transform.rotation).norm() + std::abs(next.scale - best.transform.scale) +
-                          (next.translation - best.transform.translation).norm() / (spread(source.positions, cs) + 1e-300);
-    best.transform = next;
-    if (change < 1e-9) break;
-  }
+  for (std::size_t i = 0; i < idx.size(); ++i) from[i] = source.positions[idx[i]];
+  best.transform = refine_icp(from, target_bvh, best.transform, options.icp_iterations, options.with_scale, spread(source.positions, cs));
   closest_all(best.transform);
   double sq = 0.0;
   for (double x : dist) sq += x * x;

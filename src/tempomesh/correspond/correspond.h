@@ -41,6 +41,15 @@ double extreme_distance_sum(const ExtremePoints& a, const ExtremePoints& b);
 Similarity fit_similarity(const std::vector<Vec3>& from, const std::vector<Vec3>& to, const std::vector<double>& weight,
                           bool with_scale);
 
+/// Point-to-point ICP from `start`: each round pairs the transformed points with
+/// their closest target points, leaves out pairs beyond three times the median
+/// distance, and fits the transform anew (Umeyama) from `points` to those
+/// partners; stops after `iterations` or when the transform stops changing.
+/// Returns the transform taking `points` onto the target. `scale` is the
+/// points' size, for the stopping test (translation relative to it).
+Similarity refine_icp(const std::vector<Vec3>& points, const TriangleBvh& target, const Similarity& start, int iterations,
+                      bool with_scale, double scale);
+
 /// Options for `align`.
 struct AlignOptions {
   bool with_scale = false;          ///< Similarity instead of rigid. Default off.

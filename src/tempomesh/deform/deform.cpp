@@ -84,7 +84,6 @@ struct KeyFrameDeformer::Impl {
   std::vector<double> vertex_weight;
   // Global step: node x node matrix with a fixed pattern.
   SparseMatrix M;
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> pattern;  // (row, col) entries, row <= col not required
   Eigen::SimplicialLDLT<SparseMatrix> node_solver;
   std::vector<std::uint32_t> data_slot;   // per vertex, k x k: index into M's values of (node a, node b)
   std::vector<std::uint32_t> edge_slot;   // per node edge (j, l) in neighbours order: M(j, l)
@@ -392,35 +391,12 @@ std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh
   if (d.warm && d.o.rigid_prefit > 0) {
     x = d.positions();
     const std::size_t step = std::max<std::size_t>(1, n / 3000);
-    std::vector<Vec3> from, to;
-    std::vector<double> dist;
-    for (int it = 0; it < d.o.rigid_prefit; ++it) {
-      from.clear();
-      to.clear();
-      dist.clear();
-      for (std::size_t v = 0; v < n; v += step) from.push_back(x[v]);
-      to.resize(from.size());
-      dist.resize(from.size());
-      parallel_for(from.size(), [&](std::size_t b, std::size_t e) {
-        for (std::size_t i = b; i < e; ++i) {
-          const ClosestPoint c = target_bvh.closest(from[i]);
-          to[i] = c.point;
-          dist[i] = c.distance;
-        }
-      });
-      std::vector<double> sorted = dist;
-      std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
-      const double cut = 3.0 * sorted[sorted.size() / 2] + 1e-300;
-      std::vector<double> w(dist.size());
-      for (std::size_t i = 0; i < dist.size(); ++i) w[i] = dist[i] <= cut ? 1.0 : 0.0;
-      if (from.size() < 3) break;
-      const Similarity q = fit_similarity(from, to, w, false);
-      for (std::size_t j = 0; j < m; ++j) {
-        d.R[j] = q.rotation * d.R[j];
-        d.t[j] = q.apply(d.g[j] + d.t[j]) - d.g[j];
-      }
-      for (Vec3& p : x) p = q.apply(p);
-      if ((q.rotation - Eigen::Matrix3d::Identity()).norm() < 1e-6 && q.translation.norm() < 1e-4 * d.spacing) break;
+    std::vector<Vec3> from;
+    for (std::size_t v = 0; v < n; v += step) from.push_back(x[v]);
+    const Similarity q = refine_icp(from, target_bvh, Similarity{}, d.o.rigid_prefit, false, d.spacing);
+    for (std::size_t j = 0; j < m; ++j) {
+      d.R[j] = q.rotation * d.R[j];
+      d.t[j] = q.apply(d.g[j] + d.t[j]) - d.g[j];
     }
   }
   const std::size_t first_level = d.warm && !d.o.stiffness.empty() ? d.o.stiffness.size() - 1 : 0;
