@@ -257,6 +257,31 @@ TEST(Remesh, KeepsComponentsApartAndWorksAroundDegenerateFaces) {
   EXPECT_GT(r.report.fraction_min_angle_ok, 0.98);
 }
 
+TEST(Remesh, DropsComponentsWithoutArea) {
+  // A sphere and, beside it, capture debris: a loose triangle whose corners lie on
+  // one line and a sliver a few hundredths of the sphere's size.
+  Mesh a = test::icosphere(3, 1.0);
+  for (int i = 0; i < 2; ++i) {
+    const auto v = static_cast<std::uint32_t>(a.positions.size());
+    for (int c = 0; c < 3; ++c) a.positions.emplace_back(2.0 + 0.01 * c, 0.5 * i, c == 1 ? 0.002 * i : 0.0);
+    a.faces.push_back({v, v + 1, v + 2});
+  }
+  const RemeshResult r = remesh(a, RemeshOptions{});
+  const TopologyReport t = analyze_topology(r.mesh);
+  EXPECT_EQ(t.components, 1u);
+  EXPECT_TRUE(t.closed());
+  EXPECT_EQ(r.report.small_component_faces_dropped, 2u);
+  for (const Vec3& p : r.mesh.positions) EXPECT_LT(p.norm(), 1.01);  // nothing left of the debris
+  // A mesh made of debris alone is an error, not an empty result.
+  Mesh debris;
+  debris.positions = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}};
+  debris.faces = {{0, 1, 2}};
+  EXPECT_THROW(remesh(debris, RemeshOptions{}), MeshError);
+  RemeshOptions fixed;
+  fixed.target_edge = 0.5;
+  EXPECT_THROW(remesh(debris, fixed), MeshError);
+}
+
 TEST(Remesh, RepairsNonManifoldInputWithoutCrashing) {
   // Two spheres glued at one vertex plus a dangling fin sharing an edge three ways.
   Mesh a = test::icosphere(3, 1.0), b = test::icosphere(3, 1.0);

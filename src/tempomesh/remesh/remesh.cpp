@@ -737,6 +737,33 @@ void transfer_uvs(const Mesh& in, const TriangleBvh& bvh, Mesh& out, const std::
   }
 }
 
+/// Copies `input` into `out` without the faces of components whose area is
+/// at most `min_area`; returns how many faces went (0: `out` is left empty).
+std::size_t drop_small_components(const Mesh& input, double min_area, Mesh& out) {
+  std::size_t count = 0;
+  const std::vector<std::uint32_t> comp = face_components(input, &count);
+  std::vector<double> area(count, 0.0);
+  for (std::size_t f = 0; f < input.faces.size(); ++f) {
+    const Tri& t = input.faces[f];
+    const Vec3& p = input.positions[t[0]];
+    area[comp[f]] += 0.5 * (input.positions[t[1]] - p).cross(input.positions[t[2]] - p).norm();
+  }
+  std::size_t dropped = 0;
+  for (std::size_t f = 0; f < input.faces.size(); ++f) dropped += area[comp[f]] <= min_area;
+  if (dropped == 0) return 0;
+  out = input;
+  out.faces.clear();
+  out.uv_faces.clear();
+  out.normal_faces.clear();
+  for (std::size_t f = 0; f < input.faces.size(); ++f) {
+    if (area[comp[f]] <= min_area) continue;
+    out.faces.push_back(input.faces[f]);
+    if (input.has_uvs()) out.uv_faces.push_back(input.uv_faces[f]);
+    if (!input.normal_faces.empty()) out.normal_faces.push_back(input.normal_faces[f]);
+  }
+  return dropped;
+}
+
 }  // namespace
 
 RemeshResult remesh(const Mesh& input, const RemeshOptions& options) {
@@ -756,28 +783,36 @@ RemeshResult remesh(const Mesh& input, const RemeshOptions& options) {
     L = std::sqrt(2.0 * surface_area(input) / (std::sqrt(3.0) * n));
   }
   if (!(L > 0) || !std::isfinite(L)) throw MeshError("remesh: cannot derive a target edge length (zero area?)");
+  // Components smaller than one target triangle (capture debris: a loose sliver a
+  // few millimetres long) are below the output's resolution, have no reliable
+  // normals to track by, and are dropped.
+  Mesh cleaned;
+  const std::size_t debris = drop_small_components(input, std::sqrt(3.0) / 4.0 * L * L, cleaned);
+  if (debris == input.faces.size()) throw MeshError("remesh: the input is smaller than one target triangle");
+  const Mesh& src = debris > 0 ? cleaned : input;
   // The input's BVH is built on a second thread while the half-edge mesh is
   // set up and the first split and collapse run; projection waits for it.
-  BackgroundBvh bvh(input);
+  BackgroundBvh bvh(src);
   std::unique_ptr<Remesher> remesher;
-  timed(rep.phases.setup, [&] { remesher = std::make_unique<Remesher>(input, options, L, rep, bvh); });
+  timed(rep.phases.setup, [&] { remesher = std::make_unique<Remesher>(src, options, L, rep, bvh); });
   // An explicit edge length is kept as given; a vertex target steers the length.
   const std::size_t target_n = options.target_edge > 0 ? 0
                                : options.target_vertices > 0
                                    ? options.target_vertices
-                                   : static_cast<std::size_t>(options.target_ratio * static_cast<double>(input.positions.size()));
+                                   : static_cast<std::size_t>(options.target_ratio * static_cast<double>(src.positions.size()));
   remesher->run(L, target_n);
   rep.target_edge = remesher->length();
   r.mesh = remesher->result();
   const std::vector<std::uint64_t> constrained = remesher->constrained_edges();
   rep.feature_edges = constrained.size();
   remesher->edge_stats(rep.edge_mean, rep.edge_stddev);
-  const std::vector<std::uint32_t> origin = input.has_uvs() ? remesher->face_origins() : std::vector<std::uint32_t>{};
+  const std::vector<std::uint32_t> origin = src.has_uvs() ? remesher->face_origins() : std::vector<std::uint32_t>{};
   remesher.reset();  // its half-edge mesh and caches are not needed any more: keep the peak low
-  if (input.has_uvs()) timed(rep.phases.uv, [&] { transfer_uvs(input, bvh.get(), r.mesh, constrained, origin); });
+  if (src.has_uvs()) timed(rep.phases.uv, [&] { transfer_uvs(src, bvh.get(), r.mesh, constrained, origin); });
   bvh.release();
   r.mesh.texture_path = input.texture_path;
   r.mesh.material_name = input.material_name;
+  rep.small_component_faces_dropped = debris;
   // Report.
   rep.vertices_out = r.mesh.positions.size();
   rep.faces_out = r.mesh.faces.size();

@@ -47,6 +47,7 @@ struct RemeshReport {
   std::size_t degenerate_faces_dropped = 0;      ///< Faces with a repeated vertex index.
   std::size_t non_manifold_edges_opened = 0;     ///< Edges of more than two faces (or two of opposite orientation), left as boundary.
   std::size_t non_manifold_vertices_split = 0;   ///< Extra vertex copies for vertices whose faces form several fans.
+  std::size_t small_component_faces_dropped = 0; ///< Faces of components smaller than one target triangle (debris).
   double seconds = 0.0;
   /// Where the time went (seconds): input BVH and half-edge set-up, the loop's four steps, final angle pass, UV transfer.
   struct Phases {
