@@ -64,6 +64,8 @@ int main(int argc, char** argv) {
       const TrackedFrame t = tracker.push(input);
       if (t.key) {
         ++keys;
+        std::printf("frame %d: key frame (%s; deformed mean error %.4f %%, extreme-point distance %.4f %%)\n", i,
+                    key_rule_name(t.rule), 100 * t.deform_error / diag, 100 * t.extreme_distance / diag);
         // Ground truth of the new key's vertices: where they lie on this frame's true surface.
         const TriangleBvh bvh(sample ? input : truth);
         face.clear();

@@ -6,7 +6,7 @@
 #include "tempomesh/core/topology.h"
 #include "tempomesh/eval/detail/point_kdtree.h"
 
-#include <Eigen/SVD>
+#include <Eigen/Geometry>
 #include <Eigen/SparseCore>
 
 #include <algorithm>
@@ -51,17 +51,17 @@ Graph vertex_graph(const Mesh& m) {
   return g;
 }
 
-/// The scaled rotation s R best taking the `before` offsets to the `after` ones, given
-/// cov = sum w after before^T and var = sum w |before|^2 (Umeyama, no reflection).
-/// The scale is kept within [0.5, 2].
-Eigen::Matrix3d nearest_similarity(const Eigen::Matrix3d& cov, double var) {
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(cov, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
-  if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) d(2, 2) = -1;
-  const Vec3 sv = svd.singularValues();
-  const double trace = sv[0] + sv[1] + d(2, 2) * sv[2];
-  const double scale = var > 0 ? std::clamp(trace / var, 0.5, 2.0) : 1.0;
-  return scale * (svd.matrixU() * d * svd.matrixV().transpose());
+/// Where entry (r, c) of a compressed column-major matrix is stored (it must be in the pattern).
+std::uint32_t value_slot(const SparseMatrix& A, std::uint32_t r, std::uint32_t c) {
+  const auto* inner = A.innerIndexPtr();
+  const auto* it = std::lower_bound(inner + A.outerIndexPtr()[c], inner + A.outerIndexPtr()[c + 1], static_cast<int>(r));
+  return static_cast<std::uint32_t>(it - inner);
+}
+
+Eigen::Matrix3d skew(const Vec3& u) {
+  Eigen::Matrix3d s;
+  s << 0, -u.z(), u.y(), u.z(), 0, -u.x(), -u.y(), u.x(), 0;
+  return s;
 }
 
 }  // namespace
@@ -82,12 +82,21 @@ struct KeyFrameDeformer::Impl {
   std::vector<double> weight_of;
   std::vector<std::uint32_t> vertex_first, vertex_list;
   std::vector<double> vertex_weight;
-  // Global step: node x node matrix with a fixed pattern.
-  SparseMatrix M;
+  // Gauss-Newton: per node P unknowns (rotation increment, log scale, translation); the
+  // normal matrix's lower triangle in P x P blocks with a fixed pattern: block j is
+  // node j's diagonal block, block m + e the e-th node pair (j, l) with j > l.
+  static constexpr int P = 7;
+  std::vector<double> scale;              // per node: R = scale * rotation
+  Eigen::VectorXd rhs;
+  std::vector<double> diag;
+  double last_gain = 0.0;
+  double base_scale = 1.0;                // of the start (set_transform): node scales stay within [1/2, 2] of it
+  SparseMatrix H;
   Eigen::SimplicialLDLT<SparseMatrix> node_solver;
-  std::vector<std::uint32_t> data_slot;   // per vertex, k x k: index into M's values of (node a, node b)
-  std::vector<std::uint32_t> edge_slot;   // per node edge (j, l) in neighbours order: M(j, l)
-  std::vector<std::uint32_t> diag_slot;   // per node: M(j, j)
+  std::vector<std::uint32_t> block_slot;  // per block and column: index into H's values of its first row
+  std::vector<std::uint32_t> edge_first;  // per node: its first entry in the flattened neighbour lists
+  std::vector<std::uint32_t> edge_block;  // per flattened neighbour entry (j, l): the block of (max, min)
+  std::vector<std::uint32_t> data_block;  // per vertex, k x k: the block of (node a, node b), node a >= node b
   std::vector<std::uint32_t> fine_diag_slot;  // per vertex: the Laplacian's (v, v)
   bool warm = false;                      // a deform call has run since the graph was set
   std::vector<Vec3> prev_t;               // node translations one frame earlier (for the prediction)
@@ -203,36 +212,47 @@ struct KeyFrameDeformer::Impl {
     }
     R.assign(m, Eigen::Matrix3d::Identity());
     t.assign(m, Vec3::Zero());
-    // The node system's pattern: diagonal plus graph edges (co-influence covers the data term).
+    scale.assign(m, 1.0);
+    // The normal matrix's pattern: node blocks plus graph edges (co-influence covers the data term).
+    edge_first.assign(m + 1, 0);
+    for (std::uint32_t j = 0; j < m; ++j) edge_first[j + 1] = edge_first[j] + static_cast<std::uint32_t>(neighbours[j].size());
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> blocks;  // (row node, column node), row >= column
+    for (std::uint32_t j = 0; j < m; ++j) blocks.emplace_back(j, j);
+    edge_block.assign(edge_first.back(), 0);
+    for (std::uint32_t j = 0; j < m; ++j)
+      for (std::uint32_t e = edge_first[j]; e < edge_first[j + 1]; ++e) {
+        const std::uint32_t l = neighbours[j][e - edge_first[j]];
+        if (j > l) {
+          edge_block[e] = static_cast<std::uint32_t>(blocks.size());
+          blocks.emplace_back(j, l);
+        }
+      }
+    for (std::uint32_t j = 0; j < m; ++j)
+      for (std::uint32_t e = edge_first[j]; e < edge_first[j + 1]; ++e) {
+        const std::uint32_t l = neighbours[j][e - edge_first[j]];
+        if (j < l) edge_block[e] = edge_block[edge_index(l, j)];
+      }
     std::vector<Eigen::Triplet<double>> trip;
-    for (std::uint32_t j = 0; j < m; ++j) {
-      trip.emplace_back(j, j, 1.0);
-      for (std::uint32_t l : neighbours[j]) trip.emplace_back(j, l, 0.0);
-    }
-    M.resize(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(m));
-    M.setFromTriplets(trip.begin(), trip.end());
-    M.makeCompressed();
-    node_solver.analyzePattern(M);
-    auto slot_of = [&](const SparseMatrix& A, std::uint32_t r, std::uint32_t c) {
-      // Column-major: column c's rows are sorted.
-      const auto* inner = A.innerIndexPtr();
-      const auto b = A.outerIndexPtr()[c], e = A.outerIndexPtr()[c + 1];
-      const auto* it = std::lower_bound(inner + b, inner + e, static_cast<int>(r));
-      return static_cast<std::uint32_t>(it - inner);
-    };
-    diag_slot.resize(m);
-    for (std::uint32_t j = 0; j < m; ++j) {
-      diag_slot[j] = slot_of(M, j, j);
-      for (std::uint32_t l : neighbours[j]) edge_slot.push_back(slot_of(M, j, l));
-    }
-    data_slot.assign(n * static_cast<std::size_t>(k) * static_cast<std::size_t>(k), 0);
+    trip.reserve(blocks.size() * P * P);
+    for (const auto& [r, c] : blocks)
+      for (int a = 0; a < P; ++a)
+        for (int b = 0; b < P; ++b) trip.emplace_back(P * r + static_cast<std::uint32_t>(a), P * c + static_cast<std::uint32_t>(b), 0.0);
+    H.resize(static_cast<Eigen::Index>(P * m), static_cast<Eigen::Index>(P * m));
+    H.setFromTriplets(trip.begin(), trip.end());
+    H.makeCompressed();
+    node_solver.analyzePattern(H);
+    block_slot.resize(blocks.size() * P);
+    for (std::size_t bl = 0; bl < blocks.size(); ++bl)
+      for (std::uint32_t b = 0; b < P; ++b) block_slot[bl * P + b] = value_slot(H, P * blocks[bl].first, P * blocks[bl].second + b);
+    data_block.assign(n * static_cast<std::size_t>(k) * static_cast<std::size_t>(k), 0);
     for (std::uint32_t v = 0; v < n; ++v)
       for (int a = 0; a < k; ++a)
         for (int b = 0; b < k; ++b) {
           const std::size_t sa = v * static_cast<std::size_t>(k) + static_cast<std::size_t>(a);
           const std::size_t sb = v * static_cast<std::size_t>(k) + static_cast<std::size_t>(b);
-          if (weight_of[sa] > 0 && weight_of[sb] > 0)
-            data_slot[sa * static_cast<std::size_t>(k) + static_cast<std::size_t>(b)] = slot_of(M, node_of[sa], node_of[sb]);
+          if (weight_of[sa] == 0 || weight_of[sb] == 0 || node_of[sa] < node_of[sb]) continue;
+          data_block[sa * static_cast<std::size_t>(k) + static_cast<std::size_t>(b)] =
+              node_of[sa] == node_of[sb] ? node_of[sa] : edge_block[edge_index(node_of[sa], node_of[sb])];
         }
     // Fine fit: uniform Laplacian over the key's edges.
     std::vector<Eigen::Triplet<double>> lt;
@@ -245,7 +265,7 @@ struct KeyFrameDeformer::Impl {
     laplacian.setFromTriplets(lt.begin(), lt.end());
     laplacian.makeCompressed();
     fine_diag_slot.resize(n);
-    for (std::uint32_t v = 0; v < n; ++v) fine_diag_slot[v] = slot_of(laplacian, v, v);
+    for (std::uint32_t v = 0; v < n; ++v) fine_diag_slot[v] = value_slot(laplacian, v, v);
   }
 
   [[nodiscard]] Vec3 deformed(std::uint32_t v) const {
@@ -286,6 +306,182 @@ struct KeyFrameDeformer::Impl {
     return c;
   }
 
+  /// Index of node l in node j's neighbour list (flattened).
+  [[nodiscard]] std::uint32_t edge_index(std::uint32_t j, std::uint32_t l) const {
+    const auto& nb = neighbours[j];
+    return edge_first[j] + static_cast<std::uint32_t>(std::lower_bound(nb.begin(), nb.end(), l) - nb.begin());
+  }
+
+  /// The energy the Gauss-Newton step lowers, for fixed pairs: data (point-to-plane
+  /// and point-to-point shares) plus lambda times the graph's rigidity.
+  [[nodiscard]] double energy(const Correspondences& pairs, double lambda) const {
+    std::vector<double> part(pairs.size(), 0.0);
+    const double alpha = o.point_to_plane;
+    parallel_for(pairs.size(), [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i) {
+        const std::uint32_t v = pairs.source[i];
+        if (!moves(v)) continue;
+        const Vec3 r = deformed(v) - pairs.target[i];
+        const double rn = pairs.normal[i].dot(r);
+        part[i] = pairs.weight[i] * (alpha * rn * rn + (1.0 - alpha) * r.squaredNorm());
+      }
+    });
+    double sum = 0.0;
+    for (double x : part) sum += x;
+    for (std::uint32_t j = 0; j < g.size(); ++j)
+      for (std::uint32_t l : neighbours[j]) sum += lambda * (R[j] * (g[l] - g[j]) + g[j] + t[j] - g[l] - t[l]).squaredNorm();
+    return sum;
+  }
+
+  /// The Gauss-Newton system at the current state for fixed pairs: the
+  /// gradient side `rhs` (-J^T r) and, with `matrix`, the normal matrix J^T J
+  /// into H's lower triangle (its diagonal kept in `diag`).
+  void assemble(const Correspondences& pairs, double lambda, bool matrix) {
+    using Mat7 = Eigen::Matrix<double, P, P>;
+    using Mat37 = Eigen::Matrix<double, 3, P>;
+    using Mat73 = Eigen::Matrix<double, P, 3>;
+    const std::size_t m = g.size();
+    const auto kk = static_cast<std::size_t>(k);
+    double* val = H.valuePtr();
+    if (matrix) std::fill(val, val + H.nonZeros(), 0.0);
+    rhs.setZero(static_cast<Eigen::Index>(P * m));
+    auto add_block = [&](std::size_t block, const Mat7& A) {
+      const std::uint32_t* sl = &block_slot[block * P];
+      for (int b = 0; b < P; ++b) {
+        double* col = val + sl[b];
+        for (int a = 0; a < P; ++a) col[a] += A(a, b);
+      }
+    };
+    // d(R_j u + ...) for R_j <- exp(s) exp([w]x) R_j, t_j <- t_j + dt: -[R_j u]x w + R_j u s + dt.
+    auto jacobian = [](const Vec3& u) {
+      Mat37 J;
+      J.block<3, 3>(0, 0) = -skew(u);
+      J.col(3) = u;
+      J.block<3, 3>(0, 4).setIdentity();
+      return J;
+    };
+    const double alpha = o.point_to_plane;
+    const Eigen::Matrix3d I3 = Eigen::Matrix3d::Identity();
+    Mat37 J[8];  // at most 8 nodes per vertex
+    Mat73 A[8];
+    std::uint32_t node[8];
+    for (std::size_t i = 0; i < pairs.size(); ++i) {
+      const std::uint32_t v = pairs.source[i];
+      if (!moves(v) || !(pairs.weight[i] > 0)) continue;
+      const Vec3& nrm = pairs.normal[i];
+      const Eigen::Matrix3d Wp = pairs.weight[i] * (alpha * nrm * nrm.transpose() + (1.0 - alpha) * I3);
+      const Vec3 r = deformed(v) - pairs.target[i];
+      const Vec3 Wr = Wp * r;
+      const Vec3& p = key.positions[v];
+      for (std::size_t a = 0; a < kk; ++a) {
+        const double w = weight_of[v * kk + a];
+        node[a] = node_of[v * kk + a];
+        if (w == 0) {
+          J[a].setZero();
+          continue;
+        }
+        J[a] = w * jacobian(R[node[a]] * (p - g[node[a]]));
+        rhs.segment<P>(P * node[a]) -= J[a].transpose() * Wr;
+        if (matrix) A[a] = J[a].transpose() * Wp;
+      }
+      if (!matrix) continue;
+      for (std::size_t a = 0; a < kk; ++a) {
+        if (weight_of[v * kk + a] == 0) continue;
+        for (std::size_t b = 0; b < kk; ++b) {
+          if (weight_of[v * kk + b] == 0 || node[a] < node[b]) continue;
+          add_block(data_block[(v * kk + a) * kk + b], A[a] * J[b]);
+        }
+      }
+    }
+    // Rigidity: for each node pair (j, l), R_j (g_l - g_j) + g_j + t_j should be g_l + t_l.
+    for (std::uint32_t j = 0; j < m; ++j) {
+      for (std::uint32_t e = edge_first[j]; e < edge_first[j + 1]; ++e) {
+        const std::uint32_t l = neighbours[j][e - edge_first[j]];
+        const Vec3 u = R[j] * (g[l] - g[j]);
+        const Vec3 r = u + g[j] + t[j] - g[l] - t[l];
+        const Mat37 Jj = jacobian(u);  // and -I on t_l
+        rhs.segment<P>(P * j) -= lambda * Jj.transpose() * r;
+        rhs.segment<3>(P * l + 4) += lambda * r;
+        if (!matrix) continue;
+        add_block(j, lambda * Jj.transpose() * Jj);
+        Mat7 Ll = Mat7::Zero();
+        Ll.block<3, 3>(4, 4) = lambda * I3;
+        add_block(l, Ll);
+        Mat7 C = Mat7::Zero();  // block (j, l): lambda Jj^T (-I) in l's translation columns
+        C.block<P, 3>(0, 4) = -lambda * Jj.transpose();
+        if (j > l) add_block(edge_block[e], C);
+        else add_block(edge_block[e], C.transpose());
+      }
+    }
+    if (matrix) {
+      diag.resize(P * m);
+      for (std::uint32_t j = 0; j < m; ++j)
+        for (std::uint32_t a = 0; a < P; ++a) diag[P * j + a] = val[block_slot[j * P + a] + a];
+    }
+  }
+
+  /// Factorises H with its diagonal raised by `damping` (Levenberg-Marquardt).
+  void factorize(double damping, double lambda) {
+    double* val = H.valuePtr();
+    for (std::uint32_t j = 0; j < g.size(); ++j)
+      for (std::uint32_t a = 0; a < P; ++a) val[block_slot[j * P + a] + a] = diag[P * j + a] * (1.0 + damping) + 1e-9 * (1.0 + lambda);
+    node_solver.factorize(H);
+    if (node_solver.info() != Eigen::Success) throw MeshError("deform: the graph system could not be factorised");
+  }
+
+  /// One damped Gauss-Newton (Levenberg-Marquardt) step on the node
+  /// rotations, scales and translations for fixed pairs; returns how far the
+  /// nodes moved (RMS, rotations counted over one node spacing). With `fresh`
+  /// false the last factorisation is reused (the pairs and rotations change
+  /// little from round to round), and rebuilt only if its step does not
+  /// lower the energy.
+  double gauss_newton_step(const Correspondences& pairs, double lambda, double& damping, bool fresh) {
+    using Vec7 = Eigen::Matrix<double, P, 1>;
+    const std::size_t m = g.size();
+    const Eigen::Matrix3d I3 = Eigen::Matrix3d::Identity();
+    assemble(pairs, lambda, fresh);
+    if (fresh) factorize(damping, lambda);
+    const double before = energy(pairs, lambda);
+    const std::vector<Eigen::Matrix3d> R0 = R;
+    const std::vector<double> s0 = scale;
+    const std::vector<Vec3> t0 = t;
+    for (int attempt = 0; attempt < 6; ++attempt) {
+      const Eigen::VectorXd delta = node_solver.solve(rhs);
+      if (!delta.allFinite()) throw MeshError("deform: the graph solve diverged");
+      double moved2 = 0.0;
+      for (std::uint32_t j = 0; j < m; ++j) {
+        const Vec7 dj = delta.segment<P>(P * j);
+        const Vec3 w = dj.head<3>();
+        const double angle = w.norm();
+        const Eigen::Matrix3d rot = angle > 0 ? Eigen::AngleAxisd(angle, w / angle).toRotationMatrix() : I3;
+        const double s1 = std::clamp(s0[j] * std::exp(dj[3]), 0.5 * base_scale, 2.0 * base_scale);
+        const Eigen::Quaterniond q(rot * (R0[j] / s0[j]));
+        R[j] = s1 * q.normalized().toRotationMatrix();
+        scale[j] = s1;
+        t[j] = t0[j] + dj.tail<3>();
+        moved2 += dj.tail<3>().squaredNorm() + spacing * spacing * (w.squaredNorm() + dj[3] * dj[3]);
+      }
+      const double after = energy(pairs, lambda);
+      if (after <= before) {
+        last_gain = before > 0 ? (before - after) / before : 0.0;
+        damping = std::max(damping / 3.0, 1e-6);
+        return std::sqrt(moved2 / static_cast<double>(std::max<std::size_t>(1, m)));
+      }
+      R = R0;
+      scale = s0;
+      t = t0;
+      if (fresh) {
+        damping *= 10.0;
+      } else {
+        assemble(pairs, lambda, true);
+        fresh = true;
+      }
+      factorize(damping, lambda);
+    }
+    last_gain = 0.0;
+    return 0.0;  // no step lowers the energy: converged as far as these pairs go
+  }
+
   /// Where each paired vertex should go: its partner, slid along the target's
   /// tangent plane by the point-to-plane share (the plane term as a moving target).
   Vec3 goal(const Vec3& x, const Vec3& q, const Vec3& n) const {
@@ -311,8 +507,10 @@ void KeyFrameDeformer::set_transform(const Similarity& s) {
   Impl& d = *impl_;
   d.warm = false;  // a new start: the full stiffness schedule again
   d.prev_t.clear();
+  d.base_scale = s.scale;
   for (std::size_t j = 0; j < d.g.size(); ++j) {
-    d.R[j] = s.scale * s.rotation;  // a scaled rotation: the local steps turn it into a rotation again
+    d.R[j] = s.scale * s.rotation;
+    d.scale[j] = s.scale;
     d.t[j] = s.apply(d.g[j]) - d.g[j];
   }
 }
@@ -324,7 +522,6 @@ std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh
   const std::vector<Vec3> target_normals = face_normals(target);
   const CorrespondOptions co = d.pair_options();
   const std::size_t n = d.key.positions.size(), m = d.g.size();
-  const auto kk = static_cast<std::size_t>(d.k);
   DeformReport rep;
   std::vector<Vec3> x(n), nx(n);
   Correspondences pairs;
@@ -371,9 +568,6 @@ std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh
   };
   std::size_t node_edges = 0;
   for (const auto& l : d.neighbours) node_edges += l.size();
-  Eigen::MatrixXd rhs(static_cast<Eigen::Index>(m), 3), sol;
-  std::vector<Vec3> goal_of(n);
-  std::vector<double> goal_w(n);
   // Warm-started (the graph already fits the previous frame): first the whole
   // key moves rigidly onto the frame (trimmed ICP: the body's walk and turn,
   // which closest points alone recover slowly along the surface), then the
@@ -405,6 +599,10 @@ std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh
     // The regulariser scaled to the data term: per node edge as much as per pair.
     const double lambda = d.o.stiffness[level] * static_cast<double>(n) / static_cast<double>(std::max<std::size_t>(1, node_edges));
     bool converged = false;
+    double damping = 1e-4;
+    // The normal matrix is rebuilt and factorised every few rounds only (and
+    // whenever a step with the old one fails to lower the energy).
+    constexpr int kRefactorEvery = 8;
     for (int it = 0; it < d.o.iterations; ++it) {
       ++rep.iterations;
       x = d.positions();
@@ -413,86 +611,8 @@ std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh
       });
       pair_up(x, nx);
       if (d.o.reverse_pairs) add_reverse_pairs();
-      // Global step: node translations with the rotations fixed.
-      double* val = d.M.valuePtr();
-      std::fill(val, val + d.M.nonZeros(), 0.0);
-      rhs.setZero();
-      for (std::size_t i = 0; i < pairs.size(); ++i) {
-        const std::uint32_t v = pairs.source[i];
-        if (!d.moves(v)) continue;
-        const double W = pairs.weight[i];
-        // x_v = c_v + sum_j w_j t_j; wanted: goal.
-        Vec3 c = x[v];
-        for (std::size_t a = 0; a < kk; ++a) c -= d.weight_of[v * kk + a] * d.t[d.node_of[v * kk + a]];
-        const Vec3 b = d.goal(x[v], pairs.target[i], pairs.normal[i]) - c;
-        for (std::size_t a = 0; a < kk; ++a) {
-          const double wa = d.weight_of[v * kk + a];
-          if (wa == 0) continue;
-          rhs.row(d.node_of[v * kk + a]) += W * wa * b.transpose();
-          for (std::size_t bb = 0; bb < kk; ++bb) {
-            const double wb = d.weight_of[v * kk + bb];
-            if (wb != 0) val[d.data_slot[(v * kk + a) * kk + bb]] += W * wa * wb;
-          }
-        }
-      }
-      std::size_t e_at = 0;
-      for (std::uint32_t j = 0; j < m; ++j) {
-        for (std::uint32_t l : d.neighbours[j]) {
-          // || t_j - t_l - (I - R_j)(g_l - g_j) ||^2 for each ordered pair (j, l). Both (j, l) and (l, j)
-          // add -lambda to entries (j, l) and (l, j); each entry is written once, from its own row's list.
-          const Vec3 dj = (d.g[l] - d.g[j]) - d.R[j] * (d.g[l] - d.g[j]);
-          val[d.diag_slot[j]] += lambda;
-          val[d.diag_slot[l]] += lambda;
-          val[d.edge_slot[e_at++]] -= 2.0 * lambda;
-          rhs.row(j) += lambda * dj.transpose();
-          rhs.row(l) -= lambda * dj.transpose();
-        }
-        // A little damping towards the current state keeps nodes without pairs or neighbours in place.
-        val[d.diag_slot[j]] += 1e-6 * (1.0 + lambda);
-        rhs.row(j) += 1e-6 * (1.0 + lambda) * d.t[j].transpose();
-      }
-      d.node_solver.factorize(d.M);
-      if (d.node_solver.info() != Eigen::Success) throw MeshError("deform: the graph system could not be factorised");
-      sol = d.node_solver.solve(rhs);
-      double moved2 = 0.0;
-      for (std::uint32_t j = 0; j < m; ++j) {
-        const Vec3 tj = sol.row(j).transpose();
-        if (!tj.allFinite()) throw MeshError("deform: the graph solve diverged");
-        moved2 += (tj - d.t[j]).squaredNorm();
-        d.t[j] = tj;
-      }
-      const double moved = std::sqrt(moved2 / static_cast<double>(std::max<std::size_t>(1, m)));
-      // Local step: each node's scaled rotation from how its neighbourhood moved
-      // and where its vertices' pairs want them (regulariser and data weighted as in the global step).
-      std::fill(goal_of.begin(), goal_of.end(), Vec3::Zero());
-      std::fill(goal_w.begin(), goal_w.end(), 0.0);
-      for (std::size_t i = 0; i < pairs.size(); ++i) {
-        const std::uint32_t v = pairs.source[i];
-        goal_of[v] = d.goal(x[v], pairs.target[i], pairs.normal[i]);
-        goal_w[v] = pairs.weight[i];
-      }
-      parallel_for(m, [&](std::size_t b, std::size_t e) {
-        for (std::size_t j = b; j < e; ++j) {
-          Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-          double var = 0.0;
-          const Vec3 pj = d.g[j] + d.t[j];
-          for (std::uint32_t l : d.neighbours[j]) {
-            const Vec3 before = d.g[l] - d.g[j], after = (d.g[l] + d.t[l]) - pj;
-            cov += lambda * after * before.transpose();
-            var += lambda * before.squaredNorm();
-          }
-          for (std::uint32_t s2 = d.vertex_first[j]; s2 < d.vertex_first[j + 1]; ++s2) {
-            const std::uint32_t v = d.vertex_list[s2];
-            const double w = goal_w[v] * d.vertex_weight[s2];
-            if (w == 0) continue;
-            const Vec3 before = d.key.positions[v] - d.g[j], after = goal_of[v] - pj;
-            cov += w * after * before.transpose();
-            var += w * before.squaredNorm();
-          }
-          if (var > 0) d.R[j] = nearest_similarity(cov, var);
-        }
-      });
-      if (moved < d.o.tolerance * d.spacing) {
+      const double moved = d.gauss_newton_step(pairs, lambda, damping, it % kRefactorEvery == 0);
+      if (moved < d.o.tolerance * d.spacing || d.last_gain < d.o.energy_tolerance) {
         converged = true;
         break;
       }

@@ -1,7 +1,9 @@
 // Non-rigid deformation of a key frame onto a target surface (the paper's
-// Section 3.5): an embedded deformation graph fitted as rigidly as possible
-// to closest-point correspondences, coarse to fine, then a per-vertex fine fit
-// so that surface detail matches.
+// Section 3.5): an embedded deformation graph (per node a scaled rotation and
+// a translation) fitted as rigidly as possible to closest-point
+// correspondences by damped Gauss-Newton (Levenberg-Marquardt) rounds with a
+// sparse LDLT whose pattern is analysed once, stiff to soft, then a per-vertex
+// fine fit so that surface detail matches.
 #pragma once
 
 #include "tempomesh/core/mesh.h"
@@ -25,10 +27,13 @@ struct DeformOptions {
   /// Relative to the data term per node. Default {10, 1, 0.1}. Warm-started
   /// calls (every one after the first) run the last level only.
   std::vector<double> stiffness = {10.0, 1.0, 0.1};
-  /// Alternating (rotation, translation) rounds per level at most. Default 15.
+  /// Rounds per level at most (each: new pairs, one Gauss-Newton step). Default 40.
   int iterations = 40;
-  /// A level stops when the nodes moved by less than this fraction of the node spacing (RMS). Default 1e-3.
+  /// A level stops when a round moves the nodes by less than this fraction of
+  /// the node spacing (RMS; rotations counted over one spacing). Default 1e-3.
   double tolerance = 1e-3;
+  /// ... or when a round lowers the energy by less than this fraction. Default 1e-3.
+  double energy_tolerance = 1e-3;
   /// Warm-started calls start from a constant-velocity prediction of the graph. Default on.
   bool predict = true;
   /// Warm-started calls first move the whole key rigidly onto the target
@@ -37,19 +42,20 @@ struct DeformOptions {
   /// Also pair target vertices with their nearest deformed key vertex
   /// (symmetric fitting: keeps the key from sliding along the surface). Default on.
   bool reverse_pairs = true;
-  /// Pairs: point-to-plane share of the data term (the rest point-to-point). Default 0.8.
-  double point_to_plane = 0.8;
+  /// Pairs: point-to-plane share of the data term (the rest point-to-point). Default 1
+  /// (the reverse pairs and the rigidity term hold the key along the surface).
+  double point_to_plane = 1.0;
   /// Per-vertex fine fit after the graph: rounds (0: off) and membrane stiffness
-  /// relative to the data term. Defaults 6 and 0.05.
+  /// relative to the data term. Defaults 6 and 0.01.
   int fine_iterations = 6;
-  double fine_stiffness = 0.05;
+  double fine_stiffness = 0.01;
   /// Bad-pair rejection. max_distance 0: 3 node spacings; sigma 0: one node spacing.
   CorrespondOptions correspond;
 };
 
 /// What one `deform` call did.
 struct DeformReport {
-  int iterations = 0;          ///< Graph rounds over all levels.
+  int iterations = 0;          ///< Graph rounds (pairs, Gauss-Newton step) over all levels.
   bool converged = false;      ///< The last level met the tolerance.
   std::size_t pairs = 0;       ///< Correspondences kept in the last round.
   std::size_t rejected = 0;    ///< Pairs rejected in the last round (distance, normal, claims).
