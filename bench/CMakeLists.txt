@@ -19,3 +19,6 @@ endif()
 
 add_executable(track_ground_truth track_ground_truth.cpp)
 target_link_libraries(track_ground_truth PRIVATE tempomesh::track tempomesh::sample tempomesh::eval tempomesh::io tempomesh_options)
+
+add_executable(pose_fit pose_fit.cpp)
+target_link_libraries(pose_fit PRIVATE tempomesh::deform tempomesh::eval tempomesh::io tempomesh_options)

@@ -35,5 +35,7 @@ tempomesh_test(eval_cloudcompare_test eval/cloudcompare_test.cpp tempomesh::eval
 tempomesh_test(remesh_test remesh/remesh_test.cpp tempomesh::remesh tempomesh::eval tempomesh::io)
 tempomesh_test(remesh_halfedge_test remesh/halfedge_test.cpp tempomesh::remesh)
 tempomesh_test(correspond_test correspond/correspond_test.cpp tempomesh::correspond)
+tempomesh_test(landmarks_test correspond/landmarks_test.cpp tempomesh::correspond)
 tempomesh_test(deform_test deform/deform_test.cpp tempomesh::deform tempomesh::io)
+tempomesh_test(pose_fit_test deform/pose_fit_test.cpp tempomesh::deform)
 tempomesh_test(track_test track/track_test.cpp tempomesh::track tempomesh::sample tempomesh::eval)

@@ -42,12 +42,12 @@ tempomesh_stage(remesh
   PRIVATE tempomesh::eval Threads::Threads)
 
 tempomesh_stage(correspond
-  SOURCES correspond/correspond.cpp
+  SOURCES correspond/correspond.cpp correspond/landmarks.cpp
   PUBLIC tempomesh::core tempomesh::eval
   PRIVATE Threads::Threads)
 
 tempomesh_stage(deform
-  SOURCES deform/deform.cpp
+  SOURCES deform/deform.cpp deform/pose_fit.cpp
   PUBLIC tempomesh::core tempomesh::correspond tempomesh::eval
   PRIVATE Threads::Threads)
 target_include_directories(tempomesh_deform PRIVATE ${NANOFLANN_INCLUDE_DIR})

@@ -118,5 +118,22 @@ TEST(Topology, DegenerateFacesAreCounted) {
   EXPECT_EQ(analyze_topology(m).degenerate_faces, 1u);
 }
 
+TEST(Topology, VertexAdjacencyListsEveryEdgeBothWaysWithItsLength) {
+  const Mesh m = test::icosphere(2, 1.0);
+  const VertexAdjacency g = vertex_adjacency(m);
+  ASSERT_EQ(g.first.size(), m.positions.size() + 1);
+  EXPECT_EQ(g.next.size(), 2 * unique_edges(m).size());
+  for (std::uint32_t v = 0; v < m.positions.size(); ++v) {
+    EXPECT_GE(g.first[v + 1] - g.first[v], 5u);  // an icosphere's valences are 5 and 6
+    for (std::uint32_t e = g.first[v]; e < g.first[v + 1]; ++e) {
+      const std::uint32_t w = g.next[e];
+      EXPECT_NEAR(g.length[e], (m.positions[v] - m.positions[w]).norm(), 1e-12);
+      bool back = false;
+      for (std::uint32_t f = g.first[w]; f < g.first[w + 1]; ++f) back = back || g.next[f] == v;
+      EXPECT_TRUE(back);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace tempomesh

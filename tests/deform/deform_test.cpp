@@ -117,6 +117,32 @@ TEST(Deform, Errors) {
   const Mesh empty;
   const TriangleBvh bvh(bar());
   EXPECT_THROW(d.deform(empty, bvh), MeshError);
+  EXPECT_THROW(d.set_landmarks({0, 1}, {Vec3::Zero()}), MeshError);                    // counts differ
+  EXPECT_THROW(d.set_landmarks({1u << 30}, {Vec3::Zero()}), MeshError);                // no such vertex
+}
+
+TEST(Deform, LandmarksPullTheKeyWhereClosestPointsCannot) {
+  // The bar turned end over end (180 degrees about z): from where the key is, closest
+  // points pair each half with itself; two landmarks at the ends say where they went.
+  const Mesh key = bar();
+  const Eigen::Matrix3d half_turn = Eigen::AngleAxisd(M_PI, Vec3(0, 0, 1)).toRotationMatrix();
+  const Mesh target = warped(key, [&](const Vec3& p) { return Vec3(half_turn * p); });
+  std::uint32_t lo = 0, hi = 0;
+  for (std::uint32_t v = 0; v < key.positions.size(); ++v) {
+    if (key.positions[v].x() < key.positions[lo].x()) lo = v;
+    if (key.positions[v].x() > key.positions[hi].x()) hi = v;
+  }
+  const TriangleBvh bvh(target);
+  auto error_of = [&](const std::vector<Vec3>& x) {
+    double e = 0.0;
+    for (std::size_t v = 0; v < x.size(); ++v) e += (x[v] - target.positions[v]).norm();
+    return e / static_cast<double>(x.size());
+  };
+  KeyFrameDeformer with(key), without(key);
+  with.set_landmarks({lo, hi}, {target.positions[lo], target.positions[hi]});
+  const double e_with = error_of(with.deform(target, bvh)), e_without = error_of(without.deform(target, bvh));
+  EXPECT_LT(e_with, 0.05);
+  EXPECT_GT(e_without, 1.0);
 }
 
 }  // namespace

@@ -161,6 +161,26 @@ class TempDir {
 };
 
 /// Distance from p to triangle (a, b, c) (Ericson, Real-Time Collision Detection 5.1.5).
+/// Directions and lengths of `starfish`'s spikes.
+inline const Vec3 kSpike[4] = {Vec3(1, 1, 1).normalized(), Vec3(1, -1, -1).normalized(), Vec3(-1, 1, -1).normalized(),
+                               Vec3(-1, -1, 1).normalized()};
+inline const double kSpikeLength[4] = {2.0, 1.6, 1.3, 1.0};
+
+/// A unit sphere (icosphere of `levels`) with four spikes of different lengths
+/// along the tetrahedron's directions: limb-like extremities and no symmetry.
+inline Mesh starfish(int levels = 3) {
+  Mesh m = icosphere(levels, 1.0);
+  for (Vec3& p : m.positions) {
+    double r = 1.0;
+    for (int i = 0; i < 4; ++i) {
+      const double c = (p.dot(kSpike[i]) - 0.8) / 0.2;
+      if (c > 0) r += kSpikeLength[i] * c * c;
+    }
+    p *= r;
+  }
+  return m;
+}
+
 inline double point_triangle_distance(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
   const Vec3 ab = b - a, ac = c - a, ap = p - a;
   const double d1 = ab.dot(ap), d2 = ac.dot(ap);

@@ -186,4 +186,26 @@ TopologyReport analyze_topology(const Mesh& mesh) {
   return r;
 }
 
+VertexAdjacency vertex_adjacency(const Mesh& m) {
+  VertexAdjacency g;
+  const std::vector<Edge> edges = unique_edges(m);
+  g.first.assign(m.positions.size() + 1, 0);
+  for (const Edge& e : edges) {
+    ++g.first[e.v0 + 1];
+    ++g.first[e.v1 + 1];
+  }
+  for (std::size_t v = 0; v < m.positions.size(); ++v) g.first[v + 1] += g.first[v];
+  g.next.resize(g.first.back());
+  g.length.resize(g.first.back());
+  std::vector<std::uint32_t> fill(g.first.begin(), g.first.end() - 1);
+  for (const Edge& e : edges) {
+    const double l = (m.positions[e.v0] - m.positions[e.v1]).norm();
+    g.next[fill[e.v0]] = e.v1;
+    g.length[fill[e.v0]++] = l;
+    g.next[fill[e.v1]] = e.v0;
+    g.length[fill[e.v1]++] = l;
+  }
+  return g;
+}
+
 }  // namespace tempomesh

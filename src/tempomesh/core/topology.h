@@ -19,6 +19,14 @@ struct Edge {
 /// The unique undirected edges of the mesh, sorted by (v0, v1).
 std::vector<Edge> unique_edges(const Mesh& mesh);
 
+/// Vertex adjacency with edge lengths, compressed rows: the neighbours of v are
+/// next[first[v] .. first[v + 1]), at distances length[...].
+struct VertexAdjacency {
+  std::vector<std::uint32_t> first, next;
+  std::vector<double> length;
+};
+VertexAdjacency vertex_adjacency(const Mesh& mesh);
+
 /// Label of the connected component (through shared vertices) of every face;
 /// labels are 0..count-1 in order of first appearance. Returns the labels and `count`.
 std::vector<std::uint32_t> face_components(const Mesh& mesh, std::size_t* count);

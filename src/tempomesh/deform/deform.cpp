@@ -23,34 +23,6 @@ using SparseMatrix = Eigen::SparseMatrix<double>;
 using Cloud = detail::PointCloudAdaptor;
 using KdTree = detail::PointKdTree;
 
-/// Vertex adjacency with edge lengths, compressed rows.
-struct Graph {
-  std::vector<std::uint32_t> first, next;
-  std::vector<double> length;
-};
-
-Graph vertex_graph(const Mesh& m) {
-  Graph g;
-  const std::vector<Edge> edges = unique_edges(m);
-  g.first.assign(m.positions.size() + 1, 0);
-  for (const Edge& e : edges) {
-    ++g.first[e.v0 + 1];
-    ++g.first[e.v1 + 1];
-  }
-  for (std::size_t v = 0; v < m.positions.size(); ++v) g.first[v + 1] += g.first[v];
-  g.next.resize(g.first.back());
-  g.length.resize(g.first.back());
-  std::vector<std::uint32_t> fill(g.first.begin(), g.first.end() - 1);
-  for (const Edge& e : edges) {
-    const double l = (m.positions[e.v0] - m.positions[e.v1]).norm();
-    g.next[fill[e.v0]] = e.v1;
-    g.length[fill[e.v0]++] = l;
-    g.next[fill[e.v1]] = e.v0;
-    g.length[fill[e.v1]++] = l;
-  }
-  return g;
-}
-
 /// Where entry (r, c) of a compressed column-major matrix is stored (it must be in the pattern).
 std::uint32_t value_slot(const SparseMatrix& A, std::uint32_t r, std::uint32_t c) {
   const auto* inner = A.innerIndexPtr();
@@ -89,6 +61,9 @@ struct KeyFrameDeformer::Impl {
   std::vector<double> scale;              // per node: R = scale * rotation
   Eigen::VectorXd rhs;
   std::vector<double> diag;
+  // Landmark pairs for the next cold start: key vertex and target point.
+  std::vector<std::uint32_t> landmark_vertex;
+  std::vector<Vec3> landmark_target;
   double last_gain = 0.0;
   double base_scale = 1.0;                // of the start (set_transform): node scales stay within [1/2, 2] of it
   SparseMatrix H;
@@ -113,7 +88,7 @@ struct KeyFrameDeformer::Impl {
     spacing = o.node_spacing > 0 ? o.node_spacing : 4.0 * es.mean;
     if (!(spacing > 0)) throw MeshError("deform: the key frame has no extent");
     key_normals = vertex_normals(key);
-    const Graph adj = vertex_graph(key);
+    const VertexAdjacency adj = vertex_adjacency(key);
     // Nodes: greedy geodesic sampling, a vertex becomes a node when no node is within `spacing`.
     std::vector<double> near(n, std::numeric_limits<double>::infinity());
     using Item = std::pair<double, std::uint32_t>;
@@ -323,7 +298,8 @@ struct KeyFrameDeformer::Impl {
         if (!moves(v)) continue;
         const Vec3 r = deformed(v) - pairs.target[i];
         const double rn = pairs.normal[i].dot(r);
-        part[i] = pairs.weight[i] * (alpha * rn * rn + (1.0 - alpha) * r.squaredNorm());
+        const double a = pairs.normal[i].squaredNorm() > 0 ? alpha : 0.0;  // landmarks: point to point
+        part[i] = pairs.weight[i] * (a * rn * rn + (1.0 - a) * r.squaredNorm());
       }
     });
     double sum = 0.0;
@@ -369,7 +345,8 @@ struct KeyFrameDeformer::Impl {
       const std::uint32_t v = pairs.source[i];
       if (!moves(v) || !(pairs.weight[i] > 0)) continue;
       const Vec3& nrm = pairs.normal[i];
-      const Eigen::Matrix3d Wp = pairs.weight[i] * (alpha * nrm * nrm.transpose() + (1.0 - alpha) * I3);
+      const double al = nrm.squaredNorm() > 0 ? alpha : 0.0;  // landmarks (no normal): point to point
+      const Eigen::Matrix3d Wp = pairs.weight[i] * (al * nrm * nrm.transpose() + (1.0 - al) * I3);
       const Vec3 r = deformed(v) - pairs.target[i];
       const Vec3 Wr = Wp * r;
       const Vec3& p = key.positions[v];
@@ -515,6 +492,15 @@ void KeyFrameDeformer::set_transform(const Similarity& s) {
   }
 }
 
+void KeyFrameDeformer::set_landmarks(const std::vector<std::uint32_t>& key_vertices, const std::vector<Vec3>& targets) {
+  Impl& d = *impl_;
+  if (key_vertices.size() != targets.size()) throw MeshError("deform: landmark vertices and targets differ in number");
+  for (std::uint32_t v : key_vertices)
+    if (v >= d.key.positions.size()) throw MeshError("deform: a landmark vertex is out of range");
+  d.landmark_vertex = key_vertices;
+  d.landmark_target = targets;
+}
+
 std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh& target_bvh, DeformReport* report) {
   const auto start = std::chrono::steady_clock::now();
   Impl& d = *impl_;
@@ -594,8 +580,27 @@ std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh
     }
   }
   const std::size_t first_level = d.warm && !d.o.stiffness.empty() ? d.o.stiffness.size() - 1 : 0;
+  // Landmarks (cold starts only): first they alone pull the graph, through the
+  // stiff levels (the pose may be too far for closest points), then they join
+  // the closest-point pairs in all levels but the last (they are approximate).
+  const bool landmarks = !d.warm && !d.landmark_vertex.empty();
+  const std::size_t levels = d.o.stiffness.size();
+  const std::size_t landmark_levels = landmarks ? std::max<std::size_t>(1, levels - 1) : 0;
+  auto add_landmarks = [&] {
+    const double w = static_cast<double>(n) / static_cast<double>(d.landmark_vertex.size());
+    for (std::size_t i = 0; i < d.landmark_vertex.size(); ++i) {
+      pairs.source.push_back(d.landmark_vertex[i]);
+      pairs.target.push_back(d.landmark_target[i]);
+      pairs.normal.push_back(Vec3::Zero());  // point to point
+      pairs.weight.push_back(w);
+    }
+  };
   d.warm = true;
-  for (std::size_t level = first_level; level < d.o.stiffness.size(); ++level) {
+  for (std::size_t step = 0; step < levels + landmark_levels; ++step) {
+    // Landmark-only steps first (step < landmark_levels), then the regular levels.
+    const bool only_landmarks = step < landmark_levels;
+    const std::size_t level = only_landmarks ? step : step - landmark_levels;
+    if (level < first_level) continue;
     // The regulariser scaled to the data term: per node edge as much as per pair.
     const double lambda = d.o.stiffness[level] * static_cast<double>(n) / static_cast<double>(std::max<std::size_t>(1, node_edges));
     bool converged = false;
@@ -609,8 +614,13 @@ std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh
       parallel_for(n, [&](std::size_t b, std::size_t e) {
         for (std::size_t v = b; v < e; ++v) nx[v] = d.deformed_normal(static_cast<std::uint32_t>(v));
       });
-      pair_up(x, nx);
-      if (d.o.reverse_pairs) add_reverse_pairs();
+      if (only_landmarks) {
+        pairs = Correspondences{};
+      } else {
+        pair_up(x, nx);
+        if (d.o.reverse_pairs) add_reverse_pairs();
+      }
+      if (landmarks && level + 1 < levels) add_landmarks();
       const double moved = d.gauss_newton_step(pairs, lambda, damping, it % kRefactorEvery == 0);
       if (moved < d.o.tolerance * d.spacing || d.last_gain < d.o.energy_tolerance) {
         converged = true;
@@ -619,6 +629,7 @@ std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh
     }
     rep.converged = converged;
   }
+  d.landmark_vertex.clear();  // used once
   x = d.positions();
   const std::vector<Vec3> graph = x;
   // Fine fit: per-vertex positions pulled to their pairs, held to the graph's shape by a membrane.

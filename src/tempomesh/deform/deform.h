@@ -76,6 +76,11 @@ class KeyFrameDeformer {
 
   /// Starts the graph from a rigid or similarity transform (e.g. from `align`).
   void set_transform(const Similarity& s);
+  /// Landmark pairs (key vertex -> target point) for the next cold start (the
+  /// first `deform` after construction or `set_transform`): for poses too far
+  /// apart for closest points, they alone pull the graph through the stiff
+  /// levels, then join the closest-point pairs in every level but the last.
+  void set_landmarks(const std::vector<std::uint32_t>& key_vertices, const std::vector<Vec3>& targets);
   /// Fits the key to `target` and returns the key's vertices deformed onto it
   /// (same count and order as the key's).
   std::vector<Vec3> deform(const Mesh& target, const TriangleBvh& target_bvh, DeformReport* report = nullptr);

@@ -1,0 +1,77 @@
+#include "tempomesh/deform/pose_fit.h"
+
+#include "tempomesh/core/error.h"
+#include "tempomesh/core/geometry.h"
+#include "tempomesh/eval/metrics.h"
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+namespace tempomesh {
+namespace {
+
+/// Geodesic node spacing giving about `nodes` nodes on `mesh` (farthest-point
+/// sampling at spacing s covers about 1.2 s^2 of area per node), but not under
+/// `min_edges` mean edge lengths (a node per vertex or two only lets the key slide).
+double spacing_for(const Mesh& mesh, std::size_t nodes, double min_edges) {
+  const double s = std::sqrt(surface_area(mesh) / (1.2 * static_cast<double>(std::max<std::size_t>(1, nodes))));
+  return std::max(s, min_edges * edge_stats(mesh).mean);
+}
+
+}  // namespace
+
+PoseFit fit_pose(const Mesh& key, const Mesh& target, const PoseFitOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  if (key.faces.empty() || target.faces.empty()) throw MeshError("pose fit: empty mesh");
+  const GeodesicLandmarks a = geodesic_extremities(key, options.key_landmarks);
+  const GeodesicLandmarks b = geodesic_extremities(target, options.target_landmarks);
+  if (a.vertex.size() < 3 || b.vertex.size() < a.vertex.size())
+    throw MeshError("pose fit: too few vertices for the landmarks");
+  const std::vector<LandmarkMatch> matches = match_landmarks(a, b, std::max<std::size_t>(1, options.candidates));
+  const TriangleBvh target_bvh(target);
+  // Coarse: landmarks alone through the stiff levels, then closest and reverse
+  // pairs down to a soft level.
+  DeformOptions coarse;
+  coarse.node_spacing = spacing_for(key, options.coarse_nodes, 4.0);
+  coarse.stiffness = {10.0, 1.0, 0.1, 0.01, 0.001};
+  coarse.energy_tolerance = 1e-4;
+  coarse.reverse_pairs = true;  // they make the key cover the target (a tail left on the body otherwise)
+  // Fine: a denser graph on the coarse result, soft from the start.
+  DeformOptions fine;
+  fine.node_spacing = spacing_for(key, options.fine_nodes, 2.0);
+  fine.stiffness = {0.1, 0.01};
+  fine.reverse_pairs = true;
+  PoseFit best;
+  best.distance = std::numeric_limits<double>::infinity();
+  for (std::size_t c = 0; c < matches.size(); ++c) {
+    const LandmarkMatch& m = matches[c];
+    std::vector<Vec3> from, to;
+    for (std::size_t i = 0; i < m.source.size(); ++i) {
+      from.push_back(key.positions[m.source[i]]);
+      to.push_back(target.positions[m.target[i]]);
+    }
+    KeyFrameDeformer d(key, coarse);
+    d.set_transform(fit_similarity(from, to, {}, false));
+    d.set_landmarks(m.source, to);
+    PoseFit fit;
+    Mesh mid;
+    mid.faces = key.faces;
+    mid.positions = d.deform(target, target_bvh, &fit.coarse);
+    KeyFrameDeformer refine(mid, fine);
+    fit.positions = refine.deform(target, target_bvh, &fit.fine);
+    mid.positions = fit.positions;
+    const TriangleBvh mid_bvh(mid, /*signs=*/false);
+    fit.distance = 0.5 * (cloud_to_mesh(fit.positions, target_bvh).stats.mean_abs +
+                          cloud_to_mesh(target.positions, mid_bvh).stats.mean_abs);
+    if (fit.distance < best.distance) {
+      fit.landmarks = m;
+      fit.candidate = c;
+      best = std::move(fit);
+    }
+  }
+  best.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return best;
+}
+
+}  // namespace tempomesh
