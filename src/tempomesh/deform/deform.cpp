@@ -670,9 +670,11 @@ std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh
       }
     }
   }
-  // Faces the fine fit turned over against the graph: their corners, and the
-  // faces around them, go back to the graph's positions (a wider region each
-  // round); should folds remain, the graph's positions are returned.
+  // Faces the fine fit turned over against the graph: their corners and the
+  // ring around them are filled in again from the fitted vertices around them,
+  // keeping the graph's shape (membrane with the rest held); should folds
+  // remain, the region goes back to the graph's positions (a wider one each
+  // round), and at last the graph's positions are returned.
   auto count_folds = [&](std::vector<std::uint8_t>* mark) {
     std::size_t folds = 0;
     for (const Tri& f : d.key.faces) {
@@ -685,16 +687,40 @@ std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh
     }
     return folds;
   };
-  std::vector<std::uint8_t> mark(n, 0);
-  for (int round = 0; round < 4 && count_folds(&mark) > 0; ++round) {
-    for (int grow = 0; grow <= round; ++grow) {
-      std::vector<std::uint8_t> wider = mark;
-      for (const Tri& f : d.key.faces) {
-        if (mark[f[0]] || mark[f[1]] || mark[f[2]])
-          for (std::uint32_t v : f) wider[v] = 1;
-      }
-      mark.swap(wider);
+  auto widen = [&](std::vector<std::uint8_t>& mark) {
+    std::vector<std::uint8_t> wider = mark;
+    for (const Tri& f : d.key.faces) {
+      if (mark[f[0]] || mark[f[1]] || mark[f[2]])
+        for (std::uint32_t v : f) wider[v] = 1;
     }
+    mark.swap(wider);
+  };
+  std::vector<std::uint8_t> mark(n, 0);
+  if (d.o.fine_iterations > 0 && count_folds(&mark) > 0) {
+    widen(mark);
+    // Marked vertices: L x = L graph; the others held where the fit put them.
+    constexpr double kHold = 1e6;
+    SparseMatrix A = d.laplacian;
+    Eigen::MatrixXd y(static_cast<Eigen::Index>(n), 3);
+    for (std::size_t v = 0; v < n; ++v) y.row(static_cast<Eigen::Index>(v)) = graph[v].transpose();
+    Eigen::MatrixXd b = d.laplacian * y;
+    for (std::size_t v = 0; v < n; ++v) {
+      const double w = mark[v] ? 1e-9 : kHold;
+      A.valuePtr()[d.fine_diag_slot[v]] += w;
+      b.row(static_cast<Eigen::Index>(v)) += w * (mark[v] ? graph[v] : x[v]).transpose();
+    }
+    d.fine_solver.factorize(A);
+    if (d.fine_solver.info() == Eigen::Success) {
+      const Eigen::MatrixXd xs = d.fine_solver.solve(b);
+      for (std::size_t v = 0; v < n; ++v) {
+        const Vec3 p = xs.row(static_cast<Eigen::Index>(v)).transpose();
+        if (mark[v] && p.allFinite()) x[v] = p;
+      }
+    }
+    std::fill(mark.begin(), mark.end(), 0);
+  }
+  for (int round = 0; round < 4 && count_folds(&mark) > 0; ++round) {
+    for (int grow = 0; grow <= round; ++grow) widen(mark);
     for (std::size_t v = 0; v < n; ++v) {
       if (mark[v]) x[v] = graph[v];
     }
