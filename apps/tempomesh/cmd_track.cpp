@@ -86,7 +86,7 @@ void run_track(TrackArgs& a) {
     frames.push_back({{"frame", i}, {"input", seq.frame_name(i)}, {"output", name}, {"key", t.key},
                       {"rule", key_rule_name(t.rule)}, {"key_frame", t.key_index},
                       {"input_faces", frame.faces.size()}, {"vertices", t.mesh.positions.size()},
-                      {"extreme_distance", t.extreme_distance}, {"deform_error", t.deform_error}, {"error_mean", t.error}, {"error_max", t.error_max},
+                      {"extreme_distance", t.extreme_distance}, {"deform_error", t.deform_error}, {"error_mean", t.error}, {"error_max", t.error_max}, {"error_outliers", t.error_outliers},
                       {"iterations", t.deform.iterations}, {"converged", t.deform.converged}, {"pairs", t.deform.pairs},
                       {"fit_rms", t.deform.fit_rms}, {"seconds", t.seconds}, {"remesh_seconds", t.remesh_seconds}});
     bar.update(i + 1);
@@ -128,8 +128,11 @@ void add_track(CLI::App& app) {
   cmd->add_option("--key-face-delta", a->options.key_face_delta, "New key frame when the face count changed by more")
       ->capture_default_str();
   cmd->add_option("--max-error", a->options.max_error,
-                  "New key frame when the deformed key's mean distance to the frame exceeds this (0: 0.2 % of the diagonal or 0.2 mean edges)")
+                  "New key frame when the deformed key's mean distance to the frame exceeds this, or too many of its vertices are farther (0: 0.2 % of the diagonal or 0.2 mean edges)")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
+  cmd->add_option("--max-error-share", a->options.max_error_share,
+                  "... too many: more than this share of the vertices (1: only the mean counts)")
+      ->capture_default_str()->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--target-ratio", a->options.remesh.target_ratio, "Key frames are remeshed to this fraction of their vertices")
       ->capture_default_str()->check(CLI::Range(0.001, 100.0));
   cmd->add_option("--format", a->format, "Output format: obj or ply")->capture_default_str();

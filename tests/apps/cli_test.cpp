@@ -162,7 +162,8 @@ TEST(Cli, RemeshWritesAndReports) {
 TEST(Cli, TrackWritesGroupsAndReports) {
   test::TempDir dir;
   ASSERT_EQ(run("sample --frames 4 --faces 4000 --texture-size 32 -o " + (dir / "s").string(), dir).code, 0);
-  const CliResult r = run("track --json --key-interval 2 " + (dir / "s/frames").string() + " -o " + (dir / "t").string(), dir);
+  // Only the interval rule here (at 1 000 key vertices the sample's lagging hand is over 0.5 % of them).
+  const CliResult r = run("track --json --key-interval 2 --max-error-share 1 " + (dir / "s/frames").string() + " -o " + (dir / "t").string(), dir);
   ASSERT_EQ(r.code, 0) << r.err;
   const auto doc = nlohmann::json::parse(r.out);
   EXPECT_EQ(doc["frames"], 4);

@@ -67,6 +67,20 @@ TEST(Track, OtherRulesFire) {
   f = run(fig, 2, o);
   EXPECT_EQ(f[1].rule, KeyRule::error);
   EXPECT_GT(f[1].deform_error, 1e-6);
+  // A local failure: with a bound between the mean and the largest distance,
+  // the mean alone (share 1) lets the frame pass; any outlier (share 0) does not.
+  o = TrackOptions{};
+  o.key_distance = 1e9;
+  o.max_error_share = 1.0;
+  f = run(fig, 2, o);
+  ASSERT_FALSE(f[1].key);
+  ASSERT_LT(f[1].error, f[1].error_max);
+  o.max_error = 0.5 * (f[1].error + f[1].error_max);
+  EXPECT_FALSE(run(fig, 2, o)[1].key);
+  o.max_error_share = 0.0;
+  const auto local = run(fig, 2, o);
+  EXPECT_EQ(local[1].rule, KeyRule::error);
+  EXPECT_GT(local[1].error_outliers, 0u);
   o = TrackOptions{};
   o.key_interval = 0;
   EXPECT_THROW(Tracker{o}, MeshError);

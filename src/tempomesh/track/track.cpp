@@ -85,7 +85,10 @@ TrackedFrame Tracker::push(const Mesh& frame) {
   const TriangleBvh bvh(frame, /*signs=*/false);
   TrackedFrame out;
   std::vector<Vec3> x = d.deformer->deform(frame, bvh, &out.deform);
-  const DistanceStats s = cloud_to_mesh(x, bvh).stats;
+  const CloudToMesh c2m = cloud_to_mesh(x, bvh);
+  const DistanceStats& s = c2m.stats;
+  std::size_t outliers = 0;
+  for (double dist : c2m.distances) outliers += std::abs(dist) > d.max_error;
   // The key's six extreme vertices, carried along by the deformation, against
   // this frame's own extent along the same six directions (the key's axes,
   // turned as the body turned): apart once the frame's shape has changed,
@@ -100,12 +103,15 @@ TrackedFrame Tracker::push(const Mesh& frame) {
     moved += std::abs(dir.dot(ep.point[i] - x[d.key_extremes.vertex[i]]));
   }
   if (moved > d.key_distance) rule = KeyRule::distance;
-  else if (s.mean_abs > d.max_error || out.deform.folded_faces > 0) rule = KeyRule::error;  // a topology change or a lost track
+  else if (s.mean_abs > d.max_error || out.deform.folded_faces > 0 ||
+           static_cast<double>(outliers) > d.o.max_error_share * static_cast<double>(x.size()))
+    rule = KeyRule::error;  // a topology change or a lost track, everywhere or in one place
   if (rule != KeyRule::none) {
     TrackedFrame key = d.make_key(frame, index, rule);
     key.extreme_distance = moved;
     key.deform = out.deform;
     key.deform_error = s.mean_abs;
+    key.error_outliers = outliers;
     return key;
   }
   out.mesh = d.key;
@@ -115,6 +121,7 @@ TrackedFrame Tracker::push(const Mesh& frame) {
   out.deform_error = s.mean_abs;
   out.error = s.mean_abs;
   out.error_max = s.max_abs;
+  out.error_outliers = outliers;
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;
 }

@@ -28,9 +28,14 @@ struct TrackOptions {
   /// ... or when the face counts of key and current frame differ by more than this. Default 1000.
   std::size_t key_face_delta = 1000;
   /// ... or when the deformed key misses the frame: mean unsigned distance of its
-  /// vertices to the frame above this. 0: 0.2 % of the key's bounding-box
-  /// diagonal or a fifth of its mean edge, whichever is larger.
+  /// vertices to the frame above this, or more than `max_error_share` of its
+  /// vertices farther than this (a local failure: a hand leaving the face, a part
+  /// the fit could not follow). 0: 0.2 % of the key's bounding-box diagonal or a
+  /// fifth of its mean edge, whichever is larger.
   double max_error = 0.0;
+  /// See `max_error`. Default 0.005 (64 vertices of a 12 800-vertex key: a
+  /// region lost, not a few stragglers); 1 turns the local test off.
+  double max_error_share = 0.005;
   /// How key frames are remeshed (their connectivity and UVs are what the group shares).
   RemeshOptions remesh;
   /// How the key is deformed onto each frame.
@@ -54,6 +59,7 @@ struct TrackedFrame {
   double deform_error = 0.0;
   double error = 0.0;         ///< Mean unsigned distance of the output's vertices to the input frame.
   double error_max = 0.0;
+  std::size_t error_outliers = 0;  ///< Vertices of the deformed key farther than the error bound from the frame.
   DeformReport deform;        ///< For deformed frames.
   double seconds = 0.0;       ///< Remeshing or deformation, this frame.
   double remesh_seconds = 0.0;
