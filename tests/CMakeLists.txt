@@ -39,3 +39,4 @@ tempomesh_test(landmarks_test correspond/landmarks_test.cpp tempomesh::correspon
 tempomesh_test(deform_test deform/deform_test.cpp tempomesh::deform tempomesh::io)
 tempomesh_test(pose_fit_test deform/pose_fit_test.cpp tempomesh::deform)
 tempomesh_test(track_test track/track_test.cpp tempomesh::track tempomesh::sample tempomesh::eval)
+tempomesh_test(codec_test codec/codec_test.cpp tempomesh::codec)

@@ -1,6 +1,7 @@
 // tempomesh info: what a mesh file or a sequence holds.
 #include "commands.h"
 
+#include "tempomesh/codec/stream.h"
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/geometry.h"
 #include "tempomesh/core/progress.h"
@@ -11,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <filesystem>
 #include <cstdio>
 #include <memory>
 #include <set>
@@ -88,7 +90,61 @@ struct InfoArgs {
   bool per_frame = false;
 };
 
+/// A .tmv stream: header, segments, sizes.
+void run_stream_info(const InfoArgs& args) {
+  const std::string& path = args.inputs[0];
+  const StreamReader reader = StreamReader::open(path);
+  const StreamInfo& h = reader.info();
+  std::uint64_t file_bytes = 0;
+  {
+    std::error_code ec;
+    file_bytes = std::filesystem::file_size(path, ec);
+  }
+  json segments = json::array();
+  std::uint64_t segment_bytes = 0;
+  for (std::size_t i = 0; i < reader.segments().size(); ++i) {
+    const SegmentInfo& s = reader.segments()[i];
+    segment_bytes += s.bytes;
+    segments.push_back({{"segment", i}, {"offset", s.offset}, {"bytes", s.bytes}, {"first_frame", s.first_frame},
+                        {"frames", s.frames}, {"key_vertices", s.vertices}, {"key_faces", s.faces}});
+  }
+  const double frames = h.frames ? static_cast<double>(h.frames) : 1.0;
+  const json j = {{"input", path}, {"format", "tmv"},
+                  {"version", fmt::format("{}.{}", h.version_major, h.version_minor)},
+                  {"frames", h.frames}, {"fps", h.fps}, {"seconds", h.fps > 0 ? h.frames / h.fps : 0.0},
+                  {"segments", h.segments}, {"indexed", h.indexed}, {"uvs", h.has_uvs},
+                  {"tolerance", h.tolerance}, {"units", h.units},
+                  {"bbox", {{"min", vec_json(h.bbox_min)}, {"max", vec_json(h.bbox_max)}, {"diagonal", (h.bbox_max - h.bbox_min).norm()}}},
+                  {"bytes", file_bytes}, {"bytes_per_frame", static_cast<double>(file_bytes) / frames},
+                  {"kbit_per_second", 8e-3 * static_cast<double>(file_bytes) / frames * h.fps},
+                  {"per_segment", segments}};
+  if (args.json) {
+    std::printf("%s\n", j.dump(2).c_str());
+    return;
+  }
+  std::printf("%s  (.tmv %d.%d, %u frames at %g fps, %u segments%s)\n", path.c_str(), h.version_major, h.version_minor,
+              h.frames, h.fps, h.segments, h.indexed ? "" : ", index missing: segments found by scanning");
+  std::printf("  %-22s %llu (%.1f KB per frame, %.0f kbit/s)\n", "bytes", static_cast<unsigned long long>(file_bytes),
+              static_cast<double>(file_bytes) / frames / 1000.0, 8e-3 * static_cast<double>(file_bytes) / frames * h.fps);
+  std::printf("  %-22s %.6g%s\n", "tolerance", h.tolerance, h.units.empty() ? "" : (" " + h.units).c_str());
+  std::printf("  %-22s %.6g %.6g %.6g .. %.6g %.6g %.6g\n", "bbox", h.bbox_min.x(), h.bbox_min.y(), h.bbox_min.z(),
+              h.bbox_max.x(), h.bbox_max.y(), h.bbox_max.z());
+  std::printf("  %-22s %s\n", "UVs", h.has_uvs ? "yes" : "no");
+  std::printf("\n  %7s %11s %9s %7s %7s %9s %9s\n", "segment", "frames", "bytes", "KB/fr", "key v", "key f", "offset");
+  for (const auto& s : segments) {
+    const auto first = s["first_frame"].get<std::uint32_t>(), count = s["frames"].get<std::uint32_t>();
+    std::printf("  %7zu %11s %9u %7.1f %7u %9u %9llu\n", s["segment"].get<std::size_t>(),
+                fmt::format("{}-{}", first, first + count - 1).c_str(), s["bytes"].get<std::uint32_t>(),
+                s["bytes"].get<double>() / count / 1000.0, s["key_vertices"].get<std::uint32_t>(),
+                s["key_faces"].get<std::uint32_t>(), static_cast<unsigned long long>(s["offset"].get<std::uint64_t>()));
+  }
+}
+
 void run_info(const InfoArgs& args) {
+  if (args.inputs.size() == 1 && std::filesystem::path(args.inputs[0]).extension() == ".tmv") {
+    run_stream_info(args);
+    return;
+  }
   SequenceOptions so;
   so.gltf.clip = args.clip;
   so.gltf.fps = args.fps;
@@ -200,7 +256,7 @@ void add_info(CLI::App& app) {
       "info",
       "Describe a mesh (.obj .ply .off .gltf .glb .drc) or a sequence: a folder, a printf\n"
       "pattern such as frames/%05d.obj, several files, or an animated glTF (baked at --fps).");
-  cmd->add_option("inputs", args->inputs, "Mesh file, folder, pattern or files")->required();
+  cmd->add_option("inputs", args->inputs, "Mesh file, folder, pattern or files, or a .tmv stream")->required();
   cmd->add_option("--clip", args->clip, "glTF animation clip (name or index; default: the first)");
   cmd->add_option("--fps", args->fps, "Frames per second for baking a glTF clip")->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_flag("--frames", args->per_frame, "List every frame of a sequence");

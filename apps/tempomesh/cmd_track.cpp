@@ -26,33 +26,6 @@ struct TrackArgs {
   bool json = false;
 };
 
-/// Files this run wrote; removed again (with the folder, if this run made it)
-/// unless `keep()` is called, so that a failed run leaves nothing behind.
-class Written {
- public:
-  explicit Written(std::filesystem::path folder) : folder_(std::move(folder)) {
-    std::error_code ec;
-    created_ = !std::filesystem::exists(folder_, ec);
-    std::filesystem::create_directories(folder_, ec);
-    if (ec) throw Error(fmt::format("{}: cannot create the output folder: {}", folder_.string(), ec.message()));
-  }
-  Written(const Written&) = delete;
-  Written& operator=(const Written&) = delete;
-  ~Written() {
-    if (kept_) return;
-    std::error_code ec;
-    for (const auto& f : files_) std::filesystem::remove(f, ec);
-    if (created_) std::filesystem::remove(folder_, ec);
-  }
-  void add(std::filesystem::path f) { files_.push_back(std::move(f)); }
-  void keep() { kept_ = true; }
-
- private:
-  std::filesystem::path folder_;
-  std::vector<std::filesystem::path> files_;
-  bool created_ = false, kept_ = false;
-};
-
 void run_track(TrackArgs& a) {
   if (a.format != "obj" && a.format != "ply") throw Error(fmt::format("--format {}: expected obj or ply", a.format));
   const Sequence seq = Sequence::open(a.input);
@@ -120,21 +93,7 @@ void add_track(CLI::App& app) {
       "write OUTDIR/%05d.obj (or .ply).");
   cmd->add_option("input", a->input, "Sequence: folder, printf pattern (frames/%05d.obj), file list or animated glTF")->required();
   cmd->add_option("-o,--output", a->output, "Output folder")->required();
-  cmd->add_option("--key-interval", a->options.key_interval, "New key frame after this many frames")
-      ->capture_default_str()->check(CLI::Range(1, 100000));
-  cmd->add_option("--key-distance", a->options.key_distance,
-                  "New key frame when the six extreme points moved this far in sum (0: 20 cm in the sequence's units)")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
-  cmd->add_option("--key-face-delta", a->options.key_face_delta, "New key frame when the face count changed by more")
-      ->capture_default_str();
-  cmd->add_option("--max-error", a->options.max_error,
-                  "New key frame when the deformed key's mean distance to the frame exceeds this, or too many of its vertices are farther (0: 0.2 % of the diagonal or 0.2 mean edges)")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
-  cmd->add_option("--max-error-share", a->options.max_error_share,
-                  "... too many: more than this share of the vertices (1: only the mean counts)")
-      ->capture_default_str()->check(CLI::Range(0.0, 1.0));
-  cmd->add_option("--target-ratio", a->options.remesh.target_ratio, "Key frames are remeshed to this fraction of their vertices")
-      ->capture_default_str()->check(CLI::Range(0.001, 100.0));
+  add_track_options(cmd, a->options);
   cmd->add_option("--format", a->format, "Output format: obj or ply")->capture_default_str();
   cmd->add_flag("--json", a->json, "Print a JSON report (per frame: key or not, rule, error, iterations, seconds)");
   cmd->callback([a] { run_track(*a); });

@@ -12,6 +12,8 @@ int main(int argc, char** argv) {
   CLI::App app{"tempomesh: temporally consistent, compressed 4D volumetric video"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "tempomesh 0.1.0");
+  tempomesh::cli::add_decode(app);
+  tempomesh::cli::add_encode(app);
   tempomesh::cli::add_eval(app);
   tempomesh::cli::add_info(app);
   tempomesh::cli::add_remesh(app);

@@ -56,3 +56,15 @@ tempomesh_stage(track
   SOURCES track/track.cpp
   PUBLIC tempomesh::core tempomesh::correspond tempomesh::deform tempomesh::remesh
   PRIVATE tempomesh::eval)
+
+# The bitstream: coders, container and decoder need only the core (the
+# decoder is meant to be ported to the browser as is).
+tempomesh_stage(codec
+  SOURCES codec/mesh_coder.cpp codec/stream.cpp
+  PUBLIC tempomesh::core)
+
+# The encoder's pipeline: read -> track -> code.
+tempomesh_stage(encode
+  SOURCES codec/encode.cpp
+  PUBLIC tempomesh::codec tempomesh::track tempomesh::io
+  PRIVATE fmt::fmt)

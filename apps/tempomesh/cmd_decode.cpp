@@ -1,0 +1,102 @@
+// tempomesh decode: a .tmv stream back to mesh files.
+#include "commands.h"
+
+#include "tempomesh/codec/stream.h"
+#include "tempomesh/core/error.h"
+#include "tempomesh/core/progress.h"
+#include "tempomesh/io/io.h"
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <memory>
+
+namespace tempomesh::cli {
+namespace {
+
+struct DecodeArgs {
+  std::string input, output, frames, format = "obj";
+  bool skip_damaged = false, json = false;
+};
+
+/// "A-B", "A-" or "A" into [first, last].
+void parse_range(const std::string& s, std::size_t& first, std::size_t& last) {
+  const auto dash = s.find('-');
+  auto number = [&](const std::string& t) -> std::size_t {
+    if (t.empty() || t.find_first_not_of("0123456789") != std::string::npos)
+      throw Error(fmt::format("--frames {}: expected A-B, A- or A (frame numbers)", s));
+    return static_cast<std::size_t>(std::stoull(t));
+  };
+  if (dash == std::string::npos) {
+    first = last = number(s);
+    return;
+  }
+  first = number(s.substr(0, dash));
+  last = dash + 1 == s.size() ? std::numeric_limits<std::size_t>::max() : number(s.substr(dash + 1));
+  if (last < first) throw Error(fmt::format("--frames {}: the range is empty", s));
+}
+
+void run_decode(DecodeArgs& a) {
+  if (a.format != "obj" && a.format != "ply") throw Error(fmt::format("--format {}: expected obj or ply", a.format));
+  const StreamReader reader = StreamReader::open(a.input);
+  DecodeOptions o;
+  o.skip_damaged = a.skip_damaged;
+  if (!a.frames.empty()) parse_range(a.frames, o.first, o.last);
+  Written written(a.output);
+  const std::size_t total = reader.info().frames;
+  ProgressBar bar("decode", total);
+  nlohmann::json damaged = nlohmann::json::array();
+  double decode_seconds = 0.0, write_seconds = 0.0;
+  auto t_last = std::chrono::steady_clock::now();
+  std::size_t done = 0;
+  const std::size_t n = reader.decode(
+      [&](std::size_t frame, const Mesh& mesh) {
+        const auto t0 = std::chrono::steady_clock::now();
+        decode_seconds += std::chrono::duration<double>(t0 - t_last).count();
+        const std::filesystem::path path = std::filesystem::path(a.output) / fmt::format("{:05d}.{}", frame, a.format);
+        write_mesh(path, mesh);
+        written.add(path);
+        if (mesh.has_uvs() && a.format == "obj") written.add(std::filesystem::path(path).replace_extension(".mtl"));
+        t_last = std::chrono::steady_clock::now();
+        write_seconds += std::chrono::duration<double>(t_last - t0).count();
+        bar.update(++done);
+      },
+      o,
+      [&](const SegmentInfo& s, const DecodeError& e) {
+        damaged.push_back({{"first_frame", s.first_frame}, {"frames", s.frames}, {"error", e.what()}});
+        std::fprintf(stderr, "tempomesh: warning: skipped: %s\n", e.what());
+      });
+  bar.finish();
+  if (n == 0 && damaged.empty()) throw Error(fmt::format("{}: no frame in the range {}", a.input, a.frames));
+  written.keep();
+  if (a.json) {
+    const nlohmann::json j = {{"input", a.input}, {"output", a.output}, {"frames_written", n},
+                              {"frames_in_stream", total}, {"damaged_segments", damaged},
+                              {"decode_seconds", decode_seconds}, {"write_seconds", write_seconds}};
+    std::printf("%s\n", j.dump(2).c_str());
+    return;
+  }
+  std::printf("%s", fmt::format("{} -> {}: {} of {} frames ({:.2f} ms per frame decoding, {:.2f} ms writing){}\n",
+                                a.input, a.output, n, total, n ? 1e3 * decode_seconds / static_cast<double>(n) : 0.0,
+                                n ? 1e3 * write_seconds / static_cast<double>(n) : 0.0,
+                                damaged.empty() ? "" : fmt::format("; {} damaged segments skipped", damaged.size()))
+                        .c_str());
+}
+
+}  // namespace
+
+void add_decode(CLI::App& app) {
+  auto a = std::make_shared<DecodeArgs>();
+  CLI::App* cmd = app.add_subcommand("decode", "Decode a .tmv stream into OUTDIR/%05d.obj (or .ply), with UVs.");
+  cmd->add_option("input", a->input, "Stream (.tmv)")->required();
+  cmd->add_option("-o,--output", a->output, "Output folder")->required();
+  cmd->add_option("--frames", a->frames, "Only frames A-B (A-: to the end); decodes only the segments needed");
+  cmd->add_option("--format", a->format, "Output format: obj or ply")->capture_default_str();
+  cmd->add_flag("--skip-damaged", a->skip_damaged, "Skip damaged segments (reported on stderr) and decode the others");
+  cmd->add_flag("--json", a->json, "Print a JSON report on stdout");
+  cmd->callback([a] { run_decode(*a); });
+}
+
+}  // namespace tempomesh::cli

@@ -1,0 +1,742 @@
+#include "tempomesh/codec/mesh_coder.h"
+
+#include "tempomesh/codec/bytes.h"
+#include "tempomesh/codec/entropy.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <utility>
+
+namespace tempomesh::codec {
+namespace {
+
+constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+
+/// Rounded integer mean: s / k, halves away from zero (k > 0).
+std::int64_t div_round(std::int64_t s, std::int64_t k) {
+  return s >= 0 ? (s + k / 2) / k : -((-s + k / 2) / k);
+}
+
+// ---------------------------------------------------------------------------
+// One code path for both directions: Coder<true> writes the value it is given,
+// Coder<false> reads it into the same reference. The key-frame traversal below
+// runs identically on both sides, so the decoder mirrors the encoder by
+// construction.
+
+template <bool Encode>
+struct Coder;
+
+template <>
+struct Coder<true> {
+  RangeEncoder rc;
+  template <int B>
+  void symbol(SymbolModel<B>& m, unsigned& s) { m.encode(rc, s); }
+  void bit(BitModel& m, unsigned& b) { rc.bit(m, b); }
+  void uint(UintModel& m, std::uint32_t& v) { m.encode(rc, v); }
+  bool sint(IntModel& m, std::int64_t& v) {
+    m.encode(rc, v);
+    return true;
+  }
+};
+
+template <>
+struct Coder<false> {
+  RangeDecoder rc;
+  Coder(const std::uint8_t* d, std::size_t n) : rc(d, n) {}
+  template <int B>
+  void symbol(SymbolModel<B>& m, unsigned& s) { s = m.decode(rc); }
+  void bit(BitModel& m, unsigned& b) { b = rc.bit(m); }
+  void uint(UintModel& m, std::uint32_t& v) { v = m.decode(rc); }
+  bool sint(IntModel& m, std::int64_t& v) { return m.decode(rc, v); }
+};
+
+// Gate symbols: what lies across an open edge of the decoded region.
+enum : unsigned { kBoundary = 0, kNew = 1, kNext = 2, kPrev = 3, kOther = 4 };
+// UV corner symbols.
+enum : unsigned { kUvRef = 0, kUvList = 1, kUvNew = 2, kUvExplicit = 3 };
+// UV corner roles (model contexts).
+enum : unsigned { kRoleGate = 0, kRoleApexOld = 1, kRoleApexNew = 2, kRoleSeed = 3 };
+
+struct KeyModels {
+  std::array<SymbolModel<3>, 6> gate;  // context: the previous gate symbol (5: none)
+  BitModel seed_new;
+  UintModel other_vertex, seed_vertex;
+  std::array<IntModel, 3> pos_parallelogram, pos_seed;
+  std::array<SymbolModel<2>, 4> uv_corner;
+  UintModel uv_list, uv_explicit;
+  std::array<IntModel, 2> uv_parallelogram, uv_mean, uv_seed;
+};
+
+/// The front of the decoded region: every decoded half-edge, per vertex lists
+/// of outgoing and incoming ones, and a FIFO of those still open.
+class Front {
+ public:
+  struct HalfEdge {
+    std::uint32_t from, to, face;
+    std::uint32_t next_out, next_in;
+    std::uint8_t corner;
+    std::uint8_t state;  // 0 open, 1 matched with its twin, 2 boundary
+  };
+
+  void reserve(std::size_t vertices, std::size_t faces) {
+    he_.reserve(3 * faces);
+    queue_.reserve(3 * faces);
+    head_out_.reserve(vertices);
+    head_in_.reserve(vertices);
+  }
+  void add_vertex() {
+    head_out_.push_back(kNone);
+    head_in_.push_back(kNone);
+  }
+  void add_face(std::uint32_t f, const Tri& t) {
+    for (std::uint8_t k = 0; k < 3; ++k) {
+      const std::uint32_t a = t[k], b = t[(k + 1) % 3];
+      std::uint32_t twin = kNone;
+      for (std::uint32_t e = head_out_[b]; e != kNone; e = he_[e].next_out)
+        if (he_[e].to == a && he_[e].state == 0) {
+          twin = e;
+          break;
+        }
+      const auto id = static_cast<std::uint32_t>(he_.size());
+      he_.push_back({a, b, f, head_out_[a], head_in_[b], k, static_cast<std::uint8_t>(twin == kNone ? 0 : 1)});
+      head_out_[a] = id;
+      head_in_[b] = id;
+      if (twin != kNone)
+        he_[twin].state = 1;
+      else
+        queue_.push_back(id);
+    }
+  }
+  /// The oldest open half-edge, or kNone.
+  std::uint32_t gate() {
+    while (qpos_ < queue_.size()) {
+      const std::uint32_t e = queue_[qpos_];
+      if (he_[e].state == 0) return e;
+      ++qpos_;
+    }
+    return kNone;
+  }
+  [[nodiscard]] const HalfEdge& edge(std::uint32_t e) const { return he_[e]; }
+  void set_boundary(std::uint32_t e) { he_[e].state = 2; }
+  /// The vertex after `v` on the front (target of an open half-edge out of v), not `u`.
+  [[nodiscard]] std::uint32_t next_of(std::uint32_t v, std::uint32_t u) const {
+    for (std::uint32_t e = head_out_[v]; e != kNone; e = he_[e].next_out)
+      if (he_[e].state == 0 && he_[e].to != u) return he_[e].to;
+    return kNone;
+  }
+  /// The vertex before `u` on the front (source of an open half-edge into u), not `v`.
+  [[nodiscard]] std::uint32_t prev_of(std::uint32_t u, std::uint32_t v) const {
+    for (std::uint32_t e = head_in_[u]; e != kNone; e = he_[e].next_in)
+      if (he_[e].state == 0 && he_[e].from != v) return he_[e].from;
+    return kNone;
+  }
+
+ private:
+  std::vector<HalfEdge> he_;
+  std::vector<std::uint32_t> head_out_, head_in_, queue_;
+  std::size_t qpos_ = 0;
+};
+
+std::uint64_t edge_key(std::uint32_t a, std::uint32_t b) { return (std::uint64_t{a} << 32) | b; }
+
+/// The key-frame traversal, shared by encoder (Encode = true: decisions come
+/// from `src`) and decoder (decisions come from the stream).
+template <bool Encode>
+class KeyCoder {
+ public:
+  KeyCoder(Coder<Encode>& c, std::uint32_t n, std::uint32_t m, std::uint32_t nuv, std::string what)
+      : c_(c), n_(n), m_(m), nuv_(nuv), what_(std::move(what)) {
+    front_.reserve(n, m);
+    out_.positions.reserve(n);
+    out_.faces.reserve(m);
+    out_.uvs.reserve(nuv);
+    if (nuv > 0) out_.uv_faces.reserve(m);
+    vertex_uvs_.reserve(n);
+  }
+
+  // Encoder inputs.
+  const Mesh* src = nullptr;
+  std::vector<IVec3> q;   // quantized input positions
+  std::vector<IVec2> qu;  // quantized input UVs
+
+  void run() {
+    if constexpr (Encode) prepare();
+    unsigned prev_sym = 5;
+    std::size_t seed_ptr = 0;
+    while (out_.faces.size() < m_) {
+      const std::uint32_t e = front_.gate();
+      if (e == kNone) {
+        seed(seed_ptr);
+        prev_sym = 5;
+        continue;
+      }
+      const Front::HalfEdge g = front_.edge(e);
+      const std::uint32_t u = g.from, v = g.to;
+      const Tri& gf = out_.faces[g.face];
+      const std::uint32_t c = gf[(g.corner + 2) % 3];
+      const std::uint32_t next = front_.next_of(v, u), prev = front_.prev_of(u, v);
+
+      unsigned sym = 0;
+      std::uint32_t w = kNone, h = kNone, wo = kNone;
+      std::array<std::uint32_t, 3> h_uv{};
+      if constexpr (Encode) {
+        h = find_face(order_[v], order_[u]);
+        if (h == kNone) {
+          sym = kBoundary;
+        } else {
+          const Tri& t = src->faces[h];
+          int k = 0;
+          while (t[static_cast<std::size_t>(k)] != order_[v]) ++k;
+          wo = t[static_cast<std::size_t>((k + 2) % 3)];
+          if (!src->uv_faces.empty()) {
+            const Tri& tu = src->uv_faces[h];
+            h_uv = {tu[static_cast<std::size_t>(k)], tu[static_cast<std::size_t>((k + 1) % 3)],
+                    tu[static_cast<std::size_t>((k + 2) % 3)]};
+          }
+          w = coded_[wo];
+          sym = w == kNone ? kNew : w == next ? kNext : w == prev ? kPrev : kOther;
+        }
+      }
+      c_.symbol(models_.gate[prev_sym], sym);
+      if (sym > kOther) fail("gate symbol out of range");
+      prev_sym = sym;
+      if (sym == kBoundary) {
+        front_.set_boundary(e);
+        continue;
+      }
+      if (sym == kNew) {
+        const IVec3& pu = out_.positions[u];
+        const IVec3& pv = out_.positions[v];
+        const IVec3& pc = out_.positions[c];
+        std::array<std::int64_t, 3> pred{};
+        for (int a = 0; a < 3; ++a) {
+          const auto i = static_cast<std::size_t>(a);
+          pred[i] = std::int64_t{pu[i]} + pv[i] - pc[i];
+        }
+        w = new_vertex(wo, pred, models_.pos_parallelogram);
+      } else if (sym == kNext || sym == kPrev) {
+        w = sym == kNext ? next : prev;
+        if (w == kNone) fail("no front vertex where the stream refers to one");
+      } else if (sym == kOther) {
+        std::uint32_t back = 0;
+        if constexpr (Encode) back = static_cast<std::uint32_t>(out_.positions.size() - 1 - w);
+        c_.uint(models_.other_vertex, back);
+        if (back >= out_.positions.size()) fail("vertex reference out of range");
+        w = static_cast<std::uint32_t>(out_.positions.size() - 1 - back);
+      }
+      if (w == u || w == v) fail("face repeats a vertex");
+      const auto f = static_cast<std::uint32_t>(out_.faces.size());
+      out_.faces.push_back({v, u, w});
+      if constexpr (Encode) done_[h] = 1;
+      if (nuv_ > 0) {
+        const Tri& guv = out_.uv_faces[g.face];
+        const std::uint32_t uv_gv = guv[(g.corner + 1) % 3], uv_gu = guv[g.corner], uv_gc = guv[(g.corner + 2) % 3];
+        unsigned s_v = 0, s_u = 0;
+        const std::uint32_t a = corner_uv(v, h_uv[0], kRoleGate, uv_gv, last_uv_, models_.uv_seed, &s_v);
+        const std::uint32_t b = corner_uv(u, h_uv[1], kRoleGate, uv_gu, last_uv_, models_.uv_seed, &s_u);
+        std::array<std::int64_t, 2> pred{};
+        const bool same_chart = s_v == kUvRef && s_u == kUvRef;
+        for (int i = 0; i < 2; ++i) {
+          const auto k = static_cast<std::size_t>(i);
+          const std::int64_t sum = std::int64_t{out_.uvs[a][k]} + out_.uvs[b][k];
+          pred[k] = same_chart ? sum - out_.uvs[uv_gc][k] : div_round(sum, 2);
+        }
+        const unsigned role = sym == kNew ? kRoleApexNew : kRoleApexOld;
+        const std::uint32_t cw = corner_uv(w, h_uv[2], role, first_uv(w), pred,
+                                           same_chart ? models_.uv_parallelogram : models_.uv_mean, nullptr);
+        out_.uv_faces.push_back({a, b, cw});
+      }
+      front_.add_face(f, out_.faces.back());
+    }
+    if (out_.positions.size() != n_) fail("vertex count does not match the header");
+    if (out_.uvs.size() != nuv_) fail("UV count does not match the header");
+    if constexpr (!Encode)
+      if (c_.rc.overrun()) fail("truncated chunk");
+  }
+
+  KeyFrame out_;
+  std::vector<std::uint32_t> order_;  // coded -> input (encoder)
+
+ private:
+  [[noreturn]] void fail(const std::string& problem) const {
+    if constexpr (Encode) throw Error("key frame coder: " + problem);  // a bug, not damage
+    throw DecodeError(what_ + ": " + problem);
+  }
+
+  void prepare() {
+    coded_.assign(src->positions.size(), kNone);
+    uv_coded_.assign(src->uvs.size(), kNone);
+    done_.assign(src->faces.size(), 0);
+    edges_.reserve(3 * src->faces.size());
+    for (std::uint32_t f = 0; f < src->faces.size(); ++f)
+      for (int k = 0; k < 3; ++k) {
+        const Tri& t = src->faces[f];
+        edges_.emplace_back(edge_key(t[static_cast<std::size_t>(k)], t[static_cast<std::size_t>((k + 1) % 3)]), f);
+      }
+    std::sort(edges_.begin(), edges_.end());
+  }
+
+  /// The first face not yet coded with the directed edge a -> b (input indices).
+  std::uint32_t find_face(std::uint32_t a, std::uint32_t b) const {
+    const std::uint64_t key = edge_key(a, b);
+    auto it = std::lower_bound(edges_.begin(), edges_.end(), std::make_pair(key, std::uint32_t{0}));
+    for (; it != edges_.end() && it->first == key; ++it)
+      if (!done_[it->second]) return it->second;
+    return kNone;
+  }
+
+  std::uint32_t first_uv(std::uint32_t vertex) const {
+    return vertex_uvs_[vertex].empty() ? kNone : vertex_uvs_[vertex].front();
+  }
+
+  /// Codes a new vertex (input index `orig` when encoding) predicted at `pred`.
+  std::uint32_t new_vertex(std::uint32_t orig, const std::array<std::int64_t, 3>& pred,
+                           std::array<IntModel, 3>& models) {
+    if (out_.positions.size() >= n_) fail("more vertices than the header declares");
+    IVec3 p{};
+    for (int a = 0; a < 3; ++a) {
+      const auto i = static_cast<std::size_t>(a);
+      std::int64_t r = 0;
+      if constexpr (Encode) r = std::int64_t{q[orig][i]} - pred[i];
+      if (!c_.sint(models[i], r)) fail("position residual out of range");
+      const std::int64_t value = pred[i] + r;
+      if (value < -kMaxCoordinate || value > kMaxCoordinate) fail("position out of range");
+      p[i] = static_cast<std::int32_t>(value);
+    }
+    const auto id = static_cast<std::uint32_t>(out_.positions.size());
+    out_.positions.push_back(p);
+    last_pos_ = {p[0], p[1], p[2]};
+    vertex_uvs_.emplace_back();
+    front_.add_vertex();
+    if constexpr (Encode) {
+      coded_[orig] = id;
+      order_.push_back(orig);
+    }
+    return id;
+  }
+
+  /// Codes the UV of one corner at `vertex`: `ref` (the UV across the gate, or
+  /// the vertex's first), one the vertex already has, a new one, or any other.
+  std::uint32_t corner_uv(std::uint32_t vertex, std::uint32_t orig_uv, unsigned role, std::uint32_t ref,
+                          const std::array<std::int64_t, 2>& pred, std::array<IntModel, 2>& models,
+                          unsigned* symbol_out) {
+    auto& list = vertex_uvs_[vertex];
+    unsigned sym = 0;
+    std::uint32_t id = kNone, index = 0;
+    if constexpr (Encode) {
+      id = uv_coded_[orig_uv];
+      if (id != kNone && id == ref) {
+        sym = kUvRef;
+      } else if (id == kNone) {
+        sym = kUvNew;
+      } else {
+        auto it = std::find(list.begin(), list.end(), id);
+        if (it != list.end()) {
+          sym = kUvList;
+          index = static_cast<std::uint32_t>(it - list.begin());
+        } else {
+          sym = kUvExplicit;
+        }
+      }
+    }
+    c_.symbol(models_.uv_corner[role], sym);
+    switch (sym) {
+      case kUvRef:
+        if (ref == kNone) fail("UV reference without a UV to refer to");
+        id = ref;
+        break;
+      case kUvList:
+        c_.uint(models_.uv_list, index);
+        if (index >= list.size()) fail("UV list index out of range");
+        id = list[index];
+        break;
+      case kUvNew: {
+        if (out_.uvs.size() >= nuv_) fail("more UVs than the header declares");
+        IVec2 t{};
+        for (int a = 0; a < 2; ++a) {
+          const auto i = static_cast<std::size_t>(a);
+          std::int64_t r = 0;
+          if constexpr (Encode) r = std::int64_t{qu[orig_uv][i]} - pred[i];
+          if (!c_.sint(models[i], r)) fail("UV residual out of range");
+          const std::int64_t value = pred[i] + r;
+          if (value < -kMaxCoordinate || value > kMaxCoordinate) fail("UV out of range");
+          t[i] = static_cast<std::int32_t>(value);
+        }
+        id = static_cast<std::uint32_t>(out_.uvs.size());
+        out_.uvs.push_back(t);
+        last_uv_ = {t[0], t[1]};
+        if constexpr (Encode) uv_coded_[orig_uv] = id;
+        break;
+      }
+      default: {
+        std::uint32_t back = 0;
+        if constexpr (Encode) back = static_cast<std::uint32_t>(out_.uvs.size() - 1 - id);
+        c_.uint(models_.uv_explicit, back);
+        if (back >= out_.uvs.size()) fail("UV reference out of range");
+        id = static_cast<std::uint32_t>(out_.uvs.size() - 1 - back);
+      }
+    }
+    if (std::find(list.begin(), list.end(), id) == list.end()) list.push_back(id);
+    if (symbol_out) *symbol_out = sym;
+    return id;
+  }
+
+  /// A face that no open edge reaches: the first of a component (or one a
+  /// non-manifold edge hid); its corners are new vertices or explicit ones.
+  void seed(std::size_t& seed_ptr) {
+    Tri t{};
+    Tri tu{};
+    if constexpr (Encode) {
+      while (done_[seed_ptr]) ++seed_ptr;
+      t = src->faces[seed_ptr];
+      if (!src->uv_faces.empty()) tu = src->uv_faces[seed_ptr];
+      done_[seed_ptr] = 1;
+    }
+    Tri face{};
+    for (std::size_t k = 0; k < 3; ++k) {
+      unsigned is_new = 0;
+      if constexpr (Encode) is_new = coded_[t[k]] == kNone ? 1u : 0u;
+      c_.bit(models_.seed_new, is_new);
+      if (is_new) {
+        face[k] = new_vertex(t[k], last_pos_, models_.pos_seed);
+      } else {
+        std::uint32_t back = 0;
+        if constexpr (Encode) back = static_cast<std::uint32_t>(out_.positions.size() - 1 - coded_[t[k]]);
+        c_.uint(models_.seed_vertex, back);
+        if (back >= out_.positions.size()) fail("vertex reference out of range");
+        face[k] = static_cast<std::uint32_t>(out_.positions.size() - 1 - back);
+      }
+    }
+    if (face[0] == face[1] || face[1] == face[2] || face[0] == face[2]) fail("face repeats a vertex");
+    const auto f = static_cast<std::uint32_t>(out_.faces.size());
+    out_.faces.push_back(face);
+    if (nuv_ > 0) {
+      Tri uvf{};
+      for (std::size_t k = 0; k < 3; ++k)
+        uvf[k] = corner_uv(face[k], tu[k], kRoleSeed, first_uv(face[k]), last_uv_, models_.uv_seed, nullptr);
+      out_.uv_faces.push_back(uvf);
+    }
+    front_.add_face(f, face);
+  }
+
+  Coder<Encode>& c_;
+  std::uint32_t n_, m_, nuv_;
+  std::string what_;
+  KeyModels models_;
+  Front front_;
+  std::vector<std::vector<std::uint32_t>> vertex_uvs_;
+  std::array<std::int64_t, 3> last_pos_{};
+  std::array<std::int64_t, 2> last_uv_{};
+  // Encoder only.
+  std::vector<std::uint32_t> coded_, uv_coded_;
+  std::vector<std::uint8_t> done_;
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> edges_;
+};
+
+}  // namespace
+
+IVec3 Grid3::quantize(const Vec3& p) const {
+  IVec3 q{};
+  for (int a = 0; a < 3; ++a) {
+    const double v = std::round((p[a] - origin[a]) / step);
+    const double lim = static_cast<double>(kMaxCoordinate);
+    q[static_cast<std::size_t>(a)] = static_cast<std::int32_t>(std::clamp(v, -lim, lim));
+  }
+  return q;
+}
+Vec3 Grid3::point(const IVec3& q) const {
+  return {origin.x() + step * q[0], origin.y() + step * q[1], origin.z() + step * q[2]};
+}
+IVec2 Grid2::quantize(const Vec2& p) const {
+  IVec2 q{};
+  for (int a = 0; a < 2; ++a) {
+    const double v = std::round((p[a] - origin[a]) / step);
+    const double lim = static_cast<double>(kMaxCoordinate);
+    q[static_cast<std::size_t>(a)] = static_cast<std::int32_t>(std::clamp(v, -lim, lim));
+  }
+  return q;
+}
+Vec2 Grid2::point(const IVec2& q) const { return {origin.x() + step * q[0], origin.y() + step * q[1]}; }
+
+KeyEncoding encode_key(const Mesh& mesh, const Grid3& grid, std::uint32_t quant, int uv_bits) {
+  if (quant < 1 || quant > kMaxQuant) throw Error("key frame coder: residual step out of range");
+  Grid3 coarse = grid;
+  coarse.step = grid.step * quant;
+  if (mesh.empty()) throw MeshError("key frame coder: empty mesh");
+  if (mesh.positions.size() >= kMaxVertices || mesh.faces.size() >= kMaxFaces)
+    throw MeshError("key frame coder: mesh too large for the format");
+  if (uv_bits < 1 || uv_bits > 20) throw Error("key frame coder: UV bits must be 1..20");
+  const bool has_uv = mesh.has_uvs() && mesh.uv_faces.size() == mesh.faces.size();
+  Grid2 uv_grid;
+  if (has_uv) {
+    Vec2 lo = mesh.uvs[0], hi = mesh.uvs[0];
+    for (const Vec2& t : mesh.uvs) {
+      lo = lo.cwiseMin(t);
+      hi = hi.cwiseMax(t);
+    }
+    const double range = std::max(hi.x() - lo.x(), hi.y() - lo.y());
+    uv_grid.origin = lo;
+    uv_grid.step = range > 0 ? range / static_cast<double>((1u << uv_bits) - 1u) : 1.0;
+  }
+  // Only UVs that some face uses are coded; the count is what the traversal meets.
+  std::uint32_t used_uvs = 0;
+  if (has_uv) {
+    std::vector<std::uint8_t> used(mesh.uvs.size(), 0);
+    for (const Tri& t : mesh.uv_faces)
+      for (std::uint32_t i : t) used[i] = 1;
+    for (std::uint8_t u : used) used_uvs += u;
+  }
+  std::uint32_t used_vertices = 0;
+  {
+    std::vector<std::uint8_t> used(mesh.positions.size(), 0);
+    for (const Tri& t : mesh.faces)
+      for (std::uint32_t i : t) used[i] = 1;
+    for (std::uint8_t u : used) used_vertices += u;
+  }
+  const auto m = static_cast<std::uint32_t>(mesh.faces.size());
+
+  Coder<true> coder;
+  KeyCoder<true> kc(coder, used_vertices, m, used_uvs, "key frame");
+  kc.src = &mesh;
+  kc.q.reserve(mesh.positions.size());
+  for (const Vec3& p : mesh.positions) kc.q.push_back(coarse.quantize(p));
+  if (has_uv)
+    for (const Vec2& t : mesh.uvs) kc.qu.push_back(uv_grid.quantize(t));
+  kc.run();
+  const std::vector<std::uint8_t> chunk = coder.rc.finish();
+
+  ByteWriter w;
+  w.u32(used_vertices);
+  w.u32(m);
+  w.u32(used_uvs);
+  w.u32(quant);
+  for (int a = 0; a < 3; ++a) w.f64(grid.origin[a]);
+  w.f64(grid.step);
+  w.f64(uv_grid.origin.x());
+  w.f64(uv_grid.origin.y());
+  w.f64(uv_grid.step);
+  w.str(mesh.texture_path);
+  w.str(mesh.material_name);
+  w.bytes(chunk);
+
+  KeyEncoding out;
+  out.bytes = w.take();
+  out.order = std::move(kc.order_);
+  out.decoded = std::move(kc.out_);
+  for (IVec3& p : out.decoded.positions)
+    for (std::int32_t& x : p) x *= static_cast<std::int32_t>(quant);
+  out.decoded.quant = quant;
+  out.decoded.grid = grid;
+  out.decoded.uv_grid = uv_grid;
+  out.decoded.texture = mesh.texture_path;
+  out.decoded.material = mesh.material_name;
+  return out;
+}
+
+KeyFrame decode_key(const std::uint8_t* data, std::size_t size, const std::string& what) {
+  ByteReader r(data, size, what);
+  const std::uint32_t n = r.u32(), m = r.u32(), nuv = r.u32(), quant = r.u32();
+  if (quant < 1 || quant > kMaxQuant) r.fail("residual step " + std::to_string(quant) + " out of range");
+  Grid3 grid;
+  for (int a = 0; a < 3; ++a) grid.origin[a] = r.f64();
+  grid.step = r.f64();
+  Grid2 uv_grid;
+  uv_grid.origin.x() = r.f64();
+  uv_grid.origin.y() = r.f64();
+  uv_grid.step = r.f64();
+  std::string texture = r.str(), material = r.str();
+  if (!grid.origin.allFinite() || !(grid.step > 0) || !std::isfinite(grid.step)) r.fail("bad position grid");
+  if (!uv_grid.origin.allFinite() || !(uv_grid.step > 0) || !std::isfinite(uv_grid.step)) r.fail("bad UV grid");
+  const std::size_t chunk = r.left();
+  // Every face costs at least one coded decision, every vertex and UV comes
+  // from a face corner: bound the counts by the chunk's size before allocating.
+  const std::uint64_t max_faces = kMaxDecisionsPerByte * chunk + 8;
+  if (m == 0 || n < 3) r.fail("empty key frame");
+  if (m > kMaxFaces || m > max_faces) r.fail("face count " + std::to_string(m) + " exceeds the limit");
+  if (n > kMaxVertices || n > 3ull * m) r.fail("vertex count " + std::to_string(n) + " exceeds the limit");
+  if (nuv > 3ull * m) r.fail("UV count " + std::to_string(nuv) + " exceeds the limit");
+  Coder<false> coder(r.view(chunk), chunk);
+  KeyCoder<false> kc(coder, n, m, nuv, what);
+  kc.run();
+  KeyFrame key = std::move(kc.out_);
+  for (IVec3& p : key.positions)
+    for (std::int32_t& x : p) {
+      const std::int64_t v = std::int64_t{x} * quant;
+      if (v < -kMaxCoordinate || v > kMaxCoordinate) r.fail("position out of range");
+      x = static_cast<std::int32_t>(v);
+    }
+  key.quant = quant;
+  key.grid = grid;
+  key.uv_grid = uv_grid;
+  key.texture = std::move(texture);
+  key.material = std::move(material);
+  return key;
+}
+
+Mesh to_mesh(const KeyFrame& key, const std::vector<IVec3>& positions) {
+  Mesh mesh;
+  mesh.positions.reserve(positions.size());
+  for (const IVec3& q : positions) mesh.positions.push_back(key.grid.point(q));
+  mesh.faces = key.faces;
+  if (!key.uv_faces.empty()) {
+    mesh.uvs.reserve(key.uvs.size());
+    for (const IVec2& t : key.uvs) mesh.uvs.push_back(key.uv_grid.point(t));
+    mesh.uv_faces = key.uv_faces;
+  }
+  mesh.texture_path = key.texture;
+  mesh.material_name = key.material;
+  return mesh;
+}
+
+// ---------------------------------------------------------------------------
+// Inter frames.
+
+namespace {
+
+struct InterModels {
+  std::array<BitModel, 4> moved;                 // context: earlier neighbours that moved (0, 1, 2+; 3: none)
+  std::array<std::array<IntModel, 3>, 3> value;  // [axis][context: neighbours' residual size]
+};
+
+/// The per-vertex loop of an inter frame, both directions. `cur` is read
+/// (encoder) or written (decoder) vertex by vertex; the prediction uses only
+/// vertices already done.
+template <bool Encode>
+bool inter_pass(Coder<Encode>& c, int mode, std::int64_t quant, const std::vector<std::uint32_t>& start,
+                const std::vector<std::uint32_t>& nbrs, const std::vector<IVec3>& prev,
+                const std::vector<IVec3>& prev2, const std::vector<IVec3>* target, std::vector<IVec3>& cur,
+                std::vector<std::uint8_t>& moved, std::vector<IVec3>& residual) {
+  InterModels models;
+  const std::size_t n = prev.size();
+  for (std::size_t v = 0; v < n; ++v) {
+    const std::uint32_t b = start[v], e = start[v + 1];
+    const std::int64_t k = e - b;
+    std::array<std::int64_t, 3> pred{};
+    std::array<std::int64_t, 3> rsize{};
+    unsigned nmoved = 0;
+    for (int a = 0; a < 3; ++a) {
+      const auto i = static_cast<std::size_t>(a);
+      std::int64_t s = 0;
+      for (std::uint32_t j = b; j < e; ++j) {
+        const std::uint32_t w = nbrs[j];
+        std::int64_t d = std::int64_t{cur[w][i]} - prev[w][i];
+        if (mode == 1) d -= std::int64_t{prev[w][i]} - prev2[w][i];
+        s += d;
+        rsize[i] += residual[w][i] < 0 ? -std::int64_t{residual[w][i]} : residual[w][i];
+      }
+      std::int64_t p = prev[v][i];
+      if (mode == 1) p += std::int64_t{prev[v][i]} - prev2[v][i];
+      if (k > 0) p += div_round(s, k);
+      pred[i] = p;
+    }
+    for (std::uint32_t j = b; j < e; ++j) nmoved += moved[nbrs[j]];
+    const unsigned mctx = k == 0 ? 3u : std::min(nmoved, 2u);
+    unsigned any = 0;
+    std::array<std::int64_t, 3> r{};
+    if constexpr (Encode) {
+      for (std::size_t i = 0; i < 3; ++i) r[i] = div_round(std::int64_t{(*target)[v][i]} - pred[i], quant);
+      any = (r[0] | r[1] | r[2]) != 0 ? 1u : 0u;
+    }
+    c.bit(models.moved[mctx], any);
+    moved[v] = static_cast<std::uint8_t>(any);
+    for (std::size_t i = 0; i < 3; ++i) {
+      if (any) {
+        const unsigned ctx = rsize[i] == 0 ? 0u : rsize[i] <= k ? 1u : 2u;
+        if (!c.sint(models.value[i][ctx], r[i])) return false;
+      }
+      if (r[i] < -kMaxCoordinate || r[i] > kMaxCoordinate) return false;
+      const std::int64_t value = pred[i] + r[i] * quant;
+      if (value < -kMaxCoordinate || value > kMaxCoordinate) return false;
+      cur[v][i] = static_cast<std::int32_t>(value);
+      residual[v][i] = static_cast<std::int32_t>(std::clamp<std::int64_t>(r[i], -kMaxCoordinate, kMaxCoordinate));
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+InterCoder::InterCoder(const KeyFrame& key) : quant_(key.quant), faces_(key.faces), prev_(key.positions) {
+  const std::size_t n = key.positions.size();
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs;  // (vertex, earlier neighbour)
+  pairs.reserve(3 * key.faces.size());
+  for (const Tri& t : key.faces)
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t a = t[static_cast<std::size_t>(k)], b = t[static_cast<std::size_t>((k + 1) % 3)];
+      pairs.emplace_back(std::max(a, b), std::min(a, b));
+    }
+  std::sort(pairs.begin(), pairs.end());
+  pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+  nbr_start_.assign(n + 1, 0);
+  for (const auto& p : pairs) ++nbr_start_[p.first + 1];
+  for (std::size_t i = 0; i < n; ++i) nbr_start_[i + 1] += nbr_start_[i];
+  nbrs_.reserve(pairs.size());
+  for (const auto& p : pairs) nbrs_.push_back(p.second);
+}
+
+std::vector<std::uint8_t> InterCoder::encode_mode(const std::vector<IVec3>& positions, int mode,
+                                                  std::vector<std::uint8_t>& moved,
+                                                  std::vector<IVec3>& decoded) const {
+  Coder<true> c;
+  decoded.assign(prev_.size(), IVec3{});
+  moved.assign(prev_.size(), 0);
+  std::vector<IVec3> residual(prev_.size(), IVec3{});
+  if (!inter_pass<true>(c, mode, quant_, nbr_start_, nbrs_, prev_, prev2_, &positions, decoded, moved, residual))
+    throw Error("inter frame coder: position out of range");
+  return c.rc.finish();
+}
+
+std::vector<std::uint8_t> InterCoder::encode(const std::vector<IVec3>& positions, InterStats* stats) {
+  if (positions.size() != prev_.size()) throw Error("inter frame coder: vertex count differs from the key's");
+  std::vector<std::uint8_t> moved, moved_alt;
+  std::vector<IVec3> decoded, decoded_alt;
+  std::vector<std::uint8_t> best = encode_mode(positions, 0, moved, decoded);
+  int mode = 0;
+  if (has_prev2_) {
+    std::vector<std::uint8_t> alt = encode_mode(positions, 1, moved_alt, decoded_alt);
+    if (alt.size() < best.size()) {
+      best.swap(alt);
+      moved.swap(moved_alt);
+      decoded.swap(decoded_alt);
+      mode = 1;
+    }
+  }
+  if (stats) {
+    stats->mode = mode;
+    stats->residual_vertices = static_cast<std::size_t>(std::count(moved.begin(), moved.end(), 1));
+    std::size_t faces = 0;
+    for (const Tri& t : faces_) faces += (moved[t[0]] | moved[t[1]] | moved[t[2]]) ? 1 : 0;
+    stats->residual_faces = faces;
+  }
+  std::vector<std::uint8_t> out;
+  out.reserve(best.size() + 1);
+  out.push_back(static_cast<std::uint8_t>(mode));
+  out.insert(out.end(), best.begin(), best.end());
+  advance(std::move(decoded));
+  return out;
+}
+
+const std::vector<IVec3>& InterCoder::decode(const std::uint8_t* data, std::size_t size, const std::string& what) {
+  if (size < 1) throw DecodeError(what + ": empty frame block");
+  const int mode = data[0];
+  if (mode > 1 || (mode == 1 && !has_prev2_)) throw DecodeError(what + ": unknown predictor " + std::to_string(mode));
+  Coder<false> c(data + 1, size - 1);
+  std::vector<IVec3> cur(prev_.size(), IVec3{});
+  std::vector<std::uint8_t> moved(prev_.size(), 0);
+  std::vector<IVec3> residual(prev_.size(), IVec3{});
+  if (!inter_pass<false>(c, mode, quant_, nbr_start_, nbrs_, prev_, prev2_, nullptr, cur, moved, residual))
+    throw DecodeError(what + ": residual out of range (damaged)");
+  if (c.rc.overrun()) throw DecodeError(what + ": truncated frame block");
+  advance(std::move(cur));
+  return prev_;
+}
+
+void InterCoder::advance(std::vector<IVec3> positions) {
+  prev2_.swap(prev_);
+  prev_ = std::move(positions);
+  has_prev2_ = true;
+}
+
+}  // namespace tempomesh::codec

@@ -1,0 +1,163 @@
+// The .tmv container (docs/FORMAT.md): a fixed header, one segment per key
+// frame group (the key frame and the inter frames that follow it, with a
+// checksum), and an index of the segments for random access. The writer
+// streams segments out as they complete; the reader decodes any segment on
+// its own and, when the index is lost (a truncated file), finds the segments
+// by scanning.
+#pragma once
+
+#include "tempomesh/codec/bytes.h"
+#include "tempomesh/codec/mesh_coder.h"
+#include "tempomesh/core/mesh.h"
+
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace tempomesh {
+
+/// The format's version, kept apart from the library's (docs/FORMAT.md).
+inline constexpr std::uint16_t kTmvVersionMajor = 1;
+inline constexpr std::uint16_t kTmvVersionMinor = 0;
+
+/// What the header of a stream says.
+struct StreamInfo {
+  int version_major = kTmvVersionMajor, version_minor = kTmvVersionMinor;
+  bool has_uvs = false;
+  std::uint32_t frames = 0;
+  std::uint32_t segments = 0;
+  double fps = 30.0;
+  double tolerance = 0.0;  ///< Largest distance of a decoded vertex from the encoder's input.
+  Vec3 bbox_min = Vec3::Zero(), bbox_max = Vec3::Zero();
+  std::string units;       ///< "mm", "m", ... or empty.
+  bool indexed = true;     ///< False when the index was missing or damaged and the segments were found by scanning.
+};
+
+/// One segment: a key frame and the inter frames that follow it.
+struct SegmentInfo {
+  std::uint64_t offset = 0;      ///< Of the segment header, from the start of the file.
+  std::uint32_t bytes = 0;       ///< Header and payload.
+  std::uint32_t first_frame = 0;
+  std::uint32_t frames = 0;
+  std::uint32_t vertices = 0, faces = 0;  ///< Of the key frame.
+};
+
+/// Options for `StreamWriter`.
+struct StreamWriterOptions {
+  /// Largest distance of a decoded vertex from the position given to the
+  /// writer, in the sequence's units; must be > 0. Residuals are rounded to a
+  /// step of 2 tolerance / sqrt(3) * 16/17 per axis, on a grid 16 times finer.
+  double tolerance = 0.0;
+  int uv_bits = 12;      ///< UV quantization over the UVs' range, bits (1..20; Draco's default 12).
+  double fps = 30.0;
+  std::string units;     ///< Written to the header (at most 8 characters).
+};
+
+/// What the writer did with one frame.
+struct CodedFrame {
+  std::size_t frame = 0;
+  bool key = false;
+  std::size_t bytes = 0;              ///< Of the frame's block in the stream.
+  std::size_t vertices = 0, faces = 0;
+  std::size_t residual_vertices = 0;  ///< Key: every vertex; inter: those whose prediction needed correcting.
+  std::size_t residual_faces = 0;     ///< Key: every face; inter: faces with a corrected vertex.
+  int mode = 0;                       ///< Inter predictor.
+};
+
+/// Writes a .tmv stream frame by frame; only the current segment is held.
+class StreamWriter {
+ public:
+  /// Creates (truncates) `path`. Throws IoError when it cannot.
+  StreamWriter(const std::filesystem::path& path, const StreamWriterOptions& options);
+  ~StreamWriter();
+  StreamWriter(const StreamWriter&) = delete;
+  StreamWriter& operator=(const StreamWriter&) = delete;
+
+  /// Starts a segment with this key frame (connectivity, UVs, texture reference).
+  CodedFrame add_key(const Mesh& key);
+  /// The next frame of the current segment: the key's vertices at these
+  /// positions (indexed as the key mesh given to `add_key`).
+  CodedFrame add_frame(const std::vector<Vec3>& positions);
+  /// Writes the last segment, the index and the final header.
+  void finish();
+
+  /// The decoded positions of the last frame (indexed as the key mesh given to
+  /// `add_key`): what a decoder will produce.
+  [[nodiscard]] std::vector<Vec3> decoded_positions() const;
+  /// The residual step (per axis; a decoded vertex is within half of it, plus
+  /// half a fine step, of its input).
+  [[nodiscard]] double step() const { return step_; }
+  [[nodiscard]] std::uint64_t bytes_written() const { return offset_; }
+
+ private:
+  void flush_segment();
+  void write(const std::vector<std::uint8_t>& bytes);
+  void note_bbox(const std::vector<codec::IVec3>& q, const codec::Grid3& grid);
+
+  std::filesystem::path path_;
+  std::ofstream out_;
+  StreamWriterOptions options_;
+  double step_ = 0.0, fine_step_ = 0.0;
+  std::uint64_t offset_ = 0;
+  std::uint32_t frames_ = 0;
+  bool finished_ = false;
+  bool has_uvs_ = false;
+  Vec3 bbox_min_, bbox_max_;
+  // Current segment.
+  codec::KeyEncoding key_;
+  std::unique_ptr<codec::InterCoder> inter_;
+  codec::ByteWriter payload_;
+  std::uint32_t segment_first_ = 0, segment_frames_ = 0;
+  std::vector<SegmentInfo> segments_;
+};
+
+/// Options for `StreamReader::decode`.
+struct DecodeOptions {
+  std::size_t first = 0;                                          ///< First frame wanted.
+  std::size_t last = std::numeric_limits<std::size_t>::max();    ///< Last frame wanted (inclusive).
+  bool skip_damaged = false;  ///< Report damaged segments to `on_damage` and go on, instead of throwing.
+};
+
+/// Reads a .tmv stream: header and index at once, segments on demand.
+class StreamReader {
+ public:
+  /// Throws DecodeError naming the file on a bad magic, version or header.
+  static StreamReader open(const std::filesystem::path& path);
+  static StreamReader from_memory(std::vector<std::uint8_t> bytes, std::string name = "<memory>");
+
+  [[nodiscard]] const StreamInfo& info() const { return info_; }
+  [[nodiscard]] const std::vector<SegmentInfo>& segments() const { return segments_; }
+  [[nodiscard]] const std::string& name() const { return name_; }
+
+  /// Decodes segment `i`: calls `sink(frame, mesh)` for each of its frames in
+  /// [first, last] (the mesh is reused between calls). Throws DecodeError
+  /// naming the file, segment and frame on damage.
+  void decode_segment(std::size_t i, const std::function<void(std::size_t, const Mesh&)>& sink,
+                      std::size_t first = 0, std::size_t last = std::numeric_limits<std::size_t>::max()) const;
+
+  /// Decodes the segments that hold frames in [options.first, options.last].
+  /// With `skip_damaged`, a damaged segment is reported to `on_damage` and
+  /// skipped. Returns the number of frames passed to `sink`.
+  std::size_t decode(const std::function<void(std::size_t, const Mesh&)>& sink, const DecodeOptions& options = {},
+                     const std::function<void(const SegmentInfo&, const DecodeError&)>& on_damage = {}) const;
+
+ private:
+  StreamReader() = default;
+  void load();
+  void scan();
+  std::vector<std::uint8_t> read(std::uint64_t offset, std::uint64_t size, const std::string& what) const;
+
+  std::string name_;
+  std::shared_ptr<std::ifstream> file_;     // file-backed
+  std::vector<std::uint8_t> memory_;       // memory-backed
+  std::uint64_t size_ = 0;
+  StreamInfo info_;
+  std::vector<SegmentInfo> segments_;
+};
+
+}  // namespace tempomesh
