@@ -22,3 +22,7 @@ target_link_libraries(track_ground_truth PRIVATE tempomesh::track tempomesh::sam
 
 add_executable(pose_fit pose_fit.cpp)
 target_link_libraries(pose_fit PRIVATE tempomesh::deform tempomesh::eval tempomesh::io tempomesh_options)
+
+add_executable(codec_vs_draco codec_vs_draco.cpp)
+target_link_libraries(codec_vs_draco PRIVATE tempomesh::codec tempomesh::track tempomesh::eval tempomesh::io draco::draco
+                      fmt::fmt nlohmann_json::nlohmann_json tempomesh_options)

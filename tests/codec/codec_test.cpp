@@ -87,7 +87,7 @@ void expect_key_round_trip(const Mesh& mesh, double step) {
   codec::Grid3 grid;
   grid.step = step;
   grid.origin = bounding_box(mesh).min;
-  const codec::KeyEncoding enc = codec::encode_key(mesh, grid, 1, 12);
+  const codec::KeyEncoding enc = codec::encode_key(mesh, grid, codec::KeyCoding{});
   const codec::KeyFrame dec = codec::decode_key(enc.bytes.data(), enc.bytes.size(), "test");
   ASSERT_EQ(dec.positions.size(), enc.decoded.positions.size());
   ASSERT_EQ(dec.faces, enc.decoded.faces);

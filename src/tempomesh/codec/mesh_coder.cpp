@@ -3,6 +3,9 @@
 #include "tempomesh/codec/bytes.h"
 #include "tempomesh/codec/entropy.h"
 
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -238,11 +241,12 @@ class KeyCoder {
         const std::uint32_t b = corner_uv(u, h_uv[1], kRoleGate, uv_gu, last_uv_, models_.uv_seed, &s_u);
         std::array<std::int64_t, 2> pred{};
         const bool same_chart = s_v == kUvRef && s_u == kUvRef;
-        for (int i = 0; i < 2; ++i) {
-          const auto k = static_cast<std::size_t>(i);
-          const std::int64_t sum = std::int64_t{out_.uvs[a][k]} + out_.uvs[b][k];
-          pred[k] = same_chart ? sum - out_.uvs[uv_gc][k] : div_round(sum, 2);
-        }
+        if (!same_chart || !uv_from_geometry(u, v, w, out_.uvs[b], out_.uvs[a], out_.uvs[uv_gc], pred))
+          for (int i = 0; i < 2; ++i) {
+            const auto k = static_cast<std::size_t>(i);
+            const std::int64_t sum = std::int64_t{out_.uvs[a][k]} + out_.uvs[b][k];
+            pred[k] = same_chart ? sum - out_.uvs[uv_gc][k] : div_round(sum, 2);
+          }
         const unsigned role = sym == kNew ? kRoleApexNew : kRoleApexOld;
         const std::uint32_t cw = corner_uv(w, h_uv[2], role, first_uv(w), pred,
                                            same_chart ? models_.uv_parallelogram : models_.uv_mean, nullptr);
@@ -285,6 +289,44 @@ class KeyCoder {
     for (; it != edges_.end() && it->first == key; ++it)
       if (!done_[it->second]) return it->second;
     return kNone;
+  }
+
+  /// Predicts the UV of apex `w` of a face across the edge (u, v) from the
+  /// shape of the triangle in space: the apex's foot on the edge and its
+  /// height, mapped into the UV plane along the edge's UVs (tu, tv), on the
+  /// side away from the face already decoded (UV tc). IEEE double, this order
+  /// of operations (docs/FORMAT.md). False when the edge is degenerate.
+  bool uv_from_geometry(std::uint32_t u, std::uint32_t v, std::uint32_t w, const IVec2& tu, const IVec2& tv,
+                        const IVec2& tc, std::array<std::int64_t, 2>& pred) const {
+    const IVec3& pu = out_.positions[u];
+    const IVec3& pv = out_.positions[v];
+    const IVec3& pw = out_.positions[w];
+    double e[3], d[3];
+    for (std::size_t i = 0; i < 3; ++i) {
+      e[i] = static_cast<double>(pv[i]) - static_cast<double>(pu[i]);
+      d[i] = static_cast<double>(pw[i]) - static_cast<double>(pu[i]);
+    }
+    const double le2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
+    const double tex = static_cast<double>(tv[0]) - static_cast<double>(tu[0]);
+    const double tey = static_cast<double>(tv[1]) - static_cast<double>(tu[1]);
+    if (le2 <= 0.0 || (tex == 0.0 && tey == 0.0)) return false;
+    const double x = (d[0] * e[0] + d[1] * e[1] + d[2] * e[2]) / le2;
+    double h2 = 0.0;
+    for (std::size_t i = 0; i < 3; ++i) {
+      const double r = d[i] - x * e[i];
+      h2 += r * r;
+    }
+    const double scale = std::sqrt(h2 / le2);
+    const double cx = static_cast<double>(tc[0]) - static_cast<double>(tu[0]);
+    const double cy = static_cast<double>(tc[1]) - static_cast<double>(tu[1]);
+    const double side = tex * cy - tey * cx;  // > 0: the decoded face lies left of the edge
+    const double sgn = side > 0.0 ? -1.0 : 1.0;
+    const double px = static_cast<double>(tu[0]) + x * tex + sgn * scale * -tey;
+    const double py = static_cast<double>(tu[1]) + x * tey + sgn * scale * tex;
+    if (!std::isfinite(px) || !std::isfinite(py) || std::fabs(px) > 1e15 || std::fabs(py) > 1e15) return false;
+    pred[0] = static_cast<std::int64_t>(std::floor(px + 0.5));
+    pred[1] = static_cast<std::int64_t>(std::floor(py + 0.5));
+    return true;
   }
 
   std::uint32_t first_uv(std::uint32_t vertex) const {
@@ -460,8 +502,12 @@ IVec2 Grid2::quantize(const Vec2& p) const {
 }
 Vec2 Grid2::point(const IVec2& q) const { return {origin.x() + step * q[0], origin.y() + step * q[1]}; }
 
-KeyEncoding encode_key(const Mesh& mesh, const Grid3& grid, std::uint32_t quant, int uv_bits) {
+KeyEncoding encode_key(const Mesh& mesh, const Grid3& grid, const KeyCoding& coding) {
+  const std::uint32_t quant = coding.quant, lattice_shift = coding.lattice_shift;
+  const int uv_bits = coding.uv_bits;
+  if (coding.residual_step < 1 || coding.residual_step > kMaxQuant) throw Error("key frame coder: residual step out of range");
   if (quant < 1 || quant > kMaxQuant) throw Error("key frame coder: residual step out of range");
+  if (lattice_shift > kMaxLatticeShift) throw Error("key frame coder: lattice shift out of range");
   Grid3 coarse = grid;
   coarse.step = grid.step * quant;
   if (mesh.empty()) throw MeshError("key frame coder: empty mesh");
@@ -512,6 +558,8 @@ KeyEncoding encode_key(const Mesh& mesh, const Grid3& grid, std::uint32_t quant,
   w.u32(m);
   w.u32(used_uvs);
   w.u32(quant);
+  w.u32(coding.residual_step);
+  w.u32(lattice_shift);
   for (int a = 0; a < 3; ++a) w.f64(grid.origin[a]);
   w.f64(grid.step);
   w.f64(uv_grid.origin.x());
@@ -528,6 +576,8 @@ KeyEncoding encode_key(const Mesh& mesh, const Grid3& grid, std::uint32_t quant,
   for (IVec3& p : out.decoded.positions)
     for (std::int32_t& x : p) x *= static_cast<std::int32_t>(quant);
   out.decoded.quant = quant;
+  out.decoded.residual_step = coding.residual_step;
+  out.decoded.lattice_shift = lattice_shift;
   out.decoded.grid = grid;
   out.decoded.uv_grid = uv_grid;
   out.decoded.texture = mesh.texture_path;
@@ -539,6 +589,10 @@ KeyFrame decode_key(const std::uint8_t* data, std::size_t size, const std::strin
   ByteReader r(data, size, what);
   const std::uint32_t n = r.u32(), m = r.u32(), nuv = r.u32(), quant = r.u32();
   if (quant < 1 || quant > kMaxQuant) r.fail("residual step " + std::to_string(quant) + " out of range");
+  const std::uint32_t residual_step = r.u32();
+  if (residual_step < 1 || residual_step > kMaxQuant) r.fail("residual step " + std::to_string(residual_step) + " out of range");
+  const std::uint32_t lattice_shift = r.u32();
+  if (lattice_shift > kMaxLatticeShift) r.fail("lattice shift " + std::to_string(lattice_shift) + " out of range");
   Grid3 grid;
   for (int a = 0; a < 3; ++a) grid.origin[a] = r.f64();
   grid.step = r.f64();
@@ -568,6 +622,8 @@ KeyFrame decode_key(const std::uint8_t* data, std::size_t size, const std::strin
       x = static_cast<std::int32_t>(v);
     }
   key.quant = quant;
+  key.residual_step = residual_step;
+  key.lattice_shift = lattice_shift;
   key.grid = grid;
   key.uv_grid = uv_grid;
   key.texture = std::move(texture);
@@ -595,20 +651,25 @@ Mesh to_mesh(const KeyFrame& key, const std::vector<IVec3>& positions) {
 
 namespace {
 
+constexpr int kWeightBits = 10;  // per axis; a corner's weight has 3 * kWeightBits bits
+constexpr std::int64_t kWeightOne = std::int64_t{1} << (3 * kWeightBits);
+constexpr std::int64_t kMaxLatticeValue = std::int64_t{1} << 30;
+
 struct InterModels {
   std::array<BitModel, 4> moved;                 // context: earlier neighbours that moved (0, 1, 2+; 3: none)
   std::array<std::array<IntModel, 3>, 3> value;  // [axis][context: neighbours' residual size]
+  std::array<IntModel, 3> lattice;               // change of a lattice corner's motion since the last frame
 };
 
-/// The per-vertex loop of an inter frame, both directions. `cur` is read
-/// (encoder) or written (decoder) vertex by vertex; the prediction uses only
-/// vertices already done.
+/// The per-vertex loop of an inter frame, both directions. The prediction is
+/// the previous decoded position plus the lattice motion `lat`, and in mode 1
+/// also the mean deviation of the already-decoded neighbours from their
+/// lattice motion. The encoder rounds target - prediction to `quant` units.
 template <bool Encode>
-bool inter_pass(Coder<Encode>& c, int mode, std::int64_t quant, const std::vector<std::uint32_t>& start,
-                const std::vector<std::uint32_t>& nbrs, const std::vector<IVec3>& prev,
-                const std::vector<IVec3>& prev2, const std::vector<IVec3>* target, std::vector<IVec3>& cur,
-                std::vector<std::uint8_t>& moved, std::vector<IVec3>& residual) {
-  InterModels models;
+bool inter_pass(Coder<Encode>& c, InterModels& models, int mode, std::int64_t quant, std::int64_t dead_zone,
+                const std::vector<std::uint32_t>& start, const std::vector<std::uint32_t>& nbrs,
+                const std::vector<IVec3>& prev, const std::vector<IVec3>& lat, const std::vector<IVec3>* target,
+                std::vector<IVec3>& cur, std::vector<std::uint8_t>& moved, std::vector<IVec3>& residual) {
   const std::size_t n = prev.size();
   for (std::size_t v = 0; v < n; ++v) {
     const std::uint32_t b = start[v], e = start[v + 1];
@@ -616,19 +677,15 @@ bool inter_pass(Coder<Encode>& c, int mode, std::int64_t quant, const std::vecto
     std::array<std::int64_t, 3> pred{};
     std::array<std::int64_t, 3> rsize{};
     unsigned nmoved = 0;
-    for (int a = 0; a < 3; ++a) {
-      const auto i = static_cast<std::size_t>(a);
+    for (std::size_t i = 0; i < 3; ++i) {
       std::int64_t s = 0;
       for (std::uint32_t j = b; j < e; ++j) {
         const std::uint32_t w = nbrs[j];
-        std::int64_t d = std::int64_t{cur[w][i]} - prev[w][i];
-        if (mode == 1) d -= std::int64_t{prev[w][i]} - prev2[w][i];
-        s += d;
+        s += std::int64_t{cur[w][i]} - prev[w][i] - lat[w][i];
         rsize[i] += residual[w][i] < 0 ? -std::int64_t{residual[w][i]} : residual[w][i];
       }
-      std::int64_t p = prev[v][i];
-      if (mode == 1) p += std::int64_t{prev[v][i]} - prev2[v][i];
-      if (k > 0) p += div_round(s, k);
+      std::int64_t p = std::int64_t{prev[v][i]} + lat[v][i];
+      if (mode == 1 && k > 0) p += div_round(s, k);
       pred[i] = p;
     }
     for (std::uint32_t j = b; j < e; ++j) nmoved += moved[nbrs[j]];
@@ -636,7 +693,10 @@ bool inter_pass(Coder<Encode>& c, int mode, std::int64_t quant, const std::vecto
     unsigned any = 0;
     std::array<std::int64_t, 3> r{};
     if constexpr (Encode) {
-      for (std::size_t i = 0; i < 3; ++i) r[i] = div_round(std::int64_t{(*target)[v][i]} - pred[i], quant);
+      for (std::size_t i = 0; i < 3; ++i) {
+        const std::int64_t err = std::int64_t{(*target)[v][i]} - pred[i];
+        r[i] = (err < 0 ? -err : err) <= dead_zone ? 0 : div_round(err, quant);
+      }
       any = (r[0] | r[1] | r[2]) != 0 ? 1u : 0u;
     }
     c.bit(models.moved[mctx], any);
@@ -650,7 +710,7 @@ bool inter_pass(Coder<Encode>& c, int mode, std::int64_t quant, const std::vecto
       const std::int64_t value = pred[i] + r[i] * quant;
       if (value < -kMaxCoordinate || value > kMaxCoordinate) return false;
       cur[v][i] = static_cast<std::int32_t>(value);
-      residual[v][i] = static_cast<std::int32_t>(std::clamp<std::int64_t>(r[i], -kMaxCoordinate, kMaxCoordinate));
+      residual[v][i] = static_cast<std::int32_t>(r[i]);
     }
   }
   return true;
@@ -658,7 +718,16 @@ bool inter_pass(Coder<Encode>& c, int mode, std::int64_t quant, const std::vecto
 
 }  // namespace
 
-InterCoder::InterCoder(const KeyFrame& key) : quant_(key.quant), faces_(key.faces), prev_(key.positions) {
+/// The encoder's least-squares fit of the lattice motion: the normal
+/// equations of sum_v |d_v - W_v D|^2 + lambda |grad D|^2 depend on the key
+/// only, so they are factorised once per segment.
+struct InterCoder::LatticeFit {
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
+  bool ok = false;
+};
+
+InterCoder::InterCoder(const KeyFrame& key)
+    : quant_(key.residual_step), dead_zone_(key.residual_step / 2), lattice_shift_(key.lattice_shift), faces_(key.faces), prev_(key.positions) {
   const std::size_t n = key.positions.size();
   std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs;  // (vertex, earlier neighbour)
   pairs.reserve(3 * key.faces.size());
@@ -674,34 +743,147 @@ InterCoder::InterCoder(const KeyFrame& key) : quant_(key.quant), faces_(key.face
   for (std::size_t i = 0; i < n; ++i) nbr_start_[i + 1] += nbr_start_[i];
   nbrs_.reserve(pairs.size());
   for (const auto& p : pairs) nbrs_.push_back(p.second);
+
+  // The lattice: cells of 2^shift grid units over the key; each vertex moves
+  // with the trilinear blend of its cell's eight corners.
+  lattice_unit_ = std::max<std::int64_t>(1, std::int64_t{key.quant} / 4);
+  lat_.assign(n, IVec3{});
+  if (lattice_shift_ == 0 || n == 0) return;
+  const int sh = static_cast<int>(lattice_shift_);
+  std::array<std::int64_t, 3> lo{};
+  lo.fill(std::numeric_limits<std::int64_t>::max());
+  for (const IVec3& p : key.positions)
+    for (std::size_t a = 0; a < 3; ++a) lo[a] = std::min(lo[a], std::int64_t{p[a]} >> sh);
+  std::vector<std::uint64_t> keys;
+  keys.reserve(8 * n);
+  corner_.resize(n);
+  weight_.resize(n);
+  std::vector<std::array<std::uint64_t, 8>> vkeys(n);
+  for (std::size_t v = 0; v < n; ++v) {
+    std::array<std::int64_t, 3> cell{}, w1{};
+    for (std::size_t a = 0; a < 3; ++a) {
+      const std::int64_t x = key.positions[v][a];
+      cell[a] = (x >> sh) - lo[a];
+      if (cell[a] + 1 >= (std::int64_t{1} << 21)) throw DecodeError("inter frame coder: lattice too large");
+      const std::int64_t fr = x - ((x >> sh) << sh);
+      w1[a] = (fr << kWeightBits) >> sh;
+    }
+    for (unsigned c = 0; c < 8; ++c) {
+      std::int64_t w = 1;
+      std::uint64_t packed = 0;
+      for (std::size_t a = 0; a < 3; ++a) {
+        const unsigned bit = (c >> a) & 1u;
+        w *= bit ? w1[a] : (std::int64_t{1} << kWeightBits) - w1[a];
+        packed |= static_cast<std::uint64_t>(cell[a] + bit) << (21 * a);
+      }
+      weight_[v][c] = static_cast<std::int32_t>(w);
+      vkeys[v][c] = packed;
+      keys.push_back(packed);
+    }
+  }
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  for (std::size_t v = 0; v < n; ++v)
+    for (unsigned c = 0; c < 8; ++c)
+      corner_[v][c] = static_cast<std::uint32_t>(std::lower_bound(keys.begin(), keys.end(), vkeys[v][c]) - keys.begin());
+  corner_keys_ = std::move(keys);
+  lattice_.assign(corner_keys_.size(), IVec3{});
+}
+
+InterCoder::~InterCoder() = default;
+InterCoder::InterCoder(InterCoder&&) noexcept = default;
+
+void InterCoder::blend_lattice(const std::vector<IVec3>& corners) {
+  if (corner_.empty()) return;
+  for (std::size_t v = 0; v < lat_.size(); ++v)
+    for (std::size_t a = 0; a < 3; ++a) {
+      std::int64_t s = 0;
+      for (unsigned c = 0; c < 8; ++c) s += std::int64_t{weight_[v][c]} * corners[corner_[v][c]][a] * lattice_unit_;
+      lat_[v][a] = static_cast<std::int32_t>(div_round(s, kWeightOne));
+    }
+}
+
+std::vector<IVec3> InterCoder::fit_lattice(const std::vector<IVec3>& positions) {
+  const std::size_t nc = corner_keys_.size(), n = prev_.size();
+  if (!fit_) {
+    fit_ = std::make_unique<LatticeFit>();
+    std::vector<Eigen::Triplet<double>> t;
+    t.reserve(64 * n + 7 * nc);
+    for (std::size_t v = 0; v < n; ++v)
+      for (unsigned a = 0; a < 8; ++a)
+        for (unsigned b = 0; b < 8; ++b)
+          t.emplace_back(static_cast<int>(corner_[v][a]), static_cast<int>(corner_[v][b]),
+                         static_cast<double>(weight_[v][a]) * static_cast<double>(weight_[v][b]) /
+                             (static_cast<double>(kWeightOne) * static_cast<double>(kWeightOne)));
+    // Smoothness between lattice neighbours (holds corners few vertices see).
+    constexpr double lambda = 0.05;
+    for (std::size_t i = 0; i < nc; ++i)
+      for (unsigned a = 0; a < 3; ++a) {
+        const std::uint64_t nb = corner_keys_[i] + (std::uint64_t{1} << (21 * a));
+        const auto it = std::lower_bound(corner_keys_.begin(), corner_keys_.end(), nb);
+        if (it == corner_keys_.end() || *it != nb) continue;
+        const auto j = static_cast<int>(it - corner_keys_.begin());
+        const int ii = static_cast<int>(i);
+        t.emplace_back(ii, ii, lambda);
+        t.emplace_back(j, j, lambda);
+        t.emplace_back(ii, j, -lambda);
+        t.emplace_back(j, ii, -lambda);
+      }
+    for (std::size_t i = 0; i < nc; ++i) t.emplace_back(static_cast<int>(i), static_cast<int>(i), 1e-6);
+    Eigen::SparseMatrix<double> A(static_cast<int>(nc), static_cast<int>(nc));
+    A.setFromTriplets(t.begin(), t.end());
+    fit_->ldlt.compute(A);
+    fit_->ok = fit_->ldlt.info() == Eigen::Success;
+  }
+  std::vector<IVec3> out(nc, IVec3{});
+  if (!fit_->ok) return out;
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(static_cast<int>(nc), 3);
+  for (std::size_t v = 0; v < n; ++v)
+    for (unsigned c = 0; c < 8; ++c) {
+      const double w = static_cast<double>(weight_[v][c]) / static_cast<double>(kWeightOne);
+      for (int a = 0; a < 3; ++a)
+        rhs(static_cast<int>(corner_[v][c]), a) +=
+            w * static_cast<double>(std::int64_t{positions[v][static_cast<std::size_t>(a)]} - prev_[v][static_cast<std::size_t>(a)]);
+    }
+  const Eigen::MatrixXd x = fit_->ldlt.solve(rhs);
+  const double lim = static_cast<double>(kMaxLatticeValue / lattice_unit_);
+  for (std::size_t i = 0; i < nc; ++i)
+    for (int a = 0; a < 3; ++a) {
+      const double value = std::round(x(static_cast<int>(i), a) / static_cast<double>(lattice_unit_));
+      out[i][static_cast<std::size_t>(a)] = static_cast<std::int32_t>(std::isfinite(value) ? std::clamp(value, -lim, lim) : 0.0);
+    }
+  return out;
 }
 
 std::vector<std::uint8_t> InterCoder::encode_mode(const std::vector<IVec3>& positions, int mode,
-                                                  std::vector<std::uint8_t>& moved,
+                                                  const std::vector<IVec3>& corners, std::vector<std::uint8_t>& moved,
                                                   std::vector<IVec3>& decoded) const {
   Coder<true> c;
+  InterModels models;
+  for (std::size_t i = 0; i < corners.size(); ++i)
+    for (std::size_t a = 0; a < 3; ++a) models.lattice[a].encode(c.rc, std::int64_t{corners[i][a]} - lattice_[i][a]);
   decoded.assign(prev_.size(), IVec3{});
   moved.assign(prev_.size(), 0);
   std::vector<IVec3> residual(prev_.size(), IVec3{});
-  if (!inter_pass<true>(c, mode, quant_, nbr_start_, nbrs_, prev_, prev2_, &positions, decoded, moved, residual))
+  if (!inter_pass<true>(c, models, mode, quant_, dead_zone_, nbr_start_, nbrs_, prev_, lat_, &positions, decoded, moved, residual))
     throw Error("inter frame coder: position out of range");
   return c.rc.finish();
 }
 
 std::vector<std::uint8_t> InterCoder::encode(const std::vector<IVec3>& positions, InterStats* stats) {
   if (positions.size() != prev_.size()) throw Error("inter frame coder: vertex count differs from the key's");
+  const std::vector<IVec3> corners = corner_keys_.empty() ? std::vector<IVec3>{} : fit_lattice(positions);
+  blend_lattice(corners);
   std::vector<std::uint8_t> moved, moved_alt;
   std::vector<IVec3> decoded, decoded_alt;
-  std::vector<std::uint8_t> best = encode_mode(positions, 0, moved, decoded);
+  std::vector<std::uint8_t> best = encode_mode(positions, 0, corners, moved, decoded);
   int mode = 0;
-  if (has_prev2_) {
-    std::vector<std::uint8_t> alt = encode_mode(positions, 1, moved_alt, decoded_alt);
-    if (alt.size() < best.size()) {
-      best.swap(alt);
-      moved.swap(moved_alt);
-      decoded.swap(decoded_alt);
-      mode = 1;
-    }
+  std::vector<std::uint8_t> alt = encode_mode(positions, 1, corners, moved_alt, decoded_alt);
+  if (alt.size() < best.size()) {
+    best.swap(alt);
+    moved.swap(moved_alt);
+    decoded.swap(decoded_alt);
+    mode = 1;
   }
   if (stats) {
     stats->mode = mode;
@@ -714,29 +896,36 @@ std::vector<std::uint8_t> InterCoder::encode(const std::vector<IVec3>& positions
   out.reserve(best.size() + 1);
   out.push_back(static_cast<std::uint8_t>(mode));
   out.insert(out.end(), best.begin(), best.end());
-  advance(std::move(decoded));
+  lattice_ = corners;
+  prev_ = std::move(decoded);
   return out;
 }
 
 const std::vector<IVec3>& InterCoder::decode(const std::uint8_t* data, std::size_t size, const std::string& what) {
   if (size < 1) throw DecodeError(what + ": empty frame block");
   const int mode = data[0];
-  if (mode > 1 || (mode == 1 && !has_prev2_)) throw DecodeError(what + ": unknown predictor " + std::to_string(mode));
+  if (mode > 1) throw DecodeError(what + ": unknown predictor " + std::to_string(mode));
   Coder<false> c(data + 1, size - 1);
+  InterModels models;
+  const std::int64_t lim = kMaxLatticeValue / lattice_unit_;
+  for (IVec3& corner : lattice_)
+    for (std::size_t a = 0; a < 3; ++a) {
+      std::int64_t d = 0;
+      if (!models.lattice[a].decode(c.rc, d)) throw DecodeError(what + ": lattice motion out of range (damaged)");
+      const std::int64_t value = corner[a] + d;
+      if (value < -lim || value > lim) throw DecodeError(what + ": lattice motion out of range (damaged)");
+      corner[a] = static_cast<std::int32_t>(value);
+    }
+  if (c.rc.overrun()) throw DecodeError(what + ": truncated frame block");
+  blend_lattice(lattice_);
   std::vector<IVec3> cur(prev_.size(), IVec3{});
   std::vector<std::uint8_t> moved(prev_.size(), 0);
   std::vector<IVec3> residual(prev_.size(), IVec3{});
-  if (!inter_pass<false>(c, mode, quant_, nbr_start_, nbrs_, prev_, prev2_, nullptr, cur, moved, residual))
+  if (!inter_pass<false>(c, models, mode, quant_, 0, nbr_start_, nbrs_, prev_, lat_, nullptr, cur, moved, residual))
     throw DecodeError(what + ": residual out of range (damaged)");
   if (c.rc.overrun()) throw DecodeError(what + ": truncated frame block");
-  advance(std::move(cur));
+  prev_ = std::move(cur);
   return prev_;
-}
-
-void InterCoder::advance(std::vector<IVec3> positions) {
-  prev2_.swap(prev_);
-  prev_ = std::move(positions);
-  has_prev2_ = true;
 }
 
 }  // namespace tempomesh::codec

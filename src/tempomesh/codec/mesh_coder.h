@@ -20,6 +20,7 @@
 #include "tempomesh/core/mesh.h"
 
 #include <array>
+#include <memory>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -48,6 +49,8 @@ inline constexpr std::uint32_t kMaxVertices = 1u << 24;
 inline constexpr std::uint32_t kMaxFaces = 1u << 25;
 /// Grid coordinates stay within +-2^30.
 inline constexpr std::int64_t kMaxCoordinate = std::int64_t{1} << 30;
+/// Largest lattice shift (cells of 2^20 grid units).
+inline constexpr std::uint32_t kMaxLatticeShift = 20;
 /// Largest inter-frame residual step, in grid units.
 inline constexpr std::uint32_t kMaxQuant = 1u << 16;
 
@@ -62,6 +65,11 @@ struct KeyFrame {
   /// Residual step of the inter frames, in grid units; the key's own positions
   /// are multiples of it (coded on the coarse grid).
   std::uint32_t quant = 1;
+  /// Inter-frame corrections are multiples of this many grid units.
+  std::uint32_t residual_step = 1;
+  /// Inter frames predict motion from a lattice of cells 2^lattice_shift grid
+  /// units wide (0: no lattice).
+  std::uint32_t lattice_shift = 0;
   std::string texture, material;
 };
 
@@ -72,11 +80,17 @@ struct KeyEncoding {
   KeyFrame decoded;                  ///< Exactly what `decode_key` returns for `bytes`.
 };
 
+/// How a key frame and its inter frames are quantized.
+struct KeyCoding {
+  std::uint32_t quant = 1;          ///< The key's positions are coded on a grid of quant * grid.step.
+  std::uint32_t residual_step = 1;  ///< Inter-frame corrections are multiples of this many grid units.
+  std::uint32_t lattice_shift = 0;  ///< Motion lattice cells of 2^shift grid units (0: none).
+  int uv_bits = 12;                 ///< UVs on this many bits over their range (1..20).
+};
+
 /// Codes `mesh` (any triangle mesh: several components, boundaries and
-/// non-manifold edges fall back to seed faces) on the grid of step
-/// `grid.step * quant` (the inter frames then refine on `grid`), UVs on
-/// `uv_bits` bits over their range (1..20).
-KeyEncoding encode_key(const Mesh& mesh, const Grid3& grid, std::uint32_t quant, int uv_bits);
+/// non-manifold edges fall back to seed faces) as `coding` says.
+KeyEncoding encode_key(const Mesh& mesh, const Grid3& grid, const KeyCoding& coding);
 
 /// Decodes a key block. Throws DecodeError("<what>: ...") on damage.
 KeyFrame decode_key(const std::uint8_t* data, std::size_t size, const std::string& what);
@@ -97,25 +111,45 @@ struct InterStats {
 class InterCoder {
  public:
   explicit InterCoder(const KeyFrame& key);
+  ~InterCoder();
+  InterCoder(InterCoder&&) noexcept;
+  InterCoder(const InterCoder&) = delete;
+  InterCoder& operator=(const InterCoder&) = delete;
 
-  /// Codes the next frame (grid positions in the key's coded order) and makes it
-  /// the reference for the next one.
+  /// Codes the next frame (grid positions in the key's coded order) and makes
+  /// its decoded positions the reference for the next one.
   std::vector<std::uint8_t> encode(const std::vector<IVec3>& positions, InterStats* stats = nullptr);
   /// Decodes the next frame. Throws DecodeError("<what>: ...") on damage (the
   /// state is then unusable).
   const std::vector<IVec3>& decode(const std::uint8_t* data, std::size_t size, const std::string& what);
+  /// The last frame coded or decoded.
   [[nodiscard]] const std::vector<IVec3>& current() const { return prev_; }
+  [[nodiscard]] std::size_t lattice_corners() const { return corner_keys_.size(); }
+  /// Encoder: a vertex is corrected only where its prediction is farther than
+  /// this (grid units, per axis) from the input; default half the residual step.
+  void set_dead_zone(std::int64_t units) { dead_zone_ = units; }
 
  private:
-  std::vector<std::uint8_t> encode_mode(const std::vector<IVec3>& positions, int mode,
+  struct LatticeFit;
+  std::vector<IVec3> fit_lattice(const std::vector<IVec3>& positions);
+  void blend_lattice(const std::vector<IVec3>& corners);
+  std::vector<std::uint8_t> encode_mode(const std::vector<IVec3>& positions, int mode, const std::vector<IVec3>& corners,
                                         std::vector<std::uint8_t>& moved, std::vector<IVec3>& decoded) const;
-  void advance(std::vector<IVec3> positions);
 
-  std::int64_t quant_ = 1;
+  std::int64_t quant_ = 1, dead_zone_ = 0;
+  std::uint32_t lattice_shift_ = 0;
+  std::int64_t lattice_unit_ = 1;
   std::vector<std::uint32_t> nbr_start_, nbrs_;  // earlier neighbours (index < vertex), CSR
   std::vector<Tri> faces_;
-  std::vector<IVec3> prev_, prev2_;
-  bool has_prev2_ = false;
+  std::vector<IVec3> prev_;
+  // The motion lattice: corner keys (sorted), each vertex's eight corners and
+  // weights, the corners' motion of the last frame (lattice units), and its
+  // blend at every vertex (grid units).
+  std::vector<std::uint64_t> corner_keys_;
+  std::vector<std::array<std::uint32_t, 8>> corner_;
+  std::vector<std::array<std::int32_t, 8>> weight_;
+  std::vector<IVec3> lattice_, lat_;
+  std::unique_ptr<LatticeFit> fit_;
 };
 
 }  // namespace tempomesh::codec

@@ -4,6 +4,9 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <optional>
+
+#include "tempomesh/core/geometry.h"
 
 namespace tempomesh {
 namespace {
@@ -22,6 +25,8 @@ constexpr std::uint32_t kFlagUvs = 1;
 constexpr std::uint32_t kMaxPayload = 1u << 30;
 /// Inter-frame residual step in fine grid units.
 constexpr std::uint32_t kQuant = 16;
+/// Cells of the inter frames' motion lattice along the key's diagonal.
+constexpr double kLatticeCells = 12.0;
 
 std::vector<std::uint8_t> header_bytes(const StreamInfo& info, std::uint64_t index_offset, std::uint32_t index_size) {
   ByteWriter w;
@@ -131,8 +136,17 @@ CodedFrame StreamWriter::add_key(const Mesh& key) {
   Vec3 lo = key.positions[0];
   for (const Vec3& p : key.positions) lo = lo.cwiseMin(p);
   for (int a = 0; a < 3; ++a) grid.origin[a] = std::floor(lo[a] / step_) * step_;
-  key_ = codec::encode_key(key, grid, kQuant, options_.uv_bits);
+  // Motion lattice: about kLatticeCells cells along the diagonal (a power of two in grid units).
+  const double cells = bounding_box(key).diagonal() / fine_step_ / kLatticeCells;
+  const auto shift = static_cast<std::uint32_t>(std::clamp(std::lround(std::log2(std::max(cells, 2.0))), 1L, 20L));
+  codec::KeyCoding coding;
+  coding.quant = kQuant;
+  coding.residual_step = kQuant;
+  coding.lattice_shift = shift;
+  coding.uv_bits = options_.uv_bits;
+  key_ = codec::encode_key(key, grid, coding);
   inter_ = std::make_unique<codec::InterCoder>(key_.decoded);
+  inter_->set_dead_zone(kQuant / 2);
   has_uvs_ = has_uvs_ || !key_.decoded.uv_faces.empty();
   payload_ = ByteWriter{};
   payload_.u32(static_cast<std::uint32_t>(key_.bytes.size()));
@@ -440,7 +454,12 @@ void StreamReader::decode_segment(std::size_t i, const std::function<void(std::s
   Mesh mesh = codec::to_mesh(key, key.positions);
   const std::size_t f0 = h.first_frame;
   if (f0 >= first && f0 <= last) sink(f0, mesh);
-  codec::InterCoder inter(key);
+  std::optional<codec::InterCoder> inter;
+  try {
+    inter.emplace(key);
+  } catch (const DecodeError& e) {
+    throw DecodeError(what + ": " + e.what());
+  }
   for (std::uint32_t k = 1; k < h.frames; ++k) {
     const std::size_t frame = f0 + k;
     if (frame > last) return;
@@ -448,7 +467,7 @@ void StreamReader::decode_segment(std::size_t i, const std::function<void(std::s
     const std::uint32_t size = ByteReader(r.view(4), 4, fwhat).u32();
     if (size > r.left()) throw DecodeError(fwhat + ": truncated block (" + std::to_string(size) + " bytes, " +
                                            std::to_string(r.left()) + " left)");
-    const std::vector<codec::IVec3>& q = inter.decode(r.view(size), size, fwhat);
+    const std::vector<codec::IVec3>& q = inter->decode(r.view(size), size, fwhat);
     if (frame >= first) {
       for (std::size_t v = 0; v < q.size(); ++v) mesh.positions[v] = key.grid.point(q[v]);
       sink(frame, mesh);

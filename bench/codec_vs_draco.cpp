@@ -1,0 +1,299 @@
+// Rate-distortion and decoding speed of the .tmv stream against Draco per
+// frame, both measured in one run on the same input frames:
+//
+//   codec_vs_draco INPUT [--frames N] [--every K] [--samples S]
+//                  [--tolerances t1,t2,...] [--json FILE]
+//
+// Draco: every frame encoded on its own (qp 8..11, UVs qt 12, cl 7; and
+// geometry only), decoded in process (timed). tempomesh: the sequence tracked
+// once and written at every tolerance (a share of the first frame's diagonal),
+// each stream decoded (timed). Quality: D1 PSNR (peak = the input frame's
+// bounding-box diagonal) of every K-th decoded frame against its input frame,
+// S surface samples per mesh. Prints one row per configuration and the byte
+// ratio at equal PSNR (docs/BENCHMARKS.md).
+#include "tempomesh/codec/stream.h"
+#include "tempomesh/core/geometry.h"
+#include "tempomesh/eval/metrics.h"
+#include "tempomesh/io/sequence.h"
+#include "tempomesh/track/track.h"
+
+#include <draco/compression/decode.h>
+#include <draco/compression/encode.h>
+#include <draco/mesh/triangle_soup_mesh_builder.h>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+using namespace tempomesh;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+std::unique_ptr<draco::Mesh> to_draco(const Mesh& m, bool uvs) {
+  draco::TriangleSoupMeshBuilder b;
+  b.Start(static_cast<int>(m.faces.size()));
+  const int pos = b.AddAttribute(draco::GeometryAttribute::POSITION, 3, draco::DT_FLOAT32);
+  const int tex = uvs ? b.AddAttribute(draco::GeometryAttribute::TEX_COORD, 2, draco::DT_FLOAT32) : -1;
+  for (std::size_t f = 0; f < m.faces.size(); ++f) {
+    float p[3][3], t[3][2];
+    for (int c = 0; c < 3; ++c) {
+      const Vec3& x = m.positions[m.faces[f][static_cast<std::size_t>(c)]];
+      for (int a = 0; a < 3; ++a) p[c][a] = static_cast<float>(x[a]);
+      if (uvs) {
+        const Vec2& u = m.uvs[m.uv_faces[f][static_cast<std::size_t>(c)]];
+        t[c][0] = static_cast<float>(u.x());
+        t[c][1] = static_cast<float>(u.y());
+      }
+    }
+    const draco::FaceIndex fi(static_cast<std::uint32_t>(f));
+    b.SetAttributeValuesForFace(pos, fi, p[0], p[1], p[2]);
+    if (uvs) b.SetAttributeValuesForFace(tex, fi, t[0], t[1], t[2]);
+  }
+  return b.Finalize();
+}
+
+/// Draco mesh back to positions and faces (what D1 needs).
+Mesh from_draco(const draco::Mesh& dm) {
+  Mesh m;
+  const draco::PointAttribute* pos = dm.GetNamedAttribute(draco::GeometryAttribute::POSITION);
+  m.positions.resize(pos->size());
+  for (draco::AttributeValueIndex i(0); i < static_cast<std::uint32_t>(pos->size()); ++i) {
+    float v[3];
+    pos->GetValue(i, v);
+    m.positions[i.value()] = Vec3(v[0], v[1], v[2]);
+  }
+  m.faces.reserve(dm.num_faces());
+  for (draco::FaceIndex f(0); f < dm.num_faces(); ++f) {
+    const auto& face = dm.face(f);
+    Tri t{};
+    for (int c = 0; c < 3; ++c) t[static_cast<std::size_t>(c)] = pos->mapped_index(face[c]).value();
+    if (t[0] != t[1] && t[1] != t[2] && t[0] != t[2]) m.faces.push_back(t);
+  }
+  return m;
+}
+
+struct Row {
+  std::string name;
+  bool ours = false, uvs = true;
+  double param = 0.0;            // qp or tolerance
+  double bytes = 0.0;            // total
+  double decode_seconds = 0.0;   // total
+  double inter_decode_seconds = 0.0;
+  std::size_t frames = 0, inter_frames = 0;
+  double psnr_sum = 0.0, psnr_min = 1e300;
+  std::size_t psnr_count = 0;
+  [[nodiscard]] double psnr() const { return psnr_count ? psnr_sum / static_cast<double>(psnr_count) : 0.0; }
+  [[nodiscard]] double per_frame() const { return frames ? bytes / static_cast<double>(frames) : 0.0; }
+};
+
+double d1(const Mesh& ref, const Mesh& test, std::size_t samples) {
+  CompareOptions o;
+  o.sampling.count = samples;
+  const Comparison c = compare(ref, test, o);
+  return c.d1 ? c.d1->psnr : 0.0;
+}
+
+/// Our bytes per frame at `psnr` on our curve (linear in PSNR between points);
+/// negative when the curve does not reach it.
+double ours_at(const std::vector<Row>& ours, double psnr) {
+  std::vector<const Row*> r;
+  for (const Row& x : ours) r.push_back(&x);
+  std::sort(r.begin(), r.end(), [](const Row* a, const Row* b) { return a->psnr() < b->psnr(); });
+  if (r.empty() || psnr > r.back()->psnr()) return -1.0;
+  if (psnr <= r.front()->psnr()) return r.front()->per_frame();
+  for (std::size_t i = 1; i < r.size(); ++i)
+    if (psnr <= r[i]->psnr()) {
+      const double t = (psnr - r[i - 1]->psnr()) / std::max(1e-9, r[i]->psnr() - r[i - 1]->psnr());
+      return r[i - 1]->per_frame() + t * (r[i]->per_frame() - r[i - 1]->per_frame());
+    }
+  return -1.0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: codec_vs_draco INPUT [--frames N] [--every K] [--samples S] [--tolerances a,b,..] [--json FILE]\n");
+    return 2;
+  }
+  std::string input = argv[1], json_path;
+  std::size_t max_frames = 1u << 30, every = 5, samples = 1000000;
+  std::vector<double> tolerances = {1.0e-4, 1.5e-4, 2.5e-4, 5e-4, 1e-3, 2e-3};
+  for (int i = 2; i + 1 < argc; i += 2) {
+    const std::string k = argv[i], v = argv[i + 1];
+    if (k == "--frames") max_frames = std::stoul(v);
+    else if (k == "--every") every = std::max<std::size_t>(1, std::stoul(v));
+    else if (k == "--samples") samples = std::stoul(v);
+    else if (k == "--json") json_path = v;
+    else if (k == "--tolerances") {
+      tolerances.clear();
+      std::size_t p = 0;
+      while (p < v.size()) {
+        const std::size_t q = v.find(',', p);
+        tolerances.push_back(std::stod(v.substr(p, q == std::string::npos ? std::string::npos : q - p)));
+        if (q == std::string::npos) break;
+        p = q + 1;
+      }
+    }
+  }
+  std::filesystem::path data = input;
+  if (!std::filesystem::exists(data.has_filename() && data.string().find('%') != std::string::npos ? data.parent_path() : data)) {
+    std::printf("SKIP: %s not found (the shared data sets live in ../shared/data)\n", input.c_str());
+    return 0;
+  }
+  const Sequence seq = Sequence::open(input);
+  const std::size_t n = std::min(max_frames, seq.size());
+  const std::filesystem::path tmp = std::filesystem::temp_directory_path() / fmt::format("codec_vs_draco_{}", getpid());
+  std::filesystem::create_directories(tmp);
+
+  // Draco per frame.
+  std::vector<Row> draco_rows;
+  for (bool uvs : {true, false})
+    for (int qp = 8; qp <= 11; ++qp) {
+      Row r;
+      r.name = fmt::format("draco qp {}{}", qp, uvs ? " qt 12" : " (geometry only)");
+      r.uvs = uvs;
+      r.param = qp;
+      draco_rows.push_back(r);
+    }
+  // Ours: one tracker, one writer per tolerance.
+  Tracker tracker;
+  std::vector<std::unique_ptr<StreamWriter>> writers;
+  std::vector<Row> our_rows;
+  double diagonal = 0.0, track_seconds = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Mesh frame = seq.load(i);
+    if (i == 0) {
+      diagonal = bounding_box(frame).diagonal();
+      for (double t : tolerances) {
+        StreamWriterOptions o;
+        o.tolerance = t * diagonal;
+        writers.push_back(std::make_unique<StreamWriter>(tmp / fmt::format("t{}.tmv", t), o));
+        Row r;
+        r.ours = true;
+        r.param = t;
+        r.name = fmt::format("tempomesh tolerance {:.2g} diag ({:.3g})", t, o.tolerance);
+        our_rows.push_back(r);
+      }
+    }
+    const bool measure = i % every == 0;
+    for (Row& r : draco_rows) {
+      const bool uvs = r.uvs && frame.has_uvs();
+      const auto dm = to_draco(frame, uvs);
+      draco::Encoder enc;
+      enc.SetSpeedOptions(3, 3);  // cl 7
+      enc.SetAttributeQuantization(draco::GeometryAttribute::POSITION, static_cast<int>(r.param));
+      if (uvs) enc.SetAttributeQuantization(draco::GeometryAttribute::TEX_COORD, 12);
+      draco::EncoderBuffer buf;
+      if (!enc.EncodeMeshToBuffer(*dm, &buf).ok()) {
+        std::fprintf(stderr, "draco failed on frame %zu\n", i);
+        return 1;
+      }
+      r.bytes += static_cast<double>(buf.size());
+      ++r.frames;
+      const auto t0 = Clock::now();
+      draco::DecoderBuffer in;
+      in.Init(buf.data(), buf.size());
+      draco::Decoder dec;
+      auto decoded = dec.DecodeMeshFromBuffer(&in);
+      r.decode_seconds += seconds_since(t0);
+      if (!decoded.ok()) return 1;
+      if (measure) {
+        const double p = d1(frame, from_draco(*decoded.value()), samples);
+        r.psnr_sum += p;
+        r.psnr_min = std::min(r.psnr_min, p);
+        ++r.psnr_count;
+      }
+    }
+    const auto t0 = Clock::now();
+    const TrackedFrame t = tracker.push(frame);
+    track_seconds += seconds_since(t0);
+    for (auto& w : writers) {
+      if (t.key) w->add_key(t.mesh);
+      else w->add_frame(t.mesh.positions);
+    }
+    std::fprintf(stderr, "\rframe %zu/%zu", i + 1, n);
+  }
+  std::fprintf(stderr, "\n");
+  for (std::size_t k = 0; k < writers.size(); ++k) {
+    writers[k]->finish();
+    Row& r = our_rows[k];
+    const std::filesystem::path path = tmp / fmt::format("t{}.tmv", tolerances[k]);
+    r.bytes = static_cast<double>(std::filesystem::file_size(path));
+    // Decode speed: the whole stream, nothing else timed.
+    const StreamReader reader = StreamReader::open(path);
+    std::size_t last_frame = 0;
+    auto t_prev = Clock::now();
+    bool in_key = true;
+    const auto t0 = Clock::now();
+    reader.decode([&](std::size_t f, const Mesh&) {
+      const double dt = seconds_since(t_prev);
+      bool key = false;
+      for (const SegmentInfo& s : reader.segments()) key = key || s.first_frame == f;
+      if (!key && !in_key) {
+        r.inter_decode_seconds += dt;
+        ++r.inter_frames;
+      }
+      in_key = key;
+      last_frame = f;
+      t_prev = Clock::now();
+    });
+    r.decode_seconds = seconds_since(t0);
+    r.frames = last_frame + 1;
+    // Quality against the input frames.
+    reader.decode([&](std::size_t f, const Mesh& m) {
+      if (f % every != 0) return;
+      const double p = d1(seq.load(f), m, samples);
+      r.psnr_sum += p;
+      r.psnr_min = std::min(r.psnr_min, p);
+      ++r.psnr_count;
+    });
+  }
+  std::filesystem::remove_all(tmp);
+
+  std::printf("%s: %zu frames, D1 PSNR over every %zu-th frame (%zu samples per mesh), tracking %.2f s per frame\n\n",
+              input.c_str(), n, every, samples, track_seconds / static_cast<double>(n));
+  std::printf("| configuration | bytes per frame | D1 PSNR mean (min) | decode ms per frame |\n|---|---|---|---|\n");
+  nlohmann::json rows = nlohmann::json::array();
+  for (const auto* set : {&draco_rows, &our_rows})
+    for (const Row& r : *set) {
+      const double ms = 1e3 * r.decode_seconds / static_cast<double>(std::max<std::size_t>(1, r.frames));
+      std::printf("| %s | %.0f | %.2f (%.2f) | %.3f%s |\n", r.name.c_str(), r.per_frame(), r.psnr(), r.psnr_min, ms,
+                  r.ours ? fmt::format(" (inter {:.3f})", 1e3 * r.inter_decode_seconds /
+                                                            static_cast<double>(std::max<std::size_t>(1, r.inter_frames))).c_str()
+                         : "");
+      rows.push_back({{"name", r.name}, {"bytes_per_frame", r.per_frame()}, {"psnr", r.psnr()}, {"psnr_min", r.psnr_min},
+                      {"decode_ms", ms}, {"ours", r.ours}, {"uvs", r.uvs}});
+    }
+  std::printf("\n| Draco point | Draco bytes/frame | ours at that PSNR | ratio | decode speed-up |\n|---|---|---|---|---|\n");
+  double ours_ms = 0.0;
+  for (const Row& r : our_rows) ours_ms = std::max(ours_ms, 1e3 * r.decode_seconds / static_cast<double>(std::max<std::size_t>(1, r.frames)));
+  for (const Row& d : draco_rows) {
+    if (!d.uvs) continue;
+    const double ours = ours_at(our_rows, d.psnr());
+    const double dms = 1e3 * d.decode_seconds / static_cast<double>(d.frames);
+    if (ours < 0)
+      std::printf("| %s (%.2f dB) | %.0f | not reached | - | %.1fx |\n", d.name.c_str(), d.psnr(), d.per_frame(), dms / ours_ms);
+    else
+      std::printf("| %s (%.2f dB) | %.0f | %.0f | 1/%.1f | %.1fx |\n", d.name.c_str(), d.psnr(), d.per_frame(), ours,
+                  d.per_frame() / ours, dms / ours_ms);
+  }
+  if (!json_path.empty()) {
+    std::ofstream(json_path) << nlohmann::json{{"input", input}, {"frames", n}, {"every", every}, {"samples", samples},
+                                               {"rows", rows}}.dump(2);
+  }
+  return 0;
+}
