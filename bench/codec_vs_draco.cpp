@@ -11,6 +11,7 @@
 // bounding-box diagonal) of every K-th decoded frame against its input frame,
 // S surface samples per mesh. Prints one row per configuration and the byte
 // ratio at equal PSNR (docs/BENCHMARKS.md).
+#include "tempomesh/codec/encode.h"
 #include "tempomesh/codec/stream.h"
 #include "tempomesh/core/geometry.h"
 #include "tempomesh/eval/metrics.h"
@@ -171,7 +172,7 @@ int main(int argc, char** argv) {
     }
   // Ours: one tracker, one writer per tolerance.
   Tracker tracker;
-  std::vector<std::unique_ptr<StreamWriter>> writers;
+  std::vector<std::unique_ptr<GroupWriter>> writers;
   std::vector<Row> our_rows;
   double diagonal = 0.0, track_seconds = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
@@ -181,7 +182,7 @@ int main(int argc, char** argv) {
       for (double t : tolerances) {
         StreamWriterOptions o;
         o.tolerance = t * diagonal;
-        writers.push_back(std::make_unique<StreamWriter>(tmp / fmt::format("t{}.tmv", t), o));
+        writers.push_back(std::make_unique<GroupWriter>(tmp / fmt::format("t{}.tmv", t), o));
         Row r;
         r.ours = true;
         r.param = t;
@@ -221,10 +222,7 @@ int main(int argc, char** argv) {
     const auto t0 = Clock::now();
     const TrackedFrame t = tracker.push(frame);
     track_seconds += seconds_since(t0);
-    for (auto& w : writers) {
-      if (t.key) w->add_key(t.mesh);
-      else w->add_frame(t.mesh.positions);
-    }
+    for (auto& w : writers) w->push(t);
     std::fprintf(stderr, "\rframe %zu/%zu", i + 1, n);
   }
   std::fprintf(stderr, "\n");

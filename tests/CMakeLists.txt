@@ -40,3 +40,8 @@ tempomesh_test(deform_test deform/deform_test.cpp tempomesh::deform tempomesh::i
 tempomesh_test(pose_fit_test deform/pose_fit_test.cpp tempomesh::deform)
 tempomesh_test(track_test track/track_test.cpp tempomesh::track tempomesh::sample tempomesh::eval)
 tempomesh_test(codec_test codec/codec_test.cpp tempomesh::codec)
+target_link_libraries(codec_test PRIVATE tempomesh::encode tempomesh::sample)
+target_compile_definitions(codec_test PRIVATE TEMPOMESH_TEST_STREAMS="${CMAKE_CURRENT_SOURCE_DIR}/codec/streams")
+# Writes tests/codec/streams/ (golden and must-fail streams); not a test.
+add_executable(make_test_streams codec/make_test_streams.cpp)
+target_link_libraries(make_test_streams PRIVATE tempomesh_test_support tempomesh::codec)

@@ -3,7 +3,12 @@
 #include "tempomesh/codec/stream.h"
 #include "tempomesh/core/geometry.h"
 
+#include "codec/test_streams.h"
 #include "support/shapes.h"
+#include "tempomesh/codec/encode.h"
+#include "tempomesh/io/io.h"
+#include "tempomesh/sample/sample.h"
+#include "tempomesh/track/track.h"
 
 #include <gtest/gtest.h>
 
@@ -12,7 +17,11 @@
 #include <filesystem>
 #include <map>
 #include <random>
+#include <fstream>
+#include <iterator>
 #include <set>
+
+#include <unistd.h>
 
 namespace tempomesh {
 namespace {
@@ -147,6 +156,301 @@ TEST(KeyCoder, SeamsBoundariesAndComponents) {
   m.positions.push_back(Vec3(0, 0, 2));
   m.faces.push_back({m.faces[0][0], m.faces[0][1], static_cast<std::uint32_t>(m.positions.size() - 1)});
   expect_key_round_trip(m, 1e-3);
+}
+
+
+// ---------------------------------------------------------------------------
+// Streams
+
+std::filesystem::path temp_path(const std::string& name) {
+  return std::filesystem::temp_directory_path() / ("tempomesh_codec_test_" + std::to_string(::getpid()) + "_" + name);
+}
+
+std::vector<std::uint8_t> read_bytes(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+/// Largest distance from a decoded vertex to the nearest vertex of `truth`.
+double worst_nearest(const Mesh& decoded, const Mesh& truth) {
+  double worst = 0.0;
+  for (const Vec3& p : decoded.positions) {
+    double best = 1e300;
+    for (const Vec3& q : truth.positions) best = std::min(best, (p - q).squaredNorm());
+    worst = std::max(worst, std::sqrt(best));
+  }
+  return worst;
+}
+
+std::map<std::size_t, Mesh> decode_all(const StreamReader& r, const DecodeOptions& o = {}) {
+  std::map<std::size_t, Mesh> out;
+  r.decode([&](std::size_t f, const Mesh& m) { out[f] = m; }, o);
+  return out;
+}
+
+TEST(Stream, EveryFrameWithinTheTolerance) {
+  for (const double tol : {2e-3, 5e-4}) {
+    const auto path = temp_path("tol.tmv");
+    const std::vector<CodedFrame> coded = test::write_stream(path, tol);
+    const StreamReader r = StreamReader::open(path);
+    EXPECT_EQ(r.info().frames, test::kStreamFrames);
+    EXPECT_EQ(r.info().segments, 2u);
+    EXPECT_TRUE(r.info().indexed);
+    EXPECT_TRUE(r.info().has_uvs);
+    EXPECT_DOUBLE_EQ(r.info().tolerance, tol);
+    EXPECT_EQ(r.info().units, "m");
+    const auto frames = decode_all(r);
+    ASSERT_EQ(frames.size(), static_cast<std::size_t>(test::kStreamFrames));
+    const Mesh truth0 = test::stream_frame(0);
+    for (const auto& [t, m] : frames) {
+      EXPECT_EQ(m.positions.size(), truth0.positions.size());
+      EXPECT_EQ(m.faces.size(), truth0.faces.size());
+      EXPECT_EQ(m.uv_faces.size(), truth0.faces.size());
+      EXPECT_EQ(m.texture_path, "sphere.png");
+      EXPECT_LE(worst_nearest(m, test::stream_frame(static_cast<int>(t))), tol * (1 + 1e-9)) << "frame " << t;
+      EXPECT_EQ(coded[t].key, t % test::kStreamKeyEvery == 0);
+    }
+    std::filesystem::remove(path);
+  }
+}
+
+TEST(Stream, StillAndRigidlyMovingFramesCostAlmostNothing) {
+  const auto path = temp_path("still.tmv");
+  StreamWriterOptions o;
+  o.tolerance = 1e-3;
+  StreamWriter w(path, o);
+  const Mesh key = test::stream_sphere();
+  const CodedFrame k = w.add_key(key);
+  const CodedFrame still = w.add_frame(key.positions);
+  std::vector<Vec3> moved = key.positions;
+  for (Vec3& p : moved) p += Vec3(0.05, -0.02, 0.01);  // a translation the motion lattice carries
+  const CodedFrame shifted = w.add_frame(moved);
+  w.finish();
+  EXPECT_EQ(still.residual_vertices, 0u);
+  EXPECT_LT(still.bytes * 20, k.bytes);
+  // Only vertices the key left near the tolerance need a correction.
+  EXPECT_LT(shifted.residual_vertices, key.positions.size() / 6);
+  EXPECT_LT(shifted.bytes * 8, k.bytes);
+  std::filesystem::remove(path);
+}
+
+TEST(Stream, FrameRangeDecodesOnlyItsSegments) {
+  const auto path = temp_path("range.tmv");
+  test::write_stream(path);
+  const StreamReader r = StreamReader::open(path);
+  DecodeOptions o;
+  o.first = 6;
+  o.last = 7;
+  std::vector<std::size_t> got;
+  r.decode([&](std::size_t f, const Mesh&) { got.push_back(f); }, o);
+  EXPECT_EQ(got, (std::vector<std::size_t>{6, 7}));
+  o.first = 2;
+  o.last = 3;
+  got.clear();
+  r.decode([&](std::size_t f, const Mesh&) { got.push_back(f); }, o);
+  EXPECT_EQ(got, (std::vector<std::size_t>{2, 3}));
+  std::filesystem::remove(path);
+}
+
+TEST(Stream, DecoderMatchesTheWriterAndTheTrackedFrames) {
+  // The encoder's pipeline by hand: track the built-in sample, write, decode.
+  SampleOptions so;
+  so.frames = 6;
+  so.target_faces = 6000;
+  const SampleFigure fig(so);
+  Tracker tracker;
+  const auto path = temp_path("sample.tmv");
+  StreamWriterOptions o;
+  o.tolerance = 1e-3 * bounding_box(fig.frame(0).mesh).diagonal();
+  std::vector<std::vector<Vec3>> expected;  // the writer's decoded positions, key input order
+  std::vector<std::vector<std::uint32_t>> orders;
+  {
+    StreamWriter w(path, o);
+    for (std::size_t i = 0; i < so.frames; ++i) {
+      const TrackedFrame t = tracker.push(fig.frame(i).mesh);
+      if (t.key) w.add_key(t.mesh);
+      else w.add_frame(t.mesh.positions);
+      const std::vector<Vec3> dec = w.decoded_positions();
+      ASSERT_EQ(dec.size(), t.mesh.positions.size());
+      double worst = 0.0;
+      for (std::size_t v = 0; v < dec.size(); ++v) worst = std::max(worst, (dec[v] - t.mesh.positions[v]).norm());
+      EXPECT_LE(worst, o.tolerance * (1 + 1e-9)) << "frame " << i;
+      expected.push_back(dec);
+      orders.push_back(w.vertex_order());
+    }
+    w.finish();
+  }
+  const auto frames = decode_all(StreamReader::open(path));
+  ASSERT_EQ(frames.size(), so.frames);
+  for (const auto& [f, m] : frames) {
+    ASSERT_EQ(m.positions.size(), orders[f].size());
+    for (std::size_t i = 0; i < m.positions.size(); ++i)
+      ASSERT_EQ(m.positions[i], expected[f][orders[f][i]]) << "frame " << f << " vertex " << i;
+  }
+  std::filesystem::remove(path);
+}
+
+TEST(Stream, EncodeSequenceReportsTable2) {
+  SampleOptions so;
+  so.frames = 4;
+  so.target_faces = 5000;
+  const SampleFigure fig(so);
+  const auto dir = temp_path("frames");
+  std::filesystem::create_directories(dir);
+  std::vector<std::filesystem::path> files;
+  for (std::size_t i = 0; i < so.frames; ++i) {
+    files.push_back(dir / ("f" + std::to_string(i) + ".ply"));
+    write_mesh(files.back(), fig.frame(i).mesh);
+  }
+  const auto out = dir / "seq.tmv";
+  const EncodeReport r = encode_sequence(Sequence::from_files(files), out);
+  ASSERT_EQ(r.frames.size(), so.frames);
+  EXPECT_EQ(r.stream_bytes, std::filesystem::file_size(out));
+  EXPECT_GE(r.key_frames, 1u);
+  std::uint64_t sum = 0;
+  std::size_t faces = 0;
+  for (const EncodedFrame& f : r.frames) {
+    sum += f.bytes;
+    faces += f.raw_faces;
+    EXPECT_EQ(f.raw_file_bytes, std::filesystem::file_size(files[f.frame]));
+    EXPECT_GT(f.remeshed_vertices, 0u);
+    EXPECT_LE(f.residual_vertices, f.remeshed_vertices);
+    if (f.key) EXPECT_EQ(f.residual_vertices, f.remeshed_vertices);
+  }
+  EXPECT_EQ(faces, r.raw_faces);
+  EXPECT_LT(sum, r.stream_bytes);  // plus headers and the index
+  EXPECT_GT(r.tolerance, 0.0);
+  EXPECT_EQ(StreamReader::open(out).info().frames, so.frames);
+  std::filesystem::remove_all(dir);
+}
+
+std::filesystem::path stream_file(const std::string& name) { return std::filesystem::path(TEMPOMESH_TEST_STREAMS) / name; }
+
+TEST(Stream, GoldenStreamDecodes) {
+  const StreamReader r = StreamReader::open(stream_file("golden_sphere.tmv"));
+  EXPECT_EQ(r.info().version_major, 1);
+  const auto frames = decode_all(r);
+  ASSERT_EQ(frames.size(), static_cast<std::size_t>(test::kStreamFrames));
+  for (const auto& [t, m] : frames)
+    EXPECT_LE(worst_nearest(m, test::stream_frame(static_cast<int>(t))), test::kStreamTolerance * (1 + 1e-9)) << t;
+}
+
+std::string open_error(const std::string& name) {
+  try {
+    StreamReader::open(stream_file(name));
+  } catch (const DecodeError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Stream, MustFailStreamsGiveClearErrors) {
+  EXPECT_NE(open_error("fail_bad_magic.tmv").find("not a .tmv stream"), std::string::npos);
+  EXPECT_NE(open_error("fail_version.tmv").find("unsupported format version 2.0"), std::string::npos);
+  EXPECT_NE(open_error("fail_header_checksum.tmv").find("header damaged"), std::string::npos);
+  EXPECT_NE(open_error("fail_truncated_header.tmv").find("header truncated"), std::string::npos);
+  EXPECT_NE(open_error("fail_empty.tmv").find("not a .tmv stream"), std::string::npos);
+  // The message names the file.
+  EXPECT_NE(open_error("fail_bad_magic.tmv").find("fail_bad_magic.tmv"), std::string::npos);
+}
+
+/// Decodes with skip_damaged; returns the frames decoded and the damage reports.
+std::pair<std::vector<std::size_t>, std::vector<std::string>> decode_skipping(const StreamReader& r) {
+  std::vector<std::size_t> frames;
+  std::vector<std::string> damage;
+  DecodeOptions o;
+  o.skip_damaged = true;
+  r.decode([&](std::size_t f, const Mesh&) { frames.push_back(f); }, o,
+           [&](const SegmentInfo&, const DecodeError& e) { damage.emplace_back(e.what()); });
+  return {frames, damage};
+}
+
+TEST(Stream, DamagedSegmentsAreNamedAndSkipped) {
+  {
+    const StreamReader r = StreamReader::open(stream_file("damaged_segment1.tmv"));
+    EXPECT_THROW(decode_all(r), DecodeError);
+    const auto [frames, damage] = decode_skipping(r);
+    EXPECT_EQ(frames, (std::vector<std::size_t>{0, 1, 2, 3, 4}));
+    ASSERT_EQ(damage.size(), 1u);
+    EXPECT_NE(damage[0].find("segment 1 (frames 5-7)"), std::string::npos) << damage[0];
+    EXPECT_NE(damage[0].find("checksum"), std::string::npos) << damage[0];
+  }
+  {
+    const StreamReader r = StreamReader::open(stream_file("damaged_truncated.tmv"));
+    EXPECT_FALSE(r.info().indexed);  // the index was cut off: segments found by scanning
+    const auto [frames, damage] = decode_skipping(r);
+    EXPECT_EQ(frames, (std::vector<std::size_t>{0, 1, 2, 3, 4}));
+    ASSERT_EQ(damage.size(), 1u);
+    EXPECT_NE(damage[0].find("truncated"), std::string::npos) << damage[0];
+  }
+  for (const char* name : {"damaged_huge_counts.tmv", "damaged_vertex_count.tmv"}) {
+    const StreamReader r = StreamReader::open(stream_file(name));
+    const auto [frames, damage] = decode_skipping(r);
+    EXPECT_EQ(frames, (std::vector<std::size_t>{5, 6, 7})) << name;
+    ASSERT_EQ(damage.size(), 1u) << name;
+    EXPECT_NE(damage[0].find("exceeds the limit"), std::string::npos) << damage[0];
+    EXPECT_NE(damage[0].find("segment 0"), std::string::npos) << damage[0];
+  }
+}
+
+TEST(Stream, NoByteFlipOrTruncationCrashes) {
+  const std::vector<std::uint8_t> g = read_bytes(stream_file("golden_sphere.tmv"));
+  ASSERT_GT(g.size(), 1000u);
+  std::size_t errors = 0, decoded = 0;
+  auto attempt = [&](std::vector<std::uint8_t> b) {
+    try {
+      const StreamReader r = StreamReader::from_memory(std::move(b));
+      decoded += decode_skipping(r).first.size();
+    } catch (const DecodeError&) {
+      ++errors;
+    }
+  };
+  for (std::size_t i = 0; i < g.size(); i += 7) {
+    auto b = g;
+    b[i] ^= static_cast<std::uint8_t>(1u << (i % 8));
+    attempt(std::move(b));
+  }
+  for (std::size_t n = 0; n < g.size(); n += 13) attempt(std::vector<std::uint8_t>(g.begin(), g.begin() + static_cast<long>(n)));
+  EXPECT_GT(errors, 0u);
+  EXPECT_GT(decoded, 0u);
+}
+
+TEST(Stream, GarbageIntoTheFrameDecodersIsRejected) {
+  // Past the checksums: the coders themselves must reject or survive garbage.
+  std::mt19937 rng(3);
+  const Mesh sphere = test::stream_sphere();
+  codec::Grid3 grid;
+  grid.step = 1e-3;
+  codec::KeyCoding kc;
+  kc.quant = 4;
+  kc.lattice_shift = 7;
+  const codec::KeyEncoding key = codec::encode_key(sphere, grid, kc);
+  std::size_t rejected = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    std::vector<std::uint8_t> junk(static_cast<std::size_t>(rng() % 400));
+    for (auto& b : junk) b = static_cast<std::uint8_t>(rng());
+    try {
+      codec::decode_key(junk.data(), junk.size(), "junk key");
+    } catch (const DecodeError& e) {
+      ++rejected;
+      EXPECT_NE(std::string(e.what()).find("junk key"), std::string::npos);
+    }
+    // A valid key block with its tail replaced.
+    std::vector<std::uint8_t> k = key.bytes;
+    for (std::size_t i = k.size() / 2; i < k.size(); ++i) k[i] = static_cast<std::uint8_t>(rng());
+    try {
+      codec::decode_key(k.data(), k.size(), "key");
+    } catch (const DecodeError&) {
+      ++rejected;
+    }
+    codec::InterCoder inter(key.decoded);
+    try {
+      inter.decode(junk.data(), junk.size(), "junk frame");
+    } catch (const DecodeError&) {
+      ++rejected;
+    }
+  }
+  EXPECT_GT(rejected, 300u);
 }
 
 }  // namespace

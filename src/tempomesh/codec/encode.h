@@ -24,7 +24,16 @@ struct EncodeOptions {
   double tolerance = 0.0;
   int uv_bits = 12;          ///< UV quantization bits (over the UVs' range).
   double fps = 0.0;          ///< 0: the sequence's own rate, else 30.
+  /// Smooth each tracked vertex's motion over time (binomial window of five
+  /// frames within its group): along the surface freely, across it by at most
+  /// `kSmoothNormalShare` of the tolerance. The shape stays within that bound,
+  /// the vertices stop jittering (the capture's per-frame triangulation
+  /// noise), and inter frames need far fewer corrections. Default on.
+  bool smooth_motion = true;
 };
+
+/// How far smoothing may move a vertex across the surface, as a share of the tolerance.
+inline constexpr double kSmoothNormalShare = 0.5;
 
 /// The default tolerance as a share of the bounding-box diagonal.
 inline constexpr double kDefaultToleranceShare = 2.5e-4;
@@ -67,8 +76,37 @@ struct EncodeReport {
 /// and per UV face (float32 and uint32).
 std::uint64_t uncompressed_bytes(const Mesh& mesh);
 
+/// Smooths the vertex trajectories of one group (`frames[k]` is frame k + 1
+/// after the key, `normals[k]` its unit vertex normals): freely along the
+/// surface, by at most `normal_limit` across it; see `EncodeOptions::smooth_motion`.
+/// The key is not moved.
+void smooth_along_surface(const std::vector<Vec3>& key, std::vector<std::vector<Vec3>>& frames,
+                          const std::vector<std::vector<Vec3>>& normals, double normal_limit);
+
+/// Writes tracked frames to a stream group by group: the inter frames of a
+/// group are held until its end so that their motion can be smoothed
+/// (`smooth_along_surface`), then coded. Memory: one group.
+class GroupWriter {
+ public:
+  GroupWriter(const std::filesystem::path& path, const StreamWriterOptions& options, bool smooth = true);
+  /// Takes the next tracked frame; returns the frames this call wrote (a key
+  /// frame writes the previous group, then itself).
+  std::vector<CodedFrame> push(const TrackedFrame& frame);
+  /// Writes the last group, the index and the header; returns the frames written.
+  std::vector<CodedFrame> finish();
+  [[nodiscard]] StreamWriter& stream() { return writer_; }
+
+ private:
+  std::vector<CodedFrame> flush();
+  StreamWriter writer_;
+  bool smooth_;
+  double normal_limit_;
+  std::vector<Vec3> key_;
+  std::vector<std::vector<Vec3>> positions_, normals_;
+};
+
 /// Tracks `sequence` and writes it to `output` as a .tmv stream. `on_frame` is
-/// called after each frame. Throws Error naming the frame on bad input; the
+/// called after each frame is written (inter frames wait for the end of their group). Throws Error naming the frame on bad input; the
 /// output file is then incomplete (the caller removes it).
 EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::path& output,
                              const EncodeOptions& options = {},

@@ -729,65 +729,84 @@ struct InterCoder::LatticeFit {
 InterCoder::InterCoder(const KeyFrame& key)
     : quant_(key.residual_step), dead_zone_(key.residual_step / 2), lattice_shift_(key.lattice_shift), faces_(key.faces), prev_(key.positions) {
   const std::size_t n = key.positions.size();
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs;  // (vertex, earlier neighbour)
-  pairs.reserve(3 * key.faces.size());
+  // Earlier neighbours (index < vertex) by counting sort, then deduplicated per vertex.
+  std::vector<std::uint32_t> count(n + 1, 0);
   for (const Tri& t : key.faces)
-    for (int k = 0; k < 3; ++k) {
-      const std::uint32_t a = t[static_cast<std::size_t>(k)], b = t[static_cast<std::size_t>((k + 1) % 3)];
-      pairs.emplace_back(std::max(a, b), std::min(a, b));
-    }
-  std::sort(pairs.begin(), pairs.end());
-  pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+    for (std::size_t k = 0; k < 3; ++k) ++count[std::max(t[k], t[(k + 1) % 3]) + 1];
+  for (std::size_t i = 0; i < n; ++i) count[i + 1] += count[i];
+  std::vector<std::uint32_t> all(count[n]);
+  {
+    std::vector<std::uint32_t> fill(count.begin(), count.end() - 1);
+    for (const Tri& t : key.faces)
+      for (std::size_t k = 0; k < 3; ++k) {
+        const std::uint32_t a = t[k], b = t[(k + 1) % 3];
+        all[fill[std::max(a, b)]++] = std::min(a, b);
+      }
+  }
   nbr_start_.assign(n + 1, 0);
-  for (const auto& p : pairs) ++nbr_start_[p.first + 1];
-  for (std::size_t i = 0; i < n; ++i) nbr_start_[i + 1] += nbr_start_[i];
-  nbrs_.reserve(pairs.size());
-  for (const auto& p : pairs) nbrs_.push_back(p.second);
+  nbrs_.clear();
+  nbrs_.reserve(all.size() / 2 + n);
+  for (std::size_t v = 0; v < n; ++v) {
+    const auto first = all.begin() + count[v], last = all.begin() + count[v + 1];
+    std::sort(first, last);
+    nbrs_.insert(nbrs_.end(), first, std::unique(first, last));
+    nbr_start_[v + 1] = static_cast<std::uint32_t>(nbrs_.size());
+  }
 
   // The lattice: cells of 2^shift grid units over the key; each vertex moves
-  // with the trilinear blend of its cell's eight corners.
+  // with the trilinear blend of its cell's eight corners. Corners are numbered
+  // in the order of a dense scan of the lattice's box (x fastest).
   lattice_unit_ = std::max<std::int64_t>(1, std::int64_t{key.quant} / 4);
   lat_.assign(n, IVec3{});
   if (lattice_shift_ == 0 || n == 0) return;
   const int sh = static_cast<int>(lattice_shift_);
-  std::array<std::int64_t, 3> lo{};
+  std::array<std::int64_t, 3> lo{}, hi{};
   lo.fill(std::numeric_limits<std::int64_t>::max());
+  hi.fill(std::numeric_limits<std::int64_t>::min());
   for (const IVec3& p : key.positions)
-    for (std::size_t a = 0; a < 3; ++a) lo[a] = std::min(lo[a], std::int64_t{p[a]} >> sh);
-  std::vector<std::uint64_t> keys;
-  keys.reserve(8 * n);
+    for (std::size_t a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], std::int64_t{p[a]} >> sh);
+      hi[a] = std::max(hi[a], std::int64_t{p[a]} >> sh);
+    }
+  std::array<std::int64_t, 3> dim{};
+  std::int64_t cells = 1;
+  for (std::size_t a = 0; a < 3; ++a) {
+    dim[a] = hi[a] - lo[a] + 2;  // corners per axis
+    cells *= dim[a];
+    if (cells > (std::int64_t{1} << 22)) throw DecodeError("inter frame coder: motion lattice too large");
+  }
+  std::vector<std::uint32_t> index(static_cast<std::size_t>(cells), kNone);
   corner_.resize(n);
   weight_.resize(n);
-  std::vector<std::array<std::uint64_t, 8>> vkeys(n);
   for (std::size_t v = 0; v < n; ++v) {
     std::array<std::int64_t, 3> cell{}, w1{};
     for (std::size_t a = 0; a < 3; ++a) {
       const std::int64_t x = key.positions[v][a];
       cell[a] = (x >> sh) - lo[a];
-      if (cell[a] + 1 >= (std::int64_t{1} << 21)) throw DecodeError("inter frame coder: lattice too large");
       const std::int64_t fr = x - ((x >> sh) << sh);
       w1[a] = (fr << kWeightBits) >> sh;
     }
     for (unsigned c = 0; c < 8; ++c) {
       std::int64_t w = 1;
-      std::uint64_t packed = 0;
-      for (std::size_t a = 0; a < 3; ++a) {
-        const unsigned bit = (c >> a) & 1u;
-        w *= bit ? w1[a] : (std::int64_t{1} << kWeightBits) - w1[a];
-        packed |= static_cast<std::uint64_t>(cell[a] + bit) << (21 * a);
-      }
+      for (std::size_t a = 0; a < 3; ++a)
+        w *= ((c >> a) & 1u) ? w1[a] : (std::int64_t{1} << kWeightBits) - w1[a];
       weight_[v][c] = static_cast<std::int32_t>(w);
-      vkeys[v][c] = packed;
-      keys.push_back(packed);
+      const std::int64_t at = (cell[0] + (c & 1u)) + dim[0] * ((cell[1] + ((c >> 1) & 1u)) + dim[1] * (cell[2] + ((c >> 2) & 1u)));
+      corner_[v][c] = static_cast<std::uint32_t>(at);  // dense position for now
+      index[static_cast<std::size_t>(at)] = 0;
     }
   }
-  std::sort(keys.begin(), keys.end());
-  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
-  for (std::size_t v = 0; v < n; ++v)
-    for (unsigned c = 0; c < 8; ++c)
-      corner_[v][c] = static_cast<std::uint32_t>(std::lower_bound(keys.begin(), keys.end(), vkeys[v][c]) - keys.begin());
-  corner_keys_ = std::move(keys);
-  lattice_.assign(corner_keys_.size(), IVec3{});
+  std::uint32_t next = 0;
+  corner_pos_.clear();
+  for (std::size_t at = 0; at < index.size(); ++at)
+    if (index[at] == 0) {
+      index[at] = next++;
+      corner_pos_.push_back(static_cast<std::uint64_t>(at));
+    }
+  for (auto& cs : corner_)
+    for (std::uint32_t& c : cs) c = index[c];
+  lattice_dim_ = dim;
+  lattice_.assign(next, IVec3{});
 }
 
 InterCoder::~InterCoder() = default;
@@ -804,7 +823,7 @@ void InterCoder::blend_lattice(const std::vector<IVec3>& corners) {
 }
 
 std::vector<IVec3> InterCoder::fit_lattice(const std::vector<IVec3>& positions) {
-  const std::size_t nc = corner_keys_.size(), n = prev_.size();
+  const std::size_t nc = corner_pos_.size(), n = prev_.size();
   if (!fit_) {
     fit_ = std::make_unique<LatticeFit>();
     std::vector<Eigen::Triplet<double>> t;
@@ -817,12 +836,13 @@ std::vector<IVec3> InterCoder::fit_lattice(const std::vector<IVec3>& positions) 
                              (static_cast<double>(kWeightOne) * static_cast<double>(kWeightOne)));
     // Smoothness between lattice neighbours (holds corners few vertices see).
     constexpr double lambda = 0.05;
+    const std::int64_t stride[3] = {1, lattice_dim_[0], lattice_dim_[0] * lattice_dim_[1]};
     for (std::size_t i = 0; i < nc; ++i)
-      for (unsigned a = 0; a < 3; ++a) {
-        const std::uint64_t nb = corner_keys_[i] + (std::uint64_t{1} << (21 * a));
-        const auto it = std::lower_bound(corner_keys_.begin(), corner_keys_.end(), nb);
-        if (it == corner_keys_.end() || *it != nb) continue;
-        const auto j = static_cast<int>(it - corner_keys_.begin());
+      for (std::size_t a = 0; a < 3; ++a) {
+        const auto nb = static_cast<std::uint64_t>(static_cast<std::int64_t>(corner_pos_[i]) + stride[a]);
+        const auto it = std::lower_bound(corner_pos_.begin(), corner_pos_.end(), nb);
+        if (it == corner_pos_.end() || *it != nb) continue;
+        const auto j = static_cast<int>(it - corner_pos_.begin());
         const int ii = static_cast<int>(i);
         t.emplace_back(ii, ii, lambda);
         t.emplace_back(j, j, lambda);
@@ -872,32 +892,46 @@ std::vector<std::uint8_t> InterCoder::encode_mode(const std::vector<IVec3>& posi
 
 std::vector<std::uint8_t> InterCoder::encode(const std::vector<IVec3>& positions, InterStats* stats) {
   if (positions.size() != prev_.size()) throw Error("inter frame coder: vertex count differs from the key's");
-  const std::vector<IVec3> corners = corner_keys_.empty() ? std::vector<IVec3>{} : fit_lattice(positions);
-  blend_lattice(corners);
-  std::vector<std::uint8_t> moved, moved_alt;
-  std::vector<IVec3> decoded, decoded_alt;
-  std::vector<std::uint8_t> best = encode_mode(positions, 0, corners, moved, decoded);
-  int mode = 0;
-  std::vector<std::uint8_t> alt = encode_mode(positions, 1, corners, moved_alt, decoded_alt);
-  if (alt.size() < best.size()) {
-    best.swap(alt);
-    moved.swap(moved_alt);
-    decoded.swap(decoded_alt);
-    mode = 1;
+  // Candidates: the lattice fitted to this frame's motion, the last frame's
+  // lattice motion kept (constant velocity), no motion; each with both
+  // predictors. The cheapest wins.
+  std::vector<std::vector<IVec3>> lattices;
+  if (!corner_pos_.empty()) {
+    lattices.push_back(fit_lattice(positions));
+    lattices.push_back(lattice_);
+    lattices.emplace_back(lattice_.size(), IVec3{});
+  } else {
+    lattices.emplace_back();
+  }
+  std::vector<std::uint8_t> best, bytes, moved, best_moved;
+  std::vector<IVec3> decoded, best_decoded, best_lattice;
+  int best_mode = 0;
+  for (const auto& corners : lattices) {
+    blend_lattice(corners);
+    for (int mode = 0; mode < 2; ++mode) {
+      bytes = encode_mode(positions, mode, corners, moved, decoded);
+      if (best.empty() || bytes.size() < best.size()) {
+        best.swap(bytes);
+        best_moved.swap(moved);
+        best_decoded.swap(decoded);
+        best_lattice = corners;
+        best_mode = mode;
+      }
+    }
   }
   if (stats) {
-    stats->mode = mode;
-    stats->residual_vertices = static_cast<std::size_t>(std::count(moved.begin(), moved.end(), 1));
+    stats->mode = best_mode;
+    stats->residual_vertices = static_cast<std::size_t>(std::count(best_moved.begin(), best_moved.end(), 1));
     std::size_t faces = 0;
-    for (const Tri& t : faces_) faces += (moved[t[0]] | moved[t[1]] | moved[t[2]]) ? 1 : 0;
+    for (const Tri& t : faces_) faces += (best_moved[t[0]] | best_moved[t[1]] | best_moved[t[2]]) ? 1 : 0;
     stats->residual_faces = faces;
   }
   std::vector<std::uint8_t> out;
   out.reserve(best.size() + 1);
-  out.push_back(static_cast<std::uint8_t>(mode));
+  out.push_back(static_cast<std::uint8_t>(best_mode));
   out.insert(out.end(), best.begin(), best.end());
-  lattice_ = corners;
-  prev_ = std::move(decoded);
+  lattice_ = std::move(best_lattice);
+  prev_ = std::move(best_decoded);
   return out;
 }
 
@@ -918,13 +952,13 @@ const std::vector<IVec3>& InterCoder::decode(const std::uint8_t* data, std::size
     }
   if (c.rc.overrun()) throw DecodeError(what + ": truncated frame block");
   blend_lattice(lattice_);
-  std::vector<IVec3> cur(prev_.size(), IVec3{});
-  std::vector<std::uint8_t> moved(prev_.size(), 0);
-  std::vector<IVec3> residual(prev_.size(), IVec3{});
-  if (!inter_pass<false>(c, models, mode, quant_, 0, nbr_start_, nbrs_, prev_, lat_, nullptr, cur, moved, residual))
+  next_.resize(prev_.size());
+  moved_.resize(prev_.size());
+  residual_.resize(prev_.size());
+  if (!inter_pass<false>(c, models, mode, quant_, 0, nbr_start_, nbrs_, prev_, lat_, nullptr, next_, moved_, residual_))
     throw DecodeError(what + ": residual out of range (damaged)");
   if (c.rc.overrun()) throw DecodeError(what + ": truncated frame block");
-  prev_ = std::move(cur);
+  prev_.swap(next_);
   return prev_;
 }
 

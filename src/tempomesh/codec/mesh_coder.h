@@ -124,7 +124,7 @@ class InterCoder {
   const std::vector<IVec3>& decode(const std::uint8_t* data, std::size_t size, const std::string& what);
   /// The last frame coded or decoded.
   [[nodiscard]] const std::vector<IVec3>& current() const { return prev_; }
-  [[nodiscard]] std::size_t lattice_corners() const { return corner_keys_.size(); }
+  [[nodiscard]] std::size_t lattice_corners() const { return corner_pos_.size(); }
   /// Encoder: a vertex is corrected only where its prediction is farther than
   /// this (grid units, per axis) from the input; default half the residual step.
   void set_dead_zone(std::int64_t units) { dead_zone_ = units; }
@@ -142,10 +142,14 @@ class InterCoder {
   std::vector<std::uint32_t> nbr_start_, nbrs_;  // earlier neighbours (index < vertex), CSR
   std::vector<Tri> faces_;
   std::vector<IVec3> prev_;
-  // The motion lattice: corner keys (sorted), each vertex's eight corners and
-  // weights, the corners' motion of the last frame (lattice units), and its
-  // blend at every vertex (grid units).
-  std::vector<std::uint64_t> corner_keys_;
+  std::vector<IVec3> next_, residual_;  // decoder scratch, reused frame to frame
+  std::vector<std::uint8_t> moved_;
+  // The motion lattice: its corners' positions in the dense box (ascending),
+  // the box's size, each vertex's eight corners and weights, the corners'
+  // motion of the last frame (lattice units), and its blend at every vertex
+  // (grid units).
+  std::vector<std::uint64_t> corner_pos_;
+  std::array<std::int64_t, 3> lattice_dim_{};
   std::vector<std::array<std::uint32_t, 8>> corner_;
   std::vector<std::array<std::int32_t, 8>> weight_;
   std::vector<IVec3> lattice_, lat_;

@@ -141,7 +141,7 @@ CodedFrame StreamWriter::add_key(const Mesh& key) {
   const auto shift = static_cast<std::uint32_t>(std::clamp(std::lround(std::log2(std::max(cells, 2.0))), 1L, 20L));
   codec::KeyCoding coding;
   coding.quant = kQuant;
-  coding.residual_step = kQuant;
+  coding.residual_step = kQuant / 2;  // corrections land well inside the tolerance
   coding.lattice_shift = shift;
   coding.uv_bits = options_.uv_bits;
   key_ = codec::encode_key(key, grid, coding);

@@ -92,6 +92,9 @@ class StreamWriter {
   /// The residual step (per axis; a decoded vertex is within half of it, plus
   /// half a fine step, of its input).
   [[nodiscard]] double step() const { return step_; }
+  /// The decoder's vertex order of the current segment: entry i is the index,
+  /// in the key mesh given to `add_key`, of decoded vertex i.
+  [[nodiscard]] const std::vector<std::uint32_t>& vertex_order() const { return key_.order; }
   [[nodiscard]] std::uint64_t bytes_written() const { return offset_; }
 
  private:

@@ -1,0 +1,75 @@
+// Writes the golden and must-fail streams of tests/codec/streams/:
+//   make_test_streams OUTDIR
+// Run again (and commit the files) only when the format's version changes.
+#include "codec/test_streams.h"
+#include "tempomesh/codec/bytes.h"
+
+#include <cstdio>
+#include <fstream>
+#include <iterator>
+
+using namespace tempomesh;
+
+namespace {
+
+std::vector<std::uint8_t> read(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+void write(const std::filesystem::path& p, const std::vector<std::uint8_t>& b) {
+  std::ofstream(p, std::ios::binary).write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
+}
+std::uint32_t get32(const std::vector<std::uint8_t>& b, std::size_t at) {
+  return b[at] | (b[at + 1] << 8) | (b[at + 2] << 16) | (static_cast<std::uint32_t>(b[at + 3]) << 24);
+}
+void put32(std::vector<std::uint8_t>& b, std::size_t at, std::uint32_t v) {
+  for (int i = 0; i < 4; ++i) b[at + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(v >> (8 * i));
+}
+void fix_header_crc(std::vector<std::uint8_t>& b) { put32(b, 108, codec::crc32(b.data(), 108)); }
+/// Recomputes segment (at offset `seg`) payload and header checksums.
+void fix_segment_crc(std::vector<std::uint8_t>& b, std::size_t seg) {
+  const std::uint32_t payload = get32(b, seg + 16);
+  put32(b, seg + 20, codec::crc32(b.data() + seg + 28, payload));
+  put32(b, seg + 24, codec::crc32(b.data() + seg, 24));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::fprintf(stderr, "usage: make_test_streams OUTDIR\n");
+    return 2;
+  }
+  const std::filesystem::path dir = argv[1];
+  std::filesystem::create_directories(dir);
+  test::write_stream(dir / "golden_sphere.tmv");
+  const std::vector<std::uint8_t> g = read(dir / "golden_sphere.tmv");
+  const std::size_t seg0 = 112, seg1 = seg0 + 28 + get32(g, seg0 + 16);
+
+  auto b = g;
+  b[1] = 'X';
+  write(dir / "fail_bad_magic.tmv", b);
+  b = g;
+  b[8] = 2;  // major version 2
+  fix_header_crc(b);
+  write(dir / "fail_version.tmv", b);
+  b = g;
+  b[40] ^= 0x10;  // a bbox byte, checksum left as it was
+  write(dir / "fail_header_checksum.tmv", b);
+  write(dir / "fail_truncated_header.tmv", std::vector<std::uint8_t>(g.begin(), g.begin() + 60));
+  write(dir / "fail_empty.tmv", {});
+  b = g;
+  b[seg1 + 28 + 200] ^= 0x01;  // inside segment 1's key block
+  write(dir / "damaged_segment1.tmv", b);
+  write(dir / "damaged_truncated.tmv", std::vector<std::uint8_t>(g.begin(), g.begin() + static_cast<long>(seg1 + 300)));
+  b = g;
+  put32(b, seg0 + 28 + 4 + 4, 1u << 24);  // segment 0's key: 16 M faces (checksums fixed)
+  fix_segment_crc(b, seg0);
+  write(dir / "damaged_huge_counts.tmv", b);
+  b = g;
+  put32(b, seg0 + 28 + 4 + 0, 0xFFFFFFFFu);  // segment 0's key: 4 G vertices
+  fix_segment_crc(b, seg0);
+  write(dir / "damaged_vertex_count.tmv", b);
+  std::printf("wrote %s\n", dir.string().c_str());
+  return 0;
+}
