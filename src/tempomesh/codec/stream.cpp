@@ -291,6 +291,7 @@ std::vector<std::uint8_t> StreamReader::read(std::uint64_t offset, std::uint64_t
     throw DecodeError(name_ + ": " + what + ": truncated (" + std::to_string(size) + " bytes at offset " +
                       std::to_string(offset) + ", the file has " + std::to_string(size_) + ")");
   std::vector<std::uint8_t> out(static_cast<std::size_t>(size));
+  if (size == 0) return out;
   if (file_) {
     file_->clear();
     file_->seekg(static_cast<std::streamoff>(offset));
