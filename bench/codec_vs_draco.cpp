@@ -107,20 +107,13 @@ double d1(const Mesh& ref, const Mesh& test, std::size_t samples) {
   return c.d1 ? c.d1->psnr : 0.0;
 }
 
-/// Our bytes per frame at `psnr` on our curve (linear in PSNR between points);
-/// negative when the curve does not reach it.
+/// Our smallest bytes per frame among the configurations that reach `psnr`
+/// (no interpolation); negative when none does.
 double ours_at(const std::vector<Row>& ours, double psnr) {
-  std::vector<const Row*> r;
-  for (const Row& x : ours) r.push_back(&x);
-  std::sort(r.begin(), r.end(), [](const Row* a, const Row* b) { return a->psnr() < b->psnr(); });
-  if (r.empty() || psnr > r.back()->psnr()) return -1.0;
-  if (psnr <= r.front()->psnr()) return r.front()->per_frame();
-  for (std::size_t i = 1; i < r.size(); ++i)
-    if (psnr <= r[i]->psnr()) {
-      const double t = (psnr - r[i - 1]->psnr()) / std::max(1e-9, r[i]->psnr() - r[i - 1]->psnr());
-      return r[i - 1]->per_frame() + t * (r[i]->per_frame() - r[i - 1]->per_frame());
-    }
-  return -1.0;
+  double best = -1.0;
+  for (const Row& r : ours)
+    if (r.psnr() >= psnr && (best < 0 || r.per_frame() < best)) best = r.per_frame();
+  return best;
 }
 
 }  // namespace
@@ -132,19 +125,21 @@ int main(int argc, char** argv) {
   }
   std::string input = argv[1], json_path;
   std::size_t max_frames = 1u << 30, every = 5, samples = 1000000;
-  std::vector<double> tolerances = {1.0e-4, 1.5e-4, 2.5e-4, 5e-4, 1e-3, 2e-3};
+  std::vector<double> tolerances = {1.0e-4, 2.5e-4, 5e-4, 1e-3, 2e-3, 4e-3};
+  std::vector<double> ratios = {0.5};
   for (int i = 2; i + 1 < argc; i += 2) {
     const std::string k = argv[i], v = argv[i + 1];
     if (k == "--frames") max_frames = std::stoul(v);
     else if (k == "--every") every = std::max<std::size_t>(1, std::stoul(v));
     else if (k == "--samples") samples = std::stoul(v);
     else if (k == "--json") json_path = v;
-    else if (k == "--tolerances") {
-      tolerances.clear();
+    else if (k == "--tolerances" || k == "--ratios") {
+      std::vector<double>& list = k == "--ratios" ? ratios : tolerances;
+      list.clear();
       std::size_t p = 0;
       while (p < v.size()) {
         const std::size_t q = v.find(',', p);
-        tolerances.push_back(std::stod(v.substr(p, q == std::string::npos ? std::string::npos : q - p)));
+        list.push_back(std::stod(v.substr(p, q == std::string::npos ? std::string::npos : q - p)));
         if (q == std::string::npos) break;
         p = q + 1;
       }
@@ -171,7 +166,14 @@ int main(int argc, char** argv) {
       draco_rows.push_back(r);
     }
   // Ours: one tracker, one writer per tolerance.
-  Tracker tracker;
+  std::vector<std::unique_ptr<Tracker>> trackers;
+  for (double r : ratios) {
+    TrackOptions o;
+    o.remesh.target_ratio = r;
+    trackers.push_back(std::make_unique<Tracker>(o));
+  }
+  std::vector<std::size_t> writer_tracker;
+  std::vector<std::string> writer_file;
   std::vector<std::unique_ptr<GroupWriter>> writers;
   std::vector<Row> our_rows;
   double diagonal = 0.0, track_seconds = 0.0;
@@ -179,16 +181,19 @@ int main(int argc, char** argv) {
     const Mesh frame = seq.load(i);
     if (i == 0) {
       diagonal = bounding_box(frame).diagonal();
-      for (double t : tolerances) {
-        StreamWriterOptions o;
-        o.tolerance = t * diagonal;
-        writers.push_back(std::make_unique<GroupWriter>(tmp / fmt::format("t{}.tmv", t), o));
-        Row r;
-        r.ours = true;
-        r.param = t;
-        r.name = fmt::format("tempomesh tolerance {:.2g} diag ({:.3g})", t, o.tolerance);
-        our_rows.push_back(r);
-      }
+      for (std::size_t k = 0; k < ratios.size(); ++k)
+        for (double t : tolerances) {
+          StreamWriterOptions o;
+          o.tolerance = t * diagonal;
+          writer_file.push_back(fmt::format("r{}_t{}.tmv", ratios[k], t));
+          writers.push_back(std::make_unique<GroupWriter>(tmp / writer_file.back(), o));
+          writer_tracker.push_back(k);
+          Row r;
+          r.ours = true;
+          r.param = t;
+          r.name = fmt::format("tempomesh ratio {} tolerance {:.2g} diag ({:.3g})", ratios[k], t, o.tolerance);
+          our_rows.push_back(r);
+        }
     }
     const bool measure = i % every == 0;
     for (Row& r : draco_rows) {
@@ -220,16 +225,19 @@ int main(int argc, char** argv) {
       }
     }
     const auto t0 = Clock::now();
-    const TrackedFrame t = tracker.push(frame);
+    for (std::size_t k = 0; k < trackers.size(); ++k) {
+      const TrackedFrame t = trackers[k]->push(frame);
+      for (std::size_t w = 0; w < writers.size(); ++w)
+        if (writer_tracker[w] == k) writers[w]->push(t);
+    }
     track_seconds += seconds_since(t0);
-    for (auto& w : writers) w->push(t);
     std::fprintf(stderr, "\rframe %zu/%zu", i + 1, n);
   }
   std::fprintf(stderr, "\n");
   for (std::size_t k = 0; k < writers.size(); ++k) {
     writers[k]->finish();
     Row& r = our_rows[k];
-    const std::filesystem::path path = tmp / fmt::format("t{}.tmv", tolerances[k]);
+    const std::filesystem::path path = tmp / writer_file[k];
     r.bytes = static_cast<double>(std::filesystem::file_size(path));
     // Decode speed: the whole stream, nothing else timed.
     const StreamReader reader = StreamReader::open(path);
@@ -262,7 +270,7 @@ int main(int argc, char** argv) {
   }
   std::filesystem::remove_all(tmp);
 
-  std::printf("%s: %zu frames, D1 PSNR over every %zu-th frame (%zu samples per mesh), tracking %.2f s per frame\n\n",
+  std::printf("%s: %zu frames, D1 PSNR over every %zu-th frame (%zu samples per mesh), tracking %.2f s per frame (all ratios)\n\n",
               input.c_str(), n, every, samples, track_seconds / static_cast<double>(n));
   std::printf("| configuration | bytes per frame | D1 PSNR mean (min) | decode ms per frame |\n|---|---|---|---|\n");
   nlohmann::json rows = nlohmann::json::array();

@@ -144,6 +144,48 @@ class Front {
 
 std::uint64_t edge_key(std::uint32_t a, std::uint32_t b) { return (std::uint64_t{a} << 32) | b; }
 
+/// Per vertex, the UVs its corners used, in first-use order (singly linked
+/// lists in one pool: most vertices have one, seam vertices a few).
+class UvLists {
+ public:
+  void reserve(std::size_t vertices) {
+    head_.reserve(vertices);
+    tail_.reserve(vertices);
+    node_.reserve(vertices + vertices / 2);
+  }
+  void add_vertex() {
+    head_.push_back(kNone);
+    tail_.push_back(kNone);
+  }
+  /// Position of `id` in the vertex's list, or kNone.
+  [[nodiscard]] std::uint32_t find(std::uint32_t v, std::uint32_t id) const {
+    std::uint32_t i = 0;
+    for (std::uint32_t n = head_[v]; n != kNone; n = node_[n].next, ++i)
+      if (node_[n].uv == id) return i;
+    return kNone;
+  }
+  /// Entry `index` of the vertex's list, or kNone.
+  [[nodiscard]] std::uint32_t at(std::uint32_t v, std::uint32_t index) const {
+    for (std::uint32_t n = head_[v]; n != kNone; n = node_[n].next, --index)
+      if (index == 0) return node_[n].uv;
+    return kNone;
+  }
+  void push(std::uint32_t v, std::uint32_t id) {
+    const auto n = static_cast<std::uint32_t>(node_.size());
+    node_.push_back({id, kNone});
+    if (tail_[v] == kNone) head_[v] = n;
+    else node_[tail_[v]].next = n;
+    tail_[v] = n;
+  }
+
+ private:
+  struct Node {
+    std::uint32_t uv, next;
+  };
+  std::vector<std::uint32_t> head_, tail_;
+  std::vector<Node> node_;
+};
+
 /// The key-frame traversal, shared by encoder (Encode = true: decisions come
 /// from `src`) and decoder (decisions come from the stream).
 template <bool Encode>
@@ -330,7 +372,7 @@ class KeyCoder {
   }
 
   std::uint32_t first_uv(std::uint32_t vertex) const {
-    return vertex_uvs_[vertex].empty() ? kNone : vertex_uvs_[vertex].front();
+    return vertex_uvs_.at(vertex, 0);
   }
 
   /// Codes a new vertex (input index `orig` when encoding) predicted at `pred`.
@@ -350,7 +392,7 @@ class KeyCoder {
     const auto id = static_cast<std::uint32_t>(out_.positions.size());
     out_.positions.push_back(p);
     last_pos_ = {p[0], p[1], p[2]};
-    vertex_uvs_.emplace_back();
+    vertex_uvs_.add_vertex();
     front_.add_vertex();
     if constexpr (Encode) {
       coded_[orig] = id;
@@ -364,7 +406,6 @@ class KeyCoder {
   std::uint32_t corner_uv(std::uint32_t vertex, std::uint32_t orig_uv, unsigned role, std::uint32_t ref,
                           const std::array<std::int64_t, 2>& pred, std::array<IntModel, 2>& models,
                           unsigned* symbol_out) {
-    auto& list = vertex_uvs_[vertex];
     unsigned sym = 0;
     std::uint32_t id = kNone, index = 0;
     if constexpr (Encode) {
@@ -374,13 +415,8 @@ class KeyCoder {
       } else if (id == kNone) {
         sym = kUvNew;
       } else {
-        auto it = std::find(list.begin(), list.end(), id);
-        if (it != list.end()) {
-          sym = kUvList;
-          index = static_cast<std::uint32_t>(it - list.begin());
-        } else {
-          sym = kUvExplicit;
-        }
+        index = vertex_uvs_.find(vertex, id);
+        sym = index != kNone ? kUvList : kUvExplicit;
       }
     }
     c_.symbol(models_.uv_corner[role], sym);
@@ -391,8 +427,8 @@ class KeyCoder {
         break;
       case kUvList:
         c_.uint(models_.uv_list, index);
-        if (index >= list.size()) fail("UV list index out of range");
-        id = list[index];
+        id = vertex_uvs_.at(vertex, index);
+        if (id == kNone) fail("UV list index out of range");
         break;
       case kUvNew: {
         if (out_.uvs.size() >= nuv_) fail("more UVs than the header declares");
@@ -420,7 +456,7 @@ class KeyCoder {
         id = static_cast<std::uint32_t>(out_.uvs.size() - 1 - back);
       }
     }
-    if (std::find(list.begin(), list.end(), id) == list.end()) list.push_back(id);
+    if (vertex_uvs_.find(vertex, id) == kNone) vertex_uvs_.push(vertex, id);
     if (symbol_out) *symbol_out = sym;
     return id;
   }
@@ -468,7 +504,7 @@ class KeyCoder {
   std::string what_;
   KeyModels models_;
   Front front_;
-  std::vector<std::vector<std::uint32_t>> vertex_uvs_;
+  UvLists vertex_uvs_;
   std::array<std::int64_t, 3> last_pos_{};
   std::array<std::int64_t, 2> last_uv_{};
   // Encoder only.
@@ -674,21 +710,18 @@ bool inter_pass(Coder<Encode>& c, InterModels& models, int mode, std::int64_t qu
   for (std::size_t v = 0; v < n; ++v) {
     const std::uint32_t b = start[v], e = start[v + 1];
     const std::int64_t k = e - b;
-    std::array<std::int64_t, 3> pred{};
-    std::array<std::int64_t, 3> rsize{};
     unsigned nmoved = 0;
-    for (std::size_t i = 0; i < 3; ++i) {
-      std::int64_t s = 0;
+    for (std::uint32_t j = b; j < e; ++j) nmoved += moved[nbrs[j]];
+    std::array<std::int64_t, 3> pred{};
+    for (std::size_t i = 0; i < 3; ++i) pred[i] = std::int64_t{prev[v][i]} + lat[v][i];
+    if (mode == 1 && k > 0) {
+      std::array<std::int64_t, 3> s{};
       for (std::uint32_t j = b; j < e; ++j) {
         const std::uint32_t w = nbrs[j];
-        s += std::int64_t{cur[w][i]} - prev[w][i] - lat[w][i];
-        rsize[i] += residual[w][i] < 0 ? -std::int64_t{residual[w][i]} : residual[w][i];
+        for (std::size_t i = 0; i < 3; ++i) s[i] += std::int64_t{cur[w][i]} - prev[w][i] - lat[w][i];
       }
-      std::int64_t p = std::int64_t{prev[v][i]} + lat[v][i];
-      if (mode == 1 && k > 0) p += div_round(s, k);
-      pred[i] = p;
+      for (std::size_t i = 0; i < 3; ++i) pred[i] += div_round(s[i], k);
     }
-    for (std::uint32_t j = b; j < e; ++j) nmoved += moved[nbrs[j]];
     const unsigned mctx = k == 0 ? 3u : std::min(nmoved, 2u);
     unsigned any = 0;
     std::array<std::int64_t, 3> r{};
@@ -701,12 +734,20 @@ bool inter_pass(Coder<Encode>& c, InterModels& models, int mode, std::int64_t qu
     }
     c.bit(models.moved[mctx], any);
     moved[v] = static_cast<std::uint8_t>(any);
-    for (std::size_t i = 0; i < 3; ++i) {
-      if (any) {
+    if (any) {
+      std::array<std::int64_t, 3> rsize{};
+      if (nmoved > 0)
+        for (std::uint32_t j = b; j < e; ++j) {
+          const IVec3& rw = residual[nbrs[j]];
+          for (std::size_t i = 0; i < 3; ++i) rsize[i] += rw[i] < 0 ? -std::int64_t{rw[i]} : rw[i];
+        }
+      for (std::size_t i = 0; i < 3; ++i) {
         const unsigned ctx = rsize[i] == 0 ? 0u : rsize[i] <= k ? 1u : 2u;
         if (!c.sint(models.value[i][ctx], r[i])) return false;
+        if (r[i] < -kMaxCoordinate || r[i] > kMaxCoordinate) return false;
       }
-      if (r[i] < -kMaxCoordinate || r[i] > kMaxCoordinate) return false;
+    }
+    for (std::size_t i = 0; i < 3; ++i) {
       const std::int64_t value = pred[i] + r[i] * quant;
       if (value < -kMaxCoordinate || value > kMaxCoordinate) return false;
       cur[v][i] = static_cast<std::int32_t>(value);
