@@ -101,10 +101,9 @@ struct Row {
 };
 
 double d1(const Mesh& ref, const Mesh& test, std::size_t samples) {
-  CompareOptions o;
-  o.sampling.count = samples;
-  const Comparison c = compare(ref, test, o);
-  return c.d1 ? c.d1->psnr : 0.0;
+  SamplingOptions o;
+  o.count = samples;
+  return point_cloud_psnr(ref, test, o).first.psnr;
 }
 
 /// Our smallest bytes per frame among the configurations that reach `psnr`

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Installs what is needed, builds, and runs the main job on the built-in sample
-# capture: write the sample sequence, describe it, track it (key frames remeshed,
-# the other frames the key deformed onto them), and measure the tracked frames
-# against the input. (encode -> decode join this script as those verbs land.)
+# capture: write the sample sequence, describe it, encode it (key frames
+# remeshed, the other frames the key deformed onto them, coded as residuals),
+# describe the stream, decode it, and measure the decoded frames against the input.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -12,6 +12,8 @@ tm=build/apps/tempomesh/tempomesh
 out=${1:-out/sample}
 "$tm" sample -o "$out"
 "$tm" info "$out/frames/%05d.obj"
-"$tm" track "$out/frames" -o "$out/tracked"
-"$tm" eval --ref "$out/frames/%05d.obj" --test "$out/tracked/%05d.obj" --no-surface --plot "$out/tracked_error.svg"
-echo "demo: sample capture in $out (frames/, ground truth in rest/), tracked frames in $out/tracked/, error plot $out/tracked_error.svg"
+"$tm" encode "$out/frames" -o "$out/sample.tmv"
+"$tm" info "$out/sample.tmv"
+"$tm" decode "$out/sample.tmv" -o "$out/decoded"
+"$tm" eval --ref "$out/frames/%05d.obj" --test "$out/decoded/%05d.obj" --plot "$out/decoded_error.svg"
+echo "demo: sample capture in $out (frames/, ground truth in rest/), stream $out/sample.tmv, decoded frames in $out/decoded/, error plot $out/decoded_error.svg"

@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Installs what is needed, builds with warnings as errors and runs every test;
-# then builds again under AddressSanitizer + UBSan and runs the tests once more.
-# Usage: scripts/test.sh            (both passes)
-#        TEMPOMESH_SKIP_ASAN=1 scripts/test.sh   (release pass only)
+# then builds again under AddressSanitizer + UBSan and runs the tests once more;
+# then fuzzes the stream decoder for a bounded time (scripts/fuzz.sh).
+# Usage: scripts/test.sh            (all passes)
+#        TEMPOMESH_SKIP_ASAN=1 scripts/test.sh   (no sanitizer pass)
+#        TEMPOMESH_FUZZ_SECONDS=N scripts/test.sh (fuzz N seconds, default 60; 0: skip)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -20,4 +22,10 @@ if [ "${TEMPOMESH_SKIP_ASAN:-0}" != 1 ]; then
   echo "== sanitizer tests"
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --test-dir build-asan --output-on-failure -j2
+fi
+
+fuzz_seconds=${TEMPOMESH_FUZZ_SECONDS:-60}
+if [ "$fuzz_seconds" != 0 ]; then
+  echo "== fuzzing the stream decoder (${fuzz_seconds} s)"
+  bash scripts/fuzz.sh "$fuzz_seconds"
 fi

@@ -47,7 +47,7 @@ void expect_failure(const std::string& args, const test::TempDir& dir, const std
 
 TEST(Cli, HelpForEveryVerb) {
   test::TempDir dir;
-  for (const char* verb : {"eval", "info", "remesh", "sample", "track"}) {
+  for (const char* verb : {"decode", "encode", "eval", "info", "remesh", "sample", "track"}) {
     const CliResult r = run(std::string(verb) + " --help", dir);
     EXPECT_EQ(r.code, 0) << verb;
     EXPECT_NE(r.out.find("--json"), std::string::npos) << verb;
@@ -204,6 +204,74 @@ TEST(Cli, EvalBadInput) {
                  dir, "frame 0", "ground truth has 3 vertices");
   expect_failure("eval --ref " + cube + " --test " + cube + " --plot " + (dir / "p.gif").string(), dir, "p.gif", ".svg or .png");
   expect_failure("eval --ref " + cube, dir, "--test", "required");
+}
+
+}  // namespace
+}  // namespace tempomesh
+
+namespace tempomesh {
+namespace {
+
+TEST(Cli, EncodeInfoDecodeEval) {
+  test::TempDir dir;
+  ASSERT_EQ(run("sample --frames 5 --faces 4000 --texture-size 32 -o " + (dir / "s").string(), dir).code, 0);
+  const std::string frames = (dir / "s/frames").string(), tmv = (dir / "s.tmv").string();
+  const CliResult e = run("encode --json --key-interval 3 --max-error-share 1 " + frames + " -o " + tmv, dir);
+  ASSERT_EQ(e.code, 0) << e.err;
+  const auto enc = nlohmann::json::parse(e.out);
+  ASSERT_EQ(enc["per_frame"].size(), 5u);
+  EXPECT_EQ(enc["key_frames"], 2);
+  EXPECT_TRUE(enc["per_frame"][0]["key"].get<bool>());
+  EXPECT_TRUE(enc["per_frame"][3]["key"].get<bool>());
+  EXPECT_EQ(enc["totals"]["residual"]["bytes"].get<std::uint64_t>(), std::filesystem::file_size(tmv));
+  EXPECT_GT(enc["per_frame"][1]["raw"]["file_bytes"].get<std::uint64_t>(), enc["per_frame"][1]["residual"]["bytes"].get<std::uint64_t>());
+  EXPECT_LE(enc["per_frame"][1]["residual"]["vertices"].get<std::size_t>(), enc["per_frame"][1]["remeshed"]["vertices"].get<std::size_t>());
+
+  const CliResult i = run("info --json " + tmv, dir);
+  ASSERT_EQ(i.code, 0) << i.err;
+  const auto info = nlohmann::json::parse(i.out);
+  EXPECT_EQ(info["frames"], 5);
+  EXPECT_EQ(info["segments"], 2);
+  EXPECT_TRUE(info["uvs"].get<bool>());
+  EXPECT_DOUBLE_EQ(info["tolerance"].get<double>(), enc["tolerance"].get<double>());
+
+  const CliResult d = run("decode --json " + tmv + " -o " + (dir / "d").string(), dir);
+  ASSERT_EQ(d.code, 0) << d.err;
+  EXPECT_EQ(nlohmann::json::parse(d.out)["frames_written"], 5);
+  const Mesh k = read_mesh(dir / "d/00000.obj"), f = read_mesh(dir / "d/00002.obj");
+  EXPECT_EQ(k.faces, f.faces);  // one connectivity per group
+  EXPECT_TRUE(f.has_uvs());
+  // Quality against the input frames.
+  const CliResult q = run("eval --json --samples 20000 --ref " + frames + " --test " + (dir / "d").string(), dir);
+  ASSERT_EQ(q.code, 0) << q.err;
+  const auto ev = nlohmann::json::parse(q.out);
+  EXPECT_GT(ev["summary"]["d1_psnr_db"]["lowest"].get<double>(), 50.0);
+
+  // --frames decodes only what it asks for.
+  const CliResult r = run("decode --frames 3-4 " + tmv + " -o " + (dir / "r").string(), dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "r/00002.obj"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "r/00004.obj"));
+  expect_failure("decode --frames 9- " + tmv + " -o " + (dir / "n").string(), dir, "s.tmv", "no frame");
+  expect_failure("decode --frames x " + tmv + " -o " + (dir / "n").string(), dir, "--frames x", "expected");
+}
+
+TEST(Cli, DecodeBadStreams) {
+  test::TempDir dir;
+  const std::string streams = TEMPOMESH_TEST_STREAMS;
+  expect_failure("decode " + streams + "/fail_bad_magic.tmv -o " + (dir / "a").string(), dir, "fail_bad_magic.tmv", "not a .tmv stream");
+  expect_failure("info " + streams + "/fail_version.tmv", dir, "fail_version.tmv", "unsupported format version");
+  expect_failure("decode " + streams + "/damaged_segment1.tmv -o " + (dir / "b").string(), dir, "segment 1", "checksum");
+  EXPECT_FALSE(std::filesystem::exists(dir / "b"));  // nothing left behind
+  // --skip-damaged: the other segment decodes, the damage is a warning.
+  const CliResult r = run("decode --json --skip-damaged " + streams + "/damaged_segment1.tmv -o " + (dir / "c").string(), dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto doc = nlohmann::json::parse(r.out);
+  EXPECT_EQ(doc["frames_written"], 5);
+  EXPECT_EQ(doc["damaged_segments"].size(), 1u);
+  EXPECT_NE(r.err.find("segment 1"), std::string::npos);
+  expect_failure("encode " + (dir / "none").string() + " -o " + (dir / "x.tmv").string(), dir, "none", "");
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.tmv"));
 }
 
 }  // namespace

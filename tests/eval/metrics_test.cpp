@@ -97,6 +97,12 @@ TEST(Compare, PlaneOffsetByAKnownDistance) {
   EXPECT_NEAR(compare(ref, test, o).d1->psnr, 10 * std::log10(3.0 / 0.0625), 1e-6);
   // Below the plane: the normals (+z) make it negative.
   EXPECT_NEAR(compare(ref, moved(ref, Vec3(0, 0, -0.5)), quick()).c2m.stats.mean, -0.5, 1e-12);
+  // The PSNR alone gives the same figures.
+  const auto [d1, d2] = point_cloud_psnr(ref, test, quick().sampling);
+  EXPECT_NEAR(d1.mse, 0.0625, 1e-9);
+  EXPECT_NEAR(d2.mse, 0.0625, 1e-9);
+  EXPECT_DOUBLE_EQ(d1.psnr, c.d1->psnr);
+  EXPECT_NEAR(point_cloud_psnr(ref, test, quick().sampling, 1.0).first.psnr, 10 * std::log10(3.0 / 0.0625), 1e-6);
 }
 
 TEST(Compare, TranslatedCopy) {

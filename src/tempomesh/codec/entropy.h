@@ -100,7 +100,7 @@ class RangeDecoder {
     for (int i = 0; i < 5; ++i) code_ = (code_ << 8) | next();
   }
 
-  unsigned bit(BitModel& m) {
+  [[gnu::always_inline]] unsigned bit(BitModel& m) {
     const std::uint32_t bound = (range_ >> kProbBits) * m.p;
     unsigned b;
     if (code_ < bound) {
@@ -113,7 +113,8 @@ class RangeDecoder {
       m.p = static_cast<std::uint16_t>(m.p - (m.p >> kAdaptShift));
       b = 1;
     }
-    while (range_ < kTop) {
+    // One decision leaves range >= (2^24 >> 11) * 31 > 2^16: one byte restores it.
+    if (range_ < kTop) {
       range_ <<= 8;
       code_ = (code_ << 8) | next();
     }

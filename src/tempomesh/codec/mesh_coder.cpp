@@ -855,12 +855,19 @@ InterCoder::InterCoder(InterCoder&&) noexcept = default;
 
 void InterCoder::blend_lattice(const std::vector<IVec3>& corners) {
   if (corner_.empty()) return;
-  for (std::size_t v = 0; v < lat_.size(); ++v)
-    for (std::size_t a = 0; a < 3; ++a) {
-      std::int64_t s = 0;
-      for (unsigned c = 0; c < 8; ++c) s += std::int64_t{weight_[v][c]} * corners[corner_[v][c]][a] * lattice_unit_;
-      lat_[v][a] = static_cast<std::int32_t>(div_round(s, kWeightOne));
+  for (std::size_t v = 0; v < lat_.size(); ++v) {
+    std::int64_t s0 = 0, s1 = 0, s2 = 0;
+    for (unsigned c = 0; c < 8; ++c) {
+      const std::int64_t w = weight_[v][c];
+      const IVec3& m = corners[corner_[v][c]];
+      s0 += w * m[0];
+      s1 += w * m[1];
+      s2 += w * m[2];
     }
+    lat_[v] = {static_cast<std::int32_t>(div_round(s0 * lattice_unit_, kWeightOne)),
+               static_cast<std::int32_t>(div_round(s1 * lattice_unit_, kWeightOne)),
+               static_cast<std::int32_t>(div_round(s2 * lattice_unit_, kWeightOne))};
+  }
 }
 
 std::vector<IVec3> InterCoder::fit_lattice(const std::vector<IVec3>& positions) {

@@ -112,6 +112,19 @@ DistanceStats correspondence_error(const std::vector<Vec3>& test, const std::vec
   return distance_stats(d);
 }
 
+std::pair<Psnr, Psnr> point_cloud_psnr(const Mesh& reference, const Mesh& test, const SamplingOptions& sampling,
+                                       double peak) {
+  if (reference.empty()) throw MeshError("reference mesh is empty");
+  if (test.empty()) throw MeshError("test mesh is empty");
+  if (!(peak > 0.0)) peak = bounding_box(reference).diagonal();
+  const SurfaceSamples ref_s = sample_surface(reference, sampling);
+  const SurfaceSamples test_s = sample_surface(test, sampling);
+  double p_tr = 0, l_tr = 0, p_rt = 0, l_rt = 0;
+  nearest_errors(test_s, ref_s, &p_tr, &l_tr);
+  nearest_errors(ref_s, test_s, &p_rt, &l_rt);
+  return {make_psnr(p_tr, p_rt, peak), make_psnr(l_tr, l_rt, peak)};
+}
+
 Comparison compare(const Mesh& reference, const Mesh& test, const CompareOptions& options, const Mesh* ground_truth) {
   if (reference.empty()) throw MeshError("reference mesh is empty");
   if (test.empty()) throw MeshError("test mesh is empty");

@@ -7,6 +7,7 @@
 #include "tempomesh/eval/sampling.h"
 
 #include <optional>
+#include <utility>
 #include <vector>
 
 namespace tempomesh {
@@ -80,6 +81,11 @@ struct Comparison {
 /// Throws MeshError on an empty mesh or a ground truth of the wrong size.
 Comparison compare(const Mesh& reference, const Mesh& test, const CompareOptions& options = {},
                    const Mesh* ground_truth = nullptr);
+
+/// D1 and D2 PSNR alone (what `compare` reports in `d1`, `d2`), without the
+/// C2M and surface distances; `peak` 0: the reference's bounding-box diagonal.
+std::pair<Psnr, Psnr> point_cloud_psnr(const Mesh& reference, const Mesh& test, const SamplingOptions& sampling = {},
+                                       double peak = 0.0);
 
 /// Distances |test_i - truth_i|: the error of a tracked vertex against where it should be.
 DistanceStats correspondence_error(const std::vector<Vec3>& test, const std::vector<Vec3>& truth);
