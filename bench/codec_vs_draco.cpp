@@ -12,6 +12,7 @@
 // S surface samples per mesh. Prints one row per configuration and the byte
 // ratio at equal PSNR (docs/BENCHMARKS.md).
 #include "tempomesh/codec/encode.h"
+#include "tempomesh/codec/refine.h"
 #include "tempomesh/codec/stream.h"
 #include "tempomesh/core/geometry.h"
 #include "tempomesh/eval/metrics.h"
@@ -106,15 +107,6 @@ double d1(const Mesh& ref, const Mesh& test, std::size_t samples) {
   return point_cloud_psnr(ref, test, o).first.psnr;
 }
 
-/// Our smallest bytes per frame among the configurations that reach `psnr`
-/// (no interpolation); negative when none does.
-double ours_at(const std::vector<Row>& ours, double psnr) {
-  double best = -1.0;
-  for (const Row& r : ours)
-    if (r.psnr() >= psnr && (best < 0 || r.per_frame() < best)) best = r.per_frame();
-  return best;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -124,6 +116,7 @@ int main(int argc, char** argv) {
   }
   std::string input = argv[1], json_path;
   std::size_t max_frames = 1u << 30, every = 5, samples = 1000000;
+  int subdivide = 0;
   std::vector<double> tolerances = {1.0e-4, 2.5e-4, 5e-4, 1e-3, 2e-3, 4e-3};
   std::vector<double> ratios = {0.5};
   for (int i = 2; i + 1 < argc; i += 2) {
@@ -131,6 +124,7 @@ int main(int argc, char** argv) {
     if (k == "--frames") max_frames = std::stoul(v);
     else if (k == "--every") every = std::max<std::size_t>(1, std::stoul(v));
     else if (k == "--samples") samples = std::stoul(v);
+    else if (k == "--subdivide") subdivide = std::stoi(v);
     else if (k == "--json") json_path = v;
     else if (k == "--tolerances" || k == "--ratios") {
       std::vector<double>& list = k == "--ratios" ? ratios : tolerances;
@@ -261,7 +255,9 @@ int main(int argc, char** argv) {
     // Quality against the input frames.
     reader.decode([&](std::size_t f, const Mesh& m) {
       if (f % every != 0) return;
-      const double p = d1(seq.load(f), m, samples);
+      Mesh fine = m;
+      for (int l = 0; l < subdivide; ++l) fine = subdivide_butterfly(fine);
+      const double p = d1(seq.load(f), fine, samples);
       r.psnr_sum += p;
       r.psnr_min = std::min(r.psnr_min, p);
       ++r.psnr_count;
@@ -269,8 +265,10 @@ int main(int argc, char** argv) {
   }
   std::filesystem::remove_all(tmp);
 
-  std::printf("%s: %zu frames, D1 PSNR over every %zu-th frame (%zu samples per mesh), tracking %.2f s per frame (all ratios)\n\n",
-              input.c_str(), n, every, samples, track_seconds / static_cast<double>(n));
+  std::printf("%s: %zu frames, D1 PSNR over every %zu-th frame (%zu samples per mesh%s), tracking %.2f s per frame (all ratios)\n\n",
+              input.c_str(), n, every, samples,
+              subdivide ? fmt::format("; ours after {} level(s) of butterfly subdivision", subdivide).c_str() : "",
+              track_seconds / static_cast<double>(n));
   std::printf("| configuration | bytes per frame | D1 PSNR mean (min) | decode ms per frame |\n|---|---|---|---|\n");
   nlohmann::json rows = nlohmann::json::array();
   for (const auto* set : {&draco_rows, &our_rows})
@@ -283,18 +281,20 @@ int main(int argc, char** argv) {
       rows.push_back({{"name", r.name}, {"bytes_per_frame", r.per_frame()}, {"psnr", r.psnr()}, {"psnr_min", r.psnr_min},
                       {"decode_ms", ms}, {"ours", r.ours}, {"uvs", r.uvs}});
     }
-  std::printf("\n| Draco point | Draco bytes/frame | ours at that PSNR | ratio | decode speed-up |\n|---|---|---|---|---|\n");
-  double ours_ms = 0.0;
-  for (const Row& r : our_rows) ours_ms = std::max(ours_ms, 1e3 * r.decode_seconds / static_cast<double>(std::max<std::size_t>(1, r.frames)));
+  std::printf("\n| Draco point | Draco bytes/frame | ours at that PSNR (configuration) | ratio | decode speed-up (that configuration) |\n|---|---|---|---|---|\n");
   for (const Row& d : draco_rows) {
     if (!d.uvs) continue;
-    const double ours = ours_at(our_rows, d.psnr());
+    const Row* best = nullptr;
+    for (const Row& r : our_rows)
+      if (r.psnr() >= d.psnr() && (!best || r.per_frame() < best->per_frame())) best = &r;
     const double dms = 1e3 * d.decode_seconds / static_cast<double>(d.frames);
-    if (ours < 0)
-      std::printf("| %s (%.2f dB) | %.0f | not reached | - | %.1fx |\n", d.name.c_str(), d.psnr(), d.per_frame(), dms / ours_ms);
-    else
-      std::printf("| %s (%.2f dB) | %.0f | %.0f | 1/%.1f | %.1fx |\n", d.name.c_str(), d.psnr(), d.per_frame(), ours,
-                  d.per_frame() / ours, dms / ours_ms);
+    if (!best) {
+      std::printf("| %s (%.2f dB) | %.0f | not reached | - | - |\n", d.name.c_str(), d.psnr(), d.per_frame());
+      continue;
+    }
+    const double ms = 1e3 * best->decode_seconds / static_cast<double>(std::max<std::size_t>(1, best->frames));
+    std::printf("| %s (%.2f dB) | %.0f | %.0f (%s) | 1/%.1f | %.1fx |\n", d.name.c_str(), d.psnr(), d.per_frame(),
+                best->per_frame(), best->name.c_str(), d.per_frame() / best->per_frame(), dms / ms);
   }
   if (!json_path.empty()) {
     std::ofstream(json_path) << nlohmann::json{{"input", input}, {"frames", n}, {"every", every}, {"samples", samples},

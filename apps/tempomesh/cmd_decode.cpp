@@ -1,6 +1,7 @@
 // tempomesh decode: a .tmv stream back to mesh files.
 #include "commands.h"
 
+#include "tempomesh/codec/refine.h"
 #include "tempomesh/codec/stream.h"
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/progress.h"
@@ -19,6 +20,7 @@ namespace {
 struct DecodeArgs {
   std::string input, output, frames, format = "obj";
   bool skip_damaged = false, json = false;
+  int subdivide = 0;
 };
 
 /// "A-B", "A-" or "A" into [first, last].
@@ -56,7 +58,13 @@ void run_decode(DecodeArgs& a) {
         const auto t0 = std::chrono::steady_clock::now();
         decode_seconds += std::chrono::duration<double>(t0 - t_last).count();
         const std::filesystem::path path = std::filesystem::path(a.output) / fmt::format("{:05d}.{}", frame, a.format);
-        write_mesh(path, mesh);
+        if (a.subdivide > 0) {
+          Mesh fine = subdivide_butterfly(mesh);
+          for (int l = 1; l < a.subdivide; ++l) fine = subdivide_butterfly(fine);
+          write_mesh(path, fine);
+        } else {
+          write_mesh(path, mesh);
+        }
         written.add(path);
         if (mesh.has_uvs() && a.format == "obj") written.add(std::filesystem::path(path).replace_extension(".mtl"));
         t_last = std::chrono::steady_clock::now();
@@ -94,6 +102,9 @@ void add_decode(CLI::App& app) {
   cmd->add_option("-o,--output", a->output, "Output folder")->required();
   cmd->add_option("--frames", a->frames, "Only frames A-B (A-: to the end); decodes only the segments needed");
   cmd->add_option("--format", a->format, "Output format: obj or ply")->capture_default_str();
+  cmd->add_option("--subdivide", a->subdivide,
+                  "Refine each decoded frame by this many levels of butterfly subdivision (4x the faces per level)")
+      ->capture_default_str()->check(CLI::Range(0, 3));
   cmd->add_flag("--skip-damaged", a->skip_damaged, "Skip damaged segments (reported on stderr) and decode the others");
   cmd->add_flag("--json", a->json, "Print a JSON report on stdout");
   cmd->callback([a] { run_decode(*a); });

@@ -60,7 +60,7 @@ tempomesh_stage(track
 # The bitstream: coders, container and decoder need only the core (the
 # decoder is meant to be ported to the browser as is).
 tempomesh_stage(codec
-  SOURCES codec/mesh_coder.cpp codec/stream.cpp
+  SOURCES codec/mesh_coder.cpp codec/stream.cpp codec/refine.cpp
   PUBLIC tempomesh::core)
 
 # The encoder's pipeline: read -> track -> code.

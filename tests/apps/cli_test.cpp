@@ -216,7 +216,7 @@ TEST(Cli, EncodeInfoDecodeEval) {
   test::TempDir dir;
   ASSERT_EQ(run("sample --frames 5 --faces 4000 --texture-size 32 -o " + (dir / "s").string(), dir).code, 0);
   const std::string frames = (dir / "s/frames").string(), tmv = (dir / "s.tmv").string();
-  const CliResult e = run("encode --json --key-interval 3 --max-error-share 1 " + frames + " -o " + tmv, dir);
+  const CliResult e = run("encode --json --key-interval 3 --key-distance 1e9 --max-error-share 1 " + frames + " -o " + tmv, dir);
   ASSERT_EQ(e.code, 0) << e.err;
   const auto enc = nlohmann::json::parse(e.out);
   ASSERT_EQ(enc["per_frame"].size(), 5u);
