@@ -59,7 +59,7 @@ void run_track(TrackArgs& a) {
     frames.push_back({{"frame", i}, {"input", seq.frame_name(i)}, {"output", name}, {"key", t.key},
                       {"rule", key_rule_name(t.rule)}, {"key_frame", t.key_index},
                       {"input_faces", frame.faces.size()}, {"vertices", t.mesh.positions.size()},
-                      {"extreme_distance", t.extreme_distance}, {"deform_error", t.deform_error}, {"error_mean", t.error}, {"error_max", t.error_max}, {"error_outliers", t.error_outliers},
+                      {"extreme_distance", t.extreme_distance}, {"deform_error", t.deform_error}, {"error_mean", t.error}, {"error_max", t.error_max}, {"error_outliers", t.error_outliers}, {"uncovered", t.uncovered},
                       {"iterations", t.deform.iterations}, {"converged", t.deform.converged}, {"pairs", t.deform.pairs},
                       {"fit_rms", t.deform.fit_rms}, {"seconds", t.seconds}, {"remesh_seconds", t.remesh_seconds}});
     bar.update(i + 1);

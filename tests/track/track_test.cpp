@@ -86,6 +86,38 @@ TEST(Track, OtherRulesFire) {
   EXPECT_THROW(Tracker{o}, MeshError);
 }
 
+TEST(Track, APartTheKeyDoesNotCoverMakesAKeyFrame) {
+  // Frame 1 is frame 0 plus a second body beside it (a part that split off,
+  // an object picked up): the deformed key stays on frame 0's shape, its own
+  // vertices all close to the frame, but a quarter of the frame is uncovered.
+  const SampleFigure fig(small_sample());
+  const Mesh f0 = fig.frame(0).mesh;
+  Mesh f1 = f0;
+  const double width = bounding_box(f0).extent().x();
+  const auto n = static_cast<std::uint32_t>(f0.positions.size());
+  Mesh blob = f0;
+  for (Vec3& p : blob.positions) p = f0.positions[0] + 0.3 * (p - f0.positions[0]) + Vec3(1.5 * width, 0, 0);
+  for (const Vec3& p : blob.positions) f1.positions.push_back(p);
+  for (const Tri& t : blob.faces) f1.faces.push_back({t[0] + n, t[1] + n, t[2] + n});
+  if (f1.has_uvs()) {
+    const auto nuv = static_cast<std::uint32_t>(f0.uvs.size());
+    for (const Vec2& u : blob.uvs) f1.uvs.push_back(u);
+    for (const Tri& t : blob.uv_faces) f1.uv_faces.push_back({t[0] + nuv, t[1] + nuv, t[2] + nuv});
+  }
+  f1.normals.clear();
+  f1.normal_faces.clear();
+  TrackOptions o;
+  o.key_face_delta = 1u << 30;  // the face count doubles: not the rule under test
+  o.key_distance = 1e9;
+  Tracker t(o);
+  const TrackedFrame k = t.push(f0);
+  EXPECT_LT(k.uncovered, f0.positions.size() / 10);  // the key covers most of its own frame (the baseline)
+  const TrackedFrame r = t.push(f1);
+  EXPECT_EQ(r.rule, KeyRule::error);
+  EXPECT_GE(r.uncovered, blob.positions.size() * 9 / 10);
+  EXPECT_LT(r.deform_error, 0.5 * bounding_box(f0).diagonal());
+}
+
 TEST(Track, FollowsTheSampleWithinTheIssueTargets) {
   // Ground truth: a key vertex's rest point (interpolated from the key frame's
   // input vertices) posed in each frame is where the tracked vertex belongs.

@@ -30,6 +30,7 @@ struct Tracker::Impl {
   ExtremePoints key_extremes;    // of the remeshed key: six of its vertices
   std::unique_ptr<KeyFrameDeformer> deformer;
   double key_distance = 0.0, max_error = 0.0;
+  double uncovered_share = 0.0;  // of the key's own frame farther than max_error from the key
 
   TrackedFrame make_key(const Mesh& frame, std::size_t index, KeyRule rule) {
     TrackedFrame out;
@@ -58,6 +59,13 @@ struct Tracker::Impl {
     const DistanceStats s = cloud_to_mesh(key.positions, bvh).stats;
     out.error = s.mean_abs;
     out.error_max = s.max_abs;
+    // What the key itself leaves uncovered of its frame (debris the remesher
+    // dropped, detail finer than its triangles): the coverage rule's baseline.
+    const TriangleBvh key_bvh(key, /*signs=*/false);
+    std::size_t uncovered = 0;
+    for (double dist : cloud_to_mesh(frame.positions, key_bvh).distances) uncovered += std::abs(dist) > max_error;
+    uncovered_share = static_cast<double>(uncovered) / static_cast<double>(frame.positions.size());
+    out.uncovered = uncovered;
     out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return out;
   }
@@ -102,9 +110,22 @@ TrackedFrame Tracker::push(const Mesh& frame) {
     const Vec3 dir = axes.col(static_cast<Eigen::Index>(i / 2));
     moved += std::abs(dir.dot(ep.point[i] - x[d.key_extremes.vertex[i]]));
   }
+  // Coverage, the other way round: the frame's vertices against the deformed
+  // key. A part of the frame the key does not reach (a limb the fit lost, a
+  // part that split off) leaves the key's own vertices close to the frame.
+  std::size_t uncovered = 0;
+  if (moved <= d.key_distance) {
+    Mesh deformed;
+    deformed.positions = x;
+    deformed.faces = d.key.faces;
+    const TriangleBvh back(deformed, /*signs=*/false);
+    for (double dist : cloud_to_mesh(frame.positions, back).distances) uncovered += std::abs(dist) > d.max_error;
+  }
   if (moved > d.key_distance) rule = KeyRule::distance;
   else if (s.mean_abs > d.max_error || out.deform.folded_faces > 0 ||
-           static_cast<double>(outliers) > d.o.max_error_share * static_cast<double>(x.size()))
+           static_cast<double>(outliers) > d.o.max_error_share * static_cast<double>(x.size()) ||
+           static_cast<double>(uncovered) >
+               (d.uncovered_share + d.o.max_error_share) * static_cast<double>(frame.positions.size()))
     rule = KeyRule::error;  // a topology change or a lost track, everywhere or in one place
   if (rule != KeyRule::none) {
     TrackedFrame key = d.make_key(frame, index, rule);
@@ -112,6 +133,7 @@ TrackedFrame Tracker::push(const Mesh& frame) {
     key.deform = out.deform;
     key.deform_error = s.mean_abs;
     key.error_outliers = outliers;
+    key.uncovered = uncovered;
     return key;
   }
   out.mesh = d.key;
@@ -122,6 +144,7 @@ TrackedFrame Tracker::push(const Mesh& frame) {
   out.error = s.mean_abs;
   out.error_max = s.max_abs;
   out.error_outliers = outliers;
+  out.uncovered = uncovered;
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;
 }
