@@ -375,20 +375,29 @@ class KeyCoder {
     return vertex_uvs_.at(vertex, 0);
   }
 
+  /// Codes the N coordinates of a new point: its residuals against `pred` (the
+  /// encoder's point is `*value`), one model per coordinate.
+  template <std::size_t N>
+  std::array<std::int32_t, N> code_point(const std::array<std::int32_t, N>* value,
+                                         const std::array<std::int64_t, N>& pred, std::array<IntModel, N>& models,
+                                         const char* what) {
+    std::array<std::int32_t, N> out{};
+    for (std::size_t i = 0; i < N; ++i) {
+      std::int64_t r = 0;
+      if constexpr (Encode) r = std::int64_t{(*value)[i]} - pred[i];
+      if (!c_.sint(models[i], r)) fail(std::string(what) + " residual out of range");
+      const std::int64_t v = pred[i] + r;
+      if (v < -kMaxCoordinate || v > kMaxCoordinate) fail(std::string(what) + " out of range");
+      out[i] = static_cast<std::int32_t>(v);
+    }
+    return out;
+  }
+
   /// Codes a new vertex (input index `orig` when encoding) predicted at `pred`.
   std::uint32_t new_vertex(std::uint32_t orig, const std::array<std::int64_t, 3>& pred,
                            std::array<IntModel, 3>& models) {
     if (out_.positions.size() >= n_) fail("more vertices than the header declares");
-    IVec3 p{};
-    for (int a = 0; a < 3; ++a) {
-      const auto i = static_cast<std::size_t>(a);
-      std::int64_t r = 0;
-      if constexpr (Encode) r = std::int64_t{q[orig][i]} - pred[i];
-      if (!c_.sint(models[i], r)) fail("position residual out of range");
-      const std::int64_t value = pred[i] + r;
-      if (value < -kMaxCoordinate || value > kMaxCoordinate) fail("position out of range");
-      p[i] = static_cast<std::int32_t>(value);
-    }
+    const IVec3 p = code_point(Encode ? &q[orig] : nullptr, pred, models, "position");
     const auto id = static_cast<std::uint32_t>(out_.positions.size());
     out_.positions.push_back(p);
     last_pos_ = {p[0], p[1], p[2]};
@@ -432,16 +441,7 @@ class KeyCoder {
         break;
       case kUvNew: {
         if (out_.uvs.size() >= nuv_) fail("more UVs than the header declares");
-        IVec2 t{};
-        for (int a = 0; a < 2; ++a) {
-          const auto i = static_cast<std::size_t>(a);
-          std::int64_t r = 0;
-          if constexpr (Encode) r = std::int64_t{qu[orig_uv][i]} - pred[i];
-          if (!c_.sint(models[i], r)) fail("UV residual out of range");
-          const std::int64_t value = pred[i] + r;
-          if (value < -kMaxCoordinate || value > kMaxCoordinate) fail("UV out of range");
-          t[i] = static_cast<std::int32_t>(value);
-        }
+        const IVec2 t = code_point(Encode ? &qu[orig_uv] : nullptr, pred, models, "UV");
         id = static_cast<std::uint32_t>(out_.uvs.size());
         out_.uvs.push_back(t);
         last_uv_ = {t[0], t[1]};
@@ -515,27 +515,39 @@ class KeyCoder {
 
 }  // namespace
 
-IVec3 Grid3::quantize(const Vec3& p) const {
-  IVec3 q{};
-  for (int a = 0; a < 3; ++a) {
-    const double v = std::round((p[a] - origin[a]) / step);
-    const double lim = static_cast<double>(kMaxCoordinate);
-    q[static_cast<std::size_t>(a)] = static_cast<std::int32_t>(std::clamp(v, -lim, lim));
+namespace {
+
+/// round((p - origin) / step) per coordinate, clamped to the format's range.
+template <typename V, std::size_t N>
+std::array<std::int32_t, N> quantize_on(const V& p, const V& origin, double step) {
+  std::array<std::int32_t, N> q{};
+  const double lim = static_cast<double>(kMaxCoordinate);
+  for (std::size_t a = 0; a < N; ++a) {
+    const auto i = static_cast<Eigen::Index>(a);
+    q[a] = static_cast<std::int32_t>(std::clamp(std::round((p[i] - origin[i]) / step), -lim, lim));
   }
   return q;
 }
+
+/// The key's coarse coordinates to grid units (times `quant`); false when one
+/// leaves the format's range.
+bool scale_by_quant(std::vector<IVec3>& positions, std::uint32_t quant) {
+  for (IVec3& p : positions)
+    for (std::int32_t& x : p) {
+      const std::int64_t v = std::int64_t{x} * quant;
+      if (v < -kMaxCoordinate || v > kMaxCoordinate) return false;
+      x = static_cast<std::int32_t>(v);
+    }
+  return true;
+}
+
+}  // namespace
+
+IVec3 Grid3::quantize(const Vec3& p) const { return quantize_on<Vec3, 3>(p, origin, step); }
 Vec3 Grid3::point(const IVec3& q) const {
   return {origin.x() + step * q[0], origin.y() + step * q[1], origin.z() + step * q[2]};
 }
-IVec2 Grid2::quantize(const Vec2& p) const {
-  IVec2 q{};
-  for (int a = 0; a < 2; ++a) {
-    const double v = std::round((p[a] - origin[a]) / step);
-    const double lim = static_cast<double>(kMaxCoordinate);
-    q[static_cast<std::size_t>(a)] = static_cast<std::int32_t>(std::clamp(v, -lim, lim));
-  }
-  return q;
-}
+IVec2 Grid2::quantize(const Vec2& p) const { return quantize_on<Vec2, 2>(p, origin, step); }
 Vec2 Grid2::point(const IVec2& q) const { return {origin.x() + step * q[0], origin.y() + step * q[1]}; }
 
 KeyEncoding encode_key(const Mesh& mesh, const Grid3& grid, const KeyCoding& coding) {
@@ -609,8 +621,8 @@ KeyEncoding encode_key(const Mesh& mesh, const Grid3& grid, const KeyCoding& cod
   out.bytes = w.take();
   out.order = std::move(kc.order_);
   out.decoded = std::move(kc.out_);
-  for (IVec3& p : out.decoded.positions)
-    for (std::int32_t& x : p) x *= static_cast<std::int32_t>(quant);
+  if (!scale_by_quant(out.decoded.positions, quant))
+    throw MeshError("key frame coder: positions beyond the format's range at this tolerance");
   out.decoded.quant = quant;
   out.decoded.residual_step = coding.residual_step;
   out.decoded.lattice_shift = lattice_shift;
@@ -651,12 +663,7 @@ KeyFrame decode_key(const std::uint8_t* data, std::size_t size, const std::strin
   KeyCoder<false> kc(coder, n, m, nuv, what);
   kc.run();
   KeyFrame key = std::move(kc.out_);
-  for (IVec3& p : key.positions)
-    for (std::int32_t& x : p) {
-      const std::int64_t v = std::int64_t{x} * quant;
-      if (v < -kMaxCoordinate || v > kMaxCoordinate) r.fail("position out of range");
-      x = static_cast<std::int32_t>(v);
-    }
+  if (!scale_by_quant(key.positions, quant)) r.fail("position out of range");
   key.quant = quant;
   key.residual_step = residual_step;
   key.lattice_shift = lattice_shift;
