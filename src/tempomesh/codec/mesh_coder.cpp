@@ -698,6 +698,39 @@ constexpr int kWeightBits = 10;  // per axis; a corner's weight has 3 * kWeightB
 constexpr std::int64_t kWeightOne = std::int64_t{1} << (3 * kWeightBits);
 constexpr std::int64_t kMaxLatticeValue = std::int64_t{1} << 30;
 
+/// The trilinear weights of a cell's eight corners for a point at `frac`
+/// (units of 2^-kWeightBits of the cell, per axis): corner c takes the upper
+/// side on axis a where bit a of c is set. They sum to kWeightOne.
+std::array<std::int32_t, 8> corner_weights(const std::array<std::int64_t, 3>& frac) {
+  std::array<std::int32_t, 8> w{};
+  for (unsigned c = 0; c < 8; ++c) {
+    std::int64_t p = 1;
+    for (std::size_t a = 0; a < 3; ++a) p *= ((c >> a) & 1u) ? frac[a] : (std::int64_t{1} << kWeightBits) - frac[a];
+    w[c] = static_cast<std::int32_t>(p);
+  }
+  return w;
+}
+
+/// div_round(s, 2^30) without a division (halves away from zero).
+std::int64_t round_weighted(std::int64_t s) {
+  const std::int64_t m = ((s < 0 ? -s : s) + (kWeightOne >> 1)) >> (3 * kWeightBits);
+  return s < 0 ? -m : m;
+}
+
+/// div_round(s, k) for the small positive k of a neighbour count: by an exact
+/// reciprocal where |s| + k / 2 < 2^26 and k <= 32, else by division.
+std::int64_t div_round_small(std::int64_t s, std::int64_t k) {
+  static constexpr auto kReciprocal = [] {
+    std::array<std::uint64_t, 33> r{};
+    for (std::uint64_t d = 1; d <= 32; ++d) r[d] = ((std::uint64_t{1} << 32) + d - 1) / d;
+    return r;
+  }();
+  const std::uint64_t x = static_cast<std::uint64_t>(s < 0 ? -s : s) + static_cast<std::uint64_t>(k / 2);
+  if (k > 32 || x >= (std::uint64_t{1} << 26)) return div_round(s, k);
+  const auto q = static_cast<std::int64_t>((x * kReciprocal[static_cast<std::size_t>(k)]) >> 32);
+  return s < 0 ? -q : q;
+}
+
 struct InterModels {
   std::array<BitModel, 4> moved;                 // context: earlier neighbours that moved (0, 1, 2+; 3: none)
   std::array<std::array<IntModel, 3>, 3> value;  // [axis][context: neighbours' residual size]
@@ -707,28 +740,35 @@ struct InterModels {
 /// The per-vertex loop of an inter frame, both directions. The prediction is
 /// the previous decoded position plus the lattice motion `lat`, and in mode 1
 /// also the mean deviation of the already-decoded neighbours from their
-/// lattice motion. The encoder rounds target - prediction to `quant` units.
+/// lattice motion (`dev`: decoded - previous - lattice motion, kept as the
+/// loop goes). The encoder rounds target - prediction to `quant` units.
 template <bool Encode>
 bool inter_pass(Coder<Encode>& c, InterModels& models, int mode, std::int64_t quant, std::int64_t dead_zone,
                 const std::vector<std::uint32_t>& start, const std::vector<std::uint32_t>& nbrs,
                 const std::vector<IVec3>& prev, const std::vector<IVec3>& lat, const std::vector<IVec3>* target,
-                std::vector<IVec3>& cur, std::vector<std::uint8_t>& moved, std::vector<IVec3>& residual) {
+                std::vector<IVec3>& cur, std::vector<std::uint8_t>& moved, std::vector<IVec3>& residual,
+                std::vector<IVec3>& dev) {
   const std::size_t n = prev.size();
+  dev.resize(n);
   for (std::size_t v = 0; v < n; ++v) {
     const std::uint32_t b = start[v], e = start[v + 1];
     const std::int64_t k = e - b;
     unsigned nmoved = 0;
-    for (std::uint32_t j = b; j < e; ++j) nmoved += moved[nbrs[j]];
-    std::array<std::int64_t, 3> pred{};
-    for (std::size_t i = 0; i < 3; ++i) pred[i] = std::int64_t{prev[v][i]} + lat[v][i];
-    if (mode == 1 && k > 0) {
-      std::array<std::int64_t, 3> s{};
+    std::array<std::int64_t, 3> pred{}, mean{};
+    if (mode == 1) {
+      std::int64_t s0 = 0, s1 = 0, s2 = 0;
       for (std::uint32_t j = b; j < e; ++j) {
         const std::uint32_t w = nbrs[j];
-        for (std::size_t i = 0; i < 3; ++i) s[i] += std::int64_t{cur[w][i]} - prev[w][i] - lat[w][i];
+        nmoved += moved[w];
+        s0 += dev[w][0];
+        s1 += dev[w][1];
+        s2 += dev[w][2];
       }
-      for (std::size_t i = 0; i < 3; ++i) pred[i] += div_round(s[i], k);
+      if (k > 0) mean = {div_round_small(s0, k), div_round_small(s1, k), div_round_small(s2, k)};
+    } else {
+      for (std::uint32_t j = b; j < e; ++j) nmoved += moved[nbrs[j]];
     }
+    for (std::size_t i = 0; i < 3; ++i) pred[i] = std::int64_t{prev[v][i]} + lat[v][i] + mean[i];
     const unsigned mctx = k == 0 ? 3u : std::min(nmoved, 2u);
     unsigned any = 0;
     std::array<std::int64_t, 3> r{};
@@ -759,6 +799,7 @@ bool inter_pass(Coder<Encode>& c, InterModels& models, int mode, std::int64_t qu
       if (value < -kMaxCoordinate || value > kMaxCoordinate) return false;
       cur[v][i] = static_cast<std::int32_t>(value);
       residual[v][i] = static_cast<std::int32_t>(r[i]);
+      if (mode == 1) dev[v][i] = static_cast<std::int32_t>(mean[i] + r[i] * quant);
     }
   }
   return true;
@@ -770,6 +811,8 @@ bool inter_pass(Coder<Encode>& c, InterModels& models, int mode, std::int64_t qu
 /// equations of sum_v |d_v - W_v D|^2 + lambda |grad D|^2 depend on the key
 /// only, so they are factorised once per segment.
 struct InterCoder::LatticeFit {
+  std::vector<std::array<std::uint32_t, 8>> corner;  // each vertex's corners, coded order
+  std::vector<std::array<double, 8>> weight;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
   bool ok = false;
 };
@@ -824,25 +867,20 @@ InterCoder::InterCoder(const KeyFrame& key)
     if (cells > (std::int64_t{1} << 22)) throw DecodeError("inter frame coder: motion lattice too large");
   }
   std::vector<std::uint32_t> index(static_cast<std::size_t>(cells), kNone);
-  corner_.resize(n);
+  for (unsigned c = 0; c < 8; ++c)
+    corner_offset_[c] = static_cast<std::uint32_t>((c & 1u) + dim[0] * (((c >> 1) & 1u) + dim[1] * ((c >> 2) & 1u)));
+  cell_.resize(n);
   weight_.resize(n);
   for (std::size_t v = 0; v < n; ++v) {
-    std::array<std::int64_t, 3> cell{}, w1{};
+    std::array<std::int64_t, 3> cell{}, frac{};
     for (std::size_t a = 0; a < 3; ++a) {
       const std::int64_t x = key.positions[v][a];
       cell[a] = (x >> sh) - lo[a];
-      const std::int64_t fr = x - ((x >> sh) << sh);
-      w1[a] = (fr << kWeightBits) >> sh;
+      frac[a] = ((x - ((x >> sh) << sh)) << kWeightBits) >> sh;
     }
-    for (unsigned c = 0; c < 8; ++c) {
-      std::int64_t w = 1;
-      for (std::size_t a = 0; a < 3; ++a)
-        w *= ((c >> a) & 1u) ? w1[a] : (std::int64_t{1} << kWeightBits) - w1[a];
-      weight_[v][c] = static_cast<std::int32_t>(w);
-      const std::int64_t at = (cell[0] + (c & 1u)) + dim[0] * ((cell[1] + ((c >> 1) & 1u)) + dim[1] * (cell[2] + ((c >> 2) & 1u)));
-      corner_[v][c] = static_cast<std::uint32_t>(at);  // dense position for now
-      index[static_cast<std::size_t>(at)] = 0;
-    }
+    weight_[v] = corner_weights(frac);
+    cell_[v] = static_cast<std::uint32_t>(cell[0] + dim[0] * (cell[1] + dim[1] * cell[2]));
+    for (const std::uint32_t off : corner_offset_) index[cell_[v] + off] = 0;
   }
   std::uint32_t next = 0;
   corner_pos_.clear();
@@ -851,29 +889,32 @@ InterCoder::InterCoder(const KeyFrame& key)
       index[at] = next++;
       corner_pos_.push_back(static_cast<std::uint64_t>(at));
     }
-  for (auto& cs : corner_)
-    for (std::uint32_t& c : cs) c = index[c];
   lattice_dim_ = dim;
   lattice_.assign(next, IVec3{});
+  dense_.assign(index.size(), IVec3{});
 }
 
 InterCoder::~InterCoder() = default;
 InterCoder::InterCoder(InterCoder&&) noexcept = default;
 
 void InterCoder::blend_lattice(const std::vector<IVec3>& corners) {
-  if (corner_.empty()) return;
+  if (cell_.empty()) return;
+  // |motion| <= kMaxLatticeValue / unit, so motion * unit fits 32 bits.
+  for (std::size_t i = 0; i < corners.size(); ++i)
+    for (std::size_t a = 0; a < 3; ++a)
+      dense_[corner_pos_[i]][a] = static_cast<std::int32_t>(std::int64_t{corners[i][a]} * lattice_unit_);
   for (std::size_t v = 0; v < lat_.size(); ++v) {
+    const std::array<std::int32_t, 8>& w = weight_[v];
+    const IVec3* base = dense_.data() + cell_[v];
     std::int64_t s0 = 0, s1 = 0, s2 = 0;
     for (unsigned c = 0; c < 8; ++c) {
-      const std::int64_t w = weight_[v][c];
-      const IVec3& m = corners[corner_[v][c]];
-      s0 += w * m[0];
-      s1 += w * m[1];
-      s2 += w * m[2];
+      const IVec3& m = base[corner_offset_[c]];
+      s0 += std::int64_t{w[c]} * m[0];
+      s1 += std::int64_t{w[c]} * m[1];
+      s2 += std::int64_t{w[c]} * m[2];
     }
-    lat_[v] = {static_cast<std::int32_t>(div_round(s0 * lattice_unit_, kWeightOne)),
-               static_cast<std::int32_t>(div_round(s1 * lattice_unit_, kWeightOne)),
-               static_cast<std::int32_t>(div_round(s2 * lattice_unit_, kWeightOne))};
+    lat_[v] = {static_cast<std::int32_t>(round_weighted(s0)), static_cast<std::int32_t>(round_weighted(s1)),
+               static_cast<std::int32_t>(round_weighted(s2))};
   }
 }
 
@@ -881,14 +922,24 @@ std::vector<IVec3> InterCoder::fit_lattice(const std::vector<IVec3>& positions) 
   const std::size_t nc = corner_pos_.size(), n = prev_.size();
   if (!fit_) {
     fit_ = std::make_unique<LatticeFit>();
+    // Each vertex's corners in the coded order, and their weights.
+    std::vector<std::uint32_t> index(dense_.size(), kNone);
+    for (std::size_t i = 0; i < nc; ++i) index[corner_pos_[i]] = static_cast<std::uint32_t>(i);
+    fit_->corner.resize(n);
+    fit_->weight.resize(n);
+    for (std::size_t v = 0; v < n; ++v)
+      for (unsigned c = 0; c < 8; ++c) {
+        fit_->corner[v][c] = index[cell_[v] + corner_offset_[c]];
+        fit_->weight[v][c] = static_cast<double>(weight_[v][c]) / static_cast<double>(kWeightOne);
+      }
+    const auto& corner = fit_->corner;
+    const auto& weight = fit_->weight;
     std::vector<Eigen::Triplet<double>> t;
     t.reserve(64 * n + 7 * nc);
     for (std::size_t v = 0; v < n; ++v)
       for (unsigned a = 0; a < 8; ++a)
         for (unsigned b = 0; b < 8; ++b)
-          t.emplace_back(static_cast<int>(corner_[v][a]), static_cast<int>(corner_[v][b]),
-                         static_cast<double>(weight_[v][a]) * static_cast<double>(weight_[v][b]) /
-                             (static_cast<double>(kWeightOne) * static_cast<double>(kWeightOne)));
+          t.emplace_back(static_cast<int>(corner[v][a]), static_cast<int>(corner[v][b]), weight[v][a] * weight[v][b]);
     // Smoothness between lattice neighbours (holds corners few vertices see).
     constexpr double lambda = 0.05;
     const std::int64_t stride[3] = {1, lattice_dim_[0], lattice_dim_[0] * lattice_dim_[1]};
@@ -915,9 +966,9 @@ std::vector<IVec3> InterCoder::fit_lattice(const std::vector<IVec3>& positions) 
   Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(static_cast<int>(nc), 3);
   for (std::size_t v = 0; v < n; ++v)
     for (unsigned c = 0; c < 8; ++c) {
-      const double w = static_cast<double>(weight_[v][c]) / static_cast<double>(kWeightOne);
+      const double w = fit_->weight[v][c];
       for (int a = 0; a < 3; ++a)
-        rhs(static_cast<int>(corner_[v][c]), a) +=
+        rhs(static_cast<int>(fit_->corner[v][c]), a) +=
             w * static_cast<double>(std::int64_t{positions[v][static_cast<std::size_t>(a)]} - prev_[v][static_cast<std::size_t>(a)]);
     }
   const Eigen::MatrixXd x = fit_->ldlt.solve(rhs);
@@ -939,8 +990,8 @@ std::vector<std::uint8_t> InterCoder::encode_mode(const std::vector<IVec3>& posi
     for (std::size_t a = 0; a < 3; ++a) models.lattice[a].encode(c.rc, std::int64_t{corners[i][a]} - lattice_[i][a]);
   decoded.assign(prev_.size(), IVec3{});
   moved.assign(prev_.size(), 0);
-  std::vector<IVec3> residual(prev_.size(), IVec3{});
-  if (!inter_pass<true>(c, models, mode, quant_, dead_zone_, nbr_start_, nbrs_, prev_, lat_, &positions, decoded, moved, residual))
+  std::vector<IVec3> residual(prev_.size(), IVec3{}), dev;
+  if (!inter_pass<true>(c, models, mode, quant_, dead_zone_, nbr_start_, nbrs_, prev_, lat_, &positions, decoded, moved, residual, dev))
     throw Error("inter frame coder: position out of range");
   return c.rc.finish();
 }
@@ -997,6 +1048,7 @@ const std::vector<IVec3>& InterCoder::decode(const std::uint8_t* data, std::size
   Coder<false> c(data + 1, size - 1);
   InterModels models;
   const std::int64_t lim = kMaxLatticeValue / lattice_unit_;
+  bool changed = false;
   for (IVec3& corner : lattice_)
     for (std::size_t a = 0; a < 3; ++a) {
       std::int64_t d = 0;
@@ -1004,13 +1056,14 @@ const std::vector<IVec3>& InterCoder::decode(const std::uint8_t* data, std::size
       const std::int64_t value = corner[a] + d;
       if (value < -lim || value > lim) throw DecodeError(what + ": lattice motion out of range (damaged)");
       corner[a] = static_cast<std::int32_t>(value);
+      changed = changed || d != 0;
     }
   if (c.rc.overrun()) throw DecodeError(what + ": truncated frame block");
-  blend_lattice(lattice_);
+  if (changed) blend_lattice(lattice_);  // else lat_ already holds this motion's blend
   next_.resize(prev_.size());
   moved_.resize(prev_.size());
   residual_.resize(prev_.size());
-  if (!inter_pass<false>(c, models, mode, quant_, 0, nbr_start_, nbrs_, prev_, lat_, nullptr, next_, moved_, residual_))
+  if (!inter_pass<false>(c, models, mode, quant_, 0, nbr_start_, nbrs_, prev_, lat_, nullptr, next_, moved_, residual_, dev_))
     throw DecodeError(what + ": residual out of range (damaged)");
   if (c.rc.overrun()) throw DecodeError(what + ": truncated frame block");
   prev_.swap(next_);

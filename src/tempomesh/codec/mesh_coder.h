@@ -142,17 +142,20 @@ class InterCoder {
   std::vector<std::uint32_t> nbr_start_, nbrs_;  // earlier neighbours (index < vertex), CSR
   std::vector<Tri> faces_;
   std::vector<IVec3> prev_;
-  std::vector<IVec3> next_, residual_;  // decoder scratch, reused frame to frame
+  std::vector<IVec3> next_, residual_, dev_;  // scratch, reused frame to frame
   std::vector<std::uint8_t> moved_;
-  // The motion lattice: its corners' positions in the dense box (ascending),
-  // the box's size, each vertex's eight corners and weights, the corners'
-  // motion of the last frame (lattice units), and its blend at every vertex
-  // (grid units).
+  // The motion lattice: its corners' positions in the dense box (ascending;
+  // the coded order), the box's size, each vertex's cell (the dense position
+  // of its lowest corner) and its eight corners' weights, the offsets of a
+  // cell's corners, the corners' motion of the last frame (lattice units,
+  // coded order), the motion being blended laid out in the dense box (grid
+  // units), and its blend at every vertex (grid units).
   std::vector<std::uint64_t> corner_pos_;
   std::array<std::int64_t, 3> lattice_dim_{};
-  std::vector<std::array<std::uint32_t, 8>> corner_;
+  std::vector<std::uint32_t> cell_;
   std::vector<std::array<std::int32_t, 8>> weight_;
-  std::vector<IVec3> lattice_, lat_;
+  std::array<std::uint32_t, 8> corner_offset_{};
+  std::vector<IVec3> lattice_, dense_, lat_;
   std::unique_ptr<LatticeFit> fit_;
 };
 
