@@ -2,7 +2,9 @@
 // frame, both measured in one run on the same input frames:
 //
 //   codec_vs_draco INPUT [--frames N] [--every K] [--samples S]
-//                  [--tolerances t1,t2,...] [--json FILE]
+//                  [--tolerances t1,t2,...] [--ratios r1,...]
+//                  [--key-intervals k1,...] [--subdivide L] [--draco 0|1]
+//                  [--json FILE]
 //
 // Draco: every frame encoded on its own (qp 8..11, UVs qt 12, cl 7; and
 // geometry only), decoded in process (timed). tempomesh: the sequence tracked
@@ -94,7 +96,7 @@ struct Row {
   double bytes = 0.0;            // total
   double decode_seconds = 0.0;   // total
   double inter_decode_seconds = 0.0;
-  std::size_t frames = 0, inter_frames = 0;
+  std::size_t frames = 0, inter_frames = 0, key_frames = 0;
   double psnr_sum = 0.0, psnr_min = 1e300;
   std::size_t psnr_count = 0;
   [[nodiscard]] double psnr() const { return psnr_count ? psnr_sum / static_cast<double>(psnr_count) : 0.0; }
@@ -111,14 +113,18 @@ double d1(const Mesh& ref, const Mesh& test, std::size_t samples) {
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: codec_vs_draco INPUT [--frames N] [--every K] [--samples S] [--tolerances a,b,..] [--json FILE]\n");
+    std::fprintf(stderr,
+                 "usage: codec_vs_draco INPUT [--frames N] [--every K] [--samples S] [--tolerances a,b,..] [--ratios a,..]\n"
+                 "                      [--key-intervals k,..] [--subdivide L] [--draco 0|1] [--json FILE]\n");
     return 2;
   }
   std::string input = argv[1], json_path;
   std::size_t max_frames = 1u << 30, every = 5, samples = 1000000;
   int subdivide = 0;
+  bool with_draco = true;
   std::vector<double> tolerances = {1.0e-4, 2.5e-4, 5e-4, 1e-3, 2e-3, 4e-3};
   std::vector<double> ratios = {0.5};
+  std::vector<double> intervals = {static_cast<double>(TrackOptions{}.key_interval)};
   for (int i = 2; i + 1 < argc; i += 2) {
     const std::string k = argv[i], v = argv[i + 1];
     if (k == "--frames") max_frames = std::stoul(v);
@@ -126,8 +132,9 @@ int main(int argc, char** argv) {
     else if (k == "--samples") samples = std::stoul(v);
     else if (k == "--subdivide") subdivide = std::stoi(v);
     else if (k == "--json") json_path = v;
-    else if (k == "--tolerances" || k == "--ratios") {
-      std::vector<double>& list = k == "--ratios" ? ratios : tolerances;
+    else if (k == "--draco") with_draco = v != "0";
+    else if (k == "--tolerances" || k == "--ratios" || k == "--key-intervals") {
+      std::vector<double>& list = k == "--ratios" ? ratios : k == "--tolerances" ? tolerances : intervals;
       list.clear();
       std::size_t p = 0;
       while (p < v.size()) {
@@ -151,7 +158,7 @@ int main(int argc, char** argv) {
   // Draco per frame.
   std::vector<Row> draco_rows;
   for (bool uvs : {true, false})
-    for (int qp = 8; qp <= 11; ++qp) {
+    for (int qp = 8; qp <= 11 && with_draco; ++qp) {
       Row r;
       r.name = fmt::format("draco qp {}{}", qp, uvs ? " qt 12" : " (geometry only)");
       r.uvs = uvs;
@@ -159,12 +166,17 @@ int main(int argc, char** argv) {
       draco_rows.push_back(r);
     }
   // Ours: one tracker, one writer per tolerance.
+  // One tracker per (remeshing ratio, key interval).
   std::vector<std::unique_ptr<Tracker>> trackers;
-  for (double r : ratios) {
-    TrackOptions o;
-    o.remesh.target_ratio = r;
-    trackers.push_back(std::make_unique<Tracker>(o));
-  }
+  std::vector<std::string> tracker_name;
+  for (double r : ratios)
+    for (double k : intervals) {
+      TrackOptions o;
+      o.remesh.target_ratio = r;
+      o.key_interval = static_cast<int>(k);
+      trackers.push_back(std::make_unique<Tracker>(o));
+      tracker_name.push_back(intervals.size() > 1 ? fmt::format("{}_k{}", r, o.key_interval) : fmt::format("{}", r));
+    }
   std::vector<std::size_t> writer_tracker;
   std::vector<std::string> writer_file;
   std::vector<std::unique_ptr<GroupWriter>> writers;
@@ -174,17 +186,19 @@ int main(int argc, char** argv) {
     const Mesh frame = seq.load(i);
     if (i == 0) {
       diagonal = bounding_box(frame).diagonal();
-      for (std::size_t k = 0; k < ratios.size(); ++k)
+      for (std::size_t k = 0; k < trackers.size(); ++k)
         for (double t : tolerances) {
           StreamWriterOptions o;
           o.tolerance = t * diagonal;
-          writer_file.push_back(fmt::format("r{}_t{}.tmv", ratios[k], t));
+          writer_file.push_back(fmt::format("r{}_t{}.tmv", tracker_name[k], t));
           writers.push_back(std::make_unique<GroupWriter>(tmp / writer_file.back(), o));
           writer_tracker.push_back(k);
           Row r;
           r.ours = true;
           r.param = t;
-          r.name = fmt::format("tempomesh ratio {} tolerance {:.2g} diag ({:.3g})", ratios[k], t, o.tolerance);
+          r.name = fmt::format("tempomesh ratio {}{} tolerance {:.2g} diag ({:.3g})", ratios[k / intervals.size()],
+                               intervals.size() > 1 ? fmt::format(" keys every {}", intervals[k % intervals.size()]) : "", t,
+                               o.tolerance);
           our_rows.push_back(r);
         }
     }
@@ -252,6 +266,8 @@ int main(int argc, char** argv) {
     });
     r.decode_seconds = seconds_since(t0);
     r.frames = last_frame + 1;
+    r.key_frames = reader.segments().size();
+    r.name += fmt::format(", {} key frames", r.key_frames);
     // Quality against the input frames.
     reader.decode([&](std::size_t f, const Mesh& m) {
       if (f % every != 0) return;
@@ -279,7 +295,7 @@ int main(int argc, char** argv) {
                                                             static_cast<double>(std::max<std::size_t>(1, r.inter_frames))).c_str()
                          : "");
       rows.push_back({{"name", r.name}, {"bytes_per_frame", r.per_frame()}, {"psnr", r.psnr()}, {"psnr_min", r.psnr_min},
-                      {"decode_ms", ms}, {"ours", r.ours}, {"uvs", r.uvs}});
+                      {"decode_ms", ms}, {"ours", r.ours}, {"uvs", r.uvs}, {"key_frames", r.key_frames}});
     }
   std::printf("\n| Draco point | Draco bytes/frame | ours at that PSNR (configuration) | ratio | decode speed-up (that configuration) |\n|---|---|---|---|---|\n");
   for (const Row& d : draco_rows) {
