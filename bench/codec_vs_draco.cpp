@@ -4,14 +4,16 @@
 //   codec_vs_draco INPUT [--frames N] [--every K] [--samples S]
 //                  [--tolerances t1,t2,...] [--ratios r1,...]
 //                  [--key-intervals k1,...] [--subdivide L] [--draco 0|1]
-//                  [--json FILE]
+//                  [--repeats R] [--json FILE]
 //
 // Draco: every frame encoded on its own (qp 8..11, UVs qt 12, cl 7; and
-// geometry only), decoded in process (timed). tempomesh: the sequence tracked
-// once and written at every tolerance (a share of the first frame's diagonal),
-// each stream decoded (timed). Quality: D1 PSNR (peak = the input frame's
-// bounding-box diagonal) of every K-th decoded frame against its input frame,
-// S surface samples per mesh. Prints one row per configuration and the byte
+// geometry only), decoded in process (timed: the fastest of R runs per
+// frame). tempomesh: the sequence tracked once per (remeshing ratio, key
+// interval) and written at every tolerance (a share of the first frame's
+// diagonal), each stream decoded (timed: the fastest of R whole runs).
+// Quality: D1 PSNR (peak = the input frame's bounding-box diagonal) of every
+// K-th decoded frame against its input frame, S surface samples per mesh.
+// Prints one row per configuration and the byte
 // ratio at equal PSNR (docs/BENCHMARKS.md).
 #include "tempomesh/codec/encode.h"
 #include "tempomesh/codec/refine.h"
@@ -115,12 +117,12 @@ int main(int argc, char** argv) {
   if (argc < 2) {
     std::fprintf(stderr,
                  "usage: codec_vs_draco INPUT [--frames N] [--every K] [--samples S] [--tolerances a,b,..] [--ratios a,..]\n"
-                 "                      [--key-intervals k,..] [--subdivide L] [--draco 0|1] [--json FILE]\n");
+                 "                      [--key-intervals k,..] [--subdivide L] [--draco 0|1] [--repeats R] [--json FILE]\n");
     return 2;
   }
   std::string input = argv[1], json_path;
   std::size_t max_frames = 1u << 30, every = 5, samples = 1000000;
-  int subdivide = 0;
+  int subdivide = 0, repeats = 3;
   bool with_draco = true;
   std::vector<double> tolerances = {1.0e-4, 2.5e-4, 5e-4, 1e-3, 2e-3, 4e-3};
   std::vector<double> ratios = {0.5};
@@ -133,6 +135,7 @@ int main(int argc, char** argv) {
     else if (k == "--subdivide") subdivide = std::stoi(v);
     else if (k == "--json") json_path = v;
     else if (k == "--draco") with_draco = v != "0";
+    else if (k == "--repeats") repeats = std::max(1, std::stoi(v));
     else if (k == "--tolerances" || k == "--ratios" || k == "--key-intervals") {
       std::vector<double>& list = k == "--ratios" ? ratios : k == "--tolerances" ? tolerances : intervals;
       list.clear();
@@ -217,15 +220,22 @@ int main(int argc, char** argv) {
       }
       r.bytes += static_cast<double>(buf.size());
       ++r.frames;
-      const auto t0 = Clock::now();
-      draco::DecoderBuffer in;
-      in.Init(buf.data(), buf.size());
-      draco::Decoder dec;
-      auto decoded = dec.DecodeMeshFromBuffer(&in);
-      r.decode_seconds += seconds_since(t0);
-      if (!decoded.ok()) return 1;
+      // Decoding: the fastest of `repeats` runs (as for ours below).
+      std::unique_ptr<draco::Mesh> decoded;
+      double fastest = 1e300;
+      for (int rep = 0; rep < repeats; ++rep) {
+        const auto t0 = Clock::now();
+        draco::DecoderBuffer in;
+        in.Init(buf.data(), buf.size());
+        draco::Decoder dec;
+        auto result = dec.DecodeMeshFromBuffer(&in);
+        fastest = std::min(fastest, seconds_since(t0));
+        if (!result.ok()) return 1;
+        decoded = std::move(result).value();
+      }
+      r.decode_seconds += fastest;
       if (measure) {
-        const double p = d1(frame, from_draco(*decoded.value()), samples);
+        const double p = d1(frame, from_draco(*decoded), samples);
         r.psnr_sum += p;
         r.psnr_min = std::min(r.psnr_min, p);
         ++r.psnr_count;
@@ -246,25 +256,39 @@ int main(int argc, char** argv) {
     Row& r = our_rows[k];
     const std::filesystem::path path = tmp / writer_file[k];
     r.bytes = static_cast<double>(std::filesystem::file_size(path));
-    // Decode speed: the whole stream, nothing else timed.
+    // Decode speed: the whole stream, nothing else timed; the fastest of
+    // `repeats` runs. "Inter": frames that follow an inter frame (the first
+    // after a key also sets up the segment's inter coder).
     const StreamReader reader = StreamReader::open(path);
+    std::vector<bool> is_key(reader.info().frames + 1, false);
+    for (const SegmentInfo& s : reader.segments())
+      if (s.first_frame < is_key.size()) is_key[s.first_frame] = true;
     std::size_t last_frame = 0;
-    auto t_prev = Clock::now();
-    bool in_key = true;
-    const auto t0 = Clock::now();
-    reader.decode([&](std::size_t f, const Mesh&) {
-      const double dt = seconds_since(t_prev);
-      bool key = false;
-      for (const SegmentInfo& s : reader.segments()) key = key || s.first_frame == f;
-      if (!key && !in_key) {
-        r.inter_decode_seconds += dt;
-        ++r.inter_frames;
+    r.decode_seconds = 1e300;
+    for (int rep = 0; rep < repeats; ++rep) {
+      double inter_seconds = 0.0;
+      std::size_t inter_frames = 0;
+      auto t_prev = Clock::now();
+      bool in_key = true;
+      const auto t0 = Clock::now();
+      reader.decode([&](std::size_t f, const Mesh&) {
+        const double dt = seconds_since(t_prev);
+        const bool key = f < is_key.size() && is_key[f];
+        if (!key && !in_key) {
+          inter_seconds += dt;
+          ++inter_frames;
+        }
+        in_key = key;
+        last_frame = f;
+        t_prev = Clock::now();
+      });
+      const double total = seconds_since(t0);
+      if (total < r.decode_seconds) {
+        r.decode_seconds = total;
+        r.inter_decode_seconds = inter_seconds;
+        r.inter_frames = inter_frames;
       }
-      in_key = key;
-      last_frame = f;
-      t_prev = Clock::now();
-    });
-    r.decode_seconds = seconds_since(t0);
+    }
     r.frames = last_frame + 1;
     r.key_frames = reader.segments().size();
     r.name += fmt::format(", {} key frames", r.key_frames);
