@@ -717,16 +717,30 @@ std::int64_t round_weighted(std::int64_t s) {
   return s < 0 ? -m : m;
 }
 
-/// div_round(s, k) for the small positive k of a neighbour count: by an exact
+/// ceil(2^32 / k) for k <= 32: floor(x * r_k / 2^32) = floor(x / k) while the
+/// reciprocal's excess x (r_k k - 2^32) / (k 2^32) < x / 2^32 stays below 1 / k,
+/// that is for x < 2^32 / k, so for every x < 2^26.
+constexpr std::array<std::uint64_t, 33> kReciprocal = [] {
+  std::array<std::uint64_t, 33> r{};
+  for (std::uint64_t d = 1; d <= 32; ++d) r[d] = ((std::uint64_t{1} << 32) + d - 1) / d;
+  return r;
+}();
+constexpr std::uint64_t kReciprocalLimit = std::uint64_t{1} << 26;
+
+constexpr bool reciprocals_exact() {
+  for (std::uint64_t k = 1; k <= 32; ++k)
+    for (std::uint64_t i = 0; i < 512; ++i)
+      for (const std::uint64_t x : {i, kReciprocalLimit - 1 - i})
+        if (((x * kReciprocal[k]) >> 32) != x / k) return false;
+  return true;
+}
+static_assert(reciprocals_exact());
+
+/// div_round(s, k) for the small positive k of a neighbour count: by the
 /// reciprocal where |s| + k / 2 < 2^26 and k <= 32, else by division.
 std::int64_t div_round_small(std::int64_t s, std::int64_t k) {
-  static constexpr auto kReciprocal = [] {
-    std::array<std::uint64_t, 33> r{};
-    for (std::uint64_t d = 1; d <= 32; ++d) r[d] = ((std::uint64_t{1} << 32) + d - 1) / d;
-    return r;
-  }();
   const std::uint64_t x = static_cast<std::uint64_t>(s < 0 ? -s : s) + static_cast<std::uint64_t>(k / 2);
-  if (k > 32 || x >= (std::uint64_t{1} << 26)) return div_round(s, k);
+  if (k > 32 || x >= kReciprocalLimit) return div_round(s, k);
   const auto q = static_cast<std::int64_t>((x * kReciprocal[static_cast<std::size_t>(k)]) >> 32);
   return s < 0 ? -q : q;
 }
