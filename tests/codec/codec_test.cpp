@@ -241,6 +241,51 @@ TEST(Stream, EveryFrameWithinTheTolerance) {
   }
 }
 
+TEST(Stream, ALongGroupStaysWithinTheTolerance) {
+  // One key and 119 inter frames of a smooth non-rigid motion (a slow twist, a
+  // travelling bulge, a drift): each frame is predicted from the last decoded
+  // one, and the closed loop must hold every frame within the tolerance of its
+  // input however long the group (no drift).
+  const Mesh key = test::stream_sphere();
+  auto frame = [&](int t) {
+    std::vector<Vec3> out = key.positions;
+    for (Vec3& p : out) {
+      const double a = 0.01 * t * p.z(), bulge = 1.0 + 0.03 * std::sin(3.0 * p.z() + 0.1 * t);
+      p = Vec3((std::cos(a) * p.x() - std::sin(a) * p.y()) * bulge, (std::sin(a) * p.x() + std::cos(a) * p.y()) * bulge,
+               p.z()) +
+          Vec3(0.004 * t, -0.002 * t, 0.0);
+    }
+    return out;
+  };
+  constexpr int kFrames = 120;
+  const double tol = 2e-3;
+  const auto path = temp_path("long.tmv");
+  StreamWriterOptions o;
+  o.tolerance = tol;
+  {
+    StreamWriter w(path, o);
+    w.add_key(key);
+    for (int t = 1; t < kFrames; ++t) {
+      const CodedFrame c = w.add_frame(frame(t));
+      EXPECT_LT(c.residual_vertices, c.vertices) << "frame " << t;
+      EXPECT_EQ(c.vertices, key.positions.size());
+    }
+    w.finish();
+  }
+  const StreamReader r = StreamReader::open(path);
+  ASSERT_EQ(r.info().segments, 1u);
+  const auto frames = decode_all(r);
+  ASSERT_EQ(frames.size(), static_cast<std::size_t>(kFrames));
+  for (const auto& [t, m] : frames) {
+    if (t == 0) continue;
+    Mesh truth = key;
+    truth.positions = frame(static_cast<int>(t));
+    // Vertices are 0.1 apart, 50 tolerances: the nearest is the vertex itself.
+    EXPECT_LE(worst_nearest(m, truth), tol * (1 + 1e-9)) << "frame " << t;
+  }
+  std::filesystem::remove(path);
+}
+
 TEST(Stream, StillAndRigidlyMovingFramesCostAlmostNothing) {
   const auto path = temp_path("still.tmv");
   StreamWriterOptions o;
