@@ -169,16 +169,19 @@ int main(int argc, char** argv) {
       draco_rows.push_back(r);
     }
   // Ours: one tracker, one writer per tolerance.
-  // One tracker per (remeshing ratio, key interval).
+  // One tracker per (remeshing ratio, key interval); the interval is named
+  // only when several are compared.
   std::vector<std::unique_ptr<Tracker>> trackers;
-  std::vector<std::string> tracker_name;
+  std::vector<std::string> tracker_file, tracker_label;
   for (double r : ratios)
     for (double k : intervals) {
       TrackOptions o;
       o.remesh.target_ratio = r;
       o.key_interval = static_cast<int>(k);
       trackers.push_back(std::make_unique<Tracker>(o));
-      tracker_name.push_back(intervals.size() > 1 ? fmt::format("{}_k{}", r, o.key_interval) : fmt::format("{}", r));
+      const bool named = intervals.size() > 1;
+      tracker_file.push_back(named ? fmt::format("{}_k{}", r, o.key_interval) : fmt::format("{}", r));
+      tracker_label.push_back(named ? fmt::format("{} keys every {}", r, o.key_interval) : fmt::format("{}", r));
     }
   std::vector<std::size_t> writer_tracker;
   std::vector<std::string> writer_file;
@@ -193,15 +196,13 @@ int main(int argc, char** argv) {
         for (double t : tolerances) {
           StreamWriterOptions o;
           o.tolerance = t * diagonal;
-          writer_file.push_back(fmt::format("r{}_t{}.tmv", tracker_name[k], t));
+          writer_file.push_back(fmt::format("r{}_t{}.tmv", tracker_file[k], t));
           writers.push_back(std::make_unique<GroupWriter>(tmp / writer_file.back(), o));
           writer_tracker.push_back(k);
           Row r;
           r.ours = true;
           r.param = t;
-          r.name = fmt::format("tempomesh ratio {}{} tolerance {:.2g} diag ({:.3g})", ratios[k / intervals.size()],
-                               intervals.size() > 1 ? fmt::format(" keys every {}", intervals[k % intervals.size()]) : "", t,
-                               o.tolerance);
+          r.name = fmt::format("tempomesh ratio {} tolerance {:.2g} diag ({:.3g})", tracker_label[k], t, o.tolerance);
           our_rows.push_back(r);
         }
     }

@@ -959,10 +959,9 @@ std::vector<IVec3> InterCoder::fit_lattice(const std::vector<IVec3>& positions) 
     const std::int64_t stride[3] = {1, lattice_dim_[0], lattice_dim_[0] * lattice_dim_[1]};
     for (std::size_t i = 0; i < nc; ++i)
       for (std::size_t a = 0; a < 3; ++a) {
-        const auto nb = static_cast<std::uint64_t>(static_cast<std::int64_t>(corner_pos_[i]) + stride[a]);
-        const auto it = std::lower_bound(corner_pos_.begin(), corner_pos_.end(), nb);
-        if (it == corner_pos_.end() || *it != nb) continue;
-        const auto j = static_cast<int>(it - corner_pos_.begin());
+        const auto nb = static_cast<std::size_t>(static_cast<std::int64_t>(corner_pos_[i]) + stride[a]);
+        if (nb >= index.size() || index[nb] == kNone) continue;
+        const auto j = static_cast<int>(index[nb]);
         const int ii = static_cast<int>(i);
         t.emplace_back(ii, ii, lambda);
         t.emplace_back(j, j, lambda);
