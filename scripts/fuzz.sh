@@ -13,7 +13,7 @@ clang++ -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-reco
   "$root/tests/codec/fuzz_decode.cpp" "$src/codec/mesh_coder.cpp" "$src/codec/stream.cpp" \
   "$src/core/mesh.cpp" "$src/core/geometry.cpp" "$src/core/topology.cpp" -lfmt -o "$out/fuzz_decode"
 # Seeds: every test stream whole (mode 0) and from its first key block on (mode 1).
-for f in "$root"/tests/codec/streams/*.tmv; do
+for f in "$root"/tests/codec/streams/v*/*.tmv; do
   name=$(basename "$f" .tmv)
   { printf '\x00'; cat "$f"; } > "$out/corpus/0_$name"
   if [ "$(stat -c %s "$f")" -gt 200 ]; then

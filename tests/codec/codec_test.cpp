@@ -398,7 +398,34 @@ TEST(Stream, EncodeSequenceReportsTable2) {
   std::filesystem::remove_all(dir);
 }
 
-std::filesystem::path stream_file(const std::string& name) { return std::filesystem::path(TEMPOMESH_TEST_STREAMS) / name; }
+TEST(Stream, EncodeSequenceOutputIsPinned) {
+  // The whole encoder (read -> remesh -> track -> smooth -> code) on eight
+  // frames of the sample: the stream's bytes are pinned, so that a change
+  // meant to keep the output (a refactoring) proves it does. A change meant
+  // to improve tracking or coding updates this hash in the same commit.
+  SampleOptions so;
+  so.frames = 8;
+  so.target_faces = 4000;
+  const SampleFigure fig(so);
+  const auto dir = temp_path("pinned");
+  std::filesystem::create_directories(dir);
+  std::vector<std::filesystem::path> files;
+  for (std::size_t i = 0; i < so.frames; ++i) {
+    files.push_back(dir / ("f" + std::to_string(i) + ".ply"));
+    write_mesh(files.back(), fig.frame(i).mesh);
+  }
+  EncodeOptions eo;
+  eo.track.key_interval = 5;
+  eo.track.max_error_share = 1.0;  // only the mean error counts: most frames are tracked
+  const EncodeReport r = encode_sequence(Sequence::from_files(files), dir / "seq.tmv", eo);
+  EXPECT_EQ(r.key_frames, 3u);
+  test::Fnv1a h;
+  h.add_bytes(read_bytes(dir / "seq.tmv"));
+  EXPECT_EQ(h.hex(), "21a9c8d19ddaabd0") << r.stream_bytes << " bytes";
+  std::filesystem::remove_all(dir);
+}
+
+std::filesystem::path stream_file(const std::string& name) { return test::golden_dir() / name; }
 
 TEST(Stream, GoldenStreamDecodes) {
   const StreamReader r = StreamReader::open(stream_file("golden_sphere.tmv"));
@@ -424,6 +451,7 @@ TEST(Stream, MustFailStreamsGiveClearErrors) {
   EXPECT_NE(open_error("fail_header_checksum.tmv").find("header damaged"), std::string::npos);
   EXPECT_NE(open_error("fail_truncated_header.tmv").find("header truncated"), std::string::npos);
   EXPECT_NE(open_error("fail_empty.tmv").find("not a .tmv stream"), std::string::npos);
+  EXPECT_NE(open_error("fail_reserved_flags.tmv").find("reserved header flags set (0x00000002)"), std::string::npos);
   // The message names the file.
   EXPECT_NE(open_error("fail_bad_magic.tmv").find("fail_bad_magic.tmv"), std::string::npos);
 }

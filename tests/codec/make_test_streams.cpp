@@ -1,6 +1,8 @@
-// Writes the golden and must-fail streams of tests/codec/streams/:
-//   make_test_streams OUTDIR
-// Run again (and commit the files) only when the format's version changes.
+// Writes the golden and must-fail streams of one format version:
+//   make_test_streams STREAMS_DIR      (writes STREAMS_DIR/vMAJOR.MINOR/)
+// A version's folder is written once, when that version is created, and never
+// again: the tool refuses a folder that exists. Older versions' folders stay
+// as they are and keep decoding (or failing with their messages) in the tests.
 #include "codec/test_streams.h"
 #include "tempomesh/codec/bytes.h"
 
@@ -37,12 +39,23 @@ void fix_segment_crc(std::vector<std::uint8_t>& b, std::size_t seg) {
 
 int main(int argc, char** argv) {
   if (argc != 2) {
-    std::fprintf(stderr, "usage: make_test_streams OUTDIR\n");
+    std::fprintf(stderr, "usage: make_test_streams STREAMS_DIR\n");
     return 2;
   }
-  const std::filesystem::path dir = argv[1];
+  const std::filesystem::path dir = std::filesystem::path(argv[1]) / test::golden_dir().filename();
+  if (std::filesystem::exists(dir)) {
+    std::fprintf(stderr, "make_test_streams: %s exists; a version's golden streams are never regenerated\n",
+                 dir.string().c_str());
+    return 1;
+  }
   std::filesystem::create_directories(dir);
-  test::write_stream(dir / "golden_sphere.tmv");
+  std::ofstream hashes(dir / "decoded.txt");
+  hashes << "# Per decoded frame: the FNV-1a 64 hashes of the integer grid positions, the faces, and the UVs\n"
+            "# with their faces, as tests/codec/test_streams.h computes them. Written with the streams.\n";
+  for (const test::GoldenStream& g : test::golden_streams()) {
+    g.write(dir / g.name);
+    for (const std::string& line : test::decoded_hashes(dir / g.name)) hashes << line << "\n";
+  }
   const std::vector<std::uint8_t> g = read(dir / "golden_sphere.tmv");
   const std::size_t seg0 = 112, seg1 = seg0 + 28 + get32(g, seg0 + 16);
 
@@ -56,6 +69,10 @@ int main(int argc, char** argv) {
   b = g;
   b[40] ^= 0x10;  // a bbox byte, checksum left as it was
   write(dir / "fail_header_checksum.tmv", b);
+  b = g;
+  b[12] |= 0x02;  // a reserved flag bit (checksum fixed)
+  fix_header_crc(b);
+  write(dir / "fail_reserved_flags.tmv", b);
   write(dir / "fail_truncated_header.tmv", std::vector<std::uint8_t>(g.begin(), g.begin() + 60));
   write(dir / "fail_empty.tmv", {});
   b = g;

@@ -77,6 +77,13 @@ bool parse_segment_header(const std::uint8_t* p, SegmentHeader& h) {
   return r.u32() == codec::crc32(p, kSegmentHeaderSize - 4);
 }
 
+std::string hex32(std::uint32_t v) {
+  static const char* digits = "0123456789abcdef";
+  std::string out(8, '0');
+  for (int i = 7; i >= 0; --i, v >>= 4) out[static_cast<std::size_t>(i)] = digits[v & 15u];
+  return out;
+}
+
 std::string frames_text(std::uint32_t first, std::uint32_t count) {
   return count <= 1 ? "frame " + std::to_string(first)
                     : "frames " + std::to_string(first) + "-" + std::to_string(first + count - 1);
@@ -325,6 +332,8 @@ void StreamReader::load() {
                       std::to_string(kTmvVersionMajor) + ".x)");
   const std::uint32_t flags = r.u32();
   info_.has_uvs = (flags & kFlagUvs) != 0;
+  if ((flags & ~kFlagUvs) != 0)  // reserved bits must be zero (a later minor version may use them)
+    throw DecodeError(name_ + ": reserved header flags set (0x" + hex32(flags & ~kFlagUvs) + "): damaged, or written by a newer encoder");
   info_.frames = r.u32();
   info_.segments = r.u32();
   info_.fps = r.f64();
@@ -431,8 +440,7 @@ void StreamReader::scan() {
   info_.segments = static_cast<std::uint32_t>(segments_.size());
 }
 
-void StreamReader::decode_segment(std::size_t i, const std::function<void(std::size_t, const Mesh&)>& sink,
-                                  std::size_t first, std::size_t last) const {
+void StreamReader::decode_segment_grid(std::size_t i, const GridSink& sink, std::size_t first, std::size_t last) const {
   if (i >= segments_.size()) throw DecodeError(name_ + ": no segment " + std::to_string(i));
   const SegmentInfo& s = segments_[i];
   const std::string what = name_ + ": segment " + std::to_string(i) + " (" + frames_text(s.first_frame, s.frames) + ")";
@@ -452,9 +460,8 @@ void StreamReader::decode_segment(std::size_t i, const std::function<void(std::s
   const std::uint32_t key_size = r.u32();
   const std::uint8_t* key_data = r.view(key_size);
   const codec::KeyFrame key = codec::decode_key(key_data, key_size, what + ", key frame " + std::to_string(h.first_frame));
-  Mesh mesh = codec::to_mesh(key, key.positions);
   const std::size_t f0 = h.first_frame;
-  if (f0 >= first && f0 <= last) sink(f0, mesh);
+  if (f0 >= first && f0 <= last) sink(f0, key, key.positions);
   std::optional<codec::InterCoder> inter;
   try {
     inter.emplace(key);
@@ -469,12 +476,25 @@ void StreamReader::decode_segment(std::size_t i, const std::function<void(std::s
     if (size > r.left()) throw DecodeError(fwhat + ": truncated block (" + std::to_string(size) + " bytes, " +
                                            std::to_string(r.left()) + " left)");
     const std::vector<codec::IVec3>& q = inter->decode(r.view(size), size, fwhat);
-    if (frame >= first) {
-      for (std::size_t v = 0; v < q.size(); ++v) mesh.positions[v] = key.grid.point(q[v]);
-      sink(frame, mesh);
-    }
+    if (frame >= first) sink(frame, key, q);
   }
   if (r.left() != 0) throw DecodeError(what + ": " + std::to_string(r.left()) + " unexpected bytes after the last frame");
+}
+
+void StreamReader::decode_segment(std::size_t i, const std::function<void(std::size_t, const Mesh&)>& sink,
+                                  std::size_t first, std::size_t last) const {
+  Mesh mesh;
+  decode_segment_grid(
+      i,
+      [&](std::size_t frame, const codec::KeyFrame& key, const std::vector<codec::IVec3>& positions) {
+        if (mesh.faces.empty()) {
+          mesh = codec::to_mesh(key, positions);
+        } else {
+          for (std::size_t v = 0; v < positions.size(); ++v) mesh.positions[v] = key.grid.point(positions[v]);
+        }
+        sink(frame, mesh);
+      },
+      first, last);
 }
 
 std::size_t StreamReader::decode(const std::function<void(std::size_t, const Mesh&)>& sink, const DecodeOptions& options,

@@ -143,6 +143,15 @@ class StreamReader {
   void decode_segment(std::size_t i, const std::function<void(std::size_t, const Mesh&)>& sink,
                       std::size_t first = 0, std::size_t last = std::numeric_limits<std::size_t>::max()) const;
 
+  /// What `decode_segment_grid` passes per frame: the frame number, the
+  /// segment's key (connectivity, UVs, grids) and the frame's grid positions
+  /// in the key's coded vertex order (valid during the call).
+  using GridSink = std::function<void(std::size_t, const codec::KeyFrame&, const std::vector<codec::IVec3>&)>;
+  /// Decodes segment `i` without converting to a `Mesh`: the exact integer
+  /// values every decoder of the format reproduces bit for bit.
+  void decode_segment_grid(std::size_t i, const GridSink& sink, std::size_t first = 0,
+                           std::size_t last = std::numeric_limits<std::size_t>::max()) const;
+
   /// Decodes the segments that hold frames in [options.first, options.last].
   /// With `skip_damaged`, a damaged segment is reported to `on_damage` and
   /// skipped. Returns the number of frames passed to `sink`.
