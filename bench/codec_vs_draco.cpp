@@ -94,9 +94,9 @@ Mesh from_draco(const draco::Mesh& dm) {
 struct Row {
   std::string name;
   bool ours = false, uvs = true;
-  double param = 0.0;            // qp or tolerance
-  double bytes = 0.0;            // total
-  double decode_seconds = 0.0;   // total
+  double param = 0.0;           // qp or tolerance
+  double bytes = 0.0;           // total
+  double decode_seconds = 0.0;  // total
   double inter_decode_seconds = 0.0;
   std::size_t frames = 0, inter_frames = 0, key_frames = 0;
   double psnr_sum = 0.0, psnr_min = 1e300;
@@ -116,8 +116,10 @@ double d1(const Mesh& ref, const Mesh& test, std::size_t samples) {
 int main(int argc, char** argv) {
   if (argc < 2) {
     std::fprintf(stderr,
-                 "usage: codec_vs_draco INPUT [--frames N] [--every K] [--samples S] [--tolerances a,b,..] [--ratios a,..]\n"
-                 "                      [--key-intervals k,..] [--subdivide L] [--draco 0|1] [--repeats R] [--json FILE]\n");
+                 "usage: codec_vs_draco INPUT [--frames N] [--every K] [--samples S] [--tolerances a,b,..] "
+                 "[--ratios a,..]\n"
+                 "                      [--key-intervals k,..] [--subdivide L] [--draco 0|1] [--repeats R] "
+                 "[--json FILE]\n");
     return 2;
   }
   std::string input = argv[1], json_path;
@@ -129,13 +131,20 @@ int main(int argc, char** argv) {
   std::vector<double> intervals = {static_cast<double>(TrackOptions{}.key_interval)};
   for (int i = 2; i + 1 < argc; i += 2) {
     const std::string k = argv[i], v = argv[i + 1];
-    if (k == "--frames") max_frames = std::stoul(v);
-    else if (k == "--every") every = std::max<std::size_t>(1, std::stoul(v));
-    else if (k == "--samples") samples = std::stoul(v);
-    else if (k == "--subdivide") subdivide = std::stoi(v);
-    else if (k == "--json") json_path = v;
-    else if (k == "--draco") with_draco = v != "0";
-    else if (k == "--repeats") repeats = std::max(1, std::stoi(v));
+    if (k == "--frames")
+      max_frames = std::stoul(v);
+    else if (k == "--every")
+      every = std::max<std::size_t>(1, std::stoul(v));
+    else if (k == "--samples")
+      samples = std::stoul(v);
+    else if (k == "--subdivide")
+      subdivide = std::stoi(v);
+    else if (k == "--json")
+      json_path = v;
+    else if (k == "--draco")
+      with_draco = v != "0";
+    else if (k == "--repeats")
+      repeats = std::max(1, std::stoi(v));
     else if (k == "--tolerances" || k == "--ratios" || k == "--key-intervals") {
       std::vector<double>& list = k == "--ratios" ? ratios : k == "--tolerances" ? tolerances : intervals;
       list.clear();
@@ -149,13 +158,15 @@ int main(int argc, char** argv) {
     }
   }
   std::filesystem::path data = input;
-  if (!std::filesystem::exists(data.has_filename() && data.string().find('%') != std::string::npos ? data.parent_path() : data)) {
+  if (!std::filesystem::exists(
+          data.has_filename() && data.string().find('%') != std::string::npos ? data.parent_path() : data)) {
     std::printf("SKIP: %s not found (the shared data sets live in ../shared/data)\n", input.c_str());
     return 0;
   }
   const Sequence seq = Sequence::open(input);
   const std::size_t n = std::min(max_frames, seq.size());
-  const std::filesystem::path tmp = std::filesystem::temp_directory_path() / fmt::format("codec_vs_draco_{}", getpid());
+  const std::filesystem::path tmp =
+      std::filesystem::temp_directory_path() / fmt::format("codec_vs_draco_{}", getpid());
   std::filesystem::create_directories(tmp);
 
   // Draco per frame.
@@ -181,7 +192,8 @@ int main(int argc, char** argv) {
       trackers.push_back(std::make_unique<Tracker>(o));
       const bool named = intervals.size() > 1;
       tracker_file.push_back(named ? fmt::format("{}_k{}", r, o.key_interval) : fmt::format("{}", r));
-      tracker_label.push_back(named ? fmt::format("{} keys every {}", r, o.key_interval) : fmt::format("{}", r));
+      tracker_label.push_back(named ? fmt::format("{} keys every {}", r, o.key_interval)
+                                    : fmt::format("{}", r));
     }
   std::vector<std::size_t> writer_tracker;
   std::vector<std::string> writer_file;
@@ -202,7 +214,8 @@ int main(int argc, char** argv) {
           Row r;
           r.ours = true;
           r.param = t;
-          r.name = fmt::format("tempomesh ratio {} tolerance {:.2g} diag ({:.3g})", tracker_label[k], t, o.tolerance);
+          r.name = fmt::format("tempomesh ratio {} tolerance {:.2g} diag ({:.3g})", tracker_label[k], t,
+                               o.tolerance);
           our_rows.push_back(r);
         }
     }
@@ -306,23 +319,37 @@ int main(int argc, char** argv) {
   }
   std::filesystem::remove_all(tmp);
 
-  std::printf("%s: %zu frames, D1 PSNR over every %zu-th frame (%zu samples per mesh%s), tracking %.2f s per frame (all ratios)\n\n",
-              input.c_str(), n, every, samples,
-              subdivide ? fmt::format("; ours after {} level(s) of butterfly subdivision", subdivide).c_str() : "",
-              track_seconds / static_cast<double>(n));
-  std::printf("| configuration | bytes per frame | D1 PSNR mean (min) | decode ms per frame |\n|---|---|---|---|\n");
+  std::printf(
+      "%s: %zu frames, D1 PSNR over every %zu-th frame (%zu samples per mesh%s), tracking %.2f s per frame "
+      "(all ratios)\n\n",
+      input.c_str(), n, every, samples,
+      subdivide ? fmt::format("; ours after {} level(s) of butterfly subdivision", subdivide).c_str() : "",
+      track_seconds / static_cast<double>(n));
+  std::printf(
+      "| configuration | bytes per frame | D1 PSNR mean (min) | decode ms per frame |\n|---|---|---|---|\n");
   nlohmann::json rows = nlohmann::json::array();
   for (const auto* set : {&draco_rows, &our_rows})
     for (const Row& r : *set) {
       const double ms = 1e3 * r.decode_seconds / static_cast<double>(std::max<std::size_t>(1, r.frames));
-      std::printf("| %s | %.0f | %.2f (%.2f) | %.3f%s |\n", r.name.c_str(), r.per_frame(), r.psnr(), r.psnr_min, ms,
-                  r.ours ? fmt::format(" (inter {:.3f})", 1e3 * r.inter_decode_seconds /
-                                                            static_cast<double>(std::max<std::size_t>(1, r.inter_frames))).c_str()
+      std::printf("| %s | %.0f | %.2f (%.2f) | %.3f%s |\n", r.name.c_str(), r.per_frame(), r.psnr(),
+                  r.psnr_min, ms,
+                  r.ours ? fmt::format(" (inter {:.3f})",
+                                       1e3 * r.inter_decode_seconds /
+                                           static_cast<double>(std::max<std::size_t>(1, r.inter_frames)))
+                               .c_str()
                          : "");
-      rows.push_back({{"name", r.name}, {"bytes_per_frame", r.per_frame()}, {"psnr", r.psnr()}, {"psnr_min", r.psnr_min},
-                      {"decode_ms", ms}, {"ours", r.ours}, {"uvs", r.uvs}, {"key_frames", r.key_frames}});
+      rows.push_back({{"name", r.name},
+                      {"bytes_per_frame", r.per_frame()},
+                      {"psnr", r.psnr()},
+                      {"psnr_min", r.psnr_min},
+                      {"decode_ms", ms},
+                      {"ours", r.ours},
+                      {"uvs", r.uvs},
+                      {"key_frames", r.key_frames}});
     }
-  std::printf("\n| Draco point | Draco bytes/frame | ours at that PSNR (configuration) | ratio | decode speed-up (that configuration) |\n|---|---|---|---|---|\n");
+  std::printf(
+      "\n| Draco point | Draco bytes/frame | ours at that PSNR (configuration) | ratio | decode speed-up "
+      "(that configuration) |\n|---|---|---|---|---|\n");
   for (const Row& d : draco_rows) {
     if (!d.uvs) continue;
     const Row* best = nullptr;
@@ -333,13 +360,19 @@ int main(int argc, char** argv) {
       std::printf("| %s (%.2f dB) | %.0f | not reached | - | - |\n", d.name.c_str(), d.psnr(), d.per_frame());
       continue;
     }
-    const double ms = 1e3 * best->decode_seconds / static_cast<double>(std::max<std::size_t>(1, best->frames));
-    std::printf("| %s (%.2f dB) | %.0f | %.0f (%s) | 1/%.1f | %.1fx |\n", d.name.c_str(), d.psnr(), d.per_frame(),
-                best->per_frame(), best->name.c_str(), d.per_frame() / best->per_frame(), dms / ms);
+    const double ms =
+        1e3 * best->decode_seconds / static_cast<double>(std::max<std::size_t>(1, best->frames));
+    std::printf("| %s (%.2f dB) | %.0f | %.0f (%s) | 1/%.1f | %.1fx |\n", d.name.c_str(), d.psnr(),
+                d.per_frame(), best->per_frame(), best->name.c_str(), d.per_frame() / best->per_frame(),
+                dms / ms);
   }
   if (!json_path.empty()) {
-    std::ofstream(json_path) << nlohmann::json{{"input", input}, {"frames", n}, {"every", every}, {"samples", samples},
-                                               {"rows", rows}}.dump(2);
+    std::ofstream(json_path) << nlohmann::json{
+        {"input", input},
+        {"frames", n},
+        {"every", every},
+        {"samples", samples},
+        {"rows", rows}}.dump(2);
   }
   return 0;
 }

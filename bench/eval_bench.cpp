@@ -43,7 +43,8 @@ void BM_C2M(benchmark::State& state, const fs::path& test, const fs::path& ref) 
   state.counters["ref_faces"] = static_cast<double>(r.faces.size());
 }
 BENCHMARK_CAPTURE(BM_C2M, cat6_vs_cat0, kCat / "cat6.off", kCat / "cat0.off")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_C2M, liam10_vs_liam0, kLiam / "00010.drc", kLiam / "00000.drc")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_C2M, liam10_vs_liam0, kLiam / "00010.drc", kLiam / "00000.drc")
+    ->Unit(benchmark::kMillisecond);
 
 /// Everything `tempomesh eval` computes per pair: C2M, 1M samples per side,
 /// surface distance both ways, D1 and D2.
@@ -55,8 +56,10 @@ void BM_Compare1M(benchmark::State& state, const fs::path& test, const fs::path&
   for (auto _ : state) benchmark::DoNotOptimize(compare(r, t, o).d1->psnr);
   state.counters["ref_faces"] = static_cast<double>(r.faces.size());
 }
-BENCHMARK_CAPTURE(BM_Compare1M, liam10_vs_liam0, kLiam / "00010.drc", kLiam / "00000.drc")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Compare1M, cat6_vs_cat0, kCat / "cat6.off", kCat / "cat0.off")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Compare1M, liam10_vs_liam0, kLiam / "00010.drc", kLiam / "00000.drc")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Compare1M, cat6_vs_cat0, kCat / "cat6.off", kCat / "cat0.off")
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

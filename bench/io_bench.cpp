@@ -72,7 +72,8 @@ void BM_TinyObjLoader_LiamObj(benchmark::State& state) {
     std::vector<tinyobj::shape_t> shapes;
     std::vector<tinyobj::material_t> materials;
     std::string warn, err;
-    const bool ok = tinyobj::LoadObj(&attrib, &shapes, &materials, &warn, &err, p.c_str(), p.parent_path().c_str());
+    const bool ok =
+        tinyobj::LoadObj(&attrib, &shapes, &materials, &warn, &err, p.c_str(), p.parent_path().c_str());
     if (!ok) state.SkipWithError(err.c_str());
     benchmark::DoNotOptimize(attrib.vertices.data());
   }

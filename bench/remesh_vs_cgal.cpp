@@ -1,11 +1,10 @@
 // Side by side: our remesher against CGAL's Polygon_mesh_processing::isotropic_remeshing
 // (GPL: this optional benchmark is the only target that includes CGAL; the product never does).
-// Usage: remesh_vs_cgal INPUT ours|ours-seams|cgal [--ratio 0.5] [--iterations 5] [--repeat 5] [--out OUT.ply]
-// Prints one JSON line: median (and fastest) remeshing seconds over the repeats, counts,
-// share of triangles with min angle >= 30 degrees, Hausdorff and mean distance to the input
-// (both measured by our eval stage), and the peak heap bytes the remeshing call added.
-// `ours` is the geometry-only remesher with its defaults; `ours-seams` also keeps UV seams
-// and transfers the UVs.
+// Usage: remesh_vs_cgal INPUT ours|ours-seams|cgal [--ratio 0.5] [--iterations 5] [--repeat 5] [--out
+// OUT.ply] Prints one JSON line: median (and fastest) remeshing seconds over the repeats, counts, share of
+// triangles with min angle >= 30 degrees, Hausdorff and mean distance to the input (both measured by our eval
+// stage), and the peak heap bytes the remeshing call added. `ours` is the geometry-only remesher with its
+// defaults; `ours-seams` also keeps UV seams and transfers the UVs.
 #include "tempomesh/core/geometry.h"
 #include "tempomesh/eval/metrics.h"
 #include "tempomesh/io/io.h"
@@ -18,14 +17,14 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <cstdlib>
-#include <new>
-#include <vector>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <new>
 #include <numbers>
 #include <string>
+#include <vector>
 
 // Heap accounting for the peak-memory figure: every allocation of the process
 // goes through these (CGAL's and ours alike).
@@ -69,8 +68,8 @@ Mesh cgal_remesh(const Mesh& in, double edge, int iterations, std::size_t* skipp
   for (const Tri& t : in.faces) {
     if (sm.add_face(vh[t[0]], vh[t[1]], vh[t[2]]) == SurfaceMesh::null_face()) ++*skipped;
   }
-  CGAL::Polygon_mesh_processing::isotropic_remeshing(faces(sm), edge, sm,
-                                                     CGAL::parameters::number_of_iterations(static_cast<unsigned>(iterations)));
+  CGAL::Polygon_mesh_processing::isotropic_remeshing(
+      faces(sm), edge, sm, CGAL::parameters::number_of_iterations(static_cast<unsigned>(iterations)));
   sm.collect_garbage();
   Mesh out;
   for (auto v : sm.vertices()) {
@@ -80,7 +79,8 @@ Mesh cgal_remesh(const Mesh& in, double edge, int iterations, std::size_t* skipp
   for (auto f : sm.faces()) {
     Tri t;
     int k = 0;
-    for (auto v : CGAL::vertices_around_face(sm.halfedge(f), sm)) t[static_cast<std::size_t>(k++)] = static_cast<std::uint32_t>(v.idx());
+    for (auto v : CGAL::vertices_around_face(sm.halfedge(f), sm))
+      t[static_cast<std::size_t>(k++)] = static_cast<std::uint32_t>(v.idx());
     out.faces.push_back(t);
   }
   return out;
@@ -90,9 +90,11 @@ Mesh cgal_remesh(const Mesh& in, double edge, int iterations, std::size_t* skipp
 
 int main(int argc, char** argv) {
   if (argc < 3) {
-    std::fprintf(stderr,
-                 "usage: %s INPUT ours|ours-seams|cgal [--ratio R] [--iterations N] [--repeat N] [--feature-angle D]\n"
-                 "       [--max-error E] [--out OUT]\n", argv[0]);
+    std::fprintf(
+        stderr,
+        "usage: %s INPUT ours|ours-seams|cgal [--ratio R] [--iterations N] [--repeat N] [--feature-angle D]\n"
+        "       [--max-error E] [--out OUT]\n",
+        argv[0]);
     return 2;
   }
   const std::string input = argv[1], tool = argv[2];
@@ -101,12 +103,18 @@ int main(int argc, char** argv) {
   std::string out_path;
   RemeshOptions o;
   for (int i = 3; i + 1 < argc; i += 2) {
-    if (!std::strcmp(argv[i], "--ratio")) ratio = std::stod(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--iterations")) iterations = std::stoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--repeat")) repeat = std::max(1, std::stoi(argv[i + 1]));
-    else if (!std::strcmp(argv[i], "--out")) out_path = argv[i + 1];
-    else if (!std::strcmp(argv[i], "--feature-angle")) o.feature_angle = std::stod(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--max-error")) o.max_collapse_error = std::stod(argv[i + 1]);
+    if (!std::strcmp(argv[i], "--ratio"))
+      ratio = std::stod(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--iterations"))
+      iterations = std::stoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--repeat"))
+      repeat = std::max(1, std::stoi(argv[i + 1]));
+    else if (!std::strcmp(argv[i], "--out"))
+      out_path = argv[i + 1];
+    else if (!std::strcmp(argv[i], "--feature-angle"))
+      o.feature_angle = std::stod(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--max-error"))
+      o.max_collapse_error = std::stod(argv[i + 1]);
   }
   try {
     const Mesh in = read_mesh(input);
@@ -115,7 +123,8 @@ int main(int argc, char** argv) {
     geometry.positions = in.positions;
     geometry.faces = in.faces;
     // The same target edge for both: equilateral triangles, two per vertex.
-    const double edge = std::sqrt(2.0 * surface_area(in) / (std::sqrt(3.0) * ratio * static_cast<double>(in.positions.size())));
+    const double edge = std::sqrt(2.0 * surface_area(in) /
+                                  (std::sqrt(3.0) * ratio * static_cast<double>(in.positions.size())));
     o.target_edge = edge;
     o.iterations = iterations;
     o.keep_uv_seams = tool == "ours-seams";
@@ -141,20 +150,25 @@ int main(int argc, char** argv) {
     const std::size_t input_bytes = in.positions.size() * sizeof(Vec3) + in.faces.size() * sizeof(Tri);
     std::size_t ok = 0;
     for (const Tri& t : out.faces) {
-      ok += triangle_angle_range(out.positions[t[0]], out.positions[t[1]], out.positions[t[2]]).first >= 30.0 * std::numbers::pi / 180.0;
+      ok += triangle_angle_range(out.positions[t[0]], out.positions[t[1]], out.positions[t[2]]).first >=
+            30.0 * std::numbers::pi / 180.0;
     }
     CompareOptions co;
     co.sampling.count = 500000;
     const Comparison c = compare(in, out, co);
     if (!out_path.empty()) write_mesh(out_path, out);
-    std::printf("{\"input\": \"%s\", \"tool\": \"%s\", \"iterations\": %d, \"target_edge\": %.6g, \"repeat\": %d, "
-                "\"seconds\": %.4f, \"seconds_min\": %.4f, \"vertices_in\": %zu, \"vertices_out\": %zu, \"faces_out\": %zu, "
-                "\"fraction_min_angle_30\": %.6f, \"below_30\": %zu, \"hausdorff\": %.6g, \"hausdorff_fraction\": %.6g, "
-                "\"mean_distance\": %.6g, \"peak_bytes\": %zu, \"input_bytes\": %zu, \"skipped_faces\": %zu}\n",
-                input.c_str(), tool.c_str(), iterations, edge, repeat, seconds[seconds.size() / 2], seconds.front(),
-                in.positions.size(), out.positions.size(), out.faces.size(),
-                out.faces.empty() ? 0.0 : static_cast<double>(ok) / static_cast<double>(out.faces.size()), out.faces.size() - ok,
-                c.surface->hausdorff(), c.surface->hausdorff() / c.ref_diagonal, c.surface->mean(), peak_bytes, input_bytes, skipped);
+    std::printf(
+        "{\"input\": \"%s\", \"tool\": \"%s\", \"iterations\": %d, \"target_edge\": %.6g, \"repeat\": %d, "
+        "\"seconds\": %.4f, \"seconds_min\": %.4f, \"vertices_in\": %zu, \"vertices_out\": %zu, "
+        "\"faces_out\": %zu, "
+        "\"fraction_min_angle_30\": %.6f, \"below_30\": %zu, \"hausdorff\": %.6g, \"hausdorff_fraction\": "
+        "%.6g, "
+        "\"mean_distance\": %.6g, \"peak_bytes\": %zu, \"input_bytes\": %zu, \"skipped_faces\": %zu}\n",
+        input.c_str(), tool.c_str(), iterations, edge, repeat, seconds[seconds.size() / 2], seconds.front(),
+        in.positions.size(), out.positions.size(), out.faces.size(),
+        out.faces.empty() ? 0.0 : static_cast<double>(ok) / static_cast<double>(out.faces.size()),
+        out.faces.size() - ok, c.surface->hausdorff(), c.surface->hausdorff() / c.ref_diagonal,
+        c.surface->mean(), peak_bytes, input_bytes, skipped);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "remesh_vs_cgal: %s\n", e.what());
     return 1;

@@ -4,7 +4,8 @@
 // tracked key vertices are compared with their true positions, carried by barycentric
 // coordinates through the original connectivity. Also the built-in sample (exact rest points).
 // Usage: track_ground_truth FRAME_PATTERN FRAMES [KEY_RATIO [FIRST]]   e.g. /tmp/crane/mesh_%04d.obj 175 1.0
-//        track_ground_truth sample FRAMES [KEY_RATIO]                  (FIRST: number of the first file, default 0)
+//        track_ground_truth sample FRAMES [KEY_RATIO]                  (FIRST: number of the first file,
+//        default 0)
 // Prints one line per deformed frame and a summary, in % of the first frame's bounding-box diagonal.
 #include "tempomesh/core/geometry.h"
 #include "tempomesh/eval/metrics.h"
@@ -35,9 +36,9 @@ int main(int argc, char** argv) {
   const SampleFigure figure(so);
   try {
     Tracker tracker(o);
-    Mesh truth_key;                        // the key frame's ground-truth mesh
-    std::vector<std::uint32_t> face;       // per tracked vertex: face of truth_key it lies on
-    std::vector<Vec3> bary, rest;          // ... its barycentrics; or (sample) its rest point
+    Mesh truth_key;                   // the key frame's ground-truth mesh
+    std::vector<std::uint32_t> face;  // per tracked vertex: face of truth_key it lies on
+    std::vector<Vec3> bary, rest;     // ... its barycentrics; or (sample) its rest point
     double diag = 0.0, corr_sum = 0.0, surf_sum = 0.0, secs = 0.0;
     int n = 0, keys = 0;
     for (int i = 0; i < frames; ++i) {
@@ -64,8 +65,8 @@ int main(int argc, char** argv) {
       const TrackedFrame t = tracker.push(input);
       if (t.key) {
         ++keys;
-        std::printf("frame %d: key frame (%s; deformed mean error %.4f %%, extreme-point distance %.4f %%)\n", i,
-                    key_rule_name(t.rule), 100 * t.deform_error / diag, 100 * t.extreme_distance / diag);
+        std::printf("frame %d: key frame (%s; deformed mean error %.4f %%, extreme-point distance %.4f %%)\n",
+                    i, key_rule_name(t.rule), 100 * t.deform_error / diag, 100 * t.extreme_distance / diag);
         // Ground truth of the new key's vertices: where they lie on this frame's true surface.
         const TriangleBvh bvh(sample ? input : truth);
         face.clear();
@@ -75,7 +76,8 @@ int main(int argc, char** argv) {
           const ClosestPoint c = bvh.closest(p);
           if (sample) {
             const Tri& f = input.faces[c.face];
-            rest.push_back(c.barycentric[0] * truth_key.positions[f[0]] + c.barycentric[1] * truth_key.positions[f[1]] +
+            rest.push_back(c.barycentric[0] * truth_key.positions[f[0]] +
+                           c.barycentric[1] * truth_key.positions[f[1]] +
                            c.barycentric[2] * truth_key.positions[f[2]]);
           } else {
             face.push_back(c.face);
@@ -91,7 +93,8 @@ int main(int argc, char** argv) {
           gt = figure.pose(rest[v], static_cast<std::size_t>(i));
         } else {
           const Tri& f = truth.faces[face[v]];
-          gt = bary[v][0] * truth.positions[f[0]] + bary[v][1] * truth.positions[f[1]] + bary[v][2] * truth.positions[f[2]];
+          gt = bary[v][0] * truth.positions[f[0]] + bary[v][1] * truth.positions[f[1]] +
+               bary[v][2] * truth.positions[f[2]];
         }
         err += (t.mesh.positions[v] - gt).norm();
       }
@@ -99,15 +102,19 @@ int main(int argc, char** argv) {
       CompareOptions co;
       co.sampling.count = 100000;
       const Comparison c = compare(truth, t.mesh, co);
-      std::printf("frame %d (key %zu): correspondence %.4f %%, surface %.4f %%, %.3f s, %d rounds\n", i, t.key_index,
-                  100 * err / diag, 100 * c.surface->mean() / diag, t.seconds, t.deform.iterations);
+      std::printf("frame %d (key %zu): correspondence %.4f %%, surface %.4f %%, %.3f s, %d rounds\n", i,
+                  t.key_index, 100 * err / diag, 100 * c.surface->mean() / diag, t.seconds,
+                  t.deform.iterations);
       corr_sum += err;
       surf_sum += c.surface->mean();
       secs += t.seconds;
       ++n;
     }
-    std::printf("%d frames, %d key frames; deformed frames: correspondence %.4f %% of the diagonal, surface %.4f %%, %.3f s each\n",
-                frames, keys, n ? 100 * corr_sum / n / diag : 0.0, n ? 100 * surf_sum / n / diag : 0.0, n ? secs / n : 0.0);
+    std::printf(
+        "%d frames, %d key frames; deformed frames: correspondence %.4f %% of the diagonal, surface %.4f %%, "
+        "%.3f s each\n",
+        frames, keys, n ? 100 * corr_sum / n / diag : 0.0, n ? 100 * surf_sum / n / diag : 0.0,
+        n ? secs / n : 0.0);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "track_ground_truth: %s\n", e.what());
     return 1;

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs what is needed, builds with warnings as errors and runs every test;
+# Installs what is needed, checks the formatting, builds with warnings as
+# errors and runs every test;
 # then builds again under AddressSanitizer + UBSan and runs the tests once more;
 # then fuzzes the stream decoder for a bounded time (scripts/fuzz.sh).
 # Usage: scripts/test.sh            (all passes)
@@ -9,6 +10,9 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 bash scripts/setup.sh
+
+echo "== formatting (clang-format)"
+bash scripts/format.sh --check
 
 echo "== release build (-Werror)"
 bash scripts/build.sh build -DTEMPOMESH_STRICT=ON

@@ -41,7 +41,8 @@ void parse_range(const std::string& s, std::size_t& first, std::size_t& last) {
 }
 
 void run_decode(DecodeArgs& a) {
-  if (a.format != "obj" && a.format != "ply") throw Error(fmt::format("--format {}: expected obj or ply", a.format));
+  if (a.format != "obj" && a.format != "ply")
+    throw Error(fmt::format("--format {}: expected obj or ply", a.format));
   const StreamReader reader = StreamReader::open(a.input);
   DecodeOptions o;
   o.skip_damaged = a.skip_damaged;
@@ -57,7 +58,8 @@ void run_decode(DecodeArgs& a) {
       [&](std::size_t frame, const Mesh& mesh) {
         const auto t0 = std::chrono::steady_clock::now();
         decode_seconds += std::chrono::duration<double>(t0 - t_last).count();
-        const std::filesystem::path path = std::filesystem::path(a.output) / fmt::format("{:05d}.{}", frame, a.format);
+        const std::filesystem::path path =
+            std::filesystem::path(a.output) / fmt::format("{:05d}.{}", frame, a.format);
         if (a.subdivide > 0) {
           Mesh fine = subdivide_butterfly(mesh);
           for (int l = 1; l < a.subdivide; ++l) fine = subdivide_butterfly(fine);
@@ -66,7 +68,8 @@ void run_decode(DecodeArgs& a) {
           write_mesh(path, mesh);
         }
         written.add(path);
-        if (mesh.has_uvs() && a.format == "obj") written.add(std::filesystem::path(path).replace_extension(".mtl"));
+        if (mesh.has_uvs() && a.format == "obj")
+          written.add(std::filesystem::path(path).replace_extension(".mtl"));
         t_last = std::chrono::steady_clock::now();
         write_seconds += std::chrono::duration<double>(t_last - t0).count();
         bar.update(++done);
@@ -80,32 +83,42 @@ void run_decode(DecodeArgs& a) {
   if (n == 0 && damaged.empty()) throw Error(fmt::format("{}: no frame in the range {}", a.input, a.frames));
   written.keep();
   if (a.json) {
-    const nlohmann::json j = {{"input", a.input}, {"output", a.output}, {"frames_written", n},
-                              {"frames_in_stream", total}, {"damaged_segments", damaged},
-                              {"decode_seconds", decode_seconds}, {"write_seconds", write_seconds}};
+    const nlohmann::json j = {{"input", a.input},
+                              {"output", a.output},
+                              {"frames_written", n},
+                              {"frames_in_stream", total},
+                              {"damaged_segments", damaged},
+                              {"decode_seconds", decode_seconds},
+                              {"write_seconds", write_seconds}};
     std::printf("%s\n", j.dump(2).c_str());
     return;
   }
-  std::printf("%s", fmt::format("{} -> {}: {} of {} frames ({:.2f} ms per frame decoding, {:.2f} ms writing){}\n",
-                                a.input, a.output, n, total, n ? 1e3 * decode_seconds / static_cast<double>(n) : 0.0,
-                                n ? 1e3 * write_seconds / static_cast<double>(n) : 0.0,
-                                damaged.empty() ? "" : fmt::format("; {} damaged segments skipped", damaged.size()))
-                        .c_str());
+  std::printf(
+      "%s", fmt::format("{} -> {}: {} of {} frames ({:.2f} ms per frame decoding, {:.2f} ms writing){}\n",
+                        a.input, a.output, n, total, n ? 1e3 * decode_seconds / static_cast<double>(n) : 0.0,
+                        n ? 1e3 * write_seconds / static_cast<double>(n) : 0.0,
+                        damaged.empty() ? "" : fmt::format("; {} damaged segments skipped", damaged.size()))
+                .c_str());
 }
 
 }  // namespace
 
 void add_decode(CLI::App& app) {
   auto a = std::make_shared<DecodeArgs>();
-  CLI::App* cmd = app.add_subcommand("decode", "Decode a .tmv stream into OUTDIR/%05d.obj (or .ply), with UVs.");
+  CLI::App* cmd =
+      app.add_subcommand("decode", "Decode a .tmv stream into OUTDIR/%05d.obj (or .ply), with UVs.");
   cmd->add_option("input", a->input, "Stream (.tmv)")->required();
   cmd->add_option("-o,--output", a->output, "Output folder")->required();
-  cmd->add_option("--frames", a->frames, "Only frames A-B (A-: to the end); decodes only the segments needed");
+  cmd->add_option("--frames", a->frames,
+                  "Only frames A-B (A-: to the end); decodes only the segments needed");
   cmd->add_option("--format", a->format, "Output format: obj or ply")->capture_default_str();
-  cmd->add_option("--subdivide", a->subdivide,
-                  "Refine each decoded frame by this many levels of butterfly subdivision (4x the faces per level)")
-      ->capture_default_str()->check(CLI::Range(0, 3));
-  cmd->add_flag("--skip-damaged", a->skip_damaged, "Skip damaged segments (reported on stderr) and decode the others");
+  cmd->add_option(
+         "--subdivide", a->subdivide,
+         "Refine each decoded frame by this many levels of butterfly subdivision (4x the faces per level)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 3));
+  cmd->add_flag("--skip-damaged", a->skip_damaged,
+                "Skip damaged segments (reported on stderr) and decode the others");
   cmd->add_flag("--json", a->json, "Print a JSON report on stdout");
   cmd->callback([a] { run_decode(*a); });
 }

@@ -44,41 +44,73 @@ void run_encode(EncodeArgs& a) {
   if (a.json) {
     nlohmann::json frames = nlohmann::json::array();
     for (const EncodedFrame& f : r.frames)
-      frames.push_back({{"frame", f.frame}, {"input", f.input}, {"key", f.key}, {"rule", key_rule_name(f.rule)},
-                        {"raw", {{"file_bytes", f.raw_file_bytes}, {"bytes", f.raw_bytes}, {"vertices", f.raw_vertices}, {"faces", f.raw_faces}}},
-                        {"remeshed", {{"bytes", f.remeshed_bytes}, {"vertices", f.remeshed_vertices}, {"faces", f.remeshed_faces}}},
-                        {"residual", {{"bytes", f.bytes}, {"vertices", f.residual_vertices}, {"faces", f.residual_faces}}},
-                        {"ratio", {{"bytes_vs_raw_file", ratio(static_cast<double>(f.bytes), static_cast<double>(f.raw_file_bytes))},
-                                   {"bytes_vs_raw", ratio(static_cast<double>(f.bytes), static_cast<double>(f.raw_bytes))},
-                                   {"vertices", ratio(static_cast<double>(f.residual_vertices), static_cast<double>(f.raw_vertices))},
-                                   {"faces", ratio(static_cast<double>(f.residual_faces), static_cast<double>(f.raw_faces))}}},
-                        {"bits_per_input_face", ratio(8.0 * static_cast<double>(f.bytes), static_cast<double>(f.raw_faces))},
-                        {"predictor", f.predictor}, {"track_error", f.track_error}, {"seconds", f.seconds}});
+      frames.push_back(
+          {{"frame", f.frame},
+           {"input", f.input},
+           {"key", f.key},
+           {"rule", key_rule_name(f.rule)},
+           {"raw",
+            {{"file_bytes", f.raw_file_bytes},
+             {"bytes", f.raw_bytes},
+             {"vertices", f.raw_vertices},
+             {"faces", f.raw_faces}}},
+           {"remeshed",
+            {{"bytes", f.remeshed_bytes}, {"vertices", f.remeshed_vertices}, {"faces", f.remeshed_faces}}},
+           {"residual", {{"bytes", f.bytes}, {"vertices", f.residual_vertices}, {"faces", f.residual_faces}}},
+           {"ratio",
+            {{"bytes_vs_raw_file",
+              ratio(static_cast<double>(f.bytes), static_cast<double>(f.raw_file_bytes))},
+             {"bytes_vs_raw", ratio(static_cast<double>(f.bytes), static_cast<double>(f.raw_bytes))},
+             {"vertices",
+              ratio(static_cast<double>(f.residual_vertices), static_cast<double>(f.raw_vertices))},
+             {"faces", ratio(static_cast<double>(f.residual_faces), static_cast<double>(f.raw_faces))}}},
+           {"bits_per_input_face",
+            ratio(8.0 * static_cast<double>(f.bytes), static_cast<double>(f.raw_faces))},
+           {"predictor", f.predictor},
+           {"track_error", f.track_error},
+           {"seconds", f.seconds}});
     const nlohmann::json j = {
-        {"input", a.input}, {"output", a.output}, {"frames", r.frames.size()}, {"key_frames", r.key_frames},
-        {"tolerance", r.tolerance}, {"grid_step", r.step}, {"units", r.units},
-        {"totals", {{"raw", {{"file_bytes", r.raw_file_bytes}, {"bytes", r.raw_bytes}, {"vertices", r.raw_vertices}, {"faces", r.raw_faces}}},
-                    {"remeshed", {{"bytes", r.remeshed_bytes}, {"vertices", r.remeshed_vertices}, {"faces", r.remeshed_faces}}},
-                    {"residual", {{"bytes", stream}, {"vertices", r.residual_vertices}, {"faces", r.residual_faces}}},
-                    {"ratio", {{"bytes_vs_raw_file", ratio(static_cast<double>(stream), static_cast<double>(r.raw_file_bytes))},
-                               {"bytes_vs_raw", ratio(static_cast<double>(stream), static_cast<double>(r.raw_bytes))},
-                               {"vertices", ratio(static_cast<double>(r.residual_vertices), static_cast<double>(r.raw_vertices))},
-                               {"faces", ratio(static_cast<double>(r.residual_faces), static_cast<double>(r.raw_faces))}}},
-                    {"bytes_per_frame", ratio(static_cast<double>(stream), n)},
-                    {"bits_per_input_face", ratio(8.0 * static_cast<double>(stream), static_cast<double>(r.raw_faces))}}},
-        {"seconds", r.seconds}, {"per_frame", frames}};
+        {"input", a.input},
+        {"output", a.output},
+        {"frames", r.frames.size()},
+        {"key_frames", r.key_frames},
+        {"tolerance", r.tolerance},
+        {"grid_step", r.step},
+        {"units", r.units},
+        {"totals",
+         {{"raw",
+           {{"file_bytes", r.raw_file_bytes},
+            {"bytes", r.raw_bytes},
+            {"vertices", r.raw_vertices},
+            {"faces", r.raw_faces}}},
+          {"remeshed",
+           {{"bytes", r.remeshed_bytes}, {"vertices", r.remeshed_vertices}, {"faces", r.remeshed_faces}}},
+          {"residual", {{"bytes", stream}, {"vertices", r.residual_vertices}, {"faces", r.residual_faces}}},
+          {"ratio",
+           {{"bytes_vs_raw_file", ratio(static_cast<double>(stream), static_cast<double>(r.raw_file_bytes))},
+            {"bytes_vs_raw", ratio(static_cast<double>(stream), static_cast<double>(r.raw_bytes))},
+            {"vertices",
+             ratio(static_cast<double>(r.residual_vertices), static_cast<double>(r.raw_vertices))},
+            {"faces", ratio(static_cast<double>(r.residual_faces), static_cast<double>(r.raw_faces))}}},
+          {"bytes_per_frame", ratio(static_cast<double>(stream), n)},
+          {"bits_per_input_face",
+           ratio(8.0 * static_cast<double>(stream), static_cast<double>(r.raw_faces))}}},
+        {"seconds", r.seconds},
+        {"per_frame", frames}};
     std::printf("%s\n", j.dump(2).c_str());
     return;
   }
-  std::printf("%s", fmt::format("{} -> {}: {} frames, {} key frames, tolerance {:.4g}{}\n"
-                                "  stream {} bytes ({:.1f} KB per frame, {:.3f} bits per input face); "
-                                "{:.2f} % of the input files, {:.2f} % uncompressed\n  {:.1f} s\n",
-                                a.input, a.output, r.frames.size(), r.key_frames, r.tolerance,
-                                r.units.empty() ? "" : " " + r.units, stream, ratio(static_cast<double>(stream), n) / 1000.0,
-                                ratio(8.0 * static_cast<double>(stream), static_cast<double>(r.raw_faces)),
-                                100.0 * ratio(static_cast<double>(stream), static_cast<double>(r.raw_file_bytes)),
-                                100.0 * ratio(static_cast<double>(stream), static_cast<double>(r.raw_bytes)), r.seconds)
-                        .c_str());
+  std::printf(
+      "%s", fmt::format(
+                "{} -> {}: {} frames, {} key frames, tolerance {:.4g}{}\n"
+                "  stream {} bytes ({:.1f} KB per frame, {:.3f} bits per input face); "
+                "{:.2f} % of the input files, {:.2f} % uncompressed\n  {:.1f} s\n",
+                a.input, a.output, r.frames.size(), r.key_frames, r.tolerance,
+                r.units.empty() ? "" : " " + r.units, stream, ratio(static_cast<double>(stream), n) / 1000.0,
+                ratio(8.0 * static_cast<double>(stream), static_cast<double>(r.raw_faces)),
+                100.0 * ratio(static_cast<double>(stream), static_cast<double>(r.raw_file_bytes)),
+                100.0 * ratio(static_cast<double>(stream), static_cast<double>(r.raw_bytes)), r.seconds)
+                .c_str());
 }
 
 }  // namespace
@@ -89,15 +121,24 @@ void add_encode(CLI::App& app) {
       "encode",
       "Encode INPUT into a .tmv stream: remesh the key frames, track (deform each key onto the\n"
       "frames that follow) and code each key frame and, per other frame, its residual.");
-  cmd->add_option("input", a->input, "Sequence: folder, printf pattern (frames/%05d.obj), file list or animated glTF")->required();
+  cmd->add_option("input", a->input,
+                  "Sequence: folder, printf pattern (frames/%05d.obj), file list or animated glTF")
+      ->required();
   cmd->add_option("-o,--output", a->output, "Output stream (.tmv)")->required();
   cmd->add_option("--tolerance", a->options.tolerance,
-                  "Largest distance of a decoded vertex from the tracked one (0: 0.025 % of the bounding-box diagonal)")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
-  cmd->add_option("--uv-bits", a->options.uv_bits, "UV quantization bits")->capture_default_str()->check(CLI::Range(1, 20));
-  cmd->add_option("--fps", a->options.fps, "Frames per second (0: the input's, else 30)")->capture_default_str()->check(CLI::NonNegativeNumber);
+                  "Largest distance of a decoded vertex from the tracked one (0: 0.025 % of the bounding-box "
+                  "diagonal)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--uv-bits", a->options.uv_bits, "UV quantization bits")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 20));
+  cmd->add_option("--fps", a->options.fps, "Frames per second (0: the input's, else 30)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   add_track_options(cmd, a->options.track);
-  cmd->add_flag("--json", a->json, "Print the paper's Table 2 per frame and in total (raw, remeshed, residual) as JSON");
+  cmd->add_flag("--json", a->json,
+                "Print the paper's Table 2 per frame and in total (raw, remeshed, residual) as JSON");
   cmd->callback([a] { run_encode(*a); });
 }
 

@@ -42,10 +42,17 @@ struct EvalArgs {
 json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
 json stats_json(const DistanceStats& s, double diag) {
-  return {{"mean", s.mean}, {"std", s.stddev}, {"mean_abs", s.mean_abs}, {"rms", s.rms}, {"max_abs", s.max_abs},
+  return {{"mean", s.mean},
+          {"std", s.stddev},
+          {"mean_abs", s.mean_abs},
+          {"rms", s.rms},
+          {"max_abs", s.max_abs},
           {"count", s.count},
           {"fraction_of_diagonal",
-           {{"mean", s.mean / diag}, {"std", s.stddev / diag}, {"mean_abs", s.mean_abs / diag}, {"rms", s.rms / diag},
+           {{"mean", s.mean / diag},
+            {"std", s.stddev / diag},
+            {"mean_abs", s.mean_abs / diag},
+            {"rms", s.rms / diag},
             {"max_abs", s.max_abs / diag}}}};
 }
 
@@ -54,15 +61,23 @@ json comparison_json(const Comparison& c) {
   json j = {{"ref_diagonal", d}, {"peak", c.peak}, {"c2m", stats_json(c.c2m.stats, d)}};
   if (c.surface) {
     const SurfaceDistance& s = *c.surface;
-    j["surface"] = {{"mean", s.mean()}, {"rms", s.rms()}, {"hausdorff", s.hausdorff()},
-                    {"mean_test_to_ref", s.mean_test_to_ref}, {"mean_ref_to_test", s.mean_ref_to_test},
-                    {"max_test_to_ref", s.max_test_to_ref}, {"max_ref_to_test", s.max_ref_to_test},
-                    {"samples_ref", s.ref_samples}, {"samples_test", s.test_samples},
-                    {"fraction_of_diagonal", {{"mean", s.mean() / d}, {"rms", s.rms() / d}, {"hausdorff", s.hausdorff() / d}}}};
+    j["surface"] = {{"mean", s.mean()},
+                    {"rms", s.rms()},
+                    {"hausdorff", s.hausdorff()},
+                    {"mean_test_to_ref", s.mean_test_to_ref},
+                    {"mean_ref_to_test", s.mean_ref_to_test},
+                    {"max_test_to_ref", s.max_test_to_ref},
+                    {"max_ref_to_test", s.max_ref_to_test},
+                    {"samples_ref", s.ref_samples},
+                    {"samples_test", s.test_samples},
+                    {"fraction_of_diagonal",
+                     {{"mean", s.mean() / d}, {"rms", s.rms() / d}, {"hausdorff", s.hausdorff() / d}}}};
   }
   for (const auto& [name, p] : {std::pair{"d1", c.d1}, std::pair{"d2", c.d2}}) {
     if (!p) continue;
-    j[name] = {{"psnr_db", num(p->psnr)}, {"mse", p->mse}, {"mse_test_to_ref", p->mse_test_to_ref},
+    j[name] = {{"psnr_db", num(p->psnr)},
+               {"mse", p->mse},
+               {"mse_test_to_ref", p->mse_test_to_ref},
                {"mse_ref_to_test", p->mse_ref_to_test}};
   }
   if (c.correspondence) j["correspondence"] = stats_json(*c.correspondence, d);
@@ -75,7 +90,8 @@ std::string frame_path(const std::string& path, std::size_t i, std::size_t frame
   if (path.find('%') != std::string::npos) return fmt::sprintf(path, static_cast<int>(i));
   if (frames == 1) return path;
   const std::filesystem::path p(path);
-  return (p.parent_path() / fmt::format("{}_{:05d}{}", p.stem().string(), i, p.extension().string())).string();
+  return (p.parent_path() / fmt::format("{}_{:05d}{}", p.stem().string(), i, p.extension().string()))
+      .string();
 }
 
 std::vector<std::size_t> parse_list(const std::string& s) {
@@ -98,8 +114,8 @@ void run_eval(const EvalArgs& a) {
   std::unique_ptr<Sequence> gt;
   if (!a.gt.empty()) gt = std::make_unique<Sequence>(Sequence::open(a.gt));
   if (ref.size() != test.size()) {
-    throw Error(fmt::format("{} has {} frames but {} has {}: sequences are paired frame by frame", a.ref, ref.size(),
-                            a.test, test.size()));
+    throw Error(fmt::format("{} has {} frames but {} has {}: sequences are paired frame by frame", a.ref,
+                            ref.size(), a.test, test.size()));
   }
   if (gt && gt->size() != test.size()) {
     throw Error(fmt::format("{} has {} frames but {} has {}", a.gt, gt->size(), a.test, test.size()));
@@ -116,7 +132,8 @@ void run_eval(const EvalArgs& a) {
   ProgressBar bar("eval", ref.size());
   json frames = json::array();
   std::vector<double> all_c2m;
-  PlotSeries s_mean{"C2M mean |d|", {}}, s_std{"C2M std", {}}, s_rms{"surface RMS", {}}, s_corr{"correspondence mean", {}};
+  PlotSeries s_mean{"C2M mean |d|", {}}, s_std{"C2M std", {}}, s_rms{"surface RMS", {}},
+      s_corr{"correspondence mean", {}};
   std::string units = a.units;
   double diag0 = 0.0;
   for (std::size_t i = 0; i < ref.size(); ++i) {
@@ -184,10 +201,17 @@ void run_eval(const EvalArgs& a) {
         worst_frame = f["frame"].get<std::size_t>();
       }
     }
-    return n ? json{{"mean_over_frames", sum / static_cast<double>(n)}, {"worst", worst}, {"worst_frame", worst_frame}} : json(nullptr);
+    return n ? json{{"mean_over_frames", sum / static_cast<double>(n)},
+                    {"worst", worst},
+                    {"worst_frame", worst_frame}}
+             : json(nullptr);
   };
-  json summary = {{"frames", ref.size()}, {"units", units}, {"ref_diagonal_frame0", diag0}, {"seconds", seconds},
-                  {"c2m_mean_abs", over("c2m", "mean_abs")}, {"c2m_std", over("c2m", "std")},
+  json summary = {{"frames", ref.size()},
+                  {"units", units},
+                  {"ref_diagonal_frame0", diag0},
+                  {"seconds", seconds},
+                  {"c2m_mean_abs", over("c2m", "mean_abs")},
+                  {"c2m_std", over("c2m", "std")},
                   {"c2m_max_abs", over("c2m", "max_abs")}};
   if (!a.no_surface) {
     summary["surface_rms"] = over("surface", "rms");
@@ -202,7 +226,8 @@ void run_eval(const EvalArgs& a) {
       sum += v;
       ++n;
     }
-    summary["d1_psnr_db"] = n ? json{{"mean_over_frames", sum / static_cast<double>(n)}, {"lowest", lo}} : json(nullptr);
+    summary["d1_psnr_db"] =
+        n ? json{{"mean_over_frames", sum / static_cast<double>(n)}, {"lowest", lo}} : json(nullptr);
   }
   if (gt) summary["correspondence_mean"] = over("correspondence", "mean_abs");
 
@@ -210,16 +235,20 @@ void run_eval(const EvalArgs& a) {
     std::printf("%s\n", json{{"summary", summary}, {"per_frame", frames}}.dump(2).c_str());
     return;
   }
-  auto show = [](const json& v, const char* fmt_str) { return v.is_null() ? std::string("-") : fmt::format(fmt::runtime(fmt_str), v.get<double>()); };
-  std::printf("%6s %11s %11s %11s %11s %11s %11s %9s %9s%s\n", "frame", "c2m mean", "c2m std", "c2m |d|", "c2m max",
-              "surf rms", "hausdorff", "D1 dB", "D2 dB", gt ? "   corr mean" : "");
+  auto show = [](const json& v, const char* fmt_str) {
+    return v.is_null() ? std::string("-") : fmt::format(fmt::runtime(fmt_str), v.get<double>());
+  };
+  std::printf("%6s %11s %11s %11s %11s %11s %11s %9s %9s%s\n", "frame", "c2m mean", "c2m std", "c2m |d|",
+              "c2m max", "surf rms", "hausdorff", "D1 dB", "D2 dB", gt ? "   corr mean" : "");
   for (const auto& f : frames) {
     const bool s = f.contains("surface");
     std::printf("%6zu %11.5g %11.5g %11.5g %11.5g %11s %11s %9s %9s", f["frame"].get<std::size_t>(),
-                f["c2m"]["mean"].get<double>(), f["c2m"]["std"].get<double>(), f["c2m"]["mean_abs"].get<double>(),
-                f["c2m"]["max_abs"].get<double>(), s ? show(f["surface"]["rms"], "{:.5g}").c_str() : "-",
+                f["c2m"]["mean"].get<double>(), f["c2m"]["std"].get<double>(),
+                f["c2m"]["mean_abs"].get<double>(), f["c2m"]["max_abs"].get<double>(),
+                s ? show(f["surface"]["rms"], "{:.5g}").c_str() : "-",
                 s ? show(f["surface"]["hausdorff"], "{:.5g}").c_str() : "-",
-                s ? show(f["d1"]["psnr_db"], "{:.2f}").c_str() : "-", s ? show(f["d2"]["psnr_db"], "{:.2f}").c_str() : "-");
+                s ? show(f["d1"]["psnr_db"], "{:.2f}").c_str() : "-",
+                s ? show(f["d2"]["psnr_db"], "{:.2f}").c_str() : "-");
     if (gt) std::printf(" %11.5g", f["correspondence"]["mean_abs"].get<double>());
     std::printf("\n");
   }
@@ -239,21 +268,28 @@ void add_eval(CLI::App& app) {
   cmd->add_option("--ref", a->ref, "Reference mesh or sequence (the original frames)")->required();
   cmd->add_option("--test", a->test, "Test mesh or sequence (e.g. decoded frames)")->required();
   cmd->add_option("--gt", a->gt, "Ground truth: meshes whose vertex i is where TEST's vertex i should be");
-  cmd->add_option("--samples", a->samples, "Surface samples per mesh")->capture_default_str()->check(CLI::Range(1000, 200000000));
-  cmd->add_option("--density", a->density, "Samples per unit area (overrides --samples)")->check(CLI::PositiveNumber);
+  cmd->add_option("--samples", a->samples, "Surface samples per mesh")
+      ->capture_default_str()
+      ->check(CLI::Range(1000, 200000000));
+  cmd->add_option("--density", a->density, "Samples per unit area (overrides --samples)")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--seed", a->seed, "Sampling seed")->capture_default_str();
-  cmd->add_option("--peak", a->peak, "PSNR peak (default: REF's bounding-box diagonal)")->check(CLI::PositiveNumber);
+  cmd->add_option("--peak", a->peak, "PSNR peak (default: REF's bounding-box diagonal)")
+      ->check(CLI::PositiveNumber);
   cmd->add_flag("--no-surface", a->no_surface, "Only C2M (no sampling, no PSNR)");
   cmd->add_flag("--pseudo-normal-sign", a->pseudo_normal,
                 "Sign C2M by the nearest feature's pseudo-normal (exact inside/outside) instead of the\n"
                 "nearest face's normal (CloudCompare's rule)");
-  cmd->add_option("--error-map", a->error_map, "Write TEST coloured by signed C2M distance (.ply; %05d or _NNNNN per frame)");
-  cmd->add_option("--map-scale", a->map_scale, "Distance at which the error map saturates (default 0.5% of REF's diagonal)")
+  cmd->add_option("--error-map", a->error_map,
+                  "Write TEST coloured by signed C2M distance (.ply; %05d or _NNNNN per frame)");
+  cmd->add_option("--map-scale", a->map_scale,
+                  "Distance at which the error map saturates (default 0.5% of REF's diagonal)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--histogram", a->histogram, "Write the signed C2M histogram (.png or .svg)");
   cmd->add_option("--plot", a->plot, "Write the error per frame (.png or .svg)");
   cmd->add_option("--key-frames", a->key_frames, "Frames to mark on the plot, comma-separated");
-  cmd->add_option("--units", a->units, "Name of the length unit for reports (default: guessed from the size)");
+  cmd->add_option("--units", a->units,
+                  "Name of the length unit for reports (default: guessed from the size)");
   cmd->add_flag("--json", a->json, "Print a JSON report (summary and per frame) on stdout");
   cmd->callback([a] { run_eval(*a); });
 }

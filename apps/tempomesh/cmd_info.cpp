@@ -12,8 +12,8 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
-#include <filesystem>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <set>
 
@@ -54,7 +54,9 @@ json mesh_json(const Mesh& mesh) {
 }
 
 void print_mesh(const json& j) {
-  auto line = [](const char* key, const std::string& value) { std::printf("  %-22s %s\n", key, value.c_str()); };
+  auto line = [](const char* key, const std::string& value) {
+    std::printf("  %-22s %s\n", key, value.c_str());
+  };
   line("vertices", fmt::format("{}", j["vertices"].get<std::size_t>()));
   line("faces", fmt::format("{}", j["faces"].get<std::size_t>()));
   const auto uvs = j["uvs"].get<std::size_t>();
@@ -66,9 +68,12 @@ void print_mesh(const json& j) {
   const std::string tex = j["texture"].get<std::string>();
   line("texture", tex.empty() ? "none" : tex);
   const auto& b = j["bbox"];
-  line("bbox min", fmt::format("{:.6g} {:.6g} {:.6g}", b["min"][0].get<double>(), b["min"][1].get<double>(), b["min"][2].get<double>()));
-  line("bbox max", fmt::format("{:.6g} {:.6g} {:.6g}", b["max"][0].get<double>(), b["max"][1].get<double>(), b["max"][2].get<double>()));
-  line("bbox diagonal", fmt::format("{:.6g} (units look like {})", b["diagonal"].get<double>(), j["units_guess"].get<std::string>()));
+  line("bbox min", fmt::format("{:.6g} {:.6g} {:.6g}", b["min"][0].get<double>(), b["min"][1].get<double>(),
+                               b["min"][2].get<double>()));
+  line("bbox max", fmt::format("{:.6g} {:.6g} {:.6g}", b["max"][0].get<double>(), b["max"][1].get<double>(),
+                               b["max"][2].get<double>()));
+  line("bbox diagonal", fmt::format("{:.6g} (units look like {})", b["diagonal"].get<double>(),
+                                    j["units_guess"].get<std::string>()));
   line("area", fmt::format("{:.6g}", j["area"].get<double>()));
   const auto& e = j["edges"];
   line("edges", fmt::format("{} (length min {:.4g}, mean {:.4g}, max {:.4g})", e["count"].get<std::size_t>(),
@@ -79,7 +84,8 @@ void print_mesh(const json& j) {
   line("non-manifold vertices", fmt::format("{}", j["non_manifold_vertices"].get<std::size_t>()));
   line("isolated vertices", fmt::format("{}", j["isolated_vertices"].get<std::size_t>()));
   line("degenerate faces", fmt::format("{}", j["degenerate_faces"].get<std::size_t>()));
-  line("closed / manifold", fmt::format("{} / {}", j["closed"].get<bool>() ? "yes" : "no", j["manifold"].get<bool>() ? "yes" : "no"));
+  line("closed / manifold", fmt::format("{} / {}", j["closed"].get<bool>() ? "yes" : "no",
+                                        j["manifold"].get<bool>() ? "yes" : "no"));
 }
 
 struct InfoArgs {
@@ -105,38 +111,57 @@ void run_stream_info(const InfoArgs& args) {
   for (std::size_t i = 0; i < reader.segments().size(); ++i) {
     const SegmentInfo& s = reader.segments()[i];
     segment_bytes += s.bytes;
-    segments.push_back({{"segment", i}, {"offset", s.offset}, {"bytes", s.bytes}, {"first_frame", s.first_frame},
-                        {"frames", s.frames}, {"key_vertices", s.vertices}, {"key_faces", s.faces}});
+    segments.push_back({{"segment", i},
+                        {"offset", s.offset},
+                        {"bytes", s.bytes},
+                        {"first_frame", s.first_frame},
+                        {"frames", s.frames},
+                        {"key_vertices", s.vertices},
+                        {"key_faces", s.faces}});
   }
   const double frames = h.frames ? static_cast<double>(h.frames) : 1.0;
-  const json j = {{"input", path}, {"format", "tmv"},
+  const json j = {{"input", path},
+                  {"format", "tmv"},
                   {"version", fmt::format("{}.{}", h.version_major, h.version_minor)},
-                  {"frames", h.frames}, {"fps", h.fps}, {"seconds", h.fps > 0 ? h.frames / h.fps : 0.0},
-                  {"segments", h.segments}, {"indexed", h.indexed}, {"uvs", h.has_uvs},
-                  {"tolerance", h.tolerance}, {"units", h.units},
-                  {"bbox", {{"min", vec_json(h.bbox_min)}, {"max", vec_json(h.bbox_max)}, {"diagonal", (h.bbox_max - h.bbox_min).norm()}}},
-                  {"bytes", file_bytes}, {"bytes_per_frame", static_cast<double>(file_bytes) / frames},
+                  {"frames", h.frames},
+                  {"fps", h.fps},
+                  {"seconds", h.fps > 0 ? h.frames / h.fps : 0.0},
+                  {"segments", h.segments},
+                  {"indexed", h.indexed},
+                  {"uvs", h.has_uvs},
+                  {"tolerance", h.tolerance},
+                  {"units", h.units},
+                  {"bbox",
+                   {{"min", vec_json(h.bbox_min)},
+                    {"max", vec_json(h.bbox_max)},
+                    {"diagonal", (h.bbox_max - h.bbox_min).norm()}}},
+                  {"bytes", file_bytes},
+                  {"bytes_per_frame", static_cast<double>(file_bytes) / frames},
                   {"kbit_per_second", 8e-3 * static_cast<double>(file_bytes) / frames * h.fps},
                   {"per_segment", segments}};
   if (args.json) {
     std::printf("%s\n", j.dump(2).c_str());
     return;
   }
-  std::printf("%s  (.tmv %d.%d, %u frames at %g fps, %u segments%s)\n", path.c_str(), h.version_major, h.version_minor,
-              h.frames, h.fps, h.segments, h.indexed ? "" : ", index missing: segments found by scanning");
-  std::printf("  %-22s %llu (%.1f KB per frame, %.0f kbit/s)\n", "bytes", static_cast<unsigned long long>(file_bytes),
-              static_cast<double>(file_bytes) / frames / 1000.0, 8e-3 * static_cast<double>(file_bytes) / frames * h.fps);
+  std::printf("%s  (.tmv %d.%d, %u frames at %g fps, %u segments%s)\n", path.c_str(), h.version_major,
+              h.version_minor, h.frames, h.fps, h.segments,
+              h.indexed ? "" : ", index missing: segments found by scanning");
+  std::printf("  %-22s %llu (%.1f KB per frame, %.0f kbit/s)\n", "bytes",
+              static_cast<unsigned long long>(file_bytes), static_cast<double>(file_bytes) / frames / 1000.0,
+              8e-3 * static_cast<double>(file_bytes) / frames * h.fps);
   std::printf("  %-22s %.6g%s\n", "tolerance", h.tolerance, h.units.empty() ? "" : (" " + h.units).c_str());
-  std::printf("  %-22s %.6g %.6g %.6g .. %.6g %.6g %.6g\n", "bbox", h.bbox_min.x(), h.bbox_min.y(), h.bbox_min.z(),
-              h.bbox_max.x(), h.bbox_max.y(), h.bbox_max.z());
+  std::printf("  %-22s %.6g %.6g %.6g .. %.6g %.6g %.6g\n", "bbox", h.bbox_min.x(), h.bbox_min.y(),
+              h.bbox_min.z(), h.bbox_max.x(), h.bbox_max.y(), h.bbox_max.z());
   std::printf("  %-22s %s\n", "UVs", h.has_uvs ? "yes" : "no");
-  std::printf("\n  %7s %11s %9s %7s %7s %9s %9s\n", "segment", "frames", "bytes", "KB/fr", "key v", "key f", "offset");
+  std::printf("\n  %7s %11s %9s %7s %7s %9s %9s\n", "segment", "frames", "bytes", "KB/fr", "key v", "key f",
+              "offset");
   for (const auto& s : segments) {
     const auto first = s["first_frame"].get<std::uint32_t>(), count = s["frames"].get<std::uint32_t>();
     std::printf("  %7zu %11s %9u %7.1f %7u %9u %9llu\n", s["segment"].get<std::size_t>(),
                 fmt::format("{}-{}", first, first + count - 1).c_str(), s["bytes"].get<std::uint32_t>(),
                 s["bytes"].get<double>() / count / 1000.0, s["key_vertices"].get<std::uint32_t>(),
-                s["key_faces"].get<std::uint32_t>(), static_cast<unsigned long long>(s["offset"].get<std::uint64_t>()));
+                s["key_faces"].get<std::uint32_t>(),
+                static_cast<unsigned long long>(s["offset"].get<std::uint64_t>()));
   }
 }
 
@@ -148,12 +173,12 @@ void run_info(const InfoArgs& args) {
   SequenceOptions so;
   so.gltf.clip = args.clip;
   so.gltf.fps = args.fps;
-  Sequence seq = args.inputs.size() == 1
-                     ? Sequence::open(args.inputs[0], so)
-                     : Sequence::from_files({args.inputs.begin(), args.inputs.end()}, so);
+  Sequence seq = args.inputs.size() == 1 ? Sequence::open(args.inputs[0], so)
+                                         : Sequence::from_files({args.inputs.begin(), args.inputs.end()}, so);
   json clips = json::array();
   for (const GltfClip& c : seq.clips()) {
-    clips.push_back({{"name", c.name}, {"seconds", c.duration},
+    clips.push_back({{"name", c.name},
+                     {"seconds", c.duration},
                      {"frames", static_cast<std::size_t>(std::floor(c.duration * args.fps + 1e-9)) + 1}});
   }
 
@@ -204,44 +229,50 @@ void run_info(const InfoArgs& args) {
   }
   bar.finish();
   const double diag = (hi - lo).norm();
-  json summary = {{"input", args.inputs.size() == 1 ? args.inputs[0] : fmt::format("{} files", args.inputs.size())},
-                  {"kind", seq.kind()},
-                  {"frames", seq.size()},
-                  {"fps", seq.fps() > 0 ? json(seq.fps()) : json(nullptr)},
-                  {"vertices", {{"min", vmin}, {"max", vmax}}},
-                  {"faces", {{"min", fmin}, {"max", fmax}, {"distinct_counts", face_counts.size()}, {"changes", changes}}},
-                  {"bbox", {{"min", vec_json(lo)}, {"max", vec_json(hi)}, {"diagonal", diag}}},
-                  {"units_guess", guess_units(diag)},
-                  {"all_uv", all_uv},
-                  {"all_closed", all_closed},
-                  {"all_manifold", all_manifold},
-                  {"all_single_component", single}};
+  json summary = {
+      {"input", args.inputs.size() == 1 ? args.inputs[0] : fmt::format("{} files", args.inputs.size())},
+      {"kind", seq.kind()},
+      {"frames", seq.size()},
+      {"fps", seq.fps() > 0 ? json(seq.fps()) : json(nullptr)},
+      {"vertices", {{"min", vmin}, {"max", vmax}}},
+      {"faces",
+       {{"min", fmin}, {"max", fmax}, {"distinct_counts", face_counts.size()}, {"changes", changes}}},
+      {"bbox", {{"min", vec_json(lo)}, {"max", vec_json(hi)}, {"diagonal", diag}}},
+      {"units_guess", guess_units(diag)},
+      {"all_uv", all_uv},
+      {"all_closed", all_closed},
+      {"all_manifold", all_manifold},
+      {"all_single_component", single}};
   if (!clips.empty()) summary["clips"] = clips;
   if (args.json) {
     summary["per_frame"] = frames;
     std::printf("%s\n", summary.dump(2).c_str());
     return;
   }
-  std::printf("%s  (%s, %zu frames%s)\n", summary["input"].get<std::string>().c_str(), seq.kind().c_str(), seq.size(),
-              seq.fps() > 0 ? fmt::format(" at {} fps", seq.fps()).c_str() : "");
+  std::printf("%s  (%s, %zu frames%s)\n", summary["input"].get<std::string>().c_str(), seq.kind().c_str(),
+              seq.size(), seq.fps() > 0 ? fmt::format(" at {} fps", seq.fps()).c_str() : "");
   std::printf("  %-22s %zu .. %zu\n", "vertices", vmin, vmax);
-  std::printf("  %-22s %zu .. %zu (%zu distinct counts, changes between %zu frame pairs)\n", "faces", fmin, fmax,
-              face_counts.size(), changes);
-  std::printf("  %-22s %.6g %.6g %.6g .. %.6g %.6g %.6g\n", "bbox (all frames)", lo.x(), lo.y(), lo.z(), hi.x(), hi.y(), hi.z());
+  std::printf("  %-22s %zu .. %zu (%zu distinct counts, changes between %zu frame pairs)\n", "faces", fmin,
+              fmax, face_counts.size(), changes);
+  std::printf("  %-22s %.6g %.6g %.6g .. %.6g %.6g %.6g\n", "bbox (all frames)", lo.x(), lo.y(), lo.z(),
+              hi.x(), hi.y(), hi.z());
   std::printf("  %-22s %.6g (units look like %s)\n", "bbox diagonal", diag, guess_units(diag));
   std::printf("  %-22s %s\n", "UVs in every frame", all_uv ? "yes" : "no");
   std::printf("  %-22s %s / %s / %s\n", "closed/manifold/1 comp.", all_closed ? "all" : "not all",
               all_manifold ? "all" : "not all", single ? "all" : "not all");
   if (!clips.empty()) {
     std::printf("  %-22s", "clips");
-    for (const auto& c : clips) std::printf(" %s (%.2f s)", c["name"].get<std::string>().c_str(), c["seconds"].get<double>());
+    for (const auto& c : clips)
+      std::printf(" %s (%.2f s)", c["name"].get<std::string>().c_str(), c["seconds"].get<double>());
     std::printf("\n");
   }
   if (args.per_frame) {
-    std::printf("\n  %6s %8s %8s %8s %5s %8s %6s  %s\n", "frame", "verts", "faces", "uvs", "comp", "boundary", "nm-e", "file");
+    std::printf("\n  %6s %8s %8s %8s %5s %8s %6s  %s\n", "frame", "verts", "faces", "uvs", "comp", "boundary",
+                "nm-e", "file");
     for (const auto& j : frames) {
-      std::printf("  %6zu %8zu %8zu %8zu %5zu %8zu %6zu  %s\n", j["frame"].get<std::size_t>(), j["vertices"].get<std::size_t>(),
-                  j["faces"].get<std::size_t>(), j["uvs"].get<std::size_t>(), j["components"].get<std::size_t>(),
+      std::printf("  %6zu %8zu %8zu %8zu %5zu %8zu %6zu  %s\n", j["frame"].get<std::size_t>(),
+                  j["vertices"].get<std::size_t>(), j["faces"].get<std::size_t>(),
+                  j["uvs"].get<std::size_t>(), j["components"].get<std::size_t>(),
                   j["boundary_edges"].get<std::size_t>(), j["non_manifold_edges"].get<std::size_t>(),
                   j["file"].get<std::string>().c_str());
     }
@@ -256,9 +287,12 @@ void add_info(CLI::App& app) {
       "info",
       "Describe a mesh (.obj .ply .off .gltf .glb .drc) or a sequence: a folder, a printf\n"
       "pattern such as frames/%05d.obj, several files, or an animated glTF (baked at --fps).");
-  cmd->add_option("inputs", args->inputs, "Mesh file, folder, pattern or files, or a .tmv stream")->required();
+  cmd->add_option("inputs", args->inputs, "Mesh file, folder, pattern or files, or a .tmv stream")
+      ->required();
   cmd->add_option("--clip", args->clip, "glTF animation clip (name or index; default: the first)");
-  cmd->add_option("--fps", args->fps, "Frames per second for baking a glTF clip")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--fps", args->fps, "Frames per second for baking a glTF clip")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   cmd->add_flag("--frames", args->per_frame, "List every frame of a sequence");
   cmd->add_flag("--json", args->json, "Print a JSON report on stdout (per frame for sequences)");
   cmd->callback([args] { run_info(*args); });

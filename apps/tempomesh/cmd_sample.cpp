@@ -26,28 +26,46 @@ void add_sample(CLI::App& app) {
       "frame, as DIR/frames/%05d.obj with UVs and texture.png, plus the ground truth\n"
       "DIR/rest/%05d.ply (each vertex's rest-pose point) and DIR/sample.json.");
   cmd->add_option("-o,--output", args->out, "Output folder (created)")->required();
-  cmd->add_option("--frames", args->options.frames, "Number of frames")->capture_default_str()->check(CLI::Range(1, 100000));
-  cmd->add_option("--faces", args->options.target_faces, "Approximate faces per frame")->capture_default_str()->check(CLI::Range(500, 5000000));
-  cmd->add_option("--fps", args->options.fps, "Frames per second")->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--motion", args->options.motion, "Scale of the joint angles (0 = still)")->capture_default_str()->check(CLI::Range(0.0, 3.0));
-  cmd->add_option("--texture-size", args->options.texture_size, "Texture atlas side, pixels")->capture_default_str()->check(CLI::Range(16, 8192));
+  cmd->add_option("--frames", args->options.frames, "Number of frames")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
+  cmd->add_option("--faces", args->options.target_faces, "Approximate faces per frame")
+      ->capture_default_str()
+      ->check(CLI::Range(500, 5000000));
+  cmd->add_option("--fps", args->options.fps, "Frames per second")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--motion", args->options.motion, "Scale of the joint angles (0 = still)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 3.0));
+  cmd->add_option("--texture-size", args->options.texture_size, "Texture atlas side, pixels")
+      ->capture_default_str()
+      ->check(CLI::Range(16, 8192));
   cmd->add_flag("--json", args->json, "Print a JSON report on stdout");
   cmd->callback([args] {
     const auto start = std::chrono::steady_clock::now();
     ProgressBar bar("sample", args->options.frames);
-    const SampleWriteResult r = write_sample(args->out, args->options, [&](std::size_t done) { bar.update(done); });
+    const SampleWriteResult r =
+        write_sample(args->out, args->options, [&](std::size_t done) { bar.update(done); });
     bar.finish();
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (args->json) {
-      const nlohmann::json j = {{"output", args->out},      {"frames", r.frames},
-                                {"vertices_min", r.min_vertices}, {"vertices_max", r.max_vertices},
-                                {"faces_min", r.min_faces}, {"faces_max", r.max_faces},
-                                {"grid_spacing_mm", r.grid_spacing}, {"seconds", seconds}};
+      const nlohmann::json j = {{"output", args->out},
+                                {"frames", r.frames},
+                                {"vertices_min", r.min_vertices},
+                                {"vertices_max", r.max_vertices},
+                                {"faces_min", r.min_faces},
+                                {"faces_max", r.max_faces},
+                                {"grid_spacing_mm", r.grid_spacing},
+                                {"seconds", seconds}};
       std::printf("%s\n", j.dump(2).c_str());
     } else {
-      std::printf("%s", fmt::format("wrote {} frames to {} ({}-{} vertices, {}-{} faces, grid {:.2f} mm) in {:.1f} s\n",
-                                    r.frames, args->out, r.min_vertices, r.max_vertices, r.min_faces,
-                                    r.max_faces, r.grid_spacing, seconds).c_str());
+      std::printf(
+          "%s",
+          fmt::format("wrote {} frames to {} ({}-{} vertices, {}-{} faces, grid {:.2f} mm) in {:.1f} s\n",
+                      r.frames, args->out, r.min_vertices, r.max_vertices, r.min_faces, r.max_faces,
+                      r.grid_spacing, seconds)
+              .c_str());
     }
   });
 }

@@ -27,7 +27,8 @@ struct TrackArgs {
 };
 
 void run_track(TrackArgs& a) {
-  if (a.format != "obj" && a.format != "ply") throw Error(fmt::format("--format {}: expected obj or ply", a.format));
+  if (a.format != "obj" && a.format != "ply")
+    throw Error(fmt::format("--format {}: expected obj or ply", a.format));
   const Sequence seq = Sequence::open(a.input);
   Written written(a.output);
   Tracker tracker(a.options);
@@ -49,37 +50,59 @@ void run_track(TrackArgs& a) {
     const std::filesystem::path path = std::filesystem::path(a.output) / name;
     write_mesh(path, t.mesh);
     written.add(path);
-    if (t.mesh.has_uvs() && a.format == "obj") written.add(std::filesystem::path(path).replace_extension(".mtl"));
+    if (t.mesh.has_uvs() && a.format == "obj")
+      written.add(std::filesystem::path(path).replace_extension(".mtl"));
     keys += t.key;
     if (!t.key) {
       deform_seconds += t.seconds;
       error_sum += t.error;
       ++deformed;
     }
-    frames.push_back({{"frame", i}, {"input", seq.frame_name(i)}, {"output", name}, {"key", t.key},
-                      {"rule", key_rule_name(t.rule)}, {"key_frame", t.key_index},
-                      {"input_faces", frame.faces.size()}, {"vertices", t.mesh.positions.size()},
-                      {"extreme_distance", t.extreme_distance}, {"deform_error", t.deform_error}, {"error_mean", t.error}, {"error_max", t.error_max}, {"error_outliers", t.error_outliers}, {"uncovered", t.uncovered},
-                      {"iterations", t.deform.iterations}, {"converged", t.deform.converged}, {"pairs", t.deform.pairs},
-                      {"fit_rms", t.deform.fit_rms}, {"seconds", t.seconds}, {"remesh_seconds", t.remesh_seconds}});
+    frames.push_back({{"frame", i},
+                      {"input", seq.frame_name(i)},
+                      {"output", name},
+                      {"key", t.key},
+                      {"rule", key_rule_name(t.rule)},
+                      {"key_frame", t.key_index},
+                      {"input_faces", frame.faces.size()},
+                      {"vertices", t.mesh.positions.size()},
+                      {"extreme_distance", t.extreme_distance},
+                      {"deform_error", t.deform_error},
+                      {"error_mean", t.error},
+                      {"error_max", t.error_max},
+                      {"error_outliers", t.error_outliers},
+                      {"uncovered", t.uncovered},
+                      {"iterations", t.deform.iterations},
+                      {"converged", t.deform.converged},
+                      {"pairs", t.deform.pairs},
+                      {"fit_rms", t.deform.fit_rms},
+                      {"seconds", t.seconds},
+                      {"remesh_seconds", t.remesh_seconds}});
     bar.update(i + 1);
   }
   bar.finish();
   written.keep();
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (a.json) {
-    const nlohmann::json j = {{"input", a.input}, {"output", a.output}, {"frames", seq.size()}, {"key_frames", keys},
-                              {"mean_error_deformed", deformed ? error_sum / static_cast<double>(deformed) : 0.0},
-                              {"deform_seconds_per_frame", deformed ? deform_seconds / static_cast<double>(deformed) : 0.0},
-                              {"seconds", seconds}, {"per_frame", frames}};
+    const nlohmann::json j = {
+        {"input", a.input},
+        {"output", a.output},
+        {"frames", seq.size()},
+        {"key_frames", keys},
+        {"mean_error_deformed", deformed ? error_sum / static_cast<double>(deformed) : 0.0},
+        {"deform_seconds_per_frame", deformed ? deform_seconds / static_cast<double>(deformed) : 0.0},
+        {"seconds", seconds},
+        {"per_frame", frames}};
     std::printf("%s\n", j.dump(2).c_str());
     return;
   }
-  std::printf("%s", fmt::format("{} -> {}: {} frames, {} key frames; deformed frames: mean distance to input {:.4g}, "
-                                "{:.3f} s each; {:.1f} s in all\n",
-                                a.input, a.output, seq.size(), keys,
-                                deformed ? error_sum / static_cast<double>(deformed) : 0.0,
-                                deformed ? deform_seconds / static_cast<double>(deformed) : 0.0, seconds).c_str());
+  std::printf(
+      "%s", fmt::format("{} -> {}: {} frames, {} key frames; deformed frames: mean distance to input {:.4g}, "
+                        "{:.3f} s each; {:.1f} s in all\n",
+                        a.input, a.output, seq.size(), keys,
+                        deformed ? error_sum / static_cast<double>(deformed) : 0.0,
+                        deformed ? deform_seconds / static_cast<double>(deformed) : 0.0, seconds)
+                .c_str());
 }
 
 }  // namespace
@@ -91,11 +114,14 @@ void add_track(CLI::App& app) {
       "Group the frames of INPUT behind key frames: remesh each key frame and deform it onto\n"
       "the frames that follow (warm-started), so that a group shares one connectivity and UVs;\n"
       "write OUTDIR/%05d.obj (or .ply).");
-  cmd->add_option("input", a->input, "Sequence: folder, printf pattern (frames/%05d.obj), file list or animated glTF")->required();
+  cmd->add_option("input", a->input,
+                  "Sequence: folder, printf pattern (frames/%05d.obj), file list or animated glTF")
+      ->required();
   cmd->add_option("-o,--output", a->output, "Output folder")->required();
   add_track_options(cmd, a->options);
   cmd->add_option("--format", a->format, "Output format: obj or ply")->capture_default_str();
-  cmd->add_flag("--json", a->json, "Print a JSON report (per frame: key or not, rule, error, iterations, seconds)");
+  cmd->add_flag("--json", a->json,
+                "Print a JSON report (per frame: key or not, rule, error, iterations, seconds)");
   cmd->callback([a] { run_track(*a); });
 }
 

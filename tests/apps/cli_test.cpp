@@ -5,9 +5,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <sys/wait.h>
 #include <array>
 #include <cstdio>
-#include <sys/wait.h>
 
 namespace tempomesh {
 namespace {
@@ -35,7 +35,8 @@ CliResult run(const std::string& args, const test::TempDir& dir) {
 }
 
 /// The command fails with one line on stderr that names `file` and says `what`.
-void expect_failure(const std::string& args, const test::TempDir& dir, const std::string& file, const std::string& what) {
+void expect_failure(const std::string& args, const test::TempDir& dir, const std::string& file,
+                    const std::string& what) {
   const CliResult r = run(args, dir);
   EXPECT_NE(r.code, 0) << args;
   EXPECT_NE(r.code, -1) << args << " crashed";
@@ -78,7 +79,8 @@ TEST(Cli, InfoOnAMesh) {
 
 TEST(Cli, SampleThenInfoOnTheSequence) {
   test::TempDir dir;
-  const CliResult s = run("sample --frames 3 --faces 2000 --texture-size 32 --json -o " + (dir / "s").string(), dir);
+  const CliResult s =
+      run("sample --frames 3 --faces 2000 --texture-size 32 --json -o " + (dir / "s").string(), dir);
   ASSERT_EQ(s.code, 0) << s.err;
   EXPECT_EQ(nlohmann::json::parse(s.out)["frames"], 3);
   const CliResult r = run("info --json " + (dir / "s/frames/%05d.obj").string(), dir);
@@ -99,13 +101,16 @@ TEST(Cli, BadInputGivesOneLineAndNonZeroExit) {
   expect_failure("info " + (dir / "nope.obj").string(), dir, "nope.obj", "no such file");
   expect_failure("info " + dir.write("m.xyz", "1 2 3").string(), dir, "m.xyz", "unknown mesh format");
   expect_failure("info " + dir.write("e.obj", "").string(), dir, "e.obj", "no vertices");
-  expect_failure("info " + dir.write("nan.obj", tri + "v nan 1 1\nf 1 2 3\n").string(), dir, "nan.obj", "line 4");
-  expect_failure("info " + dir.write("inf.off", "OFF\n3 1 0\n0 0 0\ninf 0 0\n0 1 0\n3 0 1 2\n").string(), dir, "inf.off", "non-finite");
+  expect_failure("info " + dir.write("nan.obj", tri + "v nan 1 1\nf 1 2 3\n").string(), dir, "nan.obj",
+                 "line 4");
+  expect_failure("info " + dir.write("inf.off", "OFF\n3 1 0\n0 0 0\ninf 0 0\n0 1 0\n3 0 1 2\n").string(), dir,
+                 "inf.off", "non-finite");
   expect_failure("info " + dir.write("r.obj", tri + "f 1 2 9\n").string(), dir, "r.obj", "out of range");
   expect_failure("info " + dir.write("n.obj", tri + "f 1 2 -9\n").string(), dir, "n.obj", "out of range");
   expect_failure("info " + dir.write("f2.obj", tri + "f 1 2\n").string(), dir, "f2.obj", "at least 3");
-  std::string ply = "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
-                    "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
+  std::string ply =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
   ply += std::string(36, '\0');
   expect_failure("info " + dir.write("t.ply", ply + "\x03").string(), dir, "t.ply", "truncated");
   std::string lie = ply;
@@ -122,9 +127,10 @@ TEST(Cli, EvalReportsDistancesAndPictures) {
   for (Vec3& p : b.positions) p *= 1.01;  // 1 unit outside everywhere
   write_mesh(dir / "ref.ply", a);
   write_mesh(dir / "test.obj", b);
-  const CliResult r = run("eval --json --samples 20000 --ref " + (dir / "ref.ply").string() + " --test " + (dir / "test.obj").string() +
-                              " --gt " + (dir / "ref.ply").string() + " --error-map " + (dir / "map.ply").string() +
-                              " --histogram " + (dir / "h.svg").string() + " --plot " + (dir / "p.png").string(),
+  const CliResult r = run("eval --json --samples 20000 --ref " + (dir / "ref.ply").string() + " --test " +
+                              (dir / "test.obj").string() + " --gt " + (dir / "ref.ply").string() +
+                              " --error-map " + (dir / "map.ply").string() + " --histogram " +
+                              (dir / "h.svg").string() + " --plot " + (dir / "p.png").string(),
                           dir);
   ASSERT_EQ(r.code, 0) << r.err;
   const auto doc = nlohmann::json::parse(r.out);
@@ -132,13 +138,17 @@ TEST(Cli, EvalReportsDistancesAndPictures) {
   EXPECT_NEAR(f["c2m"]["mean"].get<double>(), 1.0, 0.02);
   EXPECT_GT(f["c2m"]["mean"].get<double>(), 0.0);
   EXPECT_NEAR(f["correspondence"]["mean_abs"].get<double>(), 1.0, 1e-5);  // the PLY holds floats
-  EXPECT_NEAR(f["c2m"]["fraction_of_diagonal"]["mean"].get<double>(), f["c2m"]["mean"].get<double>() / f["ref_diagonal"].get<double>(), 1e-12);
+  EXPECT_NEAR(f["c2m"]["fraction_of_diagonal"]["mean"].get<double>(),
+              f["c2m"]["mean"].get<double>() / f["ref_diagonal"].get<double>(), 1e-12);
   EXPECT_GT(f["d1"]["psnr_db"].get<double>(), 20.0);
   EXPECT_EQ(doc["summary"]["frames"], 1);
   EXPECT_EQ(doc["summary"]["units"], "cm");
-  for (const char* out : {"map.ply", "h.svg", "p.png"}) EXPECT_TRUE(std::filesystem::exists(dir / out)) << out;
+  for (const char* out : {"map.ply", "h.svg", "p.png"})
+    EXPECT_TRUE(std::filesystem::exists(dir / out)) << out;
   EXPECT_EQ(read_mesh(dir / "map.ply").colors.size(), b.positions.size());
-  const CliResult text = run("eval --no-surface --ref " + (dir / "ref.ply").string() + " --test " + (dir / "test.obj").string(), dir);
+  const CliResult text =
+      run("eval --no-surface --ref " + (dir / "ref.ply").string() + " --test " + (dir / "test.obj").string(),
+          dir);
   ASSERT_EQ(text.code, 0) << text.err;
   EXPECT_NE(text.out.find("units: cm"), std::string::npos) << text.out;
 }
@@ -146,7 +156,9 @@ TEST(Cli, EvalReportsDistancesAndPictures) {
 TEST(Cli, RemeshWritesAndReports) {
   test::TempDir dir;
   write_mesh(dir / "s.obj", test::icosphere(4, 50.0));
-  const CliResult r = run("remesh --json --target-ratio 0.5 --samples 20000 " + (dir / "s.obj").string() + " -o " + (dir / "r.ply").string(), dir);
+  const CliResult r = run("remesh --json --target-ratio 0.5 --samples 20000 " + (dir / "s.obj").string() +
+                              " -o " + (dir / "r.ply").string(),
+                          dir);
   ASSERT_EQ(r.code, 0) << r.err;
   const auto doc = nlohmann::json::parse(r.out);
   EXPECT_EQ(doc["vertices_in"], 2562);
@@ -154,16 +166,24 @@ TEST(Cli, RemeshWritesAndReports) {
   EXPECT_GT(doc["fraction_min_angle_ok"].get<double>(), 0.9);
   EXPECT_LT(doc["hausdorff_fraction_of_diagonal"].get<double>(), 0.01);
   EXPECT_EQ(read_mesh(dir / "r.ply").faces.size(), doc["faces_out"].get<std::size_t>());
-  expect_failure("remesh " + (dir / "none.obj").string() + " -o " + (dir / "x.obj").string(), dir, "none.obj", "no such file");
-  expect_failure("remesh " + (dir / "s.obj").string() + " -o " + (dir / "x.stl").string(), dir, "x.stl", "cannot write");
-  EXPECT_NE(run("remesh --target-edge 1 --target-ratio 0.5 " + (dir / "s.obj").string() + " -o " + (dir / "x.obj").string(), dir).code, 0);
+  expect_failure("remesh " + (dir / "none.obj").string() + " -o " + (dir / "x.obj").string(), dir, "none.obj",
+                 "no such file");
+  expect_failure("remesh " + (dir / "s.obj").string() + " -o " + (dir / "x.stl").string(), dir, "x.stl",
+                 "cannot write");
+  EXPECT_NE(run("remesh --target-edge 1 --target-ratio 0.5 " + (dir / "s.obj").string() + " -o " +
+                    (dir / "x.obj").string(),
+                dir)
+                .code,
+            0);
 }
 
 TEST(Cli, TrackWritesGroupsAndReports) {
   test::TempDir dir;
   ASSERT_EQ(run("sample --frames 4 --faces 4000 --texture-size 32 -o " + (dir / "s").string(), dir).code, 0);
   // Only the interval rule here (at 1 000 key vertices the sample's lagging hand is over 0.5 % of them).
-  const CliResult r = run("track --json --key-interval 2 --max-error-share 1 " + (dir / "s/frames").string() + " -o " + (dir / "t").string(), dir);
+  const CliResult r = run("track --json --key-interval 2 --max-error-share 1 " + (dir / "s/frames").string() +
+                              " -o " + (dir / "t").string(),
+                          dir);
   ASSERT_EQ(r.code, 0) << r.err;
   const auto doc = nlohmann::json::parse(r.out);
   EXPECT_EQ(doc["frames"], 4);
@@ -178,10 +198,12 @@ TEST(Cli, TrackWritesGroupsAndReports) {
   EXPECT_EQ(k.uv_faces, f.uv_faces);
   EXPECT_TRUE(k.has_uvs());
   expect_failure("track " + (dir / "none").string() + " -o " + (dir / "x").string(), dir, "none", "");
-  expect_failure("track --format stl " + (dir / "s/frames").string() + " -o " + (dir / "x").string(), dir, "--format", "obj or ply");
+  expect_failure("track --format stl " + (dir / "s/frames").string() + " -o " + (dir / "x").string(), dir,
+                 "--format", "obj or ply");
   // A damaged frame stops the run with its name, and the frames written before it are removed again.
   std::filesystem::create_directories(dir / "bad");
-  for (const char* name : {"00000.obj", "00001.obj"}) std::filesystem::copy_file(dir / "s/frames" / name, dir / "bad" / name);
+  for (const char* name : {"00000.obj", "00001.obj"})
+    std::filesystem::copy_file(dir / "s/frames" / name, dir / "bad" / name);
   std::ofstream(dir / "bad/00002.obj") << "v 0 0 0\nf 1 2 3\n";
   expect_failure("track " + (dir / "bad").string() + " -o " + (dir / "out").string(), dir, "00002.obj", "");
   EXPECT_FALSE(std::filesystem::exists(dir / "out"));
@@ -196,13 +218,19 @@ TEST(Cli, EvalBadInput) {
   write_mesh(dir / "b/0.obj", test::cube());
   const std::string a = (dir / "a").string(), b = (dir / "b").string(), cube = (dir / "a/0.obj").string();
   expect_failure("eval --ref " + a + " --test " + b, dir, "has 2 frames", "paired frame by frame");
-  expect_failure("eval --ref " + cube + " --test " + (dir / "none.ply").string(), dir, "none.ply", "no such file");
-  expect_failure("eval --ref " + cube + " --test " + dir.write("e.obj", "").string(), dir, "e.obj", "no vertices");
-  expect_failure("eval --ref " + dir.write("nan.off", "OFF\n3 1 0\n0 0 0\nnan 0 0\n0 1 0\n3 0 1 2\n").string() + " --test " + cube, dir,
-                 "nan.off", "non-finite");
-  expect_failure("eval --ref " + cube + " --test " + cube + " --gt " + dir.write("g.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n").string(),
+  expect_failure("eval --ref " + cube + " --test " + (dir / "none.ply").string(), dir, "none.ply",
+                 "no such file");
+  expect_failure("eval --ref " + cube + " --test " + dir.write("e.obj", "").string(), dir, "e.obj",
+                 "no vertices");
+  expect_failure("eval --ref " +
+                     dir.write("nan.off", "OFF\n3 1 0\n0 0 0\nnan 0 0\n0 1 0\n3 0 1 2\n").string() +
+                     " --test " + cube,
+                 dir, "nan.off", "non-finite");
+  expect_failure("eval --ref " + cube + " --test " + cube + " --gt " +
+                     dir.write("g.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n").string(),
                  dir, "frame 0", "ground truth has 3 vertices");
-  expect_failure("eval --ref " + cube + " --test " + cube + " --plot " + (dir / "p.gif").string(), dir, "p.gif", ".svg or .png");
+  expect_failure("eval --ref " + cube + " --test " + cube + " --plot " + (dir / "p.gif").string(), dir,
+                 "p.gif", ".svg or .png");
   expect_failure("eval --ref " + cube, dir, "--test", "required");
 }
 
@@ -216,7 +244,8 @@ TEST(Cli, EncodeInfoDecodeEval) {
   test::TempDir dir;
   ASSERT_EQ(run("sample --frames 5 --faces 4000 --texture-size 32 -o " + (dir / "s").string(), dir).code, 0);
   const std::string frames = (dir / "s/frames").string(), tmv = (dir / "s.tmv").string();
-  const CliResult e = run("encode --json --key-interval 3 --key-distance 1e9 --max-error-share 1 " + frames + " -o " + tmv, dir);
+  const CliResult e = run(
+      "encode --json --key-interval 3 --key-distance 1e9 --max-error-share 1 " + frames + " -o " + tmv, dir);
   ASSERT_EQ(e.code, 0) << e.err;
   const auto enc = nlohmann::json::parse(e.out);
   ASSERT_EQ(enc["per_frame"].size(), 5u);
@@ -224,8 +253,10 @@ TEST(Cli, EncodeInfoDecodeEval) {
   EXPECT_TRUE(enc["per_frame"][0]["key"].get<bool>());
   EXPECT_TRUE(enc["per_frame"][3]["key"].get<bool>());
   EXPECT_EQ(enc["totals"]["residual"]["bytes"].get<std::uint64_t>(), std::filesystem::file_size(tmv));
-  EXPECT_GT(enc["per_frame"][1]["raw"]["file_bytes"].get<std::uint64_t>(), enc["per_frame"][1]["residual"]["bytes"].get<std::uint64_t>());
-  EXPECT_LE(enc["per_frame"][1]["residual"]["vertices"].get<std::size_t>(), enc["per_frame"][1]["remeshed"]["vertices"].get<std::size_t>());
+  EXPECT_GT(enc["per_frame"][1]["raw"]["file_bytes"].get<std::uint64_t>(),
+            enc["per_frame"][1]["residual"]["bytes"].get<std::uint64_t>());
+  EXPECT_LE(enc["per_frame"][1]["residual"]["vertices"].get<std::size_t>(),
+            enc["per_frame"][1]["remeshed"]["vertices"].get<std::size_t>());
 
   const CliResult i = run("info --json " + tmv, dir);
   ASSERT_EQ(i.code, 0) << i.err;
@@ -242,7 +273,8 @@ TEST(Cli, EncodeInfoDecodeEval) {
   EXPECT_EQ(k.faces, f.faces);  // one connectivity per group
   EXPECT_TRUE(f.has_uvs());
   // Quality against the input frames.
-  const CliResult q = run("eval --json --samples 20000 --ref " + frames + " --test " + (dir / "d").string(), dir);
+  const CliResult q =
+      run("eval --json --samples 20000 --ref " + frames + " --test " + (dir / "d").string(), dir);
   ASSERT_EQ(q.code, 0) << q.err;
   const auto ev = nlohmann::json::parse(q.out);
   EXPECT_GT(ev["summary"]["d1_psnr_db"]["lowest"].get<double>(), 50.0);
@@ -259,12 +291,16 @@ TEST(Cli, EncodeInfoDecodeEval) {
 TEST(Cli, DecodeBadStreams) {
   test::TempDir dir;
   const std::string streams = TEMPOMESH_TEST_STREAMS;
-  expect_failure("decode " + streams + "/fail_bad_magic.tmv -o " + (dir / "a").string(), dir, "fail_bad_magic.tmv", "not a .tmv stream");
-  expect_failure("info " + streams + "/fail_version.tmv", dir, "fail_version.tmv", "unsupported format version");
-  expect_failure("decode " + streams + "/damaged_segment1.tmv -o " + (dir / "b").string(), dir, "segment 1", "checksum");
+  expect_failure("decode " + streams + "/fail_bad_magic.tmv -o " + (dir / "a").string(), dir,
+                 "fail_bad_magic.tmv", "not a .tmv stream");
+  expect_failure("info " + streams + "/fail_version.tmv", dir, "fail_version.tmv",
+                 "unsupported format version");
+  expect_failure("decode " + streams + "/damaged_segment1.tmv -o " + (dir / "b").string(), dir, "segment 1",
+                 "checksum");
   EXPECT_FALSE(std::filesystem::exists(dir / "b"));  // nothing left behind
   // --skip-damaged: the other segment decodes, the damage is a warning.
-  const CliResult r = run("decode --json --skip-damaged " + streams + "/damaged_segment1.tmv -o " + (dir / "c").string(), dir);
+  const CliResult r = run(
+      "decode --json --skip-damaged " + streams + "/damaged_segment1.tmv -o " + (dir / "c").string(), dir);
   ASSERT_EQ(r.code, 0) << r.err;
   const auto doc = nlohmann::json::parse(r.out);
   EXPECT_EQ(doc["frames_written"], 5);

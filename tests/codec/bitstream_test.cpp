@@ -23,7 +23,8 @@ std::vector<std::uint8_t> read_bytes(const std::filesystem::path& p) {
 }
 
 std::filesystem::path temp_path(const std::string& name) {
-  return std::filesystem::temp_directory_path() / ("tempomesh_bitstream_" + std::to_string(::getpid()) + "_" + name);
+  return std::filesystem::temp_directory_path() /
+         ("tempomesh_bitstream_" + std::to_string(::getpid()) + "_" + name);
 }
 
 /// The lines of `dir/decoded.txt` for `name`.
@@ -48,7 +49,8 @@ TEST(Bitstream, TheEncoderReproducesEveryGoldenStreamByteForByte) {
     std::size_t first_difference = now.size();
     for (std::size_t i = 0; i < now.size() && first_difference == now.size(); ++i)
       if (now[i] != golden[i]) first_difference = i;
-    EXPECT_EQ(first_difference, now.size()) << g.name << ": the encoder's output differs from byte " << first_difference;
+    EXPECT_EQ(first_difference, now.size())
+        << g.name << ": the encoder's output differs from byte " << first_difference;
   }
 }
 

@@ -16,10 +16,10 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <map>
-#include <random>
 #include <fstream>
 #include <iterator>
+#include <map>
+#include <random>
 #include <set>
 
 #include <unistd.h>
@@ -82,7 +82,9 @@ std::multiset<std::array<std::array<double, 3>, 3>> face_set(const Mesh& m) {
   for (const Tri& t : m.faces) {
     std::array<std::array<double, 3>, 3> f{};
     for (int k = 0; k < 3; ++k)
-      for (int a = 0; a < 3; ++a) f[static_cast<std::size_t>(k)][static_cast<std::size_t>(a)] = m.positions[t[static_cast<std::size_t>(k)]][a];
+      for (int a = 0; a < 3; ++a)
+        f[static_cast<std::size_t>(k)][static_cast<std::size_t>(a)] =
+            m.positions[t[static_cast<std::size_t>(k)]][a];
     // Rotate so the smallest corner comes first (orientation kept).
     const auto mn = std::min_element(f.begin(), f.end()) - f.begin();
     std::rotate(f.begin(), f.begin() + mn, f.end());
@@ -105,7 +107,8 @@ void expect_key_round_trip(const Mesh& mesh, double step) {
   ASSERT_EQ(dec.faces.size(), mesh.faces.size());
   for (std::size_t i = 0; i < dec.positions.size(); ++i) {
     ASSERT_EQ(dec.positions[i], enc.decoded.positions[i]);
-    EXPECT_LE((grid.point(dec.positions[i]) - mesh.positions[enc.order[i]]).cwiseAbs().maxCoeff(), 0.5 * step + 1e-12);
+    EXPECT_LE((grid.point(dec.positions[i]) - mesh.positions[enc.order[i]]).cwiseAbs().maxCoeff(),
+              0.5 * step + 1e-12);
   }
   // Same oriented faces: map the input through the coded order.
   Mesh a = mesh, b = codec::to_mesh(dec, dec.positions);
@@ -118,17 +121,22 @@ void expect_key_round_trip(const Mesh& mesh, double step) {
     for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
       std::array<std::array<double, 3>, 3> k{};
       for (int c = 0; c < 3; ++c)
-        for (int x = 0; x < 3; ++x) k[static_cast<std::size_t>(c)][static_cast<std::size_t>(x)] = mesh.positions[mesh.faces[f][static_cast<std::size_t>(c)]][x];
+        for (int x = 0; x < 3; ++x)
+          k[static_cast<std::size_t>(c)][static_cast<std::size_t>(x)] =
+              mesh.positions[mesh.faces[f][static_cast<std::size_t>(c)]][x];
       where[k] = f;
     }
     for (std::size_t f = 0; f < dec.faces.size(); ++f) {
       std::array<std::array<double, 3>, 3> k{};
       for (int c = 0; c < 3; ++c)
-        for (int x = 0; x < 3; ++x) k[static_cast<std::size_t>(c)][static_cast<std::size_t>(x)] = b.positions[dec.faces[f][static_cast<std::size_t>(c)]][x];
+        for (int x = 0; x < 3; ++x)
+          k[static_cast<std::size_t>(c)][static_cast<std::size_t>(x)] =
+              b.positions[dec.faces[f][static_cast<std::size_t>(c)]][x];
       // The decoded face may start at another corner: try the three rotations.
       for (int r = 0; r < 3; ++r) {
         std::array<std::array<double, 3>, 3> kr{};
-        for (int c = 0; c < 3; ++c) kr[static_cast<std::size_t>(c)] = k[static_cast<std::size_t>((c + r) % 3)];
+        for (int c = 0; c < 3; ++c)
+          kr[static_cast<std::size_t>(c)] = k[static_cast<std::size_t>((c + r) % 3)];
         auto it = where.find(kr);
         if (it == where.end()) continue;
         for (int c = 0; c < 3; ++c) {
@@ -145,7 +153,7 @@ TEST(KeyCoder, ClosedMeshRoundTrip) { expect_key_round_trip(test::icosphere(3), 
 
 TEST(KeyCoder, SeamsBoundariesAndComponents) {
   expect_key_round_trip(test::cube(1.0, true), 1e-3);  // UV seams
-  Mesh g = test::grid(12);                              // a boundary
+  Mesh g = test::grid(12);                             // a boundary
   g.uvs.clear();
   expect_key_round_trip(g, 1e-3);
   // Two components and a non-manifold edge (three faces on one edge).
@@ -158,7 +166,6 @@ TEST(KeyCoder, SeamsBoundariesAndComponents) {
   m.faces.push_back({m.faces[0][0], m.faces[0][1], static_cast<std::uint32_t>(m.positions.size() - 1)});
   expect_key_round_trip(m, 1e-3);
 }
-
 
 TEST(Refine, ButterflyKeepsVerticesAndApproachesTheSmoothSurface) {
   const Mesh coarse = test::icosphere(2);
@@ -190,7 +197,8 @@ TEST(Refine, ButterflyKeepsVerticesAndApproachesTheSmoothSurface) {
 // Streams
 
 std::filesystem::path temp_path(const std::string& name) {
-  return std::filesystem::temp_directory_path() / ("tempomesh_codec_test_" + std::to_string(::getpid()) + "_" + name);
+  return std::filesystem::temp_directory_path() /
+         ("tempomesh_codec_test_" + std::to_string(::getpid()) + "_" + name);
 }
 
 std::vector<std::uint8_t> read_bytes(const std::filesystem::path& p) {
@@ -251,8 +259,8 @@ TEST(Stream, ALongGroupStaysWithinTheTolerance) {
     std::vector<Vec3> out = key.positions;
     for (Vec3& p : out) {
       const double a = 0.01 * t * p.z(), bulge = 1.0 + 0.03 * std::sin(3.0 * p.z() + 0.1 * t);
-      p = Vec3((std::cos(a) * p.x() - std::sin(a) * p.y()) * bulge, (std::sin(a) * p.x() + std::cos(a) * p.y()) * bulge,
-               p.z()) +
+      p = Vec3((std::cos(a) * p.x() - std::sin(a) * p.y()) * bulge,
+               (std::sin(a) * p.x() + std::cos(a) * p.y()) * bulge, p.z()) +
           Vec3(0.004 * t, -0.002 * t, 0.0);
     }
     return out;
@@ -340,12 +348,15 @@ TEST(Stream, DecoderMatchesTheWriterAndTheTrackedFrames) {
     StreamWriter w(path, o);
     for (std::size_t i = 0; i < so.frames; ++i) {
       const TrackedFrame t = tracker.push(fig.frame(i).mesh);
-      if (t.key) w.add_key(t.mesh);
-      else w.add_frame(t.mesh.positions);
+      if (t.key)
+        w.add_key(t.mesh);
+      else
+        w.add_frame(t.mesh.positions);
       const std::vector<Vec3> dec = w.decoded_positions();
       ASSERT_EQ(dec.size(), t.mesh.positions.size());
       double worst = 0.0;
-      for (std::size_t v = 0; v < dec.size(); ++v) worst = std::max(worst, (dec[v] - t.mesh.positions[v]).norm());
+      for (std::size_t v = 0; v < dec.size(); ++v)
+        worst = std::max(worst, (dec[v] - t.mesh.positions[v]).norm());
       EXPECT_LE(worst, o.tolerance * (1 + 1e-9)) << "frame " << i;
       expected.push_back(dec);
       orders.push_back(w.vertex_order());
@@ -433,7 +444,8 @@ TEST(Stream, GoldenStreamDecodes) {
   const auto frames = decode_all(r);
   ASSERT_EQ(frames.size(), static_cast<std::size_t>(test::kStreamFrames));
   for (const auto& [t, m] : frames)
-    EXPECT_LE(worst_nearest(m, test::stream_frame(static_cast<int>(t))), test::kStreamTolerance * (1 + 1e-9)) << t;
+    EXPECT_LE(worst_nearest(m, test::stream_frame(static_cast<int>(t))), test::kStreamTolerance * (1 + 1e-9))
+        << t;
 }
 
 std::string open_error(const std::string& name) {
@@ -451,7 +463,8 @@ TEST(Stream, MustFailStreamsGiveClearErrors) {
   EXPECT_NE(open_error("fail_header_checksum.tmv").find("header damaged"), std::string::npos);
   EXPECT_NE(open_error("fail_truncated_header.tmv").find("header truncated"), std::string::npos);
   EXPECT_NE(open_error("fail_empty.tmv").find("not a .tmv stream"), std::string::npos);
-  EXPECT_NE(open_error("fail_reserved_flags.tmv").find("reserved header flags set (0x00000002)"), std::string::npos);
+  EXPECT_NE(open_error("fail_reserved_flags.tmv").find("reserved header flags set (0x00000002)"),
+            std::string::npos);
   // The message names the file.
   EXPECT_NE(open_error("fail_bad_magic.tmv").find("fail_bad_magic.tmv"), std::string::npos);
 }
@@ -512,7 +525,8 @@ TEST(Stream, NoByteFlipOrTruncationCrashes) {
     b[i] ^= static_cast<std::uint8_t>(1u << (i % 8));
     attempt(std::move(b));
   }
-  for (std::size_t n = 0; n < g.size(); n += 13) attempt(std::vector<std::uint8_t>(g.begin(), g.begin() + static_cast<long>(n)));
+  for (std::size_t n = 0; n < g.size(); n += 13)
+    attempt(std::vector<std::uint8_t>(g.begin(), g.begin() + static_cast<long>(n)));
   EXPECT_GT(errors, 0u);
   EXPECT_GT(decoded, 0u);
 }

@@ -19,7 +19,8 @@ std::vector<std::uint8_t> read(const std::filesystem::path& p) {
   return {std::istreambuf_iterator<char>(in), {}};
 }
 void write(const std::filesystem::path& p, const std::vector<std::uint8_t>& b) {
-  std::ofstream(p, std::ios::binary).write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
+  std::ofstream(p, std::ios::binary)
+      .write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
 }
 std::uint32_t get32(const std::vector<std::uint8_t>& b, std::size_t at) {
   return b[at] | (b[at + 1] << 8) | (b[at + 2] << 16) | (static_cast<std::uint32_t>(b[at + 3]) << 24);
@@ -50,8 +51,9 @@ int main(int argc, char** argv) {
   }
   std::filesystem::create_directories(dir);
   std::ofstream hashes(dir / "decoded.txt");
-  hashes << "# Per decoded frame: the FNV-1a 64 hashes of the integer grid positions, the faces, and the UVs\n"
-            "# with their faces, as tests/codec/test_streams.h computes them. Written with the streams.\n";
+  hashes
+      << "# Per decoded frame: the FNV-1a 64 hashes of the integer grid positions, the faces, and the UVs\n"
+         "# with their faces, as tests/codec/test_streams.h computes them. Written with the streams.\n";
   for (const test::GoldenStream& g : test::golden_streams()) {
     g.write(dir / g.name);
     for (const std::string& line : test::decoded_hashes(dir / g.name)) hashes << line << "\n";
@@ -78,7 +80,8 @@ int main(int argc, char** argv) {
   b = g;
   b[seg1 + 28 + 200] ^= 0x01;  // inside segment 1's key block
   write(dir / "damaged_segment1.tmv", b);
-  write(dir / "damaged_truncated.tmv", std::vector<std::uint8_t>(g.begin(), g.begin() + static_cast<long>(seg1 + 300)));
+  write(dir / "damaged_truncated.tmv",
+        std::vector<std::uint8_t>(g.begin(), g.begin() + static_cast<long>(seg1 + 300)));
   b = g;
   put32(b, seg0 + 28 + 4 + 4, 1u << 24);  // segment 0's key: 16 M faces (checksums fixed)
   fix_segment_crc(b, seg0);

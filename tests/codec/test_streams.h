@@ -30,7 +30,8 @@ inline std::filesystem::path golden_dir() {
 /// A sphere (642 vertices) with UVs from its longitude and latitude (one per vertex).
 inline Mesh stream_sphere() {
   Mesh m = icosphere(3);
-  for (const Vec3& p : m.positions) m.uvs.emplace_back(0.5 + std::atan2(p.y(), p.x()) / (2 * M_PI), 0.5 + 0.5 * p.z());
+  for (const Vec3& p : m.positions)
+    m.uvs.emplace_back(0.5 + std::atan2(p.y(), p.x()) / (2 * M_PI), 0.5 + 0.5 * p.z());
   m.uv_faces = m.faces;
   m.texture_path = "sphere.png";
   return m;
@@ -152,20 +153,20 @@ inline std::vector<std::string> decoded_hashes(const std::filesystem::path& stre
   std::vector<std::string> lines;
   const std::string name = stream.filename().string();
   for (std::size_t s = 0; s < reader.segments().size(); ++s)
-    reader.decode_segment_grid(s, [&](std::size_t frame, const codec::KeyFrame& key,
-                                      const std::vector<codec::IVec3>& positions) {
-      Fnv1a p, f, t;
-      for (const codec::IVec3& q : positions)
-        for (std::int32_t x : q) p.add(x);
-      for (const Tri& tri : key.faces)
-        for (std::uint32_t v : tri) f.add(v);
-      for (const codec::IVec2& uv : key.uvs)
-        for (std::int32_t x : uv) t.add(x);
-      for (const Tri& tri : key.uv_faces)
-        for (std::uint32_t v : tri) t.add(v);
-      lines.push_back(name + " " + std::to_string(frame) + " positions=" + p.hex() + " faces=" + f.hex() +
-                      " uvs=" + t.hex());
-    });
+    reader.decode_segment_grid(
+        s, [&](std::size_t frame, const codec::KeyFrame& key, const std::vector<codec::IVec3>& positions) {
+          Fnv1a p, f, t;
+          for (const codec::IVec3& q : positions)
+            for (std::int32_t x : q) p.add(x);
+          for (const Tri& tri : key.faces)
+            for (std::uint32_t v : tri) f.add(v);
+          for (const codec::IVec2& uv : key.uvs)
+            for (std::int32_t x : uv) t.add(x);
+          for (const Tri& tri : key.uv_faces)
+            for (std::uint32_t v : tri) t.add(v);
+          lines.push_back(name + " " + std::to_string(frame) + " positions=" + p.hex() + " faces=" + f.hex() +
+                          " uvs=" + t.hex());
+        });
   return lines;
 }
 

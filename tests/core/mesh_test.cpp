@@ -1,7 +1,7 @@
+#include "tempomesh/core/mesh.h"
 #include "support/shapes.h"
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/geometry.h"
-#include "tempomesh/core/mesh.h"
 
 #include <gtest/gtest.h>
 
@@ -70,12 +70,14 @@ TEST(Geometry, NormalsPointOutwards) {
   const Mesh m = test::icosphere(2, 3.0);
   const auto fn = face_normals(m);
   for (std::size_t f = 0; f < m.faces.size(); ++f) {
-    const Vec3 c = (m.positions[m.faces[f][0]] + m.positions[m.faces[f][1]] + m.positions[m.faces[f][2]]) / 3.0;
+    const Vec3 c =
+        (m.positions[m.faces[f][0]] + m.positions[m.faces[f][1]] + m.positions[m.faces[f][2]]) / 3.0;
     EXPECT_GT(fn[f].dot(c.normalized()), 0.95);
     EXPECT_NEAR(fn[f].norm(), 1.0, 1e-12);
   }
   const auto vn = vertex_normals(m);
-  for (std::size_t v = 0; v < m.positions.size(); ++v) EXPECT_GT(vn[v].dot(m.positions[v].normalized()), 0.99);
+  for (std::size_t v = 0; v < m.positions.size(); ++v)
+    EXPECT_GT(vn[v].dot(m.positions[v].normalized()), 0.99);
 }
 
 TEST(Geometry, SphereAreaConverges) {

@@ -1,5 +1,5 @@
-#include "support/shapes.h"
 #include "tempomesh/core/topology.h"
+#include "support/shapes.h"
 
 #include <gtest/gtest.h>
 

@@ -1,7 +1,7 @@
+#include "tempomesh/correspond/correspond.h"
 #include "support/shapes.h"
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/geometry.h"
-#include "tempomesh/correspond/correspond.h"
 
 #include <gtest/gtest.h>
 
@@ -23,7 +23,8 @@ Mesh lopsided() {
 
 Similarity some_motion(double angle_deg, double scale = 1.0) {
   Similarity s;
-  s.rotation = Eigen::AngleAxisd(angle_deg * M_PI / 180.0, Vec3(0.3, -0.5, 0.8).normalized()).toRotationMatrix();
+  s.rotation =
+      Eigen::AngleAxisd(angle_deg * M_PI / 180.0, Vec3(0.3, -0.5, 0.8).normalized()).toRotationMatrix();
   s.scale = scale;
   s.translation = Vec3(5.0, -2.0, 1.5);
   return s;
@@ -89,11 +90,11 @@ TEST(Correspond, RejectsFarMisorientedAndCompetingPairs) {
   const TriangleBvh bvh(target);
   const std::vector<Vec3> fn = face_normals(target);
   const std::vector<Vec3> points = {
-      {0.31, 0.42, 0.01},  // kept
-      {0.52, 0.52, 2.0},   // too far
-      {0.71, 0.23, 0.02},  // normal the wrong way
-      {0.90, 0.90, 0.001}, // on target vertex (0.9, 0.9): the nearest claimant
-      {0.90, 0.90, 0.2},   // same vertex, 200 times farther: a bad pair
+      {0.31, 0.42, 0.01},   // kept
+      {0.52, 0.52, 2.0},    // too far
+      {0.71, 0.23, 0.02},   // normal the wrong way
+      {0.90, 0.90, 0.001},  // on target vertex (0.9, 0.9): the nearest claimant
+      {0.90, 0.90, 0.2},    // same vertex, 200 times farther: a bad pair
   };
   const std::vector<Vec3> normals = {{0, 0, 1}, {0, 0, 1}, {0, 0, -1}, {0, 0, 1}, {0, 0, 1}};
   CorrespondOptions o;

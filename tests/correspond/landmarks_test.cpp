@@ -1,6 +1,6 @@
+#include "tempomesh/correspond/landmarks.h"
 #include "support/shapes.h"
 #include "tempomesh/core/error.h"
-#include "tempomesh/correspond/landmarks.h"
 
 #include <gtest/gtest.h>
 
@@ -17,10 +17,11 @@ TEST(Landmarks, EdgeGraphDistancesAreMetricAndAtLeastEuclidean) {
   const Mesh m = test::box(4.0, 1.0, 1.0, 0.25);
   const std::vector<double> d0 = edge_graph_distances(m, 0);
   EXPECT_EQ(d0[0], 0.0);
-  for (std::uint32_t v = 0; v < m.positions.size(); ++v) EXPECT_GE(d0[v] + 1e-12, (m.positions[v] - m.positions[0]).norm());
+  for (std::uint32_t v = 0; v < m.positions.size(); ++v)
+    EXPECT_GE(d0[v] + 1e-12, (m.positions[v] - m.positions[0]).norm());
   const auto far = static_cast<std::uint32_t>(std::max_element(d0.begin(), d0.end()) - d0.begin());
   EXPECT_NEAR(edge_graph_distances(m, far)[0], d0[far], 1e-9);  // symmetric
-  EXPECT_GT(d0[far], 4.0);                                       // across the bar's length at least
+  EXPECT_GT(d0[far], 4.0);                                      // across the bar's length at least
   EXPECT_THROW(edge_graph_distances(m, static_cast<std::uint32_t>(m.positions.size())), MeshError);
 }
 

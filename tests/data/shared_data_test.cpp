@@ -21,10 +21,10 @@ namespace fs = std::filesystem;
 
 using test::data_dir;
 
-#define REQUIRE_DATA(rel)                                                                     \
-  const fs::path data_path = data_dir() / (rel);                                              \
-  if (!fs::exists(data_path)) GTEST_SKIP() << "data not found: " << data_path                 \
-                                           << " (set TEMPOMESH_DATA to ../shared/data)";
+#define REQUIRE_DATA(rel)                        \
+  const fs::path data_path = data_dir() / (rel); \
+  if (!fs::exists(data_path))                    \
+    GTEST_SKIP() << "data not found: " << data_path << " (set TEMPOMESH_DATA to ../shared/data)";
 
 /// Counts lines starting with `prefix` in a text file.
 std::size_t count_lines(const fs::path& p, const std::string& prefix) {
@@ -73,10 +73,12 @@ TEST(SharedData, LiamFramesAreClosedManifolds) {
 
 TEST(SharedData, LiamMatchesDracoDecoder) {
   REQUIRE_DATA("liam_volumetric_uvol/geometry_draco/00100.drc");
-  if (std::system("command -v draco_decoder >/dev/null 2>&1") != 0) GTEST_SKIP() << "draco_decoder not installed";
+  if (std::system("command -v draco_decoder >/dev/null 2>&1") != 0)
+    GTEST_SKIP() << "draco_decoder not installed";
   test::TempDir dir;
   const fs::path obj = dir / "ref.obj";
-  const std::string cmd = "draco_decoder -i '" + data_path.string() + "' -o '" + obj.string() + "' >/dev/null 2>&1";
+  const std::string cmd =
+      "draco_decoder -i '" + data_path.string() + "' -o '" + obj.string() + "' >/dev/null 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   const Mesh ours = read_mesh(data_path);
   const Mesh ref = read_mesh(obj);
@@ -85,7 +87,8 @@ TEST(SharedData, LiamMatchesDracoDecoder) {
   EXPECT_EQ(ours.faces.size(), count_lines(obj, "f "));
   ASSERT_EQ(ours.positions.size(), ref.positions.size());
   double worst = 0.0;
-  for (std::size_t i = 0; i < ours.positions.size(); ++i) worst = std::max(worst, (ours.positions[i] - ref.positions[i]).norm());
+  for (std::size_t i = 0; i < ours.positions.size(); ++i)
+    worst = std::max(worst, (ours.positions[i] - ref.positions[i]).norm());
   EXPECT_LT(worst, 1e-3);
   EXPECT_EQ(ours.faces, ref.faces);
 }
@@ -145,7 +148,8 @@ TEST(SharedData, RaylibGlbCharactersBakeToFrames) {
     EXPECT_EQ(first.positions.size(), rest.positions.size()) << e.file;
     // The character moves between the first and the middle frame.
     double moved = 0.0;
-    for (std::size_t i = 0; i < first.positions.size(); ++i) moved = std::max(moved, (first.positions[i] - mid.positions[i]).norm());
+    for (std::size_t i = 0; i < first.positions.size(); ++i)
+      moved = std::max(moved, (first.positions[i] - mid.positions[i]).norm());
     EXPECT_GT(moved, 1e-3 * bounding_box(rest).diagonal()) << e.file;
     EXPECT_NO_THROW(validate(mid, e.file));
   }
@@ -154,8 +158,11 @@ TEST(SharedData, RaylibGlbCharactersBakeToFrames) {
 TEST(SharedData, RaylibFaceCountsMatchSource) {
   REQUIRE_DATA("skinned_gltf_raylib");
   // SOURCE.md triangle counts (glTF vertex counts are split at seams; we weld them).
-  const std::vector<std::pair<const char*, std::size_t>> tris = {
-      {"RiggedFigure.glb", 256}, {"robot.glb", 3238}, {"Wizard.glb", 5376}, {"girl.glb", 561}, {"greenman.glb", 356}};
+  const std::vector<std::pair<const char*, std::size_t>> tris = {{"RiggedFigure.glb", 256},
+                                                                 {"robot.glb", 3238},
+                                                                 {"Wizard.glb", 5376},
+                                                                 {"girl.glb", 561},
+                                                                 {"greenman.glb", 356}};
   ReadOptions raw;
   raw.weld_positions = false;
   for (const auto& [file, n] : tris) {

@@ -1,7 +1,7 @@
+#include "tempomesh/deform/deform.h"
 #include "support/shapes.h"
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/geometry.h"
-#include "tempomesh/deform/deform.h"
 #include "tempomesh/eval/metrics.h"
 
 #include <gtest/gtest.h>
@@ -65,7 +65,8 @@ TEST(Deform, FollowsABend) {
   EXPECT_LT(r.mean_error, 0.04);  // 1 % of the bar's length
   EXPECT_LT(r.c2m_mean_abs, 0.005);
   EXPECT_EQ(r.report.folded_faces, 0u);
-  EXPECT_TRUE(r.report.converged) << r.report.iterations << " rounds, fit rms " << r.report.fit_rms << ", mean error " << r.mean_error;
+  EXPECT_TRUE(r.report.converged) << r.report.iterations << " rounds, fit rms " << r.report.fit_rms
+                                  << ", mean error " << r.mean_error;
 }
 
 TEST(Deform, FollowsATwist) {
@@ -98,7 +99,8 @@ TEST(Deform, FollowsAScaleAndWarmStartsTheNextFrame) {
 TEST(Deform, StartsFromAGivenTransform) {
   const Mesh key = bar();
   Similarity s;
-  s.rotation = Eigen::AngleAxisd(2.0, Vec3(0, 0, 1)).toRotationMatrix();  // 115 degrees: too far for closest points alone
+  s.rotation = Eigen::AngleAxisd(2.0, Vec3(0, 0, 1))
+                   .toRotationMatrix();  // 115 degrees: too far for closest points alone
   s.translation = Vec3(1, 2, 3);
   const Mesh target = warped(key, [&](const Vec3& p) { return s.apply(p); });
   KeyFrameDeformer d(key);
@@ -117,8 +119,8 @@ TEST(Deform, Errors) {
   const Mesh empty;
   const TriangleBvh bvh(bar());
   EXPECT_THROW(d.deform(empty, bvh), MeshError);
-  EXPECT_THROW(d.set_landmarks({0, 1}, {Vec3::Zero()}), MeshError);                    // counts differ
-  EXPECT_THROW(d.set_landmarks({1u << 30}, {Vec3::Zero()}), MeshError);                // no such vertex
+  EXPECT_THROW(d.set_landmarks({0, 1}, {Vec3::Zero()}), MeshError);      // counts differ
+  EXPECT_THROW(d.set_landmarks({1u << 30}, {Vec3::Zero()}), MeshError);  // no such vertex
 }
 
 TEST(Deform, LandmarksPullTheKeyWhereClosestPointsCannot) {

@@ -1,6 +1,6 @@
+#include "tempomesh/deform/pose_fit.h"
 #include "support/shapes.h"
 #include "tempomesh/core/error.h"
-#include "tempomesh/deform/pose_fit.h"
 #include "tempomesh/eval/metrics.h"
 
 #include <gtest/gtest.h>
@@ -36,7 +36,8 @@ TEST(PoseFit, FollowsATurnedBodyWithALimbSwung) {
   // from where the key is, closest points find nothing right.
   const Mesh key = test::starfish();
   Mesh target = swung(key, 90.0 * M_PI / 180.0);
-  const Eigen::Matrix3d turn = Eigen::AngleAxisd(160.0 * M_PI / 180.0, Vec3(0.2, 1, 0.3).normalized()).toRotationMatrix();
+  const Eigen::Matrix3d turn =
+      Eigen::AngleAxisd(160.0 * M_PI / 180.0, Vec3(0.2, 1, 0.3).normalized()).toRotationMatrix();
   for (Vec3& p : target.positions) p = turn * p + Vec3(1, 2, 3);
   const PoseFit fit = fit_pose(key, target);
   ASSERT_EQ(fit.positions.size(), key.positions.size());
@@ -46,7 +47,7 @@ TEST(PoseFit, FollowsATurnedBodyWithALimbSwung) {
   const double err = mean_error(fit.positions, target);
   EXPECT_LT(c2m, 0.01);
   EXPECT_LT(fit.distance, 0.03);  // both ways: the target's spike is covered
-  EXPECT_LT(err, 0.25);  // the body's radius is 1, the spikes' lengths 1 to 2
+  EXPECT_LT(err, 0.25);           // the body's radius is 1, the spikes' lengths 1 to 2
   KeyFrameDeformer plain(key);
   const double plain_err = mean_error(plain.deform(target, bvh), target);
   EXPECT_GT(plain_err, 4.0 * err) << "plain " << plain_err << ", pose fit " << err;

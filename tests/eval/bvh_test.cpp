@@ -1,5 +1,5 @@
-#include "support/shapes.h"
 #include "tempomesh/eval/bvh.h"
+#include "support/shapes.h"
 
 #include <gtest/gtest.h>
 
@@ -10,10 +10,13 @@ namespace {
 
 TEST(ClosestPointOnTriangle, Regions) {
   const Vec3 a(0, 0, 0), b(1, 0, 0), c(0, 1, 0);
-  EXPECT_LT((closest_point_on_triangle(Vec3(0.2, 0.2, 1), a, b, c) - Vec3(0.6, 0.2, 0.2)).norm(), 1e-12);  // interior
-  EXPECT_EQ(closest_point_on_triangle(Vec3(-1, -1, 0), a, b, c), Vec3(1, 0, 0));                             // vertex a
-  EXPECT_LT((closest_point_on_triangle(Vec3(0.5, -2, 0), a, b, c) - Vec3(0.5, 0.5, 0)).norm(), 1e-12);      // edge ab
-  EXPECT_LT((closest_point_on_triangle(Vec3(1, 1, 0), a, b, c) - Vec3(0, 0.5, 0.5)).norm(), 1e-12);         // edge bc
+  EXPECT_LT((closest_point_on_triangle(Vec3(0.2, 0.2, 1), a, b, c) - Vec3(0.6, 0.2, 0.2)).norm(),
+            1e-12);                                                               // interior
+  EXPECT_EQ(closest_point_on_triangle(Vec3(-1, -1, 0), a, b, c), Vec3(1, 0, 0));  // vertex a
+  EXPECT_LT((closest_point_on_triangle(Vec3(0.5, -2, 0), a, b, c) - Vec3(0.5, 0.5, 0)).norm(),
+            1e-12);  // edge ab
+  EXPECT_LT((closest_point_on_triangle(Vec3(1, 1, 0), a, b, c) - Vec3(0, 0.5, 0.5)).norm(),
+            1e-12);  // edge bc
   // Degenerate (collinear) triangle still gives a point of it.
   const Vec3 bary = closest_point_on_triangle(Vec3(5, 1, 0), a, b, Vec3(2, 0, 0));
   EXPECT_NEAR(bary.sum(), 1.0, 1e-12);
@@ -31,7 +34,8 @@ TEST(TriangleBvh, MatchesBruteForce) {
     EXPECT_NEAR(c.distance, test::point_mesh_distance(p, m), 1e-12);
     EXPECT_NEAR((c.point - p).norm(), c.distance, 1e-12);
     const Tri& t = m.faces[c.face];
-    const Vec3 q = c.barycentric[0] * m.positions[t[0]] + c.barycentric[1] * m.positions[t[1]] + c.barycentric[2] * m.positions[t[2]];
+    const Vec3 q = c.barycentric[0] * m.positions[t[0]] + c.barycentric[1] * m.positions[t[1]] +
+                   c.barycentric[2] * m.positions[t[2]];
     EXPECT_LT((q - c.point).norm(), 1e-12);
   }
 }

@@ -28,8 +28,10 @@ bool have_cloudcompare() { return std::system("command -v CloudCompare >/dev/nul
 /// returns the mean and standard deviation it prints.
 std::array<double, 2> cloudcompare_c2m(const fs::path& test, const fs::path& ref, const test::TempDir& dir) {
   const fs::path log = dir / "cc.log";
-  const std::string cmd = "cd '" + dir.path().string() + "' && QT_QPA_PLATFORM=offscreen CloudCompare -SILENT -AUTO_SAVE OFF -O '" +
-                          test.string() + "' -O '" + ref.string() + "' -c2m_dist > '" + log.string() + "' 2>&1";
+  const std::string cmd = "cd '" + dir.path().string() +
+                          "' && QT_QPA_PLATFORM=offscreen CloudCompare -SILENT -AUTO_SAVE OFF -O '" +
+                          test.string() + "' -O '" + ref.string() + "' -c2m_dist > '" + log.string() +
+                          "' 2>&1";
   EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
   std::ifstream in(log);
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -76,7 +78,8 @@ TEST(CloudCompareAgreement, LiamFrames) {
   if (!have_cloudcompare()) GTEST_SKIP() << "CloudCompare is not installed (apt-get install cloudcompare)";
   test::TempDir dir;
   // CloudCompare does not read Draco: both get the same frames as PLY.
-  for (const char* f : {"00000", "00010", "00120", "00125"}) write_mesh(dir / (std::string(f) + ".ply"), read_mesh(liam / (std::string(f) + ".drc")));
+  for (const char* f : {"00000", "00010", "00120", "00125"})
+    write_mesh(dir / (std::string(f) + ".ply"), read_mesh(liam / (std::string(f) + ".drc")));
   check_pair({"Liam 10 vs 0", dir / "00010.ply", dir / "00000.ply"}, dir);
   check_pair({"Liam 125 vs 120 (re-meshed block)", dir / "00125.ply", dir / "00120.ply"}, dir);
 }
@@ -86,7 +89,8 @@ TEST(CloudCompareAgreement, CraneFrames) {
   if (!fs::exists(tar)) GTEST_SKIP() << "data not found: " << tar;
   if (!have_cloudcompare()) GTEST_SKIP() << "CloudCompare is not installed (apt-get install cloudcompare)";
   test::TempDir dir;
-  const std::string cmd = "tar -xJf '" + tar.string() + "' -C '" + dir.path().string() + "' crane/mesh_0000.obj crane/mesh_0030.obj";
+  const std::string cmd = "tar -xJf '" + tar.string() + "' -C '" + dir.path().string() +
+                          "' crane/mesh_0000.obj crane/mesh_0030.obj";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   check_pair({"crane 30 vs 0", dir / "crane/mesh_0030.obj", dir / "crane/mesh_0000.obj"}, dir);
 }

@@ -1,7 +1,7 @@
+#include "tempomesh/eval/metrics.h"
 #include "support/shapes.h"
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/geometry.h"
-#include "tempomesh/eval/metrics.h"
 #include "tempomesh/eval/sampling.h"
 
 #include <gtest/gtest.h>
@@ -102,7 +102,8 @@ TEST(Compare, PlaneOffsetByAKnownDistance) {
   EXPECT_NEAR(d1.mse, 0.0625, 1e-9);
   EXPECT_NEAR(d2.mse, 0.0625, 1e-9);
   EXPECT_DOUBLE_EQ(d1.psnr, c.d1->psnr);
-  EXPECT_NEAR(point_cloud_psnr(ref, test, quick().sampling, 1.0).first.psnr, 10 * std::log10(3.0 / 0.0625), 1e-6);
+  EXPECT_NEAR(point_cloud_psnr(ref, test, quick().sampling, 1.0).first.psnr, 10 * std::log10(3.0 / 0.0625),
+              1e-6);
 }
 
 TEST(Compare, TranslatedCopy) {

@@ -1,13 +1,13 @@
+#include "tempomesh/eval/plot.h"
 #include "support/shapes.h"
 #include "tempomesh/core/error.h"
 #include "tempomesh/eval/error_map.h"
-#include "tempomesh/eval/plot.h"
 #include "tempomesh/io/io.h"
 
 #include <gtest/gtest.h>
 
-#include <fstream>
 #include <stb_image.h>
+#include <fstream>
 
 namespace tempomesh {
 namespace {

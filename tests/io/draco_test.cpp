@@ -15,7 +15,8 @@ std::string encode_draco(const Mesh& m) {
   draco::TriangleSoupMeshBuilder b;
   b.Start(static_cast<int>(m.faces.size()));
   const int pos = b.AddAttribute(draco::GeometryAttribute::POSITION, 3, draco::DT_FLOAT32);
-  const int tex = m.has_uvs() ? b.AddAttribute(draco::GeometryAttribute::TEX_COORD, 2, draco::DT_FLOAT32) : -1;
+  const int tex =
+      m.has_uvs() ? b.AddAttribute(draco::GeometryAttribute::TEX_COORD, 2, draco::DT_FLOAT32) : -1;
   for (std::size_t f = 0; f < m.faces.size(); ++f) {
     float p[3][3], t[3][2];
     for (int k = 0; k < 3; ++k) {
@@ -68,11 +69,11 @@ TEST(Draco, LargerMeshKeepsCounts) {
 TEST(Draco, BadInput) {
   test::TempDir dir;
   const std::string good = encode_draco(test::icosphere(2));
-  for (const auto& [name, bytes] : std::vector<std::pair<std::string, std::string>>{
-           {"garbage.drc", "this is not draco at all"},
-           {"empty.drc", ""},
-           {"header.drc", good.substr(0, 8)},
-           {"half.drc", good.substr(0, good.size() / 2)}}) {
+  for (const auto& [name, bytes] :
+       std::vector<std::pair<std::string, std::string>>{{"garbage.drc", "this is not draco at all"},
+                                                        {"empty.drc", ""},
+                                                        {"header.drc", good.substr(0, 8)},
+                                                        {"half.drc", good.substr(0, good.size() / 2)}}) {
     try {
       (void)read_mesh(dir.write(name, bytes));
       ADD_FAILURE() << name << " was accepted";

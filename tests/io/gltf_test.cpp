@@ -1,7 +1,7 @@
+#include "tempomesh/io/gltf.h"
 #include "support/shapes.h"
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/topology.h"
-#include "tempomesh/io/gltf.h"
 #include "tempomesh/io/io.h"
 #include "tempomesh/io/sequence.h"
 
@@ -27,10 +27,12 @@ std::filesystem::path write_test_gltf(const test::TempDir& dir) {
     for (auto v : values) bin.append(reinterpret_cast<const char*>(&v), sizeof v);
     while (bin.size() % 4) bin.push_back('\0');
     views.push_back({{"buffer", 0}, {"byteOffset", offset}, {"byteLength", bin.size() - offset}});
-    accessors.push_back({{"bufferView", views.size() - 1}, {"componentType", component}, {"type", type}, {"count", count}});
+    accessors.push_back(
+        {{"bufferView", views.size() - 1}, {"componentType", component}, {"type", type}, {"count", count}});
     return static_cast<int>(accessors.size() - 1);
   };
-  const std::vector<float> pos = {-0.5f, 0, 0, 0.5f, 0, 0, -0.5f, 1, 0, 0.5f, 1, 0, -0.5f, 2, 0, 0.5f, 2, 0, -0.5f, 0, 0};
+  const std::vector<float> pos = {-0.5f, 0,     0, 0.5f, 0,    0, -0.5f, 1,     0, 0.5f, 1,
+                                  0,     -0.5f, 2, 0,    0.5f, 2, 0,     -0.5f, 0, 0};
   std::vector<float> uv;
   for (int i = 0; i < 6; ++i) {
     uv.push_back(pos[3 * i] + 0.5f);
@@ -38,10 +40,12 @@ std::filesystem::path write_test_gltf(const test::TempDir& dir) {
   }
   uv.push_back(0.9f);
   uv.push_back(0.9f);
-  const std::vector<std::uint16_t> joints = {0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0};
-  const std::vector<float> weights = {1, 0, 0, 0, 1, 0, 0, 0, 0.5f, 0.5f, 0, 0, 0.5f, 0.5f, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0};
+  const std::vector<std::uint16_t> joints = {0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 1,
+                                             0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0};
+  const std::vector<float> weights = {1, 0, 0, 0, 1, 0, 0, 0, 0.5f, 0.5f, 0, 0, 0.5f, 0.5f,
+                                      0, 0, 1, 0, 0, 0, 1, 0, 0,    0,    1, 0, 0,    0};
   const std::vector<std::uint16_t> indices = {6, 1, 3, 0, 3, 2, 2, 3, 5, 2, 5, 4};
-  const std::vector<float> ibm = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1,
+  const std::vector<float> ibm = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0,  0, 1,
                                   1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, -1, 0, 1};
   const std::vector<float> times = {0.0f, 1.0f};
   const float h = static_cast<float>(std::sqrt(0.5));
@@ -82,7 +86,8 @@ std::filesystem::path write_test_gltf(const test::TempDir& dir) {
       {"name": "morph", "samplers": [{"input": 6, "output": 10}],
        "channels": [{"sampler": 0, "target": {"node": 3, "path": "weights"}}]}]
   })");
-  EXPECT_EQ(a_pos + a_uv + a_joints + a_weights + a_idx + a_ibm + a_rot + a_tri + a_delta + a_mw, 0 + 1 + 2 + 3 + 4 + 5 + 7 + 8 + 9 + 10);
+  EXPECT_EQ(a_pos + a_uv + a_joints + a_weights + a_idx + a_ibm + a_rot + a_tri + a_delta + a_mw,
+            0 + 1 + 2 + 3 + 4 + 5 + 7 + 8 + 9 + 10);
   gltf["buffers"] = json::array({{{"uri", "test.bin"}, {"byteLength", bin.size()}}});
   gltf["bufferViews"] = views;
   gltf["accessors"] = accessors;
@@ -122,8 +127,8 @@ TEST(Gltf, SkinningFollowsTheJoint) {
   ASSERT_EQ(f0.positions.size(), f30.positions.size());
   EXPECT_EQ(f0.faces, f30.faces);  // fixed connectivity: index = ground truth
   expect_near(f0.positions[5], Vec3(0.5, 2, 0));
-  expect_near(f30.positions[0], Vec3(-0.5, 0, 0));             // on joint 0
-  expect_near(f30.positions[5], Vec3(-1.0, 1.5, 0), 1e-5);     // on joint 1, turned 90 degrees
+  expect_near(f30.positions[0], Vec3(-0.5, 0, 0));          // on joint 0
+  expect_near(f30.positions[5], Vec3(-1.0, 1.5, 0), 1e-5);  // on joint 1, turned 90 degrees
   expect_near(f30.positions[4], Vec3(-1.0, 0.5, 0), 1e-5);
   // Half weights at the middle row: mean of the two joints' transforms.
   expect_near(f30.positions[3], Vec3(0.5 * (0.5 + 0.0), 0.5 * (1 + 1.5), 0), 1e-5);

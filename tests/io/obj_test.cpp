@@ -79,16 +79,19 @@ TEST(Obj, BadInput) {
   expect_read_error(dir.write("nofaces.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n"), {"nofaces.obj", "no faces"});
   expect_read_error(dir.write("range.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n"),
                     {"range.obj", "line 4", "vertex index 4 out of range"});
-  expect_read_error(dir.write("neg.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 -7\n"), {"neg.obj", "line 4", "-7"});
+  expect_read_error(dir.write("neg.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 -7\n"),
+                    {"neg.obj", "line 4", "-7"});
   expect_read_error(dir.write("zero.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n"), {"zero.obj", "line 4"});
   expect_read_error(dir.write("two.obj", "v 0 0 0\nv 1 0 0\nf 1 2\n"), {"two.obj", "line 3", "2 vertices"});
-  expect_read_error(dir.write("nan.obj", "v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n"), {"nan.obj", "line 2", "non-finite"});
+  expect_read_error(dir.write("nan.obj", "v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n"),
+                    {"nan.obj", "line 2", "non-finite"});
   expect_read_error(dir.write("inf.obj", "v 0 0 0\nv 1 1e999 0\nv 0 1 0\nf 1 2 3\n"), {"inf.obj", "line 2"});
   expect_read_error(dir.write("text.obj", "v 0 zero 0\n"), {"text.obj", "line 1", "expected a number"});
   expect_read_error(dir.write("short.obj", "v 0 0\n"), {"short.obj", "line 1", "2 coordinates"});
   expect_read_error(dir.write("mixed.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\nf 1 2 3\n"),
                     {"mixed.obj", "line 6", "texture indices"});
-  expect_read_error(dir.write("corner.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2x 3\n"), {"corner.obj", "line 4"});
+  expect_read_error(dir.write("corner.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2x 3\n"),
+                    {"corner.obj", "line 4"});
 }
 
 TEST(Io, UnknownExtensionAndDirectory) {

@@ -25,10 +25,12 @@ void put(std::string& out, T v, bool big_endian) {
 /// A binary PLY of the unit cube with double positions, uchar colours, int indices.
 std::string binary_cube(bool big_endian, std::size_t claimed_faces = 12) {
   const Mesh m = test::cube();
-  std::string s = std::string("ply\nformat ") + (big_endian ? "binary_big_endian" : "binary_little_endian") +
-                  " 1.0\ncomment generated\nelement vertex 8\nproperty double x\nproperty double y\nproperty double z\n"
-                  "property uchar red\nproperty uchar green\nproperty uchar blue\n"
-                  "element face " + std::to_string(claimed_faces) + "\nproperty list uchar int vertex_indices\nend_header\n";
+  std::string s =
+      std::string("ply\nformat ") + (big_endian ? "binary_big_endian" : "binary_little_endian") +
+      " 1.0\ncomment generated\nelement vertex 8\nproperty double x\nproperty double y\nproperty double z\n"
+      "property uchar red\nproperty uchar green\nproperty uchar blue\n"
+      "element face " +
+      std::to_string(claimed_faces) + "\nproperty list uchar int vertex_indices\nend_header\n";
   for (std::size_t i = 0; i < 8; ++i) {
     for (int k = 0; k < 3; ++k) put(s, m.positions[i][k], big_endian);
     for (int k = 0; k < 3; ++k) put(s, static_cast<std::uint8_t>(i * 30 + k), big_endian);
@@ -53,15 +55,16 @@ TEST(Ply, BinaryBothByteOrders) {
 
 TEST(Ply, AsciiWithPerVertexUvsAndQuads) {
   test::TempDir dir;
-  const Mesh m = read_mesh(dir.write("a.ply",
-                                     "ply\nformat ascii 1.0\ncomment TextureFile skin.png\n"
-                                     "element vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
-                                     "property float s\nproperty float t\n"
-                                     "element face 1\nproperty list uchar int vertex_indices\n"
-                                     "element extra 2\nproperty int a\nproperty list uchar float b\nend_header\n"
-                                     "0 0 0 0 0\n1 0 0 1 0\n1 1 0 1 1\n0 1 0 0 1\n"
-                                     "4 0 1 2 3\n"
-                                     "7 2 0.5 0.5\n8 0\n"));
+  const Mesh m =
+      read_mesh(dir.write("a.ply",
+                          "ply\nformat ascii 1.0\ncomment TextureFile skin.png\n"
+                          "element vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
+                          "property float s\nproperty float t\n"
+                          "element face 1\nproperty list uchar int vertex_indices\n"
+                          "element extra 2\nproperty int a\nproperty list uchar float b\nend_header\n"
+                          "0 0 0 0 0\n1 0 0 1 0\n1 1 0 1 1\n0 1 0 0 1\n"
+                          "4 0 1 2 3\n"
+                          "7 2 0.5 0.5\n8 0\n"));
   EXPECT_EQ(m.positions.size(), 4u);
   EXPECT_EQ(m.faces.size(), 2u);
   EXPECT_EQ(m.uvs.size(), 4u);
@@ -85,13 +88,15 @@ TEST(Ply, RoundTripWithPerFaceTexcoordsColoursAndSeams) {
   EXPECT_EQ(r.uvs.size(), m.uvs.size());
   ASSERT_EQ(r.uv_faces.size(), m.uv_faces.size());
   for (std::size_t f = 0; f < m.faces.size(); ++f)
-    for (int k = 0; k < 3; ++k) EXPECT_LT((r.uvs[r.uv_faces[f][k]] - m.uvs[m.uv_faces[f][k]]).norm(), 1e-7);  // float in PLY
+    for (int k = 0; k < 3; ++k)
+      EXPECT_LT((r.uvs[r.uv_faces[f][k]] - m.uvs[m.uv_faces[f][k]]).norm(), 1e-7);  // float in PLY
 }
 
 TEST(Ply, TruncatedBinaryNamesTheElement) {
   test::TempDir dir;
   const std::string full = binary_cube(false);
-  expect_read_error(dir.write("t.ply", full.substr(0, full.size() - 7)), {"t.ply", "element 'face' 11", "truncated"});
+  expect_read_error(dir.write("t.ply", full.substr(0, full.size() - 7)),
+                    {"t.ply", "element 'face' 11", "truncated"});
 }
 
 TEST(Ply, LyingElementCount) {
@@ -100,11 +105,12 @@ TEST(Ply, LyingElementCount) {
   expect_read_error(dir.write("lie.ply", binary_cube(false, 4000000000u)), {"lie.ply", "face", "4000000000"});
   // Claims a few more than present: truncated.
   expect_read_error(dir.write("lie2.ply", binary_cube(false, 13)), {"lie2.ply", "element 'face' 12"});
-  expect_read_error(dir.write("lie3.ply",
-                              "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
-                              "property float z\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n"
-                              "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"),
-                    {"lie3.ply", "element 'face' 1", "end of file"});
+  expect_read_error(
+      dir.write("lie3.ply",
+                "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                "property float z\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n"
+                "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"),
+      {"lie3.ply", "element 'face' 1", "end of file"});
 }
 
 TEST(Ply, BadInput) {
@@ -112,15 +118,22 @@ TEST(Ply, BadInput) {
   const std::string head =
       "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
       "element face 1\nproperty list uchar int vertex_indices\nend_header\n";
-  expect_read_error(dir.write("idx.ply", head + "0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n"), {"idx.ply", "element 'face' 0", "out of range"});
-  expect_read_error(dir.write("negidx.ply", head + "0 0 0\n1 0 0\n0 1 0\n3 0 -1 2\n"), {"negidx.ply", "out of range"});
+  expect_read_error(dir.write("idx.ply", head + "0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n"),
+                    {"idx.ply", "element 'face' 0", "out of range"});
+  expect_read_error(dir.write("negidx.ply", head + "0 0 0\n1 0 0\n0 1 0\n3 0 -1 2\n"),
+                    {"negidx.ply", "out of range"});
   expect_read_error(dir.write("two.ply", head + "0 0 0\n1 0 0\n0 1 0\n2 0 1\n"), {"two.ply", "2 vertices"});
-  expect_read_error(dir.write("nan.ply", head + "0 0 0\nnan 0 0\n0 1 0\n3 0 1 2\n"), {"nan.ply", "element 'vertex' 1", "non-finite"});
+  expect_read_error(dir.write("nan.ply", head + "0 0 0\nnan 0 0\n0 1 0\n3 0 1 2\n"),
+                    {"nan.ply", "element 'vertex' 1", "non-finite"});
   expect_read_error(dir.write("magic.ply", "plx\n"), {"magic.ply", "not a PLY"});
   expect_read_error(dir.write("noend.ply", "ply\nformat ascii 1.0\n"), {"noend.ply", "end_header"});
-  expect_read_error(dir.write("fmt.ply", "ply\nformat binary_middle_endian 1.0\nend_header\n"), {"fmt.ply", "header line 2"});
-  expect_read_error(dir.write("type.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty quad x\nend_header\n"), {"type.ply", "quad"});
-  expect_read_error(dir.write("nov.ply", "ply\nformat ascii 1.0\nend_header\n"), {"nov.ply", "no vertex element"});
+  expect_read_error(dir.write("fmt.ply", "ply\nformat binary_middle_endian 1.0\nend_header\n"),
+                    {"fmt.ply", "header line 2"});
+  expect_read_error(
+      dir.write("type.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty quad x\nend_header\n"),
+      {"type.ply", "quad"});
+  expect_read_error(dir.write("nov.ply", "ply\nformat ascii 1.0\nend_header\n"),
+                    {"nov.ply", "no vertex element"});
 }
 
 }  // namespace

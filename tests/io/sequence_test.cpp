@@ -1,6 +1,6 @@
+#include "tempomesh/io/sequence.h"
 #include "support/shapes.h"
 #include "tempomesh/core/error.h"
-#include "tempomesh/io/sequence.h"
 
 #include <gtest/gtest.h>
 
@@ -66,9 +66,9 @@ TEST_F(SequenceTest, FilesAndSingleFile) {
 
 TEST_F(SequenceTest, Errors) {
   EXPECT_THROW(Sequence::open((dir_ / "missing").string()), IoError);
-  EXPECT_THROW(Sequence::open((dir_ / "q_%05d.obj").string()), IoError);   // nothing matches
-  EXPECT_THROW(Sequence::open((dir_ / "q_%s.obj").string()), IoError);     // not an integer conversion
-  EXPECT_THROW(Sequence::open((dir_ / "%d_%d.obj").string()), IoError);    // two conversions
+  EXPECT_THROW(Sequence::open((dir_ / "q_%05d.obj").string()), IoError);  // nothing matches
+  EXPECT_THROW(Sequence::open((dir_ / "q_%s.obj").string()), IoError);    // not an integer conversion
+  EXPECT_THROW(Sequence::open((dir_ / "%d_%d.obj").string()), IoError);   // two conversions
   EXPECT_THROW(Sequence::open((dir_ / "notes.txt").string()), IoError);
   test::TempDir empty;
   EXPECT_THROW(Sequence::open(empty.path().string()), IoError);

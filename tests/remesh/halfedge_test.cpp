@@ -1,6 +1,6 @@
+#include "tempomesh/remesh/halfedge.h"
 #include "support/shapes.h"
 #include "tempomesh/core/topology.h"
-#include "tempomesh/remesh/halfedge.h"
 
 #include <gtest/gtest.h>
 

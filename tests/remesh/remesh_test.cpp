@@ -1,3 +1,4 @@
+#include "tempomesh/remesh/remesh.h"
 #include "support/data.h"
 #include "support/shapes.h"
 #include "tempomesh/core/error.h"
@@ -7,7 +8,6 @@
 #include "tempomesh/eval/metrics.h"
 #include "tempomesh/eval/sampling.h"
 #include "tempomesh/io/io.h"
-#include "tempomesh/remesh/remesh.h"
 
 #include <gtest/gtest.h>
 
@@ -39,7 +39,8 @@ Mesh uv_sphere() {
     Tri uvt;
     for (int k = 0; k < 3; ++k) {
       const int wrap = wraps && u[k] < 0.5 ? 1 : 0;
-      const auto [it, inserted] = index.emplace(std::pair{t[k], wrap}, static_cast<std::uint32_t>(m.uvs.size()));
+      const auto [it, inserted] =
+          index.emplace(std::pair{t[k], wrap}, static_cast<std::uint32_t>(m.uvs.size()));
       if (inserted) {
         const Vec3& p = m.positions[t[k]];
         m.uvs.emplace_back(0.8 * (u[k] + wrap), std::acos(std::clamp(p.z(), -1.0, 1.0)) / M_PI);
@@ -79,7 +80,8 @@ TEST(Remesh, HalvesASphereIntoWellShapedTriangles) {
   const auto out_n = face_normals(r.mesh);
   for (std::size_t f = 0; f < r.mesh.faces.size(); ++f) {
     const Tri& tri = r.mesh.faces[f];
-    const Vec3 centroid = (r.mesh.positions[tri[0]] + r.mesh.positions[tri[1]] + r.mesh.positions[tri[2]]) / 3.0;
+    const Vec3 centroid =
+        (r.mesh.positions[tri[0]] + r.mesh.positions[tri[1]] + r.mesh.positions[tri[2]]) / 3.0;
     EXPECT_GT(out_n[f].dot(in_n[bvh.closest(centroid).face]), 0.5) << "face " << f;
   }
 }
@@ -91,7 +93,8 @@ TEST(Remesh, TargetsAreHonoured) {
   for (std::size_t n : {300u, 600u, 1200u}) {
     o.target_vertices = n;
     const RemeshResult r = remesh(in, o);
-    EXPECT_NEAR(static_cast<double>(r.mesh.positions.size()), static_cast<double>(n), 0.08 * static_cast<double>(n));
+    EXPECT_NEAR(static_cast<double>(r.mesh.positions.size()), static_cast<double>(n),
+                0.08 * static_cast<double>(n));
   }
   o = RemeshOptions{};
   o.target_edge = 0.2;
@@ -149,7 +152,8 @@ TEST(Remesh, UvSeamsAreKeptAndUvsMatchTheInput) {
   // to a seam are left out, and so are the poles, where the map is singular.
   std::vector<std::pair<Vec3, Vec3>> seam;
   {
-    std::map<std::pair<std::uint32_t, std::uint32_t>, std::pair<std::uint32_t, std::uint32_t>> first;  // edge -> uv pair
+    std::map<std::pair<std::uint32_t, std::uint32_t>, std::pair<std::uint32_t, std::uint32_t>>
+        first;  // edge -> uv pair
     for (std::size_t f = 0; f < in.faces.size(); ++f)
       for (int k = 0; k < 3; ++k) {
         const std::uint32_t a = in.faces[f][k], b = in.faces[f][(k + 1) % 3];
@@ -177,7 +181,8 @@ TEST(Remesh, UvSeamsAreKeptAndUvsMatchTheInput) {
     const Tri& ut = r.mesh.uv_faces[s.faces[i]];
     const Tri& pt = r.mesh.faces[s.faces[i]];
     // Barycentrics of the sample in its own output face.
-    const Vec3 bary = closest_point_on_triangle(s.points[i], r.mesh.positions[pt[0]], r.mesh.positions[pt[1]], r.mesh.positions[pt[2]]);
+    const Vec3 bary = closest_point_on_triangle(s.points[i], r.mesh.positions[pt[0]], r.mesh.positions[pt[1]],
+                                                r.mesh.positions[pt[2]]);
     const Vec2 ours = bary[0] * r.mesh.uvs[ut[0]] + bary[1] * r.mesh.uvs[ut[1]] + bary[2] * r.mesh.uvs[ut[2]];
     const Vec2 theirs = uv_at(in, in_bvh, s.points[i]);
     if ((ours - theirs).norm() > worst) {
@@ -216,7 +221,8 @@ TEST(Remesh, KeepsSharpEdgesAndCorners) {
     bool planar = false;
     for (int k = 0; k < 3; ++k) {
       const double c = r.mesh.positions[f[0]][k];
-      planar = planar || ((std::abs(c) < 1e-9 || std::abs(c - 1) < 1e-9) && std::abs(r.mesh.positions[f[1]][k] - c) < 1e-9 &&
+      planar = planar || ((std::abs(c) < 1e-9 || std::abs(c - 1) < 1e-9) &&
+                          std::abs(r.mesh.positions[f[1]][k] - c) < 1e-9 &&
                           std::abs(r.mesh.positions[f[2]][k] - c) < 1e-9);
     }
     EXPECT_TRUE(planar);
@@ -309,7 +315,8 @@ TEST(Remesh, Errors) {
 TEST(Remesh, RealFramesStayManifoldWithTheirCharts) {
   const auto liam = test::data_dir() / "liam_volumetric_uvol/geometry_draco/00000.drc";
   const auto cat = test::data_dir() / "tosca_cat_kernelmatching/cat0.off";
-  if (!std::filesystem::exists(liam) || !std::filesystem::exists(cat)) GTEST_SKIP() << "data not found: " << liam;
+  if (!std::filesystem::exists(liam) || !std::filesystem::exists(cat))
+    GTEST_SKIP() << "data not found: " << liam;
   const Mesh l = read_mesh(liam);
   const RemeshResult rl = remesh(l, RemeshOptions{});
   const TopologyReport tl = analyze_topology(rl.mesh), tin = analyze_topology(l);
@@ -334,7 +341,8 @@ TEST(Remesh, RealFramesStayManifoldWithTheirCharts) {
   for (std::size_t i = 0; i < s.points.size(); ++i) {
     const Tri& pt = rl.mesh.faces[s.faces[i]];
     const Tri& ut = rl.mesh.uv_faces[s.faces[i]];
-    const Vec3 b = closest_point_on_triangle(s.points[i], rl.mesh.positions[pt[0]], rl.mesh.positions[pt[1]], rl.mesh.positions[pt[2]]);
+    const Vec3 b = closest_point_on_triangle(s.points[i], rl.mesh.positions[pt[0]], rl.mesh.positions[pt[1]],
+                                             rl.mesh.positions[pt[2]]);
     const Vec2 ours = b[0] * rl.mesh.uvs[ut[0]] + b[1] * rl.mesh.uvs[ut[1]] + b[2] * rl.mesh.uvs[ut[2]];
     texels.push_back(1024.0 * (ours - uv_at(l, bvh, s.points[i])).norm());
   }

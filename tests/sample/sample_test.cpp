@@ -1,8 +1,8 @@
+#include "tempomesh/sample/sample.h"
 #include "support/shapes.h"
 #include "tempomesh/core/topology.h"
 #include "tempomesh/io/io.h"
 #include "tempomesh/io/sequence.h"
-#include "tempomesh/sample/sample.h"
 
 #include <gtest/gtest.h>
 
@@ -97,7 +97,8 @@ TEST(Sample, GroundTruthMapsPointsBetweenFrames) {
   const SampleFigure fig(small_options());
   const SampleFrame a = fig.frame(0), b = fig.frame(3);
   // Posing frame 0's rest points gives frame 0's vertices exactly.
-  for (std::size_t v = 0; v < a.rest.size(); v += 97) EXPECT_LT((fig.pose(a.rest[v], 0) - a.mesh.positions[v]).norm(), 1e-9);
+  for (std::size_t v = 0; v < a.rest.size(); v += 97)
+    EXPECT_LT((fig.pose(a.rest[v], 0) - a.mesh.positions[v]).norm(), 1e-9);
   // Frame 0's points posed at frame 3 lie on frame 3's surface (which is
   // triangulated differently), while their frame-0 positions do not.
   double on = 0.0, off = 0.0;

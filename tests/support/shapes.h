@@ -22,8 +22,10 @@ inline Mesh cube(double s = 1.0, bool uvs = false) {
   // Quads (outward, counter-clockwise): -x, +x, -y, +y, -z, +z
   const int q[6][4] = {{0, 4, 6, 2}, {1, 3, 7, 5}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 2, 3, 1}, {4, 5, 7, 6}};
   for (const auto& f : q) {
-    m.faces.push_back({static_cast<std::uint32_t>(f[0]), static_cast<std::uint32_t>(f[1]), static_cast<std::uint32_t>(f[2])});
-    m.faces.push_back({static_cast<std::uint32_t>(f[0]), static_cast<std::uint32_t>(f[2]), static_cast<std::uint32_t>(f[3])});
+    m.faces.push_back({static_cast<std::uint32_t>(f[0]), static_cast<std::uint32_t>(f[1]),
+                       static_cast<std::uint32_t>(f[2])});
+    m.faces.push_back({static_cast<std::uint32_t>(f[0]), static_cast<std::uint32_t>(f[2]),
+                       static_cast<std::uint32_t>(f[3])});
   }
   if (uvs) {
     // Each quad its own chart: 4 UVs per face, 24 UVs, 6 charts.
@@ -45,12 +47,13 @@ inline Mesh cube(double s = 1.0, bool uvs = false) {
 inline Mesh icosphere(int levels, double r = 1.0) {
   Mesh m;
   const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-  const double v[12][3] = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                           {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  const double v[12][3] = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
+                           {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
   for (const auto& p : v) m.positions.push_back(Vec3(p[0], p[1], p[2]).normalized());
-  const std::uint32_t f[20][3] = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-                                  {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8},
-                                  {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
+  const std::uint32_t f[20][3] = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                                  {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                                  {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                                  {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
   for (const auto& t3 : f) m.faces.push_back({t3[0], t3[1], t3[2]});
   for (int l = 0; l < levels; ++l) {
     std::map<std::pair<std::uint32_t, std::uint32_t>, std::uint32_t> mid;
@@ -98,7 +101,8 @@ inline Mesh grid(int n) {
 /// A closed box [0, sx] x [0, sy] x [0, sz] whose sides are grids of squares
 /// of side `step` (two triangles each), welded along the box's edges.
 inline Mesh box(double sx, double sy, double sz, double step) {
-  const int n[3] = {std::max(1, static_cast<int>(std::lround(sx / step))), std::max(1, static_cast<int>(std::lround(sy / step))),
+  const int n[3] = {std::max(1, static_cast<int>(std::lround(sx / step))),
+                    std::max(1, static_cast<int>(std::lround(sy / step))),
                     std::max(1, static_cast<int>(std::lround(sz / step)))};
   const double size[3] = {sx, sy, sz};
   Mesh m;
@@ -106,7 +110,8 @@ inline Mesh box(double sx, double sy, double sz, double step) {
   auto vertex = [&](std::array<long, 3> c) {
     const auto [it, inserted] = index.emplace(c, static_cast<std::uint32_t>(m.positions.size()));
     if (inserted) {
-      m.positions.emplace_back(size[0] * static_cast<double>(c[0]) / n[0], size[1] * static_cast<double>(c[1]) / n[1],
+      m.positions.emplace_back(size[0] * static_cast<double>(c[0]) / n[0],
+                               size[1] * static_cast<double>(c[1]) / n[1],
                                size[2] * static_cast<double>(c[2]) / n[2]);
     }
     return it->second;
@@ -125,8 +130,10 @@ inline Mesh box(double sx, double sy, double sz, double step) {
             q[c] = vertex(l);
           }
           // (u, v, axis) is right-handed: counter-clockwise seen from outside on the far side.
-          if (side) m.faces.push_back({q[0], q[1], q[2]}), m.faces.push_back({q[0], q[2], q[3]});
-          else m.faces.push_back({q[0], q[2], q[1]}), m.faces.push_back({q[0], q[3], q[2]});
+          if (side)
+            m.faces.push_back({q[0], q[1], q[2]}), m.faces.push_back({q[0], q[2], q[3]});
+          else
+            m.faces.push_back({q[0], q[2], q[1]}), m.faces.push_back({q[0], q[3], q[2]});
         }
   }
   return m;
@@ -137,7 +144,8 @@ class TempDir {
  public:
   TempDir() {
     std::random_device rd;
-    path_ = std::filesystem::temp_directory_path() / ("tempomesh_test_" + std::to_string(rd()) + std::to_string(rd()));
+    path_ = std::filesystem::temp_directory_path() /
+            ("tempomesh_test_" + std::to_string(rd()) + std::to_string(rd()));
     std::filesystem::create_directories(path_);
   }
   ~TempDir() {
@@ -162,8 +170,8 @@ class TempDir {
 
 /// Distance from p to triangle (a, b, c) (Ericson, Real-Time Collision Detection 5.1.5).
 /// Directions and lengths of `starfish`'s spikes.
-inline const Vec3 kSpike[4] = {Vec3(1, 1, 1).normalized(), Vec3(1, -1, -1).normalized(), Vec3(-1, 1, -1).normalized(),
-                               Vec3(-1, -1, 1).normalized()};
+inline const Vec3 kSpike[4] = {Vec3(1, 1, 1).normalized(), Vec3(1, -1, -1).normalized(),
+                               Vec3(-1, 1, -1).normalized(), Vec3(-1, -1, 1).normalized()};
 inline const double kSpikeLength[4] = {2.0, 1.6, 1.3, 1.0};
 
 /// A unit sphere (icosphere of `levels`) with four spikes of different lengths
@@ -196,7 +204,8 @@ inline double point_triangle_distance(const Vec3& p, const Vec3& a, const Vec3& 
   const double vb = d5 * d2 - d1 * d6;
   if (vb <= 0 && d2 >= 0 && d6 <= 0) return (p - (a + ac * (d2 / (d2 - d6)))).norm();
   const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return (p - (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))))).norm();
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+    return (p - (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))))).norm();
   const double denom = 1.0 / (va + vb + vc);
   return (p - (a + ab * (vb * denom) + ac * (vc * denom))).norm();
 }
@@ -205,7 +214,8 @@ inline double point_triangle_distance(const Vec3& p, const Vec3& a, const Vec3& 
 inline double point_mesh_distance(const Vec3& p, const Mesh& mesh) {
   double best = 1e300;
   for (const Tri& t : mesh.faces) {
-    best = std::min(best, point_triangle_distance(p, mesh.positions[t[0]], mesh.positions[t[1]], mesh.positions[t[2]]));
+    best = std::min(
+        best, point_triangle_distance(p, mesh.positions[t[0]], mesh.positions[t[1]], mesh.positions[t[2]]));
   }
   return best;
 }

@@ -1,9 +1,9 @@
+#include "tempomesh/track/track.h"
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/geometry.h"
 #include "tempomesh/eval/bvh.h"
 #include "tempomesh/eval/metrics.h"
 #include "tempomesh/sample/sample.h"
-#include "tempomesh/track/track.h"
 
 #include <gtest/gtest.h>
 
@@ -34,9 +34,12 @@ TEST(Track, KeyFramesComeByInterval) {
   for (std::size_t i = 0; i < f.size(); ++i) {
     EXPECT_EQ(f[i].key, i % 3 == 0) << i;
     EXPECT_EQ(f[i].key_index, i - i % 3) << i;
-    if (i == 0) EXPECT_EQ(f[i].rule, KeyRule::first);
-    else if (i % 3 == 0) EXPECT_EQ(f[i].rule, KeyRule::interval);
-    else EXPECT_EQ(f[i].rule, KeyRule::none);
+    if (i == 0)
+      EXPECT_EQ(f[i].rule, KeyRule::first);
+    else if (i % 3 == 0)
+      EXPECT_EQ(f[i].rule, KeyRule::interval);
+    else
+      EXPECT_EQ(f[i].rule, KeyRule::none);
   }
   // A group shares the key's connectivity and UVs; only positions change.
   EXPECT_EQ(f[1].mesh.faces, f[0].mesh.faces);
@@ -137,7 +140,8 @@ TEST(Track, FollowsTheSampleWithinTheIssueTargets) {
   for (std::size_t v = 0; v < rest.size(); ++v) {
     const ClosestPoint c = bvh0.closest(k.mesh.positions[v]);
     const Tri& tri = f0.mesh.faces[c.face];
-    rest[v] = c.barycentric[0] * f0.rest[tri[0]] + c.barycentric[1] * f0.rest[tri[1]] + c.barycentric[2] * f0.rest[tri[2]];
+    rest[v] = c.barycentric[0] * f0.rest[tri[0]] + c.barycentric[1] * f0.rest[tri[1]] +
+              c.barycentric[2] * f0.rest[tri[2]];
   }
   const BoundingBox box = bounding_box(f0.mesh);
   const double diag = (box.max - box.min).norm();

@@ -42,7 +42,8 @@ class ByteWriter {
   }
   /// Overwrites 4 bytes at `offset` (a size patched in once known).
   void patch_u32(std::size_t offset, std::uint32_t v) {
-    for (int i = 0; i < 4; ++i) out_[offset + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(v >> (8 * i));
+    for (int i = 0; i < 4; ++i)
+      out_[offset + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(v >> (8 * i));
   }
   [[nodiscard]] std::size_t size() const { return out_.size(); }
   [[nodiscard]] const std::vector<std::uint8_t>& data() const { return out_; }
@@ -99,7 +100,8 @@ class ByteReader {
   std::uint64_t get(int n) {
     need(static_cast<std::size_t>(n));
     std::uint64_t v = 0;
-    for (int i = 0; i < n; ++i) v |= static_cast<std::uint64_t>(data_[pos_ + static_cast<std::size_t>(i)]) << (8 * i);
+    for (int i = 0; i < n; ++i)
+      v |= static_cast<std::uint64_t>(data_[pos_ + static_cast<std::size_t>(i)]) << (8 * i);
     pos_ += static_cast<std::size_t>(n);
     return v;
   }

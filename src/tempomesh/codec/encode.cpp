@@ -83,7 +83,8 @@ std::vector<CodedFrame> GroupWriter::finish() {
 }
 
 EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::path& output,
-                             const EncodeOptions& options, const std::function<void(const EncodedFrame&)>& on_frame) {
+                             const EncodeOptions& options,
+                             const std::function<void(const EncodedFrame&)>& on_frame) {
   if (sequence.size() == 0) throw Error("encode: the sequence has no frames");
   const auto start = std::chrono::steady_clock::now();
   EncodeReport report;
@@ -93,7 +94,8 @@ EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::pa
   double code_seconds = 0.0;
   auto emit = [&](const std::vector<CodedFrame>& coded) {
     for (const CodedFrame& c : coded) {
-      auto it = std::find_if(pending.begin(), pending.end(), [&](const EncodedFrame& e) { return e.frame == c.frame; });
+      auto it = std::find_if(pending.begin(), pending.end(),
+                             [&](const EncodedFrame& e) { return e.frame == c.frame; });
       if (it == pending.end()) throw Error("encode: a frame was coded twice");
       EncodedFrame f = *it;
       pending.erase(it);

@@ -16,14 +16,14 @@ namespace tempomesh {
 
 /// Options for `encode_sequence`.
 struct EncodeOptions {
-  TrackOptions track;        ///< Key-frame rules, remeshing and deformation.
+  TrackOptions track;  ///< Key-frame rules, remeshing and deformation.
   /// Largest distance of a decoded vertex from the tracked one, in the
   /// sequence's units. 0: `kDefaultToleranceShare` of the first frame's
   /// bounding-box diagonal (D1 PSNR >= 70 dB against the input on the data in
   /// docs/BENCHMARKS.md).
   double tolerance = 0.0;
-  int uv_bits = 12;          ///< UV quantization bits (over the UVs' range).
-  double fps = 0.0;          ///< 0: the sequence's own rate, else 30.
+  int uv_bits = 12;  ///< UV quantization bits (over the UVs' range).
+  double fps = 0.0;  ///< 0: the sequence's own rate, else 30.
   /// Smooth each tracked vertex's motion over time (binomial window of five
   /// frames within its group): along the surface freely, across it by at most
   /// `kSmoothNormalShare` of the tolerance. The shape stays within that bound,
@@ -41,22 +41,22 @@ inline constexpr double kDefaultToleranceShare = 2.5e-4;
 /// The paper's Table 2 for one frame.
 struct EncodedFrame {
   std::size_t frame = 0;
-  std::string input;                 ///< The input frame's file name.
+  std::string input;  ///< The input frame's file name.
   bool key = false;
   KeyRule rule = KeyRule::none;
   // Raw: the input frame.
   std::uint64_t raw_file_bytes = 0;  ///< Size of the input file (0 for a baked glTF clip).
   std::size_t raw_vertices = 0, raw_faces = 0;
-  std::uint64_t raw_bytes = 0;       ///< Uncompressed size: float32 positions and UVs, uint32 indices.
+  std::uint64_t raw_bytes = 0;  ///< Uncompressed size: float32 positions and UVs, uint32 indices.
   // Remeshed: the frame with the key's connectivity.
   std::size_t remeshed_vertices = 0, remeshed_faces = 0;
   std::uint64_t remeshed_bytes = 0;  ///< Uncompressed, as raw_bytes.
   // Residual: what the stream holds for the frame.
   std::size_t residual_vertices = 0, residual_faces = 0;
-  std::uint64_t bytes = 0;           ///< Bytes of the frame in the stream.
+  std::uint64_t bytes = 0;  ///< Bytes of the frame in the stream.
   int predictor = 0;
-  double track_error = 0.0;          ///< Mean distance of the tracked vertices to the input frame.
-  double seconds = 0.0;              ///< Tracking and coding.
+  double track_error = 0.0;  ///< Mean distance of the tracked vertices to the input frame.
+  double seconds = 0.0;      ///< Tracking and coding.
 };
 
 /// Totals of an encode run.
@@ -64,7 +64,7 @@ struct EncodeReport {
   std::vector<EncodedFrame> frames;
   std::size_t key_frames = 0;
   double tolerance = 0.0, step = 0.0;
-  std::uint64_t stream_bytes = 0;          ///< The whole file (header and index included).
+  std::uint64_t stream_bytes = 0;  ///< The whole file (header and index included).
   std::uint64_t raw_file_bytes = 0, raw_bytes = 0, remeshed_bytes = 0;
   std::size_t raw_faces = 0, raw_vertices = 0, remeshed_vertices = 0, remeshed_faces = 0;
   std::size_t residual_vertices = 0, residual_faces = 0;
@@ -106,8 +106,8 @@ class GroupWriter {
 };
 
 /// Tracks `sequence` and writes it to `output` as a .tmv stream. `on_frame` is
-/// called after each frame is written (inter frames wait for the end of their group). Throws Error naming the frame on bad input; the
-/// output file is then incomplete (the caller removes it).
+/// called after each frame is written (inter frames wait for the end of their group). Throws Error naming the
+/// frame on bad input; the output file is then incomplete (the caller removes it).
 EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::path& output,
                              const EncodeOptions& options = {},
                              const std::function<void(const EncodedFrame&)>& on_frame = {});

@@ -35,7 +35,9 @@ template <>
 struct Coder<true> {
   RangeEncoder rc;
   template <int B>
-  void symbol(SymbolModel<B>& m, unsigned& s) { m.encode(rc, s); }
+  void symbol(SymbolModel<B>& m, unsigned& s) {
+    m.encode(rc, s);
+  }
   void bit(BitModel& m, unsigned& b) { rc.bit(m, b); }
   void uint(UintModel& m, std::uint32_t& v) { m.encode(rc, v); }
   bool sint(IntModel& m, std::int64_t& v) {
@@ -49,7 +51,9 @@ struct Coder<false> {
   RangeDecoder rc;
   Coder(const std::uint8_t* d, std::size_t n) : rc(d, n) {}
   template <int B>
-  void symbol(SymbolModel<B>& m, unsigned& s) { s = m.decode(rc); }
+  void symbol(SymbolModel<B>& m, unsigned& s) {
+    s = m.decode(rc);
+  }
   void bit(BitModel& m, unsigned& b) { b = rc.bit(m); }
   void uint(UintModel& m, std::uint32_t& v) { v = m.decode(rc); }
   bool sint(IntModel& m, std::int64_t& v) { return m.decode(rc, v); }
@@ -103,7 +107,8 @@ class Front {
           break;
         }
       const auto id = static_cast<std::uint32_t>(he_.size());
-      he_.push_back({a, b, f, head_out_[a], head_in_[b], k, static_cast<std::uint8_t>(twin == kNone ? 0 : 1)});
+      he_.push_back(
+          {a, b, f, head_out_[a], head_in_[b], k, static_cast<std::uint8_t>(twin == kNone ? 0 : 1)});
       head_out_[a] = id;
       head_in_[b] = id;
       if (twin != kNone)
@@ -173,8 +178,10 @@ class UvLists {
   void push(std::uint32_t v, std::uint32_t id) {
     const auto n = static_cast<std::uint32_t>(node_.size());
     node_.push_back({id, kNone});
-    if (tail_[v] == kNone) head_[v] = n;
-    else node_[tail_[v]].next = n;
+    if (tail_[v] == kNone)
+      head_[v] = n;
+    else
+      node_[tail_[v]].next = n;
     tail_[v] = n;
   }
 
@@ -277,7 +284,8 @@ class KeyCoder {
       if constexpr (Encode) done_[h] = 1;
       if (nuv_ > 0) {
         const Tri& guv = out_.uv_faces[g.face];
-        const std::uint32_t uv_gv = guv[(g.corner + 1) % 3], uv_gu = guv[g.corner], uv_gc = guv[(g.corner + 2) % 3];
+        const std::uint32_t uv_gv = guv[(g.corner + 1) % 3], uv_gu = guv[g.corner],
+                            uv_gc = guv[(g.corner + 2) % 3];
         unsigned s_v = 0, s_u = 0;
         const std::uint32_t a = corner_uv(v, h_uv[0], kRoleGate, uv_gv, last_uv_, models_.uv_seed, &s_v);
         const std::uint32_t b = corner_uv(u, h_uv[1], kRoleGate, uv_gu, last_uv_, models_.uv_seed, &s_u);
@@ -319,7 +327,8 @@ class KeyCoder {
     for (std::uint32_t f = 0; f < src->faces.size(); ++f)
       for (int k = 0; k < 3; ++k) {
         const Tri& t = src->faces[f];
-        edges_.emplace_back(edge_key(t[static_cast<std::size_t>(k)], t[static_cast<std::size_t>((k + 1) % 3)]), f);
+        edges_.emplace_back(
+            edge_key(t[static_cast<std::size_t>(k)], t[static_cast<std::size_t>((k + 1) % 3)]), f);
       }
     std::sort(edges_.begin(), edges_.end());
   }
@@ -365,22 +374,21 @@ class KeyCoder {
     const double sgn = side > 0.0 ? -1.0 : 1.0;
     const double px = static_cast<double>(tu[0]) + x * tex + sgn * scale * -tey;
     const double py = static_cast<double>(tu[1]) + x * tey + sgn * scale * tex;
-    if (!std::isfinite(px) || !std::isfinite(py) || std::fabs(px) > 1e15 || std::fabs(py) > 1e15) return false;
+    if (!std::isfinite(px) || !std::isfinite(py) || std::fabs(px) > 1e15 || std::fabs(py) > 1e15)
+      return false;
     pred[0] = static_cast<std::int64_t>(std::floor(px + 0.5));
     pred[1] = static_cast<std::int64_t>(std::floor(py + 0.5));
     return true;
   }
 
-  std::uint32_t first_uv(std::uint32_t vertex) const {
-    return vertex_uvs_.at(vertex, 0);
-  }
+  std::uint32_t first_uv(std::uint32_t vertex) const { return vertex_uvs_.at(vertex, 0); }
 
   /// Codes the N coordinates of a new point: its residuals against `pred` (the
   /// encoder's point is `*value`), one model per coordinate.
   template <std::size_t N>
   std::array<std::int32_t, N> code_point(const std::array<std::int32_t, N>* value,
-                                         const std::array<std::int64_t, N>& pred, std::array<IntModel, N>& models,
-                                         const char* what) {
+                                         const std::array<std::int64_t, N>& pred,
+                                         std::array<IntModel, N>& models, const char* what) {
     std::array<std::int32_t, N> out{};
     for (std::size_t i = 0; i < N; ++i) {
       std::int64_t r = 0;
@@ -553,7 +561,8 @@ Vec2 Grid2::point(const IVec2& q) const { return {origin.x() + step * q[0], orig
 KeyEncoding encode_key(const Mesh& mesh, const Grid3& grid, const KeyCoding& coding) {
   const std::uint32_t quant = coding.quant, lattice_shift = coding.lattice_shift;
   const int uv_bits = coding.uv_bits;
-  if (coding.residual_step < 1 || coding.residual_step > kMaxQuant) throw Error("key frame coder: residual step out of range");
+  if (coding.residual_step < 1 || coding.residual_step > kMaxQuant)
+    throw Error("key frame coder: residual step out of range");
   if (quant < 1 || quant > kMaxQuant) throw Error("key frame coder: residual step out of range");
   if (lattice_shift > kMaxLatticeShift) throw Error("key frame coder: lattice shift out of range");
   Grid3 coarse = grid;
@@ -638,9 +647,11 @@ KeyFrame decode_key(const std::uint8_t* data, std::size_t size, const std::strin
   const std::uint32_t n = r.u32(), m = r.u32(), nuv = r.u32(), quant = r.u32();
   if (quant < 1 || quant > kMaxQuant) r.fail("residual step " + std::to_string(quant) + " out of range");
   const std::uint32_t residual_step = r.u32();
-  if (residual_step < 1 || residual_step > kMaxQuant) r.fail("residual step " + std::to_string(residual_step) + " out of range");
+  if (residual_step < 1 || residual_step > kMaxQuant)
+    r.fail("residual step " + std::to_string(residual_step) + " out of range");
   const std::uint32_t lattice_shift = r.u32();
-  if (lattice_shift > kMaxLatticeShift) r.fail("lattice shift " + std::to_string(lattice_shift) + " out of range");
+  if (lattice_shift > kMaxLatticeShift)
+    r.fail("lattice shift " + std::to_string(lattice_shift) + " out of range");
   Grid3 grid;
   for (int a = 0; a < 3; ++a) grid.origin[a] = r.f64();
   grid.step = r.f64();
@@ -650,7 +661,8 @@ KeyFrame decode_key(const std::uint8_t* data, std::size_t size, const std::strin
   uv_grid.step = r.f64();
   std::string texture = r.str(), material = r.str();
   if (!grid.origin.allFinite() || !(grid.step > 0) || !std::isfinite(grid.step)) r.fail("bad position grid");
-  if (!uv_grid.origin.allFinite() || !(uv_grid.step > 0) || !std::isfinite(uv_grid.step)) r.fail("bad UV grid");
+  if (!uv_grid.origin.allFinite() || !(uv_grid.step > 0) || !std::isfinite(uv_grid.step))
+    r.fail("bad UV grid");
   const std::size_t chunk = r.left();
   // Every face costs at least one coded decision, every vertex and UV comes
   // from a face corner: bound the counts by the chunk's size before allocating.
@@ -705,7 +717,8 @@ std::array<std::int32_t, 8> corner_weights(const std::array<std::int64_t, 3>& fr
   std::array<std::int32_t, 8> w{};
   for (unsigned c = 0; c < 8; ++c) {
     std::int64_t p = 1;
-    for (std::size_t a = 0; a < 3; ++a) p *= ((c >> a) & 1u) ? frac[a] : (std::int64_t{1} << kWeightBits) - frac[a];
+    for (std::size_t a = 0; a < 3; ++a)
+      p *= ((c >> a) & 1u) ? frac[a] : (std::int64_t{1} << kWeightBits) - frac[a];
     w[c] = static_cast<std::int32_t>(p);
   }
   return w;
@@ -759,9 +772,9 @@ struct InterModels {
 template <bool Encode>
 bool inter_pass(Coder<Encode>& c, InterModels& models, int mode, std::int64_t quant, std::int64_t dead_zone,
                 const std::vector<std::uint32_t>& start, const std::vector<std::uint32_t>& nbrs,
-                const std::vector<IVec3>& prev, const std::vector<IVec3>& lat, const std::vector<IVec3>* target,
-                std::vector<IVec3>& cur, std::vector<std::uint8_t>& moved, std::vector<IVec3>& residual,
-                std::vector<IVec3>& dev) {
+                const std::vector<IVec3>& prev, const std::vector<IVec3>& lat,
+                const std::vector<IVec3>* target, std::vector<IVec3>& cur, std::vector<std::uint8_t>& moved,
+                std::vector<IVec3>& residual, std::vector<IVec3>& dev) {
   const std::size_t n = prev.size();
   dev.resize(n);
   for (std::size_t v = 0; v < n; ++v) {
@@ -832,7 +845,11 @@ struct InterCoder::LatticeFit {
 };
 
 InterCoder::InterCoder(const KeyFrame& key)
-    : quant_(key.residual_step), dead_zone_(key.residual_step / 2), lattice_shift_(key.lattice_shift), faces_(key.faces), prev_(key.positions) {
+    : quant_(key.residual_step),
+      dead_zone_(key.residual_step / 2),
+      lattice_shift_(key.lattice_shift),
+      faces_(key.faces),
+      prev_(key.positions) {
   const std::size_t n = key.positions.size();
   // Earlier neighbours (index < vertex) by counting sort, then deduplicated per vertex.
   std::vector<std::uint32_t> count(n + 1, 0);
@@ -882,7 +899,8 @@ InterCoder::InterCoder(const KeyFrame& key)
   }
   std::vector<std::uint32_t> index(static_cast<std::size_t>(cells), kNone);
   for (unsigned c = 0; c < 8; ++c)
-    corner_offset_[c] = static_cast<std::uint32_t>((c & 1u) + dim[0] * (((c >> 1) & 1u) + dim[1] * ((c >> 2) & 1u)));
+    corner_offset_[c] =
+        static_cast<std::uint32_t>((c & 1u) + dim[0] * (((c >> 1) & 1u) + dim[1] * ((c >> 2) & 1u)));
   cell_.resize(n);
   weight_.resize(n);
   for (std::size_t v = 0; v < n; ++v) {
@@ -953,7 +971,8 @@ std::vector<IVec3> InterCoder::fit_lattice(const std::vector<IVec3>& positions) 
     for (std::size_t v = 0; v < n; ++v)
       for (unsigned a = 0; a < 8; ++a)
         for (unsigned b = 0; b < 8; ++b)
-          t.emplace_back(static_cast<int>(corner[v][a]), static_cast<int>(corner[v][b]), weight[v][a] * weight[v][b]);
+          t.emplace_back(static_cast<int>(corner[v][a]), static_cast<int>(corner[v][b]),
+                         weight[v][a] * weight[v][b]);
     // Smoothness between lattice neighbours (holds corners few vertices see).
     constexpr double lambda = 0.05;
     const std::int64_t stride[3] = {1, lattice_dim_[0], lattice_dim_[0] * lattice_dim_[1]};
@@ -982,29 +1001,34 @@ std::vector<IVec3> InterCoder::fit_lattice(const std::vector<IVec3>& positions) 
       const double w = fit_->weight[v][c];
       for (int a = 0; a < 3; ++a)
         rhs(static_cast<int>(fit_->corner[v][c]), a) +=
-            w * static_cast<double>(std::int64_t{positions[v][static_cast<std::size_t>(a)]} - prev_[v][static_cast<std::size_t>(a)]);
+            w * static_cast<double>(std::int64_t{positions[v][static_cast<std::size_t>(a)]} -
+                                    prev_[v][static_cast<std::size_t>(a)]);
     }
   const Eigen::MatrixXd x = fit_->ldlt.solve(rhs);
   const double lim = static_cast<double>(kMaxLatticeValue / lattice_unit_);
   for (std::size_t i = 0; i < nc; ++i)
     for (int a = 0; a < 3; ++a) {
       const double value = std::round(x(static_cast<int>(i), a) / static_cast<double>(lattice_unit_));
-      out[i][static_cast<std::size_t>(a)] = static_cast<std::int32_t>(std::isfinite(value) ? std::clamp(value, -lim, lim) : 0.0);
+      out[i][static_cast<std::size_t>(a)] =
+          static_cast<std::int32_t>(std::isfinite(value) ? std::clamp(value, -lim, lim) : 0.0);
     }
   return out;
 }
 
 std::vector<std::uint8_t> InterCoder::encode_mode(const std::vector<IVec3>& positions, int mode,
-                                                  const std::vector<IVec3>& corners, std::vector<std::uint8_t>& moved,
+                                                  const std::vector<IVec3>& corners,
+                                                  std::vector<std::uint8_t>& moved,
                                                   std::vector<IVec3>& decoded) const {
   Coder<true> c;
   InterModels models;
   for (std::size_t i = 0; i < corners.size(); ++i)
-    for (std::size_t a = 0; a < 3; ++a) models.lattice[a].encode(c.rc, std::int64_t{corners[i][a]} - lattice_[i][a]);
+    for (std::size_t a = 0; a < 3; ++a)
+      models.lattice[a].encode(c.rc, std::int64_t{corners[i][a]} - lattice_[i][a]);
   decoded.assign(prev_.size(), IVec3{});
   moved.assign(prev_.size(), 0);
   std::vector<IVec3> residual(prev_.size(), IVec3{}), dev;
-  if (!inter_pass<true>(c, models, mode, quant_, dead_zone_, nbr_start_, nbrs_, prev_, lat_, &positions, decoded, moved, residual, dev))
+  if (!inter_pass<true>(c, models, mode, quant_, dead_zone_, nbr_start_, nbrs_, prev_, lat_, &positions,
+                        decoded, moved, residual, dev))
     throw Error("inter frame coder: position out of range");
   return c.rc.finish();
 }
@@ -1054,7 +1078,8 @@ std::vector<std::uint8_t> InterCoder::encode(const std::vector<IVec3>& positions
   return out;
 }
 
-const std::vector<IVec3>& InterCoder::decode(const std::uint8_t* data, std::size_t size, const std::string& what) {
+const std::vector<IVec3>& InterCoder::decode(const std::uint8_t* data, std::size_t size,
+                                             const std::string& what) {
   if (size < 1) throw DecodeError(what + ": empty frame block");
   const int mode = data[0];
   if (mode > 1) throw DecodeError(what + ": unknown predictor " + std::to_string(mode));
@@ -1065,7 +1090,8 @@ const std::vector<IVec3>& InterCoder::decode(const std::uint8_t* data, std::size
   for (IVec3& corner : lattice_)
     for (std::size_t a = 0; a < 3; ++a) {
       std::int64_t d = 0;
-      if (!models.lattice[a].decode(c.rc, d)) throw DecodeError(what + ": lattice motion out of range (damaged)");
+      if (!models.lattice[a].decode(c.rc, d))
+        throw DecodeError(what + ": lattice motion out of range (damaged)");
       const std::int64_t value = corner[a] + d;
       if (value < -lim || value > lim) throw DecodeError(what + ": lattice motion out of range (damaged)");
       corner[a] = static_cast<std::int32_t>(value);
@@ -1076,7 +1102,8 @@ const std::vector<IVec3>& InterCoder::decode(const std::uint8_t* data, std::size
   next_.resize(prev_.size());
   moved_.resize(prev_.size());
   residual_.resize(prev_.size());
-  if (!inter_pass<false>(c, models, mode, quant_, 0, nbr_start_, nbrs_, prev_, lat_, nullptr, next_, moved_, residual_, dev_))
+  if (!inter_pass<false>(c, models, mode, quant_, 0, nbr_start_, nbrs_, prev_, lat_, nullptr, next_, moved_,
+                         residual_, dev_))
     throw DecodeError(what + ": residual out of range (damaged)");
   if (c.rc.overrun()) throw DecodeError(what + ": truncated frame block");
   prev_.swap(next_);

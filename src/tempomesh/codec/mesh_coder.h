@@ -20,8 +20,8 @@
 #include "tempomesh/core/mesh.h"
 
 #include <array>
-#include <memory>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -133,8 +133,9 @@ class InterCoder {
   struct LatticeFit;
   std::vector<IVec3> fit_lattice(const std::vector<IVec3>& positions);
   void blend_lattice(const std::vector<IVec3>& corners);
-  std::vector<std::uint8_t> encode_mode(const std::vector<IVec3>& positions, int mode, const std::vector<IVec3>& corners,
-                                        std::vector<std::uint8_t>& moved, std::vector<IVec3>& decoded) const;
+  std::vector<std::uint8_t> encode_mode(const std::vector<IVec3>& positions, int mode,
+                                        const std::vector<IVec3>& corners, std::vector<std::uint8_t>& moved,
+                                        std::vector<IVec3>& decoded) const;
 
   std::int64_t quant_ = 1, dead_zone_ = 0;
   std::uint32_t lattice_shift_ = 0;

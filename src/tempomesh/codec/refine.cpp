@@ -67,21 +67,22 @@ Mesh subdivide_butterfly(const Mesh& mesh) {
   Mesh out;
   out.positions = mesh.positions;
   const auto& p = mesh.positions;
-  const std::vector<Tri> mids = split_edges(mesh.faces, out.positions, [&](std::uint32_t a, std::uint32_t b) -> Vec3 {
-    const Vec3 half = 0.5 * (p[a] + p[b]);
-    // Faces (a, b, c) and (b, a, d); wings across (c, a), (b, c), (d, b), (a, d).
-    const std::uint32_t c = across(a, b), d = across(b, a);
-    if (c == kNone || d == kNone) return half;
-    const std::uint32_t e = across(a, c), f = across(c, b), g = across(b, d), h = across(d, a);
-    if (e == kNone || f == kNone || g == kNone || h == kNone) return half;
-    return half + 0.125 * (p[c] + p[d]) - 0.0625 * (p[e] + p[f] + p[g] + p[h]);
-  });
+  const std::vector<Tri> mids =
+      split_edges(mesh.faces, out.positions, [&](std::uint32_t a, std::uint32_t b) -> Vec3 {
+        const Vec3 half = 0.5 * (p[a] + p[b]);
+        // Faces (a, b, c) and (b, a, d); wings across (c, a), (b, c), (d, b), (a, d).
+        const std::uint32_t c = across(a, b), d = across(b, a);
+        if (c == kNone || d == kNone) return half;
+        const std::uint32_t e = across(a, c), f = across(c, b), g = across(b, d), h = across(d, a);
+        if (e == kNone || f == kNone || g == kNone || h == kNone) return half;
+        return half + 0.125 * (p[c] + p[d]) - 0.0625 * (p[e] + p[f] + p[g] + p[h]);
+      });
   out.faces = four_faces(mesh.faces, mids);
   if (mesh.has_uvs() && mesh.uv_faces.size() == mesh.faces.size()) {
     out.uvs = mesh.uvs;
-    const std::vector<Tri> uv_mids = split_edges(mesh.uv_faces, out.uvs, [&](std::uint32_t a, std::uint32_t b) -> Vec2 {
-      return 0.5 * (mesh.uvs[a] + mesh.uvs[b]);
-    });
+    const std::vector<Tri> uv_mids = split_edges(
+        mesh.uv_faces, out.uvs,
+        [&](std::uint32_t a, std::uint32_t b) -> Vec2 { return 0.5 * (mesh.uvs[a] + mesh.uvs[b]); });
     out.uv_faces = four_faces(mesh.uv_faces, uv_mids);
   }
   out.texture_path = mesh.texture_path;

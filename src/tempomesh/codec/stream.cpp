@@ -28,7 +28,8 @@ constexpr std::uint32_t kQuant = 16;
 /// Cells of the inter frames' motion lattice along the key's diagonal.
 constexpr double kLatticeCells = 12.0;
 
-std::vector<std::uint8_t> header_bytes(const StreamInfo& info, std::uint64_t index_offset, std::uint32_t index_size) {
+std::vector<std::uint8_t> header_bytes(const StreamInfo& info, std::uint64_t index_offset,
+                                       std::uint32_t index_size) {
   ByteWriter w;
   w.bytes(kMagic.data(), kMagic.size());
   w.u16(kTmvVersionMajor);
@@ -145,7 +146,8 @@ CodedFrame StreamWriter::add_key(const Mesh& key) {
   for (int a = 0; a < 3; ++a) grid.origin[a] = std::floor(lo[a] / step_) * step_;
   // Motion lattice: about kLatticeCells cells along the diagonal (a power of two in grid units).
   const double cells = bounding_box(key).diagonal() / fine_step_ / kLatticeCells;
-  const auto shift = static_cast<std::uint32_t>(std::clamp(std::lround(std::log2(std::max(cells, 2.0))), 1L, 20L));
+  const auto shift =
+      static_cast<std::uint32_t>(std::clamp(std::lround(std::log2(std::max(cells, 2.0))), 1L, 20L));
   codec::KeyCoding coding;
   coding.quant = kQuant;
   coding.residual_step = kQuant / 2;  // corrections land well inside the tolerance
@@ -178,7 +180,8 @@ CodedFrame StreamWriter::add_frame(const std::vector<Vec3>& positions) {
   for (std::uint32_t v : key_.order) {
     if (v >= positions.size()) throw Error("stream writer: fewer positions than the key frame has vertices");
     if (!positions[v].allFinite())
-      throw MeshError("frame " + std::to_string(frames_) + ": vertex " + std::to_string(v) + " is not finite");
+      throw MeshError("frame " + std::to_string(frames_) + ": vertex " + std::to_string(v) +
+                      " is not finite");
     q.push_back(key_.decoded.grid.quantize(positions[v]));
   }
   codec::InterStats stats;
@@ -293,7 +296,8 @@ StreamReader StreamReader::from_memory(std::vector<std::uint8_t> bytes, std::str
   return r;
 }
 
-std::vector<std::uint8_t> StreamReader::read(std::uint64_t offset, std::uint64_t size, const std::string& what) const {
+std::vector<std::uint8_t> StreamReader::read(std::uint64_t offset, std::uint64_t size,
+                                             const std::string& what) const {
   if (offset > size_ || size > size_ - offset)
     throw DecodeError(name_ + ": " + what + ": truncated (" + std::to_string(size) + " bytes at offset " +
                       std::to_string(offset) + ", the file has " + std::to_string(size_) + ")");
@@ -333,7 +337,8 @@ void StreamReader::load() {
   const std::uint32_t flags = r.u32();
   info_.has_uvs = (flags & kFlagUvs) != 0;
   if ((flags & ~kFlagUvs) != 0)  // reserved bits must be zero (a later minor version may use them)
-    throw DecodeError(name_ + ": reserved header flags set (0x" + hex32(flags & ~kFlagUvs) + "): damaged, or written by a newer encoder");
+    throw DecodeError(name_ + ": reserved header flags set (0x" + hex32(flags & ~kFlagUvs) +
+                      "): damaged, or written by a newer encoder");
   info_.frames = r.u32();
   info_.segments = r.u32();
   info_.fps = r.f64();
@@ -345,12 +350,13 @@ void StreamReader::load() {
   const std::uint8_t* units = r.view(8);
   info_.units.assign(reinterpret_cast<const char*>(units), strnlen(reinterpret_cast<const char*>(units), 8));
   const std::uint32_t crc = r.u32();
-  if (crc != codec::crc32(head.data(), kHeaderSize - 4)) throw DecodeError(name_ + ": header damaged (checksum mismatch)");
+  if (crc != codec::crc32(head.data(), kHeaderSize - 4))
+    throw DecodeError(name_ + ": header damaged (checksum mismatch)");
 
   // The index, when the header points to one that is whole.
   bool indexed = false;
-  if (index_offset >= kHeaderSize && index_size >= 12 && index_offset <= size_ && index_size <= size_ - index_offset &&
-      (index_size - 12) % kIndexEntrySize == 0) {
+  if (index_offset >= kHeaderSize && index_size >= 12 && index_offset <= size_ &&
+      index_size <= size_ - index_offset && (index_size - 12) % kIndexEntrySize == 0) {
     const std::vector<std::uint8_t> index = read(index_offset, index_size, "index");
     ByteReader x(index.data(), index.size(), name_ + ": index");
     const std::uint32_t magic = x.u32(), count = x.u32();
@@ -415,7 +421,8 @@ void StreamReader::scan() {
     if (parse_segment_header(h.data(), sh)) {  // a whole header whose payload was cut off
       SegmentInfo s;
       s.offset = pos;
-      s.bytes = static_cast<std::uint32_t>(std::min<std::uint64_t>(kSegmentHeaderSize + sh.payload, size_ - pos));
+      s.bytes =
+          static_cast<std::uint32_t>(std::min<std::uint64_t>(kSegmentHeaderSize + sh.payload, size_ - pos));
       s.first_frame = sh.first_frame;
       s.frames = sh.frames;
       segments_.push_back(s);  // decoding it reports the truncation
@@ -440,26 +447,32 @@ void StreamReader::scan() {
   info_.segments = static_cast<std::uint32_t>(segments_.size());
 }
 
-void StreamReader::decode_segment_grid(std::size_t i, const GridSink& sink, std::size_t first, std::size_t last) const {
+void StreamReader::decode_segment_grid(std::size_t i, const GridSink& sink, std::size_t first,
+                                       std::size_t last) const {
   if (i >= segments_.size()) throw DecodeError(name_ + ": no segment " + std::to_string(i));
   const SegmentInfo& s = segments_[i];
-  const std::string what = name_ + ": segment " + std::to_string(i) + " (" + frames_text(s.first_frame, s.frames) + ")";
+  const std::string what =
+      name_ + ": segment " + std::to_string(i) + " (" + frames_text(s.first_frame, s.frames) + ")";
   if (s.bytes < kSegmentHeaderSize) throw DecodeError(what + ": truncated");
   const std::vector<std::uint8_t> hb = read(s.offset, kSegmentHeaderSize, "segment " + std::to_string(i));
   SegmentHeader h;
   if (!parse_segment_header(hb.data(), h)) throw DecodeError(what + ": segment header damaged");
-  if (h.first_frame != s.first_frame || h.frames != s.frames) throw DecodeError(what + ": header disagrees with the index");
+  if (h.first_frame != s.first_frame || h.frames != s.frames)
+    throw DecodeError(what + ": header disagrees with the index");
   if (h.payload > kMaxPayload || h.payload > size_ - s.offset - kSegmentHeaderSize)
     throw DecodeError(what + ": truncated (payload of " + std::to_string(h.payload) + " bytes, " +
                       std::to_string(size_ - s.offset - kSegmentHeaderSize) + " left in the file)");
   const std::vector<std::uint8_t> payload = read(s.offset + kSegmentHeaderSize, h.payload, what);
-  if (codec::crc32(payload.data(), payload.size()) != h.crc) throw DecodeError(what + ": checksum mismatch (damaged)");
-  if (h.frames == 0 || h.frames > payload.size() / 4) throw DecodeError(what + ": frame count exceeds the payload");
+  if (codec::crc32(payload.data(), payload.size()) != h.crc)
+    throw DecodeError(what + ": checksum mismatch (damaged)");
+  if (h.frames == 0 || h.frames > payload.size() / 4)
+    throw DecodeError(what + ": frame count exceeds the payload");
 
   ByteReader r(payload.data(), payload.size(), what);
   const std::uint32_t key_size = r.u32();
   const std::uint8_t* key_data = r.view(key_size);
-  const codec::KeyFrame key = codec::decode_key(key_data, key_size, what + ", key frame " + std::to_string(h.first_frame));
+  const codec::KeyFrame key =
+      codec::decode_key(key_data, key_size, what + ", key frame " + std::to_string(h.first_frame));
   const std::size_t f0 = h.first_frame;
   if (f0 >= first && f0 <= last) sink(f0, key, key.positions);
   std::optional<codec::InterCoder> inter;
@@ -473,12 +486,14 @@ void StreamReader::decode_segment_grid(std::size_t i, const GridSink& sink, std:
     if (frame > last) return;
     const std::string fwhat = what + ", frame " + std::to_string(frame);
     const std::uint32_t size = ByteReader(r.view(4), 4, fwhat).u32();
-    if (size > r.left()) throw DecodeError(fwhat + ": truncated block (" + std::to_string(size) + " bytes, " +
-                                           std::to_string(r.left()) + " left)");
+    if (size > r.left())
+      throw DecodeError(fwhat + ": truncated block (" + std::to_string(size) + " bytes, " +
+                        std::to_string(r.left()) + " left)");
     const std::vector<codec::IVec3>& q = inter->decode(r.view(size), size, fwhat);
     if (frame >= first) sink(frame, key, q);
   }
-  if (r.left() != 0) throw DecodeError(what + ": " + std::to_string(r.left()) + " unexpected bytes after the last frame");
+  if (r.left() != 0)
+    throw DecodeError(what + ": " + std::to_string(r.left()) + " unexpected bytes after the last frame");
 }
 
 void StreamReader::decode_segment(std::size_t i, const std::function<void(std::size_t, const Mesh&)>& sink,
@@ -497,8 +512,9 @@ void StreamReader::decode_segment(std::size_t i, const std::function<void(std::s
       first, last);
 }
 
-std::size_t StreamReader::decode(const std::function<void(std::size_t, const Mesh&)>& sink, const DecodeOptions& options,
-                                 const std::function<void(const SegmentInfo&, const DecodeError&)>& on_damage) const {
+std::size_t StreamReader::decode(
+    const std::function<void(std::size_t, const Mesh&)>& sink, const DecodeOptions& options,
+    const std::function<void(const SegmentInfo&, const DecodeError&)>& on_damage) const {
   std::size_t count = 0;
   auto counting = [&](std::size_t f, const Mesh& m) {
     ++count;

@@ -34,14 +34,15 @@ struct StreamInfo {
   double fps = 30.0;
   double tolerance = 0.0;  ///< Largest distance of a decoded vertex from the encoder's input.
   Vec3 bbox_min = Vec3::Zero(), bbox_max = Vec3::Zero();
-  std::string units;       ///< "mm", "m", ... or empty.
-  bool indexed = true;     ///< False when the index was missing or damaged and the segments were found by scanning.
+  std::string units;  ///< "mm", "m", ... or empty.
+  bool indexed =
+      true;  ///< False when the index was missing or damaged and the segments were found by scanning.
 };
 
 /// One segment: a key frame and the inter frames that follow it.
 struct SegmentInfo {
-  std::uint64_t offset = 0;      ///< Of the segment header, from the start of the file.
-  std::uint32_t bytes = 0;       ///< Header and payload.
+  std::uint64_t offset = 0;  ///< Of the segment header, from the start of the file.
+  std::uint32_t bytes = 0;   ///< Header and payload.
   std::uint32_t first_frame = 0;
   std::uint32_t frames = 0;
   std::uint32_t vertices = 0, faces = 0;  ///< Of the key frame.
@@ -53,16 +54,16 @@ struct StreamWriterOptions {
   /// writer, in the sequence's units; must be > 0. Residuals are rounded to a
   /// step of 2 tolerance / sqrt(3) * 16/17 per axis, on a grid 16 times finer.
   double tolerance = 0.0;
-  int uv_bits = 12;      ///< UV quantization over the UVs' range, bits (1..20; Draco's default 12).
+  int uv_bits = 12;  ///< UV quantization over the UVs' range, bits (1..20; Draco's default 12).
   double fps = 30.0;
-  std::string units;     ///< Written to the header (at most 8 characters).
+  std::string units;  ///< Written to the header (at most 8 characters).
 };
 
 /// What the writer did with one frame.
 struct CodedFrame {
   std::size_t frame = 0;
   bool key = false;
-  std::size_t bytes = 0;              ///< Of the frame's block in the stream.
+  std::size_t bytes = 0;  ///< Of the frame's block in the stream.
   std::size_t vertices = 0, faces = 0;
   std::size_t residual_vertices = 0;  ///< Key: every vertex; inter: those whose prediction needed correcting.
   std::size_t residual_faces = 0;     ///< Key: every face; inter: faces with a corrected vertex.
@@ -121,8 +122,8 @@ class StreamWriter {
 
 /// Options for `StreamReader::decode`.
 struct DecodeOptions {
-  std::size_t first = 0;                                          ///< First frame wanted.
-  std::size_t last = std::numeric_limits<std::size_t>::max();    ///< Last frame wanted (inclusive).
+  std::size_t first = 0;                                       ///< First frame wanted.
+  std::size_t last = std::numeric_limits<std::size_t>::max();  ///< Last frame wanted (inclusive).
   bool skip_damaged = false;  ///< Report damaged segments to `on_damage` and go on, instead of throwing.
 };
 
@@ -141,7 +142,8 @@ class StreamReader {
   /// [first, last] (the mesh is reused between calls). Throws DecodeError
   /// naming the file, segment and frame on damage.
   void decode_segment(std::size_t i, const std::function<void(std::size_t, const Mesh&)>& sink,
-                      std::size_t first = 0, std::size_t last = std::numeric_limits<std::size_t>::max()) const;
+                      std::size_t first = 0,
+                      std::size_t last = std::numeric_limits<std::size_t>::max()) const;
 
   /// What `decode_segment_grid` passes per frame: the frame number, the
   /// segment's key (connectivity, UVs, grids) and the frame's grid positions
@@ -155,7 +157,8 @@ class StreamReader {
   /// Decodes the segments that hold frames in [options.first, options.last].
   /// With `skip_damaged`, a damaged segment is reported to `on_damage` and
   /// skipped. Returns the number of frames passed to `sink`.
-  std::size_t decode(const std::function<void(std::size_t, const Mesh&)>& sink, const DecodeOptions& options = {},
+  std::size_t decode(const std::function<void(std::size_t, const Mesh&)>& sink,
+                     const DecodeOptions& options = {},
                      const std::function<void(const SegmentInfo&, const DecodeError&)>& on_damage = {}) const;
 
  private:
@@ -165,8 +168,8 @@ class StreamReader {
   std::vector<std::uint8_t> read(std::uint64_t offset, std::uint64_t size, const std::string& what) const;
 
   std::string name_;
-  std::shared_ptr<std::ifstream> file_;     // file-backed
-  std::vector<std::uint8_t> memory_;       // memory-backed
+  std::shared_ptr<std::ifstream> file_;  // file-backed
+  std::vector<std::uint8_t> memory_;     // memory-backed
   std::uint64_t size_ = 0;
   StreamInfo info_;
   std::vector<SegmentInfo> segments_;

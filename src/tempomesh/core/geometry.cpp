@@ -63,7 +63,8 @@ std::pair<double, double> triangle_cos_range(const Vec3& a, const Vec3& b, const
     // A zero side: that corner's angle is 0; the largest angle is read from the two others.
     return {1.0, -1.0};
   }
-  const double ca_ = -ab.dot(ca) / (lab * lca), cb = -bc.dot(ab) / (lbc * lab), cc = -ca.dot(bc) / (lca * lbc);
+  const double ca_ = -ab.dot(ca) / (lab * lca), cb = -bc.dot(ab) / (lbc * lab),
+               cc = -ca.dot(bc) / (lca * lbc);
   return {std::clamp(std::max({ca_, cb, cc}), -1.0, 1.0), std::clamp(std::min({ca_, cb, cc}), -1.0, 1.0)};
 }
 

@@ -9,17 +9,17 @@
 namespace tempomesh {
 namespace {
 
-void check_index_triangles(const std::vector<Tri>& tris, std::size_t value_count,
-                           std::size_t face_count, const char* what, const std::string& source) {
+void check_index_triangles(const std::vector<Tri>& tris, std::size_t value_count, std::size_t face_count,
+                           const char* what, const std::string& source) {
   if (tris.size() != face_count) {
-    throw MeshError(fmt::format("{}: {} index triangles: {} for {} faces", source, what,
-                                tris.size(), face_count));
+    throw MeshError(
+        fmt::format("{}: {} index triangles: {} for {} faces", source, what, tris.size(), face_count));
   }
   for (std::size_t f = 0; f < tris.size(); ++f) {
     for (std::uint32_t i : tris[f]) {
       if (i >= value_count) {
-        throw MeshError(fmt::format("{}: face {}: {} index {} out of range (have {})", source, f,
-                                    what, i, value_count));
+        throw MeshError(
+            fmt::format("{}: face {}: {} index {} out of range (have {})", source, f, what, i, value_count));
       }
     }
   }
@@ -40,13 +40,11 @@ void validate(const Mesh& mesh, const std::string& source) {
     const Tri& t = mesh.faces[f];
     for (std::uint32_t i : t) {
       if (i >= nv) {
-        throw MeshError(
-            fmt::format("{}: face {}: vertex index {} out of range (have {})", source, f, i, nv));
+        throw MeshError(fmt::format("{}: face {}: vertex index {} out of range (have {})", source, f, i, nv));
       }
     }
     if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) {
-      throw MeshError(fmt::format("{}: face {} repeats a vertex ({} {} {})", source, f, t[0],
-                                  t[1], t[2]));
+      throw MeshError(fmt::format("{}: face {} repeats a vertex ({} {} {})", source, f, t[0], t[1], t[2]));
     }
   }
   if (!mesh.uvs.empty()) {
@@ -60,14 +58,13 @@ void validate(const Mesh& mesh, const std::string& source) {
     throw MeshError(fmt::format("{}: uv index triangles without uvs", source));
   }
   if (!mesh.normals.empty()) {
-    check_index_triangles(mesh.normal_faces, mesh.normals.size(), mesh.faces.size(), "normal",
-                          source);
+    check_index_triangles(mesh.normal_faces, mesh.normals.size(), mesh.faces.size(), "normal", source);
   } else if (!mesh.normal_faces.empty()) {
     throw MeshError(fmt::format("{}: normal index triangles without normals", source));
   }
   if (!mesh.colors.empty() && mesh.colors.size() != mesh.positions.size()) {
-    throw MeshError(fmt::format("{}: {} colours for {} vertices", source, mesh.colors.size(),
-                                mesh.positions.size()));
+    throw MeshError(
+        fmt::format("{}: {} colours for {} vertices", source, mesh.colors.size(), mesh.positions.size()));
   }
 }
 

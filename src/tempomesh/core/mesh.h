@@ -28,15 +28,16 @@ using Rgb = std::array<std::uint8_t, 3>;
 /// `f v/vt/vn` file. An attribute is present when its value array is not empty;
 /// its index triangles then have exactly `faces.size()` entries.
 struct Mesh {
-  std::vector<Vec3> positions;   ///< #V points, in the file's units.
-  std::vector<Tri> faces;        ///< #F triangles indexing `positions`.
-  std::vector<Vec2> uvs;         ///< #T texture coordinates (u right, v up).
-  std::vector<Tri> uv_faces;     ///< #F triangles indexing `uvs`, or empty.
-  std::vector<Vec3> normals;     ///< #N unit normals.
-  std::vector<Tri> normal_faces; ///< #F triangles indexing `normals`, or empty.
-  std::vector<Rgb> colors;       ///< #V vertex colours, or empty.
-  std::string texture_path;      ///< Base-colour image, absolute or relative to the working directory; may be empty.
-  std::string material_name;     ///< Name of the material (OBJ `usemtl`), may be empty.
+  std::vector<Vec3> positions;    ///< #V points, in the file's units.
+  std::vector<Tri> faces;         ///< #F triangles indexing `positions`.
+  std::vector<Vec2> uvs;          ///< #T texture coordinates (u right, v up).
+  std::vector<Tri> uv_faces;      ///< #F triangles indexing `uvs`, or empty.
+  std::vector<Vec3> normals;      ///< #N unit normals.
+  std::vector<Tri> normal_faces;  ///< #F triangles indexing `normals`, or empty.
+  std::vector<Rgb> colors;        ///< #V vertex colours, or empty.
+  std::string
+      texture_path;  ///< Base-colour image, absolute or relative to the working directory; may be empty.
+  std::string material_name;  ///< Name of the material (OBJ `usemtl`), may be empty.
 
   [[nodiscard]] std::size_t vertex_count() const { return positions.size(); }
   [[nodiscard]] std::size_t face_count() const { return faces.size(); }

@@ -75,8 +75,7 @@ std::vector<Edge> unique_edges(const Mesh& mesh) {
   edges.reserve(h.size() / 2 + 1);
   for_each_edge_group(h, [&](std::size_t i, std::size_t j) {
     edges.push_back({static_cast<std::uint32_t>(h[i].key >> 32),
-                     static_cast<std::uint32_t>(h[i].key & 0xffffffffu),
-                     static_cast<std::uint32_t>(j - i)});
+                     static_cast<std::uint32_t>(h[i].key & 0xffffffffu), static_cast<std::uint32_t>(j - i)});
   });
   return edges;
 }
@@ -177,12 +176,10 @@ TopologyReport analyze_topology(const Mesh& mesh) {
     const Vec3& a = mesh.positions[t[0]];
     const Vec3 e0 = mesh.positions[t[1]] - a;
     const Vec3 e1 = mesh.positions[t[2]] - a;
-    const double longest =
-        std::max({e0.squaredNorm(), e1.squaredNorm(), (e1 - e0).squaredNorm()});
+    const double longest = std::max({e0.squaredNorm(), e1.squaredNorm(), (e1 - e0).squaredNorm()});
     if (e0.cross(e1).norm() <= 1e-6 * longest || longest == 0.0) ++r.degenerate_faces;
   }
-  r.euler_characteristic = static_cast<long>(used) - static_cast<long>(r.edges) +
-                           static_cast<long>(r.faces);
+  r.euler_characteristic = static_cast<long>(used) - static_cast<long>(r.edges) + static_cast<long>(r.faces);
   return r;
 }
 

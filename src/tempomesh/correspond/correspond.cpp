@@ -73,8 +73,8 @@ double extreme_distance_sum(const ExtremePoints& a, const ExtremePoints& b) {
   return sum;
 }
 
-Similarity fit_similarity(const std::vector<Vec3>& from, const std::vector<Vec3>& to, const std::vector<double>& weight,
-                          bool with_scale) {
+Similarity fit_similarity(const std::vector<Vec3>& from, const std::vector<Vec3>& to,
+                          const std::vector<double>& weight, bool with_scale) {
   if (from.size() != to.size() || (!weight.empty() && weight.size() != from.size()))
     throw MeshError("fit_similarity: point lists differ in length");
   double wsum = 0.0;
@@ -106,8 +106,8 @@ Similarity fit_similarity(const std::vector<Vec3>& from, const std::vector<Vec3>
   return s;
 }
 
-Similarity refine_icp(const std::vector<Vec3>& points, const TriangleBvh& target, const Similarity& start, int iterations,
-                      bool with_scale, double scale) {
+Similarity refine_icp(const std::vector<Vec3>& points, const TriangleBvh& target, const Similarity& start,
+                      int iterations, bool with_scale, double scale) {
   Similarity s = start;
   if (points.size() < 3) return s;
   std::vector<Vec3> to(points.size());
@@ -133,8 +133,10 @@ Similarity refine_icp(const std::vector<Vec3>& points, const TriangleBvh& target
   return s;
 }
 
-Alignment align(const Mesh& source, const Mesh& target, const TriangleBvh& target_bvh, const AlignOptions& options) {
-  if (source.positions.size() < 3 || target.positions.size() < 3) throw MeshError("align: meshes need at least three vertices");
+Alignment align(const Mesh& source, const Mesh& target, const TriangleBvh& target_bvh,
+                const AlignOptions& options) {
+  if (source.positions.size() < 3 || target.positions.size() < 3)
+    throw MeshError("align: meshes need at least three vertices");
   const auto [as, cs] = principal_axes(source.positions);
   const auto [at, ct] = principal_axes(target.positions);
   auto spread = [](const std::vector<Vec3>& p, const Vec3& c) {
@@ -184,7 +186,8 @@ Alignment align(const Mesh& source, const Mesh& target, const TriangleBvh& targe
     }
   }
   for (std::size_t i = 0; i < idx.size(); ++i) from[i] = source.positions[idx[i]];
-  best.transform = refine_icp(from, target_bvh, best.transform, options.icp_iterations, options.with_scale, spread(source.positions, cs));
+  best.transform = refine_icp(from, target_bvh, best.transform, options.icp_iterations, options.with_scale,
+                              spread(source.positions, cs));
   closest_all(best.transform);
   double sq = 0.0;
   for (double x : dist) sq += x * x;
@@ -192,10 +195,13 @@ Alignment align(const Mesh& source, const Mesh& target, const TriangleBvh& targe
   return best;
 }
 
-Correspondences correspond(const std::vector<Vec3>& points, const std::vector<Vec3>& normals, const Mesh& target,
-                           const TriangleBvh& bvh, const std::vector<Vec3>& target_face_normals, const CorrespondOptions& o) {
-  if (!normals.empty() && normals.size() != points.size()) throw MeshError("correspond: normals and points differ in count");
-  if (target_face_normals.size() != target.faces.size()) throw MeshError("correspond: one target face normal per face needed");
+Correspondences correspond(const std::vector<Vec3>& points, const std::vector<Vec3>& normals,
+                           const Mesh& target, const TriangleBvh& bvh,
+                           const std::vector<Vec3>& target_face_normals, const CorrespondOptions& o) {
+  if (!normals.empty() && normals.size() != points.size())
+    throw MeshError("correspond: normals and points differ in count");
+  if (target_face_normals.size() != target.faces.size())
+    throw MeshError("correspond: one target face normal per face needed");
   const std::size_t n = points.size();
   std::vector<ClosestPoint> hit(n);
   parallel_for(n, [&](std::size_t b, std::size_t e) {
@@ -211,7 +217,8 @@ Correspondences correspond(const std::vector<Vec3>& points, const std::vector<Ve
       state[i] = kFar;
       continue;
     }
-    if (!normals.empty() && o.max_normal_angle < 180.0 && normals[i].dot(target_face_normals[c.face]) < cos_max) {
+    if (!normals.empty() && o.max_normal_angle < 180.0 &&
+        normals[i].dot(target_face_normals[c.face]) < cos_max) {
       state[i] = kNormal;
       continue;
     }
@@ -241,10 +248,17 @@ Correspondences correspond(const std::vector<Vec3>& points, const std::vector<Ve
   Correspondences out;
   for (std::uint32_t i = 0; i < n; ++i) {
     switch (state[i]) {
-      case kFar: ++out.rejected_distance; continue;
-      case kNormal: ++out.rejected_normal; continue;
-      case kClaim: ++out.rejected_claim; continue;
-      default: break;
+      case kFar:
+        ++out.rejected_distance;
+        continue;
+      case kNormal:
+        ++out.rejected_normal;
+        continue;
+      case kClaim:
+        ++out.rejected_claim;
+        continue;
+      default:
+        break;
     }
     const ClosestPoint& c = hit[i];
     out.source.push_back(i);

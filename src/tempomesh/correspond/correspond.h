@@ -38,8 +38,8 @@ double extreme_distance_sum(const ExtremePoints& a, const ExtremePoints& b);
 
 /// Least-squares rigid (or similarity) transform taking `from[i]` to `to[i]`
 /// with weights (Umeyama 1991); reflection-free. Throws MeshError on fewer than 3 pairs.
-Similarity fit_similarity(const std::vector<Vec3>& from, const std::vector<Vec3>& to, const std::vector<double>& weight,
-                          bool with_scale);
+Similarity fit_similarity(const std::vector<Vec3>& from, const std::vector<Vec3>& to,
+                          const std::vector<double>& weight, bool with_scale);
 
 /// Point-to-point ICP from `start`: each round pairs the transformed points with
 /// their closest target points, leaves out pairs beyond three times the median
@@ -47,27 +47,28 @@ Similarity fit_similarity(const std::vector<Vec3>& from, const std::vector<Vec3>
 /// partners; stops after `iterations` or when the transform stops changing.
 /// Returns the transform taking `points` onto the target. `scale` is the
 /// points' size, for the stopping test (translation relative to it).
-Similarity refine_icp(const std::vector<Vec3>& points, const TriangleBvh& target, const Similarity& start, int iterations,
-                      bool with_scale, double scale);
+Similarity refine_icp(const std::vector<Vec3>& points, const TriangleBvh& target, const Similarity& start,
+                      int iterations, bool with_scale, double scale);
 
 /// Options for `align`.
 struct AlignOptions {
-  bool with_scale = false;          ///< Similarity instead of rigid. Default off.
-  int icp_iterations = 30;          ///< Refinement rounds after the initial guess. Default 30.
-  std::size_t samples = 3000;       ///< Source vertices used (evenly strided). Default 3000.
+  bool with_scale = false;     ///< Similarity instead of rigid. Default off.
+  int icp_iterations = 30;     ///< Refinement rounds after the initial guess. Default 30.
+  std::size_t samples = 3000;  ///< Source vertices used (evenly strided). Default 3000.
 };
 
 /// Result of `align`.
 struct Alignment {
   Similarity transform;
-  double rms = 0.0;               ///< RMS closest-point distance of the used samples after alignment.
-  int candidate = 0;              ///< Which of the four axis-sign choices won (0 = axes as they are).
+  double rms = 0.0;   ///< RMS closest-point distance of the used samples after alignment.
+  int candidate = 0;  ///< Which of the four axis-sign choices won (0 = axes as they are).
 };
 
 /// Aligns `source` to `target`: the principal axes of both give four proper
 /// rotations (the axes' signs are ambiguous), the one whose closest-point
 /// distance is smallest wins, then point-to-point ICP with trimmed pairs refines it.
-Alignment align(const Mesh& source, const Mesh& target, const TriangleBvh& target_bvh, const AlignOptions& options = {});
+Alignment align(const Mesh& source, const Mesh& target, const TriangleBvh& target_bvh,
+                const AlignOptions& options = {});
 
 /// Options for `correspond`. Lengths in mesh units, angles in degrees.
 struct CorrespondOptions {
@@ -76,7 +77,8 @@ struct CorrespondOptions {
   /// Pairs whose normals differ by more than this are rejected. Default 60.
   double max_normal_angle = 60.0;
   /// When several source points land on one target vertex, those farther than
-  /// `claim_ratio` times the nearest claimant's distance (plus `max_distance`/20) are rejected. Default 2; 0 turns it off.
+  /// `claim_ratio` times the nearest claimant's distance (plus `max_distance`/20) are rejected. Default 2; 0
+  /// turns it off.
   double claim_ratio = 2.0;
   /// Welsch weight scale: w = exp(-d^2 / (2 sigma^2)); 0 gives every kept pair weight 1.
   double sigma = 0.0;
@@ -96,8 +98,9 @@ struct Correspondences {
 /// stay unconnected (absent). `source_normals` may be empty (no normal test).
 /// `target_face_normals` are the target's unit face normals (face_normals()).
 /// Parallel over points.
-Correspondences correspond(const std::vector<Vec3>& source_points, const std::vector<Vec3>& source_normals, const Mesh& target,
-                           const TriangleBvh& target_bvh, const std::vector<Vec3>& target_face_normals,
+Correspondences correspond(const std::vector<Vec3>& source_points, const std::vector<Vec3>& source_normals,
+                           const Mesh& target, const TriangleBvh& target_bvh,
+                           const std::vector<Vec3>& target_face_normals,
                            const CorrespondOptions& options = {});
 
 }  // namespace tempomesh

@@ -37,7 +37,8 @@ std::vector<double> dijkstra(const VertexAdjacency& g, std::uint32_t source) {
 }  // namespace
 
 std::vector<double> edge_graph_distances(const Mesh& mesh, std::uint32_t source) {
-  if (source >= mesh.positions.size()) throw MeshError("geodesic distances: the source vertex is out of range");
+  if (source >= mesh.positions.size())
+    throw MeshError("geodesic distances: the source vertex is out of range");
   return dijkstra(vertex_adjacency(mesh), source);
 }
 
@@ -80,19 +81,25 @@ GeodesicLandmarks geodesic_extremities(const Mesh& mesh, std::size_t count) {
   const auto k = static_cast<Eigen::Index>(out.vertex.size());
   out.distance.resize(k, k);
   for (Eigen::Index i = 0; i < k; ++i)
-    for (Eigen::Index j = 0; j < k; ++j) out.distance(i, j) = dist[static_cast<std::size_t>(i)][out.vertex[static_cast<std::size_t>(j)]];
+    for (Eigen::Index j = 0; j < k; ++j)
+      out.distance(i, j) = dist[static_cast<std::size_t>(i)][out.vertex[static_cast<std::size_t>(j)]];
   return out;
 }
 
-std::vector<LandmarkMatch> match_landmarks(const GeodesicLandmarks& a, const GeodesicLandmarks& b, std::size_t keep) {
+std::vector<LandmarkMatch> match_landmarks(const GeodesicLandmarks& a, const GeodesicLandmarks& b,
+                                           std::size_t keep) {
   const std::size_t na = a.vertex.size(), nb = b.vertex.size();
-  if (na < 3 || nb < na) throw MeshError("landmark matching: needs at least 3 landmarks and no more in the first set than in the second");
+  if (na < 3 || nb < na)
+    throw MeshError(
+        "landmark matching: needs at least 3 landmarks and no more in the first set than in the second");
   if (na > 8 || nb > 10) throw MeshError("landmark matching: at most 8 and 10 landmarks");
   const double pairs = static_cast<double>(na * (na - 1) / 2);
   std::vector<LandmarkMatch> best;  // sorted by cost, at most `keep`
   std::vector<std::uint32_t> assign(na);
   std::vector<char> used(nb, 0);
-  auto bound = [&] { return best.size() < keep ? std::numeric_limits<double>::infinity() : best.back().cost; };
+  auto bound = [&] {
+    return best.size() < keep ? std::numeric_limits<double>::infinity() : best.back().cost;
+  };
   // Depth-first over assignments; the partial cost only grows, so branches beyond the bound are cut.
   std::function<void(std::size_t, double)> search = [&](std::size_t i, double cost) {
     if (cost / pairs >= bound()) return;
@@ -103,7 +110,9 @@ std::vector<LandmarkMatch> match_landmarks(const GeodesicLandmarks& a, const Geo
         m.target.push_back(b.vertex[assign[s]]);
       }
       m.cost = cost / pairs;
-      best.insert(std::upper_bound(best.begin(), best.end(), m.cost, [](double c, const LandmarkMatch& x) { return c < x.cost; }), m);
+      best.insert(std::upper_bound(best.begin(), best.end(), m.cost,
+                                   [](double c, const LandmarkMatch& x) { return c < x.cost; }),
+                  m);
       if (best.size() > keep) best.pop_back();
       return;
     }

@@ -20,8 +20,9 @@ std::vector<double> edge_graph_distances(const Mesh& mesh, std::uint32_t source)
 
 /// Geodesic extremities of a mesh.
 struct GeodesicLandmarks {
-  std::vector<std::uint32_t> vertex;  ///< Farthest-point order: each the vertex farthest from the ones before.
-  Eigen::MatrixXd distance;           ///< Pairwise edge-graph distances between them.
+  std::vector<std::uint32_t>
+      vertex;                ///< Farthest-point order: each the vertex farthest from the ones before.
+  Eigen::MatrixXd distance;  ///< Pairwise edge-graph distances between them.
 };
 
 /// `count` extremities of the mesh's largest component (by vertices): the first
@@ -33,7 +34,7 @@ GeodesicLandmarks geodesic_extremities(const Mesh& mesh, std::size_t count);
 struct LandmarkMatch {
   std::vector<std::uint32_t> source;  ///< Vertices of the first mesh ...
   std::vector<std::uint32_t> target;  ///< ... and their partners on the second.
-  double cost = 0.0;                  ///< Mean relative disagreement of the pairwise distances (0: isometric).
+  double cost = 0.0;  ///< Mean relative disagreement of the pairwise distances (0: isometric).
 };
 
 /// Injective assignments of `a`'s landmarks to `b`'s (b may have more), best
@@ -41,6 +42,7 @@ struct LandmarkMatch {
 /// |d_a(i, j) - d_b(i', j')| / (d_a + d_b). Exhaustive search (at most 8 landmarks
 /// in `a`, 10 in `b`). Returns up to `keep` assignments. Bilateral symmetry makes
 /// mirrored assignments cost about the same: callers try the first few.
-std::vector<LandmarkMatch> match_landmarks(const GeodesicLandmarks& a, const GeodesicLandmarks& b, std::size_t keep);
+std::vector<LandmarkMatch> match_landmarks(const GeodesicLandmarks& a, const GeodesicLandmarks& b,
+                                           std::size_t keep);
 
 }  // namespace tempomesh

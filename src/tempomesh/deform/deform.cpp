@@ -26,7 +26,8 @@ using KdTree = detail::PointKdTree;
 /// Where entry (r, c) of a compressed column-major matrix is stored (it must be in the pattern).
 std::uint32_t value_slot(const SparseMatrix& A, std::uint32_t r, std::uint32_t c) {
   const auto* inner = A.innerIndexPtr();
-  const auto* it = std::lower_bound(inner + A.outerIndexPtr()[c], inner + A.outerIndexPtr()[c + 1], static_cast<int>(r));
+  const auto* it =
+      std::lower_bound(inner + A.outerIndexPtr()[c], inner + A.outerIndexPtr()[c + 1], static_cast<int>(r));
   return static_cast<std::uint32_t>(it - inner);
 }
 
@@ -58,23 +59,24 @@ struct KeyFrameDeformer::Impl {
   // normal matrix's lower triangle in P x P blocks with a fixed pattern: block j is
   // node j's diagonal block, block m + e the e-th node pair (j, l) with j > l.
   static constexpr int P = 7;
-  std::vector<double> scale;              // per node: R = scale * rotation
+  std::vector<double> scale;  // per node: R = scale * rotation
   Eigen::VectorXd rhs;
   std::vector<double> diag;
   // Landmark pairs for the next cold start: key vertex and target point.
   std::vector<std::uint32_t> landmark_vertex;
   std::vector<Vec3> landmark_target;
   double last_gain = 0.0;
-  double base_scale = 1.0;                // of the start (set_transform): node scales stay within [1/2, 2] of it
+  double base_scale = 1.0;  // of the start (set_transform): node scales stay within [1/2, 2] of it
   SparseMatrix H;
   Eigen::SimplicialLDLT<SparseMatrix> node_solver;
   std::vector<std::uint32_t> block_slot;  // per block and column: index into H's values of its first row
   std::vector<std::uint32_t> edge_first;  // per node: its first entry in the flattened neighbour lists
   std::vector<std::uint32_t> edge_block;  // per flattened neighbour entry (j, l): the block of (max, min)
-  std::vector<std::uint32_t> data_block;  // per vertex, k x k: the block of (node a, node b), node a >= node b
+  std::vector<std::uint32_t>
+      data_block;  // per vertex, k x k: the block of (node a, node b), node a >= node b
   std::vector<std::uint32_t> fine_diag_slot;  // per vertex: the Laplacian's (v, v)
-  bool warm = false;                      // a deform call has run since the graph was set
-  std::vector<Vec3> prev_t;               // node translations one frame earlier (for the prediction)
+  bool warm = false;                          // a deform call has run since the graph was set
+  std::vector<Vec3> prev_t;                   // node translations one frame earlier (for the prediction)
   // Fine fit: vertex Laplacian pattern.
   SparseMatrix laplacian;
   Eigen::SimplicialLDLT<SparseMatrix> fine_solver;
@@ -129,7 +131,8 @@ struct KeyFrameDeformer::Impl {
     // Weights: the k geodesically nearest nodes within 2 spacings (Sumner et al.: (1 - d / d_max)^2,
     // d_max the distance to the (k+1)-th).
     const auto slots = static_cast<std::size_t>(k + 1);
-    std::vector<std::pair<double, std::uint32_t>> cand(n * slots, {std::numeric_limits<double>::infinity(), 0});
+    std::vector<std::pair<double, std::uint32_t>> cand(n * slots,
+                                                       {std::numeric_limits<double>::infinity(), 0});
     for (std::uint32_t j = 0; j < m; ++j) {
       grow(node_vertex[j], 2.0 * spacing, [&](std::uint32_t w, double d) {
         auto* c = &cand[w * slots];
@@ -157,7 +160,8 @@ struct KeyFrameDeformer::Impl {
         weight_of[v * static_cast<std::size_t>(k) + static_cast<std::size_t>(i)] = w;
         sum += w;
       }
-      for (int i = 0; i < k; ++i) weight_of[v * static_cast<std::size_t>(k) + static_cast<std::size_t>(i)] /= sum;
+      for (int i = 0; i < k; ++i)
+        weight_of[v * static_cast<std::size_t>(k) + static_cast<std::size_t>(i)] /= sum;
       for (int a = 0; a < k && std::isfinite(c[a].first); ++a)
         for (int b = a + 1; b < k && std::isfinite(c[b].first); ++b) {
           nb[c[a].second].push_back(c[b].second);
@@ -190,7 +194,8 @@ struct KeyFrameDeformer::Impl {
     scale.assign(m, 1.0);
     // The normal matrix's pattern: node blocks plus graph edges (co-influence covers the data term).
     edge_first.assign(m + 1, 0);
-    for (std::uint32_t j = 0; j < m; ++j) edge_first[j + 1] = edge_first[j] + static_cast<std::uint32_t>(neighbours[j].size());
+    for (std::uint32_t j = 0; j < m; ++j)
+      edge_first[j + 1] = edge_first[j] + static_cast<std::uint32_t>(neighbours[j].size());
     std::vector<std::pair<std::uint32_t, std::uint32_t>> blocks;  // (row node, column node), row >= column
     for (std::uint32_t j = 0; j < m; ++j) blocks.emplace_back(j, j);
     edge_block.assign(edge_first.back(), 0);
@@ -211,14 +216,17 @@ struct KeyFrameDeformer::Impl {
     trip.reserve(blocks.size() * P * P);
     for (const auto& [r, c] : blocks)
       for (int a = 0; a < P; ++a)
-        for (int b = 0; b < P; ++b) trip.emplace_back(P * r + static_cast<std::uint32_t>(a), P * c + static_cast<std::uint32_t>(b), 0.0);
+        for (int b = 0; b < P; ++b)
+          trip.emplace_back(P * r + static_cast<std::uint32_t>(a), P * c + static_cast<std::uint32_t>(b),
+                            0.0);
     H.resize(static_cast<Eigen::Index>(P * m), static_cast<Eigen::Index>(P * m));
     H.setFromTriplets(trip.begin(), trip.end());
     H.makeCompressed();
     node_solver.analyzePattern(H);
     block_slot.resize(blocks.size() * P);
     for (std::size_t bl = 0; bl < blocks.size(); ++bl)
-      for (std::uint32_t b = 0; b < P; ++b) block_slot[bl * P + b] = value_slot(H, P * blocks[bl].first, P * blocks[bl].second + b);
+      for (std::uint32_t b = 0; b < P; ++b)
+        block_slot[bl * P + b] = value_slot(H, P * blocks[bl].first, P * blocks[bl].second + b);
     data_block.assign(n * static_cast<std::size_t>(k) * static_cast<std::size_t>(k), 0);
     for (std::uint32_t v = 0; v < n; ++v)
       for (int a = 0; a < k; ++a)
@@ -269,7 +277,9 @@ struct KeyFrameDeformer::Impl {
   std::vector<Vec3> positions() const {
     std::vector<Vec3> x(key.positions.size());
     parallel_for(x.size(), [&](std::size_t b, std::size_t e) {
-      for (std::size_t v = b; v < e; ++v) x[v] = moves(static_cast<std::uint32_t>(v)) ? deformed(static_cast<std::uint32_t>(v)) : key.positions[v];
+      for (std::size_t v = b; v < e; ++v)
+        x[v] =
+            moves(static_cast<std::uint32_t>(v)) ? deformed(static_cast<std::uint32_t>(v)) : key.positions[v];
     });
     return x;
   }
@@ -305,7 +315,8 @@ struct KeyFrameDeformer::Impl {
     double sum = 0.0;
     for (double x : part) sum += x;
     for (std::uint32_t j = 0; j < g.size(); ++j)
-      for (std::uint32_t l : neighbours[j]) sum += lambda * (R[j] * (g[l] - g[j]) + g[j] + t[j] - g[l] - t[l]).squaredNorm();
+      for (std::uint32_t l : neighbours[j])
+        sum += lambda * (R[j] * (g[l] - g[j]) + g[j] + t[j] - g[l] - t[l]).squaredNorm();
     return sum;
   }
 
@@ -386,8 +397,10 @@ struct KeyFrameDeformer::Impl {
         add_block(l, Ll);
         Mat7 C = Mat7::Zero();  // block (j, l): lambda Jj^T (-I) in l's translation columns
         C.block<P, 3>(0, 4) = -lambda * Jj.transpose();
-        if (j > l) add_block(edge_block[e], C);
-        else add_block(edge_block[e], C.transpose());
+        if (j > l)
+          add_block(edge_block[e], C);
+        else
+          add_block(edge_block[e], C.transpose());
       }
     }
     if (matrix) {
@@ -401,9 +414,11 @@ struct KeyFrameDeformer::Impl {
   void factorize(double damping, double lambda) {
     double* val = H.valuePtr();
     for (std::uint32_t j = 0; j < g.size(); ++j)
-      for (std::uint32_t a = 0; a < P; ++a) val[block_slot[j * P + a] + a] = diag[P * j + a] * (1.0 + damping) + 1e-9 * (1.0 + lambda);
+      for (std::uint32_t a = 0; a < P; ++a)
+        val[block_slot[j * P + a] + a] = diag[P * j + a] * (1.0 + damping) + 1e-9 * (1.0 + lambda);
     node_solver.factorize(H);
-    if (node_solver.info() != Eigen::Success) throw MeshError("deform: the graph system could not be factorised");
+    if (node_solver.info() != Eigen::Success)
+      throw MeshError("deform: the graph system could not be factorised");
   }
 
   /// One damped Gauss-Newton (Levenberg-Marquardt) step on the node
@@ -467,7 +482,8 @@ struct KeyFrameDeformer::Impl {
   }
 };
 
-KeyFrameDeformer::KeyFrameDeformer(const Mesh& key, const DeformOptions& options) : impl_(std::make_unique<Impl>()) {
+KeyFrameDeformer::KeyFrameDeformer(const Mesh& key, const DeformOptions& options)
+    : impl_(std::make_unique<Impl>()) {
   impl_->o = options;
   impl_->key.positions = key.positions;
   impl_->key.faces = key.faces;
@@ -492,16 +508,19 @@ void KeyFrameDeformer::set_transform(const Similarity& s) {
   }
 }
 
-void KeyFrameDeformer::set_landmarks(const std::vector<std::uint32_t>& key_vertices, const std::vector<Vec3>& targets) {
+void KeyFrameDeformer::set_landmarks(const std::vector<std::uint32_t>& key_vertices,
+                                     const std::vector<Vec3>& targets) {
   Impl& d = *impl_;
-  if (key_vertices.size() != targets.size()) throw MeshError("deform: landmark vertices and targets differ in number");
+  if (key_vertices.size() != targets.size())
+    throw MeshError("deform: landmark vertices and targets differ in number");
   for (std::uint32_t v : key_vertices)
     if (v >= d.key.positions.size()) throw MeshError("deform: a landmark vertex is out of range");
   d.landmark_vertex = key_vertices;
   d.landmark_target = targets;
 }
 
-std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh& target_bvh, DeformReport* report) {
+std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh& target_bvh,
+                                           DeformReport* report) {
   const auto start = std::chrono::steady_clock::now();
   Impl& d = *impl_;
   if (target.faces.empty()) throw MeshError("deform: the target frame is empty");
@@ -519,12 +538,14 @@ std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh
   // Reverse pairs: target vertices to their nearest deformed key vertex. They
   // hold the key where closest points alone let it slide along the surface
   // (a limb moving along its own axis), since the target's ends must be covered.
-  const std::vector<Vec3> target_vertex_normals = d.o.reverse_pairs ? vertex_normals(target) : std::vector<Vec3>{};
+  const std::vector<Vec3> target_vertex_normals =
+      d.o.reverse_pairs ? vertex_normals(target) : std::vector<Vec3>{};
   std::vector<std::uint32_t> reverse_from;
   {
     const std::size_t want = std::max<std::size_t>(1, n / 2);
     const std::size_t step = std::max<std::size_t>(1, target.positions.size() / want);
-    for (std::size_t i = 0; i < target.positions.size(); i += step) reverse_from.push_back(static_cast<std::uint32_t>(i));
+    for (std::size_t i = 0; i < target.positions.size(); i += step)
+      reverse_from.push_back(static_cast<std::uint32_t>(i));
   }
   auto add_reverse_pairs = [&] {
     Cloud cloud{x};
@@ -602,7 +623,8 @@ std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh
     const std::size_t level = only_landmarks ? step : step - landmark_levels;
     if (level < first_level) continue;
     // The regulariser scaled to the data term: per node edge as much as per pair.
-    const double lambda = d.o.stiffness[level] * static_cast<double>(n) / static_cast<double>(std::max<std::size_t>(1, node_edges));
+    const double lambda = d.o.stiffness[level] * static_cast<double>(n) /
+                          static_cast<double>(std::max<std::size_t>(1, node_edges));
     bool converged = false;
     double damping = 1e-4;
     // The normal matrix is rebuilt and factorised every few rounds only (and
@@ -661,7 +683,8 @@ std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh
         d.fine_analyzed = true;
       }
       d.fine_solver.factorize(A);
-      if (d.fine_solver.info() != Eigen::Success) throw MeshError("deform: the fine fit could not be factorised");
+      if (d.fine_solver.info() != Eigen::Success)
+        throw MeshError("deform: the fine fit could not be factorised");
       const Eigen::MatrixXd xs = d.fine_solver.solve(b);
       for (std::size_t v = 0; v < n; ++v) {
         const Vec3 p = xs.row(static_cast<Eigen::Index>(v)).transpose();

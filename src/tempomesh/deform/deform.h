@@ -55,12 +55,13 @@ struct DeformOptions {
 
 /// What one `deform` call did.
 struct DeformReport {
-  int iterations = 0;          ///< Graph rounds (pairs, Gauss-Newton step) over all levels.
-  bool converged = false;      ///< The last level met the tolerance.
-  std::size_t pairs = 0;       ///< Correspondences kept in the last round.
-  std::size_t rejected = 0;    ///< Pairs rejected in the last round (distance, normal, claims).
-  double fit_rms = 0.0;        ///< RMS distance of the kept pairs after the last round.
-  std::size_t folded_faces = 0;  ///< Faces still turned over against the graph after the fine fit's folds were put back.
+  int iterations = 0;        ///< Graph rounds (pairs, Gauss-Newton step) over all levels.
+  bool converged = false;    ///< The last level met the tolerance.
+  std::size_t pairs = 0;     ///< Correspondences kept in the last round.
+  std::size_t rejected = 0;  ///< Pairs rejected in the last round (distance, normal, claims).
+  double fit_rms = 0.0;      ///< RMS distance of the kept pairs after the last round.
+  std::size_t folded_faces =
+      0;  ///< Faces still turned over against the graph after the fine fit's folds were put back.
   double seconds = 0.0;
 };
 

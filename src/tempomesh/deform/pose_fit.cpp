@@ -15,7 +15,8 @@ namespace {
 /// sampling at spacing s covers about 1.2 s^2 of area per node), but not under
 /// `min_edges` mean edge lengths (a node per vertex or two only lets the key slide).
 double spacing_for(const Mesh& mesh, std::size_t nodes, double min_edges) {
-  const double s = std::sqrt(surface_area(mesh) / (1.2 * static_cast<double>(std::max<std::size_t>(1, nodes))));
+  const double s =
+      std::sqrt(surface_area(mesh) / (1.2 * static_cast<double>(std::max<std::size_t>(1, nodes))));
   return std::max(s, min_edges * edge_stats(mesh).mean);
 }
 
@@ -28,7 +29,8 @@ PoseFit fit_pose(const Mesh& key, const Mesh& target, const PoseFitOptions& opti
   const GeodesicLandmarks b = geodesic_extremities(target, options.target_landmarks);
   if (a.vertex.size() < 3 || b.vertex.size() < a.vertex.size())
     throw MeshError("pose fit: too few vertices for the landmarks");
-  const std::vector<LandmarkMatch> matches = match_landmarks(a, b, std::max<std::size_t>(1, options.candidates));
+  const std::vector<LandmarkMatch> matches =
+      match_landmarks(a, b, std::max<std::size_t>(1, options.candidates));
   const TriangleBvh target_bvh(target);
   // Coarse: landmarks alone through the stiff levels, then closest and reverse
   // pairs down to a soft level.

@@ -37,8 +37,8 @@ struct PoseFit {
   /// Symmetric mean distance between the deformed key and the target (vertices
   /// of each to the other's surface): what picked the winner.
   double distance = 0.0;
-  DeformReport coarse, fine;    ///< The winner's two fits.
-  double seconds = 0.0;         ///< All candidates.
+  DeformReport coarse, fine;  ///< The winner's two fits.
+  double seconds = 0.0;       ///< All candidates.
 };
 
 /// Fits `key` onto `target` in a pose far from it. Throws MeshError on empty

@@ -116,7 +116,8 @@ TriangleBvh::TriangleBvh(const Mesh& mesh, bool signs) : pos_(mesh.positions) {
   for (std::size_t v = 0; v < nv; ++v) first[v + 1] += first[v];
   for (std::size_t f = 0; f < nf; ++f)
     for (std::uint32_t v : mesh.faces[f]) around[first[v]++] = static_cast<std::uint32_t>(f);
-  for (std::size_t v = nv; v > 0; --v) first[v] = first[v - 1];  // the fill moved each start to the next one's
+  for (std::size_t v = nv; v > 0; --v)
+    first[v] = first[v - 1];  // the fill moved each start to the next one's
   first[0] = 0;
   sign_.resize(nf);
   for (std::size_t i = 0; i < nf; ++i) {
@@ -163,7 +164,8 @@ void TriangleBvh::build(const Mesh& mesh) {
       nodes_[t.node].count = t.end - t.begin;
       continue;
     }
-    float lo[3] = {items[t.begin].c[0], items[t.begin].c[1], items[t.begin].c[2]}, hi[3] = {lo[0], lo[1], lo[2]};
+    float lo[3] = {items[t.begin].c[0], items[t.begin].c[1], items[t.begin].c[2]},
+          hi[3] = {lo[0], lo[1], lo[2]};
     for (std::uint32_t i = t.begin + 1; i < t.end; ++i) {
       for (int k = 0; k < 3; ++k) {
         lo[k] = std::min(lo[k], items[i].c[k]);
@@ -192,7 +194,8 @@ ClosestPoint TriangleBvh::closest(const Vec3& p, std::uint32_t hint_face) const 
   return search(p, hint_face, [](std::uint32_t) { return true; });
 }
 
-ClosestPoint TriangleBvh::closest_in_group(const Vec3& p, std::uint32_t hint_face, const std::vector<std::uint32_t>& group,
+ClosestPoint TriangleBvh::closest_in_group(const Vec3& p, std::uint32_t hint_face,
+                                           const std::vector<std::uint32_t>& group,
                                            std::uint32_t wanted) const {
   return search(p, hint_face, [&](std::uint32_t f) { return group[f] == wanted; });
 }

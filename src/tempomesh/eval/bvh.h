@@ -10,12 +10,12 @@ namespace tempomesh {
 
 /// The point of a mesh nearest to a query point.
 struct ClosestPoint {
-  double distance = 0.0;     ///< Unsigned distance, mesh units.
-  Vec3 point = Vec3::Zero(); ///< The nearest surface point.
-  std::uint32_t face = 0;    ///< The triangle it lies on.
+  double distance = 0.0;            ///< Unsigned distance, mesh units.
+  Vec3 point = Vec3::Zero();        ///< The nearest surface point.
+  std::uint32_t face = 0;           ///< The triangle it lies on.
   Vec3 barycentric = Vec3::Zero();  ///< Of `point` in `face` (sums to 1).
-  double sign = 1.0;         ///< +1 outside, -1 inside, by the pseudo-normal of the nearest feature.
-  double face_sign = 1.0;    ///< +1 / -1 by the normal of the nearest face alone (CloudCompare's rule).
+  double sign = 1.0;                ///< +1 outside, -1 inside, by the pseudo-normal of the nearest feature.
+  double face_sign = 1.0;  ///< +1 / -1 by the normal of the nearest face alone (CloudCompare's rule).
 };
 
 /// Axis-aligned bounding box tree over the triangles of a mesh, for
@@ -40,7 +40,8 @@ class TriangleBvh {
   /// The nearest point among the faces f with group[f] == wanted (`group`
   /// has one entry per face), e.g. within one UV chart. Distance is infinite
   /// when no face is in the group.
-  [[nodiscard]] ClosestPoint closest_in_group(const Vec3& p, std::uint32_t hint_face, const std::vector<std::uint32_t>& group,
+  [[nodiscard]] ClosestPoint closest_in_group(const Vec3& p, std::uint32_t hint_face,
+                                              const std::vector<std::uint32_t>& group,
                                               std::uint32_t wanted) const;
   [[nodiscard]] std::size_t face_count() const { return tri_.size(); }
 
@@ -59,12 +60,12 @@ class TriangleBvh {
   template <typename Accept>
   ClosestPoint search(const Vec3& p, std::uint32_t hint_face, Accept&& accept) const;
 
-  std::vector<Vec3> pos_;             // the mesh's positions
-  std::vector<Tri> tri_;              // vertex indices, in leaf order
-  std::vector<std::uint32_t> face_;   // original face index of tri_[i]
-  std::vector<std::uint32_t> slot_;   // leaf-order index of each original face
+  std::vector<Vec3> pos_;            // the mesh's positions
+  std::vector<Tri> tri_;             // vertex indices, in leaf order
+  std::vector<std::uint32_t> face_;  // original face index of tri_[i]
+  std::vector<std::uint32_t> slot_;  // leaf-order index of each original face
   std::vector<Node> nodes_;
-  std::vector<SignNormals> sign_;     // per tri_ entry, when signs are kept
+  std::vector<SignNormals> sign_;               // per tri_ entry, when signs are kept
   std::vector<Eigen::Vector3f> vertex_normal_;  // per vertex, angle-weighted, when signs are kept
 };
 

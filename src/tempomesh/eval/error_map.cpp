@@ -15,17 +15,21 @@ Rgb error_color(double d, double scale) {
   auto mix = [](const Vec3& a, const Vec3& b, double u) { return Vec3(a + u * (b - a)); };
   const Vec3 blue(0, 0, 255), green(0, 200, 0), yellow(255, 230, 0), red(230, 0, 0);
   Vec3 c;
-  if (t < 0) c = mix(green, blue, -t);
-  else if (t < 0.5) c = mix(green, yellow, 2 * t);
-  else c = mix(yellow, red, 2 * t - 1);
+  if (t < 0)
+    c = mix(green, blue, -t);
+  else if (t < 0.5)
+    c = mix(green, yellow, 2 * t);
+  else
+    c = mix(yellow, red, 2 * t - 1);
   return {static_cast<std::uint8_t>(std::lround(c.x())), static_cast<std::uint8_t>(std::lround(c.y())),
           static_cast<std::uint8_t>(std::lround(c.z()))};
 }
 
-void write_error_map(const std::filesystem::path& path, const Mesh& mesh, const std::vector<double>& distances,
-                     double scale) {
+void write_error_map(const std::filesystem::path& path, const Mesh& mesh,
+                     const std::vector<double>& distances, double scale) {
   if (distances.size() != mesh.positions.size()) {
-    throw MeshError(fmt::format("{}: {} distances for {} vertices", path.string(), distances.size(), mesh.positions.size()));
+    throw MeshError(fmt::format("{}: {} distances for {} vertices", path.string(), distances.size(),
+                                mesh.positions.size()));
   }
   Mesh out;
   out.positions = mesh.positions;

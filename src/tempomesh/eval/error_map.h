@@ -14,7 +14,7 @@ Rgb error_color(double d, double scale);
 
 /// Writes `mesh` as a binary PLY whose vertex colours show `distances` (one
 /// per vertex) on the `error_color` ramp, saturating at +-`scale`.
-void write_error_map(const std::filesystem::path& path, const Mesh& mesh, const std::vector<double>& distances,
-                     double scale);
+void write_error_map(const std::filesystem::path& path, const Mesh& mesh,
+                     const std::vector<double>& distances, double scale);
 
 }  // namespace tempomesh

@@ -17,7 +17,8 @@ using detail::PointCloudAdaptor;
 using KdTree = detail::PointKdTree;
 
 /// Squared point-to-point and point-to-plane errors of `from` against its nearest neighbour in `to`.
-void nearest_errors(const SurfaceSamples& from, const SurfaceSamples& to, double* mse_point, double* mse_plane) {
+void nearest_errors(const SurfaceSamples& from, const SurfaceSamples& to, double* mse_point,
+                    double* mse_plane) {
   PointCloudAdaptor adaptor{to.points};
   KdTree tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(10));
   tree.buildIndex();
@@ -47,7 +48,8 @@ Psnr make_psnr(double test_to_ref, double ref_to_test, double peak) {
   p.mse_test_to_ref = test_to_ref;
   p.mse_ref_to_test = ref_to_test;
   p.mse = std::max(test_to_ref, ref_to_test);
-  p.psnr = p.mse > 0.0 ? 10.0 * std::log10(3.0 * peak * peak / p.mse) : std::numeric_limits<double>::infinity();
+  p.psnr =
+      p.mse > 0.0 ? 10.0 * std::log10(3.0 * peak * peak / p.mse) : std::numeric_limits<double>::infinity();
   return p;
 }
 
@@ -112,8 +114,8 @@ DistanceStats correspondence_error(const std::vector<Vec3>& test, const std::vec
   return distance_stats(d);
 }
 
-std::pair<Psnr, Psnr> point_cloud_psnr(const Mesh& reference, const Mesh& test, const SamplingOptions& sampling,
-                                       double peak) {
+std::pair<Psnr, Psnr> point_cloud_psnr(const Mesh& reference, const Mesh& test,
+                                       const SamplingOptions& sampling, double peak) {
   if (reference.empty()) throw MeshError("reference mesh is empty");
   if (test.empty()) throw MeshError("test mesh is empty");
   if (!(peak > 0.0)) peak = bounding_box(reference).diagonal();
@@ -125,7 +127,8 @@ std::pair<Psnr, Psnr> point_cloud_psnr(const Mesh& reference, const Mesh& test, 
   return {make_psnr(p_tr, p_rt, peak), make_psnr(l_tr, l_rt, peak)};
 }
 
-Comparison compare(const Mesh& reference, const Mesh& test, const CompareOptions& options, const Mesh* ground_truth) {
+Comparison compare(const Mesh& reference, const Mesh& test, const CompareOptions& options,
+                   const Mesh* ground_truth) {
   if (reference.empty()) throw MeshError("reference mesh is empty");
   if (test.empty()) throw MeshError("test mesh is empty");
   Comparison r;

@@ -31,7 +31,8 @@ struct CloudToMesh {
 /// How a cloud-to-mesh distance gets its sign.
 enum class SignRule {
   nearest_face,   ///< The normal of the nearest triangle, as CloudCompare's C2M does (default).
-  pseudo_normal,  ///< The angle-weighted pseudo-normal of the nearest face, edge or vertex: exact inside/outside.
+  pseudo_normal,  ///< The angle-weighted pseudo-normal of the nearest face, edge or vertex: exact
+                  ///< inside/outside.
 };
 
 /// Distance from every point to the nearest point on `reference`'s triangles,
@@ -54,8 +55,8 @@ struct SurfaceDistance {
 struct Psnr {
   double mse_test_to_ref = 0.0;  ///< Mean squared error of test samples against reference samples.
   double mse_ref_to_test = 0.0;
-  double mse = 0.0;               ///< The worse (larger) direction.
-  double psnr = 0.0;              ///< 10 log10(3 peak^2 / mse), dB; +inf when mse is 0.
+  double mse = 0.0;   ///< The worse (larger) direction.
+  double psnr = 0.0;  ///< 10 log10(3 peak^2 / mse), dB; +inf when mse is 0.
 };
 
 /// Options for `compare`.
@@ -70,7 +71,7 @@ struct CompareOptions {
 struct Comparison {
   double ref_diagonal = 0.0;  ///< Bounding-box diagonal of the reference, the unit of every "fraction".
   double peak = 0.0;
-  CloudToMesh c2m;            ///< Test vertices to the reference surface.
+  CloudToMesh c2m;  ///< Test vertices to the reference surface.
   std::optional<SurfaceDistance> surface;
   std::optional<Psnr> d1, d2;
   std::optional<DistanceStats> correspondence;  ///< When ground truth is given.
@@ -84,8 +85,8 @@ Comparison compare(const Mesh& reference, const Mesh& test, const CompareOptions
 
 /// D1 and D2 PSNR alone (what `compare` reports in `d1`, `d2`), without the
 /// C2M and surface distances; `peak` 0: the reference's bounding-box diagonal.
-std::pair<Psnr, Psnr> point_cloud_psnr(const Mesh& reference, const Mesh& test, const SamplingOptions& sampling = {},
-                                       double peak = 0.0);
+std::pair<Psnr, Psnr> point_cloud_psnr(const Mesh& reference, const Mesh& test,
+                                       const SamplingOptions& sampling = {}, double peak = 0.0);
 
 /// Distances |test_i - truth_i|: the error of a tracked vertex against where it should be.
 DistanceStats correspondence_error(const std::vector<Vec3>& test, const std::vector<Vec3>& truth);

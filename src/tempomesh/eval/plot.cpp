@@ -19,7 +19,8 @@ namespace {
 
 using Color = std::array<std::uint8_t, 3>;
 constexpr Color kBlack{0, 0, 0}, kGrey{200, 200, 200}, kDark{90, 90, 90};
-const std::array<Color, 6> kPalette = {{{31, 119, 180}, {214, 39, 40}, {44, 160, 44}, {255, 127, 14}, {148, 103, 189}, {140, 86, 75}}};
+const std::array<Color, 6> kPalette = {
+    {{31, 119, 180}, {214, 39, 40}, {44, 160, 44}, {255, 127, 14}, {148, 103, 189}, {140, 86, 75}}};
 
 enum class Anchor { start, middle, end };
 
@@ -30,17 +31,22 @@ class Canvas {
   virtual void line(double x0, double y0, double x1, double y1, Color c, double width) = 0;
   virtual void rect(double x, double y, double w, double h, Color c) = 0;
   /// Text with its baseline-ish centre line at y; `vertical` turns it 90 degrees counter-clockwise.
-  virtual void text(double x, double y, const std::string& s, double size, Anchor a, Color c, bool vertical = false) = 0;
+  virtual void text(double x, double y, const std::string& s, double size, Anchor a, Color c,
+                    bool vertical = false) = 0;
   virtual void save(const std::filesystem::path& path) = 0;
 };
 
 std::string svg_escape(const std::string& s) {
   std::string o;
   for (char ch : s) {
-    if (ch == '&') o += "&amp;";
-    else if (ch == '<') o += "&lt;";
-    else if (ch == '>') o += "&gt;";
-    else o += ch;
+    if (ch == '&')
+      o += "&amp;";
+    else if (ch == '<')
+      o += "&lt;";
+    else if (ch == '>')
+      o += "&gt;";
+    else
+      o += ch;
   }
   return o;
 }
@@ -48,22 +54,31 @@ std::string svg_escape(const std::string& s) {
 class SvgCanvas final : public Canvas {
  public:
   SvgCanvas(int w, int h) {
-    out_ << fmt::format("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{}\" height=\"{}\" viewBox=\"0 0 {} {}\" "
-                        "font-family=\"DejaVu Sans, Arial, sans-serif\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n",
-                        w, h, w, h);
+    out_ << fmt::format(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{}\" height=\"{}\" viewBox=\"0 0 {} {}\" "
+        "font-family=\"DejaVu Sans, Arial, sans-serif\">\n<rect width=\"100%\" height=\"100%\" "
+        "fill=\"white\"/>\n",
+        w, h, w, h);
   }
   void line(double x0, double y0, double x1, double y1, Color c, double width) override {
-    out_ << fmt::format("<line x1=\"{:.2f}\" y1=\"{:.2f}\" x2=\"{:.2f}\" y2=\"{:.2f}\" stroke=\"{}\" stroke-width=\"{:.2f}\"/>\n",
-                        x0, y0, x1, y1, hex(c), width);
+    out_ << fmt::format(
+        "<line x1=\"{:.2f}\" y1=\"{:.2f}\" x2=\"{:.2f}\" y2=\"{:.2f}\" stroke=\"{}\" "
+        "stroke-width=\"{:.2f}\"/>\n",
+        x0, y0, x1, y1, hex(c), width);
   }
   void rect(double x, double y, double w, double h, Color c) override {
-    out_ << fmt::format("<rect x=\"{:.2f}\" y=\"{:.2f}\" width=\"{:.2f}\" height=\"{:.2f}\" fill=\"{}\"/>\n", x, y, w, h, hex(c));
+    out_ << fmt::format("<rect x=\"{:.2f}\" y=\"{:.2f}\" width=\"{:.2f}\" height=\"{:.2f}\" fill=\"{}\"/>\n",
+                        x, y, w, h, hex(c));
   }
-  void text(double x, double y, const std::string& s, double size, Anchor a, Color c, bool vertical) override {
+  void text(double x, double y, const std::string& s, double size, Anchor a, Color c,
+            bool vertical) override {
     const char* anchor = a == Anchor::start ? "start" : (a == Anchor::middle ? "middle" : "end");
-    out_ << fmt::format("<text x=\"{:.2f}\" y=\"{:.2f}\" font-size=\"{:.1f}\" text-anchor=\"{}\" dominant-baseline=\"middle\" fill=\"{}\"{}>{}</text>\n",
-                        x, y, size, anchor, hex(c),
-                        vertical ? fmt::format(" transform=\"rotate(-90 {:.2f} {:.2f})\"", x, y) : std::string(), svg_escape(s));
+    out_ << fmt::format(
+        "<text x=\"{:.2f}\" y=\"{:.2f}\" font-size=\"{:.1f}\" text-anchor=\"{}\" "
+        "dominant-baseline=\"middle\" fill=\"{}\"{}>{}</text>\n",
+        x, y, size, anchor, hex(c),
+        vertical ? fmt::format(" transform=\"rotate(-90 {:.2f} {:.2f})\"", x, y) : std::string(),
+        svg_escape(s));
   }
   void save(const std::filesystem::path& path) override {
     out_ << "</svg>\n";
@@ -79,7 +94,8 @@ class SvgCanvas final : public Canvas {
 
 class PngCanvas final : public Canvas {
  public:
-  PngCanvas(int w, int h) : w_(w), h_(h), px_(static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * 3, 255) {}
+  PngCanvas(int w, int h)
+      : w_(w), h_(h), px_(static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * 3, 255) {}
   void line(double x0, double y0, double x1, double y1, Color c, double width) override {
     // Stamps a square brush along the segment.
     const double len = std::hypot(x1 - x0, y1 - y0);
@@ -91,15 +107,18 @@ class PngCanvas final : public Canvas {
     }
   }
   void rect(double x, double y, double w, double h, Color c) override { fill(x, y, w, h, c); }
-  void text(double x, double y, const std::string& s, double size, Anchor a, Color c, bool vertical) override {
+  void text(double x, double y, const std::string& s, double size, Anchor a, Color c,
+            bool vertical) override {
     const double k = size / 10.0;  // easy_font capitals are ~7 units high; size is the em
     const double w = detail::text_width(s) * k;
     const double shift = a == Anchor::start ? 0.0 : (a == Anchor::middle ? -w / 2 : -w);
     for (const detail::TextRect& q : detail::text_rects(s)) {
       const double qx0 = shift + q.x0 * k, qx1 = shift + q.x1 * k;
       const double qy0 = (q.y0 - 3.5) * k, qy1 = (q.y1 - 3.5) * k;  // centre on y
-      if (vertical) fill(x + qy0, y - qx1, qy1 - qy0, qx1 - qx0, c);
-      else fill(x + qx0, y + qy0, qx1 - qx0, qy1 - qy0, c);
+      if (vertical)
+        fill(x + qy0, y - qx1, qy1 - qy0, qx1 - qx0, c);
+      else
+        fill(x + qx0, y + qy0, qx1 - qx0, qy1 - qy0, c);
     }
   }
   void save(const std::filesystem::path& path) override {
@@ -110,11 +129,15 @@ class PngCanvas final : public Canvas {
 
  private:
   void fill(double x, double y, double w, double h, Color c) {
-    const int x0 = std::max(0, static_cast<int>(std::floor(x))), y0 = std::max(0, static_cast<int>(std::floor(y)));
-    const int x1 = std::min(w_, static_cast<int>(std::ceil(x + w))), y1 = std::min(h_, static_cast<int>(std::ceil(y + h)));
+    const int x0 = std::max(0, static_cast<int>(std::floor(x))),
+              y0 = std::max(0, static_cast<int>(std::floor(y)));
+    const int x1 = std::min(w_, static_cast<int>(std::ceil(x + w))),
+              y1 = std::min(h_, static_cast<int>(std::ceil(y + h)));
     for (int j = y0; j < y1; ++j)
       for (int i = x0; i < x1; ++i) {
-        std::uint8_t* p = &px_[(static_cast<std::size_t>(j) * static_cast<std::size_t>(w_) + static_cast<std::size_t>(i)) * 3];
+        std::uint8_t* p =
+            &px_[(static_cast<std::size_t>(j) * static_cast<std::size_t>(w_) + static_cast<std::size_t>(i)) *
+                 3];
         p[0] = c[0];
         p[1] = c[1];
         p[2] = c[2];
@@ -126,7 +149,8 @@ class PngCanvas final : public Canvas {
 
 std::unique_ptr<Canvas> make_canvas(const std::filesystem::path& path, int w, int h) {
   std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
   if (ext == ".svg") return std::make_unique<SvgCanvas>(w, h);
   if (ext == ".png") return std::make_unique<PngCanvas>(w, h);
   throw IoError(fmt::format("{}: pictures are written as .svg or .png", path.string()));
@@ -143,7 +167,8 @@ std::vector<double> ticks(double lo, double hi, int target = 6) {
     if (step >= raw) break;
   }
   std::vector<double> t;
-  for (double v = std::ceil(lo / step) * step; v <= hi + 1e-9 * step; v += step) t.push_back(std::abs(v) < 1e-12 * step ? 0.0 : v);
+  for (double v = std::ceil(lo / step) * step; v <= hi + 1e-9 * step; v += step)
+    t.push_back(std::abs(v) < 1e-12 * step ? 0.0 : v);
   return t;
 }
 
@@ -159,7 +184,8 @@ struct Frame {
   [[nodiscard]] double py(double y) const { return h - bottom - (y - y0) / (y1 - y0) * (h - top - bottom); }
 };
 
-void draw_axes(Canvas& c, const Frame& f, const std::string& title, const std::string& xl, const std::string& yl) {
+void draw_axes(Canvas& c, const Frame& f, const std::string& title, const std::string& xl,
+               const std::string& yl) {
   for (double t : ticks(f.y0, f.y1)) {
     c.line(f.px(f.x0), f.py(t), f.px(f.x1), f.py(t), kGrey, 1);
     c.text(f.left - 8, f.py(t), tick_label(t), 13, Anchor::end, kDark);
@@ -177,7 +203,8 @@ void draw_axes(Canvas& c, const Frame& f, const std::string& title, const std::s
 
 }  // namespace
 
-void write_histogram(const std::filesystem::path& path, const std::vector<double>& values, const HistogramOptions& o) {
+void write_histogram(const std::filesystem::path& path, const std::vector<double>& values,
+                     const HistogramOptions& o) {
   if (values.empty()) throw MeshError(fmt::format("{}: no values to draw", path.string()));
   if (o.bins == 0) throw MeshError("histogram needs at least one bin");
   auto canvas = make_canvas(path, o.width, o.height);
@@ -185,7 +212,8 @@ void write_histogram(const std::filesystem::path& path, const std::vector<double
   if (!(range > 0)) {
     std::vector<double> a(values.size());
     std::transform(values.begin(), values.end(), a.begin(), [](double v) { return std::abs(v); });
-    const std::size_t k = std::min(a.size() - 1, static_cast<std::size_t>(0.995 * static_cast<double>(a.size())));
+    const std::size_t k =
+        std::min(a.size() - 1, static_cast<std::size_t>(0.995 * static_cast<double>(a.size())));
     std::nth_element(a.begin(), a.begin() + static_cast<std::ptrdiff_t>(k), a.end());
     range = a[k] > 0 ? a[k] : 1.0;
   }
@@ -195,7 +223,8 @@ void write_histogram(const std::filesystem::path& path, const std::vector<double
     sum += v;
     const double t = (v + range) / (2 * range);
     const auto b = static_cast<std::ptrdiff_t>(std::floor(t * static_cast<double>(o.bins)));
-    count[static_cast<std::size_t>(std::clamp<std::ptrdiff_t>(b, 0, static_cast<std::ptrdiff_t>(o.bins) - 1))]++;
+    count[static_cast<std::size_t>(
+        std::clamp<std::ptrdiff_t>(b, 0, static_cast<std::ptrdiff_t>(o.bins) - 1))]++;
   }
   const double peak = static_cast<double>(*std::max_element(count.begin(), count.end()));
   Frame f(o.width, o.height, -range, range, 0.0, peak * 1.08);
@@ -205,20 +234,23 @@ void write_histogram(const std::filesystem::path& path, const std::vector<double
     const double x = -range + static_cast<double>(b) * bw;
     const double mid = x + bw / 2;
     const Color col = mid < 0 ? Color{60, 90, 220} : Color{220, 80, 60};
-    canvas->rect(f.px(x) + 0.5, f.py(static_cast<double>(count[b])), std::max(1.0, f.px(x + bw) - f.px(x) - 1.0),
-                 f.py(0) - f.py(static_cast<double>(count[b])), col);
+    canvas->rect(f.px(x) + 0.5, f.py(static_cast<double>(count[b])),
+                 std::max(1.0, f.px(x + bw) - f.px(x) - 1.0), f.py(0) - f.py(static_cast<double>(count[b])),
+                 col);
   }
   const double mean = sum / static_cast<double>(values.size());
   canvas->line(f.px(0), f.py(0), f.px(0), f.py(peak * 1.08), kBlack, 1);
-  if (std::abs(mean) < range) canvas->line(f.px(mean), f.py(0), f.px(mean), f.py(peak * 1.08), Color{44, 160, 44}, 2);
+  if (std::abs(mean) < range)
+    canvas->line(f.px(mean), f.py(0), f.px(mean), f.py(peak * 1.08), Color{44, 160, 44}, 2);
   canvas->text(f.w - f.right - 5, f.top + 10, fmt::format("n = {}   mean = {:.4g}", values.size(), mean), 13,
                Anchor::end, Color{44, 120, 44});
-  canvas->text(f.w - f.right - 5, f.top + 28, fmt::format("bins outside +-{:.4g} are clamped to the edges", range), 11,
-               Anchor::end, kDark);
+  canvas->text(f.w - f.right - 5, f.top + 28,
+               fmt::format("bins outside +-{:.4g} are clamped to the edges", range), 11, Anchor::end, kDark);
   canvas->save(path);
 }
 
-void write_plot(const std::filesystem::path& path, const std::vector<PlotSeries>& series, const PlotOptions& o) {
+void write_plot(const std::filesystem::path& path, const std::vector<PlotSeries>& series,
+                const PlotOptions& o) {
   std::size_t n = 0;
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (const PlotSeries& s : series) {
@@ -233,14 +265,18 @@ void write_plot(const std::filesystem::path& path, const std::vector<PlotSeries>
   auto canvas = make_canvas(path, o.width, o.height);
   lo = std::min(lo, 0.0);
   if (hi <= lo) hi = lo + 1.0;
-  Frame f(o.width, o.height, 0.0, std::max<double>(1.0, static_cast<double>(n - 1)), lo, hi + 0.08 * (hi - lo));
+  Frame f(o.width, o.height, 0.0, std::max<double>(1.0, static_cast<double>(n - 1)), lo,
+          hi + 0.08 * (hi - lo));
   draw_axes(*canvas, f, o.title, o.x_label, o.y_label);
   for (std::size_t k : o.key_frames) {
-    if (k < n) canvas->line(f.px(static_cast<double>(k)), f.py(f.y0), f.px(static_cast<double>(k)), f.py(f.y1), Color{150, 150, 150}, 1);
+    if (k < n)
+      canvas->line(f.px(static_cast<double>(k)), f.py(f.y0), f.px(static_cast<double>(k)), f.py(f.y1),
+                   Color{150, 150, 150}, 1);
   }
   // Legend box in the top-right corner, drawn over the curves after them.
   auto legend = [&] {
-    canvas->rect(f.w - f.right - 178, f.top, 176, 8 + 20 * static_cast<double>(series.size()), Color{255, 255, 255});
+    canvas->rect(f.w - f.right - 178, f.top, 176, 8 + 20 * static_cast<double>(series.size()),
+                 Color{255, 255, 255});
     for (std::size_t i = 0; i < series.size(); ++i) {
       const Color col = kPalette[i % kPalette.size()];
       const double ly = f.top + 12 + 20 * static_cast<double>(i);
@@ -253,7 +289,8 @@ void write_plot(const std::filesystem::path& path, const std::vector<PlotSeries>
     const auto& v = series[i].values;
     for (std::size_t j = 0; j + 1 < v.size(); ++j) {
       if (std::isfinite(v[j]) && std::isfinite(v[j + 1])) {
-        canvas->line(f.px(static_cast<double>(j)), f.py(v[j]), f.px(static_cast<double>(j + 1)), f.py(v[j + 1]), col, 2);
+        canvas->line(f.px(static_cast<double>(j)), f.py(v[j]), f.px(static_cast<double>(j + 1)),
+                     f.py(v[j + 1]), col, 2);
       }
     }
     if (v.size() == 1 && std::isfinite(v[0])) canvas->rect(f.px(0) - 3, f.py(v[0]) - 3, 6, 6, col);

@@ -39,6 +39,7 @@ struct PlotOptions {
 
 /// Writes curves over frame indices to `path` (`.svg` or `.png`), with axes,
 /// ticks, labels and a legend.
-void write_plot(const std::filesystem::path& path, const std::vector<PlotSeries>& series, const PlotOptions& options = {});
+void write_plot(const std::filesystem::path& path, const std::vector<PlotSeries>& series,
+                const PlotOptions& options = {});
 
 }  // namespace tempomesh

@@ -21,8 +21,8 @@ struct SamplingOptions {
 /// Points on a surface with the normal and face they come from.
 struct SurfaceSamples {
   std::vector<Vec3> points;
-  std::vector<Vec3> normals;          ///< Unit normal of the face each point lies on.
-  std::vector<std::uint32_t> faces;   ///< Face of each point.
+  std::vector<Vec3> normals;         ///< Unit normal of the face each point lies on.
+  std::vector<std::uint32_t> faces;  ///< Face of each point.
 };
 
 /// Samples uniformly by area: each face gets floor(n * area / total) points

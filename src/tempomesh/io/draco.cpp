@@ -40,7 +40,8 @@ Mesh read_draco(const std::filesystem::path& path, const ReadOptions& options) {
   }
   const std::unique_ptr<draco::Mesh> dm = std::move(decoded).value();
   const draco::PointAttribute* pos = dm->GetNamedAttribute(draco::GeometryAttribute::POSITION);
-  if (!pos || pos->num_components() < 3) throw IoError(fmt::format("{}: Draco mesh has no 3-D positions", file));
+  if (!pos || pos->num_components() < 3)
+    throw IoError(fmt::format("{}: Draco mesh has no 3-D positions", file));
   const draco::PointAttribute* tex = dm->GetNamedAttribute(draco::GeometryAttribute::TEX_COORD);
   const draco::PointAttribute* nrm =
       options.read_normals ? dm->GetNamedAttribute(draco::GeometryAttribute::NORMAL) : nullptr;

@@ -4,9 +4,9 @@
 #include "tempomesh/core/error.h"
 #include "tempomesh/io/detail/formats.h"
 
-#include <Eigen/Geometry>
 #include <fmt/format.h>
 #include <tiny_gltf.h>
+#include <Eigen/Geometry>
 
 #include <algorithm>
 #include <cmath>
@@ -35,8 +35,8 @@ struct NodePose {
   }
 };
 
-bool skip_image(tinygltf::Image*, const int, std::string*, std::string*, int, int,
-                const unsigned char*, int, void*) {
+bool skip_image(tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int,
+                void*) {
   return true;  // images are not decoded: only their file names are used
 }
 
@@ -56,9 +56,7 @@ struct GltfAnimation::Impl {
   std::size_t welded_count = 0;
   std::string texture_path;
 
-  [[noreturn]] void fail(const std::string& what) const {
-    throw IoError(fmt::format("{}: {}", file, what));
-  }
+  [[noreturn]] void fail(const std::string& what) const { throw IoError(fmt::format("{}: {}", file, what)); }
 
   /// Reads accessor `index` as `count` rows of `n` doubles (normalised integers mapped to [0,1]/[-1,1]).
   std::vector<double> read_accessor(int index, int n) const {
@@ -79,7 +77,8 @@ struct GltfAnimation::Impl {
     const int csize = tinygltf::GetComponentSizeInBytes(static_cast<std::uint32_t>(acc.componentType));
     if (csize <= 0) fail(fmt::format("accessor {} has an unknown component type", index));
     const int stride_raw = acc.ByteStride(view);
-    const std::size_t stride = stride_raw > 0 ? static_cast<std::size_t>(stride_raw) : static_cast<std::size_t>(csize * n);
+    const std::size_t stride =
+        stride_raw > 0 ? static_cast<std::size_t>(stride_raw) : static_cast<std::size_t>(csize * n);
     const std::size_t begin = view.byteOffset + acc.byteOffset;
     if (acc.count > 0) {
       const std::size_t last = begin + (acc.count - 1) * stride + static_cast<std::size_t>(csize * n);
@@ -97,15 +96,52 @@ struct GltfAnimation::Impl {
         const unsigned char* q = p + k * csize;
         double v = 0.0;
         switch (acc.componentType) {
-          case TINYGLTF_COMPONENT_TYPE_FLOAT: { float f; std::memcpy(&f, q, 4); v = f; break; }
-          case TINYGLTF_COMPONENT_TYPE_DOUBLE: { std::memcpy(&v, q, 8); break; }
-          case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: v = *q; if (acc.normalized) v /= 255.0; break;
-          case TINYGLTF_COMPONENT_TYPE_BYTE: v = static_cast<std::int8_t>(*q); if (acc.normalized) v = std::max(v / 127.0, -1.0); break;
-          case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: { std::uint16_t s; std::memcpy(&s, q, 2); v = s; if (acc.normalized) v /= 65535.0; break; }
-          case TINYGLTF_COMPONENT_TYPE_SHORT: { std::int16_t s; std::memcpy(&s, q, 2); v = s; if (acc.normalized) v = std::max(v / 32767.0, -1.0); break; }
-          case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: { std::uint32_t s; std::memcpy(&s, q, 4); v = s; break; }
-          case TINYGLTF_COMPONENT_TYPE_INT: { std::int32_t s; std::memcpy(&s, q, 4); v = s; break; }
-          default: fail(fmt::format("accessor {} has an unknown component type", index));
+          case TINYGLTF_COMPONENT_TYPE_FLOAT: {
+            float f;
+            std::memcpy(&f, q, 4);
+            v = f;
+            break;
+          }
+          case TINYGLTF_COMPONENT_TYPE_DOUBLE: {
+            std::memcpy(&v, q, 8);
+            break;
+          }
+          case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+            v = *q;
+            if (acc.normalized) v /= 255.0;
+            break;
+          case TINYGLTF_COMPONENT_TYPE_BYTE:
+            v = static_cast<std::int8_t>(*q);
+            if (acc.normalized) v = std::max(v / 127.0, -1.0);
+            break;
+          case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+            std::uint16_t s;
+            std::memcpy(&s, q, 2);
+            v = s;
+            if (acc.normalized) v /= 65535.0;
+            break;
+          }
+          case TINYGLTF_COMPONENT_TYPE_SHORT: {
+            std::int16_t s;
+            std::memcpy(&s, q, 2);
+            v = s;
+            if (acc.normalized) v = std::max(v / 32767.0, -1.0);
+            break;
+          }
+          case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: {
+            std::uint32_t s;
+            std::memcpy(&s, q, 4);
+            v = s;
+            break;
+          }
+          case TINYGLTF_COMPONENT_TYPE_INT: {
+            std::int32_t s;
+            std::memcpy(&s, q, 4);
+            v = s;
+            break;
+          }
+          default:
+            fail(fmt::format("accessor {} has an unknown component type", index));
         }
         out[i * static_cast<std::size_t>(n) + static_cast<std::size_t>(k)] = v;
       }
@@ -124,13 +160,18 @@ struct GltfAnimation::Impl {
         for (int c = 0; c < 4; ++c)
           for (int r = 0; r < 4; ++r) p.matrix(r, c) = node.matrix[static_cast<std::size_t>(c * 4 + r)];
       }
-      if (node.translation.size() == 3) p.t = Vec3(node.translation[0], node.translation[1], node.translation[2]);
-      if (node.rotation.size() == 4) p.r = Quat(node.rotation[3], node.rotation[0], node.rotation[1], node.rotation[2]).normalized();
+      if (node.translation.size() == 3)
+        p.t = Vec3(node.translation[0], node.translation[1], node.translation[2]);
+      if (node.rotation.size() == 4)
+        p.r = Quat(node.rotation[3], node.rotation[0], node.rotation[1], node.rotation[2]).normalized();
       if (node.scale.size() == 3) p.s = Vec3(node.scale[0], node.scale[1], node.scale[2]);
-      if (!node.weights.empty()) p.weights = node.weights;
-      else if (node.mesh >= 0 && node.mesh < static_cast<int>(model.meshes.size())) p.weights = model.meshes[node.mesh].weights;
+      if (!node.weights.empty())
+        p.weights = node.weights;
+      else if (node.mesh >= 0 && node.mesh < static_cast<int>(model.meshes.size()))
+        p.weights = model.meshes[node.mesh].weights;
       for (int c : node.children) {
-        if (c < 0 || c >= static_cast<int>(model.nodes.size()) || parent[c] != -1 || c == static_cast<int>(i)) {
+        if (c < 0 || c >= static_cast<int>(model.nodes.size()) || parent[c] != -1 ||
+            c == static_cast<int>(i)) {
           fail(fmt::format("node {} has a bad child {}", i, c));
         }
         parent[c] = static_cast<int>(i);
@@ -143,7 +184,8 @@ struct GltfAnimation::Impl {
     int s = model.defaultScene >= 0 ? model.defaultScene : (model.scenes.empty() ? -1 : 0);
     if (s >= 0 && s < static_cast<int>(model.scenes.size())) return model.scenes[s].nodes;
     std::vector<int> r;
-    for (std::size_t i = 0; i < parent.size(); ++i) if (parent[i] < 0) r.push_back(static_cast<int>(i));
+    for (std::size_t i = 0; i < parent.size(); ++i)
+      if (parent[i] < 0) r.push_back(static_cast<int>(i));
     return r;
   }
 
@@ -173,15 +215,20 @@ struct GltfAnimation::Impl {
     const tinygltf::Animation& anim = model.animations[clip];
     for (const tinygltf::AnimationChannel& ch : anim.channels) {
       if (ch.target_node < 0 || ch.target_node >= static_cast<int>(pose.size())) continue;
-      if (ch.sampler < 0 || ch.sampler >= static_cast<int>(anim.samplers.size())) fail("bad animation sampler index");
+      if (ch.sampler < 0 || ch.sampler >= static_cast<int>(anim.samplers.size()))
+        fail("bad animation sampler index");
       const tinygltf::AnimationSampler& smp = anim.samplers[ch.sampler];
       const std::vector<double> times = read_accessor(smp.input, 1);
       if (times.empty()) continue;
       int n = 0;
-      if (ch.target_path == "translation" || ch.target_path == "scale") n = 3;
-      else if (ch.target_path == "rotation") n = 4;
-      else if (ch.target_path == "weights") n = 1;
-      else continue;
+      if (ch.target_path == "translation" || ch.target_path == "scale")
+        n = 3;
+      else if (ch.target_path == "rotation")
+        n = 4;
+      else if (ch.target_path == "weights")
+        n = 1;
+      else
+        continue;
       const std::vector<double> values = read_accessor(smp.output, n);
       const bool cubic = smp.interpolation == "CUBICSPLINE";
       const std::size_t keys = times.size();
@@ -193,7 +240,8 @@ struct GltfAnimation::Impl {
         const std::size_t base = cubic ? (3 * k + static_cast<std::size_t>(part)) * width : k * width;
         return values[base + j];
       };
-      std::size_t k1 = static_cast<std::size_t>(std::upper_bound(times.begin(), times.end(), time) - times.begin());
+      std::size_t k1 =
+          static_cast<std::size_t>(std::upper_bound(times.begin(), times.end(), time) - times.begin());
       std::vector<double> out(width);
       if (k1 == 0 || keys == 1) {
         for (std::size_t j = 0; j < width; ++j) out[j] = value(0, j, 1);
@@ -222,10 +270,14 @@ struct GltfAnimation::Impl {
       }
       NodePose& p = pose[ch.target_node];
       p.has_matrix = false;
-      if (ch.target_path == "translation") p.t = Vec3(out[0], out[1], out[2]);
-      else if (ch.target_path == "scale") p.s = Vec3(out[0], out[1], out[2]);
-      else if (ch.target_path == "rotation") p.r = Quat(out[3], out[0], out[1], out[2]).normalized();
-      else p.weights = out;
+      if (ch.target_path == "translation")
+        p.t = Vec3(out[0], out[1], out[2]);
+      else if (ch.target_path == "scale")
+        p.s = Vec3(out[0], out[1], out[2]);
+      else if (ch.target_path == "rotation")
+        p.r = Quat(out[3], out[0], out[1], out[2]).normalized();
+      else
+        p.weights = out;
     }
     return pose;
   }
@@ -244,7 +296,8 @@ struct GltfAnimation::Impl {
     while (!stack.empty()) {
       const int n = stack.back();
       stack.pop_back();
-      if (n < 0 || n >= static_cast<int>(model.nodes.size())) fail(fmt::format("scene names a bad node {}", n));
+      if (n < 0 || n >= static_cast<int>(model.nodes.size()))
+        fail(fmt::format("scene names a bad node {}", n));
       order.push_back(n);
       const auto& ch = model.nodes[n].children;
       for (auto it = ch.rbegin(); it != ch.rend(); ++it) stack.push_back(*it);
@@ -252,11 +305,13 @@ struct GltfAnimation::Impl {
     for (int n : order) {
       const tinygltf::Node& node = model.nodes[n];
       if (node.mesh < 0) continue;
-      if (node.mesh >= static_cast<int>(model.meshes.size())) fail(fmt::format("node {} names a bad mesh", n));
+      if (node.mesh >= static_cast<int>(model.meshes.size()))
+        fail(fmt::format("node {} names a bad mesh", n));
       const tinygltf::Mesh& gm = model.meshes[node.mesh];
       std::vector<Mat4> joint_matrices;
       if (node.skin >= 0) {
-        if (node.skin >= static_cast<int>(model.skins.size())) fail(fmt::format("node {} names a bad skin", n));
+        if (node.skin >= static_cast<int>(model.skins.size()))
+          fail(fmt::format("node {} names a bad skin", n));
         const tinygltf::Skin& skin = model.skins[node.skin];
         std::vector<double> ibm;
         if (skin.inverseBindMatrices >= 0) ibm = read_accessor(skin.inverseBindMatrices, 16);
@@ -273,7 +328,9 @@ struct GltfAnimation::Impl {
       }
       for (const tinygltf::Primitive& prim : gm.primitives) {
         const int mode = prim.mode < 0 ? TINYGLTF_MODE_TRIANGLES : prim.mode;
-        if (mode != TINYGLTF_MODE_TRIANGLES && mode != TINYGLTF_MODE_TRIANGLE_STRIP && mode != TINYGLTF_MODE_TRIANGLE_FAN) continue;
+        if (mode != TINYGLTF_MODE_TRIANGLES && mode != TINYGLTF_MODE_TRIANGLE_STRIP &&
+            mode != TINYGLTF_MODE_TRIANGLE_FAN)
+          continue;
         const auto pos_it = prim.attributes.find("POSITION");
         if (pos_it == prim.attributes.end()) continue;
         std::vector<double> pos = read_accessor(pos_it->second, 3);
@@ -290,12 +347,14 @@ struct GltfAnimation::Impl {
         }
         const auto j_it = prim.attributes.find("JOINTS_0");
         const auto w_it = prim.attributes.find("WEIGHTS_0");
-        const bool skinned = !joint_matrices.empty() && j_it != prim.attributes.end() && w_it != prim.attributes.end();
+        const bool skinned =
+            !joint_matrices.empty() && j_it != prim.attributes.end() && w_it != prim.attributes.end();
         std::vector<double> joints, weights;
         if (skinned) {
           joints = read_accessor(j_it->second, 4);
           weights = read_accessor(w_it->second, 4);
-          if (joints.size() != 4 * nv || weights.size() != 4 * nv) fail("skin attributes differ in size from positions");
+          if (joints.size() != 4 * nv || weights.size() != 4 * nv)
+            fail("skin attributes differ in size from positions");
         }
         const std::uint32_t base = static_cast<std::uint32_t>(mesh.positions.size());
         for (std::size_t i = 0; i < nv; ++i) {
@@ -334,7 +393,8 @@ struct GltfAnimation::Impl {
         } else {
           for (std::size_t i = 0; i < nv; ++i) idx.push_back(static_cast<std::uint32_t>(i));
         }
-        for (std::uint32_t i : idx) if (i >= nv) fail(fmt::format("mesh {} has an index {} out of range (have {})", node.mesh, i, nv));
+        for (std::uint32_t i : idx)
+          if (i >= nv) fail(fmt::format("mesh {} has an index {} out of range (have {})", node.mesh, i, nv));
         auto add = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c) {
           mesh.faces.push_back({base + a, base + b, base + c});
         };
@@ -342,8 +402,10 @@ struct GltfAnimation::Impl {
           for (std::size_t i = 0; i + 2 < idx.size(); i += 3) add(idx[i], idx[i + 1], idx[i + 2]);
         } else if (mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
           for (std::size_t i = 0; i + 2 < idx.size(); ++i) {
-            if (i % 2 == 0) add(idx[i], idx[i + 1], idx[i + 2]);
-            else add(idx[i + 1], idx[i], idx[i + 2]);
+            if (i % 2 == 0)
+              add(idx[i], idx[i + 1], idx[i + 2]);
+            else
+              add(idx[i + 1], idx[i], idx[i + 2]);
           }
         } else {
           for (std::size_t i = 1; i + 1 < idx.size(); ++i) add(idx[0], idx[i], idx[i + 1]);
@@ -426,7 +488,8 @@ GltfAnimation::GltfAnimation(const std::filesystem::path& path, const GltfAnimat
   loader.SetImageLoader(&skip_image, nullptr);
   std::string err, warn;
   std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   const bool ok = ext == ".glb" ? loader.LoadBinaryFromFile(&m.model, &err, &warn, m.file)
                                 : loader.LoadASCIIFromFile(&m.model, &err, &warn, m.file);
   if (!ok) {
@@ -441,7 +504,8 @@ GltfAnimation::GltfAnimation(const std::filesystem::path& path, const GltfAnimat
     for (const auto& s : m.model.animations[a].samplers) {
       if (s.input < 0 || s.input >= static_cast<int>(m.model.accessors.size())) continue;
       const auto& acc = m.model.accessors[s.input];
-      if (acc.maxValues.size() == 1) c.duration = std::max(c.duration, acc.maxValues[0]);
+      if (acc.maxValues.size() == 1)
+        c.duration = std::max(c.duration, acc.maxValues[0]);
       else {
         const std::vector<double> t = m.read_accessor(s.input, 1);
         if (!t.empty()) c.duration = std::max(c.duration, *std::max_element(t.begin(), t.end()));
@@ -453,8 +517,10 @@ GltfAnimation::GltfAnimation(const std::filesystem::path& path, const GltfAnimat
     if (options.clip.empty()) {
       m.clip = 0;
     } else {
-      for (std::size_t a = 0; a < m.clips.size(); ++a) if (m.clips[a].name == options.clip) m.clip = static_cast<int>(a);
-      if (m.clip < 0 && !options.clip.empty() && std::all_of(options.clip.begin(), options.clip.end(), ::isdigit)) {
+      for (std::size_t a = 0; a < m.clips.size(); ++a)
+        if (m.clips[a].name == options.clip) m.clip = static_cast<int>(a);
+      if (m.clip < 0 && !options.clip.empty() &&
+          std::all_of(options.clip.begin(), options.clip.end(), ::isdigit)) {
         const int i = std::stoi(options.clip);
         if (i < static_cast<int>(m.clips.size())) m.clip = i;
       }

@@ -38,9 +38,10 @@ Mesh read_mesh(const std::filesystem::path& path, const ReadOptions& options) {
   const std::string ext = lower_extension(path);
   std::error_code ec;
   if (!is_mesh_file(path)) {
-    throw IoError(fmt::format("{}: unknown mesh format '{}' (expected one of .obj .ply .off "
-                              ".gltf .glb .drc)",
-                              path.string(), ext));
+    throw IoError(
+        fmt::format("{}: unknown mesh format '{}' (expected one of .obj .ply .off "
+                    ".gltf .glb .drc)",
+                    path.string(), ext));
   }
   if (!std::filesystem::exists(path, ec)) {
     throw IoError(fmt::format("{}: no such file", path.string()));
@@ -49,11 +50,16 @@ Mesh read_mesh(const std::filesystem::path& path, const ReadOptions& options) {
     throw IoError(fmt::format("{}: is a directory, not a mesh file", path.string()));
   }
   Mesh mesh;
-  if (ext == ".obj") mesh = detail::read_obj(path, options);
-  else if (ext == ".ply") mesh = detail::read_ply(path, options);
-  else if (ext == ".off") mesh = detail::read_off(path, options);
-  else if (ext == ".drc") mesh = detail::read_draco(path, options);
-  else mesh = detail::read_gltf_scene(path, options);
+  if (ext == ".obj")
+    mesh = detail::read_obj(path, options);
+  else if (ext == ".ply")
+    mesh = detail::read_ply(path, options);
+  else if (ext == ".off")
+    mesh = detail::read_off(path, options);
+  else if (ext == ".drc")
+    mesh = detail::read_draco(path, options);
+  else
+    mesh = detail::read_gltf_scene(path, options);
   detail::drop_index_degenerate_faces(mesh);
   try {
     validate(mesh, path.string());
@@ -66,17 +72,20 @@ Mesh read_mesh(const std::filesystem::path& path, const ReadOptions& options) {
 void check_writable_mesh_path(const std::filesystem::path& path) {
   const std::string ext = lower_extension(path);
   if (ext != ".obj" && ext != ".ply" && ext != ".off") {
-    throw IoError(fmt::format("{}: cannot write format '{}' (expected .obj, .ply or .off)",
-                              path.string(), ext));
+    throw IoError(
+        fmt::format("{}: cannot write format '{}' (expected .obj, .ply or .off)", path.string(), ext));
   }
 }
 
 void write_mesh(const std::filesystem::path& path, const Mesh& mesh, const WriteOptions& options) {
   check_writable_mesh_path(path);
   const std::string ext = lower_extension(path);
-  if (ext == ".obj") detail::write_obj(path, mesh, options);
-  else if (ext == ".ply") detail::write_ply(path, mesh, options);
-  else detail::write_off(path, mesh, options);
+  if (ext == ".obj")
+    detail::write_obj(path, mesh, options);
+  else if (ext == ".ply")
+    detail::write_ply(path, mesh, options);
+  else
+    detail::write_off(path, mesh, options);
 }
 
 namespace detail {
@@ -123,8 +132,10 @@ void append_number(std::string& out, double x) {
   char buf[32];
   std::to_chars_result r;
   const float xf = static_cast<float>(x);
-  if (static_cast<double>(xf) == x) r = std::to_chars(buf, buf + sizeof buf, xf);
-  else r = std::to_chars(buf, buf + sizeof buf, x);
+  if (static_cast<double>(xf) == x)
+    r = std::to_chars(buf, buf + sizeof buf, xf);
+  else
+    r = std::to_chars(buf, buf + sizeof buf, x);
   out.append(buf, r.ptr);
 }
 

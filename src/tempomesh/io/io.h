@@ -35,8 +35,7 @@ struct WriteOptions {
 /// Writes `.obj` (with a `.mtl` beside it when the mesh has a texture), binary
 /// little-endian `.ply` or `.off`. Coordinates are written exactly (shortest
 /// round-trip form). Throws `IoError` on an unknown extension or a write failure.
-void write_mesh(const std::filesystem::path& path, const Mesh& mesh,
-                const WriteOptions& options = {});
+void write_mesh(const std::filesystem::path& path, const Mesh& mesh, const WriteOptions& options = {});
 
 /// Throws the IoError `write_mesh` would throw for an extension it cannot write,
 /// so a command can refuse a bad output path before doing any work.

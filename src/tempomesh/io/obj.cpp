@@ -89,8 +89,7 @@ int parse_numbers(std::string_view s, double* out, int max, const Where& where) 
 std::uint32_t resolve_index(long long i, std::size_t count, const char* what, const Where& where) {
   long long r = i > 0 ? i - 1 : static_cast<long long>(count) + i;
   if (i == 0 || r < 0 || r >= static_cast<long long>(count)) {
-    throw IoError(fmt::format("{}: {} index {} out of range ({} defined so far)", where, what, i,
-                              count));
+    throw IoError(fmt::format("{}: {} index {} out of range ({} defined so far)", where, what, i, count));
   }
   return static_cast<std::uint32_t>(r);
 }
@@ -147,7 +146,8 @@ Mesh read_obj(const std::filesystem::path& path, const ReadOptions& options) {
         auto to8 = [](double x) {
           return static_cast<std::uint8_t>(std::lround(std::clamp(x, 0.0, 1.0) * 255.0));
         };
-        if (mesh.colors.size() + 1 < mesh.positions.size()) mesh.colors.resize(mesh.positions.size() - 1, Rgb{200, 200, 200});
+        if (mesh.colors.size() + 1 < mesh.positions.size())
+          mesh.colors.resize(mesh.positions.size() - 1, Rgb{200, 200, 200});
         mesh.colors.push_back({to8(c[3]), to8(c[4]), to8(c[5])});
       }
     } else if (line.starts_with("vt") && line.size() > 2 && is_space(line[2])) {
@@ -249,8 +249,10 @@ void write_obj(const std::filesystem::path& path, const Mesh& mesh, const WriteO
   const std::string material_name = mesh.material_name.empty() ? "material0" : mesh.material_name;
   if (material) out += fmt::format("mtllib {}\nusemtl {}\n", mtl_path.filename().string(), material_name);
   for (const Vec3& p : mesh.positions) append_line(out, "v", p);
-  if (uv) for (const Vec2& t : mesh.uvs) append_line(out, "vt", t);
-  if (nrm) for (const Vec3& n : mesh.normals) append_line(out, "vn", n);
+  if (uv)
+    for (const Vec2& t : mesh.uvs) append_line(out, "vt", t);
+  if (nrm)
+    for (const Vec3& n : mesh.normals) append_line(out, "vn", n);
   for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
     out += 'f';
     for (int k = 0; k < 3; ++k) {
@@ -273,8 +275,8 @@ void write_obj(const std::filesystem::path& path, const Mesh& mesh, const WriteO
     // relative to its own folder so the output folder can be moved whole.
     std::error_code ec;
     const std::filesystem::path texture = std::filesystem::absolute(mesh.texture_path, ec);
-    std::filesystem::path ref = std::filesystem::proximate(
-        texture, std::filesystem::absolute(path, ec).parent_path(), ec);
+    std::filesystem::path ref =
+        std::filesystem::proximate(texture, std::filesystem::absolute(path, ec).parent_path(), ec);
     if (ec) ref = texture;
     write_file(mtl_path, fmt::format("# written by tempomesh\nnewmtl {}\nKa 1 1 1\nKd 1 1 1\n"
                                      "Ks 0 0 0\nd 1\nillum 1\nmap_Kd {}\n",

@@ -72,9 +72,18 @@ Mesh read_off(const std::filesystem::path& path, const ReadOptions& options) {
   // [ST][C][N][4][n]OFF; only 3-D ASCII variants are supported.
   bool st = false, color = false, normal = false;
   std::size_t i = 0;
-  if (head.compare(i, 2, "ST") == 0) { st = true; i += 2; }
-  if (i < head.size() && head[i] == 'C') { color = true; ++i; }
-  if (i < head.size() && head[i] == 'N') { normal = true; ++i; }
+  if (head.compare(i, 2, "ST") == 0) {
+    st = true;
+    i += 2;
+  }
+  if (i < head.size() && head[i] == 'C') {
+    color = true;
+    ++i;
+  }
+  if (i < head.size() && head[i] == 'N') {
+    normal = true;
+    ++i;
+  }
   if (head.substr(i) != "OFF") in.fail(fmt::format("not an OFF file (header '{}')", head));
   const long long nv = in.integer("vertex count");
   const long long nf = in.integer("face count");

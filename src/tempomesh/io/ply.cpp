@@ -21,10 +21,10 @@ enum class Type : std::uint8_t { i8, u8, i16, u16, i32, u32, f32, f64 };
 
 std::optional<Type> parse_type(const std::string& s) {
   static const std::unordered_map<std::string, Type> types = {
-      {"char", Type::i8},    {"int8", Type::i8},     {"uchar", Type::u8},   {"uint8", Type::u8},
-      {"short", Type::i16},  {"int16", Type::i16},   {"ushort", Type::u16}, {"uint16", Type::u16},
-      {"int", Type::i32},    {"int32", Type::i32},   {"uint", Type::u32},   {"uint32", Type::u32},
-      {"float", Type::f32},  {"float32", Type::f32}, {"double", Type::f64}, {"float64", Type::f64}};
+      {"char", Type::i8},   {"int8", Type::i8},     {"uchar", Type::u8},   {"uint8", Type::u8},
+      {"short", Type::i16}, {"int16", Type::i16},   {"ushort", Type::u16}, {"uint16", Type::u16},
+      {"int", Type::i32},   {"int32", Type::i32},   {"uint", Type::u32},   {"uint32", Type::u32},
+      {"float", Type::f32}, {"float32", Type::f32}, {"double", Type::f64}, {"float64", Type::f64}};
   const auto it = types.find(s);
   if (it == types.end()) return std::nullopt;
   return it->second;
@@ -33,13 +33,17 @@ std::optional<Type> parse_type(const std::string& s) {
 std::size_t type_size(Type t) {
   switch (t) {
     case Type::i8:
-    case Type::u8: return 1;
+    case Type::u8:
+      return 1;
     case Type::i16:
-    case Type::u16: return 2;
+    case Type::u16:
+      return 2;
     case Type::i32:
     case Type::u32:
-    case Type::f32: return 4;
-    case Type::f64: return 8;
+    case Type::f32:
+      return 4;
+    case Type::f64:
+      return 8;
   }
   return 0;
 }
@@ -81,14 +85,40 @@ class BodyReader {
     const bool swap = (format_ == Format::binary_be) == (std::endian::native == std::endian::little);
     if (swap) std::reverse(b, b + n);
     switch (t) {
-      case Type::i8: return static_cast<std::int8_t>(b[0]);
-      case Type::u8: return b[0];
-      case Type::i16: { std::int16_t v; std::memcpy(&v, b, 2); return v; }
-      case Type::u16: { std::uint16_t v; std::memcpy(&v, b, 2); return v; }
-      case Type::i32: { std::int32_t v; std::memcpy(&v, b, 4); return v; }
-      case Type::u32: { std::uint32_t v; std::memcpy(&v, b, 4); return v; }
-      case Type::f32: { float v; std::memcpy(&v, b, 4); return v; }
-      case Type::f64: { double v; std::memcpy(&v, b, 8); return v; }
+      case Type::i8:
+        return static_cast<std::int8_t>(b[0]);
+      case Type::u8:
+        return b[0];
+      case Type::i16: {
+        std::int16_t v;
+        std::memcpy(&v, b, 2);
+        return v;
+      }
+      case Type::u16: {
+        std::uint16_t v;
+        std::memcpy(&v, b, 2);
+        return v;
+      }
+      case Type::i32: {
+        std::int32_t v;
+        std::memcpy(&v, b, 4);
+        return v;
+      }
+      case Type::u32: {
+        std::uint32_t v;
+        std::memcpy(&v, b, 4);
+        return v;
+      }
+      case Type::f32: {
+        float v;
+        std::memcpy(&v, b, 4);
+        return v;
+      }
+      case Type::f64: {
+        double v;
+        std::memcpy(&v, b, 8);
+        return v;
+      }
     }
     return 0.0;
   }
@@ -133,8 +163,10 @@ int find_property(const Element& e, std::initializer_list<const char*> names) {
 std::size_t min_entry_bytes(const Element& e, Format format) {
   std::size_t n = 0;
   for (const Property& p : e.properties) {
-    if (format == Format::ascii) n += 2;  // a digit and a separator
-    else n += p.is_list ? type_size(p.count_type) : type_size(p.type);
+    if (format == Format::ascii)
+      n += 2;  // a digit and a separator
+    else
+      n += p.is_list ? type_size(p.count_type) : type_size(p.type);
   }
   return n;
 }
@@ -168,10 +200,14 @@ Mesh read_ply(const std::filesystem::path& path, const ReadOptions& options) {
     if (word == "format") {
       std::string f;
       ls >> f;
-      if (f == "ascii") format = Format::ascii;
-      else if (f == "binary_little_endian") format = Format::binary_le;
-      else if (f == "binary_big_endian") format = Format::binary_be;
-      else throw bad("unknown format '" + f + "'");
+      if (f == "ascii")
+        format = Format::ascii;
+      else if (f == "binary_little_endian")
+        format = Format::binary_le;
+      else if (f == "binary_big_endian")
+        format = Format::binary_be;
+      else
+        throw bad("unknown format '" + f + "'");
     } else if (word == "element") {
       Element e;
       long long count = -1;
@@ -226,14 +262,14 @@ Mesh read_ply(const std::filesystem::path& path, const ReadOptions& options) {
     in.set_context(&e, 0);
     const std::size_t min_bytes = min_entry_bytes(e, *format);
     if (min_bytes > 0 && e.count > in.remaining() / min_bytes) {
-      in.fail(fmt::format("header says {} entries but only {} bytes remain", e.count,
-                          in.remaining()));
+      in.fail(fmt::format("header says {} entries but only {} bytes remain", e.count, in.remaining()));
     }
     if (e.name == "vertex") {
       have_vertices = true;
       const int ix = find_property(e, {"x"}), iy = find_property(e, {"y"}), iz = find_property(e, {"z"});
       if (ix < 0 || iy < 0 || iz < 0) in.fail("vertex element lacks x, y or z");
-      const int inx = find_property(e, {"nx"}), iny = find_property(e, {"ny"}), inz = find_property(e, {"nz"});
+      const int inx = find_property(e, {"nx"}), iny = find_property(e, {"ny"}),
+                inz = find_property(e, {"nz"});
       const int ir = find_property(e, {"red", "r", "diffuse_red"});
       const int ig = find_property(e, {"green", "g", "diffuse_green"});
       const int ib = find_property(e, {"blue", "b", "diffuse_blue"});
@@ -242,7 +278,8 @@ Mesh read_ply(const std::filesystem::path& path, const ReadOptions& options) {
       const bool normals = options.read_normals && inx >= 0 && iny >= 0 && inz >= 0;
       const bool colors = ir >= 0 && ig >= 0 && ib >= 0;
       const bool uvs = iu >= 0 && iv >= 0;
-      const bool float_color = colors && (e.properties[ir].type == Type::f32 || e.properties[ir].type == Type::f64);
+      const bool float_color =
+          colors && (e.properties[ir].type == Type::f32 || e.properties[ir].type == Type::f64);
       mesh.positions.resize(e.count);
       if (normals) mesh.normals.resize(e.count);
       if (colors) mesh.colors.resize(e.count);
@@ -297,7 +334,8 @@ Mesh read_ply(const std::filesystem::path& path, const ReadOptions& options) {
           if (n < 0) in.fail("negative list length");
           const auto count = static_cast<std::size_t>(n);
           if (count > in.remaining()) {
-            in.fail(fmt::format("file is truncated (list of {} values, {} bytes left)", count, in.remaining()));
+            in.fail(
+                fmt::format("file is truncated (list of {} values, {} bytes left)", count, in.remaining()));
           }
           for (std::size_t j = 0; j < count; ++j) {
             const double x = in.read(p.type);
@@ -307,14 +345,17 @@ Mesh read_ply(const std::filesystem::path& path, const ReadOptions& options) {
               }
               poly.push_back(static_cast<std::uint32_t>(x));
             } else if (static_cast<int>(k) == it) {
-              if (j % 2 == 0) corner_uv.emplace_back(x, 0.0);
-              else corner_uv.back().y() = x;
+              if (j % 2 == 0)
+                corner_uv.emplace_back(x, 0.0);
+              else
+                corner_uv.back().y() = x;
             }
           }
         }
         if (poly.size() < 3) in.fail(fmt::format("face has {} vertices, at least 3 needed", poly.size()));
         const bool with_uv = it >= 0 && corner_uv.size() == poly.size();
-        if (it >= 0 && !corner_uv.empty() && !with_uv) in.fail("texcoord list does not match the face's corners");
+        if (it >= 0 && !corner_uv.empty() && !with_uv)
+          in.fail("texcoord list does not match the face's corners");
         const std::size_t base = face_uvs.size();
         if (with_uv) face_uvs.insert(face_uvs.end(), corner_uv.begin(), corner_uv.end());
         for (std::size_t k = 1; k + 1 < poly.size(); ++k) {
@@ -333,12 +374,14 @@ Mesh read_ply(const std::filesystem::path& path, const ReadOptions& options) {
         for (std::size_t c = 0; c < face_uvs.size(); ++c) {
           const float u = static_cast<float>(face_uvs[c].x());
           const float v = static_cast<float>(face_uvs[c].y());
-          std::uint64_t key = (std::uint64_t{std::bit_cast<std::uint32_t>(u)} << 32) | std::bit_cast<std::uint32_t>(v);
+          std::uint64_t key =
+              (std::uint64_t{std::bit_cast<std::uint32_t>(u)} << 32) | std::bit_cast<std::uint32_t>(v);
           const auto [pos, inserted] = seen.emplace(key, static_cast<std::uint32_t>(unique.size()));
           if (inserted) unique.push_back(face_uvs[c]);
           remap[c] = pos->second;
         }
-        for (Tri& t : face_uv_tris) for (auto& i : t) i = remap[i];
+        for (Tri& t : face_uv_tris)
+          for (auto& i : t) i = remap[i];
         mesh.uvs = std::move(unique);
         mesh.uv_faces = std::move(face_uv_tris);
       }
@@ -352,7 +395,8 @@ Mesh read_ply(const std::filesystem::path& path, const ReadOptions& options) {
           }
           const double n = in.read(p.count_type);
           if (n < 0) in.fail("negative list length");
-          if (static_cast<std::size_t>(n) > in.remaining()) in.fail("file is truncated (list longer than the rest)");
+          if (static_cast<std::size_t>(n) > in.remaining())
+            in.fail("file is truncated (list longer than the rest)");
           for (std::size_t j = 0; j < static_cast<std::size_t>(n); ++j) in.read(p.type);
         }
       }
@@ -374,7 +418,8 @@ void write_ply(const std::filesystem::path& path, const Mesh& mesh, const WriteO
     vnormals.assign(mesh.positions.size(), Vec3::Zero());
     for (std::size_t f = 0; f < mesh.faces.size(); ++f)
       for (int k = 0; k < 3; ++k) vnormals[mesh.faces[f][k]] += mesh.normals[mesh.normal_faces[f][k]];
-    for (Vec3& n : vnormals) if (n.norm() > 0) n.normalize();
+    for (Vec3& n : vnormals)
+      if (n.norm() > 0) n.normalize();
   }
   std::string out = "ply\nformat binary_little_endian 1.0\ncomment written by tempomesh\n";
   if (uvs && !mesh.texture_path.empty()) {
@@ -398,8 +443,10 @@ void write_ply(const std::filesystem::path& path, const Mesh& mesh, const WriteO
   };
   for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
     for (int k = 0; k < 3; ++k) put(static_cast<float>(mesh.positions[i][k]));
-    if (normals) for (int k = 0; k < 3; ++k) put(static_cast<float>(vnormals[i][k]));
-    if (colors) for (int k = 0; k < 3; ++k) put(mesh.colors[i][k]);
+    if (normals)
+      for (int k = 0; k < 3; ++k) put(static_cast<float>(vnormals[i][k]));
+    if (colors)
+      for (int k = 0; k < 3; ++k) put(mesh.colors[i][k]);
   }
   for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
     put(std::uint8_t{3});

@@ -13,7 +13,8 @@ namespace fs = std::filesystem;
 
 bool is_gltf(const fs::path& p) {
   std::string ext = p.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return ext == ".gltf" || ext == ".glb";
 }
 
@@ -29,7 +30,8 @@ struct NamePattern {
     if (name.compare(0, prefix.size(), prefix) != 0) return -1;
     if (name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0) return -1;
     const std::string digits = name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
-    if (digits.size() > 18 || !std::all_of(digits.begin(), digits.end(), [](unsigned char c) { return std::isdigit(c); })) {
+    if (digits.size() > 18 ||
+        !std::all_of(digits.begin(), digits.end(), [](unsigned char c) { return std::isdigit(c); })) {
       return -1;
     }
     return std::stoll(digits);
@@ -109,7 +111,8 @@ Sequence Sequence::open(const std::string& spec, const SequenceOptions& options)
   if (spec.find('%') != std::string::npos) {
     s.kind_ = "pattern";
     const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
-    if (!fs::is_directory(dir, ec)) throw IoError(fmt::format("{}: folder '{}' does not exist", spec, dir.string()));
+    if (!fs::is_directory(dir, ec))
+      throw IoError(fmt::format("{}: folder '{}' does not exist", spec, dir.string()));
     const NamePattern pattern = parse_pattern(path.filename().string(), spec);
     std::vector<std::pair<long long, fs::path>> found;
     for (const auto& entry : fs::directory_iterator(dir, ec)) {
@@ -130,7 +133,8 @@ Sequence Sequence::open(const std::string& spec, const SequenceOptions& options)
     std::sort(s.files_.begin(), s.files_.end(), [](const fs::path& a, const fs::path& b) {
       return natural_less(a.filename().string(), b.filename().string());
     });
-    if (s.files_.empty()) throw IoError(fmt::format("{}: folder holds no mesh files (.obj .ply .off .gltf .glb .drc)", spec));
+    if (s.files_.empty())
+      throw IoError(fmt::format("{}: folder holds no mesh files (.obj .ply .off .gltf .glb .drc)", spec));
     return s;
   }
   if (!fs::exists(path, ec)) throw IoError(fmt::format("{}: no such file or folder", spec));

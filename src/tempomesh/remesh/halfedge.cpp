@@ -5,7 +5,8 @@
 
 namespace tempomesh {
 
-HalfedgeMesh::HalfedgeMesh(const std::vector<Vec3>& positions, const std::vector<Tri>& faces) : pos_(positions) {
+HalfedgeMesh::HalfedgeMesh(const std::vector<Vec3>& positions, const std::vector<Tri>& faces)
+    : pos_(positions) {
   vert_.reserve(3 * faces.size());
   origin_.reserve(faces.size());
   for (std::size_t f = 0; f < faces.size(); ++f) {
@@ -25,7 +26,8 @@ HalfedgeMesh::HalfedgeMesh(const std::vector<Vec3>& positions, const std::vector
   for (std::uint32_t h = 0; h < nh; ++h) ++first[vert_[h] + 1];
   for (std::size_t v = 0; v < pos_.size(); ++v) first[v + 1] += first[v];
   for (std::uint32_t h = 0; h < nh; ++h) incident[first[vert_[h]]++] = h;
-  for (std::size_t v = pos_.size(); v > 0; --v) first[v] = first[v - 1];  // the fill moved each start to the next one's
+  for (std::size_t v = pos_.size(); v > 0; --v)
+    first[v] = first[v - 1];  // the fill moved each start to the next one's
   first[0] = 0;
   // Pair half-edges: an edge is two half-edges of opposite directions and no third one.
   for (std::uint32_t h = 0; h < nh; ++h) {
@@ -47,8 +49,10 @@ HalfedgeMesh::HalfedgeMesh(const std::vector<Vec3>& positions, const std::vector
         lowest = std::min(lowest, g);
       }
     }
-    if (n_reverse == 1 && n_same == 0) link(h, reverse);
-    else if (n_reverse + n_same > 0 && lowest == h) ++repairs_.non_manifold_edges;  // counted once, at its lowest half-edge
+    if (n_reverse == 1 && n_same == 0)
+      link(h, reverse);
+    else if (n_reverse + n_same > 0 && lowest == h)
+      ++repairs_.non_manifold_edges;  // counted once, at its lowest half-edge
   }
   // Vertices: one per fan of faces; extra fans get copies of the vertex.
   out_.assign(pos_.size(), kNone);
@@ -104,7 +108,8 @@ std::uint32_t HalfedgeMesh::find_halfedge(std::uint32_t a, std::uint32_t b) cons
   return found;
 }
 
-std::uint32_t HalfedgeMesh::add_face(std::uint32_t a, std::uint32_t b, std::uint32_t c, std::uint32_t origin) {
+std::uint32_t HalfedgeMesh::add_face(std::uint32_t a, std::uint32_t b, std::uint32_t c,
+                                     std::uint32_t origin) {
   const auto f = static_cast<std::uint32_t>(vert_.size() / 3);
   vert_.insert(vert_.end(), {a, b, c});
   opp_.insert(opp_.end(), 3, kNone);
@@ -135,8 +140,8 @@ std::uint32_t HalfedgeMesh::split(std::uint32_t h, const Vec3& p) {
   // h's face (a, b, c) becomes (a, m, c); the new face is (m, b, c).
   const std::uint32_t g0 = 3 * add_face(m, b, c, origin_[face(h)]);
   vert_[n] = m;
-  hand_over(n, g0 + 1);   // b -> c moves to the new face
-  link(n, g0 + 2);        // m -> c against c -> m
+  hand_over(n, g0 + 1);    // b -> c moves to the new face
+  link(n, g0 + 2);         // m -> c against c -> m
   hflag_[g0] = edge_flag;  // m -> b
   out_[m] = n;
   out_[b] = g0 + 1;
@@ -220,7 +225,8 @@ bool HalfedgeMesh::flip_is_topologically_ok(std::uint32_t h) const {
   if (o == kNone) return false;
   const std::uint32_t a = from(h), b = to(h), c = from(prev(h)), d = from(prev(o));
   if (c == d) return false;
-  if (valence(a) <= (is_boundary_vertex(a) ? 2 : 3) || valence(b) <= (is_boundary_vertex(b) ? 2 : 3)) return false;
+  if (valence(a) <= (is_boundary_vertex(a) ? 2 : 3) || valence(b) <= (is_boundary_vertex(b) ? 2 : 3))
+    return false;
   return find_halfedge(c, d) == kNone;
 }
 
@@ -328,7 +334,8 @@ std::string HalfedgeMesh::check() const {
     if (v == to(h)) return where("half-edge is a loop:", h);
     const std::uint32_t o = opp_[h];
     if (o == kNone) {
-      if (!is_boundary_vertex(v) || !is_boundary_vertex(to(h))) return where("boundary half-edge at a vertex not marked boundary:", h);
+      if (!is_boundary_vertex(v) || !is_boundary_vertex(to(h)))
+        return where("boundary half-edge at a vertex not marked boundary:", h);
       continue;
     }
     if (o >= vert_.size() || vert_[o] == kNone) return where("opposite is dead:", h);
@@ -341,7 +348,8 @@ std::string HalfedgeMesh::check() const {
   for (std::uint32_t v = 0; v < pos_.size(); ++v) {
     if (out_[v] == kNone) continue;
     ++vertices;
-    if (out_[v] >= vert_.size() || vert_[out_[v]] != v) return where("out half-edge does not leave its vertex:", v);
+    if (out_[v] >= vert_.size() || vert_[out_[v]] != v)
+      return where("out half-edge does not leave its vertex:", v);
     bool ok = true, boundary = false;
     std::size_t n = 0;
     for_each_outgoing(v, [&](std::uint32_t h) {

@@ -21,9 +21,10 @@ class HalfedgeMesh {
 
   /// What building from a polygon soup had to repair.
   struct Repairs {
-    std::size_t faces_dropped = 0;         ///< Faces with a repeated vertex index (no area, no orientation).
-    std::size_t non_manifold_edges = 0;    ///< Edges with more than two faces or two faces of the same orientation: left open (boundary).
-    std::size_t vertices_split = 0;        ///< Extra copies made for vertices whose faces form several fans.
+    std::size_t faces_dropped = 0;  ///< Faces with a repeated vertex index (no area, no orientation).
+    std::size_t non_manifold_edges =
+        0;  ///< Edges with more than two faces or two faces of the same orientation: left open (boundary).
+    std::size_t vertices_split = 0;  ///< Extra copies made for vertices whose faces form several fans.
   };
 
   /// Builds the structure. Every face becomes a triangle here; input vertex i
@@ -60,7 +61,9 @@ class HalfedgeMesh {
   [[nodiscard]] bool is_boundary_halfedge(std::uint32_t h) const { return opp_[h] == kNone; }
   [[nodiscard]] bool is_boundary_vertex(std::uint32_t v) const { return (vflag_[v] & kBoundaryVertex) != 0; }
   [[nodiscard]] double length(std::uint32_t h) const { return (pos_[to(h)] - pos_[from(h)]).norm(); }
-  [[nodiscard]] double squared_length(std::uint32_t h) const { return (pos_[to(h)] - pos_[from(h)]).squaredNorm(); }
+  [[nodiscard]] double squared_length(std::uint32_t h) const {
+    return (pos_[to(h)] - pos_[from(h)]).squaredNorm();
+  }
 
   /// Calls fn(h) for every half-edge leaving v (one per incident face).
   template <typename Fn>
@@ -100,10 +103,14 @@ class HalfedgeMesh {
 
   // --- per-vertex flags ----------------------------------------------------
   /// A vertex on a constrained line (boundary, feature or seam).
-  [[nodiscard]] bool on_line(std::uint32_t v) const { return (vflag_[v] & (kBoundaryVertex | kLineVertex)) != 0; }
+  [[nodiscard]] bool on_line(std::uint32_t v) const {
+    return (vflag_[v] & (kBoundaryVertex | kLineVertex)) != 0;
+  }
   [[nodiscard]] bool locked(std::uint32_t v) const { return (vflag_[v] & kLockedVertex) != 0; }
   /// A vertex that smoothing must not move (it may still be collapsed).
-  [[nodiscard]] bool pinned(std::uint32_t v) const { return (vflag_[v] & (kLockedVertex | kPinnedVertex)) != 0; }
+  [[nodiscard]] bool pinned(std::uint32_t v) const {
+    return (vflag_[v] & (kLockedVertex | kPinnedVertex)) != 0;
+  }
   void set_on_line(std::uint32_t v) { vflag_[v] |= kLineVertex; }
   void set_locked(std::uint32_t v) { vflag_[v] |= kLockedVertex; }
   void set_pinned(std::uint32_t v) { vflag_[v] |= kPinnedVertex; }
@@ -165,14 +172,14 @@ class HalfedgeMesh {
   void hand_over(std::uint32_t old_h, std::uint32_t new_h);
 
   std::vector<Vec3> pos_;
-  std::vector<std::uint32_t> out_;   // per vertex; kNone when dead
+  std::vector<std::uint32_t> out_;  // per vertex; kNone when dead
   std::vector<std::uint8_t> vflag_;
-  std::vector<std::uint32_t> vert_;  // per half-edge: origin vertex; kNone in dead faces
-  std::vector<std::uint32_t> opp_;   // per half-edge
-  std::vector<std::uint8_t> hflag_;  // per half-edge: feature
+  std::vector<std::uint32_t> vert_;    // per half-edge: origin vertex; kNone in dead faces
+  std::vector<std::uint32_t> opp_;     // per half-edge
+  std::vector<std::uint8_t> hflag_;    // per half-edge: feature
   std::vector<std::uint32_t> origin_;  // per face
-  std::vector<std::uint32_t> tag_;   // per vertex
-  std::vector<std::uint32_t> mark_;  // per vertex scratch stamps
+  std::vector<std::uint32_t> tag_;     // per vertex
+  std::vector<std::uint32_t> mark_;    // per vertex scratch stamps
   std::uint32_t stamp_ = 0;
   std::size_t live_vertices_ = 0, live_faces_ = 0;
   Repairs repairs_;

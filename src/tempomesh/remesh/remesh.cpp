@@ -9,13 +9,13 @@
 
 #include <algorithm>
 #include <chrono>
-#include <exception>
-#include <thread>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <memory>
 #include <numbers>
 #include <numeric>
+#include <thread>
 #include <tuple>
 
 namespace tempomesh {
@@ -139,7 +139,8 @@ class Remesher {
   [[nodiscard]] std::vector<std::uint64_t> constrained_edges() const {
     std::vector<std::uint64_t> keys;
     for (std::uint32_t h = 0; h < m_.halfedge_slots(); ++h) {
-      if (!m_.face_alive(HalfedgeMesh::face(h)) || !m_.is_edge_representative(h) || !m_.is_constrained(h)) continue;
+      if (!m_.face_alive(HalfedgeMesh::face(h)) || !m_.is_edge_representative(h) || !m_.is_constrained(h))
+        continue;
       const std::uint64_t a = m_.from(h), b = m_.to(h);
       keys.push_back((std::min(a, b) << 32) | std::max(a, b));
     }
@@ -172,14 +173,16 @@ class Remesher {
   /// capture's needle triangles), and their ends would lock vertices.
   void mark_constraints(double L) {
     const bool uv = o_.keep_uv_seams && in_.has_uvs();
-    const double cos_feature = o_.feature_angle > 0 ? std::cos(o_.feature_angle * std::numbers::pi / 180.0) : -2.0;
+    const double cos_feature =
+        o_.feature_angle > 0 ? std::cos(o_.feature_angle * std::numbers::pi / 180.0) : -2.0;
     const auto& origin = m_.face_origin();
     auto uv_of = [&](std::uint32_t h) { return in_.uv_faces[origin[HalfedgeMesh::face(h)]][h % 3]; };
     std::vector<std::uint32_t> dihedral;  // feature edges that are not seams
     for (std::uint32_t h = 0; h < m_.halfedge_slots(); ++h) {
       const std::uint32_t o = m_.opp(h);
       if (o == kNone || o < h) continue;
-      const bool seam = uv && (uv_of(h) != uv_of(HalfedgeMesh::next(o)) || uv_of(HalfedgeMesh::next(h)) != uv_of(o));
+      const bool seam =
+          uv && (uv_of(h) != uv_of(HalfedgeMesh::next(o)) || uv_of(HalfedgeMesh::next(h)) != uv_of(o));
       bool feature = seam;
       if (!feature && cos_feature > -2.0) {
         const Vec3 n0 = face_normal(HalfedgeMesh::face(h)), n1 = face_normal(HalfedgeMesh::face(o));
@@ -247,8 +250,10 @@ class Remesher {
       // feature lines, move only by collapses within the error bound.
       // Straight on, the two directions are opposite (dot -1); a turn of
       // theta gives -cos(theta).
-      if (count[v] == 1 && hard[v]) m_.set_locked(v);
-      else if (hard[v] || count[v] != 2 || -dir[2 * v].dot(dir[2 * v + 1]) < cos_turn) m_.set_pinned(v);
+      if (count[v] == 1 && hard[v])
+        m_.set_locked(v);
+      else if (hard[v] || count[v] != 2 || -dir[2 * v].dot(dir[2 * v + 1]) < cos_turn)
+        m_.set_pinned(v);
     }
   }
 
@@ -318,7 +323,8 @@ class Remesher {
         auto line_error = [&](std::uint32_t w) {
           if (w == v1) return;
           const Vec3& pw = m_.point(w);
-          const double t = std::clamp((p0 - pw).dot(p1 - pw) / std::max((p1 - pw).squaredNorm(), 1e-300), 0.0, 1.0);
+          const double t =
+              std::clamp((p0 - pw).dot(p1 - pw) / std::max((p1 - pw).squaredNorm(), 1e-300), 0.0, 1.0);
           error = std::max(error, (p0 - (pw + t * (p1 - pw))).norm());
         };
         if (m_.is_constrained(g)) line_error(m_.to(g));
@@ -354,8 +360,10 @@ class Remesher {
       // Remove the endpoint with fewer constraints first.
       std::uint32_t first = h, second = o;
       if (o != kNone && (m_.on_line(m_.from(h)) > m_.on_line(m_.to(h)))) std::swap(first, second);
-      if (collapse_ok(first)) collapse_checked(first);
-      else if (second != kNone && collapse_ok(second)) collapse_checked(second);
+      if (collapse_ok(first))
+        collapse_checked(first);
+      else if (second != kNone && collapse_ok(second))
+        collapse_checked(second);
     }
     error_.clear();  // vertices are projected back onto the input before the next pass
   }
@@ -369,8 +377,8 @@ class Remesher {
     const Vec3& d = m_.point(m_.from(HalfedgeMesh::prev(o)));
     const Vec3 n_old = (b - a).cross(c - a) + (a - b).cross(d - b);
     const Vec3 n1 = (c - d).cross(a - d), n2 = (d - c).cross(b - c);
-    return face_turn_ok(n_old, n1, min_area2_) && face_turn_ok(n_old, n2, min_area2_) && n1.squaredNorm() > min_area2_ &&
-           n2.squaredNorm() > min_area2_;
+    return face_turn_ok(n_old, n1, min_area2_) && face_turn_ok(n_old, n2, min_area2_) &&
+           n1.squaredNorm() > min_area2_ && n2.squaredNorm() > min_area2_;
   }
 
   void flip_valence() {
@@ -380,7 +388,8 @@ class Remesher {
     for (std::uint32_t h = 0; h < m_.halfedge_slots(); ++h) {
       const std::uint32_t o = m_.opp(h);
       if (o == kNone || o < h || !live(h) || m_.is_feature(h)) continue;
-      const std::uint32_t a = m_.from(h), b = m_.to(h), c = m_.from(HalfedgeMesh::prev(h)), d = m_.from(HalfedgeMesh::prev(o));
+      const std::uint32_t a = m_.from(h), b = m_.to(h), c = m_.from(HalfedgeMesh::prev(h)),
+                          d = m_.from(HalfedgeMesh::prev(o));
       auto dev = [&](std::uint32_t v, int delta) {
         const int x = valence[v] + delta - target(v);
         return x * x;
@@ -410,7 +419,8 @@ class Remesher {
     parallel_for(nv, [&](std::size_t b, std::size_t e) {
       for (std::size_t v = b; v < e; ++v) {
         double a = 0.0;
-        m_.for_each_outgoing(static_cast<std::uint32_t>(v), [&](std::uint32_t h) { a += normal_[HalfedgeMesh::face(h)].norm(); });
+        m_.for_each_outgoing(static_cast<std::uint32_t>(v),
+                             [&](std::uint32_t h) { a += normal_[HalfedgeMesh::face(h)].norm(); });
         area_[v] = a;
       }
     });
@@ -418,49 +428,52 @@ class Remesher {
     moved_.assign(m_.points().begin(), m_.points().end());
     hint_.resize(nv);
     for (std::uint32_t v = 0; v < nv; ++v) hint_[v] = m_.tag(v);
-    parallel_for(nv, [&](std::size_t b, std::size_t e) {
-      for (std::size_t i = b; i < e; ++i) {
-        const auto v = static_cast<std::uint32_t>(i);
-        if (m_.pinned(v)) continue;
-        const Vec3& p = m_.point(v);
-        ClosestPoint c;
-        if (m_.on_line(v)) {
-          // Along its line: towards the midpoint of its two line neighbours, back onto the input's lines.
-          if (!line_target(v, c)) continue;
-        } else {
-          Vec3 centroid = Vec3::Zero(), normal = Vec3::Zero();
-          double weight = 0.0;
-          m_.for_each_outgoing(v, [&](std::uint32_t h) {
-            const std::uint32_t n = m_.to(h);
-            centroid += area_[n] * m_.point(n);
-            weight += area_[n];
-            normal += normal_[HalfedgeMesh::face(h)];
-          });
-          if (!(weight > 0) || !(normal.squaredNorm() > 0)) continue;
-          normal.normalize();
-          // A tip (a face turned far from the mean normal) stays: relaxing it would wear it down.
-          bool tip = false;
-          m_.for_each_outgoing(v, [&](std::uint32_t h) {
-            const Vec3& fn = normal_[HalfedgeMesh::face(h)];
-            tip = tip || fn.dot(normal) < cos_tip_ * fn.norm();
-          });
-          if (tip) continue;
-          const Vec3 d = centroid / weight - p;
-          c = bvh.closest(p + d - normal * normal.dot(d), m_.tag(v));
-        }
-        const Vec3& q = c.point;
-        bool ok = true;
-        m_.for_each_outgoing(v, [&](std::uint32_t h) {
-          const Vec3& x = m_.point(m_.to(h));
-          const Vec3& y = m_.point(m_.from(HalfedgeMesh::prev(h)));
-          ok = ok && face_turn_ok(normal_[HalfedgeMesh::face(h)], (x - q).cross(y - q), min_area2_);
-        });
-        if (ok) {
-          moved_[v] = q;
-          hint_[v] = c.face;
-        }
-      }
-    }, 2048);
+    parallel_for(
+        nv,
+        [&](std::size_t b, std::size_t e) {
+          for (std::size_t i = b; i < e; ++i) {
+            const auto v = static_cast<std::uint32_t>(i);
+            if (m_.pinned(v)) continue;
+            const Vec3& p = m_.point(v);
+            ClosestPoint c;
+            if (m_.on_line(v)) {
+              // Along its line: towards the midpoint of its two line neighbours, back onto the input's lines.
+              if (!line_target(v, c)) continue;
+            } else {
+              Vec3 centroid = Vec3::Zero(), normal = Vec3::Zero();
+              double weight = 0.0;
+              m_.for_each_outgoing(v, [&](std::uint32_t h) {
+                const std::uint32_t n = m_.to(h);
+                centroid += area_[n] * m_.point(n);
+                weight += area_[n];
+                normal += normal_[HalfedgeMesh::face(h)];
+              });
+              if (!(weight > 0) || !(normal.squaredNorm() > 0)) continue;
+              normal.normalize();
+              // A tip (a face turned far from the mean normal) stays: relaxing it would wear it down.
+              bool tip = false;
+              m_.for_each_outgoing(v, [&](std::uint32_t h) {
+                const Vec3& fn = normal_[HalfedgeMesh::face(h)];
+                tip = tip || fn.dot(normal) < cos_tip_ * fn.norm();
+              });
+              if (tip) continue;
+              const Vec3 d = centroid / weight - p;
+              c = bvh.closest(p + d - normal * normal.dot(d), m_.tag(v));
+            }
+            const Vec3& q = c.point;
+            bool ok = true;
+            m_.for_each_outgoing(v, [&](std::uint32_t h) {
+              const Vec3& x = m_.point(m_.to(h));
+              const Vec3& y = m_.point(m_.from(HalfedgeMesh::prev(h)));
+              ok = ok && face_turn_ok(normal_[HalfedgeMesh::face(h)], (x - q).cross(y - q), min_area2_);
+            });
+            if (ok) {
+              moved_[v] = q;
+              hint_[v] = c.face;
+            }
+          }
+        },
+        2048);
     for (std::uint32_t v = 0; v < nv; ++v) {
       m_.set_point(v, moved_[v]);
       m_.set_tag(v, hint_[v]);  // the input face each vertex lies on: the next query's first guess
@@ -468,8 +481,8 @@ class Remesher {
   }
 
   [[nodiscard]] bool bad_face(std::uint32_t f, double cos_lo, double cos_hi) const {
-    const auto [smallest, largest] =
-        triangle_cos_range(m_.point(m_.from(3 * f)), m_.point(m_.from(3 * f + 1)), m_.point(m_.from(3 * f + 2)));
+    const auto [smallest, largest] = triangle_cos_range(
+        m_.point(m_.from(3 * f)), m_.point(m_.from(3 * f + 1)), m_.point(m_.from(3 * f + 2)));
     return smallest > cos_lo || largest < cos_hi;
   }
 
@@ -556,7 +569,8 @@ class Remesher {
   /// their short edge (a checked collapse), then the corners of what is left
   /// are smoothed. Returns whether any bad triangle was found.
   bool repair_bad_triangles() {
-    const double cos_lo = std::cos(o_.min_angle * std::numbers::pi / 180.0), cos_hi = std::cos(o_.max_angle * std::numbers::pi / 180.0);
+    const double cos_lo = std::cos(o_.min_angle * std::numbers::pi / 180.0),
+                 cos_hi = std::cos(o_.max_angle * std::numbers::pi / 180.0);
     std::vector<std::uint32_t> bad;
     for (std::uint32_t f = 0; f < m_.face_slots(); ++f) {
       if (m_.face_alive(f) && bad_face(f, cos_lo, cos_hi)) bad.push_back(f);
@@ -571,11 +585,14 @@ class Remesher {
       for (std::uint32_t k = 1; k < 3; ++k) {
         if (l[k] < l[shortest - 3 * f]) shortest = 3 * f + k;
       }
-      const double ls = l[shortest - 3 * f], lmid = std::min(l[(shortest - 3 * f + 1) % 3], l[(shortest - 3 * f + 2) % 3]);
+      const double ls = l[shortest - 3 * f],
+                   lmid = std::min(l[(shortest - 3 * f + 1) % 3], l[(shortest - 3 * f + 2) % 3]);
       if (ls > 0.25 * lmid) continue;  // shorter than half the next side
       const std::uint32_t o = m_.opp(shortest);
-      if (collapse_ok(shortest)) collapse_checked(shortest);
-      else if (o != kNone && collapse_ok(o)) collapse_checked(o);
+      if (collapse_ok(shortest))
+        collapse_checked(shortest);
+      else if (o != kNone && collapse_ok(o))
+        collapse_checked(o);
     }
     const TriangleBvh& bvh = bvh_.get();
     for (int pass = 0; pass < 2; ++pass) {
@@ -590,15 +607,20 @@ class Remesher {
   /// Flips on the triangles still outside [min_angle, max_angle], kept where
   /// they raise the smaller of the two faces' minimum angles.
   void angle_pass() {
-    const double cos_lo = std::cos(o_.min_angle * std::numbers::pi / 180.0), cos_hi = std::cos(o_.max_angle * std::numbers::pi / 180.0);
-    auto cos_range = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c) { return triangle_cos_range(m_.point(a), m_.point(b), m_.point(c)); };
+    const double cos_lo = std::cos(o_.min_angle * std::numbers::pi / 180.0),
+                 cos_hi = std::cos(o_.max_angle * std::numbers::pi / 180.0);
+    auto cos_range = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c) {
+      return triangle_cos_range(m_.point(a), m_.point(b), m_.point(c));
+    };
     auto bad = [&](std::pair<double, double> r) { return r.first > cos_lo || r.second < cos_hi; };
     const std::size_t nf = m_.face_slots();
     std::vector<std::pair<double, double>> range(nf);
     parallel_for(nf, [&](std::size_t b, std::size_t e) {
       for (std::size_t f = b; f < e; ++f) {
         const auto g = static_cast<std::uint32_t>(3 * f);
-        range[f] = m_.face_alive(static_cast<std::uint32_t>(f)) ? cos_range(m_.from(g), m_.from(g + 1), m_.from(g + 2)) : std::pair{0.0, 0.0};
+        range[f] = m_.face_alive(static_cast<std::uint32_t>(f))
+                       ? cos_range(m_.from(g), m_.from(g + 1), m_.from(g + 2))
+                       : std::pair{0.0, 0.0};
       }
     });
     for (int pass = 0; pass < 2; ++pass) {
@@ -608,9 +630,11 @@ class Remesher {
         const std::uint32_t f0 = HalfedgeMesh::face(h), f1 = HalfedgeMesh::face(o);
         if (!bad(range[f0]) && !bad(range[f1])) continue;
         if (!flip_keeps_shape(h) || !m_.flip_is_topologically_ok(h)) continue;
-        const std::uint32_t a = m_.from(h), b = m_.to(h), c = m_.from(HalfedgeMesh::prev(h)), d = m_.from(HalfedgeMesh::prev(o));
+        const std::uint32_t a = m_.from(h), b = m_.to(h), c = m_.from(HalfedgeMesh::prev(h)),
+                            d = m_.from(HalfedgeMesh::prev(o));
         const auto r0 = cos_range(d, c, a), r1 = cos_range(c, d, b);  // the faces after the flip
-        if (std::max(r0.first, r1.first) >= std::max(range[f0].first, range[f1].first)) continue;  // smallest angle not raised
+        if (std::max(r0.first, r1.first) >= std::max(range[f0].first, range[f1].first))
+          continue;  // smallest angle not raised
         m_.flip(h);
         range[f0] = r0;
         range[f1] = r1;
@@ -624,8 +648,10 @@ class Remesher {
   BackgroundBvh& bvh_;
   HalfedgeMesh m_;
   std::unique_ptr<TriangleBvh> line_bvh_;  // the input's constrained edges
-  double L_ = 1.0, hi2_ = 0.0, lo2_ = 0.0, min_area2_ = 0.0, max_error_ = 0.0, collapse_error_ = 0.0, cos_tip_ = -2.0;
-  std::vector<double> error_;  // per vertex, during a collapse pass: how far the points it absorbed may lie from the surface
+  double L_ = 1.0, hi2_ = 0.0, lo2_ = 0.0, min_area2_ = 0.0, max_error_ = 0.0, collapse_error_ = 0.0,
+         cos_tip_ = -2.0;
+  std::vector<double>
+      error_;  // per vertex, during a collapse pass: how far the points it absorbed may lie from the surface
   std::vector<Vec3> normal_, moved_;
   std::vector<std::uint32_t> hint_;
   std::vector<double> area_;
@@ -641,8 +667,8 @@ class Remesher {
 /// point) that picks the side the face is on. Corners of one vertex with
 /// equal UVs (to 1e-7) share one UV index. `origin` (an input face per output
 /// face, near it) seeds the searches.
-void transfer_uvs(const Mesh& in, const TriangleBvh& bvh, Mesh& out, const std::vector<std::uint64_t>& constrained,
-                  const std::vector<std::uint32_t>& origin) {
+void transfer_uvs(const Mesh& in, const TriangleBvh& bvh, Mesh& out,
+                  const std::vector<std::uint64_t>& constrained, const std::vector<std::uint32_t>& origin) {
   Mesh uv_mesh;
   uv_mesh.positions.resize(in.uvs.size());
   uv_mesh.faces = in.uv_faces;
@@ -673,11 +699,14 @@ void transfer_uvs(const Mesh& in, const TriangleBvh& bvh, Mesh& out, const std::
     }
   }
   for (std::uint32_t f = 0; f < nf; ++f) parent[f] = find(f);  // flatten: read-only from here on
-  auto centroid = [&](const Tri& t) { return Vec3((out.positions[t[0]] + out.positions[t[1]] + out.positions[t[2]]) / 3.0); };
+  auto centroid = [&](const Tri& t) {
+    return Vec3((out.positions[t[0]] + out.positions[t[1]] + out.positions[t[2]]) / 3.0);
+  };
   // Each face's nearest input face, and each region's chart by majority of its faces' votes.
   std::vector<std::uint32_t> nearest(nf);
   parallel_for(nf, [&](std::size_t b, std::size_t e) {
-    for (std::size_t f = b; f < e; ++f) nearest[f] = bvh.closest(centroid(out.faces[f]), origin.empty() ? UINT32_MAX : origin[f]).face;
+    for (std::size_t f = b; f < e; ++f)
+      nearest[f] = bvh.closest(centroid(out.faces[f]), origin.empty() ? UINT32_MAX : origin[f]).face;
   });
   std::vector<std::pair<std::uint32_t, std::uint32_t>> votes(nf);  // (region, chart)
   for (std::uint32_t f = 0; f < nf; ++f) votes[f] = {parent[f], chart_of[nearest[f]]};
@@ -709,7 +738,8 @@ void transfer_uvs(const Mesh& in, const TriangleBvh& bvh, Mesh& out, const std::
         const Vec3& p = out.positions[t[k]];
         const std::uint32_t f = bvh.closest_in_group(p + 1e-3 * (c - p), nearest[of], chart_of, chart).face;
         const Tri& pt = in.faces[f];
-        const Vec3 bary = closest_point_on_triangle(p, in.positions[pt[0]], in.positions[pt[1]], in.positions[pt[2]]);
+        const Vec3 bary =
+            closest_point_on_triangle(p, in.positions[pt[0]], in.positions[pt[1]], in.positions[pt[2]]);
         const Tri& ut = in.uv_faces[f];
         corner_uv[3 * of + k] = bary[0] * in.uvs[ut[0]] + bary[1] * in.uvs[ut[1]] + bary[2] * in.uvs[ut[2]];
       }
@@ -726,14 +756,17 @@ void transfer_uvs(const Mesh& in, const TriangleBvh& bvh, Mesh& out, const std::
   for (std::uint32_t f = 0; f < nf; ++f)
     for (std::uint32_t k = 0; k < 3; ++k) {
       const Vec2& uv = corner_uv[3 * f + k];
-      corners[3 * f + k] = {out.faces[f][k], region_chart[parent[f]], std::llround(uv.x() * 1e7), std::llround(uv.y() * 1e7), 3 * f + k};
+      corners[3 * f + k] = {out.faces[f][k], region_chart[parent[f]], std::llround(uv.x() * 1e7),
+                            std::llround(uv.y() * 1e7), 3 * f + k};
     }
-  std::sort(corners.begin(), corners.end(), [](const Corner& a, const Corner& b) { return a.key() < b.key(); });
+  std::sort(corners.begin(), corners.end(),
+            [](const Corner& a, const Corner& b) { return a.key() < b.key(); });
   out.uvs.clear();
   out.uv_faces.assign(nf, Tri{0, 0, 0});
   for (std::size_t i = 0; i < corners.size(); ++i) {
     if (i == 0 || corners[i].key() != corners[i - 1].key()) out.uvs.push_back(corner_uv[corners[i].corner]);
-    out.uv_faces[corners[i].corner / 3][corners[i].corner % 3] = static_cast<std::uint32_t>(out.uvs.size() - 1);
+    out.uv_faces[corners[i].corner / 3][corners[i].corner % 3] =
+        static_cast<std::uint32_t>(out.uvs.size() - 1);
   }
 }
 
@@ -776,13 +809,15 @@ RemeshResult remesh(const Mesh& input, const RemeshOptions& options) {
   rep.faces_in = input.faces.size();
   double L = options.target_edge;
   if (!(L > 0)) {
-    const double n = options.target_vertices > 0 ? static_cast<double>(options.target_vertices)
-                                                 : options.target_ratio * static_cast<double>(input.positions.size());
+    const double n = options.target_vertices > 0
+                         ? static_cast<double>(options.target_vertices)
+                         : options.target_ratio * static_cast<double>(input.positions.size());
     if (!(n >= 4)) throw MeshError("remesh: the target vertex count must be at least 4");
     // Equilateral triangles, two per vertex: area = 2 n (sqrt(3) / 4) L^2.
     L = std::sqrt(2.0 * surface_area(input) / (std::sqrt(3.0) * n));
   }
-  if (!(L > 0) || !std::isfinite(L)) throw MeshError("remesh: cannot derive a target edge length (zero area?)");
+  if (!(L > 0) || !std::isfinite(L))
+    throw MeshError("remesh: cannot derive a target edge length (zero area?)");
   // Components smaller than one target triangle (capture debris: a loose sliver a
   // few millimetres long) are below the output's resolution, have no reliable
   // normals to track by, and are dropped.
@@ -796,17 +831,19 @@ RemeshResult remesh(const Mesh& input, const RemeshOptions& options) {
   std::unique_ptr<Remesher> remesher;
   timed(rep.phases.setup, [&] { remesher = std::make_unique<Remesher>(src, options, L, rep, bvh); });
   // An explicit edge length is kept as given; a vertex target steers the length.
-  const std::size_t target_n = options.target_edge > 0 ? 0
-                               : options.target_vertices > 0
-                                   ? options.target_vertices
-                                   : static_cast<std::size_t>(options.target_ratio * static_cast<double>(src.positions.size()));
+  const std::size_t target_n =
+      options.target_edge > 0 ? 0
+      : options.target_vertices > 0
+          ? options.target_vertices
+          : static_cast<std::size_t>(options.target_ratio * static_cast<double>(src.positions.size()));
   remesher->run(L, target_n);
   rep.target_edge = remesher->length();
   r.mesh = remesher->result();
   const std::vector<std::uint64_t> constrained = remesher->constrained_edges();
   rep.feature_edges = constrained.size();
   remesher->edge_stats(rep.edge_mean, rep.edge_stddev);
-  const std::vector<std::uint32_t> origin = src.has_uvs() ? remesher->face_origins() : std::vector<std::uint32_t>{};
+  const std::vector<std::uint32_t> origin =
+      src.has_uvs() ? remesher->face_origins() : std::vector<std::uint32_t>{};
   remesher.reset();  // its half-edge mesh and caches are not needed any more: keep the peak low
   if (src.has_uvs()) timed(rep.phases.uv, [&] { transfer_uvs(src, bvh.get(), r.mesh, constrained, origin); });
   bvh.release();
@@ -820,14 +857,16 @@ RemeshResult remesh(const Mesh& input, const RemeshOptions& options) {
   std::size_t ok = 0;
   constexpr double kDeg = 180.0 / std::numbers::pi;
   for (const Tri& t : r.mesh.faces) {
-    auto [lo, hi] = triangle_angle_range(r.mesh.positions[t[0]], r.mesh.positions[t[1]], r.mesh.positions[t[2]]);
+    auto [lo, hi] =
+        triangle_angle_range(r.mesh.positions[t[0]], r.mesh.positions[t[1]], r.mesh.positions[t[2]]);
     lo *= kDeg;
     hi *= kDeg;
     rep.min_angle = std::min(rep.min_angle, lo);
     rep.max_angle = std::max(rep.max_angle, hi);
     ok += lo >= options.min_angle;
   }
-  rep.fraction_min_angle_ok = r.mesh.faces.empty() ? 0.0 : static_cast<double>(ok) / static_cast<double>(r.mesh.faces.size());
+  rep.fraction_min_angle_ok =
+      r.mesh.faces.empty() ? 0.0 : static_cast<double>(ok) / static_cast<double>(r.mesh.faces.size());
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return r;
 }

@@ -14,7 +14,8 @@ struct RemeshOptions {
   double target_edge = 0.0;
   /// Target vertex count; used when `target_edge` is 0 and this is > 0.
   std::size_t target_vertices = 0;
-  /// Target vertex count as a fraction of the input's; used when both above are 0. Default 0.5 (the paper's halving).
+  /// Target vertex count as a fraction of the input's; used when both above are 0. Default 0.5 (the paper's
+  /// halving).
   double target_ratio = 0.5;
   /// Split / collapse / flip / relax / project rounds. Default 5.
   int iterations = 5;
@@ -36,20 +37,26 @@ struct RemeshOptions {
 /// Figures `remesh` reports.
 struct RemeshReport {
   std::size_t vertices_in = 0, faces_in = 0, vertices_out = 0, faces_out = 0;
-  double target_edge = 0.0;                 ///< The edge length used (after steering towards a vertex target).
+  double target_edge = 0.0;  ///< The edge length used (after steering towards a vertex target).
   double min_angle = 0.0, max_angle = 0.0;  ///< Over all output triangles, degrees.
-  double fraction_min_angle_ok = 0.0;       ///< Share of output triangles whose smallest angle >= options.min_angle.
+  double fraction_min_angle_ok =
+      0.0;  ///< Share of output triangles whose smallest angle >= options.min_angle.
   double edge_mean = 0.0, edge_stddev = 0.0;
-  std::size_t short_features_dropped = 0;    ///< Input edges over the feature angle left free: on feature lines shorter than 2 target edges.
-  std::size_t feature_edges = 0;            ///< Constrained edges in the output (seams, features, boundary).
+  std::size_t short_features_dropped =
+      0;  ///< Input edges over the feature angle left free: on feature lines shorter than 2 target edges.
+  std::size_t feature_edges = 0;  ///< Constrained edges in the output (seams, features, boundary).
   // Repairs of the input (the remesher works around the rest: zero-area
   // faces and duplicate points are collapsed away like any short edge).
-  std::size_t degenerate_faces_dropped = 0;      ///< Faces with a repeated vertex index.
-  std::size_t non_manifold_edges_opened = 0;     ///< Edges of more than two faces (or two of opposite orientation), left as boundary.
-  std::size_t non_manifold_vertices_split = 0;   ///< Extra vertex copies for vertices whose faces form several fans.
-  std::size_t small_component_faces_dropped = 0; ///< Faces of components smaller than one target triangle (debris).
+  std::size_t degenerate_faces_dropped = 0;  ///< Faces with a repeated vertex index.
+  std::size_t non_manifold_edges_opened =
+      0;  ///< Edges of more than two faces (or two of opposite orientation), left as boundary.
+  std::size_t non_manifold_vertices_split =
+      0;  ///< Extra vertex copies for vertices whose faces form several fans.
+  std::size_t small_component_faces_dropped =
+      0;  ///< Faces of components smaller than one target triangle (debris).
   double seconds = 0.0;
-  /// Where the time went (seconds): input BVH and half-edge set-up, the loop's four steps, final angle pass, UV transfer.
+  /// Where the time went (seconds): input BVH and half-edge set-up, the loop's four steps, final angle pass,
+  /// UV transfer.
   struct Phases {
     double setup = 0, split = 0, collapse = 0, flip = 0, relax = 0, angle = 0, uv = 0;
   } phases;

@@ -4,10 +4,10 @@
 #include "tempomesh/core/topology.h"
 #include "tempomesh/io/io.h"
 
-#include <Eigen/Geometry>
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 #include <stb_image_write.h>
+#include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <array>
@@ -38,20 +38,27 @@ struct Capsule {
 // Bones: 0 root, 1 torso, 2 head, 3/4 left upper/lower arm, 5/6 right arm,
 // 7/8 left thigh/shin, 9/10 right leg.
 const std::array<Bone, 11> kBones = {{
-    {-1, {0, 0, 0}},         {0, {0, 950, 0}},     {1, {0, 1450, 0}},
-    {1, {200, 1370, 0}},     {3, {246, 1112, 0}},  {1, {-200, 1370, 0}},
-    {5, {-246, 1112, 0}},    {0, {95, 950, 0}},    {7, {100, 520, 0}},
-    {0, {-95, 950, 0}},      {9, {-100, 520, 0}},
+    {-1, {0, 0, 0}},
+    {0, {0, 950, 0}},
+    {1, {0, 1450, 0}},
+    {1, {200, 1370, 0}},
+    {3, {246, 1112, 0}},
+    {1, {-200, 1370, 0}},
+    {5, {-246, 1112, 0}},
+    {0, {95, 950, 0}},
+    {7, {100, 520, 0}},
+    {0, {-95, 950, 0}},
+    {9, {-100, 520, 0}},
 }};
 
 std::vector<Capsule> make_capsules() {
   std::vector<Capsule> c = {
-      {{0, 1000, 0}, {0, 1320, 0}, 150, 1, 0},     // torso
+      {{0, 1000, 0}, {0, 1320, 0}, 150, 1, 0},       // torso
       {{-60, 1260, 10}, {60, 1260, 10}, 120, 1, 1},  // chest
-      {{-85, 950, 0}, {85, 950, 0}, 115, 0, 2},    // hips
-      {{0, 1390, 0}, {0, 1480, 0}, 52, 2, 3},      // neck
-      {{0, 1585, 10}, {0, 1600, 15}, 105, 2, 4},   // head
-      {{0, 1570, 100}, {0, 1560, 112}, 22, 2, 4},  // nose
+      {{-85, 950, 0}, {85, 950, 0}, 115, 0, 2},      // hips
+      {{0, 1390, 0}, {0, 1480, 0}, 52, 2, 3},        // neck
+      {{0, 1585, 10}, {0, 1600, 15}, 105, 2, 4},     // head
+      {{0, 1570, 100}, {0, 1560, 112}, 22, 2, 4},    // nose
   };
   for (int side : {1, -1}) {
     const double s = side;
@@ -97,19 +104,21 @@ std::array<Affine, kBones.size()> pose_at(double t, double motion) {
   const double w = 2.0 * kPi * t / 2.0;  // 2 s cycle
   std::array<Eigen::Quaterniond, kBones.size()> rot;
   const Vec3 X = Vec3::UnitX(), Y = Vec3::UnitY();
-  auto aa = [&](double angle, const Vec3& axis) { return Eigen::Quaterniond(Eigen::AngleAxisd(motion * angle, axis)); };
+  auto aa = [&](double angle, const Vec3& axis) {
+    return Eigen::Quaterniond(Eigen::AngleAxisd(motion * angle, axis));
+  };
   // Arms lifted a little further from the body (not scaled by motion).
   const Eigen::Quaterniond abduct_left(Eigen::AngleAxisd(0.05, Vec3::UnitZ()));
   const Eigen::Quaterniond abduct_right(Eigen::AngleAxisd(-0.05, Vec3::UnitZ()));
-  rot[0] = aa(0.6 * std::sin(0.5 * w), Y);                      // body turning
-  rot[1] = aa(0.18 * std::sin(w) + 0.1, X);                     // torso bending forward
-  rot[2] = aa(0.25 * std::sin(2 * w), X);                       // head nodding
-  rot[3] = abduct_left * aa(0.7 * std::sin(w), X);                          // left shoulder swing
-  rot[4] = aa(-0.5 - 0.6 * (1 + std::sin(w + 1.0)) / 2, X);     // left elbow bend
-  rot[5] = abduct_right * aa(-0.7 * std::sin(w), X);                         // right shoulder swing
+  rot[0] = aa(0.6 * std::sin(0.5 * w), Y);                   // body turning
+  rot[1] = aa(0.18 * std::sin(w) + 0.1, X);                  // torso bending forward
+  rot[2] = aa(0.25 * std::sin(2 * w), X);                    // head nodding
+  rot[3] = abduct_left * aa(0.7 * std::sin(w), X);           // left shoulder swing
+  rot[4] = aa(-0.5 - 0.6 * (1 + std::sin(w + 1.0)) / 2, X);  // left elbow bend
+  rot[5] = abduct_right * aa(-0.7 * std::sin(w), X);         // right shoulder swing
   rot[6] = aa(-0.5 - 0.6 * (1 + std::sin(w + 1.0 + kPi)) / 2, X);
-  rot[7] = aa(-0.5 * std::sin(w), X);                           // left hip swing
-  rot[8] = aa(0.2 + 0.6 * std::max(0.0, std::sin(w - 0.5)), X); // left knee
+  rot[7] = aa(-0.5 * std::sin(w), X);                            // left hip swing
+  rot[8] = aa(0.2 + 0.6 * std::max(0.0, std::sin(w - 0.5)), X);  // left knee
   rot[9] = aa(0.5 * std::sin(w), X);
   rot[10] = aa(0.2 + 0.6 * std::max(0.0, std::sin(w - 0.5 + kPi)), X);
   std::array<Affine, kBones.size()> T;
@@ -171,10 +180,12 @@ Mesh polygonize(const Vec3& lo, const Vec3& hi, double h, const Vec3& shift) {
   const int ny = static_cast<int>(std::ceil((hi.y() - origin.y()) / h)) + 3;
   const int nz = static_cast<int>(std::ceil((hi.z() - origin.z()) / h)) + 3;
   auto id = [&](int i, int j, int k) {
-    return static_cast<std::int64_t>(i) + static_cast<std::int64_t>(nx) * (j + static_cast<std::int64_t>(ny) * k);
+    return static_cast<std::int64_t>(i) +
+           static_cast<std::int64_t>(nx) * (j + static_cast<std::int64_t>(ny) * k);
   };
   auto pos = [&](int i, int j, int k) { return Vec3(origin + h * Vec3(i, j, k)); };
-  std::vector<double> f(static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny) * static_cast<std::size_t>(nz));
+  std::vector<double> f(static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny) *
+                        static_cast<std::size_t>(nz));
   {
     const unsigned threads = std::max(1u, std::min(4u, std::thread::hardware_concurrency()));
     std::vector<std::thread> pool;
@@ -235,7 +246,8 @@ Mesh polygonize(const Vec3& lo, const Vec3& hi, double h, const Vec3& shift) {
           }
           if (inside == 0 || inside == 4) continue;
           auto ev = [&](int a, int b) {
-            return gid[a] < gid[b] ? edge_point(gid[a], gp[a], gid[b], gp[b]) : edge_point(gid[b], gp[b], gid[a], gp[a]);
+            return gid[a] < gid[b] ? edge_point(gid[a], gp[a], gid[b], gp[b])
+                                   : edge_point(gid[b], gp[b], gid[a], gp[a]);
           };
           std::vector<int> in, outv;
           for (int s = 0; s < 4; ++s) (gv[s] < 0 ? in : outv).push_back(s);
@@ -396,7 +408,8 @@ SampleFigure::SampleFigure(const SampleOptions& options) : options_(options) {
   for (int round = 0; round < 2; ++round) {
     const SampleFrame f = make_frame(T, spacing_, Vec3::Constant(0.5 * spacing_), 0.0);
     if (f.mesh.faces.empty()) throw Error("sample: calibration produced no surface");
-    spacing_ *= std::sqrt(static_cast<double>(f.mesh.faces.size()) / static_cast<double>(options.target_faces));
+    spacing_ *=
+        std::sqrt(static_cast<double>(f.mesh.faces.size()) / static_cast<double>(options.target_faces));
   }
 }
 
@@ -470,7 +483,9 @@ SampleWriteResult write_sample(const std::filesystem::path& dir, const SampleOpt
     result.max_faces = std::max(result.max_faces, f.mesh.faces.size());
     result.min_vertices = std::min(result.min_vertices, f.mesh.positions.size());
     result.max_vertices = std::max(result.max_vertices, f.mesh.positions.size());
-    frames.push_back({{"frame", i}, {"time", f.time}, {"vertices", f.mesh.positions.size()},
+    frames.push_back({{"frame", i},
+                      {"time", f.time},
+                      {"vertices", f.mesh.positions.size()},
                       {"faces", f.mesh.faces.size()}});
     ++result.frames;
     if (progress) progress(i + 1);

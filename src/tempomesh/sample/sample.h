@@ -13,11 +13,11 @@ namespace tempomesh {
 
 /// Options of the sample sequence. Units are millimetres, Y up, +Z forward.
 struct SampleOptions {
-  std::size_t frames = 60;           ///< Number of frames.
-  std::size_t target_faces = 20000;  ///< Approximate faces per frame (sets the grid spacing).
-  double fps = 30.0;                 ///< Frame rate; the walk cycle lasts 2 s.
-  double motion = 1.0;               ///< Scale of every joint angle (0: a still figure).
-  std::uint32_t texture_size = 1024; ///< Side of the square texture atlas, pixels.
+  std::size_t frames = 60;            ///< Number of frames.
+  std::size_t target_faces = 20000;   ///< Approximate faces per frame (sets the grid spacing).
+  double fps = 30.0;                  ///< Frame rate; the walk cycle lasts 2 s.
+  double motion = 1.0;                ///< Scale of every joint angle (0: a still figure).
+  std::uint32_t texture_size = 1024;  ///< Side of the square texture atlas, pixels.
 };
 
 /// One generated frame.

@@ -11,12 +11,18 @@ namespace tempomesh {
 
 const char* key_rule_name(KeyRule r) {
   switch (r) {
-    case KeyRule::first: return "first";
-    case KeyRule::interval: return "interval";
-    case KeyRule::distance: return "distance";
-    case KeyRule::face_delta: return "face_delta";
-    case KeyRule::error: return "error";
-    default: return "none";
+    case KeyRule::first:
+      return "first";
+    case KeyRule::interval:
+      return "interval";
+    case KeyRule::distance:
+      return "distance";
+    case KeyRule::face_delta:
+      return "face_delta";
+    case KeyRule::error:
+      return "error";
+    default:
+      return "none";
   }
 }
 
@@ -25,9 +31,9 @@ struct Tracker::Impl {
   std::size_t count = 0;
   // The current key frame.
   std::size_t key_index = 0;
-  Mesh key;                      // remeshed: the group's connectivity and UVs
+  Mesh key;  // remeshed: the group's connectivity and UVs
   std::size_t key_input_faces = 0;
-  ExtremePoints key_extremes;    // of the remeshed key: six of its vertices
+  ExtremePoints key_extremes;  // of the remeshed key: six of its vertices
   std::unique_ptr<KeyFrameDeformer> deformer;
   double key_distance = 0.0, max_error = 0.0;
   double uncovered_share = 0.0;  // of the key's own frame farther than max_error from the key
@@ -63,7 +69,8 @@ struct Tracker::Impl {
     // dropped, detail finer than its triangles): the coverage rule's baseline.
     const TriangleBvh key_bvh(key, /*signs=*/false);
     std::size_t uncovered = 0;
-    for (double dist : cloud_to_mesh(frame.positions, key_bvh).distances) uncovered += std::abs(dist) > max_error;
+    for (double dist : cloud_to_mesh(frame.positions, key_bvh).distances)
+      uncovered += std::abs(dist) > max_error;
     uncovered_share = static_cast<double>(uncovered) / static_cast<double>(frame.positions.size());
     out.uncovered = uncovered;
     out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -87,8 +94,10 @@ TrackedFrame Tracker::push(const Mesh& frame) {
   const std::size_t faces = frame.faces.size();
   const std::size_t delta = faces > d.key_input_faces ? faces - d.key_input_faces : d.key_input_faces - faces;
   KeyRule rule = KeyRule::none;
-  if (index - d.key_index >= static_cast<std::size_t>(d.o.key_interval)) rule = KeyRule::interval;
-  else if (delta > d.o.key_face_delta) rule = KeyRule::face_delta;
+  if (index - d.key_index >= static_cast<std::size_t>(d.o.key_interval))
+    rule = KeyRule::interval;
+  else if (delta > d.o.key_face_delta)
+    rule = KeyRule::face_delta;
   if (rule != KeyRule::none) return d.make_key(frame, index, rule);
   const TriangleBvh bvh(frame, /*signs=*/false);
   TrackedFrame out;
@@ -119,9 +128,11 @@ TrackedFrame Tracker::push(const Mesh& frame) {
     deformed.positions = x;
     deformed.faces = d.key.faces;
     const TriangleBvh back(deformed, /*signs=*/false);
-    for (double dist : cloud_to_mesh(frame.positions, back).distances) uncovered += std::abs(dist) > d.max_error;
+    for (double dist : cloud_to_mesh(frame.positions, back).distances)
+      uncovered += std::abs(dist) > d.max_error;
   }
-  if (moved > d.key_distance) rule = KeyRule::distance;
+  if (moved > d.key_distance)
+    rule = KeyRule::distance;
   else if (s.mean_abs > d.max_error || out.deform.folded_faces > 0 ||
            static_cast<double>(outliers) > d.o.max_error_share * static_cast<double>(x.size()) ||
            static_cast<double>(uncovered) >

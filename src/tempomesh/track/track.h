@@ -31,8 +31,8 @@ struct TrackOptions {
   /// vertices to the frame above this, or more than `max_error_share` of its
   /// vertices farther than this (a local failure: a hand leaving the face, a part
   /// the fit could not follow), or more than that share of the frame's vertices
-  /// farther than this from the deformed key (a part of the frame it does not cover). 0: 0.2 % of the key's bounding-box diagonal or a
-  /// fifth of its mean edge, whichever is larger.
+  /// farther than this from the deformed key (a part of the frame it does not cover). 0: 0.2 % of the key's
+  /// bounding-box diagonal or a fifth of its mean edge, whichever is larger.
   double max_error = 0.0;
   /// See `max_error`. Default 0.005 (64 vertices of a 12 800-vertex key: a
   /// region lost, not a few stragglers); 1 turns the local test off.
@@ -49,7 +49,7 @@ const char* key_rule_name(KeyRule r);
 
 /// What tracking did with one frame.
 struct TrackedFrame {
-  Mesh mesh;                  ///< Key connectivity and UVs, this frame's positions.
+  Mesh mesh;  ///< Key connectivity and UVs, this frame's positions.
   bool key = false;
   KeyRule rule = KeyRule::none;
   std::size_t key_index = 0;  ///< The frame index of this frame's key frame.
@@ -58,10 +58,11 @@ struct TrackedFrame {
   double extreme_distance = 0.0;
   /// Mean distance of the deformed key to this frame (also when the frame then became a key).
   double deform_error = 0.0;
-  double error = 0.0;         ///< Mean unsigned distance of the output's vertices to the input frame.
+  double error = 0.0;  ///< Mean unsigned distance of the output's vertices to the input frame.
   double error_max = 0.0;
-  std::size_t error_outliers = 0;  ///< Vertices of the deformed key farther than the error bound from the frame.
-  std::size_t uncovered = 0;       ///< Vertices of the frame farther than the error bound from the deformed key.
+  std::size_t error_outliers =
+      0;                      ///< Vertices of the deformed key farther than the error bound from the frame.
+  std::size_t uncovered = 0;  ///< Vertices of the frame farther than the error bound from the deformed key.
   DeformReport deform;        ///< For deformed frames.
   double seconds = 0.0;       ///< Remeshing or deformation, this frame.
   double remesh_seconds = 0.0;
