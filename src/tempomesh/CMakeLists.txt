@@ -28,34 +28,39 @@ tempomesh_stage(sample
   PRIVATE tempomesh::io fmt::fmt nlohmann_json::nlohmann_json Threads::Threads stb)
 target_include_directories(tempomesh_sample PRIVATE ${STB_INCLUDE_DIR})
 
-tempomesh_stage(eval
-  SOURCES eval/bvh.cpp eval/sampling.cpp eval/metrics.cpp eval/error_map.cpp eval/plot.cpp
-          eval/detail/easy_font.cpp
+# Spatial queries every geometric stage shares: closest points on triangles
+# (TriangleBvh), nearest points (PointTree), surface sampling, C2M distances.
+tempomesh_stage(spatial
+  SOURCES spatial/bvh.cpp spatial/sampling.cpp spatial/point_tree.cpp spatial/distance.cpp
   PUBLIC tempomesh::core
+  PRIVATE fmt::fmt Threads::Threads)
+target_include_directories(tempomesh_spatial PRIVATE ${NANOFLANN_INCLUDE_DIR})
+
+tempomesh_stage(eval
+  SOURCES eval/metrics.cpp eval/error_map.cpp eval/plot.cpp eval/detail/easy_font.cpp
+  PUBLIC tempomesh::core tempomesh::spatial
   PRIVATE tempomesh::io fmt::fmt Threads::Threads stb)
-target_include_directories(tempomesh_eval PRIVATE ${STB_INCLUDE_DIR} ${NANOFLANN_INCLUDE_DIR})
+target_include_directories(tempomesh_eval PRIVATE ${STB_INCLUDE_DIR})
 set_source_files_properties(eval/detail/easy_font.cpp PROPERTIES COMPILE_OPTIONS "-w")
 
 tempomesh_stage(remesh
   SOURCES remesh/halfedge.cpp remesh/remesh.cpp
   PUBLIC tempomesh::core
-  PRIVATE tempomesh::eval Threads::Threads)
+  PRIVATE tempomesh::spatial Threads::Threads)
 
 tempomesh_stage(correspond
   SOURCES correspond/correspond.cpp correspond/landmarks.cpp
-  PUBLIC tempomesh::core tempomesh::eval
+  PUBLIC tempomesh::core tempomesh::spatial
   PRIVATE Threads::Threads)
 
 tempomesh_stage(deform
   SOURCES deform/deform.cpp deform/pose_fit.cpp
-  PUBLIC tempomesh::core tempomesh::correspond tempomesh::eval
+  PUBLIC tempomesh::core tempomesh::correspond tempomesh::spatial
   PRIVATE Threads::Threads)
-target_include_directories(tempomesh_deform PRIVATE ${NANOFLANN_INCLUDE_DIR})
 
 tempomesh_stage(track
   SOURCES track/track.cpp
-  PUBLIC tempomesh::core tempomesh::correspond tempomesh::deform tempomesh::remesh
-  PRIVATE tempomesh::eval)
+  PUBLIC tempomesh::core tempomesh::correspond tempomesh::deform tempomesh::remesh tempomesh::spatial)
 
 # The bitstream: coders, container and decoder need only the core (the
 # decoder is meant to be ported to the browser as is).

@@ -2,7 +2,6 @@
 #include "support/shapes.h"
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/geometry.h"
-#include "tempomesh/eval/sampling.h"
 
 #include <gtest/gtest.h>
 
@@ -18,38 +17,6 @@ CompareOptions quick() {
   CompareOptions o;
   o.sampling.count = 50000;
   return o;
-}
-
-TEST(Stats, KnownValues) {
-  const DistanceStats s = distance_stats({-1.0, 1.0, 3.0, -3.0});
-  EXPECT_DOUBLE_EQ(s.mean, 0.0);
-  EXPECT_DOUBLE_EQ(s.mean_abs, 2.0);
-  EXPECT_DOUBLE_EQ(s.rms, std::sqrt(5.0));
-  EXPECT_DOUBLE_EQ(s.stddev, std::sqrt(5.0));
-  EXPECT_DOUBLE_EQ(s.max_abs, 3.0);
-  const DistanceStats big = distance_stats({1e9 + 1, 1e9 - 1});
-  EXPECT_NEAR(big.stddev, 1.0, 1e-6);  // no cancellation
-}
-
-TEST(Sampling, DeterministicAreaProportionalOnTheSurface) {
-  const Mesh m = test::cube(2.0);
-  SamplingOptions o;
-  o.count = 12000;
-  const SurfaceSamples a = sample_surface(m, o), b = sample_surface(m, o);
-  EXPECT_EQ(a.points, b.points);
-  EXPECT_NEAR(static_cast<double>(a.points.size()), 12000.0, 300.0);
-  std::size_t top = 0;
-  for (std::size_t i = 0; i < a.points.size(); ++i) {
-    const Vec3& p = a.points[i];
-    const double to_surface = std::min({p.x(), 2 - p.x(), p.y(), 2 - p.y(), p.z(), 2 - p.z()});
-    EXPECT_NEAR(to_surface, 0.0, 1e-12);
-    top += p.z() == 2.0;
-  }
-  EXPECT_NEAR(static_cast<double>(top) / static_cast<double>(a.points.size()), 1.0 / 6.0, 0.02);
-  o.seed = 2;
-  EXPECT_NE(sample_surface(m, o).points, a.points);
-  o.density = 100.0;  // 24 area units
-  EXPECT_NEAR(static_cast<double>(sample_surface(m, o).points.size()), 2400.0, 150.0);
 }
 
 TEST(Compare, MeshAgainstItselfIsZero) {

@@ -4,10 +4,10 @@
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/geometry.h"
 #include "tempomesh/core/topology.h"
-#include "tempomesh/eval/bvh.h"
 #include "tempomesh/eval/metrics.h"
-#include "tempomesh/eval/sampling.h"
 #include "tempomesh/io/io.h"
+#include "tempomesh/spatial/bvh.h"
+#include "tempomesh/spatial/sampling.h"
 
 #include <gtest/gtest.h>
 

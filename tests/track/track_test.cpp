@@ -1,9 +1,9 @@
 #include "tempomesh/track/track.h"
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/geometry.h"
-#include "tempomesh/eval/bvh.h"
 #include "tempomesh/eval/metrics.h"
 #include "tempomesh/sample/sample.h"
+#include "tempomesh/spatial/bvh.h"
 
 #include <gtest/gtest.h>
 

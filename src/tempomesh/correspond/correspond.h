@@ -4,7 +4,7 @@
 #pragma once
 
 #include "tempomesh/core/mesh.h"
-#include "tempomesh/eval/bvh.h"
+#include "tempomesh/spatial/bvh.h"
 
 #include <array>
 #include <cstdint>

@@ -4,7 +4,7 @@
 #include "tempomesh/core/geometry.h"
 #include "tempomesh/core/parallel.h"
 #include "tempomesh/core/topology.h"
-#include "tempomesh/eval/detail/point_kdtree.h"
+#include "tempomesh/spatial/point_tree.h"
 
 #include <Eigen/Geometry>
 #include <Eigen/SparseCore>
@@ -19,9 +19,6 @@ namespace tempomesh {
 namespace {
 
 using SparseMatrix = Eigen::SparseMatrix<double>;
-
-using Cloud = detail::PointCloudAdaptor;
-using KdTree = detail::PointKdTree;
 
 /// Where entry (r, c) of a compressed column-major matrix is stored (it must be in the pattern).
 std::uint32_t value_slot(const SparseMatrix& A, std::uint32_t r, std::uint32_t c) {
@@ -548,19 +545,15 @@ std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh
       reverse_from.push_back(static_cast<std::uint32_t>(i));
   }
   auto add_reverse_pairs = [&] {
-    Cloud cloud{x};
-    KdTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10));
-    tree.buildIndex();
+    const PointTree tree(x);
     const double cos_max = std::cos(co.max_normal_angle * M_PI / 180.0);
     std::vector<std::uint32_t> nearest(reverse_from.size());
     std::vector<double> dist(reverse_from.size());
     parallel_for(reverse_from.size(), [&](std::size_t b, std::size_t e) {
       for (std::size_t i = b; i < e; ++i) {
-        std::size_t idx = 0;
-        double d2 = 0.0;
-        tree.knnSearch(target.positions[reverse_from[i]].data(), 1, &idx, &d2);
-        nearest[i] = static_cast<std::uint32_t>(idx);
-        dist[i] = std::sqrt(d2);
+        const PointTree::Nearest near = tree.nearest(target.positions[reverse_from[i]]);
+        nearest[i] = static_cast<std::uint32_t>(near.index);
+        dist[i] = std::sqrt(near.squared_distance);
       }
     });
     for (std::size_t i = 0; i < reverse_from.size(); ++i) {

@@ -8,7 +8,7 @@
 
 #include "tempomesh/core/mesh.h"
 #include "tempomesh/correspond/correspond.h"
-#include "tempomesh/eval/bvh.h"
+#include "tempomesh/spatial/bvh.h"
 
 #include <Eigen/SparseCholesky>
 

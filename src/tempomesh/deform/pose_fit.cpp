@@ -2,7 +2,7 @@
 
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/geometry.h"
-#include "tempomesh/eval/metrics.h"
+#include "tempomesh/spatial/distance.h"
 
 #include <chrono>
 #include <cmath>

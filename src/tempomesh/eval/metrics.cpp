@@ -3,7 +3,7 @@
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/geometry.h"
 #include "tempomesh/core/parallel.h"
-#include "tempomesh/eval/detail/point_kdtree.h"
+#include "tempomesh/spatial/point_tree.h"
 
 #include <fmt/format.h>
 
@@ -13,21 +13,14 @@
 namespace tempomesh {
 namespace {
 
-using detail::PointCloudAdaptor;
-using KdTree = detail::PointKdTree;
-
 /// Squared point-to-point and point-to-plane errors of `from` against its nearest neighbour in `to`.
 void nearest_errors(const SurfaceSamples& from, const SurfaceSamples& to, double* mse_point,
                     double* mse_plane) {
-  PointCloudAdaptor adaptor{to.points};
-  KdTree tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(10));
-  tree.buildIndex();
+  const PointTree tree(to.points);
   std::vector<double> d1(from.points.size()), d2(from.points.size());
   parallel_for(from.points.size(), [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
-      std::size_t idx = 0;
-      double dist_sq = 0.0;
-      tree.knnSearch(from.points[i].data(), 1, &idx, &dist_sq);
+      const std::size_t idx = tree.nearest(from.points[i]).index;
       const Vec3 err = from.points[i] - to.points[idx];
       d1[i] = err.squaredNorm();
       const double plane = err.dot(to.normals[idx]);
@@ -63,46 +56,10 @@ void one_way(const SurfaceSamples& s, const TriangleBvh& to, double* mean, doubl
 
 }  // namespace
 
-DistanceStats distance_stats(const std::vector<double>& d) {
-  DistanceStats s;
-  s.count = d.size();
-  if (d.empty()) return s;
-  double sum = 0.0, sum_abs = 0.0, sum_sq = 0.0;
-  for (double x : d) {
-    sum += x;
-    sum_abs += std::abs(x);
-    sum_sq += x * x;
-    s.max_abs = std::max(s.max_abs, std::abs(x));
-  }
-  const double n = static_cast<double>(d.size());
-  s.mean = sum / n;
-  s.mean_abs = sum_abs / n;
-  s.rms = std::sqrt(sum_sq / n);
-  // Two-pass variance: exact even when the mean is large against the spread.
-  double var = 0.0;
-  for (double x : d) var += (x - s.mean) * (x - s.mean);
-  s.stddev = std::sqrt(var / n);
-  return s;
-}
-
 double SurfaceDistance::rms() const {
   const double a = static_cast<double>(test_samples), b = static_cast<double>(ref_samples);
   if (a + b == 0) return 0.0;
   return std::sqrt((a * rms_test_to_ref * rms_test_to_ref + b * rms_ref_to_test * rms_ref_to_test) / (a + b));
-}
-
-CloudToMesh cloud_to_mesh(const std::vector<Vec3>& points, const TriangleBvh& reference, SignRule rule) {
-  if (reference.face_count() == 0) throw MeshError("cloud-to-mesh distance: the reference has no faces");
-  CloudToMesh r;
-  r.distances.resize(points.size());
-  parallel_for(points.size(), [&](std::size_t b, std::size_t e) {
-    for (std::size_t i = b; i < e; ++i) {
-      const ClosestPoint c = reference.closest(points[i]);
-      r.distances[i] = (rule == SignRule::nearest_face ? c.face_sign : c.sign) * c.distance;
-    }
-  });
-  r.stats = distance_stats(r.distances);
-  return r;
 }
 
 DistanceStats correspondence_error(const std::vector<Vec3>& test, const std::vector<Vec3>& truth) {

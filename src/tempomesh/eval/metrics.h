@@ -1,44 +1,18 @@
-// Accuracy metrics: CloudCompare's cloud-to-mesh distance, symmetric surface
-// distance, MPEG D1/D2 PSNR, and correspondence error against ground truth.
+// Accuracy metrics: symmetric surface distance, MPEG D1/D2 PSNR, and
+// correspondence error against ground truth; with CloudCompare's cloud-to-mesh
+// distance (spatial/distance.h) in one `compare` call.
 #pragma once
 
 #include "tempomesh/core/mesh.h"
-#include "tempomesh/eval/bvh.h"
-#include "tempomesh/eval/sampling.h"
+#include "tempomesh/spatial/bvh.h"
+#include "tempomesh/spatial/distance.h"
+#include "tempomesh/spatial/sampling.h"
 
 #include <optional>
 #include <utility>
 #include <vector>
 
 namespace tempomesh {
-
-/// Statistics of a list of (possibly signed) distances, in mesh units.
-struct DistanceStats {
-  std::size_t count = 0;
-  double mean = 0.0;      ///< Mean of the signed values.
-  double stddev = 0.0;    ///< Population standard deviation of the signed values.
-  double mean_abs = 0.0;  ///< Mean of |d|.
-  double rms = 0.0;       ///< sqrt(mean of d^2).
-  double max_abs = 0.0;   ///< Largest |d|.
-};
-DistanceStats distance_stats(const std::vector<double>& d);
-
-/// Cloud-to-mesh distance as CloudCompare's C2M computes it.
-struct CloudToMesh {
-  std::vector<double> distances;  ///< Per query point, signed by the reference's normals (+ outside).
-  DistanceStats stats;
-};
-/// How a cloud-to-mesh distance gets its sign.
-enum class SignRule {
-  nearest_face,   ///< The normal of the nearest triangle, as CloudCompare's C2M does (default).
-  pseudo_normal,  ///< The angle-weighted pseudo-normal of the nearest face, edge or vertex: exact
-                  ///< inside/outside.
-};
-
-/// Distance from every point to the nearest point on `reference`'s triangles,
-/// signed by `rule` (+ on the side the normals point to). Parallel over points.
-CloudToMesh cloud_to_mesh(const std::vector<Vec3>& points, const TriangleBvh& reference,
-                          SignRule rule = SignRule::nearest_face);
 
 /// Distances between two surfaces, both densely sampled, measured both ways.
 struct SurfaceDistance {

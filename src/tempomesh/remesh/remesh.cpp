@@ -4,8 +4,8 @@
 #include "tempomesh/core/geometry.h"
 #include "tempomesh/core/parallel.h"
 #include "tempomesh/core/topology.h"
-#include "tempomesh/eval/bvh.h"
 #include "tempomesh/remesh/halfedge.h"
+#include "tempomesh/spatial/bvh.h"
 
 #include <algorithm>
 #include <chrono>

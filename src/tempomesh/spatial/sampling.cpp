@@ -1,4 +1,4 @@
-#include "tempomesh/eval/sampling.h"
+#include "tempomesh/spatial/sampling.h"
 
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/geometry.h"

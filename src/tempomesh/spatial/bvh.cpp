@@ -1,4 +1,4 @@
-#include "tempomesh/eval/bvh.h"
+#include "tempomesh/spatial/bvh.h"
 
 #include "tempomesh/core/geometry.h"
 

@@ -1,0 +1,147 @@
+#include "tempomesh/core/error.h"
+#include "tempomesh/spatial/bvh.h"
+#include "tempomesh/spatial/distance.h"
+#include "tempomesh/spatial/point_tree.h"
+#include "tempomesh/spatial/sampling.h"
+
+#include "support/shapes.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+
+namespace tempomesh {
+namespace {
+
+TEST(ClosestPointOnTriangle, Regions) {
+  const Vec3 a(0, 0, 0), b(1, 0, 0), c(0, 1, 0);
+  EXPECT_LT((closest_point_on_triangle(Vec3(0.2, 0.2, 1), a, b, c) - Vec3(0.6, 0.2, 0.2)).norm(),
+            1e-12);                                                               // interior
+  EXPECT_EQ(closest_point_on_triangle(Vec3(-1, -1, 0), a, b, c), Vec3(1, 0, 0));  // vertex a
+  EXPECT_LT((closest_point_on_triangle(Vec3(0.5, -2, 0), a, b, c) - Vec3(0.5, 0.5, 0)).norm(),
+            1e-12);  // edge ab
+  EXPECT_LT((closest_point_on_triangle(Vec3(1, 1, 0), a, b, c) - Vec3(0, 0.5, 0.5)).norm(),
+            1e-12);  // edge bc
+  // Degenerate (collinear) triangle still gives a point of it.
+  const Vec3 bary = closest_point_on_triangle(Vec3(5, 1, 0), a, b, Vec3(2, 0, 0));
+  EXPECT_NEAR(bary.sum(), 1.0, 1e-12);
+}
+
+TEST(TriangleBvh, MatchesBruteForce) {
+  Mesh m = test::icosphere(3, 2.0);
+  for (Vec3& p : m.positions) p.x() *= 1.7;  // an ellipsoid, so distances vary
+  const TriangleBvh bvh(m);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-4, 4);
+  for (int i = 0; i < 300; ++i) {
+    const Vec3 p(u(rng), u(rng), u(rng));
+    const ClosestPoint c = bvh.closest(p);
+    EXPECT_NEAR(c.distance, test::point_mesh_distance(p, m), 1e-12);
+    EXPECT_NEAR((c.point - p).norm(), c.distance, 1e-12);
+    const Tri& t = m.faces[c.face];
+    const Vec3 q = c.barycentric[0] * m.positions[t[0]] + c.barycentric[1] * m.positions[t[1]] +
+                   c.barycentric[2] * m.positions[t[2]];
+    EXPECT_LT((q - c.point).norm(), 1e-12);
+  }
+}
+
+TEST(TriangleBvh, SignsInsideAndOutside) {
+  const Mesh m = test::cube(2.0);
+  const TriangleBvh bvh(m);
+  EXPECT_EQ(bvh.closest(Vec3(1, 1, 1)).sign, -1.0);
+  EXPECT_EQ(bvh.closest(Vec3(3, 1, 1)).sign, 1.0);
+  // Off a corner the nearest point is a vertex: the pseudo-normal gets it right.
+  EXPECT_EQ(bvh.closest(Vec3(2.5, 2.5, 2.5)).sign, 1.0);
+  EXPECT_EQ(bvh.closest(Vec3(2.5, 2.5, 1.0)).sign, 1.0);  // off an edge
+  EXPECT_EQ(bvh.closest(Vec3(1.9, 1.9, 1.9)).sign, -1.0);
+  EXPECT_NEAR(bvh.closest(Vec3(2.5, 2.5, 2.5)).distance, std::sqrt(0.75), 1e-12);
+}
+
+TEST(TriangleBvh, EmptyMesh) {
+  const TriangleBvh bvh(Mesh{});
+  EXPECT_EQ(bvh.face_count(), 0u);
+  EXPECT_TRUE(std::isinf(bvh.closest(Vec3::Zero()).distance));
+}
+
+TEST(Stats, KnownValues) {
+  const DistanceStats s = distance_stats({-1.0, 1.0, 3.0, -3.0});
+  EXPECT_DOUBLE_EQ(s.mean, 0.0);
+  EXPECT_DOUBLE_EQ(s.mean_abs, 2.0);
+  EXPECT_DOUBLE_EQ(s.rms, std::sqrt(5.0));
+  EXPECT_DOUBLE_EQ(s.stddev, std::sqrt(5.0));
+  EXPECT_DOUBLE_EQ(s.max_abs, 3.0);
+  const DistanceStats big = distance_stats({1e9 + 1, 1e9 - 1});
+  EXPECT_NEAR(big.stddev, 1.0, 1e-6);  // no cancellation
+}
+
+TEST(Sampling, DeterministicAreaProportionalOnTheSurface) {
+  const Mesh m = test::cube(2.0);
+  SamplingOptions o;
+  o.count = 12000;
+  const SurfaceSamples a = sample_surface(m, o), b = sample_surface(m, o);
+  EXPECT_EQ(a.points, b.points);
+  EXPECT_NEAR(static_cast<double>(a.points.size()), 12000.0, 300.0);
+  std::size_t top = 0;
+  for (std::size_t i = 0; i < a.points.size(); ++i) {
+    const Vec3& p = a.points[i];
+    const double to_surface = std::min({p.x(), 2 - p.x(), p.y(), 2 - p.y(), p.z(), 2 - p.z()});
+    EXPECT_NEAR(to_surface, 0.0, 1e-12);
+    top += p.z() == 2.0;
+  }
+  EXPECT_NEAR(static_cast<double>(top) / static_cast<double>(a.points.size()), 1.0 / 6.0, 0.02);
+  o.seed = 2;
+  EXPECT_NE(sample_surface(m, o).points, a.points);
+  o.density = 100.0;  // 24 area units
+  EXPECT_NEAR(static_cast<double>(sample_surface(m, o).points.size()), 2400.0, 150.0);
+}
+
+TEST(PointTree, NearestMatchesBruteForce) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<Vec3> points(2000);
+  for (Vec3& p : points) p = Vec3(u(rng), u(rng), u(rng));
+  const PointTree tree(points);
+  EXPECT_EQ(tree.size(), points.size());
+  for (int q = 0; q < 300; ++q) {
+    const Vec3 p(1.5 * u(rng), 1.5 * u(rng), 1.5 * u(rng));
+    std::size_t best = 0;
+    for (std::size_t i = 1; i < points.size(); ++i)
+      if ((points[i] - p).squaredNorm() < (points[best] - p).squaredNorm()) best = i;
+    const PointTree::Nearest n = tree.nearest(p);
+    EXPECT_EQ(n.index, best);
+    EXPECT_DOUBLE_EQ(n.squared_distance, (points[best] - p).squaredNorm());
+  }
+  EXPECT_EQ(tree.nearest(points[123]).index, 123u);
+  EXPECT_EQ(tree.nearest(points[123]).squared_distance, 0.0);
+}
+
+TEST(PointTree, EmptySetIsAnError) {
+  const std::vector<Vec3> none;
+  const PointTree tree(none);
+  EXPECT_THROW((void)tree.nearest(Vec3::Zero()), MeshError);
+}
+
+TEST(CloudToMesh, SignedDistancesToACube) {
+  const Mesh cube = test::cube(2.0);  // [0, 2]^3
+  const TriangleBvh bvh(cube);
+  const std::vector<Vec3> points = {Vec3(1, 1, 2.5), Vec3(1, 1, 1.75), Vec3(-0.3, 1, 1), Vec3(3, 3, 2)};
+  const CloudToMesh c = cloud_to_mesh(points, bvh);
+  ASSERT_EQ(c.distances.size(), 4u);
+  EXPECT_NEAR(c.distances[0], 0.5, 1e-12);
+  EXPECT_NEAR(c.distances[1], -0.25, 1e-12);
+  EXPECT_NEAR(c.distances[2], 0.3, 1e-12);
+  EXPECT_NEAR(c.distances[3], std::sqrt(2.0), 1e-12);  // nearest point: the edge x = y = 2
+  EXPECT_EQ(c.stats.count, 4u);
+  EXPECT_NEAR(c.stats.max_abs, std::sqrt(2.0), 1e-12);
+  const CloudToMesh exact = cloud_to_mesh(points, bvh, SignRule::pseudo_normal);
+  EXPECT_NEAR(exact.distances[1], -0.25, 1e-12);
+  EXPECT_NEAR(exact.distances[3], std::sqrt(2.0), 1e-12);
+  const Mesh empty;
+  EXPECT_THROW(cloud_to_mesh(points, TriangleBvh(empty)), MeshError);
+}
+
+}  // namespace
+}  // namespace tempomesh
