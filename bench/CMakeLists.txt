@@ -24,5 +24,5 @@ add_executable(pose_fit pose_fit.cpp)
 target_link_libraries(pose_fit PRIVATE tempomesh::deform tempomesh::eval tempomesh::io tempomesh_options)
 
 add_executable(codec_vs_draco codec_vs_draco.cpp)
-target_link_libraries(codec_vs_draco PRIVATE tempomesh::encode tempomesh::codec tempomesh::track tempomesh::eval tempomesh::io draco::draco
+target_link_libraries(codec_vs_draco PRIVATE tempomesh::pipeline tempomesh::codec tempomesh::track tempomesh::eval tempomesh::io draco::draco
                       fmt::fmt nlohmann_json::nlohmann_json tempomesh_options)

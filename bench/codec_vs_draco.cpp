@@ -15,12 +15,12 @@
 // K-th decoded frame against its input frame, S surface samples per mesh.
 // Prints one row per configuration and the byte
 // ratio at equal PSNR (docs/BENCHMARKS.md).
-#include "tempomesh/codec/encode.h"
 #include "tempomesh/codec/refine.h"
 #include "tempomesh/codec/stream.h"
 #include "tempomesh/core/geometry.h"
 #include "tempomesh/eval/metrics.h"
 #include "tempomesh/io/sequence.h"
+#include "tempomesh/pipeline/encode.h"
 #include "tempomesh/track/track.h"
 
 #include <draco/compression/decode.h>

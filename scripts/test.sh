@@ -16,6 +16,8 @@ bash scripts/format.sh --check
 
 echo "== release build (-Werror)"
 bash scripts/build.sh build -DTEMPOMESH_STRICT=ON
+echo "== layering"
+bash scripts/check_layers.sh build
 echo "== release tests"
 ctest --test-dir build --output-on-failure -j2
 

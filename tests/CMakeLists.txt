@@ -41,11 +41,12 @@ tempomesh_test(deform_test deform/deform_test.cpp tempomesh::deform tempomesh::i
 tempomesh_test(pose_fit_test deform/pose_fit_test.cpp tempomesh::deform)
 tempomesh_test(track_test track/track_test.cpp tempomesh::track tempomesh::sample tempomesh::eval)
 set(test_streams "${CMAKE_CURRENT_SOURCE_DIR}/codec/streams")
-tempomesh_test(codec_test codec/codec_test.cpp tempomesh::codec)
-target_link_libraries(codec_test PRIVATE tempomesh::encode tempomesh::sample)
+tempomesh_test(codec_test codec/codec_test.cpp tempomesh::codec tempomesh::sample)
 target_compile_definitions(codec_test PRIVATE TEMPOMESH_TEST_STREAMS="${test_streams}")
 tempomesh_test(codec_bitstream_test codec/bitstream_test.cpp tempomesh::codec tempomesh::sample)
 target_compile_definitions(codec_bitstream_test PRIVATE TEMPOMESH_TEST_STREAMS="${test_streams}")
+tempomesh_test(pipeline_test pipeline/pipeline_test.cpp tempomesh::pipeline tempomesh::sample)
+target_compile_definitions(pipeline_test PRIVATE TEMPOMESH_TEST_STREAMS="${test_streams}")
 # Writes a new format version's folder of tests/codec/streams/ (golden and
 # must-fail streams, decoded hashes); not a test.
 add_executable(make_test_streams codec/make_test_streams.cpp)

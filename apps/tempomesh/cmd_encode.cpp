@@ -2,9 +2,9 @@
 // report the paper's Table 2 (raw, remeshed, residual) per frame.
 #include "commands.h"
 
-#include "tempomesh/codec/encode.h"
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/progress.h"
+#include "tempomesh/pipeline/encode.h"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>

@@ -68,8 +68,9 @@ tempomesh_stage(codec
   SOURCES codec/mesh_coder.cpp codec/stream.cpp codec/refine.cpp
   PUBLIC tempomesh::core)
 
-# The encoder's pipeline: read -> track -> code.
-tempomesh_stage(encode
-  SOURCES codec/encode.cpp
+# The stages put together: read -> track -> smooth -> code (texture and
+# packaging join here).
+tempomesh_stage(pipeline
+  SOURCES pipeline/encode.cpp pipeline/group_writer.cpp
   PUBLIC tempomesh::codec tempomesh::track tempomesh::io
   PRIVATE fmt::fmt)

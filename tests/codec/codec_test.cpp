@@ -5,11 +5,7 @@
 
 #include "codec/test_streams.h"
 #include "support/shapes.h"
-#include "tempomesh/codec/encode.h"
 #include "tempomesh/codec/refine.h"
-#include "tempomesh/io/io.h"
-#include "tempomesh/sample/sample.h"
-#include "tempomesh/track/track.h"
 
 #include <gtest/gtest.h>
 
@@ -330,110 +326,6 @@ TEST(Stream, FrameRangeDecodesOnlyItsSegments) {
   r.decode([&](std::size_t f, const Mesh&) { got.push_back(f); }, o);
   EXPECT_EQ(got, (std::vector<std::size_t>{2, 3}));
   std::filesystem::remove(path);
-}
-
-TEST(Stream, DecoderMatchesTheWriterAndTheTrackedFrames) {
-  // The encoder's pipeline by hand: track the built-in sample, write, decode.
-  SampleOptions so;
-  so.frames = 6;
-  so.target_faces = 6000;
-  const SampleFigure fig(so);
-  Tracker tracker;
-  const auto path = temp_path("sample.tmv");
-  StreamWriterOptions o;
-  o.tolerance = 1e-3 * bounding_box(fig.frame(0).mesh).diagonal();
-  std::vector<std::vector<Vec3>> expected;  // the writer's decoded positions, key input order
-  std::vector<std::vector<std::uint32_t>> orders;
-  {
-    StreamWriter w(path, o);
-    for (std::size_t i = 0; i < so.frames; ++i) {
-      const TrackedFrame t = tracker.push(fig.frame(i).mesh);
-      if (t.key)
-        w.add_key(t.mesh);
-      else
-        w.add_frame(t.mesh.positions);
-      const std::vector<Vec3> dec = w.decoded_positions();
-      ASSERT_EQ(dec.size(), t.mesh.positions.size());
-      double worst = 0.0;
-      for (std::size_t v = 0; v < dec.size(); ++v)
-        worst = std::max(worst, (dec[v] - t.mesh.positions[v]).norm());
-      EXPECT_LE(worst, o.tolerance * (1 + 1e-9)) << "frame " << i;
-      expected.push_back(dec);
-      orders.push_back(w.vertex_order());
-    }
-    w.finish();
-  }
-  const auto frames = decode_all(StreamReader::open(path));
-  ASSERT_EQ(frames.size(), so.frames);
-  for (const auto& [f, m] : frames) {
-    ASSERT_EQ(m.positions.size(), orders[f].size());
-    for (std::size_t i = 0; i < m.positions.size(); ++i)
-      ASSERT_EQ(m.positions[i], expected[f][orders[f][i]]) << "frame " << f << " vertex " << i;
-  }
-  std::filesystem::remove(path);
-}
-
-TEST(Stream, EncodeSequenceReportsTable2) {
-  SampleOptions so;
-  so.frames = 4;
-  so.target_faces = 5000;
-  const SampleFigure fig(so);
-  const auto dir = temp_path("frames");
-  std::filesystem::create_directories(dir);
-  std::vector<std::filesystem::path> files;
-  for (std::size_t i = 0; i < so.frames; ++i) {
-    files.push_back(dir / ("f" + std::to_string(i) + ".ply"));
-    write_mesh(files.back(), fig.frame(i).mesh);
-  }
-  const auto out = dir / "seq.tmv";
-  const EncodeReport r = encode_sequence(Sequence::from_files(files), out);
-  ASSERT_EQ(r.frames.size(), so.frames);
-  EXPECT_EQ(r.stream_bytes, std::filesystem::file_size(out));
-  EXPECT_GE(r.key_frames, 1u);
-  std::uint64_t sum = 0;
-  std::size_t faces = 0;
-  for (const EncodedFrame& f : r.frames) {
-    sum += f.bytes;
-    faces += f.raw_faces;
-    EXPECT_EQ(f.raw_file_bytes, std::filesystem::file_size(files[f.frame]));
-    EXPECT_GT(f.remeshed_vertices, 0u);
-    EXPECT_LE(f.residual_vertices, f.remeshed_vertices);
-    if (f.key) {
-      EXPECT_EQ(f.residual_vertices, f.remeshed_vertices);
-    }
-  }
-  EXPECT_EQ(faces, r.raw_faces);
-  EXPECT_LT(sum, r.stream_bytes);  // plus headers and the index
-  EXPECT_GT(r.tolerance, 0.0);
-  EXPECT_EQ(StreamReader::open(out).info().frames, so.frames);
-  std::filesystem::remove_all(dir);
-}
-
-TEST(Stream, EncodeSequenceOutputIsPinned) {
-  // The whole encoder (read -> remesh -> track -> smooth -> code) on eight
-  // frames of the sample: the stream's bytes are pinned, so that a change
-  // meant to keep the output (a refactoring) proves it does. A change meant
-  // to improve tracking or coding updates this hash in the same commit.
-  SampleOptions so;
-  so.frames = 8;
-  so.target_faces = 4000;
-  const SampleFigure fig(so);
-  const auto dir = temp_path("pinned");
-  std::filesystem::create_directories(dir);
-  std::vector<std::filesystem::path> files;
-  for (std::size_t i = 0; i < so.frames; ++i) {
-    files.push_back(dir / ("f" + std::to_string(i) + ".ply"));
-    write_mesh(files.back(), fig.frame(i).mesh);
-  }
-  EncodeOptions eo;
-  eo.track.key_interval = 5;
-  eo.track.max_error_share = 1.0;  // only the mean error counts: most frames are tracked
-  const EncodeReport r = encode_sequence(Sequence::from_files(files), dir / "seq.tmv", eo);
-  EXPECT_EQ(r.key_frames, 3u);
-  test::Fnv1a h;
-  h.add_bytes(read_bytes(dir / "seq.tmv"));
-  EXPECT_EQ(h.hex(), "21a9c8d19ddaabd0") << r.stream_bytes << " bytes";
-  std::filesystem::remove_all(dir);
 }
 
 std::filesystem::path stream_file(const std::string& name) { return test::golden_dir() / name; }

@@ -1,9 +1,10 @@
-// The encoder's pipeline (`tempomesh encode`): remesh -> track -> code. Frames
-// are read, tracked and written one at a time; memory holds one segment.
+// The encoder's pipeline (`tempomesh encode`): read -> remesh the key frames
+// -> track -> smooth each group's motion -> code. Frames are read, tracked and
+// written one at a time; memory holds one key-frame group.
 #pragma once
 
-#include "tempomesh/codec/stream.h"
 #include "tempomesh/io/sequence.h"
+#include "tempomesh/pipeline/group_writer.h"
 #include "tempomesh/track/track.h"
 
 #include <cstdint>
@@ -31,9 +32,6 @@ struct EncodeOptions {
   /// noise), and inter frames need far fewer corrections. Default on.
   bool smooth_motion = true;
 };
-
-/// How far smoothing may move a vertex across the surface, as a share of the tolerance.
-inline constexpr double kSmoothNormalShare = 0.5;
 
 /// The default tolerance as a share of the bounding-box diagonal.
 inline constexpr double kDefaultToleranceShare = 2.5e-4;
@@ -75,35 +73,6 @@ struct EncodeReport {
 /// Uncompressed size of a mesh: 12 bytes per position, 8 per UV, 12 per face
 /// and per UV face (float32 and uint32).
 std::uint64_t uncompressed_bytes(const Mesh& mesh);
-
-/// Smooths the vertex trajectories of one group (`frames[k]` is frame k + 1
-/// after the key, `normals[k]` its unit vertex normals): freely along the
-/// surface, by at most `normal_limit` across it; see `EncodeOptions::smooth_motion`.
-/// The key is not moved.
-void smooth_along_surface(const std::vector<Vec3>& key, std::vector<std::vector<Vec3>>& frames,
-                          const std::vector<std::vector<Vec3>>& normals, double normal_limit);
-
-/// Writes tracked frames to a stream group by group: the inter frames of a
-/// group are held until its end so that their motion can be smoothed
-/// (`smooth_along_surface`), then coded. Memory: one group.
-class GroupWriter {
- public:
-  GroupWriter(const std::filesystem::path& path, const StreamWriterOptions& options, bool smooth = true);
-  /// Takes the next tracked frame; returns the frames this call wrote (a key
-  /// frame writes the previous group, then itself).
-  std::vector<CodedFrame> push(const TrackedFrame& frame);
-  /// Writes the last group, the index and the header; returns the frames written.
-  std::vector<CodedFrame> finish();
-  [[nodiscard]] StreamWriter& stream() { return writer_; }
-
- private:
-  std::vector<CodedFrame> flush();
-  StreamWriter writer_;
-  bool smooth_;
-  double normal_limit_;
-  std::vector<Vec3> key_;
-  std::vector<std::vector<Vec3>> positions_, normals_;
-};
 
 /// Tracks `sequence` and writes it to `output` as a .tmv stream. `on_frame` is
 /// called after each frame is written (inter frames wait for the end of their group). Throws Error naming the
