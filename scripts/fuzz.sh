@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Builds the decoder's libFuzzer target (clang, ASan + UBSan) and runs it for a
-# bounded time over a corpus seeded with tests/codec/streams/.
+# bounded time over a corpus seeded with tests/codec/streams/. It compiles the
+# decoder's sources alone (no encoder, no Eigen sparse solver): what the decoder
+# needs is exactly these files and the core.
 # Usage: scripts/fuzz.sh [SECONDS]   (default 60; TEMPOMESH_FUZZ_SECONDS too)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -10,7 +12,8 @@ mkdir -p "$out/corpus"
 src=$root/src/tempomesh
 clang++ -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
   -I "$root/src" -I /usr/include/eigen3 \
-  "$root/tests/codec/fuzz_decode.cpp" "$src/codec/mesh_coder.cpp" "$src/codec/stream.cpp" \
+  "$root/tests/codec/fuzz_decode.cpp" "$src/codec/key_coder.cpp" "$src/codec/detail/inter_state.cpp" \
+  "$src/codec/inter_decoder.cpp" "$src/codec/detail/container.cpp" "$src/codec/stream_reader.cpp" \
   "$src/core/mesh.cpp" "$src/core/geometry.cpp" "$src/core/topology.cpp" -lfmt -o "$out/fuzz_decode"
 # Seeds: every test stream whole (mode 0) and from its first key block on (mode 1).
 for f in "$root"/tests/codec/streams/v*/*.tmv; do

@@ -62,10 +62,15 @@ tempomesh_stage(track
   SOURCES track/track.cpp
   PUBLIC tempomesh::core tempomesh::correspond tempomesh::deform tempomesh::remesh tempomesh::spatial)
 
-# The bitstream: coders, container and decoder need only the core (the
-# decoder is meant to be ported to the browser as is).
+# The bitstream, on the core alone. The decoder's sources (the key coder, the
+# inter decoder and its state, the container and the reader) are standard C++
+# on integers, meant to be compiled as they are for the browser; the encoder
+# adds the lattice fit (Eigen's sparse Cholesky) and the writer.
+set(codec_decoder_sources codec/key_coder.cpp codec/detail/inter_state.cpp codec/inter_decoder.cpp
+    codec/detail/container.cpp codec/stream_reader.cpp)
 tempomesh_stage(codec
-  SOURCES codec/mesh_coder.cpp codec/stream.cpp codec/refine.cpp
+  SOURCES ${codec_decoder_sources} codec/inter_encoder.cpp codec/detail/lattice_fit.cpp codec/stream_writer.cpp
+          codec/refine.cpp
   PUBLIC tempomesh::core)
 
 # The stages put together: read -> track -> smooth -> code (texture and

@@ -1,5 +1,6 @@
-#include "tempomesh/codec/entropy.h"
-#include "tempomesh/codec/mesh_coder.h"
+#include "tempomesh/codec/detail/entropy.h"
+#include "tempomesh/codec/inter_coder.h"
+#include "tempomesh/codec/key_coder.h"
 #include "tempomesh/codec/stream.h"
 #include "tempomesh/core/geometry.h"
 
@@ -451,7 +452,7 @@ TEST(Stream, GarbageIntoTheFrameDecodersIsRejected) {
     } catch (const DecodeError&) {
       ++rejected;
     }
-    codec::InterCoder inter(key.decoded);
+    codec::InterDecoder inter(key.decoded);
     try {
       inter.decode(junk.data(), junk.size(), "junk frame");
     } catch (const DecodeError&) {

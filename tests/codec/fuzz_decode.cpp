@@ -3,7 +3,8 @@
 //   0: a whole stream (header, index or scan, segments with their checksums);
 //   1: a key block (past the checksum: the coder itself);
 //   2: inter frame blocks for a fixed key frame (split at every 0xFF 0x00 pair).
-#include "tempomesh/codec/mesh_coder.h"
+#include "tempomesh/codec/inter_coder.h"
+#include "tempomesh/codec/key_coder.h"
 #include "tempomesh/codec/stream.h"
 #include "tempomesh/core/error.h"
 
@@ -56,9 +57,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       r.decode([](std::size_t, const Mesh&) {}, o, [](const SegmentInfo&, const DecodeError&) {});
     } else if (mode == 1) {
       const codec::KeyFrame k = codec::decode_key(data, size, "fuzz key");
-      codec::InterCoder inter(k);
+      codec::InterDecoder inter(k);
     } else {
-      codec::InterCoder inter(fixed_key());
+      codec::InterDecoder inter(fixed_key());
       std::size_t start = 0;
       for (std::size_t i = 0; i + 1 <= size; ++i) {
         if (i + 1 == size || (data[i] == 0xFF && data[i + 1] == 0x00)) {

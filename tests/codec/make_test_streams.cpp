@@ -4,7 +4,7 @@
 // again: the tool refuses a folder that exists. Older versions' folders stay
 // as they are and keep decoding (or failing with their messages) in the tests.
 #include "codec/test_streams.h"
-#include "tempomesh/codec/bytes.h"
+#include "tempomesh/codec/detail/bytes.h"
 
 #include <cstdio>
 #include <fstream>

@@ -6,8 +6,8 @@
 // by scanning.
 #pragma once
 
-#include "tempomesh/codec/bytes.h"
-#include "tempomesh/codec/mesh_coder.h"
+#include "tempomesh/codec/key_coder.h"
+#include "tempomesh/core/error.h"
 #include "tempomesh/core/mesh.h"
 
 #include <cstdint>
@@ -67,7 +67,7 @@ struct CodedFrame {
   std::size_t vertices = 0, faces = 0;
   std::size_t residual_vertices = 0;  ///< Key: every vertex; inter: those whose prediction needed correcting.
   std::size_t residual_faces = 0;     ///< Key: every face; inter: faces with a corrected vertex.
-  int mode = 0;                       ///< Inter predictor.
+  int predictor = 0;                  ///< Inter frames: the predictor chosen (codec/inter_coder.h).
 };
 
 /// Writes a .tmv stream frame by frame; only the current segment is held.
@@ -92,32 +92,15 @@ class StreamWriter {
   [[nodiscard]] std::vector<Vec3> decoded_positions() const;
   /// The residual step (per axis; a decoded vertex is within half of it, plus
   /// half a fine step, of its input).
-  [[nodiscard]] double step() const { return step_; }
+  [[nodiscard]] double step() const;
   /// The decoder's vertex order of the current segment: entry i is the index,
   /// in the key mesh given to `add_key`, of decoded vertex i.
-  [[nodiscard]] const std::vector<std::uint32_t>& vertex_order() const { return key_.order; }
-  [[nodiscard]] std::uint64_t bytes_written() const { return offset_; }
+  [[nodiscard]] const std::vector<std::uint32_t>& vertex_order() const;
+  [[nodiscard]] std::uint64_t bytes_written() const;
 
  private:
-  void flush_segment();
-  void write(const std::vector<std::uint8_t>& bytes);
-  void note_bbox(const std::vector<codec::IVec3>& q, const codec::Grid3& grid);
-
-  std::filesystem::path path_;
-  std::ofstream out_;
-  StreamWriterOptions options_;
-  double step_ = 0.0, fine_step_ = 0.0;
-  std::uint64_t offset_ = 0;
-  std::uint32_t frames_ = 0;
-  bool finished_ = false;
-  bool has_uvs_ = false;
-  Vec3 bbox_min_, bbox_max_;
-  // Current segment.
-  codec::KeyEncoding key_;
-  std::unique_ptr<codec::InterCoder> inter_;
-  codec::ByteWriter payload_;
-  std::uint32_t segment_first_ = 0, segment_frames_ = 0;
-  std::vector<SegmentInfo> segments_;
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
 };
 
 /// Options for `StreamReader::decode`.

@@ -19,6 +19,14 @@ class IoError : public Error {
   using Error::Error;
 };
 
+/// Encoded data is damaged or not what it claims to be (a .tmv stream, one of
+/// its segments or frames). The message names the file (when known) and the
+/// segment or frame at fault.
+class DecodeError : public Error {
+ public:
+  using Error::Error;
+};
+
 /// A mesh breaks an invariant of `Mesh` (index out of range, NaN, empty...).
 class MeshError : public Error {
  public:

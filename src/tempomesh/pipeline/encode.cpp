@@ -37,7 +37,7 @@ EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::pa
       f.residual_vertices = c.residual_vertices;
       f.residual_faces = c.residual_faces;
       f.bytes = c.bytes;
-      f.predictor = c.mode;
+      f.predictor = c.predictor;
       f.seconds += code_seconds / static_cast<double>(coded.size());
       report.key_frames += f.key;
       report.raw_file_bytes += f.raw_file_bytes;

@@ -1,5 +1,6 @@
 // Little-endian byte writing and checked reading for the .tmv container, and
 // the CRC-32 of its segments. Every read checks the bytes left first.
+// Private to the codec (not installed).
 #pragma once
 
 #include "tempomesh/core/error.h"
@@ -11,13 +12,6 @@
 #include <vector>
 
 namespace tempomesh {
-
-/// A .tmv stream is damaged or not a .tmv stream. The message names the file
-/// (when known) and the segment or frame at fault.
-class DecodeError : public Error {
- public:
-  using Error::Error;
-};
 
 namespace codec {
 

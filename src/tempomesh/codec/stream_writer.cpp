@@ -1,0 +1,231 @@
+#include "tempomesh/codec/stream.h"
+
+#include "tempomesh/codec/detail/bytes.h"
+#include "tempomesh/codec/detail/container.h"
+#include "tempomesh/codec/inter_coder.h"
+#include "tempomesh/core/geometry.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+
+namespace tempomesh {
+
+using namespace codec;
+
+struct StreamWriter::Impl {
+  Impl(const std::filesystem::path& path, const StreamWriterOptions& options);
+  CodedFrame add_key(const Mesh& key);
+  CodedFrame add_frame(const std::vector<Vec3>& positions);
+  void finish();
+  [[nodiscard]] std::vector<Vec3> decoded_positions() const;
+  void flush_segment();
+  void write(const std::vector<std::uint8_t>& bytes);
+  void note_bbox(const std::vector<IVec3>& q, const Grid3& grid);
+
+  std::filesystem::path path_;
+  std::ofstream out_;
+  StreamWriterOptions options_;
+  double step_ = 0.0, fine_step_ = 0.0;
+  std::uint64_t offset_ = 0;
+  std::uint32_t frames_ = 0;
+  bool finished_ = false;
+  bool has_uvs_ = false;
+  Vec3 bbox_min_, bbox_max_;
+  // Current segment.
+  KeyEncoding key_;
+  std::unique_ptr<InterEncoder> inter_;
+  ByteWriter payload_;
+  std::uint32_t segment_first_ = 0, segment_frames_ = 0;
+  std::vector<SegmentInfo> segments_;
+};
+
+StreamWriter::Impl::Impl(const std::filesystem::path& path, const StreamWriterOptions& options)
+    : path_(path), options_(options) {
+  if (!(options.tolerance > 0) || !std::isfinite(options.tolerance))
+    throw Error("stream writer: the tolerance must be a positive number");
+  if (options.uv_bits < 1 || options.uv_bits > 20) throw Error("stream writer: UV bits must be 1..20");
+  // Per axis the error is at most (kQuant + 1) / 2 fine steps: half a fine
+  // step when the input is put on the grid, kQuant / 2 when a residual is
+  // rounded; that is tolerance / sqrt(3), so the distance is at most the tolerance.
+  fine_step_ = 2.0 * options.tolerance / std::sqrt(3.0) / (kQuant + 1);
+  step_ = fine_step_ * kQuant;
+  out_.open(path, std::ios::binary | std::ios::trunc);
+  if (!out_) throw IoError(path.string() + ": cannot create the file");
+  // A provisional header without an index: a reader of an unfinished file scans.
+  StreamInfo info;
+  info.fps = options_.fps;
+  info.tolerance = options_.tolerance;
+  info.units = options_.units;
+  write(header_bytes(info, 0, 0));
+  bbox_min_ = Vec3::Constant(std::numeric_limits<double>::infinity());
+  bbox_max_ = -bbox_min_;
+}
+
+void StreamWriter::Impl::write(const std::vector<std::uint8_t>& bytes) {
+  out_.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  if (!out_) throw IoError(path_.string() + ": write failed");
+  offset_ += bytes.size();
+}
+
+void StreamWriter::Impl::note_bbox(const std::vector<IVec3>& q, const Grid3& grid) {
+  for (const IVec3& p : q) {
+    const Vec3 x = grid.point(p);
+    bbox_min_ = bbox_min_.cwiseMin(x);
+    bbox_max_ = bbox_max_.cwiseMax(x);
+  }
+}
+
+CodedFrame StreamWriter::Impl::add_key(const Mesh& key) {
+  if (finished_) throw Error("stream writer: already finished");
+  flush_segment();
+  validate(key, "key frame " + std::to_string(frames_));
+  // The grid's origin: the key's lowest corner, rounded to the step, so that
+  // the grid is one lattice for the whole stream.
+  Grid3 grid;
+  grid.step = fine_step_;
+  Vec3 lo = key.positions[0];
+  for (const Vec3& p : key.positions) lo = lo.cwiseMin(p);
+  for (int a = 0; a < 3; ++a) grid.origin[a] = std::floor(lo[a] / step_) * step_;
+  // Motion lattice: about kLatticeCells cells along the diagonal (a power of two in grid units).
+  const double cells = bounding_box(key).diagonal() / fine_step_ / kLatticeCells;
+  const auto shift =
+      static_cast<std::uint32_t>(std::clamp(std::lround(std::log2(std::max(cells, 2.0))), 1L, 20L));
+  KeyCoding coding;
+  coding.quant = kQuant;
+  coding.residual_step = kQuant / 2;  // corrections land well inside the tolerance
+  coding.lattice_shift = shift;
+  coding.uv_bits = options_.uv_bits;
+  key_ = encode_key(key, grid, coding);
+  inter_ = std::make_unique<InterEncoder>(key_.decoded);
+  inter_->set_dead_zone(kQuant / 2);
+  has_uvs_ = has_uvs_ || !key_.decoded.uv_faces.empty();
+  payload_ = ByteWriter{};
+  payload_.u32(static_cast<std::uint32_t>(key_.bytes.size()));
+  payload_.bytes(key_.bytes);
+  segment_first_ = frames_;
+  segment_frames_ = 1;
+  note_bbox(key_.decoded.positions, grid);
+  CodedFrame f;
+  f.frame = frames_++;
+  f.key = true;
+  f.bytes = key_.bytes.size() + 4;
+  f.vertices = f.residual_vertices = key_.decoded.positions.size();
+  f.faces = f.residual_faces = key_.decoded.faces.size();
+  return f;
+}
+
+CodedFrame StreamWriter::Impl::add_frame(const std::vector<Vec3>& positions) {
+  if (finished_) throw Error("stream writer: already finished");
+  if (!inter_) throw Error("stream writer: a frame before the first key frame");
+  std::vector<IVec3> q;
+  q.reserve(key_.order.size());
+  for (std::uint32_t v : key_.order) {
+    if (v >= positions.size()) throw Error("stream writer: fewer positions than the key frame has vertices");
+    if (!positions[v].allFinite())
+      throw MeshError("frame " + std::to_string(frames_) + ": vertex " + std::to_string(v) +
+                      " is not finite");
+    q.push_back(key_.decoded.grid.quantize(positions[v]));
+  }
+  InterStats stats;
+  const std::vector<std::uint8_t> block = inter_->encode(q, &stats);
+  payload_.u32(static_cast<std::uint32_t>(block.size()));
+  payload_.bytes(block);
+  ++segment_frames_;
+  note_bbox(q, key_.decoded.grid);
+  CodedFrame f;
+  f.frame = frames_++;
+  f.bytes = block.size() + 4;
+  f.vertices = q.size();
+  f.faces = key_.decoded.faces.size();
+  f.residual_vertices = stats.residual_vertices;
+  f.residual_faces = stats.residual_faces;
+  f.predictor = stats.predictor;
+  return f;
+}
+
+std::vector<Vec3> StreamWriter::Impl::decoded_positions() const {
+  std::vector<Vec3> out;
+  if (!inter_) return out;
+  std::uint32_t n = 0;
+  for (std::uint32_t v : key_.order) n = std::max(n, v + 1);
+  out.assign(n, Vec3::Constant(std::numeric_limits<double>::quiet_NaN()));
+  const auto& cur = inter_->current();
+  for (std::size_t i = 0; i < key_.order.size(); ++i) out[key_.order[i]] = key_.decoded.grid.point(cur[i]);
+  return out;
+}
+
+void StreamWriter::Impl::flush_segment() {
+  if (!inter_) return;
+  if (payload_.size() > kMaxPayload) throw Error("stream writer: segment too large for the format");
+  SegmentHeader h;
+  h.index = static_cast<std::uint32_t>(segments_.size());
+  h.first_frame = segment_first_;
+  h.frames = segment_frames_;
+  h.payload = static_cast<std::uint32_t>(payload_.size());
+  h.crc = crc32(payload_.data().data(), payload_.size());
+  SegmentInfo s;
+  s.offset = offset_;
+  s.bytes = static_cast<std::uint32_t>(kSegmentHeaderSize + payload_.size());
+  s.first_frame = segment_first_;
+  s.frames = segment_frames_;
+  s.vertices = static_cast<std::uint32_t>(key_.decoded.positions.size());
+  s.faces = static_cast<std::uint32_t>(key_.decoded.faces.size());
+  write(segment_header_bytes(h));
+  write(payload_.data());
+  segments_.push_back(s);
+  inter_.reset();
+  payload_ = ByteWriter{};
+}
+
+void StreamWriter::Impl::finish() {
+  if (finished_) return;
+  flush_segment();
+  ByteWriter w;
+  w.u32(kIndexMagic);
+  w.u32(static_cast<std::uint32_t>(segments_.size()));
+  for (const SegmentInfo& s : segments_) {
+    w.u64(s.offset);
+    w.u32(s.bytes);
+    w.u32(s.first_frame);
+    w.u32(s.frames);
+    w.u32(s.vertices);
+    w.u32(s.faces);
+  }
+  w.u32(crc32(w.data().data(), w.size()));
+  const std::uint64_t index_offset = offset_;
+  const auto index_size = static_cast<std::uint32_t>(w.size());
+  write(w.data());
+  StreamInfo info;
+  info.has_uvs = has_uvs_;
+  info.frames = frames_;
+  info.segments = static_cast<std::uint32_t>(segments_.size());
+  info.fps = options_.fps;
+  info.tolerance = options_.tolerance;
+  if (frames_ > 0) {
+    info.bbox_min = bbox_min_;
+    info.bbox_max = bbox_max_;
+  }
+  info.units = options_.units;
+  out_.seekp(0);
+  const std::vector<std::uint8_t> header = header_bytes(info, index_offset, index_size);
+  out_.write(reinterpret_cast<const char*>(header.data()), static_cast<std::streamsize>(header.size()));
+  out_.flush();
+  if (!out_) throw IoError(path_.string() + ": write failed");
+  out_.close();
+  finished_ = true;
+}
+
+StreamWriter::StreamWriter(const std::filesystem::path& path, const StreamWriterOptions& options)
+    : impl_(std::make_unique<Impl>(path, options)) {}
+StreamWriter::~StreamWriter() = default;
+CodedFrame StreamWriter::add_key(const Mesh& key) { return impl_->add_key(key); }
+CodedFrame StreamWriter::add_frame(const std::vector<Vec3>& positions) { return impl_->add_frame(positions); }
+void StreamWriter::finish() { impl_->finish(); }
+std::vector<Vec3> StreamWriter::decoded_positions() const { return impl_->decoded_positions(); }
+double StreamWriter::step() const { return impl_->step_; }
+const std::vector<std::uint32_t>& StreamWriter::vertex_order() const { return impl_->key_.order; }
+std::uint64_t StreamWriter::bytes_written() const { return impl_->offset_; }
+
+}  // namespace tempomesh
