@@ -54,7 +54,7 @@ tempomesh_stage(correspond
   PRIVATE Threads::Threads)
 
 tempomesh_stage(deform
-  SOURCES deform/deform.cpp deform/pose_fit.cpp
+  SOURCES deform/deform.cpp deform/graph.cpp deform/gauss_newton.cpp deform/fine_fit.cpp deform/pose_fit.cpp
   PUBLIC tempomesh::core tempomesh::correspond tempomesh::spatial
   PRIVATE Threads::Threads)
 

@@ -10,8 +10,6 @@
 #include "tempomesh/correspond/correspond.h"
 #include "tempomesh/spatial/bvh.h"
 
-#include <Eigen/SparseCholesky>
-
 #include <memory>
 #include <vector>
 
