@@ -44,7 +44,7 @@ target_include_directories(tempomesh_eval PRIVATE ${STB_INCLUDE_DIR})
 set_source_files_properties(eval/detail/easy_font.cpp PROPERTIES COMPILE_OPTIONS "-w")
 
 tempomesh_stage(remesh
-  SOURCES remesh/halfedge.cpp remesh/remesh.cpp
+  SOURCES remesh/halfedge.cpp remesh/remesh.cpp remesh/uv_transfer.cpp
   PUBLIC tempomesh::core
   PRIVATE tempomesh::spatial Threads::Threads)
 

@@ -1,4 +1,4 @@
-#include "tempomesh/remesh/halfedge.h"
+#include "tempomesh/remesh/detail/halfedge.h"
 
 #include <algorithm>
 #include <string>
