@@ -309,9 +309,7 @@ int main(int argc, char** argv) {
     // Quality against the input frames.
     reader.decode([&](std::size_t f, const Mesh& m) {
       if (f % every != 0) return;
-      Mesh fine = m;
-      for (int l = 0; l < subdivide; ++l) fine = subdivide_butterfly(fine);
-      const double p = d1(seq.load(f), fine, samples);
+      const double p = d1(seq.load(f), subdivide_butterfly(m, subdivide), samples);
       r.psnr_sum += p;
       r.psnr_min = std::min(r.psnr_min, p);
       ++r.psnr_count;

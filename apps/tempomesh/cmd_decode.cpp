@@ -5,6 +5,7 @@
 #include "tempomesh/codec/stream.h"
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/progress.h"
+#include "tempomesh/io/frame_files.h"
 #include "tempomesh/io/io.h"
 
 #include <fmt/format.h>
@@ -41,8 +42,7 @@ void parse_range(const std::string& s, std::size_t& first, std::size_t& last) {
 }
 
 void run_decode(DecodeArgs& a) {
-  if (a.format != "obj" && a.format != "ply")
-    throw Error(fmt::format("--format {}: expected obj or ply", a.format));
+  const FrameFormat format = parse_format_option(a.format);
   const StreamReader reader = StreamReader::open(a.input);
   DecodeOptions o;
   o.skip_damaged = a.skip_damaged;
@@ -58,18 +58,9 @@ void run_decode(DecodeArgs& a) {
       [&](std::size_t frame, const Mesh& mesh) {
         const auto t0 = std::chrono::steady_clock::now();
         decode_seconds += std::chrono::duration<double>(t0 - t_last).count();
-        const std::filesystem::path path =
-            std::filesystem::path(a.output) / fmt::format("{:05d}.{}", frame, a.format);
-        if (a.subdivide > 0) {
-          Mesh fine = subdivide_butterfly(mesh);
-          for (int l = 1; l < a.subdivide; ++l) fine = subdivide_butterfly(fine);
-          write_mesh(path, fine);
-        } else {
-          write_mesh(path, mesh);
-        }
-        written.add(path);
-        if (mesh.has_uvs() && a.format == "obj")
-          written.add(std::filesystem::path(path).replace_extension(".mtl"));
+        const std::filesystem::path path = std::filesystem::path(a.output) / frame_file_name(frame, format);
+        const auto files = write_mesh(path, a.subdivide > 0 ? subdivide_butterfly(mesh, a.subdivide) : mesh);
+        for (const auto& f : files) written.add(f);
         t_last = std::chrono::steady_clock::now();
         write_seconds += std::chrono::duration<double>(t_last - t0).count();
         bar.update(++done);
@@ -116,7 +107,7 @@ void add_decode(CLI::App& app) {
          "--subdivide", a->subdivide,
          "Refine each decoded frame by this many levels of butterfly subdivision (4x the faces per level)")
       ->capture_default_str()
-      ->check(CLI::Range(0, 3));
+      ->check(CLI::Range(0, kMaxSubdivisionLevels));
   cmd->add_flag("--skip-damaged", a->skip_damaged,
                 "Skip damaged segments (reported on stderr) and decode the others");
   cmd->add_flag("--json", a->json, "Print a JSON report on stdout");

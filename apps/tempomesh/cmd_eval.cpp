@@ -7,10 +7,11 @@
 #include "tempomesh/eval/error_map.h"
 #include "tempomesh/eval/metrics.h"
 #include "tempomesh/eval/plot.h"
+#include "tempomesh/eval/sequence_eval.h"
+#include "tempomesh/io/frame_files.h"
 #include "tempomesh/io/sequence.h"
 
 #include <fmt/format.h>
-#include <fmt/printf.h>
 #include <nlohmann/json.hpp>
 
 #include <chrono>
@@ -56,11 +57,11 @@ json stats_json(const DistanceStats& s, double diag) {
             {"max_abs", s.max_abs / diag}}}};
 }
 
-json comparison_json(const Comparison& c) {
-  const double d = c.ref_diagonal;
-  json j = {{"ref_diagonal", d}, {"peak", c.peak}, {"c2m", stats_json(c.c2m.stats, d)}};
-  if (c.surface) {
-    const SurfaceDistance& s = *c.surface;
+json frame_json(const FrameEvaluation& f) {
+  const double d = f.ref_diagonal;
+  json j = {{"ref_diagonal", d}, {"peak", f.peak}, {"c2m", stats_json(f.c2m, d)}};
+  if (f.surface) {
+    const SurfaceDistance& s = *f.surface;
     j["surface"] = {{"mean", s.mean()},
                     {"rms", s.rms()},
                     {"hausdorff", s.hausdorff()},
@@ -73,25 +74,24 @@ json comparison_json(const Comparison& c) {
                     {"fraction_of_diagonal",
                      {{"mean", s.mean() / d}, {"rms", s.rms() / d}, {"hausdorff", s.hausdorff() / d}}}};
   }
-  for (const auto& [name, p] : {std::pair{"d1", c.d1}, std::pair{"d2", c.d2}}) {
+  for (const auto& [name, p] : {std::pair{"d1", f.d1}, std::pair{"d2", f.d2}}) {
     if (!p) continue;
     j[name] = {{"psnr_db", num(p->psnr)},
                {"mse", p->mse},
                {"mse_test_to_ref", p->mse_test_to_ref},
                {"mse_ref_to_test", p->mse_ref_to_test}};
   }
-  if (c.correspondence) j["correspondence"] = stats_json(*c.correspondence, d);
+  if (f.correspondence) j["correspondence"] = stats_json(*f.correspondence, d);
+  j["frame"] = f.frame;
+  j["ref"] = f.reference;
+  j["test"] = f.test;
   return j;
 }
 
-/// Output path of frame i: a printf pattern is filled in; otherwise a
-/// sequence gets _00000 before the extension and a single pair the path itself.
-std::string frame_path(const std::string& path, std::size_t i, std::size_t frames) {
-  if (path.find('%') != std::string::npos) return fmt::sprintf(path, static_cast<int>(i));
-  if (frames == 1) return path;
-  const std::filesystem::path p(path);
-  return (p.parent_path() / fmt::format("{}_{:05d}{}", p.stem().string(), i, p.extension().string()))
-      .string();
+/// Mean over frames and worst frame, or null when no frame has the figure.
+json over_json(const OverFrames& o) {
+  if (o.frames == 0) return nullptr;
+  return {{"mean_over_frames", o.mean}, {"worst", o.worst}, {"worst_frame", o.worst_frame}};
 }
 
 std::vector<std::size_t> parse_list(const std::string& s) {
@@ -109,151 +109,99 @@ std::vector<std::size_t> parse_list(const std::string& s) {
   return out;
 }
 
-void run_eval(const EvalArgs& a) {
-  const Sequence ref = Sequence::open(a.ref), test = Sequence::open(a.test);
+std::string show(double v, const char* format) {
+  return std::isfinite(v) ? fmt::format(fmt::runtime(format), v) : std::string("-");
+}
+
+void run_eval(const EvalArgs& args) {
+  const Sequence ref = Sequence::open(args.ref), test = Sequence::open(args.test);
   std::unique_ptr<Sequence> gt;
-  if (!a.gt.empty()) gt = std::make_unique<Sequence>(Sequence::open(a.gt));
-  if (ref.size() != test.size()) {
-    throw Error(fmt::format("{} has {} frames but {} has {}: sequences are paired frame by frame", a.ref,
-                            ref.size(), a.test, test.size()));
-  }
-  if (gt && gt->size() != test.size()) {
-    throw Error(fmt::format("{} has {} frames but {} has {}", a.gt, gt->size(), a.test, test.size()));
-  }
+  if (!args.gt.empty()) gt = std::make_unique<Sequence>(Sequence::open(args.gt));
   CompareOptions options;
-  options.sampling.count = a.samples;
-  options.sampling.density = a.density;
-  options.sampling.seed = a.seed;
-  options.peak = a.peak;
-  options.surface = !a.no_surface;
-  options.sign = a.pseudo_normal ? SignRule::pseudo_normal : SignRule::nearest_face;
+  options.sampling.count = args.samples;
+  options.sampling.density = args.density;
+  options.sampling.seed = args.seed;
+  options.peak = args.peak;
+  options.surface = !args.no_surface;
+  options.sign = args.pseudo_normal ? SignRule::pseudo_normal : SignRule::nearest_face;
 
   const auto start = std::chrono::steady_clock::now();
   ProgressBar bar("eval", ref.size());
-  json frames = json::array();
   std::vector<double> all_c2m;
   PlotSeries s_mean{"C2M mean |d|", {}}, s_std{"C2M std", {}}, s_rms{"surface RMS", {}},
       s_corr{"correspondence mean", {}};
-  std::string units = a.units;
-  double diag0 = 0.0;
-  for (std::size_t i = 0; i < ref.size(); ++i) {
-    const Mesh r = ref.load(i), t = test.load(i);
-    Mesh g;
-    if (gt) g = gt->load(i);
-    Comparison c;
-    try {
-      c = compare(r, t, options, gt ? &g : nullptr);
-    } catch (const MeshError& e) {
-      throw Error(fmt::format("frame {} ({} vs {}): {}", i, ref.frame_name(i), test.frame_name(i), e.what()));
-    }
-    if (i == 0) {
-      diag0 = c.ref_diagonal;
-      if (units.empty()) units = guess_units(diag0);
-    }
-    json j = comparison_json(c);
-    j["frame"] = i;
-    j["ref"] = ref.frame_name(i);
-    j["test"] = test.frame_name(i);
-    frames.push_back(std::move(j));
-    if (!a.error_map.empty()) {
-      const double scale = a.map_scale > 0 ? a.map_scale : 0.005 * c.ref_diagonal;
-      write_error_map(frame_path(a.error_map, i, ref.size()), t, c.c2m.distances, scale);
-    }
-    if (!a.histogram.empty()) all_c2m.insert(all_c2m.end(), c.c2m.distances.begin(), c.c2m.distances.end());
-    s_mean.values.push_back(c.c2m.stats.mean_abs);
-    s_std.values.push_back(c.c2m.stats.stddev);
-    s_rms.values.push_back(c.surface ? c.surface->rms() : std::numeric_limits<double>::quiet_NaN());
-    if (c.correspondence) s_corr.values.push_back(c.correspondence->mean_abs);
-    bar.update(i + 1);
-  }
+  const SequenceEvaluation e = evaluate_sequence(
+      ref, test, gt.get(), options, [&](const FrameEvaluation& f, const Comparison& c, const Mesh& tested) {
+        if (!args.error_map.empty()) {
+          const double scale = args.map_scale > 0 ? args.map_scale : 0.005 * f.ref_diagonal;
+          write_error_map(numbered_path(args.error_map, f.frame, ref.size()), tested, c.c2m.distances, scale);
+        }
+        if (!args.histogram.empty())
+          all_c2m.insert(all_c2m.end(), c.c2m.distances.begin(), c.c2m.distances.end());
+        s_mean.values.push_back(f.c2m.mean_abs);
+        s_std.values.push_back(f.c2m.stddev);
+        s_rms.values.push_back(f.surface ? f.surface->rms() : std::numeric_limits<double>::quiet_NaN());
+        if (f.correspondence) s_corr.values.push_back(f.correspondence->mean_abs);
+        bar.update(f.frame + 1);
+      });
   bar.finish();
+  const std::string units = args.units.empty() ? guess_units(e.ref_diagonal_frame0) : args.units;
   const std::string unit_label = units == "unknown" ? "mesh units" : units;
-  if (!a.histogram.empty()) {
+  if (!args.histogram.empty()) {
     HistogramOptions ho;
     ho.title = ref.size() == 1 ? "Signed C2M distance, test vertices to reference"
                                : fmt::format("Signed C2M distance over {} frames", ref.size());
     ho.x_label = fmt::format("signed distance ({}; + outside the reference)", unit_label);
-    write_histogram(a.histogram, all_c2m, ho);
+    write_histogram(args.histogram, all_c2m, ho);
   }
-  if (!a.plot.empty()) {
+  if (!args.plot.empty()) {
     PlotOptions po;
     po.title = "Error per frame";
     po.y_label = fmt::format("distance ({})", unit_label);
-    po.key_frames = parse_list(a.key_frames);
+    po.key_frames = parse_list(args.key_frames);
     std::vector<PlotSeries> series = {s_mean, s_std};
-    if (!a.no_surface) series.push_back(s_rms);
+    if (!args.no_surface) series.push_back(s_rms);
     if (!s_corr.values.empty()) series.push_back(s_corr);
-    write_plot(a.plot, series, po);
+    write_plot(args.plot, series, po);
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
-  // Summary: mean over frames and the worst frame of each headline figure.
-  auto over = [&](const char* group, const char* key) {
-    double sum = 0.0, worst = -std::numeric_limits<double>::infinity();
-    std::size_t n = 0, worst_frame = 0;
-    for (const auto& f : frames) {
-      if (!f.contains(group) || f[group][key].is_null()) continue;
-      const double v = f[group][key].get<double>();
-      sum += v;
-      ++n;
-      if (v > worst) {
-        worst = v;
-        worst_frame = f["frame"].get<std::size_t>();
-      }
+  if (args.json) {
+    json summary = {{"frames", ref.size()},
+                    {"units", units},
+                    {"ref_diagonal_frame0", e.ref_diagonal_frame0},
+                    {"seconds", seconds},
+                    {"c2m_mean_abs", over_json(e.c2m_mean_abs)},
+                    {"c2m_std", over_json(e.c2m_std)},
+                    {"c2m_max_abs", over_json(e.c2m_max_abs)}};
+    if (!args.no_surface) {
+      summary["surface_rms"] = over_json(e.surface_rms);
+      summary["hausdorff"] = over_json(e.hausdorff);
+      summary["d1_psnr_db"] = e.d1_psnr.frames ? json{{"mean_over_frames", e.d1_psnr.mean},
+                                                      {"lowest", e.d1_psnr.worst},
+                                                      {"lowest_frame", e.d1_psnr.worst_frame}}
+                                               : json(nullptr);
     }
-    return n ? json{{"mean_over_frames", sum / static_cast<double>(n)},
-                    {"worst", worst},
-                    {"worst_frame", worst_frame}}
-             : json(nullptr);
-  };
-  json summary = {{"frames", ref.size()},
-                  {"units", units},
-                  {"ref_diagonal_frame0", diag0},
-                  {"seconds", seconds},
-                  {"c2m_mean_abs", over("c2m", "mean_abs")},
-                  {"c2m_std", over("c2m", "std")},
-                  {"c2m_max_abs", over("c2m", "max_abs")}};
-  if (!a.no_surface) {
-    summary["surface_rms"] = over("surface", "rms");
-    summary["hausdorff"] = over("surface", "hausdorff");
-    // PSNR: the worst frame is the lowest.
-    double lo = std::numeric_limits<double>::infinity(), sum = 0.0;
-    std::size_t n = 0;
-    for (const auto& f : frames) {
-      if (f["d1"]["psnr_db"].is_null()) continue;
-      const double v = f["d1"]["psnr_db"].get<double>();
-      lo = std::min(lo, v);
-      sum += v;
-      ++n;
-    }
-    summary["d1_psnr_db"] =
-        n ? json{{"mean_over_frames", sum / static_cast<double>(n)}, {"lowest", lo}} : json(nullptr);
-  }
-  if (gt) summary["correspondence_mean"] = over("correspondence", "mean_abs");
-
-  if (a.json) {
+    if (gt) summary["correspondence_mean"] = over_json(e.correspondence_mean);
+    json frames = json::array();
+    for (const FrameEvaluation& f : e.frames) frames.push_back(frame_json(f));
     std::printf("%s\n", json{{"summary", summary}, {"per_frame", frames}}.dump(2).c_str());
     return;
   }
-  auto show = [](const json& v, const char* fmt_str) {
-    return v.is_null() ? std::string("-") : fmt::format(fmt::runtime(fmt_str), v.get<double>());
-  };
   std::printf("%6s %11s %11s %11s %11s %11s %11s %9s %9s%s\n", "frame", "c2m mean", "c2m std", "c2m |d|",
               "c2m max", "surf rms", "hausdorff", "D1 dB", "D2 dB", gt ? "   corr mean" : "");
-  for (const auto& f : frames) {
-    const bool s = f.contains("surface");
-    std::printf("%6zu %11.5g %11.5g %11.5g %11.5g %11s %11s %9s %9s", f["frame"].get<std::size_t>(),
-                f["c2m"]["mean"].get<double>(), f["c2m"]["std"].get<double>(),
-                f["c2m"]["mean_abs"].get<double>(), f["c2m"]["max_abs"].get<double>(),
-                s ? show(f["surface"]["rms"], "{:.5g}").c_str() : "-",
-                s ? show(f["surface"]["hausdorff"], "{:.5g}").c_str() : "-",
-                s ? show(f["d1"]["psnr_db"], "{:.2f}").c_str() : "-",
-                s ? show(f["d2"]["psnr_db"], "{:.2f}").c_str() : "-");
-    if (gt) std::printf(" %11.5g", f["correspondence"]["mean_abs"].get<double>());
+  for (const FrameEvaluation& f : e.frames) {
+    const bool s = f.surface.has_value();
+    std::printf("%6zu %11.5g %11.5g %11.5g %11.5g %11s %11s %9s %9s", f.frame, f.c2m.mean, f.c2m.stddev,
+                f.c2m.mean_abs, f.c2m.max_abs, s ? show(f.surface->rms(), "{:.5g}").c_str() : "-",
+                s ? show(f.surface->hausdorff(), "{:.5g}").c_str() : "-",
+                f.d1 ? show(f.d1->psnr, "{:.2f}").c_str() : "-",
+                f.d2 ? show(f.d2->psnr, "{:.2f}").c_str() : "-");
+    if (f.correspondence) std::printf(" %11.5g", f.correspondence->mean_abs);
     std::printf("\n");
   }
   std::printf("units: %s; reference bbox diagonal %.6g; distances signed + outside the reference; %.1f s\n",
-              unit_label.c_str(), diag0, seconds);
+              unit_label.c_str(), e.ref_diagonal_frame0, seconds);
 }
 
 }  // namespace

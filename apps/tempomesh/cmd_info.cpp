@@ -7,6 +7,7 @@
 #include "tempomesh/core/progress.h"
 #include "tempomesh/core/topology.h"
 #include "tempomesh/io/sequence.h"
+#include "tempomesh/io/summary.h"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -15,7 +16,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
-#include <set>
 
 namespace tempomesh::cli {
 namespace {
@@ -24,20 +24,20 @@ using nlohmann::json;
 
 json vec_json(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
 
-json mesh_json(const Mesh& mesh) {
-  const BoundingBox box = bounding_box(mesh);
-  const TopologyReport t = analyze_topology(mesh);
-  const EdgeStats e = edge_stats(mesh);
+json mesh_json(const MeshSummary& m) {
+  const TopologyReport& t = m.topology;
+  const EdgeStats& e = m.edges;
   return {
       {"vertices", t.vertices},
       {"faces", t.faces},
-      {"uvs", mesh.uvs.size()},
-      {"normals", mesh.normals.size()},
-      {"colors", mesh.has_colors()},
-      {"texture", mesh.texture_path},
-      {"bbox", {{"min", vec_json(box.min)}, {"max", vec_json(box.max)}, {"diagonal", box.diagonal()}}},
-      {"units_guess", guess_units(box.diagonal())},
-      {"area", surface_area(mesh)},
+      {"uvs", m.uvs},
+      {"normals", m.normals},
+      {"colors", m.colors},
+      {"texture", m.texture},
+      {"bbox",
+       {{"min", vec_json(m.bbox.min)}, {"max", vec_json(m.bbox.max)}, {"diagonal", m.bbox.diagonal()}}},
+      {"units_guess", m.units_guess},
+      {"area", m.area},
       {"edges", {{"count", e.count}, {"min", e.min}, {"mean", e.mean}, {"max", e.max}, {"stddev", e.stddev}}},
       {"components", t.components},
       {"boundary_edges", t.boundary_edges},
@@ -183,8 +183,7 @@ void run_info(const InfoArgs& args) {
   }
 
   if (seq.size() == 1 && seq.kind() == "file") {
-    const Mesh mesh = seq.load(0);
-    json j = mesh_json(mesh);
+    json j = mesh_json(summarize_mesh(seq.load(0)));
     j["file"] = seq.frame_name(0);
     if (!clips.empty()) j["clips"] = clips;
     if (args.json) {
@@ -199,50 +198,32 @@ void run_info(const InfoArgs& args) {
   // A sequence: read every frame, one at a time.
   ProgressBar bar("info", seq.size());
   json frames = json::array();
-  std::size_t vmin = SIZE_MAX, vmax = 0, fmin = SIZE_MAX, fmax = 0, changes = 0;
-  std::set<std::size_t> face_counts;
-  Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
-  std::size_t prev_faces = 0;
-  bool all_closed = true, all_manifold = true, all_uv = true, single = true;
-  for (std::size_t i = 0; i < seq.size(); ++i) {
-    const Mesh mesh = seq.load(i);
-    json j = mesh_json(mesh);
+  const SequenceSummary q = summarize_sequence(seq, [&](std::size_t i, const MeshSummary& m) {
+    json j = mesh_json(m);
     j["frame"] = i;
     j["file"] = seq.frame_name(i);
-    const std::size_t nv = mesh.positions.size(), nf = mesh.faces.size();
-    vmin = std::min(vmin, nv);
-    vmax = std::max(vmax, nv);
-    fmin = std::min(fmin, nf);
-    fmax = std::max(fmax, nf);
-    face_counts.insert(nf);
-    if (i > 0 && nf != prev_faces) ++changes;
-    prev_faces = nf;
-    const BoundingBox box = bounding_box(mesh);
-    lo = lo.cwiseMin(box.min);
-    hi = hi.cwiseMax(box.max);
-    all_closed = all_closed && j["closed"].get<bool>();
-    all_manifold = all_manifold && j["manifold"].get<bool>();
-    all_uv = all_uv && mesh.has_uvs();
-    single = single && j["components"].get<std::size_t>() == 1;
     frames.push_back(std::move(j));
     bar.update(i + 1);
-  }
+  });
   bar.finish();
-  const double diag = (hi - lo).norm();
+  const double diag = q.bbox.diagonal();
   json summary = {
       {"input", args.inputs.size() == 1 ? args.inputs[0] : fmt::format("{} files", args.inputs.size())},
       {"kind", seq.kind()},
       {"frames", seq.size()},
       {"fps", seq.fps() > 0 ? json(seq.fps()) : json(nullptr)},
-      {"vertices", {{"min", vmin}, {"max", vmax}}},
+      {"vertices", {{"min", q.min_vertices}, {"max", q.max_vertices}}},
       {"faces",
-       {{"min", fmin}, {"max", fmax}, {"distinct_counts", face_counts.size()}, {"changes", changes}}},
-      {"bbox", {{"min", vec_json(lo)}, {"max", vec_json(hi)}, {"diagonal", diag}}},
-      {"units_guess", guess_units(diag)},
-      {"all_uv", all_uv},
-      {"all_closed", all_closed},
-      {"all_manifold", all_manifold},
-      {"all_single_component", single}};
+       {{"min", q.min_faces},
+        {"max", q.max_faces},
+        {"distinct_counts", q.distinct_face_counts},
+        {"changes", q.face_count_changes}}},
+      {"bbox", {{"min", vec_json(q.bbox.min)}, {"max", vec_json(q.bbox.max)}, {"diagonal", diag}}},
+      {"units_guess", q.units_guess},
+      {"all_uv", q.all_uv},
+      {"all_closed", q.all_closed},
+      {"all_manifold", q.all_manifold},
+      {"all_single_component", q.all_single_component}};
   if (!clips.empty()) summary["clips"] = clips;
   if (args.json) {
     summary["per_frame"] = frames;
@@ -251,15 +232,17 @@ void run_info(const InfoArgs& args) {
   }
   std::printf("%s  (%s, %zu frames%s)\n", summary["input"].get<std::string>().c_str(), seq.kind().c_str(),
               seq.size(), seq.fps() > 0 ? fmt::format(" at {} fps", seq.fps()).c_str() : "");
-  std::printf("  %-22s %zu .. %zu\n", "vertices", vmin, vmax);
-  std::printf("  %-22s %zu .. %zu (%zu distinct counts, changes between %zu frame pairs)\n", "faces", fmin,
-              fmax, face_counts.size(), changes);
+  std::printf("  %-22s %zu .. %zu\n", "vertices", q.min_vertices, q.max_vertices);
+  std::printf("  %-22s %zu .. %zu (%zu distinct counts, changes between %zu frame pairs)\n", "faces",
+              q.min_faces, q.max_faces, q.distinct_face_counts, q.face_count_changes);
+  const Vec3& lo = q.bbox.min;
+  const Vec3& hi = q.bbox.max;
   std::printf("  %-22s %.6g %.6g %.6g .. %.6g %.6g %.6g\n", "bbox (all frames)", lo.x(), lo.y(), lo.z(),
               hi.x(), hi.y(), hi.z());
-  std::printf("  %-22s %.6g (units look like %s)\n", "bbox diagonal", diag, guess_units(diag));
-  std::printf("  %-22s %s\n", "UVs in every frame", all_uv ? "yes" : "no");
-  std::printf("  %-22s %s / %s / %s\n", "closed/manifold/1 comp.", all_closed ? "all" : "not all",
-              all_manifold ? "all" : "not all", single ? "all" : "not all");
+  std::printf("  %-22s %.6g (units look like %s)\n", "bbox diagonal", diag, q.units_guess.c_str());
+  std::printf("  %-22s %s\n", "UVs in every frame", q.all_uv ? "yes" : "no");
+  std::printf("  %-22s %s / %s / %s\n", "closed/manifold/1 comp.", q.all_closed ? "all" : "not all",
+              q.all_manifold ? "all" : "not all", q.all_single_component ? "all" : "not all");
   if (!clips.empty()) {
     std::printf("  %-22s", "clips");
     for (const auto& c : clips)

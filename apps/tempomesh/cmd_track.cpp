@@ -4,6 +4,7 @@
 
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/progress.h"
+#include "tempomesh/io/frame_files.h"
 #include "tempomesh/io/io.h"
 #include "tempomesh/io/sequence.h"
 #include "tempomesh/track/track.h"
@@ -27,8 +28,7 @@ struct TrackArgs {
 };
 
 void run_track(TrackArgs& a) {
-  if (a.format != "obj" && a.format != "ply")
-    throw Error(fmt::format("--format {}: expected obj or ply", a.format));
+  const FrameFormat format = parse_format_option(a.format);
   const Sequence seq = Sequence::open(a.input);
   Written written(a.output);
   Tracker tracker(a.options);
@@ -46,12 +46,8 @@ void run_track(TrackArgs& a) {
     } catch (const MeshError& e) {
       throw Error(fmt::format("frame {} ({}): {}", i, seq.frame_name(i), e.what()));
     }
-    const std::string name = fmt::format("{:05d}.{}", i, a.format);
-    const std::filesystem::path path = std::filesystem::path(a.output) / name;
-    write_mesh(path, t.mesh);
-    written.add(path);
-    if (t.mesh.has_uvs() && a.format == "obj")
-      written.add(std::filesystem::path(path).replace_extension(".mtl"));
+    const std::string name = frame_file_name(i, format);
+    for (const auto& f : write_mesh(std::filesystem::path(a.output) / name, t.mesh)) written.add(f);
     keys += t.key;
     if (!t.key) {
       deform_seconds += t.seconds;

@@ -1,6 +1,7 @@
 // The verbs of the tempomesh command line; each registers its subcommand.
 #pragma once
 
+#include "tempomesh/io/frame_files.h"
 #include "tempomesh/track/track.h"
 
 #include <CLI/CLI.hpp>
@@ -20,6 +21,9 @@ void add_decode(CLI::App& app);
 
 /// The key-frame rules and the remeshing ratio (track and encode).
 void add_track_options(CLI::App* cmd, TrackOptions& options);
+
+/// The value of a --format option; a bad one is an error naming the option.
+FrameFormat parse_format_option(const std::string& value);
 
 /// Files a run wrote in a folder; removed again (with the folder, if the run
 /// made it) unless `keep()` is called, so that a failed run leaves nothing behind.

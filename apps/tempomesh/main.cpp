@@ -2,16 +2,18 @@
 #include "commands.h"
 
 #include "tempomesh/core/error.h"
+#include "tempomesh/core/version.h"
 
 #include <fmt/format.h>
 
 #include <cstdio>
 #include <exception>
+#include <string>
 
 int main(int argc, char** argv) {
   CLI::App app{"tempomesh: temporally consistent, compressed 4D volumetric video"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "tempomesh 0.1.0");
+  app.set_version_flag("--version", std::string("tempomesh ") + tempomesh::kVersion);
   tempomesh::cli::add_decode(app);
   tempomesh::cli::add_encode(app);
   tempomesh::cli::add_eval(app);

@@ -33,6 +33,14 @@ void add_track_options(CLI::App* cmd, TrackOptions& o) {
       ->check(CLI::Range(0.001, 100.0));
 }
 
+FrameFormat parse_format_option(const std::string& value) {
+  try {
+    return parse_frame_format(value);
+  } catch (const Error&) {
+    throw Error(fmt::format("--format {}: expected obj or ply", value));
+  }
+}
+
 Written::Written(std::filesystem::path folder) : folder_(std::move(folder)) {
   std::error_code ec;
   created_ = !std::filesystem::exists(folder_, ec);

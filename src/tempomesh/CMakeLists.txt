@@ -1,10 +1,23 @@
-# One static library per pipeline stage, each with a tempomesh:: alias.
+# One static library per pipeline stage, each with a tempomesh:: alias, all
+# installed and exported (tempomeshTargets); see docs/ARCHITECTURE.md for the
+# layers, which scripts/check_layers.sh checks.
+include(GNUInstallDirs)
+
+# The version header, from project() (the one place the version is set).
+set(TEMPOMESH_GENERATED_INCLUDE_DIR ${PROJECT_BINARY_DIR}/include)
+configure_file(core/version.h.in ${TEMPOMESH_GENERATED_INCLUDE_DIR}/tempomesh/core/version.h @ONLY)
+
 function(tempomesh_stage name)
   cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
   add_library(tempomesh_${name} STATIC ${ARG_SOURCES})
   add_library(tempomesh::${name} ALIAS tempomesh_${name})
-  target_include_directories(tempomesh_${name} PUBLIC ${PROJECT_SOURCE_DIR}/src)
-  target_link_libraries(tempomesh_${name} PUBLIC ${ARG_PUBLIC} PRIVATE tempomesh_options ${ARG_PRIVATE})
+  set_target_properties(tempomesh_${name} PROPERTIES EXPORT_NAME ${name} POSITION_INDEPENDENT_CODE ON)
+  target_compile_features(tempomesh_${name} PUBLIC cxx_std_20)
+  target_include_directories(tempomesh_${name} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
+                             $<BUILD_INTERFACE:${TEMPOMESH_GENERATED_INCLUDE_DIR}>
+                             $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(tempomesh_${name} PUBLIC ${ARG_PUBLIC} PRIVATE $<BUILD_INTERFACE:tempomesh_options> ${ARG_PRIVATE})
+  set_property(GLOBAL APPEND PROPERTY TEMPOMESH_STAGES ${name})
 endfunction()
 
 tempomesh_stage(core
@@ -13,8 +26,8 @@ tempomesh_stage(core
   PRIVATE fmt::fmt)
 
 tempomesh_stage(io
-  SOURCES io/io.cpp io/obj.cpp io/ply.cpp io/off.cpp io/draco.cpp io/gltf.cpp io/sequence.cpp
-          io/detail/tiny_gltf_impl.cpp
+  SOURCES io/io.cpp io/obj.cpp io/ply.cpp io/off.cpp io/draco.cpp io/gltf.cpp io/sequence.cpp io/frame_files.cpp
+          io/summary.cpp io/detail/tiny_gltf_impl.cpp
   PUBLIC tempomesh::core
   PRIVATE fmt::fmt draco::draco nlohmann_json::nlohmann_json)
 # tinygltf is compiled here from Debian's header (its shared library's ABI does
@@ -37,9 +50,9 @@ tempomesh_stage(spatial
 target_include_directories(tempomesh_spatial PRIVATE ${NANOFLANN_INCLUDE_DIR})
 
 tempomesh_stage(eval
-  SOURCES eval/metrics.cpp eval/error_map.cpp eval/plot.cpp eval/detail/easy_font.cpp
-  PUBLIC tempomesh::core tempomesh::spatial
-  PRIVATE tempomesh::io fmt::fmt Threads::Threads stb)
+  SOURCES eval/metrics.cpp eval/sequence_eval.cpp eval/error_map.cpp eval/plot.cpp eval/detail/easy_font.cpp
+  PUBLIC tempomesh::core tempomesh::spatial tempomesh::io
+  PRIVATE fmt::fmt Threads::Threads stb)
 target_include_directories(tempomesh_eval PRIVATE ${STB_INCLUDE_DIR})
 set_source_files_properties(eval/detail/easy_font.cpp PROPERTIES COMPILE_OPTIONS "-w")
 
@@ -79,3 +92,16 @@ tempomesh_stage(pipeline
   SOURCES pipeline/encode.cpp pipeline/group_writer.cpp
   PUBLIC tempomesh::codec tempomesh::track tempomesh::io
   PRIVATE fmt::fmt)
+
+# --- install: libraries, public headers (not detail/), CMake package, pkg-config
+get_property(stages GLOBAL PROPERTY TEMPOMESH_STAGES)
+set(stage_targets "")
+foreach(stage IN LISTS stages)
+  list(APPEND stage_targets tempomesh_${stage})
+endforeach()
+install(TARGETS ${stage_targets} EXPORT tempomeshTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/src/tempomesh DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+        FILES_MATCHING PATTERN "*.h" PATTERN "detail" EXCLUDE)
+install(FILES ${TEMPOMESH_GENERATED_INCLUDE_DIR}/tempomesh/core/version.h
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tempomesh/core)
+set(TEMPOMESH_STAGE_TARGETS ${stage_targets} PARENT_SCOPE)

@@ -164,6 +164,18 @@ TEST(KeyCoder, SeamsBoundariesAndComponents) {
   expect_key_round_trip(m, 1e-3);
 }
 
+TEST(Refine, LevelsRepeatTheScheme) {
+  const Mesh m = test::icosphere(1);
+  const Mesh none = subdivide_butterfly(m, 0);
+  EXPECT_EQ(none.faces, m.faces);
+  EXPECT_EQ(none.positions, m.positions);
+  const Mesh two = subdivide_butterfly(m, 2);
+  EXPECT_EQ(two.faces.size(), 16 * m.faces.size());
+  EXPECT_EQ(two.positions, subdivide_butterfly(subdivide_butterfly(m)).positions);
+  EXPECT_THROW(subdivide_butterfly(m, kMaxSubdivisionLevels + 1), Error);
+  EXPECT_THROW(subdivide_butterfly(m, -1), Error);
+}
+
 TEST(Refine, ButterflyKeepsVerticesAndApproachesTheSmoothSurface) {
   const Mesh coarse = test::icosphere(2);
   const Mesh fine = subdivide_butterfly(coarse);

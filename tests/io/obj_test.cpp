@@ -42,8 +42,16 @@ TEST(Obj, RoundTripKeepsUvSeamsApartFromPositions) {
   test::TempDir dir;
   Mesh m = test::cube(1.5, true);
   m.texture_path = (dir / "texture.png").string();
-  write_mesh(dir / "cube.obj", m);
+  // write_mesh names every file it wrote: the OBJ and, with a texture, its MTL.
+  EXPECT_EQ(write_mesh(dir / "cube.obj", m),
+            (std::vector<std::filesystem::path>{dir / "cube.obj", dir / "cube.mtl"}));
   EXPECT_TRUE(std::filesystem::exists(dir / "cube.mtl"));
+  Mesh untextured = m;
+  untextured.texture_path.clear();  // UVs but no texture: no MTL
+  EXPECT_EQ(write_mesh(dir / "plain.obj", untextured),
+            (std::vector<std::filesystem::path>{dir / "plain.obj"}));
+  EXPECT_FALSE(std::filesystem::exists(dir / "plain.mtl"));
+  EXPECT_EQ(write_mesh(dir / "cube.ply", m), (std::vector<std::filesystem::path>{dir / "cube.ply"}));
   const Mesh r = read_mesh(dir / "cube.obj");
   EXPECT_EQ(r.positions, m.positions);
   EXPECT_EQ(r.faces, m.faces);

@@ -1,6 +1,8 @@
 #include "tempomesh/io/sequence.h"
 #include "support/shapes.h"
 #include "tempomesh/core/error.h"
+#include "tempomesh/io/frame_files.h"
+#include "tempomesh/io/summary.h"
 
 #include <gtest/gtest.h>
 
@@ -62,6 +64,53 @@ TEST_F(SequenceTest, FilesAndSingleFile) {
   const Sequence one = Sequence::open((dir_ / "2.obj").string());
   EXPECT_EQ(one.kind(), "file");
   EXPECT_EQ(one.size(), 1u);
+}
+
+TEST_F(SequenceTest, SourceNamesWhatWasOpened) {
+  EXPECT_EQ(Sequence::open(dir_.path().string()).source(), dir_.path().string());
+  EXPECT_EQ(Sequence::from_files({dir_ / "10.obj", dir_ / "1.obj"}).source(), "2 files");
+  EXPECT_EQ(Sequence::from_files({dir_ / "10.obj"}).source(), (dir_ / "10.obj").string());
+}
+
+TEST_F(SequenceTest, SummaryRangesOverTheFrames) {
+  // Cubes of sides 1, 2, 3, 10 (the folder's order), plus a frame with other counts.
+  write_mesh(dir_ / "20.obj", test::icosphere(1, 3.0));
+  const Sequence s = Sequence::open(dir_.path().string());
+  std::vector<std::size_t> seen;
+  const SequenceSummary q = summarize_sequence(s, [&](std::size_t i, const MeshSummary& m) {
+    seen.push_back(i);
+    EXPECT_EQ(m.topology.components, 1u);
+    EXPECT_TRUE(m.topology.closed());
+  });
+  EXPECT_EQ(seen, (std::vector<std::size_t>{0, 1, 2, 3, 4}));
+  EXPECT_EQ(q.frames, 5u);
+  EXPECT_EQ(q.min_vertices, 8u);
+  EXPECT_EQ(q.max_vertices, 42u);  // icosphere(1)
+  EXPECT_EQ(q.min_faces, 12u);
+  EXPECT_EQ(q.max_faces, 80u);
+  EXPECT_EQ(q.distinct_face_counts, 2u);
+  EXPECT_EQ(q.face_count_changes, 1u);
+  EXPECT_DOUBLE_EQ(q.bbox.max.x(), 10.0);
+  EXPECT_NEAR(q.bbox.min.x(), -3.0, 1e-12);
+  EXPECT_FALSE(q.all_uv);
+  EXPECT_TRUE(q.all_closed && q.all_manifold && q.all_single_component);
+  const MeshSummary m = summarize_mesh(test::cube(2.0));
+  EXPECT_EQ(m.topology.vertices, 8u);
+  EXPECT_DOUBLE_EQ(m.area, 24.0);
+  EXPECT_DOUBLE_EQ(m.bbox.diagonal(), std::sqrt(12.0));
+  EXPECT_EQ(m.edges.count, 18u);
+}
+
+TEST(FrameFiles, NamesAndFormats) {
+  EXPECT_EQ(parse_frame_format("obj"), FrameFormat::obj);
+  EXPECT_EQ(parse_frame_format("ply"), FrameFormat::ply);
+  EXPECT_THROW(parse_frame_format("stl"), Error);
+  EXPECT_EQ(frame_file_name(12, FrameFormat::obj), "00012.obj");
+  EXPECT_EQ(frame_file_name(123456, FrameFormat::ply), "123456.ply");
+  EXPECT_EQ(numbered_path("maps/e_%04d.ply", 7, 10), std::filesystem::path("maps/e_0007.ply"));
+  EXPECT_EQ(numbered_path("maps/e.ply", 7, 10), std::filesystem::path("maps/e_00007.ply"));
+  EXPECT_EQ(numbered_path("maps/e.ply", 0, 1), std::filesystem::path("maps/e.ply"));
+  EXPECT_THROW(numbered_path("maps/e_%s.ply", 7, 10), Error);
 }
 
 TEST_F(SequenceTest, Errors) {

@@ -1,5 +1,7 @@
 #include "tempomesh/codec/refine.h"
 
+#include "tempomesh/core/error.h"
+
 #include <algorithm>
 #include <cstdint>
 #include <limits>
@@ -88,6 +90,16 @@ Mesh subdivide_butterfly(const Mesh& mesh) {
   out.texture_path = mesh.texture_path;
   out.material_name = mesh.material_name;
   return out;
+}
+
+Mesh subdivide_butterfly(const Mesh& mesh, int levels) {
+  if (levels < 0 || levels > kMaxSubdivisionLevels)
+    throw Error("subdivision: " + std::to_string(levels) + " levels (0.." +
+                std::to_string(kMaxSubdivisionLevels) + ")");
+  if (levels == 0) return mesh;
+  Mesh fine = subdivide_butterfly(mesh);
+  for (int level = 1; level < levels; ++level) fine = subdivide_butterfly(fine);
+  return fine;
 }
 
 }  // namespace tempomesh

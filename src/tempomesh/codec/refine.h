@@ -5,6 +5,8 @@
 
 #include "tempomesh/core/mesh.h"
 
+#include <string>
+
 namespace tempomesh {
 
 /// One level of the butterfly scheme (Dyn, Levin and Gregory): every edge gets
@@ -15,5 +17,13 @@ namespace tempomesh {
 /// interpolates). UVs are split at the midpoints of their own edges (linear in
 /// the texture, so a chart stays a chart); normals and colours are dropped.
 Mesh subdivide_butterfly(const Mesh& mesh);
+
+/// `levels` levels of `subdivide_butterfly` (0: the mesh as it is; each level
+/// has four times the faces of the one before). Throws Error beyond
+/// kMaxSubdivisionLevels.
+Mesh subdivide_butterfly(const Mesh& mesh, int levels);
+
+/// The deepest refinement `subdivide_butterfly` makes (64 times the faces).
+inline constexpr int kMaxSubdivisionLevels = 3;
 
 }  // namespace tempomesh

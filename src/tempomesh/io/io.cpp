@@ -77,15 +77,17 @@ void check_writable_mesh_path(const std::filesystem::path& path) {
   }
 }
 
-void write_mesh(const std::filesystem::path& path, const Mesh& mesh, const WriteOptions& options) {
+std::vector<std::filesystem::path> write_mesh(const std::filesystem::path& path, const Mesh& mesh,
+                                              const WriteOptions& options) {
   check_writable_mesh_path(path);
   const std::string ext = lower_extension(path);
-  if (ext == ".obj")
-    detail::write_obj(path, mesh, options);
-  else if (ext == ".ply")
+  if (ext == ".obj") return detail::write_obj(path, mesh, options);
+  if (ext == ".ply") {
     detail::write_ply(path, mesh, options);
-  else
+  } else {
     detail::write_off(path, mesh, options);
+  }
+  return {path};
 }
 
 namespace detail {

@@ -32,10 +32,12 @@ struct WriteOptions {
   bool write_colors = true;   ///< PLY: write vertex colours when the mesh has them.
 };
 
-/// Writes `.obj` (with a `.mtl` beside it when the mesh has a texture), binary
-/// little-endian `.ply` or `.off`. Coordinates are written exactly (shortest
-/// round-trip form). Throws `IoError` on an unknown extension or a write failure.
-void write_mesh(const std::filesystem::path& path, const Mesh& mesh, const WriteOptions& options = {});
+/// Writes `.obj` (with a `.mtl` beside it when the mesh has UVs and a
+/// texture), binary little-endian `.ply` or `.off`. Coordinates are written
+/// exactly (shortest round-trip form). Returns the files written (`path`, and
+/// the `.mtl`). Throws `IoError` on an unknown extension or a write failure.
+std::vector<std::filesystem::path> write_mesh(const std::filesystem::path& path, const Mesh& mesh,
+                                              const WriteOptions& options = {});
 
 /// Throws the IoError `write_mesh` would throw for an extension it cannot write,
 /// so a command can refuse a bad output path before doing any work.

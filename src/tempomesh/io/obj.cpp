@@ -237,7 +237,8 @@ Mesh read_obj(const std::filesystem::path& path, const ReadOptions& options) {
   return mesh;
 }
 
-void write_obj(const std::filesystem::path& path, const Mesh& mesh, const WriteOptions& options) {
+std::vector<std::filesystem::path> write_obj(const std::filesystem::path& path, const Mesh& mesh,
+                                             const WriteOptions& options) {
   std::string out;
   out.reserve(mesh.positions.size() * 40 + mesh.faces.size() * 40);
   out += "# written by tempomesh\n";
@@ -270,18 +271,18 @@ void write_obj(const std::filesystem::path& path, const Mesh& mesh, const WriteO
     out += '\n';
   }
   write_file(path, out);
-  if (material) {
-    // texture_path is relative to the working directory; the MTL names it
-    // relative to its own folder so the output folder can be moved whole.
-    std::error_code ec;
-    const std::filesystem::path texture = std::filesystem::absolute(mesh.texture_path, ec);
-    std::filesystem::path ref =
-        std::filesystem::proximate(texture, std::filesystem::absolute(path, ec).parent_path(), ec);
-    if (ec) ref = texture;
-    write_file(mtl_path, fmt::format("# written by tempomesh\nnewmtl {}\nKa 1 1 1\nKd 1 1 1\n"
-                                     "Ks 0 0 0\nd 1\nillum 1\nmap_Kd {}\n",
-                                     material_name, ref.string()));
-  }
+  if (!material) return {path};
+  // texture_path is relative to the working directory; the MTL names it
+  // relative to its own folder so the output folder can be moved whole.
+  std::error_code ec;
+  const std::filesystem::path texture = std::filesystem::absolute(mesh.texture_path, ec);
+  std::filesystem::path ref =
+      std::filesystem::proximate(texture, std::filesystem::absolute(path, ec).parent_path(), ec);
+  if (ec) ref = texture;
+  write_file(mtl_path, fmt::format("# written by tempomesh\nnewmtl {}\nKa 1 1 1\nKd 1 1 1\n"
+                                   "Ks 0 0 0\nd 1\nillum 1\nmap_Kd {}\n",
+                                   material_name, ref.string()));
+  return {path, mtl_path};
 }
 
 }  // namespace tempomesh::detail

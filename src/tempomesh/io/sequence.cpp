@@ -98,6 +98,7 @@ bool natural_less(const std::string& a, const std::string& b) {
 Sequence Sequence::from_files(std::vector<fs::path> files, const SequenceOptions& options) {
   Sequence s;
   s.kind_ = "files";
+  s.source_ = files.size() == 1 ? files[0].string() : fmt::format("{} files", files.size());
   s.options_ = options;
   s.files_ = std::move(files);
   return s;
@@ -105,6 +106,7 @@ Sequence Sequence::from_files(std::vector<fs::path> files, const SequenceOptions
 
 Sequence Sequence::open(const std::string& spec, const SequenceOptions& options) {
   Sequence s;
+  s.source_ = spec;
   s.options_ = options;
   std::error_code ec;
   const fs::path path(spec);

@@ -42,13 +42,16 @@ class Sequence {
   [[nodiscard]] Mesh load(std::size_t i) const;
   /// What the sequence was opened from ("folder", "pattern", "gltf clip", "file", "files").
   [[nodiscard]] const std::string& kind() const { return kind_; }
+  /// The name to give the sequence in a message: what `open` was given, or
+  /// for a list of files the file (one) or "N files".
+  [[nodiscard]] const std::string& source() const { return source_; }
   /// Frames per second when the source knows it (a glTF clip), else 0.
   [[nodiscard]] double fps() const { return fps_; }
   /// Every animation clip of the glTF file the sequence bakes (empty otherwise).
   [[nodiscard]] std::vector<GltfClip> clips() const;
 
  private:
-  std::string kind_;
+  std::string kind_, source_;
   double fps_ = 0.0;
   SequenceOptions options_;
   std::vector<std::filesystem::path> files_;

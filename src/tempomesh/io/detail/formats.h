@@ -16,7 +16,9 @@ Mesh read_off(const std::filesystem::path& path, const ReadOptions& options);
 Mesh read_draco(const std::filesystem::path& path, const ReadOptions& options);
 Mesh read_gltf_scene(const std::filesystem::path& path, const ReadOptions& options);
 
-void write_obj(const std::filesystem::path& path, const Mesh& mesh, const WriteOptions& options);
+/// Returns the files written: the OBJ, and its MTL when the mesh has a texture.
+std::vector<std::filesystem::path> write_obj(const std::filesystem::path& path, const Mesh& mesh,
+                                             const WriteOptions& options);
 void write_ply(const std::filesystem::path& path, const Mesh& mesh, const WriteOptions& options);
 void write_off(const std::filesystem::path& path, const Mesh& mesh, const WriteOptions& options);
 

@@ -1,0 +1,90 @@
+#include "tempomesh/eval/sequence_eval.h"
+
+#include "tempomesh/core/error.h"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+namespace tempomesh {
+namespace {
+
+/// Mean and worst of value(frame) over the frames where it exists; `lowest`:
+/// the worst is the smallest (PSNR), else the largest (distances).
+template <typename Value>
+OverFrames over_frames(const std::vector<FrameEvaluation>& frames, Value&& value, bool lowest = false) {
+  OverFrames o;
+  double sum = 0.0;
+  o.worst = lowest ? std::numeric_limits<double>::infinity() : -std::numeric_limits<double>::infinity();
+  for (const FrameEvaluation& f : frames) {
+    const std::optional<double> v = value(f);
+    if (!v) continue;
+    sum += *v;
+    ++o.frames;
+    if (lowest ? *v < o.worst : *v > o.worst) {
+      o.worst = *v;
+      o.worst_frame = f.frame;
+    }
+  }
+  if (o.frames > 0) o.mean = sum / static_cast<double>(o.frames);
+  return o;
+}
+
+}  // namespace
+
+SequenceEvaluation evaluate_sequence(const Sequence& reference, const Sequence& test,
+                                     const Sequence* ground_truth, const CompareOptions& options,
+                                     const FrameEvaluationSink& on_frame) {
+  if (reference.size() != test.size())
+    throw Error(fmt::format("{} has {} frames but {} has {}: sequences are paired frame by frame",
+                            reference.source(), reference.size(), test.source(), test.size()));
+  if (ground_truth && ground_truth->size() != test.size())
+    throw Error(fmt::format("{} has {} frames but {} has {}", ground_truth->source(), ground_truth->size(),
+                            test.source(), test.size()));
+  const auto start = std::chrono::steady_clock::now();
+  SequenceEvaluation r;
+  for (std::size_t i = 0; i < reference.size(); ++i) {
+    const Mesh ref = reference.load(i), tst = test.load(i);
+    Mesh truth;
+    if (ground_truth) truth = ground_truth->load(i);
+    Comparison c;
+    try {
+      c = compare(ref, tst, options, ground_truth ? &truth : nullptr);
+    } catch (const MeshError& e) {
+      throw Error(
+          fmt::format("frame {} ({} vs {}): {}", i, reference.frame_name(i), test.frame_name(i), e.what()));
+    }
+    FrameEvaluation f;
+    f.frame = i;
+    f.reference = reference.frame_name(i);
+    f.test = test.frame_name(i);
+    f.ref_diagonal = c.ref_diagonal;
+    f.peak = c.peak;
+    f.c2m = c.c2m.stats;
+    f.surface = c.surface;
+    f.d1 = c.d1;
+    f.d2 = c.d2;
+    f.correspondence = c.correspondence;
+    if (i == 0) r.ref_diagonal_frame0 = c.ref_diagonal;
+    r.frames.push_back(f);
+    if (on_frame) on_frame(r.frames.back(), c, tst);
+  }
+  using F = const FrameEvaluation&;
+  using Opt = std::optional<double>;
+  r.c2m_mean_abs = over_frames(r.frames, [](F f) -> Opt { return f.c2m.mean_abs; });
+  r.c2m_std = over_frames(r.frames, [](F f) -> Opt { return f.c2m.stddev; });
+  r.c2m_max_abs = over_frames(r.frames, [](F f) -> Opt { return f.c2m.max_abs; });
+  r.surface_rms = over_frames(r.frames, [](F f) -> Opt { return f.surface ? Opt(f.surface->rms()) : Opt(); });
+  r.hausdorff =
+      over_frames(r.frames, [](F f) -> Opt { return f.surface ? Opt(f.surface->hausdorff()) : Opt(); });
+  r.d1_psnr = over_frames(
+      r.frames, [](F f) -> Opt { return f.d1 && std::isfinite(f.d1->psnr) ? Opt(f.d1->psnr) : Opt(); }, true);
+  r.correspondence_mean = over_frames(
+      r.frames, [](F f) -> Opt { return f.correspondence ? Opt(f.correspondence->mean_abs) : Opt(); });
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return r;
+}
+
+}  // namespace tempomesh

@@ -1,0 +1,63 @@
+// A test sequence measured against a reference sequence, frame by frame (what
+// `tempomesh eval` reports): per frame what `compare` measures, over the
+// sequence the mean and the worst frame of each headline figure.
+#pragma once
+
+#include "tempomesh/eval/metrics.h"
+#include "tempomesh/io/sequence.h"
+#include "tempomesh/spatial/distance.h"
+
+#include <cstddef>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace tempomesh {
+
+/// One frame of a sequence evaluation: `compare`'s figures without the
+/// per-vertex distances.
+struct FrameEvaluation {
+  std::size_t frame = 0;
+  std::string reference, test;  ///< The frames' names.
+  double ref_diagonal = 0.0;    ///< The reference frame's bounding-box diagonal.
+  double peak = 0.0;            ///< PSNR peak used.
+  DistanceStats c2m;            ///< Test vertices to the reference surface (signed).
+  std::optional<SurfaceDistance> surface;
+  std::optional<Psnr> d1, d2;
+  std::optional<DistanceStats> correspondence;  ///< With ground truth.
+};
+
+/// One figure over the frames that have it: its mean and its worst frame.
+struct OverFrames {
+  std::size_t frames = 0;  ///< Frames with the figure (0: none; the rest is then meaningless).
+  double mean = 0.0;
+  double worst = 0.0;  ///< The largest distance, or the lowest PSNR.
+  std::size_t worst_frame = 0;
+};
+
+/// What `evaluate_sequence` measured.
+struct SequenceEvaluation {
+  std::vector<FrameEvaluation> frames;
+  double ref_diagonal_frame0 = 0.0;
+  OverFrames c2m_mean_abs, c2m_std, c2m_max_abs;  ///< Of the per-frame C2M statistics.
+  OverFrames surface_rms, hausdorff;              ///< With `CompareOptions::surface`.
+  OverFrames d1_psnr;                             ///< Frames with a finite D1 PSNR; worst = lowest.
+  OverFrames correspondence_mean;                 ///< With ground truth.
+  double seconds = 0.0;
+};
+
+/// Called after each frame with its evaluation, the full comparison (per-vertex
+/// distances, for error maps and histograms) and the test frame.
+using FrameEvaluationSink = std::function<void(const FrameEvaluation&, const Comparison&, const Mesh& test)>;
+
+/// Compares `test` against `reference` frame by frame (frame i with frame i);
+/// with `ground_truth` (frames whose vertex v is where test vertex v should
+/// be) also the correspondence error. Throws Error when the sequences differ in
+/// length, or naming the frame and both files when a frame cannot be compared.
+SequenceEvaluation evaluate_sequence(const Sequence& reference, const Sequence& test,
+                                     const Sequence* ground_truth = nullptr,
+                                     const CompareOptions& options = {},
+                                     const FrameEvaluationSink& on_frame = {});
+
+}  // namespace tempomesh
