@@ -8,10 +8,11 @@ packages=(
   libeigen3-dev libnanoflann-dev libdraco-dev draco libtinygltf-dev nlohmann-json3-dev
   libcli11-dev libfmt-dev libstb-dev
   libgtest-dev libgmock-dev libbenchmark-dev libtinyobjloader-dev
-  cloudcompare clang libclang-rt-14-dev
+  cloudcompare clang libclang-rt-14-dev clang-format clang-tidy
 )
 # cloudcompare is the reference the eval stage is checked against (tests/eval);
-# its tests skip with a message if it is missing. clang and its runtime build
+# its tests skip with a message if it is missing. clang-format and clang-tidy
+# check the sources (scripts/format.sh, scripts/tidy.sh). clang and its runtime build
 # the decoder's libFuzzer target (scripts/fuzz.sh).
 
 missing=()

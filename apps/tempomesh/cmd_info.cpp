@@ -107,10 +107,8 @@ void run_stream_info(const InfoArgs& args) {
     file_bytes = std::filesystem::file_size(path, ec);
   }
   json segments = json::array();
-  std::uint64_t segment_bytes = 0;
   for (std::size_t i = 0; i < reader.segments().size(); ++i) {
     const SegmentInfo& s = reader.segments()[i];
-    segment_bytes += s.bytes;
     segments.push_back({{"segment", i},
                         {"offset", s.offset},
                         {"bytes", s.bytes},

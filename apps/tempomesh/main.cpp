@@ -10,7 +10,9 @@
 #include <exception>
 #include <string>
 
-int main(int argc, char** argv) {
+namespace {
+
+int run(int argc, char** argv) {
   CLI::App app{"tempomesh: temporally consistent, compressed 4D volumetric video"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("tempomesh ") + tempomesh::kVersion);
@@ -41,4 +43,15 @@ int main(int argc, char** argv) {
     return 2;
   }
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (...) {  // only if reporting an error failed in turn
+    std::fputs("tempomesh: internal error\n", stderr);
+    return 2;
+  }
 }

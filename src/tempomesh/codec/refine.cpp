@@ -71,7 +71,7 @@ Mesh subdivide_butterfly(const Mesh& mesh) {
   const auto& p = mesh.positions;
   const std::vector<Tri> mids =
       split_edges(mesh.faces, out.positions, [&](std::uint32_t a, std::uint32_t b) -> Vec3 {
-        const Vec3 half = 0.5 * (p[a] + p[b]);
+        Vec3 half = 0.5 * (p[a] + p[b]);  // not const: returned by move
         // Faces (a, b, c) and (b, a, d); wings across (c, a), (b, c), (d, b), (a, d).
         const std::uint32_t c = across(a, b), d = across(b, a);
         if (c == kNone || d == kNone) return half;

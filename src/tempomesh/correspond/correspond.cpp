@@ -50,7 +50,7 @@ ExtremePoints extreme_points(const Mesh& mesh, const Eigen::Matrix3d& axes) {
     for (int k = 0; k < 3; ++k) {
       for (int s = 0; s < 2; ++s) {
         const double key = s == 0 ? d[k] : -d[k];  // smallest coordinate for -axis, largest for +axis
-        const auto slot = static_cast<std::size_t>(2 * k + s);
+        const std::size_t slot = 2 * static_cast<std::size_t>(k) + static_cast<std::size_t>(s);
         if (key < best[slot]) {
           best[slot] = key;
           e.vertex[slot] = v;
@@ -100,7 +100,7 @@ Similarity fit_similarity(const std::vector<Vec3>& from, const std::vector<Vec3>
   if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) d(2, 2) = -1;  // no reflection
   Similarity s;
   s.rotation = svd.matrixU() * d * svd.matrixV().transpose();
-  const Vec3 sv = svd.singularValues();
+  const Vec3& sv = svd.singularValues();
   s.scale = with_scale && var > 0 ? (sv[0] + sv[1] + d(2, 2) * sv[2]) / var : 1.0;
   s.translation = ct - s.scale * (s.rotation * cf);
   return s;

@@ -93,7 +93,8 @@ std::vector<LandmarkMatch> match_landmarks(const GeodesicLandmarks& a, const Geo
     throw MeshError(
         "landmark matching: needs at least 3 landmarks and no more in the first set than in the second");
   if (na > 8 || nb > 10) throw MeshError("landmark matching: at most 8 and 10 landmarks");
-  const double pairs = static_cast<double>(na * (na - 1) / 2);
+  const std::size_t pair_count = na * (na - 1) / 2;  // exact: one of two consecutive numbers is even
+  const double pairs = static_cast<double>(pair_count);
   std::vector<LandmarkMatch> best;  // sorted by cost, at most `keep`
   std::vector<std::uint32_t> assign(na);
   std::vector<char> used(nb, 0);

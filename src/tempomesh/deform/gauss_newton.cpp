@@ -90,7 +90,7 @@ void KeyFrameDeformer::Impl::assemble(const Correspondences& pairs, double lambd
         continue;
       }
       J[a] = w * jacobian(R[node[a]] * (p - g[node[a]]));
-      rhs.segment<P>(P * node[a]) -= J[a].transpose() * Wr;
+      rhs.segment<P>(unknown(node[a])) -= J[a].transpose() * Wr;
       if (matrix) A[a] = J[a].transpose() * Wp;
     }
     if (!matrix) continue;
@@ -109,8 +109,8 @@ void KeyFrameDeformer::Impl::assemble(const Correspondences& pairs, double lambd
       const Vec3 u = R[j] * (g[l] - g[j]);
       const Vec3 r = u + g[j] + t[j] - g[l] - t[l];
       const Mat37 Jj = jacobian(u);  // and -I on t_l
-      rhs.segment<P>(P * j) -= lambda * Jj.transpose() * r;
-      rhs.segment<3>(P * l + 4) += lambda * r;
+      rhs.segment<P>(unknown(j)) -= lambda * Jj.transpose() * r;
+      rhs.segment<3>(unknown(l) + 4) += lambda * r;
       if (!matrix) continue;
       add_block(j, lambda * Jj.transpose() * Jj);
       Mat7 Ll = Mat7::Zero();
@@ -164,7 +164,7 @@ double KeyFrameDeformer::Impl::gauss_newton_step(const Correspondences& pairs, d
     if (!delta.allFinite()) throw MeshError("deform: the graph solve diverged");
     double moved2 = 0.0;
     for (std::uint32_t j = 0; j < m; ++j) {
-      const Vec7 dj = delta.segment<P>(P * j);
+      const Vec7 dj = delta.segment<P>(unknown(j));
       const Vec3 w = dj.head<3>();
       const double angle = w.norm();
       const Eigen::Matrix3d rot = angle > 0 ? Eigen::AngleAxisd(angle, w / angle).toRotationMatrix() : I3;

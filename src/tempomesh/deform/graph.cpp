@@ -66,7 +66,7 @@ void KeyFrameDeformer::Impl::build() {
   for (std::size_t j = 0; j < m; ++j) g[j] = key.positions[node_vertex[j]];
   // Weights: the k geodesically nearest nodes within 2 spacings (Sumner et al.: (1 - d / d_max)^2,
   // d_max the distance to the (k+1)-th).
-  const auto slots = static_cast<std::size_t>(k + 1);
+  const std::size_t slots = static_cast<std::size_t>(k) + 1;
   std::vector<std::pair<double, std::uint32_t>> cand(n * slots, {std::numeric_limits<double>::infinity(), 0});
   for (std::uint32_t j = 0; j < m; ++j) {
     grow(node_vertex[j], 2.0 * spacing, [&](std::uint32_t w, double d) {

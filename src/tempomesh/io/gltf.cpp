@@ -93,7 +93,7 @@ struct GltfAnimation::Impl {
     for (std::size_t i = 0; i < acc.count; ++i) {
       const unsigned char* p = buf.data() + begin + i * stride;
       for (int k = 0; k < n; ++k) {
-        const unsigned char* q = p + k * csize;
+        const unsigned char* q = p + static_cast<std::ptrdiff_t>(k) * csize;
         double v = 0.0;
         switch (acc.componentType) {
           case TINYGLTF_COMPONENT_TYPE_FLOAT: {
@@ -158,7 +158,8 @@ struct GltfAnimation::Impl {
       if (node.matrix.size() == 16) {
         p.has_matrix = true;
         for (int c = 0; c < 4; ++c)
-          for (int r = 0; r < 4; ++r) p.matrix(r, c) = node.matrix[static_cast<std::size_t>(c * 4 + r)];
+          for (int r = 0; r < 4; ++r)
+            p.matrix(r, c) = node.matrix[4 * static_cast<std::size_t>(c) + static_cast<std::size_t>(r)];
       }
       if (node.translation.size() == 3)
         p.t = Vec3(node.translation[0], node.translation[1], node.translation[2]);

@@ -112,7 +112,7 @@ std::string mtl_texture(const std::filesystem::path& mtl_path, const std::string
       std::string_view rest = trim(line.substr(6));
       const std::size_t sp = rest.find_last_of(" \t");
       const std::string file(sp == std::string_view::npos ? rest : rest.substr(sp + 1));
-      const std::string resolved = (mtl_path.parent_path() / file).lexically_normal().string();
+      std::string resolved = (mtl_path.parent_path() / file).lexically_normal().string();
       if (current == name) return resolved;
       if (first_texture.empty()) first_texture = resolved;
     }

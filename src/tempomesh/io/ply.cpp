@@ -225,7 +225,7 @@ Mesh read_ply(const std::filesystem::path& path, const ReadOptions& options) {
         ls >> ct >> it >> p.name;
         const auto c = parse_type(ct);
         const auto i = parse_type(it);
-        if (!c || !i) throw bad("unknown list types '" + ct + " " + it + "'");
+        if (!c || !i) throw bad(fmt::format("unknown list types '{} {}'", ct, it));
         if (*c == Type::f32 || *c == Type::f64) throw bad("list count type must be an integer");
         p.is_list = true;
         p.count_type = *c;

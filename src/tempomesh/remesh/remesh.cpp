@@ -231,8 +231,8 @@ class Remesher {
       if (!m_.is_edge_representative(h) || !m_.is_constrained(h)) continue;
       const std::uint32_t a = m_.from(h), b = m_.to(h);
       const Vec3 d = (m_.point(b) - m_.point(a)).normalized();
-      if (count[a] < 2) dir[2 * a + static_cast<std::size_t>(count[a])] = d;
-      if (count[b] < 2) dir[2 * b + static_cast<std::size_t>(count[b])] = -d;
+      if (count[a] < 2) dir[2 * std::size_t{a} + static_cast<std::size_t>(count[a])] = d;
+      if (count[b] < 2) dir[2 * std::size_t{b} + static_cast<std::size_t>(count[b])] = -d;
       ++count[a];
       ++count[b];
       if (!soft[h]) hard[a] = hard[b] = 1;
@@ -253,7 +253,8 @@ class Remesher {
       // theta gives -cos(theta).
       if (count[v] == 1 && hard[v])
         m_.set_locked(v);
-      else if (hard[v] || count[v] != 2 || -dir[2 * v].dot(dir[2 * v + 1]) < cos_turn)
+      else if (hard[v] || count[v] != 2 ||
+               -dir[2 * std::size_t{v}].dot(dir[2 * std::size_t{v} + 1]) < cos_turn)
         m_.set_pinned(v);
     }
   }

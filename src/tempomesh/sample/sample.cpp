@@ -287,7 +287,8 @@ Vec2 chart_uv(const Capsule& c, const Vec3& q, double angle_offset) {
   const double s = std::clamp((d.dot(axis) + c.radius * 1.6) / (len + 3.2 * c.radius), 0.0, 1.0);
   const double u = std::clamp((theta + kPi) / (2 * kPi + 1.2), 0.0, 1.0);
   const int tile = c.chart;
-  const double tu = (tile % 4) * 0.25, tv = (tile / 4) * 0.25;
+  const int column = tile % 4, row = tile / 4;  // the 4 x 4 atlas
+  const double tu = column * 0.25, tv = row * 0.25;
   return {tu + 0.01 + 0.23 * u, tv + 0.01 + 0.23 * s};
 }
 

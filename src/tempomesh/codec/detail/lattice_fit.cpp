@@ -61,7 +61,8 @@ std::vector<IVec3> LatticeFit::fit(const InterState& s, const std::vector<IVec3>
                                     s.prev[v][static_cast<std::size_t>(a)]);
     }
   const Eigen::MatrixXd x = ldlt.solve(rhs);
-  const double lim = static_cast<double>(kMaxLatticeValue / s.lattice_unit);
+  const std::int64_t lim_units = kMaxLatticeValue / s.lattice_unit;  // the decoder's integer bound
+  const double lim = static_cast<double>(lim_units);
   for (std::size_t i = 0; i < nc; ++i)
     for (int a = 0; a < 3; ++a) {
       const double value = std::round(x(static_cast<int>(i), a) / static_cast<double>(s.lattice_unit));

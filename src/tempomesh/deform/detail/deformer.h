@@ -40,6 +40,8 @@ struct KeyFrameDeformer::Impl {
   // normal matrix's lower triangle in P x P blocks with a fixed pattern: block j is
   // node j's diagonal block, block m + e the e-th node pair (j, l) with j > l.
   static constexpr int P = 7;
+  /// Node j's first unknown in the system.
+  static Eigen::Index unknown(std::uint32_t node) { return Eigen::Index{P} * node; }
   std::vector<double> scale;  // per node: R = scale * rotation
   Eigen::VectorXd rhs;
   std::vector<double> diag;

@@ -16,7 +16,7 @@ std::vector<TextRect> text_rects(const std::string& text) {
   const float* v = reinterpret_cast<const float*>(buf.data());
   for (int q = 0; q < quads; ++q) {
     // Each vertex is x, y, z and 4 colour bytes (16 bytes); a quad is 4 vertices.
-    const float* p = v + q * 16;
+    const float* p = v + static_cast<std::ptrdiff_t>(q) * 16;
     out.push_back({p[0], p[1], p[8], p[9]});
   }
   return out;

@@ -47,7 +47,7 @@ class HalfedgeMesh {
   [[nodiscard]] std::size_t vertex_slots() const { return pos_.size(); }
   [[nodiscard]] std::size_t face_slots() const { return vert_.size() / 3; }
   [[nodiscard]] std::size_t halfedge_slots() const { return vert_.size(); }
-  [[nodiscard]] bool face_alive(std::uint32_t f) const { return vert_[3 * f] != kNone; }
+  [[nodiscard]] bool face_alive(std::uint32_t f) const { return vert_[3 * std::size_t{f}] != kNone; }
   [[nodiscard]] bool vertex_alive(std::uint32_t v) const { return out_[v] != kNone; }
   [[nodiscard]] std::size_t vertex_count() const { return live_vertices_; }
   [[nodiscard]] std::size_t face_count() const { return live_faces_; }
