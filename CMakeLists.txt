@@ -59,6 +59,10 @@ foreach(target IN LISTS pc_order)
   string(APPEND TEMPOMESH_PC_LIBS " -l${target}")
 endforeach()
 string(STRIP "${TEMPOMESH_PC_LIBS}" TEMPOMESH_PC_LIBS)
+# The prefix relative to the .pc file, so that the package works wherever
+# `cmake --install --prefix` puts it.
+file(RELATIVE_PATH TEMPOMESH_PC_PREFIX "/root/${CMAKE_INSTALL_LIBDIR}/pkgconfig" "/root")
+string(REGEX REPLACE "/$" "" TEMPOMESH_PC_PREFIX "${TEMPOMESH_PC_PREFIX}")
 configure_file(cmake/tempomesh.pc.in ${PROJECT_BINARY_DIR}/tempomesh.pc @ONLY)
 install(FILES ${PROJECT_BINARY_DIR}/tempomesh.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 install(FILES LICENSE README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})

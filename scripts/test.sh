@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
-# Installs what is needed, checks the formatting, builds with warnings as
-# errors and runs every test;
-# then builds again under AddressSanitizer + UBSan and runs the tests once more;
-# then fuzzes the stream decoder for a bounded time (scripts/fuzz.sh).
+# Installs what is needed, then: checks the formatting; builds with warnings as
+# errors; checks the layering; runs every test; checks the installed library
+# (headers alone, examples/consumer through the CMake package and pkg-config,
+# the subproject build); runs clang-tidy; builds again under AddressSanitizer +
+# UBSan and runs the tests once more; fuzzes the stream decoder for a bounded
+# time (scripts/fuzz.sh).
 # Usage: scripts/test.sh            (all passes)
 #        TEMPOMESH_SKIP_ASAN=1 scripts/test.sh   (no sanitizer pass)
+#        TEMPOMESH_SKIP_TIDY=1 scripts/test.sh   (no clang-tidy pass)
 #        TEMPOMESH_FUZZ_SECONDS=N scripts/test.sh (fuzz N seconds, default 60; 0: skip)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -20,6 +23,13 @@ echo "== layering"
 bash scripts/check_layers.sh build
 echo "== release tests"
 ctest --test-dir build --output-on-failure -j2
+echo "== the installed library"
+bash scripts/check_install.sh build
+
+if [ "${TEMPOMESH_SKIP_TIDY:-0}" != 1 ]; then
+  echo "== clang-tidy (.clang-tidy)"
+  bash scripts/tidy.sh build
+fi
 
 if [ "${TEMPOMESH_SKIP_ASAN:-0}" != 1 ]; then
   echo "== sanitizer build (ASan + UBSan)"
