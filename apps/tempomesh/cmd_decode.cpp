@@ -41,13 +41,13 @@ void parse_range(const std::string& s, std::size_t& first, std::size_t& last) {
   if (last < first) throw Error(fmt::format("--frames {}: the range is empty", s));
 }
 
-void run_decode(DecodeArgs& a) {
-  const FrameFormat format = parse_format_option(a.format);
-  const StreamReader reader = StreamReader::open(a.input);
+void run_decode(DecodeArgs& args) {
+  const FrameFormat format = parse_format_option(args.format);
+  const StreamReader reader = StreamReader::open(args.input);
   DecodeOptions o;
-  o.skip_damaged = a.skip_damaged;
-  if (!a.frames.empty()) parse_range(a.frames, o.first, o.last);
-  Written written(a.output);
+  o.skip_damaged = args.skip_damaged;
+  if (!args.frames.empty()) parse_range(args.frames, o.first, o.last);
+  Written written(args.output);
   const std::size_t total = reader.info().frames;
   ProgressBar bar("decode", total);
   nlohmann::json damaged = nlohmann::json::array();
@@ -58,8 +58,10 @@ void run_decode(DecodeArgs& a) {
       [&](std::size_t frame, const Mesh& mesh) {
         const auto t0 = std::chrono::steady_clock::now();
         decode_seconds += std::chrono::duration<double>(t0 - t_last).count();
-        const std::filesystem::path path = std::filesystem::path(a.output) / frame_file_name(frame, format);
-        const auto files = write_mesh(path, a.subdivide > 0 ? subdivide_butterfly(mesh, a.subdivide) : mesh);
+        const std::filesystem::path path =
+            std::filesystem::path(args.output) / frame_file_name(frame, format);
+        const auto files =
+            write_mesh(path, args.subdivide > 0 ? subdivide_butterfly(mesh, args.subdivide) : mesh);
         for (const auto& f : files) written.add(f);
         t_last = std::chrono::steady_clock::now();
         write_seconds += std::chrono::duration<double>(t_last - t0).count();
@@ -71,47 +73,46 @@ void run_decode(DecodeArgs& a) {
         std::fprintf(stderr, "tempomesh: warning: skipped: %s\n", e.what());
       });
   bar.finish();
-  if (n == 0 && damaged.empty()) throw Error(fmt::format("{}: no frame in the range {}", a.input, a.frames));
+  if (n == 0 && damaged.empty())
+    throw Error(fmt::format("{}: no frame in the range {}", args.input, args.frames));
   written.keep();
-  if (a.json) {
-    const nlohmann::json j = {{"input", a.input},
-                              {"output", a.output},
-                              {"frames_written", n},
-                              {"frames_in_stream", total},
-                              {"damaged_segments", damaged},
-                              {"decode_seconds", decode_seconds},
+  if (args.json) {
+    const nlohmann::json j = {{"input", args.input},           {"output", args.output},
+                              {"frames_written", n},           {"frames_in_stream", total},
+                              {"damaged_segments", damaged},   {"decode_seconds", decode_seconds},
                               {"write_seconds", write_seconds}};
     std::printf("%s\n", j.dump(2).c_str());
     return;
   }
   std::printf(
-      "%s", fmt::format("{} -> {}: {} of {} frames ({:.2f} ms per frame decoding, {:.2f} ms writing){}\n",
-                        a.input, a.output, n, total, n ? 1e3 * decode_seconds / static_cast<double>(n) : 0.0,
-                        n ? 1e3 * write_seconds / static_cast<double>(n) : 0.0,
-                        damaged.empty() ? "" : fmt::format("; {} damaged segments skipped", damaged.size()))
-                .c_str());
+      "%s",
+      fmt::format("{} -> {}: {} of {} frames ({:.2f} ms per frame decoding, {:.2f} ms writing){}\n",
+                  args.input, args.output, n, total, n ? 1e3 * decode_seconds / static_cast<double>(n) : 0.0,
+                  n ? 1e3 * write_seconds / static_cast<double>(n) : 0.0,
+                  damaged.empty() ? "" : fmt::format("; {} damaged segments skipped", damaged.size()))
+          .c_str());
 }
 
 }  // namespace
 
 void add_decode(CLI::App& app) {
-  auto a = std::make_shared<DecodeArgs>();
+  auto args = std::make_shared<DecodeArgs>();
   CLI::App* cmd =
       app.add_subcommand("decode", "Decode a .tmv stream into OUTDIR/%05d.obj (or .ply), with UVs.");
-  cmd->add_option("input", a->input, "Stream (.tmv)")->required();
-  cmd->add_option("-o,--output", a->output, "Output folder")->required();
-  cmd->add_option("--frames", a->frames,
+  cmd->add_option("input", args->input, "Stream (.tmv)")->required();
+  cmd->add_option("-o,--output", args->output, "Output folder")->required();
+  cmd->add_option("--frames", args->frames,
                   "Only frames A-B (A-: to the end); decodes only the segments needed");
-  cmd->add_option("--format", a->format, "Output format: obj or ply")->capture_default_str();
+  cmd->add_option("--format", args->format, "Output format: obj or ply")->capture_default_str();
   cmd->add_option(
-         "--subdivide", a->subdivide,
+         "--subdivide", args->subdivide,
          "Refine each decoded frame by this many levels of butterfly subdivision (4x the faces per level)")
       ->capture_default_str()
       ->check(CLI::Range(0, kMaxSubdivisionLevels));
-  cmd->add_flag("--skip-damaged", a->skip_damaged,
+  cmd->add_flag("--skip-damaged", args->skip_damaged,
                 "Skip damaged segments (reported on stderr) and decode the others");
-  cmd->add_flag("--json", a->json, "Print a JSON report on stdout");
-  cmd->callback([a] { run_decode(*a); });
+  cmd->add_flag("--json", args->json, "Print a JSON report on stdout");
+  cmd->callback([args] { run_decode(*args); });
 }
 
 }  // namespace tempomesh::cli

@@ -22,28 +22,28 @@ struct EncodeArgs {
   bool json = false;
 };
 
-double ratio(double a, double b) { return b > 0 ? a / b : 0.0; }
+double ratio(double part, double whole) { return whole > 0 ? part / whole : 0.0; }
 
-void run_encode(EncodeArgs& a) {
-  const Sequence seq = Sequence::open(a.input);
-  const std::filesystem::path out(a.output);
+void run_encode(EncodeArgs& args) {
+  const Sequence seq = Sequence::open(args.input);
+  const std::filesystem::path out(args.output);
   if (out.has_parent_path() && !std::filesystem::is_directory(out.parent_path()))
-    throw Error(fmt::format("{}: the folder {} does not exist", a.output, out.parent_path().string()));
+    throw Error(fmt::format("{}: the folder {} does not exist", args.output, out.parent_path().string()));
   ProgressBar bar("encode", seq.size());
-  EncodeReport r;
+  EncodeReport report;
   try {
-    r = encode_sequence(seq, out, a.options, [&](const EncodedFrame& f) { bar.update(f.frame + 1); });
+    report = encode_sequence(seq, out, args.options, [&](const FrameReport& f) { bar.update(f.frame + 1); });
   } catch (...) {
     std::error_code ec;
     std::filesystem::remove(out, ec);  // never leave half a stream behind
     throw;
   }
   bar.finish();
-  const double n = static_cast<double>(r.frames.size());
-  const std::uint64_t stream = r.stream_bytes;
-  if (a.json) {
+  const double frame_count = static_cast<double>(report.frames.size());
+  const std::uint64_t stream = report.stream_bytes;
+  if (args.json) {
     nlohmann::json frames = nlohmann::json::array();
-    for (const EncodedFrame& f : r.frames)
+    for (const FrameReport& f : report.frames)
       frames.push_back(
           {{"frame", f.frame},
            {"input", f.input},
@@ -70,76 +70,83 @@ void run_encode(EncodeArgs& a) {
            {"track_error", f.track_error},
            {"seconds", f.seconds}});
     const nlohmann::json j = {
-        {"input", a.input},
-        {"output", a.output},
-        {"frames", r.frames.size()},
-        {"key_frames", r.key_frames},
-        {"tolerance", r.tolerance},
-        {"grid_step", r.step},
-        {"units", r.units},
+        {"input", args.input},
+        {"output", args.output},
+        {"frames", report.frames.size()},
+        {"key_frames", report.key_frames},
+        {"tolerance", report.tolerance},
+        {"grid_step", report.step},
+        {"units", report.units},
         {"totals",
          {{"raw",
-           {{"file_bytes", r.raw_file_bytes},
-            {"bytes", r.raw_bytes},
-            {"vertices", r.raw_vertices},
-            {"faces", r.raw_faces}}},
+           {{"file_bytes", report.raw_file_bytes},
+            {"bytes", report.raw_bytes},
+            {"vertices", report.raw_vertices},
+            {"faces", report.raw_faces}}},
           {"remeshed",
-           {{"bytes", r.remeshed_bytes}, {"vertices", r.remeshed_vertices}, {"faces", r.remeshed_faces}}},
-          {"residual", {{"bytes", stream}, {"vertices", r.residual_vertices}, {"faces", r.residual_faces}}},
+           {{"bytes", report.remeshed_bytes},
+            {"vertices", report.remeshed_vertices},
+            {"faces", report.remeshed_faces}}},
+          {"residual",
+           {{"bytes", stream}, {"vertices", report.residual_vertices}, {"faces", report.residual_faces}}},
           {"ratio",
-           {{"bytes_vs_raw_file", ratio(static_cast<double>(stream), static_cast<double>(r.raw_file_bytes))},
-            {"bytes_vs_raw", ratio(static_cast<double>(stream), static_cast<double>(r.raw_bytes))},
+           {{"bytes_vs_raw_file",
+             ratio(static_cast<double>(stream), static_cast<double>(report.raw_file_bytes))},
+            {"bytes_vs_raw", ratio(static_cast<double>(stream), static_cast<double>(report.raw_bytes))},
             {"vertices",
-             ratio(static_cast<double>(r.residual_vertices), static_cast<double>(r.raw_vertices))},
-            {"faces", ratio(static_cast<double>(r.residual_faces), static_cast<double>(r.raw_faces))}}},
-          {"bytes_per_frame", ratio(static_cast<double>(stream), n)},
+             ratio(static_cast<double>(report.residual_vertices), static_cast<double>(report.raw_vertices))},
+            {"faces",
+             ratio(static_cast<double>(report.residual_faces), static_cast<double>(report.raw_faces))}}},
+          {"bytes_per_frame", ratio(static_cast<double>(stream), frame_count)},
           {"bits_per_input_face",
-           ratio(8.0 * static_cast<double>(stream), static_cast<double>(r.raw_faces))}}},
-        {"seconds", r.seconds},
+           ratio(8.0 * static_cast<double>(stream), static_cast<double>(report.raw_faces))}}},
+        {"seconds", report.seconds},
         {"per_frame", frames}};
     std::printf("%s\n", j.dump(2).c_str());
     return;
   }
   std::printf(
-      "%s", fmt::format(
-                "{} -> {}: {} frames, {} key frames, tolerance {:.4g}{}\n"
-                "  stream {} bytes ({:.1f} KB per frame, {:.3f} bits per input face); "
-                "{:.2f} % of the input files, {:.2f} % uncompressed\n  {:.1f} s\n",
-                a.input, a.output, r.frames.size(), r.key_frames, r.tolerance,
-                r.units.empty() ? "" : " " + r.units, stream, ratio(static_cast<double>(stream), n) / 1000.0,
-                ratio(8.0 * static_cast<double>(stream), static_cast<double>(r.raw_faces)),
-                100.0 * ratio(static_cast<double>(stream), static_cast<double>(r.raw_file_bytes)),
-                100.0 * ratio(static_cast<double>(stream), static_cast<double>(r.raw_bytes)), r.seconds)
-                .c_str());
+      "%s",
+      fmt::format("{} -> {}: {} frames, {} key frames, tolerance {:.4g}{}\n"
+                  "  stream {} bytes ({:.1f} KB per frame, {:.3f} bits per input face); "
+                  "{:.2f} % of the input files, {:.2f} % uncompressed\n  {:.1f} s\n",
+                  args.input, args.output, report.frames.size(), report.key_frames, report.tolerance,
+                  report.units.empty() ? "" : " " + report.units, stream,
+                  ratio(static_cast<double>(stream), frame_count) / 1000.0,
+                  ratio(8.0 * static_cast<double>(stream), static_cast<double>(report.raw_faces)),
+                  100.0 * ratio(static_cast<double>(stream), static_cast<double>(report.raw_file_bytes)),
+                  100.0 * ratio(static_cast<double>(stream), static_cast<double>(report.raw_bytes)),
+                  report.seconds)
+          .c_str());
 }
 
 }  // namespace
 
 void add_encode(CLI::App& app) {
-  auto a = std::make_shared<EncodeArgs>();
+  auto args = std::make_shared<EncodeArgs>();
   CLI::App* cmd = app.add_subcommand(
       "encode",
       "Encode INPUT into a .tmv stream: remesh the key frames, track (deform each key onto the\n"
       "frames that follow) and code each key frame and, per other frame, its residual.");
-  cmd->add_option("input", a->input,
+  cmd->add_option("input", args->input,
                   "Sequence: folder, printf pattern (frames/%05d.obj), file list or animated glTF")
       ->required();
-  cmd->add_option("-o,--output", a->output, "Output stream (.tmv)")->required();
-  cmd->add_option("--tolerance", a->options.tolerance,
+  cmd->add_option("-o,--output", args->output, "Output stream (.tmv)")->required();
+  cmd->add_option("--tolerance", args->options.tolerance,
                   "Largest distance of a decoded vertex from the tracked one (0: 0.025 % of the bounding-box "
                   "diagonal)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--uv-bits", a->options.uv_bits, "UV quantization bits")
+  cmd->add_option("--uv-bits", args->options.uv_bits, "UV quantization bits")
       ->capture_default_str()
       ->check(CLI::Range(1, 20));
-  cmd->add_option("--fps", a->options.fps, "Frames per second (0: the input's, else 30)")
+  cmd->add_option("--fps", args->options.fps, "Frames per second (0: the input's, else 30)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
-  add_track_options(cmd, a->options.track);
-  cmd->add_flag("--json", a->json,
+  add_track_options(cmd, args->options.track);
+  cmd->add_flag("--json", args->json,
                 "Print the paper's Table 2 per frame and in total (raw, remeshed, residual) as JSON");
-  cmd->callback([a] { run_encode(*a); });
+  cmd->callback([args] { run_encode(*args); });
 }
 
 }  // namespace tempomesh::cli

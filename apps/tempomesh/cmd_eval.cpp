@@ -130,7 +130,7 @@ void run_eval(const EvalArgs& args) {
   std::vector<double> all_c2m;
   PlotSeries s_mean{"C2M mean |d|", {}}, s_std{"C2M std", {}}, s_rms{"surface RMS", {}},
       s_corr{"correspondence mean", {}};
-  const SequenceEvaluation e = evaluate_sequence(
+  const SequenceEvaluation evaluation = evaluate_sequence(
       ref, test, gt.get(), options, [&](const FrameEvaluation& f, const Comparison& c, const Mesh& tested) {
         if (!args.error_map.empty()) {
           const double scale = args.map_scale > 0 ? args.map_scale : 0.005 * f.ref_diagonal;
@@ -145,7 +145,7 @@ void run_eval(const EvalArgs& args) {
         bar.update(f.frame + 1);
       });
   bar.finish();
-  const std::string units = args.units.empty() ? guess_units(e.ref_diagonal_frame0) : args.units;
+  const std::string units = args.units.empty() ? guess_units(evaluation.ref_diagonal_frame0) : args.units;
   const std::string unit_label = units == "unknown" ? "mesh units" : units;
   if (!args.histogram.empty()) {
     HistogramOptions ho;
@@ -169,28 +169,29 @@ void run_eval(const EvalArgs& args) {
   if (args.json) {
     json summary = {{"frames", ref.size()},
                     {"units", units},
-                    {"ref_diagonal_frame0", e.ref_diagonal_frame0},
+                    {"ref_diagonal_frame0", evaluation.ref_diagonal_frame0},
                     {"seconds", seconds},
-                    {"c2m_mean_abs", over_json(e.c2m_mean_abs)},
-                    {"c2m_std", over_json(e.c2m_std)},
-                    {"c2m_max_abs", over_json(e.c2m_max_abs)}};
+                    {"c2m_mean_abs", over_json(evaluation.c2m_mean_abs)},
+                    {"c2m_std", over_json(evaluation.c2m_std)},
+                    {"c2m_max_abs", over_json(evaluation.c2m_max_abs)}};
     if (!args.no_surface) {
-      summary["surface_rms"] = over_json(e.surface_rms);
-      summary["hausdorff"] = over_json(e.hausdorff);
-      summary["d1_psnr_db"] = e.d1_psnr.frames ? json{{"mean_over_frames", e.d1_psnr.mean},
-                                                      {"lowest", e.d1_psnr.worst},
-                                                      {"lowest_frame", e.d1_psnr.worst_frame}}
-                                               : json(nullptr);
+      summary["surface_rms"] = over_json(evaluation.surface_rms);
+      summary["hausdorff"] = over_json(evaluation.hausdorff);
+      summary["d1_psnr_db"] = evaluation.d1_psnr.frames
+                                  ? json{{"mean_over_frames", evaluation.d1_psnr.mean},
+                                         {"lowest", evaluation.d1_psnr.worst},
+                                         {"lowest_frame", evaluation.d1_psnr.worst_frame}}
+                                  : json(nullptr);
     }
-    if (gt) summary["correspondence_mean"] = over_json(e.correspondence_mean);
+    if (gt) summary["correspondence_mean"] = over_json(evaluation.correspondence_mean);
     json frames = json::array();
-    for (const FrameEvaluation& f : e.frames) frames.push_back(frame_json(f));
+    for (const FrameEvaluation& f : evaluation.frames) frames.push_back(frame_json(f));
     std::printf("%s\n", json{{"summary", summary}, {"per_frame", frames}}.dump(2).c_str());
     return;
   }
   std::printf("%6s %11s %11s %11s %11s %11s %11s %9s %9s%s\n", "frame", "c2m mean", "c2m std", "c2m |d|",
               "c2m max", "surf rms", "hausdorff", "D1 dB", "D2 dB", gt ? "   corr mean" : "");
-  for (const FrameEvaluation& f : e.frames) {
+  for (const FrameEvaluation& f : evaluation.frames) {
     const bool s = f.surface.has_value();
     std::printf("%6zu %11.5g %11.5g %11.5g %11.5g %11s %11s %9s %9s", f.frame, f.c2m.mean, f.c2m.stddev,
                 f.c2m.mean_abs, f.c2m.max_abs, s ? show(f.surface->rms(), "{:.5g}").c_str() : "-",
@@ -201,45 +202,45 @@ void run_eval(const EvalArgs& args) {
     std::printf("\n");
   }
   std::printf("units: %s; reference bbox diagonal %.6g; distances signed + outside the reference; %.1f s\n",
-              unit_label.c_str(), e.ref_diagonal_frame0, seconds);
+              unit_label.c_str(), evaluation.ref_diagonal_frame0, seconds);
 }
 
 }  // namespace
 
 void add_eval(CLI::App& app) {
-  auto a = std::make_shared<EvalArgs>();
+  auto args = std::make_shared<EvalArgs>();
   CLI::App* cmd = app.add_subcommand(
       "eval",
       "Measure TEST against REF (meshes or sequences, paired frame by frame): cloud-to-mesh\n"
       "distance of TEST's vertices (as CloudCompare's C2M), symmetric surface distance and\n"
       "Hausdorff over dense samples, MPEG D1/D2 PSNR, and with --gt the correspondence error.");
-  cmd->add_option("--ref", a->ref, "Reference mesh or sequence (the original frames)")->required();
-  cmd->add_option("--test", a->test, "Test mesh or sequence (e.g. decoded frames)")->required();
-  cmd->add_option("--gt", a->gt, "Ground truth: meshes whose vertex i is where TEST's vertex i should be");
-  cmd->add_option("--samples", a->samples, "Surface samples per mesh")
+  cmd->add_option("--ref", args->ref, "Reference mesh or sequence (the original frames)")->required();
+  cmd->add_option("--test", args->test, "Test mesh or sequence (e.g. decoded frames)")->required();
+  cmd->add_option("--gt", args->gt, "Ground truth: meshes whose vertex i is where TEST's vertex i should be");
+  cmd->add_option("--samples", args->samples, "Surface samples per mesh")
       ->capture_default_str()
       ->check(CLI::Range(1000, 200000000));
-  cmd->add_option("--density", a->density, "Samples per unit area (overrides --samples)")
+  cmd->add_option("--density", args->density, "Samples per unit area (overrides --samples)")
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--seed", a->seed, "Sampling seed")->capture_default_str();
-  cmd->add_option("--peak", a->peak, "PSNR peak (default: REF's bounding-box diagonal)")
+  cmd->add_option("--seed", args->seed, "Sampling seed")->capture_default_str();
+  cmd->add_option("--peak", args->peak, "PSNR peak (default: REF's bounding-box diagonal)")
       ->check(CLI::PositiveNumber);
-  cmd->add_flag("--no-surface", a->no_surface, "Only C2M (no sampling, no PSNR)");
-  cmd->add_flag("--pseudo-normal-sign", a->pseudo_normal,
+  cmd->add_flag("--no-surface", args->no_surface, "Only C2M (no sampling, no PSNR)");
+  cmd->add_flag("--pseudo-normal-sign", args->pseudo_normal,
                 "Sign C2M by the nearest feature's pseudo-normal (exact inside/outside) instead of the\n"
                 "nearest face's normal (CloudCompare's rule)");
-  cmd->add_option("--error-map", a->error_map,
+  cmd->add_option("--error-map", args->error_map,
                   "Write TEST coloured by signed C2M distance (.ply; %05d or _NNNNN per frame)");
-  cmd->add_option("--map-scale", a->map_scale,
+  cmd->add_option("--map-scale", args->map_scale,
                   "Distance at which the error map saturates (default 0.5% of REF's diagonal)")
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--histogram", a->histogram, "Write the signed C2M histogram (.png or .svg)");
-  cmd->add_option("--plot", a->plot, "Write the error per frame (.png or .svg)");
-  cmd->add_option("--key-frames", a->key_frames, "Frames to mark on the plot, comma-separated");
-  cmd->add_option("--units", a->units,
+  cmd->add_option("--histogram", args->histogram, "Write the signed C2M histogram (.png or .svg)");
+  cmd->add_option("--plot", args->plot, "Write the error per frame (.png or .svg)");
+  cmd->add_option("--key-frames", args->key_frames, "Frames to mark on the plot, comma-separated");
+  cmd->add_option("--units", args->units,
                   "Name of the length unit for reports (default: guessed from the size)");
-  cmd->add_flag("--json", a->json, "Print a JSON report (summary and per frame) on stdout");
-  cmd->callback([a] { run_eval(*a); });
+  cmd->add_flag("--json", args->json, "Print a JSON report (summary and per frame) on stdout");
+  cmd->callback([args] { run_eval(*args); });
 }
 
 }  // namespace tempomesh::cli

@@ -100,7 +100,7 @@ struct InfoArgs {
 void run_stream_info(const InfoArgs& args) {
   const std::string& path = args.inputs[0];
   const StreamReader reader = StreamReader::open(path);
-  const StreamInfo& h = reader.info();
+  const StreamInfo& header = reader.info();
   std::uint64_t file_bytes = 0;
   {
     std::error_code ec;
@@ -117,40 +117,41 @@ void run_stream_info(const InfoArgs& args) {
                         {"key_vertices", s.vertices},
                         {"key_faces", s.faces}});
   }
-  const double frames = h.frames ? static_cast<double>(h.frames) : 1.0;
+  const double frames = header.frames ? static_cast<double>(header.frames) : 1.0;
   const json j = {{"input", path},
                   {"format", "tmv"},
-                  {"version", fmt::format("{}.{}", h.version_major, h.version_minor)},
-                  {"frames", h.frames},
-                  {"fps", h.fps},
-                  {"seconds", h.fps > 0 ? h.frames / h.fps : 0.0},
-                  {"segments", h.segments},
-                  {"indexed", h.indexed},
-                  {"uvs", h.has_uvs},
-                  {"tolerance", h.tolerance},
-                  {"units", h.units},
+                  {"version", fmt::format("{}.{}", header.version_major, header.version_minor)},
+                  {"frames", header.frames},
+                  {"fps", header.fps},
+                  {"seconds", header.fps > 0 ? header.frames / header.fps : 0.0},
+                  {"segments", header.segments},
+                  {"indexed", header.indexed},
+                  {"uvs", header.has_uvs},
+                  {"tolerance", header.tolerance},
+                  {"units", header.units},
                   {"bbox",
-                   {{"min", vec_json(h.bbox_min)},
-                    {"max", vec_json(h.bbox_max)},
-                    {"diagonal", (h.bbox_max - h.bbox_min).norm()}}},
+                   {{"min", vec_json(header.bbox_min)},
+                    {"max", vec_json(header.bbox_max)},
+                    {"diagonal", (header.bbox_max - header.bbox_min).norm()}}},
                   {"bytes", file_bytes},
                   {"bytes_per_frame", static_cast<double>(file_bytes) / frames},
-                  {"kbit_per_second", 8e-3 * static_cast<double>(file_bytes) / frames * h.fps},
+                  {"kbit_per_second", 8e-3 * static_cast<double>(file_bytes) / frames * header.fps},
                   {"per_segment", segments}};
   if (args.json) {
     std::printf("%s\n", j.dump(2).c_str());
     return;
   }
-  std::printf("%s  (.tmv %d.%d, %u frames at %g fps, %u segments%s)\n", path.c_str(), h.version_major,
-              h.version_minor, h.frames, h.fps, h.segments,
-              h.indexed ? "" : ", index missing: segments found by scanning");
+  std::printf("%s  (.tmv %d.%d, %u frames at %g fps, %u segments%s)\n", path.c_str(), header.version_major,
+              header.version_minor, header.frames, header.fps, header.segments,
+              header.indexed ? "" : ", index missing: segments found by scanning");
   std::printf("  %-22s %llu (%.1f KB per frame, %.0f kbit/s)\n", "bytes",
               static_cast<unsigned long long>(file_bytes), static_cast<double>(file_bytes) / frames / 1000.0,
-              8e-3 * static_cast<double>(file_bytes) / frames * h.fps);
-  std::printf("  %-22s %.6g%s\n", "tolerance", h.tolerance, h.units.empty() ? "" : (" " + h.units).c_str());
-  std::printf("  %-22s %.6g %.6g %.6g .. %.6g %.6g %.6g\n", "bbox", h.bbox_min.x(), h.bbox_min.y(),
-              h.bbox_min.z(), h.bbox_max.x(), h.bbox_max.y(), h.bbox_max.z());
-  std::printf("  %-22s %s\n", "UVs", h.has_uvs ? "yes" : "no");
+              8e-3 * static_cast<double>(file_bytes) / frames * header.fps);
+  std::printf("  %-22s %.6g%s\n", "tolerance", header.tolerance,
+              header.units.empty() ? "" : (" " + header.units).c_str());
+  std::printf("  %-22s %.6g %.6g %.6g .. %.6g %.6g %.6g\n", "bbox", header.bbox_min.x(), header.bbox_min.y(),
+              header.bbox_min.z(), header.bbox_max.x(), header.bbox_max.y(), header.bbox_max.z());
+  std::printf("  %-22s %s\n", "UVs", header.has_uvs ? "yes" : "no");
   std::printf("\n  %7s %11s %9s %7s %7s %9s %9s\n", "segment", "frames", "bytes", "KB/fr", "key v", "key f",
               "offset");
   for (const auto& s : segments) {
@@ -196,7 +197,7 @@ void run_info(const InfoArgs& args) {
   // A sequence: read every frame, one at a time.
   ProgressBar bar("info", seq.size());
   json frames = json::array();
-  const SequenceSummary q = summarize_sequence(seq, [&](std::size_t i, const MeshSummary& m) {
+  const SequenceSummary ranges = summarize_sequence(seq, [&](std::size_t i, const MeshSummary& m) {
     json j = mesh_json(m);
     j["frame"] = i;
     j["file"] = seq.frame_name(i);
@@ -204,24 +205,24 @@ void run_info(const InfoArgs& args) {
     bar.update(i + 1);
   });
   bar.finish();
-  const double diag = q.bbox.diagonal();
+  const double diag = ranges.bbox.diagonal();
   json summary = {
       {"input", args.inputs.size() == 1 ? args.inputs[0] : fmt::format("{} files", args.inputs.size())},
       {"kind", seq.kind()},
       {"frames", seq.size()},
       {"fps", seq.fps() > 0 ? json(seq.fps()) : json(nullptr)},
-      {"vertices", {{"min", q.min_vertices}, {"max", q.max_vertices}}},
+      {"vertices", {{"min", ranges.min_vertices}, {"max", ranges.max_vertices}}},
       {"faces",
-       {{"min", q.min_faces},
-        {"max", q.max_faces},
-        {"distinct_counts", q.distinct_face_counts},
-        {"changes", q.face_count_changes}}},
-      {"bbox", {{"min", vec_json(q.bbox.min)}, {"max", vec_json(q.bbox.max)}, {"diagonal", diag}}},
-      {"units_guess", q.units_guess},
-      {"all_uv", q.all_uv},
-      {"all_closed", q.all_closed},
-      {"all_manifold", q.all_manifold},
-      {"all_single_component", q.all_single_component}};
+       {{"min", ranges.min_faces},
+        {"max", ranges.max_faces},
+        {"distinct_counts", ranges.distinct_face_counts},
+        {"changes", ranges.face_count_changes}}},
+      {"bbox", {{"min", vec_json(ranges.bbox.min)}, {"max", vec_json(ranges.bbox.max)}, {"diagonal", diag}}},
+      {"units_guess", ranges.units_guess},
+      {"all_uv", ranges.all_uv},
+      {"all_closed", ranges.all_closed},
+      {"all_manifold", ranges.all_manifold},
+      {"all_single_component", ranges.all_single_component}};
   if (!clips.empty()) summary["clips"] = clips;
   if (args.json) {
     summary["per_frame"] = frames;
@@ -230,17 +231,17 @@ void run_info(const InfoArgs& args) {
   }
   std::printf("%s  (%s, %zu frames%s)\n", summary["input"].get<std::string>().c_str(), seq.kind().c_str(),
               seq.size(), seq.fps() > 0 ? fmt::format(" at {} fps", seq.fps()).c_str() : "");
-  std::printf("  %-22s %zu .. %zu\n", "vertices", q.min_vertices, q.max_vertices);
+  std::printf("  %-22s %zu .. %zu\n", "vertices", ranges.min_vertices, ranges.max_vertices);
   std::printf("  %-22s %zu .. %zu (%zu distinct counts, changes between %zu frame pairs)\n", "faces",
-              q.min_faces, q.max_faces, q.distinct_face_counts, q.face_count_changes);
-  const Vec3& lo = q.bbox.min;
-  const Vec3& hi = q.bbox.max;
+              ranges.min_faces, ranges.max_faces, ranges.distinct_face_counts, ranges.face_count_changes);
+  const Vec3& lo = ranges.bbox.min;
+  const Vec3& hi = ranges.bbox.max;
   std::printf("  %-22s %.6g %.6g %.6g .. %.6g %.6g %.6g\n", "bbox (all frames)", lo.x(), lo.y(), lo.z(),
               hi.x(), hi.y(), hi.z());
-  std::printf("  %-22s %.6g (units look like %s)\n", "bbox diagonal", diag, q.units_guess.c_str());
-  std::printf("  %-22s %s\n", "UVs in every frame", q.all_uv ? "yes" : "no");
-  std::printf("  %-22s %s / %s / %s\n", "closed/manifold/1 comp.", q.all_closed ? "all" : "not all",
-              q.all_manifold ? "all" : "not all", q.all_single_component ? "all" : "not all");
+  std::printf("  %-22s %.6g (units look like %s)\n", "bbox diagonal", diag, ranges.units_guess.c_str());
+  std::printf("  %-22s %s\n", "UVs in every frame", ranges.all_uv ? "yes" : "no");
+  std::printf("  %-22s %s / %s / %s\n", "closed/manifold/1 comp.", ranges.all_closed ? "all" : "not all",
+              ranges.all_manifold ? "all" : "not all", ranges.all_single_component ? "all" : "not all");
   if (!clips.empty()) {
     std::printf("  %-22s", "clips");
     for (const auto& c : clips)

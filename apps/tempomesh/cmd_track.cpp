@@ -27,11 +27,11 @@ struct TrackArgs {
   bool json = false;
 };
 
-void run_track(TrackArgs& a) {
-  const FrameFormat format = parse_format_option(a.format);
-  const Sequence seq = Sequence::open(a.input);
-  Written written(a.output);
-  Tracker tracker(a.options);
+void run_track(TrackArgs& args) {
+  const FrameFormat format = parse_format_option(args.format);
+  const Sequence seq = Sequence::open(args.input);
+  Written written(args.output);
+  Tracker tracker(args.options);
   const auto start = std::chrono::steady_clock::now();
   ProgressBar bar("track", seq.size());
   nlohmann::json frames = nlohmann::json::array();
@@ -47,7 +47,7 @@ void run_track(TrackArgs& a) {
       throw Error(fmt::format("frame {} ({}): {}", i, seq.frame_name(i), e.what()));
     }
     const std::string name = frame_file_name(i, format);
-    for (const auto& f : write_mesh(std::filesystem::path(a.output) / name, t.mesh)) written.add(f);
+    for (const auto& f : write_mesh(std::filesystem::path(args.output) / name, t.mesh)) written.add(f);
     keys += t.key;
     if (!t.key) {
       deform_seconds += t.seconds;
@@ -79,10 +79,10 @@ void run_track(TrackArgs& a) {
   bar.finish();
   written.keep();
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (a.json) {
+  if (args.json) {
     const nlohmann::json j = {
-        {"input", a.input},
-        {"output", a.output},
+        {"input", args.input},
+        {"output", args.output},
         {"frames", seq.size()},
         {"key_frames", keys},
         {"mean_error_deformed", deformed ? error_sum / static_cast<double>(deformed) : 0.0},
@@ -95,7 +95,7 @@ void run_track(TrackArgs& a) {
   std::printf(
       "%s", fmt::format("{} -> {}: {} frames, {} key frames; deformed frames: mean distance to input {:.4g}, "
                         "{:.3f} s each; {:.1f} s in all\n",
-                        a.input, a.output, seq.size(), keys,
+                        args.input, args.output, seq.size(), keys,
                         deformed ? error_sum / static_cast<double>(deformed) : 0.0,
                         deformed ? deform_seconds / static_cast<double>(deformed) : 0.0, seconds)
                 .c_str());
@@ -104,21 +104,21 @@ void run_track(TrackArgs& a) {
 }  // namespace
 
 void add_track(CLI::App& app) {
-  auto a = std::make_shared<TrackArgs>();
+  auto args = std::make_shared<TrackArgs>();
   CLI::App* cmd = app.add_subcommand(
       "track",
       "Group the frames of INPUT behind key frames: remesh each key frame and deform it onto\n"
       "the frames that follow (warm-started), so that a group shares one connectivity and UVs;\n"
       "write OUTDIR/%05d.obj (or .ply).");
-  cmd->add_option("input", a->input,
+  cmd->add_option("input", args->input,
                   "Sequence: folder, printf pattern (frames/%05d.obj), file list or animated glTF")
       ->required();
-  cmd->add_option("-o,--output", a->output, "Output folder")->required();
-  add_track_options(cmd, a->options);
-  cmd->add_option("--format", a->format, "Output format: obj or ply")->capture_default_str();
-  cmd->add_flag("--json", a->json,
+  cmd->add_option("-o,--output", args->output, "Output folder")->required();
+  add_track_options(cmd, args->options);
+  cmd->add_option("--format", args->format, "Output format: obj or ply")->capture_default_str();
+  cmd->add_flag("--json", args->json,
                 "Print a JSON report (per frame: key or not, rule, error, iterations, seconds)");
-  cmd->callback([a] { run_track(*a); });
+  cmd->callback([args] { run_track(*args); });
 }
 
 }  // namespace tempomesh::cli

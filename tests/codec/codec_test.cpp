@@ -96,8 +96,8 @@ void expect_key_round_trip(const Mesh& mesh, double step) {
   codec::Grid3 grid;
   grid.step = step;
   grid.origin = bounding_box(mesh).min;
-  const codec::KeyEncoding enc = codec::encode_key(mesh, grid, codec::KeyCoding{});
-  const codec::KeyFrame dec = codec::decode_key(enc.bytes.data(), enc.bytes.size(), "test");
+  const codec::KeyBlock enc = codec::encode_key(mesh, grid, codec::KeyParameters{});
+  const codec::QuantizedKey dec = codec::decode_key(enc.bytes.data(), enc.bytes.size(), "test");
   ASSERT_EQ(dec.positions.size(), enc.decoded.positions.size());
   ASSERT_EQ(dec.faces, enc.decoded.faces);
   ASSERT_EQ(dec.uv_faces, enc.decoded.uv_faces);
@@ -235,7 +235,7 @@ std::map<std::size_t, Mesh> decode_all(const StreamReader& r, const DecodeOption
 TEST(Stream, EveryFrameWithinTheTolerance) {
   for (const double tol : {2e-3, 5e-4}) {
     const auto path = temp_path("tol.tmv");
-    const std::vector<CodedFrame> coded = test::write_stream(path, tol);
+    const std::vector<WrittenFrame> coded = test::write_stream(path, tol);
     const StreamReader r = StreamReader::open(path);
     EXPECT_EQ(r.info().frames, test::kStreamFrames);
     EXPECT_EQ(r.info().segments, 2u);
@@ -283,7 +283,7 @@ TEST(Stream, ALongGroupStaysWithinTheTolerance) {
     StreamWriter w(path, o);
     w.add_key(key);
     for (int t = 1; t < kFrames; ++t) {
-      const CodedFrame c = w.add_frame(frame(t));
+      const WrittenFrame c = w.add_frame(frame(t));
       EXPECT_LT(c.residual_vertices, c.vertices) << "frame " << t;
       EXPECT_EQ(c.vertices, key.positions.size());
     }
@@ -309,11 +309,11 @@ TEST(Stream, StillAndRigidlyMovingFramesCostAlmostNothing) {
   o.tolerance = 1e-3;
   StreamWriter w(path, o);
   const Mesh key = test::stream_sphere();
-  const CodedFrame k = w.add_key(key);
-  const CodedFrame still = w.add_frame(key.positions);
+  const WrittenFrame k = w.add_key(key);
+  const WrittenFrame still = w.add_frame(key.positions);
   std::vector<Vec3> moved = key.positions;
   for (Vec3& p : moved) p += Vec3(0.05, -0.02, 0.01);  // a translation the motion lattice carries
-  const CodedFrame shifted = w.add_frame(moved);
+  const WrittenFrame shifted = w.add_frame(moved);
   w.finish();
   EXPECT_EQ(still.residual_vertices, 0u);
   EXPECT_LT(still.bytes * 20, k.bytes);
@@ -442,10 +442,10 @@ TEST(Stream, GarbageIntoTheFrameDecodersIsRejected) {
   const Mesh sphere = test::stream_sphere();
   codec::Grid3 grid;
   grid.step = 1e-3;
-  codec::KeyCoding kc;
+  codec::KeyParameters kc;
   kc.quant = 4;
   kc.lattice_shift = 7;
-  const codec::KeyEncoding key = codec::encode_key(sphere, grid, kc);
+  const codec::KeyBlock key = codec::encode_key(sphere, grid, kc);
   std::size_t rejected = 0;
   for (int trial = 0; trial < 300; ++trial) {
     std::vector<std::uint8_t> junk(static_cast<std::size_t>(rng() % 400));

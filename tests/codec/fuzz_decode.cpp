@@ -16,8 +16,8 @@ using namespace tempomesh;
 
 namespace {
 
-const codec::KeyFrame& fixed_key() {
-  static const codec::KeyFrame key = [] {
+const codec::QuantizedKey& fixed_key() {
+  static const codec::QuantizedKey key = [] {
     Mesh m;  // a 4 x 4 grid with UVs
     for (int j = 0; j < 4; ++j)
       for (int i = 0; i < 4; ++i) {
@@ -33,7 +33,7 @@ const codec::KeyFrame& fixed_key() {
     m.uv_faces = m.faces;
     codec::Grid3 grid;
     grid.step = 0.01;
-    codec::KeyCoding c;
+    codec::KeyParameters c;
     c.quant = 16;
     c.residual_step = 8;
     c.lattice_shift = 6;
@@ -56,7 +56,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       o.skip_damaged = true;
       r.decode([](std::size_t, const Mesh&) {}, o, [](const SegmentInfo&, const DecodeError&) {});
     } else if (mode == 1) {
-      const codec::KeyFrame k = codec::decode_key(data, size, "fuzz key");
+      const codec::QuantizedKey k = codec::decode_key(data, size, "fuzz key");
       codec::InterDecoder inter(k);
     } else {
       codec::InterDecoder inter(fixed_key());

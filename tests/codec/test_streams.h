@@ -55,13 +55,13 @@ inline constexpr int kStreamKeyEvery = 5;  // keys at frames 0 and 5: two segmen
 inline constexpr double kStreamTolerance = 2e-3;
 
 /// Writes the sphere sequence to `path`; returns what the writer reported per frame.
-inline std::vector<CodedFrame> write_stream(const std::filesystem::path& path,
-                                            double tolerance = kStreamTolerance) {
+inline std::vector<WrittenFrame> write_stream(const std::filesystem::path& path,
+                                              double tolerance = kStreamTolerance) {
   StreamWriterOptions o;
   o.tolerance = tolerance;
   o.units = "m";
   StreamWriter w(path, o);
-  std::vector<CodedFrame> out;
+  std::vector<WrittenFrame> out;
   for (int t = 0; t < kStreamFrames; ++t) {
     const Mesh f = stream_frame(t);
     out.push_back(t % kStreamKeyEvery == 0 ? w.add_key(f) : w.add_frame(f.positions));
@@ -78,7 +78,7 @@ inline constexpr std::size_t kSampleStreamFrames = 6;
 inline constexpr std::size_t kSampleStreamSecondKey = 4;
 inline constexpr double kSampleStreamTolerance = 1.5;  // mm
 
-inline std::vector<CodedFrame> write_sample_stream(const std::filesystem::path& path) {
+inline std::vector<WrittenFrame> write_sample_stream(const std::filesystem::path& path) {
   SampleOptions so;
   so.frames = kSampleStreamFrames;
   so.target_faces = 3000;
@@ -87,7 +87,7 @@ inline std::vector<CodedFrame> write_sample_stream(const std::filesystem::path& 
   o.tolerance = kSampleStreamTolerance;
   o.units = "mm";
   StreamWriter w(path, o);
-  std::vector<CodedFrame> out;
+  std::vector<WrittenFrame> out;
   SampleFrame key;
   for (std::size_t i = 0; i < kSampleStreamFrames; ++i) {
     if (i == 0 || i == kSampleStreamSecondKey) {
@@ -153,20 +153,20 @@ inline std::vector<std::string> decoded_hashes(const std::filesystem::path& stre
   std::vector<std::string> lines;
   const std::string name = stream.filename().string();
   for (std::size_t s = 0; s < reader.segments().size(); ++s)
-    reader.decode_segment_grid(
-        s, [&](std::size_t frame, const codec::KeyFrame& key, const std::vector<codec::IVec3>& positions) {
-          Fnv1a p, f, t;
-          for (const codec::IVec3& q : positions)
-            for (std::int32_t x : q) p.add(x);
-          for (const Tri& tri : key.faces)
-            for (std::uint32_t v : tri) f.add(v);
-          for (const codec::IVec2& uv : key.uvs)
-            for (std::int32_t x : uv) t.add(x);
-          for (const Tri& tri : key.uv_faces)
-            for (std::uint32_t v : tri) t.add(v);
-          lines.push_back(name + " " + std::to_string(frame) + " positions=" + p.hex() + " faces=" + f.hex() +
-                          " uvs=" + t.hex());
-        });
+    reader.decode_segment_grid(s, [&](std::size_t frame, const codec::QuantizedKey& key,
+                                      const std::vector<codec::IVec3>& positions) {
+      Fnv1a p, f, t;
+      for (const codec::IVec3& q : positions)
+        for (std::int32_t x : q) p.add(x);
+      for (const Tri& tri : key.faces)
+        for (std::uint32_t v : tri) f.add(v);
+      for (const codec::IVec2& uv : key.uvs)
+        for (std::int32_t x : uv) t.add(x);
+      for (const Tri& tri : key.uv_faces)
+        for (std::uint32_t v : tri) t.add(v);
+      lines.push_back(name + " " + std::to_string(frame) + " positions=" + p.hex() + " faces=" + f.hex() +
+                      " uvs=" + t.hex());
+    });
   return lines;
 }
 

@@ -107,7 +107,7 @@ TEST(Pipeline, EncodeSequenceReportsTable2) {
   EXPECT_GE(r.key_frames, 1u);
   std::uint64_t sum = 0;
   std::size_t faces = 0;
-  for (const EncodedFrame& f : r.frames) {
+  for (const FrameReport& f : r.frames) {
     sum += f.bytes;
     faces += f.raw_faces;
     EXPECT_EQ(f.raw_file_bytes, std::filesystem::file_size(files[f.frame]));

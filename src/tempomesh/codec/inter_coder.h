@@ -38,7 +38,7 @@ struct InterStats {
 class InterDecoder {
  public:
   /// Throws DecodeError when the key's motion lattice exceeds the format's limit.
-  explicit InterDecoder(const KeyFrame& key);
+  explicit InterDecoder(const QuantizedKey& key);
   ~InterDecoder();
   InterDecoder(InterDecoder&&) noexcept;
   InterDecoder& operator=(InterDecoder&&) noexcept;
@@ -57,7 +57,7 @@ class InterDecoder {
 /// decoder's state, so its reference is what a decoder will have decoded.
 class InterEncoder {
  public:
-  explicit InterEncoder(const KeyFrame& key);
+  explicit InterEncoder(const QuantizedKey& key);
   ~InterEncoder();
   InterEncoder(InterEncoder&&) noexcept;
   InterEncoder& operator=(InterEncoder&&) noexcept;

@@ -7,7 +7,7 @@
 
 namespace tempomesh::codec {
 
-InterDecoder::InterDecoder(const KeyFrame& key) : state_(std::make_unique<InterState>(key)) {}
+InterDecoder::InterDecoder(const QuantizedKey& key) : state_(std::make_unique<InterState>(key)) {}
 InterDecoder::~InterDecoder() = default;
 InterDecoder::InterDecoder(InterDecoder&&) noexcept = default;
 InterDecoder& InterDecoder::operator=(InterDecoder&&) noexcept = default;

@@ -8,7 +8,7 @@
 
 namespace tempomesh::codec {
 
-InterEncoder::InterEncoder(const KeyFrame& key)
+InterEncoder::InterEncoder(const QuantizedKey& key)
     : state_(std::make_unique<InterState>(key)), dead_zone_(key.residual_step / 2) {}
 InterEncoder::~InterEncoder() = default;
 InterEncoder::InterEncoder(InterEncoder&&) noexcept = default;

@@ -263,7 +263,7 @@ class KeyCoder {
       if (c_.rc.overrun()) fail("truncated chunk");
   }
 
-  KeyFrame out_;
+  QuantizedKey out_;
   std::vector<std::uint32_t> order_;  // coded -> input (encoder)
 
  private:
@@ -511,10 +511,10 @@ Vec3 Grid3::point(const IVec3& q) const {
 IVec2 Grid2::quantize(const Vec2& p) const { return quantize_on<Vec2, 2>(p, origin, step); }
 Vec2 Grid2::point(const IVec2& q) const { return {origin.x() + step * q[0], origin.y() + step * q[1]}; }
 
-KeyEncoding encode_key(const Mesh& mesh, const Grid3& grid, const KeyCoding& coding) {
-  const std::uint32_t quant = coding.quant, lattice_shift = coding.lattice_shift;
-  const int uv_bits = coding.uv_bits;
-  if (coding.residual_step < 1 || coding.residual_step > kMaxQuant)
+KeyBlock encode_key(const Mesh& mesh, const Grid3& grid, const KeyParameters& parameters) {
+  const std::uint32_t quant = parameters.quant, lattice_shift = parameters.lattice_shift;
+  const int uv_bits = parameters.uv_bits;
+  if (parameters.residual_step < 1 || parameters.residual_step > kMaxQuant)
     throw Error("key frame coder: residual step out of range");
   if (quant < 1 || quant > kMaxQuant) throw Error("key frame coder: residual step out of range");
   if (lattice_shift > kMaxLatticeShift) throw Error("key frame coder: lattice shift out of range");
@@ -568,7 +568,7 @@ KeyEncoding encode_key(const Mesh& mesh, const Grid3& grid, const KeyCoding& cod
   w.u32(m);
   w.u32(used_uvs);
   w.u32(quant);
-  w.u32(coding.residual_step);
+  w.u32(parameters.residual_step);
   w.u32(lattice_shift);
   for (int a = 0; a < 3; ++a) w.f64(grid.origin[a]);
   w.f64(grid.step);
@@ -579,14 +579,14 @@ KeyEncoding encode_key(const Mesh& mesh, const Grid3& grid, const KeyCoding& cod
   w.str(mesh.material_name);
   w.bytes(chunk);
 
-  KeyEncoding out;
+  KeyBlock out;
   out.bytes = w.take();
   out.order = std::move(kc.order_);
   out.decoded = std::move(kc.out_);
   if (!scale_by_quant(out.decoded.positions, quant))
     throw MeshError("key frame coder: positions beyond the format's range at this tolerance");
   out.decoded.quant = quant;
-  out.decoded.residual_step = coding.residual_step;
+  out.decoded.residual_step = parameters.residual_step;
   out.decoded.lattice_shift = lattice_shift;
   out.decoded.grid = grid;
   out.decoded.uv_grid = uv_grid;
@@ -595,7 +595,7 @@ KeyEncoding encode_key(const Mesh& mesh, const Grid3& grid, const KeyCoding& cod
   return out;
 }
 
-KeyFrame decode_key(const std::uint8_t* data, std::size_t size, const std::string& what) {
+QuantizedKey decode_key(const std::uint8_t* data, std::size_t size, const std::string& what) {
   ByteReader r(data, size, what);
   const std::uint32_t n = r.u32(), m = r.u32(), nuv = r.u32(), quant = r.u32();
   if (quant < 1 || quant > kMaxQuant) r.fail("residual step " + std::to_string(quant) + " out of range");
@@ -627,7 +627,7 @@ KeyFrame decode_key(const std::uint8_t* data, std::size_t size, const std::strin
   Coder<false> coder(r.view(chunk), chunk);
   KeyCoder<false> kc(coder, n, m, nuv, what);
   kc.run();
-  KeyFrame key = std::move(kc.out_);
+  QuantizedKey key = std::move(kc.out_);
   if (!scale_by_quant(key.positions, quant)) r.fail("position out of range");
   key.quant = quant;
   key.residual_step = residual_step;
@@ -639,7 +639,7 @@ KeyFrame decode_key(const std::uint8_t* data, std::size_t size, const std::strin
   return key;
 }
 
-Mesh to_mesh(const KeyFrame& key, const std::vector<IVec3>& positions) {
+Mesh to_mesh(const QuantizedKey& key, const std::vector<IVec3>& positions) {
   Mesh mesh;
   mesh.positions.reserve(positions.size());
   for (const IVec3& q : positions) mesh.positions.push_back(key.grid.point(q));

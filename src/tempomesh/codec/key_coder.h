@@ -44,8 +44,10 @@ inline constexpr std::uint32_t kMaxLatticeShift = 20;
 /// Largest inter-frame residual step, in grid units.
 inline constexpr std::uint32_t kMaxQuant = 1u << 16;
 
-/// A key frame as the decoder holds it: coded vertex order, grid coordinates.
-struct KeyFrame {
+/// A key frame on its integer grids, as encoder and decoder both hold it:
+/// vertices in the coded order, grid coordinates, the parameters of the
+/// segment's inter frames.
+struct QuantizedKey {
   std::vector<IVec3> positions;
   std::vector<Tri> faces;
   std::vector<IVec2> uvs;
@@ -63,15 +65,15 @@ struct KeyFrame {
   std::string texture, material;
 };
 
-/// What the encoder keeps of a coded key frame.
-struct KeyEncoding {
-  std::vector<std::uint8_t> bytes;   ///< The key block.
+/// A coded key frame: the key block's bytes and what the encoder keeps of it.
+struct KeyBlock {
+  std::vector<std::uint8_t> bytes;   ///< The key block (docs/FORMAT.md).
   std::vector<std::uint32_t> order;  ///< order[coded vertex] = the input's vertex index.
-  KeyFrame decoded;                  ///< Exactly what `decode_key` returns for `bytes`.
+  QuantizedKey decoded;              ///< Exactly what `decode_key` returns for `bytes`.
 };
 
-/// How a key frame and its inter frames are quantized.
-struct KeyCoding {
+/// How a key frame and its inter frames are quantized (`encode_key`).
+struct KeyParameters {
   std::uint32_t quant = 1;          ///< The key's positions are coded on a grid of quant * grid.step.
   std::uint32_t residual_step = 1;  ///< Inter-frame corrections are multiples of this many grid units.
   std::uint32_t lattice_shift = 0;  ///< Motion lattice cells of 2^shift grid units (0: none).
@@ -79,13 +81,13 @@ struct KeyCoding {
 };
 
 /// Codes `mesh` (any triangle mesh: several components, boundaries and
-/// non-manifold edges fall back to seed faces) as `coding` says.
-KeyEncoding encode_key(const Mesh& mesh, const Grid3& grid, const KeyCoding& coding);
+/// non-manifold edges fall back to seed faces) on `grid` as `parameters` say.
+KeyBlock encode_key(const Mesh& mesh, const Grid3& grid, const KeyParameters& parameters);
 
 /// Decodes a key block. Throws DecodeError("<what>: ...") on damage.
-KeyFrame decode_key(const std::uint8_t* data, std::size_t size, const std::string& what);
+QuantizedKey decode_key(const std::uint8_t* data, std::size_t size, const std::string& what);
 
 /// The key's connectivity, UVs and material with the given grid positions.
-Mesh to_mesh(const KeyFrame& key, const std::vector<IVec3>& positions);
+Mesh to_mesh(const QuantizedKey& key, const std::vector<IVec3>& positions);
 
 }  // namespace tempomesh::codec

@@ -60,7 +60,7 @@ struct StreamWriterOptions {
 };
 
 /// What the writer did with one frame.
-struct CodedFrame {
+struct WrittenFrame {
   std::size_t frame = 0;
   bool key = false;
   std::size_t bytes = 0;  ///< Of the frame's block in the stream.
@@ -80,10 +80,10 @@ class StreamWriter {
   StreamWriter& operator=(const StreamWriter&) = delete;
 
   /// Starts a segment with this key frame (connectivity, UVs, texture reference).
-  CodedFrame add_key(const Mesh& key);
+  WrittenFrame add_key(const Mesh& key);
   /// The next frame of the current segment: the key's vertices at these
   /// positions (indexed as the key mesh given to `add_key`).
-  CodedFrame add_frame(const std::vector<Vec3>& positions);
+  WrittenFrame add_frame(const std::vector<Vec3>& positions);
   /// Writes the last segment, the index and the final header.
   void finish();
 
@@ -131,7 +131,8 @@ class StreamReader {
   /// What `decode_segment_grid` passes per frame: the frame number, the
   /// segment's key (connectivity, UVs, grids) and the frame's grid positions
   /// in the key's coded vertex order (valid during the call).
-  using GridSink = std::function<void(std::size_t, const codec::KeyFrame&, const std::vector<codec::IVec3>&)>;
+  using GridSink =
+      std::function<void(std::size_t, const codec::QuantizedKey&, const std::vector<codec::IVec3>&)>;
   /// Decodes segment `i` without converting to a `Mesh`: the exact integer
   /// values every decoder of the format reproduces bit for bit.
   void decode_segment_grid(std::size_t i, const GridSink& sink, std::size_t first = 0,

@@ -207,7 +207,8 @@ void StreamReader::decode_segment_grid(std::size_t i, const GridSink& sink, std:
   ByteReader r(payload.data(), payload.size(), what);
   const std::uint32_t key_size = r.u32();
   const std::uint8_t* key_data = r.view(key_size);
-  const KeyFrame key = decode_key(key_data, key_size, what + ", key frame " + std::to_string(h.first_frame));
+  const QuantizedKey key =
+      decode_key(key_data, key_size, what + ", key frame " + std::to_string(h.first_frame));
   const std::size_t f0 = h.first_frame;
   if (f0 >= first && f0 <= last) sink(f0, key, key.positions);
   std::optional<InterDecoder> inter;
@@ -236,7 +237,7 @@ void StreamReader::decode_segment(std::size_t i, const std::function<void(std::s
   Mesh mesh;
   decode_segment_grid(
       i,
-      [&](std::size_t frame, const KeyFrame& key, const std::vector<IVec3>& positions) {
+      [&](std::size_t frame, const QuantizedKey& key, const std::vector<IVec3>& positions) {
         if (mesh.faces.empty()) {
           mesh = to_mesh(key, positions);
         } else {

@@ -16,8 +16,8 @@ using namespace codec;
 
 struct StreamWriter::Impl {
   Impl(const std::filesystem::path& path, const StreamWriterOptions& options);
-  CodedFrame add_key(const Mesh& key);
-  CodedFrame add_frame(const std::vector<Vec3>& positions);
+  WrittenFrame add_key(const Mesh& key);
+  WrittenFrame add_frame(const std::vector<Vec3>& positions);
   void finish();
   [[nodiscard]] std::vector<Vec3> decoded_positions() const;
   void flush_segment();
@@ -34,7 +34,7 @@ struct StreamWriter::Impl {
   bool has_uvs_ = false;
   Vec3 bbox_min_, bbox_max_;
   // Current segment.
-  KeyEncoding key_;
+  KeyBlock key_;
   std::unique_ptr<InterEncoder> inter_;
   ByteWriter payload_;
   std::uint32_t segment_first_ = 0, segment_frames_ = 0;
@@ -77,7 +77,7 @@ void StreamWriter::Impl::note_bbox(const std::vector<IVec3>& q, const Grid3& gri
   }
 }
 
-CodedFrame StreamWriter::Impl::add_key(const Mesh& key) {
+WrittenFrame StreamWriter::Impl::add_key(const Mesh& key) {
   if (finished_) throw Error("stream writer: already finished");
   flush_segment();
   validate(key, "key frame " + std::to_string(frames_));
@@ -92,7 +92,7 @@ CodedFrame StreamWriter::Impl::add_key(const Mesh& key) {
   const double cells = bounding_box(key).diagonal() / fine_step_ / kLatticeCells;
   const auto shift =
       static_cast<std::uint32_t>(std::clamp(std::lround(std::log2(std::max(cells, 2.0))), 1L, 20L));
-  KeyCoding coding;
+  KeyParameters coding;
   coding.quant = kQuant;
   coding.residual_step = kQuant / 2;  // corrections land well inside the tolerance
   coding.lattice_shift = shift;
@@ -107,7 +107,7 @@ CodedFrame StreamWriter::Impl::add_key(const Mesh& key) {
   segment_first_ = frames_;
   segment_frames_ = 1;
   note_bbox(key_.decoded.positions, grid);
-  CodedFrame f;
+  WrittenFrame f;
   f.frame = frames_++;
   f.key = true;
   f.bytes = key_.bytes.size() + 4;
@@ -116,7 +116,7 @@ CodedFrame StreamWriter::Impl::add_key(const Mesh& key) {
   return f;
 }
 
-CodedFrame StreamWriter::Impl::add_frame(const std::vector<Vec3>& positions) {
+WrittenFrame StreamWriter::Impl::add_frame(const std::vector<Vec3>& positions) {
   if (finished_) throw Error("stream writer: already finished");
   if (!inter_) throw Error("stream writer: a frame before the first key frame");
   std::vector<IVec3> q;
@@ -134,7 +134,7 @@ CodedFrame StreamWriter::Impl::add_frame(const std::vector<Vec3>& positions) {
   payload_.bytes(block);
   ++segment_frames_;
   note_bbox(q, key_.decoded.grid);
-  CodedFrame f;
+  WrittenFrame f;
   f.frame = frames_++;
   f.bytes = block.size() + 4;
   f.vertices = q.size();
@@ -220,8 +220,10 @@ void StreamWriter::Impl::finish() {
 StreamWriter::StreamWriter(const std::filesystem::path& path, const StreamWriterOptions& options)
     : impl_(std::make_unique<Impl>(path, options)) {}
 StreamWriter::~StreamWriter() = default;
-CodedFrame StreamWriter::add_key(const Mesh& key) { return impl_->add_key(key); }
-CodedFrame StreamWriter::add_frame(const std::vector<Vec3>& positions) { return impl_->add_frame(positions); }
+WrittenFrame StreamWriter::add_key(const Mesh& key) { return impl_->add_key(key); }
+WrittenFrame StreamWriter::add_frame(const std::vector<Vec3>& positions) {
+  return impl_->add_frame(positions);
+}
 void StreamWriter::finish() { impl_->finish(); }
 std::vector<Vec3> StreamWriter::decoded_positions() const { return impl_->decoded_positions(); }
 double StreamWriter::step() const { return impl_->step_; }

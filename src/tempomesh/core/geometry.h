@@ -29,11 +29,11 @@ std::vector<Vec3> face_normals(const Mesh& mesh);
 /// Area-weighted unit normal of each vertex (zero for unreferenced vertices); #V entries.
 std::vector<Vec3> vertex_normals(const Mesh& mesh);
 
-/// Smallest and largest interior angle of triangle (a, b, c), radians (a zero-length side gives 0 and pi).
 /// Cosines of the smallest and of the largest angle of triangle (a, b, c)
 /// (the first is the larger cosine); a zero-length side counts as a zero
 /// angle (cosine 1). Cheaper than the angles when only comparisons are needed.
 std::pair<double, double> triangle_cos_range(const Vec3& a, const Vec3& b, const Vec3& c);
+/// Smallest and largest interior angle of triangle (a, b, c), radians (a zero-length side gives 0 and pi).
 std::pair<double, double> triangle_angle_range(const Vec3& a, const Vec3& b, const Vec3& c);
 
 /// Length statistics over the mesh's unique undirected edges, in file units.

@@ -19,20 +19,20 @@ std::uint64_t uncompressed_bytes(const Mesh& mesh) {
 
 EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::path& output,
                              const EncodeOptions& options,
-                             const std::function<void(const EncodedFrame&)>& on_frame) {
+                             const std::function<void(const FrameReport&)>& on_frame) {
   if (sequence.size() == 0) throw Error("encode: the sequence has no frames");
   const auto start = std::chrono::steady_clock::now();
   EncodeReport report;
   Tracker tracker(options.track);
   std::unique_ptr<GroupWriter> writer;
-  std::vector<EncodedFrame> pending;  // reported once their group is written
+  std::vector<FrameReport> pending;  // reported once their group is written
   double code_seconds = 0.0;
-  auto emit = [&](const std::vector<CodedFrame>& coded) {
-    for (const CodedFrame& c : coded) {
+  auto emit = [&](const std::vector<WrittenFrame>& coded) {
+    for (const WrittenFrame& c : coded) {
       auto it = std::find_if(pending.begin(), pending.end(),
-                             [&](const EncodedFrame& e) { return e.frame == c.frame; });
+                             [&](const FrameReport& e) { return e.frame == c.frame; });
       if (it == pending.end()) throw Error("encode: a frame was coded twice");
-      EncodedFrame f = *it;
+      FrameReport f = *it;
       pending.erase(it);
       f.residual_vertices = c.residual_vertices;
       f.residual_faces = c.residual_faces;
@@ -75,7 +75,7 @@ EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::pa
     } catch (const MeshError& e) {
       throw Error(fmt::format("frame {} ({}): {}", i, sequence.frame_name(i), e.what()));
     }
-    EncodedFrame f;
+    FrameReport f;
     f.frame = i;
     f.input = sequence.frame_name(i);
     f.key = t.key;
@@ -93,12 +93,12 @@ EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::pa
     f.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     pending.push_back(f);
     const auto t1 = std::chrono::steady_clock::now();
-    const std::vector<CodedFrame> coded = writer->push(t);
+    const std::vector<WrittenFrame> coded = writer->push(t);
     code_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
     emit(coded);
   }
   const auto t1 = std::chrono::steady_clock::now();
-  const std::vector<CodedFrame> coded = writer->finish();
+  const std::vector<WrittenFrame> coded = writer->finish();
   code_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
   emit(coded);
   report.stream_bytes = writer->stream().bytes_written();

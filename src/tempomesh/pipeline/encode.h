@@ -37,7 +37,7 @@ struct EncodeOptions {
 inline constexpr double kDefaultToleranceShare = 2.5e-4;
 
 /// The paper's Table 2 for one frame.
-struct EncodedFrame {
+struct FrameReport {
   std::size_t frame = 0;
   std::string input;  ///< The input frame's file name.
   bool key = false;
@@ -59,7 +59,7 @@ struct EncodedFrame {
 
 /// Totals of an encode run.
 struct EncodeReport {
-  std::vector<EncodedFrame> frames;
+  std::vector<FrameReport> frames;
   std::size_t key_frames = 0;
   double tolerance = 0.0, step = 0.0;
   std::uint64_t stream_bytes = 0;  ///< The whole file (header and index included).
@@ -79,6 +79,6 @@ std::uint64_t uncompressed_bytes(const Mesh& mesh);
 /// frame on bad input; the output file is then incomplete (the caller removes it).
 EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::path& output,
                              const EncodeOptions& options = {},
-                             const std::function<void(const EncodedFrame&)>& on_frame = {});
+                             const std::function<void(const FrameReport&)>& on_frame = {});
 
 }  // namespace tempomesh

@@ -42,8 +42,8 @@ void smooth_along_surface(const std::vector<Vec3>& key, std::vector<std::vector<
 GroupWriter::GroupWriter(const std::filesystem::path& path, const StreamWriterOptions& options, bool smooth)
     : writer_(path, options), smooth_(smooth), normal_limit_(kSmoothNormalShare * options.tolerance) {}
 
-std::vector<CodedFrame> GroupWriter::push(const TrackedFrame& t) {
-  std::vector<CodedFrame> out;
+std::vector<WrittenFrame> GroupWriter::push(const TrackedFrame& t) {
+  std::vector<WrittenFrame> out;
   if (t.key) {
     out = flush();
     out.push_back(writer_.add_key(t.mesh));
@@ -56,8 +56,8 @@ std::vector<CodedFrame> GroupWriter::push(const TrackedFrame& t) {
   return out;
 }
 
-std::vector<CodedFrame> GroupWriter::flush() {
-  std::vector<CodedFrame> out;
+std::vector<WrittenFrame> GroupWriter::flush() {
+  std::vector<WrittenFrame> out;
   if (positions_.empty()) return out;
   if (smooth_) smooth_along_surface(key_, positions_, normals_, normal_limit_);
   for (const auto& p : positions_) out.push_back(writer_.add_frame(p));
@@ -66,8 +66,8 @@ std::vector<CodedFrame> GroupWriter::flush() {
   return out;
 }
 
-std::vector<CodedFrame> GroupWriter::finish() {
-  std::vector<CodedFrame> out = flush();
+std::vector<WrittenFrame> GroupWriter::finish() {
+  std::vector<WrittenFrame> out = flush();
   writer_.finish();
   return out;
 }

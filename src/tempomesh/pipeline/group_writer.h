@@ -30,13 +30,13 @@ class GroupWriter {
   GroupWriter(const std::filesystem::path& path, const StreamWriterOptions& options, bool smooth = true);
   /// Takes the next tracked frame; returns the frames this call wrote (a key
   /// frame writes the previous group, then itself).
-  std::vector<CodedFrame> push(const TrackedFrame& frame);
+  std::vector<WrittenFrame> push(const TrackedFrame& frame);
   /// Writes the last group, the index and the header; returns the frames written.
-  std::vector<CodedFrame> finish();
+  std::vector<WrittenFrame> finish();
   [[nodiscard]] StreamWriter& stream() { return writer_; }
 
  private:
-  std::vector<CodedFrame> flush();
+  std::vector<WrittenFrame> flush();
   StreamWriter writer_;
   bool smooth_;
   double normal_limit_;

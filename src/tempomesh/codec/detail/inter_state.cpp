@@ -6,7 +6,7 @@
 
 namespace tempomesh::codec {
 
-InterState::InterState(const KeyFrame& key)
+InterState::InterState(const QuantizedKey& key)
     : quant(key.residual_step), lattice_shift(key.lattice_shift), faces(key.faces), prev(key.positions) {
   const std::size_t n = key.positions.size();
   // Earlier neighbours (index < vertex) by counting sort, then deduplicated per vertex.

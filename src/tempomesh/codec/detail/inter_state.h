@@ -147,7 +147,7 @@ bool inter_pass(Coder<Encode>& c, InterModels& models, int predictor, std::int64
 /// the last frame and its blend at the vertices, and the last decoded frame.
 /// Built from the key (throws DecodeError when its lattice is too large).
 struct InterState {
-  explicit InterState(const KeyFrame& key);
+  explicit InterState(const QuantizedKey& key);
 
   /// Blends the corners' motion `corners` (lattice units, coded order) into
   /// `vertex_motion` (grid units per vertex).
