@@ -6,11 +6,14 @@
 
 #include <cstdint>
 #include <random>
+#include <type_traits>
 
 namespace tempomesh {
 namespace {
 
-constexpr std::uint32_t kNone = HalfedgeMesh::kNone;
+using Vertex = HalfedgeMesh::Vertex;
+using Face = HalfedgeMesh::Face;
+using Halfedge = HalfedgeMesh::Halfedge;
 
 TEST(HalfedgeMesh, BuildsAClosedMeshWithEveryHalfEdgePaired) {
   const Mesh s = test::icosphere(2);
@@ -18,11 +21,11 @@ TEST(HalfedgeMesh, BuildsAClosedMeshWithEveryHalfEdgePaired) {
   EXPECT_EQ(m.check(), "");
   EXPECT_EQ(m.vertex_count(), s.positions.size());
   EXPECT_EQ(m.face_count(), s.faces.size());
-  for (std::uint32_t h = 0; h < m.halfedge_slots(); ++h) EXPECT_NE(m.opp(h), kNone);
-  for (std::uint32_t v = 0; v < m.vertex_slots(); ++v) {
+  for (const Halfedge h : m.halfedges()) EXPECT_TRUE(m.opp(h).valid());
+  for (const Vertex v : m.vertices()) {
     EXPECT_FALSE(m.is_boundary_vertex(v));
     int n = 0;
-    m.for_each_neighbor(v, [&](std::uint32_t) { ++n; });
+    m.for_each_neighbor(v, [&](Vertex) { ++n; });
     EXPECT_EQ(n, m.valence(v));
   }
   const HalfedgeMesh::Repairs& r = m.repairs();
@@ -34,12 +37,12 @@ TEST(HalfedgeMesh, BoundaryFansAreWalkedFromEnd) {
   const HalfedgeMesh m(g.positions, g.faces);
   EXPECT_EQ(m.check(), "");
   std::size_t boundary = 0;
-  for (std::uint32_t v = 0; v < m.vertex_slots(); ++v) {
+  for (const Vertex v : m.vertices()) {
     boundary += m.is_boundary_vertex(v);
     // Neighbours counted through the fan equal the distinct edges at v.
     int n = 0;
-    m.for_each_neighbor(v, [&](std::uint32_t) { ++n; });
-    EXPECT_EQ(n, m.valence(v)) << v;
+    m.for_each_neighbor(v, [&](Vertex) { ++n; });
+    EXPECT_EQ(n, m.valence(v)) << v.idx();
   }
   EXPECT_EQ(boundary, 16u);
 }
@@ -70,27 +73,28 @@ TEST(HalfedgeMesh, RepairsPolygonSoup) {
 TEST(HalfedgeMesh, SplitKeepsInvariantsAndConstraints) {
   const Mesh s = test::icosphere(1);
   HalfedgeMesh m(s.positions, s.faces);
-  const std::uint32_t h = 0, a = m.from(h), b = m.to(h);
+  const Halfedge h(0);
+  const Vertex a = m.from(h), b = m.to(h);
   m.set_feature(h, true);
-  const std::uint32_t v = m.split(h, 0.5 * (m.point(a) + m.point(b)));
+  const Vertex v = m.split(h, 0.5 * (m.point(a) + m.point(b)));
   EXPECT_EQ(m.check(), "");
   EXPECT_EQ(m.face_count(), s.faces.size() + 2);
   EXPECT_EQ(m.valence(v), 4);
   EXPECT_TRUE(m.is_feature(m.find_halfedge(a, v)));
   EXPECT_TRUE(m.is_feature(m.find_halfedge(v, b)));
-  EXPECT_EQ(m.find_halfedge(a, b), kNone);
+  EXPECT_FALSE(m.find_halfedge(a, b).valid());
   int features = 0;
-  m.for_each_outgoing(v, [&](std::uint32_t g) { features += m.is_feature(g); });
+  m.for_each_outgoing(v, [&](Halfedge g) { features += m.is_feature(g); });
   EXPECT_EQ(features, 2);  // v -> b and v -> a (the partner of a -> v)
   // On a boundary edge: one new face.
   const Mesh g = test::grid(2);
   HalfedgeMesh mg(g.positions, g.faces);
-  std::uint32_t boundary = kNone;
-  for (std::uint32_t k = 0; k < mg.halfedge_slots() && boundary == kNone; ++k) {
-    if (mg.is_boundary_halfedge(k)) boundary = k;
+  Halfedge boundary;
+  for (const Halfedge k : mg.halfedges()) {
+    if (!boundary.valid() && mg.is_boundary_halfedge(k)) boundary = k;
   }
-  ASSERT_NE(boundary, kNone);
-  const std::uint32_t w = mg.split(boundary, 0.5 * (mg.point(mg.from(boundary)) + mg.point(mg.to(boundary))));
+  ASSERT_TRUE(boundary.valid());
+  const Vertex w = mg.split(boundary, 0.5 * (mg.point(mg.from(boundary)) + mg.point(mg.to(boundary))));
   EXPECT_EQ(mg.check(), "");
   EXPECT_TRUE(mg.is_boundary_vertex(w));
   EXPECT_EQ(mg.face_count(), g.faces.size() + 1);
@@ -103,13 +107,13 @@ TEST(HalfedgeMesh, CollapseRefusesWhatWouldBreakTheManifold) {
   t.faces = {{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {0, 3, 2}};
   HalfedgeMesh m(t.positions, t.faces);
   ASSERT_EQ(m.check(), "");
-  for (std::uint32_t h = 0; h < m.halfedge_slots(); ++h) EXPECT_FALSE(m.collapse_is_topologically_ok(h));
+  for (const Halfedge h : m.halfedges()) EXPECT_FALSE(m.collapse_is_topologically_ok(h));
   // A lone triangle is all ear.
   Mesh one;
   one.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
   one.faces = {{0, 1, 2}};
   HalfedgeMesh m1(one.positions, one.faces);
-  for (std::uint32_t h = 0; h < 3; ++h) EXPECT_FALSE(m1.collapse_is_topologically_ok(h));
+  for (const Halfedge h : m1.halfedges()) EXPECT_FALSE(m1.collapse_is_topologically_ok(h));
 }
 
 TEST(HalfedgeMesh, RandomOperationsKeepAValidManifold) {
@@ -123,7 +127,7 @@ TEST(HalfedgeMesh, RandomOperationsKeepAValidManifold) {
     std::mt19937 rng(7);
     int splits = 0, collapses = 0, flips = 0;
     for (int step = 0; step < 3000; ++step) {
-      const auto h = static_cast<std::uint32_t>(rng() % m.halfedge_slots());
+      const Halfedge h(static_cast<std::uint32_t>(rng() % m.halfedge_slots()));
       if (!m.face_alive(HalfedgeMesh::face(h))) continue;
       switch (rng() % 3) {
         case 0:
@@ -132,7 +136,7 @@ TEST(HalfedgeMesh, RandomOperationsKeepAValidManifold) {
           break;
         case 1:
           if (m.collapse_is_topologically_ok(h)) {
-            const std::uint32_t v1 = m.to(h);
+            const Vertex v1 = m.to(h);
             m.collapse(h);
             EXPECT_TRUE(m.vertex_alive(v1));
             ++collapses;
@@ -167,25 +171,59 @@ TEST(HalfedgeMesh, FlipTurnsTheDiagonalOfAQuad) {
   q.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
   q.faces = {{0, 1, 2}, {0, 2, 3}};
   HalfedgeMesh m(q.positions, q.faces);
-  const std::uint32_t h = m.find_halfedge(0, 2);
-  ASSERT_NE(h, kNone);
+  const Halfedge h = m.find_halfedge(Vertex(0), Vertex(2));
+  ASSERT_TRUE(h.valid());
   ASSERT_TRUE(m.flip_is_topologically_ok(h));
   m.flip(h);
   EXPECT_EQ(m.check(), "");
-  EXPECT_EQ(m.find_halfedge(0, 2), kNone);
-  EXPECT_TRUE(m.find_halfedge(1, 3) != kNone || m.find_halfedge(3, 1) != kNone);
-  EXPECT_FALSE(m.flip_is_topologically_ok(m.find_halfedge(0, 1)));  // a boundary edge
+  EXPECT_FALSE(m.find_halfedge(Vertex(0), Vertex(2)).valid());
+  EXPECT_TRUE(m.find_halfedge(Vertex(1), Vertex(3)).valid() || m.find_halfedge(Vertex(3), Vertex(1)).valid());
+  EXPECT_FALSE(m.flip_is_topologically_ok(m.find_halfedge(Vertex(0), Vertex(1))));  // a boundary edge
   // In a closed icosahedron: the new edge exists in both directions.
   const Mesh o = test::icosphere(0);
   HalfedgeMesh mo(o.positions, o.faces);
-  const std::uint32_t g = 0, a = mo.from(g), b = mo.to(g);
-  const std::uint32_t c = mo.from(HalfedgeMesh::prev(g)), d = mo.from(HalfedgeMesh::prev(mo.opp(g)));
+  const Halfedge g(0);
+  const Vertex a = mo.from(g), b = mo.to(g);
+  const Vertex c = mo.from(HalfedgeMesh::prev(g)), d = mo.from(HalfedgeMesh::prev(mo.opp(g)));
   ASSERT_TRUE(mo.flip_is_topologically_ok(g));
   mo.flip(g);
   EXPECT_EQ(mo.check(), "");
-  EXPECT_EQ(mo.find_halfedge(a, b), kNone);
-  EXPECT_NE(mo.find_halfedge(c, d), kNone);
-  EXPECT_NE(mo.find_halfedge(d, c), kNone);
+  EXPECT_FALSE(mo.find_halfedge(a, b).valid());
+  EXPECT_TRUE(mo.find_halfedge(c, d).valid());
+  EXPECT_TRUE(mo.find_halfedge(d, c).valid());
+}
+
+template <class Container, class I>
+concept IndexableBy = requires(Container& c, I i) {
+  c[i];
+};
+
+TEST(Index, TypedIndicesDoNotMix) {
+  // A vertex, a face and a half-edge index are different types: none converts
+  // to another or to an integer, and an IndexedVector takes only its own kind.
+  static_assert(!std::is_convertible_v<Vertex, Face>);
+  static_assert(!std::is_convertible_v<Halfedge, Vertex>);
+  static_assert(!std::is_convertible_v<std::uint32_t, Vertex>);
+  static_assert(!std::is_convertible_v<Vertex, std::uint32_t>);
+  static_assert(!std::is_invocable_v<decltype(&HalfedgeMesh::point), const HalfedgeMesh&, Halfedge>);
+  static_assert(std::is_invocable_v<decltype(&HalfedgeMesh::point), const HalfedgeMesh&, Vertex>);
+  static_assert(sizeof(Vertex) == sizeof(std::uint32_t));
+  IndexedVector<Face, int> per_face(3, 7);
+  static_assert(IndexableBy<IndexedVector<Face, int>, Face>);
+  static_assert(!IndexableBy<IndexedVector<Face, int>, Vertex>);
+  static_assert(!IndexableBy<IndexedVector<Face, int>, std::uint32_t>);
+  EXPECT_EQ(per_face[Face(2)], 7);
+  EXPECT_FALSE(Vertex().valid());
+  EXPECT_TRUE(Vertex(0).valid());
+  EXPECT_LT(Halfedge(3), Halfedge(4));
+  EXPECT_EQ(HalfedgeMesh::face(Halfedge(7)), Face(2));
+  EXPECT_EQ(HalfedgeMesh::halfedge(Face(2), 1), Halfedge(7));
+  EXPECT_EQ(HalfedgeMesh::corner(Halfedge(7)), 1u);
+  EXPECT_EQ(HalfedgeMesh::next(Halfedge(8)), Halfedge(6));
+  EXPECT_EQ(HalfedgeMesh::prev(Halfedge(6)), Halfedge(8));
+  std::uint32_t seen = 0;
+  for (const Face f : IndexRange<Face>(3)) seen += f.idx();
+  EXPECT_EQ(seen, 3u);
 }
 
 }  // namespace

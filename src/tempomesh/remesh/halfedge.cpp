@@ -5,8 +5,12 @@
 
 namespace tempomesh {
 
-HalfedgeMesh::HalfedgeMesh(const std::vector<Vec3>& positions, const std::vector<Tri>& faces)
-    : pos_(positions) {
+using Vertex = HalfedgeMesh::Vertex;
+using Face = HalfedgeMesh::Face;
+using Halfedge = HalfedgeMesh::Halfedge;
+
+HalfedgeMesh::HalfedgeMesh(const std::vector<Vec3>& positions, const std::vector<Tri>& faces) {
+  pos_.vector() = positions;
   vert_.reserve(3 * faces.size());
   origin_.reserve(faces.size());
   for (std::size_t f = 0; f < faces.size(); ++f) {
@@ -15,35 +19,37 @@ HalfedgeMesh::HalfedgeMesh(const std::vector<Vec3>& positions, const std::vector
       ++repairs_.faces_dropped;
       continue;
     }
-    vert_.insert(vert_.end(), {t[0], t[1], t[2]});
+    for (const std::uint32_t v : t) vert_.push_back(Vertex(v));
     origin_.push_back(static_cast<std::uint32_t>(f));
   }
-  const auto nh = static_cast<std::uint32_t>(vert_.size());
-  opp_.assign(nh, kNone);
+  const std::size_t nh = vert_.size();
+  opp_.assign(nh, Halfedge());
   hflag_.assign(nh, 0);
   // Outgoing half-edges per vertex (counting sort).
-  std::vector<std::uint32_t> first(pos_.size() + 1, 0), incident(nh);
-  for (std::uint32_t h = 0; h < nh; ++h) ++first[vert_[h] + 1];
+  std::vector<std::uint32_t> first(pos_.size() + 1, 0);
+  std::vector<Halfedge> incident(nh);
+  for (const Halfedge h : halfedges()) ++first[vert_[h].idx() + 1];
   for (std::size_t v = 0; v < pos_.size(); ++v) first[v + 1] += first[v];
-  for (std::uint32_t h = 0; h < nh; ++h) incident[first[vert_[h]]++] = h;
+  for (const Halfedge h : halfedges()) incident[first[vert_[h].idx()]++] = h;
   for (std::size_t v = pos_.size(); v > 0; --v)
     first[v] = first[v - 1];  // the fill moved each start to the next one's
   first[0] = 0;
   // Pair half-edges: an edge is two half-edges of opposite directions and no third one.
-  for (std::uint32_t h = 0; h < nh; ++h) {
-    if (opp_[h] != kNone) continue;
-    const std::uint32_t a = vert_[h], b = vert_[next(h)];
-    std::uint32_t reverse = kNone, n_reverse = 0, n_same = 0, lowest = h;
-    for (std::uint32_t i = first[b]; i < first[b + 1]; ++i) {
-      const std::uint32_t g = incident[i];
+  for (const Halfedge h : halfedges()) {
+    if (opp_[h].valid()) continue;
+    const Vertex a = vert_[h], b = vert_[next(h)];
+    Halfedge reverse, lowest = h;
+    std::uint32_t n_reverse = 0, n_same = 0;
+    for (std::uint32_t i = first[b.idx()]; i < first[b.idx() + 1]; ++i) {
+      const Halfedge g = incident[i];
       if (vert_[next(g)] == a) {
         reverse = g;
         ++n_reverse;
         lowest = std::min(lowest, g);
       }
     }
-    for (std::uint32_t i = first[a]; i < first[a + 1]; ++i) {
-      const std::uint32_t g = incident[i];
+    for (std::uint32_t i = first[a.idx()]; i < first[a.idx() + 1]; ++i) {
+      const Halfedge g = incident[i];
       if (g != h && vert_[next(g)] == b) {
         ++n_same;
         lowest = std::min(lowest, g);
@@ -55,22 +61,23 @@ HalfedgeMesh::HalfedgeMesh(const std::vector<Vec3>& positions, const std::vector
       ++repairs_.non_manifold_edges;  // counted once, at its lowest half-edge
   }
   // Vertices: one per fan of faces; extra fans get copies of the vertex.
-  out_.assign(pos_.size(), kNone);
-  std::vector<std::uint8_t> seen(nh, 0);
+  out_.assign(pos_.size(), Halfedge());
+  IndexedVector<Halfedge, std::uint8_t> seen(nh, 0);
   const std::size_t n_input = pos_.size();
-  for (std::size_t v = 0; v < n_input; ++v) {
-    for (std::uint32_t i = first[v]; i < first[v + 1]; ++i) {
-      const std::uint32_t h = incident[i];
+  for (std::uint32_t input = 0; input < n_input; ++input) {
+    const Vertex v(input);
+    for (std::uint32_t i = first[input]; i < first[input + 1]; ++i) {
+      const Halfedge h = incident[i];
       if (seen[h]) continue;
-      std::uint32_t w = static_cast<std::uint32_t>(v);
-      if (out_[v] != kNone) {
-        w = static_cast<std::uint32_t>(pos_.size());
+      Vertex w = v;
+      if (out_[v].valid()) {
+        w = pos_.next_index();
         pos_.push_back(pos_[v]);
-        out_.push_back(kNone);
+        out_.push_back(Halfedge());
         ++repairs_.vertices_split;
       }
       out_[w] = h;
-      for_each_outgoing(w, [&](std::uint32_t g) {
+      for_each_outgoing(w, [&](Halfedge g) {
         seen[g] = 1;
         vert_[g] = w;
       });
@@ -78,163 +85,171 @@ HalfedgeMesh::HalfedgeMesh(const std::vector<Vec3>& positions, const std::vector
   }
   vflag_.assign(pos_.size(), 0);
   mark_.assign(pos_.size(), 0);
-  tag_.assign(pos_.size(), kNone);
-  for (std::uint32_t h = 0; h < nh; ++h) {
-    if (opp_[h] == kNone) {
+  tag_.assign(pos_.size(), kNoTag);
+  for (const Halfedge h : halfedges()) {
+    if (!opp_[h].valid()) {
       vflag_[vert_[h]] |= kBoundaryVertex;
       vflag_[vert_[next(h)]] |= kBoundaryVertex;
     }
   }
-  for (std::uint32_t v : out_) live_vertices_ += v != kNone;
+  for (const Halfedge h : out_.vector()) live_vertices_ += h.valid();
   live_faces_ = nh / 3;
 }
 
-int HalfedgeMesh::valence(std::uint32_t v) const {
+int HalfedgeMesh::valence(Vertex v) const {
   int n = 0;
-  for_each_outgoing(v, [&](std::uint32_t) { ++n; });
+  for_each_outgoing(v, [&](Halfedge) { ++n; });
   return n + (is_boundary_vertex(v) ? 1 : 0);
 }
 
-void HalfedgeMesh::set_feature(std::uint32_t h, bool on) {
+void HalfedgeMesh::set_feature(Halfedge h, bool on) {
   hflag_[h] = on ? 1 : 0;
-  if (opp_[h] != kNone) hflag_[opp_[h]] = hflag_[h];
+  if (opp_[h].valid()) hflag_[opp_[h]] = hflag_[h];
 }
 
-std::uint32_t HalfedgeMesh::find_halfedge(std::uint32_t a, std::uint32_t b) const {
-  std::uint32_t found = kNone;
-  for_each_outgoing(a, [&](std::uint32_t h) {
+Halfedge HalfedgeMesh::find_halfedge(Vertex a, Vertex b) const {
+  Halfedge found;
+  for_each_outgoing(a, [&](Halfedge h) {
     if (to(h) == b) found = h;
   });
   return found;
 }
 
-std::uint32_t HalfedgeMesh::add_face(std::uint32_t a, std::uint32_t b, std::uint32_t c,
-                                     std::uint32_t origin) {
-  const auto f = static_cast<std::uint32_t>(vert_.size() / 3);
-  vert_.insert(vert_.end(), {a, b, c});
-  opp_.insert(opp_.end(), 3, kNone);
-  hflag_.insert(hflag_.end(), 3, 0);
+Face HalfedgeMesh::add_face(Vertex a, Vertex b, Vertex c, std::uint32_t origin) {
+  const Face f(static_cast<std::uint32_t>(face_slots()));
+  for (const Vertex v : {a, b, c}) {
+    vert_.push_back(v);
+    opp_.push_back(Halfedge());
+    hflag_.push_back(0);
+  }
   origin_.push_back(origin);
   ++live_faces_;
   return f;
 }
 
-void HalfedgeMesh::hand_over(std::uint32_t old_h, std::uint32_t new_h) {
+void HalfedgeMesh::hand_over(Halfedge old_h, Halfedge new_h) {
   link(new_h, opp_[old_h]);
   hflag_[new_h] = hflag_[old_h];
   hflag_[old_h] = 0;
 }
 
-std::uint32_t HalfedgeMesh::split(std::uint32_t h, const Vec3& p) {
-  const std::uint32_t b = to(h);
-  const std::uint32_t n = next(h), pr = prev(h), c = from(pr);
-  const std::uint32_t o = opp_[h];
-  const auto m = static_cast<std::uint32_t>(pos_.size());
+Vertex HalfedgeMesh::split(Halfedge h, const Vec3& p) {
+  const Vertex b = to(h);
+  const Halfedge n = next(h), pr = prev(h);
+  const Vertex c = from(pr);
+  const Halfedge o = opp_[h];
+  const Vertex m = pos_.next_index();
   pos_.push_back(p);
-  out_.push_back(kNone);
-  vflag_.push_back(o == kNone ? kBoundaryVertex : 0);
+  out_.push_back(Halfedge());
+  vflag_.push_back(o.valid() ? 0 : kBoundaryVertex);
   mark_.push_back(0);
   tag_.push_back(tag_[from(h)]);
   ++live_vertices_;
   const std::uint8_t edge_flag = hflag_[h];
   // h's face (a, b, c) becomes (a, m, c); the new face is (m, b, c).
-  const std::uint32_t g0 = 3 * add_face(m, b, c, origin_[face(h)]);
+  const Face f0 = add_face(m, b, c, origin_[face(h)]);
+  const Halfedge g0 = halfedge(f0, 0), g0_bc = halfedge(f0, 1), g0_cm = halfedge(f0, 2);
   vert_[n] = m;
-  hand_over(n, g0 + 1);    // b -> c moves to the new face
-  link(n, g0 + 2);         // m -> c against c -> m
+  hand_over(n, g0_bc);     // b -> c moves to the new face
+  link(n, g0_cm);          // m -> c against c -> m
   hflag_[g0] = edge_flag;  // m -> b
   out_[m] = n;
-  out_[b] = g0 + 1;
-  if (o != kNone) {
+  out_[b] = g0_bc;
+  if (o.valid()) {
     // The opposite face (b, a, d) becomes (m, a, d); the new face is (b, m, d).
-    const std::uint32_t op = prev(o), d = from(op);
-    const std::uint32_t g1 = 3 * add_face(b, m, d, origin_[face(o)]);
+    const Halfedge op = prev(o);
+    const Vertex d = from(op);
+    const Face f1 = add_face(b, m, d, origin_[face(o)]);
+    const Halfedge g1 = halfedge(f1, 0), g1_md = halfedge(f1, 1), g1_db = halfedge(f1, 2);
     vert_[o] = m;
-    hand_over(op, g1 + 2);   // d -> b moves to the new face
-    link(op, g1 + 1);        // d -> m against m -> d
+    hand_over(op, g1_db);    // d -> b moves to the new face
+    link(op, g1_md);         // d -> m against m -> d
     hflag_[g1] = edge_flag;  // b -> m
     link(g0, g1);
   }
   return m;
 }
 
-bool HalfedgeMesh::collapse_is_topologically_ok(std::uint32_t h) {
-  const std::uint32_t v0 = from(h), v1 = to(h), o = opp_[h];
-  const std::uint32_t c = from(prev(h));
-  if (opp_[next(h)] == kNone && opp_[prev(h)] == kNone) return false;  // an ear: its tip would dangle
-  std::uint32_t d = kNone;
-  if (o != kNone) {
+bool HalfedgeMesh::collapse_is_topologically_ok(Halfedge h) {
+  const Vertex v0 = from(h), v1 = to(h);
+  const Halfedge o = opp_[h];
+  const Vertex c = from(prev(h));
+  if (!opp_[next(h)].valid() && !opp_[prev(h)].valid()) return false;  // an ear: its tip would dangle
+  Vertex d;
+  if (o.valid()) {
     if (is_boundary_vertex(v0) && is_boundary_vertex(v1)) return false;  // would pinch two boundary stretches
-    if (opp_[next(o)] == kNone && opp_[prev(o)] == kNone) return false;
+    if (!opp_[next(o)].valid() && !opp_[prev(o)].valid()) return false;
     d = from(prev(o));
     if (c == d) return false;
   }
   // c and d lose an edge: they must keep three (interior) or two (boundary).
   if (valence(c) <= (is_boundary_vertex(c) ? 2 : 3)) return false;
-  if (d != kNone && valence(d) <= (is_boundary_vertex(d) ? 2 : 3)) return false;
+  if (d.valid() && valence(d) <= (is_boundary_vertex(d) ? 2 : 3)) return false;
   // Link condition: the common neighbours of v0 and v1 are exactly the tips of h's faces.
   stamp_ += 2;
   if (stamp_ < 2) {  // wrapped around
-    std::fill(mark_.begin(), mark_.end(), 0);
+    mark_.assign(mark_.size(), 0);
     stamp_ = 2;
   }
   const std::uint32_t s = stamp_;
-  for_each_neighbor(v0, [&](std::uint32_t w) { mark_[w] = s; });
+  for_each_neighbor(v0, [&](Vertex w) { mark_[w] = s; });
   int common = 0;
-  for_each_neighbor(v1, [&](std::uint32_t w) {
+  for_each_neighbor(v1, [&](Vertex w) {
     if (mark_[w] == s) {
       ++common;
       mark_[w] = s + 1;
     }
   });
-  return common == (o == kNone ? 1 : 2);
+  return common == (o.valid() ? 2 : 1);
 }
 
-void HalfedgeMesh::collapse(std::uint32_t h) {
-  const std::uint32_t v0 = from(h), v1 = to(h), o = opp_[h];
+void HalfedgeMesh::collapse(Halfedge h) {
+  const Vertex v0 = from(h), v1 = to(h);
+  const Halfedge o = opp_[h];
   // Everything leaving v0 now leaves v1.
-  for_each_outgoing(v0, [&](std::uint32_t g) { vert_[g] = v1; });
+  for_each_outgoing(v0, [&](Halfedge g) { vert_[g] = v1; });
   vflag_[v1] |= static_cast<std::uint8_t>(vflag_[v0] & kBoundaryVertex);
-  auto close_face = [&](std::uint32_t g) {
+  auto close_face = [&](Halfedge g) {
     // g's face dies; x is its corner off the edge. Its two other edges fold
     // into one: their partners a (x -> v1) and b (v1 -> x) become opposites.
-    const std::uint32_t n = next(g), p = prev(g), x = from(p);
-    const std::uint32_t a = opp_[n], b = opp_[p];
+    const Halfedge n = next(g), p = prev(g);
+    const Vertex x = from(p);
+    const Halfedge a = opp_[n], b = opp_[p];
     const std::uint8_t flag = hflag_[n] | hflag_[p];
     link(a, b);
-    if (a != kNone) hflag_[a] = flag;
-    if (b != kNone) hflag_[b] = flag;
-    out_[x] = a != kNone ? a : next(b);
-    out_[v1] = b != kNone ? b : next(a);
-    const std::uint32_t f = face(g);
-    for (std::uint32_t k = 3 * f; k < 3 * f + 3; ++k) {
-      vert_[k] = kNone;
-      opp_[k] = kNone;
-      hflag_[k] = 0;
+    if (a.valid()) hflag_[a] = flag;
+    if (b.valid()) hflag_[b] = flag;
+    out_[x] = a.valid() ? a : next(b);
+    out_[v1] = b.valid() ? b : next(a);
+    const Face f = face(g);
+    for (std::uint32_t k = 0; k < 3; ++k) {
+      vert_[halfedge(f, k)] = Vertex();
+      opp_[halfedge(f, k)] = Halfedge();
+      hflag_[halfedge(f, k)] = 0;
     }
     --live_faces_;
   };
   close_face(h);
-  if (o != kNone) close_face(o);  // (v1, v0, d): the same fold seen from the other side
-  out_[v0] = kNone;
+  if (o.valid()) close_face(o);  // (v1, v0, d): the same fold seen from the other side
+  out_[v0] = Halfedge();
   --live_vertices_;
 }
 
-bool HalfedgeMesh::flip_is_topologically_ok(std::uint32_t h) const {
-  const std::uint32_t o = opp_[h];
-  if (o == kNone) return false;
-  const std::uint32_t a = from(h), b = to(h), c = from(prev(h)), d = from(prev(o));
+bool HalfedgeMesh::flip_is_topologically_ok(Halfedge h) const {
+  const Halfedge o = opp_[h];
+  if (!o.valid()) return false;
+  const Vertex a = from(h), b = to(h), c = from(prev(h)), d = from(prev(o));
   if (c == d) return false;
   if (valence(a) <= (is_boundary_vertex(a) ? 2 : 3) || valence(b) <= (is_boundary_vertex(b) ? 2 : 3))
     return false;
-  return find_halfedge(c, d) == kNone;
+  return !find_halfedge(c, d).valid();
 }
 
-void HalfedgeMesh::flip(std::uint32_t h) {
-  const std::uint32_t o = opp_[h];
-  const std::uint32_t n0 = next(h), p0 = prev(h), n1 = next(o), p1 = prev(o);
-  const std::uint32_t a = from(h), b = to(h), c = from(p0), d = from(p1);
-  const std::uint32_t o_ca = opp_[p0], o_ad = opp_[n1], o_db = opp_[p1], o_bc = opp_[n0];
+void HalfedgeMesh::flip(Halfedge h) {
+  const Halfedge o = opp_[h];
+  const Halfedge n0 = next(h), p0 = prev(h), n1 = next(o), p1 = prev(o);
+  const Vertex a = from(h), b = to(h), c = from(p0), d = from(p1);
+  const Halfedge o_ca = opp_[p0], o_ad = opp_[n1], o_db = opp_[p1], o_bc = opp_[n0];
   const std::uint8_t f_ca = hflag_[p0], f_ad = hflag_[n1], f_db = hflag_[p1], f_bc = hflag_[n0];
   // h's face: (d, c, a); o's face: (c, d, b).
   vert_[h] = d;
@@ -260,38 +275,42 @@ void HalfedgeMesh::flip(std::uint32_t h) {
 
 void HalfedgeMesh::reserve(std::size_t extra_vertices, std::size_t extra_faces) {
   const std::size_t nv = pos_.size() + extra_vertices, nh = vert_.size() + 3 * extra_faces;
-  for (auto* v : {&out_, &tag_, &mark_}) v->reserve(nv);
+  out_.reserve(nv);
+  tag_.reserve(nv);
+  mark_.reserve(nv);
   pos_.reserve(nv);
   vflag_.reserve(nv);
-  for (auto* v : {&vert_, &opp_}) v->reserve(nh);
+  vert_.reserve(nh);
+  opp_.reserve(nh);
   hflag_.reserve(nh);
   origin_.reserve(nh / 3);
 }
 
 void HalfedgeMesh::compact() {
-  std::vector<std::uint32_t> vmap(pos_.size(), kNone), fmap(vert_.size() / 3, kNone);
+  IndexedVector<Vertex, Vertex> vmap(pos_.size());
+  IndexedVector<Face, Face> fmap(face_slots());
   std::uint32_t nv = 0, nf = 0;
-  for (std::size_t v = 0; v < pos_.size(); ++v) {
-    if (out_[v] != kNone) vmap[v] = nv++;
+  for (const Vertex v : vertices()) {
+    if (out_[v].valid()) vmap[v] = Vertex(nv++);
   }
-  for (std::size_t f = 0; f < fmap.size(); ++f) {
-    if (vert_[3 * f] != kNone) fmap[f] = nf++;
+  for (const Face f : faces()) {
+    if (face_alive(f)) fmap[f] = Face(nf++);
   }
-  auto hmap = [&](std::uint32_t h) { return h == kNone ? kNone : 3 * fmap[h / 3] + h % 3; };
-  for (std::size_t v = 0; v < pos_.size(); ++v) {
-    if (vmap[v] == kNone) continue;
+  auto hmap = [&](Halfedge h) { return h.valid() ? halfedge(fmap[face(h)], corner(h)) : Halfedge(); };
+  for (const Vertex v : vertices()) {
+    if (!vmap[v].valid()) continue;
     pos_[vmap[v]] = pos_[v];
     out_[vmap[v]] = hmap(out_[v]);
     vflag_[vmap[v]] = vflag_[v];
     tag_[vmap[v]] = tag_[v];
   }
-  for (std::size_t f = 0; f < fmap.size(); ++f) {
-    if (fmap[f] == kNone) continue;
-    const std::uint32_t g = fmap[f];
+  for (const Face f : faces()) {
+    if (!fmap[f].valid()) continue;
+    const Face g = fmap[f];
     for (std::uint32_t k = 0; k < 3; ++k) {
-      vert_[3 * g + k] = vmap[vert_[3 * f + k]];
-      opp_[3 * g + k] = hmap(opp_[3 * f + k]);
-      hflag_[3 * g + k] = hflag_[3 * f + k];
+      vert_[halfedge(g, k)] = vmap[vert_[halfedge(f, k)]];
+      opp_[halfedge(g, k)] = hmap(opp_[halfedge(f, k)]);
+      hflag_[halfedge(g, k)] = hflag_[halfedge(f, k)];
     }
     origin_[g] = origin_[f];
   }
@@ -309,59 +328,60 @@ void HalfedgeMesh::compact() {
 
 Mesh HalfedgeMesh::to_mesh() const {
   Mesh m;
-  std::vector<std::uint32_t> vmap(pos_.size(), kNone);
-  for (std::size_t v = 0; v < pos_.size(); ++v) {
-    if (out_[v] == kNone) continue;
+  IndexedVector<Vertex, std::uint32_t> vmap(pos_.size(), 0);
+  for (const Vertex v : vertices()) {
+    if (!out_[v].valid()) continue;
     vmap[v] = static_cast<std::uint32_t>(m.positions.size());
     m.positions.push_back(pos_[v]);
   }
   m.faces.reserve(live_faces_);
-  for (std::size_t f = 0; f < vert_.size() / 3; ++f) {
-    if (vert_[3 * f] == kNone) continue;
-    m.faces.push_back({vmap[vert_[3 * f]], vmap[vert_[3 * f + 1]], vmap[vert_[3 * f + 2]]});
+  for (const Face f : faces()) {
+    if (!face_alive(f)) continue;
+    m.faces.push_back(
+        {vmap[vert_[halfedge(f, 0)]], vmap[vert_[halfedge(f, 1)]], vmap[vert_[halfedge(f, 2)]]});
   }
   return m;
 }
 
 std::string HalfedgeMesh::check() const {
   auto where = [](const char* what, std::size_t i) { return std::string(what) + " " + std::to_string(i); };
-  std::size_t faces = 0;
-  for (std::uint32_t h = 0; h < vert_.size(); ++h) {
-    if (vert_[h] == kNone) continue;
-    if (h % 3 == 0) ++faces;
-    const std::uint32_t v = vert_[h];
-    if (v >= pos_.size() || out_[v] == kNone) return where("half-edge leaves a dead vertex:", h);
-    if (v == to(h)) return where("half-edge is a loop:", h);
-    const std::uint32_t o = opp_[h];
-    if (o == kNone) {
+  std::size_t faces_seen = 0;
+  for (const Halfedge h : halfedges()) {
+    if (!vert_[h].valid()) continue;
+    if (corner(h) == 0) ++faces_seen;
+    const Vertex v = vert_[h];
+    if (v.idx() >= pos_.size() || !out_[v].valid()) return where("half-edge leaves a dead vertex:", h.idx());
+    if (v == to(h)) return where("half-edge is a loop:", h.idx());
+    const Halfedge o = opp_[h];
+    if (!o.valid()) {
       if (!is_boundary_vertex(v) || !is_boundary_vertex(to(h)))
-        return where("boundary half-edge at a vertex not marked boundary:", h);
+        return where("boundary half-edge at a vertex not marked boundary:", h.idx());
       continue;
     }
-    if (o >= vert_.size() || vert_[o] == kNone) return where("opposite is dead:", h);
-    if (opp_[o] != h) return where("opposite is not symmetric:", h);
-    if (from(o) != to(h) || to(o) != from(h)) return where("opposite does not run backwards:", h);
-    if (hflag_[o] != hflag_[h]) return where("feature flag differs from the opposite's:", h);
+    if (o.idx() >= vert_.size() || !vert_[o].valid()) return where("opposite is dead:", h.idx());
+    if (opp_[o] != h) return where("opposite is not symmetric:", h.idx());
+    if (from(o) != to(h) || to(o) != from(h)) return where("opposite does not run backwards:", h.idx());
+    if (hflag_[o] != hflag_[h]) return where("feature flag differs from the opposite's:", h.idx());
   }
-  if (faces != live_faces_) return "live face count is off";
-  std::size_t visited = 0, vertices = 0;
-  for (std::uint32_t v = 0; v < pos_.size(); ++v) {
-    if (out_[v] == kNone) continue;
-    ++vertices;
-    if (out_[v] >= vert_.size() || vert_[out_[v]] != v)
-      return where("out half-edge does not leave its vertex:", v);
+  if (faces_seen != live_faces_) return "live face count is off";
+  std::size_t visited = 0, vertices_seen = 0;
+  for (const Vertex v : vertices()) {
+    if (!out_[v].valid()) continue;
+    ++vertices_seen;
+    if (out_[v].idx() >= vert_.size() || vert_[out_[v]] != v)
+      return where("out half-edge does not leave its vertex:", v.idx());
     bool ok = true, boundary = false;
     std::size_t n = 0;
-    for_each_outgoing(v, [&](std::uint32_t h) {
+    for_each_outgoing(v, [&](Halfedge h) {
       ok = ok && vert_[h] == v && ++n <= vert_.size();
-      boundary = boundary || opp_[h] == kNone || opp_[prev(h)] == kNone;
+      boundary = boundary || !opp_[h].valid() || !opp_[prev(h)].valid();
     });
-    if (!ok) return where("fan walks off its vertex:", v);
-    if (boundary != is_boundary_vertex(v)) return where("boundary flag is wrong at vertex", v);
+    if (!ok) return where("fan walks off its vertex:", v.idx());
+    if (boundary != is_boundary_vertex(v)) return where("boundary flag is wrong at vertex", v.idx());
     visited += n;
   }
-  if (vertices != live_vertices_) return "live vertex count is off";
-  if (visited != 3 * faces) return "a vertex has several fans (non-manifold)";
+  if (vertices_seen != live_vertices_) return "live vertex count is off";
+  if (visited != 3 * faces_seen) return "a vertex has several fans (non-manifold)";
   return {};
 }
 

@@ -9,6 +9,7 @@
 #include "tempomesh/spatial/bvh.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <exception>
@@ -22,7 +23,10 @@
 namespace tempomesh {
 namespace {
 
-constexpr std::uint32_t kNone = HalfedgeMesh::kNone;
+constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+using Vertex = HalfedgeMesh::Vertex;
+using Face = HalfedgeMesh::Face;
+using Halfedge = HalfedgeMesh::Halfedge;
 
 /// Turns by more than this (cosine) between a face's normal before and after
 /// an operation are refused: such a move folds the surface or crosses a seam.
@@ -122,7 +126,7 @@ class Remesher {
   void edge_stats(double& mean, double& stddev) const {
     double sum = 0.0, sum2 = 0.0;
     std::size_t n = 0;
-    for (std::uint32_t h = 0; h < m_.halfedge_slots(); ++h) {
+    for (const Halfedge h : m_.halfedges()) {
       if (!live(h) || !m_.is_edge_representative(h)) continue;
       const double l = m_.length(h);
       sum += l;
@@ -139,10 +143,10 @@ class Remesher {
   /// Keys (min << 32 | max, output vertex indices) of the constrained edges of `result()`.
   [[nodiscard]] std::vector<std::uint64_t> constrained_edges() const {
     std::vector<std::uint64_t> keys;
-    for (std::uint32_t h = 0; h < m_.halfedge_slots(); ++h) {
+    for (const Halfedge h : m_.halfedges()) {
       if (!m_.face_alive(HalfedgeMesh::face(h)) || !m_.is_edge_representative(h) || !m_.is_constrained(h))
         continue;
-      const std::uint64_t a = m_.from(h), b = m_.to(h);
+      const std::uint64_t a = m_.from(h).idx(), b = m_.to(h).idx();
       keys.push_back((std::min(a, b) << 32) | std::max(a, b));
     }
     std::sort(keys.begin(), keys.end());
@@ -159,10 +163,11 @@ class Remesher {
     cos_tip_ = o_.feature_angle > 0 ? std::cos(o_.feature_angle * std::numbers::pi / 180.0) : -2.0;
   }
 
-  [[nodiscard]] bool live(std::uint32_t h) const { return m_.face_alive(HalfedgeMesh::face(h)); }
-  [[nodiscard]] Vec3 face_normal(std::uint32_t f) const {
-    const Vec3& a = m_.point(m_.from(3 * f));
-    return (m_.point(m_.from(3 * f + 1)) - a).cross(m_.point(m_.from(3 * f + 2)) - a);
+  [[nodiscard]] bool live(Halfedge h) const { return m_.face_alive(HalfedgeMesh::face(h)); }
+  [[nodiscard]] Vec3 face_normal(Face f) const {
+    const Vec3& a = m_.point(m_.from(HalfedgeMesh::halfedge(f)));
+    return (m_.point(m_.from(HalfedgeMesh::halfedge(f, 1))) - a)
+        .cross(m_.point(m_.from(HalfedgeMesh::halfedge(f, 2))) - a);
   }
 
   /// Marks UV seams and sharp features as constrained edges, then the
@@ -177,11 +182,13 @@ class Remesher {
     const double cos_feature =
         o_.feature_angle > 0 ? std::cos(o_.feature_angle * std::numbers::pi / 180.0) : -2.0;
     const auto& origin = m_.face_origin();
-    auto uv_of = [&](std::uint32_t h) { return in_.uv_faces[origin[HalfedgeMesh::face(h)]][h % 3]; };
-    std::vector<std::uint32_t> dihedral;  // feature edges that are not seams
-    for (std::uint32_t h = 0; h < m_.halfedge_slots(); ++h) {
-      const std::uint32_t o = m_.opp(h);
-      if (o == kNone || o < h) continue;
+    auto uv_of = [&](Halfedge h) {
+      return in_.uv_faces[origin[HalfedgeMesh::face(h).idx()]][HalfedgeMesh::corner(h)];
+    };
+    std::vector<Halfedge> dihedral;  // feature edges that are not seams
+    for (const Halfedge h : m_.halfedges()) {
+      const Halfedge o = m_.opp(h);
+      if (!o.valid() || o < h) continue;
       const bool seam =
           uv && (uv_of(h) != uv_of(HalfedgeMesh::next(o)) || uv_of(HalfedgeMesh::next(h)) != uv_of(o));
       bool feature = seam;
@@ -201,38 +208,39 @@ class Remesher {
         while (parent[x] != x) x = parent[x] = parent[parent[x]];
         return x;
       };
-      for (std::uint32_t h : dihedral) parent[find(m_.from(h))] = find(m_.to(h));
+      for (const Halfedge h : dihedral) parent[find(m_.from(h).idx())] = find(m_.to(h).idx());
       std::vector<double> length(m_.vertex_slots(), 0.0);
-      for (std::uint32_t h : dihedral) length[find(m_.from(h))] += m_.length(h);
-      for (std::uint32_t h : dihedral) {
-        if (length[find(m_.from(h))] < 2.0 * L) {
+      for (const Halfedge h : dihedral) length[find(m_.from(h).idx())] += m_.length(h);
+      for (const Halfedge h : dihedral) {
+        if (length[find(m_.from(h).idx())] < 2.0 * L) {
           m_.set_feature(h, false);
           ++report_.short_features_dropped;
         }
       }
     }
-    std::vector<std::uint8_t> soft(m_.halfedge_slots(), 0);  // dihedral features (not seams, not boundaries)
-    for (std::uint32_t h : dihedral) {
+    // dihedral features (not seams, not boundaries)
+    IndexedVector<Halfedge, std::uint8_t> soft(m_.halfedge_slots(), 0);
+    for (const Halfedge h : dihedral) {
       if (m_.is_feature(h)) soft[h] = 1;
     }
-    std::vector<int> count(m_.vertex_slots(), 0);
-    std::vector<std::uint8_t> hard(m_.vertex_slots(), 0);  // on a seam or boundary
-    std::vector<Vec3> dir(2 * m_.vertex_slots(), Vec3::Zero());
+    IndexedVector<Vertex, int> count(m_.vertex_slots(), 0);
+    IndexedVector<Vertex, std::uint8_t> hard(m_.vertex_slots(), 0);  // on a seam or boundary
+    IndexedVector<Vertex, std::array<Vec3, 2>> dir(m_.vertex_slots(), {Vec3::Zero(), Vec3::Zero()});
     Mesh lines;  // the input's lines as segments (degenerate triangles a, b, b), for projecting line vertices
-    std::vector<std::uint32_t> line_vertex(m_.vertex_slots(), kNone);
-    auto line_index = [&](std::uint32_t v) {
+    IndexedVector<Vertex, std::uint32_t> line_vertex(m_.vertex_slots(), kNone);
+    auto line_index = [&](Vertex v) {
       if (line_vertex[v] == kNone) {
         line_vertex[v] = static_cast<std::uint32_t>(lines.positions.size());
         lines.positions.push_back(m_.point(v));
       }
       return line_vertex[v];
     };
-    for (std::uint32_t h = 0; h < m_.halfedge_slots(); ++h) {
+    for (const Halfedge h : m_.halfedges()) {
       if (!m_.is_edge_representative(h) || !m_.is_constrained(h)) continue;
-      const std::uint32_t a = m_.from(h), b = m_.to(h);
+      const Vertex a = m_.from(h), b = m_.to(h);
       const Vec3 d = (m_.point(b) - m_.point(a)).normalized();
-      if (count[a] < 2) dir[2 * std::size_t{a} + static_cast<std::size_t>(count[a])] = d;
-      if (count[b] < 2) dir[2 * std::size_t{b} + static_cast<std::size_t>(count[b])] = -d;
+      if (count[a] < 2) dir[a][static_cast<std::size_t>(count[a])] = d;
+      if (count[b] < 2) dir[b][static_cast<std::size_t>(count[b])] = -d;
       ++count[a];
       ++count[b];
       if (!soft[h]) hard[a] = hard[b] = 1;
@@ -241,7 +249,7 @@ class Remesher {
     }
     if (!lines.faces.empty()) line_bvh_ = std::make_unique<TriangleBvh>(lines, /*signs=*/false);
     const double cos_turn = std::cos(std::max(o_.feature_angle, 30.0) * std::numbers::pi / 180.0);
-    for (std::uint32_t v = 0; v < m_.vertex_slots(); ++v) {
+    for (const Vertex v : m_.vertices()) {
       if (count[v] == 0) continue;
       m_.set_on_line(v);
       // The end of a seam stays where it is (else the charts on its two sides
@@ -253,18 +261,17 @@ class Remesher {
       // theta gives -cos(theta).
       if (count[v] == 1 && hard[v])
         m_.set_locked(v);
-      else if (hard[v] || count[v] != 2 ||
-               -dir[2 * std::size_t{v}].dot(dir[2 * std::size_t{v} + 1]) < cos_turn)
+      else if (hard[v] || count[v] != 2 || -dir[v][0].dot(dir[v][1]) < cos_turn)
         m_.set_pinned(v);
     }
   }
 
   /// Splits every edge longer than 4/3 L at its midpoint, longest first, until none is left.
   void split_long() {
-    std::vector<std::pair<double, std::uint32_t>> queue;
+    std::vector<std::pair<double, Halfedge>> queue;
     for (int round = 0; round < 8; ++round) {
       queue.clear();
-      for (std::uint32_t h = 0; h < m_.halfedge_slots(); ++h) {
+      for (const Halfedge h : m_.halfedges()) {
         if (!live(h) || !m_.is_edge_representative(h)) continue;
         const double l2 = m_.squared_length(h);
         if (l2 > hi2_) queue.emplace_back(l2, h);
@@ -275,15 +282,15 @@ class Remesher {
       for (const auto& [l2, h] : queue) {
         if (m_.squared_length(h) <= hi2_) continue;  // an earlier split in this round shortened it
         const bool feature = m_.is_feature(h);
-        const std::uint32_t v = m_.split(h, 0.5 * (m_.point(m_.from(h)) + m_.point(m_.to(h))));
+        const Vertex v = m_.split(h, 0.5 * (m_.point(m_.from(h)) + m_.point(m_.to(h))));
         if (feature) m_.set_on_line(v);
       }
     }
   }
 
   /// Whether from(h) may be collapsed into to(h).
-  [[nodiscard]] bool collapse_ok(std::uint32_t h) {
-    const std::uint32_t v0 = m_.from(h), v1 = m_.to(h);
+  [[nodiscard]] bool collapse_ok(Halfedge h) {
+    const Vertex v0 = m_.from(h), v1 = m_.to(h);
     if (m_.locked(v0)) return false;
     // A vertex on a line may only slide along it, and a line keeps its ends.
     const bool constrained = m_.is_constrained(h);
@@ -291,22 +298,23 @@ class Remesher {
     if (constrained && !m_.on_line(v1)) return false;
     if (constrained) {
       // A face bounded by constrained edges on all sides is a region of its own (a small UV chart): keep it.
-      auto enclosed = [&](std::uint32_t g) {
+      auto enclosed = [&](Halfedge g) {
         return m_.is_constrained(HalfedgeMesh::next(g)) && m_.is_constrained(HalfedgeMesh::prev(g));
       };
-      if (enclosed(h) || (m_.opp(h) != kNone && enclosed(m_.opp(h)))) return false;
+      if (enclosed(h) || (m_.opp(h).valid() && enclosed(m_.opp(h)))) return false;
     }
     const Vec3& p0 = m_.point(v0);
     const Vec3& p1 = m_.point(v1);
-    const std::uint32_t f0 = HalfedgeMesh::face(h), o = m_.opp(h);
-    const std::uint32_t f1 = o == kNone ? kNone : HalfedgeMesh::face(o);
+    const Face f0 = HalfedgeMesh::face(h);
+    const Halfedge o = m_.opp(h);
+    const Face f1 = o.valid() ? HalfedgeMesh::face(o) : Face();
     bool ok = true;
     double nearest2 = std::numeric_limits<double>::infinity();
-    m_.for_each_outgoing(v0, [&](std::uint32_t g) {
+    m_.for_each_outgoing(v0, [&](Halfedge g) {
       if (!ok) return;
-      const std::uint32_t x = m_.to(g);
+      const Vertex x = m_.to(g);
       if (x != v1 && (m_.point(x) - p1).squaredNorm() > hi2_) ok = false;  // no new long edges
-      const std::uint32_t f = HalfedgeMesh::face(g);
+      const Face f = HalfedgeMesh::face(g);
       if (f == f0 || f == f1) return;
       const Vec3& px = m_.point(x);
       const Vec3& py = m_.point(m_.from(HalfedgeMesh::prev(g)));
@@ -315,14 +323,14 @@ class Remesher {
       const Vec3 w = closest_point_on_triangle(p0, p1, px, py);
       nearest2 = std::min(nearest2, (p0 - (w[0] * p1 + w[1] * px + w[2] * py)).squaredNorm());
       // The far end of a boundary fan has no outgoing edge of its own here.
-      if (m_.opp(HalfedgeMesh::prev(g)) == kNone && (py - p1).squaredNorm() > hi2_) ok = false;
+      if (!m_.opp(HalfedgeMesh::prev(g)).valid() && (py - p1).squaredNorm() > hi2_) ok = false;
     });
     if (!ok) return false;
     double error = std::isfinite(nearest2) ? std::sqrt(nearest2) : 0.0;
     if (constrained) {
       // Sliding along its lines: each line now runs from v0's other neighbour on it straight to v1.
-      m_.for_each_outgoing(v0, [&](std::uint32_t g) {
-        auto line_error = [&](std::uint32_t w) {
+      m_.for_each_outgoing(v0, [&](Halfedge g) {
+        auto line_error = [&](Vertex w) {
           if (w == v1) return;
           const Vec3& pw = m_.point(w);
           const double t =
@@ -340,16 +348,16 @@ class Remesher {
   }
 
   /// Collapses h after `collapse_ok(h)`, carrying the error bound over to the kept vertex.
-  void collapse_checked(std::uint32_t h) {
-    const std::uint32_t v1 = m_.to(h);
+  void collapse_checked(Halfedge h) {
+    const Vertex v1 = m_.to(h);
     m_.collapse(h);
     if (!error_.empty()) error_[v1] = std::max(error_[v1], collapse_error_);
   }
 
   /// Collapses edges shorter than 4/5 L, shortest first, into the endpoint the checks allow.
   void collapse_short() {
-    std::vector<std::pair<double, std::uint32_t>> queue;
-    for (std::uint32_t h = 0; h < m_.halfedge_slots(); ++h) {
+    std::vector<std::pair<double, Halfedge>> queue;
+    for (const Halfedge h : m_.halfedges()) {
       if (!live(h) || !m_.is_edge_representative(h)) continue;
       const double l2 = m_.squared_length(h);
       if (l2 < lo2_) queue.emplace_back(l2, h);
@@ -358,21 +366,21 @@ class Remesher {
     error_.assign(m_.vertex_slots(), 0.0);
     for (const auto& [l2, h] : queue) {
       if (!live(h) || m_.squared_length(h) >= lo2_) continue;
-      const std::uint32_t o = m_.opp(h);
+      const Halfedge o = m_.opp(h);
       // Remove the endpoint with fewer constraints first.
-      std::uint32_t first = h, second = o;
-      if (o != kNone && (m_.on_line(m_.from(h)) > m_.on_line(m_.to(h)))) std::swap(first, second);
+      Halfedge first = h, second = o;
+      if (o.valid() && (m_.on_line(m_.from(h)) > m_.on_line(m_.to(h)))) std::swap(first, second);
       if (collapse_ok(first))
         collapse_checked(first);
-      else if (second != kNone && collapse_ok(second))
+      else if (second.valid() && collapse_ok(second))
         collapse_checked(second);
     }
     error_.clear();  // vertices are projected back onto the input before the next pass
   }
 
   /// Whether flipping h's edge keeps both new faces facing the way the old ones did.
-  [[nodiscard]] bool flip_keeps_shape(std::uint32_t h) const {
-    const std::uint32_t o = m_.opp(h);
+  [[nodiscard]] bool flip_keeps_shape(Halfedge h) const {
+    const Halfedge o = m_.opp(h);
     const Vec3& a = m_.point(m_.from(h));
     const Vec3& b = m_.point(m_.to(h));
     const Vec3& c = m_.point(m_.from(HalfedgeMesh::prev(h)));
@@ -384,22 +392,22 @@ class Remesher {
   }
 
   void flip_valence() {
-    std::vector<int> valence(m_.vertex_slots());
-    for (std::uint32_t v = 0; v < m_.vertex_slots(); ++v) valence[v] = m_.vertex_alive(v) ? m_.valence(v) : 0;
-    auto target = [&](std::uint32_t v) { return m_.is_boundary_vertex(v) ? 4 : 6; };
-    for (std::uint32_t h = 0; h < m_.halfedge_slots(); ++h) {
-      const std::uint32_t o = m_.opp(h);
-      if (o == kNone || o < h || !live(h) || m_.is_feature(h)) continue;
-      const std::uint32_t a = m_.from(h), b = m_.to(h), c = m_.from(HalfedgeMesh::prev(h)),
-                          d = m_.from(HalfedgeMesh::prev(o));
-      auto dev = [&](std::uint32_t v, int delta) {
+    IndexedVector<Vertex, int> valence(m_.vertex_slots());
+    for (const Vertex v : m_.vertices()) valence[v] = m_.vertex_alive(v) ? m_.valence(v) : 0;
+    auto target = [&](Vertex v) { return m_.is_boundary_vertex(v) ? 4 : 6; };
+    for (const Halfedge h : m_.halfedges()) {
+      const Halfedge o = m_.opp(h);
+      if (!o.valid() || o < h || !live(h) || m_.is_feature(h)) continue;
+      const Vertex a = m_.from(h), b = m_.to(h), c = m_.from(HalfedgeMesh::prev(h)),
+                   d = m_.from(HalfedgeMesh::prev(o));
+      auto dev = [&](Vertex v, int delta) {
         const int x = valence[v] + delta - target(v);
         return x * x;
       };
       const int before = dev(a, 0) + dev(b, 0) + dev(c, 0) + dev(d, 0);
       const int after = dev(a, -1) + dev(b, -1) + dev(c, 1) + dev(d, 1);
       if (after >= before || valence[a] <= 3 || valence[b] <= 3 || c == d) continue;
-      if (!flip_keeps_shape(h) || m_.find_halfedge(c, d) != kNone) continue;
+      if (!flip_keeps_shape(h) || m_.find_halfedge(c, d).valid()) continue;
       m_.flip(h);
       --valence[a];
       --valence[b];
@@ -415,26 +423,29 @@ class Remesher {
     const std::size_t nf = m_.face_slots(), nv = m_.vertex_slots();
     normal_.resize(nf);
     parallel_for(nf, [&](std::size_t b, std::size_t e) {
-      for (std::size_t f = b; f < e; ++f) normal_[f] = face_normal(static_cast<std::uint32_t>(f));
+      for (std::size_t i = b; i < e; ++i) {
+        const Face f(static_cast<std::uint32_t>(i));
+        normal_[f] = face_normal(f);
+      }
     });
     area_.resize(nv);
     parallel_for(nv, [&](std::size_t b, std::size_t e) {
-      for (std::size_t v = b; v < e; ++v) {
+      for (std::size_t i = b; i < e; ++i) {
+        const Vertex v(static_cast<std::uint32_t>(i));
         double a = 0.0;
-        m_.for_each_outgoing(static_cast<std::uint32_t>(v),
-                             [&](std::uint32_t h) { a += normal_[HalfedgeMesh::face(h)].norm(); });
+        m_.for_each_outgoing(v, [&](Halfedge h) { a += normal_[HalfedgeMesh::face(h)].norm(); });
         area_[v] = a;
       }
     });
     const TriangleBvh& bvh = bvh_.get();
-    moved_.assign(m_.points().begin(), m_.points().end());
+    moved_.vector().assign(m_.points().begin(), m_.points().end());
     hint_.resize(nv);
-    for (std::uint32_t v = 0; v < nv; ++v) hint_[v] = m_.tag(v);
+    for (const Vertex v : m_.vertices()) hint_[v] = m_.tag(v);
     parallel_for(
         nv,
         [&](std::size_t b, std::size_t e) {
           for (std::size_t i = b; i < e; ++i) {
-            const auto v = static_cast<std::uint32_t>(i);
+            const Vertex v(static_cast<std::uint32_t>(i));
             if (m_.pinned(v)) continue;
             const Vec3& p = m_.point(v);
             ClosestPoint c;
@@ -444,8 +455,8 @@ class Remesher {
             } else {
               Vec3 centroid = Vec3::Zero(), normal = Vec3::Zero();
               double weight = 0.0;
-              m_.for_each_outgoing(v, [&](std::uint32_t h) {
-                const std::uint32_t n = m_.to(h);
+              m_.for_each_outgoing(v, [&](Halfedge h) {
+                const Vertex n = m_.to(h);
                 centroid += area_[n] * m_.point(n);
                 weight += area_[n];
                 normal += normal_[HalfedgeMesh::face(h)];
@@ -454,7 +465,7 @@ class Remesher {
               normal.normalize();
               // A tip (a face turned far from the mean normal) stays: relaxing it would wear it down.
               bool tip = false;
-              m_.for_each_outgoing(v, [&](std::uint32_t h) {
+              m_.for_each_outgoing(v, [&](Halfedge h) {
                 const Vec3& fn = normal_[HalfedgeMesh::face(h)];
                 tip = tip || fn.dot(normal) < cos_tip_ * fn.norm();
               });
@@ -464,7 +475,7 @@ class Remesher {
             }
             const Vec3& q = c.point;
             bool ok = true;
-            m_.for_each_outgoing(v, [&](std::uint32_t h) {
+            m_.for_each_outgoing(v, [&](Halfedge h) {
               const Vec3& x = m_.point(m_.to(h));
               const Vec3& y = m_.point(m_.from(HalfedgeMesh::prev(h)));
               ok = ok && face_turn_ok(normal_[HalfedgeMesh::face(h)], (x - q).cross(y - q), min_area2_);
@@ -476,26 +487,27 @@ class Remesher {
           }
         },
         2048);
-    for (std::uint32_t v = 0; v < nv; ++v) {
+    for (const Vertex v : m_.vertices()) {
       m_.set_point(v, moved_[v]);
       m_.set_tag(v, hint_[v]);  // the input face each vertex lies on: the next query's first guess
     }
   }
 
-  [[nodiscard]] bool bad_face(std::uint32_t f, double cos_lo, double cos_hi) const {
-    const auto [smallest, largest] = triangle_cos_range(
-        m_.point(m_.from(3 * f)), m_.point(m_.from(3 * f + 1)), m_.point(m_.from(3 * f + 2)));
+  [[nodiscard]] bool bad_face(Face f, double cos_lo, double cos_hi) const {
+    const auto [smallest, largest] = triangle_cos_range(m_.point(m_.from(HalfedgeMesh::halfedge(f))),
+                                                        m_.point(m_.from(HalfedgeMesh::halfedge(f, 1))),
+                                                        m_.point(m_.from(HalfedgeMesh::halfedge(f, 2))));
     return smallest > cos_lo || largest < cos_hi;
   }
 
   /// The midpoint of line vertex v's two line neighbours, projected onto the
   /// input's lines; false when v has not exactly two line neighbours.
-  [[nodiscard]] bool line_target(std::uint32_t v, ClosestPoint& c) const {
-    std::uint32_t ends[2] = {kNone, kNone};
+  [[nodiscard]] bool line_target(Vertex v, ClosestPoint& c) const {
+    Vertex ends[2];
     int n = 0;
-    m_.for_each_outgoing(v, [&](std::uint32_t h) {
+    m_.for_each_outgoing(v, [&](Halfedge h) {
       if (m_.is_constrained(h) && n < 2) ends[n++] = m_.to(h);
-      const std::uint32_t pr = HalfedgeMesh::prev(h);
+      const Halfedge pr = HalfedgeMesh::prev(h);
       if (m_.is_boundary_halfedge(pr) && n < 2) ends[n++] = m_.from(pr);
     });
     if (n != 2 || !line_bvh_) return false;
@@ -506,11 +518,11 @@ class Remesher {
 
   /// Cosine of the smallest angle over v's faces with v placed at q (the
   /// larger, the worse); 2 when a face would turn over or degenerate.
-  [[nodiscard]] double fan_worst_cos(std::uint32_t v, const Vec3& q) const {
+  [[nodiscard]] double fan_worst_cos(Vertex v, const Vec3& q) const {
     const Vec3& p = m_.point(v);
     double worst = -1.0;
     bool ok = true;
-    m_.for_each_outgoing(v, [&](std::uint32_t h) {
+    m_.for_each_outgoing(v, [&](Halfedge h) {
       const Vec3& x = m_.point(m_.to(h));
       const Vec3& y = m_.point(m_.from(HalfedgeMesh::prev(h)));
       ok = ok && face_turn_ok((x - p).cross(y - p), (x - q).cross(y - q), min_area2_);
@@ -524,7 +536,7 @@ class Remesher {
   /// neighbours and, for each of its faces, the apex that would make that
   /// face equilateral (along its line, for a line vertex: the midpoint of its
   /// line neighbours). Only an improvement is kept. Gauss-Seidel.
-  void smooth_vertex(std::uint32_t v, const TriangleBvh& bvh) {
+  void smooth_vertex(Vertex v, const TriangleBvh& bvh) {
     if (m_.pinned(v)) return;
     const Vec3 p = m_.point(v);
     double best = fan_worst_cos(v, p);
@@ -544,7 +556,7 @@ class Remesher {
     } else {
       Vec3 centroid = Vec3::Zero(), normal = Vec3::Zero();
       int n = 0;
-      m_.for_each_outgoing(v, [&](std::uint32_t h) {
+      m_.for_each_outgoing(v, [&](Halfedge h) {
         centroid += m_.point(m_.to(h));
         ++n;
         normal += face_normal(HalfedgeMesh::face(h));
@@ -553,7 +565,7 @@ class Remesher {
       normal.normalize();
       const Vec3 d = centroid / n - p;
       consider(bvh.closest(p + d - normal * normal.dot(d), m_.tag(v)));
-      m_.for_each_outgoing(v, [&](std::uint32_t h) {
+      m_.for_each_outgoing(v, [&](Halfedge h) {
         const Vec3& x = m_.point(m_.to(h));
         const Vec3& y = m_.point(m_.from(HalfedgeMesh::prev(h)));
         const Vec3 mid = 0.5 * (x + y), side = y - x;
@@ -573,34 +585,34 @@ class Remesher {
   bool repair_bad_triangles() {
     const double cos_lo = std::cos(o_.min_angle * std::numbers::pi / 180.0),
                  cos_hi = std::cos(o_.max_angle * std::numbers::pi / 180.0);
-    std::vector<std::uint32_t> bad;
-    for (std::uint32_t f = 0; f < m_.face_slots(); ++f) {
+    std::vector<Face> bad;
+    for (const Face f : m_.faces()) {
       if (m_.face_alive(f) && bad_face(f, cos_lo, cos_hi)) bad.push_back(f);
     }
     if (bad.empty()) return false;
-    for (std::uint32_t f : bad) {
+    for (const Face f : bad) {
       if (!m_.face_alive(f)) continue;
       // A needle: one side much shorter than the two others.
-      std::uint32_t shortest = 3 * f;
+      std::uint32_t s = 0;  // the corner of the shortest side
       double l[3];
-      for (std::uint32_t k = 0; k < 3; ++k) l[k] = m_.squared_length(3 * f + k);
+      for (std::uint32_t k = 0; k < 3; ++k) l[k] = m_.squared_length(HalfedgeMesh::halfedge(f, k));
       for (std::uint32_t k = 1; k < 3; ++k) {
-        if (l[k] < l[shortest - 3 * f]) shortest = 3 * f + k;
+        if (l[k] < l[s]) s = k;
       }
-      const double ls = l[shortest - 3 * f],
-                   lmid = std::min(l[(shortest - 3 * f + 1) % 3], l[(shortest - 3 * f + 2) % 3]);
+      const double ls = l[s], lmid = std::min(l[(s + 1) % 3], l[(s + 2) % 3]);
       if (ls > 0.25 * lmid) continue;  // shorter than half the next side
-      const std::uint32_t o = m_.opp(shortest);
+      const Halfedge shortest = HalfedgeMesh::halfedge(f, s);
+      const Halfedge o = m_.opp(shortest);
       if (collapse_ok(shortest))
         collapse_checked(shortest);
-      else if (o != kNone && collapse_ok(o))
+      else if (o.valid() && collapse_ok(o))
         collapse_checked(o);
     }
     const TriangleBvh& bvh = bvh_.get();
     for (int pass = 0; pass < 2; ++pass) {
-      for (std::uint32_t f : bad) {
+      for (const Face f : bad) {
         if (!m_.face_alive(f)) continue;
-        for (std::uint32_t k = 0; k < 3; ++k) smooth_vertex(m_.from(3 * f + k), bvh);
+        for (std::uint32_t k = 0; k < 3; ++k) smooth_vertex(m_.from(HalfedgeMesh::halfedge(f, k)), bvh);
       }
     }
     return true;
@@ -611,29 +623,30 @@ class Remesher {
   void angle_pass() {
     const double cos_lo = std::cos(o_.min_angle * std::numbers::pi / 180.0),
                  cos_hi = std::cos(o_.max_angle * std::numbers::pi / 180.0);
-    auto cos_range = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c) {
+    auto cos_range = [&](Vertex a, Vertex b, Vertex c) {
       return triangle_cos_range(m_.point(a), m_.point(b), m_.point(c));
     };
     auto bad = [&](std::pair<double, double> r) { return r.first > cos_lo || r.second < cos_hi; };
     const std::size_t nf = m_.face_slots();
-    std::vector<std::pair<double, double>> range(nf);
+    IndexedVector<Face, std::pair<double, double>> range(nf);
     parallel_for(nf, [&](std::size_t b, std::size_t e) {
-      for (std::size_t f = b; f < e; ++f) {
-        const auto g = static_cast<std::uint32_t>(3 * f);
-        range[f] = m_.face_alive(static_cast<std::uint32_t>(f))
-                       ? cos_range(m_.from(g), m_.from(g + 1), m_.from(g + 2))
-                       : std::pair{0.0, 0.0};
+      for (std::size_t i = b; i < e; ++i) {
+        const Face f(static_cast<std::uint32_t>(i));
+        range[f] = m_.face_alive(f) ? cos_range(m_.from(HalfedgeMesh::halfedge(f, 0)),
+                                                m_.from(HalfedgeMesh::halfedge(f, 1)),
+                                                m_.from(HalfedgeMesh::halfedge(f, 2)))
+                                    : std::pair{0.0, 0.0};
       }
     });
     for (int pass = 0; pass < 2; ++pass) {
-      for (std::uint32_t h = 0; h < m_.halfedge_slots(); ++h) {
-        const std::uint32_t o = m_.opp(h);
-        if (o == kNone || o < h || !live(h) || m_.is_feature(h)) continue;
-        const std::uint32_t f0 = HalfedgeMesh::face(h), f1 = HalfedgeMesh::face(o);
+      for (const Halfedge h : m_.halfedges()) {
+        const Halfedge o = m_.opp(h);
+        if (!o.valid() || o < h || !live(h) || m_.is_feature(h)) continue;
+        const Face f0 = HalfedgeMesh::face(h), f1 = HalfedgeMesh::face(o);
         if (!bad(range[f0]) && !bad(range[f1])) continue;
         if (!flip_keeps_shape(h) || !m_.flip_is_topologically_ok(h)) continue;
-        const std::uint32_t a = m_.from(h), b = m_.to(h), c = m_.from(HalfedgeMesh::prev(h)),
-                            d = m_.from(HalfedgeMesh::prev(o));
+        const Vertex a = m_.from(h), b = m_.to(h), c = m_.from(HalfedgeMesh::prev(h)),
+                     d = m_.from(HalfedgeMesh::prev(o));
         const auto r0 = cos_range(d, c, a), r1 = cos_range(c, d, b);  // the faces after the flip
         if (std::max(r0.first, r1.first) >= std::max(range[f0].first, range[f1].first))
           continue;  // smallest angle not raised
@@ -652,11 +665,12 @@ class Remesher {
   std::unique_ptr<TriangleBvh> line_bvh_;  // the input's constrained edges
   double L_ = 1.0, hi2_ = 0.0, lo2_ = 0.0, min_area2_ = 0.0, max_error_ = 0.0, collapse_error_ = 0.0,
          cos_tip_ = -2.0;
-  std::vector<double>
+  IndexedVector<Vertex, double>
       error_;  // per vertex, during a collapse pass: how far the points it absorbed may lie from the surface
-  std::vector<Vec3> normal_, moved_;
-  std::vector<std::uint32_t> hint_;
-  std::vector<double> area_;
+  IndexedVector<Face, Vec3> normal_;
+  IndexedVector<Vertex, Vec3> moved_;
+  IndexedVector<Vertex, std::uint32_t> hint_;  // an input face near each vertex
+  IndexedVector<Vertex, double> area_;
 };
 
 /// Copies `input` into `out` without the faces of components whose area is
