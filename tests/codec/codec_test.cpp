@@ -210,10 +210,7 @@ std::filesystem::path temp_path(const std::string& name) {
          ("tempomesh_codec_test_" + std::to_string(::getpid()) + "_" + name);
 }
 
-std::vector<std::uint8_t> read_bytes(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
+using test::read_bytes;
 
 /// Largest distance from a decoded vertex to the nearest vertex of `truth`.
 double worst_nearest(const Mesh& decoded, const Mesh& truth) {

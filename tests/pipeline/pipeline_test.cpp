@@ -29,10 +29,7 @@ std::filesystem::path temp_path(const std::string& name) {
          ("tempomesh_pipeline_test_" + std::to_string(::getpid()) + "_" + name);
 }
 
-std::vector<std::uint8_t> read_bytes(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
+using test::read_bytes;
 
 /// Writes the figure's frames to `dir` (created) as PLY files; returns their paths.
 std::vector<std::filesystem::path> write_frames(const SampleFigure& figure,

@@ -6,11 +6,14 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <random>
 #include <string>
+#include <vector>
 
 namespace tempomesh::test {
 
@@ -137,6 +140,12 @@ inline Mesh box(double sx, double sy, double sz, double step) {
         }
   }
   return m;
+}
+
+/// The bytes of a file (empty when it cannot be read).
+inline std::vector<std::uint8_t> read_bytes(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
 }
 
 /// A fresh empty folder under the system temp dir, removed when the object dies.
