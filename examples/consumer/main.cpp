@@ -51,10 +51,11 @@ int main(int argc, char** argv) {
       compare_options.surface = false;  // the vertices' distance to the encoded surface is enough here
       worst = std::max(worst, compare(expected, decoded, compare_options).c2m.stats.max_abs);
     });
-    std::printf("tempomesh %s: %zu -> %zu vertices, %u frames in %llu bytes, worst decoded vertex %.3g from the "
-                "encoded surface (tolerance %.3g)\n",
-                kVersion, input.positions.size(), key.mesh.positions.size(), reader.info().frames,
-                static_cast<unsigned long long>(writer.bytes_written()), worst, options.tolerance);
+    std::printf(
+        "tempomesh %s: %zu -> %zu vertices, %u frames in %llu bytes, worst decoded vertex %.3g from the "
+        "encoded surface (tolerance %.3g)\n",
+        kVersion, input.positions.size(), key.mesh.positions.size(), reader.info().frames,
+        static_cast<unsigned long long>(writer.bytes_written()), worst, options.tolerance);
     return worst <= options.tolerance ? 0 : 1;
   } catch (const tempomesh::Error& e) {
     std::fprintf(stderr, "remesh_and_stream: %s\n", e.what());
