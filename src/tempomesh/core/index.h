@@ -4,7 +4,6 @@
 // with a vertex, does not compile. No cost: a 32-bit value, all inline.
 #pragma once
 
-#include <compare>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
@@ -25,7 +24,12 @@ class Index {
   /// The raw index, for storage outside the typed arrays (and arithmetic).
   [[nodiscard]] constexpr std::uint32_t idx() const { return value_; }
   [[nodiscard]] constexpr bool valid() const { return value_ != kInvalid; }
-  constexpr auto operator<=>(const Index&) const = default;
+  // Spelled out (not a defaulted <=>, which clang-tidy 14 misreads as a literal 0 for a null pointer).
+  constexpr bool operator==(const Index&) const = default;
+  constexpr bool operator<(const Index& other) const { return value_ < other.value_; }
+  constexpr bool operator>(const Index& other) const { return value_ > other.value_; }
+  constexpr bool operator<=(const Index& other) const { return value_ <= other.value_; }
+  constexpr bool operator>=(const Index& other) const { return value_ >= other.value_; }
   constexpr Index& operator++() {
     ++value_;
     return *this;
