@@ -71,6 +71,22 @@ TEST(Bitstream, EveryVersionsGoldenStreamsDecodeToTheirRecordedValues) {
   EXPECT_GE(streams, 2u);
 }
 
+TEST(Bitstream, EveryVersionsMustFailStreamsKeepFailingWithTheirMessages) {
+  std::size_t checked = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(TEMPOMESH_TEST_STREAMS)) {
+    if (!entry.is_directory() || entry.path().filename().string().rfind('v', 0) != 0) continue;
+    std::ifstream in(entry.path() / "failures.txt");
+    ASSERT_TRUE(in) << entry.path() << " has no failures.txt";
+    for (std::string line; std::getline(in, line);) {
+      if (line.empty() || line[0] == '#') continue;
+      const std::string name = line.substr(0, line.find('\t'));
+      EXPECT_EQ(test::failure_record(entry.path() / name), line) << entry.path() / name;
+      ++checked;
+    }
+  }
+  EXPECT_GE(checked, 10u);
+}
+
 TEST(Bitstream, TheGoldensCoverKeysInterFramesUvsAndSeveralSegments) {
   // The pins mean something only if the goldens exercise every part of the format.
   for (const test::GoldenStream& g : test::golden_streams()) {

@@ -6,6 +6,7 @@
 #include "codec/test_streams.h"
 #include "tempomesh/codec/detail/bytes.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <iterator>
@@ -90,6 +91,17 @@ int main(int argc, char** argv) {
   put32(b, seg0 + 28 + 4 + 0, 0xFFFFFFFFu);  // segment 0's key: 4 G vertices
   fix_segment_crc(b, seg0);
   write(dir / "damaged_vertex_count.tmv", b);
+  // What the decoder makes of each must-fail and damaged stream, pinned with them.
+  std::ofstream failures(dir / "failures.txt");
+  failures << "# Per must-fail or damaged stream: NAME, refused or the frames decoded past the damage,\n"
+              "# and the messages, as tests/codec/test_streams.h (failure_record) makes them.\n";
+  std::vector<std::string> names;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    if (entry.path().extension() == ".tmv" && name.rfind("golden_", 0) != 0) names.push_back(name);
+  }
+  std::sort(names.begin(), names.end());
+  for (const std::string& name : names) failures << test::failure_record(dir / name) << "\n";
   std::printf("wrote %s\n", dir.string().c_str());
   return 0;
 }

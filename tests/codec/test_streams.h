@@ -170,4 +170,37 @@ inline std::vector<std::string> decoded_hashes(const std::filesystem::path& stre
   return lines;
 }
 
+/// What a decoder makes of a must-fail or damaged stream, in one line:
+/// "NAME<TAB>refused<TAB>MESSAGE" when opening it throws, else
+/// "NAME<TAB>frames F,F,...<TAB>MESSAGE | MESSAGE" with the frames decoded and
+/// the damage reported when damaged segments are skipped. Messages name the
+/// file without its folder.
+inline std::string failure_record(const std::filesystem::path& stream) {
+  const std::string name = stream.filename().string();
+  auto strip = [&](std::string message) {
+    const std::string folder = stream.parent_path().string() + "/";
+    for (std::size_t at; (at = message.find(folder)) != std::string::npos;) message.erase(at, folder.size());
+    return message;
+  };
+  try {
+    const StreamReader reader = StreamReader::open(stream);
+    std::string frames, damage;
+    DecodeOptions options;
+    options.skip_damaged = true;
+    reader.decode(
+        [&](std::size_t frame, const Mesh&) {
+          if (!frames.empty()) frames += ',';
+          frames += std::to_string(frame);
+        },
+        options,
+        [&](const SegmentInfo&, const DecodeError& e) {
+          if (!damage.empty()) damage += " | ";
+          damage += strip(e.what());
+        });
+    return name + "\tframes " + frames + "\t" + damage;
+  } catch (const DecodeError& e) {
+    return name + "\trefused\t" + strip(e.what());
+  }
+}
+
 }  // namespace tempomesh::test
