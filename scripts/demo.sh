@@ -10,10 +10,10 @@ bash scripts/setup.sh
 bash scripts/build.sh build
 tm=build/apps/tempomesh/tempomesh
 out=${1:-out/sample}
-"$tm" sample -o "$out"
+"$tm" sample -o "$out" -y  # -y: a re-run replaces its own earlier outputs
 "$tm" info "$out/frames/%05d.obj"
-"$tm" encode "$out/frames" -o "$out/sample.tmv"
+"$tm" encode "$out/frames" -o "$out/sample.tmv" -y
 "$tm" info "$out/sample.tmv"
-"$tm" decode "$out/sample.tmv" -o "$out/decoded"
-"$tm" eval --ref "$out/frames/%05d.obj" --test "$out/decoded/%05d.obj" --plot "$out/decoded_error.svg"
+"$tm" decode "$out/sample.tmv" -o "$out/decoded" -y
+"$tm" eval --ref "$out/frames/%05d.obj" --test "$out/decoded/%05d.obj" --plot "$out/decoded_error.svg" -y
 echo "demo: sample capture in $out (frames/, ground truth in rest/), stream $out/sample.tmv, decoded frames in $out/decoded/, error plot $out/decoded_error.svg"

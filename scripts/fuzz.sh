@@ -14,7 +14,7 @@ clang++ -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-reco
   -I "$root/src" -I /usr/include/eigen3 \
   "$root/tests/codec/fuzz_decode.cpp" "$src/codec/key_coder.cpp" "$src/codec/detail/inter_state.cpp" \
   "$src/codec/inter_decoder.cpp" "$src/codec/detail/container.cpp" "$src/codec/stream_reader.cpp" \
-  "$src/core/mesh.cpp" "$src/core/geometry.cpp" "$src/core/topology.cpp" -lfmt -o "$out/fuzz_decode"
+  "$src/core/mesh.cpp" "$src/core/geometry.cpp" "$src/core/topology.cpp" "$src/core/files.cpp" -lfmt -o "$out/fuzz_decode"
 # Seeds: every test stream whole (mode 0) and from its first key block on (mode 1).
 for f in "$root"/tests/codec/streams/v*/*.tmv; do
   name=$(basename "$f" .tmv)

@@ -16,6 +16,7 @@ endfunction()
 
 tempomesh_test(core_mesh_test core/mesh_test.cpp tempomesh::core)
 tempomesh_test(core_topology_test core/topology_test.cpp tempomesh::core)
+tempomesh_test(core_files_test core/files_test.cpp tempomesh::core)
 tempomesh_test(io_obj_test io/obj_test.cpp tempomesh::io)
 tempomesh_test(io_ply_test io/ply_test.cpp tempomesh::io)
 tempomesh_test(io_off_test io/off_test.cpp tempomesh::io)
@@ -53,3 +54,9 @@ target_compile_definitions(pipeline_test PRIVATE TEMPOMESH_TEST_STREAMS="${test_
 add_executable(make_test_streams codec/make_test_streams.cpp)
 target_link_libraries(make_test_streams PRIVATE tempomesh_test_support tempomesh::codec tempomesh::sample)
 target_compile_definitions(make_test_streams PRIVATE TEMPOMESH_TEST_STREAMS="${test_streams}")
+# Writes tests/hostile/files/'s crafted binary files (committed); not a test.
+add_executable(make_hostile_files hostile/make_hostile_files.cpp)
+target_link_libraries(make_hostile_files PRIVATE draco::draco)
+tempomesh_test(hostile_test hostile/hostile_test.cpp tempomesh::core)
+add_dependencies(hostile_test tempomesh)
+target_compile_definitions(hostile_test PRIVATE TEMPOMESH_HOSTILE_FILES="${CMAKE_CURRENT_SOURCE_DIR}/hostile/files")

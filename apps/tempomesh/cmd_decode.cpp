@@ -4,6 +4,7 @@
 #include "tempomesh/codec/refine.h"
 #include "tempomesh/codec/stream.h"
 #include "tempomesh/core/error.h"
+#include "tempomesh/core/files.h"
 #include "tempomesh/core/progress.h"
 #include "tempomesh/io/frame_files.h"
 #include "tempomesh/io/io.h"
@@ -21,6 +22,7 @@ namespace {
 struct DecodeArgs {
   std::string input, output, frames, format = "obj";
   bool skip_damaged = false, json = false;
+  OverwritePolicy overwrite;
   int subdivide = 0;
 };
 
@@ -47,8 +49,16 @@ void run_decode(DecodeArgs& args) {
   DecodeOptions o;
   o.skip_damaged = args.skip_damaged;
   if (!args.frames.empty()) parse_range(args.frames, o.first, o.last);
-  Written written(args.output);
   const std::size_t total = reader.info().frames;
+  const std::filesystem::path folder(args.output);
+  std::vector<std::filesystem::path> planned;
+  for (std::size_t f = o.first; f < total && f <= o.last; ++f)
+    for (auto& p : frame_outputs(folder, f, format)) planned.push_back(std::move(p));
+  check_outputs(planned, {{}, {args.input}}, args.overwrite);
+  // Every frame is staged beside its destination and moved into place only
+  // when the whole decode succeeded.
+  OutputSet outputs;
+  outputs.make_folder(folder);
   ProgressBar bar("decode", total);
   nlohmann::json damaged = nlohmann::json::array();
   double decode_seconds = 0.0, write_seconds = 0.0;
@@ -58,11 +68,10 @@ void run_decode(DecodeArgs& args) {
       [&](std::size_t frame, const Mesh& mesh) {
         const auto t0 = std::chrono::steady_clock::now();
         decode_seconds += std::chrono::duration<double>(t0 - t_last).count();
-        const std::filesystem::path path =
-            std::filesystem::path(args.output) / frame_file_name(frame, format);
-        const auto files =
-            write_mesh(path, args.subdivide > 0 ? subdivide_butterfly(mesh, args.subdivide) : mesh);
-        for (const auto& f : files) written.add(f);
+        const std::filesystem::path path = folder / frame_file_name(frame, format);
+        for (const FileContent& f :
+             format_mesh(path, args.subdivide > 0 ? subdivide_butterfly(mesh, args.subdivide) : mesh))
+          outputs.write(f.path, f.bytes);
         t_last = std::chrono::steady_clock::now();
         write_seconds += std::chrono::duration<double>(t_last - t0).count();
         bar.update(++done);
@@ -75,7 +84,9 @@ void run_decode(DecodeArgs& args) {
   bar.finish();
   if (n == 0 && damaged.empty())
     throw Error(fmt::format("{}: no frame in the range {}", args.input, args.frames));
-  written.keep();
+  if (n == 0)
+    throw Error(fmt::format("{}: every segment in the range is damaged; no frame decoded", args.input));
+  outputs.commit();
   if (args.json) {
     const nlohmann::json j = {{"input", args.input},           {"output", args.output},
                               {"frames_written", n},           {"frames_in_stream", total},
@@ -112,6 +123,7 @@ void add_decode(CLI::App& app) {
   cmd->add_flag("--skip-damaged", args->skip_damaged,
                 "Skip damaged segments (reported on stderr) and decode the others");
   cmd->add_flag("--json", args->json, "Print a JSON report on stdout");
+  add_overwrite_flags(cmd, args->overwrite);
   cmd->callback([args] { run_decode(*args); });
 }
 

@@ -3,6 +3,7 @@
 #include "commands.h"
 
 #include "tempomesh/core/error.h"
+#include "tempomesh/core/files.h"
 #include "tempomesh/core/progress.h"
 #include "tempomesh/pipeline/encode.h"
 
@@ -20,6 +21,7 @@ struct EncodeArgs {
   std::string input, output;
   EncodeOptions options;
   bool json = false;
+  OverwritePolicy overwrite;
 };
 
 double ratio(double part, double whole) { return whole > 0 ? part / whole : 0.0; }
@@ -29,15 +31,12 @@ void run_encode(EncodeArgs& args) {
   const std::filesystem::path out(args.output);
   if (out.has_parent_path() && !std::filesystem::is_directory(out.parent_path()))
     throw Error(fmt::format("{}: the folder {} does not exist", args.output, out.parent_path().string()));
+  check_outputs({out}, {{&seq}, {}}, args.overwrite);
   ProgressBar bar("encode", seq.size());
-  EncodeReport report;
-  try {
-    report = encode_sequence(seq, out, args.options, [&](const FrameReport& f) { bar.update(f.frame + 1); });
-  } catch (...) {
-    std::error_code ec;
-    std::filesystem::remove(out, ec);  // never leave half a stream behind
-    throw;
-  }
+  // The stream is written beside `out` and moved onto it only when complete
+  // (StreamWriter): a failed or interrupted encode leaves `out` as it was.
+  const EncodeReport report =
+      encode_sequence(seq, out, args.options, [&](const FrameReport& f) { bar.update(f.frame + 1); });
   bar.finish();
   const double frame_count = static_cast<double>(report.frames.size());
   const std::uint64_t stream = report.stream_bytes;
@@ -146,6 +145,7 @@ void add_encode(CLI::App& app) {
   add_track_options(cmd, args->options.track);
   cmd->add_flag("--json", args->json,
                 "Print the paper's Table 2 per frame and in total (raw, remeshed, residual) as JSON");
+  add_overwrite_flags(cmd, args->overwrite);
   cmd->callback([args] { run_encode(*args); });
 }
 

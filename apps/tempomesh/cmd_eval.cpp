@@ -2,6 +2,7 @@
 #include "commands.h"
 
 #include "tempomesh/core/error.h"
+#include "tempomesh/core/files.h"
 #include "tempomesh/core/geometry.h"
 #include "tempomesh/core/progress.h"
 #include "tempomesh/eval/error_map.h"
@@ -9,6 +10,7 @@
 #include "tempomesh/eval/plot.h"
 #include "tempomesh/eval/sequence_eval.h"
 #include "tempomesh/io/frame_files.h"
+#include "tempomesh/io/io.h"
 #include "tempomesh/io/sequence.h"
 
 #include <fmt/format.h>
@@ -37,6 +39,7 @@ struct EvalArgs {
   std::string error_map, histogram, plot, units, key_frames;
   double map_scale = 0.0;
   bool json = false;
+  OverwritePolicy overwrite;
 };
 
 /// JSON number, or null for infinities (a mesh against itself has infinite PSNR).
@@ -124,6 +127,16 @@ void run_eval(const EvalArgs& args) {
   options.peak = args.peak;
   options.surface = !args.no_surface;
   options.sign = args.pseudo_normal ? SignRule::pseudo_normal : SignRule::nearest_face;
+  std::vector<std::filesystem::path> planned;
+  if (!args.error_map.empty())
+    for (std::size_t f = 0; f < ref.size(); ++f)
+      planned.push_back(numbered_path(args.error_map, f, ref.size()));
+  if (!args.histogram.empty()) planned.emplace_back(args.histogram);
+  if (!args.plot.empty()) planned.emplace_back(args.plot);
+  RunInputs inputs{{&ref, &test}, {}};
+  if (gt) inputs.sequences.push_back(gt.get());
+  check_outputs(planned, inputs, args.overwrite);
+  OutputSet maps;  // the error maps, moved into place when the evaluation succeeded
 
   const auto start = std::chrono::steady_clock::now();
   ProgressBar bar("eval", ref.size());
@@ -134,7 +147,9 @@ void run_eval(const EvalArgs& args) {
       ref, test, gt.get(), options, [&](const FrameEvaluation& f, const Comparison& c, const Mesh& tested) {
         if (!args.error_map.empty()) {
           const double scale = args.map_scale > 0 ? args.map_scale : 0.005 * f.ref_diagonal;
-          write_error_map(numbered_path(args.error_map, f.frame, ref.size()), tested, c.c2m.distances, scale);
+          const std::filesystem::path path = numbered_path(args.error_map, f.frame, ref.size());
+          for (const FileContent& file : format_mesh(path, error_map(tested, c.c2m.distances, scale)))
+            maps.write(file.path, file.bytes);
         }
         if (!args.histogram.empty())
           all_c2m.insert(all_c2m.end(), c.c2m.distances.begin(), c.c2m.distances.end());
@@ -164,6 +179,7 @@ void run_eval(const EvalArgs& args) {
     if (!s_corr.values.empty()) series.push_back(s_corr);
     write_plot(args.plot, series, po);
   }
+  maps.commit();
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
   if (args.json) {
@@ -240,6 +256,7 @@ void add_eval(CLI::App& app) {
   cmd->add_option("--units", args->units,
                   "Name of the length unit for reports (default: guessed from the size)");
   cmd->add_flag("--json", args->json, "Print a JSON report (summary and per frame) on stdout");
+  add_overwrite_flags(cmd, args->overwrite);
   cmd->callback([args] { run_eval(*args); });
 }
 

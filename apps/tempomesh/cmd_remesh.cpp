@@ -2,6 +2,7 @@
 #include "commands.h"
 
 #include "tempomesh/core/error.h"
+#include "tempomesh/core/files.h"
 #include "tempomesh/eval/metrics.h"
 #include "tempomesh/io/io.h"
 #include "tempomesh/remesh/remesh.h"
@@ -20,10 +21,13 @@ struct RemeshArgs {
   RemeshOptions options;
   std::size_t samples = 200000;
   bool json = false;
+  OverwritePolicy overwrite;
 };
 
 void run_remesh(RemeshArgs& args) {
   check_writable_mesh_path(args.output);  // before reading and remeshing
+  const Sequence input = Sequence::from_files({args.input});
+  check_outputs(mesh_outputs(args.output), {{&input}, {}}, args.overwrite);
   const Mesh in = read_mesh(args.input);
   RemeshResult result;
   try {
@@ -130,6 +134,7 @@ void add_remesh(CLI::App& app) {
   cmd->add_option("--samples", args->samples, "Surface samples for the distance report")
       ->capture_default_str();
   cmd->add_flag("--json", args->json, "Print a JSON report on stdout");
+  add_overwrite_flags(cmd, args->overwrite);
   cmd->callback([args] { run_remesh(*args); });
 }
 

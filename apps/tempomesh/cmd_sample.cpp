@@ -18,6 +18,7 @@ void add_sample(CLI::App& app) {
     std::string out;
     SampleOptions options;
     bool json = false;
+    OverwritePolicy overwrite;
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand(
@@ -42,7 +43,9 @@ void add_sample(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::Range(16, 8192));
   cmd->add_flag("--json", args->json, "Print a JSON report on stdout");
+  add_overwrite_flags(cmd, args->overwrite);
   cmd->callback([args] {
+    check_outputs(sample_files(args->out, args->options), {}, args->overwrite);
     const auto start = std::chrono::steady_clock::now();
     ProgressBar bar("sample", args->options.frames);
     const SampleWriteResult r =

@@ -3,6 +3,7 @@
 #include "commands.h"
 
 #include "tempomesh/core/error.h"
+#include "tempomesh/core/files.h"
 #include "tempomesh/core/progress.h"
 #include "tempomesh/io/frame_files.h"
 #include "tempomesh/io/io.h"
@@ -25,12 +26,21 @@ struct TrackArgs {
   std::string input, output, format = "obj";
   TrackOptions options;
   bool json = false;
+  OverwritePolicy overwrite;
 };
 
 void run_track(TrackArgs& args) {
   const FrameFormat format = parse_format_option(args.format);
   const Sequence seq = Sequence::open(args.input);
-  Written written(args.output);
+  const std::filesystem::path folder(args.output);
+  const RunInputs inputs{{&seq}, {}};
+  check_output_folder(folder, inputs);
+  std::vector<std::filesystem::path> planned;
+  for (std::size_t i = 0; i < seq.size(); ++i)
+    for (auto& p : frame_outputs(folder, i, format)) planned.push_back(std::move(p));
+  check_outputs(planned, inputs, args.overwrite);
+  OutputSet outputs;  // staged; moved into place when every frame is tracked
+  outputs.make_folder(folder);
   Tracker tracker(args.options);
   const auto start = std::chrono::steady_clock::now();
   ProgressBar bar("track", seq.size());
@@ -47,7 +57,7 @@ void run_track(TrackArgs& args) {
       throw Error(fmt::format("frame {} ({}): {}", i, seq.frame_name(i), e.what()));
     }
     const std::string name = frame_file_name(i, format);
-    for (const auto& f : write_mesh(std::filesystem::path(args.output) / name, t.mesh)) written.add(f);
+    for (const FileContent& f : format_mesh(folder / name, t.mesh)) outputs.write(f.path, f.bytes);
     keys += t.key;
     if (!t.key) {
       deform_seconds += t.seconds;
@@ -77,7 +87,7 @@ void run_track(TrackArgs& args) {
     bar.update(i + 1);
   }
   bar.finish();
-  written.keep();
+  outputs.commit();
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (args.json) {
     const nlohmann::json j = {
@@ -118,6 +128,7 @@ void add_track(CLI::App& app) {
   cmd->add_option("--format", args->format, "Output format: obj or ply")->capture_default_str();
   cmd->add_flag("--json", args->json,
                 "Print a JSON report (per frame: key or not, rule, error, iterations, seconds)");
+  add_overwrite_flags(cmd, args->overwrite);
   cmd->callback([args] { run_track(*args); });
 }
 

@@ -2,6 +2,7 @@
 #pragma once
 
 #include "tempomesh/io/frame_files.h"
+#include "tempomesh/io/sequence.h"
 #include "tempomesh/track/track.h"
 
 #include <CLI/CLI.hpp>
@@ -25,21 +26,37 @@ void add_track_options(CLI::App* cmd, TrackOptions& options);
 /// The value of a --format option; a bad one is an error naming the option.
 FrameFormat parse_format_option(const std::string& value);
 
-/// Files a run wrote in a folder; removed again (with the folder, if the run
-/// made it) unless `keep()` is called, so that a failed run leaves nothing behind.
-class Written {
- public:
-  explicit Written(std::filesystem::path folder);
-  Written(const Written&) = delete;
-  Written& operator=(const Written&) = delete;
-  ~Written();
-  void add(std::filesystem::path f) { files_.push_back(std::move(f)); }
-  void keep() { kept_ = true; }
-
- private:
-  std::filesystem::path folder_;
-  std::vector<std::filesystem::path> files_;
-  bool created_ = false, kept_ = false;
+/// What to do when an output exists already (ffmpeg's -y / -n): replace it,
+/// keep it (refuse the run), or (neither flag) ask on a terminal and refuse
+/// otherwise.
+struct OverwritePolicy {
+  bool yes = false;  ///< -y, --overwrite
+  bool no = false;   ///< -n, --no-overwrite
 };
+void add_overwrite_flags(CLI::App* cmd, OverwritePolicy& policy);
+
+/// The inputs of a run: sequences, and single files (a stream).
+struct RunInputs {
+  std::vector<const Sequence*> sequences;
+  std::vector<std::filesystem::path> files;
+};
+
+/// Checks the run's planned outputs before any work: refuses one that is an
+/// input (one of `inputs.files`, or a file an input sequence reads or would
+/// list), then applies `policy` to those that exist. Throws Error with one
+/// line naming the file.
+void check_outputs(const std::vector<std::filesystem::path>& outputs, const RunInputs& inputs,
+                   const OverwritePolicy& policy);
+
+/// Refuses an output folder that is the folder an input sequence is listed from.
+void check_output_folder(const std::filesystem::path& folder, const RunInputs& inputs);
+
+/// The files `write_mesh(path, ...)` may write: `path`, and for an OBJ its `.mtl`.
+std::vector<std::filesystem::path> mesh_outputs(const std::filesystem::path& path);
+
+/// The files one numbered frame writes in `folder` (`NNNNN.obj` and its
+/// `.mtl`, or `NNNNN.ply`), for the overwrite check.
+std::vector<std::filesystem::path> frame_outputs(const std::filesystem::path& folder, std::size_t frame,
+                                                 FrameFormat format);
 
 }  // namespace tempomesh::cli

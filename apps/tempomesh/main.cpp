@@ -2,6 +2,7 @@
 #include "commands.h"
 
 #include "tempomesh/core/error.h"
+#include "tempomesh/core/files.h"
 #include "tempomesh/core/version.h"
 
 #include <fmt/format.h>
@@ -13,6 +14,8 @@
 namespace {
 
 int run(int argc, char** argv) {
+  // Interrupted runs remove their unfinished outputs and exit 128 + signal.
+  tempomesh::install_signal_cleanup();
   CLI::App app{"tempomesh: temporally consistent, compressed 4D volumetric video"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("tempomesh ") + tempomesh::kVersion);

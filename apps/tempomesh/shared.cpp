@@ -2,8 +2,15 @@
 #include "commands.h"
 
 #include "tempomesh/core/error.h"
+#include "tempomesh/core/files.h"
+
+#include <unistd.h>
 
 #include <fmt/format.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cstdio>
 
 namespace tempomesh::cli {
 
@@ -41,18 +48,71 @@ FrameFormat parse_format_option(const std::string& value) {
   }
 }
 
-Written::Written(std::filesystem::path folder) : folder_(std::move(folder)) {
-  std::error_code ec;
-  created_ = !std::filesystem::exists(folder_, ec);
-  std::filesystem::create_directories(folder_, ec);
-  if (ec) throw Error(fmt::format("{}: cannot create the output folder: {}", folder_.string(), ec.message()));
+void add_overwrite_flags(CLI::App* cmd, OverwritePolicy& policy) {
+  CLI::Option* yes = cmd->add_flag("-y,--overwrite", policy.yes, "Replace outputs that exist without asking");
+  cmd->add_flag("-n,--no-overwrite", policy.no,
+                "Never replace an output that exists: refuse the run (the default when not on a terminal)")
+      ->excludes(yes);
 }
 
-Written::~Written() {
-  if (kept_) return;
-  std::error_code ec;
-  for (const auto& f : files_) std::filesystem::remove(f, ec);
-  if (created_) std::filesystem::remove(folder_, ec);
+namespace {
+
+bool ask_on_terminal(const std::string& question) {
+  if (!isatty(STDIN_FILENO) || !isatty(STDERR_FILENO)) return false;
+  std::fprintf(stderr, "%s [y/N] ", question.c_str());
+  std::fflush(stderr);
+  char line[16] = {};
+  if (!std::fgets(line, sizeof line, stdin)) return false;
+  return line[0] == 'y' || line[0] == 'Y';
+}
+
+}  // namespace
+
+void check_outputs(const std::vector<std::filesystem::path>& outputs, const RunInputs& inputs,
+                   const OverwritePolicy& policy) {
+  std::vector<std::filesystem::path> existing;
+  for (const auto& out : outputs) {
+    for (const Sequence* in : inputs.sequences)
+      if (in->reads(out))
+        throw Error(fmt::format("{}: is an input of this run (part of {}); choose another output",
+                                out.string(), in->source()));
+    for (const auto& in : inputs.files)
+      if (same_file(out, in))
+        throw Error(fmt::format("{}: is the input of this run; choose another output", out.string()));
+    std::error_code ec;
+    const auto status = std::filesystem::status(out, ec);
+    if (std::filesystem::is_directory(status))
+      throw Error(fmt::format("{}: is a folder; expected a file name", out.string()));
+    if (std::filesystem::exists(status)) existing.push_back(out);
+  }
+  if (existing.empty() || policy.yes) return;
+  const std::string what = existing.size() == 1 ? existing[0].string()
+                                                : fmt::format("{} (and {} more outputs)",
+                                                              existing[0].string(), existing.size() - 1);
+  if (!policy.no && ask_on_terminal(fmt::format("tempomesh: {} exists. Overwrite?", what))) return;
+  throw Error(fmt::format("{}: exists; -y replaces it{}", what, policy.no ? " (-n keeps it)" : ""));
+}
+
+void check_output_folder(const std::filesystem::path& folder, const RunInputs& inputs) {
+  for (const Sequence* in : inputs.sequences)
+    if (!in->folder().empty() && same_file(folder, in->folder()))
+      throw Error(fmt::format("{}: is the folder of the input sequence {}; choose another output folder",
+                              folder.string(), in->source()));
+}
+
+std::vector<std::filesystem::path> mesh_outputs(const std::filesystem::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (ext != ".obj") return {path};
+  std::filesystem::path mtl = path;
+  mtl.replace_extension(".mtl");
+  return {path, mtl};
+}
+
+std::vector<std::filesystem::path> frame_outputs(const std::filesystem::path& folder, std::size_t frame,
+                                                 FrameFormat format) {
+  return mesh_outputs(folder / frame_file_name(frame, format));
 }
 
 }  // namespace tempomesh::cli

@@ -21,7 +21,7 @@ function(tempomesh_stage name)
 endfunction()
 
 tempomesh_stage(core
-  SOURCES core/mesh.cpp core/geometry.cpp core/topology.cpp core/progress.cpp
+  SOURCES core/mesh.cpp core/geometry.cpp core/topology.cpp core/progress.cpp core/files.cpp
   PUBLIC Eigen3::Eigen
   PRIVATE fmt::fmt)
 

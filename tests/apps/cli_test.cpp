@@ -1,38 +1,19 @@
 // End-to-end checks of the tempomesh command line: exit codes and messages.
+#include "support/cli.h"
 #include "support/shapes.h"
 #include "tempomesh/io/io.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <sys/wait.h>
-#include <array>
 #include <cstdio>
 
 namespace tempomesh {
 namespace {
 
-struct CliResult {
-  int code = -1;
-  std::string out;  // stdout
-  std::string err;  // stderr
-};
+using test::CliResult;
 
-CliResult run(const std::string& args, const test::TempDir& dir) {
-  const auto err_path = dir / "stderr.txt";
-  const std::string cmd = std::string(TEMPOMESH_CLI) + " " + args + " 2>" + err_path.string() + " </dev/null";
-  CliResult r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf;
-  std::size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int status = pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream in(err_path);
-  r.err.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  return r;
-}
+CliResult run(const std::string& args, const test::TempDir& dir) { return test::run_cli(args, dir); }
 
 /// The command fails with one line on stderr that names `file` and says `what`.
 void expect_failure(const std::string& args, const test::TempDir& dir, const std::string& file,

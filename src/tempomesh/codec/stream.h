@@ -73,7 +73,10 @@ struct WrittenFrame {
 /// Writes a .tmv stream frame by frame; only the current segment is held.
 class StreamWriter {
  public:
-  /// Creates (truncates) `path`. Throws IoError when it cannot.
+  /// Writes to a new temporary file beside `path` (core/files.h's StagedFile)
+  /// that `finish()` renames onto `path`; a writer destroyed unfinished removes
+  /// it, so an existing file at `path` is only ever replaced by a whole stream.
+  /// Throws IoError when the temporary cannot be created.
   StreamWriter(const std::filesystem::path& path, const StreamWriterOptions& options);
   ~StreamWriter();
   StreamWriter(const StreamWriter&) = delete;
@@ -84,7 +87,8 @@ class StreamWriter {
   /// The next frame of the current segment: the key's vertices at these
   /// positions (indexed as the key mesh given to `add_key`).
   WrittenFrame add_frame(const std::vector<Vec3>& positions);
-  /// Writes the last segment, the index and the final header.
+  /// Writes the last segment, the index and the final header, and moves the
+  /// stream into place.
   void finish();
 
   /// The decoded positions of the last frame (indexed as the key mesh given to

@@ -3,6 +3,7 @@
 #include "tempomesh/codec/detail/bytes.h"
 #include "tempomesh/codec/detail/container.h"
 #include "tempomesh/codec/inter_coder.h"
+#include "tempomesh/core/files.h"
 
 #include <algorithm>
 #include <cstring>
@@ -15,6 +16,7 @@ using namespace codec;
 StreamReader StreamReader::open(const std::filesystem::path& path) {
   StreamReader r;
   r.name_ = path.string();
+  check_regular_file(path);  // a FIFO would block, a device read forever
   r.file_ = std::make_shared<std::ifstream>(path, std::ios::binary);
   if (!*r.file_) throw IoError(r.name_ + ": cannot open the file");
   r.file_->seekg(0, std::ios::end);

@@ -3,10 +3,13 @@
 #include "tempomesh/codec/detail/bytes.h"
 #include "tempomesh/codec/detail/container.h"
 #include "tempomesh/codec/inter_coder.h"
+#include "tempomesh/core/files.h"
 #include "tempomesh/core/geometry.h"
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <limits>
 
@@ -25,6 +28,7 @@ struct StreamWriter::Impl {
   void note_bbox(const std::vector<IVec3>& q, const Grid3& grid);
 
   std::filesystem::path path_;
+  StagedFile staged_;  // the stream is written here and renamed onto path_ by finish()
   std::ofstream out_;
   StreamWriterOptions options_;
   double step_ = 0.0, fine_step_ = 0.0;
@@ -42,7 +46,7 @@ struct StreamWriter::Impl {
 };
 
 StreamWriter::Impl::Impl(const std::filesystem::path& path, const StreamWriterOptions& options)
-    : path_(path), options_(options) {
+    : path_(path), staged_(path), options_(options) {
   if (!(options.tolerance > 0) || !std::isfinite(options.tolerance))
     throw Error("stream writer: the tolerance must be a positive number");
   if (options.uv_bits < 1 || options.uv_bits > 20) throw Error("stream writer: UV bits must be 1..20");
@@ -51,7 +55,7 @@ StreamWriter::Impl::Impl(const std::filesystem::path& path, const StreamWriterOp
   // rounded; that is tolerance / sqrt(3), so the distance is at most the tolerance.
   fine_step_ = 2.0 * options.tolerance / std::sqrt(3.0) / (kQuant + 1);
   step_ = fine_step_ * kQuant;
-  out_.open(path, std::ios::binary | std::ios::trunc);
+  out_.open(staged_.temp(), std::ios::binary | std::ios::trunc);
   if (!out_) throw IoError(path.string() + ": cannot create the file");
   // A provisional header without an index: a reader of an unfinished file scans.
   StreamInfo info;
@@ -65,7 +69,7 @@ StreamWriter::Impl::Impl(const std::filesystem::path& path, const StreamWriterOp
 
 void StreamWriter::Impl::write(const std::vector<std::uint8_t>& bytes) {
   out_.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-  if (!out_) throw IoError(path_.string() + ": write failed");
+  if (!out_) throw IoError(path_.string() + ": write failed: " + std::strerror(errno));
   offset_ += bytes.size();
 }
 
@@ -212,8 +216,10 @@ void StreamWriter::Impl::finish() {
   const std::vector<std::uint8_t> header = header_bytes(info, index_offset, index_size);
   out_.write(reinterpret_cast<const char*>(header.data()), static_cast<std::streamsize>(header.size()));
   out_.flush();
-  if (!out_) throw IoError(path_.string() + ": write failed");
+  if (!out_) throw IoError(path_.string() + ": write failed: " + std::strerror(errno));
   out_.close();
+  if (!out_) throw IoError(path_.string() + ": write failed: " + std::strerror(errno));
+  staged_.commit();
   finished_ = true;
 }
 

@@ -25,17 +25,25 @@ Rgb error_color(double d, double scale) {
           static_cast<std::uint8_t>(std::lround(c.z()))};
 }
 
-void write_error_map(const std::filesystem::path& path, const Mesh& mesh,
-                     const std::vector<double>& distances, double scale) {
-  if (distances.size() != mesh.positions.size()) {
-    throw MeshError(fmt::format("{}: {} distances for {} vertices", path.string(), distances.size(),
-                                mesh.positions.size()));
-  }
+Mesh error_map(const Mesh& mesh, const std::vector<double>& distances, double scale) {
+  if (distances.size() != mesh.positions.size())
+    throw MeshError(fmt::format("{} distances for {} vertices", distances.size(), mesh.positions.size()));
   Mesh out;
   out.positions = mesh.positions;
   out.faces = mesh.faces;
   out.colors.resize(mesh.positions.size());
   for (std::size_t i = 0; i < distances.size(); ++i) out.colors[i] = error_color(distances[i], scale);
+  return out;
+}
+
+void write_error_map(const std::filesystem::path& path, const Mesh& mesh,
+                     const std::vector<double>& distances, double scale) {
+  Mesh out;
+  try {
+    out = error_map(mesh, distances, scale);
+  } catch (const MeshError& e) {
+    throw MeshError(fmt::format("{}: {}", path.string(), e.what()));
+  }
   write_mesh(path, out);
 }
 

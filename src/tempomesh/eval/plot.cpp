@@ -1,6 +1,7 @@
 #include "tempomesh/eval/plot.h"
 
 #include "tempomesh/core/error.h"
+#include "tempomesh/core/files.h"
 #include "tempomesh/eval/detail/easy_font.h"
 
 #include <fmt/format.h>
@@ -82,9 +83,7 @@ class SvgCanvas final : public Canvas {
   }
   void save(const std::filesystem::path& path) override {
     out_ << "</svg>\n";
-    std::ofstream f(path);
-    f << out_.str();
-    if (!f) throw IoError(fmt::format("{}: cannot write", path.string()));
+    write_file_atomically(path, out_.str());
   }
 
  private:
@@ -122,7 +121,14 @@ class PngCanvas final : public Canvas {
     }
   }
   void save(const std::filesystem::path& path) override {
-    if (!stbi_write_png(path.c_str(), w_, h_, 3, px_.data(), w_ * 3)) {
+    std::string png;
+    const auto append = [](void* context, void* data, int bytes) {
+      static_cast<std::string*>(context)->append(static_cast<const char*>(data),
+                                                 static_cast<std::size_t>(bytes));
+    };
+    if (stbi_write_png_to_func(append, &png, w_, h_, 3, px_.data(), w_ * 3)) {
+      write_file_atomically(path, png);
+    } else {
       throw IoError(fmt::format("{}: cannot write PNG", path.string()));
     }
   }

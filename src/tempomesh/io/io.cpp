@@ -36,19 +36,13 @@ bool is_mesh_file(const std::filesystem::path& path) {
 
 Mesh read_mesh(const std::filesystem::path& path, const ReadOptions& options) {
   const std::string ext = lower_extension(path);
-  std::error_code ec;
   if (!is_mesh_file(path)) {
     throw IoError(
         fmt::format("{}: unknown mesh format '{}' (expected one of .obj .ply .off "
                     ".gltf .glb .drc)",
                     path.string(), ext));
   }
-  if (!std::filesystem::exists(path, ec)) {
-    throw IoError(fmt::format("{}: no such file", path.string()));
-  }
-  if (std::filesystem::is_directory(path, ec)) {
-    throw IoError(fmt::format("{}: is a directory, not a mesh file", path.string()));
-  }
+  check_regular_file(path);  // a folder, FIFO or device is refused before any reader opens it
   Mesh mesh;
   if (ext == ".obj")
     mesh = detail::read_obj(path, options);
@@ -77,57 +71,30 @@ void check_writable_mesh_path(const std::filesystem::path& path) {
   }
 }
 
-std::vector<std::filesystem::path> write_mesh(const std::filesystem::path& path, const Mesh& mesh,
-                                              const WriteOptions& options) {
+std::vector<FileContent> format_mesh(const std::filesystem::path& path, const Mesh& mesh,
+                                     const WriteOptions& options) {
   check_writable_mesh_path(path);
   const std::string ext = lower_extension(path);
-  if (ext == ".obj") return detail::write_obj(path, mesh, options);
-  if (ext == ".ply") {
-    detail::write_ply(path, mesh, options);
-  } else {
-    detail::write_off(path, mesh, options);
+  if (ext == ".obj") return detail::format_obj(path, mesh, options);
+  std::vector<FileContent> files;
+  files.push_back({path, ext == ".ply" ? detail::format_ply(path, mesh, options) : detail::format_off(mesh)});
+  return files;
+}
+
+std::vector<std::filesystem::path> write_mesh(const std::filesystem::path& path, const Mesh& mesh,
+                                              const WriteOptions& options) {
+  std::vector<std::filesystem::path> written;
+  for (const FileContent& f : format_mesh(path, mesh, options)) {
+    write_file_atomically(f.path, f.bytes);
+    written.push_back(f.path);
   }
-  return {path};
+  return written;
 }
 
 namespace detail {
 
-std::string read_file(const std::filesystem::path& path) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) throw IoError(fmt::format("{}: cannot open: {}", path.string(), std::strerror(errno)));
-  std::string data;
-  char buf[1 << 16];
-  std::size_t n;
-  if (std::fseek(f, 0, SEEK_END) == 0) {
-    const long size = std::ftell(f);
-    if (size > 0) data.reserve(static_cast<std::size_t>(size));
-    std::fseek(f, 0, SEEK_SET);
-  }
-  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) data.append(buf, n);
-  const bool failed = std::ferror(f) != 0;
-  std::fclose(f);
-  if (failed) throw IoError(fmt::format("{}: read error", path.string()));
-  return data;
-}
-
-void write_file(const std::filesystem::path& path, std::string_view data) {
-  const std::filesystem::path tmp = path.string() + ".part";
-  std::FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (!f) {
-    throw IoError(fmt::format("{}: cannot create: {}", path.string(), std::strerror(errno)));
-  }
-  const bool ok = std::fwrite(data.data(), 1, data.size(), f) == data.size();
-  const bool closed = std::fclose(f) == 0;
-  std::error_code ec;
-  if (!ok || !closed) {
-    std::filesystem::remove(tmp, ec);
-    throw IoError(fmt::format("{}: write failed", path.string()));
-  }
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw IoError(fmt::format("{}: cannot move into place: {}", path.string(), ec.message()));
-  }
+std::string read_file(const std::filesystem::path& path, std::uint64_t max_bytes) {
+  return read_regular_file(path, max_bytes);
 }
 
 void append_number(std::string& out, double x) {

@@ -32,10 +32,23 @@ struct WriteOptions {
   bool write_colors = true;   ///< PLY: write vertex colours when the mesh has them.
 };
 
-/// Writes `.obj` (with a `.mtl` beside it when the mesh has UVs and a
-/// texture), binary little-endian `.ply` or `.off`. Coordinates are written
-/// exactly (shortest round-trip form). Returns the files written (`path`, and
-/// the `.mtl`). Throws `IoError` on an unknown extension or a write failure.
+/// One file's name and bytes.
+struct FileContent {
+  std::filesystem::path path;
+  std::string bytes;
+};
+
+/// The files `write_mesh` would write, in memory: `.obj` (with a `.mtl` beside
+/// it when the mesh has UVs and a texture), binary little-endian `.ply` or
+/// `.off`. Coordinates are exact (shortest round-trip form). For callers that
+/// commit several outputs together (core/files.h's OutputSet). Throws `IoError`
+/// on an unknown extension.
+std::vector<FileContent> format_mesh(const std::filesystem::path& path, const Mesh& mesh,
+                                     const WriteOptions& options = {});
+
+/// Writes the files of `format_mesh`, each all or nothing (a temporary beside
+/// it, renamed into place). Returns the files written (`path`, and the `.mtl`).
+/// Throws `IoError` on an unknown extension or a write failure.
 std::vector<std::filesystem::path> write_mesh(const std::filesystem::path& path, const Mesh& mesh,
                                               const WriteOptions& options = {});
 

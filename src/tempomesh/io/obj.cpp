@@ -98,7 +98,7 @@ std::uint32_t resolve_index(long long i, std::size_t count, const char* what, co
 std::string mtl_texture(const std::filesystem::path& mtl_path, const std::string& name) {
   std::error_code ec;
   if (!std::filesystem::exists(mtl_path, ec)) return {};
-  const std::string text = read_file(mtl_path);
+  const std::string text = read_file(mtl_path, kMaxMtlBytes);
   LineCursor lines(text);
   std::string_view line;
   std::string current;
@@ -233,12 +233,18 @@ Mesh read_obj(const std::filesystem::path& path, const ReadOptions& options) {
     mesh.normals.clear();
     mesh.normal_faces.clear();
   }
-  if (!mtllib.empty()) mesh.texture_path = mtl_texture(path.parent_path() / mtllib, mesh.material_name);
+  if (!mtllib.empty()) {
+    try {
+      mesh.texture_path = mtl_texture(path.parent_path() / mtllib, mesh.material_name);
+    } catch (const IoError& e) {
+      throw IoError(fmt::format("{}: mtllib {}: {}", file, mtllib, e.what()));
+    }
+  }
   return mesh;
 }
 
-std::vector<std::filesystem::path> write_obj(const std::filesystem::path& path, const Mesh& mesh,
-                                             const WriteOptions& options) {
+std::vector<FileContent> format_obj(const std::filesystem::path& path, const Mesh& mesh,
+                                    const WriteOptions& options) {
   std::string out;
   out.reserve(mesh.positions.size() * 40 + mesh.faces.size() * 40);
   out += "# written by tempomesh\n";
@@ -270,8 +276,9 @@ std::vector<std::filesystem::path> write_obj(const std::filesystem::path& path, 
     }
     out += '\n';
   }
-  write_file(path, out);
-  if (!material) return {path};
+  std::vector<FileContent> files;
+  files.push_back({path, std::move(out)});
+  if (!material) return files;
   // texture_path is relative to the working directory; the MTL names it
   // relative to its own folder so the output folder can be moved whole.
   std::error_code ec;
@@ -279,10 +286,10 @@ std::vector<std::filesystem::path> write_obj(const std::filesystem::path& path, 
   std::filesystem::path ref =
       std::filesystem::proximate(texture, std::filesystem::absolute(path, ec).parent_path(), ec);
   if (ec) ref = texture;
-  write_file(mtl_path, fmt::format("# written by tempomesh\nnewmtl {}\nKa 1 1 1\nKd 1 1 1\n"
-                                   "Ks 0 0 0\nd 1\nillum 1\nmap_Kd {}\n",
-                                   material_name, ref.string()));
-  return {path, mtl_path};
+  files.push_back({mtl_path, fmt::format("# written by tempomesh\nnewmtl {}\nKa 1 1 1\nKd 1 1 1\n"
+                                         "Ks 0 0 0\nd 1\nillum 1\nmap_Kd {}\n",
+                                         material_name, ref.string())});
+  return files;
 }
 
 }  // namespace tempomesh::detail

@@ -264,6 +264,9 @@ Mesh read_ply(const std::filesystem::path& path, const ReadOptions& options) {
     if (min_bytes > 0 && e.count > in.remaining() / min_bytes) {
       in.fail(fmt::format("header says {} entries but only {} bytes remain", e.count, in.remaining()));
     }
+    // An element without properties holds no bytes, whatever its count: nothing
+    // to read (and a count of 2^63 must not be counted through).
+    if (e.properties.empty() && e.name != "vertex") continue;
     if (e.name == "vertex") {
       have_vertices = true;
       const int ix = find_property(e, {"x"}), iy = find_property(e, {"y"}), iz = find_property(e, {"z"});
@@ -408,7 +411,7 @@ Mesh read_ply(const std::filesystem::path& path, const ReadOptions& options) {
   return mesh;
 }
 
-void write_ply(const std::filesystem::path& path, const Mesh& mesh, const WriteOptions& options) {
+std::string format_ply(const std::filesystem::path& path, const Mesh& mesh, const WriteOptions& options) {
   const bool colors = options.write_colors && mesh.has_colors();
   const bool uvs = options.write_uvs && mesh.has_uvs();
   // Normals are written per vertex; per-corner normals that differ are averaged.
@@ -460,7 +463,7 @@ void write_ply(const std::filesystem::path& path, const Mesh& mesh, const WriteO
       }
     }
   }
-  write_file(path, out);
+  return out;
 }
 
 }  // namespace tempomesh::detail

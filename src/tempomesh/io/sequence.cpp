@@ -1,6 +1,7 @@
 #include "tempomesh/io/sequence.h"
 
 #include "tempomesh/core/error.h"
+#include "tempomesh/core/files.h"
 
 #include <fmt/format.h>
 
@@ -116,6 +117,8 @@ Sequence Sequence::open(const std::string& spec, const SequenceOptions& options)
     if (!fs::is_directory(dir, ec))
       throw IoError(fmt::format("{}: folder '{}' does not exist", spec, dir.string()));
     const NamePattern pattern = parse_pattern(path.filename().string(), spec);
+    s.folder_ = dir;
+    s.pattern_ = path.filename().string();
     std::vector<std::pair<long long, fs::path>> found;
     for (const auto& entry : fs::directory_iterator(dir, ec)) {
       if (!entry.is_regular_file(ec)) continue;
@@ -129,6 +132,7 @@ Sequence Sequence::open(const std::string& spec, const SequenceOptions& options)
   }
   if (fs::is_directory(path, ec)) {
     s.kind_ = "folder";
+    s.folder_ = path;
     for (const auto& entry : fs::directory_iterator(path, ec)) {
       if (entry.is_regular_file(ec) && is_mesh_file(entry.path())) s.files_.push_back(entry.path());
     }
@@ -152,12 +156,23 @@ Sequence Sequence::open(const std::string& spec, const SequenceOptions& options)
       s.gltf_name_ = fmt::format("{}#{}", path.filename().string(),
                                  anim->clips()[static_cast<std::size_t>(anim->clip_index())].name);
       s.gltf_ = std::move(anim);
+      s.files_.push_back(path);
       return s;
     }
   }
   s.kind_ = "file";
   s.files_.push_back(path);
   return s;
+}
+
+bool Sequence::reads(const std::filesystem::path& path) const {
+  for (const fs::path& f : files_)
+    if (same_file(path, f)) return true;
+  if (folder_.empty()) return false;
+  const fs::path parent = path.has_parent_path() ? path.parent_path() : fs::path(".");
+  if (!same_file(parent, folder_)) return false;
+  if (pattern_.empty()) return is_mesh_file(path);
+  return parse_pattern(pattern_, source_).match(path.filename().string()) >= 0;
 }
 
 std::vector<GltfClip> Sequence::clips() const { return gltf_ ? gltf_->clips() : std::vector<GltfClip>{}; }

@@ -49,12 +49,23 @@ class Sequence {
   [[nodiscard]] double fps() const { return fps_; }
   /// Every animation clip of the glTF file the sequence bakes (empty otherwise).
   [[nodiscard]] std::vector<GltfClip> clips() const;
+  /// The files the sequence reads: its frame files, or the one glTF file.
+  [[nodiscard]] const std::vector<std::filesystem::path>& files() const { return files_; }
+  /// Whether writing `path` would destroy or join this sequence: it is one of
+  /// the sequence's files (links resolved), or it lies in the folder a folder
+  /// or pattern sequence was listed from and would be listed there (a mesh
+  /// file; a name the pattern matches). Commands refuse such outputs.
+  [[nodiscard]] bool reads(const std::filesystem::path& path) const;
+  /// The folder a folder or pattern sequence lists (empty for other kinds).
+  [[nodiscard]] const std::filesystem::path& folder() const { return folder_; }
 
  private:
   std::string kind_, source_;
   double fps_ = 0.0;
   SequenceOptions options_;
   std::vector<std::filesystem::path> files_;
+  std::filesystem::path folder_;
+  std::string pattern_;                        // the file-name pattern of a pattern sequence
   std::shared_ptr<const GltfAnimation> gltf_;  // shared so Sequence stays copyable
   std::string gltf_name_;
 };

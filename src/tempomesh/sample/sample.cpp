@@ -1,6 +1,7 @@
 #include "tempomesh/sample/sample.h"
 
 #include "tempomesh/core/error.h"
+#include "tempomesh/core/files.h"
 #include "tempomesh/core/topology.h"
 #include "tempomesh/io/io.h"
 
@@ -454,16 +455,20 @@ SampleWriteResult write_sample(const std::filesystem::path& dir, const SampleOpt
                                const std::function<void(std::size_t)>& progress) {
   namespace fs = std::filesystem;
   const SampleFigure figure(options);
-  std::error_code ec;
-  fs::create_directories(dir / "frames", ec);
-  fs::create_directories(dir / "rest", ec);
-  if (ec) throw IoError(fmt::format("{}: cannot create folder: {}", dir.string(), ec.message()));
+  OutputSet outputs;
+  outputs.make_folder(dir / "frames");
+  outputs.make_folder(dir / "rest");
   const fs::path texture = dir / "frames" / "texture.png";
   const std::vector<std::uint8_t> img = sample_texture(options.texture_size);
   const int size = static_cast<int>(options.texture_size);
-  if (!stbi_write_png(texture.c_str(), size, size, 3, img.data(), size * 3)) {
-    throw IoError(fmt::format("{}: cannot write texture", texture.string()));
-  }
+  std::string png;
+  const auto append = [](void* context, void* data, int bytes) {
+    static_cast<std::string*>(context)->append(static_cast<const char*>(data),
+                                               static_cast<std::size_t>(bytes));
+  };
+  if (!stbi_write_png_to_func(append, &png, size, size, 3, img.data(), size * 3))
+    throw IoError(fmt::format("{}: cannot encode the texture", texture.string()));
+  outputs.write(texture, png);
   SampleWriteResult result;
   result.grid_spacing = figure.grid_spacing();
   result.min_faces = result.min_vertices = SIZE_MAX;
@@ -473,13 +478,15 @@ SampleWriteResult write_sample(const std::filesystem::path& dir, const SampleOpt
     f.mesh.texture_path = texture.string();
     f.mesh.material_name = "figure";
     const std::string name = fmt::format("{:05d}", i);
-    write_mesh(dir / "frames" / (name + ".obj"), f.mesh);
+    for (const FileContent& file : format_mesh(dir / "frames" / (name + ".obj"), f.mesh))
+      outputs.write(file.path, file.bytes);
     Mesh rest;
     rest.positions = f.rest;
     rest.faces = f.mesh.faces;
     WriteOptions wo;
     wo.write_uvs = false;
-    write_mesh(dir / "rest" / (name + ".ply"), rest, wo);
+    for (const FileContent& file : format_mesh(dir / "rest" / (name + ".ply"), rest, wo))
+      outputs.write(file.path, file.bytes);
     result.min_faces = std::min(result.min_faces, f.mesh.faces.size());
     result.max_faces = std::max(result.max_faces, f.mesh.faces.size());
     result.min_vertices = std::min(result.min_vertices, f.mesh.positions.size());
@@ -504,8 +511,21 @@ SampleWriteResult write_sample(const std::filesystem::path& dir, const SampleOpt
        {{"frames", "frames/%05d.obj (+ .mtl, texture.png)"},
         {"ground_truth", "rest/%05d.ply: frame's triangles with each vertex at its rest-pose point"}}},
       {"per_frame", frames}};
-  std::ofstream(dir / "sample.json") << meta.dump(2) << '\n';
+  outputs.write(dir / "sample.json", meta.dump(2) + '\n');
+  outputs.commit();
   return result;
+}
+
+std::vector<std::filesystem::path> sample_files(const std::filesystem::path& dir,
+                                                const SampleOptions& options) {
+  std::vector<std::filesystem::path> files = {dir / "frames" / "texture.png", dir / "sample.json"};
+  for (std::size_t i = 0; i < options.frames; ++i) {
+    const std::string name = fmt::format("{:05d}", i);
+    files.push_back(dir / "frames" / (name + ".obj"));
+    files.push_back(dir / "frames" / (name + ".mtl"));
+    files.push_back(dir / "rest" / (name + ".ply"));
+  }
+  return files;
 }
 
 }  // namespace tempomesh

@@ -75,7 +75,13 @@ struct SampleWriteResult {
 /// Writes the sample to `dir`: `frames/00000.obj` (+ `.mtl`) ... with
 /// `frames/texture.png`, the ground truth `rest/00000.ply` (the same
 /// triangles with rest-pose positions) and `sample.json` describing it.
-/// `progress(done)` is called after each frame when given.
+/// `progress(done)` is called after each frame when given. All or nothing:
+/// the files are staged beside their destinations and moved into place when
+/// every one is written (core/files.h's OutputSet).
+/// The files `write_sample(dir, options)` writes.
+std::vector<std::filesystem::path> sample_files(const std::filesystem::path& dir,
+                                                const SampleOptions& options);
+
 SampleWriteResult write_sample(const std::filesystem::path& dir, const SampleOptions& options = {},
                                const std::function<void(std::size_t)>& progress = {});
 

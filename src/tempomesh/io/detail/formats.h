@@ -1,6 +1,7 @@
 // Per-format entry points behind read_mesh / write_mesh (internal).
 #pragma once
 
+#include "tempomesh/core/files.h"
 #include "tempomesh/core/mesh.h"
 #include "tempomesh/io/io.h"
 
@@ -16,17 +17,18 @@ Mesh read_off(const std::filesystem::path& path, const ReadOptions& options);
 Mesh read_draco(const std::filesystem::path& path, const ReadOptions& options);
 Mesh read_gltf_scene(const std::filesystem::path& path, const ReadOptions& options);
 
-/// Returns the files written: the OBJ, and its MTL when the mesh has a texture.
-std::vector<std::filesystem::path> write_obj(const std::filesystem::path& path, const Mesh& mesh,
-                                             const WriteOptions& options);
-void write_ply(const std::filesystem::path& path, const Mesh& mesh, const WriteOptions& options);
-void write_off(const std::filesystem::path& path, const Mesh& mesh, const WriteOptions& options);
+/// The files of an OBJ: the OBJ, and its MTL when the mesh has a texture.
+std::vector<FileContent> format_obj(const std::filesystem::path& path, const Mesh& mesh,
+                                    const WriteOptions& options);
+std::string format_ply(const std::filesystem::path& path, const Mesh& mesh, const WriteOptions& options);
+std::string format_off(const Mesh& mesh);
 
-/// The whole file as bytes; throws IoError naming the path when it cannot be read.
-std::string read_file(const std::filesystem::path& path);
-/// Writes `data` to `path` through a temporary file renamed into place, so a
-/// failed write leaves no partial output.
-void write_file(const std::filesystem::path& path, std::string_view data);
+/// Largest MTL file read (bytes): a material library is a few lines.
+inline constexpr std::uint64_t kMaxMtlBytes = std::uint64_t{16} << 20;
+
+/// The whole regular file as bytes (read_regular_file); throws IoError naming
+/// the path when it cannot be read, is not a regular file or is too large.
+std::string read_file(const std::filesystem::path& path, std::uint64_t max_bytes = kMaxInputFileBytes);
 
 /// Appends the shortest text that reads back as exactly `x` (as a float when
 /// `x` is a float value, which keeps float data short).
