@@ -59,4 +59,5 @@ add_executable(make_hostile_files hostile/make_hostile_files.cpp)
 target_link_libraries(make_hostile_files PRIVATE draco::draco)
 tempomesh_test(hostile_test hostile/hostile_test.cpp tempomesh::core)
 add_dependencies(hostile_test tempomesh)
-target_compile_definitions(hostile_test PRIVATE TEMPOMESH_HOSTILE_FILES="${CMAKE_CURRENT_SOURCE_DIR}/hostile/files")
+target_compile_definitions(hostile_test PRIVATE TEMPOMESH_HOSTILE_FILES="${CMAKE_CURRENT_SOURCE_DIR}/hostile/files"
+  TEMPOMESH_TEST_STREAMS="${CMAKE_CURRENT_SOURCE_DIR}/codec/streams/v1.0")

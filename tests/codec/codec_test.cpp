@@ -229,6 +229,60 @@ std::map<std::size_t, Mesh> decode_all(const StreamReader& r, const DecodeOption
   return out;
 }
 
+TEST(KeyCoder, NamesThatWouldInjectIntoDecodedFilesAreRefused) {
+  // A texture name goes into the decoded MTL's map_Kd: a newline would add a
+  // line ("map_Kd /etc/shadow"), an absolute or ".." path would point outside.
+  Mesh sphere = test::stream_sphere();
+  codec::Grid3 grid;
+  grid.step = 1e-3;
+  const auto message = [&](const std::string& texture, const std::string& material) {
+    sphere.texture_path = texture;
+    sphere.material_name = material;
+    const codec::KeyBlock key = codec::encode_key(sphere, grid, codec::KeyParameters{});
+    try {
+      (void)codec::decode_key(key.bytes.data(), key.bytes.size(), "key");
+    } catch (const DecodeError& e) {
+      return std::string(e.what());
+    }
+    return std::string("decoded");
+  };
+  EXPECT_EQ(message("tex/sphere.png", "skin"), "decoded");
+  EXPECT_EQ(message("a..b.png", "m"), "decoded");  // dots inside a name are fine
+  EXPECT_NE(message("x.png\nmap_Kd /etc/shadow", "m").find("texture reference holds a control character"),
+            std::string::npos);
+  EXPECT_NE(message("x.png", "m\nKd 0 0 0").find("material name holds a control character"),
+            std::string::npos);
+  EXPECT_NE(message("/etc/shadow", "m").find("is absolute"), std::string::npos);
+  EXPECT_NE(message("../../etc/shadow", "m").find("leaves its folder"), std::string::npos);
+  EXPECT_NE(message("tex/../../x.png", "m").find("leaves its folder"), std::string::npos);
+  EXPECT_NE(message("tex\\..\\x.png", "m").find("leaves its folder"), std::string::npos);
+}
+
+TEST(Stream, TextureNamedRelativeToTheStreamsFolder) {
+  const auto dir = temp_path("named");
+  std::filesystem::create_directories(dir / "tex");
+  Mesh sphere = test::stream_sphere();
+  StreamWriterOptions o;
+  o.tolerance = 1e-3;
+  for (const auto& [texture, stored] : std::vector<std::pair<std::string, std::string>>{
+           {(dir / "tex" / "a.png").string(), "tex/a.png"},  // inside the stream's folder
+           {"/elsewhere/b.png", "b.png"}}) {                 // outside: its file name
+    sphere.texture_path = texture;
+    {
+      StreamWriter w(dir / "s.tmv", o);
+      w.add_key(sphere);
+      w.finish();
+    }
+    Mesh decoded;
+    StreamReader::open(dir / "s.tmv").decode([&](std::size_t, const Mesh& m) { decoded = m; });
+    EXPECT_EQ(decoded.texture_path, (dir / stored).string());
+  }
+  sphere.texture_path = "a\nb.png";
+  StreamWriter w(dir / "t.tmv", o);
+  EXPECT_THROW(w.add_key(sphere), Error);
+  std::filesystem::remove_all(dir);
+}
+
 TEST(Stream, EveryFrameWithinTheTolerance) {
   for (const double tol : {2e-3, 5e-4}) {
     const auto path = temp_path("tol.tmv");
@@ -247,7 +301,8 @@ TEST(Stream, EveryFrameWithinTheTolerance) {
       EXPECT_EQ(m.positions.size(), truth0.positions.size());
       EXPECT_EQ(m.faces.size(), truth0.faces.size());
       EXPECT_EQ(m.uv_faces.size(), truth0.faces.size());
-      EXPECT_EQ(m.texture_path, "sphere.png");
+      // Named relative to the stream's folder, resolved there (the texture lies elsewhere: its file name).
+      EXPECT_EQ(m.texture_path, (path.parent_path() / "sphere.png").string());
       EXPECT_LE(worst_nearest(m, test::stream_frame(static_cast<int>(t))), tol * (1 + 1e-9)) << "frame " << t;
       EXPECT_EQ(coded[t].key, t % test::kStreamKeyEvery == 0);
     }

@@ -1,6 +1,6 @@
+#include "tempomesh/core/files.h"
 #include "support/shapes.h"
 #include "tempomesh/core/error.h"
-#include "tempomesh/core/files.h"
 
 #include <gtest/gtest.h>
 #include <sys/stat.h>
@@ -22,7 +22,8 @@ std::string slurp(const std::filesystem::path& p) {
 /// Names in `dir` (hidden ones too), sorted.
 std::vector<std::string> listing(const std::filesystem::path& dir) {
   std::vector<std::string> names;
-  for (const auto& e : std::filesystem::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    names.push_back(e.path().filename().string());
   std::sort(names.begin(), names.end());
   return names;
 }

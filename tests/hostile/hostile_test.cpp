@@ -33,7 +33,8 @@ std::string slurp(const std::filesystem::path& p) {
 /// Every name in `dir`, hidden ones too, sorted.
 std::vector<std::string> listing(const std::filesystem::path& dir) {
   std::vector<std::string> names;
-  for (const auto& e : std::filesystem::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    names.push_back(e.path().filename().string());
   std::sort(names.begin(), names.end());
   return names;
 }
@@ -57,7 +58,8 @@ TEST(Hostile, DracoPositionsOfTheWrongShapeAreRefused) {
     expect_refused(test::run_cli("info " + (kFiles / name).string(), dir, 30), name, "Draco positions have");
   }
   // Three float64s are positions: converted, not copied over a float[3].
-  const CliResult r = test::run_cli("info --json " + (kFiles / "draco_position_3_doubles.drc").string(), dir, 30);
+  const CliResult r =
+      test::run_cli("info --json " + (kFiles / "draco_position_3_doubles.drc").string(), dir, 30);
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("\"vertices\": 3"), std::string::npos) << r.out;
 }
@@ -89,9 +91,67 @@ TEST(Hostile, InputsThatAreNotRegularFilesAreRefusedAtOnce) {
   expect_refused(test::run_cli("info " + fifo.string(), dir, 30), "frame.obj", "is a FIFO");
   expect_refused(test::run_cli("info " + (dir / "zero.obj").string(), dir, 30), "zero.obj", "is a device");
   expect_refused(test::run_cli("info " + (dir / "zero.tmv").string(), dir, 30), "zero.tmv", "is a device");
-  expect_refused(test::run_cli("decode " + (dir / "zero.tmv").string() + " -o " + (dir / "d").string(), dir, 30),
-                 "zero.tmv", "is a device");
+  expect_refused(
+      test::run_cli("decode " + (dir / "zero.tmv").string() + " -o " + (dir / "d").string(), dir, 30),
+      "zero.tmv", "is a device");
   EXPECT_FALSE(std::filesystem::exists(dir / "d"));  // the refused run made no folder
+}
+
+TEST(Hostile, GltfThatOnceCrashedHungOrReadOutOfBoundsIsRefused) {
+  TempDir dir;
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"gltf_node_cycle.gltf", "is its own ancestor (a cycle)"},        // recursed until out of memory
+      {"gltf_accessor_without_data_2e26.gltf", "values without data"},  // allocated 3 GB
+      {"gltf_byte_offset_near_2e64.gltf", "reads past the end of its buffer"},  // wrapped the bounds check
+      {"gltf_count_2e64.gltf", "reads past the end of its buffer"},             // "internal error"
+      {"gltf_clip_of_1e9_seconds.gltf", "more than a sequence may have"},       // baked until out of memory
+  };
+  for (const auto& [name, what] : cases) {
+    SCOPED_TRACE(name);
+    expect_refused(test::run_cli("info " + (kFiles / name).string(), dir, 30), name, what);
+  }
+  // 200 000 nested arrays in "extras" (made here: 400 KB of brackets) overflowed the parser's stack.
+  const std::string deep = "{\"asset\":{\"version\":\"2.0\"},\"extras\":" + std::string(200000, '[') +
+                           std::string(200000, ']') + "}";
+  expect_refused(test::run_cli("info " + dir.write("deep.gltf", deep).string(), dir, 30), "deep.gltf",
+                 "JSON nests deeper than 256 levels");
+  // The same inside a GLB's JSON chunk.
+  std::string glb = "glTF";
+  const auto u32 = [&](std::uint32_t v) { glb.append(reinterpret_cast<const char*>(&v), 4); };
+  u32(2);
+  u32(static_cast<std::uint32_t>(20 + deep.size()));
+  u32(static_cast<std::uint32_t>(deep.size()));
+  u32(0x4E4F534A);  // "JSON"
+  glb += deep;
+  expect_refused(test::run_cli("info " + dir.write("deep.glb", glb).string(), dir, 30), "deep.glb",
+                 "JSON nests deeper than 256 levels");
+}
+
+TEST(Hostile, SegmentsThatOverlapAreRefused) {
+  TempDir dir;
+  // Segment 0 again after segment 1, no index: decode once wrote frames 0-4 twice
+  // and reported "8 of 8 frames".
+  const std::string file = (kFiles / "tmv_segments_overlap.tmv").string();
+  expect_refused(test::run_cli("decode " + file + " -o " + (dir / "d").string(), dir, 30),
+                 "tmv_segments_overlap.tmv", "which an earlier segment holds");
+  EXPECT_FALSE(std::filesystem::exists(dir / "d"));
+}
+
+TEST(Hostile, ScanningPastRepeatedFalseMagicsIsLinear) {
+  TempDir dir;
+  // A header, then 8 MB of "TMSG" every 8 bytes with no valid segment: each
+  // false magic once cost a 64 KB read (about 2 s per MB); now one pass.
+  const std::string golden = slurp(std::filesystem::path(TEMPOMESH_TEST_STREAMS) / "golden_sphere.tmv");
+  std::string bytes = golden.substr(0, 112);
+  bytes.reserve(112 + (8u << 20));
+  while (bytes.size() < 112 + (8u << 20)) bytes += "TMSGxxxx";
+  const auto path = dir.write("magic.tmv", bytes);
+  const auto start = std::chrono::steady_clock::now();
+  const CliResult r = test::run_cli("info " + path.string(), dir, 20);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("0 segments"), std::string::npos) << r.out;
+  EXPECT_LT(seconds, 10.0);  // a bound two orders above today's time, below the old cost
 }
 
 // --- files that existed before the run ---
@@ -99,8 +159,10 @@ TEST(Hostile, InputsThatAreNotRegularFilesAreRefusedAtOnce) {
 class HostileOutputs : public ::testing::Test {
  protected:
   void SetUp() override {
-    ASSERT_EQ(test::run_cli("sample --frames 4 --faces 2000 --texture-size 32 -o " + (dir / "s").string(), dir).code,
-              0);
+    ASSERT_EQ(
+        test::run_cli("sample --frames 4 --faces 2000 --texture-size 32 -o " + (dir / "s").string(), dir)
+            .code,
+        0);
     frames = (dir / "s" / "frames").string();
   }
   TempDir dir;
@@ -114,12 +176,13 @@ TEST_F(HostileOutputs, AnOutputThatIsAnInputIsRefused) {
                  "is the folder of the input sequence");
   expect_refused(test::run_cli("encode " + frames + " -o " + frames + "/00002.obj -y", dir), "00002.obj",
                  "is an input of this run");
-  expect_refused(test::run_cli("remesh " + frames + "/00000.obj -o " + frames + "/00000.obj -y", dir), "00000.obj",
-                 "is an input of this run");
+  expect_refused(test::run_cli("remesh " + frames + "/00000.obj -o " + frames + "/00000.obj -y", dir),
+                 "00000.obj", "is an input of this run");
   // Through a symbolic link, and a new file that the input folder would list.
   std::filesystem::create_symlink(dir / "s/frames/00001.obj", dir / "link.obj");
-  expect_refused(test::run_cli("remesh " + frames + "/00001.obj -o " + (dir / "link.obj").string() + " -y", dir),
-                 "link.obj", "is an input of this run");
+  expect_refused(
+      test::run_cli("remesh " + frames + "/00001.obj -o " + (dir / "link.obj").string() + " -y", dir),
+      "link.obj", "is an input of this run");
   expect_refused(test::run_cli("track " + frames + "/%05d.obj -o " + frames + " -y", dir), frames,
                  "is the folder of the input sequence");
   EXPECT_EQ(slurp(dir / "s/frames/00000.obj"), frame0);
@@ -138,7 +201,8 @@ TEST_F(HostileOutputs, ExistingOutputsNeedYesAndSurviveAFailedRun) {
   const auto tmv = dir / "old.tmv";
   std::ofstream(tmv) << "an older stream";
   // Not a terminal, no -y: refused before any work; -n: the same.
-  expect_refused(test::run_cli("encode " + frames + " -o " + tmv.string(), dir), "old.tmv", "exists; -y replaces it");
+  expect_refused(test::run_cli("encode " + frames + " -o " + tmv.string(), dir), "old.tmv",
+                 "exists; -y replaces it");
   expect_refused(test::run_cli("encode " + frames + " -o " + tmv.string() + " -n", dir), "old.tmv", "exists");
   // With -y but a frame that fails: the old stream is still there, whole.
   std::filesystem::copy(dir / "s/frames", dir / "bad");
@@ -146,7 +210,8 @@ TEST_F(HostileOutputs, ExistingOutputsNeedYesAndSurviveAFailedRun) {
   const CliResult r = test::run_cli("encode " + (dir / "bad").string() + " -o " + tmv.string() + " -y", dir);
   EXPECT_EQ(r.code, 1) << r.err;
   EXPECT_EQ(slurp(tmv), "an older stream");
-  EXPECT_EQ(listing(dir.path()), (std::vector<std::string>{"bad", "old.tmv", "s", "stderr.txt"}));  // no temporary left
+  EXPECT_EQ(listing(dir.path()),
+            (std::vector<std::string>{"bad", "old.tmv", "s", "stderr.txt"}));  // no temporary left
   // With -y and good frames it is replaced.
   ASSERT_EQ(test::run_cli("encode " + frames + " -o " + tmv.string() + " -y", dir).code, 0);
   EXPECT_EQ(slurp(tmv).substr(1, 3), "TMV");
@@ -163,12 +228,14 @@ TEST_F(HostileOutputs, ADamagedStreamLeavesExistingFramesAlone) {
   const std::string bytes = slurp(tmv);
   std::ofstream(dir / "cut.tmv", std::ios::binary) << bytes.substr(0, bytes.size() * 3 / 4);
   // decode once deleted the existing frames of the same names on failure.
-  const CliResult r = test::run_cli("decode " + (dir / "cut.tmv").string() + " -o " + out.string() + " -y", dir);
+  const CliResult r =
+      test::run_cli("decode " + (dir / "cut.tmv").string() + " -o " + out.string() + " -y", dir);
   EXPECT_EQ(r.code, 1) << r.err;
   EXPECT_EQ(slurp(out / "00000.obj"), "mine");
   EXPECT_EQ(listing(out), (std::vector<std::string>{"00000.obj", "notes.txt"}));
   // A folder the failed run made is removed again; one that existed stays.
-  EXPECT_EQ(test::run_cli("decode " + (dir / "cut.tmv").string() + " -o " + (dir / "new").string(), dir).code, 1);
+  EXPECT_EQ(test::run_cli("decode " + (dir / "cut.tmv").string() + " -o " + (dir / "new").string(), dir).code,
+            1);
   EXPECT_FALSE(std::filesystem::exists(dir / "new"));
 }
 
@@ -180,8 +247,8 @@ TEST_F(HostileOutputs, SkippingEveryDamagedSegmentIsAnError) {
   bytes[200] = static_cast<char>(bytes[200] ^ 0x55);
   std::ofstream(dir / "bad.tmv", std::ios::binary) << bytes;
   // Once exited 0 having decoded nothing.
-  const CliResult r =
-      test::run_cli("decode --skip-damaged " + (dir / "bad.tmv").string() + " -o " + (dir / "d").string(), dir);
+  const CliResult r = test::run_cli(
+      "decode --skip-damaged " + (dir / "bad.tmv").string() + " -o " + (dir / "d").string(), dir);
   EXPECT_EQ(r.code, 1) << r.err;
   EXPECT_NE(r.err.find("no frame decoded"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "d"));
@@ -234,8 +301,8 @@ TEST_F(HostileOutputs, AnInterruptedTrackRemovesItsFramesAndTheFolderItMade) {
 
 TEST_F(HostileOutputs, AWriteBeyondTheFileSizeLimitIsAnErrorNotASignal) {
   // SIGXFSZ once killed encode and left a partial stream; now the write fails.
-  const std::string cmd = "sh -c 'ulimit -f 2; exec " + std::string(TEMPOMESH_CLI) + " encode " + frames + " -o " +
-                          (dir / "cut.tmv").string() + "' 2>" + (dir / "err.txt").string();
+  const std::string cmd = "sh -c 'ulimit -f 2; exec " + std::string(TEMPOMESH_CLI) + " encode " + frames +
+                          " -o " + (dir / "cut.tmv").string() + "' 2>" + (dir / "err.txt").string();
   const int status = std::system(cmd.c_str());
   EXPECT_TRUE(WIFEXITED(status)) << "killed by a signal";
   EXPECT_EQ(WEXITSTATUS(status), 1);

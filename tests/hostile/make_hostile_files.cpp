@@ -17,7 +17,8 @@ namespace {
 bool write_draco(const std::filesystem::path& path, int components, draco::DataType type) {
   draco::TriangleSoupMeshBuilder b;
   b.Start(1);
-  const int pos = b.AddAttribute(draco::GeometryAttribute::POSITION, static_cast<std::int8_t>(components), type);
+  const int pos =
+      b.AddAttribute(draco::GeometryAttribute::POSITION, static_cast<std::int8_t>(components), type);
   std::vector<float> f(static_cast<std::size_t>(components) * 3, 0.0F);
   std::vector<double> d(f.size(), 0.0);
   for (int k = 0; k < 3; ++k)

@@ -14,7 +14,7 @@
 namespace tempomesh::test {
 
 struct CliResult {
-  int code = -1;  ///< exit status; -1 when killed by a signal (a crash, or the time limit)
+  int code = -1;    ///< exit status; -1 when killed by a signal (a crash, or the time limit)
   std::string out;  ///< stdout
   std::string err;  ///< stderr
 };
@@ -23,8 +23,8 @@ struct CliResult {
 /// after `seconds`; stderr goes through a file in `dir`.
 inline CliResult run_cli(const std::string& args, const TempDir& dir, int seconds = 300) {
   const auto err_path = dir / "stderr.txt";
-  const std::string cmd = "timeout -s KILL " + std::to_string(seconds) + " " + std::string(TEMPOMESH_CLI) + " " +
-                          args + " 2>" + err_path.string() + " </dev/null";
+  const std::string cmd = "timeout -s KILL " + std::to_string(seconds) + " " + std::string(TEMPOMESH_CLI) +
+                          " " + args + " 2>" + err_path.string() + " </dev/null";
   CliResult r;
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;

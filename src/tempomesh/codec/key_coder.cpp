@@ -595,6 +595,29 @@ KeyBlock encode_key(const Mesh& mesh, const Grid3& grid, const KeyParameters& pa
   return out;
 }
 
+namespace {
+
+/// A name read from a stream goes into the files a decoder writes (an MTL's
+/// `map_Kd`, an OBJ's `usemtl`): no control characters (a newline would add
+/// lines), and a texture reference is relative, without "..".
+void check_name(ByteReader& r, const std::string& name, const char* what, bool is_path) {
+  for (const char c : name)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
+      r.fail(std::string(what) + " holds a control character");
+  if (!is_path || name.empty()) return;
+  if (name[0] == '/' || name[0] == '\\' || (name.size() > 1 && name[1] == ':'))
+    r.fail(std::string(what) + " '" + name + "' is absolute");
+  std::size_t start = 0;
+  while (start <= name.size()) {
+    const std::size_t end = std::min(name.find_first_of("/\\", start), name.size());
+    if (name.compare(start, end - start, "..") == 0)
+      r.fail(std::string(what) + " '" + name + "' leaves its folder");
+    start = end + 1;
+  }
+}
+
+}  // namespace
+
 QuantizedKey decode_key(const std::uint8_t* data, std::size_t size, const std::string& what) {
   ByteReader r(data, size, what);
   const std::uint32_t n = r.u32(), m = r.u32(), nuv = r.u32(), quant = r.u32();
@@ -613,6 +636,8 @@ QuantizedKey decode_key(const std::uint8_t* data, std::size_t size, const std::s
   uv_grid.origin.y() = r.f64();
   uv_grid.step = r.f64();
   std::string texture = r.str(), material = r.str();
+  check_name(r, texture, "texture reference", true);
+  check_name(r, material, "material name", false);
   if (!grid.origin.allFinite() || !(grid.step > 0) || !std::isfinite(grid.step)) r.fail("bad position grid");
   if (!uv_grid.origin.allFinite() || !(uv_grid.step > 0) || !std::isfinite(uv_grid.step))
     r.fail("bad UV grid");

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <limits>
 #include <optional>
 
 namespace tempomesh {
@@ -131,57 +132,73 @@ void StreamReader::load() {
 
 void StreamReader::scan() {
   // Walk the segments from the header on; after a damaged header, look for the
-  // next segment magic whose header checksum holds.
-  std::uint64_t pos = kHeaderSize;
-  std::uint32_t frames = 0;
+  // next segment magic whose header checksum holds. The file is read through
+  // one window that only moves forward, so resynchronising costs time linear
+  // in the file's size however often the data repeats the magic (each false
+  // magic once re-read 64 KB).
   constexpr std::uint64_t kChunk = 1 << 16;
+  std::uint64_t window_start = 0;
+  std::vector<std::uint8_t> window;
+  // `n` bytes at `at` (within the file), from the window when it holds them.
+  const auto bytes_at = [&](std::uint64_t at, std::uint64_t n) -> const std::uint8_t* {
+    if (at < window_start || at + n > window_start + window.size()) {
+      window = read(at, std::min<std::uint64_t>(std::max(n, kChunk), size_ - at), "scan");
+      window_start = at;
+    }
+    return window.data() + (at - window_start);
+  };
+  std::uint64_t pos = kHeaderSize;
+  std::uint64_t frames = 0;  // past the last segment found
   while (pos + kSegmentHeaderSize <= size_) {
-    const std::vector<std::uint8_t> h = read(pos, kSegmentHeaderSize, "segment header");
+    const std::uint8_t* h = bytes_at(pos, kSegmentHeaderSize);
     SegmentHeader sh;
-    if (parse_segment_header(h.data(), sh) && sh.payload <= size_ - pos - kSegmentHeaderSize) {
+    if (parse_segment_header(h, sh)) {
+      if (sh.first_frame < frames)
+        throw DecodeError(name_ + ": the segment at offset " + std::to_string(pos) + " claims " +
+                          frames_text(sh.first_frame, sh.frames) + ", which an earlier segment holds " +
+                          "(segments must follow each other without overlap)");
       SegmentInfo s;
       s.offset = pos;
-      s.bytes = static_cast<std::uint32_t>(kSegmentHeaderSize + sh.payload);
       s.first_frame = sh.first_frame;
       s.frames = sh.frames;
+      frames = std::uint64_t{sh.first_frame} + sh.frames;
+      if (frames > std::numeric_limits<std::uint32_t>::max())
+        throw DecodeError(name_ + ": the segment at offset " + std::to_string(pos) + " ends past frame 2^32");
+      if (sh.payload > size_ - pos - kSegmentHeaderSize) {
+        // A whole header whose payload was cut off: decoding it reports the truncation.
+        s.bytes = static_cast<std::uint32_t>(size_ - pos);
+        segments_.push_back(s);
+        break;
+      }
+      s.bytes = static_cast<std::uint32_t>(kSegmentHeaderSize + sh.payload);
       // Key counts: the first bytes of the key block.
       if (sh.payload >= 16) {
-        const std::vector<std::uint8_t> k = read(pos + kSegmentHeaderSize + 4, 8, "key header");
-        ByteReader kr(k.data(), k.size(), "key header");
+        ByteReader kr(bytes_at(pos + kSegmentHeaderSize + 4, 8), 8, "key header");
         s.vertices = kr.u32();
         s.faces = kr.u32();
       }
       segments_.push_back(s);
-      frames = std::max(frames, sh.first_frame + sh.frames);
       pos += s.bytes;
       continue;
     }
-    if (parse_segment_header(h.data(), sh)) {  // a whole header whose payload was cut off
-      SegmentInfo s;
-      s.offset = pos;
-      s.bytes =
-          static_cast<std::uint32_t>(std::min<std::uint64_t>(kSegmentHeaderSize + sh.payload, size_ - pos));
-      s.first_frame = sh.first_frame;
-      s.frames = sh.frames;
-      segments_.push_back(s);  // decoding it reports the truncation
-      frames = std::max(frames, sh.first_frame + sh.frames);
-      break;
-    }
-    // Resynchronise: the next occurrence of the magic.
+    // Resynchronise: the next occurrence of the magic, searched in the window.
     bool found = false;
-    for (std::uint64_t at = pos + 1; at + kSegmentHeaderSize <= size_ && !found; at += kChunk) {
-      const std::uint64_t n = std::min<std::uint64_t>(kChunk + 3, size_ - at);
-      const std::vector<std::uint8_t> buf = read(at, n, "scan");
-      for (std::size_t i = 0; i + 4 <= buf.size(); ++i)
-        if (buf[i] == 'T' && buf[i + 1] == 'M' && buf[i + 2] == 'S' && buf[i + 3] == 'G') {
+    for (std::uint64_t at = pos + 1; at + kSegmentHeaderSize <= size_ && !found;) {
+      if (at < window_start || at + 4 > window_start + window.size()) bytes_at(at, 4);
+      const std::uint8_t* b = window.data() + (at - window_start);
+      const std::uint64_t n = window_start + window.size() - at;
+      std::uint64_t i = 0;
+      for (; i + 4 <= n; ++i)
+        if (b[i] == 'T' && b[i + 1] == 'M' && b[i + 2] == 'S' && b[i + 3] == 'G') {
           pos = at + i;
           found = true;
           break;
         }
+      at += i;  // the last 3 bytes are searched again with the next window
     }
     if (!found) break;
   }
-  if (info_.frames == 0) info_.frames = frames;
+  if (info_.frames == 0) info_.frames = static_cast<std::uint32_t>(frames);
   info_.segments = static_cast<std::uint32_t>(segments_.size());
 }
 
@@ -242,6 +259,10 @@ void StreamReader::decode_segment(std::size_t i, const std::function<void(std::s
       [&](std::size_t frame, const QuantizedKey& key, const std::vector<IVec3>& positions) {
         if (mesh.faces.empty()) {
           mesh = to_mesh(key, positions);
+          // The texture reference is relative to the stream's folder (FORMAT.md).
+          if (!mesh.texture_path.empty() && memory_.empty())
+            mesh.texture_path =
+                (std::filesystem::path(name_).parent_path() / mesh.texture_path).lexically_normal().string();
         } else {
           for (std::size_t v = 0; v < positions.size(); ++v) mesh.positions[v] = key.grid.point(positions[v]);
         }

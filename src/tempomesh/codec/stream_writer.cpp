@@ -81,6 +81,22 @@ void StreamWriter::Impl::note_bbox(const std::vector<IVec3>& q, const Grid3& gri
   }
 }
 
+namespace {
+
+/// `texture` (a path as the caller names it) relative to the folder of
+/// `stream`; its file name alone when it lies outside that folder.
+std::string texture_reference(const std::string& texture, const std::filesystem::path& stream) {
+  if (texture.empty()) return texture;
+  std::error_code ec;
+  const std::filesystem::path tex = std::filesystem::absolute(texture, ec).lexically_normal();
+  const std::filesystem::path dir = std::filesystem::absolute(stream, ec).parent_path().lexically_normal();
+  std::filesystem::path rel = tex.lexically_relative(dir);
+  if (ec || rel.empty() || *rel.begin() == "..") rel = tex.filename();
+  return rel.generic_string();
+}
+
+}  // namespace
+
 WrittenFrame StreamWriter::Impl::add_key(const Mesh& key) {
   if (finished_) throw Error("stream writer: already finished");
   flush_segment();
@@ -101,7 +117,21 @@ WrittenFrame StreamWriter::Impl::add_key(const Mesh& key) {
   coding.residual_step = kQuant / 2;  // corrections land well inside the tolerance
   coding.lattice_shift = shift;
   coding.uv_bits = options_.uv_bits;
-  key_ = encode_key(key, grid, coding);
+  // The texture is named relative to the stream's folder (FORMAT.md): a
+  // decoder resolves it there and refuses absolute or ".." references.
+  for (const std::string* name : {&key.texture_path, &key.material_name})
+    for (const char c : *name)
+      if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
+        throw Error("key frame " + std::to_string(frames_) +
+                    ": the texture or material name holds a control character");
+  const std::string reference = texture_reference(key.texture_path, path_);
+  if (reference == key.texture_path) {
+    key_ = encode_key(key, grid, coding);
+  } else {
+    Mesh named = key;
+    named.texture_path = reference;
+    key_ = encode_key(named, grid, coding);
+  }
   inter_ = std::make_unique<InterEncoder>(key_.decoded);
   inter_->set_dead_zone(kQuant / 2);
   has_uvs_ = has_uvs_ || !key_.decoded.uv_faces.empty();

@@ -49,7 +49,8 @@ CleanupEntry* register_cleanup(const std::filesystem::path& path, bool folder) {
   CleanupEntry* head = g_cleanup_head.load(std::memory_order_relaxed);
   do {
     e->next = head;
-  } while (!g_cleanup_head.compare_exchange_weak(head, e, std::memory_order_release, std::memory_order_relaxed));
+  } while (
+      !g_cleanup_head.compare_exchange_weak(head, e, std::memory_order_release, std::memory_order_relaxed));
   return e;
 }
 
@@ -66,18 +67,17 @@ void write_stderr(const char* s) {
 
 extern "C" void cleanup_and_exit(int sig) {
   // Async-signal-safe only: atomic loads, unlink, rmdir, write, _exit.
+  bool removed = false;
   for (int pass = 0; pass < 2; ++pass) {  // files, then the (newest first) folders
     for (CleanupEntry* e = g_cleanup_head.load(std::memory_order_acquire); e; e = e->next) {
       if (!e->live.load(std::memory_order_acquire) || e->folder != (pass == 1)) continue;
-      if (e->folder)
-        ::rmdir(e->path);
-      else
-        ::unlink(e->path);
+      removed |= (e->folder ? ::rmdir(e->path) : ::unlink(e->path)) == 0;
     }
   }
-  write_stderr(sig == SIGINT    ? "\ntempomesh: interrupted; unfinished outputs removed\n"
-               : sig == SIGTERM ? "\ntempomesh: terminated; unfinished outputs removed\n"
-                                : "\ntempomesh: hung up; unfinished outputs removed\n");
+  write_stderr(sig == SIGINT    ? "\ntempomesh: interrupted"
+               : sig == SIGTERM ? "\ntempomesh: terminated"
+                                : "\ntempomesh: hung up");
+  write_stderr(removed ? "; unfinished outputs removed\n" : "\n");
   ::_exit(128 + sig);
 }
 
@@ -105,7 +105,8 @@ void check_regular_file(const std::filesystem::path& path) {
     if (errno == ENOENT) throw IoError(fmt::format("{}: no such file", path.string()));
     throw IoError(fmt::format("{}: cannot open: {}", path.string(), std::strerror(errno)));
   }
-  if (!S_ISREG(st.st_mode)) throw IoError(fmt::format("{}: {}", path.string(), describe_file_type(st.st_mode)));
+  if (!S_ISREG(st.st_mode))
+    throw IoError(fmt::format("{}: {}", path.string(), describe_file_type(st.st_mode)));
 }
 
 std::string read_regular_file(const std::filesystem::path& path, std::uint64_t max_bytes) {
@@ -122,10 +123,12 @@ std::string read_regular_file(const std::filesystem::path& path, std::uint64_t m
   struct stat st {};
   if (::fstat(fd, &st) != 0)
     throw IoError(fmt::format("{}: cannot open: {}", path.string(), std::strerror(errno)));
-  if (!S_ISREG(st.st_mode)) throw IoError(fmt::format("{}: {}", path.string(), describe_file_type(st.st_mode)));
+  if (!S_ISREG(st.st_mode))
+    throw IoError(fmt::format("{}: {}", path.string(), describe_file_type(st.st_mode)));
   const auto size = static_cast<std::uint64_t>(st.st_size);
   if (size > max_bytes)
-    throw IoError(fmt::format("{}: {} bytes, more than the {} this reader accepts", path.string(), size, max_bytes));
+    throw IoError(
+        fmt::format("{}: {} bytes, more than the {} this reader accepts", path.string(), size, max_bytes));
   ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);
   std::string data;
   data.resize(static_cast<std::size_t>(size));
@@ -185,7 +188,8 @@ StagedFile::StagedFile(std::filesystem::path path) : path_(std::move(path)) {
     }
     const int err = errno;
     release_cleanup(entry);
-    if (err != EEXIST) throw IoError(fmt::format("{}: cannot create: {}", path_.string(), std::strerror(err)));
+    if (err != EEXIST)
+      throw IoError(fmt::format("{}: cannot create: {}", path_.string(), std::strerror(err)));
   }
   throw IoError(fmt::format("{}: cannot create a temporary file beside it", path_.string()));
 }
@@ -309,7 +313,8 @@ void install_signal_cleanup() {
 }
 
 bool same_file(const std::filesystem::path& a, const std::filesystem::path& b) {
-  struct stat sa {}, sb {};
+  struct stat sa {
+  }, sb{};
   if (::stat(a.c_str(), &sa) != 0 || ::stat(b.c_str(), &sb) != 0) return false;
   return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
 }

@@ -28,7 +28,8 @@ void check_regular_file(const std::filesystem::path& path);
 /// blocking (a FIFO is refused, never waited on), checks the opened file is
 /// regular and no larger than `max_bytes`, and reads it. Throws IoError naming
 /// the path and the problem.
-std::string read_regular_file(const std::filesystem::path& path, std::uint64_t max_bytes = kMaxInputFileBytes);
+std::string read_regular_file(const std::filesystem::path& path,
+                              std::uint64_t max_bytes = kMaxInputFileBytes);
 
 /// One output file under construction. The constructor creates a new, empty
 /// temporary file beside `path` (".NAME.tmp-XXXXXXXX" in the same folder, so

@@ -35,6 +35,71 @@ struct NodePose {
   }
 };
 
+/// Nesting depth allowed in a glTF's JSON: real files use a dozen levels; a
+/// crafted one with 200 000 nested arrays overflowed the parser's stack.
+constexpr int kMaxJsonDepth = 256;
+
+/// The JSON chunk of a GLB (its first chunk), or the whole data when it is not
+/// well formed (tinygltf reports that).
+std::string_view glb_json_chunk(std::string_view data) {
+  if (data.size() < 20) return data;
+  std::uint32_t length = 0;
+  std::memcpy(&length, data.data() + 12, 4);
+  return length <= data.size() - 20 ? data.substr(20, length) : data.substr(20);
+}
+
+/// Throws through `owner.fail` when arrays and objects nest deeper than kMaxJsonDepth.
+template <typename Owner>
+void check_json_nesting(std::string_view json, const Owner& owner) {
+  int depth = 0;
+  bool in_string = false;
+  for (std::size_t i = 0; i < json.size(); ++i) {
+    const char c = json[i];
+    if (in_string) {
+      if (c == '\\')
+        ++i;
+      else if (c == '"')
+        in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      if (++depth > kMaxJsonDepth)
+        owner.fail(fmt::format("JSON nests deeper than {} levels (at byte {})", kMaxJsonDepth, i));
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+}
+
+bool gltf_file_exists(const std::string& path, void* /*user*/) {
+  try {
+    check_regular_file(path);
+    return true;
+  } catch (const IoError&) {
+    return false;
+  }
+}
+
+std::string gltf_expand_path(const std::string& path, void* /*user*/) { return path; }
+
+bool gltf_read_file(std::vector<unsigned char>* out, std::string* err, const std::string& path,
+                    void* /*user*/) {
+  try {
+    const std::string data = read_regular_file(path);
+    out->assign(data.begin(), data.end());
+    return true;
+  } catch (const IoError& e) {
+    if (err) *err += e.what();
+    return false;
+  }
+}
+
+bool gltf_write_file(std::string* err, const std::string& path, const std::vector<unsigned char>& /*data*/,
+                     void* /*user*/) {
+  if (err) *err += path + ": tempomesh does not write glTF through tinygltf";
+  return false;
+}
+
 bool skip_image(tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int,
                 void*) {
   return true;  // images are not decoded: only their file names are used
@@ -55,6 +120,8 @@ struct GltfAnimation::Impl {
   std::vector<std::uint32_t> weld_map;
   std::size_t welded_count = 0;
   std::string texture_path;
+  // Bound of values an accessor without data may expand to (from the input's size).
+  std::size_t input_bytes = 0, max_values = 0;
 
   [[noreturn]] void fail(const std::string& what) const { throw IoError(fmt::format("{}: {}", file, what)); }
 
@@ -66,8 +133,11 @@ struct GltfAnimation::Impl {
     if (comps != n) fail(fmt::format("accessor {} has {} components, expected {}", index, comps, n));
     if (acc.sparse.isSparse) fail(fmt::format("accessor {} is sparse (not supported)", index));
     if (acc.bufferView < 0) {
-      // No data: all zeros by the spec. The count is bounded before allocating.
-      if (acc.count > (std::size_t{1} << 26)) fail(fmt::format("accessor {} is too large", index));
+      // No data: all zeros by the spec. Bounded by the input's size before
+      // allocating (a 649-byte file once asked for 3 GB).
+      if (acc.count > max_values / static_cast<std::size_t>(n))
+        fail(fmt::format("accessor {} has {} values without data, more than this {}-byte input can mean",
+                         index, acc.count, input_bytes));
       return std::vector<double>(acc.count * static_cast<std::size_t>(n), 0.0);
     }
     if (acc.bufferView >= static_cast<int>(model.bufferViews.size())) fail("bad buffer view index");
@@ -79,16 +149,15 @@ struct GltfAnimation::Impl {
     const int stride_raw = acc.ByteStride(view);
     const std::size_t stride =
         stride_raw > 0 ? static_cast<std::size_t>(stride_raw) : static_cast<std::size_t>(csize * n);
+    // Overflow-safe bounds: every sum and product is checked by subtraction
+    // or division (a byteOffset near 2^64 once wrapped the check).
+    const std::size_t element = static_cast<std::size_t>(csize) * static_cast<std::size_t>(n);
+    const auto past_end = [&] { fail(fmt::format("accessor {} reads past the end of its buffer", index)); };
+    if (view.byteOffset > buf.size() || view.byteLength > buf.size() - view.byteOffset) past_end();
+    if (acc.byteOffset > view.byteLength) past_end();
+    const std::size_t room = view.byteLength - acc.byteOffset;  // bytes the accessor may read
+    if (acc.count > 0 && (room < element || (acc.count - 1) > (room - element) / stride)) past_end();
     const std::size_t begin = view.byteOffset + acc.byteOffset;
-    if (acc.count > 0) {
-      const std::size_t last = begin + (acc.count - 1) * stride + static_cast<std::size_t>(csize * n);
-      if (last > buf.size() || last > view.byteOffset + view.byteLength) {
-        fail(fmt::format("accessor {} reads past the end of its buffer", index));
-      }
-    }
-    if (acc.count > 0 && stride > (buf.size() / acc.count) + 1) {
-      fail(fmt::format("accessor {} reads past the end of its buffer", index));
-    }
     std::vector<double> out(acc.count * static_cast<std::size_t>(n), 0.0);
     for (std::size_t i = 0; i < acc.count; ++i) {
       const unsigned char* p = buf.data() + begin + i * stride;
@@ -177,6 +246,13 @@ struct GltfAnimation::Impl {
         }
         parent[c] = static_cast<int>(i);
       }
+    }
+    // Each node has at most one parent now; a chain longer than the node
+    // count is a cycle (0 -> 1 -> 0 once recursed until memory ran out).
+    for (std::size_t i = 0; i < parent.size(); ++i) {
+      std::size_t steps = 0;
+      for (int p = parent[i]; p >= 0; p = parent[static_cast<std::size_t>(p)])
+        if (++steps > parent.size()) fail(fmt::format("node {} is its own ancestor (a cycle)", i));
     }
   }
 
@@ -483,16 +559,37 @@ GltfAnimation::GltfAnimation(const std::filesystem::path& path, const GltfAnimat
   m.fps = options.fps;
   m.weld = options.weld_positions;
   if (!(options.fps > 0.0) || !std::isfinite(options.fps)) m.fail("fps must be positive");
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) m.fail("no such file");
+  const std::string data = detail::read_file(path);  // regular files only, bounded
   tinygltf::TinyGLTF loader;
   loader.SetImageLoader(&skip_image, nullptr);
+  // External buffers are read as every input is: regular files, bounded.
+  tinygltf::FsCallbacks fs{};
+  fs.FileExists = &gltf_file_exists;
+  fs.ExpandFilePath = &gltf_expand_path;
+  fs.ReadWholeFile = &gltf_read_file;
+  fs.WriteWholeFile = &gltf_write_file;
+  fs.user_data = nullptr;
+  loader.SetFsCallbacks(fs);
   std::string err, warn;
   std::string ext = path.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  const bool ok = ext == ".glb" ? loader.LoadBinaryFromFile(&m.model, &err, &warn, m.file)
-                                : loader.LoadASCIIFromFile(&m.model, &err, &warn, m.file);
+  const bool binary = ext == ".glb";
+  check_json_nesting(binary ? glb_json_chunk(data) : std::string_view(data), m);
+  const std::string base_dir = path.has_parent_path() ? path.parent_path().string() : std::string(".");
+  bool ok = false;
+  try {
+    ok = binary ? loader.LoadBinaryFromMemory(&m.model, &err, &warn,
+                                              reinterpret_cast<const unsigned char*>(data.data()),
+                                              static_cast<unsigned int>(data.size()), base_dir)
+                : loader.LoadASCIIFromString(&m.model, &err, &warn, data.data(),
+                                             static_cast<unsigned int>(data.size()), base_dir);
+  } catch (const std::exception& e) {  // tinygltf's JSON library throws on some damage
+    m.fail(fmt::format("cannot parse glTF: {}", e.what()));
+  }
+  m.input_bytes = data.size();
+  for (const auto& b : m.model.buffers) m.input_bytes += b.data.size();
+  m.max_values = std::max<std::size_t>(std::size_t{1} << 20, 64 * m.input_bytes);
   if (!ok) {
     std::string msg = err.empty() ? "cannot parse glTF" : err;
     std::replace(msg.begin(), msg.end(), '\n', ' ');
@@ -537,6 +634,22 @@ GltfAnimation::GltfAnimation(const std::filesystem::path& path, const GltfAnimat
   m.load_rest_pose();
   m.find_texture(path);
   m.build_weld_map();
+  if (m.clip >= 0) {
+    // Bounded before anything is baked: 1e9 s of animation (or --fps 1e9) once
+    // baked until memory ran out.
+    const double duration = m.clips[static_cast<std::size_t>(m.clip)].duration;
+    const double frames = std::floor(duration * m.fps + 1e-9) + 1;
+    const double work = frames * static_cast<double>(std::max<std::size_t>(1, m.welded_count));
+    if (!std::isfinite(duration) || duration < 0)
+      m.fail(fmt::format("clip '{}' has a bad duration {}", m.clips[static_cast<std::size_t>(m.clip)].name,
+                         duration));
+    if (frames > static_cast<double>(kMaxGltfFrames) || work > kMaxGltfVertexFrames)
+      m.fail(fmt::format(
+          "clip '{}' lasts {:.6g} s: {:.6g} frames of {} vertices at {:.6g} fps, more than a sequence "
+          "may have ({} frames, {:.3g} vertex-frames)",
+          m.clips[static_cast<std::size_t>(m.clip)].name, duration, frames, m.welded_count, m.fps,
+          kMaxGltfFrames, kMaxGltfVertexFrames));
+  }
 }
 
 GltfAnimation::~GltfAnimation() = default;

@@ -16,6 +16,11 @@ struct GltfClip {
   double duration = 0.0;  ///< Seconds, from the latest keyframe time.
 };
 
+/// Most frames a baked clip may have (about 9 hours at 30 fps).
+inline constexpr std::size_t kMaxGltfFrames = 1'000'000;
+/// Most frames x vertices a baked clip may have (100 000 vertices for 100 000 frames).
+inline constexpr double kMaxGltfVertexFrames = 1e10;
+
 /// Options for `GltfAnimation`.
 struct GltfAnimationOptions {
   /// Clip to bake, by name or by decimal index; empty: the first clip.
@@ -33,7 +38,9 @@ struct GltfAnimationOptions {
 /// an exact ground-truth correspondence between frames.
 class GltfAnimation {
  public:
-  /// Loads `path`. Throws IoError on an unreadable file or an unknown clip.
+  /// Loads `path`. Throws IoError on an unreadable file, an unknown clip, JSON
+  /// nested deeper than 256 levels, a node cycle, an accessor outside its
+  /// buffer, or a clip longer than kMaxGltfFrames / kMaxGltfVertexFrames.
   /// A file without animations gives one frame, the static scene.
   explicit GltfAnimation(const std::filesystem::path& path, const GltfAnimationOptions& options = {});
   ~GltfAnimation();
