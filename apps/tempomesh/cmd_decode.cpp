@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <charconv>
 #include <chrono>
 #include <cstdio>
 #include <memory>
@@ -32,7 +33,11 @@ void parse_range(const std::string& s, std::size_t& first, std::size_t& last) {
   auto number = [&](const std::string& t) -> std::size_t {
     if (t.empty() || t.find_first_not_of("0123456789") != std::string::npos)
       throw Error(fmt::format("--frames {}: expected A-B, A- or A (frame numbers)", s));
-    return static_cast<std::size_t>(std::stoull(t));
+    std::size_t value = 0;
+    const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), value);
+    if (ec != std::errc() || end != t.data() + t.size())
+      throw Error(fmt::format("--frames {}: frame number {} is too large", s, t));
+    return value;
   };
   if (dash == std::string::npos) {
     first = last = number(s);
@@ -92,7 +97,7 @@ void run_decode(DecodeArgs& args) {
                               {"frames_written", n},           {"frames_in_stream", total},
                               {"damaged_segments", damaged},   {"decode_seconds", decode_seconds},
                               {"write_seconds", write_seconds}};
-    std::printf("%s\n", j.dump(2).c_str());
+    print_json(j);
     return;
   }
   std::printf(

@@ -101,7 +101,7 @@ void run_encode(EncodeArgs& args) {
            ratio(8.0 * static_cast<double>(stream), static_cast<double>(report.raw_faces))}}},
         {"seconds", report.seconds},
         {"per_frame", frames}};
-    std::printf("%s\n", j.dump(2).c_str());
+    print_json(j);
     return;
   }
   std::printf(

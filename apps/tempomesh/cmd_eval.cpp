@@ -202,7 +202,7 @@ void run_eval(const EvalArgs& args) {
     if (gt) summary["correspondence_mean"] = over_json(evaluation.correspondence_mean);
     json frames = json::array();
     for (const FrameEvaluation& f : evaluation.frames) frames.push_back(frame_json(f));
-    std::printf("%s\n", json{{"summary", summary}, {"per_frame", frames}}.dump(2).c_str());
+    print_json(json{{"summary", summary}, {"per_frame", frames}});
     return;
   }
   std::printf("%6s %11s %11s %11s %11s %11s %11s %9s %9s%s\n", "frame", "c2m mean", "c2m std", "c2m |d|",

@@ -138,7 +138,7 @@ void run_stream_info(const InfoArgs& args) {
                   {"kbit_per_second", 8e-3 * static_cast<double>(file_bytes) / frames * header.fps},
                   {"per_segment", segments}};
   if (args.json) {
-    std::printf("%s\n", j.dump(2).c_str());
+    print_json(j);
     return;
   }
   std::printf("%s  (.tmv %d.%d, %u frames at %g fps, %u segments%s)\n", path.c_str(), header.version_major,
@@ -186,7 +186,7 @@ void run_info(const InfoArgs& args) {
     j["file"] = seq.frame_name(0);
     if (!clips.empty()) j["clips"] = clips;
     if (args.json) {
-      std::printf("%s\n", j.dump(2).c_str());
+      print_json(j);
     } else {
       std::printf("%s\n", seq.frame_name(0).c_str());
       print_mesh(j);
@@ -226,7 +226,7 @@ void run_info(const InfoArgs& args) {
   if (!clips.empty()) summary["clips"] = clips;
   if (args.json) {
     summary["per_frame"] = frames;
-    std::printf("%s\n", summary.dump(2).c_str());
+    print_json(summary);
     return;
   }
   std::printf("%s  (%s, %zu frames%s)\n", summary["input"].get<std::string>().c_str(), seq.kind().c_str(),

@@ -75,7 +75,7 @@ void run_remesh(RemeshArgs& args) {
         {"angle_pass", report.phases.angle},
         {"uv_transfer", report.phases.uv}}}};
   if (args.json) {
-    std::printf("%s\n", j.dump(2).c_str());
+    print_json(j);
     return;
   }
   std::printf(

@@ -61,7 +61,7 @@ void add_sample(CLI::App& app) {
                                 {"faces_max", r.max_faces},
                                 {"grid_spacing_mm", r.grid_spacing},
                                 {"seconds", seconds}};
-      std::printf("%s\n", j.dump(2).c_str());
+      print_json(j);
     } else {
       std::printf(
           "%s",

@@ -99,7 +99,7 @@ void run_track(TrackArgs& args) {
         {"deform_seconds_per_frame", deformed ? deform_seconds / static_cast<double>(deformed) : 0.0},
         {"seconds", seconds},
         {"per_frame", frames}};
-    std::printf("%s\n", j.dump(2).c_str());
+    print_json(j);
     return;
   }
   std::printf(

@@ -6,6 +6,7 @@
 #include "tempomesh/track/track.h"
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include <filesystem>
 #include <vector>
@@ -22,6 +23,10 @@ void add_decode(CLI::App& app);
 
 /// The key-frame rules and the remeshing ratio (track and encode).
 void add_track_options(CLI::App* cmd, TrackOptions& options);
+
+/// Prints a --json report on stdout. Strings that are not UTF-8 (file names
+/// are bytes) are printed with U+FFFD in place of the bad bytes, never refused.
+void print_json(const nlohmann::json& report);
 
 /// The value of a --format option; a bad one is an error naming the option.
 FrameFormat parse_format_option(const std::string& value);

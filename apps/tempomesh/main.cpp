@@ -7,7 +7,9 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <string>
 
@@ -26,6 +28,19 @@ int run(int argc, char** argv) {
   tempomesh::cli::add_remesh(app);
   tempomesh::cli::add_sample(app);
   tempomesh::cli::add_track(app);
+  // Every number option must be finite: NaN slips past range checks (NaN < 0
+  // is false) and "1e999" reads as infinity.
+  const CLI::Validator finite(
+      [](std::string& value) {
+        char* end = nullptr;
+        const double x = std::strtod(value.c_str(), &end);
+        const bool whole = end != value.c_str() && *end == '\0';
+        return whole && !std::isfinite(x) ? std::string("must be a finite number") : std::string();
+      },
+      "FINITE", "finite");
+  for (CLI::App* verb : app.get_subcommands([](CLI::App*) { return true; }))
+    for (CLI::Option* option : verb->get_options())
+      if (option->get_type_name().starts_with("FLOAT")) option->check(finite);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

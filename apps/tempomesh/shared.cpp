@@ -40,6 +40,11 @@ void add_track_options(CLI::App* cmd, TrackOptions& o) {
       ->check(CLI::Range(0.001, 100.0));
 }
 
+void print_json(const nlohmann::json& report) {
+  const std::string text = report.dump(2, ' ', false, nlohmann::json::error_handler_t::replace);
+  std::printf("%s\n", text.c_str());
+}
+
 FrameFormat parse_format_option(const std::string& value) {
   try {
     return parse_frame_format(value);

@@ -59,7 +59,7 @@ set_source_files_properties(eval/detail/easy_font.cpp PROPERTIES COMPILE_OPTIONS
 tempomesh_stage(remesh
   SOURCES remesh/halfedge.cpp remesh/remesh.cpp remesh/uv_transfer.cpp
   PUBLIC tempomesh::core
-  PRIVATE tempomesh::spatial Threads::Threads)
+  PRIVATE tempomesh::spatial fmt::fmt Threads::Threads)
 
 tempomesh_stage(correspond
   SOURCES correspond/correspond.cpp correspond/landmarks.cpp
@@ -73,7 +73,8 @@ tempomesh_stage(deform
 
 tempomesh_stage(track
   SOURCES track/track.cpp
-  PUBLIC tempomesh::core tempomesh::correspond tempomesh::deform tempomesh::remesh tempomesh::spatial)
+  PUBLIC tempomesh::core tempomesh::correspond tempomesh::deform tempomesh::remesh tempomesh::spatial
+  PRIVATE fmt::fmt)
 
 # The bitstream, on the core alone. The decoder's sources (the key coder, the
 # inter decoder and its state, the container and the reader) are standard C++

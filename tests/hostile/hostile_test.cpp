@@ -254,6 +254,64 @@ TEST_F(HostileOutputs, SkippingEveryDamagedSegmentIsAnError) {
   EXPECT_FALSE(std::filesystem::exists(dir / "d"));
 }
 
+TEST_F(HostileOutputs, OddArgumentsGetAMessageNotAnInternalError) {
+  const auto tmv = dir / "s.tmv";
+  ASSERT_EQ(test::run_cli("encode " + frames + " -o " + tmv.string(), dir).code, 0);
+  // Each of these once ended in "internal error" (exit 2).
+  expect_refused(test::run_cli("decode " + tmv.string() + " -o " + (dir / "d").string() +
+                                   " --frames 99999999999999999999999",
+                               dir),
+                 "--frames 99999999999999999999999", "too large");
+  expect_refused(test::run_cli("eval --samples 1000 --ref " + frames + " --test " + frames +
+                                   " --error-map '" + (dir / "%s%n.ply").string() + "'",
+                               dir),
+                 "%s%n.ply", "not a pattern for one frame number");
+  // A file name that is not UTF-8 in a --json report: replaced, not refused (after the outputs were written).
+  std::filesystem::create_directories(dir / "odd");
+  std::filesystem::copy_file(dir / "s/frames/00000.obj", dir / "odd" / "fr\xff\xfeme.obj");
+  const CliResult r = test::run_cli("info --json " + (dir / "odd").string(), dir);
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("fr\xef\xbf\xbd\xef\xbf\xbdme.obj"), std::string::npos) << r.out;  // U+FFFD twice
+}
+
+TEST_F(HostileOutputs, NonsenseIsRefusedNotComputed) {
+  const std::string out = " -o " + (dir / "x.tmv").string();
+  // NaN passed every range check (NaN < 0 is false) and wrote NaN meshes.
+  for (const std::string option : {"--tolerance nan", "--fps NaN", "--max-error nan"})
+    EXPECT_EQ(test::run_cli("encode " + frames + out + " " + option, dir).code, 105) << option;
+  EXPECT_EQ(test::run_cli("sample --motion nan -o " + (dir / "m").string(), dir).code, 105);
+  EXPECT_FALSE(std::filesystem::exists(dir / "m"));
+  // Out of memory before; now refused with the estimate.
+  const std::string frame0 = frames + "/00000.obj";
+  expect_refused(
+      test::run_cli("remesh " + frame0 + " -o " + (dir / "r.ply").string() + " --target-vertices 100000000",
+                    dir),
+      "00000.obj", "would make about 1e+08 vertices");
+  expect_refused(
+      test::run_cli("remesh " + frame0 + " -o " + (dir / "r.ply").string() + " --target-edge 1e-6", dir),
+      "00000.obj", "at most 5e+06");
+  expect_refused(test::run_cli("eval --samples 200000000 --ref " + frame0 + " --test " + frame0, dir),
+                 "00000.obj", "a comparison needs about 30 GB");
+  // A frame in metres among frames in millimetres: encoded, exit 0, 5 % off before.
+  std::filesystem::copy(dir / "s/frames", dir / "mixed");
+  std::ifstream in(dir / "mixed/00002.obj");
+  std::string line, scaled;
+  while (std::getline(in, line)) {
+    if (line.starts_with("v ")) {
+      std::istringstream v(line.substr(2));
+      double x = 0, y = 0, z = 0;
+      v >> x >> y >> z;
+      line =
+          "v " + std::to_string(x / 1000) + " " + std::to_string(y / 1000) + " " + std::to_string(z / 1000);
+    }
+    scaled += line + "\n";
+  }
+  std::ofstream(dir / "mixed/00002.obj") << scaled;
+  expect_refused(test::run_cli("encode " + (dir / "mixed").string() + out, dir), "00002.obj",
+                 "did the units change");
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.tmv"));
+}
+
 // --- signals ---
 
 /// Starts `tempomesh ARGS`, waits until a temporary of `output` exists, sends

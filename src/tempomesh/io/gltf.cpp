@@ -9,6 +9,7 @@
 #include <Eigen/Geometry>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -619,8 +620,10 @@ GltfAnimation::GltfAnimation(const std::filesystem::path& path, const GltfAnimat
         if (m.clips[a].name == options.clip) m.clip = static_cast<int>(a);
       if (m.clip < 0 && !options.clip.empty() &&
           std::all_of(options.clip.begin(), options.clip.end(), ::isdigit)) {
-        const int i = std::stoi(options.clip);
-        if (i < static_cast<int>(m.clips.size())) m.clip = i;
+        std::size_t i = 0;
+        const auto [end, ec] =
+            std::from_chars(options.clip.data(), options.clip.data() + options.clip.size(), i);
+        if (ec == std::errc() && i < m.clips.size()) m.clip = static_cast<int>(i);
       }
       if (m.clip < 0) {
         std::string names;

@@ -8,6 +8,8 @@
 #include "tempomesh/remesh/detail/uv_transfer.h"
 #include "tempomesh/spatial/bvh.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -721,6 +723,16 @@ RemeshResult remesh(const Mesh& input, const RemeshOptions& options) {
   }
   if (!(L > 0) || !std::isfinite(L))
     throw MeshError("remesh: cannot derive a target edge length (zero area?)");
+  {
+    // Refused with an estimate before anything is allocated (about 450 bytes
+    // per output vertex, measured at 50k and 200k vertices).
+    const double estimate = 2.0 * surface_area(input) / (std::sqrt(3.0) * L * L);
+    if (!(estimate <= kMaxRemeshVertices))
+      throw MeshError(
+          fmt::format("remesh: edge length {:.4g} would make about {:.3g} vertices (about {:.3g} GB); "
+                      "at most {:.0e}",
+                      L, estimate, estimate * 450e-9, kMaxRemeshVertices));
+  }
   // Components smaller than one target triangle (capture debris: a loose sliver a
   // few millimetres long) are below the output's resolution, have no reliable
   // normals to track by, and are dropped.

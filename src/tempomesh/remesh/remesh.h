@@ -8,6 +8,9 @@
 
 namespace tempomesh {
 
+/// Most vertices `remesh` makes (about 450 bytes each while remeshing: 2.2 GB).
+inline constexpr double kMaxRemeshVertices = 5e6;
+
 /// Options for `remesh`. Lengths are in the mesh's units, angles in degrees.
 struct RemeshOptions {
   /// Target edge length; 0 derives it from `target_vertices` or `target_ratio`.

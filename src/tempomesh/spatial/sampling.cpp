@@ -33,7 +33,12 @@ SurfaceSamples sample_surface(const Mesh& mesh, const SamplingOptions& options) 
   const double total = surface_area(mesh);
   if (!(total > 0.0)) throw MeshError("cannot sample a surface of zero area");
   const double n = options.density > 0.0 ? options.density * total : static_cast<double>(options.count);
-  if (!(n >= 1.0) || n > 2e8) throw MeshError(fmt::format("sample count {:.0f} out of range (1 to 2e8)", n));
+  if (!(n >= 1.0) || n > kMaxSurfaceSamples)
+    // About 150 bytes per sample and side in a comparison (measured: eval, 1M vs 4M samples).
+    throw MeshError(
+        fmt::format("sample count {:.3g} out of range (1 to {:.0e}: a comparison needs about {:.3g} GB "
+                    "for it)",
+                    n, kMaxSurfaceSamples, n * 150e-9));
   const double per_area = n / total;
   const std::vector<Vec3> fn = face_normals(mesh);
   SurfaceSamples s;

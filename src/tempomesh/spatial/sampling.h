@@ -8,6 +8,10 @@
 
 namespace tempomesh {
 
+/// Most samples `sample_surface` takes (a comparison needs about 150 bytes per
+/// sample and side: 2e7 samples, 3 GB).
+inline constexpr double kMaxSurfaceSamples = 2e7;
+
 /// Options for `sample_surface`.
 struct SamplingOptions {
   /// Number of samples over the whole surface, in proportion to area. Default 200 000.
@@ -28,7 +32,8 @@ struct SurfaceSamples {
 /// Samples uniformly by area: each face gets floor(n * area / total) points
 /// plus one more with the probability of the remainder, at uniform random
 /// positions inside it. Degenerate faces get none. The result depends only
-/// on the mesh and the options (not on threads or platform).
+/// on the mesh and the options (not on threads or platform). Throws MeshError,
+/// with the memory it would need, for more than kMaxSurfaceSamples.
 SurfaceSamples sample_surface(const Mesh& mesh, const SamplingOptions& options = {});
 
 }  // namespace tempomesh

@@ -4,6 +4,8 @@
 #include "tempomesh/core/geometry.h"
 #include "tempomesh/spatial/distance.h"
 
+#include <fmt/format.h>
+
 #include <chrono>
 #include <cmath>
 
@@ -29,6 +31,7 @@ const char* key_rule_name(KeyRule r) {
 struct Tracker::Impl {
   TrackOptions o;
   std::size_t count = 0;
+  double last_diagonal = 0.0;  // of the previous frame's bounding box
   // The current key frame.
   std::size_t key_index = 0;
   Mesh key;  // remeshed: the group's connectivity and UVs
@@ -88,6 +91,16 @@ Tracker::~Tracker() = default;
 TrackedFrame Tracker::push(const Mesh& frame) {
   Impl& d = *impl_;
   if (frame.empty()) throw MeshError("track: empty frame");
+  // A sequence keeps one unit: a frame 10x larger or smaller than the one
+  // before (millimetres to metres) once encoded, exit 0, 5 % of the diagonal off.
+  const double diagonal = bounding_box(frame).diagonal();
+  if (d.count > 0 && d.last_diagonal > 0 &&
+      (diagonal > kMaxScaleJump * d.last_diagonal || diagonal * kMaxScaleJump < d.last_diagonal))
+    throw MeshError(
+        fmt::format("track: this frame's bounding box diagonal ({:.4g}) is {:.3g} times the previous "
+                    "frame's ({:.4g}): did the units change? A sequence keeps one unit",
+                    diagonal, diagonal / d.last_diagonal, d.last_diagonal));
+  d.last_diagonal = diagonal;
   const std::size_t index = d.count++;
   if (index == 0) return d.make_key(frame, index, KeyRule::first);
   const auto start = std::chrono::steady_clock::now();

@@ -68,6 +68,10 @@ struct TrackedFrame {
   double remesh_seconds = 0.0;
 };
 
+/// A frame whose bounding-box diagonal is more than this many times the
+/// previous frame's, or less than its 1/this, is refused (units changed).
+inline constexpr double kMaxScaleJump = 10.0;
+
 /// Tracks a sequence frame by frame; only the current key and its deformer are
 /// held, never the whole sequence.
 class Tracker {
