@@ -26,3 +26,6 @@ target_link_libraries(pose_fit PRIVATE tempomesh::deform tempomesh::eval tempome
 add_executable(codec_vs_draco codec_vs_draco.cpp)
 target_link_libraries(codec_vs_draco PRIVATE tempomesh::pipeline tempomesh::codec tempomesh::track tempomesh::eval tempomesh::io draco::draco
                       fmt::fmt nlohmann_json::nlohmann_json tempomesh_options)
+
+add_executable(parallel_bench parallel_bench.cpp)
+target_link_libraries(parallel_bench PRIVATE tempomesh::core benchmark::benchmark tempomesh_options)

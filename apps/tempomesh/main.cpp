@@ -3,6 +3,7 @@
 
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/files.h"
+#include "tempomesh/core/parallel.h"
 #include "tempomesh/core/version.h"
 
 #include <fmt/format.h>
@@ -38,9 +39,23 @@ int run(int argc, char** argv) {
         return whole && !std::isfinite(x) ? std::string("must be a finite number") : std::string();
       },
       "FINITE", "finite");
-  for (CLI::App* verb : app.get_subcommands([](CLI::App*) { return true; }))
+  for (CLI::App* verb : app.get_subcommands([](CLI::App*) { return true; })) {
     for (CLI::Option* option : verb->get_options())
       if (option->get_type_name().starts_with("FLOAT")) option->check(finite);
+    verb->add_option_function<std::size_t>(
+            "--threads", [](const std::size_t& n) { tempomesh::set_thread_count(n); },
+            "Threads to use (default: TEMPOMESH_THREADS, else the CPUs this process may run on)")
+        ->check(CLI::Range(std::size_t{1}, std::size_t{1024}));
+  }
+  if (const char* env = std::getenv("TEMPOMESH_THREADS")) {
+    char* end = nullptr;
+    const unsigned long n = std::strtoul(env, &end, 10);
+    if (end == env || *end != '\0' || n == 0 || n > 1024) {
+      std::fprintf(stderr,
+                   "tempomesh: error: TEMPOMESH_THREADS=%s: expected a number of threads, 1 to 1024\n", env);
+      return 1;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -21,8 +21,8 @@ function(tempomesh_stage name)
 endfunction()
 
 tempomesh_stage(core
-  SOURCES core/mesh.cpp core/geometry.cpp core/topology.cpp core/progress.cpp core/files.cpp
-  PUBLIC Eigen3::Eigen
+  SOURCES core/mesh.cpp core/geometry.cpp core/topology.cpp core/progress.cpp core/files.cpp core/parallel.cpp
+  PUBLIC Eigen3::Eigen Threads::Threads
   PRIVATE fmt::fmt)
 
 tempomesh_stage(io

@@ -1,43 +1,69 @@
-// A minimal parallel loop over std::thread (no dependency on OpenMP or TBB).
+// Parallel loops on one shared pool of threads (no dependency on OpenMP or TBB).
+//
+// The pool has thread_count() - 1 workers, started once and reused by every
+// loop; the calling thread takes part. Results never depend on the thread
+// count: loops write per-element results, and every reduction over them is
+// serial. Workers block the asynchronous signals, so that SIGINT and SIGTERM
+// are handled on the thread that started the work (core/files.h).
 #pragma once
 
 #include <algorithm>
 #include <cstddef>
-#include <exception>
-#include <mutex>
-#include <thread>
-#include <vector>
+#include <functional>
+#include <memory>
 
 namespace tempomesh {
 
-/// Calls fn(begin, end) on contiguous chunks of [0, n) from up to
-/// hardware_concurrency threads; rethrows the first exception a chunk threw.
+/// CPUs this process may run on (its affinity mask: `taskset -c 0` gives 1).
+std::size_t available_cpus();
+
+/// Threads the loops use: set_thread_count's value when set, else the
+/// environment's TEMPOMESH_THREADS (a positive integer), else available_cpus().
+std::size_t thread_count();
+
+/// Sets the threads the loops use (0: back to the default). Resizes the pool
+/// when no loop is running; call it before the work, not from inside a loop.
+void set_thread_count(std::size_t threads);
+
+namespace detail {
+/// Runs chunk(0) .. chunk(chunks - 1) on the pool and the calling thread;
+/// returns when all are done and rethrows the first exception one threw.
+void run_chunks(std::size_t chunks, const std::function<void(std::size_t)>& chunk);
+}  // namespace detail
+
+/// Calls fn(begin, end) on contiguous chunks of [0, n), one chunk per thread
+/// (at most thread_count(), at least min_chunk elements each); rethrows the
+/// first exception a chunk threw.
 template <typename Fn>
 void parallel_for(std::size_t n, Fn&& fn, std::size_t min_chunk = 1024) {
-  const std::size_t hw = std::max(1u, std::thread::hardware_concurrency());
-  const std::size_t threads = std::min(hw, std::max<std::size_t>(1, n / std::max<std::size_t>(1, min_chunk)));
-  if (threads <= 1) {
+  const std::size_t chunks =
+      std::min(thread_count(), std::max<std::size_t>(1, n / std::max<std::size_t>(1, min_chunk)));
+  if (chunks <= 1) {
     fn(std::size_t{0}, n);
     return;
   }
-  std::exception_ptr error;
-  std::mutex mutex;
-  std::vector<std::thread> pool;
-  const std::size_t chunk = (n + threads - 1) / threads;
-  for (std::size_t t = 0; t < threads; ++t) {
-    const std::size_t b = t * chunk, e = std::min(n, b + chunk);
-    if (b >= e) break;
-    pool.emplace_back([&, b, e] {
-      try {
-        fn(b, e);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mutex);
-        if (!error) error = std::current_exception();
-      }
-    });
-  }
-  for (auto& th : pool) th.join();
-  if (error) std::rethrow_exception(error);
+  const std::size_t size = (n + chunks - 1) / chunks;
+  detail::run_chunks(chunks, [&](std::size_t c) {
+    const std::size_t b = c * size, e = std::min(n, b + size);
+    if (b < e) fn(b, e);
+  });
 }
+
+/// Work started on the pool that the caller collects later (a tree built while
+/// other work goes on). With one thread it runs when `wait` is called.
+class BackgroundTask {
+ public:
+  explicit BackgroundTask(std::function<void()> work);
+  BackgroundTask(const BackgroundTask&) = delete;
+  BackgroundTask& operator=(const BackgroundTask&) = delete;
+  /// Waits for the work (helping with the pool's queue meanwhile) and
+  /// rethrows what it threw.
+  void wait();
+  ~BackgroundTask();  ///< Waits; what the work threw is dropped.
+
+ private:
+  struct State;
+  std::shared_ptr<State> state_;
+};
 
 }  // namespace tempomesh

@@ -46,38 +46,29 @@ bool face_turn_ok(const Vec3& before, const Vec3& after, double min_area2) {
   return d > 0 && d * d > kMaxTurnCos * kMaxTurnCos * la * lb;
 }
 
-/// A BVH of the input (closest points only, no signs) built on its own thread.
+/// A BVH of the input (closest points only, no signs) built on the thread pool
+/// while the caller goes on (with one thread: when it is first needed).
 class BackgroundBvh {
  public:
   explicit BackgroundBvh(const Mesh& mesh)
-      : thread_([this, &mesh] {
-          try {
-            bvh_ = std::make_unique<TriangleBvh>(mesh, /*signs=*/false);
-          } catch (...) {
-            error_ = std::current_exception();
-          }
-        }) {}
+      : task_([this, &mesh] { bvh_ = std::make_unique<TriangleBvh>(mesh, /*signs=*/false); }) {}
   BackgroundBvh(const BackgroundBvh&) = delete;
   BackgroundBvh& operator=(const BackgroundBvh&) = delete;
-  ~BackgroundBvh() {
-    if (thread_.joinable()) thread_.join();
-  }
+  ~BackgroundBvh() = default;
   /// Waits for the build and frees the tree.
   void release() {
-    if (thread_.joinable()) thread_.join();
+    task_.wait();
     bvh_.reset();
   }
   /// Waits for the build; rethrows what it threw.
   const TriangleBvh& get() {
-    if (thread_.joinable()) thread_.join();
-    if (error_) std::rethrow_exception(error_);
+    task_.wait();
     return *bvh_;
   }
 
  private:
   std::unique_ptr<TriangleBvh> bvh_;
-  std::exception_ptr error_;
-  std::thread thread_;  // last: starts once the members it writes exist
+  BackgroundTask task_;  // last: starts once the members it writes exist
 };
 
 template <typename Fn>

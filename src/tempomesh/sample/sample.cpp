@@ -2,6 +2,7 @@
 
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/files.h"
+#include "tempomesh/core/parallel.h"
 #include "tempomesh/core/topology.h"
 #include "tempomesh/io/io.h"
 
@@ -187,22 +188,18 @@ Mesh polygonize(const Vec3& lo, const Vec3& hi, double h, const Vec3& shift) {
   auto pos = [&](int i, int j, int k) { return Vec3(origin + h * Vec3(i, j, k)); };
   std::vector<double> f(static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny) *
                         static_cast<std::size_t>(nz));
-  {
-    const unsigned threads = std::max(1u, std::min(4u, std::thread::hardware_concurrency()));
-    std::vector<std::thread> pool;
-    for (unsigned t = 0; t < threads; ++t) {
-      pool.emplace_back([&, t] {
-        for (int k = static_cast<int>(t); k < nz; k += static_cast<int>(threads))
+  parallel_for(
+      static_cast<std::size_t>(nz),
+      [&](std::size_t k0, std::size_t k1) {
+        for (auto k = static_cast<int>(k0); k < static_cast<int>(k1); ++k)
           for (int j = 0; j < ny; ++j)
             for (int i = 0; i < nx; ++i) {
               double v = rest_field(pos(i, j, k));
               if (std::abs(v) < 1e-7 * h) v = 1e-7 * h;  // keep the surface off grid points
               f[static_cast<std::size_t>(id(i, j, k))] = v;
             }
-      });
-    }
-    for (auto& th : pool) th.join();
-  }
+      },
+      1);
   Mesh out;
   std::unordered_map<std::int64_t, std::uint32_t> edge_vertex;
   auto edge_point = [&](std::int64_t a, const Vec3& pa, std::int64_t b, const Vec3& pb) -> std::uint32_t {

@@ -1,0 +1,227 @@
+#include "tempomesh/core/parallel.h"
+
+#include <pthread.h>
+#include <sched.h>
+
+#include <atomic>
+#include <condition_variable>
+#include <csignal>
+#include <cstdlib>
+#include <deque>
+#include <exception>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <utility>
+#include <vector>
+
+namespace tempomesh {
+namespace {
+
+/// Workers and a queue of tasks; the threads that wait on a loop help run it.
+class Pool {
+ public:
+  static Pool& instance() {
+    static Pool pool;
+    return pool;
+  }
+  Pool(const Pool&) = delete;
+  Pool& operator=(const Pool&) = delete;
+
+  /// Makes sure there are `workers` threads (stops extra ones). A loop nested
+  /// in a worker's task never resizes (it would wait for itself).
+  void resize(std::size_t workers) {
+    if (in_worker_) return;
+    std::lock_guard<std::mutex> resizing(resize_mutex_);
+    if (workers == threads_.size()) return;
+    stop_all();
+    // Workers inherit a mask that blocks the asynchronous signals.
+    sigset_t all, old;
+    sigfillset(&all);
+    pthread_sigmask(SIG_SETMASK, &all, &old);
+    for (std::size_t i = 0; i < workers; ++i) threads_.emplace_back([this] { work(); });
+    pthread_sigmask(SIG_SETMASK, &old, nullptr);
+  }
+
+  void submit(std::function<void()> task) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      queue_.push_back(std::move(task));
+    }
+    wake_.notify_one();
+  }
+
+  /// Runs one queued task on the calling thread; false when none is queued.
+  bool run_one() {
+    std::function<void()> task;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (queue_.empty()) return false;
+      task = std::move(queue_.front());
+      queue_.pop_front();
+    }
+    task();
+    return true;
+  }
+
+  ~Pool() { stop_all(); }
+
+ private:
+  Pool() = default;
+
+  void work() {
+    in_worker_ = true;
+    for (;;) {
+      std::function<void()> task;
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        wake_.wait(lock, [&] { return stop_ || !queue_.empty(); });
+        if (queue_.empty()) return;  // stopping, nothing left
+        task = std::move(queue_.front());
+        queue_.pop_front();
+      }
+      task();
+    }
+  }
+
+  void stop_all() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    wake_.notify_all();
+    for (auto& t : threads_) t.join();
+    threads_.clear();
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = false;
+  }
+
+  static thread_local bool in_worker_;
+  std::mutex resize_mutex_, mutex_;
+  std::condition_variable wake_;
+  std::deque<std::function<void()>> queue_;
+  std::vector<std::thread> threads_;
+  bool stop_ = false;
+};
+
+thread_local bool Pool::in_worker_ = false;
+
+std::atomic<std::size_t> g_threads{0};  // 0: not set
+
+std::size_t default_threads() {
+  if (const char* env = std::getenv("TEMPOMESH_THREADS")) {
+    char* end = nullptr;
+    const unsigned long n = std::strtoul(env, &end, 10);
+    if (end != env && *end == '\0' && n > 0 && n <= 1024) return n;
+  }
+  return available_cpus();
+}
+
+/// Completion of one set of tasks, waited on by the thread that started them.
+struct Completion {
+  std::mutex mutex;
+  std::condition_variable done;
+  std::size_t left = 0;
+  std::exception_ptr error;
+
+  void finish(std::exception_ptr e) {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (e && !error) error = e;
+    if (--left == 0) done.notify_all();
+  }
+  /// Helps with the pool's queue until every task has finished.
+  void wait() {
+    Pool& pool = Pool::instance();
+    for (;;) {
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (left == 0) return;
+      }
+      if (pool.run_one()) continue;
+      std::unique_lock<std::mutex> lock(mutex);
+      done.wait(lock, [&] { return left == 0; });
+      return;
+    }
+  }
+};
+
+}  // namespace
+
+std::size_t available_cpus() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof set, &set) == 0) {
+    const int n = CPU_COUNT(&set);
+    if (n > 0) return static_cast<std::size_t>(n);
+  }
+  return std::max(1u, std::thread::hardware_concurrency());
+}
+
+std::size_t thread_count() {
+  std::size_t n = g_threads.load(std::memory_order_relaxed);
+  if (n == 0) {
+    static const std::size_t fallback = default_threads();
+    n = fallback;
+  }
+  return n;
+}
+
+void set_thread_count(std::size_t threads) { g_threads.store(threads, std::memory_order_relaxed); }
+
+namespace detail {
+
+void run_chunks(std::size_t chunks, const std::function<void(std::size_t)>& chunk) {
+  Pool& pool = Pool::instance();
+  pool.resize(thread_count() - 1);
+  Completion completion;
+  completion.left = chunks - 1;
+  for (std::size_t c = 1; c < chunks; ++c) {
+    pool.submit([&completion, &chunk, c] {
+      std::exception_ptr error;
+      try {
+        chunk(c);
+      } catch (...) {
+        error = std::current_exception();
+      }
+      completion.finish(error);
+    });
+  }
+  std::exception_ptr first;
+  try {
+    chunk(0);
+  } catch (...) {
+    first = std::current_exception();
+  }
+  completion.wait();  // the others reference `chunk`: wait for them even after an exception
+  if (first) std::rethrow_exception(first);
+  if (completion.error) std::rethrow_exception(completion.error);
+}
+
+}  // namespace detail
+
+struct BackgroundTask::State {
+  Completion completion;
+};
+
+BackgroundTask::BackgroundTask(std::function<void()> work) : state_(std::make_shared<State>()) {
+  state_->completion.left = 1;
+  if (thread_count() > 1) Pool::instance().resize(thread_count() - 1);
+  Pool::instance().submit([state = state_, work = std::move(work)] {
+    std::exception_ptr error;
+    try {
+      work();
+    } catch (...) {
+      error = std::current_exception();
+    }
+    state->completion.finish(error);
+  });
+}
+
+void BackgroundTask::wait() {
+  state_->completion.wait();
+  if (state_->completion.error) std::rethrow_exception(std::exchange(state_->completion.error, nullptr));
+}
+
+BackgroundTask::~BackgroundTask() { state_->completion.wait(); }
+
+}  // namespace tempomesh
