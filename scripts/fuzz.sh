@@ -1,30 +1,107 @@
 #!/usr/bin/env bash
-# Builds the decoder's libFuzzer target (clang, ASan + UBSan) and runs it for a
-# bounded time over a corpus seeded with tests/codec/streams/. It compiles the
-# decoder's sources alone (no encoder, no Eigen sparse solver): what the decoder
-# needs is exactly these files and the core.
-# Usage: scripts/fuzz.sh [SECONDS]   (default 60; TEMPOMESH_FUZZ_SECONDS too)
+# Builds the libFuzzer targets (clang, ASan + UBSan) and runs each for a bounded
+# time with memory and time limits:
+#   fuzz_decode      the .tmv decoder, from the decoder's sources alone (no
+#                    encoder, no Eigen sparse solver), seeded with tests/codec/streams/;
+#   fuzz_read_obj/ply/off/gltf/glb/drc
+#                    the mesh readers (tests/io/fuzz_read.cpp, one binary per
+#                    format), seeded with real files from ../shared/data (where
+#                    present), small meshes the CLI writes and tests/hostile/files/.
+# Usage: scripts/fuzz.sh [SECONDS] [TARGET...]
+#   SECONDS: the decoder's time (default 60; TEMPOMESH_FUZZ_SECONDS too); each
+#   reader gets half of it. TARGETs: a subset (decode obj ply off gltf glb drc).
+# A finding (crash, leak, time-out, memory limit, an exception other than
+# tempomesh::Error) fails the script; its input is kept in build-fuzz/.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 seconds=${1:-${TEMPOMESH_FUZZ_SECONDS:-60}}
+shift || true
+targets=${*:-decode obj ply off gltf glb drc}
+reader_seconds=$(( seconds / 2 > 0 ? seconds / 2 : 1 ))
 out=$root/build-fuzz
-mkdir -p "$out/corpus"
+mkdir -p "$out/obj"
 src=$root/src/tempomesh
-clang++ -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
-  -I "$root/src" -I /usr/include/eigen3 \
-  "$root/tests/codec/fuzz_decode.cpp" "$src/codec/key_coder.cpp" "$src/codec/detail/inter_state.cpp" \
-  "$src/codec/inter_decoder.cpp" "$src/codec/detail/container.cpp" "$src/codec/stream_reader.cpp" \
-  "$src/core/mesh.cpp" "$src/core/geometry.cpp" "$src/core/topology.cpp" "$src/core/files.cpp" -lfmt -o "$out/fuzz_decode"
-# Seeds: every test stream whole (mode 0) and from its first key block on (mode 1).
-for f in "$root"/tests/codec/streams/v*/*.tmv; do
-  name=$(basename "$f" .tmv)
-  { printf '\x00'; cat "$f"; } > "$out/corpus/0_$name"
-  if [ "$(stat -c %s "$f")" -gt 200 ]; then
-    { printf '\x01'; tail -c +145 "$f"; } > "$out/corpus/1_$name"
+data=${TEMPOMESH_DATA:-$root/../shared/data}
+flags=(-std=c++20 -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=undefined -I "$root/src"
+  -I /usr/include/eigen3)
+limits=(-rss_limit_mb=2048 -malloc_limit_mb=512 -timeout=10 -print_final_stats=1)
+export ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1
+
+# One object per source, compiled once for every target that needs it.
+object() {
+  local source=$1 name
+  name=$(echo "${source#"$src"/}" | tr '/' '_')
+  name=$out/obj/${name%.cpp}.o
+  if [ ! -f "$name" ] || [ "$source" -nt "$name" ]; then
+    clang++ "${flags[@]}" -fsanitize=fuzzer-no-link -DTINYGLTF_NO_STB_IMAGE -DTINYGLTF_NO_STB_IMAGE_WRITE -w \
+      -c "$source" -o "$name"
   fi
+  echo "$name"
+}
+core=()
+for f in mesh geometry topology files parallel; do core+=("$(object "$src/core/$f.cpp")"); done
+
+run_target() {  # name corpus seconds [max_len]
+  local name=$1 corpus=$2 time=$3 max_len=${4:-}
+  echo "-- $name: ${time} s, corpus of $(find "$out/$corpus" -type f | wc -l) inputs"
+  (cd "$out" && "./$name" "$corpus" -max_total_time="$time" "${limits[@]}" ${max_len:+-max_len=$max_len} 2>&1 |
+    tail -n 12)
+}
+
+if [[ " $targets " == *" decode "* ]]; then
+  decoder=()
+  for f in codec/key_coder codec/detail/inter_state codec/inter_decoder codec/detail/container codec/stream_reader; do
+    decoder+=("$(object "$src/$f.cpp")")
+  done
+  clang++ "${flags[@]}" -fsanitize=fuzzer "$root/tests/codec/fuzz_decode.cpp" "${decoder[@]}" "${core[@]}" -lfmt \
+    -lpthread -o "$out/fuzz_decode"
+  mkdir -p "$out/corpus"
+  # Seeds: every test stream whole (mode 0) and from its first key block on (mode 1).
+  for f in "$root"/tests/codec/streams/v*/*.tmv "$root"/tests/hostile/files/*.tmv; do
+    name=$(basename "$f" .tmv)
+    { printf '\x00'; cat "$f"; } > "$out/corpus/0_$name"
+    if [ "$(stat -c %s "$f")" -gt 200 ]; then
+      { printf '\x01'; tail -c +145 "$f"; } > "$out/corpus/1_$name"
+    fi
+  done
+  printf '\x02\x00\x00\x00\x00' > "$out/corpus/2_zero"
+  run_target fuzz_decode corpus "$seconds"
+fi
+
+readers=()
+for f in io obj ply off draco gltf detail/tiny_gltf_impl; do readers+=("$(object "$src/io/$f.cpp")"); done
+reader_main=$root/tests/io/fuzz_read.cpp
+
+# Seeds the CLI writes: small remeshed meshes in every format, a textured
+# sample frame (its MTL after a "#mtl" line, as fuzz_read.cpp splits it).
+seeds=$out/seeds
+mkdir -p "$seeds"
+cli=$root/build/apps/tempomesh/tempomesh
+if [ -x "$cli" ] && [ ! -f "$seeds/done" ]; then
+  "$cli" sample --frames 1 --faces 600 --texture-size 16 -o "$seeds/sample" -y >/dev/null
+  for ext in obj ply off; do
+    "$cli" remesh "$seeds/sample/frames/00000.obj" -o "$seeds/small.$ext" --target-vertices 120 --samples 1000 \
+      -y >/dev/null
+  done
+  { sed 's/^mtllib .*/mtllib m.mtl/' "$seeds/sample/frames/00000.obj"; echo '#mtl'
+    cat "$seeds/sample/frames/00000.mtl"; } > "$seeds/textured.obj"
+  touch "$seeds/done"
+fi
+
+for ext in obj ply off gltf glb drc; do
+  [[ " $targets " == *" $ext "* ]] || continue
+  clang++ "${flags[@]}" -fsanitize=fuzzer "-DTEMPOMESH_FUZZ_EXT=\".$ext\"" "$reader_main" "${readers[@]}" \
+    "${core[@]}" -ldraco -lfmt -lpthread -o "$out/fuzz_read_$ext"
+  corpus=$out/corpus_$ext
+  mkdir -p "$corpus"
+  for f in "$seeds"/*."$ext" "$root"/tests/hostile/files/*."$ext"; do
+    [ -f "$f" ] && cp "$f" "$corpus/"
+  done
+  max_len=65536
+  case $ext in  # real files of the shared data, the smallest few
+    off) find "$data" -name '*.off' -size -200k 2>/dev/null | head -n 4 | xargs -r cp -t "$corpus/"; max_len=262144 ;;
+    glb) find "$data" -name '*.glb' -size -200k 2>/dev/null | head -n 3 | xargs -r cp -t "$corpus/"; max_len=262144 ;;
+    drc) find "$data" -name '*.drc' 2>/dev/null | sort | head -n 2 | xargs -r cp -t "$corpus/"; max_len=262144 ;;
+  esac
+  run_target "fuzz_read_$ext" "corpus_$ext" "$reader_seconds" "$max_len"
 done
-printf '\x02\x00\x00\x00\x00' > "$out/corpus/2_zero"
-cd "$out"
-ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-  ./fuzz_decode corpus -max_total_time="$seconds" -rss_limit_mb=2048 -malloc_limit_mb=512 -timeout=10 \
-  -print_final_stats=1 2>&1 | tail -n 25

@@ -3,12 +3,13 @@
 # errors; checks the layering; runs every test; checks the installed library
 # (headers alone, examples/consumer through the CMake package and pkg-config,
 # the subproject build); runs clang-tidy; builds again under AddressSanitizer +
-# UBSan and runs the tests once more; fuzzes the stream decoder for a bounded
-# time (scripts/fuzz.sh).
+# UBSan and runs the tests once more; fuzzes the stream decoder and each mesh
+# reader for a bounded time (scripts/fuzz.sh).
 # Usage: scripts/test.sh            (all passes)
 #        TEMPOMESH_SKIP_ASAN=1 scripts/test.sh   (no sanitizer pass)
 #        TEMPOMESH_SKIP_TIDY=1 scripts/test.sh   (no clang-tidy pass)
-#        TEMPOMESH_FUZZ_SECONDS=N scripts/test.sh (fuzz N seconds, default 60; 0: skip)
+#        TEMPOMESH_FUZZ_SECONDS=N scripts/test.sh (the decoder N seconds, each reader N/2;
+#                                                  default 60; 0: skip)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -42,6 +43,6 @@ fi
 
 fuzz_seconds=${TEMPOMESH_FUZZ_SECONDS:-60}
 if [ "$fuzz_seconds" != 0 ]; then
-  echo "== fuzzing the stream decoder (${fuzz_seconds} s)"
+  echo "== fuzzing the stream decoder (${fuzz_seconds} s) and the mesh readers ($((fuzz_seconds / 2)) s each)"
   bash scripts/fuzz.sh "$fuzz_seconds"
 fi

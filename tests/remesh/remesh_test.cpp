@@ -364,3 +364,27 @@ TEST(Remesh, RealFramesStayManifoldWithTheirCharts) {
 
 }  // namespace
 }  // namespace tempomesh
+
+namespace tempomesh {
+namespace {
+
+TEST(Remesh, NoZeroAreaFaceWhereInputVerticesCoincide) {
+  // Liam frame 50 at ratio 0.5, UV seams kept: two vertices ended at one point
+  // (the collapse rules for lines and corners kept them apart) and both faces
+  // of their zero-length edge had zero area (min angle 0, max 180 degrees).
+  const auto frame = test::data_dir() / "liam_volumetric_uvol/geometry_draco/00050.drc";
+  if (!std::filesystem::exists(frame)) GTEST_SKIP() << "data not found: " << frame;
+  RemeshOptions o;
+  o.target_ratio = 0.5;
+  const Mesh m = remesh(read_mesh(frame), o).mesh;
+  std::size_t zero = 0;
+  for (const Tri& t : m.faces) {
+    const Vec3 &a = m.positions[t[0]], &b = m.positions[t[1]], &c = m.positions[t[2]];
+    const double longest2 = std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()});
+    zero += (b - a).cross(c - a).norm() <= 1e-9 * longest2;
+  }
+  EXPECT_EQ(zero, 0u);
+}
+
+}  // namespace
+}  // namespace tempomesh

@@ -109,6 +109,7 @@ class Remesher {
     timed(t.angle, [&] {
       angle_pass();
       for (int round = 0; round < 3 && repair_bad_triangles(); ++round) angle_pass();
+      merge_coincident();
       m_.compact();
     });
   }
@@ -609,6 +610,23 @@ class Remesher {
       }
     }
     return true;
+  }
+
+  /// A key frame must hold no degenerate triangle. Two vertices at one point
+  /// (the ends of a zero-length edge, as where an input's cracked seam lines
+  /// meet) make both faces of that edge degenerate, and the collapse rules for
+  /// lines and corners keep them apart; merging them moves no point and bends
+  /// no line, so only the topology (the link condition) is checked here.
+  void merge_coincident() {
+    const double tiny2 = 1e-18 * L_ * L_;
+    for (const Halfedge h : m_.halfedges()) {
+      if (!live(h) || m_.squared_length(h) > tiny2) continue;
+      const Halfedge o = m_.opp(h);
+      if (m_.collapse_is_topologically_ok(h))
+        m_.collapse(h);
+      else if (o.valid() && live(o) && m_.collapse_is_topologically_ok(o))
+        m_.collapse(o);
+    }
   }
 
   /// Flips on the triangles still outside [min_angle, max_angle], kept where
