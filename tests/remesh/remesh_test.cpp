@@ -388,3 +388,47 @@ TEST(Remesh, NoZeroAreaFaceWhereInputVerticesCoincide) {
 
 }  // namespace
 }  // namespace tempomesh
+
+namespace tempomesh {
+namespace {
+
+TEST(Remesh, WithoutSeamsEachFaceTakesItsNearestChartsUvs) {
+  // A cube with six UV charts remeshed without keeping the seams: a face inside
+  // one side of the cube gets that side's UVs (looked up in the chart of its
+  // own nearest input face, not in one chart for the whole component).
+  const Mesh in = test::cube(2.0, true);
+  RemeshOptions o;
+  o.target_edge = 0.25;
+  o.keep_uv_seams = false;
+  o.feature_angle = 0.0;  // no features either: one region for the whole cube
+  const Mesh out = remesh(in, o).mesh;
+  ASSERT_TRUE(out.has_uvs());
+  const TriangleBvh bvh(in);
+  std::size_t inside = 0;
+  double worst = 0.0;
+  for (std::size_t f = 0; f < out.faces.size(); ++f) {
+    const Tri& t = out.faces[f];
+    // On one side of the cube ([0, 2]^3): a coordinate at 0 or 2 for all three
+    // corners, the others away from the cube's edges.
+    int side = -1;
+    for (int a = 0; a < 3; ++a) {
+      bool all = true;
+      for (int k = 0; k < 3; ++k) all = all && std::abs(std::abs(out.positions[t[k]][a] - 1.0) - 1.0) < 1e-9;
+      if (all) side = a;
+    }
+    if (side < 0) continue;
+    bool interior = true;
+    for (int k = 0; k < 3; ++k)
+      for (int a = 0; a < 3; ++a)
+        if (a != side && std::abs(out.positions[t[k]][a] - 1.0) > 0.7) interior = false;
+    if (!interior) continue;
+    ++inside;
+    for (int k = 0; k < 3; ++k)
+      worst = std::max(worst, (out.uvs[out.uv_faces[f][k]] - uv_at(in, bvh, out.positions[t[k]])).norm());
+  }
+  EXPECT_GT(inside, 50u);
+  EXPECT_LT(worst, 1e-6);
+}
+
+}  // namespace
+}  // namespace tempomesh

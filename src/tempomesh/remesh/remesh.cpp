@@ -770,7 +770,8 @@ RemeshResult remesh(const Mesh& input, const RemeshOptions& options) {
       src.has_uvs() ? remesher->face_origins() : std::vector<std::uint32_t>{};
   remesher.reset();  // its half-edge mesh and caches are not needed any more: keep the peak low
   if (src.has_uvs())
-    timed(rep.phases.uv, [&] { detail::transfer_uvs(src, bvh.get(), r.mesh, constrained, origin); });
+    timed(rep.phases.uv,
+          [&] { detail::transfer_uvs(src, bvh.get(), r.mesh, constrained, origin, options.keep_uv_seams); });
   bvh.release();
   r.mesh.texture_path = input.texture_path;
   r.mesh.material_name = input.material_name;

@@ -10,7 +10,8 @@
 namespace tempomesh::detail {
 
 void transfer_uvs(const Mesh& in, const TriangleBvh& bvh, Mesh& out,
-                  const std::vector<std::uint64_t>& constrained, const std::vector<std::uint32_t>& origin) {
+                  const std::vector<std::uint64_t>& constrained, const std::vector<std::uint32_t>& origin,
+                  bool seams_kept) {
   Mesh uv_mesh;
   uv_mesh.positions.resize(in.uvs.size());
   uv_mesh.faces = in.uv_faces;
@@ -75,7 +76,10 @@ void transfer_uvs(const Mesh& in, const TriangleBvh& bvh, Mesh& out,
     for (std::size_t of = b; of < e; ++of) {
       const Tri& t = out.faces[of];
       const Vec3 c = centroid(t);
-      const std::uint32_t chart = region_chart[parent[of]];
+      // With the seams kept, a region lies in one chart; without, a region is a
+      // whole component and each face keeps the chart of its nearest input
+      // face (a lookup near it, not across the atlas: 10 s on a Liam frame).
+      const std::uint32_t chart = seams_kept ? region_chart[parent[of]] : chart_of[nearest[of]];
       for (std::size_t k = 0; k < 3; ++k) {
         const Vec3& p = out.positions[t[k]];
         const std::uint32_t f = bvh.closest_in_group(p + 1e-3 * (c - p), nearest[of], chart_of, chart).face;
@@ -98,8 +102,8 @@ void transfer_uvs(const Mesh& in, const TriangleBvh& bvh, Mesh& out,
   for (std::uint32_t f = 0; f < nf; ++f)
     for (std::uint32_t k = 0; k < 3; ++k) {
       const Vec2& uv = corner_uv[3 * f + k];
-      corners[3 * f + k] = {out.faces[f][k], region_chart[parent[f]], std::llround(uv.x() * 1e7),
-                            std::llround(uv.y() * 1e7), 3 * f + k};
+      corners[3 * f + k] = {out.faces[f][k], seams_kept ? region_chart[parent[f]] : chart_of[nearest[f]],
+                            std::llround(uv.x() * 1e7), std::llround(uv.y() * 1e7), 3 * f + k};
     }
   std::sort(corners.begin(), corners.end(),
             [](const Corner& a, const Corner& b) { return a.key() < b.key(); });

@@ -21,8 +21,11 @@ namespace tempomesh::detail {
 /// equal UVs (to 1e-7) share one UV index. `origin` (an input face per output
 /// face, near it) seeds the searches.
 /// `bvh` is the input's (no signs needed); `constrained` lists the output's
-/// constrained edges as (min vertex << 32 | max vertex), sorted.
+/// constrained edges as (min vertex << 32 | max vertex), sorted. Without
+/// `seams_kept` the seams cut nothing, so each face takes the chart of its own
+/// nearest input face instead of its region's.
 void transfer_uvs(const Mesh& in, const TriangleBvh& bvh, Mesh& out,
-                  const std::vector<std::uint64_t>& constrained, const std::vector<std::uint32_t>& origin);
+                  const std::vector<std::uint64_t>& constrained, const std::vector<std::uint32_t>& origin,
+                  bool seams_kept = true);
 
 }  // namespace tempomesh::detail
