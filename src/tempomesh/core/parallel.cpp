@@ -124,7 +124,7 @@ struct Completion {
   std::size_t left = 0;
   std::exception_ptr error;
 
-  void finish(std::exception_ptr e) {
+  void finish(const std::exception_ptr& e) {
     std::lock_guard<std::mutex> lock(mutex);
     if (e && !error) error = e;
     if (--left == 0) done.notify_all();
