@@ -266,6 +266,10 @@ TEST_F(HostileOutputs, OddArgumentsGetAMessageNotAnInternalError) {
                                    " --error-map '" + (dir / "%s%n.ply").string() + "'",
                                dir),
                  "%s%n.ply", "not a pattern for one frame number");
+  expect_refused(
+      test::run_cli("info --clip 99999999999999999999 " + (kFiles / "gltf_clip_of_1e9_seconds.gltf").string(),
+                    dir),
+      "gltf_clip_of_1e9_seconds.gltf", "no animation clip '99999999999999999999' (have: clip0)");
   // A file name that is not UTF-8 in a --json report: replaced, not refused (after the outputs were written).
   std::filesystem::create_directories(dir / "odd");
   std::filesystem::copy_file(dir / "s/frames/00000.obj", dir / "odd" / "fr\xff\xfeme.obj");
