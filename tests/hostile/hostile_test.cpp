@@ -73,6 +73,14 @@ TEST(Hostile, PlyElementWithoutPropertiesAndAHugeCountIsSkipped) {
   EXPECT_NE(r.out.find("\"faces\": 1"), std::string::npos) << r.out;
 }
 
+TEST(Hostile, PlyAsciiListCountBeyondItsTypeIsRefused) {
+  TempDir dir;
+  // Found by fuzzing: an ASCII list count declared "uchar" read as 4.4e102,
+  // then converted to a size (undefined behaviour; UBSan stopped on it).
+  expect_refused(test::run_cli("info " + (kFiles / "ply_ascii_list_count_4e102.ply").string(), dir, 30),
+                 "ply_ascii_list_count_4e102.ply", "file is truncated (list of");
+}
+
 TEST(Hostile, MaterialLibrariesThatAreNotFilesAreRefused) {
   TempDir dir;
   expect_refused(test::run_cli("info " + (kFiles / "obj_mtllib_dev_zero.obj").string(), dir, 30),

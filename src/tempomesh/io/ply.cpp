@@ -75,6 +75,18 @@ class BodyReader {
   }
   [[nodiscard]] std::size_t remaining() const { return body_.size() - pos_; }
 
+  /// A list's length, read as `t`: a whole number no larger than the bytes
+  /// left (every value takes at least one). An ASCII count is not bounded by
+  /// its declared type ("uchar" may say 4e102), so it is checked as read,
+  /// before it becomes a size (found by fuzzing).
+  std::size_t read_list_length(Type t) {
+    const double n = read(t);
+    if (!(n >= 0) || n != std::floor(n)) fail("bad list length");
+    if (n > static_cast<double>(remaining()))
+      fail(fmt::format("file is truncated (list of {:.0f} values, {} bytes left)", n, remaining()));
+    return static_cast<std::size_t>(n);
+  }
+
   double read(Type t) {
     if (format_ == Format::ascii) return read_ascii(t);
     const std::size_t n = type_size(t);
@@ -293,9 +305,8 @@ Mesh read_ply(const std::filesystem::path& path, const ReadOptions& options) {
         for (std::size_t k = 0; k < e.properties.size(); ++k) {
           const Property& p = e.properties[k];
           if (p.is_list) {
-            const double n = in.read(p.count_type);
-            if (n < 0) in.fail("negative list length");
-            for (std::size_t j = 0; j < static_cast<std::size_t>(n); ++j) in.read(p.type);
+            const std::size_t n = in.read_list_length(p.count_type);
+            for (std::size_t j = 0; j < n; ++j) in.read(p.type);
             row[k] = 0.0;
           } else {
             row[k] = in.read(p.type);
@@ -333,13 +344,7 @@ Mesh read_ply(const std::filesystem::path& path, const ReadOptions& options) {
             in.read(p.type);
             continue;
           }
-          const double n = in.read(p.count_type);
-          if (n < 0) in.fail("negative list length");
-          const auto count = static_cast<std::size_t>(n);
-          if (count > in.remaining()) {
-            in.fail(
-                fmt::format("file is truncated (list of {} values, {} bytes left)", count, in.remaining()));
-          }
+          const std::size_t count = in.read_list_length(p.count_type);
           for (std::size_t j = 0; j < count; ++j) {
             const double x = in.read(p.type);
             if (static_cast<int>(k) == ii) {
@@ -396,11 +401,8 @@ Mesh read_ply(const std::filesystem::path& path, const ReadOptions& options) {
             in.read(p.type);
             continue;
           }
-          const double n = in.read(p.count_type);
-          if (n < 0) in.fail("negative list length");
-          if (static_cast<std::size_t>(n) > in.remaining())
-            in.fail("file is truncated (list longer than the rest)");
-          for (std::size_t j = 0; j < static_cast<std::size_t>(n); ++j) in.read(p.type);
+          const std::size_t n = in.read_list_length(p.count_type);
+          for (std::size_t j = 0; j < n; ++j) in.read(p.type);
         }
       }
     }
