@@ -12,21 +12,8 @@
 namespace tempomesh {
 namespace {
 
-std::string slurp(const std::filesystem::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
-/// Names in `dir` (hidden ones too), sorted.
-std::vector<std::string> listing(const std::filesystem::path& dir) {
-  std::vector<std::string> names;
-  for (const auto& e : std::filesystem::directory_iterator(dir))
-    names.push_back(e.path().filename().string());
-  std::sort(names.begin(), names.end());
-  return names;
-}
+using test::listing;
+std::string slurp(const std::filesystem::path& p) { return test::read_text(p); }
 
 TEST(Files, ReadsARegularFileWhole) {
   test::TempDir dir;

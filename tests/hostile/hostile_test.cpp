@@ -23,21 +23,8 @@ using test::TempDir;
 
 const std::filesystem::path kFiles = TEMPOMESH_HOSTILE_FILES;
 
-std::string slurp(const std::filesystem::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
-/// Every name in `dir`, hidden ones too, sorted.
-std::vector<std::string> listing(const std::filesystem::path& dir) {
-  std::vector<std::string> names;
-  for (const auto& e : std::filesystem::directory_iterator(dir))
-    names.push_back(e.path().filename().string());
-  std::sort(names.begin(), names.end());
-  return names;
-}
+using test::listing;
+std::string slurp(const std::filesystem::path& p) { return test::read_text(p); }
 
 /// Exit 1 (an error, not a crash or a time-out) with one line on stderr naming `file` and saying `what`.
 void expect_refused(const CliResult& r, const std::string& file, const std::string& what) {
