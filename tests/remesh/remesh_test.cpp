@@ -368,22 +368,26 @@ TEST(Remesh, RealFramesStayManifoldWithTheirCharts) {
 namespace tempomesh {
 namespace {
 
-TEST(Remesh, NoZeroAreaFaceWhereInputVerticesCoincide) {
-  // Liam frame 50 at ratio 0.5, UV seams kept: two vertices ended at one point
-  // (the collapse rules for lines and corners kept them apart) and both faces
-  // of their zero-length edge had zero area (min angle 0, max 180 degrees).
-  const auto frame = test::data_dir() / "liam_volumetric_uvol/geometry_draco/00050.drc";
-  if (!std::filesystem::exists(frame)) GTEST_SKIP() << "data not found: " << frame;
-  RemeshOptions o;
-  o.target_ratio = 0.5;
-  const Mesh m = remesh(read_mesh(frame), o).mesh;
-  std::size_t zero = 0;
-  for (const Tri& t : m.faces) {
-    const Vec3 &a = m.positions[t[0]], &b = m.positions[t[1]], &c = m.positions[t[2]];
-    const double longest2 = std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()});
-    zero += (b - a).cross(c - a).norm() <= 1e-9 * longest2;
+TEST(Remesh, NoFlatFaceOnLiam) {
+  // Liam at ratio 0.5, UV seams kept. Frame 50: two vertices ended at one point
+  // (the collapse rules for lines and corners kept them apart) and both faces of
+  // their zero-length edge had zero area. Frames 225 and 249: two seams along
+  // one straight line left flat caps between them (smallest angle 0, largest
+  // 180 degrees). All 250 frames were checked once: smallest angle 0.089 degrees.
+  for (const char* name : {"00050.drc", "00225.drc", "00249.drc"}) {
+    const auto frame = test::data_dir() / "liam_volumetric_uvol/geometry_draco" / name;
+    if (!std::filesystem::exists(frame)) GTEST_SKIP() << "data not found: " << frame;
+    RemeshOptions o;
+    o.target_ratio = 0.5;
+    const Mesh m = remesh(read_mesh(frame), o).mesh;
+    std::size_t flat = 0;
+    for (const Tri& t : m.faces) {
+      const Vec3 &a = m.positions[t[0]], &b = m.positions[t[1]], &c = m.positions[t[2]];
+      const double longest2 = std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()});
+      flat += (b - a).cross(c - a).norm() <= 1e-5 * longest2;  // height <= 1e-5 of the longest side
+    }
+    EXPECT_EQ(flat, 0u) << name;
   }
-  EXPECT_EQ(zero, 0u);
 }
 
 }  // namespace
@@ -428,6 +432,90 @@ TEST(Remesh, WithoutSeamsEachFaceTakesItsNearestChartsUvs) {
   }
   EXPECT_GT(inside, 50u);
   EXPECT_LT(worst, 1e-6);
+}
+
+}  // namespace
+}  // namespace tempomesh
+
+namespace tempomesh {
+namespace {
+
+/// A flat sheet cut along y = 0 by a zero-width strip: the row above (x = i h)
+/// and the row below (x = (i + 1/2) h) lie on one line and are joined by flat
+/// triangles. Three UV charts (above, strip, below), so both rows are seams.
+Mesh sheet_with_flat_strip(int n, int rows, double h) {
+  Mesh m;
+  auto add = [&](double x, double y) {
+    m.positions.push_back({x, y, 0.0});
+    m.uvs.push_back({x, y});  // one UV per vertex and chart: the charts share no UV index
+    return static_cast<std::uint32_t>(m.positions.size() - 1);
+  };
+  auto face = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c) {
+    m.faces.push_back({a, b, c});
+    m.uv_faces.push_back({a, b, c});
+  };
+  // Above: rows j = 0..rows at y = j h; below: rows j = 0..rows at y = -j h, shifted by h / 2.
+  std::vector<std::vector<std::uint32_t>> up(rows + 1), down(rows + 1);
+  for (int j = 0; j <= rows; ++j) {
+    for (int i = 0; i <= n; ++i) up[j].push_back(add(i * h, j * h));
+    for (int i = 0; i < n; ++i) down[j].push_back(add((i + 0.5) * h, -j * h));
+  }
+  for (int j = 0; j < rows; ++j) {
+    for (int i = 0; i < n; ++i) {
+      face(up[j][i], up[j][i + 1], up[j + 1][i + 1]);
+      face(up[j][i], up[j + 1][i + 1], up[j + 1][i]);
+    }
+    for (int i = 0; i + 1 < n; ++i) {
+      face(down[j][i], down[j + 1][i], down[j + 1][i + 1]);
+      face(down[j][i], down[j + 1][i + 1], down[j][i + 1]);
+    }
+  }
+  // The strip's own copies of the two rows (its own chart), then its flat triangles.
+  const std::size_t first_uv = m.uvs.size();
+  for (int i = 0; i <= n; ++i) m.uvs.push_back({i * h, 0.0});
+  for (int i = 0; i < n; ++i) m.uvs.push_back({(i + 0.5) * h, 0.0});
+  auto uv_up = [&](int i) { return static_cast<std::uint32_t>(first_uv + i); };
+  auto uv_down = [&](int i) { return static_cast<std::uint32_t>(first_uv + n + 1 + i); };
+  for (int i = 0; i < n; ++i) {
+    m.faces.push_back({up[0][i + 1], up[0][i], down[0][i]});
+    m.uv_faces.push_back({uv_up(i + 1), uv_up(i), uv_down(i)});
+    if (i + 1 < n) {
+      m.faces.push_back({up[0][i + 1], down[0][i], down[0][i + 1]});
+      m.uv_faces.push_back({uv_up(i + 1), uv_down(i), uv_down(i + 1)});
+    }
+  }
+  return m;
+}
+
+TEST(Remesh, NoFlatFaceBetweenTwoSeamsOnOneLine) {
+  // Two constrained lines along one straight line with flat triangles between
+  // them (Liam frames 225 and 249 at ratio 0.5): the line and chart rules kept
+  // them, and flat caps (smallest angle 0, largest 180 degrees) were left.
+  const Mesh in = sheet_with_flat_strip(24, 6, 0.25);
+  validate(in, "sheet");
+  RemeshOptions o;
+  o.target_edge = 0.5;
+  const RemeshResult r = remesh(in, o);
+  const Mesh& m = r.mesh;
+  std::size_t flat = 0;
+  for (const Tri& t : m.faces) {
+    const Vec3 &a = m.positions[t[0]], &b = m.positions[t[1]], &c = m.positions[t[2]];
+    const double longest =
+        std::sqrt(std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()}));
+    flat += (b - a).cross(c - a).norm() / longest <= 1e-4 * longest;  // height <= 1e-4 of the longest side
+  }
+  EXPECT_EQ(flat, 0u);
+  EXPECT_GT(r.report.min_angle, 1.0);
+  // The sheet keeps its outline (a corner may be cut within the collapse error bound, 0.25 L: measured
+  // 0.0156 of 17.6) and folds nowhere: every face faces +z.
+  double area = 0.0, inverted = 0.0;
+  for (const Tri& t : m.faces) {
+    const double z = (m.positions[t[1]] - m.positions[t[0]]).cross(m.positions[t[2]] - m.positions[t[0]]).z();
+    area += 0.5 * z;
+    inverted += z < 0;
+  }
+  EXPECT_NEAR(area, 6.0 * 1.5 + 5.75 * 1.5, 0.025);
+  EXPECT_EQ(inverted, 0);
 }
 
 }  // namespace

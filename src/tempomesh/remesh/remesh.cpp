@@ -110,6 +110,7 @@ class Remesher {
       angle_pass();
       for (int round = 0; round < 3 && repair_bad_triangles(); ++round) angle_pass();
       merge_coincident();
+      merge_flat();
       m_.compact();
     });
   }
@@ -627,6 +628,52 @@ class Remesher {
       else if (o.valid() && live(o) && m_.collapse_is_topologically_ok(o))
         m_.collapse(o);
     }
+  }
+
+  /// A flat triangle (a cap: one corner on its opposite side), as left
+  /// between two constrained lines that run along one straight line (a
+  /// capture's zero-width UV strip) or enclosed by constraints: the line and
+  /// chart rules keep it, and no flip helps. Its long side is split at the
+  /// middle corner's foot and the new vertex merged into that corner: no point
+  /// moves by more than the face's height (at most a thousandth of L), and the
+  /// two lines meet there and run on as one.
+  void merge_flat() {
+    for (int round = 0; round < 4 && merge_flat_round(1e-3 * L_); ++round) {
+    }
+  }
+
+  /// One pass of `merge_flat` over the faces there are now; returns whether anything changed.
+  bool merge_flat_round(double tol) {
+    bool merged = false;
+    const std::size_t nf = m_.face_slots();
+    for (std::size_t i = 0; i < nf; ++i) {
+      const Face f(static_cast<std::uint32_t>(i));
+      if (!m_.face_alive(f)) continue;
+      double l2[3];
+      std::uint32_t k = 0;  // the longest side: halfedge k runs from corner k to corner k + 1
+      for (std::uint32_t j = 0; j < 3; ++j) {
+        l2[j] = m_.squared_length(HalfedgeMesh::halfedge(f, j));
+        if (l2[j] > l2[k]) k = j;
+      }
+      if (!(l2[k] > 0) || face_normal(f).norm() > tol * std::sqrt(l2[k])) continue;  // height > tol
+      const Halfedge side = HalfedgeMesh::halfedge(f, k);
+      const Vertex apex = m_.from(HalfedgeMesh::halfedge(f, (k + 2) % 3));
+      const Halfedge o = m_.opp(side);
+      // Merging the new vertex into the apex needs the apex and the far corner not to be neighbours yet.
+      if (o.valid() && m_.find_halfedge(apex, m_.from(HalfedgeMesh::prev(o))).valid()) continue;
+      const Vec3& a = m_.point(m_.from(side));
+      const Vec3 d = m_.point(m_.to(side)) - a;
+      const double t = std::clamp((m_.point(apex) - a).dot(d) / d.squaredNorm(), 0.0, 1.0);
+      const bool feature = m_.is_feature(side);
+      const Vertex w = m_.split(side, a + t * d);
+      if (feature) m_.set_on_line(w);
+      const Halfedge g = m_.find_halfedge(w, apex);
+      if (g.valid() && m_.collapse_is_topologically_ok(g)) {
+        m_.collapse(g);
+        merged = true;
+      }
+    }
+    return merged;
   }
 
   /// Flips on the triangles still outside [min_angle, max_angle], kept where
