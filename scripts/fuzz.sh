@@ -3,27 +3,27 @@
 # time with memory and time limits:
 #   fuzz_decode      the .tmv decoder, from the decoder's sources alone (no
 #                    encoder, no Eigen sparse solver), seeded with tests/codec/streams/;
-#   fuzz_read_obj/ply/off/gltf/glb/drc
-#                    the mesh readers (tests/io/fuzz_read.cpp, one binary per
-#                    format), seeded with real files from ../shared/data (where
+#   fuzz_read_obj/ply/off/gltf/glb/drc/png
+#                    the mesh readers and the texture image decoder (PNG and
+#                    JPEG; tests/io/fuzz_read.cpp, one binary per format), seeded with real files from ../shared/data (where
 #                    present), small meshes the CLI writes and tests/hostile/files/.
 # Usage: scripts/fuzz.sh [SECONDS] [TARGET...]
 #   SECONDS: the decoder's time (default 60; TEMPOMESH_FUZZ_SECONDS too); each
-#   reader gets half of it. TARGETs: a subset (decode obj ply off gltf glb drc).
+#   reader gets half of it. TARGETs: a subset (decode obj ply off gltf glb drc png).
 # A finding (crash, leak, time-out, memory limit, an exception other than
 # tempomesh::Error) fails the script; its input is kept in build-fuzz/.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 seconds=${1:-${TEMPOMESH_FUZZ_SECONDS:-60}}
 shift || true
-targets=${*:-decode obj ply off gltf glb drc}
+targets=${*:-decode obj ply off gltf glb drc png}
 reader_seconds=$(( seconds / 2 > 0 ? seconds / 2 : 1 ))
 out=$root/build-fuzz
 mkdir -p "$out/obj"
 src=$root/src/tempomesh
 data=${TEMPOMESH_DATA:-$root/../shared/data}
 flags=(-std=c++20 -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=undefined -I "$root/src"
-  -I /usr/include/eigen3)
+  -I /usr/include/eigen3 )
 limits=(-rss_limit_mb=2048 -malloc_limit_mb=512 -timeout=10 -print_final_stats=1)
 export ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1
 
@@ -39,7 +39,7 @@ object() {
   echo "$name"
 }
 core=()
-for f in mesh geometry topology files parallel; do core+=("$(object "$src/core/$f.cpp")"); done
+for f in mesh geometry topology files parallel image; do core+=("$(object "$src/core/$f.cpp")"); done
 
 run_target() {  # name corpus seconds [max_len]
   local name=$1 corpus=$2 time=$3 max_len=${4:-}
@@ -69,7 +69,7 @@ if [[ " $targets " == *" decode "* ]]; then
 fi
 
 readers=()
-for f in io obj ply off draco gltf detail/tiny_gltf_impl; do readers+=("$(object "$src/io/$f.cpp")"); done
+for f in io obj ply off draco gltf image detail/tiny_gltf_impl; do readers+=("$(object "$src/io/$f.cpp")"); done
 reader_main=$root/tests/io/fuzz_read.cpp
 
 # Seeds the CLI writes: small remeshed meshes in every format, a textured
@@ -87,11 +87,23 @@ if [ -x "$cli" ] && [ ! -f "$seeds/done" ]; then
     cat "$seeds/sample/frames/00000.mtl"; } > "$seeds/textured.obj"
   touch "$seeds/done"
 fi
+# JPEG seeds for the image decoder (stb_image_write from Debian's libstb): colour and grey.
+if [ ! -f "$seeds/rgb.jpg" ]; then
+  cat > "$out/make_jpeg.c" <<'C'
+#include <stb_image_write.h>
+int main(void) {
+  unsigned char px[24 * 16 * 3];
+  for (int i = 0; i < 24 * 16 * 3; ++i) px[i] = (unsigned char)(i * 37 % 251);
+  return !(stbi_write_jpg("rgb.jpg", 24, 16, 3, px, 80) && stbi_write_jpg("grey.jpg", 24, 16, 1, px, 60));
+}
+C
+  cc -I /usr/include/stb "$out/make_jpeg.c" -lstb -o "$out/make_jpeg" && (cd "$seeds" && "$out/make_jpeg")
+fi
 
-for ext in obj ply off gltf glb drc; do
+for ext in obj ply off gltf glb drc png; do
   [[ " $targets " == *" $ext "* ]] || continue
   clang++ "${flags[@]}" -fsanitize=fuzzer "-DTEMPOMESH_FUZZ_EXT=\".$ext\"" "$reader_main" "${readers[@]}" \
-    "${core[@]}" -ldraco -lfmt -lpthread -o "$out/fuzz_read_$ext"
+    "${core[@]}" -ldraco -lfmt -lpng -lturbojpeg -lpthread -o "$out/fuzz_read_$ext"
   corpus=$out/corpus_$ext
   mkdir -p "$corpus"
   for f in "$seeds"/*."$ext" "$root"/tests/hostile/files/*."$ext"; do
@@ -102,6 +114,7 @@ for ext in obj ply off gltf glb drc; do
     off) find "$data" -name '*.off' -size -200k 2>/dev/null | head -n 4 | xargs -r cp -t "$corpus/"; max_len=262144 ;;
     glb) find "$data" -name '*.glb' -size -200k 2>/dev/null | head -n 3 | xargs -r cp -t "$corpus/"; max_len=262144 ;;
     drc) find "$data" -name '*.drc' 2>/dev/null | sort | head -n 2 | xargs -r cp -t "$corpus/"; max_len=262144 ;;
+    png) find "$seeds/sample" -name '*.png' | head -n 2 | xargs -r cp -t "$corpus/"; cp "$seeds"/*.jpg "$corpus/" ;;
   esac
   run_target "fuzz_read_$ext" "corpus_$ext" "$reader_seconds" "$max_len"
 done

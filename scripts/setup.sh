@@ -6,24 +6,36 @@ set -euo pipefail
 packages=(
   g++ cmake ninja-build pkg-config git xz-utils
   libeigen3-dev libnanoflann-dev libdraco-dev draco libtinygltf-dev nlohmann-json3-dev
-  libcli11-dev libfmt-dev libstb-dev
+  libcli11-dev libfmt-dev libstb-dev libpng-dev libturbojpeg0-dev
   libgtest-dev libgmock-dev libbenchmark-dev libtinyobjloader-dev
   cloudcompare clang libclang-rt-14-dev clang-format clang-tidy
 )
 # cloudcompare is the reference the eval stage is checked against (tests/eval);
 # its tests skip with a message if it is missing. clang-format and clang-tidy
 # check the sources (scripts/format.sh, scripts/tidy.sh). clang and its runtime build
-# the decoder's libFuzzer target (scripts/fuzz.sh).
+# the decoder's libFuzzer target (scripts/fuzz.sh). libpng and libjpeg-turbo
+# decode texture images; nodejs and npm run tools/ktx2png (KTX2/Basis textures).
 
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
-[ ${#missing[@]} -eq 0 ] && exit 0
+# Node.js and npm from Debian unless a node and npm are on the PATH already.
+command -v node >/dev/null 2>&1 || missing+=(nodejs)
+command -v npm >/dev/null 2>&1 || missing+=(npm)
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${missing[*]}" >&2
+  sudo=""
+  [ "$(id -u)" -eq 0 ] || sudo="sudo"
+  export DEBIAN_FRONTEND=noninteractive
+  $sudo apt-get update -qq
+  $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
 
-echo "setup: installing ${missing[*]}" >&2
-sudo=""
-[ "$(id -u)" -eq 0 ] || sudo="sudo"
-export DEBIAN_FRONTEND=noninteractive
-$sudo apt-get update -qq
-$sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+# The npm packages (package.json, pinned by package-lock.json): three's Basis
+# transcoder for tools/ktx2png. Installed again only when the lock file changed.
+root=$(cd "$(dirname "$0")/.." && pwd)
+if [ ! -f "$root/node_modules/.package-lock.json" ] || [ "$root/package-lock.json" -nt "$root/node_modules/.package-lock.json" ]; then
+  echo "setup: npm ci" >&2
+  (cd "$root" && npm ci --ignore-scripts --no-audit --no-fund >/dev/null)
+fi

@@ -22,12 +22,13 @@ struct EncodeArgs {
   EncodeOptions options;
   bool json = false;
   OverwritePolicy overwrite;
+  SequenceOptions sequence;
 };
 
 double ratio(double part, double whole) { return whole > 0 ? part / whole : 0.0; }
 
 void run_encode(EncodeArgs& args) {
-  const Sequence seq = Sequence::open(args.input);
+  const Sequence seq = Sequence::open(args.input, args.sequence);
   const std::filesystem::path out(args.output);
   if (out.has_parent_path() && !std::filesystem::is_directory(out.parent_path()))
     throw Error(fmt::format("{}: the folder {} does not exist", args.output, out.parent_path().string()));
@@ -146,6 +147,7 @@ void add_encode(CLI::App& app) {
   cmd->add_flag("--json", args->json,
                 "Print the paper's Table 2 per frame and in total (raw, remeshed, residual) as JSON");
   add_overwrite_flags(cmd, args->overwrite);
+  add_sequence_options(cmd, args->sequence);
   cmd->callback([args] { run_encode(*args); });
 }
 

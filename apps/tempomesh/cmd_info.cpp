@@ -94,6 +94,7 @@ struct InfoArgs {
   double fps = 30.0;
   bool json = false;
   bool per_frame = false;
+  SequenceOptions sequence;
 };
 
 /// A .tmv stream: header, segments, sizes.
@@ -169,7 +170,7 @@ void run_info(const InfoArgs& args) {
     run_stream_info(args);
     return;
   }
-  SequenceOptions so;
+  SequenceOptions so = args.sequence;
   so.gltf.clip = args.clip;
   so.gltf.fps = args.fps;
   Sequence seq = args.inputs.size() == 1 ? Sequence::open(args.inputs[0], so)
@@ -276,6 +277,7 @@ void add_info(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--frames", args->per_frame, "List every frame of a sequence");
+  add_sequence_options(cmd, args->sequence);
   cmd->add_flag("--json", args->json, "Print a JSON report on stdout (per frame for sequences)");
   cmd->callback([args] { run_info(*args); });
 }

@@ -27,11 +27,12 @@ struct TrackArgs {
   TrackOptions options;
   bool json = false;
   OverwritePolicy overwrite;
+  SequenceOptions sequence;
 };
 
 void run_track(TrackArgs& args) {
   const FrameFormat format = parse_format_option(args.format);
-  const Sequence seq = Sequence::open(args.input);
+  const Sequence seq = Sequence::open(args.input, args.sequence);
   const std::filesystem::path folder(args.output);
   const RunInputs inputs{{&seq}, {}};
   check_output_folder(folder, inputs);
@@ -129,6 +130,7 @@ void add_track(CLI::App& app) {
   cmd->add_flag("--json", args->json,
                 "Print a JSON report (per frame: key or not, rule, error, iterations, seconds)");
   add_overwrite_flags(cmd, args->overwrite);
+  add_sequence_options(cmd, args->sequence);
   cmd->callback([args] { run_track(*args); });
 }
 

@@ -24,6 +24,10 @@ void add_decode(CLI::App& app);
 /// The key-frame rules and the remeshing ratio (track and encode).
 void add_track_options(CLI::App* cmd, TrackOptions& options);
 
+/// How an input sequence is read: `--textures DIR|PATTERN` (one image per
+/// frame) and `--uv-from-top` (the files' UVs count v from the image's top).
+void add_sequence_options(CLI::App* cmd, SequenceOptions& options);
+
 /// Prints a --json report on stdout. Strings that are not UTF-8 (file names
 /// are bytes) are printed with U+FFFD in place of the bad bytes, never refused.
 void print_json(const nlohmann::json& report);

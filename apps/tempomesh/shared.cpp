@@ -53,6 +53,17 @@ FrameFormat parse_format_option(const std::string& value) {
   }
 }
 
+void add_sequence_options(CLI::App* cmd, SequenceOptions& options) {
+  cmd->add_option(
+      "--textures", options.textures,
+      "Each frame's texture: a folder of .png/.jpg images (sorted by number) or a pattern such as "
+      "tex/%05d.png, one per frame (default: what each mesh file names)");
+  cmd->add_flag(
+      "--uv-from-top", options.read.uv_from_top,
+      "The files' UVs count v from the top of the image (glTF's convention, kept by Draco files made "
+      "for the web, as Liam's); glTF files are always read right");
+}
+
 void add_overwrite_flags(CLI::App* cmd, OverwritePolicy& policy) {
   CLI::Option* yes = cmd->add_flag("-y,--overwrite", policy.yes, "Replace outputs that exist without asking");
   cmd->add_flag("-n,--no-overwrite", policy.no,

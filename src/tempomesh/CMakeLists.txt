@@ -22,18 +22,21 @@ endfunction()
 
 tempomesh_stage(core
   SOURCES core/mesh.cpp core/geometry.cpp core/topology.cpp core/progress.cpp core/files.cpp core/parallel.cpp
+          core/image.cpp
   PUBLIC Eigen3::Eigen Threads::Threads
   PRIVATE fmt::fmt)
 
 tempomesh_stage(io
   SOURCES io/io.cpp io/obj.cpp io/ply.cpp io/off.cpp io/draco.cpp io/gltf.cpp io/sequence.cpp io/frame_files.cpp
-          io/summary.cpp io/detail/tiny_gltf_impl.cpp
+          io/summary.cpp io/image.cpp io/detail/tiny_gltf_impl.cpp
   PUBLIC tempomesh::core
   PRIVATE fmt::fmt draco::draco nlohmann_json::nlohmann_json)
 # tinygltf is compiled here from Debian's header (its shared library's ABI does
 # not match a C++20 build); images are never decoded, so stb is left out.
 target_compile_definitions(tempomesh_io PRIVATE TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE)
 set_source_files_properties(io/detail/tiny_gltf_impl.cpp PROPERTIES COMPILE_OPTIONS "-w")
+# Texture images: PNG through libpng, JPEG through libjpeg-turbo (io/image.cpp).
+target_link_libraries(tempomesh_io PRIVATE PNG::PNG PkgConfig::TURBOJPEG)
 
 tempomesh_stage(sample
   SOURCES sample/sample.cpp

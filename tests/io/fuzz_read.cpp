@@ -1,13 +1,13 @@
 // libFuzzer target for the mesh readers (scripts/fuzz.sh builds one binary per
 // format with TEMPOMESH_FUZZ_EXT set to ".obj", ".ply", ".off", ".gltf", ".glb"
-// or ".drc"). The input is written to a file of that extension and read with
-// read_mesh; for glTF the animation is baked at its first and last frame too.
-// For OBJ, the bytes after a line "#mtl" are written as "m.mtl" beside it (the
-// seeds say "mtllib m.mtl"). A reader may refuse the input with tempomesh::Error;
-// anything else (another exception, a crash, a leak, a time-out, memory out of
-// proportion) is a finding.
+// or ".drc", or ".png" for the texture image decoder, PNG and JPEG). The input is written to a file of that
+// extension and read with read_mesh; for glTF the animation is baked at its first and last frame too. For
+// OBJ, the bytes after a line "#mtl" are written as "m.mtl" beside it (the seeds say "mtllib m.mtl"). A
+// reader may refuse the input with tempomesh::Error; anything else (another exception, a crash, a leak, a
+// time-out, memory out of proportion) is a finding.
 #include "tempomesh/core/error.h"
 #include "tempomesh/io/gltf.h"
+#include "tempomesh/io/image.h"
 #include "tempomesh/io/io.h"
 
 #include <unistd.h>
@@ -56,6 +56,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       bytes = bytes.substr(0, at + 1);
     }
     write(folder() / "m.mtl", mtl);
+  }
+  if (ext == ".png") {  // texture images: PNG and JPEG, told apart by content
+    try {
+      (void)decode_image(std::string(bytes), "in.png");
+    } catch (const Error&) {
+    }
+    return 0;
   }
   write(file, bytes);
   try {

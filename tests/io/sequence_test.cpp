@@ -136,3 +136,53 @@ TEST_F(SequenceTest, Errors) {
 
 }  // namespace
 }  // namespace tempomesh
+
+namespace tempomesh {
+namespace {
+
+TEST(SequenceTextures, OneImagePerFrameInFrameOrder) {
+  test::TempDir dir;
+  std::filesystem::create_directories(dir / "m");
+  for (int i : {1, 2, 10}) write_mesh(dir / ("m/" + std::to_string(i) + ".obj"), test::cube(1.0, true));
+  for (int i : {10, 2, 1}) dir.write("tex/t" + std::to_string(i) + ".png", "x");
+  dir.write("tex/notes.txt", "not an image");
+  SequenceOptions o;
+  o.textures = (dir / "tex").string();
+  const Sequence folder = Sequence::open((dir / "m").string(), o);
+  ASSERT_EQ(folder.textures().size(), 3u);
+  EXPECT_EQ(folder.load(0).texture_path, (dir / "tex/t1.png").string());
+  EXPECT_EQ(folder.load(2).texture_path, (dir / "tex/t10.png").string());
+  EXPECT_TRUE(folder.reads(dir / "tex/t2.png"));  // an output may not overwrite a texture
+  o.textures = (dir / "tex/t%d.png").string();
+  const Sequence pattern = Sequence::open((dir / "m").string(), o);
+  EXPECT_EQ(pattern.load(1).texture_path, (dir / "tex/t2.png").string());
+  // Not one per frame, none at all, no such folder: one-line errors naming the textures.
+  dir.write("tex/t11.png", "x");
+  o.textures = (dir / "tex").string();
+  try {
+    (void)Sequence::open((dir / "m").string(), o);
+    FAIL() << "4 images for 3 frames accepted";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("4 images for 3 frames"), std::string::npos) << e.what();
+  }
+  o.textures = (dir / "m").string();
+  EXPECT_THROW((void)Sequence::open((dir / "m").string(), o), IoError);
+  o.textures = (dir / "nowhere").string();
+  EXPECT_THROW((void)Sequence::open((dir / "m").string(), o), IoError);
+}
+
+TEST(SequenceTextures, UvFromTopTurnsVOver) {
+  test::TempDir dir;
+  const auto path =
+      dir.write("t.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0.25 0.1\nvt 0.5 0.0\nvt 0.75 1.0\nf 1/1 2/2 3/3\n");
+  ReadOptions ro;
+  EXPECT_DOUBLE_EQ(read_mesh(path, ro).uvs[0].y(), 0.1);
+  ro.uv_from_top = true;
+  const Mesh m = read_mesh(path, ro);
+  EXPECT_DOUBLE_EQ(m.uvs[0].x(), 0.25);
+  EXPECT_DOUBLE_EQ(m.uvs[0].y(), 0.9);
+  EXPECT_DOUBLE_EQ(m.uvs[2].y(), 0.0);
+}
+
+}  // namespace
+}  // namespace tempomesh

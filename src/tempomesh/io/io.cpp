@@ -54,6 +54,9 @@ Mesh read_mesh(const std::filesystem::path& path, const ReadOptions& options) {
     mesh = detail::read_draco(path, options);
   else
     mesh = detail::read_gltf_scene(path, options);
+  if (options.uv_from_top && ext != ".gltf" && ext != ".glb") {
+    for (Vec2& uv : mesh.uvs) uv.y() = 1.0 - uv.y();
+  }
   detail::drop_index_degenerate_faces(mesh);
   try {
     validate(mesh, path.string());

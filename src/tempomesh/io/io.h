@@ -17,6 +17,11 @@ struct ReadOptions {
   bool weld_positions = true;
   /// Keep normals found in the file. Default on.
   bool read_normals = true;
+  /// The file's UVs count v from the top of the image (glTF's convention, which
+  /// Draco files made for the web keep, as the Liam capture's do): turn them to
+  /// `Mesh`'s v up (v' = 1 - v). glTF files are always turned; this is for the
+  /// other formats. Default off (OBJ, PLY and OFF put v = 0 at the bottom).
+  bool uv_from_top = false;
 };
 
 /// Reads `.obj` (+ `.mtl`), `.ply`, `.off`, `.gltf`/`.glb` (the default scene, as

@@ -66,6 +66,49 @@ NamePattern parse_pattern(const std::string& name, const std::string& spec) {
   return p;
 }
 
+bool is_image_file(const fs::path& p) {
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext == ".png" || ext == ".jpg" || ext == ".jpeg";
+}
+
+/// The files a folder or a printf pattern names: a pattern's matches by their
+/// number, a folder's files that `wanted` accepts in natural order. `folder`
+/// and `pattern` are set to what was listed. Throws IoError when the folder is
+/// missing (empty results are the caller's to judge).
+std::vector<fs::path> list_files(const std::string& spec, bool (*wanted)(const fs::path&), fs::path& folder,
+                                 std::string& pattern) {
+  std::error_code ec;
+  const fs::path path(spec);
+  std::vector<fs::path> files;
+  if (spec.find('%') != std::string::npos) {
+    const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
+    if (!fs::is_directory(dir, ec))
+      throw IoError(fmt::format("{}: folder '{}' does not exist", spec, dir.string()));
+    const NamePattern names = parse_pattern(path.filename().string(), spec);
+    folder = dir;
+    pattern = path.filename().string();
+    std::vector<std::pair<long long, fs::path>> found;
+    for (const auto& entry : fs::directory_iterator(dir, ec)) {
+      if (!entry.is_regular_file(ec)) continue;
+      const long long number = names.match(entry.path().filename().string());
+      if (number >= 0) found.emplace_back(number, entry.path());
+    }
+    std::sort(found.begin(), found.end());
+    for (auto& f : found) files.push_back(std::move(f.second));
+    return files;
+  }
+  folder = path;
+  for (const auto& entry : fs::directory_iterator(path, ec)) {
+    if (entry.is_regular_file(ec) && wanted(entry.path())) files.push_back(entry.path());
+  }
+  std::sort(files.begin(), files.end(), [](const fs::path& a, const fs::path& b) {
+    return natural_less(a.filename().string(), b.filename().string());
+  });
+  return files;
+}
+
 }  // namespace
 
 bool natural_less(const std::string& a, const std::string& b) {
@@ -102,6 +145,7 @@ Sequence Sequence::from_files(std::vector<fs::path> files, const SequenceOptions
   s.source_ = files.size() == 1 ? files[0].string() : fmt::format("{} files", files.size());
   s.options_ = options;
   s.files_ = std::move(files);
+  s.attach_textures();
   return s;
 }
 
@@ -113,34 +157,17 @@ Sequence Sequence::open(const std::string& spec, const SequenceOptions& options)
   const fs::path path(spec);
   if (spec.find('%') != std::string::npos) {
     s.kind_ = "pattern";
-    const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
-    if (!fs::is_directory(dir, ec))
-      throw IoError(fmt::format("{}: folder '{}' does not exist", spec, dir.string()));
-    const NamePattern pattern = parse_pattern(path.filename().string(), spec);
-    s.folder_ = dir;
-    s.pattern_ = path.filename().string();
-    std::vector<std::pair<long long, fs::path>> found;
-    for (const auto& entry : fs::directory_iterator(dir, ec)) {
-      if (!entry.is_regular_file(ec)) continue;
-      const long long number = pattern.match(entry.path().filename().string());
-      if (number >= 0) found.emplace_back(number, entry.path());
-    }
-    std::sort(found.begin(), found.end());
-    for (auto& f : found) s.files_.push_back(std::move(f.second));
+    s.files_ = list_files(spec, is_mesh_file, s.folder_, s.pattern_);
     if (s.files_.empty()) throw IoError(fmt::format("{}: no file matches the pattern", spec));
+    s.attach_textures();
     return s;
   }
   if (fs::is_directory(path, ec)) {
     s.kind_ = "folder";
-    s.folder_ = path;
-    for (const auto& entry : fs::directory_iterator(path, ec)) {
-      if (entry.is_regular_file(ec) && is_mesh_file(entry.path())) s.files_.push_back(entry.path());
-    }
-    std::sort(s.files_.begin(), s.files_.end(), [](const fs::path& a, const fs::path& b) {
-      return natural_less(a.filename().string(), b.filename().string());
-    });
+    s.files_ = list_files(spec, is_mesh_file, s.folder_, s.pattern_);
     if (s.files_.empty())
       throw IoError(fmt::format("{}: folder holds no mesh files (.obj .ply .off .gltf .glb .drc)", spec));
+    s.attach_textures();
     return s;
   }
   if (!fs::exists(path, ec)) throw IoError(fmt::format("{}: no such file or folder", spec));
@@ -157,16 +184,39 @@ Sequence Sequence::open(const std::string& spec, const SequenceOptions& options)
                                  anim->clips()[static_cast<std::size_t>(anim->clip_index())].name);
       s.gltf_ = std::move(anim);
       s.files_.push_back(path);
+      s.attach_textures();
       return s;
     }
   }
   s.kind_ = "file";
   s.files_.push_back(path);
+  s.attach_textures();
   return s;
+}
+
+void Sequence::attach_textures() {
+  const std::string& spec = options_.textures;
+  if (spec.empty()) return;
+  std::error_code ec;
+  if (spec.find('%') == std::string::npos && !fs::is_directory(spec, ec))
+    throw IoError(
+        fmt::format("{}: textures: no such folder (give a folder of images or a pattern such as "
+                    "tex/%05d.png)",
+                    spec));
+  fs::path folder;
+  std::string pattern;
+  textures_ = list_files(spec, is_image_file, folder, pattern);
+  if (textures_.empty()) throw IoError(fmt::format("{}: textures: no .png/.jpg/.jpeg image found", spec));
+  if (textures_.size() != size())
+    throw IoError(fmt::format("{}: textures: {} image{} for {} frame{} of {} (one per frame is needed)", spec,
+                              textures_.size(), textures_.size() == 1 ? "" : "s", size(),
+                              size() == 1 ? "" : "s", source_));
 }
 
 bool Sequence::reads(const std::filesystem::path& path) const {
   for (const fs::path& f : files_)
+    if (same_file(path, f)) return true;
+  for (const fs::path& f : textures_)
     if (same_file(path, f)) return true;
   if (folder_.empty()) return false;
   const fs::path parent = path.has_parent_path() ? path.parent_path() : fs::path(".");
@@ -186,8 +236,13 @@ std::string Sequence::frame_name(std::size_t i) const {
 
 Mesh Sequence::load(std::size_t i) const {
   if (i >= size()) throw IoError(fmt::format("frame {} out of range (sequence has {})", i, size()));
-  if (!gltf_) return read_mesh(files_[i], options_.read);
+  if (!gltf_) {
+    Mesh mesh = read_mesh(files_[i], options_.read);
+    if (!textures_.empty()) mesh.texture_path = textures_[i].string();
+    return mesh;
+  }
   Mesh mesh = gltf_->frame(i);
+  if (!textures_.empty()) mesh.texture_path = textures_[i].string();
   try {
     validate(mesh, frame_name(i));
   } catch (const MeshError& e) {

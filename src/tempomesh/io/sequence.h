@@ -16,6 +16,11 @@ namespace tempomesh {
 struct SequenceOptions {
   ReadOptions read;           ///< How each frame file is read.
   GltfAnimationOptions gltf;  ///< Clip and fps when the input is one animated glTF file.
+  /// The frames' textures when the meshes don't name them (or to replace what
+  /// they name): a folder (every .png/.jpg/.jpeg in it, sorted numerically) or
+  /// a printf pattern (`tex/%05d.png`); one image per frame, in frame order.
+  /// Empty: each frame's own (OBJ `map_Kd`, PLY `TextureFile`, glTF image URI).
+  std::string textures;
 };
 
 /// Frames of a 4D capture. Frames are read on demand by `load`, so memory does
@@ -29,7 +34,8 @@ class Sequence {
   ///   of that folder that match, sorted by their number;
   /// - a `.gltf`/`.glb` file with animations: the clip baked at `options.gltf.fps`;
   /// - any other mesh file: a sequence of one frame.
-  /// Throws IoError when nothing matches or the input does not exist.
+  /// Throws IoError when nothing matches or the input does not exist, and
+  /// when `options.textures` lists no image or not one per frame.
   static Sequence open(const std::string& spec, const SequenceOptions& options = {});
 
   /// A sequence of the given files, in the given order.
@@ -38,7 +44,8 @@ class Sequence {
   [[nodiscard]] std::size_t size() const;
   /// File name of frame `i` (for a baked glTF clip: `file.glb#clip@frame`).
   [[nodiscard]] std::string frame_name(std::size_t i) const;
-  /// Reads frame `i`. Throws IoError naming the frame's file on bad input.
+  /// Reads frame `i` (with `textures()[i]` as its texture path when textures were
+  /// named). Throws IoError naming the frame's file on bad input.
   [[nodiscard]] Mesh load(std::size_t i) const;
   /// What the sequence was opened from ("folder", "pattern", "gltf clip", "file", "files").
   [[nodiscard]] const std::string& kind() const { return kind_; }
@@ -58,6 +65,8 @@ class Sequence {
   [[nodiscard]] bool reads(const std::filesystem::path& path) const;
   /// The folder a folder or pattern sequence lists (empty for other kinds).
   [[nodiscard]] const std::filesystem::path& folder() const { return folder_; }
+  /// The images `SequenceOptions::textures` named, one per frame (empty without it).
+  [[nodiscard]] const std::vector<std::filesystem::path>& textures() const { return textures_; }
 
  private:
   std::string kind_, source_;
@@ -68,6 +77,9 @@ class Sequence {
   std::string pattern_;                        // the file-name pattern of a pattern sequence
   std::shared_ptr<const GltfAnimation> gltf_;  // shared so Sequence stays copyable
   std::string gltf_name_;
+  std::vector<std::filesystem::path> textures_;
+
+  void attach_textures();
 };
 
 /// Orders strings by their digit runs' numeric values: "2.obj" < "10.obj".
