@@ -20,8 +20,9 @@ declare -A allowed=(
   [deform]="core spatial correspond"
   [track]="core spatial correspond deform remesh"
   [codec]="core"
+  [texture]="core spatial"
   [eval]="core spatial io"
-  [pipeline]="core io spatial remesh correspond deform track codec"
+  [pipeline]="core io spatial remesh correspond deform track codec texture"
 )
 
 fail=0

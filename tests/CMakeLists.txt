@@ -47,6 +47,7 @@ tempomesh_test(landmarks_test correspond/landmarks_test.cpp tempomesh::correspon
 tempomesh_test(deform_test deform/deform_test.cpp tempomesh::deform tempomesh::io)
 tempomesh_test(pose_fit_test deform/pose_fit_test.cpp tempomesh::deform)
 tempomesh_test(track_test track/track_test.cpp tempomesh::track tempomesh::sample tempomesh::eval)
+tempomesh_test(texture_bake_test texture/bake_test.cpp tempomesh::texture tempomesh::spatial)
 set(test_streams "${CMAKE_CURRENT_SOURCE_DIR}/codec/streams")
 tempomesh_test(codec_test codec/codec_test.cpp tempomesh::codec tempomesh::sample)
 target_compile_definitions(codec_test PRIVATE TEMPOMESH_TEST_STREAMS="${test_streams}")

@@ -6,8 +6,10 @@
 #include "tempomesh/core/files.h"
 #include "tempomesh/core/progress.h"
 #include "tempomesh/io/frame_files.h"
+#include "tempomesh/io/image.h"
 #include "tempomesh/io/io.h"
 #include "tempomesh/io/sequence.h"
+#include "tempomesh/texture/bake.h"
 #include "tempomesh/track/track.h"
 
 #include <fmt/format.h>
@@ -23,7 +25,7 @@ namespace tempomesh::cli {
 namespace {
 
 struct TrackArgs {
-  std::string input, output, format = "obj";
+  std::string input, output, format = "obj", textures_out;
   TrackOptions options;
   bool json = false;
   OverwritePolicy overwrite;
@@ -39,9 +41,18 @@ void run_track(TrackArgs& args) {
   std::vector<std::filesystem::path> planned;
   for (std::size_t i = 0; i < seq.size(); ++i)
     for (auto& p : frame_outputs(folder, i, format)) planned.push_back(std::move(p));
+  const std::filesystem::path texture_folder(args.textures_out);
+  if (!args.textures_out.empty()) {
+    check_output_folder(texture_folder, inputs);
+    for (std::size_t i = 0; i < seq.size(); ++i) planned.push_back(texture_folder / texture_file_name(i));
+  }
   check_outputs(planned, inputs, args.overwrite);
   OutputSet outputs;  // staged; moved into place when every frame is tracked
   outputs.make_folder(folder);
+  if (!args.textures_out.empty()) outputs.make_folder(texture_folder);
+  GroupBaker baker;
+  double bake_seconds = 0.0;
+  std::size_t baked = 0;
   Tracker tracker(args.options);
   const auto start = std::chrono::steady_clock::now();
   ProgressBar bar("track", seq.size());
@@ -58,6 +69,28 @@ void run_track(TrackArgs& args) {
       throw Error(fmt::format("frame {} ({}): {}", i, seq.frame_name(i), e.what()));
     }
     const std::string name = frame_file_name(i, format);
+    nlohmann::json texture_report;
+    if (!args.textures_out.empty()) {
+      // This frame's own texture in the key's layout; the tracked frame's material names it.
+      if (frame.texture_path.empty())
+        throw Error(fmt::format("frame {} ({}): no texture to re-bake (name the textures with --textures)", i,
+                                seq.frame_name(i)));
+      Image texture = read_image(frame.texture_path);
+      const std::filesystem::path png = texture_folder / texture_file_name(i);
+      BakeReport report;
+      const Image& out = t.key ? baker.key(t.mesh, std::move(texture))
+                               : baker.frame(t.mesh.positions, frame, texture, &report);
+      outputs.write(png, encode_png(out));
+      t.mesh.texture_path = png.string();
+      texture_report = {{"file", png.string()}, {"source", frame.texture_path}};
+      if (!t.key) {
+        texture_report["transferred"] = report.transferred;
+        texture_report["kept"] = report.kept;
+        texture_report["seconds"] = report.seconds;
+        bake_seconds += report.seconds;
+        ++baked;
+      }
+    }
     for (const FileContent& f : format_mesh(folder / name, t.mesh)) outputs.write(f.path, f.bytes);
     keys += t.key;
     if (!t.key) {
@@ -85,6 +118,7 @@ void run_track(TrackArgs& args) {
                       {"fit_rms", t.deform.fit_rms},
                       {"seconds", t.seconds},
                       {"remesh_seconds", t.remesh_seconds}});
+    if (!texture_report.is_null()) frames.back()["texture"] = texture_report;
     bar.update(i + 1);
   }
   bar.finish();
@@ -99,6 +133,7 @@ void run_track(TrackArgs& args) {
         {"mean_error_deformed", deformed ? error_sum / static_cast<double>(deformed) : 0.0},
         {"deform_seconds_per_frame", deformed ? deform_seconds / static_cast<double>(deformed) : 0.0},
         {"seconds", seconds},
+        {"bake_seconds_per_frame", baked ? bake_seconds / static_cast<double>(baked) : 0.0},
         {"per_frame", frames}};
     print_json(j);
     return;
@@ -131,6 +166,10 @@ void add_track(CLI::App& app) {
                 "Print a JSON report (per frame: key or not, rule, error, iterations, seconds)");
   add_overwrite_flags(cmd, args->overwrite);
   add_sequence_options(cmd, args->sequence);
+  cmd->add_option(
+      "--textures-out", args->textures_out,
+      "Also write each frame's own texture re-baked onto its key frame's UV atlas, as DIR/%05d.png "
+      "(a key frame's is its own texture); the tracked frames' materials name them");
   cmd->callback([args] { run_track(*args); });
 }
 

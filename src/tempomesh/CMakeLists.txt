@@ -90,6 +90,12 @@ tempomesh_stage(codec
           codec/refine.cpp
   PUBLIC tempomesh::core)
 
+# Texture: each frame's own texture re-baked onto the key frame's atlas.
+tempomesh_stage(texture
+  SOURCES texture/bake.cpp
+  PUBLIC tempomesh::core
+  PRIVATE tempomesh::spatial fmt::fmt Threads::Threads)
+
 # The stages put together: read -> track -> smooth -> code (texture and
 # packaging join here).
 tempomesh_stage(pipeline

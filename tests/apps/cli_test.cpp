@@ -190,6 +190,54 @@ TEST(Cli, TrackWritesGroupsAndReports) {
   EXPECT_FALSE(std::filesystem::exists(dir / "out"));
 }
 
+TEST(Cli, TrackRebakesEachFramesTextureOntoItsKey) {
+  // The sample's frames share one texture; --textures names a folder of one
+  // image per frame instead (copies), and --textures-out writes each frame's
+  // re-baked into its key's layout, which the tracked frames' materials name.
+  test::TempDir dir;
+  ASSERT_EQ(run("sample --frames 3 --faces 4000 --texture-size 64 -o " + (dir / "s").string(), dir).code, 0);
+  std::filesystem::create_directories(dir / "tex");
+  for (const char* name : {"a1.png", "a2.png", "a10.png"})
+    std::filesystem::copy_file(dir / "s/frames/texture.png", dir / "tex" / name);
+  const CliResult r = run("track --json --key-interval 3 --max-error-share 1 " + (dir / "s/frames").string() +
+                              " --textures " + (dir / "tex").string() + " --textures-out " +
+                              (dir / "baked").string() + " -o " + (dir / "t").string(),
+                          dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto doc = nlohmann::json::parse(r.out);
+  EXPECT_EQ(test::listing(dir / "baked"), (std::vector<std::string>{"00000.png", "00001.png", "00002.png"}));
+  EXPECT_EQ(doc["per_frame"][0]["texture"]["source"], (dir / "tex/a1.png").string());
+  EXPECT_EQ(doc["per_frame"][2]["texture"]["source"], (dir / "tex/a10.png").string());
+  ASSERT_FALSE(doc["per_frame"][1]["key"].get<bool>());
+  const auto& t1 = doc["per_frame"][1]["texture"];
+  EXPECT_GT(t1["transferred"].get<std::size_t>(), 1000u);
+  EXPECT_LT(t1["kept"].get<std::size_t>(), t1["transferred"].get<std::size_t>() / 5);  // measured 108 of 1300
+  // The key frame's own texture is its group's first; the tracked frame's material names its own.
+  EXPECT_EQ(test::read_text(dir / "baked/00000.png").size() > 0, true);
+  EXPECT_NE(test::read_text(dir / "t/00001.mtl").find("map_Kd ../baked/00001.png"), std::string::npos)
+      << test::read_text(dir / "t/00001.mtl");
+  // Frames without a texture: one line, nothing written.
+  std::filesystem::create_directories(dir / "bare");
+  write_mesh(dir / "bare/00000.obj", test::cube(1.0, true));
+  write_mesh(dir / "bare/00001.obj", test::cube(1.0, true));
+  expect_failure("track " + (dir / "bare").string() + " --textures-out " + (dir / "b2").string() + " -o " +
+                     (dir / "t2").string(),
+                 dir, "00000.obj", "no texture to re-bake");
+  EXPECT_FALSE(std::filesystem::exists(dir / "b2"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "t2"));
+  // A texture that is not an image: its name in the message, nothing written.
+  std::ofstream(dir / "tex/a2.png") << "not an image";
+  expect_failure("track " + (dir / "s/frames").string() + " --textures " + (dir / "tex").string() +
+                     " --textures-out " + (dir / "b3").string() + " -o " + (dir / "t3").string(),
+                 dir, "a2.png", "not a PNG or JPEG");
+  EXPECT_FALSE(std::filesystem::exists(dir / "b3"));
+  // Not one image per frame.
+  std::ofstream(dir / "tex/a11.png") << "x";
+  expect_failure("track " + (dir / "s/frames").string() + " --textures " + (dir / "tex").string() + " -o " +
+                     (dir / "t4").string(),
+                 dir, "tex", "4 images for 3 frames");
+}
+
 TEST(Cli, EvalBadInput) {
   test::TempDir dir;
   std::filesystem::create_directories(dir / "a");

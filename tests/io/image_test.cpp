@@ -14,8 +14,9 @@ Image gradient(int w, int h) {
   Image im(w, h);
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x)
-      im.set(x, y, {static_cast<std::uint8_t>(x * 7), static_cast<std::uint8_t>(y * 11),
-                    static_cast<std::uint8_t>((x + y) % 256)});
+      im.set(x, y,
+             {static_cast<std::uint8_t>(x * 7), static_cast<std::uint8_t>(y * 11),
+              static_cast<std::uint8_t>((x + y) % 256)});
   return im;
 }
 
@@ -33,23 +34,26 @@ TEST(Image, JpegIsReadByContent) {
   // A JPEG (from Debian's stb_image_write) under a .png name: told apart by content, not by the name.
   const Image im = gradient(32, 16);
   std::string jpg;
-  auto append = [](void* c, void* d, int n) { static_cast<std::string*>(c)->append(static_cast<char*>(d), n); };
+  auto append = [](void* c, void* d, int n) {
+    static_cast<std::string*>(c)->append(static_cast<char*>(d), n);
+  };
   ASSERT_TRUE(stbi_write_jpg_to_func(append, &jpg, im.width, im.height, 3, im.rgb.data(), 95));
   test::TempDir dir;
   const Image back = read_image(dir.write("really_a_jpeg.png", jpg));
   ASSERT_EQ(back.width, 32);
   ASSERT_EQ(back.height, 16);
   double err = 0.0;
-  for (std::size_t i = 0; i < im.rgb.size(); ++i) err = std::max(err, std::abs(double(im.rgb[i]) - back.rgb[i]));
+  for (std::size_t i = 0; i < im.rgb.size(); ++i)
+    err = std::max(err, std::abs(double(im.rgb[i]) - back.rgb[i]));
   EXPECT_LT(err, 40.0);  // lossy, but the same picture
 }
 
 TEST(Image, BilinearHitsTexelCentresAndBlendsBetween) {
   Image im(2, 2);
-  im.set(0, 0, {0, 0, 0});        // top left: u = 0.25, v = 0.75
-  im.set(1, 0, {100, 0, 0});      // top right
-  im.set(0, 1, {0, 200, 0});      // bottom left: u = 0.25, v = 0.25
-  im.set(1, 1, {100, 200, 40});   // bottom right
+  im.set(0, 0, {0, 0, 0});       // top left: u = 0.25, v = 0.75
+  im.set(1, 0, {100, 0, 0});     // top right
+  im.set(0, 1, {0, 200, 0});     // bottom left: u = 0.25, v = 0.25
+  im.set(1, 1, {100, 200, 40});  // bottom right
   EXPECT_TRUE(sample_bilinear(im, {0.25, 0.75}).isApprox(Vec3(0, 0, 0)));
   EXPECT_TRUE(sample_bilinear(im, {0.75, 0.25}).isApprox(Vec3(100, 200, 40)));
   EXPECT_TRUE(sample_bilinear(im, {0.5, 0.5}).isApprox(Vec3(50, 100, 10)));
@@ -84,7 +88,8 @@ TEST(Image, BadFilesGetOneLineErrors) {
   const std::string jpeg = message(dir.write("cut.jpg", std::string("\xff\xd8\xff\xe0\x00\x10JFIF", 10)));
   EXPECT_NE(jpeg.find("damaged JPEG"), std::string::npos) << jpeg;
   const std::string png = encode_png(gradient(64, 64));
-  EXPECT_NE(message(dir.write("cut.png", png.substr(0, png.size() / 2))).find("damaged PNG"), std::string::npos);
+  EXPECT_NE(message(dir.write("cut.png", png.substr(0, png.size() / 2))).find("damaged PNG"),
+            std::string::npos);
   // A header claiming 20000 x 20000 pixels: refused from the header, before any pixel is decoded.
   std::string big = png;
   auto be32 = [&](std::size_t at, std::uint32_t v) {

@@ -114,7 +114,8 @@ TEST(Ktx2Png, BadInputGetsOneLineAndWritesNothing) {
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.out.find("Vulkan format 43, not Basis Universal"), std::string::npos) << r.out;
   // A truncated Basis file: the transcoder refuses it.
-  const fs::path ktx2 = test::data_dir() / "liam_volumetric_uvol/texture_ktx2-fps30-1k_baseColor_default/00000.ktx2";
+  const fs::path ktx2 =
+      test::data_dir() / "liam_volumetric_uvol/texture_ktx2-fps30-1k_baseColor_default/00000.ktx2";
   if (fs::exists(ktx2)) {
     const std::string bytes = test::read_text(ktx2);
     r = ktx2png(q(dir.write("cut.ktx2", bytes.substr(0, bytes.size() / 3))) + " -o " + q(out));

@@ -8,7 +8,8 @@ namespace tempomesh {
 Vec3 sample_bilinear(const Image& image, const Vec2& uv) {
   if (image.empty()) return Vec3::Zero();
   const double x = std::clamp(uv.x() * image.width - 0.5, 0.0, static_cast<double>(image.width - 1));
-  const double y = std::clamp((1.0 - uv.y()) * image.height - 0.5, 0.0, static_cast<double>(image.height - 1));
+  const double y =
+      std::clamp((1.0 - uv.y()) * image.height - 0.5, 0.0, static_cast<double>(image.height - 1));
   if (!std::isfinite(x) || !std::isfinite(y)) return Vec3::Zero();
   const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
   const int x1 = std::min(x0 + 1, image.width - 1), y1 = std::min(y0 + 1, image.height - 1);

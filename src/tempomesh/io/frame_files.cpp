@@ -21,6 +21,8 @@ std::string frame_file_name(std::size_t index, FrameFormat format) {
   return fmt::format("{:05d}.{}", index, extension_of(format));
 }
 
+std::string texture_file_name(std::size_t index) { return fmt::format("{:05d}.png", index); }
+
 std::filesystem::path numbered_path(const std::string& path, std::size_t index, std::size_t frames) {
   if (path.find('%') != std::string::npos) {
     // Exactly one integer conversion (%d, %05d, %i, %u with flags and width)

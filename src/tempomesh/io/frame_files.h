@@ -20,6 +20,8 @@ const char* extension_of(FrameFormat format);
 /// The file of frame `index` in a folder of frames: five digits and more
 /// when needed (`00012.obj`, `123456.obj`), so that names sort as frames do.
 std::string frame_file_name(std::size_t index, FrameFormat format);
+/// The texture image of frame `index` in a folder of frames: `00012.png`.
+std::string texture_file_name(std::size_t index);
 
 /// The path of frame `index` of `frames` for an output named by one option:
 /// a printf pattern (`map_%05d.ply`) gets the index; otherwise a sequence of

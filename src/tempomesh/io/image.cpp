@@ -63,7 +63,9 @@ Image decode_jpeg(const std::string& bytes, const std::string& name) {
 }  // namespace
 
 Image decode_image(const std::string& bytes, const std::string& name) {
-  const auto byte = [&](std::size_t i) { return i < bytes.size() ? static_cast<unsigned char>(bytes[i]) : 0; };
+  const auto byte = [&](std::size_t i) {
+    return i < bytes.size() ? static_cast<unsigned char>(bytes[i]) : 0;
+  };
   if (byte(0) == 0x89 && byte(1) == 'P' && byte(2) == 'N' && byte(3) == 'G') return decode_png(bytes, name);
   if (byte(0) == 0xff && byte(1) == 0xd8 && byte(2) == 0xff) return decode_jpeg(bytes, name);
   throw IoError(fmt::format("{}: not a PNG or JPEG image", name));

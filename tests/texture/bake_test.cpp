@@ -1,0 +1,225 @@
+#include "tempomesh/texture/bake.h"
+#include "support/shapes.h"
+#include "tempomesh/core/error.h"
+#include "tempomesh/spatial/bvh.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace tempomesh {
+namespace {
+
+/// A smooth colour field on space (0..255 per channel): the exact truth.
+Vec3 field(const Vec3& p) {
+  return Vec3(127.5 + 120 * std::sin(2.1 * p.x() + 0.3), 127.5 + 120 * std::sin(1.7 * p.y() - 0.8),
+              127.5 + 120 * std::cos(1.3 * p.z() + 1.1 * p.x()));
+}
+
+/// Gives `m` an atlas of one chart per face, each in its own square cell of a
+/// grid over a `size`-texel image: face f in cell order[f]; `mirror` swaps two
+/// corners (a mirrored chart). Returns the cell of each face, in texels.
+int atlas(Mesh& m, int size, bool reverse, bool mirror) {
+  const std::size_t n = m.faces.size();
+  const int cols = static_cast<int>(std::ceil(std::sqrt(static_cast<double>(n))));
+  const double cell = static_cast<double>(size / cols), margin = 1.5;  // whole texels per cell
+  m.uvs.clear();
+  m.uv_faces.clear();
+  for (std::size_t f = 0; f < n; ++f) {
+    const std::size_t c = reverse ? n - 1 - f : f;
+    const double x0 = static_cast<double>(c % static_cast<std::size_t>(cols)) * cell,
+                 y0 = static_cast<double>(c / static_cast<std::size_t>(cols)) * cell;
+    Vec2 t[3] = {{x0 + margin, y0 + margin}, {x0 + cell - margin, y0 + margin}, {x0 + margin, y0 + cell - margin}};
+    if (mirror) std::swap(t[1], t[2]);
+    const auto base = static_cast<std::uint32_t>(m.uvs.size());
+    for (const Vec2& q : t) m.uvs.emplace_back(q.x() / size, 1.0 - q.y() / size);
+    m.uv_faces.push_back({base, base + 1, base + 2});
+  }
+  return static_cast<int>(cell);
+}
+
+/// The point of face f's plane at texel centre (x, y), by f's UV map extended
+/// beyond the triangle (what a texel of f's cell shows), and whether the centre
+/// lies inside the triangle.
+bool texel_point(const Mesh& m, std::size_t f, int size, int x, int y, Vec3& p) {
+  Vec2 t[3];
+  for (int k = 0; k < 3; ++k) {
+    const Vec2& uv = m.uvs[m.uv_faces[f][static_cast<std::size_t>(k)]];
+    t[k] = Vec2(uv.x() * size, (1.0 - uv.y()) * size);
+  }
+  auto edge = [](const Vec2& a, const Vec2& b, const Vec2& q) {
+    return (b.x() - a.x()) * (q.y() - a.y()) - (b.y() - a.y()) * (q.x() - a.x());
+  };
+  const Vec2 q(x + 0.5, y + 0.5);
+  const double area = edge(t[0], t[1], t[2]);
+  const double b0 = edge(t[1], t[2], q) / area, b1 = edge(t[2], t[0], q) / area, b2 = 1.0 - b0 - b1;
+  const Tri& v = m.faces[f];
+  p = b0 * m.positions[v[0]] + b1 * m.positions[v[1]] + b2 * m.positions[v[2]];
+  return b0 >= 0 && b1 >= 0 && b2 >= 0;
+}
+
+/// The frame's texture painted from the field: every texel of a face's cell.
+Image paint(const Mesh& m, int size, int cell) {
+  Image im(size, size);
+  const int cols = size / cell;
+  for (std::size_t f = 0; f < m.faces.size(); ++f) {
+    const Vec2& uv = m.uvs[m.uv_faces[f][0]];
+    const int cx = static_cast<int>(uv.x() * size) / cell, cy = static_cast<int>((1.0 - uv.y()) * size) / cell;
+    (void)cols;
+    for (int y = cy * cell; y < (cy + 1) * cell && y < size; ++y) {
+      for (int x = cx * cell; x < (cx + 1) * cell && x < size; ++x) {
+        Vec3 p;
+        (void)texel_point(m, f, size, x, y, p);
+        const Vec3 c = field(p);
+        im.set(x, y, {static_cast<std::uint8_t>(std::lround(c[0])), static_cast<std::uint8_t>(std::lround(c[1])),
+                      static_cast<std::uint8_t>(std::lround(c[2]))});
+      }
+    }
+  }
+  return im;
+}
+
+struct Scene {
+  Mesh frame, key;
+  Image texture;
+  int size = 512;
+  Scene() {
+    frame = test::icosphere(2);  // 320 faces, radius 1
+    key = frame;
+    const int cell = atlas(frame, size, false, false);
+    atlas(key, size, true, true);  // another layout: faces in reverse order, every chart mirrored
+    texture = paint(frame, size, cell);
+  }
+};
+
+/// PSNR (dB, peak 255) of `im` against the field over the key's covered texels.
+double psnr_against_field(const Mesh& key, const Image& im, int size, std::size_t& count) {
+  double se = 0.0;
+  count = 0;
+  for (std::size_t f = 0; f < key.faces.size(); ++f) {
+    double x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
+    for (int k = 0; k < 3; ++k) {
+      const Vec2& uv = key.uvs[key.uv_faces[f][static_cast<std::size_t>(k)]];
+      x0 = std::min(x0, uv.x() * size), x1 = std::max(x1, uv.x() * size);
+      y0 = std::min(y0, (1 - uv.y()) * size), y1 = std::max(y1, (1 - uv.y()) * size);
+    }
+    for (int y = static_cast<int>(y0); y <= static_cast<int>(y1) && y < size; ++y) {
+      for (int x = static_cast<int>(x0); x <= static_cast<int>(x1) && x < size; ++x) {
+        Vec3 p;
+        if (!texel_point(key, f, size, x, y, p)) continue;
+        const Rgb c = im.at(x, y);
+        const Vec3 d = Vec3(c[0], c[1], c[2]) - field(p);
+        se += d.squaredNorm() / 3.0;
+        ++count;
+      }
+    }
+  }
+  return 10.0 * std::log10(255.0 * 255.0 / (se / static_cast<double>(count)));
+}
+
+TEST(Bake, CarriesTheFramesTextureOntoAnotherLayoutExactly) {
+  // The same surface under two atlases (the key's: other cells, mirrored
+  // charts): the baked texture must show the field where the key's charts are.
+  const Scene s;
+  const KeyAtlas atlas(s.key, s.size, s.size);
+  const TriangleBvh bvh(s.frame);
+  BakeReport report;
+  const Image baked = atlas.bake(s.key.positions, s.frame, bvh, s.texture, nullptr, &report);
+  EXPECT_EQ(report.covered, atlas.covered_texels());
+  EXPECT_EQ(report.kept, 0u);
+  EXPECT_EQ(report.transferred, report.covered);
+  std::size_t count = 0;
+  const double psnr = psnr_against_field(s.key, baked, s.size, count);
+  EXPECT_NEAR(static_cast<double>(count), static_cast<double>(report.covered),
+              0.02 * static_cast<double>(report.covered));  // texel centres on the charts' edges
+  EXPECT_GT(psnr, 40.0);  // the target before video coding; measured 58.8 dB
+}
+
+TEST(Bake, TexelsTheFrameDoesNotShowKeepThePreviousColour) {
+  const Scene s;
+  const KeyAtlas atlas(s.key, s.size, s.size);
+  const TriangleBvh bvh(s.frame);
+  Image previous(s.size, s.size);
+  for (std::size_t i = 0; i < previous.rgb.size(); ++i) previous.rgb[i] = static_cast<std::uint8_t>(i * 13 % 256);
+  // Far away (the key moved by 3, clear of the frame; the limit is 1 % of its diagonal): every texel keeps
+  // its colour.
+  std::vector<Vec3> moved = s.key.positions;
+  for (Vec3& p : moved) p.x() += 3.0;
+  BakeReport report;
+  Image baked = atlas.bake(moved, s.frame, bvh, s.texture, &previous, &report);
+  EXPECT_EQ(report.kept, report.covered);
+  Image expected = previous;
+  atlas.fill_gutter(expected);
+  EXPECT_EQ(baked.rgb, expected.rgb);
+  // Turned away (every key face reversed, on the frame's surface): kept too.
+  Mesh inside = s.key;
+  for (Tri& t : inside.faces) std::swap(t[1], t[2]);
+  for (Tri& t : inside.uv_faces) std::swap(t[1], t[2]);
+  const KeyAtlas reversed(inside, s.size, s.size);
+  baked = reversed.bake(inside.positions, s.frame, bvh, s.texture, &previous, &report);
+  EXPECT_EQ(report.kept, report.covered);
+  // With a wider angle allowed the same texels are transferred.
+  BakeOptions o;
+  o.max_normal_angle = 180.0;
+  const KeyAtlas any(inside, s.size, s.size, o);
+  (void)any.bake(inside.positions, s.frame, bvh, s.texture, &previous, &report);
+  EXPECT_EQ(report.kept, 0u);
+}
+
+TEST(Bake, TheGutterCopiesTheNearestChartTexel) {
+  const Scene s;
+  BakeOptions o;
+  o.gutter = 8;
+  const KeyAtlas atlas(s.key, s.size, s.size, o);
+  const TriangleBvh bvh(s.frame);
+  BakeReport report;
+  const Image baked = atlas.bake(s.key.positions, s.frame, bvh, s.texture, nullptr, &report);
+  EXPECT_GT(report.gutter, 0u);
+  // Every texel beside a chart but outside every chart shows one of its chart neighbours' colours.
+  const KeyAtlas none(s.key, s.size, s.size, BakeOptions{0, 0, 0});
+  Image charts = none.bake(s.key.positions, s.frame, bvh, s.texture);
+  std::vector<std::uint8_t> covered(static_cast<std::size_t>(s.size) * s.size, 0);
+  for (int y = 0; y < s.size; ++y)
+    for (int x = 0; x < s.size; ++x) covered[static_cast<std::size_t>(y * s.size + x)] = baked.at(x, y) == charts.at(x, y) && charts.at(x, y) != Rgb{0, 0, 0};
+  std::size_t checked = 0, matched = 0;
+  for (int y = 1; y + 1 < s.size; ++y) {
+    for (int x = 1; x + 1 < s.size; ++x) {
+      if (charts.at(x, y) != Rgb{0, 0, 0}) continue;  // a chart texel (the field is never black)
+      bool beside = false, same = false;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const Rgb n = charts.at(x + dx, y + dy);
+          if (n == Rgb{0, 0, 0}) continue;
+          beside = true;
+          same = same || n == baked.at(x, y);
+        }
+      if (!beside) continue;
+      ++checked;
+      matched += same;
+    }
+  }
+  EXPECT_GT(checked, 1000u);
+  EXPECT_EQ(matched, checked);
+  // Beyond 8 rings nothing is filled: the far corner of the last, empty cells stays black.
+  EXPECT_EQ(baked.at(s.size - 1, s.size - 1), (Rgb{0, 0, 0}));
+}
+
+TEST(Bake, BadInputIsRefused) {
+  const Scene s;
+  Mesh bare = s.key;
+  bare.uvs.clear();
+  bare.uv_faces.clear();
+  EXPECT_THROW(KeyAtlas(bare, 64, 64), MeshError);
+  EXPECT_THROW(KeyAtlas(s.key, 0, 64), MeshError);
+  const KeyAtlas atlas(s.key, 64, 64);
+  const TriangleBvh bvh(s.frame);
+  std::vector<Vec3> few(s.key.positions.begin(), s.key.positions.begin() + 10);
+  EXPECT_THROW((void)atlas.bake(few, s.frame, bvh, s.texture), MeshError);
+  const Image wrong(32, 32);
+  EXPECT_THROW((void)atlas.bake(s.key.positions, s.frame, bvh, s.texture, &wrong), MeshError);
+  EXPECT_THROW((void)atlas.bake(s.key.positions, s.frame, bvh, Image()), MeshError);
+  EXPECT_THROW((void)atlas.bake(s.key.positions, bare, bvh, s.texture), MeshError);
+}
+
+}  // namespace
+}  // namespace tempomesh
