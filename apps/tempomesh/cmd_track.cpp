@@ -87,6 +87,7 @@ void run_track(TrackArgs& args) {
         texture_report["transferred"] = report.transferred;
         texture_report["kept"] = report.kept;
         texture_report["seconds"] = report.seconds;
+        texture_report["affine_faces"] = report.affine_faces;
         bake_seconds += report.seconds;
         ++baked;
       }

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 
 namespace tempomesh {
 namespace {
@@ -29,7 +30,8 @@ int atlas(Mesh& m, int size, bool reverse, bool mirror) {
     const std::size_t c = reverse ? n - 1 - f : f;
     const double x0 = static_cast<double>(c % static_cast<std::size_t>(cols)) * cell,
                  y0 = static_cast<double>(c / static_cast<std::size_t>(cols)) * cell;
-    Vec2 t[3] = {{x0 + margin, y0 + margin}, {x0 + cell - margin, y0 + margin}, {x0 + margin, y0 + cell - margin}};
+    Vec2 t[3] = {
+        {x0 + margin, y0 + margin}, {x0 + cell - margin, y0 + margin}, {x0 + margin, y0 + cell - margin}};
     if (mirror) std::swap(t[1], t[2]);
     const auto base = static_cast<std::uint32_t>(m.uvs.size());
     for (const Vec2& q : t) m.uvs.emplace_back(q.x() / size, 1.0 - q.y() / size);
@@ -64,15 +66,80 @@ Image paint(const Mesh& m, int size, int cell) {
   const int cols = size / cell;
   for (std::size_t f = 0; f < m.faces.size(); ++f) {
     const Vec2& uv = m.uvs[m.uv_faces[f][0]];
-    const int cx = static_cast<int>(uv.x() * size) / cell, cy = static_cast<int>((1.0 - uv.y()) * size) / cell;
+    const int cx = static_cast<int>(uv.x() * size) / cell,
+              cy = static_cast<int>((1.0 - uv.y()) * size) / cell;
     (void)cols;
     for (int y = cy * cell; y < (cy + 1) * cell && y < size; ++y) {
       for (int x = cx * cell; x < (cx + 1) * cell && x < size; ++x) {
         Vec3 p;
         (void)texel_point(m, f, size, x, y, p);
         const Vec3 c = field(p);
-        im.set(x, y, {static_cast<std::uint8_t>(std::lround(c[0])), static_cast<std::uint8_t>(std::lround(c[1])),
-                      static_cast<std::uint8_t>(std::lround(c[2]))});
+        im.set(x, y,
+               {static_cast<std::uint8_t>(std::lround(c[0])), static_cast<std::uint8_t>(std::lround(c[1])),
+                static_cast<std::uint8_t>(std::lround(c[2]))});
+      }
+    }
+  }
+  return im;
+}
+
+/// Gives `m` a cube-map atlas: six charts, the faces whose centre points most
+/// along +-x, +-y or +-z projected onto that axis's plane, in a 3 x 2 grid; a
+/// vertex on a border has one UV per chart.
+void cube_atlas(Mesh& m) {
+  m.uvs.clear();
+  m.uv_faces.clear();
+  std::map<std::pair<std::uint32_t, int>, std::uint32_t> index;
+  for (const Tri& t : m.faces) {
+    const Vec3 c = m.positions[t[0]] + m.positions[t[1]] + m.positions[t[2]];
+    int axis = 0;
+    c.cwiseAbs().maxCoeff(&axis);
+    const int chart = 2 * axis + (c[axis] < 0 ? 1 : 0);
+    Tri u{};
+    for (int k = 0; k < 3; ++k) {
+      const auto key = std::make_pair(t[static_cast<std::size_t>(k)], chart);
+      auto it = index.find(key);
+      if (it == index.end()) {
+        const Vec3& p = m.positions[key.first];
+        const double a = p[(axis + 1) % 3], b = p[(axis + 2) % 3];  // in [-1, 1]
+        const double u0 = (chart % 3) / 3.0, v0 = (chart / 3) / 2.0;
+        it = index.emplace(key, static_cast<std::uint32_t>(m.uvs.size())).first;
+        m.uvs.emplace_back(u0 + (0.5 + 0.45 * a) / 3.0, v0 + (0.5 + 0.45 * b) / 2.0);
+      }
+      u[static_cast<std::size_t>(k)] = it->second;
+    }
+    m.uv_faces.push_back(u);
+  }
+}
+
+/// The frame's texture painted from the field through each face's UV map: the
+/// texels inside each face, then (for bilinear reads across chart borders) the
+/// unpainted texels within 3 of a face's UV box, by that face's map extended.
+Image paint_any(const Mesh& m, int size) {
+  Image im(size, size);
+  std::vector<std::uint8_t> painted(static_cast<std::size_t>(size) * size, 0);
+  for (const bool inside_only : {true, false}) {
+    for (std::size_t f = 0; f < m.faces.size(); ++f) {
+      double x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
+      for (int k = 0; k < 3; ++k) {
+        const Vec2& uv = m.uvs[m.uv_faces[f][static_cast<std::size_t>(k)]];
+        x0 = std::min(x0, uv.x() * size), x1 = std::max(x1, uv.x() * size);
+        y0 = std::min(y0, (1 - uv.y()) * size), y1 = std::max(y1, (1 - uv.y()) * size);
+      }
+      for (int y = std::max(0, static_cast<int>(y0) - 3); y <= std::min(size - 1, static_cast<int>(y1) + 3);
+           ++y) {
+        for (int x = std::max(0, static_cast<int>(x0) - 3); x <= std::min(size - 1, static_cast<int>(x1) + 3);
+             ++x) {
+          const std::size_t i = static_cast<std::size_t>(y) * size + x;
+          if (painted[i]) continue;
+          Vec3 p;
+          if (!texel_point(m, f, size, x, y, p) && inside_only) continue;
+          painted[i] = 1;
+          const Vec3 c = field(p);
+          im.set(x, y,
+                 {static_cast<std::uint8_t>(std::lround(c[0])), static_cast<std::uint8_t>(std::lround(c[1])),
+                  static_cast<std::uint8_t>(std::lround(c[2]))});
+        }
       }
     }
   }
@@ -92,8 +159,10 @@ struct Scene {
   }
 };
 
-/// PSNR (dB, peak 255) of `im` against the field over the key's covered texels.
-double psnr_against_field(const Mesh& key, const Image& im, int size, std::size_t& count) {
+/// PSNR (dB, peak 255) of `im` against the field over the key's covered texels
+/// (at the key's points, or with `onto` at their nearest points on it).
+double psnr_against_field(const Mesh& key, const Image& im, int size, std::size_t& count,
+                          const TriangleBvh* onto = nullptr) {
   double se = 0.0;
   count = 0;
   for (std::size_t f = 0; f < key.faces.size(); ++f) {
@@ -107,6 +176,7 @@ double psnr_against_field(const Mesh& key, const Image& im, int size, std::size_
       for (int x = static_cast<int>(x0); x <= static_cast<int>(x1) && x < size; ++x) {
         Vec3 p;
         if (!texel_point(key, f, size, x, y, p)) continue;
+        if (onto) p = onto->closest(p).point;
         const Rgb c = im.at(x, y);
         const Vec3 d = Vec3(c[0], c[1], c[2]) - field(p);
         se += d.squaredNorm() / 3.0;
@@ -135,12 +205,44 @@ TEST(Bake, CarriesTheFramesTextureOntoAnotherLayoutExactly) {
   EXPECT_GT(psnr, 40.0);  // the target before video coding; measured 58.8 dB
 }
 
+TEST(Bake, PerFaceMapsAgreeWithTheExactLookUpOnAnotherTriangulation) {
+  // The frame: a finer sphere (1280 faces) with a cube-map atlas of six
+  // charts; the key: the coarser one (320 faces) under the mirrored layout of
+  // one chart per face. Each key texel's truth is the field at its nearest
+  // point on the frame.
+  Mesh frame = test::icosphere(3), key = test::icosphere(2);
+  const int size = 1024;
+  cube_atlas(frame);
+  const Image texture = paint_any(frame, size);
+  atlas(key, size, true, true);
+  const TriangleBvh bvh(frame);
+  double psnr[2];
+  std::size_t affine[2];
+  for (const bool exact : {false, true}) {
+    BakeOptions o;
+    o.exact = exact;
+    const KeyAtlas a(key, size, size, o);
+    BakeReport report;
+    const Image baked = a.bake(key.positions, frame, bvh, texture, nullptr, &report);
+    EXPECT_EQ(report.kept, 0u);
+    std::size_t count = 0;
+    psnr[exact] = psnr_against_field(key, baked, size, count, &bvh);
+    affine[exact] = report.affine_faces;
+  }
+  EXPECT_EQ(affine[1], 0u);
+  EXPECT_GT(affine[0], 0u);
+  EXPECT_GT(psnr[0], 40.0);
+  EXPECT_GT(psnr[1], 40.0);
+  EXPECT_GT(psnr[0], psnr[1] - 1.0) << "per-face maps " << psnr[0] << " dB, exact " << psnr[1] << " dB";
+}
+
 TEST(Bake, TexelsTheFrameDoesNotShowKeepThePreviousColour) {
   const Scene s;
   const KeyAtlas atlas(s.key, s.size, s.size);
   const TriangleBvh bvh(s.frame);
   Image previous(s.size, s.size);
-  for (std::size_t i = 0; i < previous.rgb.size(); ++i) previous.rgb[i] = static_cast<std::uint8_t>(i * 13 % 256);
+  for (std::size_t i = 0; i < previous.rgb.size(); ++i)
+    previous.rgb[i] = static_cast<std::uint8_t>(i * 13 % 256);
   // Far away (the key moved by 3, clear of the frame; the limit is 1 % of its diagonal): every texel keeps
   // its colour.
   std::vector<Vec3> moved = s.key.positions;
@@ -180,7 +282,9 @@ TEST(Bake, TheGutterCopiesTheNearestChartTexel) {
   Image charts = none.bake(s.key.positions, s.frame, bvh, s.texture);
   std::vector<std::uint8_t> covered(static_cast<std::size_t>(s.size) * s.size, 0);
   for (int y = 0; y < s.size; ++y)
-    for (int x = 0; x < s.size; ++x) covered[static_cast<std::size_t>(y * s.size + x)] = baked.at(x, y) == charts.at(x, y) && charts.at(x, y) != Rgb{0, 0, 0};
+    for (int x = 0; x < s.size; ++x)
+      covered[static_cast<std::size_t>(y * s.size + x)] =
+          baked.at(x, y) == charts.at(x, y) && charts.at(x, y) != Rgb{0, 0, 0};
   std::size_t checked = 0, matched = 0;
   for (int y = 1; y + 1 < s.size; ++y) {
     for (int x = 1; x + 1 < s.size; ++x) {

@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cmath>
 #include <numbers>
+#include <numeric>
 
 namespace tempomesh {
 
@@ -44,7 +45,8 @@ KeyAtlas::KeyAtlas(const Mesh& key, int width, int height, const BakeOptions& op
   if (!key.has_uvs() || key.uv_faces.size() != key.faces.size())
     throw MeshError("bake: the key frame has no UVs to bake into");
   if (width <= 0 || height <= 0 || width > 16384 || height > 16384)
-    throw MeshError(fmt::format("bake: atlas size {} x {} out of range (1 to 16384 per side)", width, height));
+    throw MeshError(
+        fmt::format("bake: atlas size {} x {} out of range (1 to 16384 per side)", width, height));
   State& s = *s_;
   s.width = width;
   s.height = height;
@@ -72,7 +74,8 @@ KeyAtlas::KeyAtlas(const Mesh& key, int width, int height, const BakeOptions& op
     const int x0 = std::max(0, static_cast<int>(std::floor(std::min({t[0].x(), t[1].x(), t[2].x()}))));
     const int x1 = std::min(width - 1, static_cast<int>(std::ceil(std::max({t[0].x(), t[1].x(), t[2].x()}))));
     const int y0 = std::max(0, static_cast<int>(std::floor(std::min({t[0].y(), t[1].y(), t[2].y()}))));
-    const int y1 = std::min(height - 1, static_cast<int>(std::ceil(std::max({t[0].y(), t[1].y(), t[2].y()}))));
+    const int y1 =
+        std::min(height - 1, static_cast<int>(std::ceil(std::max({t[0].y(), t[1].y(), t[2].y()}))));
     for (int y = y0; y <= y1; ++y) {
       for (int x = x0; x <= x1; ++x) {
         const Vec2 p(x + 0.5, y + 0.5);
@@ -88,7 +91,8 @@ KeyAtlas::KeyAtlas(const Mesh& key, int width, int height, const BakeOptions& op
     }
   }
   for (std::size_t i = 0; i < n; ++i) {
-    if (owner[i] != UINT32_MAX) s.texels.push_back({static_cast<std::uint32_t>(i), owner[i], weights[i][0], weights[i][1]});
+    if (owner[i] != UINT32_MAX)
+      s.texels.push_back({static_cast<std::uint32_t>(i), owner[i], weights[i][0], weights[i][1]});
   }
   // The gutter: breadth first from the chart texels, options.gutter rings.
   std::vector<std::uint8_t> filled(n, 0);
@@ -100,7 +104,8 @@ KeyAtlas::KeyAtlas(const Mesh& key, int width, int height, const BakeOptions& op
   for (int r = 0; r < options.gutter && !ring.empty(); ++r) {
     std::vector<std::uint32_t> next;
     for (const std::uint32_t i : ring) {
-      const int x = static_cast<int>(i % static_cast<std::uint32_t>(width)), y = static_cast<int>(i / static_cast<std::uint32_t>(width));
+      const int x = static_cast<int>(i % static_cast<std::uint32_t>(width)),
+                y = static_cast<int>(i / static_cast<std::uint32_t>(width));
       for (int dy = -1; dy <= 1; ++dy) {
         for (int dx = -1; dx <= 1; ++dx) {
           const int nx = x + dx, ny = y + dy;
@@ -151,17 +156,6 @@ Image KeyAtlas::bake(const std::vector<Vec3>& positions, const Mesh& frame, cons
                                 previous->height, s.width, s.height));
   Image out(s.width, s.height);
   if (previous) out.rgb = previous->rgb;
-  // Per key face: its normal now, and the frame face nearest its centroid (each texel's first guess).
-  std::vector<Vec3> normal(s.faces.size());
-  std::vector<std::uint32_t> hint(s.faces.size());
-  parallel_for(s.faces.size(), [&](std::size_t b, std::size_t e) {
-    std::uint32_t last = UINT32_MAX;
-    for (std::size_t f = b; f < e; ++f) {
-      const Tri& t = s.faces[f];
-      normal[f] = (positions[t[1]] - positions[t[0]]).cross(positions[t[2]] - positions[t[0]]);
-      last = hint[f] = frame_bvh.closest((positions[t[0]] + positions[t[1]] + positions[t[2]]) / 3.0, last).face;
-    }
-  });
   std::vector<Vec3> frame_normal(frame.faces.size());
   parallel_for(frame.faces.size(), [&](std::size_t b, std::size_t e) {
     for (std::size_t f = b; f < e; ++f) {
@@ -170,26 +164,102 @@ Image KeyAtlas::bake(const std::vector<Vec3>& positions, const Mesh& frame, cons
                             .cross(frame.positions[t[2]] - frame.positions[t[0]]);
     }
   });
+  // The frame's UV charts: faces joined by the UV indices they share.
+  std::vector<std::uint32_t> chart(frame.uvs.size());
+  std::iota(chart.begin(), chart.end(), 0u);
+  auto find = [&](std::uint32_t x) {
+    while (chart[x] != x) x = chart[x] = chart[chart[x]];
+    return x;
+  };
+  for (const Tri& t : frame.uv_faces) {
+    chart[find(t[1])] = find(t[0]);
+    chart[find(t[2])] = find(t[0]);
+  }
+  auto chart_of = [&](std::uint32_t face) { return find(frame.uv_faces[face][0]); };
+  std::vector<std::uint32_t> face_chart(frame.faces.size());
+  for (std::size_t f = 0; f < frame.faces.size(); ++f)
+    face_chart[f] = chart_of(static_cast<std::uint32_t>(f));
+
+  // One look-up: the nearest frame point to p, whether it passes the checks against the key face's
+  // normal n0, and its UV in the frame's atlas.
+  auto look_up = [&](const Vec3& p, const Vec3& n0, std::uint32_t hint, ClosestPoint& c, Vec2& uv) {
+    c = frame_bvh.closest(p, hint);
+    const Vec3& n1 = frame_normal[c.face];
+    if (c.distance > s.max_distance ||
+        (s.cos_max_angle > -2.0 && !(n0.dot(n1) >= s.cos_max_angle * n0.norm() * n1.norm())))
+      return false;
+    const Tri& u = frame.uv_faces[c.face];
+    uv = c.barycentric[0] * frame.uvs[u[0]] + c.barycentric[1] * frame.uvs[u[1]] +
+         c.barycentric[2] * frame.uvs[u[2]];
+    return true;
+  };
+  // Per key face: three samples 4/5 of the way from its centre to its corners. Where all three pass and
+  // land in one chart of the frame, and the centre looked up lands within `map_tolerance` of where their
+  // map puts it, the frame's UV is taken as affine across the face (the map through the samples,
+  // extended to the corners); elsewhere (a face across the frame's seams, a part the frame
+  // does not show) every texel is looked up on its own.
+  constexpr double kSpread = 0.8;
+  struct FaceMap {
+    Vec2 corner_uv[3];
+    Vec3 normal;
+    std::uint32_t hint = UINT32_MAX;
+    bool affine = false;
+  };
+  std::vector<FaceMap> maps(s.faces.size());
+  parallel_for(s.faces.size(), [&](std::size_t b, std::size_t e) {
+    std::uint32_t last = UINT32_MAX;
+    for (std::size_t f = b; f < e; ++f) {
+      const Tri& t = s.faces[f];
+      FaceMap& m = maps[f];
+      m.normal = (positions[t[1]] - positions[t[0]]).cross(positions[t[2]] - positions[t[0]]);
+      const Vec3 centre = (positions[t[0]] + positions[t[1]] + positions[t[2]]) / 3.0;
+      Vec2 uv[3];
+      bool ok = !s.options.exact;
+      std::uint32_t first_chart = 0;
+      for (int k = 0; k < 3 && (ok || k == 0); ++k) {
+        ClosestPoint c;
+        const bool pass = look_up(centre + kSpread * (positions[t[static_cast<std::size_t>(k)]] - centre),
+                                  m.normal, last, c, uv[k]);
+        last = c.face;
+        if (k == 0) {
+          m.hint = c.face;
+          first_chart = face_chart[c.face];
+        }
+        ok = ok && pass && face_chart[c.face] == first_chart;
+      }
+      if (!ok) continue;
+      const Vec2 mid = (uv[0] + uv[1] + uv[2]) / 3.0;
+      // The check of the map: the centre looked up lands where the map puts it.
+      ClosestPoint c;
+      Vec2 at_centre;
+      if (!look_up(centre, m.normal, last, c, at_centre) || face_chart[c.face] != first_chart ||
+          std::abs(at_centre.x() - mid.x()) * s.width > s.options.map_tolerance ||
+          std::abs(at_centre.y() - mid.y()) * s.height > s.options.map_tolerance)
+        continue;
+      for (int k = 0; k < 3; ++k) m.corner_uv[k] = mid + (uv[k] - mid) / kSpread;
+      m.affine = true;
+    }
+  });
   std::vector<std::uint8_t> kept(s.texels.size(), 0);
   parallel_for(
       s.texels.size(),
       [&](std::size_t b, std::size_t e) {
         for (std::size_t i = b; i < e; ++i) {
           const State::Texel& t = s.texels[i];
-          const Tri& f = s.faces[t.face];
+          const FaceMap& m = maps[t.face];
           const double b1 = t.b1, b2 = t.b2, b0 = 1.0 - b1 - b2;
-          const Vec3 p = b0 * positions[f[0]] + b1 * positions[f[1]] + b2 * positions[f[2]];
-          const ClosestPoint c = frame_bvh.closest(p, hint[t.face]);  // the frame face nearest the key face
-          const Vec3& n0 = normal[t.face];
-          const Vec3& n1 = frame_normal[c.face];
-          const double nn = n0.norm() * n1.norm();
-          if (c.distance > s.max_distance || (s.cos_max_angle > -2.0 && !(n0.dot(n1) >= s.cos_max_angle * nn))) {
-            kept[i] = 1;
-            continue;
+          Vec2 uv;
+          if (m.affine) {
+            uv = b0 * m.corner_uv[0] + b1 * m.corner_uv[1] + b2 * m.corner_uv[2];
+          } else {
+            const Tri& f = s.faces[t.face];
+            ClosestPoint c;
+            if (!look_up(b0 * positions[f[0]] + b1 * positions[f[1]] + b2 * positions[f[2]], m.normal, m.hint,
+                         c, uv)) {
+              kept[i] = 1;
+              continue;
+            }
           }
-          const Tri& u = frame.uv_faces[c.face];
-          const Vec2 uv = c.barycentric[0] * frame.uvs[u[0]] + c.barycentric[1] * frame.uvs[u[1]] +
-                          c.barycentric[2] * frame.uvs[u[2]];
           const Vec3 rgb = sample_bilinear(texture, uv);
           const std::size_t o = 3 * static_cast<std::size_t>(t.index);
           for (int k = 0; k < 3; ++k)
@@ -198,6 +268,10 @@ Image KeyAtlas::bake(const std::vector<Vec3>& positions, const Mesh& frame, cons
         }
       },
       4096);
+  if (report) {
+    report->affine_faces = static_cast<std::size_t>(
+        std::count_if(maps.begin(), maps.end(), [](const FaceMap& m) { return m.affine; }));
+  }
   fill_gutter(out);
   if (report) {
     report->covered = s.texels.size();
@@ -223,9 +297,10 @@ const Image& GroupBaker::key(const Mesh& key, Image texture) {
         for (int x = 0; x < w; ++x) {
           const Vec2 uv((x + 0.5) / w, 1.0 - (static_cast<double>(y) + 0.5) / h);
           const Vec3 c = sample_bilinear(texture, uv);
-          scaled.set(x, static_cast<int>(y),
-                     {static_cast<std::uint8_t>(std::lround(c[0])), static_cast<std::uint8_t>(std::lround(c[1])),
-                      static_cast<std::uint8_t>(std::lround(c[2]))});
+          scaled.set(
+              x, static_cast<int>(y),
+              {static_cast<std::uint8_t>(std::lround(c[0])), static_cast<std::uint8_t>(std::lround(c[1])),
+               static_cast<std::uint8_t>(std::lround(c[2]))});
         }
       }
     });

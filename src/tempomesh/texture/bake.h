@@ -29,14 +29,27 @@ struct BakeOptions {
   /// this from each other (degrees): the other side of a thin part, a hand on
   /// the body. Default 60.
   double max_normal_angle = 60.0;
+  /// Look every texel up on the frame's surface. Off (default): a key face
+  /// whose three samples (4/5 of the way from its centre to its corners) pass
+  /// the checks and land in one UV chart of the frame, and whose centre looked
+  /// up lands within `map_tolerance` of where their affine map puts it, maps
+  /// its texels through that map; only the other faces' texels are looked up
+  /// one by one (`BakeReport::affine_faces` counts the first kind).
+  bool exact = false;
+  /// How far (texels, along u and along v) the centre may land from the affine
+  /// map's prediction. Default 0.25; larger is faster and less exact (on Liam:
+  /// 0.25 -> 44.6 dB from the exact look-up in 0.19 s a frame, 1 -> 41.8 dB in
+  /// 0.10 s; docs/BENCHMARKS.md).
+  double map_tolerance = 0.25;
 };
 
 /// What one `bake` did, in texels.
 struct BakeReport {
-  std::size_t covered = 0;      ///< Texels inside the key's charts.
-  std::size_t transferred = 0;  ///< Of those, sampled from the frame's texture.
-  std::size_t kept = 0;         ///< Of those, too far or turned away: the previous colour kept.
-  std::size_t gutter = 0;       ///< Texels filled from the charts around them.
+  std::size_t covered = 0;       ///< Texels inside the key's charts.
+  std::size_t transferred = 0;   ///< Of those, sampled from the frame's texture.
+  std::size_t kept = 0;          ///< Of those, too far or turned away: the previous colour kept.
+  std::size_t gutter = 0;        ///< Texels filled from the charts around them.
+  std::size_t affine_faces = 0;  ///< Key faces mapped as a whole (see `BakeOptions::exact`).
   double seconds = 0.0;
 };
 
@@ -62,11 +75,11 @@ class KeyAtlas {
   /// deformed into that frame: one point per key vertex). For each covered
   /// texel: its point on the deformed key, the nearest point on `frame`
   /// (`frame_bvh`, built on `frame`), that point's UV in the frame's atlas, a
-  /// bilinear sample there. Texels the checks refuse keep `previous`'s colour
-  /// (black without one); then the gutter is filled. Parallel over texels.
-  [[nodiscard]] Image bake(const std::vector<Vec3>& positions, const Mesh& frame, const TriangleBvh& frame_bvh,
-                           const Image& texture, const Image* previous = nullptr,
-                           BakeReport* report = nullptr) const;
+  /// bilinear sample there (per key face where it can, `BakeOptions::exact`). Texels the checks refuse keep
+  /// `previous`'s colour (black without one); then the gutter is filled. Parallel over texels.
+  [[nodiscard]] Image bake(const std::vector<Vec3>& positions, const Mesh& frame,
+                           const TriangleBvh& frame_bvh, const Image& texture,
+                           const Image* previous = nullptr, BakeReport* report = nullptr) const;
 
   /// Fills the gutter of `image` (the key's size) from its chart texels.
   void fill_gutter(Image& image) const;
