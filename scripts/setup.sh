@@ -37,5 +37,7 @@ fi
 root=$(cd "$(dirname "$0")/.." && pwd)
 if [ ! -f "$root/node_modules/.package-lock.json" ] || [ "$root/package-lock.json" -nt "$root/node_modules/.package-lock.json" ]; then
   echo "setup: npm ci" >&2
-  (cd "$root" && npm ci --ignore-scripts --no-audit --no-fund >/dev/null)
+  if ! (cd "$root" && npm ci --ignore-scripts --no-audit --no-fund >/dev/null); then
+    echo "setup: npm ci failed (no npm registry?): tools/ktx2png cannot run, and its test skips" >&2
+  fi
 fi
