@@ -60,6 +60,17 @@ bool texel_point(const Mesh& m, std::size_t f, int size, int x, int y, Vec3& p) 
   return b0 >= 0 && b1 >= 0 && b2 >= 0;
 }
 
+/// The box of face f's UV triangle in texel space (y down): x0, y0, x1, y1.
+std::array<double, 4> texel_box(const Mesh& m, std::size_t f, int size) {
+  std::array<double, 4> b{1e9, 1e9, -1e9, -1e9};
+  for (int k = 0; k < 3; ++k) {
+    const Vec2& uv = m.uvs[m.uv_faces[f][static_cast<std::size_t>(k)]];
+    b[0] = std::min(b[0], uv.x() * size), b[2] = std::max(b[2], uv.x() * size);
+    b[1] = std::min(b[1], (1 - uv.y()) * size), b[3] = std::max(b[3], (1 - uv.y()) * size);
+  }
+  return b;
+}
+
 /// The frame's texture painted from the field: every texel of a face's cell.
 Image paint(const Mesh& m, int size, int cell) {
   Image im(size, size);
@@ -73,10 +84,7 @@ Image paint(const Mesh& m, int size, int cell) {
       for (int x = cx * cell; x < (cx + 1) * cell && x < size; ++x) {
         Vec3 p;
         (void)texel_point(m, f, size, x, y, p);
-        const Vec3 c = field(p);
-        im.set(x, y,
-               {static_cast<std::uint8_t>(std::lround(c[0])), static_cast<std::uint8_t>(std::lround(c[1])),
-                static_cast<std::uint8_t>(std::lround(c[2]))});
+        im.set(x, y, to_rgb(field(p)));
       }
     }
   }
@@ -120,12 +128,7 @@ Image paint_any(const Mesh& m, int size) {
   std::vector<std::uint8_t> painted(static_cast<std::size_t>(size) * size, 0);
   for (const bool inside_only : {true, false}) {
     for (std::size_t f = 0; f < m.faces.size(); ++f) {
-      double x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
-      for (int k = 0; k < 3; ++k) {
-        const Vec2& uv = m.uvs[m.uv_faces[f][static_cast<std::size_t>(k)]];
-        x0 = std::min(x0, uv.x() * size), x1 = std::max(x1, uv.x() * size);
-        y0 = std::min(y0, (1 - uv.y()) * size), y1 = std::max(y1, (1 - uv.y()) * size);
-      }
+      const auto [x0, y0, x1, y1] = texel_box(m, f, size);
       for (int y = std::max(0, static_cast<int>(y0) - 3); y <= std::min(size - 1, static_cast<int>(y1) + 3);
            ++y) {
         for (int x = std::max(0, static_cast<int>(x0) - 3); x <= std::min(size - 1, static_cast<int>(x1) + 3);
@@ -135,10 +138,7 @@ Image paint_any(const Mesh& m, int size) {
           Vec3 p;
           if (!texel_point(m, f, size, x, y, p) && inside_only) continue;
           painted[i] = 1;
-          const Vec3 c = field(p);
-          im.set(x, y,
-                 {static_cast<std::uint8_t>(std::lround(c[0])), static_cast<std::uint8_t>(std::lround(c[1])),
-                  static_cast<std::uint8_t>(std::lround(c[2]))});
+          im.set(x, y, to_rgb(field(p)));
         }
       }
     }
@@ -166,12 +166,7 @@ double psnr_against_field(const Mesh& key, const Image& im, int size, std::size_
   double se = 0.0;
   count = 0;
   for (std::size_t f = 0; f < key.faces.size(); ++f) {
-    double x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
-    for (int k = 0; k < 3; ++k) {
-      const Vec2& uv = key.uvs[key.uv_faces[f][static_cast<std::size_t>(k)]];
-      x0 = std::min(x0, uv.x() * size), x1 = std::max(x1, uv.x() * size);
-      y0 = std::min(y0, (1 - uv.y()) * size), y1 = std::max(y1, (1 - uv.y()) * size);
-    }
+    const auto [x0, y0, x1, y1] = texel_box(key, f, size);
     for (int y = static_cast<int>(y0); y <= static_cast<int>(y1) && y < size; ++y) {
       for (int x = static_cast<int>(x0); x <= static_cast<int>(x1) && x < size; ++x) {
         Vec3 p;

@@ -1,14 +1,12 @@
 // tools/ktx2png under Node: one Liam KTX2 array texture to PNGs, and bad input.
+#include "support/cli.h"
 #include "support/data.h"
 #include "support/shapes.h"
 #include "tempomesh/io/image.h"
 #include "tempomesh/io/io.h"
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <string>
 
@@ -16,11 +14,6 @@ namespace tempomesh {
 namespace {
 
 namespace fs = std::filesystem;
-
-struct ToolRun {
-  int code = -1;
-  std::string out;
-};
 
 /// `p` in single quotes, for a shell command line.
 std::string q(const fs::path& p) {
@@ -31,21 +24,13 @@ std::string q(const fs::path& p) {
 }
 
 /// Runs `node tools/ktx2png/ktx2png.mjs ARGS` (stderr into stdout), killed after a minute.
-ToolRun ktx2png(const std::string& args) {
+test::CliResult ktx2png(const std::string& args) {
   std::string cmd = "cd ";
   cmd += q(TEMPOMESH_SOURCE_DIR);
   cmd += " && timeout -s KILL 60 node tools/ktx2png/ktx2png.mjs ";
   cmd += args;
   cmd += " 2>&1 </dev/null";
-  ToolRun r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf{};
-  std::size_t n = 0;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int status = pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return test::run_shell(cmd);
 }
 
 /// Why the tool cannot run here, or empty.
@@ -62,7 +47,7 @@ TEST(Ktx2Png, LiamArrayTextureGivesFivePngsThatFitItsUvs) {
   const fs::path ktx2 = liam / "texture_ktx2-fps30-1k_baseColor_default/00001.ktx2";
   if (!fs::exists(ktx2)) GTEST_SKIP() << "data not found: " << ktx2;
   test::TempDir dir;
-  const ToolRun r = ktx2png(q(ktx2) + " -o " + q(dir / "png") + " --first 5 --json");
+  const test::CliResult r = ktx2png(q(ktx2) + " -o " + q(dir / "png") + " --first 5 --json");
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("\"frames\": 5"), std::string::npos) << r.out;
   EXPECT_EQ(test::listing(dir / "png"),
@@ -96,7 +81,7 @@ TEST(Ktx2Png, BadInputGetsOneLineAndWritesNothing) {
   test::TempDir dir;
   const fs::path out = dir / "png";
   // Not a KTX2 file.
-  ToolRun r = ktx2png(q(dir.write("a.ktx2", "certainly not a texture")) + " -o " + q(out));
+  test::CliResult r = ktx2png(q(dir.write("a.ktx2", "certainly not a texture")) + " -o " + q(out));
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.out.find("not a KTX2 file"), std::string::npos) << r.out;
   // A KTX2 of another format (VK_FORMAT_R8G8B8A8_SRGB = 43, 4 x 4), not Basis Universal.

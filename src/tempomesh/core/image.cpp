@@ -22,4 +22,12 @@ Vec3 sample_bilinear(const Image& image, const Vec2& uv) {
          fy * ((1 - fx) * texel(x0, y1) + fx * texel(x1, y1));
 }
 
+Rgb to_rgb(const Vec3& colour) {
+  Rgb out{};
+  for (int k = 0; k < 3; ++k)
+    out[static_cast<std::size_t>(k)] =
+        static_cast<std::uint8_t>(std::clamp(std::lround(colour[k]), 0L, 255L));
+  return out;
+}
+
 }  // namespace tempomesh

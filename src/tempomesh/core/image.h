@@ -41,4 +41,7 @@ struct Image {
 /// Texel (x, y) has its centre at u = (x + 1/2) / width, v = 1 - (y + 1/2) / height.
 Vec3 sample_bilinear(const Image& image, const Vec2& uv);
 
+/// A colour of 0..255 per channel rounded to 8 bits (clamped).
+Rgb to_rgb(const Vec3& colour);
+
 }  // namespace tempomesh

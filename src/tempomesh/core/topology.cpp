@@ -80,22 +80,40 @@ std::vector<Edge> unique_edges(const Mesh& mesh) {
   return edges;
 }
 
-std::vector<std::uint32_t> face_components(const Mesh& mesh, std::size_t* count) {
-  DisjointSets sets(mesh.positions.size());
-  for (const Tri& t : mesh.faces) {
+namespace {
+
+/// Labels 0..count-1 (in order of first appearance) of the components of the
+/// triangles `tris` over `n` indices, joined through shared indices.
+std::vector<std::uint32_t> index_components(const std::vector<Tri>& tris, std::size_t n, std::size_t* count) {
+  DisjointSets sets(n);
+  for (const Tri& t : tris) {
     sets.unite(t[0], t[1]);
     sets.unite(t[1], t[2]);
   }
-  std::vector<std::uint32_t> label_of_root(mesh.positions.size(), UINT32_MAX);
-  std::vector<std::uint32_t> labels(mesh.faces.size());
+  std::vector<std::uint32_t> label_of_root(n, UINT32_MAX);
+  std::vector<std::uint32_t> labels(tris.size());
   std::uint32_t next = 0;
-  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
-    std::uint32_t& l = label_of_root[sets.find(mesh.faces[f][0])];
+  for (std::size_t f = 0; f < tris.size(); ++f) {
+    std::uint32_t& l = label_of_root[sets.find(tris[f][0])];
     if (l == UINT32_MAX) l = next++;
     labels[f] = l;
   }
   if (count) *count = next;
   return labels;
+}
+
+}  // namespace
+
+std::vector<std::uint32_t> face_components(const Mesh& mesh, std::size_t* count) {
+  return index_components(mesh.faces, mesh.positions.size(), count);
+}
+
+std::vector<std::uint32_t> face_uv_charts(const Mesh& mesh, std::size_t* count) {
+  if (!mesh.has_uvs() || mesh.uv_faces.size() != mesh.faces.size()) {
+    if (count) *count = 0;
+    return {};
+  }
+  return index_components(mesh.uv_faces, mesh.uvs.size(), count);
 }
 
 TopologyReport analyze_topology(const Mesh& mesh) {
@@ -109,7 +127,6 @@ TopologyReport analyze_topology(const Mesh& mesh) {
   // (several fans meeting at a point, or faces glued along a non-manifold edge).
   DisjointSets corners(3 * mesh.faces.size());
   const bool with_uv = !mesh.uvs.empty() && mesh.uv_faces.size() == mesh.faces.size();
-  DisjointSets charts(with_uv ? mesh.uvs.size() : 0);
   for_each_edge_group(h, [&](std::size_t i, std::size_t j) {
     ++r.edges;
     const std::size_t n = j - i;
@@ -156,20 +173,7 @@ TopologyReport analyze_topology(const Mesh& mesh) {
   r.isolated_vertices = r.vertices - used;
   face_components(mesh, &r.components);
 
-  if (with_uv) {
-    for (const Tri& t : mesh.uv_faces) {
-      charts.unite(t[0], t[1]);
-      charts.unite(t[1], t[2]);
-    }
-    std::vector<std::uint8_t> seen(mesh.uvs.size(), 0);
-    for (const Tri& t : mesh.uv_faces) {
-      const std::uint32_t root = charts.find(t[0]);
-      if (!seen[root]) {
-        seen[root] = 1;
-        ++r.uv_charts;
-      }
-    }
-  }
+  if (with_uv) face_uv_charts(mesh, &r.uv_charts);
 
   // A face is degenerate when its height is below 1e-6 of its longest edge.
   for (const Tri& t : mesh.faces) {

@@ -31,6 +31,10 @@ VertexAdjacency vertex_adjacency(const Mesh& mesh);
 /// labels are 0..count-1 in order of first appearance. Returns the labels and `count`.
 std::vector<std::uint32_t> face_components(const Mesh& mesh, std::size_t* count);
 
+/// Label of the UV chart (connected through shared UV indices) of every face,
+/// 0..count-1 in order of first appearance; empty (and `count` 0) without UVs.
+std::vector<std::uint32_t> face_uv_charts(const Mesh& mesh, std::size_t* count = nullptr);
+
 /// What `analyze_topology` finds.
 struct TopologyReport {
   std::size_t vertices = 0;

@@ -3,6 +3,7 @@
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/geometry.h"
 #include "tempomesh/core/parallel.h"
+#include "tempomesh/core/topology.h"
 #include "tempomesh/spatial/bvh.h"
 
 #include <fmt/format.h>
@@ -11,7 +12,6 @@
 #include <chrono>
 #include <cmath>
 #include <numbers>
-#include <numeric>
 
 namespace tempomesh {
 
@@ -156,29 +156,8 @@ Image KeyAtlas::bake(const std::vector<Vec3>& positions, const Mesh& frame, cons
                                 previous->height, s.width, s.height));
   Image out(s.width, s.height);
   if (previous) out.rgb = previous->rgb;
-  std::vector<Vec3> frame_normal(frame.faces.size());
-  parallel_for(frame.faces.size(), [&](std::size_t b, std::size_t e) {
-    for (std::size_t f = b; f < e; ++f) {
-      const Tri& t = frame.faces[f];
-      frame_normal[f] = (frame.positions[t[1]] - frame.positions[t[0]])
-                            .cross(frame.positions[t[2]] - frame.positions[t[0]]);
-    }
-  });
-  // The frame's UV charts: faces joined by the UV indices they share.
-  std::vector<std::uint32_t> chart(frame.uvs.size());
-  std::iota(chart.begin(), chart.end(), 0u);
-  auto find = [&](std::uint32_t x) {
-    while (chart[x] != x) x = chart[x] = chart[chart[x]];
-    return x;
-  };
-  for (const Tri& t : frame.uv_faces) {
-    chart[find(t[1])] = find(t[0]);
-    chart[find(t[2])] = find(t[0]);
-  }
-  auto chart_of = [&](std::uint32_t face) { return find(frame.uv_faces[face][0]); };
-  std::vector<std::uint32_t> face_chart(frame.faces.size());
-  for (std::size_t f = 0; f < frame.faces.size(); ++f)
-    face_chart[f] = chart_of(static_cast<std::uint32_t>(f));
+  const std::vector<Vec3> frame_normal = face_normals(frame);  // unit (zero where degenerate)
+  const std::vector<std::uint32_t> face_chart = face_uv_charts(frame);
 
   // One look-up: the nearest frame point to p, whether it passes the checks against the key face's
   // normal n0, and its UV in the frame's atlas.
@@ -260,11 +239,8 @@ Image KeyAtlas::bake(const std::vector<Vec3>& positions, const Mesh& frame, cons
               continue;
             }
           }
-          const Vec3 rgb = sample_bilinear(texture, uv);
-          const std::size_t o = 3 * static_cast<std::size_t>(t.index);
-          for (int k = 0; k < 3; ++k)
-            out.rgb[o + static_cast<std::size_t>(k)] =
-                static_cast<std::uint8_t>(std::clamp(std::lround(rgb[k]), 0L, 255L));
+          const Rgb rgb = to_rgb(sample_bilinear(texture, uv));
+          std::copy(rgb.begin(), rgb.end(), out.rgb.begin() + 3 * static_cast<std::ptrdiff_t>(t.index));
         }
       },
       4096);
@@ -296,11 +272,7 @@ const Image& GroupBaker::key(const Mesh& key, Image texture) {
       for (std::size_t y = b; y < e; ++y) {
         for (int x = 0; x < w; ++x) {
           const Vec2 uv((x + 0.5) / w, 1.0 - (static_cast<double>(y) + 0.5) / h);
-          const Vec3 c = sample_bilinear(texture, uv);
-          scaled.set(
-              x, static_cast<int>(y),
-              {static_cast<std::uint8_t>(std::lround(c[0])), static_cast<std::uint8_t>(std::lround(c[1])),
-               static_cast<std::uint8_t>(std::lround(c[2]))});
+          scaled.set(x, static_cast<int>(y), to_rgb(sample_bilinear(texture, uv)));
         }
       }
     });
