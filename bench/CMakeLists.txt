@@ -29,3 +29,6 @@ target_link_libraries(codec_vs_draco PRIVATE tempomesh::pipeline tempomesh::code
 
 add_executable(parallel_bench parallel_bench.cpp)
 target_link_libraries(parallel_bench PRIVATE tempomesh::core benchmark::benchmark tempomesh_options)
+
+add_executable(texture_video texture_video.cpp)
+target_link_libraries(texture_video PRIVATE tempomesh::video tempomesh::io fmt::fmt tempomesh_options)

@@ -22,7 +22,8 @@ declare -A allowed=(
   [codec]="core"
   [texture]="core spatial"
   [eval]="core spatial io"
-  [pipeline]="core io spatial remesh correspond deform track codec texture"
+  [video]="core"
+  [pipeline]="core io spatial remesh correspond deform track codec texture video"
 )
 
 fail=0

@@ -6,7 +6,7 @@ set -euo pipefail
 packages=(
   g++ cmake ninja-build pkg-config git xz-utils
   libeigen3-dev libnanoflann-dev libdraco-dev draco libtinygltf-dev nlohmann-json3-dev
-  libcli11-dev libfmt-dev libstb-dev libpng-dev libturbojpeg0-dev
+  libcli11-dev libfmt-dev libstb-dev libpng-dev libturbojpeg0-dev libaom-dev libdav1d-dev libvpx-dev
   libgtest-dev libgmock-dev libbenchmark-dev libtinyobjloader-dev
   cloudcompare clang libclang-rt-14-dev clang-format clang-tidy
 )
@@ -14,7 +14,9 @@ packages=(
 # its tests skip with a message if it is missing. clang-format and clang-tidy
 # check the sources (scripts/format.sh, scripts/tidy.sh). clang and its runtime build
 # the decoder's libFuzzer target (scripts/fuzz.sh). libpng and libjpeg-turbo
-# decode texture images; nodejs and npm run tools/ktx2png (KTX2/Basis textures).
+# decode texture images; libaom, dav1d and libvpx code the texture track (AV1, VP9;
+# BSD-licensed, used directly rather than through libavcodec); nodejs and npm run
+# tools/ktx2png (KTX2/Basis textures).
 
 missing=()
 for p in "${packages[@]}"; do

@@ -7,11 +7,14 @@
 #include "tempomesh/core/files.h"
 #include "tempomesh/core/progress.h"
 #include "tempomesh/io/frame_files.h"
+#include "tempomesh/io/image.h"
 #include "tempomesh/io/io.h"
+#include "tempomesh/video/video.h"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <charconv>
 #include <chrono>
 #include <cstdio>
@@ -22,7 +25,7 @@ namespace {
 
 struct DecodeArgs {
   std::string input, output, frames, format = "obj";
-  bool skip_damaged = false, json = false;
+  bool skip_damaged = false, json = false, no_textures = false;
   OverwritePolicy overwrite;
   int subdivide = 0;
 };
@@ -56,9 +59,14 @@ void run_decode(DecodeArgs& args) {
   if (!args.frames.empty()) parse_range(args.frames, o.first, o.last);
   const std::size_t total = reader.info().frames;
   const std::filesystem::path folder(args.output);
+  // With a texture track, each frame's picture as FOLDER/%05d.png beside its
+  // mesh, named by the MTL relative to it (the folder can be moved).
+  const bool textures = reader.info().has_texture() && !args.no_textures && format == FrameFormat::obj;
   std::vector<std::filesystem::path> planned;
-  for (std::size_t f = o.first; f < total && f <= o.last; ++f)
+  for (std::size_t f = o.first; f < total && f <= o.last; ++f) {
     for (auto& p : frame_outputs(folder, f, format)) planned.push_back(std::move(p));
+    if (textures) planned.push_back(folder / texture_file_name(f));
+  }
   check_outputs(planned, {{}, {args.input}}, args.overwrite);
   // Every frame is staged beside its destination and moved into place only
   // when the whole decode succeeded.
@@ -69,16 +77,52 @@ void run_decode(DecodeArgs& args) {
   double decode_seconds = 0.0, write_seconds = 0.0;
   auto t_last = std::chrono::steady_clock::now();
   std::size_t done = 0;
+  double texture_seconds = 0.0;
+  // The texture track's decoder for the segment being decoded (restarted at
+  // each segment's first frame: every group decodes on its own).
+  std::unique_ptr<VideoGroupDecoder> video;
+  SegmentTexture segment_texture;
+  std::size_t texture_first = 0;
   const std::size_t n = reader.decode(
-      [&](std::size_t frame, const Mesh& mesh) {
+      [&](std::size_t frame, const Mesh& decoded) {
         const auto t0 = std::chrono::steady_clock::now();
         decode_seconds += std::chrono::duration<double>(t0 - t_last).count();
         const std::filesystem::path path = folder / frame_file_name(frame, format);
-        for (const FileContent& f :
-             format_mesh(path, args.subdivide > 0 ? subdivide_butterfly(mesh, args.subdivide) : mesh))
-          outputs.write(f.path, f.bytes);
+        Mesh mesh = args.subdivide > 0 ? subdivide_butterfly(decoded, args.subdivide) : decoded;
+        double frame_texture_seconds = 0.0;
+        if (textures) {
+          const auto t1 = std::chrono::steady_clock::now();
+          const auto& segs = reader.segments();
+          const auto seg = std::find_if(segs.begin(), segs.end(), [&](const SegmentInfo& s) {
+            return frame >= s.first_frame && frame < std::size_t{s.first_frame} + s.frames;
+          });
+          const auto index = static_cast<std::size_t>(seg - segs.begin());
+          if (!video || frame < texture_first || frame >= texture_first + segment_texture.packets.size() ||
+              frame == seg->first_frame) {
+            segment_texture = reader.segment_texture(index);
+            const auto codec = video_codec_from_id(segment_texture.codec);
+            if (!codec) throw DecodeError(args.input + ": unknown texture codec");
+            video =
+                std::make_unique<VideoGroupDecoder>(*codec, segment_texture.width, segment_texture.height);
+            texture_first = seg->first_frame;
+            // Frames before the range's first in this group are decoded, not written.
+            for (std::size_t k = texture_first; k < frame; ++k) {
+              const auto& p = segment_texture.packets[k - texture_first];
+              (void)video->decode(p.data(), p.size());
+            }
+          }
+          const auto& p = segment_texture.packets[frame - texture_first];
+          const Image picture = video->decode(p.data(), p.size());
+          const std::filesystem::path png = folder / texture_file_name(frame);
+          outputs.write(png, encode_png(picture));
+          mesh.texture_path = png.string();
+          frame_texture_seconds =
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+          texture_seconds += frame_texture_seconds;
+        }
+        for (const FileContent& f : format_mesh(path, mesh)) outputs.write(f.path, f.bytes);
         t_last = std::chrono::steady_clock::now();
-        write_seconds += std::chrono::duration<double>(t_last - t0).count();
+        write_seconds += std::chrono::duration<double>(t_last - t0).count() - frame_texture_seconds;
         bar.update(++done);
       },
       o,
@@ -93,10 +137,15 @@ void run_decode(DecodeArgs& args) {
     throw Error(fmt::format("{}: every segment in the range is damaged; no frame decoded", args.input));
   outputs.commit();
   if (args.json) {
-    const nlohmann::json j = {{"input", args.input},           {"output", args.output},
-                              {"frames_written", n},           {"frames_in_stream", total},
-                              {"damaged_segments", damaged},   {"decode_seconds", decode_seconds},
-                              {"write_seconds", write_seconds}};
+    const nlohmann::json j = {{"input", args.input},
+                              {"output", args.output},
+                              {"frames_written", n},
+                              {"frames_in_stream", total},
+                              {"damaged_segments", damaged},
+                              {"decode_seconds", decode_seconds},
+                              {"write_seconds", write_seconds},
+                              {"textures", textures},
+                              {"texture_seconds", texture_seconds}};
     print_json(j);
     return;
   }
@@ -125,6 +174,9 @@ void add_decode(CLI::App& app) {
          "Refine each decoded frame by this many levels of butterfly subdivision (4x the faces per level)")
       ->capture_default_str()
       ->check(CLI::Range(0, kMaxSubdivisionLevels));
+  cmd->add_flag("--no-textures", args->no_textures,
+                "Do not decode the texture track (by default each frame's texture is written as "
+                "OUTDIR/%05d.png, named by its MTL)");
   cmd->add_flag("--skip-damaged", args->skip_damaged,
                 "Skip damaged segments (reported on stderr) and decode the others");
   cmd->add_flag("--json", args->json, "Print a JSON report on stdout");

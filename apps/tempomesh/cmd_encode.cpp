@@ -6,6 +6,7 @@
 #include "tempomesh/core/files.h"
 #include "tempomesh/core/progress.h"
 #include "tempomesh/pipeline/encode.h"
+#include "tempomesh/video/video.h"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -23,6 +24,8 @@ struct EncodeArgs {
   bool json = false;
   OverwritePolicy overwrite;
   SequenceOptions sequence;
+  std::string texture_codec = "av1";
+  bool no_texture = false;
 };
 
 double ratio(double part, double whole) { return whole > 0 ? part / whole : 0.0; }
@@ -33,6 +36,11 @@ void run_encode(EncodeArgs& args) {
   if (out.has_parent_path() && !std::filesystem::is_directory(out.parent_path()))
     throw Error(fmt::format("{}: the folder {} does not exist", args.output, out.parent_path().string()));
   check_outputs({out}, {{&seq}, {}}, args.overwrite);
+  // A texture track whenever the frames have textures (unless --no-texture-track).
+  const auto codec = parse_video_codec(args.texture_codec);
+  if (!codec) throw Error(fmt::format("--texture-codec {}: expected av1 or vp9", args.texture_codec));
+  args.options.texture.codec = *codec;
+  args.options.texture.enabled = !args.no_texture && seq.size() > 0 && !seq.load(0).texture_path.empty();
   ProgressBar bar("encode", seq.size());
   // The stream is written beside `out` and moved onto it only when complete
   // (StreamWriter): a failed or interrupted encode leaves `out` as it was.
@@ -69,6 +77,17 @@ void run_encode(EncodeArgs& args) {
            {"predictor", f.predictor},
            {"track_error", f.track_error},
            {"seconds", f.seconds}});
+    if (report.texture)
+      for (std::size_t k = 0; k < report.frames.size(); ++k) {
+        const FrameReport& f = report.frames[k];
+        frames[k]["texture"] = {{"bytes", f.texture_bytes},
+                                {"quantizer", f.texture_quantizer},
+                                {"texels_kept", f.texels_kept},
+                                {"bake_seconds", f.bake_seconds},
+                                {"video_seconds", f.video_seconds}};
+      }
+    const double fps = report.fps;
+    const double duration = fps > 0 ? frame_count / fps : 0.0;
     const nlohmann::json j = {
         {"input", args.input},
         {"output", args.output},
@@ -102,7 +121,22 @@ void run_encode(EncodeArgs& args) {
            ratio(8.0 * static_cast<double>(stream), static_cast<double>(report.raw_faces))}}},
         {"seconds", report.seconds},
         {"per_frame", frames}};
-    print_json(j);
+    nlohmann::json out_json = j;
+    out_json["fps"] = fps;
+    out_json["geometry_kbit_per_s"] =
+        duration > 0 ? 8.0 * static_cast<double>(stream - report.texture_bytes) / duration / 1000.0 : 0.0;
+    if (report.texture)
+      out_json["texture"] = {
+          {"codec", std::string(video_codec_name(report.texture_codec))},
+          {"webcodecs_codec",
+           webcodecs_codec_string(report.texture_codec, report.texture_width, report.texture_height)},
+          {"width", report.texture_width},
+          {"height", report.texture_height},
+          {"bytes", report.texture_bytes},
+          {"kbit_per_s",
+           duration > 0 ? 8.0 * static_cast<double>(report.texture_bytes) / duration / 1000.0 : 0.0},
+          {"target_kbit_per_s", args.options.texture.quantizer >= 0 ? 0 : args.options.texture.bitrate_kbps}};
+    print_json(out_json);
     return;
   }
   std::printf(
@@ -118,6 +152,18 @@ void run_encode(EncodeArgs& args) {
                   100.0 * ratio(static_cast<double>(stream), static_cast<double>(report.raw_bytes)),
                   report.seconds)
           .c_str());
+  if (report.texture) {
+    const double duration = report.fps > 0 ? frame_count / report.fps : 0.0;
+    std::printf(
+        "%s",
+        fmt::format(
+            "  texture track: {} {}x{}, {} bytes ({:.0f} kbit/s; geometry {:.0f} kbit/s)\n",
+            video_codec_name(report.texture_codec), report.texture_width, report.texture_height,
+            report.texture_bytes,
+            duration > 0 ? 8.0 * static_cast<double>(report.texture_bytes) / duration / 1000.0 : 0.0,
+            duration > 0 ? 8.0 * static_cast<double>(stream - report.texture_bytes) / duration / 1000.0 : 0.0)
+            .c_str());
+  }
 }
 
 }  // namespace
@@ -144,6 +190,27 @@ void add_encode(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   add_track_options(cmd, args->options.track);
+  cmd->add_flag("--no-texture-track", args->no_texture,
+                "Geometry only: no texture track even when the frames have textures (the key frames then "
+                "name their own texture files)");
+  cmd->add_option("--texture-codec", args->texture_codec,
+                  "Texture track codec: av1 (libaom/dav1d) or vp9 (libvpx)")
+      ->capture_default_str();
+  cmd->add_option("--texture-bitrate", args->options.texture.bitrate_kbps,
+                  "Texture track bit rate, kbit/s (on average over the stream)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000000));
+  cmd->add_option("--texture-quantizer", args->options.texture.quantizer,
+                  "Constant quality instead of a bit rate: this quantizer for every group (0 best .. 63)")
+      ->check(CLI::Range(0, kMaxQuantizer));
+  cmd->add_option("--texture-size", args->options.texture.size,
+                  "Texture atlas's longest side, texels (even; 0: the input's, at most 2048)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, kMaxVideoSide));
+  cmd->add_option("--texture-speed", args->options.texture.speed,
+                  "Video encoder speed (AV1 5..10, VP9 5..9; -1: 8 and 7)")
+      ->capture_default_str()
+      ->check(CLI::Range(-1, 10));
   cmd->add_flag("--json", args->json,
                 "Print the paper's Table 2 per frame and in total (raw, remeshed, residual) as JSON");
   add_overwrite_flags(cmd, args->overwrite);

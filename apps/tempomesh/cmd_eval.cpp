@@ -34,12 +34,13 @@ struct EvalArgs {
   double density = 0.0;
   std::uint64_t seed = 1;
   double peak = 0.0;
-  bool no_surface = false;
+  bool no_surface = false, no_colour = false;
   bool pseudo_normal = false;
   std::string error_map, histogram, plot, units, key_frames;
   double map_scale = 0.0;
   bool json = false;
   OverwritePolicy overwrite;
+  SequenceOptions ref_options, test_options;
 };
 
 /// JSON number, or null for infinities (a mesh against itself has infinite PSNR).
@@ -85,6 +86,22 @@ json frame_json(const FrameEvaluation& f) {
                {"mse_ref_to_test", p->mse_ref_to_test}};
   }
   if (f.correspondence) j["correspondence"] = stats_json(*f.correspondence, d);
+  if (f.colour) {
+    auto direction = [](const ColourDirection& c) {
+      return json{{"samples", c.samples},
+                  {"y_psnr_db", c.psnr[0]},
+                  {"cb_psnr_db", c.psnr[1]},
+                  {"cr_psnr_db", c.psnr[2]},
+                  {"delta_e2000", c.delta_e}};
+    };
+    const Vec3 p = f.colour->psnr();
+    j["colour"] = {{"y_psnr_db", p[0]},
+                   {"cb_psnr_db", p[1]},
+                   {"cr_psnr_db", p[2]},
+                   {"delta_e2000", f.colour->delta_e()},
+                   {"ref_to_test", direction(f.colour->ref_to_test)},
+                   {"test_to_ref", direction(f.colour->test_to_ref)}};
+  }
   j["frame"] = f.frame;
   j["ref"] = f.reference;
   j["test"] = f.test;
@@ -117,7 +134,8 @@ std::string show(double v, const char* format) {
 }
 
 void run_eval(const EvalArgs& args) {
-  const Sequence ref = Sequence::open(args.ref), test = Sequence::open(args.test);
+  const Sequence ref = Sequence::open(args.ref, args.ref_options),
+                 test = Sequence::open(args.test, args.test_options);
   std::unique_ptr<Sequence> gt;
   if (!args.gt.empty()) gt = std::make_unique<Sequence>(Sequence::open(args.gt));
   CompareOptions options;
@@ -127,6 +145,7 @@ void run_eval(const EvalArgs& args) {
   options.peak = args.peak;
   options.surface = !args.no_surface;
   options.sign = args.pseudo_normal ? SignRule::pseudo_normal : SignRule::nearest_face;
+  options.colour = !args.no_colour && !args.no_surface;
   std::vector<std::filesystem::path> planned;
   if (!args.error_map.empty())
     for (std::size_t f = 0; f < ref.size(); ++f)
@@ -200,13 +219,27 @@ void run_eval(const EvalArgs& args) {
                                   : json(nullptr);
     }
     if (gt) summary["correspondence_mean"] = over_json(evaluation.correspondence_mean);
+    if (evaluation.colour_y_psnr.frames > 0) {
+      auto lowest = [](const OverFrames& o) {
+        return json{{"mean_over_frames", o.mean}, {"lowest", o.worst}, {"lowest_frame", o.worst_frame}};
+      };
+      summary["colour"] = {{"frames", evaluation.colour_y_psnr.frames},
+                           {"y_psnr_db", lowest(evaluation.colour_y_psnr)},
+                           {"cb_psnr_db", lowest(evaluation.colour_cb_psnr)},
+                           {"cr_psnr_db", lowest(evaluation.colour_cr_psnr)},
+                           {"delta_e2000", over_json(evaluation.colour_delta_e)}};
+    } else {
+      summary["colour"] = nullptr;
+    }
     json frames = json::array();
     for (const FrameEvaluation& f : evaluation.frames) frames.push_back(frame_json(f));
     print_json(json{{"summary", summary}, {"per_frame", frames}});
     return;
   }
-  std::printf("%6s %11s %11s %11s %11s %11s %11s %9s %9s%s\n", "frame", "c2m mean", "c2m std", "c2m |d|",
-              "c2m max", "surf rms", "hausdorff", "D1 dB", "D2 dB", gt ? "   corr mean" : "");
+  const bool colour = evaluation.colour_y_psnr.frames > 0;
+  std::printf("%6s %11s %11s %11s %11s %11s %11s %9s %9s%s%s\n", "frame", "c2m mean", "c2m std", "c2m |d|",
+              "c2m max", "surf rms", "hausdorff", "D1 dB", "D2 dB", gt ? "   corr mean" : "",
+              colour ? "   Y dB  Cb dB  Cr dB   dE00" : "");
   for (const FrameEvaluation& f : evaluation.frames) {
     const bool s = f.surface.has_value();
     std::printf("%6zu %11.5g %11.5g %11.5g %11.5g %11s %11s %9s %9s", f.frame, f.c2m.mean, f.c2m.stddev,
@@ -215,8 +248,18 @@ void run_eval(const EvalArgs& args) {
                 f.d1 ? show(f.d1->psnr, "{:.2f}").c_str() : "-",
                 f.d2 ? show(f.d2->psnr, "{:.2f}").c_str() : "-");
     if (f.correspondence) std::printf(" %11.5g", f.correspondence->mean_abs);
+    if (f.colour) {
+      const Vec3 p = f.colour->psnr();
+      std::printf(" %6.2f %6.2f %6.2f %6.2f", p[0], p[1], p[2], f.colour->delta_e());
+    }
     std::printf("\n");
   }
+  if (colour)
+    std::printf(
+        "colour (BT.709, 8-bit peak, worse direction): Y %.2f dB mean (lowest %.2f, frame %zu), "
+        "Cb %.2f, Cr %.2f, CIEDE2000 %.2f\n",
+        evaluation.colour_y_psnr.mean, evaluation.colour_y_psnr.worst, evaluation.colour_y_psnr.worst_frame,
+        evaluation.colour_cb_psnr.mean, evaluation.colour_cr_psnr.mean, evaluation.colour_delta_e.mean);
   std::printf("units: %s; reference bbox diagonal %.6g; distances signed + outside the reference; %.1f s\n",
               unit_label.c_str(), evaluation.ref_diagonal_frame0, seconds);
 }
@@ -241,7 +284,17 @@ void add_eval(CLI::App& app) {
   cmd->add_option("--seed", args->seed, "Sampling seed")->capture_default_str();
   cmd->add_option("--peak", args->peak, "PSNR peak (default: REF's bounding-box diagonal)")
       ->check(CLI::PositiveNumber);
-  cmd->add_flag("--no-surface", args->no_surface, "Only C2M (no sampling, no PSNR)");
+  cmd->add_flag("--no-surface", args->no_surface, "Only C2M (no sampling, no PSNR, no colour)");
+  cmd->add_option(
+      "--ref-textures", args->ref_options.textures,
+      "The reference frames' textures (folder or pattern, one per frame; default: what the files name)");
+  cmd->add_flag("--ref-uv-from-top", args->ref_options.read.uv_from_top,
+                "The reference files count v from the top of the image (Liam's Draco files)");
+  cmd->add_option("--test-textures", args->test_options.textures, "The test frames' textures, likewise");
+  cmd->add_flag("--test-uv-from-top", args->test_options.read.uv_from_top, "Likewise for the test files");
+  cmd->add_flag("--no-colour", args->no_colour,
+                "No colour error (by default measured where both frames have a texture: Y/Cb/Cr PSNR and "
+                "CIEDE2000, both directions, the worse reported)");
   cmd->add_flag("--pseudo-normal-sign", args->pseudo_normal,
                 "Sign C2M by the nearest feature's pseudo-normal (exact inside/outside) instead of the\n"
                 "nearest face's normal (CloudCompare's rule)");

@@ -8,6 +8,7 @@
 #include "tempomesh/core/topology.h"
 #include "tempomesh/io/sequence.h"
 #include "tempomesh/io/summary.h"
+#include "tempomesh/video/video.h"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -117,6 +118,8 @@ void run_stream_info(const InfoArgs& args) {
                         {"frames", s.frames},
                         {"key_vertices", s.vertices},
                         {"key_faces", s.faces}});
+    if (header.has_texture() && s.texture_offset != 0)
+      segments.back()["texture_bytes"] = s.bytes - s.texture_offset;
   }
   const double frames = header.frames ? static_cast<double>(header.frames) : 1.0;
   const json j = {{"input", path},
@@ -138,8 +141,23 @@ void run_stream_info(const InfoArgs& args) {
                   {"bytes_per_frame", static_cast<double>(file_bytes) / frames},
                   {"kbit_per_second", 8e-3 * static_cast<double>(file_bytes) / frames * header.fps},
                   {"per_segment", segments}};
+  json out = j;
+  const char* codec_name = header.texture.codec == kTextureCodecVp9 ? "vp9" : "av1";
+  if (header.has_texture()) {
+    const auto codec = video_codec_from_id(header.texture.codec);
+    out["texture"] = {
+        {"codec", codec_name},
+        {"webcodecs_codec",
+         codec ? webcodecs_codec_string(*codec, header.texture.width, header.texture.height) : std::string()},
+        {"width", header.texture.width},
+        {"height", header.texture.height},
+        {"bytes", header.texture.bytes},
+        {"kbit_per_second", 8e-3 * static_cast<double>(header.texture.bytes) / frames * header.fps}};
+  } else {
+    out["texture"] = nullptr;
+  }
   if (args.json) {
-    print_json(j);
+    print_json(out);
     return;
   }
   std::printf("%s  (.tmv %d.%d, %u frames at %g fps, %u segments%s)\n", path.c_str(), header.version_major,
@@ -153,6 +171,14 @@ void run_stream_info(const InfoArgs& args) {
   std::printf("  %-22s %.6g %.6g %.6g .. %.6g %.6g %.6g\n", "bbox", header.bbox_min.x(), header.bbox_min.y(),
               header.bbox_min.z(), header.bbox_max.x(), header.bbox_max.y(), header.bbox_max.z());
   std::printf("  %-22s %s\n", "UVs", header.has_uvs ? "yes" : "no");
+  if (header.has_texture())
+    std::printf("%s", fmt::format("  {:<22} {} {}x{}, {} bytes ({:.0f} kbit/s), one closed GOP per segment\n",
+                                  "texture track", codec_name, header.texture.width, header.texture.height,
+                                  header.texture.bytes,
+                                  8e-3 * static_cast<double>(header.texture.bytes) / frames * header.fps)
+                          .c_str());
+  else
+    std::printf("  %-22s none\n", "texture track");
   std::printf("\n  %7s %11s %9s %7s %7s %9s %9s\n", "segment", "frames", "bytes", "KB/fr", "key v", "key f",
               "offset");
   for (const auto& s : segments) {

@@ -53,7 +53,8 @@ tempomesh_stage(spatial
 target_include_directories(tempomesh_spatial PRIVATE ${NANOFLANN_INCLUDE_DIR})
 
 tempomesh_stage(eval
-  SOURCES eval/metrics.cpp eval/sequence_eval.cpp eval/error_map.cpp eval/plot.cpp eval/detail/easy_font.cpp
+  SOURCES eval/metrics.cpp eval/sequence_eval.cpp eval/error_map.cpp eval/plot.cpp eval/colour.cpp
+          eval/detail/easy_font.cpp
   PUBLIC tempomesh::core tempomesh::spatial tempomesh::io
   PRIVATE fmt::fmt Threads::Threads stb)
 target_include_directories(tempomesh_eval PRIVATE ${STB_INCLUDE_DIR})
@@ -96,12 +97,18 @@ tempomesh_stage(texture
   PUBLIC tempomesh::core
   PRIVATE tempomesh::spatial fmt::fmt Threads::Threads)
 
-# The stages put together: read -> track -> smooth -> code (texture and
-# packaging join here).
+# The texture track's video coding: AV1 (libaom, dav1d) and VP9 (libvpx),
+# BSD-licensed libraries used directly (not through GPL-tainted libavcodec).
+tempomesh_stage(video
+  SOURCES video/video.cpp
+  PUBLIC tempomesh::core
+  PRIVATE fmt::fmt PkgConfig::AOM PkgConfig::DAV1D PkgConfig::VPX)
+
+# The stages put together: read -> track -> smooth -> code -> bake -> video.
 tempomesh_stage(pipeline
   SOURCES pipeline/encode.cpp pipeline/group_writer.cpp
-  PUBLIC tempomesh::codec tempomesh::track tempomesh::io
-  PRIVATE fmt::fmt)
+  PUBLIC tempomesh::codec tempomesh::track tempomesh::io tempomesh::texture tempomesh::video
+  PRIVATE tempomesh::spatial fmt::fmt)
 
 # --- install: libraries, public headers (not detail/), CMake package, pkg-config
 get_property(stages GLOBAL PROPERTY TEMPOMESH_STAGES)

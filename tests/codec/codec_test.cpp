@@ -1,3 +1,4 @@
+#include "tempomesh/codec/detail/bytes.h"
 #include "tempomesh/codec/detail/entropy.h"
 #include "tempomesh/codec/inter_coder.h"
 #include "tempomesh/codec/key_coder.h"
@@ -486,6 +487,153 @@ TEST(Stream, NoByteFlipOrTruncationCrashes) {
     attempt(std::vector<std::uint8_t>(g.begin(), g.begin() + static_cast<long>(n)));
   EXPECT_GT(errors, 0u);
   EXPECT_GT(decoded, 0u);
+}
+
+// ---------------------------------------------------------------------------
+// Texture track (format 1.1): the container's side; the video itself is
+// tested in tests/video and tests/pipeline.
+
+/// Fake packets: frame f's packet is its number repeated f % 7 + 1 times.
+std::vector<std::uint8_t> fake_packet(std::size_t frame) {
+  return std::vector<std::uint8_t>(frame % 7 + 1, static_cast<std::uint8_t>(frame));
+}
+
+/// The sphere sequence with a texture track of fake packets.
+void write_textured_stream(const std::filesystem::path& path) {
+  StreamWriterOptions o;
+  o.tolerance = test::kStreamTolerance;
+  o.units = "m";
+  o.texture_codec = kTextureCodecVp9;
+  o.texture_width = 64;
+  o.texture_height = 32;
+  StreamWriter w(path, o);
+  std::vector<std::vector<std::uint8_t>> packets;
+  for (int t = 0; t < test::kStreamFrames; ++t) {
+    const Mesh f = test::stream_frame(t);
+    if (t % test::kStreamKeyEvery == 0) {
+      if (t > 0) w.set_texture(std::move(packets));
+      packets.clear();
+      w.add_key(f);
+    } else {
+      w.add_frame(f.positions);
+    }
+    packets.push_back(fake_packet(static_cast<std::size_t>(t)));
+  }
+  w.set_texture(std::move(packets));
+  w.finish();
+}
+
+TEST(Stream, TextureTrackRoundTripAndVersion) {
+  const auto path = temp_path("textured.tmv");
+  write_textured_stream(path);
+  const std::vector<std::uint8_t> bytes = read_bytes(path);
+  EXPECT_EQ(bytes[10], 1);  // version 1.1
+  const StreamReader r = StreamReader::open(path);
+  ASSERT_TRUE(r.info().has_texture());
+  EXPECT_EQ(r.info().version_minor, 1);
+  EXPECT_EQ(r.info().texture.codec, kTextureCodecVp9);
+  EXPECT_EQ(r.info().texture.width, 64);
+  EXPECT_EQ(r.info().texture.height, 32);
+  std::uint64_t texture_bytes = 0;
+  for (std::size_t i = 0; i < r.segments().size(); ++i) {
+    const SegmentInfo& s = r.segments()[i];
+    const SegmentTexture t = r.segment_texture(i);
+    ASSERT_EQ(t.packets.size(), s.frames);
+    std::uint64_t block = 8;
+    for (std::size_t k = 0; k < t.packets.size(); ++k) {
+      EXPECT_EQ(t.packets[k], fake_packet(s.first_frame + k));
+      block += 4 + t.packets[k].size();
+    }
+    EXPECT_EQ(s.bytes - s.texture_offset, block);
+    texture_bytes += block;
+  }
+  EXPECT_EQ(r.info().texture.bytes, texture_bytes);
+  // The geometry decodes as without the track.
+  const auto frames = decode_all(r);
+  ASSERT_EQ(frames.size(), static_cast<std::size_t>(test::kStreamFrames));
+  for (const auto& [t, m] : frames)
+    EXPECT_LE(worst_nearest(m, test::stream_frame(static_cast<int>(t))), test::kStreamTolerance * (1 + 1e-9));
+  // Without the index (cut off), scanning finds the segments and their textures.
+  const std::vector<std::uint8_t> cut(
+      bytes.begin(),
+      bytes.begin() + static_cast<long>(r.segments().back().offset + r.segments().back().bytes));
+  const StreamReader scanned = StreamReader::from_memory(cut);
+  EXPECT_FALSE(scanned.info().indexed);
+  ASSERT_TRUE(scanned.info().has_texture());
+  EXPECT_EQ(scanned.info().texture.width, 64);
+  EXPECT_EQ(scanned.segment_texture(1).packets.size(), r.segments()[1].frames);
+  std::filesystem::remove(path);
+}
+
+TEST(Stream, AStreamWithoutATextureTrackIsVersion10) {
+  const auto path = temp_path("plain.tmv");
+  test::write_stream(path);
+  const std::vector<std::uint8_t> bytes = read_bytes(path);
+  EXPECT_EQ(bytes[10], 0);
+  const StreamReader r = StreamReader::open(path);
+  EXPECT_FALSE(r.info().has_texture());
+  EXPECT_THROW((void)r.segment_texture(0), DecodeError);
+  std::filesystem::remove(path);
+}
+
+TEST(Stream, TextureTrackWriterRefusesMissingPackets) {
+  const auto path = temp_path("missing.tmv");
+  StreamWriterOptions o;
+  o.tolerance = 1e-3;
+  o.texture_codec = kTextureCodecAv1;
+  o.texture_width = o.texture_height = 16;
+  {
+    StreamWriter w(path, o);
+    w.add_key(test::stream_frame(0));
+    w.add_frame(test::stream_frame(1).positions);
+    w.set_texture({fake_packet(0)});  // one packet for two frames
+    EXPECT_THROW(w.finish(), Error);
+  }
+  EXPECT_FALSE(std::filesystem::exists(path));
+  o.texture_codec = 9;
+  EXPECT_THROW(StreamWriter(path, o), Error);
+  StreamWriterOptions plain;
+  plain.tolerance = 1e-3;
+  StreamWriter w(path, plain);
+  w.add_key(test::stream_frame(0));
+  EXPECT_THROW(w.set_texture({fake_packet(0)}), Error);
+}
+
+TEST(Stream, DamagedTextureBlocksAreDecodeErrors) {
+  const auto path = temp_path("damaged_texture.tmv");
+  write_textured_stream(path);
+  const std::vector<std::uint8_t> good = read_bytes(path);
+  std::filesystem::remove(path);
+  const StreamReader r = StreamReader::from_memory(good);
+  const SegmentInfo s = r.segments()[0];
+  // Rewrites a byte of segment 0's texture block and fixes the payload's checksum,
+  // so that the texture parser itself must catch it.
+  auto damaged = [&](std::size_t at, std::uint8_t value) {
+    std::vector<std::uint8_t> b = good;
+    b[s.offset + s.texture_offset + at] = value;
+    const std::uint32_t crc = codec::crc32(b.data() + s.offset + 28, s.bytes - 28);
+    for (int k = 0; k < 4; ++k)
+      b[s.offset + 20 + static_cast<std::size_t>(k)] = static_cast<std::uint8_t>(crc >> (8 * k));
+    const std::uint32_t hcrc = codec::crc32(b.data() + s.offset, 24);
+    for (int k = 0; k < 4; ++k)
+      b[s.offset + 24 + static_cast<std::size_t>(k)] = static_cast<std::uint8_t>(hcrc >> (8 * k));
+    return StreamReader::from_memory(std::move(b));
+  };
+  auto message = [&](std::size_t at, std::uint8_t value) -> std::string {
+    try {
+      (void)damaged(at, value).segment_texture(0);
+    } catch (const DecodeError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_NE(message(0, 7).find("unknown codec 7"), std::string::npos);
+  EXPECT_NE(message(1, 1).find("reserved"), std::string::npos);
+  EXPECT_NE(message(3, 0x40).find("a picture of"), std::string::npos);  // width 16 K + 64
+  EXPECT_NE(message(8, 0xFF).find("packet of frame 0"), std::string::npos);
+  EXPECT_NE(message(8, 0).find("packet of frame 0"), std::string::npos);  // an empty packet
+  // The geometry of the same segment still decodes (the texture is checked on its own).
+  EXPECT_EQ(decode_all(damaged(0, 7)).size(), static_cast<std::size_t>(test::kStreamFrames));
 }
 
 TEST(Stream, GarbageIntoTheFrameDecodersIsRejected) {

@@ -17,13 +17,13 @@
 
 namespace tempomesh::test {
 
-/// The folder of the golden streams of the format version this decoder
-/// writes (`tests/codec/streams/v1.0`); older versions keep their own folders.
+/// The folder of the golden geometry streams (`tests/codec/streams/v1.0`): a
+/// stream without a texture track is still written as 1.0, byte for byte
+/// (version 1.1 only adds the texture track).
 inline std::filesystem::path golden_dir() {
   std::string version = "v";
   version += std::to_string(kTmvVersionMajor);
-  version += '.';
-  version += std::to_string(kTmvVersionMinor);
+  version += ".0";
   return std::filesystem::path(TEMPOMESH_TEST_STREAMS) / version;
 }
 

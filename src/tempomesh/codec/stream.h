@@ -23,7 +23,29 @@ namespace tempomesh {
 
 /// The format's version, kept apart from the library's (docs/FORMAT.md).
 inline constexpr std::uint16_t kTmvVersionMajor = 1;
-inline constexpr std::uint16_t kTmvVersionMinor = 0;
+/// The newest minor version: 1.1 adds the texture track. A stream without
+/// one is written as 1.0, byte for byte what a 1.0 encoder writes.
+inline constexpr std::uint16_t kTmvVersionMinor = 1;
+
+/// The texture track's codec ids (docs/FORMAT.md; video/video.h's VideoCodec has the same values).
+inline constexpr std::uint32_t kTextureCodecAv1 = 1, kTextureCodecVp9 = 2;
+/// Largest texture track picture side the format takes (texels).
+inline constexpr int kMaxTextureSide = 8192;
+
+/// A stream's texture track: every frame's texture in its key frame's UV
+/// layout, coded as video, one closed group of pictures per segment.
+struct TextureTrackInfo {
+  std::uint32_t codec = 0;  ///< 0: no track; kTextureCodecAv1, kTextureCodecVp9.
+  int width = 0, height = 0;
+  std::uint64_t bytes = 0;  ///< Of the texture blocks of all segments (0 when the index was lost).
+};
+
+/// One segment's texture: one packet per frame, the first a key frame.
+struct SegmentTexture {
+  std::uint32_t codec = 0;
+  int width = 0, height = 0;
+  std::vector<std::vector<std::uint8_t>> packets;
+};
 
 /// What the header of a stream says.
 struct StreamInfo {
@@ -37,6 +59,8 @@ struct StreamInfo {
   std::string units;  ///< "mm", "m", ... or empty.
   bool indexed =
       true;  ///< False when the index was missing or damaged and the segments were found by scanning.
+  TextureTrackInfo texture;  ///< Version 1.1: the texture track (codec 0: none).
+  [[nodiscard]] bool has_texture() const { return texture.codec != 0; }
 };
 
 /// One segment: a key frame and the inter frames that follow it.
@@ -46,6 +70,10 @@ struct SegmentInfo {
   std::uint32_t first_frame = 0;
   std::uint32_t frames = 0;
   std::uint32_t vertices = 0, faces = 0;  ///< Of the key frame.
+  /// Version 1.1 with a texture track: where the segment's texture block
+  /// starts, from the segment header (0: unknown, the index was lost); its
+  /// size is `bytes - texture_offset`.
+  std::uint32_t texture_offset = 0;
 };
 
 /// Options for `StreamWriter`.
@@ -57,6 +85,10 @@ struct StreamWriterOptions {
   int uv_bits = 12;  ///< UV quantization over the UVs' range, bits (1..20; Draco's default 12).
   double fps = 30.0;
   std::string units;  ///< Written to the header (at most 8 characters).
+  /// A texture track (format 1.1): the codec id and picture size; every
+  /// segment then needs `StreamWriter::set_texture`. Codec 0: none (format 1.0).
+  std::uint32_t texture_codec = 0;
+  int texture_width = 0, texture_height = 0;
 };
 
 /// What the writer did with one frame.
@@ -87,6 +119,9 @@ class StreamWriter {
   /// The next frame of the current segment: the key's vertices at these
   /// positions (indexed as the key mesh given to `add_key`).
   WrittenFrame add_frame(const std::vector<Vec3>& positions);
+  /// The current segment's texture: one packet per frame (given before the
+  /// next `add_key` or `finish`, which throw without it when the track is on).
+  void set_texture(std::vector<std::vector<std::uint8_t>> packets);
   /// Writes the last segment, the index and the final header, and moves the
   /// stream into place.
   void finish();
@@ -94,6 +129,9 @@ class StreamWriter {
   /// The decoded positions of the last frame (indexed as the key mesh given to
   /// `add_key`): what a decoder will produce.
   [[nodiscard]] std::vector<Vec3> decoded_positions() const;
+  /// The last frame as a decoder produces it: the segment's key connectivity
+  /// and UVs (decoded, in the decoder's vertex order) at the last frame's positions.
+  [[nodiscard]] Mesh decoded_mesh() const;
   /// The residual step (per axis; a decoded vertex is within half of it, plus
   /// half a fine step, of its input).
   [[nodiscard]] double step() const;
@@ -142,6 +180,11 @@ class StreamReader {
   void decode_segment_grid(std::size_t i, const GridSink& sink, std::size_t first = 0,
                            std::size_t last = std::numeric_limits<std::size_t>::max()) const;
 
+  /// The texture packets of segment `i` (format 1.1 with a texture track; the
+  /// video itself is decoded by video/video.h). Throws DecodeError naming the
+  /// file and segment on damage, or when the stream has no texture track.
+  [[nodiscard]] SegmentTexture segment_texture(std::size_t i) const;
+
   /// Decodes the segments that hold frames in [options.first, options.last].
   /// With `skip_damaged`, a damaged segment is reported to `on_damage` and
   /// skipped. Returns the number of frames passed to `sink`.
@@ -154,6 +197,11 @@ class StreamReader {
   void load();
   void scan();
   std::vector<std::uint8_t> read(std::uint64_t offset, std::uint64_t size, const std::string& what) const;
+  /// Segment i's payload, its header and checksum checked; `what` names it in errors.
+  std::vector<std::uint8_t> payload(std::size_t i, std::string& what) const;
+  SegmentTexture parse_texture(const std::vector<std::uint8_t>& payload, std::size_t i,
+                               const std::string& what, bool packets) const;
+  SegmentTexture segment_texture_header(std::size_t i) const;
 
   std::string name_;
   std::shared_ptr<std::ifstream> file_;  // file-backed

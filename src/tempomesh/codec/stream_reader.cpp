@@ -75,9 +75,12 @@ void StreamReader::load() {
                       std::to_string(kTmvVersionMajor) + ".x)");
   const std::uint32_t flags = r.u32();
   info_.has_uvs = (flags & kFlagUvs) != 0;
-  if ((flags & ~kFlagUvs) != 0)  // reserved bits must be zero (a later minor version may use them)
-    throw DecodeError(name_ + ": reserved header flags set (0x" + hex32(flags & ~kFlagUvs) +
+  const bool texture = (flags & kFlagTexture) != 0;
+  const std::uint32_t known = kFlagUvs | (info_.version_minor >= 1 ? kFlagTexture : 0u);
+  if ((flags & ~known) != 0)  // reserved bits must be zero (a later minor version may use them)
+    throw DecodeError(name_ + ": reserved header flags set (0x" + hex32(flags & ~known) +
                       "): damaged, or written by a newer encoder");
+  const std::size_t entry_size = texture ? kIndexEntrySizeTexture : kIndexEntrySize;
   info_.frames = r.u32();
   info_.segments = r.u32();
   info_.fps = r.f64();
@@ -95,11 +98,11 @@ void StreamReader::load() {
   // The index, when the header points to one that is whole.
   bool indexed = false;
   if (index_offset >= kHeaderSize && index_size >= 12 && index_offset <= size_ &&
-      index_size <= size_ - index_offset && (index_size - 12) % kIndexEntrySize == 0) {
+      index_size <= size_ - index_offset && (index_size - 12) % entry_size == 0) {
     const std::vector<std::uint8_t> index = read(index_offset, index_size, "index");
     ByteReader x(index.data(), index.size(), name_ + ": index");
     const std::uint32_t magic = x.u32(), count = x.u32();
-    const bool whole = magic == kIndexMagic && count == (index_size - 12) / kIndexEntrySize &&
+    const bool whole = magic == kIndexMagic && count == (index_size - 12) / entry_size &&
                        crc32(index.data(), index.size() - 4) ==
                            ByteReader(index.data() + index.size() - 4, 4, "index").u32();
     if (whole) {
@@ -113,7 +116,9 @@ void StreamReader::load() {
         s.frames = x.u32();
         s.vertices = x.u32();
         s.faces = x.u32();
-        if (s.first_frame != next_frame || s.frames == 0 || s.offset > size_ || s.bytes > size_ - s.offset) {
+        if (texture) s.texture_offset = x.u32();
+        if (s.first_frame != next_frame || s.frames == 0 || s.offset > size_ || s.bytes > size_ - s.offset ||
+            (texture && (s.texture_offset < kSegmentHeaderSize + 8 || s.texture_offset > s.bytes))) {
           segments_.clear();
           break;
         }
@@ -128,6 +133,25 @@ void StreamReader::load() {
     scan();
   }
   info_.indexed = indexed;
+  if (texture) {
+    // The track's codec and size: from the first whole segment's texture block
+    // (all segments must agree, `segment_texture` checks). With every segment
+    // damaged they stay unknown (0) and each segment reports its damage.
+    info_.texture.codec = kTextureCodecAv1;  // provisional: lets segment_texture_header read
+    for (std::size_t i = 0; i < segments_.size(); ++i) {
+      try {
+        const SegmentTexture t = segment_texture_header(i);
+        info_.texture.codec = t.codec;
+        info_.texture.width = t.width;
+        info_.texture.height = t.height;
+        break;
+      } catch (const DecodeError&) {
+        continue;
+      }
+    }
+    if (indexed)
+      for (const SegmentInfo& s : segments_) info_.texture.bytes += s.bytes - s.texture_offset;
+  }
 }
 
 void StreamReader::scan() {
@@ -202,12 +226,10 @@ void StreamReader::scan() {
   info_.segments = static_cast<std::uint32_t>(segments_.size());
 }
 
-void StreamReader::decode_segment_grid(std::size_t i, const GridSink& sink, std::size_t first,
-                                       std::size_t last) const {
+std::vector<std::uint8_t> StreamReader::payload(std::size_t i, std::string& what) const {
   if (i >= segments_.size()) throw DecodeError(name_ + ": no segment " + std::to_string(i));
   const SegmentInfo& s = segments_[i];
-  const std::string what =
-      name_ + ": segment " + std::to_string(i) + " (" + frames_text(s.first_frame, s.frames) + ")";
+  what = name_ + ": segment " + std::to_string(i) + " (" + frames_text(s.first_frame, s.frames) + ")";
   if (s.bytes < kSegmentHeaderSize) throw DecodeError(what + ": truncated");
   const std::vector<std::uint8_t> hb = read(s.offset, kSegmentHeaderSize, "segment " + std::to_string(i));
   SegmentHeader h;
@@ -217,12 +239,95 @@ void StreamReader::decode_segment_grid(std::size_t i, const GridSink& sink, std:
   if (h.payload > kMaxPayload || h.payload > size_ - s.offset - kSegmentHeaderSize)
     throw DecodeError(what + ": truncated (payload of " + std::to_string(h.payload) + " bytes, " +
                       std::to_string(size_ - s.offset - kSegmentHeaderSize) + " left in the file)");
-  const std::vector<std::uint8_t> payload = read(s.offset + kSegmentHeaderSize, h.payload, what);
+  std::vector<std::uint8_t> payload = read(s.offset + kSegmentHeaderSize, h.payload, what);
   if (crc32(payload.data(), payload.size()) != h.crc)
     throw DecodeError(what + ": checksum mismatch (damaged)");
   if (h.frames == 0 || h.frames > payload.size() / 4)
     throw DecodeError(what + ": frame count exceeds the payload");
+  return payload;
+}
 
+namespace {
+
+/// Walks a segment payload's geometry blocks (key, then one per inter frame)
+/// and returns the reader at what follows them.
+void skip_geometry(ByteReader& r, std::uint32_t frames, const std::string& what) {
+  for (std::uint32_t k = 0; k < frames; ++k) {
+    if (r.left() < 4) throw DecodeError(what + ": truncated before the texture block");
+    const std::uint32_t size = r.u32();
+    if (size > r.left())
+      throw DecodeError(what + ": truncated block (" + std::to_string(size) + " bytes, " +
+                        std::to_string(r.left()) + " left)");
+    r.view(size);
+  }
+}
+
+}  // namespace
+
+SegmentTexture StreamReader::parse_texture(const std::vector<std::uint8_t>& payload, std::size_t i,
+                                           const std::string& what, bool packets) const {
+  if (!info_.has_texture()) throw DecodeError(name_ + ": the stream has no texture track");
+  const SegmentInfo& s = segments_[i];
+  ByteReader r(payload.data(), payload.size(), what);
+  skip_geometry(r, s.frames, what);
+  const std::string twhat = what + ", texture";
+  if (r.left() < 4) throw DecodeError(twhat + ": missing");
+  const std::uint32_t size = r.u32();
+  if (size != r.left())
+    throw DecodeError(twhat + ": block of " + std::to_string(size) + " bytes, " + std::to_string(r.left()) +
+                      " left in the segment");
+  if (s.texture_offset != 0 && s.texture_offset != kSegmentHeaderSize + (payload.size() - r.left()))
+    throw DecodeError(twhat + ": the index puts it elsewhere");
+  if (size < kTextureBlockHeader) throw DecodeError(twhat + ": truncated");
+  SegmentTexture t;
+  t.codec = r.u8();
+  const std::uint8_t zero = r.u8();
+  t.width = r.u16();
+  t.height = r.u16();
+  const std::uint16_t zero2 = r.u16();
+  if (zero != 0 || zero2 != 0) throw DecodeError(twhat + ": reserved bytes set");
+  if (t.codec != kTextureCodecAv1 && t.codec != kTextureCodecVp9)
+    throw DecodeError(twhat + ": unknown codec " + std::to_string(t.codec));
+  if (t.width < 2 || t.height < 2 || t.width > kMaxTextureSide || t.height > kMaxTextureSide)
+    throw DecodeError(twhat + ": a picture of " + std::to_string(t.width) + "x" + std::to_string(t.height));
+  if (info_.texture.width != 0 &&
+      (t.codec != info_.texture.codec || t.width != info_.texture.width || t.height != info_.texture.height))
+    throw DecodeError(twhat + ": codec or size differs from the track's");
+  if (!packets) return t;
+  t.packets.reserve(s.frames);
+  for (std::uint32_t k = 0; k < s.frames; ++k) {
+    if (r.left() < 4) throw DecodeError(twhat + ": truncated at frame " + std::to_string(s.first_frame + k));
+    const std::uint32_t n = r.u32();
+    if (n == 0 || n > r.left())
+      throw DecodeError(twhat + ": packet of frame " + std::to_string(s.first_frame + k) + " has " +
+                        std::to_string(n) + " bytes, " + std::to_string(r.left()) + " left");
+    const std::uint8_t* p = r.view(n);
+    t.packets.emplace_back(p, p + n);
+  }
+  if (r.left() != 0)
+    throw DecodeError(twhat + ": " + std::to_string(r.left()) + " unexpected bytes after the last packet");
+  return t;
+}
+
+SegmentTexture StreamReader::segment_texture_header(std::size_t i) const {
+  std::string what;
+  const std::vector<std::uint8_t> p = payload(i, what);
+  return parse_texture(p, i, what, false);
+}
+
+SegmentTexture StreamReader::segment_texture(std::size_t i) const {
+  std::string what;
+  const std::vector<std::uint8_t> p = payload(i, what);
+  return parse_texture(p, i, what, true);
+}
+
+void StreamReader::decode_segment_grid(std::size_t i, const GridSink& sink, std::size_t first,
+                                       std::size_t last) const {
+  std::string what;
+  const std::vector<std::uint8_t> payload = this->payload(i, what);
+  SegmentHeader h;
+  h.first_frame = segments_[i].first_frame;
+  h.frames = segments_[i].frames;
   ByteReader r(payload.data(), payload.size(), what);
   const std::uint32_t key_size = r.u32();
   const std::uint8_t* key_data = r.view(key_size);
@@ -247,6 +352,7 @@ void StreamReader::decode_segment_grid(std::size_t i, const GridSink& sink, std:
     const std::vector<IVec3>& q = inter->decode(r.view(size), size, fwhat);
     if (frame >= first) sink(frame, key, q);
   }
+  if (info_.has_texture()) return;  // the texture block follows (segment_texture)
   if (r.left() != 0)
     throw DecodeError(what + ": " + std::to_string(r.left()) + " unexpected bytes after the last frame");
 }

@@ -42,7 +42,11 @@ struct StreamWriter::Impl {
   std::unique_ptr<InterEncoder> inter_;
   ByteWriter payload_;
   std::uint32_t segment_first_ = 0, segment_frames_ = 0;
+  std::vector<std::vector<std::uint8_t>> texture_;  // the current segment's packets
+  bool texture_set_ = false;
+  std::uint64_t texture_bytes_ = 0;
   std::vector<SegmentInfo> segments_;
+  [[nodiscard]] StreamInfo base_info() const;
 };
 
 StreamWriter::Impl::Impl(const std::filesystem::path& path, const StreamWriterOptions& options)
@@ -55,16 +59,30 @@ StreamWriter::Impl::Impl(const std::filesystem::path& path, const StreamWriterOp
   // rounded; that is tolerance / sqrt(3), so the distance is at most the tolerance.
   fine_step_ = 2.0 * options.tolerance / std::sqrt(3.0) / (kQuant + 1);
   step_ = fine_step_ * kQuant;
+  if (options.texture_codec != 0) {
+    if (options.texture_codec != kTextureCodecAv1 && options.texture_codec != kTextureCodecVp9)
+      throw Error("stream writer: unknown texture codec " + std::to_string(options.texture_codec));
+    if (options.texture_width < 2 || options.texture_height < 2 || options.texture_width > kMaxTextureSide ||
+        options.texture_height > kMaxTextureSide)
+      throw Error("stream writer: texture track size out of range");
+  }
   out_.open(staged_.temp(), std::ios::binary | std::ios::trunc);
   if (!out_) throw IoError(path.string() + ": cannot create the file");
   // A provisional header without an index: a reader of an unfinished file scans.
+  write(header_bytes(base_info(), 0, 0));
+  bbox_min_ = Vec3::Constant(std::numeric_limits<double>::infinity());
+  bbox_max_ = -bbox_min_;
+}
+
+StreamInfo StreamWriter::Impl::base_info() const {
   StreamInfo info;
   info.fps = options_.fps;
   info.tolerance = options_.tolerance;
   info.units = options_.units;
-  write(header_bytes(info, 0, 0));
-  bbox_min_ = Vec3::Constant(std::numeric_limits<double>::infinity());
-  bbox_max_ = -bbox_min_;
+  info.texture.codec = options_.texture_codec;
+  info.texture.width = options_.texture_width;
+  info.texture.height = options_.texture_height;
+  return info;
 }
 
 void StreamWriter::Impl::write(const std::vector<std::uint8_t>& bytes) {
@@ -133,6 +151,8 @@ WrittenFrame StreamWriter::Impl::add_key(const Mesh& key) {
     key_ = encode_key(named, grid, coding);
   }
   inter_ = std::make_unique<InterEncoder>(key_.decoded);
+  texture_.clear();
+  texture_set_ = false;
   inter_->set_dead_zone(kQuant / 2);
   has_uvs_ = has_uvs_ || !key_.decoded.uv_faces.empty();
   payload_ = ByteWriter{};
@@ -179,6 +199,18 @@ WrittenFrame StreamWriter::Impl::add_frame(const std::vector<Vec3>& positions) {
   return f;
 }
 
+void StreamWriter::set_texture(std::vector<std::vector<std::uint8_t>> packets) {
+  if (impl_->options_.texture_codec == 0) throw Error("stream writer: the stream has no texture track");
+  if (!impl_->inter_) throw Error("stream writer: a texture before the first key frame");
+  impl_->texture_ = std::move(packets);
+  impl_->texture_set_ = true;
+}
+
+Mesh StreamWriter::decoded_mesh() const {
+  if (!impl_->inter_) return {};
+  return to_mesh(impl_->key_.decoded, impl_->inter_->current());
+}
+
 std::vector<Vec3> StreamWriter::Impl::decoded_positions() const {
   std::vector<Vec3> out;
   if (!inter_) return out;
@@ -192,6 +224,33 @@ std::vector<Vec3> StreamWriter::Impl::decoded_positions() const {
 
 void StreamWriter::Impl::flush_segment() {
   if (!inter_) return;
+  std::uint32_t texture_offset = 0;
+  if (options_.texture_codec != 0) {
+    if (!texture_set_ || texture_.size() != segment_frames_)
+      throw Error("stream writer: segment " + std::to_string(segments_.size()) + " (" +
+                  frames_text(segment_first_, segment_frames_) +
+                  ") needs one texture packet per frame, has " + std::to_string(texture_.size()));
+    ByteWriter t;
+    t.u8(static_cast<std::uint8_t>(options_.texture_codec));
+    t.u8(0);
+    t.u16(static_cast<std::uint16_t>(options_.texture_width));
+    t.u16(static_cast<std::uint16_t>(options_.texture_height));
+    t.u16(0);
+    for (const auto& p : texture_) {
+      if (p.empty() || p.size() > kMaxPayload)
+        throw Error("stream writer: an empty or oversized texture packet");
+      t.u32(static_cast<std::uint32_t>(p.size()));
+      t.bytes(p);
+    }
+    if (payload_.size() + 4 + t.size() > kMaxPayload)
+      throw Error("stream writer: segment too large for the format");
+    payload_.u32(static_cast<std::uint32_t>(t.size()));
+    texture_offset = static_cast<std::uint32_t>(kSegmentHeaderSize + payload_.size());
+    payload_.bytes(t.data());
+    texture_bytes_ += t.size();
+    texture_.clear();
+    texture_set_ = false;
+  }
   if (payload_.size() > kMaxPayload) throw Error("stream writer: segment too large for the format");
   SegmentHeader h;
   h.index = static_cast<std::uint32_t>(segments_.size());
@@ -206,6 +265,7 @@ void StreamWriter::Impl::flush_segment() {
   s.frames = segment_frames_;
   s.vertices = static_cast<std::uint32_t>(key_.decoded.positions.size());
   s.faces = static_cast<std::uint32_t>(key_.decoded.faces.size());
+  s.texture_offset = texture_offset;
   write(segment_header_bytes(h));
   write(payload_.data());
   segments_.push_back(s);
@@ -226,22 +286,20 @@ void StreamWriter::Impl::finish() {
     w.u32(s.frames);
     w.u32(s.vertices);
     w.u32(s.faces);
+    if (options_.texture_codec != 0) w.u32(s.texture_offset);
   }
   w.u32(crc32(w.data().data(), w.size()));
   const std::uint64_t index_offset = offset_;
   const auto index_size = static_cast<std::uint32_t>(w.size());
   write(w.data());
-  StreamInfo info;
+  StreamInfo info = base_info();
   info.has_uvs = has_uvs_;
   info.frames = frames_;
   info.segments = static_cast<std::uint32_t>(segments_.size());
-  info.fps = options_.fps;
-  info.tolerance = options_.tolerance;
   if (frames_ > 0) {
     info.bbox_min = bbox_min_;
     info.bbox_max = bbox_max_;
   }
-  info.units = options_.units;
   out_.seekp(0);
   const std::vector<std::uint8_t> header = header_bytes(info, index_offset, index_size);
   out_.write(reinterpret_cast<const char*>(header.data()), static_cast<std::streamsize>(header.size()));

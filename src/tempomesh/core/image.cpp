@@ -1,5 +1,7 @@
 #include "tempomesh/core/image.h"
 
+#include "tempomesh/core/error.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -27,6 +29,29 @@ Rgb to_rgb(const Vec3& colour) {
   for (int k = 0; k < 3; ++k)
     out[static_cast<std::size_t>(k)] =
         static_cast<std::uint8_t>(std::clamp(std::lround(colour[k]), 0L, 255L));
+  return out;
+}
+
+Vec3 bt709_ycbcr(const Vec3& rgb) {
+  const double y = 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2];
+  return {y, 128.0 + (rgb[2] - y) / 1.8556, 128.0 + (rgb[0] - y) / 1.5748};
+}
+
+Vec3 ycbcr_psnr(const Image& reference, const Image& test) {
+  if (reference.width != test.width || reference.height != test.height)
+    throw Error("PSNR of images of different sizes");
+  Vec3 se = Vec3::Zero();
+  const std::size_t n =
+      static_cast<std::size_t>(reference.width) * static_cast<std::size_t>(reference.height);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint8_t* a = &reference.rgb[3 * i];
+    const std::uint8_t* b = &test.rgb[3 * i];
+    const Vec3 d = bt709_ycbcr(Vec3(a[0], a[1], a[2])) - bt709_ycbcr(Vec3(b[0], b[1], b[2]));
+    se += d.cwiseProduct(d);
+  }
+  Vec3 out;
+  for (int k = 0; k < 3; ++k)
+    out[k] = se[k] > 0 && n > 0 ? 10.0 * std::log10(255.0 * 255.0 * static_cast<double>(n) / se[k]) : 99.0;
   return out;
 }
 

@@ -44,4 +44,12 @@ Vec3 sample_bilinear(const Image& image, const Vec2& uv);
 /// A colour of 0..255 per channel rounded to 8 bits (clamped).
 Rgb to_rgb(const Vec3& colour);
 
+/// BT.709 Y, Cb, Cr of an RGB colour (0..255 per channel), full range: Y in
+/// 0..255, Cb and Cr in 0..255 centred on 128 (the scale of 8-bit PSNR).
+Vec3 bt709_ycbcr(const Vec3& rgb);
+
+/// PSNR (dB, peak 255) of each BT.709 channel (Y, Cb, Cr) of `test` against
+/// `reference` over every texel (the same size); 99 for a channel that agrees exactly.
+Vec3 ycbcr_psnr(const Image& reference, const Image& test);
+
 }  // namespace tempomesh

@@ -39,6 +39,9 @@ struct CompareOptions {
   double peak = 0.0;         ///< PSNR peak; 0 means the reference's bounding-box diagonal.
   bool surface = true;       ///< Compute the symmetric surface distance and D1/D2 (needs sampling).
   SignRule sign = SignRule::nearest_face;  ///< Sign of the C2M distances.
+  /// `evaluate_sequence`: also the colour error (eval/colour.h, with `sampling`)
+  /// of frames whose reference and test both name a texture. Default on.
+  bool colour = true;
 };
 
 /// Everything `compare` measures for one (reference, test) pair.

@@ -1,6 +1,7 @@
 #include "tempomesh/eval/sequence_eval.h"
 
 #include "tempomesh/core/error.h"
+#include "tempomesh/io/image.h"
 
 #include <fmt/format.h>
 
@@ -67,6 +68,16 @@ SequenceEvaluation evaluate_sequence(const Sequence& reference, const Sequence& 
     f.d1 = c.d1;
     f.d2 = c.d2;
     f.correspondence = c.correspondence;
+    if (options.colour && !ref.texture_path.empty() && !tst.texture_path.empty()) {
+      try {
+        ColourOptions co;
+        co.sampling = options.sampling;
+        f.colour = compare_colour(ref, read_image(ref.texture_path), tst, read_image(tst.texture_path), co);
+      } catch (const Error& e) {
+        throw Error(fmt::format("frame {} ({} vs {}): colour: {}", i, reference.frame_name(i),
+                                test.frame_name(i), e.what()));
+      }
+    }
     if (i == 0) r.ref_diagonal_frame0 = c.ref_diagonal;
     r.frames.push_back(f);
     if (on_frame) on_frame(r.frames.back(), c, tst);
@@ -83,6 +94,15 @@ SequenceEvaluation evaluate_sequence(const Sequence& reference, const Sequence& 
       r.frames, [](F f) -> Opt { return f.d1 && std::isfinite(f.d1->psnr) ? Opt(f.d1->psnr) : Opt(); }, true);
   r.correspondence_mean = over_frames(
       r.frames, [](F f) -> Opt { return f.correspondence ? Opt(f.correspondence->mean_abs) : Opt(); });
+  auto colour = [&](int k) {
+    return over_frames(
+        r.frames, [k](F f) -> Opt { return f.colour ? Opt(f.colour->psnr()[k]) : Opt(); }, true);
+  };
+  r.colour_y_psnr = colour(0);
+  r.colour_cb_psnr = colour(1);
+  r.colour_cr_psnr = colour(2);
+  r.colour_delta_e =
+      over_frames(r.frames, [](F f) -> Opt { return f.colour ? Opt(f.colour->delta_e()) : Opt(); });
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return r;
 }

@@ -3,6 +3,7 @@
 // sequence the mean and the worst frame of each headline figure.
 #pragma once
 
+#include "tempomesh/eval/colour.h"
 #include "tempomesh/eval/metrics.h"
 #include "tempomesh/io/sequence.h"
 #include "tempomesh/spatial/distance.h"
@@ -26,6 +27,7 @@ struct FrameEvaluation {
   std::optional<SurfaceDistance> surface;
   std::optional<Psnr> d1, d2;
   std::optional<DistanceStats> correspondence;  ///< With ground truth.
+  std::optional<ColourComparison> colour;       ///< When both frames have textures (CompareOptions::colour).
 };
 
 /// One figure over the frames that have it: its mean and its worst frame.
@@ -44,6 +46,8 @@ struct SequenceEvaluation {
   OverFrames surface_rms, hausdorff;              ///< With `CompareOptions::surface`.
   OverFrames d1_psnr;                             ///< Frames with a finite D1 PSNR; worst = lowest.
   OverFrames correspondence_mean;                 ///< With ground truth.
+  OverFrames colour_y_psnr, colour_cb_psnr, colour_cr_psnr;  ///< Frames with colour; worst = lowest.
+  OverFrames colour_delta_e;                                 ///< Mean CIEDE2000; worst = largest.
   double seconds = 0.0;
 };
 

@@ -84,9 +84,9 @@ std::string encode_png(const Image& image) {
   png.width = static_cast<png_uint_32>(image.width);
   png.height = static_cast<png_uint_32>(image.height);
   png.format = PNG_FORMAT_RGB;
-  png_alloc_size_t size = 0;
-  if (!png_image_write_get_memory_size(png, size, 0, image.rgb.data(), 0, nullptr))
-    throw MeshError(fmt::format("encode_png: {}", png.message));
+  // One pass into a buffer of the largest size a PNG of it can have (asking
+  // libpng for the exact size first would compress the image twice).
+  png_alloc_size_t size = PNG_IMAGE_PNG_SIZE_MAX(png);
   std::string out(size, '\0');
   if (!png_image_write_to_memory(&png, out.data(), &size, 0, image.rgb.data(), 0, nullptr))
     throw MeshError(fmt::format("encode_png: {}", png.message));

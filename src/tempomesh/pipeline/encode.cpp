@@ -2,11 +2,14 @@
 
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/geometry.h"
+#include "tempomesh/io/image.h"
 
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <optional>
 #include <system_error>
 
 namespace tempomesh {
@@ -39,6 +42,15 @@ EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::pa
       f.bytes = c.bytes;
       f.predictor = c.predictor;
       f.seconds += code_seconds / static_cast<double>(coded.size());
+      if (report.texture) {
+        const WrittenTexture& w = writer->textures().at(c.frame);
+        f.texture_bytes = w.bytes;
+        f.texture_quantizer = w.quantizer;
+        f.bake_seconds = w.bake_seconds;
+        f.video_seconds = w.video_seconds;
+        f.texels_kept = w.bake.kept;
+        report.texture_bytes += w.bytes;
+      }
       report.key_frames += f.key;
       report.raw_file_bytes += f.raw_file_bytes;
       report.raw_bytes += f.raw_bytes;
@@ -66,7 +78,34 @@ EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::pa
       if (w.units == "unknown") w.units.clear();
       report.tolerance = w.tolerance;
       report.units = w.units;
-      writer = std::make_unique<GroupWriter>(output, w, options.smooth_motion);
+      report.fps = w.fps;
+      std::optional<GroupTextureOptions> texture;
+      if (options.texture.enabled) {
+        const EncodeTextureOptions& o = options.texture;
+        if (frame.texture_path.empty())
+          throw Error(fmt::format(
+              "frame 0 ({}): no texture for the texture track (name the textures with --textures)",
+              sequence.frame_name(0)));
+        const Image first = read_image(frame.texture_path);
+        const int side =
+            o.size > 0 ? o.size : std::min(std::max(first.width, first.height), kDefaultMaxTextureSide);
+        const double scale = static_cast<double>(side) / std::max(first.width, first.height);
+        GroupTextureOptions g;
+        g.video.codec = o.codec;
+        g.video.width = std::max(kMinVideoSide, 2 * static_cast<int>(std::lround(first.width * scale / 2)));
+        g.video.height = std::max(kMinVideoSide, 2 * static_cast<int>(std::lround(first.height * scale / 2)));
+        g.video.fps = w.fps;
+        g.video.bitrate_kbps = o.bitrate_kbps;
+        g.video.quantizer = o.quantizer;
+        g.video.speed = o.speed;
+        g.bake = o.bake;
+        texture = g;
+        report.texture = true;
+        report.texture_codec = o.codec;
+        report.texture_width = g.video.width;
+        report.texture_height = g.video.height;
+      }
+      writer = std::make_unique<GroupWriter>(output, w, options.smooth_motion, texture);
       report.step = writer->stream().step();
     }
     TrackedFrame t;
@@ -93,7 +132,19 @@ EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::pa
     f.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     pending.push_back(f);
     const auto t1 = std::chrono::steady_clock::now();
-    const std::vector<WrittenFrame> coded = writer->push(t);
+    Image texture;
+    if (report.texture) {
+      if (frame.texture_path.empty())
+        throw Error(
+            fmt::format("frame {} ({}): no texture for the texture track", i, sequence.frame_name(i)));
+      texture = read_image(frame.texture_path);
+    }
+    std::vector<WrittenFrame> coded;
+    try {
+      coded = writer->push(t, &frame, std::move(texture));
+    } catch (const MeshError& e) {
+      throw Error(fmt::format("frame {} ({}): {}", i, sequence.frame_name(i), e.what()));
+    }
     code_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
     emit(coded);
   }

@@ -15,6 +15,24 @@
 
 namespace tempomesh {
 
+/// The texture track of `encode_sequence` (docs/FORMAT.md, "Texture track").
+struct EncodeTextureOptions {
+  /// Re-bake every frame's own texture onto its key frame's atlas and code the
+  /// atlases as video. Every frame needs a texture (`Mesh::texture_path`).
+  bool enabled = false;
+  VideoCodec codec = VideoCodec::av1;
+  /// The atlas's longest side, texels (the other in proportion; both even).
+  /// 0: the first frame's texture size, at most `kDefaultMaxTextureSide`.
+  int size = 0;
+  int bitrate_kbps = 2000;  ///< Target bit rate of the texture track, kbit/s.
+  int quantizer = -1;       ///< >= 0: constant quality at this quantizer instead (0..63).
+  int speed = -1;           ///< Encoder speed (VideoEncoderOptions::speed).
+  BakeOptions bake;         ///< Re-baking (its size is the atlas's).
+};
+
+/// Largest default atlas side (a bigger input texture is scaled down to it).
+inline constexpr int kDefaultMaxTextureSide = 2048;
+
 /// Options for `encode_sequence`.
 struct EncodeOptions {
   TrackOptions track;  ///< Key-frame rules, remeshing and deformation.
@@ -31,6 +49,7 @@ struct EncodeOptions {
   /// the vertices stop jittering (the capture's per-frame triangulation
   /// noise), and inter frames need far fewer corrections. Default on.
   bool smooth_motion = true;
+  EncodeTextureOptions texture;
 };
 
 /// The default tolerance as a share of the bounding-box diagonal.
@@ -55,6 +74,11 @@ struct FrameReport {
   int predictor = 0;
   double track_error = 0.0;  ///< Mean distance of the tracked vertices to the input frame.
   double seconds = 0.0;      ///< Tracking and coding.
+  // Texture track (0 without one).
+  std::uint64_t texture_bytes = 0;  ///< The frame's video packet.
+  int texture_quantizer = 0;
+  double bake_seconds = 0.0, video_seconds = 0.0;
+  std::size_t texels_kept = 0;  ///< Texels that kept the previous frame's colour (BakeReport::kept).
 };
 
 /// Totals of an encode run.
@@ -68,6 +92,12 @@ struct EncodeReport {
   std::size_t residual_vertices = 0, residual_faces = 0;
   double seconds = 0.0;
   std::string units;
+  double fps = 0.0;  ///< Of the stream.
+  // Texture track.
+  bool texture = false;
+  VideoCodec texture_codec = VideoCodec::av1;
+  int texture_width = 0, texture_height = 0;
+  std::uint64_t texture_bytes = 0;  ///< Of all video packets.
 };
 
 /// Uncompressed size of a mesh: 12 bytes per position, 8 per UV, 12 per face

@@ -4,6 +4,7 @@
 #include "tempomesh/core/geometry.h"
 
 #include <algorithm>
+#include <chrono>
 
 namespace tempomesh {
 
@@ -39,33 +40,97 @@ void smooth_along_surface(const std::vector<Vec3>& key, std::vector<std::vector<
   frames.swap(out);
 }
 
-GroupWriter::GroupWriter(const std::filesystem::path& path, const StreamWriterOptions& options, bool smooth)
-    : writer_(path, options), smooth_(smooth), normal_limit_(kSmoothNormalShare * options.tolerance) {}
+StreamWriterOptions GroupWriter::with_texture(StreamWriterOptions options,
+                                              const std::optional<GroupTextureOptions>& texture) {
+  if (texture) {
+    options.texture_codec = static_cast<std::uint32_t>(texture->video.codec);
+    options.texture_width = texture->video.width;
+    options.texture_height = texture->video.height;
+  }
+  return options;
+}
 
-std::vector<WrittenFrame> GroupWriter::push(const TrackedFrame& t) {
+GroupWriter::GroupWriter(const std::filesystem::path& path, const StreamWriterOptions& options, bool smooth,
+                         const std::optional<GroupTextureOptions>& texture)
+    : writer_(path, with_texture(options, texture)),
+      smooth_(smooth),
+      normal_limit_(kSmoothNormalShare * options.tolerance),
+      texture_(texture) {
+  if (texture_) {
+    rate_ = std::make_unique<TextureRateControl>(texture_->video);
+    BakeOptions bake = texture_->bake;
+    bake.width = texture_->video.width;
+    bake.height = texture_->video.height;
+    baker_ = std::make_unique<GroupBaker>(bake);
+  }
+}
+
+std::vector<WrittenFrame> GroupWriter::push(const TrackedFrame& t, const Mesh* captured, Image texture) {
   std::vector<WrittenFrame> out;
+  if (texture_ && (!captured || texture.empty()))
+    throw Error("group writer: the texture track needs each frame's captured mesh and texture");
   if (t.key) {
     out = flush();
-    out.push_back(writer_.add_key(t.mesh));
+    const WrittenFrame k = writer_.add_key(t.mesh);
     key_ = t.mesh.positions;
+    if (texture_) {
+      // The key's own texture (at the track's size) in the UV layout a decoder
+      // sees: the decoded key's UVs.
+      key_picture_ = baker_->key(writer_.decoded_mesh(), std::move(texture));
+      key_written_ = k;
+    } else {
+      out.push_back(k);
+    }
   } else {
     if (key_.empty()) throw Error("group writer: a frame before the first key frame");
     normals_.push_back(vertex_normals(t.mesh));
     positions_.push_back(t.mesh.positions);
+    if (texture_) {
+      captured_.push_back(*captured);
+      captured_textures_.push_back(std::move(texture));
+    }
   }
   return out;
 }
 
 std::vector<WrittenFrame> GroupWriter::flush() {
   std::vector<WrittenFrame> out;
-  if (positions_.empty()) return out;
+  if (key_written_) out.push_back(*key_written_);
+  if (positions_.empty() && !key_written_) return out;
   if (smooth_) smooth_along_surface(key_, positions_, normals_, normal_limit_);
-  for (const auto& p : positions_) out.push_back(writer_.add_frame(p));
+  std::vector<Image> pictures;
+  std::vector<WrittenTexture> texture(texture_ ? positions_.size() + 1 : 0);
+  if (texture_) pictures.push_back(std::move(key_picture_));
+  for (std::size_t k = 0; k < positions_.size(); ++k) {
+    out.push_back(writer_.add_frame(positions_[k]));
+    if (texture_) {
+      // Baked at the decoded positions: the texture fits what the decoder shows.
+      const Mesh decoded = writer_.decoded_mesh();
+      WrittenTexture& w = texture[k + 1];
+      pictures.push_back(baker_->frame(decoded.positions, captured_[k], captured_textures_[k], &w.bake));
+      w.bake_seconds = w.bake.seconds;
+    }
+  }
+  if (texture_) {
+    const auto t0 = std::chrono::steady_clock::now();
+    int quantizer = 0;
+    std::vector<std::vector<std::uint8_t>> packets = rate_->encode(pictures, &quantizer);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    for (std::size_t k = 0; k < packets.size(); ++k) {
+      texture[k].bytes = packets[k].size();
+      texture[k].quantizer = quantizer;
+      texture[k].video_seconds = seconds / static_cast<double>(packets.size());
+    }
+    writer_.set_texture(std::move(packets));
+    for (WrittenTexture& w : texture) textures_.push_back(w);
+    captured_.clear();
+    captured_textures_.clear();
+    key_written_.reset();
+  }
   positions_.clear();
   normals_.clear();
   return out;
 }
-
 std::vector<WrittenFrame> GroupWriter::finish() {
   std::vector<WrittenFrame> out = flush();
   writer_.finish();

@@ -4,8 +4,14 @@
 #pragma once
 
 #include "tempomesh/codec/stream.h"
+#include "tempomesh/core/image.h"
 #include "tempomesh/core/mesh.h"
+#include "tempomesh/texture/bake.h"
 #include "tempomesh/track/track.h"
+#include "tempomesh/video/video.h"
+
+#include <memory>
+#include <optional>
 
 #include <filesystem>
 #include <vector>
@@ -22,26 +28,62 @@ inline constexpr double kSmoothNormalShare = 0.5;
 void smooth_along_surface(const std::vector<Vec3>& key, std::vector<std::vector<Vec3>>& frames,
                           const std::vector<std::vector<Vec3>>& normals, double normal_limit);
 
+/// The texture track of a `GroupWriter`: each frame's own texture re-baked
+/// onto its key frame's atlas (texture/bake.h) at the decoded positions, then
+/// coded as video group by group (video/video.h).
+struct GroupTextureOptions {
+  VideoEncoderOptions video;  ///< Codec, picture size (the atlas size), rate.
+  BakeOptions bake;           ///< The atlas size is the video's.
+};
+
+/// What the texture track did with one frame.
+struct WrittenTexture {
+  std::size_t bytes = 0;       ///< The frame's packet.
+  int quantizer = 0;           ///< Of its group.
+  double bake_seconds = 0.0;   ///< Re-baking (0 for a key frame: its own texture, resampled).
+  double video_seconds = 0.0;  ///< The group's video coding, shared among its frames.
+  BakeReport bake;
+};
+
 /// Writes tracked frames to a stream group by group: the inter frames of a
 /// group are held until its end so that their motion can be smoothed
-/// (`smooth_along_surface`), then coded. Memory: one group.
+/// (`smooth_along_surface`), then coded. Memory: one group (with a texture
+/// track, also the group's captured frames and their textures).
 class GroupWriter {
  public:
-  GroupWriter(const std::filesystem::path& path, const StreamWriterOptions& options, bool smooth = true);
+  /// With `texture`, the stream has a texture track (`options.texture_*` are set from it).
+  GroupWriter(const std::filesystem::path& path, const StreamWriterOptions& options, bool smooth = true,
+              const std::optional<GroupTextureOptions>& texture = std::nullopt);
   /// Takes the next tracked frame; returns the frames this call wrote (a key
-  /// frame writes the previous group, then itself).
-  std::vector<WrittenFrame> push(const TrackedFrame& frame);
+  /// frame writes the previous group, then itself). With a texture track,
+  /// `captured` is the input frame and `texture` its own image; a key frame
+  /// is returned with the rest of its group.
+  std::vector<WrittenFrame> push(const TrackedFrame& frame, const Mesh* captured = nullptr,
+                                 Image texture = {});
+  /// With a texture track: what it did with each frame written so far, by frame number.
+  [[nodiscard]] const std::vector<WrittenTexture>& textures() const { return textures_; }
   /// Writes the last group, the index and the header; returns the frames written.
   std::vector<WrittenFrame> finish();
   [[nodiscard]] StreamWriter& stream() { return writer_; }
 
  private:
   std::vector<WrittenFrame> flush();
+  static StreamWriterOptions with_texture(StreamWriterOptions options,
+                                          const std::optional<GroupTextureOptions>& texture);
   StreamWriter writer_;
   bool smooth_;
   double normal_limit_;
   std::vector<Vec3> key_;
   std::vector<std::vector<Vec3>> positions_, normals_;
+  // Texture track.
+  std::optional<GroupTextureOptions> texture_;
+  std::unique_ptr<TextureRateControl> rate_;
+  std::unique_ptr<GroupBaker> baker_;
+  std::optional<WrittenFrame> key_written_;
+  Image key_picture_;
+  std::vector<Mesh> captured_;
+  std::vector<Image> captured_textures_;
+  std::vector<WrittenTexture> textures_;
 };
 
 }  // namespace tempomesh

@@ -278,6 +278,9 @@ const Image& GroupBaker::key(const Mesh& key, Image texture) {
     });
     last_ = std::move(scaled);
   }
+  // The gutter as every baked frame has it: the group's pictures then differ
+  // only where the colours do (a video codec codes the difference).
+  atlas_->fill_gutter(last_);
   return last_;
 }
 

@@ -98,7 +98,8 @@ class GroupBaker {
   explicit GroupBaker(const BakeOptions& options = {}) : options_(options) {}
 
   /// Starts a group at key frame `key` (with UVs) and its texture; returns the
-  /// group's first texture (that texture).
+  /// group's first texture (that texture at the atlas size, its gutter filled
+  /// as every baked frame's is).
   const Image& key(const Mesh& key, Image texture);
   /// The texture of a tracked frame of the current group: the key deformed to
   /// `positions`, `frame` the captured frame and `texture` its own image.

@@ -12,8 +12,8 @@ std::vector<std::uint8_t> header_bytes(const StreamInfo& info, std::uint64_t ind
   ByteWriter w;
   w.bytes(kMagic.data(), kMagic.size());
   w.u16(kTmvVersionMajor);
-  w.u16(kTmvVersionMinor);
-  w.u32(info.has_uvs ? kFlagUvs : 0);
+  w.u16(info.has_texture() ? 1 : 0);  // 1.0 unless the stream uses what 1.1 added
+  w.u32((info.has_uvs ? kFlagUvs : 0) | (info.has_texture() ? kFlagTexture : 0));
   w.u32(info.frames);
   w.u32(info.segments);
   w.f64(info.fps);

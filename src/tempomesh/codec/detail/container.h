@@ -19,7 +19,11 @@ inline constexpr std::uint32_t kSegmentMagic = 0x47534D54;  // "TMSG"
 inline constexpr std::uint32_t kIndexMagic = 0x58494D54;    // "TMIX"
 inline constexpr std::size_t kSegmentHeaderSize = 28;
 inline constexpr std::size_t kIndexEntrySize = 28;
+inline constexpr std::size_t kIndexEntrySizeTexture = 32;  // 1.1 with a texture track: + u32 texture offset
 inline constexpr std::uint32_t kFlagUvs = 1;
+inline constexpr std::uint32_t kFlagTexture = 2;  // 1.1: a texture track
+/// The texture block's fixed part: u8 codec, u8 0, u16 width, u16 height, u16 0.
+inline constexpr std::size_t kTextureBlockHeader = 8;
 /// No segment payload is larger (a key frame of kMaxFaces faces codes to far less).
 inline constexpr std::uint32_t kMaxPayload = 1u << 30;
 /// Inter-frame residual step in fine grid units (what the writer uses).

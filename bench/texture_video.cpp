@@ -1,0 +1,155 @@
+// The texture track's codecs side by side (docs/BENCHMARKS.md, "Texture video"):
+// folders of atlases (PNG, one per frame) coded group by group (closed GOPs at
+// the given key frames) by AV1 (libaom -> dav1d) and VP9 (libvpx), at several
+// bit rates and speeds, in one run; per configuration the rate, the Y/Cb/Cr PSNR
+// of the decoded atlases against their sources and the encode and decode time.
+// Two folders with the same frames (the re-baked atlases and the input's own)
+// measure what temporal consistency saves.
+// Usage: texture_video DIR... [--keys 0,15,...] [--group N] [--fps 30]
+//        [--codecs av1,vp9] [--bitrates 500,1000,2000] [--speeds 6] [--size N] [--frames N]
+#include "tempomesh/core/error.h"
+#include "tempomesh/core/image.h"
+#include "tempomesh/io/image.h"
+#include "tempomesh/video/video.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <sstream>
+#include <string>
+#include <vector>
+
+using namespace tempomesh;
+
+namespace {
+
+std::vector<std::string> split(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  for (std::string t; std::getline(ss, t, ',');) out.push_back(t);
+  return out;
+}
+
+/// `im` resampled to w x h (bilinear at texel centres, as GroupBaker does).
+Image resized(const Image& im, int w, int h) {
+  if (im.width == w && im.height == h) return im;
+  Image out(w, h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      out.set(x, y, to_rgb(sample_bilinear(im, Vec2((x + 0.5) / w, 1.0 - (y + 0.5) / h))));
+  return out;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> dirs, codecs = {"av1", "vp9"}, bitrates = {"1000", "2000", "4000"}, speeds = {"-1"};
+  std::vector<std::size_t> keys;
+  std::size_t group = 15, max_frames = 0;
+  double fps = 30.0;
+  int size = 0;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string {
+      if (i + 1 >= argc) throw Error(a + ": a value is missing");
+      return argv[++i];
+    };
+    if (a == "--keys") {
+      for (const std::string& k : split(next())) keys.push_back(std::stoul(k));
+    } else if (a == "--group") {
+      group = std::stoul(next());
+    } else if (a == "--fps") {
+      fps = std::stod(next());
+    } else if (a == "--codecs") {
+      codecs = split(next());
+    } else if (a == "--bitrates") {
+      bitrates = split(next());
+    } else if (a == "--speeds") {
+      speeds = split(next());
+    } else if (a == "--size") {
+      size = std::stoi(next());
+    } else if (a == "--frames") {
+      max_frames = std::stoul(next());
+    } else {
+      dirs.push_back(a);
+    }
+  }
+  if (dirs.empty()) {
+    std::fprintf(stderr, "usage: %s DIR... [--keys 0,15] [--group 15] [--codecs av1,vp9] [--bitrates ...]\n",
+                 argv[0]);
+    return 2;
+  }
+  try {
+    for (const std::string& dir : dirs) {
+      std::vector<std::filesystem::path> files;
+      for (const auto& e : std::filesystem::directory_iterator(dir))
+        if (e.path().extension() == ".png") files.push_back(e.path());
+      std::sort(files.begin(), files.end());
+      if (max_frames > 0 && files.size() > max_frames) files.resize(max_frames);
+      if (files.empty()) throw Error(dir + ": no PNG files");
+      std::vector<Image> frames;
+      for (const auto& f : files) frames.push_back(read_image(f.string()));
+      int w = frames[0].width, h = frames[0].height;
+      if (size > 0) {
+        const double s = static_cast<double>(size) / std::max(w, h);
+        w = 2 * static_cast<int>(std::lround(w * s / 2));
+        h = 2 * static_cast<int>(std::lround(h * s / 2));
+      }
+      for (Image& f : frames) f = resized(f, w, h);
+      // Groups: from --keys, else every --group frames.
+      std::vector<std::size_t> starts = keys;
+      if (starts.empty())
+        for (std::size_t k = 0; k < frames.size(); k += group) starts.push_back(k);
+      starts.push_back(frames.size());
+      std::printf("%s: %zu frames of %dx%d, %zu groups\n", dir.c_str(), frames.size(), w, h, starts.size() - 1);
+      std::printf("| codec | speed | target kbit/s | kbit/s | Y PSNR | Cb PSNR | Cr PSNR | encode s/frame | decode ms/frame |\n");
+      std::printf("|---|---|---|---|---|---|---|---|---|\n");
+      for (const std::string& c : codecs)
+        for (const std::string& sp : speeds)
+          for (const std::string& br : bitrates) {
+            VideoEncoderOptions o;
+            o.codec = parse_video_codec(c).value();
+            o.width = w;
+            o.height = h;
+            o.fps = fps;
+            o.bitrate_kbps = std::stoi(br);
+            o.speed = std::stoi(sp);
+            std::size_t bytes = 0;
+            double enc = 0.0, dec = 0.0;
+            Vec3 psnr_sum = Vec3::Zero();
+            auto t0 = std::chrono::steady_clock::now();
+            const auto packets = encode_track(frames, std::vector<std::size_t>(starts.begin(), starts.end() - 1), o);
+            enc = seconds_since(t0);
+            // Each group decoded on its own, by a fresh decoder.
+            for (std::size_t g = 0; g + 1 < starts.size(); ++g) {
+              VideoGroupDecoder d(o.codec, w, h);
+              for (std::size_t k = starts[g]; k < starts[g + 1]; ++k) {
+                bytes += packets[k].size();
+                t0 = std::chrono::steady_clock::now();
+                const Image out = d.decode(packets[k].data(), packets[k].size());
+                dec += seconds_since(t0);
+                psnr_sum += ycbcr_psnr(frames[k], out);
+              }
+            }
+            const double n = static_cast<double>(frames.size());
+            const Vec3 psnr = psnr_sum / n;
+            std::printf("| %s | %s | %s | %.0f | %.2f | %.2f | %.2f | %.3f | %.1f |\n", c.c_str(), sp.c_str(),
+                        br.c_str(), 8.0 * static_cast<double>(bytes) * fps / n / 1000.0, psnr[0], psnr[1],
+                        psnr[2], enc / n, 1e3 * dec / n);
+            std::fflush(stdout);
+          }
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "texture_video: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
