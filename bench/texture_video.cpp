@@ -51,7 +51,8 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::vector<std::string> dirs, codecs = {"av1", "vp9"}, bitrates = {"1000", "2000", "4000"}, speeds = {"-1"};
+  std::vector<std::string> dirs, codecs = {"av1", "vp9"}, bitrates = {"1000", "2000", "4000"},
+                                 speeds = {"-1"};
   std::vector<std::size_t> keys;
   std::size_t group = 15, max_frames = 0;
   double fps = 30.0;
@@ -109,8 +110,11 @@ int main(int argc, char** argv) {
       if (starts.empty())
         for (std::size_t k = 0; k < frames.size(); k += group) starts.push_back(k);
       starts.push_back(frames.size());
-      std::printf("%s: %zu frames of %dx%d, %zu groups\n", dir.c_str(), frames.size(), w, h, starts.size() - 1);
-      std::printf("| codec | speed | target kbit/s | kbit/s | Y PSNR | Cb PSNR | Cr PSNR | encode s/frame | decode ms/frame |\n");
+      std::printf("%s: %zu frames of %dx%d, %zu groups\n", dir.c_str(), frames.size(), w, h,
+                  starts.size() - 1);
+      std::printf(
+          "| codec | speed | target kbit/s | kbit/s | Y PSNR | Cb PSNR | Cr PSNR | encode s/frame | decode "
+          "ms/frame |\n");
       std::printf("|---|---|---|---|---|---|---|---|---|\n");
       for (const std::string& c : codecs)
         for (const std::string& sp : speeds)
@@ -126,7 +130,8 @@ int main(int argc, char** argv) {
             double enc = 0.0, dec = 0.0;
             Vec3 psnr_sum = Vec3::Zero();
             auto t0 = std::chrono::steady_clock::now();
-            const auto packets = encode_track(frames, std::vector<std::size_t>(starts.begin(), starts.end() - 1), o);
+            const auto packets =
+                encode_track(frames, std::vector<std::size_t>(starts.begin(), starts.end() - 1), o);
             enc = seconds_since(t0);
             // Each group decoded on its own, by a fresh decoder.
             for (std::size_t g = 0; g + 1 < starts.size(); ++g) {

@@ -3,20 +3,22 @@
 # time with memory and time limits:
 #   fuzz_decode      the .tmv decoder, from the decoder's sources alone (no
 #                    encoder, no Eigen sparse solver), seeded with tests/codec/streams/;
+#   fuzz_video       the texture track's video decoders (dav1d, libvpx) through
+#                    tests/video/fuzz_video.cpp, seeded with the packets of a stream the CLI writes;
 #   fuzz_read_obj/ply/off/gltf/glb/drc/png
 #                    the mesh readers and the texture image decoder (PNG and
 #                    JPEG; tests/io/fuzz_read.cpp, one binary per format), seeded with real files from ../shared/data (where
 #                    present), small meshes the CLI writes and tests/hostile/files/.
 # Usage: scripts/fuzz.sh [SECONDS] [TARGET...]
 #   SECONDS: the decoder's time (default 60; TEMPOMESH_FUZZ_SECONDS too); each
-#   reader gets half of it. TARGETs: a subset (decode obj ply off gltf glb drc png).
+#   reader gets half of it. TARGETs: a subset (decode video obj ply off gltf glb drc png).
 # A finding (crash, leak, time-out, memory limit, an exception other than
 # tempomesh::Error) fails the script; its input is kept in build-fuzz/.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 seconds=${1:-${TEMPOMESH_FUZZ_SECONDS:-60}}
 shift || true
-targets=${*:-decode obj ply off gltf glb drc png}
+targets=${*:-decode video obj ply off gltf glb drc png}
 reader_seconds=$(( seconds / 2 > 0 ? seconds / 2 : 1 ))
 out=$root/build-fuzz
 mkdir -p "$out/obj"
@@ -65,7 +67,34 @@ if [[ " $targets " == *" decode "* ]]; then
     fi
   done
   printf '\x02\x00\x00\x00\x00' > "$out/corpus/2_zero"
+  # A stream with a texture track (format 1.1), written by the CLI.
+  cli=$root/build/apps/tempomesh/tempomesh
+  if [ -x "$cli" ] && [ ! -f "$out/textured.tmv" ]; then
+    "$cli" sample --frames 3 --faces 600 --texture-size 16 -o "$out/textured_sample" -y >/dev/null
+    "$cli" encode "$out/textured_sample/frames" -o "$out/textured.tmv" --texture-size 16 -y >/dev/null
+    "$cli" encode "$out/textured_sample/frames" -o "$out/textured_vp9.tmv" --texture-size 16 \
+      --texture-codec vp9 -y >/dev/null
+  fi
+  for f in "$out"/textured*.tmv; do
+    [ -f "$f" ] && { printf '\x00'; cat "$f"; } > "$out/corpus/0_$(basename "$f" .tmv)"
+  done
   run_target fuzz_decode corpus "$seconds"
+fi
+
+if [[ " $targets " == *" video "* ]]; then
+  video=()
+  for f in codec/key_coder codec/detail/inter_state codec/inter_decoder codec/detail/container codec/stream_reader \
+    video/video; do
+    video+=("$(object "$src/$f.cpp")")
+  done
+  clang++ "${flags[@]}" -fsanitize=fuzzer "$root/tests/video/fuzz_video.cpp" "${video[@]}" "${core[@]}" \
+    -laom -ldav1d -lvpx -lfmt -lpthread -o "$out/fuzz_video"
+  mkdir -p "$out/corpus_video"
+  # Seeds: the textured streams whole (mode 0; their packets are real AV1 and VP9).
+  for f in "$out"/textured*.tmv; do
+    [ -f "$f" ] && { printf '\x00'; cat "$f"; } > "$out/corpus_video/0_$(basename "$f" .tmv)"
+  done
+  run_target fuzz_video corpus_video "$reader_seconds" 262144
 fi
 
 readers=()

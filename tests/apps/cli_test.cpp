@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
+#include <fstream>
 
 namespace tempomesh {
 namespace {
@@ -315,6 +316,102 @@ TEST(Cli, EncodeInfoDecodeEval) {
   EXPECT_TRUE(std::filesystem::exists(dir / "r/00004.obj"));
   expect_failure("decode --frames 9- " + tmv + " -o " + (dir / "n").string(), dir, "s.tmv", "no frame");
   expect_failure("decode --frames x " + tmv + " -o " + (dir / "n").string(), dir, "--frames x", "expected");
+}
+
+TEST(Cli, EncodeCarriesEveryFramesTextureToTheDecodedFrames) {
+  test::TempDir dir;
+  ASSERT_EQ(run("sample --frames 6 --faces 4000 --texture-size 128 -o " + (dir / "s").string(), dir).code, 0);
+  const std::string frames = (dir / "s/frames").string(), tmv = (dir / "t.tmv").string();
+  const std::string schedule = " --key-interval 3 --key-distance 1e9 --max-error-share 1 ";
+  const CliResult e = run(
+      "encode --json" + schedule + "--texture-size 64 --texture-quantizer 20 " + frames + " -o " + tmv, dir);
+  // (64 texels: the input's 128 scaled down.)
+  ASSERT_EQ(e.code, 0) << e.err;
+  const auto enc = nlohmann::json::parse(e.out);
+  ASSERT_TRUE(enc["texture"].is_object()) << e.out;
+  EXPECT_EQ(enc["texture"]["codec"], "av1");
+  EXPECT_EQ(enc["texture"]["width"], 64);
+  EXPECT_EQ(enc["texture"]["height"], 64);
+  std::uint64_t sum = 0;
+  for (const auto& f : enc["per_frame"]) {
+    EXPECT_GT(f["texture"]["bytes"].get<std::uint64_t>(), 0u);
+    EXPECT_EQ(f["texture"]["quantizer"], 20);
+    sum += f["texture"]["bytes"].get<std::uint64_t>();
+  }
+  EXPECT_EQ(sum, enc["texture"]["bytes"].get<std::uint64_t>());
+
+  const auto info = nlohmann::json::parse(run("info --json " + tmv, dir).out);
+  EXPECT_EQ(info["version"], "1.1");
+  EXPECT_EQ(info["texture"]["codec"], "av1");
+  EXPECT_EQ(info["texture"]["webcodecs_codec"], "av01.0.00M.08");
+  EXPECT_GT(info["texture"]["bytes"].get<std::uint64_t>(), sum);  // plus 8 bytes per segment, 4 per packet
+  EXPECT_NE(run("info " + tmv, dir).out.find("texture track          av1 64x64"), std::string::npos);
+
+  // Each frame's picture beside its mesh, named relative to it: the folder can move.
+  ASSERT_EQ(run("decode " + tmv + " -o " + (dir / "d").string(), dir).code, 0);
+  EXPECT_NE(test::read_text(dir / "d/00004.mtl").find("map_Kd 00004.png"), std::string::npos);
+  std::filesystem::rename(dir / "d", dir / "moved");
+  const Mesh m = read_mesh(dir / "moved/00004.obj");
+  EXPECT_EQ(m.texture_path, (dir / "moved/00004.png").string());
+  EXPECT_TRUE(std::filesystem::exists(m.texture_path));
+  // Colour against the input frames (their one shared texture), both directions.
+  auto colour = [&](const std::string& decoded) {
+    const CliResult q = run("eval --json --samples 20000 --ref " + frames + " --test " + decoded, dir);
+    EXPECT_EQ(q.code, 0) << q.err;
+    return nlohmann::json::parse(q.out)["summary"]["colour"];
+  };
+  const auto c64 = colour((dir / "moved").string());
+  ASSERT_TRUE(c64.is_object());
+  EXPECT_EQ(c64["frames"], 6);
+  EXPECT_GT(c64["y_psnr_db"]["lowest"].get<double>(), 18.0);
+  // The second group decodes alone: its frames' pictures are those of the whole decode.
+  ASSERT_EQ(run("decode --frames 4-5 " + tmv + " -o " + (dir / "r").string(), dir).code, 0);
+  EXPECT_EQ(test::read_text(dir / "r/00004.png"), test::read_text(dir / "moved/00004.png"));
+  EXPECT_EQ(test::read_text(dir / "r/00005.png"), test::read_text(dir / "moved/00005.png"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "r/00003.png"));
+
+  // At the input's size, carrying each frame's texture beats freezing the key's
+  // (geometry only: the decoded frames name the key frame's texture), although
+  // every frame here has the same picture: re-baking at the decoded positions
+  // undoes the tracked vertices' slide along the surface. Measured: lowest
+  // Y 23.5 against 21.4 dB, mean 25.8 against 25.0 (the sample's detailed
+  // 128-texel atlas on 4 000 faces; the metric's own floor is far above).
+  ASSERT_EQ(
+      run("encode" + schedule + "--texture-quantizer 20 " + frames + " -o " + (dir / "f.tmv").string(), dir)
+          .code,
+      0);
+  ASSERT_EQ(run("decode " + (dir / "f.tmv").string() + " -o " + (dir / "fd").string(), dir).code, 0);
+  ASSERT_EQ(
+      run("encode --no-texture-track" + schedule + frames + " -o " + (dir / "g.tmv").string(), dir).code, 0);
+  ASSERT_EQ(run("decode " + (dir / "g.tmv").string() + " -o " + (dir / "gd").string(), dir).code, 0);
+  const auto tracked = colour((dir / "fd").string()), frozen = colour((dir / "gd").string());
+  EXPECT_GT(tracked["y_psnr_db"]["lowest"].get<double>(), frozen["y_psnr_db"]["lowest"].get<double>() + 1.0);
+  EXPECT_GT(tracked["y_psnr_db"]["mean_over_frames"].get<double>(),
+            frozen["y_psnr_db"]["mean_over_frames"].get<double>());
+  // VP9, and geometry only (a 1.0 stream).
+  ASSERT_EQ(run("encode" + schedule + "--texture-codec vp9 --texture-size 32 " + frames + " -o " +
+                    (dir / "v.tmv").string(),
+                dir)
+                .code,
+            0);
+  EXPECT_EQ(
+      nlohmann::json::parse(run("info --json " + (dir / "v.tmv").string(), dir).out)["texture"]["codec"],
+      "vp9");
+  const auto plain = nlohmann::json::parse(run("info --json " + (dir / "g.tmv").string(), dir).out);
+  EXPECT_EQ(plain["version"], "1.0");
+  EXPECT_TRUE(plain["texture"].is_null());
+
+  // Bad input: one line, nothing written.
+  expect_failure("encode --texture-codec h264 " + frames + " -o " + (dir / "x.tmv").string(), dir, "h264",
+                 "expected av1 or vp9");
+  std::filesystem::create_directories(dir / "tex");
+  for (int k = 0; k < 6; ++k)
+    std::filesystem::copy_file(dir / "s/frames/texture.png", dir / "tex" / (std::to_string(k) + ".png"));
+  std::ofstream(dir / "tex/4.png") << "not an image";
+  expect_failure("encode" + schedule + frames + " --textures " + (dir / "tex").string() + " -o " +
+                     (dir / "x.tmv").string(),
+                 dir, "4.png", "not a PNG or JPEG");
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.tmv"));
 }
 
 TEST(Cli, DecodeBadStreams) {

@@ -1,6 +1,7 @@
 // libFuzzer target for the .tmv decoder (scripts/fuzz.sh builds and runs it).
 // The first byte picks what the rest is fed to:
-//   0: a whole stream (header, index or scan, segments with their checksums);
+//   0: a whole stream (header, index or scan, segments with their checksums,
+//      texture blocks);
 //   1: a key block (past the checksum: the coder itself);
 //   2: inter frame blocks for a fixed key frame (split at every 0xFF 0x00 pair).
 #include "tempomesh/codec/inter_coder.h"
@@ -55,6 +56,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       DecodeOptions o;
       o.skip_damaged = true;
       r.decode([](std::size_t, const Mesh&) {}, o, [](const SegmentInfo&, const DecodeError&) {});
+      if (r.info().has_texture())  // the texture blocks (their packets go to a video decoder)
+        for (std::size_t i = 0; i < r.segments().size(); ++i) {
+          try {
+            (void)r.segment_texture(i);
+          } catch (const DecodeError&) {
+          }
+        }
     } else if (mode == 1) {
       const codec::QuantizedKey k = codec::decode_key(data, size, "fuzz key");
       codec::InterDecoder inter(k);

@@ -1,7 +1,7 @@
 // The colour metric: CIEDE2000 against Sharma's published pairs, L*a*b* of
 // white and black, and closed forms for constant colours on a textured cube.
-#include "tempomesh/core/error.h"
 #include "tempomesh/eval/colour.h"
+#include "tempomesh/core/error.h"
 
 #include "support/shapes.h"
 

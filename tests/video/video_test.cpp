@@ -1,7 +1,7 @@
 // The texture track's video coding: colour conversion, AV1 and VP9 round
 // trips, one packet per picture, groups that decode on their own, damage.
-#include "tempomesh/core/error.h"
 #include "tempomesh/video/video.h"
+#include "tempomesh/core/error.h"
 
 #include <gtest/gtest.h>
 
@@ -17,7 +17,8 @@ Image pattern(int w, int h, int t) {
     for (int x = 0; x < w; ++x) {
       const double s = 0.05 * (x + 2 * t), r = 0.07 * y;
       im.set(x, y,
-             {static_cast<std::uint8_t>(128 + 100 * std::sin(s)), static_cast<std::uint8_t>(128 + 90 * std::cos(r)),
+             {static_cast<std::uint8_t>(128 + 100 * std::sin(s)),
+              static_cast<std::uint8_t>(128 + 90 * std::cos(r)),
               static_cast<std::uint8_t>(128 + 80 * std::sin(s + r))});
     }
   return im;

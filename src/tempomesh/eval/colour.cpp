@@ -62,7 +62,8 @@ double ciede2000(const Vec3& lab1, const Vec3& lab2) {
   const double dtheta = 30.0 * std::exp(-std::pow((hbarp - 275.0) / 25.0, 2.0));
   const double cbarp7 = std::pow(cbarp, 7.0);
   const double rc = 2.0 * std::sqrt(cbarp7 / (cbarp7 + std::pow(25.0, 7.0)));
-  const double sl = 1.0 + 0.015 * (lbar - 50.0) * (lbar - 50.0) / std::sqrt(20.0 + (lbar - 50.0) * (lbar - 50.0));
+  const double sl =
+      1.0 + 0.015 * (lbar - 50.0) * (lbar - 50.0) / std::sqrt(20.0 + (lbar - 50.0) * (lbar - 50.0));
   const double sc = 1.0 + 0.045 * cbarp, sh = 1.0 + 0.015 * cbarp * t;
   const double rt = -std::sin(rad(2.0 * dtheta)) * rc;
   const double x = dlp / sl, y = dcp / sc, z = dHp / sh;
@@ -107,7 +108,8 @@ ColourDirection one_way(const Mesh& source, const Image& source_texture, const M
     std::uint32_t hint = UINT32_MAX;
     for (std::size_t i = b; i < e; ++i) {
       const Vec3& p = samples.points[i];
-      const Vec3 a = colour_at(source, source_texture, samples.faces[i], barycentric(source, samples.faces[i], p));
+      const Vec3 a =
+          colour_at(source, source_texture, samples.faces[i], barycentric(source, samples.faces[i], p));
       const ClosestPoint q = bvh.closest(p, hint);
       hint = q.face;
       const Vec3 t = colour_at(target, target_texture, q.face, q.barycentric);
@@ -126,7 +128,8 @@ ColourDirection one_way(const Mesh& source, const Image& source_texture, const M
     de_sum += de[c];
   }
   out.mse = sum / static_cast<double>(n);
-  for (int k = 0; k < 3; ++k) out.psnr[k] = out.mse[k] > 0 ? 10.0 * std::log10(255.0 * 255.0 / out.mse[k]) : 99.0;
+  for (int k = 0; k < 3; ++k)
+    out.psnr[k] = out.mse[k] > 0 ? 10.0 * std::log10(255.0 * 255.0 / out.mse[k]) : 99.0;
   out.delta_e = de_sum / static_cast<double>(n);
   return out;
 }

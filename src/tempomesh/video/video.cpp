@@ -38,9 +38,8 @@ std::string webcodecs_codec_string(VideoCodec codec, int width, int height) {
   const double area = static_cast<double>(width) * height;
   if (codec == VideoCodec::av1) {
     // AV1 Annex A: seq_level_idx 0 (2.0), 1 (2.1), 4 (3.0), 5 (3.1), 8 (4.0), 12 (5.0), 16 (6.0).
-    static constexpr std::pair<double, int> kLevels[] = {{147456, 0},   {278784, 1},    {665856, 4},
-                                                        {1065024, 5},  {2359296, 8},   {8912896, 12},
-                                                        {35651584, 16}};
+    static constexpr std::pair<double, int> kLevels[] = {
+        {147456, 0}, {278784, 1}, {665856, 4}, {1065024, 5}, {2359296, 8}, {8912896, 12}, {35651584, 16}};
     int level = 16;
     for (const auto& [max_area, idx] : kLevels)
       if (area <= max_area) {
@@ -50,9 +49,9 @@ std::string webcodecs_codec_string(VideoCodec codec, int width, int height) {
     return fmt::format("av01.0.{:02d}M.08", level);
   }
   // VP9 levels 1 .. 6 by picture size (the WebM project's level table).
-  static constexpr std::pair<double, int> kLevels[] = {{36864, 10},   {73728, 11},    {122880, 20},
-                                                      {245760, 21},  {552960, 30},   {983040, 31},
-                                                      {2228224, 40}, {8912896, 50},  {35651584, 60}};
+  static constexpr std::pair<double, int> kLevels[] = {{36864, 10},   {73728, 11},   {122880, 20},
+                                                       {245760, 21},  {552960, 30},  {983040, 31},
+                                                       {2228224, 40}, {8912896, 50}, {35651584, 60}};
   int level = 60;
   for (const auto& [max_area, idx] : kLevels)
     if (area <= max_area) {
@@ -130,12 +129,13 @@ Yuv420 rgb_to_yuv420(const Image& rgb) {
           const Rgb c = rgb.at(x, y);
           const double r = c[0] / 255.0, g = c[1] / 255.0, bl = c[2] / 255.0;
           const double luma = kR * r + kG * g + kB * bl;
-          out.y[static_cast<std::size_t>(y) * static_cast<std::size_t>(rgb.width) + static_cast<std::size_t>(x)] =
-              clamp8(16.0 + 219.0 * luma);
+          out.y[static_cast<std::size_t>(y) * static_cast<std::size_t>(rgb.width) +
+                static_cast<std::size_t>(x)] = clamp8(16.0 + 219.0 * luma);
           pb += (bl - luma) / kCb;
           pr += (r - luma) / kCr;
         }
-        const std::size_t o = static_cast<std::size_t>(cy) * static_cast<std::size_t>(cw) + static_cast<std::size_t>(cx);
+        const std::size_t o =
+            static_cast<std::size_t>(cy) * static_cast<std::size_t>(cw) + static_cast<std::size_t>(cx);
         out.u[o] = clamp8(128.0 + 224.0 * pb / 4.0);
         out.v[o] = clamp8(128.0 + 224.0 * pr / 4.0);
       }
@@ -185,7 +185,8 @@ class Av1Backend final : public Backend {
     cfg.rc_min_quantizer = cfg.rc_max_quantizer = static_cast<unsigned>(quantizer);
     cfg.kf_mode = AOM_KF_DISABLED;  // key frames where the groups start, requested per picture
     if (aom_codec_enc_init(&ctx_, iface, &cfg, 0) != AOM_CODEC_OK)
-      throw Error(fmt::format("texture video: libaom refuses the configuration ({})", aom_codec_error(&ctx_)));
+      throw Error(
+          fmt::format("texture video: libaom refuses the configuration ({})", aom_codec_error(&ctx_)));
     width_ = cfg.g_w;
     height_ = cfg.g_h;
     duration_ = std::max<aom_codec_pts_t>(1, std::lround(kTimebase / o.fps));
@@ -215,8 +216,7 @@ class Av1Backend final : public Backend {
     img.cp = AOM_CICP_CP_BT_709;
     img.tc = AOM_CICP_TC_BT_709;
     img.mc = AOM_CICP_MC_BT_709;
-    if (aom_codec_encode(&ctx_, &img, pts_, static_cast<unsigned long>(duration_), 0) !=
-        AOM_CODEC_OK)
+    if (aom_codec_encode(&ctx_, &img, pts_, static_cast<unsigned long>(duration_), 0) != AOM_CODEC_OK)
       throw Error(fmt::format("texture video: libaom: {}", aom_codec_error(&ctx_)));
     pts_ += duration_;
     std::vector<std::uint8_t> out;
@@ -230,7 +230,8 @@ class Av1Backend final : public Backend {
       out.insert(out.end(), b, b + pkt->data.frame.sz);
       ++packets;
     }
-    if (packets != 1) throw Error(fmt::format("texture video: libaom gave {} packets for a picture", packets));
+    if (packets != 1)
+      throw Error(fmt::format("texture video: libaom gave {} packets for a picture", packets));
     return out;
   }
 
@@ -259,7 +260,8 @@ class Vp9Backend final : public Backend {
     cfg.rc_min_quantizer = cfg.rc_max_quantizer = static_cast<unsigned>(quantizer);
     cfg.kf_mode = VPX_KF_DISABLED;
     if (vpx_codec_enc_init(&ctx_, iface, &cfg, 0) != VPX_CODEC_OK)
-      throw Error(fmt::format("texture video: libvpx refuses the configuration ({})", vpx_codec_error(&ctx_)));
+      throw Error(
+          fmt::format("texture video: libvpx refuses the configuration ({})", vpx_codec_error(&ctx_)));
     width_ = cfg.g_w;
     height_ = cfg.g_h;
     duration_ = std::max<vpx_codec_pts_t>(1, std::lround(kTimebase / o.fps));
@@ -284,8 +286,8 @@ class Vp9Backend final : public Backend {
     img.stride[VPX_PLANE_U] = img.stride[VPX_PLANE_V] = p.width / 2;
     img.cs = VPX_CS_BT_709;
     img.range = VPX_CR_STUDIO_RANGE;
-    if (vpx_codec_encode(&ctx_, &img, pts_, static_cast<unsigned long>(duration_), 0,
-                         VPX_DL_REALTIME) != VPX_CODEC_OK)
+    if (vpx_codec_encode(&ctx_, &img, pts_, static_cast<unsigned long>(duration_), 0, VPX_DL_REALTIME) !=
+        VPX_CODEC_OK)
       throw Error(fmt::format("texture video: libvpx: {}", vpx_codec_error(&ctx_)));
     pts_ += duration_;
     std::vector<std::uint8_t> out;
@@ -299,7 +301,8 @@ class Vp9Backend final : public Backend {
       out.insert(out.end(), b, b + pkt->data.frame.sz);
       ++packets;
     }
-    if (packets != 1) throw Error(fmt::format("texture video: libvpx gave {} packets for a picture", packets));
+    if (packets != 1)
+      throw Error(fmt::format("texture video: libvpx gave {} packets for a picture", packets));
     return out;
   }
 
@@ -315,7 +318,8 @@ void check_encoder_options(const VideoEncoderOptions& options) {
   check_size(options.width, options.height, "texture video");
   if (options.bitrate_kbps < 1 || options.bitrate_kbps > 1000000)
     throw Error(fmt::format("texture video: a bit rate of {} kbit/s (1 .. 1000000)", options.bitrate_kbps));
-  if (!(options.fps > 0 && options.fps <= 1000)) throw Error("texture video: the frame rate must be in (0, 1000]");
+  if (!(options.fps > 0 && options.fps <= 1000))
+    throw Error("texture video: the frame rate must be in (0, 1000]");
   if (options.speed < -1 || options.speed > 10) throw Error("texture video: the speed must be -1 or 0..10");
   if (options.quantizer < -1 || options.quantizer > kMaxQuantizer)
     throw Error(fmt::format("texture video: the quantizer must be -1 or 0..{}", kMaxQuantizer));
@@ -397,8 +401,8 @@ std::vector<std::vector<std::uint8_t>> TextureRateControl::encode(const std::vec
   const double budget = budget_bits(pictures.size());
   const double ratio = 8.0 * static_cast<double>(bytes) / budget;
   if (o_.quantizer < 0 && (ratio > 1.5 || ratio < 0.5)) {
-    const int retry = std::clamp(static_cast<int>(std::lround(q + kStepsPerHalving * std::log2(ratio))), 0,
-                                 kMaxQuantizer);
+    const int retry =
+        std::clamp(static_cast<int>(std::lround(q + kStepsPerHalving * std::log2(ratio))), 0, kMaxQuantizer);
     if (retry != q) {
       std::vector<std::vector<std::uint8_t>> again = encode_group(pictures, o_, retry);
       const std::size_t again_bytes = size(again);
@@ -422,8 +426,10 @@ std::vector<std::vector<std::uint8_t>> encode_track(const std::vector<Image>& pi
   TextureRateControl rc(options);
   std::vector<std::vector<std::uint8_t>> out;
   for (std::size_t g = 0; g < group_starts.size(); ++g) {
-    const std::size_t a = group_starts[g], b = g + 1 < group_starts.size() ? group_starts[g + 1] : pictures.size();
-    if (a >= b || b > pictures.size()) throw Error("texture video: group starts must increase within the track");
+    const std::size_t a = group_starts[g],
+                      b = g + 1 < group_starts.size() ? group_starts[g + 1] : pictures.size();
+    if (a >= b || b > pictures.size())
+      throw Error("texture video: group starts must increase within the track");
     const std::vector<Image> group(pictures.begin() + static_cast<std::ptrdiff_t>(a),
                                    pictures.begin() + static_cast<std::ptrdiff_t>(b));
     for (auto& p : rc.encode(group)) out.push_back(std::move(p));
@@ -447,7 +453,8 @@ struct VideoGroupDecoder::Impl {
   }
 
   [[noreturn]] void fail(const std::string& why) const {
-    throw DecodeError(fmt::format("texture video ({}): picture {}: {}", video_codec_name(codec), decoded, why));
+    throw DecodeError(
+        fmt::format("texture video ({}): picture {}: {}", video_codec_name(codec), decoded, why));
   }
 
   void check_picture(int w, int h) const {
@@ -527,14 +534,15 @@ Image VideoGroupDecoder::decode(const std::uint8_t* data, std::size_t size) {
       d.fail("the group does not start with a key frame");
     d.check_picture(pic.p.w, pic.p.h);
     out = planes_to_rgb(d.width, d.height, static_cast<const std::uint8_t*>(pic.data[0]), pic.stride[0],
-                        static_cast<const std::uint8_t*>(pic.data[1]), static_cast<const std::uint8_t*>(pic.data[2]),
-                        pic.stride[1]);
+                        static_cast<const std::uint8_t*>(pic.data[1]),
+                        static_cast<const std::uint8_t*>(pic.data[2]), pic.stride[1]);
   } else {
     if (size > 0xFFFFFFFFu) d.fail("a packet too large");
     if (d.decoded == 0) {
       vpx_codec_stream_info_t si{};
       si.sz = sizeof(si);
-      if (vpx_codec_peek_stream_info(vpx_codec_vp9_dx(), data, static_cast<unsigned>(size), &si) != VPX_CODEC_OK ||
+      if (vpx_codec_peek_stream_info(vpx_codec_vp9_dx(), data, static_cast<unsigned>(size), &si) !=
+              VPX_CODEC_OK ||
           !si.is_kf)
         d.fail("the group does not start with a key frame");
     }
