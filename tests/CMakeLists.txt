@@ -55,7 +55,7 @@ tempomesh_test(codec_test codec/codec_test.cpp tempomesh::codec tempomesh::sampl
 target_compile_definitions(codec_test PRIVATE TEMPOMESH_TEST_STREAMS="${test_streams}")
 tempomesh_test(codec_bitstream_test codec/bitstream_test.cpp tempomesh::codec tempomesh::sample)
 target_compile_definitions(codec_bitstream_test PRIVATE TEMPOMESH_TEST_STREAMS="${test_streams}")
-tempomesh_test(pipeline_test pipeline/pipeline_test.cpp tempomesh::pipeline tempomesh::sample)
+tempomesh_test(pipeline_test pipeline/pipeline_test.cpp tempomesh::pipeline tempomesh::sample tempomesh::spatial)
 target_compile_definitions(pipeline_test PRIVATE TEMPOMESH_TEST_STREAMS="${test_streams}")
 # Writes a new format version's folder of tests/codec/streams/ (golden and
 # must-fail streams, decoded hashes); not a test.

@@ -42,6 +42,10 @@ void add_sample(CLI::App& app) {
   cmd->add_option("--texture-size", args->options.texture_size, "Texture atlas side, pixels")
       ->capture_default_str()
       ->check(CLI::Range(16, 8192));
+  cmd->add_flag(
+      "--frame-textures", args->options.frame_textures,
+      "Every frame its own UV layout and texture (DIR/frames/%05d.png), painted from a colour field on "
+      "the rest surface with a brightness that varies over time: an exact truth for texture transfer");
   cmd->add_flag("--json", args->json, "Print a JSON report on stdout");
   add_overwrite_flags(cmd, args->overwrite);
   cmd->callback([args] {

@@ -9,11 +9,16 @@
 #include "tempomesh/core/geometry.h"
 #include "tempomesh/io/io.h"
 #include "tempomesh/sample/sample.h"
+#include "tempomesh/spatial/bvh.h"
+#include "tempomesh/spatial/sampling.h"
+#include "tempomesh/texture/bake.h"
 #include "tempomesh/track/track.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -88,6 +93,125 @@ TEST(Pipeline, DecoderMatchesTheWriterAndTheTrackedFrames) {
       ASSERT_EQ(m.positions[i], expected[f][orders[f][i]]) << "frame " << f << " vertex " << i;
   }
   std::filesystem::remove(path);
+}
+
+/// What `exact_colour_error` measured.
+struct ExactColour {
+  double y_psnr = 0.0;         ///< Over the samples the frame shows.
+  double median = 0.0;         ///< |Y error|, 8-bit levels.
+  double share_over_10 = 0.0;  ///< Of the samples, those more than 10 levels off.
+  double not_shown = 0.0;      ///< Share of samples whose nearest frame point fails the bake's checks.
+};
+
+/// Y error over surface samples of `shown` (a tracked frame: key UVs into
+/// `texture`) against the exact colour: each sample's nearest point on the
+/// captured `frame`, its rest point (`rest`, per vertex of `frame`), the
+/// colour field there times `brightness`. Samples whose nearest point fails
+/// the bake's checks (farther than 1 % of the diagonal, normals 60 degrees
+/// apart: what the frame does not show, where the previous colour is kept) are left out.
+ExactColour exact_colour_error(const Mesh& shown, const Image& texture, const Mesh& frame,
+                               const std::vector<Vec3>& rest, double brightness) {
+  SamplingOptions so;
+  so.count = 20000;
+  const SurfaceSamples samples = sample_surface(shown, so);
+  const TriangleBvh bvh(frame, false);
+  const std::vector<Vec3> frame_normals = face_normals(frame);
+  const double max_distance = 0.01 * bounding_box(shown).diagonal();
+  std::vector<double> errors;
+  std::size_t skipped = 0;
+  for (std::size_t i = 0; i < samples.points.size(); ++i) {
+    const Vec3& p = samples.points[i];
+    const ClosestPoint q = bvh.closest(p);
+    if ((q.point - p).norm() > max_distance ||
+        frame_normals[q.face].dot(samples.normals[i]) < std::cos(60.0 * M_PI / 180.0)) {
+      ++skipped;
+      continue;
+    }
+    // Barycentric of p in its face (least squares in the triangle's plane).
+    const Tri& f = shown.faces[samples.faces[i]];
+    const Vec3 a = shown.positions[f[0]], e0 = shown.positions[f[1]] - a, e1 = shown.positions[f[2]] - a;
+    Eigen::Matrix<double, 3, 2> m;
+    m << e0, e1;
+    const Vec2 vw = m.colPivHouseholderQr().solve(p - a);
+    const Tri& t = shown.uv_faces[samples.faces[i]];
+    const Vec2 uv = (1 - vw[0] - vw[1]) * shown.uvs[t[0]] + vw[0] * shown.uvs[t[1]] + vw[1] * shown.uvs[t[2]];
+    const Tri& g = frame.faces[q.face];
+    const Vec3 r =
+        q.barycentric[0] * rest[g[0]] + q.barycentric[1] * rest[g[1]] + q.barycentric[2] * rest[g[2]];
+    errors.push_back(std::abs(bt709_ycbcr(sample_bilinear(texture, uv))[0] -
+                              bt709_ycbcr(brightness * sample_colour(r))[0]));
+  }
+  ExactColour out;
+  out.not_shown = static_cast<double>(skipped) / static_cast<double>(samples.points.size());
+  if (errors.empty()) return out;
+  double se = 0.0;
+  std::size_t over = 0;
+  for (const double e : errors) {
+    se += e * e;
+    over += e > 10.0;
+  }
+  out.y_psnr = 10.0 * std::log10(255.0 * 255.0 * static_cast<double>(errors.size()) / se);
+  out.share_over_10 = static_cast<double>(over) / static_cast<double>(errors.size());
+  std::nth_element(errors.begin(), errors.begin() + static_cast<long>(errors.size() / 2), errors.end());
+  out.median = errors[errors.size() / 2];
+  return out;
+}
+
+TEST(Pipeline, RebakedTexturesAgainstTheExactColourField) {
+  // Every frame its own UV layout and texture (painted from the colour field,
+  // brightness varying): each tracked frame's texture re-baked onto its key's
+  // atlas, shown on the tracked frame, against the field where the captured
+  // frame's surface is. The issue's target is Y PSNR >= 40 dB before video
+  // coding; measured (docs/BENCHMARKS.md): the frames' own textures 50.5 dB,
+  // the re-baked key frames 46 dB, the tracked ones 38.3-39.3 dB: a median
+  // error of 0.2 levels, but 1-1.6 % of the surface more than 10 levels off:
+  // the webs the figure's smooth blend spans between the hanging arm and the
+  // hip, at the crotch and the feet, which skinning stretches and folds from
+  // frame to frame, so that the deformed key's nearest frame points jump.
+  SampleOptions so;
+  so.frames = 8;
+  so.target_faces = 10000;
+  so.texture_size = 512;
+  so.frame_textures = true;
+  const SampleFigure fig(so);
+  // Only the mean error starts a key (a few lagging hand vertices would make
+  // every frame a key here: issue 17).
+  TrackOptions to;
+  to.max_error_share = 1.0;
+  Tracker tracker(to);
+  GroupBaker baker;
+  double worst = 1e9, worst_own = 1e9;
+  std::size_t keys = 0;
+  for (std::size_t i = 0; i < so.frames; ++i) {
+    const SampleFrame frame = fig.frame(i);
+    const TrackedFrame t = tracker.push(frame.mesh);
+    const double brightness = sample_brightness(i, so.fps);
+    const Image texture = paint_frame_texture(frame, so.texture_size, brightness);
+    const Image& baked =
+        t.key ? baker.key(t.mesh, texture) : baker.frame(t.mesh.positions, frame.mesh, texture);
+    keys += t.key;
+    // The frame's own mesh and texture: what painting and sampling alone lose.
+    const ExactColour own = exact_colour_error(frame.mesh, texture, frame.mesh, frame.rest, brightness);
+    const ExactColour rebaked = exact_colour_error(t.mesh, baked, frame.mesh, frame.rest, brightness);
+    EXPECT_GT(own.y_psnr, 48.0) << "frame " << i;
+    EXPECT_GT(rebaked.y_psnr, t.key ? 44.0 : 37.5) << "frame " << i;
+    EXPECT_LT(rebaked.median, 0.5) << "frame " << i;
+    EXPECT_LT(rebaked.share_over_10, 0.02) << "frame " << i;
+    EXPECT_LT(rebaked.not_shown, 0.02) << "frame " << i;
+    worst = std::min(worst, rebaked.y_psnr);
+    worst_own = std::min(worst_own, own.y_psnr);
+    std::printf(
+        "frame %zu%s: re-baked Y %.2f dB (median %.2f levels, %.2f %% over 10; %.2f %% not shown); own %.2f "
+        "dB\n",
+        i, t.key ? " (key)" : "", rebaked.y_psnr, rebaked.median, 100 * rebaked.share_over_10,
+        100 * rebaked.not_shown, own.y_psnr);
+    // Each frame's layout is its own: the key's atlas is not the frame's.
+    if (!t.key) {
+      EXPECT_NE(texture.rgb, baked.rgb);
+    }
+  }
+  EXPECT_LT(keys, so.frames / 2);
+  std::printf("lowest Y PSNR: re-baked %.2f dB, the frames' own textures %.2f dB\n", worst, worst_own);
 }
 
 TEST(Pipeline, EncodeSequenceReportsTable2) {

@@ -134,5 +134,52 @@ TEST(Sample, WritesFramesGroundTruthAndTexture) {
   for (std::size_t v = 0; v < f.rest.size(); ++v) EXPECT_LT((g.positions[v] - f.rest[v]).norm(), 1e-3);
 }
 
+TEST(Sample, FrameTexturesGiveEveryFrameItsOwnLayoutAndImage) {
+  SampleOptions o = small_options();
+  o.frame_textures = true;
+  o.texture_size = 128;
+  test::TempDir dir;
+  write_sample(dir.path(), o);
+  EXPECT_FALSE(std::filesystem::exists(dir / "frames/texture.png"));
+  const Sequence frames = Sequence::open((dir.path() / "frames").string());
+  ASSERT_EQ(frames.size(), 4u);
+  const Mesh m0 = frames.load(0), m1 = frames.load(1);
+  EXPECT_EQ(std::filesystem::path(m1.texture_path).filename(), "00001.png");
+  EXPECT_TRUE(std::filesystem::exists(m1.texture_path));
+  // The same rest point lands in another place of each frame's atlas: the
+  // charts' UV bounding boxes move between frames.
+  auto uv_box = [](const Mesh& m) {
+    Vec2 lo(1, 1), hi(0, 0);
+    for (std::size_t f = 0; f < m.faces.size(); ++f)
+      if (m.positions[m.faces[f][0]].y() > 1500)  // faces of the head
+        for (const std::uint32_t t : m.uv_faces[f]) {
+          lo = lo.cwiseMin(m.uvs[t]);
+          hi = hi.cwiseMax(m.uvs[t]);
+        }
+    return std::pair{lo, hi};
+  };
+  EXPECT_GT((uv_box(m0).first - uv_box(m1).first).norm(), 0.1);
+  // The painted colour is the field at the rest point: a texel at a vertex's
+  // UV shows the field there, times the frame's brightness.
+  const SampleFigure fig(o);
+  const SampleFrame f = fig.frame(1);
+  const Image painted = paint_frame_texture(f, o.texture_size, sample_brightness(1, o.fps));
+  double sum = 0.0;
+  std::size_t n = 0;
+  for (std::size_t k = 0; k < f.mesh.faces.size(); k += 7) {
+    const Tri& t = f.mesh.uv_faces[k];
+    const Tri& v = f.mesh.faces[k];
+    const Vec2 uv = (f.mesh.uvs[t[0]] + f.mesh.uvs[t[1]] + f.mesh.uvs[t[2]]) / 3.0;
+    const Vec3 rest = (f.rest[v[0]] + f.rest[v[1]] + f.rest[v[2]]) / 3.0;
+    const Vec3 d = sample_bilinear(painted, uv) - sample_brightness(1, o.fps) * sample_colour(rest);
+    sum += d.cwiseAbs().mean();
+    ++n;
+  }
+  // Bilinear between texels of neighbouring faces (and gutter at seams): the
+  // field's slope over a texel. Measured 1.4 levels at 128 texels.
+  EXPECT_LT(sum / static_cast<double>(n), 2.5);
+  EXPECT_NE(sample_brightness(0, 30.0), sample_brightness(15, 30.0));
+}
+
 }  // namespace
 }  // namespace tempomesh

@@ -2,6 +2,7 @@
 
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/files.h"
+#include "tempomesh/core/image.h"
 #include "tempomesh/core/parallel.h"
 #include "tempomesh/core/topology.h"
 #include "tempomesh/io/io.h"
@@ -273,27 +274,78 @@ Mesh polygonize(const Vec3& lo, const Vec3& hi, double h, const Vec3& shift) {
   return out;
 }
 
-/// Atlas tile (4 x 4) of a capsule chart and the UV of a rest point in it.
-Vec2 chart_uv(const Capsule& c, const Vec3& q, double angle_offset) {
-  const Vec3 axis = (c.b - c.a).normalized();
-  Vec3 ref = std::abs(axis.dot(Vec3::UnitZ())) < 0.9 ? Vec3::UnitZ() : Vec3::UnitX();
-  ref = (ref - ref.dot(axis) * axis).normalized();
-  const Vec3 side = axis.cross(ref);
+/// A frame's own UV layout (SampleOptions::frame_textures): every capsule (19)
+/// its own cell of a 5 x 4 atlas, placed and mirrored anew each frame.
+struct FrameLayout {
+  std::array<int, 20> cell{};             // capsule -> cell (column + 5 row)
+  std::array<int, 20> mirror{};           // bit 0: u mirrored, bit 1: s mirrored
+  std::array<int, 20> capsule_of_cell{};  // -1: the cell no capsule has
+};
+
+FrameLayout frame_layout(std::size_t index) {
+  FrameLayout l;
+  l.capsule_of_cell.fill(-1);
+  const int count = static_cast<int>(capsules().size());
+  if (count > 20) throw Error("sample: more capsules than atlas cells");
+  for (int c = 0; c < count; ++c) {
+    // 7 is coprime with 20: a permutation, another each frame.
+    l.cell[static_cast<std::size_t>(c)] =
+        static_cast<int>((7 * static_cast<std::size_t>(c) + 3 * index) % 20);
+    l.mirror[static_cast<std::size_t>(c)] = static_cast<int>((static_cast<std::size_t>(c) + index) % 4);
+    l.capsule_of_cell[static_cast<std::size_t>(l.cell[static_cast<std::size_t>(c)])] = c;
+  }
+  return l;
+}
+
+/// A capsule's frame: its axis and two directions across it.
+struct CapsuleFrame {
+  Vec3 axis, ref, side;
+  double length;
+};
+
+CapsuleFrame capsule_frame(const Capsule& c) {
+  CapsuleFrame f;
+  f.axis = (c.b - c.a).normalized();
+  Vec3 ref = std::abs(f.axis.dot(Vec3::UnitZ())) < 0.9 ? Vec3::UnitZ() : Vec3::UnitX();
+  f.ref = (ref - ref.dot(f.axis) * f.axis).normalized();
+  f.side = f.axis.cross(f.ref);
+  f.length = (c.b - c.a).norm();
+  return f;
+}
+
+/// The chart coordinates (u around, s along; 0..1) of a rest point.
+Vec2 chart_coordinates(const Capsule& c, const Vec3& q, double angle_offset) {
+  const CapsuleFrame f = capsule_frame(c);
   const Vec3 d = q - c.a;
-  const double theta = std::atan2(d.dot(side), d.dot(ref)) + angle_offset;  // (-pi, pi] (+2pi on a wrap)
-  const double len = (c.b - c.a).norm();
-  const double s = std::clamp((d.dot(axis) + c.radius * 1.6) / (len + 3.2 * c.radius), 0.0, 1.0);
+  const double theta = std::atan2(d.dot(f.side), d.dot(f.ref)) + angle_offset;  // (-pi, pi] (+2pi on a wrap)
+  const double s = std::clamp((d.dot(f.axis) + c.radius * 1.6) / (f.length + 3.2 * c.radius), 0.0, 1.0);
   const double u = std::clamp((theta + kPi) / (2 * kPi + 1.2), 0.0, 1.0);
+  return {u, s};
+}
+
+/// Where chart coordinates land in a frame layout's atlas, and back.
+Vec2 layout_uv(const FrameLayout& l, int capsule, const Vec2& us) {
+  const auto k = static_cast<std::size_t>(capsule);
+  const double u = (l.mirror[k] & 1) ? 1.0 - us.x() : us.x(), s = (l.mirror[k] & 2) ? 1.0 - us.y() : us.y();
+  const int column = l.cell[k] % 5, row = l.cell[k] / 5;
+  return {0.2 * (column + 0.04 + 0.92 * u), 0.25 * (row + 0.04 + 0.92 * s)};
+}
+
+/// Atlas tile (4 x 4) of a capsule chart and the UV of a rest point in it;
+/// with a frame layout, the capsule's cell of that layout instead.
+Vec2 chart_uv(const Capsule& c, int capsule, const Vec3& q, double angle_offset, const FrameLayout* layout) {
+  const Vec2 us = chart_coordinates(c, q, angle_offset);
+  if (layout) return layout_uv(*layout, capsule, us);
   const int tile = c.chart;
   const int column = tile % 4, row = tile / 4;  // the 4 x 4 atlas
   const double tu = column * 0.25, tv = row * 0.25;
-  return {tu + 0.01 + 0.23 * u, tv + 0.01 + 0.23 * s};
+  return {tu + 0.01 + 0.23 * us.x(), tv + 0.01 + 0.23 * us.y()};
 }
 
 /// Gives every face a chart (the capsule nearest its rest centroid) and UVs
 /// in it; corners shared by faces of different charts or across a wrap get
 /// their own UVs, as a capture's texture atlas has.
-void assign_uvs(Mesh& mesh, const std::vector<Vec3>& rest) {
+void assign_uvs(Mesh& mesh, const std::vector<Vec3>& rest, const FrameLayout* layout) {
   const auto& caps = capsules();
   std::unordered_map<std::uint64_t, std::uint32_t> uv_of;  // (vertex, chart, wrap) -> uv index
   mesh.uvs.clear();
@@ -328,7 +380,8 @@ void assign_uvs(Mesh& mesh, const std::vector<Vec3>& rest) {
       const int wrap = wraps && theta[k] < 0 ? 1 : 0;
       const std::uint64_t key = (std::uint64_t{v} << 8) | (best << 1) | static_cast<std::uint64_t>(wrap);
       auto [it, inserted] = uv_of.emplace(key, static_cast<std::uint32_t>(mesh.uvs.size()));
-      if (inserted) mesh.uvs.push_back(chart_uv(c, rest[v], wrap ? 2 * kPi : 0.0));
+      if (inserted)
+        mesh.uvs.push_back(chart_uv(c, static_cast<int>(best), rest[v], wrap ? 2 * kPi : 0.0, layout));
       uvt[static_cast<std::size_t>(k)] = it->second;
     }
     mesh.uv_faces.push_back(uvt);
@@ -379,7 +432,8 @@ void keep_largest_component(Mesh& mesh) {
   mesh = std::move(out);
 }
 
-SampleFrame make_frame(const std::array<Affine, kBones.size()>& T, double h, const Vec3& shift, double time) {
+SampleFrame make_frame(const std::array<Affine, kBones.size()>& T, double h, const Vec3& shift, double time,
+                       const FrameLayout* layout = nullptr) {
   const auto [lo, hi] = rest_bounds();
   SampleFrame frame;
   frame.mesh = polygonize(lo, hi, h, shift);
@@ -389,7 +443,7 @@ SampleFrame make_frame(const std::array<Affine, kBones.size()>& T, double h, con
   const Skinning skin(T);
   for (Vec3& v : frame.mesh.positions) v = skin(v);
   frame.time = time;
-  assign_uvs(frame.mesh, frame.rest);
+  assign_uvs(frame.mesh, frame.rest, layout);
   return frame;
 }
 
@@ -414,7 +468,101 @@ SampleFigure::SampleFigure(const SampleOptions& options) : options_(options) {
 
 SampleFrame SampleFigure::frame(std::size_t index) const {
   const double t = static_cast<double>(index) / options_.fps;
+  if (options_.frame_textures) {
+    const FrameLayout layout = frame_layout(index);
+    return make_frame(pose_at(t, options_.motion), spacing_, grid_shift(index, spacing_), t, &layout);
+  }
   return make_frame(pose_at(t, options_.motion), spacing_, grid_shift(index, spacing_), t);
+}
+
+Vec3 sample_colour(const Vec3& q) {
+  // Three smooth waves per channel (wavelengths 130..500 mm: smooth at the
+  // scale of a capture's triangles, so that the truth is what the surface
+  // shows, not what linear interpolation across a face does to it), in 25..230.
+  auto wave = [&](const Vec3& k, double phase) { return std::sin(k.dot(q) / 3.0 + phase); };
+  const double r = 0.5 + 0.2 * wave({0.031, 0.012, 0.0}, 0.3) + 0.15 * wave({0.0, 0.05, 0.04}, 1.1) +
+                   0.05 * wave({0.11, 0.0, 0.09}, 2.0);
+  const double g = 0.5 + 0.2 * wave({0.0, 0.021, 0.033}, 0.7) + 0.15 * wave({0.045, 0.0, 0.02}, 2.4) +
+                   0.05 * wave({0.0, 0.13, 0.1}, 0.2);
+  const double b = 0.5 + 0.2 * wave({0.024, 0.03, 0.0}, 1.9) + 0.15 * wave({0.01, 0.0, 0.052}, 0.5) +
+                   0.05 * wave({0.12, 0.1, 0.0}, 1.4);
+  return 255.0 * Vec3(r, g, b);
+}
+
+double sample_brightness(std::size_t index, double fps) {
+  return 0.85 + 0.15 * std::cos(2.0 * kPi * static_cast<double>(index) / fps / 2.0);
+}
+
+Image paint_frame_texture(const SampleFrame& frame, std::uint32_t size, double brightness) {
+  if (frame.mesh.uv_faces.size() != frame.mesh.faces.size() ||
+      frame.rest.size() != frame.mesh.positions.size())
+    throw Error("sample: a frame without UVs or rest points");
+  const int n = static_cast<int>(size);
+  Image out(n, n);
+  std::vector<std::uint8_t> painted(static_cast<std::size_t>(n) * static_cast<std::size_t>(n), 0);
+  // Each face's UV triangle rasterized: a texel centre inside it gets the
+  // field at the rest point with the texel's barycentric weights.
+  const Mesh& m = frame.mesh;
+  for (std::size_t f = 0; f < m.faces.size(); ++f) {
+    const Tri& t = m.uv_faces[f];
+    const Tri& v = m.faces[f];
+    Vec2 p[3];
+    for (int k = 0; k < 3; ++k) {
+      const Vec2& uv = m.uvs[t[static_cast<std::size_t>(k)]];
+      p[k] = Vec2(uv.x() * n - 0.5, (1.0 - uv.y()) * n - 0.5);  // texel coordinates of the centres
+    }
+    const double area = (p[1] - p[0]).x() * (p[2] - p[0]).y() - (p[1] - p[0]).y() * (p[2] - p[0]).x();
+    if (std::abs(area) < 1e-12) continue;
+    const int x0 = std::max(0, static_cast<int>(std::floor(std::min({p[0].x(), p[1].x(), p[2].x()})))),
+              x1 = std::min(n - 1, static_cast<int>(std::ceil(std::max({p[0].x(), p[1].x(), p[2].x()})))),
+              y0 = std::max(0, static_cast<int>(std::floor(std::min({p[0].y(), p[1].y(), p[2].y()})))),
+              y1 = std::min(n - 1, static_cast<int>(std::ceil(std::max({p[0].y(), p[1].y(), p[2].y()}))));
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) {
+        const Vec2 q(x, y);
+        auto edge = [&](const Vec2& a, const Vec2& b) {
+          return ((b - a).x() * (q - a).y() - (b - a).y() * (q - a).x()) / area;
+        };
+        const double w0 = edge(p[1], p[2]), w1 = edge(p[2], p[0]), w2 = edge(p[0], p[1]);
+        if (w0 < -1e-9 || w1 < -1e-9 || w2 < -1e-9) continue;
+        const Vec3 r = w0 * frame.rest[v[0]] + w1 * frame.rest[v[1]] + w2 * frame.rest[v[2]];
+        out.set(x, y, to_rgb(brightness * sample_colour(r)));
+        painted[static_cast<std::size_t>(y) * static_cast<std::size_t>(n) + static_cast<std::size_t>(x)] = 1;
+      }
+  }
+  // A gutter of four texels around the charts (their neighbours' mean), so
+  // that bilinear look-ups at a chart's edge stay in its colours; grey beyond.
+  for (int ring = 0; ring < 4; ++ring) {
+    std::vector<std::pair<std::size_t, Rgb>> fill;
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const std::size_t i =
+            static_cast<std::size_t>(y) * static_cast<std::size_t>(n) + static_cast<std::size_t>(x);
+        if (painted[i]) continue;
+        Vec3 sum = Vec3::Zero();
+        int count = 0;
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int xx = x + dx, yy = y + dy;
+            if (xx < 0 || yy < 0 || xx >= n || yy >= n) continue;
+            if (!painted[static_cast<std::size_t>(yy) * static_cast<std::size_t>(n) +
+                         static_cast<std::size_t>(xx)])
+              continue;
+            const Rgb c = out.at(xx, yy);
+            sum += Vec3(c[0], c[1], c[2]);
+            ++count;
+          }
+        if (count > 0) fill.emplace_back(i, to_rgb(sum / count));
+      }
+    for (const auto& [i, c] : fill) {
+      out.set(static_cast<int>(i % static_cast<std::size_t>(n)),
+              static_cast<int>(i / static_cast<std::size_t>(n)), c);
+      painted[i] = 1;
+    }
+  }
+  for (std::size_t i = 0; i < painted.size(); ++i)
+    if (!painted[i]) out.rgb[3 * i] = out.rgb[3 * i + 1] = out.rgb[3 * i + 2] = 128;
+  return out;
 }
 
 Vec3 SampleFigure::pose(const Vec3& rest, std::size_t index) const {
@@ -456,25 +604,32 @@ SampleWriteResult write_sample(const std::filesystem::path& dir, const SampleOpt
   outputs.make_folder(dir / "frames");
   outputs.make_folder(dir / "rest");
   const fs::path texture = dir / "frames" / "texture.png";
-  const std::vector<std::uint8_t> img = sample_texture(options.texture_size);
   const int size = static_cast<int>(options.texture_size);
-  std::string png;
-  const auto append = [](void* context, void* data, int bytes) {
-    static_cast<std::string*>(context)->append(static_cast<const char*>(data),
-                                               static_cast<std::size_t>(bytes));
+  auto png_of = [&](const std::vector<std::uint8_t>& img, const fs::path& path) {
+    std::string png;
+    const auto append = [](void* context, void* data, int bytes) {
+      static_cast<std::string*>(context)->append(static_cast<const char*>(data),
+                                                 static_cast<std::size_t>(bytes));
+    };
+    if (!stbi_write_png_to_func(append, &png, size, size, 3, img.data(), size * 3))
+      throw IoError(fmt::format("{}: cannot encode the texture", path.string()));
+    return png;
   };
-  if (!stbi_write_png_to_func(append, &png, size, size, 3, img.data(), size * 3))
-    throw IoError(fmt::format("{}: cannot encode the texture", texture.string()));
-  outputs.write(texture, png);
+  if (!options.frame_textures) outputs.write(texture, png_of(sample_texture(options.texture_size), texture));
   SampleWriteResult result;
   result.grid_spacing = figure.grid_spacing();
   result.min_faces = result.min_vertices = SIZE_MAX;
   nlohmann::json frames = nlohmann::json::array();
   for (std::size_t i = 0; i < options.frames; ++i) {
     SampleFrame f = figure.frame(i);
-    f.mesh.texture_path = texture.string();
-    f.mesh.material_name = "figure";
     const std::string name = fmt::format("{:05d}", i);
+    f.mesh.texture_path = texture.string();
+    if (options.frame_textures) {
+      f.mesh.texture_path = (dir / "frames" / (name + ".png")).string();
+      const Image painted = paint_frame_texture(f, options.texture_size, sample_brightness(i, options.fps));
+      outputs.write(f.mesh.texture_path, png_of(painted.rgb, f.mesh.texture_path));
+    }
+    f.mesh.material_name = "figure";
     for (const FileContent& file : format_mesh(dir / "frames" / (name + ".obj"), f.mesh))
       outputs.write(file.path, file.bytes);
     Mesh rest;
@@ -503,9 +658,13 @@ SampleWriteResult write_sample(const std::filesystem::path& dir, const SampleOpt
       {"frames", options.frames},
       {"target_faces", options.target_faces},
       {"motion", options.motion},
+      {"frame_textures", options.frame_textures},
       {"grid_spacing_mm", figure.grid_spacing()},
       {"layout",
-       {{"frames", "frames/%05d.obj (+ .mtl, texture.png)"},
+       {{"frames", options.frame_textures
+                       ? "frames/%05d.obj (+ .mtl, %05d.png: each frame its own UV layout and "
+                         "texture, painted from a colour field on the rest surface)"
+                       : "frames/%05d.obj (+ .mtl, texture.png)"},
         {"ground_truth", "rest/%05d.ply: frame's triangles with each vertex at its rest-pose point"}}},
       {"per_frame", frames}};
   outputs.write(dir / "sample.json", meta.dump(2) + '\n');
@@ -515,9 +674,11 @@ SampleWriteResult write_sample(const std::filesystem::path& dir, const SampleOpt
 
 std::vector<std::filesystem::path> sample_files(const std::filesystem::path& dir,
                                                 const SampleOptions& options) {
-  std::vector<std::filesystem::path> files = {dir / "frames" / "texture.png", dir / "sample.json"};
+  std::vector<std::filesystem::path> files = {dir / "sample.json"};
+  if (!options.frame_textures) files.push_back(dir / "frames" / "texture.png");
   for (std::size_t i = 0; i < options.frames; ++i) {
     const std::string name = fmt::format("{:05d}", i);
+    if (options.frame_textures) files.push_back(dir / "frames" / (name + ".png"));
     files.push_back(dir / "frames" / (name + ".obj"));
     files.push_back(dir / "frames" / (name + ".mtl"));
     files.push_back(dir / "rest" / (name + ".ply"));

@@ -2,6 +2,7 @@
 // polygonized anew every frame, with exact ground-truth correspondences.
 #pragma once
 
+#include "tempomesh/core/image.h"
 #include "tempomesh/core/mesh.h"
 
 #include <cstdint>
@@ -18,7 +19,18 @@ struct SampleOptions {
   double fps = 30.0;                  ///< Frame rate; the walk cycle lasts 2 s.
   double motion = 1.0;                ///< Scale of every joint angle (0: a still figure).
   std::uint32_t texture_size = 1024;  ///< Side of the square texture atlas, pixels.
+  /// Every frame its own UV layout (the charts in other atlas cells, mirrored
+  /// in turn) and its own texture, painted from `sample_colour` on the rest
+  /// surface times `sample_brightness` (a capture's light varies): an exact
+  /// colour truth for texture transfer. Off: one atlas (`sample_texture`) for all frames.
+  bool frame_textures = false;
 };
+
+/// The colour field of the per-frame textures at rest-space point `rest` (mm):
+/// smooth waves of 130..500 mm in each channel, 25..230 (of 0..255).
+Vec3 sample_colour(const Vec3& rest);
+/// The brightness of frame `index` (multiplies `sample_colour`): 0.85 +- 0.15 over a 2 s cycle.
+double sample_brightness(std::size_t index, double fps);
 
 /// One generated frame.
 struct SampleFrame {
@@ -58,6 +70,12 @@ class SampleFigure {
   SampleOptions options_;
   double spacing_ = 10.0;
 };
+
+/// A frame's own texture (`SampleOptions::frame_textures`): each face's UV
+/// triangle rasterized with `sample_colour` at the rest point of each texel
+/// centre (barycentric in the face) times `brightness`, as a capture bakes a
+/// frame's texture from its own mesh; a four-texel gutter; grey elsewhere.
+Image paint_frame_texture(const SampleFrame& frame, std::uint32_t size, double brightness);
 
 /// RGB texture atlas of the sample figure (`size` x `size`, row-major from the top).
 std::vector<std::uint8_t> sample_texture(std::uint32_t size);
