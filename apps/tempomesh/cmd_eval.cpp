@@ -8,8 +8,10 @@
 #include "tempomesh/eval/error_map.h"
 #include "tempomesh/eval/metrics.h"
 #include "tempomesh/eval/plot.h"
+#include "tempomesh/eval/render.h"
 #include "tempomesh/eval/sequence_eval.h"
 #include "tempomesh/io/frame_files.h"
+#include "tempomesh/io/image.h"
 #include "tempomesh/io/io.h"
 #include "tempomesh/io/sequence.h"
 
@@ -41,6 +43,9 @@ struct EvalArgs {
   bool json = false;
   OverwritePolicy overwrite;
   SequenceOptions ref_options, test_options;
+  std::string picture, picture_view = "front";
+  std::size_t picture_frame = 0;
+  int picture_height = 768;
 };
 
 /// JSON number, or null for infinities (a mesh against itself has infinite PSNR).
@@ -152,6 +157,15 @@ void run_eval(const EvalArgs& args) {
       planned.push_back(numbered_path(args.error_map, f, ref.size()));
   if (!args.histogram.empty()) planned.emplace_back(args.histogram);
   if (!args.plot.empty()) planned.emplace_back(args.plot);
+  if (!args.picture.empty()) {
+    if (std::filesystem::path(args.picture).extension() != ".png")
+      throw Error(fmt::format("{}: the picture is written as .png", args.picture));
+    if (args.picture_frame >= ref.size())
+      throw Error(
+          fmt::format("--picture-frame {}: the sequences have {} frames", args.picture_frame, ref.size()));
+    planned.emplace_back(args.picture);
+  }
+  const RenderView view = parse_render_view(args.picture_view);
   RunInputs inputs{{&ref, &test}, {}};
   if (gt) inputs.sequences.push_back(gt.get());
   check_outputs(planned, inputs, args.overwrite);
@@ -197,6 +211,22 @@ void run_eval(const EvalArgs& args) {
     if (!args.no_surface) series.push_back(s_rms);
     if (!s_corr.values.empty()) series.push_back(s_corr);
     write_plot(args.plot, series, po);
+  }
+  if (!args.picture.empty()) {
+    // Input and decoded frame from one camera, framed by the input's box.
+    const Mesh r = ref.load(args.picture_frame), t = test.load(args.picture_frame);
+    auto texture_of = [](const Mesh& m) {
+      return m.texture_path.empty() ? Image{} : read_image(m.texture_path);
+    };
+    RenderOptions ro;
+    ro.view = view;
+    ro.height = args.picture_height;
+    const BoundingBox box = bounding_box(r);
+    ro.box_min = box.min;
+    ro.box_max = box.max;
+    const Image picture =
+        side_by_side(render_textured(r, texture_of(r), ro), render_textured(t, texture_of(t), ro));
+    maps.write(args.picture, encode_png(picture));
   }
   maps.commit();
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -285,6 +315,17 @@ void add_eval(CLI::App& app) {
   cmd->add_option("--peak", args->peak, "PSNR peak (default: REF's bounding-box diagonal)")
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--no-surface", args->no_surface, "Only C2M (no sampling, no PSNR, no colour)");
+  cmd->add_option(
+      "--picture", args->picture,
+      "Also write FILE.png: frame --picture-frame of REF (left) and TEST (right), textured, from one "
+      "camera (orthographic, framed by REF's box)");
+  cmd->add_option("--picture-frame", args->picture_frame, "Frame of the picture")->capture_default_str();
+  cmd->add_option("--picture-view", args->picture_view,
+                  "Camera of the picture: front (looking along -Z), back, left, right")
+      ->capture_default_str();
+  cmd->add_option("--picture-height", args->picture_height, "Picture height, pixels")
+      ->capture_default_str()
+      ->check(CLI::Range(8, 8192));
   cmd->add_option(
       "--ref-textures", args->ref_options.textures,
       "The reference frames' textures (folder or pattern, one per frame; default: what the files name)");

@@ -53,7 +53,7 @@ tempomesh_stage(spatial
 target_include_directories(tempomesh_spatial PRIVATE ${NANOFLANN_INCLUDE_DIR})
 
 tempomesh_stage(eval
-  SOURCES eval/metrics.cpp eval/sequence_eval.cpp eval/error_map.cpp eval/plot.cpp eval/colour.cpp
+  SOURCES eval/metrics.cpp eval/sequence_eval.cpp eval/error_map.cpp eval/plot.cpp eval/colour.cpp eval/render.cpp
           eval/detail/easy_font.cpp
   PUBLIC tempomesh::core tempomesh::spatial tempomesh::io
   PRIVATE fmt::fmt Threads::Threads stb)
