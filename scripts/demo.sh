@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Installs what is needed, builds, and runs the main job on the built-in sample
-# capture: write the sample sequence, describe it, encode it (key frames
-# remeshed, the other frames the key deformed onto them, coded as residuals),
-# describe the stream, decode it, and measure the decoded frames against the input.
+# capture: write the sample sequence (a texture per frame), describe it, encode it
+# (key frames remeshed, the other frames the key deformed onto them, coded as
+# residuals; every frame's texture re-baked onto its key's atlas and coded as AV1),
+# describe the stream, decode it, and measure the decoded frames against the
+# input (geometry and colour), with a picture of both side by side.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -10,10 +12,14 @@ bash scripts/setup.sh
 bash scripts/build.sh build
 tm=build/apps/tempomesh/tempomesh
 out=${1:-out/sample}
-"$tm" sample -o "$out" -y  # -y: a re-run replaces its own earlier outputs
+"$tm" sample -o "$out" --frame-textures -y  # -y: a re-run replaces its own earlier outputs
 "$tm" info "$out/frames/%05d.obj"
 "$tm" encode "$out/frames" -o "$out/sample.tmv" -y
 "$tm" info "$out/sample.tmv"
 "$tm" decode "$out/sample.tmv" -o "$out/decoded" -y
-"$tm" eval --ref "$out/frames/%05d.obj" --test "$out/decoded/%05d.obj" --plot "$out/decoded_error.svg" -y
-echo "demo: sample capture in $out (frames/, ground truth in rest/), stream $out/sample.tmv, decoded frames in $out/decoded/, error plot $out/decoded_error.svg"
+"$tm" eval --ref "$out/frames/%05d.obj" --test "$out/decoded/%05d.obj" --plot "$out/decoded_error.svg" \
+  --picture "$out/side_by_side.png" --picture-frame 20 -y
+echo "demo: sample capture in $out (frames/ with a texture per frame, ground truth in rest/), stream $out/sample.tmv" \
+  "(geometry and texture track), decoded frames and their textures in $out/decoded/, error plot" \
+  "$out/decoded_error.svg, input and decoded frame 20 side by side in $out/side_by_side.png" \
+  "(nothing plays in a browser yet)"

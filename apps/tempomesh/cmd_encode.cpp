@@ -40,7 +40,7 @@ void run_encode(EncodeArgs& args) {
   const auto codec = parse_video_codec(args.texture_codec);
   if (!codec) throw Error(fmt::format("--texture-codec {}: expected av1 or vp9", args.texture_codec));
   args.options.texture.codec = *codec;
-  args.options.texture.enabled = !args.no_texture && seq.size() > 0 && !seq.load(0).texture_path.empty();
+  args.options.texture.enabled = !args.no_texture && seq.size() > 0 && seq.load(0).has_texture();
   ProgressBar bar("encode", seq.size());
   // The stream is written beside `out` and moved onto it only when complete
   // (StreamWriter): a failed or interrupted encode leaves `out` as it was.

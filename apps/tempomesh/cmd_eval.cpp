@@ -216,7 +216,7 @@ void run_eval(const EvalArgs& args) {
     // Input and decoded frame from one camera, framed by the input's box.
     const Mesh r = ref.load(args.picture_frame), t = test.load(args.picture_frame);
     auto texture_of = [](const Mesh& m) {
-      return m.texture_path.empty() ? Image{} : read_image(m.texture_path);
+      return m.has_texture() ? load_texture(m, "the picture's frame") : Image{};
     };
     RenderOptions ro;
     ro.view = view;

@@ -72,17 +72,18 @@ void run_track(TrackArgs& args) {
     nlohmann::json texture_report;
     if (!args.textures_out.empty()) {
       // This frame's own texture in the key's layout; the tracked frame's material names it.
-      if (frame.texture_path.empty())
+      if (!frame.has_texture())
         throw Error(fmt::format("frame {} ({}): no texture to re-bake (name the textures with --textures)", i,
                                 seq.frame_name(i)));
-      Image texture = read_image(frame.texture_path);
+      Image texture = load_texture(frame, seq.frame_name(i));
       const std::filesystem::path png = texture_folder / texture_file_name(i);
       BakeReport report;
       const Image& out = t.key ? baker.key(t.mesh, std::move(texture))
                                : baker.frame(t.mesh.positions, frame, texture, &report);
       outputs.write(png, encode_png(out));
       t.mesh.texture_path = png.string();
-      texture_report = {{"file", png.string()}, {"source", frame.texture_path}};
+      texture_report = {{"file", png.string()},
+                        {"source", frame.texture_path.empty() ? "embedded" : frame.texture_path}};
       if (!t.key) {
         texture_report["transferred"] = report.transferred;
         texture_report["kept"] = report.kept;

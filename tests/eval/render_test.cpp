@@ -1,7 +1,7 @@
 // The software rasterizer behind `eval --picture`: framing, depth order,
 // texture look-up, views and the side-by-side layout.
-#include "tempomesh/core/error.h"
 #include "tempomesh/eval/render.h"
+#include "tempomesh/core/error.h"
 
 #include "support/shapes.h"
 
@@ -32,7 +32,7 @@ TEST(Render, FramesTheMeshAndLooksTheTextureUp) {
   o.height = 100;
   const Image im = render_textured(square(0.0), halves(), o);
   EXPECT_EQ(im.height, 100);
-  EXPECT_NEAR(im.width, 100, 2);  // a square box: a square picture
+  EXPECT_NEAR(im.width, 100, 2);               // a square box: a square picture
   EXPECT_EQ(im.at(25, 50), (Rgb{250, 0, 0}));  // u < 1/2 on the left
   EXPECT_EQ(im.at(75, 50), (Rgb{0, 0, 250}));
   EXPECT_EQ(im.at(1, 1), (Rgb{255, 255, 255}));  // the margin
@@ -52,7 +52,8 @@ TEST(Render, TheNearerSurfaceHidesTheFarther) {
   for (const Vec3& p : shifted.positions) both.positions.push_back(p);
   for (const Vec2& uv : shifted.uvs) both.uvs.push_back(uv);
   for (const Tri& t : shifted.faces) both.faces.push_back({t[0] + base, t[1] + base, t[2] + base});
-  for (const Tri& t : shifted.uv_faces) both.uv_faces.push_back({t[0] + uv_base, t[1] + uv_base, t[2] + uv_base});
+  for (const Tri& t : shifted.uv_faces)
+    both.uv_faces.push_back({t[0] + uv_base, t[1] + uv_base, t[2] + uv_base});
   RenderOptions o;
   o.height = 64;
   // Looking along -Z the square at z = 1 (blue) is in front; from the back, the red one.
@@ -66,7 +67,8 @@ TEST(Render, OneBoxFramesTwoPicturesAlikeAndSideBySideKeepsThem) {
   o.height = 80;
   o.box_min = Vec3(0, 0, 0);
   o.box_max = Vec3(2, 1, 0);
-  const Image a = render_textured(square(0.0), halves(), o), b = render_textured(square(0.0, 1.0), halves(), o);
+  const Image a = render_textured(square(0.0), halves(), o),
+              b = render_textured(square(0.0, 1.0), halves(), o);
   EXPECT_EQ(a.width, b.width);
   // The square on the right half of the box: its pixels land right of a's.
   EXPECT_EQ(a.at(a.width / 8, 40), (Rgb{250, 0, 0}));

@@ -2,6 +2,7 @@
 #include "support/shapes.h"
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/topology.h"
+#include "tempomesh/io/image.h"
 #include "tempomesh/io/io.h"
 #include "tempomesh/io/sequence.h"
 
@@ -159,6 +160,93 @@ TEST(Gltf, SequenceOfABakedClip) {
   EXPECT_EQ(seq.fps(), 10.0);
   EXPECT_EQ(seq.frame_name(3), "test.gltf#bend@3");
   EXPECT_EQ(seq.load(10).positions.size(), 9u);
+}
+
+/// Base64 of `bytes` (RFC 4648, padded).
+std::string base64(const std::string& bytes) {
+  static const char* table = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  for (std::size_t i = 0; i < bytes.size(); i += 3) {
+    const auto b = [&](std::size_t k) {
+      return k < bytes.size() ? static_cast<unsigned char>(bytes[k]) : 0u;
+    };
+    const unsigned v = (b(i) << 16) | (b(i + 1) << 8) | b(i + 2);
+    out += table[(v >> 18) & 63];
+    out += table[(v >> 12) & 63];
+    out += i + 1 < bytes.size() ? table[(v >> 6) & 63] : '=';
+    out += i + 2 < bytes.size() ? table[v & 63] : '=';
+  }
+  return out;
+}
+
+/// A textured triangle whose base-colour image is `image` (a data: URI, a
+/// bufferView of the buffer, or an external file).
+std::filesystem::path write_textured_gltf(const test::TempDir& dir, const std::string& png,
+                                          const std::string& how) {
+  std::string bin;
+  const float pos[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0}, uv[6] = {0, 0, 1, 0, 0, 1};
+  bin.append(reinterpret_cast<const char*>(pos), sizeof pos);
+  bin.append(reinterpret_cast<const char*>(uv), sizeof uv);
+  const std::size_t image_offset = bin.size();
+  if (how == "bufferView") bin += png;
+  while (bin.size() % 4) bin.push_back('\0');
+  json gltf = json::parse(R"({
+    "asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+    "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "material": 0}]}],
+    "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}],
+    "textures": [{"source": 0}],
+    "accessors": [
+      {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]},
+      {"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC2"}]
+  })");
+  json views = json::array({{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 36}},
+                            {{"buffer", 0}, {"byteOffset", 36}, {"byteLength", 24}}});
+  if (how == "bufferView") {
+    views.push_back({{"buffer", 0}, {"byteOffset", image_offset}, {"byteLength", png.size()}});
+    gltf["images"] = json::array({{{"bufferView", 2}, {"mimeType", "image/png"}}});
+  } else if (how == "data") {
+    gltf["images"] = json::array({{{"uri", "data:image/png;base64," + base64(png)}}});
+  } else {
+    dir.write("albedo.png", png);
+    gltf["images"] = json::array({{{"uri", "albedo.png"}}});
+  }
+  gltf["bufferViews"] = views;
+  gltf["buffers"] = json::array({{{"uri", "tri.bin"}, {"byteLength", bin.size()}}});
+  dir.write("tri.bin", bin);
+  return dir.write("tri_" + how + ".gltf", gltf.dump());
+}
+
+TEST(Gltf, EmbeddedAndExternalImagesAreTheTexture) {
+  test::TempDir dir;
+  Image im(6, 4);
+  im.set(5, 3, {10, 200, 30});
+  const std::string png = encode_png(im);
+  for (const std::string how : {"data", "bufferView", "file"}) {
+    const Mesh m = read_mesh(write_textured_gltf(dir, png, how));
+    ASSERT_TRUE(m.has_texture()) << how;
+    EXPECT_EQ(m.texture_data != nullptr, how != "file") << how;
+    EXPECT_EQ(m.texture_path.empty(), how != "file") << how;
+    const Image t = load_texture(m, "tri.gltf");
+    EXPECT_EQ(t.width, 6);
+    EXPECT_EQ(t.height, 4);
+    EXPECT_EQ(t.at(5, 3), (Rgb{10, 200, 30})) << how;
+  }
+  // A damaged embedded image: a one-line error naming it, when the texture is needed.
+  const Mesh bad = read_mesh(write_textured_gltf(dir, "not a png", "data"));
+  try {
+    (void)load_texture(bad, "tri.gltf");
+    FAIL() << "decoded a damaged embedded image";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("tri.gltf (embedded image)"), std::string::npos) << e.what();
+  }
+  // --textures replaces an embedded image.
+  SequenceOptions so;
+  const std::filesystem::path other = dir.write("texdir/0.png", png);
+  so.textures = other.parent_path().string();
+  const Sequence seq = Sequence::open(write_textured_gltf(dir, png, "data").string(), so);
+  const Mesh replaced = seq.load(0);
+  EXPECT_EQ(replaced.texture_path, other.string());
+  EXPECT_EQ(replaced.texture_data, nullptr);
 }
 
 TEST(Gltf, BadInput) {

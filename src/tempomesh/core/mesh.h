@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -38,10 +39,16 @@ struct Mesh {
   std::string
       texture_path;  ///< Base-colour image, absolute or relative to the working directory; may be empty.
   std::string material_name;  ///< Name of the material (OBJ `usemtl`), may be empty.
+  /// An embedded base-colour image's encoded bytes (PNG or JPEG: a glTF
+  /// bufferView or data: URI) when `texture_path` is empty; null otherwise.
+  /// Shared between copies (frames of one glTF clip share their image).
+  std::shared_ptr<const std::string> texture_data;
 
   [[nodiscard]] std::size_t vertex_count() const { return positions.size(); }
   [[nodiscard]] std::size_t face_count() const { return faces.size(); }
   [[nodiscard]] bool has_uvs() const { return !uvs.empty(); }
+  /// Names a texture file or embeds one (io/image.h's `load_texture` reads either).
+  [[nodiscard]] bool has_texture() const { return !texture_path.empty() || texture_data != nullptr; }
   [[nodiscard]] bool has_normals() const { return !normals.empty(); }
   [[nodiscard]] bool has_colors() const { return !colors.empty(); }
   [[nodiscard]] bool empty() const { return positions.empty() || faces.empty(); }

@@ -23,10 +23,14 @@ namespace {
 /// Screen x (right), y (up) and depth (towards the camera) of a point.
 Vec3 project(const Vec3& p, RenderView view) {
   switch (view) {
-    case RenderView::front: return {p.x(), p.y(), p.z()};
-    case RenderView::back: return {-p.x(), p.y(), -p.z()};
-    case RenderView::left: return {p.z(), p.y(), -p.x()};   // from -X
-    case RenderView::right: return {-p.z(), p.y(), p.x()};  // from +X
+    case RenderView::front:
+      return {p.x(), p.y(), p.z()};
+    case RenderView::back:
+      return {-p.x(), p.y(), -p.z()};
+    case RenderView::left:
+      return {p.z(), p.y(), -p.x()};  // from -X
+    case RenderView::right:
+      return {-p.z(), p.y(), p.x()};  // from +X
   }
   return p;
 }
@@ -52,7 +56,8 @@ Image render_textured(const Mesh& mesh, const Image& texture, const RenderOption
   }
   const double span_y = std::max(shi.y() - slo.y(), 1e-12), margin = 0.04 * span_y;
   const double scale = (options.height - 1) / (span_y + 2 * margin);
-  const int width = std::clamp(static_cast<int>(std::ceil((shi.x() - slo.x() + 2 * margin) * scale)) + 1, 8, 8192);
+  const int width =
+      std::clamp(static_cast<int>(std::ceil((shi.x() - slo.x() + 2 * margin) * scale)) + 1, 8, 8192);
   Image out(width, options.height);
   for (int y = 0; y < out.height; ++y)
     for (int x = 0; x < out.width; ++x) out.set(x, y, options.background);
@@ -83,7 +88,8 @@ Image render_textured(const Mesh& mesh, const Image& texture, const RenderOption
         const double w2 = 1.0 - w0 - w1;
         if (w0 < 0 || w1 < 0 || w2 < 0) continue;
         const double z = w0 * a.z() + w1 * b.z() + w2 * c.z();
-        const std::size_t i = static_cast<std::size_t>(y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x);
+        const std::size_t i =
+            static_cast<std::size_t>(y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x);
         if (z <= depth[i]) continue;
         depth[i] = z;
         Vec3 colour;

@@ -32,6 +32,7 @@ struct RenderOptions {
 Image render_textured(const Mesh& mesh, const Image& texture, const RenderOptions& options = {});
 
 /// Two pictures of the same height side by side with a gap of `gap` pixels.
-Image side_by_side(const Image& left, const Image& right, int gap = 8, const Rgb& background = {255, 255, 255});
+Image side_by_side(const Image& left, const Image& right, int gap = 8,
+                   const Rgb& background = {255, 255, 255});
 
 }  // namespace tempomesh

@@ -68,11 +68,12 @@ SequenceEvaluation evaluate_sequence(const Sequence& reference, const Sequence& 
     f.d1 = c.d1;
     f.d2 = c.d2;
     f.correspondence = c.correspondence;
-    if (options.colour && !ref.texture_path.empty() && !tst.texture_path.empty()) {
+    if (options.colour && ref.has_texture() && tst.has_texture()) {
       try {
         ColourOptions co;
         co.sampling = options.sampling;
-        f.colour = compare_colour(ref, read_image(ref.texture_path), tst, read_image(tst.texture_path), co);
+        f.colour = compare_colour(ref, load_texture(ref, reference.frame_name(i)), tst,
+                                  load_texture(tst, test.frame_name(i)), co);
       } catch (const Error& e) {
         throw Error(fmt::format("frame {} ({} vs {}): colour: {}", i, reference.frame_name(i),
                                 test.frame_name(i), e.what()));

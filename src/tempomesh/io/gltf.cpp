@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <memory>
 
 namespace tempomesh {
 namespace {
@@ -101,9 +102,16 @@ bool gltf_write_file(std::string* err, const std::string& path, const std::vecto
   return false;
 }
 
-bool skip_image(tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int,
-                void*) {
-  return true;  // images are not decoded: only their file names are used
+/// Images are not decoded here: their encoded bytes are kept per image index
+/// (for embedded images; files are named by their path) and decoded when a
+/// texture is needed (io/image.h's load_texture).
+bool keep_image_bytes(tinygltf::Image*, const int index, std::string*, std::string*, int, int,
+                      const unsigned char* bytes, int size, void* user) {
+  auto& kept = *static_cast<std::map<int, std::shared_ptr<const std::string>>*>(user);
+  if (bytes && size > 0)
+    kept[index] = std::make_shared<const std::string>(reinterpret_cast<const char*>(bytes),
+                                                      static_cast<std::size_t>(size));
+  return true;
 }
 
 }  // namespace
@@ -121,6 +129,8 @@ struct GltfAnimation::Impl {
   std::vector<std::uint32_t> weld_map;
   std::size_t welded_count = 0;
   std::string texture_path;
+  std::map<int, std::shared_ptr<const std::string>> image_bytes;  // by image index (keep_image_bytes)
+  std::shared_ptr<const std::string> texture_data;                // an embedded base-colour image
   // Bound of values an accessor without data may expand to (from the input's size).
   std::size_t input_bytes = 0, max_values = 0;
 
@@ -534,6 +544,7 @@ struct GltfAnimation::Impl {
     mesh.uvs = std::move(raw.uvs);
     mesh.uv_faces = std::move(raw.uv_faces);
     mesh.texture_path = texture_path;
+    if (texture_path.empty()) mesh.texture_data = texture_data;
     detail::drop_index_degenerate_faces(mesh);
     return mesh;
   }
@@ -547,8 +558,11 @@ struct GltfAnimation::Impl {
       const std::string& uri = model.images[img].uri;
       if (!uri.empty() && !uri.starts_with("data:")) {
         texture_path = (path.parent_path() / uri).lexically_normal().string();
+      } else if (const auto it = image_bytes.find(img); it != image_bytes.end()) {
+        texture_data = it->second;  // a bufferView or a data: URI
       }
-      return;  // embedded images have no path to name
+      image_bytes.clear();
+      return;
     }
   }
 };
@@ -562,7 +576,7 @@ GltfAnimation::GltfAnimation(const std::filesystem::path& path, const GltfAnimat
   if (!(options.fps > 0.0) || !std::isfinite(options.fps)) m.fail("fps must be positive");
   const std::string data = detail::read_file(path);  // regular files only, bounded
   tinygltf::TinyGLTF loader;
-  loader.SetImageLoader(&skip_image, nullptr);
+  loader.SetImageLoader(&keep_image_bytes, &m.image_bytes);
   // External buffers are read as every input is: regular files, bounded.
   tinygltf::FsCallbacks fs{};
   fs.FileExists = &gltf_file_exists;

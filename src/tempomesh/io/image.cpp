@@ -75,6 +75,12 @@ Image read_image(const std::filesystem::path& path) {
   return decode_image(read_regular_file(path), path.string());
 }
 
+Image load_texture(const Mesh& mesh, const std::string& what) {
+  if (!mesh.texture_path.empty()) return read_image(mesh.texture_path);
+  if (mesh.texture_data) return decode_image(*mesh.texture_data, what + " (embedded image)");
+  throw IoError(what + ": no texture");
+}
+
 std::string encode_png(const Image& image) {
   if (image.empty() || image.rgb.size() != static_cast<std::size_t>(image.width) * image.height * 3)
     throw MeshError("encode_png: empty image or pixel count not width x height");

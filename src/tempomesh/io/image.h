@@ -24,6 +24,11 @@ Image read_image(const std::filesystem::path& path);
 /// The same from bytes already read; `name` is used in messages.
 Image decode_image(const std::string& bytes, const std::string& name);
 
+/// The texture of `mesh`: its embedded image (`Mesh::texture_data`) or the
+/// file it names. Throws IoError when it has neither or the image is bad;
+/// `what` (e.g. the frame's file) is named in messages about embedded images.
+Image load_texture(const Mesh& mesh, const std::string& what = "embedded texture");
+
 /// `image` as PNG file bytes (libpng's defaults).
 std::string encode_png(const Image& image);
 

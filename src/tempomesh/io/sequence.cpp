@@ -238,11 +238,17 @@ Mesh Sequence::load(std::size_t i) const {
   if (i >= size()) throw IoError(fmt::format("frame {} out of range (sequence has {})", i, size()));
   if (!gltf_) {
     Mesh mesh = read_mesh(files_[i], options_.read);
-    if (!textures_.empty()) mesh.texture_path = textures_[i].string();
+    if (!textures_.empty()) {
+      mesh.texture_path = textures_[i].string();
+      mesh.texture_data.reset();
+    }
     return mesh;
   }
   Mesh mesh = gltf_->frame(i);
-  if (!textures_.empty()) mesh.texture_path = textures_[i].string();
+  if (!textures_.empty()) {
+    mesh.texture_path = textures_[i].string();
+    mesh.texture_data.reset();
+  }
   try {
     validate(mesh, frame_name(i));
   } catch (const MeshError& e) {

@@ -82,11 +82,11 @@ EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::pa
       std::optional<GroupTextureOptions> texture;
       if (options.texture.enabled) {
         const EncodeTextureOptions& o = options.texture;
-        if (frame.texture_path.empty())
+        if (!frame.has_texture())
           throw Error(fmt::format(
               "frame 0 ({}): no texture for the texture track (name the textures with --textures)",
               sequence.frame_name(0)));
-        const Image first = read_image(frame.texture_path);
+        const Image first = load_texture(frame, sequence.frame_name(0));
         const int side =
             o.size > 0 ? o.size : std::min(std::max(first.width, first.height), kDefaultMaxTextureSide);
         const double scale = static_cast<double>(side) / std::max(first.width, first.height);
@@ -134,10 +134,10 @@ EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::pa
     const auto t1 = std::chrono::steady_clock::now();
     Image texture;
     if (report.texture) {
-      if (frame.texture_path.empty())
+      if (!frame.has_texture())
         throw Error(
             fmt::format("frame {} ({}): no texture for the texture track", i, sequence.frame_name(i)));
-      texture = read_image(frame.texture_path);
+      texture = load_texture(frame, sequence.frame_name(i));
     }
     std::vector<WrittenFrame> coded;
     try {

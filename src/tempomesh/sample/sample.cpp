@@ -355,13 +355,28 @@ void assign_uvs(Mesh& mesh, const std::vector<Vec3>& rest, const FrameLayout* la
     const Vec3 centroid = (rest[t[0]] + rest[t[1]] + rest[t[2]]) / 3.0;
     std::size_t best = 0;
     double best_d = 1e30;
-    for (std::size_t i = 0; i < caps.size(); ++i) {
-      const double d = capsule_distance(centroid, caps[i]);
-      if (d < best_d) {
-        best_d = d;
-        best = i;
+    // With a frame layout (frame_textures), only capsules whose chart holds the
+    // face's corners without clamping them (a clamped face would have no area
+    // in the atlas, and nothing could be painted or looked up on it).
+    auto fits = [&](std::size_t i) {
+      if (!layout) return true;
+      const Capsule& c = caps[i];
+      const CapsuleFrame f = capsule_frame(c);
+      for (int k = 0; k < 3; ++k) {
+        const double along = (rest[t[static_cast<std::size_t>(k)]] - c.a).dot(f.axis);
+        if (along < -1.6 * c.radius || along > f.length + 1.6 * c.radius) return false;
       }
-    }
+      return true;
+    };
+    for (int pass = 0; pass < 2 && best_d == 1e30; ++pass)
+      for (std::size_t i = 0; i < caps.size(); ++i) {
+        if (pass == 0 && !fits(i)) continue;
+        const double d = capsule_distance(centroid, caps[i]);
+        if (d < best_d) {
+          best_d = d;
+          best = i;
+        }
+      }
     const Capsule& c = caps[best];
     // A face straddling the angular cut of its chart gets its low corners wrapped by 2pi.
     double theta[3];
