@@ -34,16 +34,6 @@ std::vector<std::string> split(const std::string& s) {
   return out;
 }
 
-/// `im` resampled to w x h (bilinear at texel centres, as GroupBaker does).
-Image resized(const Image& im, int w, int h) {
-  if (im.width == w && im.height == h) return im;
-  Image out(w, h);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x)
-      out.set(x, y, to_rgb(sample_bilinear(im, Vec2((x + 0.5) / w, 1.0 - (y + 0.5) / h))));
-  return out;
-}
-
 double seconds_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
@@ -104,7 +94,8 @@ int main(int argc, char** argv) {
         w = 2 * static_cast<int>(std::lround(w * s / 2));
         h = 2 * static_cast<int>(std::lround(h * s / 2));
       }
-      for (Image& f : frames) f = resized(f, w, h);
+      for (Image& f : frames)
+        if (f.width != w || f.height != h) f = resample_bilinear(f, w, h);
       // Groups: from --keys, else every --group frames.
       std::vector<std::size_t> starts = keys;
       if (starts.empty())

@@ -1,6 +1,7 @@
 #include "tempomesh/core/image.h"
 
 #include "tempomesh/core/error.h"
+#include "tempomesh/core/parallel.h"
 
 #include <algorithm>
 #include <cmath>
@@ -22,6 +23,18 @@ Vec3 sample_bilinear(const Image& image, const Vec2& uv) {
   };
   return (1 - fy) * ((1 - fx) * texel(x0, y0) + fx * texel(x1, y0)) +
          fy * ((1 - fx) * texel(x0, y1) + fx * texel(x1, y1));
+}
+
+Image resample_bilinear(const Image& image, int width, int height) {
+  Image out(width, height);
+  parallel_for(static_cast<std::size_t>(height), [&](std::size_t b, std::size_t e) {
+    for (std::size_t y = b; y < e; ++y)
+      for (int x = 0; x < width; ++x) {
+        const Vec2 uv((x + 0.5) / width, 1.0 - (static_cast<double>(y) + 0.5) / height);
+        out.set(x, static_cast<int>(y), to_rgb(sample_bilinear(image, uv)));
+      }
+  });
+  return out;
 }
 
 Rgb to_rgb(const Vec3& colour) {

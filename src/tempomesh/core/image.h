@@ -41,6 +41,10 @@ struct Image {
 /// Texel (x, y) has its centre at u = (x + 1/2) / width, v = 1 - (y + 1/2) / height.
 Vec3 sample_bilinear(const Image& image, const Vec2& uv);
 
+/// `image` resampled to `width` x `height`: each new texel centre's bilinear
+/// sample (a 2x reduction averages 2 x 2 texels). Parallel over rows.
+Image resample_bilinear(const Image& image, int width, int height);
+
 /// A colour of 0..255 per channel rounded to 8 bits (clamped).
 Rgb to_rgb(const Vec3& colour);
 

@@ -267,16 +267,7 @@ const Image& GroupBaker::key(const Mesh& key, Image texture) {
   if (texture.width == w && texture.height == h) {
     last_ = std::move(texture);
   } else {  // another atlas size: the key's own texture resampled (its UVs index it as they are)
-    Image scaled(w, h);
-    parallel_for(static_cast<std::size_t>(h), [&](std::size_t b, std::size_t e) {
-      for (std::size_t y = b; y < e; ++y) {
-        for (int x = 0; x < w; ++x) {
-          const Vec2 uv((x + 0.5) / w, 1.0 - (static_cast<double>(y) + 0.5) / h);
-          scaled.set(x, static_cast<int>(y), to_rgb(sample_bilinear(texture, uv)));
-        }
-      }
-    });
-    last_ = std::move(scaled);
+    last_ = resample_bilinear(texture, w, h);
   }
   // The gutter as every baked frame has it: the group's pictures then differ
   // only where the colours do (a video codec codes the difference).

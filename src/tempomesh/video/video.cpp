@@ -33,6 +33,19 @@ std::optional<VideoCodec> video_codec_from_id(std::uint32_t id) {
   return std::nullopt;
 }
 
+namespace {
+
+/// The first level of `levels` (largest picture area, level; increasing) that
+/// holds `area`; the last one beyond them all.
+template <std::size_t N>
+int level_for(double area, const std::pair<double, int> (&levels)[N]) {
+  for (const auto& [max_area, level] : levels)
+    if (area <= max_area) return level;
+  return levels[N - 1].second;
+}
+
+}  // namespace
+
 std::string webcodecs_codec_string(VideoCodec codec, int width, int height) {
   // The level from the picture size alone (the track's rates are far below every level's limit).
   const double area = static_cast<double>(width) * height;
@@ -40,25 +53,13 @@ std::string webcodecs_codec_string(VideoCodec codec, int width, int height) {
     // AV1 Annex A: seq_level_idx 0 (2.0), 1 (2.1), 4 (3.0), 5 (3.1), 8 (4.0), 12 (5.0), 16 (6.0).
     static constexpr std::pair<double, int> kLevels[] = {
         {147456, 0}, {278784, 1}, {665856, 4}, {1065024, 5}, {2359296, 8}, {8912896, 12}, {35651584, 16}};
-    int level = 16;
-    for (const auto& [max_area, idx] : kLevels)
-      if (area <= max_area) {
-        level = idx;
-        break;
-      }
-    return fmt::format("av01.0.{:02d}M.08", level);
+    return fmt::format("av01.0.{:02d}M.08", level_for(area, kLevels));
   }
   // VP9 levels 1 .. 6 by picture size (the WebM project's level table).
   static constexpr std::pair<double, int> kLevels[] = {{36864, 10},   {73728, 11},   {122880, 20},
                                                        {245760, 21},  {552960, 30},  {983040, 31},
                                                        {2228224, 40}, {8912896, 50}, {35651584, 60}};
-  int level = 60;
-  for (const auto& [max_area, idx] : kLevels)
-    if (area <= max_area) {
-      level = idx;
-      break;
-    }
-  return fmt::format("vp09.00.{:02d}.08", level);
+  return fmt::format("vp09.00.{:02d}.08", level_for(area, kLevels));
 }
 
 // --- colour ---------------------------------------------------------------
@@ -70,9 +71,13 @@ constexpr double kR = 0.2126, kG = 0.7152, kB = 0.0722, kCb = 1.8556, kCr = 1.57
 
 std::uint8_t clamp8(double v) { return static_cast<std::uint8_t>(std::clamp(std::lround(v), 0L, 255L)); }
 
+bool valid_size(int width, int height) {
+  return width >= kMinVideoSide && height >= kMinVideoSide && width <= kMaxVideoSide &&
+         height <= kMaxVideoSide && width % 2 == 0 && height % 2 == 0;
+}
+
 void check_size(int width, int height, const char* what) {
-  if (width < kMinVideoSide || height < kMinVideoSide || width > kMaxVideoSide || height > kMaxVideoSide ||
-      width % 2 != 0 || height % 2 != 0)
+  if (!valid_size(width, height))
     throw Error(fmt::format("{}: a texture video picture of {}x{} texels; each side must be even and {}..{}",
                             what, width, height, kMinVideoSide, kMaxVideoSide));
 }
@@ -467,8 +472,7 @@ VideoGroupDecoder::VideoGroupDecoder(VideoCodec codec, int width, int height, in
   impl_->codec = codec;
   impl_->width = width;
   impl_->height = height;
-  if (width < kMinVideoSide || height < kMinVideoSide || width > kMaxVideoSide || height > kMaxVideoSide ||
-      width % 2 != 0 || height % 2 != 0)
+  if (!valid_size(width, height))
     throw DecodeError(fmt::format("texture video: a track of {}x{} texels (each side even, {}..{})", width,
                                   height, kMinVideoSide, kMaxVideoSide));
   const int n = threads > 0 ? threads : static_cast<int>(thread_count());
