@@ -32,3 +32,6 @@ target_link_libraries(parallel_bench PRIVATE tempomesh::core benchmark::benchmar
 
 add_executable(texture_video texture_video.cpp)
 target_link_libraries(texture_video PRIVATE tempomesh::video tempomesh::io fmt::fmt tempomesh_options)
+
+add_executable(bake bake.cpp)
+target_link_libraries(bake PRIVATE tempomesh::texture tempomesh::io fmt::fmt tempomesh_options)

@@ -79,7 +79,7 @@ void run_track(TrackArgs& args) {
       const std::filesystem::path png = texture_folder / texture_file_name(i);
       BakeReport report;
       const Image& out = t.key ? baker.key(t.mesh, std::move(texture))
-                               : baker.frame(t.mesh.positions, frame, texture, &report);
+                               : baker.frame(t.mesh.positions, frame, texture, &report, t.frame_bvh.get());
       outputs.write(png, encode_png(out));
       t.mesh.texture_path = png.string();
       texture_report = {{"file", png.string()},
@@ -88,7 +88,7 @@ void run_track(TrackArgs& args) {
         texture_report["transferred"] = report.transferred;
         texture_report["kept"] = report.kept;
         texture_report["seconds"] = report.seconds;
-        texture_report["affine_faces"] = report.affine_faces;
+        texture_report["searched"] = report.searched;
         bake_seconds += report.seconds;
         ++baked;
       }

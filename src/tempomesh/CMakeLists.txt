@@ -48,6 +48,7 @@ target_include_directories(tempomesh_sample PRIVATE ${STB_INCLUDE_DIR})
 # (TriangleBvh), nearest points (PointTree), surface sampling, C2M distances.
 tempomesh_stage(spatial
   SOURCES spatial/bvh.cpp spatial/sampling.cpp spatial/point_tree.cpp spatial/distance.cpp
+    spatial/walk.cpp
   PUBLIC tempomesh::core
   PRIVATE fmt::fmt Threads::Threads)
 target_include_directories(tempomesh_spatial PRIVATE ${NANOFLANN_INCLUDE_DIR})

@@ -3,7 +3,10 @@
 #include "tempomesh/core/error.h"
 
 #include <gtest/gtest.h>
+
 #include <stb_image_write.h>
+#include <cmath>
+#include <random>
 
 #include <string>
 
@@ -61,6 +64,25 @@ TEST(Image, BilinearHitsTexelCentresAndBlendsBetween) {
   // Outside [0, 1]: the edge texels.
   EXPECT_TRUE(sample_bilinear(im, {-3.0, 9.0}).isApprox(Vec3(0, 0, 0)));
   EXPECT_TRUE(sample_bilinear(im, {2.0, -1.0}).isApprox(Vec3(100, 200, 40)));
+}
+
+TEST(Image, SinglePrecisionBilinearIsWithinOneLevelOfTheDoubleOne) {
+  Image im(37, 23);  // odd sizes: the last row and column have no right or lower neighbour
+  std::mt19937 rng(9);
+  std::uniform_int_distribution<int> level(0, 255);
+  for (std::uint8_t& b : im.rgb) b = static_cast<std::uint8_t>(level(rng));
+  std::uniform_real_distribution<double> uv(-0.1, 1.1);
+  int exact = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const Vec2 at(uv(rng), uv(rng));
+    const Rgb fast = sample_bilinear_rgb(im, at), slow = to_rgb(sample_bilinear(im, at));
+    for (std::size_t c = 0; c < 3; ++c) ASSERT_LE(std::abs(int{fast[c]} - int{slow[c]}), 1) << at.transpose();
+    exact += fast == slow;
+  }
+  EXPECT_GT(exact, 19000);  // rounding differs only at half levels
+  EXPECT_EQ(sample_bilinear_rgb(im, {0.0, 1.0}), im.at(0, 0));
+  EXPECT_EQ(sample_bilinear_rgb(Image{}, {0.5, 0.5}), (Rgb{0, 0, 0}));
+  EXPECT_EQ(sample_bilinear_rgb(im, {std::nan(""), 0.5}), (Rgb{0, 0, 0}));
 }
 
 /// CRC-32 as PNG chunks use it (ISO 3309).

@@ -3,6 +3,7 @@
 #include "tempomesh/spatial/distance.h"
 #include "tempomesh/spatial/point_tree.h"
 #include "tempomesh/spatial/sampling.h"
+#include "tempomesh/spatial/walk.h"
 
 #include "support/shapes.h"
 
@@ -64,6 +65,58 @@ TEST(TriangleBvh, EmptyMesh) {
   const TriangleBvh bvh(Mesh{});
   EXPECT_EQ(bvh.face_count(), 0u);
   EXPECT_TRUE(std::isinf(bvh.closest(Vec3::Zero()).distance));
+}
+
+TEST(FaceWalker, ReachesTheNearestPointOfAConvexSurface) {
+  Mesh m = test::icosphere(3, 2.0);
+  // An ellipsoid: seen from outside a convex surface, every local minimum of the distance is the
+  // nearest point (from inside, each face nearby is one).
+  for (Vec3& p : m.positions) p.x() *= 1.7;
+  const TriangleBvh bvh(m);
+  const FaceWalker walker(m);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::uniform_int_distribution<std::uint32_t> face(0, static_cast<std::uint32_t>(m.faces.size() - 1));
+  int interior = 0;
+  for (int i = 0; i < 300; ++i) {
+    const Vec3 dir = Vec3(u(rng), u(rng), u(rng)).normalized();
+    const bool outside = i % 2 == 0;
+    const Vec3 p =
+        Vec3(1.7, 1.0, 1.0).cwiseProduct(dir) * 2.0 * (1.0 + (outside ? 0.05 : -0.05) * std::abs(u(rng)));
+    const ClosestPoint exact = bvh.closest(p);
+    ClosestPoint walked;  // from anywhere outside; inside from the face the tree found
+    const std::uint32_t start = outside ? face(rng) : exact.face;
+    ASSERT_TRUE(walker.walk(p, start, walked, 1000));
+    EXPECT_NEAR(walked.distance, exact.distance, 1e-9);
+    EXPECT_LT((walked.point - exact.point).norm(), 1e-6);
+    EXPECT_NEAR(walked.barycentric.sum(), 1.0, 1e-12);
+    interior += walked.barycentric.minCoeff() > 0;
+  }
+  EXPECT_GT(interior, 200);  // most points project inside a face; the others end on its edges
+}
+
+TEST(FaceWalker, StopsAtALocalMinimumAndRefusesWhatItCannotWalk) {
+  // Two parallel squares (1 apart), each of two triangles, sharing no vertex: a walk stays on the
+  // sheet it starts on, however near the other.
+  Mesh m;
+  m.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+  m.faces = {{0, 1, 2}, {0, 2, 3}, {4, 6, 5}, {4, 7, 6}};
+  const FaceWalker walker(m);
+  const Vec3 p(0.7, 0.2, 0.9);  // 0.1 from the upper square, 0.9 from the lower
+  ClosestPoint c;
+  ASSERT_TRUE(walker.walk(p, 1, c));
+  EXPECT_NEAR(c.distance, 0.9, 1e-12);  // the lower sheet's nearest point, reached from its other triangle
+  EXPECT_EQ(c.face, 0u);
+  ASSERT_TRUE(walker.walk(p, 3, c));
+  EXPECT_NEAR(c.distance, 0.1, 1e-12);
+  EXPECT_EQ(c.face, 2u);
+  EXPECT_FALSE(walker.walk(p, 1, c, /*max_steps=*/0));  // it would have to move
+  EXPECT_TRUE(walker.walk(p, 0, c, /*max_steps=*/0));   // already there
+  EXPECT_FALSE(walker.walk(p, 4, c));                   // no such face
+  // A face with a corner out of range is never a start.
+  Mesh bad = m;
+  bad.faces.push_back({0, 1, 99});
+  EXPECT_FALSE(FaceWalker(bad).walk(p, 4, c));
 }
 
 TEST(Stats, KnownValues) {

@@ -200,7 +200,7 @@ TEST(Bake, CarriesTheFramesTextureOntoAnotherLayoutExactly) {
   EXPECT_GT(psnr, 40.0);  // the target before video coding; measured 58.8 dB
 }
 
-TEST(Bake, PerFaceMapsAgreeWithTheExactLookUpOnAnotherTriangulation) {
+TEST(Bake, TheWalkFindsWhatTheTreeFindsOnAnotherTriangulation) {
   // The frame: a finer sphere (1280 faces) with a cube-map atlas of six
   // charts; the key: the coarser one (320 faces) under the mirrored layout of
   // one chart per face. Each key texel's truth is the field at its nearest
@@ -212,23 +212,27 @@ TEST(Bake, PerFaceMapsAgreeWithTheExactLookUpOnAnotherTriangulation) {
   atlas(key, size, true, true);
   const TriangleBvh bvh(frame);
   double psnr[2];
-  std::size_t affine[2];
+  Image baked[2];
+  BakeReport report[2];
   for (const bool exact : {false, true}) {
     BakeOptions o;
     o.exact = exact;
     const KeyAtlas a(key, size, size, o);
-    BakeReport report;
-    const Image baked = a.bake(key.positions, frame, bvh, texture, nullptr, &report);
-    EXPECT_EQ(report.kept, 0u);
+    baked[exact] = a.bake(key.positions, frame, bvh, texture, nullptr, &report[exact]);
+    EXPECT_EQ(report[exact].kept, 0u);
     std::size_t count = 0;
-    psnr[exact] = psnr_against_field(key, baked, size, count, &bvh);
-    affine[exact] = report.affine_faces;
+    psnr[exact] = psnr_against_field(key, baked[exact], size, count, &bvh);
   }
-  EXPECT_EQ(affine[1], 0u);
-  EXPECT_GT(affine[0], 0u);
-  EXPECT_GT(psnr[0], 40.0);
+  EXPECT_EQ(report[1].searched, report[1].covered);
+  // On a convex surface the walk's local minimum is the nearest point: no texel needs the tree.
+  EXPECT_EQ(report[0].searched, 0u);
   EXPECT_GT(psnr[1], 40.0);
-  EXPECT_GT(psnr[0], psnr[1] - 1.0) << "per-face maps " << psnr[0] << " dB, exact " << psnr[1] << " dB";
+  // The same points up to rounding at the frame's edges (either face's UV there).
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < baked[0].rgb.size(); ++i)
+    differ += std::abs(int{baked[0].rgb[i]} - int{baked[1].rgb[i]}) > 1;
+  EXPECT_LT(differ, baked[0].rgb.size() / 10000) << "walk " << psnr[0] << " dB, tree " << psnr[1] << " dB";
+  EXPECT_NEAR(psnr[0], psnr[1], 0.05);
 }
 
 TEST(Bake, TexelsTheFrameDoesNotShowKeepThePreviousColour) {
@@ -263,7 +267,7 @@ TEST(Bake, TexelsTheFrameDoesNotShowKeepThePreviousColour) {
   EXPECT_EQ(report.kept, 0u);
 }
 
-TEST(Bake, TheGutterCopiesTheNearestChartTexel) {
+TEST(Bake, TheGutterIsTheMeanOfTheChartTexelsBesideIt) {
   const Scene s;
   BakeOptions o;
   o.gutter = 8;
@@ -272,28 +276,26 @@ TEST(Bake, TheGutterCopiesTheNearestChartTexel) {
   BakeReport report;
   const Image baked = atlas.bake(s.key.positions, s.frame, bvh, s.texture, nullptr, &report);
   EXPECT_GT(report.gutter, 0u);
-  // Every texel beside a chart but outside every chart shows one of its chart neighbours' colours.
+  // Every texel beside a chart but outside every chart shows the mean of its chart neighbours' colours.
   const KeyAtlas none(s.key, s.size, s.size, BakeOptions{0, 0, 0});
   Image charts = none.bake(s.key.positions, s.frame, bvh, s.texture);
-  std::vector<std::uint8_t> covered(static_cast<std::size_t>(s.size) * s.size, 0);
-  for (int y = 0; y < s.size; ++y)
-    for (int x = 0; x < s.size; ++x)
-      covered[static_cast<std::size_t>(y * s.size + x)] =
-          baked.at(x, y) == charts.at(x, y) && charts.at(x, y) != Rgb{0, 0, 0};
   std::size_t checked = 0, matched = 0;
   for (int y = 1; y + 1 < s.size; ++y) {
     for (int x = 1; x + 1 < s.size; ++x) {
       if (charts.at(x, y) != Rgb{0, 0, 0}) continue;  // a chart texel (the field is never black)
-      bool beside = false, same = false;
+      int sum[3] = {0, 0, 0}, count = 0;
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
           const Rgb n = charts.at(x + dx, y + dy);
           if (n == Rgb{0, 0, 0}) continue;
-          beside = true;
-          same = same || n == baked.at(x, y);
+          for (int c = 0; c < 3; ++c) sum[c] += n[static_cast<std::size_t>(c)];
+          ++count;
         }
-      if (!beside) continue;
+      if (count == 0) continue;
       ++checked;
+      bool same = true;
+      for (int c = 0; c < 3; ++c)
+        same = same && baked.at(x, y)[static_cast<std::size_t>(c)] == (sum[c] + count / 2) / count;
       matched += same;
     }
   }
@@ -318,6 +320,17 @@ TEST(Bake, BadInputIsRefused) {
   EXPECT_THROW((void)atlas.bake(s.key.positions, s.frame, bvh, s.texture, &wrong), MeshError);
   EXPECT_THROW((void)atlas.bake(s.key.positions, s.frame, bvh, Image()), MeshError);
   EXPECT_THROW((void)atlas.bake(s.key.positions, bare, bvh, s.texture), MeshError);
+  // A group baker handed a tree of another mesh, or a frame before any key.
+  GroupBaker baker;
+  EXPECT_THROW((void)baker.frame(s.key.positions, s.frame, s.texture), MeshError);
+  (void)baker.key(s.key, s.texture);
+  const TriangleBvh other(test::icosphere(1));
+  ASSERT_NE(test::icosphere(1).faces.size(), s.frame.faces.size());
+  EXPECT_THROW((void)baker.frame(s.key.positions, s.frame, s.texture, nullptr, &other), MeshError);
+  // With the frame's own tree, the same picture as with the one it builds.
+  const Image own = baker.frame(s.key.positions, s.frame, s.texture);
+  (void)baker.key(s.key, s.texture);
+  EXPECT_EQ(baker.frame(s.key.positions, s.frame, s.texture, nullptr, &bvh).rgb, own.rgb);
 }
 
 }  // namespace

@@ -25,6 +25,27 @@ Vec3 sample_bilinear(const Image& image, const Vec2& uv) {
          fy * ((1 - fx) * texel(x0, y1) + fx * texel(x1, y1));
 }
 
+Rgb sample_bilinear_rgb(const Image& image, const Vec2& uv) {
+  if (image.empty()) return {0, 0, 0};
+  const float x = std::clamp(static_cast<float>(uv.x()) * static_cast<float>(image.width) - 0.5f, 0.0f,
+                             static_cast<float>(image.width - 1));
+  const float y = std::clamp((1.0f - static_cast<float>(uv.y())) * static_cast<float>(image.height) - 0.5f,
+                             0.0f, static_cast<float>(image.height - 1));
+  if (!std::isfinite(x) || !std::isfinite(y)) return {0, 0, 0};
+  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+  const std::size_t dx = x0 + 1 < image.width ? 3 : 0;
+  const std::size_t dy = y0 + 1 < image.height ? 3 * static_cast<std::size_t>(image.width) : 0;
+  const float fx = x - static_cast<float>(x0), fy = y - static_cast<float>(y0);
+  const float w00 = (1 - fx) * (1 - fy), w10 = fx * (1 - fy), w01 = (1 - fx) * fy, w11 = fx * fy;
+  const std::uint8_t* p = image.rgb.data() + image.offset(x0, y0);
+  Rgb out{};
+  for (std::size_t k = 0; k < 3; ++k) {
+    const float v = w00 * p[k] + w10 * p[dx + k] + w01 * p[dy + k] + w11 * p[dx + dy + k];
+    out[k] = static_cast<std::uint8_t>(std::min(v + 0.5f, 255.0f));
+  }
+  return out;
+}
+
 Image resample_bilinear(const Image& image, int width, int height) {
   Image out(width, height);
   parallel_for(static_cast<std::size_t>(height), [&](std::size_t b, std::size_t e) {

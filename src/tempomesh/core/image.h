@@ -41,6 +41,10 @@ struct Image {
 /// Texel (x, y) has its centre at u = (x + 1/2) / width, v = 1 - (y + 1/2) / height.
 Vec3 sample_bilinear(const Image& image, const Vec2& uv);
 
+/// The same rounded to 8 bits, in single precision (within one level of
+/// `to_rgb(sample_bilinear(...))`; several times faster, for re-baking every texel).
+Rgb sample_bilinear_rgb(const Image& image, const Vec2& uv);
+
 /// `image` resampled to `width` x `height`: each new texel centre's bilinear
 /// sample (a 2x reduction averages 2 x 2 texels). Parallel over rows.
 Image resample_bilinear(const Image& image, int width, int height);

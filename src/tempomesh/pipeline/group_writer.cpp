@@ -88,6 +88,7 @@ std::vector<WrittenFrame> GroupWriter::push(const TrackedFrame& t, const Mesh* c
     if (texture_) {
       captured_.push_back(*captured);
       captured_textures_.push_back(std::move(texture));
+      captured_trees_.push_back(t.frame_bvh);  // the tracker's, on the same frame (or null)
     }
   }
   return out;
@@ -107,7 +108,8 @@ std::vector<WrittenFrame> GroupWriter::flush() {
       // Baked at the decoded positions: the texture fits what the decoder shows.
       const Mesh decoded = writer_.decoded_mesh();
       WrittenTexture& w = texture[k + 1];
-      pictures.push_back(baker_->frame(decoded.positions, captured_[k], captured_textures_[k], &w.bake));
+      pictures.push_back(baker_->frame(decoded.positions, captured_[k], captured_textures_[k], &w.bake,
+                                       captured_trees_[k].get()));
       w.bake_seconds = w.bake.seconds;
     }
   }
@@ -125,6 +127,7 @@ std::vector<WrittenFrame> GroupWriter::flush() {
     for (WrittenTexture& w : texture) textures_.push_back(w);
     captured_.clear();
     captured_textures_.clear();
+    captured_trees_.clear();
     key_written_.reset();
   }
   positions_.clear();

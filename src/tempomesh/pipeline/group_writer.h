@@ -57,7 +57,8 @@ class GroupWriter {
   /// Takes the next tracked frame; returns the frames this call wrote (a key
   /// frame writes the previous group, then itself). With a texture track,
   /// `captured` is the input frame and `texture` its own image; a key frame
-  /// is returned with the rest of its group.
+  /// is returned with the rest of its group. The frame's tree (`TrackedFrame::frame_bvh`) is kept
+  /// for re-baking it at the group's end.
   std::vector<WrittenFrame> push(const TrackedFrame& frame, const Mesh* captured = nullptr,
                                  Image texture = {});
   /// With a texture track: what it did with each frame written so far, by frame number.
@@ -83,6 +84,7 @@ class GroupWriter {
   Image key_picture_;
   std::vector<Mesh> captured_;
   std::vector<Image> captured_textures_;
+  std::vector<std::shared_ptr<const TriangleBvh>> captured_trees_;
   std::vector<WrittenTexture> textures_;
 };
 

@@ -3,15 +3,17 @@
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/geometry.h"
 #include "tempomesh/core/parallel.h"
-#include "tempomesh/core/topology.h"
 #include "tempomesh/spatial/bvh.h"
+#include "tempomesh/spatial/walk.h"
 
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <numbers>
+#include <optional>
 
 namespace tempomesh {
 
@@ -27,8 +29,9 @@ struct KeyAtlas::State {
     float b1, b2;  // b0 = 1 - b1 - b2
   };
   std::vector<Texel> texels;
-  // The gutter in fill order: each texel copies one already filled (breadth first from the charts).
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> gutter;
+  // The gutter ring by ring from the charts: texel gutter[k] takes the mean of the texels
+  // gutter_from[gutter_first[k] .. gutter_first[k + 1]), its 8-neighbours in the charts or earlier rings.
+  std::vector<std::uint32_t> gutter, gutter_first, gutter_from;
 };
 
 namespace {
@@ -94,29 +97,44 @@ KeyAtlas::KeyAtlas(const Mesh& key, int width, int height, const BakeOptions& op
     if (owner[i] != UINT32_MAX)
       s.texels.push_back({static_cast<std::uint32_t>(i), owner[i], weights[i][0], weights[i][1]});
   }
-  // The gutter: breadth first from the chart texels, options.gutter rings.
-  std::vector<std::uint8_t> filled(n, 0);
+  // The gutter: options.gutter rings around the charts (8-neighbour steps), each texel the mean of its
+  // neighbours filled before its ring (whatever order the charts' texels come in).
+  constexpr std::uint8_t kEmpty = 255;
+  std::vector<std::uint8_t> ring_of(n, kEmpty);  // 0: a chart texel, r: the gutter's r-th ring
   std::vector<std::uint32_t> ring;
   for (const State::Texel& t : s.texels) {
-    filled[t.index] = 1;
+    ring_of[t.index] = 0;
     ring.push_back(t.index);
   }
-  for (int r = 0; r < options.gutter && !ring.empty(); ++r) {
+  auto neighbours = [&](std::uint32_t i, auto&& fn) {
+    const int x = static_cast<int>(i % static_cast<std::uint32_t>(width)),
+              y = static_cast<int>(i / static_cast<std::uint32_t>(width));
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int nx = x + dx, ny = y + dy;
+        if ((dx || dy) && nx >= 0 && ny >= 0 && nx < width && ny < height)
+          fn(static_cast<std::uint32_t>(ny * width + nx));
+      }
+    }
+  };
+  s.gutter_first.push_back(0);
+  const int rings = std::clamp(options.gutter, 0, 254);
+  for (int r = 1; r <= rings && !ring.empty(); ++r) {
     std::vector<std::uint32_t> next;
     for (const std::uint32_t i : ring) {
-      const int x = static_cast<int>(i % static_cast<std::uint32_t>(width)),
-                y = static_cast<int>(i / static_cast<std::uint32_t>(width));
-      for (int dy = -1; dy <= 1; ++dy) {
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int nx = x + dx, ny = y + dy;
-          if (nx < 0 || ny < 0 || nx >= width || ny >= height) continue;
-          const auto j = static_cast<std::uint32_t>(ny * width + nx);
-          if (filled[j]) continue;
-          filled[j] = 1;
-          s.gutter.emplace_back(j, i);
-          next.push_back(j);
-        }
-      }
+      neighbours(i, [&](std::uint32_t j) {
+        if (ring_of[j] != kEmpty) return;
+        ring_of[j] = static_cast<std::uint8_t>(r);
+        next.push_back(j);
+      });
+    }
+    std::sort(next.begin(), next.end());
+    for (const std::uint32_t j : next) {
+      neighbours(j, [&](std::uint32_t k) {
+        if (ring_of[k] < r) s.gutter_from.push_back(k);
+      });
+      s.gutter.push_back(j);
+      s.gutter_first.push_back(static_cast<std::uint32_t>(s.gutter_from.size()));
     }
     ring = std::move(next);
   }
@@ -134,9 +152,17 @@ void KeyAtlas::fill_gutter(Image& image) const {
   if (image.width != s_->width || image.height != s_->height)
     throw MeshError(fmt::format("bake: image of {} x {} for an atlas of {} x {}", image.width, image.height,
                                 s_->width, s_->height));
-  for (const auto& [to, from] : s_->gutter) {
-    std::copy_n(image.rgb.begin() + 3 * static_cast<std::ptrdiff_t>(from), 3,
-                image.rgb.begin() + 3 * static_cast<std::ptrdiff_t>(to));
+  const State& s = *s_;
+  for (std::size_t k = 0; k < s.gutter.size(); ++k) {
+    const std::uint32_t b = s.gutter_first[k], e = s.gutter_first[k + 1];
+    unsigned sum[3] = {0, 0, 0};
+    for (std::uint32_t i = b; i < e; ++i) {
+      const std::uint8_t* from = image.rgb.data() + 3 * static_cast<std::size_t>(s.gutter_from[i]);
+      for (int c = 0; c < 3; ++c) sum[c] += from[c];
+    }
+    std::uint8_t* to = image.rgb.data() + 3 * static_cast<std::size_t>(s.gutter[k]);
+    const unsigned count = e - b;  // at least 1: a ring's texel has a neighbour in the ring before
+    for (int c = 0; c < 3; ++c) to[c] = static_cast<std::uint8_t>((sum[c] + count / 2) / count);
   }
 }
 
@@ -157,103 +183,76 @@ Image KeyAtlas::bake(const std::vector<Vec3>& positions, const Mesh& frame, cons
   Image out(s.width, s.height);
   if (previous) out.rgb = previous->rgb;
   const std::vector<Vec3> frame_normal = face_normals(frame);  // unit (zero where degenerate)
-  const std::vector<std::uint32_t> face_chart = face_uv_charts(frame);
+  const FaceWalker walker(frame);
 
-  // One look-up: the nearest frame point to p, whether it passes the checks against the key face's
-  // normal n0, and its UV in the frame's atlas.
-  auto look_up = [&](const Vec3& p, const Vec3& n0, std::uint32_t hint, ClosestPoint& c, Vec2& uv) {
-    c = frame_bvh.closest(p, hint);
+  // Whether the frame point `c` passes the checks against the key face's normal n0; its UV then.
+  auto accept = [&](const ClosestPoint& c, const Vec3& n0, Vec2& uv) {
     const Vec3& n1 = frame_normal[c.face];
+    // n0 and n1 unit, or zero where degenerate (which passes: no direction to compare)
     if (c.distance > s.max_distance ||
-        (s.cos_max_angle > -2.0 && !(n0.dot(n1) >= s.cos_max_angle * n0.norm() * n1.norm())))
+        (s.cos_max_angle > -2.0 && !(n0.dot(n1) >= s.cos_max_angle * n0.squaredNorm() * n1.squaredNorm())))
       return false;
     const Tri& u = frame.uv_faces[c.face];
     uv = c.barycentric[0] * frame.uvs[u[0]] + c.barycentric[1] * frame.uvs[u[1]] +
          c.barycentric[2] * frame.uvs[u[2]];
     return true;
   };
-  // Per key face: three samples 4/5 of the way from its centre to its corners. Where all three pass and
-  // land in one chart of the frame, and the centre looked up lands within `map_tolerance` of where their
-  // map puts it, the frame's UV is taken as affine across the face (the map through the samples,
-  // extended to the corners); elsewhere (a face across the frame's seams, a part the frame
-  // does not show) every texel is looked up on its own.
-  constexpr double kSpread = 0.8;
-  struct FaceMap {
-    Vec2 corner_uv[3];
-    Vec3 normal;
-    std::uint32_t hint = UINT32_MAX;
-    bool affine = false;
-  };
-  std::vector<FaceMap> maps(s.faces.size());
+  // Per key face: its unit normal in the frame, and the frame face nearest to its centre (from the
+  // tree, with the last face's as a first guess), where the walks of its texels start. (Walks from
+  // the key's vertices' nearest faces to the centres instead: 0.3 dB lower on Liam, for 10 % less time.)
+  std::vector<Vec3> key_normal(s.faces.size());
+  std::vector<std::uint32_t> face_start(s.faces.size());
   parallel_for(s.faces.size(), [&](std::size_t b, std::size_t e) {
     std::uint32_t last = UINT32_MAX;
     for (std::size_t f = b; f < e; ++f) {
       const Tri& t = s.faces[f];
-      FaceMap& m = maps[f];
-      m.normal = (positions[t[1]] - positions[t[0]]).cross(positions[t[2]] - positions[t[0]]);
-      const Vec3 centre = (positions[t[0]] + positions[t[1]] + positions[t[2]]) / 3.0;
-      Vec2 uv[3];
-      bool ok = !s.options.exact;
-      std::uint32_t first_chart = 0;
-      for (int k = 0; k < 3 && (ok || k == 0); ++k) {
-        ClosestPoint c;
-        const bool pass = look_up(centre + kSpread * (positions[t[static_cast<std::size_t>(k)]] - centre),
-                                  m.normal, last, c, uv[k]);
-        last = c.face;
-        if (k == 0) {
-          m.hint = c.face;
-          first_chart = face_chart[c.face];
-        }
-        ok = ok && pass && face_chart[c.face] == first_chart;
-      }
-      if (!ok) continue;
-      const Vec2 mid = (uv[0] + uv[1] + uv[2]) / 3.0;
-      // The check of the map: the centre looked up lands where the map puts it.
-      ClosestPoint c;
-      Vec2 at_centre;
-      if (!look_up(centre, m.normal, last, c, at_centre) || face_chart[c.face] != first_chart ||
-          std::abs(at_centre.x() - mid.x()) * s.width > s.options.map_tolerance ||
-          std::abs(at_centre.y() - mid.y()) * s.height > s.options.map_tolerance)
-        continue;
-      for (int k = 0; k < 3; ++k) m.corner_uv[k] = mid + (uv[k] - mid) / kSpread;
-      m.affine = true;
+      const Vec3 n = (positions[t[1]] - positions[t[0]]).cross(positions[t[2]] - positions[t[0]]);
+      const double length = n.norm();
+      key_normal[f] = length > 0 ? Vec3(n / length) : Vec3::Zero();
+      last = face_start[f] =
+          frame_bvh.closest((positions[t[0]] + positions[t[1]] + positions[t[2]]) / 3.0, last).face;
     }
   });
+  // Per texel: its point on the deformed key; its nearest frame point by a walk from its key face's
+  // start (not from where the last texel's walk ended: walks that start where others ended drift into
+  // the small dents of a captured surface, 0.2 dB on Liam); a point the walk cannot place, or whose
+  // place fails the checks, is looked up in the tree (the exact answer; only that one can refuse it).
   std::vector<std::uint8_t> kept(s.texels.size(), 0);
+  std::atomic<std::size_t> searched_total{0};
   parallel_for(
       s.texels.size(),
       [&](std::size_t b, std::size_t e) {
+        std::size_t searched = 0;
         for (std::size_t i = b; i < e; ++i) {
           const State::Texel& t = s.texels[i];
-          const FaceMap& m = maps[t.face];
+          const Tri& f = s.faces[t.face];
           const double b1 = t.b1, b2 = t.b2, b0 = 1.0 - b1 - b2;
+          const std::uint32_t from = face_start[t.face];
+          const Vec3& normal = key_normal[t.face];
+          const Vec3 p = b0 * positions[f[0]] + b1 * positions[f[1]] + b2 * positions[f[2]];
+          ClosestPoint c;
           Vec2 uv;
-          if (m.affine) {
-            uv = b0 * m.corner_uv[0] + b1 * m.corner_uv[1] + b2 * m.corner_uv[2];
-          } else {
-            const Tri& f = s.faces[t.face];
-            ClosestPoint c;
-            if (!look_up(b0 * positions[f[0]] + b1 * positions[f[1]] + b2 * positions[f[2]], m.normal, m.hint,
-                         c, uv)) {
+          if (s.options.exact || !walker.walk(p, from, c) || !accept(c, normal, uv)) {
+            ++searched;
+            c = frame_bvh.closest(p, from);
+            if (!accept(c, normal, uv)) {
               kept[i] = 1;
               continue;
             }
           }
-          const Rgb rgb = to_rgb(sample_bilinear(texture, uv));
+          const Rgb rgb = sample_bilinear_rgb(texture, uv);
           std::copy(rgb.begin(), rgb.end(), out.rgb.begin() + 3 * static_cast<std::ptrdiff_t>(t.index));
         }
+        searched_total += searched;
       },
       4096);
-  if (report) {
-    report->affine_faces = static_cast<std::size_t>(
-        std::count_if(maps.begin(), maps.end(), [](const FaceMap& m) { return m.affine; }));
-  }
   fill_gutter(out);
   if (report) {
     report->covered = s.texels.size();
     report->kept = static_cast<std::size_t>(std::count(kept.begin(), kept.end(), 1));
     report->transferred = report->covered - report->kept;
     report->gutter = s.gutter.size();
+    report->searched = searched_total.load();
     report->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
   return out;
@@ -276,10 +275,18 @@ const Image& GroupBaker::key(const Mesh& key, Image texture) {
 }
 
 const Image& GroupBaker::frame(const std::vector<Vec3>& positions, const Mesh& frame, const Image& texture,
-                               BakeReport* report) {
+                               BakeReport* report, const TriangleBvh* frame_bvh) {
   if (!atlas_) throw MeshError("bake: a tracked frame before any key frame");
-  const TriangleBvh bvh(frame, /*signs=*/false);
-  last_ = atlas_->bake(positions, frame, bvh, texture, &last_, report);
+  const auto start = std::chrono::steady_clock::now();
+  std::optional<TriangleBvh> own;
+  if (!frame_bvh) frame_bvh = &own.emplace(frame, /*signs=*/false);
+  if (frame_bvh->face_count() != frame.faces.size())
+    throw MeshError(fmt::format("bake: a tree of {} faces for a frame of {}", frame_bvh->face_count(),
+                                frame.faces.size()));
+  last_ = atlas_->bake(positions, frame, *frame_bvh, texture, &last_, report);
+  // The report's time includes the tree when this call built it.
+  if (report)
+    report->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return last_;
 }
 

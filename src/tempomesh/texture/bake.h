@@ -17,9 +17,10 @@ class TriangleBvh;
 struct BakeOptions {
   /// Atlas size in texels; 0 takes the size of the texture baked from.
   int width = 0, height = 0;
-  /// Texels this far outside the charts (8-neighbour steps) take the colour of
-  /// the nearest chart texel, so that mip-mapping and 4:2:0 chroma do not bleed
-  /// across seams. Default 8.
+  /// Texels this far outside the charts (8-neighbour steps, at most 254) take,
+  /// ring by ring, the mean colour of their neighbours in the charts or the
+  /// rings before, so that mip-mapping and 4:2:0 chroma do not bleed across
+  /// seams. Default 8.
   int gutter = 8;
   /// A texel whose nearest point on the frame's surface is farther than this
   /// (mesh units) shows a part the frame does not have: it keeps the previous
@@ -29,27 +30,22 @@ struct BakeOptions {
   /// this from each other (degrees): the other side of a thin part, a hand on
   /// the body. Default 60.
   double max_normal_angle = 60.0;
-  /// Look every texel up on the frame's surface. Off (default): a key face
-  /// whose three samples (4/5 of the way from its centre to its corners) pass
-  /// the checks and land in one UV chart of the frame, and whose centre looked
-  /// up lands within `map_tolerance` of where their affine map puts it, maps
-  /// its texels through that map; only the other faces' texels are looked up
-  /// one by one (`BakeReport::affine_faces` counts the first kind).
+  /// Look every texel up in the frame's tree (`TriangleBvh::closest`). Off
+  /// (default): a texel's nearest point is found by a walk over the frame's
+  /// faces from where its neighbour's (the first texel of a key face: from its
+  /// centre's nearest face) ended (spatial/walk.h), and looked up in the tree
+  /// only when the walk fails or its point fails the checks, so that only the
+  /// exact answer refuses a texel (`BakeReport::searched` counts those).
   bool exact = false;
-  /// How far (texels, along u and along v) the centre may land from the affine
-  /// map's prediction. Default 0.25; larger is faster and less exact (on Liam:
-  /// 0.25 -> 44.6 dB from the exact look-up in 0.19 s a frame, 1 -> 41.8 dB in
-  /// 0.10 s; docs/BENCHMARKS.md).
-  double map_tolerance = 0.25;
 };
 
 /// What one `bake` did, in texels.
 struct BakeReport {
-  std::size_t covered = 0;       ///< Texels inside the key's charts.
-  std::size_t transferred = 0;   ///< Of those, sampled from the frame's texture.
-  std::size_t kept = 0;          ///< Of those, too far or turned away: the previous colour kept.
-  std::size_t gutter = 0;        ///< Texels filled from the charts around them.
-  std::size_t affine_faces = 0;  ///< Key faces mapped as a whole (see `BakeOptions::exact`).
+  std::size_t covered = 0;      ///< Texels inside the key's charts.
+  std::size_t transferred = 0;  ///< Of those, sampled from the frame's texture.
+  std::size_t kept = 0;         ///< Of those, too far or turned away: the previous colour kept.
+  std::size_t gutter = 0;       ///< Texels filled from the charts around them.
+  std::size_t searched = 0;     ///< Texels looked up in the frame's tree (see `BakeOptions::exact`).
   double seconds = 0.0;
 };
 
@@ -75,7 +71,7 @@ class KeyAtlas {
   /// deformed into that frame: one point per key vertex). For each covered
   /// texel: its point on the deformed key, the nearest point on `frame`
   /// (`frame_bvh`, built on `frame`), that point's UV in the frame's atlas, a
-  /// bilinear sample there (per key face where it can, `BakeOptions::exact`). Texels the checks refuse keep
+  /// bilinear sample there (`BakeOptions::exact`). Texels the checks refuse keep
   /// `previous`'s colour (black without one); then the gutter is filled. Parallel over texels.
   [[nodiscard]] Image bake(const std::vector<Vec3>& positions, const Mesh& frame,
                            const TriangleBvh& frame_bvh, const Image& texture,
@@ -102,10 +98,12 @@ class GroupBaker {
   /// as every baked frame's is).
   const Image& key(const Mesh& key, Image texture);
   /// The texture of a tracked frame of the current group: the key deformed to
-  /// `positions`, `frame` the captured frame and `texture` its own image.
-  /// Throws MeshError before the first key.
+  /// `positions`, `frame` the captured frame and `texture` its own image;
+  /// `frame_bvh` a tree built on `frame` when the caller has one (the
+  /// tracker's, `TrackedFrame::frame_bvh`), else one is built (10 ms on a
+  /// Liam frame). Throws MeshError before the first key.
   const Image& frame(const std::vector<Vec3>& positions, const Mesh& frame, const Image& texture,
-                     BakeReport* report = nullptr);
+                     BakeReport* report = nullptr, const TriangleBvh* frame_bvh = nullptr);
 
  private:
   BakeOptions options_;

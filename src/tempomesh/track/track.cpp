@@ -112,8 +112,9 @@ TrackedFrame Tracker::push(const Mesh& frame) {
   else if (delta > d.o.key_face_delta)
     rule = KeyRule::face_delta;
   if (rule != KeyRule::none) return d.make_key(frame, index, rule);
-  const TriangleBvh bvh(frame, /*signs=*/false);
   TrackedFrame out;
+  out.frame_bvh = std::make_shared<const TriangleBvh>(frame, /*signs=*/false);
+  const TriangleBvh& bvh = *out.frame_bvh;
   std::vector<Vec3> x = d.deformer->deform(frame, bvh, &out.deform);
   const CloudToMesh c2m = cloud_to_mesh(x, bvh);
   const DistanceStats& s = c2m.stats;

@@ -8,6 +8,7 @@
 #include "tempomesh/correspond/correspond.h"
 #include "tempomesh/deform/deform.h"
 #include "tempomesh/remesh/remesh.h"
+#include "tempomesh/spatial/bvh.h"
 
 #include <memory>
 #include <string>
@@ -64,7 +65,10 @@ struct TrackedFrame {
       0;                      ///< Vertices of the deformed key farther than the error bound from the frame.
   std::size_t uncovered = 0;  ///< Vertices of the frame farther than the error bound from the deformed key.
   DeformReport deform;        ///< For deformed frames.
-  double seconds = 0.0;       ///< Remeshing or deformation, this frame.
+  /// The tree the deformation looked this frame up in (built on the input frame), for callers
+  /// that look the frame up again (re-baking its texture, texture/bake.h); null for key frames.
+  std::shared_ptr<const TriangleBvh> frame_bvh;
+  double seconds = 0.0;  ///< Remeshing or deformation, this frame.
   double remesh_seconds = 0.0;
 };
 
