@@ -7,6 +7,7 @@
 // Usage: bake TRACKED_DIR FRAMES_DIR TEXTURES_DIR --frames 1,2,3 [--uv-from-top] [--size N]
 //        [--repeats 3] [--threads N] [--out DIR (both bakes and their difference as PNG)]
 //        [--walks-only (no exact bake, for profiling)]
+#include "tempomesh/texture/bake.h"
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/image.h"
 #include "tempomesh/core/parallel.h"
@@ -14,7 +15,6 @@
 #include "tempomesh/io/io.h"
 #include "tempomesh/spatial/bvh.h"
 #include "tempomesh/spatial/walk.h"
-#include "tempomesh/texture/bake.h"
 
 #include <fmt/format.h>
 
@@ -90,8 +90,9 @@ int main(int argc, char** argv) try {
   if (dirs.size() != 3 || frames.empty())
     throw Error("usage: bake TRACKED_DIR FRAMES_DIR TEXTURES_DIR --frames 1,2,3 [--uv-from-top] [--size N]");
   fmt::print("{} threads, best of {} runs (seconds)\n", thread_count(), repeats);
-  fmt::print("| frame | tree | walker set-up | bake (walks) | bake (exact) | exact / walks | texels | searched | "
-             "walks vs exact (Y) |\n|---|---|---|---|---|---|---|---|---|\n");
+  fmt::print(
+      "| frame | tree | walker set-up | bake (walks) | bake (exact) | exact / walks | texels | searched | "
+      "walks vs exact (Y) |\n|---|---|---|---|---|---|---|---|---|\n");
   double sum_walk = 0, sum_exact = 0, sum_tree = 0;
   for (const std::size_t i : frames) {
     const Mesh tracked = read_mesh(frame_file(dirs[0], i));
@@ -118,22 +119,25 @@ int main(int argc, char** argv) try {
     if (!out_dir.empty()) {  // both bakes, and where they differ (the difference times 8, on grey)
       Image diff(w, h);
       for (std::size_t k = 0; k < diff.rgb.size(); ++k)
-        diff.rgb[k] = static_cast<std::uint8_t>(std::clamp(128 + 8 * (int{baked[0].rgb[k]} - int{baked[1].rgb[k]}), 0, 255));
-      for (const auto& [name, image] : {std::pair{"walk", &baked[0]}, {"exact", &baked[1]}, {"diff", &diff}}) {
+        diff.rgb[k] = static_cast<std::uint8_t>(
+            std::clamp(128 + 8 * (int{baked[0].rgb[k]} - int{baked[1].rgb[k]}), 0, 255));
+      for (const auto& [name, image] :
+           {std::pair{"walk", &baked[0]}, {"exact", &baked[1]}, {"diff", &diff}}) {
         const std::string png = encode_png(*image);
         std::ofstream(fs::path(out_dir) / fmt::format("{:05d}_{}.png", i, name), std::ios::binary)
             .write(png.data(), static_cast<std::streamsize>(png.size()));
       }
     }
-    fmt::print("| {} | {:.4f} | {:.4f} | {:.4f} | {:.4f} | {:.1f}x | {} | {} | {:.1f} dB |\n", i, tree, walker,
-               seconds[0], seconds[1], seconds[1] / seconds[0], report[0].covered, report[0].searched, psnr);
+    fmt::print("| {} | {:.4f} | {:.4f} | {:.4f} | {:.4f} | {:.1f}x | {} | {} | {:.1f} dB |\n", i, tree,
+               walker, seconds[0], seconds[1], seconds[1] / seconds[0], report[0].covered, report[0].searched,
+               psnr);
     sum_walk += seconds[0];
     sum_exact += seconds[1];
     sum_tree += tree;
   }
   const double n = static_cast<double>(frames.size());
-  fmt::print("mean: tree {:.4f} s, bake (walks) {:.4f} s, exact {:.4f} s ({:.1f}x)\n", sum_tree / n, sum_walk / n,
-             sum_exact / n, sum_exact / sum_walk);
+  fmt::print("mean: tree {:.4f} s, bake (walks) {:.4f} s, exact {:.4f} s ({:.1f}x)\n", sum_tree / n,
+             sum_walk / n, sum_exact / n, sum_exact / sum_walk);
   return 0;
 } catch (const std::exception& e) {
   fmt::print(stderr, "bake: {}\n", e.what());

@@ -162,16 +162,16 @@ TEST(Pipeline, RebakedTexturesAgainstTheExactColourField) {
   // brightness varying): each tracked frame's texture re-baked onto its key's
   // atlas, shown on the tracked frame, against the field where the captured
   // frame's surface is. The target is Y PSNR >= 40 dB before video
-  // coding; measured (docs/BENCHMARKS.md): the frames' own textures 50.5 dB,
-  // the re-baked key frames 46 dB, the tracked ones 38.3-39.3 dB: a median
-  // error of 0.2 levels, but 1-1.6 % of the surface more than 10 levels off:
-  // the webs the figure's smooth blend spans between the hanging arm and the
-  // hip, at the crotch and the feet, which skinning stretches and folds from
-  // frame to frame, so that the deformed key's nearest frame points jump.
+  // coding; measured (docs/BENCHMARKS.md): the frames' own textures 51-56 dB,
+  // the re-baked key frames 50-53 dB, the tracked ones 49-51 dB (the issue's
+  // target: 40), a median error of 0.2 levels, under 0.1 % of the surface
+  // more than 10 levels off. (With the sample's earlier cylindrical charts,
+  // which fold at the capsules' ends and blends, the tracked frames were at
+  // 38.3-39.3 dB: 2.6 % of the remeshed key's texels lay in two triangles.)
   SampleOptions so;
   so.frames = 8;
   so.target_faces = 10000;
-  so.texture_size = 512;
+  so.texture_size = 1024;  // the frame size (the sample's planar charts use 12 % of it)
   so.frame_textures = true;
   const SampleFigure fig(so);
   // Only the mean error starts a key (a few lagging hand vertices would make
@@ -194,9 +194,9 @@ TEST(Pipeline, RebakedTexturesAgainstTheExactColourField) {
     const ExactColour own = exact_colour_error(frame.mesh, texture, frame.mesh, frame.rest, brightness);
     const ExactColour rebaked = exact_colour_error(t.mesh, baked, frame.mesh, frame.rest, brightness);
     EXPECT_GT(own.y_psnr, 48.0) << "frame " << i;
-    EXPECT_GT(rebaked.y_psnr, t.key ? 44.0 : 37.5) << "frame " << i;
+    EXPECT_GT(rebaked.y_psnr, t.key ? 47.0 : 45.0) << "frame " << i;
     EXPECT_LT(rebaked.median, 0.5) << "frame " << i;
-    EXPECT_LT(rebaked.share_over_10, 0.02) << "frame " << i;
+    EXPECT_LT(rebaked.share_over_10, 0.005) << "frame " << i;
     EXPECT_LT(rebaked.not_shown, 0.02) << "frame " << i;
     worst = std::min(worst, rebaked.y_psnr);
     worst_own = std::min(worst_own, own.y_psnr);

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include <random>
 
 namespace tempomesh {
@@ -137,7 +139,7 @@ TEST(Sample, WritesFramesGroundTruthAndTexture) {
 TEST(Sample, FrameTexturesGiveEveryFrameItsOwnLayoutAndImage) {
   SampleOptions o = small_options();
   o.frame_textures = true;
-  o.texture_size = 128;
+  o.texture_size = 512;
   test::TempDir dir;
   write_sample(dir.path(), o);
   EXPECT_FALSE(std::filesystem::exists(dir / "frames/texture.png"));
@@ -176,9 +178,53 @@ TEST(Sample, FrameTexturesGiveEveryFrameItsOwnLayoutAndImage) {
     ++n;
   }
   // Bilinear between texels of neighbouring faces (and gutter at seams): the
-  // field's slope over a texel. Measured 1.4 levels at 128 texels.
-  EXPECT_LT(sum / static_cast<double>(n), 2.5);
+  // field's slope over a texel. Measured 0.7 levels at 512 texels (the planar
+  // charts use 12 % of the atlas).
+  std::printf("mean error at face centres: %.2f levels\n", sum / static_cast<double>(n));
+  EXPECT_LT(sum / static_cast<double>(n), 1.5);
   EXPECT_NE(sample_brightness(0, 30.0), sample_brightness(15, 30.0));
+}
+
+TEST(Sample, FrameLayoutChartsDoNotOverlap) {
+  // A capture's atlas gives every surface point its own texels; a chart that
+  // folds (or two parts projected onto one place) makes re-baking ambiguous.
+  SampleOptions o = small_options();
+  o.frame_textures = true;
+  const SampleFigure fig(o);
+  for (const std::size_t i : {0u, 3u}) {
+    const Mesh& m = fig.frame(i).mesh;
+    const int n = 1024;
+    std::vector<std::uint8_t> cover(static_cast<std::size_t>(n) * n, 0);
+    std::size_t covered = 0, twice = 0;
+    for (std::size_t f = 0; f < m.faces.size(); ++f) {
+      Vec2 p[3];
+      for (int k = 0; k < 3; ++k) {
+        const Vec2& uv = m.uvs[m.uv_faces[f][static_cast<std::size_t>(k)]];
+        p[k] = Vec2(uv.x() * n, (1.0 - uv.y()) * n);
+      }
+      const double area = (p[1] - p[0]).x() * (p[2] - p[0]).y() - (p[1] - p[0]).y() * (p[2] - p[0]).x();
+      ASSERT_GT(std::abs(area), 1e-9) << "face " << f << " has no area in the atlas";
+      const int x0 = std::max(0, static_cast<int>(std::min({p[0].x(), p[1].x(), p[2].x()}))),
+                x1 = std::min(n - 1, static_cast<int>(std::max({p[0].x(), p[1].x(), p[2].x()})) + 1),
+                y0 = std::max(0, static_cast<int>(std::min({p[0].y(), p[1].y(), p[2].y()}))),
+                y1 = std::min(n - 1, static_cast<int>(std::max({p[0].y(), p[1].y(), p[2].y()})) + 1);
+      for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x) {
+          const Vec2 q(x + 0.5, y + 0.5);
+          auto edge = [&](const Vec2& a, const Vec2& b) {
+            return ((b - a).x() * (q - a).y() - (b - a).y() * (q - a).x()) / area;
+          };
+          if (edge(p[1], p[2]) <= 0 || edge(p[2], p[0]) <= 0 || edge(p[0], p[1]) <= 0) continue;
+          std::uint8_t& c = cover[static_cast<std::size_t>(y) * n + static_cast<std::size_t>(x)];
+          covered += c == 0;
+          twice += c == 1;
+          c = static_cast<std::uint8_t>(std::min(c + 1, 2));
+        }
+    }
+    EXPECT_GT(covered, 50000u);
+    // Measured 0 to 1 texel; the earlier cylindrical charts: 0.4 % of the texels.
+    EXPECT_LT(static_cast<double>(twice), 1e-4 * static_cast<double>(covered)) << "frame " << i;
+  }
 }
 
 }  // namespace

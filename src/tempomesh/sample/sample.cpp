@@ -275,7 +275,11 @@ Mesh polygonize(const Vec3& lo, const Vec3& hi, double h, const Vec3& shift) {
 }
 
 /// A frame's own UV layout (SampleOptions::frame_textures): every capsule (19)
-/// its own cell of a 5 x 4 atlas, placed and mirrored anew each frame.
+/// its own cell of a 5 x 4 atlas, placed and mirrored anew each frame. A cell
+/// holds six planar charts of its capsule (3 x 2 sub-cells), one per direction
+/// of the capsule's frame: a face goes to the one its rest normal faces most,
+/// so that no chart folds (a capture's atlas does not; a cylinder's angle
+/// around the axis would, at the capsule's ends and where capsules blend).
 struct FrameLayout {
   std::array<int, 20> cell{};             // capsule -> cell (column + 5 row)
   std::array<int, 20> mirror{};           // bit 0: u mirrored, bit 1: s mirrored
@@ -323,19 +327,56 @@ Vec2 chart_coordinates(const Capsule& c, const Vec3& q, double angle_offset) {
   return {u, s};
 }
 
-/// Where chart coordinates land in a frame layout's atlas, and back.
-Vec2 layout_uv(const FrameLayout& l, int capsule, const Vec2& us) {
-  const auto k = static_cast<std::size_t>(capsule);
-  const double u = (l.mirror[k] & 1) ? 1.0 - us.x() : us.x(), s = (l.mirror[k] & 2) ? 1.0 - us.y() : us.y();
-  const int column = l.cell[k] % 5, row = l.cell[k] / 5;
-  return {0.2 * (column + 0.04 + 0.92 * u), 0.25 * (row + 0.04 + 0.92 * s)};
+/// The six projection directions of a capsule's frame (SampleOptions::frame_textures):
+/// 0/1 along +-ref, 2/3 along +-side, 4/5 along +-axis; and the plane's two
+/// axes for each, with their extents from the capsule's start (mesh units).
+struct PlanarChart {
+  Vec3 normal, e1, e2;
+  double lo1, hi1, lo2, hi2;
+};
+
+PlanarChart planar_chart(const Capsule& c, int direction) {
+  const CapsuleFrame f = capsule_frame(c);
+  const double r = 1.6 * c.radius;
+  const double sign = direction % 2 == 0 ? 1.0 : -1.0;
+  PlanarChart p;
+  switch (direction / 2) {
+    case 0:
+      p = {sign * f.ref, f.axis, sign * f.side, -r, f.length + r, -r, r};
+      break;
+    case 1:
+      p = {sign * f.side, f.axis, -sign * f.ref, -r, f.length + r, -r, r};
+      break;
+    default:
+      p = {sign * f.axis, f.ref, sign * f.side, -r, r, -r, r};
+      break;
+  }
+  return p;
 }
 
-/// Atlas tile (4 x 4) of a capsule chart and the UV of a rest point in it;
-/// with a frame layout, the capsule's cell of that layout instead.
-Vec2 chart_uv(const Capsule& c, int capsule, const Vec3& q, double angle_offset, const FrameLayout* layout) {
+/// The chart coordinates (0..1 each; outside when the point lies beyond the
+/// chart's extent) of a rest point in one planar chart of a capsule.
+Vec2 planar_coordinates(const Capsule& c, int direction, const Vec3& q) {
+  const PlanarChart p = planar_chart(c, direction);
+  const Vec3 d = q - c.a;
+  return {(d.dot(p.e1) - p.lo1) / (p.hi1 - p.lo1), (d.dot(p.e2) - p.lo2) / (p.hi2 - p.lo2)};
+}
+
+/// Where a planar chart's coordinates land in a frame layout's atlas: the
+/// capsule's cell, the direction's sub-cell (3 x 2), mirrored as the layout says.
+Vec2 layout_uv(const FrameLayout& l, int capsule, int direction, const Vec2& us) {
+  const auto k = static_cast<std::size_t>(capsule);
+  const double u = std::clamp((l.mirror[k] & 1) ? 1.0 - us.x() : us.x(), 0.0, 1.0),
+               s = std::clamp((l.mirror[k] & 2) ? 1.0 - us.y() : us.y(), 0.0, 1.0);
+  const int column = l.cell[k] % 5, row = l.cell[k] / 5;
+  const int sub_column = direction % 3, sub_row = direction / 3;
+  return {0.2 * (column + (sub_column + 0.06 + 0.88 * u) / 3.0),
+          0.25 * (row + (sub_row + 0.06 + 0.88 * s) / 2.0)};
+}
+
+/// Atlas tile (4 x 4) of a capsule chart and the UV of a rest point in it.
+Vec2 chart_uv(const Capsule& c, const Vec3& q, double angle_offset) {
   const Vec2 us = chart_coordinates(c, q, angle_offset);
-  if (layout) return layout_uv(*layout, capsule, us);
   const int tile = c.chart;
   const int column = tile % 4, row = tile / 4;  // the 4 x 4 atlas
   const double tu = column * 0.25, tv = row * 0.25;
@@ -345,7 +386,7 @@ Vec2 chart_uv(const Capsule& c, int capsule, const Vec3& q, double angle_offset,
 /// Gives every face a chart (the capsule nearest its rest centroid) and UVs
 /// in it; corners shared by faces of different charts or across a wrap get
 /// their own UVs, as a capture's texture atlas has.
-void assign_uvs(Mesh& mesh, const std::vector<Vec3>& rest, const FrameLayout* layout) {
+void assign_uvs(Mesh& mesh, const std::vector<Vec3>& rest) {
   const auto& caps = capsules();
   std::unordered_map<std::uint64_t, std::uint32_t> uv_of;  // (vertex, chart, wrap) -> uv index
   mesh.uvs.clear();
@@ -355,38 +396,20 @@ void assign_uvs(Mesh& mesh, const std::vector<Vec3>& rest, const FrameLayout* la
     const Vec3 centroid = (rest[t[0]] + rest[t[1]] + rest[t[2]]) / 3.0;
     std::size_t best = 0;
     double best_d = 1e30;
-    // With a frame layout (frame_textures), only capsules whose chart holds the
-    // face's corners without clamping them (a clamped face would have no area
-    // in the atlas, and nothing could be painted or looked up on it).
-    auto fits = [&](std::size_t i) {
-      if (!layout) return true;
-      const Capsule& c = caps[i];
-      const CapsuleFrame f = capsule_frame(c);
-      for (int k = 0; k < 3; ++k) {
-        const double along = (rest[t[static_cast<std::size_t>(k)]] - c.a).dot(f.axis);
-        if (along < -1.6 * c.radius || along > f.length + 1.6 * c.radius) return false;
+    for (std::size_t i = 0; i < caps.size(); ++i) {
+      const double d = capsule_distance(centroid, caps[i]);
+      if (d < best_d) {
+        best_d = d;
+        best = i;
       }
-      return true;
-    };
-    for (int pass = 0; pass < 2 && best_d == 1e30; ++pass)
-      for (std::size_t i = 0; i < caps.size(); ++i) {
-        if (pass == 0 && !fits(i)) continue;
-        const double d = capsule_distance(centroid, caps[i]);
-        if (d < best_d) {
-          best_d = d;
-          best = i;
-        }
-      }
+    }
     const Capsule& c = caps[best];
     // A face straddling the angular cut of its chart gets its low corners wrapped by 2pi.
     double theta[3];
-    const Vec3 axis = (c.b - c.a).normalized();
-    Vec3 ref = std::abs(axis.dot(Vec3::UnitZ())) < 0.9 ? Vec3::UnitZ() : Vec3::UnitX();
-    ref = (ref - ref.dot(axis) * axis).normalized();
-    const Vec3 side = axis.cross(ref);
+    const CapsuleFrame f = capsule_frame(c);
     for (int k = 0; k < 3; ++k) {
       const Vec3 d = rest[t[static_cast<std::size_t>(k)]] - c.a;
-      theta[k] = std::atan2(d.dot(side), d.dot(ref));
+      theta[k] = std::atan2(d.dot(f.side), d.dot(f.ref));
     }
     const bool wraps = *std::max_element(theta, theta + 3) - *std::min_element(theta, theta + 3) > kPi;
     Tri uvt;
@@ -395,8 +418,122 @@ void assign_uvs(Mesh& mesh, const std::vector<Vec3>& rest, const FrameLayout* la
       const int wrap = wraps && theta[k] < 0 ? 1 : 0;
       const std::uint64_t key = (std::uint64_t{v} << 8) | (best << 1) | static_cast<std::uint64_t>(wrap);
       auto [it, inserted] = uv_of.emplace(key, static_cast<std::uint32_t>(mesh.uvs.size()));
+      if (inserted) mesh.uvs.push_back(chart_uv(c, rest[v], wrap ? 2 * kPi : 0.0));
+      uvt[static_cast<std::size_t>(k)] = it->second;
+    }
+    mesh.uv_faces.push_back(uvt);
+  }
+}
+
+/// The UVs of a frame layout (SampleOptions::frame_textures): every face in a
+/// planar chart of a capsule, the nearest capsule and the direction its rest
+/// normal faces most first, among the charts that hold its corners and where
+/// it covers no part of the chart a face before it covers (the charts of a
+/// capture's atlas do not overlap; a projection of a bent surface would).
+void assign_layout_uvs(Mesh& mesh, const std::vector<Vec3>& rest, const FrameLayout& layout) {
+  const auto& caps = capsules();
+  constexpr int kGrid = 256;  // occupancy of each chart, in its coordinates (a few texels of a 1024 atlas)
+  std::vector<std::vector<std::uint8_t>> occupied(caps.size() * 6);
+  std::unordered_map<std::uint64_t, std::uint32_t> uv_of;  // (vertex, capsule, direction) -> uv index
+  mesh.uvs.clear();
+  mesh.uv_faces.clear();
+  mesh.uv_faces.reserve(mesh.faces.size());
+  std::vector<std::size_t> grid_cells;
+  for (const Tri& t : mesh.faces) {
+    const Vec3 centroid = (rest[t[0]] + rest[t[1]] + rest[t[2]]) / 3.0;
+    const Vec3 normal = (rest[t[1]] - rest[t[0]]).cross(rest[t[2]] - rest[t[0]]).normalized();
+    // Candidates: (distance to the capsule, facing, capsule, direction), nearest then most facing.
+    struct Candidate {
+      double distance, facing;
+      std::size_t capsule;
+      int direction;
+    };
+    std::vector<Candidate> candidates;
+    for (std::size_t i = 0; i < caps.size(); ++i) {
+      const double distance = capsule_distance(centroid, caps[i]);
+      for (int d = 0; d < 6; ++d) {
+        const double facing = planar_chart(caps[i], d).normal.dot(normal);
+        bool inside = facing > 0.3;  // within 73 degrees: not a sliver in the chart
+        for (int k = 0; k < 3 && inside; ++k) {
+          const Vec2 us = planar_coordinates(caps[i], d, rest[t[static_cast<std::size_t>(k)]]);
+          inside = us.x() >= 0 && us.x() <= 1 && us.y() >= 0 && us.y() <= 1;
+        }
+        if (inside) candidates.push_back({distance, facing, i, d});
+      }
+    }
+    std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) {
+      return a.distance != b.distance ? a.distance < b.distance : a.facing > b.facing;
+    });
+    // The grid cells whose centres the face covers in a chart.
+    auto cells = [&](std::size_t capsule, int direction) {
+      grid_cells.clear();
+      Vec2 p[3];
+      for (int k = 0; k < 3; ++k)
+        p[k] = kGrid * planar_coordinates(caps[capsule], direction, rest[t[static_cast<std::size_t>(k)]]);
+      const double area = (p[1] - p[0]).x() * (p[2] - p[0]).y() - (p[1] - p[0]).y() * (p[2] - p[0]).x();
+      if (!(std::abs(area) > 1e-12)) return;
+      const int x0 = std::max(0, static_cast<int>(std::floor(std::min({p[0].x(), p[1].x(), p[2].x()})))),
+                x1 = std::min(kGrid - 1,
+                              static_cast<int>(std::ceil(std::max({p[0].x(), p[1].x(), p[2].x()})))),
+                y0 = std::max(0, static_cast<int>(std::floor(std::min({p[0].y(), p[1].y(), p[2].y()})))),
+                y1 = std::min(kGrid - 1,
+                              static_cast<int>(std::ceil(std::max({p[0].y(), p[1].y(), p[2].y()}))));
+      for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x) {
+          const Vec2 q(x + 0.5, y + 0.5);
+          auto edge = [&](const Vec2& a, const Vec2& b) {
+            return ((b - a).x() * (q - a).y() - (b - a).y() * (q - a).x()) / area;
+          };
+          if (edge(p[1], p[2]) > 0 && edge(p[2], p[0]) > 0 && edge(p[0], p[1]) > 0)
+            grid_cells.push_back(static_cast<std::size_t>(y) * kGrid + static_cast<std::size_t>(x));
+        }
+    };
+    std::size_t capsule = 0;
+    int direction = 0;
+    bool placed = false;
+    for (const Candidate& c : candidates) {
+      std::vector<std::uint8_t>& grid = occupied[c.capsule * 6 + static_cast<std::size_t>(c.direction)];
+      if (grid.empty()) grid.assign(static_cast<std::size_t>(kGrid) * kGrid, 0);
+      cells(c.capsule, c.direction);
+      if (std::any_of(grid_cells.begin(), grid_cells.end(), [&](std::size_t g) { return grid[g] != 0; }))
+        continue;
+      for (const std::size_t g : grid_cells) grid[g] = 1;
+      capsule = c.capsule;
+      direction = c.direction;
+      placed = true;
+      break;
+    }
+    if (!placed) {  // every chart that holds it is taken there (or none holds it): the nearest, facing most
+      if (!candidates.empty()) {
+        capsule = candidates.front().capsule;
+        direction = candidates.front().direction;
+      } else {
+        double best = 1e30, facing = -2.0;
+        for (std::size_t i = 0; i < caps.size(); ++i) {
+          const double distance = capsule_distance(centroid, caps[i]);
+          if (distance < best) {
+            best = distance;
+            capsule = i;
+          }
+        }
+        for (int d = 0; d < 6; ++d) {
+          const double f = planar_chart(caps[capsule], d).normal.dot(normal);
+          if (f > facing) {
+            facing = f;
+            direction = d;
+          }
+        }
+      }
+    }
+    Tri uvt;
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t v = t[static_cast<std::size_t>(k)];
+      const std::uint64_t key =
+          (std::uint64_t{v} << 8) | (capsule << 3) | static_cast<std::uint64_t>(direction);
+      auto [it, inserted] = uv_of.emplace(key, static_cast<std::uint32_t>(mesh.uvs.size()));
       if (inserted)
-        mesh.uvs.push_back(chart_uv(c, static_cast<int>(best), rest[v], wrap ? 2 * kPi : 0.0, layout));
+        mesh.uvs.push_back(layout_uv(layout, static_cast<int>(capsule), direction,
+                                     planar_coordinates(caps[capsule], direction, rest[v])));
       uvt[static_cast<std::size_t>(k)] = it->second;
     }
     mesh.uv_faces.push_back(uvt);
@@ -458,7 +595,10 @@ SampleFrame make_frame(const std::array<Affine, kBones.size()>& T, double h, con
   const Skinning skin(T);
   for (Vec3& v : frame.mesh.positions) v = skin(v);
   frame.time = time;
-  assign_uvs(frame.mesh, frame.rest, layout);
+  if (layout)
+    assign_layout_uvs(frame.mesh, frame.rest, *layout);
+  else
+    assign_uvs(frame.mesh, frame.rest);
   return frame;
 }
 

@@ -19,9 +19,9 @@ struct SampleOptions {
   double fps = 30.0;                  ///< Frame rate; the walk cycle lasts 2 s.
   double motion = 1.0;                ///< Scale of every joint angle (0: a still figure).
   std::uint32_t texture_size = 1024;  ///< Side of the square texture atlas, pixels.
-  /// Every frame its own UV layout (the charts in other atlas cells, mirrored
-  /// in turn) and its own texture, painted from `sample_colour` on the rest
-  /// surface times `sample_brightness` (a capture's light varies): an exact
+  /// Every frame its own UV layout (six planar charts per body part, none
+  /// overlapping, in other atlas cells and mirrored in turn) and its own texture, painted from
+  /// `sample_colour` on the rest surface times `sample_brightness` (a capture's light varies): an exact
   /// colour truth for texture transfer. Off: one atlas (`sample_texture`) for all frames.
   bool frame_textures = false;
 };
