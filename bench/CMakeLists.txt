@@ -32,6 +32,14 @@ target_link_libraries(parallel_bench PRIVATE tempomesh::core benchmark::benchmar
 
 add_executable(texture_video texture_video.cpp)
 target_link_libraries(texture_video PRIVATE tempomesh::video tempomesh::io fmt::fmt tempomesh_options)
+# Optional: x264 (GPL, libx264-dev) in this comparison only, never in the product.
+option(TEMPOMESH_BENCH_X264 "Build bench/texture_video with H.264 by x264 (GPL, libx264-dev)" OFF)
+if(TEMPOMESH_BENCH_X264)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(X264 REQUIRED IMPORTED_TARGET x264)
+  target_link_libraries(texture_video PRIVATE PkgConfig::X264)
+  target_compile_definitions(texture_video PRIVATE TEMPOMESH_BENCH_X264)
+endif()
 
 add_executable(bake bake.cpp)
 target_link_libraries(bake PRIVATE tempomesh::texture tempomesh::io fmt::fmt tempomesh_options)

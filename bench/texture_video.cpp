@@ -5,8 +5,13 @@
 // of the decoded atlases against their sources and the encode and decode time.
 // Two folders with the same frames (the re-baked atlases and the input's own)
 // measure what temporal consistency saves.
+// With TEMPOMESH_BENCH_X264 (x264 is GPL: this benchmark only, never the
+// product), codec "h264" too: libx264 with the same closed group per key frame
+// (tune zerolatency: no B-frames, no look-ahead, as the AV1/VP9 encoders run in
+// real time with no lag), its own reconstruction measured (a decoder's output
+// is bit-exact to it).
 // Usage: texture_video DIR... [--keys 0,15,...] [--group N] [--fps 30]
-//        [--codecs av1,vp9] [--bitrates 500,1000,2000] [--speeds 6] [--size N] [--frames N]
+//        [--codecs av1,vp9,h264] [--bitrates 500,1000,2000] [--speeds 6] [--size N] [--frames N]
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/image.h"
 #include "tempomesh/io/image.h"
@@ -23,9 +28,83 @@
 #include <string>
 #include <vector>
 
+#ifdef TEMPOMESH_BENCH_X264
+#include <x264.h>
+#endif
+
 using namespace tempomesh;
 
 namespace {
+
+#ifdef TEMPOMESH_BENCH_X264
+/// One closed group coded by x264 at `kbps` (ABR), speed as x264's preset
+/// name; returns the bytes and the reconstructed pictures.
+std::size_t x264_group(const std::vector<Image>& pictures, std::size_t begin, std::size_t end, double fps,
+                       int kbps, const std::string& preset, std::vector<Image>& recon) {
+  const int w = pictures[begin].width, h = pictures[begin].height;
+  x264_param_t p;
+  if (x264_param_default_preset(&p, preset.c_str(), "zerolatency") < 0)
+    throw Error("x264: unknown preset " + preset);
+  p.i_width = w;
+  p.i_height = h;
+  p.i_csp = X264_CSP_I420;
+  p.i_fps_num = static_cast<std::uint32_t>(std::lround(fps * 1000));
+  p.i_fps_den = 1000;
+  p.i_keyint_max = static_cast<int>(end - begin);
+  p.b_intra_refresh = 0;
+  p.rc.i_rc_method = X264_RC_ABR;
+  p.rc.i_bitrate = kbps;
+  p.b_full_recon = 1;
+  p.i_threads = 2;
+  p.vui.i_colorprim = 1;  // BT.709, studio range, as the AV1/VP9 tracks signal
+  p.vui.i_transfer = 1;
+  p.vui.i_colmatrix = 1;
+  p.vui.b_fullrange = 0;
+  p.i_log_level = X264_LOG_ERROR;
+  x264_param_apply_profile(&p, "high");
+  x264_t* enc = x264_encoder_open(&p);
+  if (!enc) throw Error("x264: the encoder did not open");
+  std::size_t bytes = 0;
+  x264_picture_t in, out;
+  x264_picture_init(&in);
+  in.img.i_csp = X264_CSP_I420;
+  in.img.i_plane = 3;
+  auto take = [&](int size, x264_picture_t& pic) {
+    if (size <= 0) return;
+    bytes += static_cast<std::size_t>(size);
+    Yuv420 yuv;
+    yuv.width = w;
+    yuv.height = h;
+    for (int plane = 0; plane < 3; ++plane) {
+      const int pw = plane ? w / 2 : w, ph = plane ? h / 2 : h;
+      std::vector<std::uint8_t>& dst = plane == 0 ? yuv.y : plane == 1 ? yuv.u : yuv.v;
+      dst.resize(static_cast<std::size_t>(pw) * static_cast<std::size_t>(ph));
+      for (int y = 0; y < ph; ++y)
+        std::copy_n(pic.img.plane[plane] + static_cast<std::ptrdiff_t>(y) * pic.img.i_stride[plane], pw,
+                    dst.begin() + static_cast<std::ptrdiff_t>(y) * pw);
+    }
+    recon.push_back(yuv420_to_rgb(yuv));
+  };
+  x264_nal_t* nal = nullptr;
+  int nals = 0;
+  for (std::size_t k = begin; k < end; ++k) {
+    Yuv420 yuv = rgb_to_yuv420(pictures[k]);
+    in.img.plane[0] = yuv.y.data();
+    in.img.plane[1] = yuv.u.data();
+    in.img.plane[2] = yuv.v.data();
+    in.img.i_stride[0] = w;
+    in.img.i_stride[1] = in.img.i_stride[2] = w / 2;
+    in.i_pts = static_cast<std::int64_t>(k - begin);
+    in.i_type = k == begin ? X264_TYPE_IDR : X264_TYPE_AUTO;
+    take(x264_encoder_encode(enc, &nal, &nals, &in, &out), out);
+  }
+  while (x264_encoder_delayed_frames(enc) > 0)
+    take(x264_encoder_encode(enc, &nal, &nals, nullptr, &out), out);
+  x264_encoder_close(enc);
+  if (recon.size() != end - begin) throw Error("x264: a picture is missing from the group");
+  return bytes;
+}
+#endif
 
 std::vector<std::string> split(const std::string& s) {
   std::vector<std::string> out;
@@ -110,6 +189,29 @@ int main(int argc, char** argv) {
       for (const std::string& c : codecs)
         for (const std::string& sp : speeds)
           for (const std::string& br : bitrates) {
+            if (c == "h264") {
+#ifdef TEMPOMESH_BENCH_X264
+              const std::string preset = sp == "-1" ? "veryfast" : sp;
+              std::size_t bytes = 0;
+              Vec3 psnr_sum = Vec3::Zero();
+              const auto t0 = std::chrono::steady_clock::now();
+              for (std::size_t g = 0; g + 1 < starts.size(); ++g) {
+                std::vector<Image> recon;
+                bytes += x264_group(frames, starts[g], starts[g + 1], fps, std::stoi(br), preset, recon);
+                for (std::size_t k = starts[g]; k < starts[g + 1]; ++k)
+                  psnr_sum += ycbcr_psnr(frames[k], recon[k - starts[g]]);
+              }
+              const double n = static_cast<double>(frames.size());
+              const Vec3 psnr = psnr_sum / n;
+              std::printf("| h264 (x264) | %s | %s | %.0f | %.2f | %.2f | %.2f | %.3f | (not measured) |\n",
+                          preset.c_str(), br.c_str(), 8.0 * static_cast<double>(bytes) * fps / n / 1000.0,
+                          psnr[0], psnr[1], psnr[2], seconds_since(t0) / n);
+              std::fflush(stdout);
+              continue;
+#else
+              throw Error("h264: build with -DTEMPOMESH_BENCH_X264=ON (x264 is GPL: benchmarks only)");
+#endif
+            }
             VideoEncoderOptions o;
             o.codec = parse_video_codec(c).value();
             o.width = w;

@@ -5,6 +5,7 @@
 #include "tempomesh/core/files.h"
 #include "tempomesh/core/geometry.h"
 #include "tempomesh/core/progress.h"
+#include "tempomesh/eval/colour.h"
 #include "tempomesh/eval/error_map.h"
 #include "tempomesh/eval/metrics.h"
 #include "tempomesh/eval/plot.h"
@@ -38,7 +39,7 @@ struct EvalArgs {
   double peak = 0.0;
   bool no_surface = false, no_colour = false;
   bool pseudo_normal = false;
-  std::string error_map, histogram, plot, units, key_frames;
+  std::string error_map, error_map_by = "distance", histogram, plot, units, key_frames;
   double map_scale = 0.0;
   bool json = false;
   OverwritePolicy overwrite;
@@ -179,10 +180,21 @@ void run_eval(const EvalArgs& args) {
   const SequenceEvaluation evaluation = evaluate_sequence(
       ref, test, gt.get(), options, [&](const FrameEvaluation& f, const Comparison& c, const Mesh& tested) {
         if (!args.error_map.empty()) {
-          const double scale = args.map_scale > 0 ? args.map_scale : 0.005 * f.ref_diagonal;
           const std::filesystem::path path = numbered_path(args.error_map, f.frame, ref.size());
-          for (const FileContent& file : format_mesh(path, error_map(tested, c.c2m.distances, scale)))
-            maps.write(file.path, file.bytes);
+          Mesh map;
+          if (args.error_map_by == "colour") {  // CIEDE2000 per test vertex, green 0 to red at the scale
+            const Mesh reference = ref.load(f.frame);
+            if (!reference.has_texture() || !tested.has_texture())
+              throw Error(fmt::format("frame {} ({} vs {}): --error-map-by colour needs a texture on both",
+                                      f.frame, f.reference, f.test));
+            const std::vector<double> de = vertex_colour_error(
+                reference, load_texture(reference, f.reference), tested, load_texture(tested, f.test));
+            map = error_map(tested, de, args.map_scale > 0 ? args.map_scale : 10.0);
+          } else {
+            map = error_map(tested, c.c2m.distances,
+                            args.map_scale > 0 ? args.map_scale : 0.005 * f.ref_diagonal);
+          }
+          for (const FileContent& file : format_mesh(path, map)) maps.write(file.path, file.bytes);
         }
         if (!args.histogram.empty())
           all_c2m.insert(all_c2m.end(), c.c2m.distances.begin(), c.c2m.distances.end());
@@ -341,8 +353,14 @@ void add_eval(CLI::App& app) {
                 "nearest face's normal (CloudCompare's rule)");
   cmd->add_option("--error-map", args->error_map,
                   "Write TEST coloured by signed C2M distance (.ply; %05d or _NNNNN per frame)");
-  cmd->add_option("--map-scale", args->map_scale,
-                  "Distance at which the error map saturates (default 0.5% of REF's diagonal)")
+  cmd->add_option("--error-map-by", args->error_map_by,
+                  "What the error map shows: distance (signed C2M, blue - green - red) or colour (CIEDE2000 "
+                  "of each test vertex's texture colour against REF's nearest point, green 0 to red)")
+      ->check(CLI::IsMember({"distance", "colour"}));
+  cmd->add_option(
+         "--map-scale", args->map_scale,
+         "Where the error map saturates: a distance (default 0.5% of REF's diagonal), or a CIEDE2000 "
+         "difference with --error-map-by colour (default 10)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--histogram", args->histogram, "Write the signed C2M histogram (.png or .svg)");
   cmd->add_option("--plot", args->plot, "Write the error per frame (.png or .svg)");

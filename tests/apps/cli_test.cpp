@@ -1,13 +1,16 @@
 // End-to-end checks of the tempomesh command line: exit codes and messages.
 #include "support/cli.h"
 #include "support/shapes.h"
+#include "tempomesh/io/image.h"
 #include "tempomesh/io/io.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
 #include <fstream>
+#include <sstream>
 
 namespace tempomesh {
 namespace {
@@ -388,6 +391,38 @@ TEST(Cli, EncodeCarriesEveryFramesTextureToTheDecodedFrames) {
   EXPECT_GT(tracked["y_psnr_db"]["lowest"].get<double>(), frozen["y_psnr_db"]["lowest"].get<double>() + 1.0);
   EXPECT_GT(tracked["y_psnr_db"]["mean_over_frames"].get<double>(),
             frozen["y_psnr_db"]["mean_over_frames"].get<double>());
+  // Error maps coloured by colour (CIEDE2000 per vertex, green to red): the decoded frames with
+  // their own pictures, and with grey pictures instead (much redder).
+  std::filesystem::create_directories(dir / "grey");
+  for (int k = 0; k < 6; ++k) {
+    Image grey(64, 64);
+    std::fill(grey.rgb.begin(), grey.rgb.end(), std::uint8_t{128});
+    std::ofstream(dir / "grey" / (std::to_string(k) + ".png"), std::ios::binary) << encode_png(grey);
+  }
+  auto redness = [&](const std::string& options, const std::string& map) {
+    const CliResult q = run("eval --samples 2000 --error-map-by colour --error-map " + (dir / map).string() +
+                                "_%05d.ply --ref " + frames + " --test " + (dir / "fd").string() + options,
+                            dir);
+    EXPECT_EQ(q.code, 0) << q.err;
+    const Mesh coloured = read_mesh(dir / (map + "_00004.ply"));
+    EXPECT_EQ(coloured.colors.size(), coloured.positions.size());
+    double red = 0.0;
+    for (const Rgb& c : coloured.colors) red += int{c[0]} - int{c[1]};
+    return red / static_cast<double>(std::max<std::size_t>(1, coloured.colors.size()));
+  };
+  EXPECT_LT(redness("", "own") + 50.0, redness(" --test-textures " + (dir / "grey").string(), "grey"));
+  std::filesystem::create_directories(dir / "nt");  // the decoded frames without their materials
+  for (int k = 0; k < 6; ++k) {
+    const std::string name = fmt::format("{:05d}.obj", k);
+    std::istringstream in(test::read_text(dir / "fd" / name));
+    std::ofstream out(dir / "nt" / name);
+    for (std::string line; std::getline(in, line);)
+      if (line.rfind("mtllib", 0) != 0 && line.rfind("usemtl", 0) != 0) out << line << '\n';
+  }
+  expect_failure("eval --error-map-by colour --error-map " + (dir / "bare_%05d.ply").string() + " --ref " +
+                     frames + " --test " + (dir / "nt").string(),
+                 dir, "00000.obj", "needs a texture on both");
+  EXPECT_FALSE(std::filesystem::exists(dir / "bare_00000.ply"));
   // VP9, and geometry only (a 1.0 stream).
   ASSERT_EQ(run("encode" + schedule + "--texture-codec vp9 --texture-size 32 " + frames + " -o " +
                     (dir / "v.tmv").string(),

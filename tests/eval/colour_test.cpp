@@ -86,6 +86,20 @@ TEST(Colour, LooksColoursUpWhereTheOtherSurfaceIs) {
   EXPECT_GT(w.delta_e(), 50.0);
 }
 
+TEST(Colour, PerVertexErrorOfAConstantShiftIsTheFormulasDeltaE) {
+  const Mesh cube = test::cube(1.0, true);
+  const Image ref = constant(32, {100, 150, 200}), shifted = constant(32, {110, 150, 200});
+  const std::vector<double> de = vertex_colour_error(cube, ref, cube, shifted);
+  ASSERT_EQ(de.size(), cube.positions.size());
+  const double expected = ciede2000(srgb_to_lab({100, 150, 200}), srgb_to_lab({110, 150, 200}));
+  for (const double d : de) EXPECT_NEAR(d, expected, 1e-9);
+  for (const double d : vertex_colour_error(cube, ref, cube, ref)) EXPECT_EQ(d, 0.0);
+  Mesh bare = cube;
+  bare.uv_faces.clear();
+  EXPECT_THROW((void)vertex_colour_error(bare, ref, cube, ref), MeshError);
+  EXPECT_THROW((void)vertex_colour_error(cube, Image(), cube, ref), MeshError);
+}
+
 TEST(Colour, MeshesWithoutUvsAreRefused) {
   Mesh plain = test::cube(1.0, true);
   plain.uv_faces.clear();

@@ -136,6 +136,45 @@ ColourDirection one_way(const Mesh& source, const Image& source_texture, const M
 
 }  // namespace
 
+std::vector<double> vertex_colour_error(const Mesh& reference, const Image& reference_texture,
+                                        const Mesh& test, const Image& test_texture) {
+  need_uvs(reference, "reference");
+  need_uvs(test, "test");
+  if (reference_texture.empty() || test_texture.empty()) throw MeshError("colour: a texture is empty");
+  // Per corner: a point a quarter of the way from the vertex to its face's centre (inside the face's
+  // chart, not on the seam a vertex often lies on), its colour against the reference's nearest point;
+  // per vertex the mean over its corners.
+  const TriangleBvh bvh(reference, /*signs=*/false);
+  const std::size_t nf = test.faces.size();
+  std::vector<double> corner(3 * nf, 0.0);
+  parallel_for(nf, [&](std::size_t b, std::size_t e) {
+    std::uint32_t hint = UINT32_MAX;
+    for (std::size_t f = b; f < e; ++f)
+      for (int k = 0; k < 3; ++k) {
+        Vec3 bary = Vec3::Constant(0.25 / 3.0);
+        bary[k] += 0.75;
+        const Tri& t = test.faces[f];
+        const Vec3 p =
+            bary[0] * test.positions[t[0]] + bary[1] * test.positions[t[1]] + bary[2] * test.positions[t[2]];
+        const ClosestPoint q = bvh.closest(p, hint);
+        hint = q.face;
+        const Vec3 a = colour_at(test, test_texture, static_cast<std::uint32_t>(f), bary);
+        const Vec3 r = colour_at(reference, reference_texture, q.face, q.barycentric);
+        corner[3 * f + static_cast<std::size_t>(k)] = ciede2000(srgb_to_lab(a), srgb_to_lab(r));
+      }
+  });
+  std::vector<double> sum(test.positions.size(), 0.0);
+  std::vector<int> count(test.positions.size(), 0);
+  for (std::size_t f = 0; f < nf; ++f)
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t v = test.faces[f][static_cast<std::size_t>(k)];
+      sum[v] += corner[3 * f + static_cast<std::size_t>(k)];
+      ++count[v];
+    }
+  for (std::size_t v = 0; v < sum.size(); ++v) sum[v] = count[v] ? sum[v] / count[v] : 0.0;
+  return sum;
+}
+
 ColourComparison compare_colour(const Mesh& reference, const Image& reference_texture, const Mesh& test,
                                 const Image& test_texture, const ColourOptions& options) {
   need_uvs(reference, "reference");

@@ -39,6 +39,15 @@ struct ColourComparison {
 ColourComparison compare_colour(const Mesh& reference, const Image& reference_texture, const Mesh& test,
                                 const Image& test_texture, const ColourOptions& options = {});
 
+/// Per vertex of `test`: the mean over its faces of the CIEDE2000 difference
+/// between the colour a quarter of the way from the vertex to the face's
+/// centre (inside the face's chart: a vertex often lies on a seam) and the
+/// colour of the nearest point of `reference` (for an error map coloured by
+/// colour, `eval --error-map-by colour`). Throws MeshError
+/// without UVs or with an empty texture.
+std::vector<double> vertex_colour_error(const Mesh& reference, const Image& reference_texture,
+                                        const Mesh& test, const Image& test_texture);
+
 /// CIE L*a*b* (D65) of an sRGB colour (0..255 per channel).
 Vec3 srgb_to_lab(const Vec3& rgb);
 /// The CIEDE2000 difference of two L*a*b* colours (Sharma, Wu and Dalal 2005).
