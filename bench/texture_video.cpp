@@ -75,14 +75,29 @@ std::size_t x264_group(const std::vector<Image>& pictures, std::size_t begin, st
     Yuv420 yuv;
     yuv.width = w;
     yuv.height = h;
-    for (int plane = 0; plane < 3; ++plane) {
-      const int pw = plane ? w / 2 : w, ph = plane ? h / 2 : h;
-      std::vector<std::uint8_t>& dst = plane == 0 ? yuv.y : plane == 1 ? yuv.u : yuv.v;
-      dst.resize(static_cast<std::size_t>(pw) * static_cast<std::size_t>(ph));
-      for (int y = 0; y < ph; ++y)
-        std::copy_n(pic.img.plane[plane] + static_cast<std::ptrdiff_t>(y) * pic.img.i_stride[plane], pw,
-                    dst.begin() + static_cast<std::ptrdiff_t>(y) * pw);
-    }
+    // The reconstruction comes in x264's own layout: NV12 (chroma interleaved) or I420.
+    const int csp = pic.img.i_csp & X264_CSP_MASK;
+    if (csp != X264_CSP_NV12 && csp != X264_CSP_I420)
+      throw Error("x264: an unexpected reconstruction layout");
+    yuv.y.resize(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
+    yuv.u.resize(yuv.y.size() / 4);
+    yuv.v.resize(yuv.y.size() / 4);
+    for (int y = 0; y < h; ++y)
+      std::copy_n(pic.img.plane[0] + static_cast<std::ptrdiff_t>(y) * pic.img.i_stride[0], w,
+                  yuv.y.begin() + static_cast<std::ptrdiff_t>(y) * w);
+    for (int y = 0; y < h / 2; ++y)
+      for (int x = 0; x < w / 2; ++x) {
+        const auto o =
+            static_cast<std::size_t>(y) * static_cast<std::size_t>(w / 2) + static_cast<std::size_t>(x);
+        if (csp == X264_CSP_NV12) {
+          const std::uint8_t* row = pic.img.plane[1] + static_cast<std::ptrdiff_t>(y) * pic.img.i_stride[1];
+          yuv.u[o] = row[2 * x];
+          yuv.v[o] = row[2 * x + 1];
+        } else {
+          yuv.u[o] = pic.img.plane[1][static_cast<std::ptrdiff_t>(y) * pic.img.i_stride[1] + x];
+          yuv.v[o] = pic.img.plane[2][static_cast<std::ptrdiff_t>(y) * pic.img.i_stride[2] + x];
+        }
+      }
     recon.push_back(yuv420_to_rgb(yuv));
   };
   x264_nal_t* nal = nullptr;

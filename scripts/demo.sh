@@ -14,7 +14,10 @@ tm=build/apps/tempomesh/tempomesh
 out=${1:-out/sample}
 "$tm" sample -o "$out" --frame-textures -y  # -y: a re-run replaces its own earlier outputs
 "$tm" info "$out/frames/%05d.obj"
-"$tm" encode "$out/frames" -o "$out/sample.tmv" -y
+# --max-error-share 0.01: at the default 0.5 % the fit-error rule starts a key at every frame of
+# this sample (about 1 % of its vertices, at the swinging hands, lag by more than the bound; issue
+# 17 is the tracking that holds them): 21 keys in 60 frames at 1 %, 60 at 0.5 %.
+"$tm" encode "$out/frames" -o "$out/sample.tmv" --max-error-share 0.01 -y
 "$tm" info "$out/sample.tmv"
 "$tm" decode "$out/sample.tmv" -o "$out/decoded" -y
 "$tm" eval --ref "$out/frames/%05d.obj" --test "$out/decoded/%05d.obj" --plot "$out/decoded_error.svg" \
