@@ -79,7 +79,7 @@ bool FaceWalker::walk(const Vec3& p, std::uint32_t start, ClosestPoint& out, int
     const int zeros = int{!(bary[0] > 0)} + int{!(bary[1] > 0)} + int{!(bary[2] > 0)};
     if (zeros == 1) {
       const int k = !(bary[0] > 0) ? 0 : !(bary[1] > 0) ? 1 : 2;  // the edge opposite corner k
-      consider(across_[3 * face + static_cast<std::size_t>((k + 1) % 3)]);
+      consider(across_[3 * std::size_t{face} + static_cast<std::size_t>((k + 1) % 3)]);
     } else {
       const std::size_t k = bary[0] > 0 ? 0 : bary[1] > 0 ? 1 : 2;
       const std::uint32_t v = t[k];
