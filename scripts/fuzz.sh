@@ -29,6 +29,14 @@ flags=(-std=c++20 -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=unde
 limits=(-rss_limit_mb=2048 -malloc_limit_mb=512 -timeout=10 -print_final_stats=1)
 export ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1
 
+# Objects are kept between runs and rebuilt when their source is newer; a header
+# newer than the last run (a struct's layout changed) rebuilds them all.
+stamp=$out/obj/.headers
+if [ -f "$stamp" ] && [ -n "$(find "$root/src" -name '*.h' -newer "$stamp" -print -quit)" ]; then
+  rm -f "$out"/obj/*.o
+fi
+touch "$stamp"
+
 # One object per source, compiled once for every target that needs it.
 object() {
   local source=$1 name
@@ -97,6 +105,16 @@ if [[ " $targets " == *" video "* ]]; then
   run_target fuzz_video corpus_video "$reader_seconds" 262144
 fi
 
+# Copies the first N files (in sorted order) that a command lists into DIR. Not a pipe into
+# head: with pipefail, the lister killed by SIGPIPE when head has enough would fail the script
+# (at random, with no message).
+copy_first() {  # N DIR COMMAND...
+  local n=$1 dir=$2 files=()
+  shift 2
+  mapfile -t files < <("$@" 2>/dev/null | sort)
+  [ ${#files[@]} -eq 0 ] || cp -t "$dir/" "${files[@]:0:$n}"
+}
+
 readers=()
 for f in io obj ply off draco gltf image detail/tiny_gltf_impl; do readers+=("$(object "$src/io/$f.cpp")"); done
 reader_main=$root/tests/io/fuzz_read.cpp
@@ -140,10 +158,10 @@ for ext in obj ply off gltf glb drc png; do
   done
   max_len=65536
   case $ext in  # real files of the shared data, the smallest few
-    off) find "$data" -name '*.off' -size -200k 2>/dev/null | head -n 4 | xargs -r cp -t "$corpus/"; max_len=262144 ;;
-    glb) find "$data" -name '*.glb' -size -200k 2>/dev/null | head -n 3 | xargs -r cp -t "$corpus/"; max_len=262144 ;;
-    drc) find "$data" -name '*.drc' 2>/dev/null | sort | head -n 2 | xargs -r cp -t "$corpus/"; max_len=262144 ;;
-    png) find "$seeds/sample" -name '*.png' | head -n 2 | xargs -r cp -t "$corpus/"; cp "$seeds"/*.jpg "$corpus/" ;;
+    off) copy_first 4 "$corpus" find "$data" -name '*.off' -size -200k; max_len=262144 ;;
+    glb) copy_first 3 "$corpus" find "$data" -name '*.glb' -size -200k; max_len=262144 ;;
+    drc) copy_first 2 "$corpus" find "$data" -name '*.drc'; max_len=262144 ;;
+    png) copy_first 2 "$corpus" find "$seeds/sample" -name '*.png'; cp "$seeds"/*.jpg "$corpus/" ;;
   esac
   run_target "fuzz_read_$ext" "corpus_$ext" "$reader_seconds" "$max_len"
 done
