@@ -34,6 +34,22 @@ TEST(Topology, ClosedSphere) {
   EXPECT_TRUE(r.manifold());
 }
 
+TEST(Topology, VertexFacesListEachFaceAtItsCornersInFaceOrder) {
+  Mesh m;
+  m.positions.assign(5, Vec3::Zero());
+  m.faces = {{0, 1, 2}, {0, 2, 3}, {0, 3, 9}, {3, 2, 4}};  // the third has a corner out of range
+  const VertexFaces vf = vertex_faces(m);
+  ASSERT_EQ(vf.first.size(), 6u);
+  auto faces_of = [&](std::uint32_t v) {
+    return std::vector<std::uint32_t>(vf.face.begin() + vf.first[v], vf.face.begin() + vf.first[v + 1]);
+  };
+  EXPECT_EQ(faces_of(0), (std::vector<std::uint32_t>{0, 1}));
+  EXPECT_EQ(faces_of(2), (std::vector<std::uint32_t>{0, 1, 3}));
+  EXPECT_EQ(faces_of(3), (std::vector<std::uint32_t>{1, 3}));
+  EXPECT_EQ(faces_of(4), (std::vector<std::uint32_t>{3}));
+  EXPECT_EQ(vf.face.size(), 9u);
+}
+
 TEST(Topology, OpenGridHasBoundary) {
   const TopologyReport r = analyze_topology(test::grid(4));
   EXPECT_EQ(r.boundary_edges, 16u);

@@ -187,6 +187,25 @@ TopologyReport analyze_topology(const Mesh& mesh) {
   return r;
 }
 
+VertexFaces vertex_faces(const Mesh& m) {
+  const std::size_t nv = m.positions.size();
+  auto valid = [nv](const Tri& t) { return t[0] < nv && t[1] < nv && t[2] < nv; };
+  VertexFaces out;
+  out.first.assign(nv + 1, 0);
+  for (const Tri& t : m.faces) {
+    if (!valid(t)) continue;
+    for (const std::uint32_t v : t) ++out.first[v + 1];
+  }
+  for (std::size_t v = 0; v < nv; ++v) out.first[v + 1] += out.first[v];
+  out.face.resize(out.first.back());
+  std::vector<std::uint32_t> fill(out.first.begin(), out.first.end() - 1);
+  for (std::size_t f = 0; f < m.faces.size(); ++f) {
+    if (!valid(m.faces[f])) continue;
+    for (const std::uint32_t v : m.faces[f]) out.face[fill[v]++] = static_cast<std::uint32_t>(f);
+  }
+  return out;
+}
+
 VertexAdjacency vertex_adjacency(const Mesh& m) {
   VertexAdjacency g;
   const std::vector<Edge> edges = unique_edges(m);

@@ -27,6 +27,14 @@ struct VertexAdjacency {
 };
 VertexAdjacency vertex_adjacency(const Mesh& mesh);
 
+/// The faces around each vertex, compressed rows: those of v are
+/// face[first[v] .. first[v + 1]), in face order. Faces with a corner out of
+/// range are left out.
+struct VertexFaces {
+  std::vector<std::uint32_t> first, face;
+};
+VertexFaces vertex_faces(const Mesh& mesh);
+
 /// Label of the connected component (through shared vertices) of every face;
 /// labels are 0..count-1 in order of first appearance. Returns the labels and `count`.
 std::vector<std::uint32_t> face_components(const Mesh& mesh, std::size_t* count);

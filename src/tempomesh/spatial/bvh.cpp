@@ -1,6 +1,7 @@
 #include "tempomesh/spatial/bvh.h"
 
 #include "tempomesh/core/geometry.h"
+#include "tempomesh/core/topology.h"
 
 #include <algorithm>
 #include <cmath>
@@ -109,16 +110,9 @@ TriangleBvh::TriangleBvh(const Mesh& mesh, bool signs) : pos_(mesh.positions) {
   }
   vertex_normal_.resize(nv);
   for (std::size_t v = 0; v < nv; ++v) vertex_normal_[v] = vn[v].cast<float>();
-  // Edge pseudo-normals: the faces around each vertex (counting sort), searched for the edge's other end.
-  std::vector<std::uint32_t> first(nv + 1, 0), around(3 * nf);
-  for (const Tri& t : mesh.faces)
-    for (std::uint32_t v : t) ++first[v + 1];
-  for (std::size_t v = 0; v < nv; ++v) first[v + 1] += first[v];
-  for (std::size_t f = 0; f < nf; ++f)
-    for (std::uint32_t v : mesh.faces[f]) around[first[v]++] = static_cast<std::uint32_t>(f);
-  for (std::size_t v = nv; v > 0; --v)
-    first[v] = first[v - 1];  // the fill moved each start to the next one's
-  first[0] = 0;
+  // Edge pseudo-normals: the faces around each vertex, searched for the edge's other end.
+  const VertexFaces vf = vertex_faces(mesh);
+  const std::vector<std::uint32_t>&first = vf.first, &around = vf.face;
   sign_.resize(nf);
   for (std::size_t i = 0; i < nf; ++i) {
     const std::uint32_t f = face_[i];

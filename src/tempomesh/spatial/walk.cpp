@@ -1,5 +1,7 @@
 #include "tempomesh/spatial/walk.h"
 
+#include "tempomesh/core/topology.h"
+
 #include <cmath>
 
 namespace tempomesh {
@@ -10,18 +12,9 @@ bool FaceWalker::valid(const Tri& t) const {
 
 FaceWalker::FaceWalker(const Mesh& mesh) : pos_(mesh.positions), faces_(mesh.faces) {
   // Faces with a corner out of range are never entered (no list holds them; `walk` refuses them as a start).
-  first_.assign(pos_.size() + 1, 0);
-  for (const Tri& f : faces_) {
-    if (!valid(f)) continue;
-    for (const std::uint32_t v : f) ++first_[v + 1];
-  }
-  for (std::size_t v = 0; v < pos_.size(); ++v) first_[v + 1] += first_[v];
-  around_.resize(first_.back());
-  std::vector<std::uint32_t> fill(first_.begin(), first_.end() - 1);
-  for (std::size_t f = 0; f < faces_.size(); ++f) {
-    if (!valid(faces_[f])) continue;
-    for (const std::uint32_t v : faces_[f]) around_[fill[v]++] = static_cast<std::uint32_t>(f);
-  }
+  VertexFaces around = vertex_faces(mesh);
+  first_ = std::move(around.first);
+  around_ = std::move(around.face);
   // The face across each edge (corner k to k + 1): the one other face around corner k that has corner
   // k + 1 too; none on a boundary or where more than two faces share the edge.
   across_.assign(3 * faces_.size(), kNone);
