@@ -107,8 +107,8 @@ tempomesh_stage(video
 
 # The stages put together: read -> track -> smooth -> code -> bake -> video.
 tempomesh_stage(pipeline
-  SOURCES pipeline/encode.cpp pipeline/group_writer.cpp
-  PUBLIC tempomesh::codec tempomesh::track tempomesh::io tempomesh::texture tempomesh::video
+  SOURCES pipeline/encode.cpp pipeline/group_writer.cpp pipeline/rendition.cpp
+  PUBLIC tempomesh::codec tempomesh::track tempomesh::io tempomesh::texture tempomesh::video tempomesh::remesh
   PRIVATE tempomesh::spatial fmt::fmt)
 
 # --- install: libraries, public headers (not detail/), CMake package, pkg-config

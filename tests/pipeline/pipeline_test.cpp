@@ -3,13 +3,16 @@
 // pipeline's output pinned byte for byte.
 #include "tempomesh/pipeline/encode.h"
 #include "tempomesh/pipeline/group_writer.h"
+#include "tempomesh/pipeline/rendition.h"
 
 #include "codec/test_streams.h"
 #include "tempomesh/codec/stream.h"
+#include "tempomesh/core/error.h"
 #include "tempomesh/core/geometry.h"
 #include "tempomesh/io/io.h"
 #include "tempomesh/sample/sample.h"
 #include "tempomesh/spatial/bvh.h"
+#include "tempomesh/spatial/distance.h"
 #include "tempomesh/spatial/sampling.h"
 #include "tempomesh/texture/bake.h"
 #include "tempomesh/track/track.h"
@@ -23,6 +26,7 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <memory>
 
 #include <unistd.h>
 
@@ -212,6 +216,49 @@ TEST(Pipeline, RebakedTexturesAgainstTheExactColourField) {
   }
   EXPECT_LT(keys, so.frames / 2);
   std::printf("lowest Y PSNR: re-baked %.2f dB, the frames' own textures %.2f dB\n", worst, worst_own);
+}
+
+TEST(Pipeline, ACoarserRenditionFollowsTheTrackedKeyWithoutTrackingAgain) {
+  // The sample tracked once; a rendition of half the key's vertices bound to the
+  // tracked key: at every tracked frame it lies on the tracked surface, and as
+  // close to the captured frame as the tracked key is, plus its own coarseness.
+  SampleOptions so;
+  so.frames = 4;
+  so.target_faces = 10000;
+  const SampleFigure fig(so);
+  TrackOptions to;
+  to.key_interval = 100;
+  to.max_error_share = 1.0;
+  Tracker tracker(to);
+  std::unique_ptr<RenditionMap> coarse;
+  for (std::size_t i = 0; i < so.frames; ++i) {
+    const SampleFrame frame = fig.frame(i);
+    const TrackedFrame t = tracker.push(frame.mesh);
+    const TriangleBvh captured(frame.mesh, /*signs=*/false);
+    if (t.key) {
+      ASSERT_EQ(i, 0u);
+      RemeshOptions ro;
+      ro.target_ratio = 0.5;
+      coarse = std::make_unique<RenditionMap>(t.mesh, ro);
+      EXPECT_NEAR(static_cast<double>(coarse->key().positions.size()),
+                  0.5 * static_cast<double>(t.mesh.positions.size()),
+                  0.1 * static_cast<double>(t.mesh.positions.size()));
+      EXPECT_EQ(coarse->key().uv_faces.size(), coarse->key().faces.size());  // the same atlas's UVs
+      EXPECT_LT(coarse->max_binding_distance(), 1e-3);                       // mm: on the fine key's surface
+      const std::vector<Vec3> at_key = coarse->positions(t.mesh.positions);
+      for (std::size_t v = 0; v < at_key.size(); ++v)
+        ASSERT_LT((at_key[v] - coarse->key().positions[v]).norm(), 1e-3) << v;
+      continue;
+    }
+    ASSERT_TRUE(coarse);
+    const std::vector<Vec3> x = coarse->positions(t.mesh.positions);
+    const double fine = cloud_to_mesh(t.mesh.positions, captured).stats.mean_abs,
+                 rendition = cloud_to_mesh(x, captured).stats.mean_abs;
+    std::printf("frame %zu: tracked key %.3f mm from the frame, the half-density rendition %.3f mm\n", i,
+                fine, rendition);
+    EXPECT_LT(rendition, 2.0 * fine + 0.5) << "frame " << i;
+  }
+  EXPECT_THROW((void)coarse->positions({Vec3::Zero()}), MeshError);
 }
 
 TEST(Pipeline, EncodeSequenceReportsTable2) {
