@@ -565,6 +565,52 @@ TEST(Stream, TextureTrackRoundTripAndVersion) {
   std::filesystem::remove(path);
 }
 
+TEST(Stream, EverySegmentSplitsIntoAGeometryStreamAndATextureFile) {
+  // The files of a packaged stream: each segment's geometry as a stream of its
+  // own (frames from 0) that decodes to the same meshes, and its texture block.
+  const auto path = temp_path("split.tmv");
+  write_textured_stream(path);
+  const StreamReader r = StreamReader::open(path);
+  const auto whole = decode_all(r);
+  for (std::size_t i = 0; i < r.segments().size(); ++i) {
+    const SegmentInfo& s = r.segments()[i];
+    const Vec3 lo(-1, -2, -3), hi(4, 5, 6);
+    const SegmentFiles files = r.segment_files(i, lo, hi);
+    const StreamReader g = StreamReader::from_memory(files.geometry, "group");
+    EXPECT_TRUE(g.info().indexed);
+    EXPECT_FALSE(g.info().has_texture());
+    EXPECT_EQ(g.info().version_minor, 0);
+    EXPECT_EQ(g.info().frames, s.frames);
+    EXPECT_EQ(g.info().bbox_min, lo);
+    EXPECT_EQ(g.info().bbox_max, hi);
+    EXPECT_EQ(g.info().tolerance, r.info().tolerance);
+    ASSERT_EQ(g.segments().size(), 1u);
+    std::size_t n = 0;
+    g.decode([&](std::size_t f, const Mesh& m) {
+      const Mesh& expected = whole.at(s.first_frame + f);
+      EXPECT_EQ(m.positions, expected.positions) << "segment " << i << " frame " << f;
+      EXPECT_EQ(m.faces, expected.faces);
+      ++n;
+    });
+    EXPECT_EQ(n, s.frames);
+    const SegmentTexture t = parse_texture_block(files.texture.data(), files.texture.size(), s.first_frame,
+                                                 s.frames, "texture file");
+    EXPECT_EQ(t.packets, r.segment_texture(i).packets);
+    // A damaged texture file is named; one frame too many is refused.
+    EXPECT_THROW((void)parse_texture_block(files.texture.data(), files.texture.size() - 1, 0, s.frames, "t"),
+                 DecodeError);
+    EXPECT_THROW((void)parse_texture_block(files.texture.data(), files.texture.size(), 0, s.frames + 1, "t"),
+                 DecodeError);
+  }
+  // Without a texture track: the texture part is empty.
+  const auto plain = temp_path("split_plain.tmv");
+  test::write_stream(plain);
+  const StreamReader p = StreamReader::open(plain);
+  EXPECT_TRUE(p.segment_files(0, Vec3::Zero(), Vec3::Ones()).texture.empty());
+  std::filesystem::remove(path);
+  std::filesystem::remove(plain);
+}
+
 TEST(Stream, AStreamWithoutATextureTrackIsVersion10) {
   const auto path = temp_path("plain.tmv");
   test::write_stream(path);

@@ -145,6 +145,21 @@ class StreamWriter {
   std::unique_ptr<Impl> impl_;
 };
 
+/// One segment as the files of a packaged stream: `geometry`, a geometry-only
+/// stream (format 1.0) of its frames alone, numbered from 0, with its own
+/// header and index (any reader decodes it), and `texture`, its texture block
+/// (docs/FORMAT.md, "Texture block"; empty without a texture track).
+struct SegmentFiles {
+  std::vector<std::uint8_t> geometry, texture;
+};
+
+/// Parses a texture block (docs/FORMAT.md, "Texture block") of `frames`
+/// frames, the first numbered `first_frame` in messages: a segment's, or a
+/// packaged stream's texture file. Without `packets`, only its fixed part.
+/// Throws DecodeError starting with `what` on damage.
+SegmentTexture parse_texture_block(const std::uint8_t* data, std::size_t size, std::uint32_t first_frame,
+                                   std::uint32_t frames, const std::string& what, bool packets = true);
+
 /// Options for `StreamReader::decode`.
 struct DecodeOptions {
   std::size_t first = 0;                                       ///< First frame wanted.
@@ -184,6 +199,13 @@ class StreamReader {
   /// video itself is decoded by video/video.h). Throws DecodeError naming the
   /// file and segment on damage, or when the stream has no texture track.
   [[nodiscard]] SegmentTexture segment_texture(std::size_t i) const;
+
+  /// Segment `i` as the files of a packaged stream (`SegmentFiles`); the
+  /// geometry stream's header carries `bbox_min`/`bbox_max` (the segment's
+  /// frames' box, which the caller measures). Byte for byte the segment's
+  /// geometry blocks: nothing is decoded or coded again. Throws DecodeError
+  /// naming the file and segment on damage.
+  [[nodiscard]] SegmentFiles segment_files(std::size_t i, const Vec3& bbox_min, const Vec3& bbox_max) const;
 
   /// Decodes the segments that hold frames in [options.first, options.last].
   /// With `skip_damaged`, a damaged segment is reported to `on_damage` and

@@ -264,6 +264,86 @@ void skip_geometry(ByteReader& r, std::uint32_t frames, const std::string& what)
 
 }  // namespace
 
+SegmentFiles StreamReader::segment_files(std::size_t i, const Vec3& bbox_min, const Vec3& bbox_max) const {
+  std::string what;
+  const std::vector<std::uint8_t> all = payload(i, what);
+  const SegmentInfo& s = segments_[i];
+  ByteReader r(all.data(), all.size(), what);
+  skip_geometry(r, s.frames, what);
+  const std::size_t geometry_size = r.position();
+  SegmentFiles out;
+  if (info_.has_texture()) {
+    (void)parse_texture(all, i, what, /*packets=*/true);  // checks the block as a reader of it would
+    out.texture.assign(all.begin() + static_cast<std::ptrdiff_t>(geometry_size) + 4, all.end());
+  } else if (geometry_size != all.size()) {
+    throw DecodeError(what + ": " + std::to_string(all.size() - geometry_size) +
+                      " bytes after the last frame");
+  }
+  // The geometry stream: header, the segment renumbered from frame 0, an index of one entry.
+  SegmentHeader h;
+  h.index = 0;
+  h.first_frame = 0;
+  h.frames = s.frames;
+  h.payload = static_cast<std::uint32_t>(geometry_size);
+  h.crc = crc32(all.data(), geometry_size);
+  const std::vector<std::uint8_t> segment = segment_header_bytes(h);
+  ByteWriter index;
+  index.u32(kIndexMagic);
+  index.u32(1);
+  index.u64(kHeaderSize);
+  index.u32(static_cast<std::uint32_t>(kSegmentHeaderSize + geometry_size));
+  index.u32(0);
+  index.u32(s.frames);
+  index.u32(s.vertices);
+  index.u32(s.faces);
+  index.u32(crc32(index.data().data(), index.size()));
+  StreamInfo info = info_;
+  info.texture = {};
+  info.frames = s.frames;
+  info.segments = 1;
+  info.bbox_min = bbox_min;
+  info.bbox_max = bbox_max;
+  const std::uint64_t index_offset = kHeaderSize + kSegmentHeaderSize + geometry_size;
+  out.geometry = header_bytes(info, index_offset, static_cast<std::uint32_t>(index.size()));
+  out.geometry.insert(out.geometry.end(), segment.begin(), segment.end());
+  out.geometry.insert(out.geometry.end(), all.begin(),
+                      all.begin() + static_cast<std::ptrdiff_t>(geometry_size));
+  out.geometry.insert(out.geometry.end(), index.data().begin(), index.data().end());
+  return out;
+}
+
+SegmentTexture parse_texture_block(const std::uint8_t* data, std::size_t size, std::uint32_t first_frame,
+                                   std::uint32_t frames, const std::string& what, bool packets) {
+  ByteReader r(data, size, what);
+  if (size < kTextureBlockHeader) throw DecodeError(what + ": truncated");
+  SegmentTexture t;
+  t.codec = r.u8();
+  const std::uint8_t zero = r.u8();
+  t.width = r.u16();
+  t.height = r.u16();
+  const std::uint16_t zero2 = r.u16();
+  if (zero != 0 || zero2 != 0) throw DecodeError(what + ": reserved bytes set");
+  if (t.codec != kTextureCodecAv1 && t.codec != kTextureCodecVp9)
+    throw DecodeError(what + ": unknown codec " + std::to_string(t.codec));
+  if (t.width < 2 || t.height < 2 || t.width > kMaxTextureSide || t.height > kMaxTextureSide)
+    throw DecodeError(what + ": a picture of " + std::to_string(t.width) + "x" + std::to_string(t.height));
+  if (!packets) return t;
+  if (frames > size / 4) throw DecodeError(what + ": more frames than the block can hold");
+  t.packets.reserve(frames);
+  for (std::uint32_t k = 0; k < frames; ++k) {
+    if (r.left() < 4) throw DecodeError(what + ": truncated at frame " + std::to_string(first_frame + k));
+    const std::uint32_t n = r.u32();
+    if (n == 0 || n > r.left())
+      throw DecodeError(what + ": packet of frame " + std::to_string(first_frame + k) + " has " +
+                        std::to_string(n) + " bytes, " + std::to_string(r.left()) + " left");
+    const std::uint8_t* p = r.view(n);
+    t.packets.emplace_back(p, p + n);
+  }
+  if (r.left() != 0)
+    throw DecodeError(what + ": " + std::to_string(r.left()) + " unexpected bytes after the last packet");
+  return t;
+}
+
 SegmentTexture StreamReader::parse_texture(const std::vector<std::uint8_t>& payload, std::size_t i,
                                            const std::string& what, bool packets) const {
   if (!info_.has_texture()) throw DecodeError(name_ + ": the stream has no texture track");
@@ -278,34 +358,11 @@ SegmentTexture StreamReader::parse_texture(const std::vector<std::uint8_t>& payl
                       " left in the segment");
   if (s.texture_offset != 0 && s.texture_offset != kSegmentHeaderSize + (payload.size() - r.left()))
     throw DecodeError(twhat + ": the index puts it elsewhere");
-  if (size < kTextureBlockHeader) throw DecodeError(twhat + ": truncated");
-  SegmentTexture t;
-  t.codec = r.u8();
-  const std::uint8_t zero = r.u8();
-  t.width = r.u16();
-  t.height = r.u16();
-  const std::uint16_t zero2 = r.u16();
-  if (zero != 0 || zero2 != 0) throw DecodeError(twhat + ": reserved bytes set");
-  if (t.codec != kTextureCodecAv1 && t.codec != kTextureCodecVp9)
-    throw DecodeError(twhat + ": unknown codec " + std::to_string(t.codec));
-  if (t.width < 2 || t.height < 2 || t.width > kMaxTextureSide || t.height > kMaxTextureSide)
-    throw DecodeError(twhat + ": a picture of " + std::to_string(t.width) + "x" + std::to_string(t.height));
+  SegmentTexture t = parse_texture_block(payload.data() + (payload.size() - r.left()), size, s.first_frame,
+                                         s.frames, twhat, packets);
   if (info_.texture.width != 0 &&
       (t.codec != info_.texture.codec || t.width != info_.texture.width || t.height != info_.texture.height))
     throw DecodeError(twhat + ": codec or size differs from the track's");
-  if (!packets) return t;
-  t.packets.reserve(s.frames);
-  for (std::uint32_t k = 0; k < s.frames; ++k) {
-    if (r.left() < 4) throw DecodeError(twhat + ": truncated at frame " + std::to_string(s.first_frame + k));
-    const std::uint32_t n = r.u32();
-    if (n == 0 || n > r.left())
-      throw DecodeError(twhat + ": packet of frame " + std::to_string(s.first_frame + k) + " has " +
-                        std::to_string(n) + " bytes, " + std::to_string(r.left()) + " left");
-    const std::uint8_t* p = r.view(n);
-    t.packets.emplace_back(p, p + n);
-  }
-  if (r.left() != 0)
-    throw DecodeError(twhat + ": " + std::to_string(r.left()) + " unexpected bytes after the last packet");
   return t;
 }
 
