@@ -24,6 +24,7 @@ int run(int argc, char** argv) {
   app.set_version_flag("--version", std::string("tempomesh ") + tempomesh::kVersion);
   tempomesh::cli::add_decode(app);
   tempomesh::cli::add_encode(app);
+  tempomesh::cli::add_package(app);
   tempomesh::cli::add_eval(app);
   tempomesh::cli::add_info(app);
   tempomesh::cli::add_remesh(app);

@@ -107,9 +107,9 @@ tempomesh_stage(video
 
 # The stages put together: read -> track -> smooth -> code -> bake -> video.
 tempomesh_stage(pipeline
-  SOURCES pipeline/encode.cpp pipeline/group_writer.cpp pipeline/rendition.cpp
+  SOURCES pipeline/encode.cpp pipeline/group_writer.cpp pipeline/rendition.cpp pipeline/package.cpp
   PUBLIC tempomesh::codec tempomesh::track tempomesh::io tempomesh::texture tempomesh::video tempomesh::remesh
-  PRIVATE tempomesh::spatial fmt::fmt)
+  PRIVATE tempomesh::spatial fmt::fmt nlohmann_json::nlohmann_json)
 
 # --- install: libraries, public headers (not detail/), CMake package, pkg-config
 get_property(stages GLOBAL PROPERTY TEMPOMESH_STAGES)

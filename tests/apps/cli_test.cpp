@@ -33,13 +33,49 @@ void expect_failure(const std::string& args, const test::TempDir& dir, const std
 
 TEST(Cli, HelpForEveryVerb) {
   test::TempDir dir;
-  for (const char* verb : {"decode", "encode", "eval", "info", "remesh", "sample", "track"}) {
+  for (const char* verb : {"decode", "encode", "eval", "info", "package", "remesh", "sample", "track"}) {
     const CliResult r = run(std::string(verb) + " --help", dir);
     EXPECT_EQ(r.code, 0) << verb;
     EXPECT_NE(r.out.find("--json"), std::string::npos) << verb;
   }
   EXPECT_NE(run("", dir).code, 0);
   EXPECT_NE(run("frobnicate", dir).code, 0);
+}
+
+TEST(Cli, PackageWritesTheRenditionsAndAManifest) {
+  test::TempDir dir;
+  ASSERT_EQ(
+      run("sample --frames 6 --faces 4000 --texture-size 128 --frame-textures -o " + (dir / "s").string(),
+          dir)
+          .code,
+      0);
+  const std::string frames = (dir / "s/frames").string(), pkg = (dir / "pkg").string();
+  const std::string options =
+      " --key-interval 3 --key-distance 1e9 --key-face-delta 1000000 --max-error-share 1 "
+      "--ladder 1:2.5e-4:128:300,0.5:1e-3:64:100 ";
+  const CliResult r = run("package --json" + options + frames + " -o " + pkg, dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["frames"], 6);
+  EXPECT_EQ(j["groups"], 2);
+  ASSERT_EQ(j["renditions"].size(), 2u);
+  EXPECT_GT(j["renditions"][0]["kbit_per_s"].get<double>(), j["renditions"][1]["kbit_per_s"].get<double>());
+  EXPECT_EQ(j["files"],
+            2 * 2 * 2 + 1);  // per rendition and group a geometry and a texture file, the manifest
+  const auto m = nlohmann::json::parse(test::read_text(dir / "pkg/manifest.json"));
+  EXPECT_EQ(m["renditions"][1]["texture"]["width"], 64);
+  EXPECT_TRUE(std::filesystem::exists(dir / "pkg/r1/00001.tmt"));
+  // Again: the files exist, so without -y nothing is replaced; with -y the same files again.
+  const std::string before = test::read_text(dir / "pkg/manifest.json");
+  expect_failure("package -n" + options + frames + " -o " + pkg, dir, "manifest.json", "exists");
+  EXPECT_EQ(test::read_text(dir / "pkg/manifest.json"), before);
+  ASSERT_EQ(run("package -y" + options + frames + " -o " + pkg, dir).code, 0);
+  // Bad ladders: one line, nothing written.
+  expect_failure("package --ladder 1:2.5e-4:1024 " + frames + " -o " + (dir / "x").string(), dir, "--ladder",
+                 "is not key_ratio");
+  expect_failure("package --ladder 3:2.5e-4:1024:600 " + frames + " -o " + (dir / "x").string(), dir,
+                 "--ladder", "out of range");
+  EXPECT_FALSE(std::filesystem::exists(dir / "x"));
 }
 
 TEST(Cli, InfoOnAMesh) {

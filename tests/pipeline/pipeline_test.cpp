@@ -3,12 +3,14 @@
 // pipeline's output pinned byte for byte.
 #include "tempomesh/pipeline/encode.h"
 #include "tempomesh/pipeline/group_writer.h"
+#include "tempomesh/pipeline/package.h"
 #include "tempomesh/pipeline/rendition.h"
 
 #include "codec/test_streams.h"
 #include "tempomesh/codec/stream.h"
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/geometry.h"
+#include "tempomesh/core/sha256.h"
 #include "tempomesh/io/io.h"
 #include "tempomesh/sample/sample.h"
 #include "tempomesh/spatial/bvh.h"
@@ -16,8 +18,10 @@
 #include "tempomesh/spatial/sampling.h"
 #include "tempomesh/texture/bake.h"
 #include "tempomesh/track/track.h"
+#include "tempomesh/video/video.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -259,6 +263,76 @@ TEST(Pipeline, ACoarserRenditionFollowsTheTrackedKeyWithoutTrackingAgain) {
     EXPECT_LT(rendition, 2.0 * fine + 0.5) << "frame " << i;
   }
   EXPECT_THROW((void)coarse->positions({Vec3::Zero()}), MeshError);
+}
+
+TEST(Pipeline, APackageHasEveryRenditionsGroupsAsFilesAndAManifest) {
+  test::TempDir dir;
+  SampleOptions so;
+  so.frames = 8;
+  so.target_faces = 4000;
+  so.texture_size = 128;
+  so.frame_textures = true;
+  write_sample(dir.path() / "s", so);
+  const Sequence seq = Sequence::open((dir.path() / "s/frames").string());
+  PackageOptions po;
+  po.track.key_interval = 4;  // the schedule alone: keys at frames 0 and 4
+  po.track.key_distance = 1e9;
+  po.track.key_face_delta = 1000000;
+  po.track.max_error = 1e9;
+  po.track.max_error_share = 1.0;
+  po.texture = true;
+  po.ladder = {{1.0, 2.5e-4, 128, 400}, {0.5, 1e-3, 64, 100}};
+  const PackageReport report = package_sequence(seq, dir / "pkg", po);
+  EXPECT_EQ(report.frames, 8u);
+  EXPECT_EQ(report.groups, 2u);
+  ASSERT_EQ(report.renditions.size(), 2u);
+  EXPECT_LT(report.renditions[1].key_vertices, 0.6 * report.renditions[0].key_vertices);
+  EXPECT_LT(report.renditions[1].geometry_bytes, report.renditions[0].geometry_bytes);
+  EXPECT_EQ(report.renditions[1].texture_width, 64);
+  const nlohmann::json m = nlohmann::json::parse(test::read_text(dir / "pkg/manifest.json"));
+  EXPECT_EQ(m["version"], kManifestVersion);
+  EXPECT_EQ(m["frames"], 8);
+  ASSERT_EQ(m["groups"].size(), 2u);
+  EXPECT_EQ(m["groups"][1]["first_frame"], 4);
+  EXPECT_EQ(m["groups"][1]["frames"], 4);
+  ASSERT_EQ(m["renditions"].size(), 2u);
+  for (std::size_t k = 0; k < 2; ++k) {
+    const auto& r = m["renditions"][k];
+    EXPECT_GT(r["bandwidth_bps"].get<double>(), 0.0);
+    ASSERT_EQ(r["segments"].size(), 2u);
+    for (std::size_t g = 0; g < 2; ++g) {
+      // Every file is where the manifest says, of its size and hash.
+      for (const char* part : {"geometry", "texture"}) {
+        const auto& f = r["segments"][g][part];
+        const std::string bytes = test::read_text(dir / "pkg" / f["url"].get<std::string>());
+        EXPECT_EQ(bytes.size(), f["bytes"].get<std::size_t>());
+        EXPECT_EQ(sha256_hex(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()), f["sha256"]);
+      }
+      // The group's geometry decodes on its own: its frames, the rendition's key.
+      const std::string geometry =
+          test::read_text(dir / "pkg" / r["segments"][g]["geometry"]["url"].get<std::string>());
+      const StreamReader reader =
+          StreamReader::from_memory(std::vector<std::uint8_t>(geometry.begin(), geometry.end()), "group");
+      std::size_t frames = 0;
+      reader.decode([&](std::size_t, const Mesh& mesh) {
+        EXPECT_EQ(mesh.positions.size(), r["segments"][g]["key_vertices"].get<std::size_t>());
+        ++frames;
+      });
+      EXPECT_EQ(frames, 4u);
+      // Its texture decodes too, at the rendition's size, the first picture a key.
+      const std::string texture =
+          test::read_text(dir / "pkg" / r["segments"][g]["texture"]["url"].get<std::string>());
+      const SegmentTexture t = parse_texture_block(reinterpret_cast<const std::uint8_t*>(texture.data()),
+                                                   texture.size(), 0, 4, "texture");
+      ASSERT_EQ(t.packets.size(), 4u);
+      VideoGroupDecoder d(*video_codec_from_id(t.codec), t.width, t.height);
+      const Image first = d.decode(t.packets[0].data(), t.packets[0].size());
+      EXPECT_EQ(first.width, k == 0 ? 128 : 64);
+    }
+  }
+  EXPECT_THROW((void)parse_ladder("1:2.5e-4:1024"), Error);
+  EXPECT_THROW((void)parse_ladder("2:2.5e-4:1024:6000"), Error);
+  EXPECT_EQ(parse_ladder("1:2.5e-4:1024:6000,0.4:7.5e-4:512:600").size(), 2u);
 }
 
 TEST(Pipeline, EncodeSequenceReportsTable2) {

@@ -66,8 +66,15 @@ GroupWriter::GroupWriter(const std::filesystem::path& path, const StreamWriterOp
 }
 
 std::vector<WrittenFrame> GroupWriter::push(const TrackedFrame& t, const Mesh* captured, Image texture) {
+  if (!texture_) return push(t, std::shared_ptr<const Mesh>{}, std::shared_ptr<const Image>{});
+  return push(t, captured ? std::make_shared<const Mesh>(*captured) : nullptr,
+              std::make_shared<const Image>(std::move(texture)));
+}
+
+std::vector<WrittenFrame> GroupWriter::push(const TrackedFrame& t, std::shared_ptr<const Mesh> captured,
+                                            std::shared_ptr<const Image> texture) {
   std::vector<WrittenFrame> out;
-  if (texture_ && (!captured || texture.empty()))
+  if (texture_ && (!captured || !texture || texture->empty()))
     throw Error("group writer: the texture track needs each frame's captured mesh and texture");
   if (t.key) {
     out = flush();
@@ -76,7 +83,7 @@ std::vector<WrittenFrame> GroupWriter::push(const TrackedFrame& t, const Mesh* c
     if (texture_) {
       // The key's own texture (at the track's size) in the UV layout a decoder
       // sees: the decoded key's UVs.
-      key_picture_ = baker_->key(writer_.decoded_mesh(), std::move(texture));
+      key_picture_ = baker_->key(writer_.decoded_mesh(), *texture);
       key_written_ = k;
     } else {
       out.push_back(k);
@@ -86,7 +93,7 @@ std::vector<WrittenFrame> GroupWriter::push(const TrackedFrame& t, const Mesh* c
     normals_.push_back(vertex_normals(t.mesh));
     positions_.push_back(t.mesh.positions);
     if (texture_) {
-      captured_.push_back(*captured);
+      captured_.push_back(std::move(captured));
       captured_textures_.push_back(std::move(texture));
       captured_trees_.push_back(t.frame_bvh);  // the tracker's, on the same frame (or null)
     }
@@ -108,7 +115,7 @@ std::vector<WrittenFrame> GroupWriter::flush() {
       // Baked at the decoded positions: the texture fits what the decoder shows.
       const Mesh decoded = writer_.decoded_mesh();
       WrittenTexture& w = texture[k + 1];
-      pictures.push_back(baker_->frame(decoded.positions, captured_[k], captured_textures_[k], &w.bake,
+      pictures.push_back(baker_->frame(decoded.positions, *captured_[k], *captured_textures_[k], &w.bake,
                                        captured_trees_[k].get()));
       w.bake_seconds = w.bake.seconds;
     }

@@ -61,6 +61,10 @@ class GroupWriter {
   /// for re-baking it at the group's end.
   std::vector<WrittenFrame> push(const TrackedFrame& frame, const Mesh* captured = nullptr,
                                  Image texture = {});
+  /// The same with the captured frame and its texture shared (several writers
+  /// of one tracking, `package_sequence`, hold one copy).
+  std::vector<WrittenFrame> push(const TrackedFrame& frame, std::shared_ptr<const Mesh> captured,
+                                 std::shared_ptr<const Image> texture);
   /// With a texture track: what it did with each frame written so far, by frame number.
   [[nodiscard]] const std::vector<WrittenTexture>& textures() const { return textures_; }
   /// Writes the last group, the index and the header; returns the frames written.
@@ -82,8 +86,8 @@ class GroupWriter {
   std::unique_ptr<GroupBaker> baker_;
   std::optional<WrittenFrame> key_written_;
   Image key_picture_;
-  std::vector<Mesh> captured_;
-  std::vector<Image> captured_textures_;
+  std::vector<std::shared_ptr<const Mesh>> captured_;
+  std::vector<std::shared_ptr<const Image>> captured_textures_;
   std::vector<std::shared_ptr<const TriangleBvh>> captured_trees_;
   std::vector<WrittenTexture> textures_;
 };

@@ -1,0 +1,128 @@
+// tempomesh package: one tracking of a sequence coded at a ladder of renditions,
+// written as per-group files and a manifest for streaming (docs/STREAMING.md).
+#include "commands.h"
+
+#include "tempomesh/core/error.h"
+#include "tempomesh/core/progress.h"
+#include "tempomesh/pipeline/package.h"
+#include "tempomesh/video/video.h"
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+
+namespace tempomesh::cli {
+namespace {
+
+struct PackageArgs {
+  std::string input, output, ladder, texture_codec = "av1";
+  PackageOptions options;
+  bool json = false, no_texture = false;
+  OverwritePolicy overwrite;
+  SequenceOptions sequence;
+};
+
+void run_package(PackageArgs& args) {
+  const Sequence seq = Sequence::open(args.input, args.sequence);
+  const std::filesystem::path dir(args.output);
+  if (std::filesystem::exists(dir) && !std::filesystem::is_directory(dir))
+    throw Error(fmt::format("{}: not a folder", args.output));
+  check_output_folder(dir, {{&seq}, {}});
+  if (!args.ladder.empty()) args.options.ladder = parse_ladder(args.ladder);
+  const auto codec = parse_video_codec(args.texture_codec);
+  if (!codec) throw Error(fmt::format("--texture-codec {}: expected av1 or vp9", args.texture_codec));
+  args.options.codec = *codec;
+  args.options.texture = !args.no_texture && seq.size() > 0 && seq.load(0).has_texture();
+  // The files a package of this ladder writes that exist already: the manifest and the rendition
+  // folders' segment files (their count is known only at the end, so every NNNNN.tmv/.tmt there).
+  std::vector<std::filesystem::path> planned = {dir / "manifest.json"};
+  for (std::size_t k = 0; k < args.options.ladder.size(); ++k) {
+    const std::filesystem::path folder = dir / fmt::format("r{}", k);
+    if (!std::filesystem::is_directory(folder)) continue;
+    for (const auto& e : std::filesystem::directory_iterator(folder))
+      if (e.path().extension() == ".tmv" || e.path().extension() == ".tmt") planned.push_back(e.path());
+  }
+  check_outputs(planned, {{&seq}, {}}, args.overwrite);
+  ProgressBar bar("package", seq.size());
+  const PackageReport report = package_sequence(seq, dir, args.options, [&](std::size_t i) { bar.update(i + 1); });
+  bar.finish();
+  const double duration = report.fps > 0 ? static_cast<double>(report.frames) / report.fps : 0.0;
+  auto kbps = [&](std::uint64_t bytes) { return duration > 0 ? 8.0 * static_cast<double>(bytes) / duration / 1000.0 : 0.0; };
+  if (args.json) {
+    nlohmann::json renditions = nlohmann::json::array();
+    for (std::size_t k = 0; k < report.renditions.size(); ++k) {
+      const RenditionReport& r = report.renditions[k];
+      renditions.push_back({{"id", fmt::format("r{}", k)},
+                            {"kbit_per_s", kbps(r.geometry_bytes + r.texture_bytes)},
+                            {"geometry_kbit_per_s", kbps(r.geometry_bytes)},
+                            {"texture_kbit_per_s", kbps(r.texture_bytes)},
+                            {"key_vertices", r.key_vertices},
+                            {"tolerance", r.tolerance},
+                            {"texture_width", r.texture_width},
+                            {"texture_height", r.texture_height}});
+    }
+    print_json({{"input", args.input},
+                {"output", args.output},
+                {"manifest", (dir / "manifest.json").string()},
+                {"frames", report.frames},
+                {"groups", report.groups},
+                {"fps", report.fps},
+                {"files", report.files.size()},
+                {"renditions", renditions},
+                {"seconds", report.seconds}});
+    return;
+  }
+  std::printf("%s", fmt::format("{} -> {}: {} frames in {} groups, {} renditions, {} files, {:.1f} s\n", args.input,
+                                args.output, report.frames, report.groups, report.renditions.size(),
+                                report.files.size(), report.seconds)
+                        .c_str());
+  for (std::size_t k = 0; k < report.renditions.size(); ++k) {
+    const RenditionReport& r = report.renditions[k];
+    std::printf("%s", fmt::format("  r{}: {:.0f} kbit/s (geometry {:.0f}, texture {:.0f}), {:.0f} key vertices, "
+                                  "tolerance {:.3g}{}\n",
+                                  k, kbps(r.geometry_bytes + r.texture_bytes), kbps(r.geometry_bytes),
+                                  kbps(r.texture_bytes), r.key_vertices, r.tolerance,
+                                  r.texture_width > 0 ? fmt::format(", texture {}x{}", r.texture_width, r.texture_height)
+                                                      : std::string())
+                          .c_str());
+  }
+}
+
+}  // namespace
+
+void add_package(CLI::App& app) {
+  auto args = std::make_shared<PackageArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "package",
+      "Package INPUT for streaming into OUTDIR: track it once, code it at a ladder of renditions that\n"
+      "share its key frames, and write each group's geometry and texture as files of their own beside\n"
+      "OUTDIR/manifest.json (docs/STREAMING.md), for `tempomesh serve` or any static web server.");
+  cmd->add_option("input", args->input,
+                  "Sequence: folder, printf pattern (frames/%05d.obj), file list or animated glTF")
+      ->required();
+  cmd->add_option("-o,--output", args->output, "Output folder")->required();
+  cmd->add_option("--ladder", args->ladder,
+                  "Renditions, comma-separated, each key_ratio:tolerance_share:texture_size:texture_kbps "
+                  "(default 1:2.5e-4:1024:6000,1:5e-4:1024:2800,0.6:5e-4:1024:1300,0.4:7.5e-4:512:600)");
+  cmd->add_option("--uv-bits", args->options.uv_bits, "UV quantization bits")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 20));
+  cmd->add_option("--fps", args->options.fps, "Frames per second (0: the input's, else 30)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  add_track_options(cmd, args->options.track);
+  cmd->add_flag("--no-texture-track", args->no_texture, "Geometry only, even when the frames have textures");
+  cmd->add_option("--texture-codec", args->texture_codec, "Texture codec: av1 or vp9")->capture_default_str();
+  cmd->add_option("--texture-speed", args->options.speed, "Video encoder speed (AV1 5..10, VP9 5..9; -1: 8 and 7)")
+      ->capture_default_str()
+      ->check(CLI::Range(-1, 10));
+  cmd->add_flag("--json", args->json, "Print a JSON report (per rendition: rates, key vertices, texture size)");
+  add_overwrite_flags(cmd, args->overwrite);
+  add_sequence_options(cmd, args->sequence);
+  cmd->callback([args] { run_package(*args); });
+}
+
+}  // namespace tempomesh::cli

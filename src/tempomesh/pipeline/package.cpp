@@ -1,0 +1,278 @@
+#include "tempomesh/pipeline/package.h"
+
+#include "tempomesh/codec/stream.h"
+#include "tempomesh/core/error.h"
+#include "tempomesh/core/files.h"
+#include "tempomesh/core/geometry.h"
+#include "tempomesh/core/sha256.h"
+#include "tempomesh/io/image.h"
+#include "tempomesh/pipeline/rendition.h"
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <random>
+#include <sstream>
+#include <system_error>
+
+namespace tempomesh {
+
+std::vector<Rendition> default_ladder() {
+  return {{1.0, 2.5e-4, 1024, 6000}, {1.0, 5e-4, 1024, 2800}, {0.6, 5e-4, 1024, 1300}, {0.4, 7.5e-4, 512, 600}};
+}
+
+std::vector<Rendition> parse_ladder(const std::string& text) {
+  std::vector<Rendition> out;
+  std::stringstream steps(text);
+  for (std::string step; std::getline(steps, step, ',');) {
+    Rendition r;
+    char c1 = 0, c2 = 0, c3 = 0;
+    std::istringstream in(step);
+    in >> r.key_ratio >> c1 >> r.tolerance_share >> c2 >> r.texture_size >> c3 >> r.texture_kbps;
+    if (!in || c1 != ':' || c2 != ':' || c3 != ':' || !in.eof())
+      throw Error(fmt::format("--ladder: step \"{}\" is not key_ratio:tolerance_share:texture_size:texture_kbps",
+                              step));
+    if (!(r.key_ratio > 0.0 && r.key_ratio <= 1.0) || !(r.tolerance_share > 0.0 && r.tolerance_share < 0.1) ||
+        r.texture_size < kMinVideoSide || r.texture_size > 8192 || r.texture_kbps < 10 || r.texture_kbps > 200000)
+      throw Error(fmt::format("--ladder: step \"{}\" is out of range (key ratio in (0, 1], tolerance share in "
+                              "(0, 0.1), texture size {} to 8192, rate 10 to 200000 kbit/s)",
+                              step, kMinVideoSide));
+    out.push_back(r);
+  }
+  if (out.empty()) throw Error("--ladder: no steps");
+  if (out.size() > 16) throw Error("--ladder: at most 16 steps");
+  return out;
+}
+
+namespace {
+
+/// A temporary folder of this process's own, removed with everything in it.
+class TempFolder {
+ public:
+  TempFolder() {
+    std::random_device rd;
+    path_ = std::filesystem::temp_directory_path() / fmt::format("tempomesh-package-{:08x}", rd());
+    std::filesystem::create_directories(path_);
+  }
+  TempFolder(const TempFolder&) = delete;
+  TempFolder& operator=(const TempFolder&) = delete;
+  ~TempFolder() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  [[nodiscard]] const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+struct Step {
+  Rendition rendition;
+  std::filesystem::path stream;
+  std::unique_ptr<GroupWriter> writer;
+  std::unique_ptr<RenditionMap> map;
+  double key_vertices = 0.0;
+  std::size_t keys = 0;
+  double tolerance = 0.0;
+  int width = 0, height = 0;
+};
+
+nlohmann::json box_json(const Vec3& lo, const Vec3& hi) {
+  return {{"min", {lo.x(), lo.y(), lo.z()}}, {"max", {hi.x(), hi.y(), hi.z()}}};
+}
+
+}  // namespace
+
+PackageReport package_sequence(const Sequence& sequence, const std::filesystem::path& dir,
+                               const PackageOptions& options, const std::function<void(std::size_t)>& on_frame) {
+  if (sequence.size() == 0) throw Error("package: the sequence has no frames");
+  if (options.ladder.empty()) throw Error("package: the ladder has no steps");
+  const auto start = std::chrono::steady_clock::now();
+  PackageReport report;
+  Tracker tracker(options.track);
+  const TempFolder temp;
+  std::vector<Step> steps(options.ladder.size());
+  std::string units;
+  for (std::size_t i = 0; i < sequence.size(); ++i) {
+    const auto frame = std::make_shared<const Mesh>(sequence.load(i));
+    std::shared_ptr<const Image> texture;
+    if (options.texture) {
+      if (!frame->has_texture())
+        throw Error(fmt::format("frame {} ({}): no texture for the texture track (name the textures with "
+                                "--textures)",
+                                i, sequence.frame_name(i)));
+      texture = std::make_shared<const Image>(load_texture(*frame, sequence.frame_name(i)));
+    }
+    if (i == 0) {
+      const double diagonal = bounding_box(*frame).diagonal();
+      report.fps = options.fps > 0 ? options.fps : sequence.fps() > 0 ? sequence.fps() : 30.0;
+      units = guess_units(diagonal);
+      if (units == "unknown") units.clear();
+      for (std::size_t k = 0; k < steps.size(); ++k) {
+        Step& s = steps[k];
+        s.rendition = options.ladder[k];
+        s.stream = temp.path() / fmt::format("r{}.tmv", k);
+        StreamWriterOptions w;
+        s.tolerance = w.tolerance = s.rendition.tolerance_share * diagonal;
+        w.uv_bits = options.uv_bits;
+        w.fps = report.fps;
+        w.units = units;
+        std::optional<GroupTextureOptions> g;
+        if (texture) {
+          const int longest = std::max(texture->width, texture->height);
+          const int side = std::min(s.rendition.texture_size, longest);
+          const double scale = static_cast<double>(side) / longest;
+          GroupTextureOptions t;
+          t.video.codec = options.codec;
+          t.video.width = std::max(kMinVideoSide, 2 * static_cast<int>(std::lround(texture->width * scale / 2)));
+          t.video.height = std::max(kMinVideoSide, 2 * static_cast<int>(std::lround(texture->height * scale / 2)));
+          t.video.fps = w.fps;
+          t.video.bitrate_kbps = s.rendition.texture_kbps;
+          t.video.speed = options.speed;
+          t.bake = options.bake;
+          s.width = t.video.width;
+          s.height = t.video.height;
+          g = t;
+        }
+        s.writer = std::make_unique<GroupWriter>(s.stream, w, options.smooth_motion, g);
+      }
+    }
+    TrackedFrame t;
+    try {
+      t = tracker.push(*frame);
+    } catch (const MeshError& e) {
+      throw Error(fmt::format("frame {} ({}): {}", i, sequence.frame_name(i), e.what()));
+    }
+    for (Step& s : steps) {
+      try {
+        TrackedFrame r = t;
+        if (s.rendition.key_ratio < 1.0) {
+          if (t.key) {
+            RemeshOptions ro = options.track.remesh;
+            ro.target_edge = 0.0;
+            ro.target_vertices = 0;
+            ro.target_ratio = s.rendition.key_ratio;
+            s.map = std::make_unique<RenditionMap>(t.mesh, ro);
+          }
+          r.mesh = s.map->key();
+          if (!t.key) r.mesh.positions = s.map->positions(t.mesh.positions);
+        }
+        if (t.key) {
+          s.key_vertices += static_cast<double>(r.mesh.positions.size());
+          ++s.keys;
+        }
+        (void)s.writer->push(r, frame, texture);
+      } catch (const MeshError& e) {
+        throw Error(fmt::format("frame {} ({}): {}", i, sequence.frame_name(i), e.what()));
+      }
+    }
+    if (on_frame) on_frame(i);
+  }
+  for (Step& s : steps) (void)s.writer->finish();
+
+  // The files: each rendition's groups as a geometry stream and a texture file.
+  OutputSet out;
+  out.make_folder(dir);
+  nlohmann::json groups = nlohmann::json::array(), renditions = nlohmann::json::array();
+  Vec3 all_lo = Vec3::Constant(std::numeric_limits<double>::infinity()), all_hi = -all_lo;
+  std::vector<SegmentInfo> schedule;
+  for (std::size_t k = 0; k < steps.size(); ++k) {
+    Step& s = steps[k];
+    const StreamReader reader = StreamReader::open(s.stream);
+    if (k == 0) {
+      schedule = reader.segments();
+    } else if (reader.segments().size() != schedule.size() ||
+               !std::equal(schedule.begin(), schedule.end(), reader.segments().begin(),
+                           [](const SegmentInfo& a, const SegmentInfo& b) {
+                             return a.first_frame == b.first_frame && a.frames == b.frames;
+                           })) {
+      throw Error("package: the renditions' groups differ (they share one key-frame schedule)");
+    }
+    const std::string folder = fmt::format("r{}", k);
+    out.make_folder(dir / folder);
+    nlohmann::json segments = nlohmann::json::array();
+    RenditionReport rr;
+    rr.tolerance = s.tolerance;
+    rr.texture_width = s.width;
+    rr.texture_height = s.height;
+    double peak_bps = 0.0;
+    for (std::size_t g = 0; g < reader.segments().size(); ++g) {
+      const SegmentInfo& si = reader.segments()[g];
+      Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+      reader.decode_segment(g, [&](std::size_t, const Mesh& m) {
+        for (const Vec3& p : m.positions) {
+          lo = lo.cwiseMin(p);
+          hi = hi.cwiseMax(p);
+        }
+      });
+      const SegmentFiles files = reader.segment_files(g, lo, hi);
+      auto file = [&](const std::vector<std::uint8_t>& bytes, const char* extension) {
+        const std::string name = fmt::format("{}/{:05d}.{}", folder, g, extension);
+        out.write(dir / name, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+        return nlohmann::json{{"url", name}, {"bytes", bytes.size()}, {"sha256", sha256_hex(bytes.data(), bytes.size())}};
+      };
+      nlohmann::json segment = {{"geometry", file(files.geometry, "tmv")}, {"key_vertices", si.vertices}};
+      rr.geometry_bytes += files.geometry.size();
+      std::uint64_t bytes = files.geometry.size();
+      if (!files.texture.empty()) {
+        segment["texture"] = file(files.texture, "tmt");
+        rr.texture_bytes += files.texture.size();
+        bytes += files.texture.size();
+      }
+      peak_bps = std::max(peak_bps, 8.0 * static_cast<double>(bytes) * report.fps / si.frames);
+      segments.push_back(segment);
+      if (k == 0) {
+        groups.push_back({{"index", g},
+                          {"first_frame", si.first_frame},
+                          {"frames", si.frames},
+                          {"start_s", si.first_frame / report.fps},
+                          {"duration_s", si.frames / report.fps},
+                          {"bbox", box_json(lo, hi)}});
+        all_lo = all_lo.cwiseMin(lo);
+        all_hi = all_hi.cwiseMax(hi);
+      }
+    }
+    rr.key_vertices = s.keys ? s.key_vertices / static_cast<double>(s.keys) : 0.0;
+    const double seconds = static_cast<double>(reader.info().frames) / report.fps;
+    nlohmann::json r = {
+        {"id", folder},
+        {"bandwidth_bps", std::lround(peak_bps)},
+        {"average_bandwidth_bps", std::lround(8.0 * static_cast<double>(rr.geometry_bytes + rr.texture_bytes) / seconds)},
+        {"geometry_bps", std::lround(8.0 * static_cast<double>(rr.geometry_bytes) / seconds)},
+        {"tolerance", rr.tolerance},
+        {"key_vertices", std::lround(rr.key_vertices)},
+        {"segments", segments}};
+    if (s.width > 0) {
+      r["texture"] = {{"codec", video_codec_name(options.codec)},
+                      {"webcodecs_codec", webcodecs_codec_string(options.codec, s.width, s.height)},
+                      {"width", s.width},
+                      {"height", s.height},
+                      {"bps", std::lround(8.0 * static_cast<double>(rr.texture_bytes) / seconds)}};
+    }
+    renditions.push_back(r);
+    report.renditions.push_back(rr);
+  }
+  report.frames = sequence.size();
+  report.groups = schedule.size();
+  const nlohmann::json manifest = {{"format", "tempomesh-package"},
+                                   {"version", kManifestVersion},
+                                   {"generator", "tempomesh package"},
+                                   {"frames", report.frames},
+                                   {"fps", report.fps},
+                                   {"duration_s", static_cast<double>(report.frames) / report.fps},
+                                   {"units", units},
+                                   {"bbox", box_json(all_lo, all_hi)},
+                                   {"groups", groups},
+                                   {"renditions", renditions}};
+  out.write(dir / "manifest.json", manifest.dump(1) + "\n");
+  report.files = out.commit();
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return report;
+}
+
+}  // namespace tempomesh
