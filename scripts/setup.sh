@@ -9,6 +9,7 @@ packages=(
   libcli11-dev libfmt-dev libstb-dev libpng-dev libturbojpeg0-dev libaom-dev libdav1d-dev libvpx-dev
   libgtest-dev libgmock-dev libbenchmark-dev libtinyobjloader-dev
   cloudcompare clang libclang-rt-14-dev clang-format clang-tidy
+  libcpp-httplib-dev python3-jsonschema
 )
 # cloudcompare is the reference the eval stage is checked against (tests/eval);
 # its tests skip with a message if it is missing. clang-format and clang-tidy
@@ -16,7 +17,8 @@ packages=(
 # the decoder's libFuzzer target (scripts/fuzz.sh). libpng and libjpeg-turbo
 # decode texture images; libaom, dav1d and libvpx code the texture track (AV1, VP9;
 # BSD-licensed, used directly rather than through libavcodec); nodejs and npm run
-# tools/ktx2png (KTX2/Basis textures).
+# tools/ktx2png (KTX2/Basis textures). cpp-httplib serves packaged streams (tempomesh
+# serve); python3-jsonschema checks manifests against docs/schema in the tests.
 
 missing=()
 for p in "${packages[@]}"; do

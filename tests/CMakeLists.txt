@@ -32,7 +32,8 @@ target_compile_definitions(tools_ktx2png_test PRIVATE TEMPOMESH_SOURCE_DIR="${PR
 tempomesh_test(sample_test sample/sample_test.cpp tempomesh::sample tempomesh::io)
 tempomesh_test(cli_test apps/cli_test.cpp tempomesh::io nlohmann_json::nlohmann_json)
 add_dependencies(cli_test tempomesh)
-target_compile_definitions(cli_test PRIVATE TEMPOMESH_TEST_STREAMS="${CMAKE_CURRENT_SOURCE_DIR}/codec/streams/v1.0")
+target_compile_definitions(cli_test PRIVATE TEMPOMESH_TEST_STREAMS="${CMAKE_CURRENT_SOURCE_DIR}/codec/streams/v1.0"
+                                             TEMPOMESH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 tempomesh_test(shared_data_test data/shared_data_test.cpp tempomesh::io)
 add_dependencies(shared_data_test tempomesh)
 tempomesh_test(spatial_test spatial/spatial_test.cpp tempomesh::spatial)

@@ -47,10 +47,13 @@ void run_package(PackageArgs& args) {
   }
   check_outputs(planned, {{&seq}, {}}, args.overwrite);
   ProgressBar bar("package", seq.size());
-  const PackageReport report = package_sequence(seq, dir, args.options, [&](std::size_t i) { bar.update(i + 1); });
+  const PackageReport report =
+      package_sequence(seq, dir, args.options, [&](std::size_t i) { bar.update(i + 1); });
   bar.finish();
   const double duration = report.fps > 0 ? static_cast<double>(report.frames) / report.fps : 0.0;
-  auto kbps = [&](std::uint64_t bytes) { return duration > 0 ? 8.0 * static_cast<double>(bytes) / duration / 1000.0 : 0.0; };
+  auto kbps = [&](std::uint64_t bytes) {
+    return duration > 0 ? 8.0 * static_cast<double>(bytes) / duration / 1000.0 : 0.0;
+  };
   if (args.json) {
     nlohmann::json renditions = nlohmann::json::array();
     for (std::size_t k = 0; k < report.renditions.size(); ++k) {
@@ -75,19 +78,21 @@ void run_package(PackageArgs& args) {
                 {"seconds", report.seconds}});
     return;
   }
-  std::printf("%s", fmt::format("{} -> {}: {} frames in {} groups, {} renditions, {} files, {:.1f} s\n", args.input,
-                                args.output, report.frames, report.groups, report.renditions.size(),
-                                report.files.size(), report.seconds)
+  std::printf("%s", fmt::format("{} -> {}: {} frames in {} groups, {} renditions, {} files, {:.1f} s\n",
+                                args.input, args.output, report.frames, report.groups,
+                                report.renditions.size(), report.files.size(), report.seconds)
                         .c_str());
   for (std::size_t k = 0; k < report.renditions.size(); ++k) {
     const RenditionReport& r = report.renditions[k];
-    std::printf("%s", fmt::format("  r{}: {:.0f} kbit/s (geometry {:.0f}, texture {:.0f}), {:.0f} key vertices, "
-                                  "tolerance {:.3g}{}\n",
-                                  k, kbps(r.geometry_bytes + r.texture_bytes), kbps(r.geometry_bytes),
-                                  kbps(r.texture_bytes), r.key_vertices, r.tolerance,
-                                  r.texture_width > 0 ? fmt::format(", texture {}x{}", r.texture_width, r.texture_height)
-                                                      : std::string())
-                          .c_str());
+    std::printf(
+        "%s",
+        fmt::format("  r{}: {:.0f} kbit/s (geometry {:.0f}, texture {:.0f}), {:.0f} key vertices, "
+                    "tolerance {:.3g}{}\n",
+                    k, kbps(r.geometry_bytes + r.texture_bytes), kbps(r.geometry_bytes),
+                    kbps(r.texture_bytes), r.key_vertices, r.tolerance,
+                    r.texture_width > 0 ? fmt::format(", texture {}x{}", r.texture_width, r.texture_height)
+                                        : std::string())
+            .c_str());
   }
 }
 
@@ -116,10 +121,12 @@ void add_package(CLI::App& app) {
   add_track_options(cmd, args->options.track);
   cmd->add_flag("--no-texture-track", args->no_texture, "Geometry only, even when the frames have textures");
   cmd->add_option("--texture-codec", args->texture_codec, "Texture codec: av1 or vp9")->capture_default_str();
-  cmd->add_option("--texture-speed", args->options.speed, "Video encoder speed (AV1 5..10, VP9 5..9; -1: 8 and 7)")
+  cmd->add_option("--texture-speed", args->options.speed,
+                  "Video encoder speed (AV1 5..10, VP9 5..9; -1: 8 and 7)")
       ->capture_default_str()
       ->check(CLI::Range(-1, 10));
-  cmd->add_flag("--json", args->json, "Print a JSON report (per rendition: rates, key vertices, texture size)");
+  cmd->add_flag("--json", args->json,
+                "Print a JSON report (per rendition: rates, key vertices, texture size)");
   add_overwrite_flags(cmd, args->overwrite);
   add_sequence_options(cmd, args->sequence);
   cmd->callback([args] { run_package(*args); });

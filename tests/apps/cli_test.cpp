@@ -65,6 +65,24 @@ TEST(Cli, PackageWritesTheRenditionsAndAManifest) {
   const auto m = nlohmann::json::parse(test::read_text(dir / "pkg/manifest.json"));
   EXPECT_EQ(m["renditions"][1]["texture"]["width"], 64);
   EXPECT_TRUE(std::filesystem::exists(dir / "pkg/r1/00001.tmt"));
+  // The manifest against its schema (docs/schema), and a damaged one refused.
+  const std::string schema = std::string(TEMPOMESH_SOURCE_DIR) + "/docs/schema/manifest.schema.json";
+  auto validate = [&](const std::filesystem::path& manifest) {
+    return test::run_shell(
+        "python3 -c 'import json, sys, jsonschema; jsonschema.validate(json.load(open(sys.argv[1])), "
+        "json.load(open(sys.argv[2])))' '" +
+        manifest.string() + "' '" + schema + "' 2>&1");
+  };
+  if (test::run_shell("python3 -c 'import jsonschema' 2>&1").code != 0) {
+    std::printf(
+        "manifest schema not checked: python3-jsonschema is missing (scripts/setup.sh installs it)\n");
+  } else {
+    EXPECT_EQ(validate(dir / "pkg/manifest.json").code, 0) << validate(dir / "pkg/manifest.json").out;
+    auto bad = m;
+    bad["renditions"][0]["segments"][0]["geometry"]["url"] = "../../etc/passwd";
+    std::ofstream(dir / "bad.json") << bad.dump();
+    EXPECT_NE(validate(dir / "bad.json").code, 0);
+  }
   // Again: the files exist, so without -y nothing is replaced; with -y the same files again.
   const std::string before = test::read_text(dir / "pkg/manifest.json");
   expect_failure("package -n" + options + frames + " -o " + pkg, dir, "manifest.json", "exists");

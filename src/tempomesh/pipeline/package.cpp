@@ -23,7 +23,8 @@
 namespace tempomesh {
 
 std::vector<Rendition> default_ladder() {
-  return {{1.0, 2.5e-4, 1024, 6000}, {1.0, 5e-4, 1024, 2800}, {0.6, 5e-4, 1024, 1300}, {0.4, 7.5e-4, 512, 600}};
+  return {
+      {1.0, 2.5e-4, 1024, 6000}, {1.0, 5e-4, 1024, 2800}, {0.6, 5e-4, 1024, 1300}, {0.4, 7.5e-4, 512, 600}};
 }
 
 std::vector<Rendition> parse_ladder(const std::string& text) {
@@ -35,13 +36,15 @@ std::vector<Rendition> parse_ladder(const std::string& text) {
     std::istringstream in(step);
     in >> r.key_ratio >> c1 >> r.tolerance_share >> c2 >> r.texture_size >> c3 >> r.texture_kbps;
     if (!in || c1 != ':' || c2 != ':' || c3 != ':' || !in.eof())
-      throw Error(fmt::format("--ladder: step \"{}\" is not key_ratio:tolerance_share:texture_size:texture_kbps",
-                              step));
+      throw Error(fmt::format(
+          "--ladder: step \"{}\" is not key_ratio:tolerance_share:texture_size:texture_kbps", step));
     if (!(r.key_ratio > 0.0 && r.key_ratio <= 1.0) || !(r.tolerance_share > 0.0 && r.tolerance_share < 0.1) ||
-        r.texture_size < kMinVideoSide || r.texture_size > 8192 || r.texture_kbps < 10 || r.texture_kbps > 200000)
-      throw Error(fmt::format("--ladder: step \"{}\" is out of range (key ratio in (0, 1], tolerance share in "
-                              "(0, 0.1), texture size {} to 8192, rate 10 to 200000 kbit/s)",
-                              step, kMinVideoSide));
+        r.texture_size < kMinVideoSide || r.texture_size > 8192 || r.texture_kbps < 10 ||
+        r.texture_kbps > 200000)
+      throw Error(
+          fmt::format("--ladder: step \"{}\" is out of range (key ratio in (0, 1], tolerance share in "
+                      "(0, 0.1), texture size {} to 8192, rate 10 to 200000 kbit/s)",
+                      step, kMinVideoSide));
     out.push_back(r);
   }
   if (out.empty()) throw Error("--ladder: no steps");
@@ -89,7 +92,8 @@ nlohmann::json box_json(const Vec3& lo, const Vec3& hi) {
 }  // namespace
 
 PackageReport package_sequence(const Sequence& sequence, const std::filesystem::path& dir,
-                               const PackageOptions& options, const std::function<void(std::size_t)>& on_frame) {
+                               const PackageOptions& options,
+                               const std::function<void(std::size_t)>& on_frame) {
   if (sequence.size() == 0) throw Error("package: the sequence has no frames");
   if (options.ladder.empty()) throw Error("package: the ladder has no steps");
   const auto start = std::chrono::steady_clock::now();
@@ -103,9 +107,10 @@ PackageReport package_sequence(const Sequence& sequence, const std::filesystem::
     std::shared_ptr<const Image> texture;
     if (options.texture) {
       if (!frame->has_texture())
-        throw Error(fmt::format("frame {} ({}): no texture for the texture track (name the textures with "
-                                "--textures)",
-                                i, sequence.frame_name(i)));
+        throw Error(
+            fmt::format("frame {} ({}): no texture for the texture track (name the textures with "
+                        "--textures)",
+                        i, sequence.frame_name(i)));
       texture = std::make_shared<const Image>(load_texture(*frame, sequence.frame_name(i)));
     }
     if (i == 0) {
@@ -129,8 +134,10 @@ PackageReport package_sequence(const Sequence& sequence, const std::filesystem::
           const double scale = static_cast<double>(side) / longest;
           GroupTextureOptions t;
           t.video.codec = options.codec;
-          t.video.width = std::max(kMinVideoSide, 2 * static_cast<int>(std::lround(texture->width * scale / 2)));
-          t.video.height = std::max(kMinVideoSide, 2 * static_cast<int>(std::lround(texture->height * scale / 2)));
+          t.video.width =
+              std::max(kMinVideoSide, 2 * static_cast<int>(std::lround(texture->width * scale / 2)));
+          t.video.height =
+              std::max(kMinVideoSide, 2 * static_cast<int>(std::lround(texture->height * scale / 2)));
           t.video.fps = w.fps;
           t.video.bitrate_kbps = s.rendition.texture_kbps;
           t.video.speed = options.speed;
@@ -214,7 +221,8 @@ PackageReport package_sequence(const Sequence& sequence, const std::filesystem::
       auto file = [&](const std::vector<std::uint8_t>& bytes, const char* extension) {
         const std::string name = fmt::format("{}/{:05d}.{}", folder, g, extension);
         out.write(dir / name, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
-        return nlohmann::json{{"url", name}, {"bytes", bytes.size()}, {"sha256", sha256_hex(bytes.data(), bytes.size())}};
+        return nlohmann::json{
+            {"url", name}, {"bytes", bytes.size()}, {"sha256", sha256_hex(bytes.data(), bytes.size())}};
       };
       nlohmann::json segment = {{"geometry", file(files.geometry, "tmv")}, {"key_vertices", si.vertices}};
       rr.geometry_bytes += files.geometry.size();
@@ -242,7 +250,8 @@ PackageReport package_sequence(const Sequence& sequence, const std::filesystem::
     nlohmann::json r = {
         {"id", folder},
         {"bandwidth_bps", std::lround(peak_bps)},
-        {"average_bandwidth_bps", std::lround(8.0 * static_cast<double>(rr.geometry_bytes + rr.texture_bytes) / seconds)},
+        {"average_bandwidth_bps",
+         std::lround(8.0 * static_cast<double>(rr.geometry_bytes + rr.texture_bytes) / seconds)},
         {"geometry_bps", std::lround(8.0 * static_cast<double>(rr.geometry_bytes) / seconds)},
         {"tolerance", rr.tolerance},
         {"key_vertices", std::lround(rr.key_vertices)},

@@ -23,8 +23,8 @@ struct Rendition {
   double key_ratio = 1.0;
   /// Tolerance as a share of the first frame's bounding-box diagonal.
   double tolerance_share = kDefaultToleranceShare;
-  int texture_size = 1024;   ///< The atlas's longest side, texels (at most the input's).
-  int texture_kbps = 2000;   ///< The texture track's rate, kbit/s.
+  int texture_size = 1024;  ///< The atlas's longest side, texels (at most the input's).
+  int texture_kbps = 2000;  ///< The texture track's rate, kbit/s.
 };
 
 /// Four steps from about 8 to 1 Mbit/s in total on a 27 000-vertex capture
