@@ -16,6 +16,8 @@ pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 pkg_check_modules(AOM REQUIRED IMPORTED_TARGET aom)
 pkg_check_modules(DAV1D REQUIRED IMPORTED_TARGET dav1d)
 pkg_check_modules(VPX REQUIRED IMPORTED_TARGET vpx)
+# Serving packaged streams (serve/serve.cpp): cpp-httplib (MIT; Debian builds it with OpenSSL, zlib, brotli).
+pkg_check_modules(CPPHTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 if(TEMPOMESH_BUILD_TESTS)
   find_package(GTest REQUIRED)
 endif()

@@ -23,6 +23,7 @@ declare -A allowed=(
   [texture]="core spatial"
   [eval]="core spatial io"
   [video]="core"
+  [serve]="core"
   [pipeline]="core io spatial remesh correspond deform track codec texture video"
 )
 

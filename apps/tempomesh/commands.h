@@ -21,6 +21,7 @@ void add_track(CLI::App& app);
 void add_encode(CLI::App& app);
 void add_decode(CLI::App& app);
 void add_package(CLI::App& app);
+void add_serve(CLI::App& app);
 
 /// The key-frame rules and the remeshing ratio (track and encode).
 void add_track_options(CLI::App* cmd, TrackOptions& options);

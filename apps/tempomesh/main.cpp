@@ -25,6 +25,7 @@ int run(int argc, char** argv) {
   tempomesh::cli::add_decode(app);
   tempomesh::cli::add_encode(app);
   tempomesh::cli::add_package(app);
+  tempomesh::cli::add_serve(app);
   tempomesh::cli::add_eval(app);
   tempomesh::cli::add_info(app);
   tempomesh::cli::add_remesh(app);

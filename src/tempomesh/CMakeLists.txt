@@ -106,6 +106,12 @@ tempomesh_stage(video
   PRIVATE fmt::fmt PkgConfig::AOM PkgConfig::DAV1D PkgConfig::VPX)
 
 # The stages put together: read -> track -> smooth -> code -> bake -> video.
+# Serving packaged streams over HTTP (cpp-httplib, Debian's libcpp-httplib-dev).
+tempomesh_stage(serve
+  SOURCES serve/serve.cpp
+  PUBLIC tempomesh::core
+  PRIVATE fmt::fmt PkgConfig::CPPHTTPLIB Threads::Threads)
+
 tempomesh_stage(pipeline
   SOURCES pipeline/encode.cpp pipeline/group_writer.cpp pipeline/rendition.cpp pipeline/package.cpp
   PUBLIC tempomesh::codec tempomesh::track tempomesh::io tempomesh::texture tempomesh::video tempomesh::remesh

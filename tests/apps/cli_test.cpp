@@ -33,7 +33,8 @@ void expect_failure(const std::string& args, const test::TempDir& dir, const std
 
 TEST(Cli, HelpForEveryVerb) {
   test::TempDir dir;
-  for (const char* verb : {"decode", "encode", "eval", "info", "package", "remesh", "sample", "track"}) {
+  for (const char* verb :
+       {"decode", "encode", "eval", "info", "package", "remesh", "sample", "serve", "track"}) {
     const CliResult r = run(std::string(verb) + " --help", dir);
     EXPECT_EQ(r.code, 0) << verb;
     EXPECT_NE(r.out.find("--json"), std::string::npos) << verb;
