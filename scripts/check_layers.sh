@@ -24,6 +24,7 @@ declare -A allowed=(
   [eval]="core spatial io"
   [video]="core"
   [serve]="core"
+  [stream]="core codec video"
   [pipeline]="core io spatial remesh correspond deform track codec texture video"
 )
 

@@ -9,6 +9,7 @@
 #include "tempomesh/io/frame_files.h"
 #include "tempomesh/io/image.h"
 #include "tempomesh/io/io.h"
+#include "tempomesh/stream/package_reader.h"
 #include "tempomesh/video/video.h"
 
 #include <fmt/format.h>
@@ -28,7 +29,15 @@ struct DecodeArgs {
   bool skip_damaged = false, json = false, no_textures = false;
   OverwritePolicy overwrite;
   int subdivide = 0;
+  std::size_t rendition = 0;
 };
+
+/// A packaged stream (docs/STREAMING.md): a URL, a folder with a manifest, or the manifest.
+bool is_package(const std::string& input) {
+  const std::filesystem::path p(input);
+  return input.rfind("http://", 0) == 0 || p.filename() == "manifest.json" ||
+         (std::filesystem::is_directory(p) && std::filesystem::exists(p / "manifest.json"));
+}
 
 /// "A-B", "A-" or "A" into [first, last].
 void parse_range(const std::string& s, std::size_t& first, std::size_t& last) {
@@ -51,8 +60,69 @@ void parse_range(const std::string& s, std::size_t& first, std::size_t& last) {
   if (last < first) throw Error(fmt::format("--frames {}: the range is empty", s));
 }
 
+/// Decodes frames of one rendition of a package, fetching only their groups.
+void run_decode_package(DecodeArgs& args, FrameFormat format) {
+  PackageReader package = PackageReader::open(args.input);
+  const PackageManifest& m = package.manifest();
+  std::size_t first = 0, last = std::numeric_limits<std::size_t>::max();
+  if (!args.frames.empty()) parse_range(args.frames, first, last);
+  if (first >= m.frames) throw Error(fmt::format("{}: no frame in the range {}", args.input, args.frames));
+  last = std::min(last, m.frames - 1);
+  if (args.rendition >= m.renditions.size())
+    throw Error(fmt::format("--rendition {}: {} has renditions 0 to {}", args.rendition, args.input,
+                            m.renditions.size() - 1));
+  const bool textures =
+      m.renditions[args.rendition].texture && !args.no_textures && format == FrameFormat::obj;
+  const std::filesystem::path folder(args.output);
+  std::vector<std::filesystem::path> planned;
+  for (std::size_t f = first; f <= last; ++f) {
+    for (auto& p : frame_outputs(folder, f, format)) planned.push_back(std::move(p));
+    if (textures) planned.push_back(folder / texture_file_name(f));
+  }
+  check_outputs(planned, {{}, {}}, args.overwrite);
+  OutputSet outputs;
+  outputs.make_folder(folder);
+  ProgressBar bar("decode", last - first + 1);
+  std::size_t n = 0;
+  const auto start = std::chrono::steady_clock::now();
+  package.decode(args.rendition, first, last, textures,
+                 [&](std::size_t frame, const Mesh& decoded, const Image* picture) {
+                   Mesh mesh = args.subdivide > 0 ? subdivide_butterfly(decoded, args.subdivide) : decoded;
+                   if (picture) {
+                     const std::filesystem::path png = folder / texture_file_name(frame);
+                     outputs.write(png, encode_png(*picture));
+                     mesh.texture_path = png.string();
+                   }
+                   for (const FileContent& f : format_mesh(folder / frame_file_name(frame, format), mesh))
+                     outputs.write(f.path, f.bytes);
+                   bar.update(++n);
+                 });
+  bar.finish();
+  outputs.commit();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (args.json) {
+    print_json({{"input", args.input},
+                {"output", args.output},
+                {"rendition", m.renditions[args.rendition].id},
+                {"frames_written", n},
+                {"frames_in_stream", m.frames},
+                {"bytes_fetched", package.bytes_fetched()},
+                {"textures", textures},
+                {"seconds", seconds}});
+    return;
+  }
+  std::printf("%s", fmt::format("{} -> {}: {} of {} frames of rendition {}, {} bytes fetched, {:.1f} s\n",
+                                args.input, args.output, n, m.frames, m.renditions[args.rendition].id,
+                                package.bytes_fetched(), seconds)
+                        .c_str());
+}
+
 void run_decode(DecodeArgs& args) {
   const FrameFormat format = parse_format_option(args.format);
+  if (is_package(args.input)) {
+    run_decode_package(args, format);
+    return;
+  }
   const StreamReader reader = StreamReader::open(args.input);
   DecodeOptions o;
   o.skip_damaged = args.skip_damaged;
@@ -164,7 +234,12 @@ void add_decode(CLI::App& app) {
   auto args = std::make_shared<DecodeArgs>();
   CLI::App* cmd =
       app.add_subcommand("decode", "Decode a .tmv stream into OUTDIR/%05d.obj (or .ply), with UVs.");
-  cmd->add_option("input", args->input, "Stream (.tmv)")->required();
+  cmd->add_option("input", args->input,
+                  "Stream (.tmv), or a packaged stream: its folder, manifest.json or "
+                  "http://HOST:PORT/.../manifest.json")
+      ->required();
+  cmd->add_option("--rendition", args->rendition, "Of a packaged stream: which rendition (0: the finest)")
+      ->capture_default_str();
   cmd->add_option("-o,--output", args->output, "Output folder")->required();
   cmd->add_option("--frames", args->frames,
                   "Only frames A-B (A-: to the end); decodes only the segments needed");

@@ -112,6 +112,12 @@ tempomesh_stage(serve
   PUBLIC tempomesh::core
   PRIVATE fmt::fmt PkgConfig::CPPHTTPLIB Threads::Threads)
 
+# Reading packaged streams from a folder or over HTTP (cpp-httplib's client).
+tempomesh_stage(stream
+  SOURCES stream/package_reader.cpp
+  PUBLIC tempomesh::core
+  PRIVATE tempomesh::codec tempomesh::video fmt::fmt nlohmann_json::nlohmann_json PkgConfig::CPPHTTPLIB)
+
 tempomesh_stage(pipeline
   SOURCES pipeline/encode.cpp pipeline/group_writer.cpp pipeline/rendition.cpp pipeline/package.cpp
   PUBLIC tempomesh::codec tempomesh::track tempomesh::io tempomesh::texture tempomesh::video tempomesh::remesh

@@ -71,7 +71,8 @@ TEST(ResolveRequestPath, OnlyFilesUnderTheFolder) {
   EXPECT_EQ(resolve_request_path(f.root, "/manifest.json"), f.root / "manifest.json");
   EXPECT_EQ(resolve_request_path(f.root, "/r0/00000.tmv"), f.root / "r0/00000.tmv");
   EXPECT_EQ(resolve_request_path(f.root, "/"), f.root / "index.html");
-  EXPECT_EQ(resolve_request_path(f.root, "/inside.tmv"), f.root / "r0/00000.tmv");  // a link that stays inside
+  EXPECT_EQ(resolve_request_path(f.root, "/inside.tmv"),
+            f.root / "r0/00000.tmv");  // a link that stays inside
   for (const char* bad : {"", "manifest.json", "/../secret.txt", "/r0/../manifest.json", "/./manifest.json",
                           "/r0//00000.tmv", "/r0", "/r0/", "/escape.txt", "/r0\\00000.tmv", "/nothing"})
     EXPECT_FALSE(resolve_request_path(f.root, bad)) << bad;

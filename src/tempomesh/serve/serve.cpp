@@ -73,15 +73,18 @@ std::optional<std::vector<ByteRange>> parse_byte_ranges(std::string_view header,
   if (!any_satisfiable) return std::nullopt;
   // Overlapping ranges are not honoured (the whole file), as RFC 9110 allows.
   std::vector<ByteRange> sorted = out;
-  std::sort(sorted.begin(), sorted.end(), [](const ByteRange& x, const ByteRange& y) { return x.first < y.first; });
+  std::sort(sorted.begin(), sorted.end(),
+            [](const ByteRange& x, const ByteRange& y) { return x.first < y.first; });
   for (std::size_t i = 1; i < sorted.size(); ++i)
     if (sorted[i].first <= sorted[i - 1].last) return std::vector<ByteRange>{};
   return out;
 }
 
-std::optional<std::filesystem::path> resolve_request_path(const std::filesystem::path& root, std::string_view path) {
+std::optional<std::filesystem::path> resolve_request_path(const std::filesystem::path& root,
+                                                          std::string_view path) {
   if (path.empty() || path.front() != '/' || path.size() > 4096) return std::nullopt;
-  if (path.find('\0') != std::string_view::npos || path.find('\\') != std::string_view::npos) return std::nullopt;
+  if (path.find('\0') != std::string_view::npos || path.find('\\') != std::string_view::npos)
+    return std::nullopt;
   std::filesystem::path rel;
   std::string_view rest = path.substr(1);
   while (!rest.empty()) {
@@ -183,7 +186,7 @@ PackageServer::PackageServer(const std::filesystem::path& root, const ServeOptio
       res.set_content("not found\n", "text/plain");
       return;
     }
-    struct stat st{};
+    struct stat st {};
     const int fd = ::open(file->c_str(), O_RDONLY | O_CLOEXEC);
     if (fd < 0 || ::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
       if (fd >= 0) ::close(fd);
@@ -199,7 +202,8 @@ PackageServer::PackageServer(const std::filesystem::path& root, const ServeOptio
     res.set_header("Last-Modified", http_date(st.st_mtim.tv_sec));
     res.set_header("Accept-Ranges", "bytes");
     // The manifest may change when the package is written again; a segment file with it.
-    res.set_header("Cache-Control", file->filename() == "manifest.json" ? "no-cache" : "public, max-age=3600");
+    res.set_header("Cache-Control",
+                   file->filename() == "manifest.json" ? "no-cache" : "public, max-age=3600");
     if (req.get_header_value("If-None-Match") == etag) {
       ::close(fd);
       res.status = 304;
@@ -253,9 +257,10 @@ void PackageServer::bind() {
   }
   if (s.port <= 0) {
     s.port = -1;
-    throw IoError(fmt::format("{}:{}: cannot listen there (the port is taken, or the address is not this "
-                              "machine's)",
-                              s.options.host, s.options.port));
+    throw IoError(
+        fmt::format("{}:{}: cannot listen there (the port is taken, or the address is not this "
+                    "machine's)",
+                    s.options.host, s.options.port));
   }
 }
 

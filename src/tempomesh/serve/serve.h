@@ -30,7 +30,8 @@ std::optional<std::vector<ByteRange>> parse_byte_ranges(std::string_view header,
 /// `path` names, or nullopt: a path that is not absolute, holds a NUL byte, a
 /// `..` or `.` segment or a backslash, names a folder, or leads outside `root`
 /// through a symbolic link. "/" names `root/index.html`.
-std::optional<std::filesystem::path> resolve_request_path(const std::filesystem::path& root, std::string_view path);
+std::optional<std::filesystem::path> resolve_request_path(const std::filesystem::path& root,
+                                                          std::string_view path);
 
 /// The media type a file is served with, by its extension.
 std::string_view media_type(const std::filesystem::path& path);
@@ -38,11 +39,11 @@ std::string_view media_type(const std::filesystem::path& path);
 /// Options for `PackageServer`.
 struct ServeOptions {
   std::string host = "127.0.0.1";
-  int port = 8080;            ///< 0: any free port (`PackageServer::port` tells which).
-  std::size_t threads = 8;    ///< Requests served at once (a bounded pool).
-  bool cors = false;          ///< `Access-Control-Allow-Origin: *` on every answer.
+  int port = 8080;                      ///< 0: any free port (`PackageServer::port` tells which).
+  std::size_t threads = 8;              ///< Requests served at once (a bounded pool).
+  bool cors = false;                    ///< `Access-Control-Allow-Origin: *` on every answer.
   bool cross_origin_isolation = false;  ///< COOP `same-origin` and COEP `require-corp` (a player's threads).
-  int read_timeout_s = 5;     ///< A client that sends nothing for this long is dropped.
+  int read_timeout_s = 5;               ///< A client that sends nothing for this long is dropped.
   /// One line per request (an access log); none when empty.
   std::function<void(const std::string&)> log;
 };

@@ -1,0 +1,78 @@
+// Reading a packaged stream (docs/STREAMING.md) from a folder or over HTTP,
+// group by group: only the files of the groups asked for are fetched, each
+// checked against the manifest's size and SHA-256.
+#pragma once
+
+#include "tempomesh/core/image.h"
+#include "tempomesh/core/mesh.h"
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace tempomesh {
+
+/// One file of a package, as the manifest lists it.
+struct PackageFile {
+  std::string url;  ///< Relative to the manifest.
+  std::uint64_t bytes = 0;
+  std::string sha256;
+};
+
+/// What a manifest says (the fields a reader needs).
+struct PackageManifest {
+  std::string version;
+  std::size_t frames = 0;
+  double fps = 0.0;
+  struct Group {
+    std::size_t first_frame = 0, frames = 0;
+  };
+  std::vector<Group> groups;
+  struct Rendition {
+    std::string id;
+    std::uint64_t bandwidth_bps = 0;
+    bool texture = false;
+    int texture_width = 0, texture_height = 0;
+    std::vector<PackageFile> geometry, texture_files;  ///< One per group.
+  };
+  std::vector<Rendition> renditions;
+};
+
+/// Parses and checks a manifest: its version (1.x), groups that tile the
+/// frames in order, one geometry file (and a texture file with a track) per
+/// group in every rendition, URLs without `..`, counts within limits. Throws
+/// DecodeError starting with `name` on anything else.
+PackageManifest parse_manifest(const std::string& json, const std::string& name);
+
+/// A package opened from `DIR`, `DIR/manifest.json` or
+/// `http://host[:port]/path/manifest.json`.
+class PackageReader {
+ public:
+  /// Fetches and parses the manifest. Throws IoError (unreachable, HTTP error)
+  /// or DecodeError (a bad manifest) naming the source.
+  static PackageReader open(const std::string& source);
+  ~PackageReader();
+  PackageReader(PackageReader&&) noexcept;
+  PackageReader& operator=(PackageReader&&) noexcept;
+
+  [[nodiscard]] const PackageManifest& manifest() const;
+  /// Every byte read so far: the manifest and the group files.
+  [[nodiscard]] std::uint64_t bytes_fetched() const;
+
+  /// Decodes frames [first, last] of rendition `rendition`: fetches the groups
+  /// that hold them (geometry, and with `textures` their texture files), checks
+  /// each file's size and hash, and calls `sink(frame, mesh, picture)` per
+  /// frame (`picture` null without textures). Throws DecodeError naming the
+  /// group and file on damage.
+  void decode(std::size_t rendition, std::size_t first, std::size_t last, bool textures,
+              const std::function<void(std::size_t, const Mesh&, const Image*)>& sink);
+
+ private:
+  PackageReader();
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace tempomesh

@@ -1,0 +1,158 @@
+// Reading a package from a folder and over HTTP (a server on a loopback port,
+// started and stopped here): only the groups asked for are fetched, every file
+// checked, damage named.
+#include "tempomesh/stream/package_reader.h"
+
+#include "tempomesh/core/error.h"
+#include "tempomesh/io/sequence.h"
+#include "tempomesh/pipeline/package.h"
+#include "tempomesh/sample/sample.h"
+#include "tempomesh/serve/serve.h"
+
+#include "support/shapes.h"
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <thread>
+
+namespace tempomesh {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Package {
+  test::TempDir dir;
+  fs::path root;
+  Package() {
+    SampleOptions so;
+    so.frames = 9;
+    so.target_faces = 3000;
+    so.texture_size = 64;
+    so.frame_textures = true;
+    write_sample(dir.path() / "s", so);
+    PackageOptions po;
+    po.track.key_interval = 3;  // groups 0-2, 3-5, 6-8
+    po.track.key_distance = 1e9;
+    po.track.key_face_delta = 1000000;
+    po.track.max_error = 1e9;
+    po.track.max_error_share = 1.0;
+    po.texture = true;
+    po.ladder = {{1.0, 2.5e-4, 64, 200}, {0.5, 1e-3, 32, 60}};
+    root = dir.path() / "pkg";
+    (void)package_sequence(Sequence::open((dir.path() / "s/frames").string()), root, po);
+  }
+  [[nodiscard]] nlohmann::json manifest() const {
+    return nlohmann::json::parse(test::read_text(root / "manifest.json"));
+  }
+};
+
+std::map<std::size_t, Mesh> decode(PackageReader& r, std::size_t rendition, std::size_t first, std::size_t last,
+                                   std::size_t* pictures = nullptr) {
+  std::map<std::size_t, Mesh> out;
+  r.decode(rendition, first, last, pictures != nullptr, [&](std::size_t f, const Mesh& m, const Image* p) {
+    out[f] = m;
+    if (pictures && p && !p->empty()) ++*pictures;
+  });
+  return out;
+}
+
+TEST(PackageReader, FetchesOnlyTheGroupsOfTheFramesAskedFor) {
+  const Package p;
+  const nlohmann::json m = p.manifest();
+  const std::uint64_t manifest_bytes = fs::file_size(p.root / "manifest.json");
+  auto group_bytes = [&](std::size_t rendition, std::size_t g) {
+    const auto& s = m["renditions"][rendition]["segments"][g];
+    return s["geometry"]["bytes"].get<std::uint64_t>() + s["texture"]["bytes"].get<std::uint64_t>();
+  };
+  PackageReader local = PackageReader::open(p.root.string());
+  ASSERT_EQ(local.manifest().groups.size(), 3u);
+  EXPECT_EQ(local.bytes_fetched(), manifest_bytes);
+  std::size_t pictures = 0;
+  const auto frames = decode(local, 1, 4, 5, &pictures);  // group 1 alone
+  ASSERT_EQ(frames.size(), 2u);
+  EXPECT_EQ(frames.begin()->first, 4u);
+  EXPECT_EQ(pictures, 2u);
+  EXPECT_EQ(local.bytes_fetched(), manifest_bytes + group_bytes(1, 1));
+
+  // Over HTTP: the same bytes fetched, the same meshes.
+  ServeOptions o;
+  o.port = 0;
+  PackageServer server(p.root, o);
+  server.bind();
+  std::thread t([&] { server.run(); });
+  PackageReader remote = PackageReader::open(fmt::format("http://127.0.0.1:{}/manifest.json", server.port()));
+  pictures = 0;
+  const auto over_http = decode(remote, 1, 4, 5, &pictures);
+  EXPECT_EQ(remote.bytes_fetched(), manifest_bytes + group_bytes(1, 1));
+  ASSERT_EQ(over_http.size(), 2u);
+  for (const auto& [f, mesh] : frames) EXPECT_EQ(over_http.at(f).positions, mesh.positions) << f;
+  // Frames across a group boundary: both groups; geometry only: no texture file.
+  PackageReader again = PackageReader::open(fmt::format("http://127.0.0.1:{}/", server.port()));
+  EXPECT_EQ(decode(again, 0, 2, 3).size(), 2u);
+  EXPECT_EQ(again.bytes_fetched(), manifest_bytes + m["renditions"][0]["segments"][0]["geometry"]["bytes"].get<std::uint64_t>() +
+                                       m["renditions"][0]["segments"][1]["geometry"]["bytes"].get<std::uint64_t>());
+  EXPECT_THROW(PackageReader::open(fmt::format("http://127.0.0.1:{}/nothing/manifest.json", server.port())), IoError);
+  server.stop();
+  t.join();
+}
+
+TEST(PackageReader, DamageIsNamed) {
+  const Package p;
+  const nlohmann::json m = p.manifest();
+  const std::string url = m["renditions"][0]["segments"][2]["geometry"]["url"];
+  std::string bytes = test::read_text(p.root / url);
+  bytes[bytes.size() / 2] = static_cast<char>(bytes[bytes.size() / 2] ^ 0x20);
+  std::ofstream(p.root / url, std::ios::binary) << bytes;
+  PackageReader r = PackageReader::open(p.root.string());
+  EXPECT_EQ(decode(r, 0, 0, 5).size(), 6u);  // the groups before are intact
+  try {
+    (void)decode(r, 0, 6, 8);
+    ADD_FAILURE() << "a damaged group decoded";
+  } catch (const DecodeError& e) {
+    EXPECT_NE(std::string(e.what()).find("group 2"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("SHA-256"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(decode(r, 5, 0, 0), Error);  // no such rendition
+}
+
+TEST(PackageReader, ManifestsThatLieAreRefused) {
+  const Package p;
+  const nlohmann::json good = p.manifest();
+  EXPECT_NO_THROW((void)parse_manifest(good.dump(), "m"));
+  auto refused = [](const nlohmann::json& j, const std::string& what) {
+    try {
+      (void)parse_manifest(j.dump(), "m");
+      ADD_FAILURE() << "accepted: " << what;
+    } catch (const DecodeError& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("m: ", 0), 0u) << e.what();
+    }
+  };
+  nlohmann::json j = good;
+  j["version"] = "2.0";
+  refused(j, "version 2");
+  j = good;
+  j["groups"][1]["first_frame"] = 4;
+  refused(j, "a gap");
+  j = good;
+  j["frames"] = 100;
+  refused(j, "frames the groups do not hold");
+  j = good;
+  j["renditions"][0]["segments"][0]["geometry"]["url"] = "../../etc/passwd";
+  refused(j, "a path out of the package");
+  j = good;
+  j["renditions"][1]["segments"].erase(1);
+  refused(j, "a missing segment");
+  j = good;
+  j["renditions"][0]["segments"][0]["texture"]["sha256"] = "xyz";
+  refused(j, "a bad hash");
+  EXPECT_THROW((void)parse_manifest("{not json", "m"), DecodeError);
+  EXPECT_THROW((void)parse_manifest(std::string(65u << 20, ' '), "m"), DecodeError);
+}
+
+}  // namespace
+}  // namespace tempomesh
