@@ -5,20 +5,22 @@
 #                    encoder, no Eigen sparse solver), seeded with tests/codec/streams/;
 #   fuzz_video       the texture track's video decoders (dav1d, libvpx) through
 #                    tests/video/fuzz_video.cpp, seeded with the packets of a stream the CLI writes;
+#   fuzz_package     a packaged stream's manifest, Range headers and request paths
+#                    (tests/stream/fuzz_package.cpp), seeded with a package the CLI writes;
 #   fuzz_read_obj/ply/off/gltf/glb/drc/png
 #                    the mesh readers and the texture image decoder (PNG and
 #                    JPEG; tests/io/fuzz_read.cpp, one binary per format), seeded with real files from ../shared/data (where
 #                    present), small meshes the CLI writes and tests/hostile/files/.
 # Usage: scripts/fuzz.sh [SECONDS] [TARGET...]
 #   SECONDS: the decoder's time (default 60; TEMPOMESH_FUZZ_SECONDS too); each
-#   reader gets half of it. TARGETs: a subset (decode video obj ply off gltf glb drc png).
+#   reader gets half of it. TARGETs: a subset (decode video package obj ply off gltf glb drc png).
 # A finding (crash, leak, time-out, memory limit, an exception other than
 # tempomesh::Error) fails the script; its input is kept in build-fuzz/.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 seconds=${1:-${TEMPOMESH_FUZZ_SECONDS:-60}}
 shift || true
-targets=${*:-decode video obj ply off gltf glb drc png}
+targets=${*:-decode video package obj ply off gltf glb drc png}
 reader_seconds=$(( seconds / 2 > 0 ? seconds / 2 : 1 ))
 out=$root/build-fuzz
 mkdir -p "$out/obj"
@@ -103,6 +105,27 @@ if [[ " $targets " == *" video "* ]]; then
     [ -f "$f" ] && { printf '\x00'; cat "$f"; } > "$out/corpus_video/0_$(basename "$f" .tmv)"
   done
   run_target fuzz_video corpus_video "$reader_seconds" 262144
+fi
+
+if [[ " $targets " == *" package "* ]]; then
+  package=()
+  for f in codec/key_coder codec/detail/inter_state codec/inter_decoder codec/detail/container codec/stream_reader \
+    video/video stream/package_reader serve/serve core/sha256; do
+    package+=("$(object "$src/$f.cpp")")
+  done
+  clang++ "${flags[@]}" -fsanitize=fuzzer "$root/tests/stream/fuzz_package.cpp" "${package[@]}" "${core[@]}" \
+    -lcpp-httplib -laom -ldav1d -lvpx -lfmt -lpthread -o "$out/fuzz_package"
+  mkdir -p "$out/corpus_package"
+  # Seeds: a manifest the CLI writes, Range headers, request paths.
+  if [ -x "$cli" ] && [ ! -f "$out/package/manifest.json" ]; then
+    "$cli" sample --frames 4 --faces 600 --texture-size 16 -o "$out/package_sample" -y >/dev/null
+    "$cli" package "$out/package_sample/frames" -o "$out/package" --key-interval 2 \
+      --ladder 1:2.5e-4:16:50,0.5:1e-3:16:20 -y >/dev/null
+  fi
+  [ -f "$out/package/manifest.json" ] && { printf '\x00'; cat "$out/package/manifest.json"; } > "$out/corpus_package/0_manifest"
+  printf '\x01\x00\x10\x00\x00\x00\x00\x00\x00bytes=0-9,-5,100-' > "$out/corpus_package/1_range"
+  printf '\x02/debian/../x' > "$out/corpus_package/2_path"
+  run_target fuzz_package corpus_package "$reader_seconds" 65536
 fi
 
 # Copies the first N files (in sorted order) that a command lists into DIR. Not a pipe into
