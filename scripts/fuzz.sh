@@ -117,6 +117,7 @@ if [[ " $targets " == *" package "* ]]; then
     -lcpp-httplib -laom -ldav1d -lvpx -lfmt -lpthread -o "$out/fuzz_package"
   mkdir -p "$out/corpus_package"
   # Seeds: a manifest the CLI writes, Range headers, request paths.
+  cli=$root/build/apps/tempomesh/tempomesh
   if [ -x "$cli" ] && [ ! -f "$out/package/manifest.json" ]; then
     "$cli" sample --frames 4 --faces 600 --texture-size 16 -o "$out/package_sample" -y >/dev/null
     "$cli" package "$out/package_sample/frames" -o "$out/package" --key-interval 2 \
