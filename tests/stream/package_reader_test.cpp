@@ -18,6 +18,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <mutex>
 #include <thread>
 
 namespace tempomesh {
@@ -101,6 +102,51 @@ TEST(PackageReader, FetchesOnlyTheGroupsOfTheFramesAskedFor) {
   t.join();
 }
 
+TEST(PackageReader, ASeekFetchesOneGeometryAndOneTextureSegment) {
+  const Package p;
+  const nlohmann::json m = p.manifest();
+  ServeOptions o;
+  o.port = 0;
+  std::mutex log_mutex;
+  std::vector<std::string> requests;
+  o.log = [&](const std::string& line) {
+    const std::lock_guard<std::mutex> lock(log_mutex);
+    requests.push_back(line);
+  };
+  PackageServer server(p.root, o);
+  server.bind();
+  std::thread t([&] { server.run(); });
+  const std::uint64_t manifest_bytes = fs::file_size(p.root / "manifest.json");
+  for (std::size_t rendition = 0; rendition < 2; ++rendition) {
+    for (std::size_t g = 0; g < m["groups"].size(); ++g) {
+      {
+        const std::lock_guard<std::mutex> lock(log_mutex);
+        requests.clear();
+      }
+      PackageReader r = PackageReader::open(fmt::format("http://127.0.0.1:{}/manifest.json", server.port()));
+      const std::size_t first = m["groups"][g]["first_frame"];
+      std::size_t pictures = 0;
+      const auto frames = decode(r, rendition, first, first, &pictures);  // the group's first frame
+      ASSERT_EQ(frames.size(), 1u);
+      EXPECT_EQ(frames.begin()->first, first);
+      EXPECT_EQ(pictures, 1u);
+      const auto& seg = m["renditions"][rendition]["segments"][g];
+      EXPECT_EQ(r.bytes_fetched(), manifest_bytes + seg["geometry"]["bytes"].get<std::uint64_t>() +
+                                       seg["texture"]["bytes"].get<std::uint64_t>())
+          << "rendition " << rendition << " group " << g;
+      const std::lock_guard<std::mutex> lock(log_mutex);
+      ASSERT_EQ(requests.size(), 3u) << "rendition " << rendition << " group " << g;
+      EXPECT_NE(requests[0].find("GET /manifest.json\" 200"), std::string::npos) << requests[0];
+      EXPECT_NE(requests[1].find("GET /" + seg["geometry"]["url"].get<std::string>() + "\" 200"), std::string::npos)
+          << requests[1];
+      EXPECT_NE(requests[2].find("GET /" + seg["texture"]["url"].get<std::string>() + "\" 200"), std::string::npos)
+          << requests[2];
+    }
+  }
+  server.stop();
+  t.join();
+}
+
 TEST(PackageReader, DamageIsNamed) {
   const Package p;
   const nlohmann::json m = p.manifest();
@@ -118,6 +164,19 @@ TEST(PackageReader, DamageIsNamed) {
     EXPECT_NE(std::string(e.what()).find("SHA-256"), std::string::npos) << e.what();
   }
   EXPECT_THROW(decode(r, 5, 0, 0), Error);  // no such rendition
+  // A texture segment cut short: named too, its geometry alone still decodes.
+  const std::string tex = m["renditions"][1]["segments"][1]["texture"]["url"];
+  fs::resize_file(p.root / tex, fs::file_size(p.root / tex) / 2);
+  PackageReader again = PackageReader::open(p.root.string());
+  EXPECT_EQ(decode(again, 1, 3, 5).size(), 3u);
+  std::size_t pictures = 0;
+  try {
+    (void)decode(again, 1, 3, 5, &pictures);
+    ADD_FAILURE() << "a cut texture segment decoded";
+  } catch (const DecodeError& e) {
+    EXPECT_NE(std::string(e.what()).find("group 1"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(tex), std::string::npos) << e.what();
+  }
 }
 
 TEST(PackageReader, ManifestsThatLieAreRefused) {

@@ -3,7 +3,11 @@
 #include "tempomesh/core/error.h"
 
 #include <fcntl.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <linux/openat2.h>
 #include <sys/stat.h>
+#include <sys/syscall.h>
 #include <unistd.h>
 
 #include <fmt/format.h>
@@ -80,8 +84,7 @@ std::optional<std::vector<ByteRange>> parse_byte_ranges(std::string_view header,
   return out;
 }
 
-std::optional<std::filesystem::path> resolve_request_path(const std::filesystem::path& root,
-                                                          std::string_view path) {
+std::optional<std::filesystem::path> request_relative_path(std::string_view path) {
   if (path.empty() || path.front() != '/' || path.size() > 4096) return std::nullopt;
   if (path.find('\0') != std::string_view::npos || path.find('\\') != std::string_view::npos)
     return std::nullopt;
@@ -99,8 +102,15 @@ std::optional<std::filesystem::path> resolve_request_path(const std::filesystem:
     rel /= std::string(part);
   }
   if (rel.empty() || path.back() == '/') rel /= "index.html";
+  return rel;
+}
+
+std::optional<std::filesystem::path> resolve_request_path(const std::filesystem::path& root,
+                                                          std::string_view path) {
+  const std::optional<std::filesystem::path> rel = request_relative_path(path);
+  if (!rel) return std::nullopt;
   std::error_code ec;
-  const std::filesystem::path file = std::filesystem::canonical(root / rel, ec);  // symbolic links resolved
+  const std::filesystem::path file = std::filesystem::canonical(root / *rel, ec);  // symbolic links resolved
   if (ec) return std::nullopt;
   // Inside root, component by component (not a string prefix: /srv/pkg2 is not in /srv/pkg).
   auto r = root.begin();
@@ -126,6 +136,48 @@ std::string_view media_type(const std::filesystem::path& path) {
 
 namespace {
 
+constexpr std::size_t kMaxHeaders = 100;
+
+/// A regular file under the folder open as `root_fd`, named by the request path `path`, open
+/// for reading; -1 when there is none. openat2's RESOLVE_BENEATH has the kernel refuse every
+/// step out of the folder (`..`, absolute symbolic links, links that lead out), in the same
+/// call that opens the file (no window between a check and the open, and no readlink per
+/// component); where the kernel lacks it (before Linux 5.6) or refuses an absolute link,
+/// resolve_request_path's check.
+int open_beneath(int root_fd, const std::filesystem::path& root, const std::filesystem::path& rel,
+                 std::string_view path) {
+  int fd = -1;
+#ifdef SYS_openat2
+  open_how how{};
+  how.flags = O_RDONLY | O_CLOEXEC | O_NOCTTY | O_NONBLOCK;  // never block on a FIFO
+  how.resolve = RESOLVE_BENEATH | RESOLVE_NO_MAGICLINKS;
+  fd = static_cast<int>(::syscall(SYS_openat2, root_fd, rel.c_str(), &how, sizeof how));
+  // EXDEV: a step the kernel would not take beneath the folder, as an absolute symbolic link
+  // (RESOLVE_BENEATH refuses them all, also those that point inside): checked as below.
+  if (fd < 0 && errno != ENOSYS && errno != EXDEV) return -1;
+#endif
+  if (fd < 0) {
+    const std::optional<std::filesystem::path> file = resolve_request_path(root, path);
+    if (!file) return -1;
+    fd = ::open(file->c_str(), O_RDONLY | O_CLOEXEC | O_NOCTTY | O_NONBLOCK);
+  }
+  struct stat st {};
+  if (fd >= 0 && (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode))) {
+    ::close(fd);
+    fd = -1;
+  }
+  return fd;
+}
+
+/// An open file, closed with the answer that sends it.
+struct OpenFile {
+  int fd;
+  explicit OpenFile(int file) : fd(file) {}
+  OpenFile(const OpenFile&) = delete;
+  OpenFile& operator=(const OpenFile&) = delete;
+  ~OpenFile() { ::close(fd); }
+};
+
 /// An HTTP date (RFC 9110, IMF-fixdate).
 std::string http_date(std::time_t t) {
   std::tm tm{};
@@ -139,6 +191,7 @@ std::string http_date(std::time_t t) {
 
 struct PackageServer::Impl {
   std::filesystem::path root;
+  int root_fd = -1;
   ServeOptions options;
   httplib::Server server;
   int port = -1;
@@ -150,19 +203,26 @@ PackageServer::PackageServer(const std::filesystem::path& root, const ServeOptio
   impl_->root = std::filesystem::canonical(root, ec);
   if (ec || !std::filesystem::is_directory(impl_->root))
     throw IoError(fmt::format("{}: not a folder to serve", root.string()));
+  impl_->root_fd = ::open(impl_->root.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (impl_->root_fd < 0) throw IoError(fmt::format("{}: cannot open ({})", root.string(), std::strerror(errno)));
   impl_->options = options;
   Impl& s = *impl_;
   const std::size_t threads = std::clamp<std::size_t>(options.threads, 1, 256);
   s.server.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
   s.server.set_read_timeout(options.read_timeout_s, 0);
   s.server.set_write_timeout(options.read_timeout_s, 0);
-  s.server.set_keep_alive_max_count(100);
+  s.server.set_keep_alive_timeout(options.read_timeout_s);
+  s.server.set_keep_alive_max_count(1000);  // as nginx's keepalive_requests
   s.server.set_payload_max_length(1 << 16);  // requests carry no bodies here
   // SO_REUSEADDR (a restart right after a stop binds again), not httplib's default SO_REUSEPORT as
   // well: with it a second server would share a port that is taken instead of being told.
+  // TCP_NODELAY, inherited by every accepted connection: httplib sends an answer's headers and
+  // its body in separate writes, and with Nagle's algorithm the body waits for the client's
+  // delayed ACK of the headers (40 ms a request on Linux).
   s.server.set_socket_options([](socket_t sock) {
     int yes = 1;
     ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+    ::setsockopt(sock, IPPROTO_TCP, TCP_NODELAY, &yes, sizeof yes);
   });
   if (options.log) {
     s.server.set_logger([log = options.log](const httplib::Request& req, const httplib::Response& res) {
@@ -180,15 +240,17 @@ PackageServer::PackageServer(const std::filesystem::path& root, const ServeOptio
   };
   s.server.Get(".*", [&s, common](const httplib::Request& req, httplib::Response& res) {
     common(res);
-    const std::optional<std::filesystem::path> file = resolve_request_path(s.root, req.path);
-    if (!file) {
-      res.status = 404;
-      res.set_content("not found\n", "text/plain");
+    // httplib 0.11 bounds each header line (8 KiB) but not their number; a request with more
+    // than a browser ever sends is refused here, after parsing.
+    if (req.headers.size() > kMaxHeaders) {
+      res.status = 431;
+      res.set_header("Connection", "close");
       return;
     }
+    const std::optional<std::filesystem::path> rel = request_relative_path(req.path);
+    const int fd = rel ? open_beneath(s.root_fd, s.root, *rel, req.path) : -1;
     struct stat st {};
-    const int fd = ::open(file->c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd < 0 || ::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    if (fd < 0 || ::fstat(fd, &st) != 0) {
       if (fd >= 0) ::close(fd);
       res.status = 404;
       res.set_content("not found\n", "text/plain");
@@ -203,7 +265,7 @@ PackageServer::PackageServer(const std::filesystem::path& root, const ServeOptio
     res.set_header("Accept-Ranges", "bytes");
     // The manifest may change when the package is written again; a segment file with it.
     res.set_header("Cache-Control",
-                   file->filename() == "manifest.json" ? "no-cache" : "public, max-age=3600");
+                   rel->filename() == "manifest.json" ? "no-cache" : "public, max-age=3600");
     if (req.get_header_value("If-None-Match") == etag) {
       ::close(fd);
       res.status = 304;
@@ -217,22 +279,37 @@ PackageServer::PackageServer(const std::filesystem::path& root, const ServeOptio
         res.set_header("Content-Range", fmt::format("bytes */{}", size));
         return;
       }
+      // httplib cuts the answer by the request's ranges, which it parsed with rules of its own
+      // (it would send overlapping ones, each in full): ours replace them, and none (the whole
+      // file) where ours do not honour the header. One range only: httplib 0.11's multipart
+      // answers from a content provider give each part's Content-Range a total of 0, and a
+      // player asks for one range at a time. The request is httplib's own object, not const.
+      auto& honoured = const_cast<httplib::Request&>(req).ranges;
+      honoured.clear();
+      if (ranges->size() == 1)
+        honoured.emplace_back(static_cast<ssize_t>(ranges->front().first),
+                              static_cast<ssize_t>(ranges->front().last));
     }
-    // The file from disk in pieces (httplib cuts the ranges out of it).
+    // The file read from disk (the page cache) into a buffer of the thread's, in pieces of
+    // 256 KiB (a segment in one or two writes); httplib cuts the ranges out of it. Not mapped:
+    // unmapping a file per answer in a process of many threads costs a TLB shootdown on every
+    // core, and halved the rate under load.
+    auto file = std::make_shared<OpenFile>(fd);
     res.set_content_provider(
-        static_cast<std::size_t>(size), std::string(media_type(*file)),
-        [fd](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
-          char buf[1 << 16];
+        static_cast<std::size_t>(size), std::string(media_type(*rel)),
+        [file](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
+          thread_local std::vector<char> buf(std::size_t{256} << 10);
           while (length > 0) {
-            const ssize_t n = ::pread(fd, buf, std::min(length, sizeof buf), static_cast<off_t>(offset));
+            const ssize_t n =
+                ::pread(file->fd, buf.data(), std::min(length, buf.size()), static_cast<off_t>(offset));
             if (n <= 0) return false;
-            if (!sink.write(buf, static_cast<std::size_t>(n))) return false;
+            if (!sink.write(buf.data(), static_cast<std::size_t>(n))) return false;
             offset += static_cast<std::size_t>(n);
             length -= static_cast<std::size_t>(n);
           }
           return true;
         },
-        [fd](bool) { ::close(fd); });
+        [file](bool) mutable { file.reset(); });
   });
   s.server.Options(".*", [&s, common](const httplib::Request&, httplib::Response& res) {
     common(res);
@@ -245,7 +322,10 @@ PackageServer::PackageServer(const std::filesystem::path& root, const ServeOptio
   });
 }
 
-PackageServer::~PackageServer() { stop(); }
+PackageServer::~PackageServer() {
+  stop();
+  if (impl_->root_fd >= 0) ::close(impl_->root_fd);
+}
 
 void PackageServer::bind() {
   Impl& s = *impl_;

@@ -26,6 +26,11 @@ struct ByteRange {
 /// overlapping or more are treated as not honoured.
 std::optional<std::vector<ByteRange>> parse_byte_ranges(std::string_view header, std::uint64_t size);
 
+/// The relative path that the decoded request path `path` names, or nullopt: a path that is
+/// not absolute, holds a NUL byte, a `..` or `.` segment, an empty segment or a backslash, or
+/// is longer than 4096 bytes. "/" and a path ending in "/" name their folder's `index.html`.
+std::optional<std::filesystem::path> request_relative_path(std::string_view path);
+
 /// The file under `root` (a canonical folder) that the decoded request path
 /// `path` names, or nullopt: a path that is not absolute, holds a NUL byte, a
 /// `..` or `.` segment or a backslash, names a folder, or leads outside `root`
@@ -40,10 +45,14 @@ std::string_view media_type(const std::filesystem::path& path);
 struct ServeOptions {
   std::string host = "127.0.0.1";
   int port = 8080;                      ///< 0: any free port (`PackageServer::port` tells which).
-  std::size_t threads = 8;              ///< Requests served at once (a bounded pool).
+  /// Connections served at once: a fixed pool of threads, each holding one connection while it
+  /// is open (httplib's model); further connections wait for a free thread.
+  std::size_t threads = 64;
   bool cors = false;                    ///< `Access-Control-Allow-Origin: *` on every answer.
   bool cross_origin_isolation = false;  ///< COOP `same-origin` and COEP `require-corp` (a player's threads).
-  int read_timeout_s = 5;               ///< A client that sends nothing for this long is dropped.
+  /// A connection that sends nothing for this long (seconds), within a request or between
+  /// requests on a kept-alive connection, is closed and its thread freed.
+  int read_timeout_s = 5;
   /// One line per request (an access log); none when empty.
   std::function<void(const std::string&)> log;
 };
