@@ -107,7 +107,8 @@ class RawConnection {
     const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
     if (closed) *closed = false;
     for (;;) {
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(end - std::chrono::steady_clock::now());
+      const auto left =
+          std::chrono::duration_cast<std::chrono::milliseconds>(end - std::chrono::steady_clock::now());
       if (left.count() <= 0) return out;
       pollfd p{fd_, POLLIN, 0};
       if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) return out;
@@ -273,9 +274,10 @@ TEST(PackageServer, HostileRequestsAreAnsweredAndTheServerStaysUp) {
     EXPECT_NE(r.find("0123456789abcdefghij"), std::string::npos);
   };
   // Paths out of the folder, in every spelling.
-  for (const char* target : {"/../secret.txt", "/%2e%2e/secret.txt", "/%2E%2E%2Fsecret.txt", "/r0/%2e%2e/%2e%2e/secret.txt",
-                             "/..%2fsecret.txt", "//etc/passwd", "/etc/passwd", "/escape.txt", "/manifest.json%00.txt",
-                             "/r0/", "/r0", "http://x/../secret.txt", "*"}) {
+  for (const char* target :
+       {"/../secret.txt", "/%2e%2e/secret.txt", "/%2E%2E%2Fsecret.txt", "/r0/%2e%2e/%2e%2e/secret.txt",
+        "/..%2fsecret.txt", "//etc/passwd", "/etc/passwd", "/escape.txt", "/manifest.json%00.txt", "/r0/",
+        "/r0", "http://x/../secret.txt", "*"}) {
     const std::string r = get(target);
     const int status = status_of(r);
     EXPECT_TRUE(status == 404 || status == 400) << target << ": " << r.substr(0, 100);
@@ -304,8 +306,8 @@ TEST(PackageServer, HostileRequestsAreAnsweredAndTheServerStaysUp) {
     EXPECT_EQ(status_of(r), 200) << h << ": " << r.substr(0, 100);
     EXPECT_NE(r.find("0123456789abcdefghij"), std::string::npos) << h;
   }
-  for (const char* h : {"items=0-1", "bytes=a-b", "bytes=5-1", "bytes=--1", "bytes=99999999999999999999-", "bytes=5",
-                        "bytes=30-40"}) {
+  for (const char* h : {"items=0-1", "bytes=a-b", "bytes=5-1", "bytes=--1", "bytes=99999999999999999999-",
+                        "bytes=5", "bytes=30-40"}) {
     r = get("/r0/00000.tmv", std::string("Range: ") + h + "\r\n");
     const int status = status_of(r);
     EXPECT_TRUE(status == 200 || status == 416) << h << ": " << r.substr(0, 100);

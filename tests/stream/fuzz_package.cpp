@@ -32,7 +32,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     case 1: {
       if (rest.size() < 8) return 0;
       std::uint64_t file = 0;
-      for (int i = 7; i >= 0; --i) file = (file << 8) | static_cast<std::uint8_t>(rest[static_cast<std::size_t>(i)]);
+      for (int i = 7; i >= 0; --i)
+        file = (file << 8) | static_cast<std::uint8_t>(rest[static_cast<std::size_t>(i)]);
       const auto ranges = parse_byte_ranges(std::string_view(rest).substr(8), file);
       if (ranges)
         for (const ByteRange& r : *ranges)

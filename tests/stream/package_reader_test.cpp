@@ -52,8 +52,8 @@ struct Package {
   }
 };
 
-std::map<std::size_t, Mesh> decode(PackageReader& r, std::size_t rendition, std::size_t first, std::size_t last,
-                                   std::size_t* pictures = nullptr) {
+std::map<std::size_t, Mesh> decode(PackageReader& r, std::size_t rendition, std::size_t first,
+                                   std::size_t last, std::size_t* pictures = nullptr) {
   std::map<std::size_t, Mesh> out;
   r.decode(rendition, first, last, pictures != nullptr, [&](std::size_t f, const Mesh& m, const Image* p) {
     out[f] = m;
@@ -95,9 +95,11 @@ TEST(PackageReader, FetchesOnlyTheGroupsOfTheFramesAskedFor) {
   // Frames across a group boundary: both groups; geometry only: no texture file.
   PackageReader again = PackageReader::open(fmt::format("http://127.0.0.1:{}/", server.port()));
   EXPECT_EQ(decode(again, 0, 2, 3).size(), 2u);
-  EXPECT_EQ(again.bytes_fetched(), manifest_bytes + m["renditions"][0]["segments"][0]["geometry"]["bytes"].get<std::uint64_t>() +
-                                       m["renditions"][0]["segments"][1]["geometry"]["bytes"].get<std::uint64_t>());
-  EXPECT_THROW(PackageReader::open(fmt::format("http://127.0.0.1:{}/nothing/manifest.json", server.port())), IoError);
+  EXPECT_EQ(again.bytes_fetched(),
+            manifest_bytes + m["renditions"][0]["segments"][0]["geometry"]["bytes"].get<std::uint64_t>() +
+                m["renditions"][0]["segments"][1]["geometry"]["bytes"].get<std::uint64_t>());
+  EXPECT_THROW(PackageReader::open(fmt::format("http://127.0.0.1:{}/nothing/manifest.json", server.port())),
+               IoError);
   server.stop();
   t.join();
 }
@@ -137,9 +139,11 @@ TEST(PackageReader, ASeekFetchesOneGeometryAndOneTextureSegment) {
       const std::lock_guard<std::mutex> lock(log_mutex);
       ASSERT_EQ(requests.size(), 3u) << "rendition " << rendition << " group " << g;
       EXPECT_NE(requests[0].find("GET /manifest.json\" 200"), std::string::npos) << requests[0];
-      EXPECT_NE(requests[1].find("GET /" + seg["geometry"]["url"].get<std::string>() + "\" 200"), std::string::npos)
+      EXPECT_NE(requests[1].find("GET /" + seg["geometry"]["url"].get<std::string>() + "\" 200"),
+                std::string::npos)
           << requests[1];
-      EXPECT_NE(requests[2].find("GET /" + seg["texture"]["url"].get<std::string>() + "\" 200"), std::string::npos)
+      EXPECT_NE(requests[2].find("GET /" + seg["texture"]["url"].get<std::string>() + "\" 200"),
+                std::string::npos)
           << requests[2];
     }
   }

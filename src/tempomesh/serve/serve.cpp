@@ -3,9 +3,9 @@
 #include "tempomesh/core/error.h"
 
 #include <fcntl.h>
+#include <linux/openat2.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
-#include <linux/openat2.h>
 #include <sys/stat.h>
 #include <sys/syscall.h>
 #include <unistd.h>
@@ -204,7 +204,8 @@ PackageServer::PackageServer(const std::filesystem::path& root, const ServeOptio
   if (ec || !std::filesystem::is_directory(impl_->root))
     throw IoError(fmt::format("{}: not a folder to serve", root.string()));
   impl_->root_fd = ::open(impl_->root.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (impl_->root_fd < 0) throw IoError(fmt::format("{}: cannot open ({})", root.string(), std::strerror(errno)));
+  if (impl_->root_fd < 0)
+    throw IoError(fmt::format("{}: cannot open ({})", root.string(), std::strerror(errno)));
   impl_->options = options;
   Impl& s = *impl_;
   const std::size_t threads = std::clamp<std::size_t>(options.threads, 1, 256);
@@ -212,7 +213,7 @@ PackageServer::PackageServer(const std::filesystem::path& root, const ServeOptio
   s.server.set_read_timeout(options.read_timeout_s, 0);
   s.server.set_write_timeout(options.read_timeout_s, 0);
   s.server.set_keep_alive_timeout(options.read_timeout_s);
-  s.server.set_keep_alive_max_count(1000);  // as nginx's keepalive_requests
+  s.server.set_keep_alive_max_count(1000);   // as nginx's keepalive_requests
   s.server.set_payload_max_length(1 << 16);  // requests carry no bodies here
   // SO_REUSEADDR (a restart right after a stop binds again), not httplib's default SO_REUSEPORT as
   // well: with it a second server would share a port that is taken instead of being told.
@@ -264,8 +265,7 @@ PackageServer::PackageServer(const std::filesystem::path& root, const ServeOptio
     res.set_header("Last-Modified", http_date(st.st_mtim.tv_sec));
     res.set_header("Accept-Ranges", "bytes");
     // The manifest may change when the package is written again; a segment file with it.
-    res.set_header("Cache-Control",
-                   rel->filename() == "manifest.json" ? "no-cache" : "public, max-age=3600");
+    res.set_header("Cache-Control", rel->filename() == "manifest.json" ? "no-cache" : "public, max-age=3600");
     if (req.get_header_value("If-None-Match") == etag) {
       ::close(fd);
       res.status = 304;

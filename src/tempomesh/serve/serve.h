@@ -44,7 +44,7 @@ std::string_view media_type(const std::filesystem::path& path);
 /// Options for `PackageServer`.
 struct ServeOptions {
   std::string host = "127.0.0.1";
-  int port = 8080;                      ///< 0: any free port (`PackageServer::port` tells which).
+  int port = 8080;  ///< 0: any free port (`PackageServer::port` tells which).
   /// Connections served at once: a fixed pool of threads, each holding one connection while it
   /// is open (httplib's model); further connections wait for a free thread.
   std::size_t threads = 64;

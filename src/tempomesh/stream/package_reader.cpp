@@ -41,7 +41,8 @@ PackageFile file_of(const nlohmann::json& j, const std::string& what) {
 }  // namespace
 
 PackageManifest parse_manifest(const std::string& json, const std::string& name) {
-  if (json.size() > kMaxManifestBytes) throw DecodeError(fmt::format("{}: manifest of {} bytes", name, json.size()));
+  if (json.size() > kMaxManifestBytes)
+    throw DecodeError(fmt::format("{}: manifest of {} bytes", name, json.size()));
   PackageManifest m;
   try {
     const nlohmann::json j = nlohmann::json::parse(json);
@@ -53,7 +54,8 @@ PackageManifest parse_manifest(const std::string& json, const std::string& name)
     m.fps = j.at("fps").get<double>();
     if (!(m.fps > 0 && m.fps < 1000)) throw DecodeError(fmt::format("{}: fps {}", name, m.fps));
     const auto& groups = j.at("groups");
-    if (groups.empty() || groups.size() > kMaxGroups) throw DecodeError(fmt::format("{}: {} groups", name, groups.size()));
+    if (groups.empty() || groups.size() > kMaxGroups)
+      throw DecodeError(fmt::format("{}: {} groups", name, groups.size()));
     std::size_t next = 0;
     for (const auto& g : groups) {
       PackageManifest::Group group{g.at("first_frame").get<std::size_t>(), g.at("frames").get<std::size_t>()};
@@ -63,7 +65,8 @@ PackageManifest parse_manifest(const std::string& json, const std::string& name)
       next += group.frames;
       m.groups.push_back(group);
     }
-    if (next != m.frames) throw DecodeError(fmt::format("{}: the groups hold {} of {} frames", name, next, m.frames));
+    if (next != m.frames)
+      throw DecodeError(fmt::format("{}: the groups hold {} of {} frames", name, next, m.frames));
     const auto& renditions = j.at("renditions");
     if (renditions.empty() || renditions.size() > kMaxRenditions)
       throw DecodeError(fmt::format("{}: {} renditions", name, renditions.size()));
@@ -106,9 +109,11 @@ struct PackageReader::Impl {
     std::string bytes;
     if (http) {
       const auto res = http->Get(base + rel);
-      if (!res) throw IoError(fmt::format("{}: {}{} unreachable ({})", what, source.substr(0, source.find('/', 7)), base + rel,
-                                          httplib::to_string(res.error())));
-      if (res->status != 200) throw IoError(fmt::format("{}: {} answered HTTP {}", what, base + rel, res->status));
+      if (!res)
+        throw IoError(fmt::format("{}: {}{} unreachable ({})", what, source.substr(0, source.find('/', 7)),
+                                  base + rel, httplib::to_string(res.error())));
+      if (res->status != 200)
+        throw IoError(fmt::format("{}: {} answered HTTP {}", what, base + rel, res->status));
       bytes = res->body;
     } else {
       std::ifstream in(folder / rel, std::ios::binary);
@@ -122,7 +127,8 @@ struct PackageReader::Impl {
   std::vector<std::uint8_t> fetch(const PackageFile& f, const std::string& what) {
     const std::string bytes = get(f.url, what);
     if (bytes.size() != f.bytes)
-      throw DecodeError(fmt::format("{}: {} has {} bytes, the manifest says {}", what, f.url, bytes.size(), f.bytes));
+      throw DecodeError(
+          fmt::format("{}: {} has {} bytes, the manifest says {}", what, f.url, bytes.size(), f.bytes));
     if (sha256_hex(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()) != f.sha256)
       throw DecodeError(fmt::format("{}: {} does not match its SHA-256 (damaged)", what, f.url));
     return {bytes.begin(), bytes.end()};
@@ -141,7 +147,8 @@ PackageReader PackageReader::open(const std::string& source) {
   std::string manifest_name = "manifest.json";
   if (source.rfind("http://", 0) == 0) {
     const std::size_t slash = source.find('/', 7);
-    const std::string authority = source.substr(7, slash == std::string::npos ? std::string::npos : slash - 7);
+    const std::string authority =
+        source.substr(7, slash == std::string::npos ? std::string::npos : slash - 7);
     std::string path = slash == std::string::npos ? "/" : source.substr(slash);
     if (authority.empty()) throw IoError(source + ": no host in the URL");
     std::string host = authority;
@@ -189,7 +196,8 @@ void PackageReader::decode(std::size_t rendition, std::size_t first, std::size_t
     const std::string what = fmt::format("{}: rendition {}, group {}", s.source, r.id, g);
     const StreamReader reader = StreamReader::from_memory(s.fetch(r.geometry[g], what), what);
     if (reader.info().frames != group.frames)
-      throw DecodeError(fmt::format("{}: {} frames, the manifest says {}", what, reader.info().frames, group.frames));
+      throw DecodeError(
+          fmt::format("{}: {} frames, the manifest says {}", what, reader.info().frames, group.frames));
     std::optional<SegmentTexture> texture;
     std::unique_ptr<VideoGroupDecoder> video;
     std::size_t decoded_pictures = 0;
