@@ -85,18 +85,34 @@ void run_decode_package(DecodeArgs& args, FrameFormat format) {
   ProgressBar bar("decode", last - first + 1);
   std::size_t n = 0;
   const auto start = std::chrono::steady_clock::now();
-  package.decode(args.rendition, first, last, textures,
-                 [&](std::size_t frame, const Mesh& decoded, const Image* picture) {
-                   Mesh mesh = args.subdivide > 0 ? subdivide_butterfly(decoded, args.subdivide) : decoded;
-                   if (picture) {
-                     const std::filesystem::path png = folder / texture_file_name(frame);
-                     outputs.write(png, encode_png(*picture));
-                     mesh.texture_path = png.string();
-                   }
-                   for (const FileContent& f : format_mesh(folder / frame_file_name(frame, format), mesh))
-                     outputs.write(f.path, f.bytes);
-                   bar.update(++n);
-                 });
+  auto sink = [&](std::size_t frame, const Mesh& decoded, const Image* picture) {
+    Mesh mesh = args.subdivide > 0 ? subdivide_butterfly(decoded, args.subdivide) : decoded;
+    if (picture) {
+      const std::filesystem::path png = folder / texture_file_name(frame);
+      outputs.write(png, encode_png(*picture));
+      mesh.texture_path = png.string();
+    }
+    for (const FileContent& f : format_mesh(folder / frame_file_name(frame, format), mesh))
+      outputs.write(f.path, f.bytes);
+    bar.update(++n);
+  };
+  std::size_t skipped = 0;
+  if (!args.skip_damaged) {
+    package.decode(args.rendition, first, last, textures, sink);
+  } else {
+    // Group by group: a damaged one (its size or hash, or its decoding) reported and left out.
+    // Each file is checked before any of its frames is decoded.
+    for (const PackageManifest::Group& g : m.groups) {
+      const std::size_t end = g.first_frame + g.frames - 1;
+      if (end < first || g.first_frame > last) continue;
+      try {
+        package.decode(args.rendition, std::max(first, g.first_frame), std::min(last, end), textures, sink);
+      } catch (const DecodeError& e) {
+        std::fprintf(stderr, "tempomesh: warning: skipped: %s\n", e.what());
+        ++skipped;
+      }
+    }
+  }
   bar.finish();
   outputs.commit();
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -107,6 +123,7 @@ void run_decode_package(DecodeArgs& args, FrameFormat format) {
                 {"frames_written", n},
                 {"frames_in_stream", m.frames},
                 {"bytes_fetched", package.bytes_fetched()},
+                {"groups_skipped", skipped},
                 {"textures", textures},
                 {"seconds", seconds}});
     return;

@@ -117,7 +117,7 @@ void add_package(CLI::App& app) {
       ->check(CLI::Range(1, 20));
   cmd->add_option("--fps", args->options.fps, "Frames per second (0: the input's, else 30)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0.0, 1000.0));
   add_track_options(cmd, args->options.track);
   cmd->add_flag("--no-texture-track", args->no_texture, "Geometry only, even when the frames have textures");
   cmd->add_option("--texture-codec", args->texture_codec, "Texture codec: av1 or vp9")->capture_default_str();

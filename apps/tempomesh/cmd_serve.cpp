@@ -62,7 +62,13 @@ void run_serve(ServeArgs& args) {
     }
   });
   const auto start = std::chrono::steady_clock::now();
-  server.run();
+  try {
+    server.run();
+  } catch (...) {
+    done = true;
+    watcher.join();
+    throw;
+  }
   done = true;
   watcher.join();
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -95,6 +95,64 @@ TEST(Cli, PackageWritesTheRenditionsAndAManifest) {
   expect_failure("package --ladder 3:2.5e-4:1024:600 " + frames + " -o " + (dir / "x").string(), dir,
                  "--ladder", "out of range");
   EXPECT_FALSE(std::filesystem::exists(dir / "x"));
+  // Decoding the package: a damaged group stops the run with one line naming it, or with
+  // --skip-damaged is reported and left out.
+  {
+    std::fstream seg(dir / "pkg/r0/00001.tmv", std::ios::in | std::ios::out | std::ios::binary);
+    seg.seekp(40);
+    seg.put('\x5a');
+  }
+  expect_failure("decode " + pkg + " -o " + (dir / "d1").string(), dir, "group 1", "SHA-256");
+  const CliResult skip = run("decode --skip-damaged --json " + pkg + " -o " + (dir / "d2").string(), dir);
+  ASSERT_EQ(skip.code, 0) << skip.err;
+  const auto d = nlohmann::json::parse(skip.out);
+  EXPECT_EQ(d["groups_skipped"], 1);
+  EXPECT_EQ(d["frames_written"], 3);
+  EXPECT_NE(skip.err.find("skipped"), std::string::npos) << skip.err;
+  EXPECT_TRUE(std::filesystem::exists(dir / "d2/00002.obj"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "d2/00003.obj"));
+}
+
+TEST(Cli, ServeAnswersStopsOnSigtermAndRefusesATakenPort) {
+  test::TempDir dir;
+  std::filesystem::create_directories(dir / "pkg");
+  std::ofstream(dir / "pkg/manifest.json") << R"({"format":"tempomesh-package"})";
+  // The server in the background on a free port (read from its first line), a request, a second
+  // server on the same port, then SIGTERM; all bounded by timeouts.
+  const std::string tm = TEMPOMESH_CLI;
+  std::ofstream(dir / "serve.sh") << "cd '" << dir.path().string() << "'\n"
+                                  << "timeout -s KILL 60 '" << tm
+                                  << "' serve pkg --port 0 --json >out.json 2>err.txt &\n"
+                                  << R"(pid=$!
+for i in $(seq 100); do grep -q 'http://' err.txt 2>/dev/null && break; sleep 0.1; done
+port=$(sed -n 's|.*http://127.0.0.1:\([0-9]*\)/.*|\1|p' err.txt)
+python3 -c 'import sys, urllib.request; print(urllib.request.urlopen("http://127.0.0.1:" + sys.argv[1] + "/manifest.json", timeout=10).read().decode())' "$port" >got.txt
+)"
+                                  << "timeout -s KILL 20 '" << tm
+                                  << "' serve pkg --port \"$port\" >/dev/null 2>taken.txt\n"
+                                  << R"(echo $? >taken_code
+kill -TERM $pid
+wait $pid
+echo "$port"
+)";
+  const CliResult r = test::run_shell("bash '" + (dir / "serve.sh").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const std::string port = r.out.substr(0, r.out.find('\n'));
+  ASSERT_FALSE(port.empty());
+  EXPECT_NE(test::read_text(dir / "got.txt").find("tempomesh-package"), std::string::npos);
+  // The taken port: one line naming it, exit 1.
+  const std::string taken = test::read_text(dir / "taken.txt");
+  EXPECT_EQ(std::count(taken.begin(), taken.end(), '\n'), 1) << taken;
+  EXPECT_NE(taken.find(":" + port), std::string::npos) << taken;
+  EXPECT_EQ(test::read_text(dir / "taken_code"), "1\n");
+  // Stopped by SIGTERM: the access log, the report.
+  const std::string err = test::read_text(dir / "err.txt");
+  EXPECT_NE(err.find("\"GET /manifest.json\" 200"), std::string::npos) << err;
+  EXPECT_NE(err.find("stopped by signal 15"), std::string::npos) << err;
+  const auto j = nlohmann::json::parse(test::read_text(dir / "out.json"));
+  EXPECT_EQ(j["requests"], 1);
+  EXPECT_EQ(j["signal"], 15);
+  EXPECT_EQ(std::to_string(j["port"].get<int>()), port);
 }
 
 TEST(Cli, InfoOnAMesh) {

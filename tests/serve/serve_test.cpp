@@ -68,6 +68,7 @@ struct Folder {
     std::ofstream(root / "manifest.json") << R"({"format":"tempomesh-package"})";
     std::ofstream(root / "index.html") << "<!doctype html>";
     std::ofstream(root / "r0/00000.tmv") << "0123456789abcdefghij";
+    std::ofstream(root / "empty.txt");
     std::ofstream(outside) << "do not serve";
     fs::create_symlink(outside, root / "escape.txt");
     fs::create_symlink(root / "r0/00000.tmv", root / "inside.tmv");
@@ -222,6 +223,20 @@ TEST(PackageServer, AnswersOnALoopbackPort) {
   ASSERT_TRUE(r);
   EXPECT_EQ(r->get_header_value("Content-Type"), "application/json");
   EXPECT_EQ(r->get_header_value("Cache-Control"), "no-cache");
+  EXPECT_EQ(r->get_header_value("Cache-Control"), "no-cache");
+  EXPECT_NE(r->get_header_value("Access-Control-Expose-Headers").find("Content-Range"), std::string::npos);
+  // An empty file, at once (httplib 0.11 would wait forever on a provider of no bytes).
+  r = c.Get("/empty.txt");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 200);
+  EXPECT_TRUE(r->body.empty());
+  EXPECT_EQ(r->get_header_value("Content-Length"), "0");
+  // A range on a file that does not exist: the 404 whole, not cut to the range.
+  r = c.Get("/nothing.tmv", {{"Range", "bytes=0-2"}});
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 404);
+  EXPECT_EQ(r->body, "not found\n");
+  EXPECT_FALSE(r->has_header("Content-Range"));
   // A link that stays inside the folder is followed (an absolute one too).
   r = c.Get("/inside.tmv");
   ASSERT_TRUE(r);
@@ -328,6 +343,26 @@ TEST(PackageServer, HostileRequestsAreAnsweredAndTheServerStaysUp) {
   EXPECT_EQ(status_of(r), 200);
   EXPECT_EQ(r.find("0123456789"), std::string::npos);  // no body
   still_serving();
+}
+
+TEST(PackageServer, AStopBeforeOrWhileRunStartsEndsIt) {
+  const Folder f;
+  ServeOptions o;
+  o.port = 0;
+  o.threads = 2;
+  {
+    PackageServer server(f.root, o);
+    server.stop();
+    server.run();  // returns at once
+  }
+  for (int i = 0; i < 20; ++i) {
+    PackageServer server(f.root, o);
+    server.bind();
+    std::thread t([&] { server.run(); });
+    if (i % 2 == 1) std::this_thread::sleep_for(std::chrono::milliseconds(i));
+    server.stop();  // before, while or after run starts listening
+    t.join();
+  }
 }
 
 TEST(PackageServer, IdleConnectionsAreDroppedAndTheNextRequestServed) {

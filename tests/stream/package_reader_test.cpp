@@ -213,6 +213,30 @@ TEST(PackageReader, ManifestsThatLieAreRefused) {
   j = good;
   j["renditions"][0]["segments"][0]["texture"]["sha256"] = "xyz";
   refused(j, "a bad hash");
+  j = good;
+  j["renditions"][0]["segments"][0]["geometry"]["bytes"] = -1;
+  refused(j, "a negative size");
+  j = good;
+  j["renditions"][0]["segments"][0]["geometry"]["bytes"] = 1e300;
+  refused(j, "a size beyond 64 bits");
+  j = good;
+  j["groups"][0]["frames"] = 2.5;
+  refused(j, "a fraction of a frame");
+  j = good;
+  j["frames"] = 1e12;
+  j["groups"] = nlohmann::json::array({{{"first_frame", 0}, {"frames", 1000000000000ull}}});
+  refused(j, "a trillion frames");
+  j = good;
+  j["groups"][1]["first_frame"] = 18446744073709551615ull;
+  refused(j, "a first frame that wraps");
+  for (const char* url : {"r0//00000.tmv", ".hidden/x.tmv", "-r0/x.tmv", "r0/", "r0/./x.tmv"}) {
+    j = good;
+    j["renditions"][0]["segments"][0]["geometry"]["url"] = url;
+    refused(j, url);
+  }
+  j = good;
+  j["fps"] = "30";
+  refused(j, "fps as a string");
   EXPECT_THROW((void)parse_manifest("{not json", "m"), DecodeError);
   EXPECT_THROW((void)parse_manifest(std::string(65u << 20, ' '), "m"), DecodeError);
 }

@@ -12,11 +12,13 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 #include <limits>
 #include <memory>
-#include <random>
 #include <sstream>
 #include <system_error>
 
@@ -54,13 +56,16 @@ std::vector<Rendition> parse_ladder(const std::string& text) {
 
 namespace {
 
-/// A temporary folder of this process's own, removed with everything in it.
+/// A temporary folder of this process's own (made by mkdtemp: a new name, never one that
+/// existed), removed with everything in it. (A run killed by a signal leaves it in the
+/// system's temporary folder: the signal clean-up removes single files and empty folders.)
 class TempFolder {
  public:
   TempFolder() {
-    std::random_device rd;
-    path_ = std::filesystem::temp_directory_path() / fmt::format("tempomesh-package-{:08x}", rd());
-    std::filesystem::create_directories(path_);
+    std::string name = (std::filesystem::temp_directory_path() / "tempomesh-package-XXXXXX").string();
+    if (::mkdtemp(name.data()) == nullptr)
+      throw IoError(fmt::format("{}: cannot make a temporary folder ({})", name, std::strerror(errno)));
+    path_ = name;
   }
   TempFolder(const TempFolder&) = delete;
   TempFolder& operator=(const TempFolder&) = delete;

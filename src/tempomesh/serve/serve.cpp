@@ -14,10 +14,12 @@
 #include <httplib.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
 #include <ctime>
+#include <thread>
 
 namespace tempomesh {
 
@@ -154,14 +156,22 @@ int open_beneath(int root_fd, const std::filesystem::path& root, const std::file
   fd = static_cast<int>(::syscall(SYS_openat2, root_fd, rel.c_str(), &how, sizeof how));
   // EXDEV: a step the kernel would not take beneath the folder, as an absolute symbolic link
   // (RESOLVE_BENEATH refuses them all, also those that point inside): checked as below.
-  if (fd < 0 && errno != ENOSYS && errno != EXDEV) return -1;
+  // EPERM: a sandbox (seccomp) that refuses the call itself.
+  if (fd < 0 && errno != ENOSYS && errno != EXDEV && errno != EPERM) return -1;
 #endif
+  struct stat st {};
   if (fd < 0) {
     const std::optional<std::filesystem::path> file = resolve_request_path(root, path);
     if (!file) return -1;
+    struct stat checked {};
+    if (::stat(file->c_str(), &checked) != 0) return -1;
     fd = ::open(file->c_str(), O_RDONLY | O_CLOEXEC | O_NOCTTY | O_NONBLOCK);
+    // The file opened is the one checked (not one swapped into the path in between).
+    if (fd >= 0 && (::fstat(fd, &st) != 0 || st.st_dev != checked.st_dev || st.st_ino != checked.st_ino)) {
+      ::close(fd);
+      return -1;
+    }
   }
-  struct stat st {};
   if (fd >= 0 && (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode))) {
     ::close(fd);
     fd = -1;
@@ -177,6 +187,21 @@ struct OpenFile {
   OpenFile& operator=(const OpenFile&) = delete;
   ~OpenFile() { ::close(fd); }
 };
+
+/// `text` for a log line: bytes outside printable ASCII, quotes and backslashes as \xHH (a
+/// decoded request path may hold line breaks or terminal escapes).
+std::string printable(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  for (const char c : text) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u < 0x20 || u >= 0x7f || c == '"' || c == '\\')
+      out += fmt::format("\\x{:02x}", u);
+    else
+      out += c;
+  }
+  return out;
+}
 
 /// An HTTP date (RFC 9110, IMF-fixdate).
 std::string http_date(std::time_t t) {
@@ -195,6 +220,7 @@ struct PackageServer::Impl {
   ServeOptions options;
   httplib::Server server;
   int port = -1;
+  std::atomic<bool> running{false}, stop_requested{false};
 };
 
 PackageServer::PackageServer(const std::filesystem::path& root, const ServeOptions& options)
@@ -227,12 +253,17 @@ PackageServer::PackageServer(const std::filesystem::path& root, const ServeOptio
   });
   if (options.log) {
     s.server.set_logger([log = options.log](const httplib::Request& req, const httplib::Response& res) {
-      log(fmt::format("{} \"{} {}\" {} {}", req.remote_addr, req.method, req.path, res.status,
-                      res.get_header_value("Content-Length")));
+      log(fmt::format("{} \"{} {}\" {} {}", req.remote_addr, printable(req.method), printable(req.path),
+                      res.status, res.get_header_value("Content-Length")));
     });
   }
   auto common = [&s](httplib::Response& res) {
-    if (s.options.cors) res.set_header("Access-Control-Allow-Origin", "*");
+    if (s.options.cors) {
+      res.set_header("Access-Control-Allow-Origin", "*");
+      // On every answer, not only a preflight's: a simple GET is not preflighted, and a player
+      // reads Content-Range and ETag from the answer itself.
+      res.set_header("Access-Control-Expose-Headers", "Content-Range, Content-Length, ETag");
+    }
     if (s.options.cross_origin_isolation) {
       res.set_header("Cross-Origin-Opener-Policy", "same-origin");
       res.set_header("Cross-Origin-Embedder-Policy", "require-corp");
@@ -241,6 +272,12 @@ PackageServer::PackageServer(const std::filesystem::path& root, const ServeOptio
   };
   s.server.Get(".*", [&s, common](const httplib::Request& req, httplib::Response& res) {
     common(res);
+    // httplib cuts every answer, errors too, by the ranges it parsed from the request with rules
+    // of its own (it would send overlapping ones, each in full, and a 404's body cut to a
+    // range): they are cleared, and only a range of ours is put back, on a 206. The request is
+    // httplib's own object, not const.
+    auto& honoured = const_cast<httplib::Request&>(req).ranges;
+    honoured.clear();
     // httplib 0.11 bounds each header line (8 KiB) but not their number; a request with more
     // than a browser ever sends is refused here, after parsing.
     if (req.headers.size() > kMaxHeaders) {
@@ -250,9 +287,14 @@ PackageServer::PackageServer(const std::filesystem::path& root, const ServeOptio
     }
     const std::optional<std::filesystem::path> rel = request_relative_path(req.path);
     const int fd = rel ? open_beneath(s.root_fd, s.root, *rel, req.path) : -1;
+    if (fd < 0) {
+      res.status = 404;
+      res.set_content("not found\n", "text/plain");
+      return;
+    }
+    auto file = std::make_shared<OpenFile>(fd);  // closed on every path from here
     struct stat st {};
-    if (fd < 0 || ::fstat(fd, &st) != 0) {
-      if (fd >= 0) ::close(fd);
+    if (::fstat(fd, &st) != 0) {
       res.status = 404;
       res.set_content("not found\n", "text/plain");
       return;
@@ -264,39 +306,37 @@ PackageServer::PackageServer(const std::filesystem::path& root, const ServeOptio
     res.set_header("ETag", etag);
     res.set_header("Last-Modified", http_date(st.st_mtim.tv_sec));
     res.set_header("Accept-Ranges", "bytes");
-    // The manifest may change when the package is written again; a segment file with it.
-    res.set_header("Cache-Control", rel->filename() == "manifest.json" ? "no-cache" : "public, max-age=3600");
+    // Every file revalidated (a 304 when unchanged): `package -y` writes a package again under
+    // the same names, and a cache must not pair a new manifest with old segments.
+    res.set_header("Cache-Control", "no-cache");
     if (req.get_header_value("If-None-Match") == etag) {
-      ::close(fd);
       res.status = 304;
       return;
     }
     if (req.has_header("Range")) {
       const auto ranges = parse_byte_ranges(req.get_header_value("Range"), size);
       if (!ranges) {
-        ::close(fd);
         res.status = 416;
         res.set_header("Content-Range", fmt::format("bytes */{}", size));
         return;
       }
-      // httplib cuts the answer by the request's ranges, which it parsed with rules of its own
-      // (it would send overlapping ones, each in full): ours replace them, and none (the whole
-      // file) where ours do not honour the header. One range only: httplib 0.11's multipart
-      // answers from a content provider give each part's Content-Range a total of 0, and a
-      // player asks for one range at a time. The request is httplib's own object, not const.
-      auto& honoured = const_cast<httplib::Request&>(req).ranges;
-      honoured.clear();
+      // One range only: httplib 0.11's multipart answers from a content provider give each
+      // part's Content-Range a total of 0, and a player asks for one range at a time.
       if (ranges->size() == 1)
         honoured.emplace_back(static_cast<ssize_t>(ranges->front().first),
                               static_cast<ssize_t>(ranges->front().last));
+    }
+    const std::string type(media_type(*rel));
+    if (size == 0) {  // httplib 0.11 would wait forever on a provider of nothing
+      res.set_content("", type);
+      return;
     }
     // The file read from disk (the page cache) into a buffer of the thread's, in pieces of
     // 256 KiB (a segment in one or two writes); httplib cuts the ranges out of it. Not mapped:
     // unmapping a file per answer in a process of many threads costs a TLB shootdown on every
     // core, and halved the rate under load.
-    auto file = std::make_shared<OpenFile>(fd);
     res.set_content_provider(
-        static_cast<std::size_t>(size), std::string(media_type(*rel)),
+        static_cast<std::size_t>(size), type,
         [file](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
           thread_local std::vector<char> buf(std::size_t{256} << 10);
           while (length > 0) {
@@ -315,8 +355,7 @@ PackageServer::PackageServer(const std::filesystem::path& root, const ServeOptio
     common(res);
     if (s.options.cors) {
       res.set_header("Access-Control-Allow-Methods", "GET, HEAD, OPTIONS");
-      res.set_header("Access-Control-Allow-Headers", "Range");
-      res.set_header("Access-Control-Expose-Headers", "Content-Range, Content-Length, ETag");
+      res.set_header("Access-Control-Allow-Headers", "Range, If-None-Match");
     }
     res.status = 204;
   });
@@ -347,12 +386,24 @@ void PackageServer::bind() {
 int PackageServer::port() const { return impl_->port; }
 
 void PackageServer::run() {
+  Impl& s = *impl_;
   bind();
-  impl_->server.listen_after_bind();
+  s.running = true;
+  // A stop asked for before this point ends the run here; one asked for after it waits in
+  // `stop` until httplib is listening (its stop does nothing before), then stops it.
+  if (!s.stop_requested && !s.server.listen_after_bind() && !s.stop_requested) {
+    s.running = false;
+    throw IoError(fmt::format("{}:{}: the server could not run", s.options.host, s.port));
+  }
+  s.running = false;
 }
 
 void PackageServer::stop() {
-  if (impl_) impl_->server.stop();
+  if (!impl_) return;
+  Impl& s = *impl_;
+  s.stop_requested = true;
+  while (s.running && !s.server.is_running()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  s.server.stop();
 }
 
 }  // namespace tempomesh

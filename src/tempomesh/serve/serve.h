@@ -71,8 +71,10 @@ class PackageServer {
   /// The bound port (after `bind`).
   [[nodiscard]] int port() const;
   /// Serves until `stop` (from another thread or a signal watcher). Binds first if needed.
+  /// Returns at once when `stop` came first; a server runs once.
   void run();
-  /// Makes `run` return; safe from any thread.
+  /// Makes `run` return, or return at once if it has not started; safe from any thread, also
+  /// while `run` is starting. The server must outlive a `run` on another thread (join it).
   void stop();
 
  private:

@@ -2,6 +2,7 @@
 
 #include "tempomesh/codec/stream.h"
 #include "tempomesh/core/error.h"
+#include "tempomesh/core/files.h"
 #include "tempomesh/core/sha256.h"
 #include "tempomesh/video/video.h"
 
@@ -11,28 +12,49 @@
 
 #include <algorithm>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <limits>
 #include <optional>
 
 namespace tempomesh {
 namespace {
 
-constexpr std::size_t kMaxManifestBytes = 64u << 20;
+constexpr std::size_t kMaxManifestBytes = 16u << 20;
 constexpr std::size_t kMaxGroups = 1000000, kMaxRenditions = 64;
 constexpr std::uint64_t kMaxFileBytes = 1u << 30;
+/// Frames a manifest may hold (as the stream format's frame numbers, 32 bits; 18 days at 30
+/// fps), so that no sum of group lengths wraps and no reader sizes a list by a lie.
+constexpr std::uint64_t kMaxFrames = std::uint64_t{1} << 24;
+
+/// A non-negative integer of at most `max`, or DecodeError (negative numbers, fractions and
+/// floats beyond 64 bits are refused before any conversion).
+std::uint64_t unsigned_of(const nlohmann::json& j, const char* key, std::uint64_t max,
+                          const std::string& what) {
+  const nlohmann::json& v = j.at(key);
+  if (!v.is_number_unsigned() && !(v.is_number_integer() && v.get<std::int64_t>() >= 0))
+    throw DecodeError(fmt::format("{}: \"{}\" is not a non-negative integer", what, key));
+  const std::uint64_t x = v.get<std::uint64_t>();
+  if (x > max) throw DecodeError(fmt::format("{}: \"{}\" {} is more than {}", what, key, x, max));
+  return x;
+}
 
 PackageFile file_of(const nlohmann::json& j, const std::string& what) {
   PackageFile f;
   f.url = j.at("url").get<std::string>();
-  f.bytes = j.at("bytes").get<std::uint64_t>();
+  f.bytes = unsigned_of(j, "bytes", kMaxFileBytes, what);
   f.sha256 = j.at("sha256").get<std::string>();
-  if (f.url.empty() || f.url.front() == '/' || f.url.find("..") != std::string::npos ||
-      f.url.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_./-") !=
-          std::string::npos)
+  // As the schema's pattern: segments of [A-Za-z0-9_-] and dots, none starting with a dot or a
+  // dash, separated by single slashes.
+  bool url_ok =
+      !f.url.empty() && f.url.size() <= 1024 &&
+      f.url.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_./-") ==
+          std::string::npos;
+  for (std::size_t i = 0; url_ok && i < f.url.size(); ++i)
+    if ((i == 0 || f.url[i - 1] == '/') && (f.url[i] == '.' || f.url[i] == '-' || f.url[i] == '/'))
+      url_ok = false;
+  if (url_ok && f.url.back() == '/') url_ok = false;
+  if (!url_ok)
     throw DecodeError(fmt::format("{}: URL \"{}\" is not a relative path of the package", what, f.url));
-  if (f.bytes == 0 || f.bytes > kMaxFileBytes) throw DecodeError(fmt::format("{}: {} bytes", what, f.bytes));
+  if (f.bytes == 0) throw DecodeError(fmt::format("{}: {} of 0 bytes", what, f.url));
   if (f.sha256.size() != 64 || f.sha256.find_first_not_of("0123456789abcdef") != std::string::npos)
     throw DecodeError(fmt::format("{}: not a SHA-256", what));
   return f;
@@ -50,15 +72,18 @@ PackageManifest parse_manifest(const std::string& json, const std::string& name)
     m.version = j.at("version").get<std::string>();
     if (m.version.rfind("1.", 0) != 0)
       throw DecodeError(fmt::format("{}: manifest version {} (this reader reads 1.x)", name, m.version));
-    m.frames = j.at("frames").get<std::size_t>();
+    m.frames = unsigned_of(j, "frames", kMaxFrames, name);
+    if (!j.at("fps").is_number()) throw DecodeError(name + ": \"fps\" is not a number");
     m.fps = j.at("fps").get<double>();
-    if (!(m.fps > 0 && m.fps < 1000)) throw DecodeError(fmt::format("{}: fps {}", name, m.fps));
+    if (!(m.fps > 0 && m.fps <= 1000)) throw DecodeError(fmt::format("{}: fps {}", name, m.fps));
     const auto& groups = j.at("groups");
     if (groups.empty() || groups.size() > kMaxGroups)
       throw DecodeError(fmt::format("{}: {} groups", name, groups.size()));
     std::size_t next = 0;
     for (const auto& g : groups) {
-      PackageManifest::Group group{g.at("first_frame").get<std::size_t>(), g.at("frames").get<std::size_t>()};
+      const std::string what = fmt::format("{}: group {}", name, m.groups.size());
+      PackageManifest::Group group{unsigned_of(g, "first_frame", kMaxFrames, what),
+                                   unsigned_of(g, "frames", kMaxFrames, what)};
       if (group.first_frame != next || group.frames == 0 || group.frames > m.frames)
         throw DecodeError(fmt::format("{}: group {} does not follow the one before (frames {}+{})", name,
                                       m.groups.size(), group.first_frame, group.frames));
@@ -73,11 +98,14 @@ PackageManifest parse_manifest(const std::string& json, const std::string& name)
     for (const auto& r : renditions) {
       PackageManifest::Rendition out;
       out.id = r.at("id").get<std::string>();
-      out.bandwidth_bps = r.at("bandwidth_bps").get<std::uint64_t>();
+      const std::string rendition = fmt::format("{}: rendition {}", name, m.renditions.size());
+      out.bandwidth_bps = unsigned_of(r, "bandwidth_bps", std::uint64_t{1} << 40, rendition);
       out.texture = r.contains("texture");
       if (out.texture) {
-        out.texture_width = r["texture"].at("width").get<int>();
-        out.texture_height = r["texture"].at("height").get<int>();
+        out.texture_width =
+            static_cast<int>(unsigned_of(r["texture"], "width", 16384, rendition + ", texture"));
+        out.texture_height =
+            static_cast<int>(unsigned_of(r["texture"], "height", 16384, rendition + ", texture"));
       }
       const auto& segments = r.at("segments");
       if (segments.size() != m.groups.size())
@@ -105,27 +133,41 @@ struct PackageReader::Impl {
   PackageManifest manifest;
   std::uint64_t fetched = 0;
 
-  std::string get(const std::string& rel, const std::string& what) {
+  /// The file `rel` of the package, of at most `max_bytes` (more is a DecodeError: a body is
+  /// never read past what the manifest says it holds).
+  std::string get(const std::string& rel, std::uint64_t max_bytes, const std::string& what) {
     std::string bytes;
     if (http) {
-      const auto res = http->Get(base + rel);
+      bool too_long = false;
+      const auto res = http->Get(base + rel, [&](const char* data, std::size_t length) {
+        if (bytes.size() + length > max_bytes) {
+          too_long = true;
+          return false;
+        }
+        bytes.append(data, length);
+        return true;
+      });
+      if (too_long)
+        throw DecodeError(fmt::format("{}: {} holds more than {} bytes", what, base + rel, max_bytes));
       if (!res)
         throw IoError(fmt::format("{}: {}{} unreachable ({})", what, source.substr(0, source.find('/', 7)),
                                   base + rel, httplib::to_string(res.error())));
       if (res->status != 200)
         throw IoError(fmt::format("{}: {} answered HTTP {}", what, base + rel, res->status));
-      bytes = res->body;
     } else {
-      std::ifstream in(folder / rel, std::ios::binary);
-      if (!in) throw IoError(fmt::format("{}: {} cannot be read", what, (folder / rel).string()));
-      bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+      // A regular file of bounded size (not a FIFO, a device or a folder): read_regular_file's checks.
+      try {
+        bytes = read_regular_file(folder / rel, max_bytes);
+      } catch (const IoError& e) {
+        throw IoError(fmt::format("{}: {}", what, e.what()));
+      }
     }
     fetched += bytes.size();
     return bytes;
   }
 
   std::vector<std::uint8_t> fetch(const PackageFile& f, const std::string& what) {
-    const std::string bytes = get(f.url, what);
+    const std::string bytes = get(f.url, f.bytes, what);
     if (bytes.size() != f.bytes)
       throw DecodeError(
           fmt::format("{}: {} has {} bytes, the manifest says {}", what, f.url, bytes.size(), f.bytes));
@@ -167,6 +209,7 @@ PackageReader PackageReader::open(const std::string& source) {
     manifest_name = path.substr(last + 1);
     s.http = std::make_unique<httplib::Client>(host, port);
     s.http->set_connection_timeout(10, 0);
+    s.http->set_decompress(false);  // the bytes as stored: their size and hash are the manifest's
     s.http->set_read_timeout(30, 0);
   } else {
     std::filesystem::path p(source);
@@ -174,7 +217,7 @@ PackageReader PackageReader::open(const std::string& source) {
     s.folder = p.parent_path().empty() ? std::filesystem::path(".") : p.parent_path();
     manifest_name = p.filename().string();
   }
-  s.manifest = parse_manifest(s.get(manifest_name, source), source);
+  s.manifest = parse_manifest(s.get(manifest_name, kMaxManifestBytes, source), source);
   return r;
 }
 
