@@ -16,6 +16,7 @@
 #include <gtest/gtest.h>
 #include <httplib.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -68,7 +69,7 @@ struct Folder {
     std::ofstream(root / "manifest.json") << R"({"format":"tempomesh-package"})";
     std::ofstream(root / "index.html") << "<!doctype html>";
     std::ofstream(root / "r0/00000.tmv") << "0123456789abcdefghij";
-    std::ofstream(root / "empty.txt");
+    std::ofstream(root / "empty.txt") << "";
     std::ofstream(outside) << "do not serve";
     fs::create_symlink(outside, root / "escape.txt");
     fs::create_symlink(root / "r0/00000.tmv", root / "inside.tmv");
@@ -263,7 +264,10 @@ TEST(PackageServer, AnswersOnALoopbackPort) {
   t.join();
   const std::lock_guard<std::mutex> lock(log_mutex);
   EXPECT_GE(log.size(), 10u);
-  EXPECT_NE(log.front().find("GET /r0/00000.tmv\" 200"), std::string::npos) << log.front();
+  // Logged after each answer, by the thread that served it: in any order.
+  EXPECT_TRUE(std::any_of(log.begin(), log.end(), [](const std::string& line) {
+    return line.find("GET /r0/00000.tmv\" 200") != std::string::npos;
+  })) << log.front();
   EXPECT_THROW(PackageServer(f.root / "nothing"), IoError);
 }
 

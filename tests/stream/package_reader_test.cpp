@@ -15,6 +15,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -136,15 +138,32 @@ TEST(PackageReader, ASeekFetchesOneGeometryAndOneTextureSegment) {
       EXPECT_EQ(r.bytes_fetched(), manifest_bytes + seg["geometry"]["bytes"].get<std::uint64_t>() +
                                        seg["texture"]["bytes"].get<std::uint64_t>())
           << "rendition " << rendition << " group " << g;
-      const std::lock_guard<std::mutex> lock(log_mutex);
-      ASSERT_EQ(requests.size(), 3u) << "rendition " << rendition << " group " << g;
-      EXPECT_NE(requests[0].find("GET /manifest.json\" 200"), std::string::npos) << requests[0];
-      EXPECT_NE(requests[1].find("GET /" + seg["geometry"]["url"].get<std::string>() + "\" 200"),
-                std::string::npos)
-          << requests[1];
-      EXPECT_NE(requests[2].find("GET /" + seg["texture"]["url"].get<std::string>() + "\" 200"),
-                std::string::npos)
-          << requests[2];
+      // The server logs a request after answering it, on the thread that served it: the lines
+      // come in any order, the last a moment after the reader has its bytes.
+      std::vector<std::string> seen;
+      for (int wait = 0; wait < 200; ++wait) {
+        {
+          const std::lock_guard<std::mutex> lock(log_mutex);
+          seen = requests;
+        }
+        if (seen.size() >= 3) break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      {
+        const std::lock_guard<std::mutex> lock(log_mutex);
+        seen = requests;
+      }
+      ASSERT_EQ(seen.size(), 3u) << "rendition " << rendition << " group " << g;
+      for (const std::string& url : {std::string("manifest.json"), seg["geometry"]["url"].get<std::string>(),
+                                     seg["texture"]["url"].get<std::string>()}) {
+        EXPECT_EQ(std::count_if(seen.begin(), seen.end(),
+                                [&](const std::string& line) {
+                                  return line.find("GET /" + url + "\" 200") != std::string::npos;
+                                }),
+                  1)
+            << url;
+      }
     }
   }
   server.stop();
