@@ -77,15 +77,20 @@ run_wrk() {  # name port pid
   echo "$name rss_kib_every_5s: $rss"
 }
 
+measure() {  # name port pid: once the server answers, wrk against it, then stop it
+  local name=$1 port=$2 pid=$3
+  for _ in $(seq 50); do curl -sf -o /dev/null "http://127.0.0.1:$port/manifest.json" 2>/dev/null && break; sleep 0.1; done
+  run_wrk "$name" "$port" "$pid"
+  kill "$pid"
+  wait "$pid" 2>/dev/null || true
+}
+
 # tempomesh serve, its access log off (as nginx's below).
 port=$(free_port)
 "$tm" serve "$pkg" --port "$port" -q 2>"$tmp/serve.log" &
 serve_pid=$!
 pids+=("$serve_pid")
-for _ in $(seq 50); do curl -sf -o /dev/null "http://127.0.0.1:$port/manifest.json" 2>/dev/null && break; sleep 0.1; done
-run_wrk tempomesh "$port" "$serve_pid"
-kill "$serve_pid"
-wait "$serve_pid" 2>/dev/null || true
+measure tempomesh "$port" "$serve_pid"
 
 # nginx: its Debian defaults for static files (sendfile, one worker per core), no access log.
 port=$(free_port)
@@ -116,7 +121,4 @@ EOF
 "$nginx" -c "$tmp/nginx/nginx.conf" -p "$tmp/nginx" &
 nginx_pid=$!
 pids+=("$nginx_pid")
-for _ in $(seq 50); do curl -sf -o /dev/null "http://127.0.0.1:$port/manifest.json" 2>/dev/null && break; sleep 0.1; done
-run_wrk nginx "$port" "$nginx_pid"
-kill "$nginx_pid"
-wait "$nginx_pid" 2>/dev/null || true
+measure nginx "$port" "$nginx_pid"
