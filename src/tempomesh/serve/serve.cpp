@@ -145,9 +145,9 @@ constexpr std::size_t kMaxHeaders = 100;
 /// step out of the folder (`..`, absolute symbolic links, links that lead out), in the same
 /// call that opens the file (no window between a check and the open, and no readlink per
 /// component); where the kernel lacks it (before Linux 5.6) or refuses an absolute link,
-/// resolve_request_path's check.
+/// resolve_request_path's check. `st` receives the open file's status.
 int open_beneath(int root_fd, const std::filesystem::path& root, const std::filesystem::path& rel,
-                 std::string_view path) {
+                 std::string_view path, struct stat& st) {
   int fd = -1;
 #ifdef SYS_openat2
   open_how how{};
@@ -159,7 +159,6 @@ int open_beneath(int root_fd, const std::filesystem::path& root, const std::file
   // EPERM: a sandbox (seccomp) that refuses the call itself.
   if (fd < 0 && errno != ENOSYS && errno != EXDEV && errno != EPERM) return -1;
 #endif
-  struct stat st {};
   if (fd < 0) {
     const std::optional<std::filesystem::path> file = resolve_request_path(root, path);
     if (!file) return -1;
@@ -286,19 +285,14 @@ PackageServer::PackageServer(const std::filesystem::path& root, const ServeOptio
       return;
     }
     const std::optional<std::filesystem::path> rel = request_relative_path(req.path);
-    const int fd = rel ? open_beneath(s.root_fd, s.root, *rel, req.path) : -1;
+    struct stat st {};  // of the file opened (open_beneath's fstat)
+    const int fd = rel ? open_beneath(s.root_fd, s.root, *rel, req.path, st) : -1;
     if (fd < 0) {
       res.status = 404;
       res.set_content("not found\n", "text/plain");
       return;
     }
     auto file = std::make_shared<OpenFile>(fd);  // closed on every path from here
-    struct stat st {};
-    if (::fstat(fd, &st) != 0) {
-      res.status = 404;
-      res.set_content("not found\n", "text/plain");
-      return;
-    }
     const auto size = static_cast<std::uint64_t>(st.st_size);
     const std::string etag = fmt::format("\"{:x}-{:x}\"", size,
                                          static_cast<std::uint64_t>(st.st_mtim.tv_sec) * 1000000000ull +
