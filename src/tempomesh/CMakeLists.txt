@@ -85,8 +85,8 @@ tempomesh_stage(track
 # inter decoder and its state, the container and the reader) are standard C++
 # on integers, meant to be compiled as they are for the browser; the encoder
 # adds the lattice fit (Eigen's sparse Cholesky) and the writer.
-set(codec_decoder_sources codec/key_coder.cpp codec/detail/inter_state.cpp codec/inter_decoder.cpp
-    codec/detail/container.cpp codec/stream_reader.cpp)
+include(${CMAKE_CURRENT_LIST_DIR}/../../cmake/decoder_sources.cmake)
+set(codec_decoder_sources ${tempomesh_codec_decoder_sources})
 tempomesh_stage(codec
   SOURCES ${codec_decoder_sources} codec/inter_encoder.cpp codec/detail/lattice_fit.cpp codec/stream_writer.cpp
           codec/refine.cpp

@@ -1,0 +1,176 @@
+// The stream decoder for the browser: the codec's own decoder sources
+// (src/tempomesh/codec, the files CMake lists as codec_decoder_sources),
+// compiled by emscripten, behind a small C interface that a Web Worker calls.
+// One segment (a key-frame group) is decoded at a time into buffers the worker
+// copies out as transferable typed arrays:
+//   - the grid positions of every frame (integers: what every decoder of the
+//     format reproduces bit for bit, compared with the native decoder's in
+//     the tests),
+//   - positions as float32 for rendering, per render vertex (a decoded vertex
+//     split where its faces give it different UVs, as a GPU needs),
+//   - the render vertices' UVs and the faces' indices into them.
+// Errors never escape: a call that fails returns a null or negative result and
+// tm_error() says why (the DecodeError's one line, naming the segment).
+#include "tempomesh/codec/stream.h"
+
+#include <emscripten/emscripten.h>
+
+#include <cstdint>
+#include <cstring>
+#include <exception>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+namespace {
+
+std::string g_error;
+
+struct Decoder {
+  tempomesh::StreamReader reader;
+  // The segment decoded last.
+  std::uint32_t frames = 0, vertices = 0, render_vertices = 0, faces = 0;
+  std::vector<std::int32_t> grid;     // frames x vertices x 3
+  std::vector<float> positions;       // frames x render_vertices x 3
+  std::vector<float> uvs;             // render_vertices x 2
+  std::vector<std::uint32_t> indices;  // faces x 3, into the render vertices
+  std::vector<std::uint32_t> vertex_of;  // render vertex -> decoded vertex
+};
+
+/// Runs `f`, turning an exception into `g_error` and `fail`.
+template <class F, class R>
+R guarded(F&& f, R fail) {
+  try {
+    g_error.clear();
+    return f();
+  } catch (const std::exception& e) {
+    g_error = e.what();
+  } catch (...) {
+    g_error = "unknown error";
+  }
+  return fail;
+}
+
+/// The render vertices of a key: one per distinct (vertex, UV) pair of its faces' corners.
+void split_by_uv(const tempomesh::codec::QuantizedKey& key, Decoder& d) {
+  const bool has_uvs = !key.uv_faces.empty();
+  d.indices.assign(key.faces.size() * 3, 0);
+  d.vertex_of.clear();
+  d.uvs.clear();
+  if (!has_uvs) {
+    d.vertex_of.resize(key.positions.size());
+    for (std::uint32_t v = 0; v < d.vertex_of.size(); ++v) d.vertex_of[v] = v;
+    for (std::size_t f = 0; f < key.faces.size(); ++f)
+      for (int c = 0; c < 3; ++c) d.indices[3 * f + c] = key.faces[f][c];
+    d.render_vertices = static_cast<std::uint32_t>(d.vertex_of.size());
+    return;
+  }
+  std::unordered_map<std::uint64_t, std::uint32_t> index;
+  index.reserve(key.positions.size() * 2);
+  for (std::size_t f = 0; f < key.faces.size(); ++f) {
+    for (int c = 0; c < 3; ++c) {
+      const std::uint32_t v = key.faces[f][c], t = key.uv_faces[f][c];
+      const std::uint64_t k = (static_cast<std::uint64_t>(v) << 32) | t;
+      auto [it, added] = index.emplace(k, static_cast<std::uint32_t>(d.vertex_of.size()));
+      if (added) {
+        d.vertex_of.push_back(v);
+        const tempomesh::Vec2 uv = key.uv_grid.point(key.uvs[t]);
+        d.uvs.push_back(static_cast<float>(uv.x()));
+        d.uvs.push_back(static_cast<float>(uv.y()));
+      }
+      d.indices[3 * f + c] = it->second;
+    }
+  }
+  d.render_vertices = static_cast<std::uint32_t>(d.vertex_of.size());
+}
+
+}  // namespace
+
+extern "C" {
+
+/// The last failure's message ("" after a call that succeeded).
+EMSCRIPTEN_KEEPALIVE const char* tm_error() { return g_error.c_str(); }
+
+/// A decoder of the stream in `data` (copied); null on a bad stream (tm_error says why).
+EMSCRIPTEN_KEEPALIVE Decoder* tm_open(const std::uint8_t* data, std::uint32_t size) {
+  return guarded(
+      [&]() -> Decoder* {
+        auto* d = new Decoder{tempomesh::StreamReader::from_memory(std::vector<std::uint8_t>(data, data + size),
+                                                                   "stream")};
+        return d;
+      },
+      static_cast<Decoder*>(nullptr));
+}
+
+EMSCRIPTEN_KEEPALIVE void tm_close(Decoder* d) { delete d; }
+
+/// The stream's header into `out` (13 doubles): frames, segments, fps, tolerance, bbox min
+/// (3), bbox max (3), has UVs, texture codec (0 none, 1 AV1, 2 VP9), texture width.
+EMSCRIPTEN_KEEPALIVE void tm_info(const Decoder* d, double* out) {
+  const tempomesh::StreamInfo& i = d->reader.info();
+  const double v[13] = {static_cast<double>(i.frames), static_cast<double>(i.segments), i.fps, i.tolerance,
+                        i.bbox_min.x(), i.bbox_min.y(), i.bbox_min.z(), i.bbox_max.x(), i.bbox_max.y(),
+                        i.bbox_max.z(), i.has_uvs ? 1.0 : 0.0, static_cast<double>(i.texture.codec),
+                        static_cast<double>(i.texture.width)};
+  std::memcpy(out, v, sizeof v);
+}
+
+/// Segment `s` into `out` (4 numbers): first frame, frames, key vertices, key faces; -1 when
+/// there is no such segment.
+EMSCRIPTEN_KEEPALIVE int tm_segment_info(const Decoder* d, std::uint32_t s, std::uint32_t* out) {
+  if (s >= d->reader.segments().size()) return -1;
+  const tempomesh::SegmentInfo& i = d->reader.segments()[s];
+  out[0] = i.first_frame;
+  out[1] = i.frames;
+  out[2] = i.vertices;
+  out[3] = i.faces;
+  return 0;
+}
+
+/// Decodes segment `s` into the decoder's buffers; 0, or -1 (tm_error names the segment).
+EMSCRIPTEN_KEEPALIVE int tm_decode_segment(Decoder* d, std::uint32_t s) {
+  return guarded(
+      [&]() -> int {
+        if (s >= d->reader.segments().size()) throw tempomesh::Error("no segment " + std::to_string(s));
+        d->frames = 0;
+        d->grid.clear();
+        d->positions.clear();
+        d->reader.decode_segment_grid(
+            s, [&](std::size_t, const tempomesh::codec::QuantizedKey& key,
+                   const std::vector<tempomesh::codec::IVec3>& q) {
+              if (d->frames == 0) {
+                split_by_uv(key, *d);
+                d->vertices = static_cast<std::uint32_t>(key.positions.size());
+                d->faces = static_cast<std::uint32_t>(key.faces.size());
+                const std::size_t n = d->reader.segments()[s].frames;
+                d->grid.reserve(n * d->vertices * 3);
+                d->positions.reserve(n * d->render_vertices * 3);
+              }
+              for (const auto& p : q) d->grid.insert(d->grid.end(), p.begin(), p.end());
+              for (const std::uint32_t v : d->vertex_of) {
+                const tempomesh::Vec3 x = key.grid.point(q[v]);
+                d->positions.push_back(static_cast<float>(x.x()));
+                d->positions.push_back(static_cast<float>(x.y()));
+                d->positions.push_back(static_cast<float>(x.z()));
+              }
+              ++d->frames;
+            });
+        return 0;
+      },
+      -1);
+}
+
+/// The decoded segment's counts into `out` (4 numbers): frames, vertices, render vertices, faces.
+EMSCRIPTEN_KEEPALIVE void tm_counts(const Decoder* d, std::uint32_t* out) {
+  out[0] = d->frames;
+  out[1] = d->vertices;
+  out[2] = d->render_vertices;
+  out[3] = d->faces;
+}
+
+EMSCRIPTEN_KEEPALIVE const std::int32_t* tm_grid(const Decoder* d) { return d->grid.data(); }
+EMSCRIPTEN_KEEPALIVE const float* tm_positions(const Decoder* d) { return d->positions.data(); }
+EMSCRIPTEN_KEEPALIVE const float* tm_uvs(const Decoder* d) { return d->uvs.data(); }
+EMSCRIPTEN_KEEPALIVE const std::uint32_t* tm_indices(const Decoder* d) { return d->indices.data(); }
+
+}  // extern "C"
