@@ -1,0 +1,54 @@
+// The player's page (web/index.html): the controls around a Player. The
+// manifest is ?manifest=URL, else manifest.json beside the page. The player
+// is window.tempomesh (its .state and .history are what the tests read).
+import { Player } from './player.mjs';
+
+const params = new URLSearchParams(location.search);
+const manifest = params.get('manifest') || 'manifest.json';
+const player = new Player(document.getElementById('view'), manifest, {
+  workerUrl: new URL('./worker.js', import.meta.url),
+  rendition: params.get('rendition') || 'auto',
+  loop: params.get('loop') !== '0',
+});
+window.tempomesh = player;
+
+const $ = (id) => document.getElementById(id);
+const play = $('play');
+const seek = $('seek');
+const rendition = $('rendition');
+play.onclick = () => (player.state.playing ? player.pause() : player.play());
+document.addEventListener('keydown', (e) => {
+  if (e.code === 'Space') { e.preventDefault(); play.onclick(); }
+});
+seek.oninput = () => player.seek(Number(seek.value));
+$('loop').onchange = (e) => { player.loop = e.target.checked; };
+rendition.onchange = () => player.setRendition(rendition.value);
+
+let shownErrors = 0;
+player.on((s) => {
+  play.textContent = s.playing ? 'Pause' : 'Play';
+  $('buffering').style.display = s.buffering && s.ready ? 'block' : 'none';
+  if (s.frameShown >= 0) {
+    $('counter').textContent = `frame ${s.frameShown + 1} / ${player.manifest.frames} · ${s.renditionId}`;
+    if (document.activeElement !== seek) seek.value = String(s.frameShown);
+  }
+  if (s.errors.length !== shownErrors) {
+    shownErrors = s.errors.length;
+    $('errors').textContent = s.errors.slice(-5).join('\n');
+  }
+});
+
+player.load().then(() => {
+  const m = player.manifest;
+  seek.max = String(m.frames - 1);
+  m.renditions.forEach((r, i) => {
+    const o = document.createElement('option');
+    o.value = String(i);
+    const tex = r.texture ? `, ${r.texture.width}²` : '';
+    o.textContent = `${r.id}: ${(r.average_bandwidth_bps / 1e6).toFixed(1)} Mbit/s${tex}`;
+    rendition.appendChild(o);
+  });
+  if (params.get('autoplay') !== '0') player.play();
+}, (e) => {
+  player.error(e.message);
+});

@@ -1,0 +1,361 @@
+// The tempomesh web player: plays a packaged stream (docs/STREAMING.md) with
+// three.js. Geometry is decoded by the WebAssembly decoder in a worker, the
+// texture of each group by WebCodecs' VideoDecoder into VideoFrames; a frame is
+// shown only when both its geometry and its picture are there, so the two
+// never drift. Groups are fetched a few ahead, at a rendition chosen from the
+// measured throughput and switched at group boundaries.
+import * as THREE from 'three';
+import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
+
+/** The texture block of docs/FORMAT.md: {codec, width, height, packets}. */
+export function parseTextureBlock(buffer, frames, what) {
+  const v = new DataView(buffer);
+  if (buffer.byteLength < 8) throw new Error(`${what}: texture block of ${buffer.byteLength} bytes`);
+  const codec = v.getUint8(0);
+  const width = v.getUint16(2, true);
+  const height = v.getUint16(4, true);
+  if ((codec !== 1 && codec !== 2) || v.getUint8(1) !== 0 || v.getUint16(6, true) !== 0)
+    throw new Error(`${what}: not a texture block`);
+  const packets = [];
+  let at = 8;
+  for (let i = 0; i < frames; i += 1) {
+    if (at + 4 > buffer.byteLength) throw new Error(`${what}: cut at frame ${i}`);
+    const size = v.getUint32(at, true);
+    at += 4;
+    if (size < 1 || at + size > buffer.byteLength) throw new Error(`${what}: frame ${i} of ${size} bytes`);
+    packets.push(new Uint8Array(buffer, at, size));
+    at += size;
+  }
+  if (at !== buffer.byteLength) throw new Error(`${what}: ${buffer.byteLength - at} bytes after the last frame`);
+  return { codec, width, height, packets };
+}
+
+/** Decodes one group's pictures with a fresh VideoDecoder: the VideoFrames in order. */
+async function decodePictures(block, codecString, fps, what) {
+  const frames = [];
+  let failure = null;
+  const decoder = new VideoDecoder({
+    output: (frame) => frames.push(frame),
+    error: (e) => { failure = e; },
+  });
+  decoder.configure({ codec: codecString, codedWidth: block.width, codedHeight: block.height });
+  const us = Math.round(1e6 / fps);
+  block.packets.forEach((data, i) => {
+    decoder.decode(new EncodedVideoChunk({ type: i === 0 ? 'key' : 'delta', timestamp: i * us, data }));
+  });
+  try {
+    await decoder.flush();
+  } catch (e) {
+    failure = failure || e;
+  }
+  if (decoder.state !== 'closed') decoder.close();
+  if (failure || frames.length !== block.packets.length) {
+    frames.forEach((f) => f.close());
+    throw new Error(`${what}: ${failure ? failure.message : `${frames.length} of ${block.packets.length} pictures`}`);
+  }
+  return frames;
+}
+
+export class Player {
+  /**
+   * @param {HTMLElement} container where the canvas goes
+   * @param {string} manifestUrl
+   * @param {object} options {workerUrl, ahead (groups fetched ahead, 3), rendition ('auto' or an index), loop}
+   */
+  constructor(container, manifestUrl, options = {}) {
+    this.container = container;
+    this.manifestUrl = new URL(manifestUrl, location.href);
+    this.ahead = options.ahead ?? 3;
+    this.loop = options.loop ?? true;
+    this.auto = (options.rendition ?? 'auto') === 'auto';
+    this.rendition = this.auto ? null : Number(options.rendition);
+    this.worker = new Worker(options.workerUrl ?? new URL('./worker.js', import.meta.url), { type: 'module' });
+    this.pending = new Map(); // worker request id -> {resolve, reject}
+    this.nextId = 1;
+    this.worker.onmessage = (e) => {
+      const p = this.pending.get(e.data.id);
+      if (!p) return;
+      this.pending.delete(e.data.id);
+      if (e.data.ok) p.resolve(e.data.group);
+      else p.reject(new Error(e.data.error));
+    };
+    this.groups = new Map(); // "r:g" -> {promise, value, error, rendition, group}
+    this.listeners = new Set();
+    this.throughput = null; // bits per second, smoothed
+    this.state = {
+      ready: false, playing: false, buffering: true, frame: -1, frameShown: -1, geometryFrame: -1,
+      textureFrame: -1, rendition: null, renditionId: null, droppedFrames: 0, stalls: 0, stallMs: 0,
+      longestStallMs: 0, switches: 0, errors: [], firstFrameMs: null, throughputBps: null,
+    };
+    this.history = []; // the last shown frames: {frame, geometryFrame, textureFrame, rendition}
+    this.startedAt = performance.now();
+  }
+
+  on(f) { this.listeners.add(f); }
+  emit() { for (const f of this.listeners) f(this.state); }
+
+  error(message) {
+    console.error(`tempomesh player: ${message}`);
+    this.state.errors.push(message);
+    if (this.state.errors.length > 50) this.state.errors.shift();
+    this.emit();
+  }
+
+  async load() {
+    const response = await fetch(this.manifestUrl);
+    if (!response.ok) throw new Error(`${this.manifestUrl}: HTTP ${response.status}`);
+    const m = await response.json();
+    if (m.format !== 'tempomesh-package' || !/^1\./.test(m.version))
+      throw new Error(`${this.manifestUrl}: not a tempomesh package of version 1.x`);
+    this.manifest = m;
+    this.fps = m.fps;
+    this.groupOf = new Int32Array(m.frames);
+    m.groups.forEach((g, i) => this.groupOf.fill(i, g.first_frame, g.first_frame + g.frames));
+    if (this.rendition === null) this.rendition = this.pickStart();
+    this.setupScene();
+    this.state.ready = true;
+    this.state.rendition = this.rendition;
+    this.state.renditionId = m.renditions[this.rendition].id;
+    this.time = 0; // seconds into the sequence
+    this.emit();
+    this.prefetch(0);
+    this.lastTick = performance.now();
+    requestAnimationFrame((t) => this.tick(t));
+  }
+
+  /** Starts at the middle rendition until a throughput is measured (or the coarsest). */
+  pickStart() {
+    return Math.min(this.manifest.renditions.length - 1, Math.floor(this.manifest.renditions.length / 2));
+  }
+
+  setupScene() {
+    const m = this.manifest;
+    this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+    this.renderer.setPixelRatio(window.devicePixelRatio || 1);
+    this.renderer.setSize(this.container.clientWidth, this.container.clientHeight);
+    this.container.appendChild(this.renderer.domElement);
+    this.scene = new THREE.Scene();
+    this.scene.background = new THREE.Color(0x202428);
+    const min = new THREE.Vector3(...m.bbox.min);
+    const max = new THREE.Vector3(...m.bbox.max);
+    const centre = min.clone().add(max).multiplyScalar(0.5);
+    const size = max.clone().sub(min);
+    const diagonal = size.length();
+    this.camera = new THREE.PerspectiveCamera(35, this.container.clientWidth / this.container.clientHeight,
+      diagonal / 100, diagonal * 20);
+    // Looking at the front of the figure from its up axis' side (y up, as captures are).
+    this.camera.position.set(centre.x, centre.y, centre.z + 1.6 * diagonal);
+    this.controls = new OrbitControls(this.camera, this.renderer.domElement);
+    this.controls.target.copy(centre);
+    this.controls.update();
+    this.texture = new THREE.VideoFrameTexture();
+    this.texture.colorSpace = THREE.SRGBColorSpace;
+    this.material = new THREE.MeshBasicMaterial({ map: this.texture, side: THREE.DoubleSide });
+    this.mesh = new THREE.Mesh(new THREE.BufferGeometry(), this.material);
+    this.mesh.frustumCulled = false;
+    this.scene.add(this.mesh);
+    window.addEventListener('resize', () => {
+      this.camera.aspect = this.container.clientWidth / this.container.clientHeight;
+      this.camera.updateProjectionMatrix();
+      this.renderer.setSize(this.container.clientWidth, this.container.clientHeight);
+    });
+  }
+
+  decodeGeometry(url) {
+    return new Promise((resolve, reject) => {
+      const id = this.nextId;
+      this.nextId += 1;
+      this.pending.set(id, { resolve, reject });
+      this.worker.postMessage({ id, url });
+    });
+  }
+
+  /** Group g of rendition r: geometry and pictures, fetched and decoded once. */
+  fetchGroup(r, g) {
+    const key = `${r}:${g}`;
+    if (this.groups.has(key)) return this.groups.get(key);
+    const m = this.manifest;
+    const rendition = m.renditions[r];
+    const seg = rendition.segments[g];
+    const what = `rendition ${rendition.id}, group ${g}`;
+    const entry = { rendition: r, group: g, value: null, error: null };
+    const start = performance.now();
+    const geometry = this.decodeGeometry(new URL(seg.geometry.url, this.manifestUrl).href);
+    const pictures = seg.texture
+      ? fetch(new URL(seg.texture.url, this.manifestUrl)).then(async (res) => {
+        if (!res.ok) throw new Error(`${what}: ${seg.texture.url}: HTTP ${res.status}`);
+        const buffer = await res.arrayBuffer();
+        const block = parseTextureBlock(buffer, m.groups[g].frames, `${what}, ${seg.texture.url}`);
+        return { frames: await decodePictures(block, rendition.texture.webcodecs_codec, m.fps, what), bytes: buffer.byteLength };
+      })
+      : Promise.resolve({ frames: null, bytes: 0 });
+    entry.promise = Promise.all([geometry, pictures]).then(([geo, pic]) => {
+      const seconds = (performance.now() - start) / 1000;
+      const bytes = geo.bytes + pic.bytes;
+      this.measure(bytes, seconds, m.groups[g].duration_s);
+      entry.value = { geometry: geo, pictures: pic.frames };
+      return entry.value;
+    }, (e) => {
+      entry.error = e;
+      this.error(`${what}: ${e.message}`);
+      throw e;
+    });
+    entry.promise.catch(() => {});
+    this.groups.set(key, entry);
+    return entry;
+  }
+
+  /** Throughput from one group's download; the rendition for the groups after it. */
+  measure(bytes, seconds, duration) {
+    const bps = (8 * bytes) / Math.max(seconds, 1e-3);
+    this.throughput = this.throughput === null ? bps : 0.6 * this.throughput + 0.4 * bps;
+    this.state.throughputBps = Math.round(this.throughput);
+    if (!this.auto) return;
+    const rs = this.manifest.renditions;
+    let next = this.rendition;
+    if (seconds > duration && next < rs.length - 1) {
+      next += 1; // slower than it plays: down a step
+    } else {
+      // Up while the finer rendition's peak fits in the throughput with headroom.
+      while (next > 0 && rs[next - 1].bandwidth_bps * 1.3 < this.throughput) next -= 1;
+    }
+    if (next !== this.rendition) {
+      this.rendition = next;
+      this.state.switches += 1;
+    }
+  }
+
+  /** Fetches the groups from the one holding `frame` to `ahead` groups on. */
+  prefetch(frame) {
+    const m = this.manifest;
+    const g0 = this.groupOf[Math.min(frame, m.frames - 1)];
+    for (let k = 0; k < this.ahead; k += 1) {
+      let g = g0 + k;
+      if (g >= m.groups.length) {
+        if (!this.loop) break;
+        g -= m.groups.length;
+      }
+      // A group already fetched at another rendition is kept; new ones at the current choice.
+      if (![...this.groups.values()].some((e) => e.group === g)) this.fetchGroup(this.rendition, g);
+    }
+    // Drop the groups behind (their pictures hold memory).
+    for (const [key, e] of this.groups) {
+      const behind = (e.group < g0 && !(this.loop && g0 + this.ahead > m.groups.length && e.group < (g0 + this.ahead) % m.groups.length));
+      if (behind) this.release(key, e);
+    }
+  }
+
+  release(key, e) {
+    if (e.value && e.value.pictures) e.value.pictures.forEach((f) => f.close());
+    this.groups.delete(key);
+  }
+
+  /** The ready entry holding group g, at whichever rendition it was fetched. */
+  entryOf(g) {
+    for (const e of this.groups.values()) if (e.group === g) return e;
+    return null;
+  }
+
+  play() { this.state.playing = true; this.lastTick = performance.now(); this.emit(); }
+  pause() { this.state.playing = false; this.emit(); }
+
+  /** Jumps to the start of the group holding `frame`. */
+  seek(frame) {
+    const m = this.manifest;
+    const g = this.groupOf[Math.max(0, Math.min(frame, m.frames - 1))];
+    this.time = m.groups[g].start_s;
+    this.state.frame = -1;
+    this.prefetch(m.groups[g].first_frame);
+    this.emit();
+  }
+
+  setRendition(choice) {
+    this.auto = choice === 'auto';
+    if (!this.auto) this.rendition = Number(choice);
+  }
+
+  tick(now) {
+    requestAnimationFrame((t) => this.tick(t));
+    const m = this.manifest;
+    const dt = Math.min((now - this.lastTick) / 1000, 0.25);
+    this.lastTick = now;
+    const wanted = Math.min(Math.floor(this.time * this.fps + 1e-6), m.frames - 1);
+    const g = this.groupOf[wanted];
+    const entry = this.entryOf(g);
+    if (!entry) this.prefetch(wanted);
+    if (entry && entry.error) {
+      // A group that cannot be played: skip it, keep going.
+      const next = g + 1 < m.groups.length ? m.groups[g + 1].start_s : 0;
+      this.groups.delete(`${entry.rendition}:${entry.group}`);
+      this.time = next;
+      return;
+    }
+    if (!entry || !entry.value) {
+      if (!this.state.buffering) {
+        this.state.buffering = true;
+        this.state.stalls += this.state.frameShown >= 0 ? 1 : 0;
+        this.stallStart = now;
+      }
+      this.emit();
+      return;
+    }
+    if (this.state.buffering) {
+      this.state.buffering = false;
+      if (this.stallStart !== undefined && this.state.frameShown >= 0) {
+        const ms = now - this.stallStart;
+        this.state.stallMs += ms;
+        this.state.longestStallMs = Math.max(this.state.longestStallMs, ms);
+      }
+    }
+    if (wanted !== this.state.frame) this.show(wanted, entry);
+    this.renderer.render(this.scene, this.camera);
+    if (this.state.playing) {
+      const before = wanted;
+      this.time += dt;
+      const after = Math.floor(this.time * this.fps + 1e-6);
+      if (after - before > 1) this.state.droppedFrames += after - before - 1;
+      if (after >= m.frames) {
+        if (this.loop) this.time = 0;
+        else { this.time = (m.frames - 1) / this.fps; this.pause(); }
+      }
+      if (this.groupOf[Math.min(after, m.frames - 1)] !== g) this.prefetch(Math.min(after, m.frames - 1));
+    }
+  }
+
+  show(frame, entry) {
+    const m = this.manifest;
+    const group = m.groups[entry.group];
+    const k = frame - group.first_frame;
+    const geo = entry.value.geometry;
+    if (this.shownEntry !== entry) {
+      const geometry = new THREE.BufferGeometry();
+      geometry.setIndex(new THREE.BufferAttribute(geo.indices, 1));
+      const position = new THREE.BufferAttribute(new Float32Array(geo.renderVertices * 3), 3);
+      position.setUsage(THREE.DynamicDrawUsage);
+      geometry.setAttribute('position', position);
+      if (geo.uvs.length) geometry.setAttribute('uv', new THREE.BufferAttribute(geo.uvs, 2));
+      this.mesh.geometry.dispose();
+      this.mesh.geometry = geometry;
+      this.shownEntry = entry;
+      this.state.rendition = entry.rendition;
+      this.state.renditionId = m.renditions[entry.rendition].id;
+    }
+    const n = geo.renderVertices * 3;
+    const position = this.mesh.geometry.getAttribute('position');
+    position.array.set(geo.positions.subarray(k * n, (k + 1) * n));
+    position.needsUpdate = true;
+    let textureFrame = -1;
+    if (entry.value.pictures) {
+      this.texture.setFrame(entry.value.pictures[k]);
+      textureFrame = group.first_frame + k;
+    }
+    this.state.frame = frame;
+    this.state.frameShown = frame;
+    this.state.geometryFrame = group.first_frame + k;
+    this.state.textureFrame = textureFrame;
+    if (this.state.firstFrameMs === null) this.state.firstFrameMs = performance.now() - this.startedAt;
+    this.history.push({ frame, geometryFrame: this.state.geometryFrame, textureFrame, rendition: entry.rendition });
+    if (this.history.length > 2000) this.history.shift();
+    this.emit();
+  }
+}
