@@ -6,3 +6,11 @@ target_link_libraries(tempomesh PRIVATE tempomesh::core tempomesh::io tempomesh:
                       tempomesh::serve tempomesh::stream
                       tempomesh_options CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
 install(TARGETS tempomesh EXPORT tempomeshTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# The web player (web/index.html and web/dist, made by scripts/build_web.sh) that
+# `tempomesh serve` serves behind a package: the source tree's for a build tree,
+# share/tempomesh/web once installed.
+target_compile_definitions(tempomesh PRIVATE TEMPOMESH_SOURCE_WEB_DIR="${PROJECT_SOURCE_DIR}/web"
+                           TEMPOMESH_INSTALLED_WEB_DIR="${CMAKE_INSTALL_DATADIR}/tempomesh/web")
+install(FILES ${PROJECT_SOURCE_DIR}/web/index.html DESTINATION ${CMAKE_INSTALL_DATADIR}/tempomesh/web)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/web/dist DESTINATION ${CMAKE_INSTALL_DATADIR}/tempomesh/web OPTIONAL
+        PATTERN "*.map" EXCLUDE)

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include <csignal>
+#include <cstdlib>
 #include <ctime>
 
 #include <atomic>
@@ -17,15 +18,33 @@
 #include <memory>
 #include <mutex>
 #include <thread>
+#include <vector>
 
 namespace tempomesh::cli {
 namespace {
 
 struct ServeArgs {
-  std::string dir;
+  std::string dir, player;
   ServeOptions options;
-  bool json = false, quiet = false;
+  bool json = false, quiet = false, no_player = false;
 };
+
+/// The web player's folder (index.html and dist/): TEMPOMESH_WEB_DIR, else the installed one
+/// beside this program (PREFIX/bin/.. /share/tempomesh/web), else the source tree's; empty when
+/// none has a built player.
+std::filesystem::path find_player() {
+  std::vector<std::filesystem::path> candidates;
+  if (const char* env = std::getenv("TEMPOMESH_WEB_DIR"); env && *env) candidates.emplace_back(env);
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) candidates.push_back(exe.parent_path().parent_path() / TEMPOMESH_INSTALLED_WEB_DIR);
+  candidates.emplace_back(TEMPOMESH_SOURCE_WEB_DIR);
+  for (const auto& c : candidates)
+    if (std::filesystem::is_regular_file(c / "index.html", ec) &&
+        std::filesystem::is_regular_file(c / "dist/main.js", ec))
+      return c;
+  return {};
+}
 
 void run_serve(ServeArgs& args) {
   if (!std::filesystem::is_directory(args.dir)) throw Error(fmt::format("{}: not a folder", args.dir));
@@ -44,10 +63,20 @@ void run_serve(ServeArgs& args) {
   sigaddset(&stop_signals, SIGINT);
   sigaddset(&stop_signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  if (!args.no_player) {
+    args.options.fallback = args.player.empty() ? find_player() : std::filesystem::path(args.player);
+    if (args.options.fallback.empty() &&
+        !std::filesystem::exists(std::filesystem::path(args.dir) / "index.html"))
+      std::fprintf(stderr,
+                   "serve: no web player found (scripts/build_web.sh builds it; --player DIR names one): "
+                   "only the files of %s\n",
+                   args.dir.c_str());
+  }
   PackageServer server(args.dir, args.options);
   server.bind();
   const std::string url = fmt::format("http://{}:{}/", args.options.host, server.port());
-  std::fprintf(stderr, "serve: %s on %s (Ctrl-C stops)\n", args.dir.c_str(), url.c_str());
+  std::fprintf(stderr, "serve: %s on %s%s (Ctrl-C stops)\n", args.dir.c_str(), url.c_str(),
+               args.options.fallback.empty() ? "" : " (open it in a browser to watch)");
   std::atomic<bool> done{false};
   int signal_number = 0;
   std::thread watcher([&] {
@@ -104,6 +133,10 @@ void add_serve(CLI::App& app) {
   cmd->add_flag("--cors", args->options.cors, "Access-Control-Allow-Origin: * (a player on another origin)");
   cmd->add_flag("--cross-origin-isolation", args->options.cross_origin_isolation,
                 "COOP same-origin and COEP require-corp (a player's threads need them)");
+  cmd->add_option("--player", args->player,
+                  "The web player's folder, served behind DIR (default: TEMPOMESH_WEB_DIR, the installed "
+                  "share/tempomesh/web, or the source tree's web/ once scripts/build_web.sh built it)");
+  cmd->add_flag("--no-player", args->no_player, "Serve DIR alone");
   cmd->add_flag("-q,--quiet", args->quiet, "No access log");
   cmd->add_flag("--json", args->json, "Print a JSON report on stdout when stopped (URL, requests)");
   cmd->callback([args] { run_serve(*args); });

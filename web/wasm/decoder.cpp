@@ -30,10 +30,10 @@ struct Decoder {
   tempomesh::StreamReader reader;
   // The segment decoded last.
   std::uint32_t frames = 0, vertices = 0, render_vertices = 0, faces = 0;
-  std::vector<std::int32_t> grid;     // frames x vertices x 3
-  std::vector<float> positions;       // frames x render_vertices x 3
-  std::vector<float> uvs;             // render_vertices x 2
-  std::vector<std::uint32_t> indices;  // faces x 3, into the render vertices
+  std::vector<std::int32_t> grid;        // frames x vertices x 3
+  std::vector<float> positions;          // frames x render_vertices x 3
+  std::vector<float> uvs;                // render_vertices x 2
+  std::vector<std::uint32_t> indices;    // faces x 3, into the render vertices
   std::vector<std::uint32_t> vertex_of;  // render vertex -> decoded vertex
 };
 
@@ -95,8 +95,8 @@ EMSCRIPTEN_KEEPALIVE const char* tm_error() { return g_error.c_str(); }
 EMSCRIPTEN_KEEPALIVE Decoder* tm_open(const std::uint8_t* data, std::uint32_t size) {
   return guarded(
       [&]() -> Decoder* {
-        auto* d = new Decoder{tempomesh::StreamReader::from_memory(std::vector<std::uint8_t>(data, data + size),
-                                                                   "stream")};
+        auto* d = new Decoder{
+            tempomesh::StreamReader::from_memory(std::vector<std::uint8_t>(data, data + size), "stream")};
         return d;
       },
       static_cast<Decoder*>(nullptr));
@@ -108,9 +108,18 @@ EMSCRIPTEN_KEEPALIVE void tm_close(Decoder* d) { delete d; }
 /// (3), bbox max (3), has UVs, texture codec (0 none, 1 AV1, 2 VP9), texture width.
 EMSCRIPTEN_KEEPALIVE void tm_info(const Decoder* d, double* out) {
   const tempomesh::StreamInfo& i = d->reader.info();
-  const double v[13] = {static_cast<double>(i.frames), static_cast<double>(i.segments), i.fps, i.tolerance,
-                        i.bbox_min.x(), i.bbox_min.y(), i.bbox_min.z(), i.bbox_max.x(), i.bbox_max.y(),
-                        i.bbox_max.z(), i.has_uvs ? 1.0 : 0.0, static_cast<double>(i.texture.codec),
+  const double v[13] = {static_cast<double>(i.frames),
+                        static_cast<double>(i.segments),
+                        i.fps,
+                        i.tolerance,
+                        i.bbox_min.x(),
+                        i.bbox_min.y(),
+                        i.bbox_min.z(),
+                        i.bbox_max.x(),
+                        i.bbox_max.y(),
+                        i.bbox_max.z(),
+                        i.has_uvs ? 1.0 : 0.0,
+                        static_cast<double>(i.texture.codec),
                         static_cast<double>(i.texture.width)};
   std::memcpy(out, v, sizeof v);
 }
@@ -135,26 +144,25 @@ EMSCRIPTEN_KEEPALIVE int tm_decode_segment(Decoder* d, std::uint32_t s) {
         d->frames = 0;
         d->grid.clear();
         d->positions.clear();
-        d->reader.decode_segment_grid(
-            s, [&](std::size_t, const tempomesh::codec::QuantizedKey& key,
-                   const std::vector<tempomesh::codec::IVec3>& q) {
-              if (d->frames == 0) {
-                split_by_uv(key, *d);
-                d->vertices = static_cast<std::uint32_t>(key.positions.size());
-                d->faces = static_cast<std::uint32_t>(key.faces.size());
-                const std::size_t n = d->reader.segments()[s].frames;
-                d->grid.reserve(n * d->vertices * 3);
-                d->positions.reserve(n * d->render_vertices * 3);
-              }
-              for (const auto& p : q) d->grid.insert(d->grid.end(), p.begin(), p.end());
-              for (const std::uint32_t v : d->vertex_of) {
-                const tempomesh::Vec3 x = key.grid.point(q[v]);
-                d->positions.push_back(static_cast<float>(x.x()));
-                d->positions.push_back(static_cast<float>(x.y()));
-                d->positions.push_back(static_cast<float>(x.z()));
-              }
-              ++d->frames;
-            });
+        d->reader.decode_segment_grid(s, [&](std::size_t, const tempomesh::codec::QuantizedKey& key,
+                                             const std::vector<tempomesh::codec::IVec3>& q) {
+          if (d->frames == 0) {
+            split_by_uv(key, *d);
+            d->vertices = static_cast<std::uint32_t>(key.positions.size());
+            d->faces = static_cast<std::uint32_t>(key.faces.size());
+            const std::size_t n = d->reader.segments()[s].frames;
+            d->grid.reserve(n * d->vertices * 3);
+            d->positions.reserve(n * d->render_vertices * 3);
+          }
+          for (const auto& p : q) d->grid.insert(d->grid.end(), p.begin(), p.end());
+          for (const std::uint32_t v : d->vertex_of) {
+            const tempomesh::Vec3 x = key.grid.point(q[v]);
+            d->positions.push_back(static_cast<float>(x.x()));
+            d->positions.push_back(static_cast<float>(x.y()));
+            d->positions.push_back(static_cast<float>(x.z()));
+          }
+          ++d->frames;
+        });
         return 0;
       },
       -1);

@@ -216,6 +216,8 @@ std::string http_date(std::time_t t) {
 struct PackageServer::Impl {
   std::filesystem::path root;
   int root_fd = -1;
+  std::filesystem::path fallback;  // canonical, or empty
+  int fallback_fd = -1;
   ServeOptions options;
   httplib::Server server;
   int port = -1;
@@ -231,6 +233,14 @@ PackageServer::PackageServer(const std::filesystem::path& root, const ServeOptio
   impl_->root_fd = ::open(impl_->root.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (impl_->root_fd < 0)
     throw IoError(fmt::format("{}: cannot open ({})", root.string(), std::strerror(errno)));
+  if (!options.fallback.empty()) {
+    impl_->fallback = std::filesystem::canonical(options.fallback, ec);
+    if (ec || !std::filesystem::is_directory(impl_->fallback))
+      throw IoError(fmt::format("{}: not a folder to serve", options.fallback.string()));
+    impl_->fallback_fd = ::open(impl_->fallback.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (impl_->fallback_fd < 0)
+      throw IoError(fmt::format("{}: cannot open ({})", options.fallback.string(), std::strerror(errno)));
+  }
   impl_->options = options;
   Impl& s = *impl_;
   const std::size_t threads = std::clamp<std::size_t>(options.threads, 1, 256);
@@ -286,7 +296,8 @@ PackageServer::PackageServer(const std::filesystem::path& root, const ServeOptio
     }
     const std::optional<std::filesystem::path> rel = request_relative_path(req.path);
     struct stat st {};  // of the file opened (open_beneath's fstat)
-    const int fd = rel ? open_beneath(s.root_fd, s.root, *rel, req.path, st) : -1;
+    int fd = rel ? open_beneath(s.root_fd, s.root, *rel, req.path, st) : -1;
+    if (fd < 0 && rel && s.fallback_fd >= 0) fd = open_beneath(s.fallback_fd, s.fallback, *rel, req.path, st);
     if (fd < 0) {
       res.status = 404;
       res.set_content("not found\n", "text/plain");
@@ -358,6 +369,7 @@ PackageServer::PackageServer(const std::filesystem::path& root, const ServeOptio
 PackageServer::~PackageServer() {
   stop();
   if (impl_->root_fd >= 0) ::close(impl_->root_fd);
+  if (impl_->fallback_fd >= 0) ::close(impl_->fallback_fd);
 }
 
 void PackageServer::bind() {

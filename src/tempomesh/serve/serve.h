@@ -53,6 +53,9 @@ struct ServeOptions {
   /// A connection that sends nothing for this long (seconds), within a request or between
   /// requests on a kept-alive connection, is closed and its thread freed.
   int read_timeout_s = 5;
+  /// A second folder served behind the first (the web player's files): a path that names no
+  /// file under the first folder is looked up here, with the same rules. None when empty.
+  std::filesystem::path fallback;
   /// One line per request (an access log); none when empty.
   std::function<void(const std::string&)> log;
 };
