@@ -9,6 +9,8 @@ const player = new Player(document.getElementById('view'), manifest, {
   workerUrl: new URL('./worker.js', import.meta.url),
   rendition: params.get('rendition') || 'auto',
   loop: params.get('loop') !== '0',
+  start: params.has('start') ? Number(params.get('start')) : null,
+  step: params.get('step') === '1',
 });
 window.tempomesh = player;
 

@@ -69,6 +69,11 @@ export class Player {
     this.loop = options.loop ?? true;
     this.auto = (options.rendition ?? 'auto') === 'auto';
     this.rendition = this.auto ? null : Number(options.rendition);
+    // The rendition of the first groups under 'auto' (default: the middle one).
+    this.start = options.start ?? null;
+    // Step mode (tests, frame-exact captures): every frame shown once, none dropped, the clock
+    // advancing one frame per rendered frame instead of by wall time.
+    this.step = options.step ?? false;
     this.worker = new Worker(options.workerUrl ?? new URL('./worker.js', import.meta.url), { type: 'module' });
     this.pending = new Map(); // worker request id -> {resolve, reject}
     this.nextId = 1;
@@ -125,6 +130,7 @@ export class Player {
 
   /** Starts at the middle rendition until a throughput is measured (or the coarsest). */
   pickStart() {
+    if (this.start !== null) return Math.max(0, Math.min(this.manifest.renditions.length - 1, this.start));
     return Math.min(this.manifest.renditions.length - 1, Math.floor(this.manifest.renditions.length / 2));
   }
 
@@ -311,7 +317,7 @@ export class Player {
     this.renderer.render(this.scene, this.camera);
     if (this.state.playing) {
       const before = wanted;
-      this.time += dt;
+      this.time = this.step ? (wanted + 1) / this.fps : this.time + dt;
       const after = Math.floor(this.time * this.fps + 1e-6);
       if (after - before > 1) this.state.droppedFrames += after - before - 1;
       if (after >= m.frames) {
