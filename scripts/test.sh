@@ -20,6 +20,8 @@ bash scripts/format.sh --check
 
 echo "== release build (-Werror)"
 bash scripts/build.sh build -DTEMPOMESH_STRICT=ON
+echo "== web player (emscripten, esbuild)"
+bash scripts/build_web.sh build-wasm
 echo "== layering"
 bash scripts/check_layers.sh build
 echo "== release tests"

@@ -74,3 +74,22 @@ tempomesh_test(hostile_test hostile/hostile_test.cpp tempomesh::core)
 add_dependencies(hostile_test tempomesh)
 target_compile_definitions(hostile_test PRIVATE TEMPOMESH_HOSTILE_FILES="${CMAKE_CURRENT_SOURCE_DIR}/hostile/files"
   TEMPOMESH_TEST_STREAMS="${CMAKE_CURRENT_SOURCE_DIR}/codec/streams/v1.0")
+
+# The web player (web/, built by scripts/build_web.sh): the WebAssembly decoder
+# against the native one under Node, and the player in headless Chromium. Both
+# skip with a message (exit 77) when the player, Chromium or the npm packages are
+# missing; not run in the sanitizer tree (the browser's work would dominate it).
+if(NOT TEMPOMESH_SANITIZE)
+  add_executable(grid_dump web/grid_dump.cpp)
+  target_link_libraries(grid_dump PRIVATE tempomesh::codec)
+  find_program(TEMPOMESH_NODE node)
+  if(TEMPOMESH_NODE)
+    add_test(NAME WebDecoder.MatchesTheNativeDecoderBitForBit
+             COMMAND ${TEMPOMESH_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/web/wasm_decoder_test.mjs
+                     $<TARGET_FILE:tempomesh> $<TARGET_FILE:grid_dump>)
+    add_test(NAME WebPlayer.PlaysSeeksAndSwitchesInHeadlessChromium
+             COMMAND ${TEMPOMESH_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/web/player_test.mjs $<TARGET_FILE:tempomesh>)
+    set_tests_properties(WebDecoder.MatchesTheNativeDecoderBitForBit WebPlayer.PlaysSeeksAndSwitchesInHeadlessChromium
+                         PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+  endif()
+endif()

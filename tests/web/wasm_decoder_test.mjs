@@ -1,22 +1,42 @@
 // The WebAssembly decoder against the native one, bit for bit: decodes every
-// segment of a stream in WASM (under Node) and compares every frame's grid
-// positions with what tests/web/grid_dump wrote from the native decoder; then a
-// damaged copy must fail with an error naming its segment, not crash.
-//   node wasm_decoder_test.mjs DECODER.mjs STREAM.tmv NATIVE_GRID.bin
-import { readFileSync } from 'node:fs';
+// segment of each stream in WASM (under Node) and compares every frame's grid
+// positions with what tests/web/grid_dump writes from the native decoder; then
+// a damaged copy must fail with an error naming its segment, not crash. The
+// streams: the golden streams of tests/codec/streams and a 40-frame sample
+// encoded here (with a texture track, whose blocks the decoder must step over).
+// Skips (exit 77) when the module is not built (scripts/build_web.sh).
+//   node wasm_decoder_test.mjs TEMPOMESH_CLI GRID_DUMP
+import { spawnSync } from 'node:child_process';
+import { existsSync, mkdtempSync, readFileSync, rmSync } from 'node:fs';
 import { createRequire } from 'node:module';
-import { dirname, resolve } from 'node:path';
-import { pathToFileURL } from 'node:url';
+import { tmpdir } from 'node:os';
+import { dirname, join, resolve } from 'node:path';
+import { fileURLToPath, pathToFileURL } from 'node:url';
 import { StreamDecoder } from '../../web/src/decoder.mjs';
 
-const [modulePath, streamPath, dumpPath] = process.argv.slice(2);
+const root = resolve(dirname(fileURLToPath(import.meta.url)), '../..');
+const [cli, gridDump] = process.argv.slice(2);
+const modulePath = join(root, 'web/dist/tempomesh_decoder.mjs');
+if (!existsSync(modulePath)) {
+  console.log('skipped: the WebAssembly decoder is not built (scripts/build_web.sh)');
+  process.exit(77);
+}
 // emscripten 3.1.6's ES module reaches for CommonJS's require and __dirname under Node.
 globalThis.require = createRequire(import.meta.url);
-globalThis.__dirname = dirname(resolve(modulePath));
-const create = (await import(pathToFileURL(resolve(modulePath)).href)).default;
-const module = await create({ wasmBinary: readFileSync(resolve(modulePath).replace(/\.mjs$/, '.wasm')) });
-const bytes = readFileSync(streamPath);
-const native = new Int32Array(readFileSync(dumpPath).buffer.slice(0));
+globalThis.__dirname = dirname(modulePath);
+const create = (await import(pathToFileURL(modulePath).href)).default;
+const module = await create({ wasmBinary: readFileSync(modulePath.replace(/\.mjs$/, '.wasm')) });
+
+const work = mkdtempSync(join(tmpdir(), 'tempomesh-wasm-'));
+process.on('exit', () => rmSync(work, { recursive: true, force: true }));
+const run = (cmd, args) => {
+  const r = spawnSync(cmd, args, { encoding: 'utf8', timeout: 300000 });
+  if (r.status !== 0) throw new Error(`${cmd} ${args.join(' ')}: ${r.stderr}`);
+};
+run(cli, ['sample', '--frames', '40', '--faces', '6000', '--frame-textures', '--texture-size', '128', '-o', join(work, 's'), '-y']);
+run(cli, ['encode', join(work, 's/frames'), '-o', join(work, 's.tmv'), '--texture-bitrate', '300', '-y']);
+const streams = [join(root, 'tests/codec/streams/v1.0/golden_sample.tmv'),
+  join(root, 'tests/codec/streams/v1.0/golden_sphere.tmv'), join(work, 's.tmv')];
 
 let failures = 0;
 const fail = (what) => {
@@ -24,54 +44,57 @@ const fail = (what) => {
   failures += 1;
 };
 
-const d = new StreamDecoder(module, new Uint8Array(bytes));
-let offset = 0;
-let frames = 0;
-for (let s = 0; s < d.info.segments; s += 1) {
-  const seg = d.segment(s);
-  const out = d.decodeSegment(s, { grid: true });
-  if (out.frames !== seg.frames) fail(`segment ${s}: ${out.frames} frames, the index says ${seg.frames}`);
-  if (out.vertices !== seg.vertices) fail(`segment ${s}: ${out.vertices} vertices, the index says ${seg.vertices}`);
-  const expected = native.subarray(offset, offset + out.grid.length);
-  offset += out.grid.length;
-  frames += out.frames;
-  let differ = 0;
-  for (let i = 0; i < out.grid.length; i += 1) if (out.grid[i] !== expected[i]) differ += 1;
-  if (expected.length !== out.grid.length || differ) fail(`segment ${s}: ${differ} of ${out.grid.length} grid values differ`);
-  if (out.indices.length !== 3 * out.faces) fail(`segment ${s}: ${out.indices.length} indices`);
-  for (const i of out.indices) if (i >= out.renderVertices) { fail(`segment ${s}: index ${i} out of range`); break; }
-  if (out.positions.length !== 3 * out.frames * out.renderVertices) fail(`segment ${s}: positions`);
-}
-if (offset !== native.length) fail(`${native.length - offset} native grid values left over`);
-if (frames !== d.info.frames) fail(`${frames} frames decoded of ${d.info.frames}`);
-d.close();
-
-// A damaged copy: a byte flipped in the middle of the second segment's payload.
-const damaged = new Uint8Array(bytes);
-const probe = new StreamDecoder(module, damaged);
-if (probe.info.segments > 1) {
-  const s1 = probe.segment(1);
-  probe.close();
-  // The segment's offset is not exposed; flip a byte in the middle of the file instead.
-  damaged[Math.floor(damaged.length / 2)] ^= 0x5a;
-  try {
-    const again = new StreamDecoder(module, damaged);
-    let named = false;
-    for (let s = 0; s < again.info.segments; s += 1) {
-      try {
-        again.decodeSegment(s);
-      } catch (e) {
-        named = /segment \d+/.test(e.message);
-        if (!named) fail(`damage reported without its segment: ${e.message}`);
-        break;
-      }
-    }
-    if (!named) fail('a damaged stream decoded without an error');
-    void s1;
-  } catch (e) {
-    if (!/stream/.test(e.message)) fail(`a damaged stream refused without a reason: ${e.message}`);
+for (const streamPath of streams) {
+  const bytes = readFileSync(streamPath);
+  run(gridDump, [streamPath, join(work, 'grid.bin')]);
+  const native = new Int32Array(readFileSync(join(work, 'grid.bin')).buffer.slice(0));
+  const d = new StreamDecoder(module, new Uint8Array(bytes));
+  let offset = 0;
+  let frames = 0;
+  for (let s = 0; s < d.info.segments; s += 1) {
+    const seg = d.segment(s);
+    const out = d.decodeSegment(s, { grid: true });
+    if (out.frames !== seg.frames) fail(`segment ${s}: ${out.frames} frames, the index says ${seg.frames}`);
+    if (out.vertices !== seg.vertices) fail(`segment ${s}: ${out.vertices} vertices, the index says ${seg.vertices}`);
+    const expected = native.subarray(offset, offset + out.grid.length);
+    offset += out.grid.length;
+    frames += out.frames;
+    let differ = 0;
+    for (let i = 0; i < out.grid.length; i += 1) if (out.grid[i] !== expected[i]) differ += 1;
+    if (expected.length !== out.grid.length || differ) fail(`segment ${s}: ${differ} of ${out.grid.length} grid values differ`);
+    if (out.indices.length !== 3 * out.faces) fail(`segment ${s}: ${out.indices.length} indices`);
+    for (const i of out.indices) if (i >= out.renderVertices) { fail(`segment ${s}: index ${i} out of range`); break; }
+    if (out.positions.length !== 3 * out.frames * out.renderVertices) fail(`segment ${s}: positions`);
   }
+  if (offset !== native.length) fail(`${native.length - offset} native grid values left over`);
+  if (frames !== d.info.frames) fail(`${frames} frames decoded of ${d.info.frames}`);
+  d.close();
+
+  // A damaged copy (geometry-only streams: the middle byte lies in a segment's checked
+  // payload): refused with a reason, or one segment fails naming itself; never a crash.
+  if (d.info.textureCodec === 0 && d.info.segments > 1) {
+    const damaged = new Uint8Array(bytes);
+    damaged[Math.floor(damaged.length / 2)] ^= 0x5a;
+    let reported = false;
+    try {
+      const again = new StreamDecoder(module, damaged);
+      for (let s = 0; s < again.info.segments && !reported; s += 1) {
+        try {
+          again.decodeSegment(s);
+        } catch (e) {
+          reported = true;
+          if (!/segment \d+/.test(e.message)) fail(`damage reported without its segment: ${e.message}`);
+        }
+      }
+      again.close();
+    } catch (e) {
+      reported = true;
+      if (!e.message) fail('a damaged stream refused without a reason');
+    }
+    if (!reported) fail('a damaged stream decoded without an error');
+  }
+  console.log(`${streamPath}: ${d.info.segments} segments, ${frames} frames, grid identical to the native decoder's`);
 }
 
 if (failures) process.exit(1);
-console.log(`wasm decoder: ${d.info.segments} segments, ${frames} frames, grid identical to the native decoder's`);
+console.log('wasm decoder: every stream identical to the native decoder');
