@@ -30,9 +30,11 @@ export function parseTextureBlock(buffer, frames, what) {
   return { codec, width, height, packets };
 }
 
-/** Decodes one group's pictures with a fresh VideoDecoder: the VideoFrames in order. */
-async function decodePictures(block, codecString, fps, what) {
-  const frames = [];
+/**
+ * Decodes one group's pictures with a fresh VideoDecoder into `frames`, in order, as each
+ * comes out (the first can be shown before the last is decoded); resolves when all are.
+ */
+async function decodePictures(block, codecString, fps, what, frames) {
   let failure = null;
   const decoder = new VideoDecoder({
     output: (frame) => frames.push(frame),
@@ -184,22 +186,28 @@ export class Player {
     const rendition = m.renditions[r];
     const seg = rendition.segments[g];
     const what = `rendition ${rendition.id}, group ${g}`;
+    // `value` is there once the geometry is decoded; its `pictures` fill as they are decoded
+    // (a frame is shown once its picture is there too).
     const entry = { rendition: r, group: g, value: null, error: null };
     const start = performance.now();
-    const geometry = this.decodeGeometry(new URL(seg.geometry.url, this.manifestUrl).href);
-    const pictures = seg.texture
+    const pictures = seg.texture ? [] : null;
+    const geometry = this.decodeGeometry(new URL(seg.geometry.url, this.manifestUrl).href).then((geo) => {
+      entry.value = { geometry: geo, pictures };
+      return geo;
+    });
+    const texture = seg.texture
       ? fetch(new URL(seg.texture.url, this.manifestUrl)).then(async (res) => {
-        if (!res.ok) throw new Error(`${what}: ${seg.texture.url}: HTTP ${res.status}`);
+        if (!res.ok) throw new Error(`${seg.texture.url}: HTTP ${res.status}`);
         const buffer = await res.arrayBuffer();
-        const block = parseTextureBlock(buffer, m.groups[g].frames, `${what}, ${seg.texture.url}`);
-        return { frames: await decodePictures(block, rendition.texture.webcodecs_codec, m.fps, what), bytes: buffer.byteLength };
+        const block = parseTextureBlock(buffer, m.groups[g].frames, seg.texture.url);
+        entry.textureBytes = buffer.byteLength;
+        await decodePictures(block, rendition.texture.webcodecs_codec, m.fps, seg.texture.url, pictures);
+        return buffer.byteLength;
       })
-      : Promise.resolve({ frames: null, bytes: 0 });
-    entry.promise = Promise.all([geometry, pictures]).then(([geo, pic]) => {
+      : Promise.resolve(0);
+    entry.promise = Promise.all([geometry, texture]).then(([geo, textureBytes]) => {
       const seconds = (performance.now() - start) / 1000;
-      const bytes = geo.bytes + pic.bytes;
-      this.measure(bytes, seconds, m.groups[g].duration_s);
-      entry.value = { geometry: geo, pictures: pic.frames };
+      this.measure(geo.bytes + textureBytes, seconds, m.groups[g].duration_s);
       return entry.value;
     }, (e) => {
       entry.error = e;
@@ -296,7 +304,9 @@ export class Player {
       this.time = next;
       return;
     }
-    if (!entry || !entry.value) {
+    const k = entry && entry.value ? wanted - m.groups[g].first_frame : -1;
+    const pictureMissing = entry && entry.value && entry.value.pictures && !entry.value.pictures[k];
+    if (!entry || !entry.value || pictureMissing) {
       if (!this.state.buffering) {
         this.state.buffering = true;
         this.state.stalls += this.state.frameShown >= 0 ? 1 : 0;
@@ -359,7 +369,8 @@ export class Player {
     this.state.frameShown = frame;
     this.state.geometryFrame = group.first_frame + k;
     this.state.textureFrame = textureFrame;
-    if (this.state.firstFrameMs === null) this.state.firstFrameMs = performance.now() - this.startedAt;
+    // From the page's navigation start (performance's time origin), not the player's.
+    if (this.state.firstFrameMs === null) this.state.firstFrameMs = performance.now();
     this.history.push({ frame, geometryFrame: this.state.geometryFrame, textureFrame, rendition: entry.rendition });
     if (this.history.length > 2000) this.history.shift();
     this.emit();
