@@ -43,3 +43,6 @@ endif()
 
 add_executable(bake bake.cpp)
 target_link_libraries(bake PRIVATE tempomesh::texture tempomesh::io fmt::fmt tempomesh_options)
+# The web player's decoding path built natively, against its WebAssembly build (bench/wasm_vs_native.sh).
+add_executable(decode_speed decode_speed.cpp ${PROJECT_SOURCE_DIR}/web/wasm/decoder.cpp)
+target_link_libraries(decode_speed PRIVATE tempomesh::codec tempomesh_options)

@@ -13,13 +13,18 @@
 // tm_error() says why (the DecodeError's one line, naming the segment).
 #include "tempomesh/codec/stream.h"
 
+#ifdef __EMSCRIPTEN__
 #include <emscripten/emscripten.h>
+#else
+#define EMSCRIPTEN_KEEPALIVE  // a native build of the same interface (bench/decode_speed)
+#endif
 
 #include <cstdint>
 #include <cstring>
 #include <exception>
 #include <string>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 namespace {
@@ -27,6 +32,7 @@ namespace {
 std::string g_error;
 
 struct Decoder {
+  explicit Decoder(tempomesh::StreamReader r) : reader(std::move(r)) {}
   tempomesh::StreamReader reader;
   // The segment decoded last.
   std::uint32_t frames = 0, vertices = 0, render_vertices = 0, faces = 0;
@@ -95,9 +101,8 @@ EMSCRIPTEN_KEEPALIVE const char* tm_error() { return g_error.c_str(); }
 EMSCRIPTEN_KEEPALIVE Decoder* tm_open(const std::uint8_t* data, std::uint32_t size) {
   return guarded(
       [&]() -> Decoder* {
-        auto* d = new Decoder{
-            tempomesh::StreamReader::from_memory(std::vector<std::uint8_t>(data, data + size), "stream")};
-        return d;
+        return new Decoder(
+            tempomesh::StreamReader::from_memory(std::vector<std::uint8_t>(data, data + size), "stream"));
       },
       static_cast<Decoder*>(nullptr));
 }
