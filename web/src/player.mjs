@@ -271,7 +271,12 @@ export class Player {
   }
 
   play() { this.state.playing = true; this.lastTick = performance.now(); this.emit(); }
-  pause() { this.state.playing = false; this.emit(); }
+  pause() {
+    this.state.playing = false;
+    // Stay on the frame on screen (the clock may already have moved past it).
+    if (this.state.frameShown >= 0) this.time = this.state.frameShown / this.fps;
+    this.emit();
+  }
 
   /** Jumps to the start of the group holding `frame`. */
   seek(frame) {
