@@ -4,7 +4,8 @@
 # (key frames remeshed, the other frames the key deformed onto them, coded as
 # residuals; every frame's texture re-baked onto its key's atlas and coded as AV1),
 # describe the stream, decode it, and measure the decoded frames against the
-# input (geometry and colour), with a picture of both side by side.
+# input (geometry and colour), with a picture of both side by side; then package it
+# for streaming and build the web player that plays it.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -22,7 +23,12 @@ out=${1:-out/sample}
 "$tm" decode "$out/sample.tmv" -o "$out/decoded" -y
 "$tm" eval --ref "$out/frames/%05d.obj" --test "$out/decoded/%05d.obj" --plot "$out/decoded_error.svg" \
   --picture "$out/side_by_side.png" --picture-frame 20 -y
+# The same sequence packaged for streaming (a ladder of renditions sharing its key frames), and the
+# web player (the WASM decoder and three.js bundled, all served from this machine).
+"$tm" package "$out/frames" -o "$out/package" --max-error-share 0.01 -y
+bash scripts/build_web.sh
 echo "demo: sample capture in $out (frames/ with a texture per frame, ground truth in rest/), stream $out/sample.tmv" \
   "(geometry and texture track), decoded frames and their textures in $out/decoded/, error plot" \
-  "$out/decoded_error.svg, input and decoded frame 20 side by side in $out/side_by_side.png" \
-  "(nothing plays in a browser yet)"
+  "$out/decoded_error.svg, input and decoded frame 20 side by side in $out/side_by_side.png," \
+  "packaged stream in $out/package/"
+echo "demo: to watch it, run   $tm serve $out/package   and open http://127.0.0.1:8080/"
