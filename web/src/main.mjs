@@ -11,6 +11,7 @@ const player = new Player(document.getElementById('view'), manifest, {
   loop: params.get('loop') !== '0',
   start: params.has('start') ? Number(params.get('start')) : null,
   step: params.get('step') === '1',
+  view: params.get('view') || 'front',
 });
 window.tempomesh = player;
 

@@ -76,6 +76,7 @@ export class Player {
     // Step mode (tests, frame-exact captures): every frame shown once, none dropped, the clock
     // advancing one frame per rendered frame instead of by wall time.
     this.step = options.step ?? false;
+    this.view = options.view ?? 'front';
     this.worker = new Worker(options.workerUrl ?? new URL('./worker.js', import.meta.url), { type: 'module' });
     this.pending = new Map(); // worker request id -> {resolve, reject}
     this.nextId = 1;
@@ -151,8 +152,9 @@ export class Player {
     const diagonal = size.length();
     this.camera = new THREE.PerspectiveCamera(35, this.container.clientWidth / this.container.clientHeight,
       diagonal / 100, diagonal * 20);
-    // Looking at the front of the figure from its up axis' side (y up, as captures are).
-    this.camera.position.set(centre.x, centre.y, centre.z + 1.6 * diagonal);
+    // y up, as captures are; the camera on +z ('front', glTF's convention), or another side.
+    const side = { front: [0, 0, 1], back: [0, 0, -1], left: [-1, 0, 0], right: [1, 0, 0] }[this.view] || [0, 0, 1];
+    this.camera.position.set(centre.x + 1.6 * diagonal * side[0], centre.y, centre.z + 1.6 * diagonal * side[2]);
     this.controls = new OrbitControls(this.camera, this.renderer.domElement);
     this.controls.target.copy(centre);
     this.controls.update();
