@@ -156,6 +156,32 @@ try {
     check(s.longestStallMs <= groupMs, `longest stall ${s.longestStallMs.toFixed(0)} ms (<= a group, ${groupMs.toFixed(0)} ms; ${s.stalls} stalls)`);
     await page.close();
   }
+  // 5. A damaged geometry segment and a missing texture segment: shown in the page, logged,
+  //    their groups skipped, playback on to the end.
+  {
+    const r1 = manifest.renditions[1].segments;
+    const geometry = join(work, 'pkg', r1[2].geometry.url);
+    const bytes = readFileSync(geometry);
+    bytes[Math.floor(bytes.length / 2)] ^= 0x5a;
+    writeFileSync(geometry, bytes);
+    rmSync(join(work, 'pkg', r1[4].texture.url));
+    const page = await browser.newPage({ viewport: { width: 320, height: 240 } });
+    const logged = [];
+    page.on('console', (m) => { if (m.type() === 'error') logged.push(m.text()); });
+    await page.goto(`${base}?rendition=1&loop=0&step=1`);
+    await page.waitForFunction(() => window.tempomesh && window.tempomesh.state.frameShown >= window.tempomesh.manifest.frames - 1,
+      null, { timeout: 60000 });
+    const s = await state(page);
+    const shown = await page.evaluate(() => document.getElementById('errors').textContent);
+    const history = await page.evaluate(() => window.tempomesh.history);
+    check(s.errors.some((e) => /group 2/.test(e)) && s.errors.some((e) => /group 4/.test(e) && /404/.test(e)),
+      `both damaged groups reported (${s.errors.join(' | ')})`);
+    check(/group 2/.test(shown) && /group 4/.test(shown), 'the errors are shown in the page');
+    check(logged.some((l) => /group 2/.test(l)), 'and logged on the console');
+    const groups = new Set(history.map((h) => manifest.groups.findIndex((g) => h.frame >= g.first_frame && h.frame < g.first_frame + g.frames)));
+    check(!groups.has(2) && !groups.has(4) && groups.has(3) && groups.has(5), `playback went on past them (groups shown: ${[...groups].join(',')})`);
+    await page.close();
+  }
 } finally {
   if (browser) await browser.close();
 }
