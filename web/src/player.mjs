@@ -77,7 +77,12 @@ export class Player {
     // advancing one frame per rendered frame instead of by wall time.
     this.step = options.step ?? false;
     this.view = options.view ?? 'front';
-    this.worker = new Worker(options.workerUrl ?? new URL('./worker.js', import.meta.url), { type: 'module' });
+    const early = window.tempomeshEarly;
+    this.worker = early && early.worker
+      ? early.worker
+      : new Worker(options.workerUrl ?? new URL('./worker.js', import.meta.url), { type: 'module' });
+    this.earlyManifest = early && early.manifest && early.manifest.url === this.manifestUrl.href
+      ? early.manifest.response : null;
     this.pending = new Map(); // worker request id -> {resolve, reject}
     this.nextId = 1;
     this.worker.onmessage = (e) => {
@@ -110,7 +115,7 @@ export class Player {
   }
 
   async load() {
-    const response = await fetch(this.manifestUrl);
+    const response = await (this.earlyManifest || fetch(this.manifestUrl));
     if (!response.ok) throw new Error(`${this.manifestUrl}: HTTP ${response.status}`);
     const m = await response.json();
     if (m.format !== 'tempomesh-package' || !/^1\./.test(m.version))
