@@ -3,6 +3,7 @@
 // is window.tempomesh (its .state and .history are what the tests read).
 import { Player } from './player.mjs';
 
+performance.mark('tempomesh:bundle'); // the bundle (three.js and the player) parsed and running
 const params = new URLSearchParams(location.search);
 const manifest = params.get('manifest') || 'manifest.json';
 const player = new Player(document.getElementById('view'), manifest, {

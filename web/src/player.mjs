@@ -30,14 +30,26 @@ export function parseTextureBlock(buffer, frames, what) {
   return { codec, width, height, packets };
 }
 
+/** A performance mark, once per page: where the first frame's time goes (bench/web_playback.mjs). */
+const marked = new Set();
+function mark(name) {
+  if (marked.has(name)) return;
+  marked.add(name);
+  performance.mark(`tempomesh:${name}`);
+}
+
 /**
  * Decodes one group's pictures with a fresh VideoDecoder into `frames`, in order, as each
  * comes out (the first can be shown before the last is decoded); resolves when all are.
+ * `fed()` is called once every picture is with the decoder (it decodes off this thread).
  */
-async function decodePictures(block, codecString, fps, what, frames) {
+async function decodePictures(block, codecString, fps, what, frames, fed) {
   let failure = null;
   const decoder = new VideoDecoder({
-    output: (frame) => frames.push(frame),
+    output: (frame) => {
+      mark('first-picture');
+      frames.push(frame);
+    },
     error: (e) => { failure = e; },
   });
   decoder.configure({ codec: codecString, codedWidth: block.width, codedHeight: block.height });
@@ -45,6 +57,7 @@ async function decodePictures(block, codecString, fps, what, frames) {
   block.packets.forEach((data, i) => {
     decoder.decode(new EncodedVideoChunk({ type: i === 0 ? 'key' : 'delta', timestamp: i * us, data }));
   });
+  fed();
   try {
     await decoder.flush();
   } catch (e) {
@@ -121,17 +134,27 @@ export class Player {
     if (m.format !== 'tempomesh-package' || !/^1\./.test(m.version))
       throw new Error(`${this.manifestUrl}: not a tempomesh package of version 1.x`);
     this.manifest = m;
+    mark('manifest');
     this.fps = m.fps;
     this.groupOf = new Int32Array(m.frames);
     m.groups.forEach((g, i) => this.groupOf.fill(i, g.first_frame, g.first_frame + g.frames));
     if (this.rendition === null) this.rendition = this.pickStart();
+    this.time = 0; // seconds into the sequence
+    // The first groups' fetches first: their decoding (the worker, the VideoDecoder) goes on
+    // while this thread makes the WebGL context and compiles the shaders, which holds it for a
+    // while (hundreds of ms under a software renderer). The first group's pictures are given to
+    // their VideoDecoder before that (their fetch is short on a fast connection; no longer than
+    // 300 ms is waited for).
+    this.prefetch(0);
+    const first = this.entryOf(0);
+    await Promise.race([first ? first.fed : null, new Promise((r) => setTimeout(r, 300))]);
     this.setupScene();
+    this.renderer.compile(this.scene, this.camera);
+    mark('scene');
     this.state.ready = true;
     this.state.rendition = this.rendition;
     this.state.renditionId = m.renditions[this.rendition].id;
-    this.time = 0; // seconds into the sequence
     this.emit();
-    this.prefetch(0);
     this.lastTick = performance.now();
     requestAnimationFrame((t) => this.tick(t));
   }
@@ -199,19 +222,24 @@ export class Player {
     const start = performance.now();
     const pictures = seg.texture ? [] : null;
     const geometry = this.decodeGeometry(new URL(seg.geometry.url, this.manifestUrl).href).then((geo) => {
+      mark('first-geometry');
       entry.value = { geometry: geo, pictures };
       return geo;
     });
+    // `fed` settles once the pictures are with their VideoDecoder, or the fetch failed.
+    let fed;
+    entry.fed = new Promise((resolve) => { fed = resolve; });
     const texture = seg.texture
       ? fetch(new URL(seg.texture.url, this.manifestUrl)).then(async (res) => {
         if (!res.ok) throw new Error(`${seg.texture.url}: HTTP ${res.status}`);
         const buffer = await res.arrayBuffer();
         const block = parseTextureBlock(buffer, m.groups[g].frames, seg.texture.url);
         entry.textureBytes = buffer.byteLength;
-        await decodePictures(block, rendition.texture.webcodecs_codec, m.fps, seg.texture.url, pictures);
+        await decodePictures(block, rendition.texture.webcodecs_codec, m.fps, seg.texture.url, pictures, fed);
         return buffer.byteLength;
       })
       : Promise.resolve(0);
+    texture.finally(fed).catch(() => {});
     entry.promise = Promise.all([geometry, texture]).then(([geo, textureBytes]) => {
       const seconds = (performance.now() - start) / 1000;
       this.measure(geo.bytes + textureBytes, seconds, m.groups[g].duration_s);
@@ -337,6 +365,11 @@ export class Player {
     }
     if (wanted !== this.state.frame) this.show(wanted, entry);
     this.renderer.render(this.scene, this.camera);
+    // On screen once drawn: from the page's navigation start (performance's time origin).
+    if (this.state.firstFrameMs === null) {
+      this.state.firstFrameMs = performance.now();
+      mark('first-frame');
+    }
     if (this.state.playing) {
       const before = wanted;
       this.time = this.step ? (wanted + 1) / this.fps : this.time + dt;
@@ -344,7 +377,12 @@ export class Player {
       if (after - before > 1) this.state.droppedFrames += after - before - 1;
       if (after >= m.frames) {
         if (this.loop) this.time = 0;
-        else { this.time = (m.frames - 1) / this.fps; this.pause(); }
+        else {
+          // The end: the last frame is the next shown, then the clock stops.
+          this.time = (m.frames - 1) / this.fps;
+          this.state.playing = false;
+          this.emit();
+        }
       }
       if (this.groupOf[Math.min(after, m.frames - 1)] !== g) this.prefetch(Math.min(after, m.frames - 1));
     }
@@ -381,8 +419,6 @@ export class Player {
     this.state.frameShown = frame;
     this.state.geometryFrame = group.first_frame + k;
     this.state.textureFrame = textureFrame;
-    // From the page's navigation start (performance's time origin), not the player's.
-    if (this.state.firstFrameMs === null) this.state.firstFrameMs = performance.now();
     this.history.push({ frame, geometryFrame: this.state.geometryFrame, textureFrame, rendition: entry.rendition });
     if (this.history.length > 2000) this.history.shift();
     this.emit();
