@@ -4,12 +4,12 @@
 // Copies what the page needs into a temporary folder, serves it with
 // `tempomesh serve` on a free loopback port, prints the page's result.
 //   node bench/web_decode.mjs STREAM.tmv DRC_FOLDER FRAMES [TEMPOMESH_CLI]
-import { spawn } from 'node:child_process';
 import { cpSync, mkdirSync, mkdtempSync, readdirSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
+import { chromiumPath, startServe } from '../tests/web/serve.mjs';
 
 const root = resolve(dirname(fileURLToPath(import.meta.url)), '..');
 const [stream, drc, frames, cli = join(root, 'build/apps/tempomesh/tempomesh')] = process.argv.slice(2);
@@ -26,20 +26,12 @@ try {
   mkdirSync(join(work, 'drc'));
   for (const f of readdirSync(drc).filter((x) => x.endsWith('.drc'))) cpSync(join(drc, f), join(work, 'drc', f));
   cpSync(stream, join(work, 'stream.tmv'));
-  server = spawn(cli, ['serve', work, '--port', '0', '--no-player', '-q'], { stdio: ['ignore', 'ignore', 'pipe'] });
-  const port = await new Promise((res, rej) => {
-    let text = '';
-    setTimeout(() => rej(new Error(`serve did not start: ${text}`)), 10000);
-    server.stderr.on('data', (d) => {
-      text += d;
-      const m = /http:\/\/127\.0\.0\.1:(\d+)\//.exec(text);
-      if (m) res(Number(m[1]));
-    });
-  });
-  const browser = await chromium.launch({ executablePath: process.env.TEMPOMESH_CHROMIUM || '/usr/bin/chromium',
+  let base;
+  ({ server, base } = await startServe(cli, [work, '--no-player']));
+  const browser = await chromium.launch({ executablePath: chromiumPath,
     headless: true, args: ['--no-sandbox'] });
   const page = await browser.newPage();
-  await page.goto(`http://127.0.0.1:${port}/?stream=stream.tmv&drc=drc/&frames=${frames}`);
+  await page.goto(`${base}?stream=stream.tmv&drc=drc/&frames=${frames}`);
   await page.waitForFunction(() => window.result, null, { timeout: 300000 });
   const r = await page.evaluate(() => window.result);
   console.log(`ours ${r.oursMsPerFrame.toFixed(3)} ms per frame, Draco's WASM ${r.dracoMsPerFrame.toFixed(3)}: ${(r.dracoMsPerFrame / r.oursMsPerFrame).toFixed(1)}x`);

@@ -10,16 +10,16 @@
 // Skips (exit 77, with the reason) when Chromium, the npm packages or the
 // built player are missing.
 //   node player_test.mjs TEMPOMESH_CLI [--update-reference]
-import { spawn, spawnSync } from 'node:child_process';
+import { spawnSync } from 'node:child_process';
 import { existsSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
+import { chromiumArgs, chromiumPath, startServe } from './serve.mjs';
 
 const root = resolve(dirname(fileURLToPath(import.meta.url)), '../..');
 const cli = process.argv[2];
 const update = process.argv.includes('--update-reference');
-const chromiumPath = process.env.TEMPOMESH_CHROMIUM || '/usr/bin/chromium';
 const reference = join(root, 'tests/web/reference/sample_frame37.png');
 const skip = (why) => { console.log(`skipped: ${why}`); process.exit(77); };
 if (!existsSync(chromiumPath)) skip(`no Chromium at ${chromiumPath} (apt-get install chromium)`);
@@ -52,23 +52,13 @@ run(['package', join(work, 's/frames'), '-o', join(work, 'pkg'), '--key-interval
   '--ladder', '1:2.5e-4:256:1500,0.5:7.5e-4:128:250', '-y']);
 const manifest = JSON.parse(readFileSync(join(work, 'pkg/manifest.json'), 'utf8'));
 
-// The server on a free port: the port from its first line.
-server = spawn(cli, ['serve', join(work, 'pkg'), '--port', '0', '--player', join(root, 'web'), '-q'],
-  { stdio: ['ignore', 'ignore', 'pipe'] });
-const port = await new Promise((res, rej) => {
-  let text = '';
-  const timer = setTimeout(() => rej(new Error(`serve did not start: ${text}`)), 10000);
-  server.stderr.on('data', (d) => {
-    text += d;
-    const m = /http:\/\/127\.0\.0\.1:(\d+)\//.exec(text);
-    if (m) { clearTimeout(timer); res(Number(m[1])); }
-  });
-});
-const base = `http://127.0.0.1:${port}/`;
+// The server on a free port.
+let base;
+({ server, base } = await startServe(cli, [join(work, 'pkg'), '--player', join(root, 'web')]));
 
 try {
   browser = await chromium.launch({ executablePath: chromiumPath, headless: true,
-    args: ['--enable-unsafe-swiftshader', '--use-angle=swiftshader', '--no-sandbox'] });
+    args: chromiumArgs });
   const state = (page) => page.evaluate(() => window.tempomesh && window.tempomesh.state);
 
   // 1. Plays 90 frames, geometry and texture in step.
