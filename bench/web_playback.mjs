@@ -108,7 +108,7 @@ try {
     const unequal = history.filter((h) => h.geometryFrame !== h.frame || h.textureFrame !== h.frame).length;
     console.log(`played ${frames} frames at rendition ${play}: ${history.length} shown, ${s.droppedFrames} dropped by the clock, `
       + `${s.stalls} stalls (longest ${s.longestStallMs.toFixed(0)} ms), ${unequal} shown with another geometry or texture frame, `
-      + `${s.errors.length} errors`);
+      + `${s.errors.length} errors${s.stallLog.length ? ` (stalls at frame:ms ${s.stallLog.map((x) => `${x.frame}:${x.ms}`).join(' ')})` : ''}`);
     await browser.close();
   }
 } finally {

@@ -87,30 +87,41 @@ try {
     await page.goto(`${base}?autoplay=0&rendition=0`);
     await page.waitForFunction(() => window.tempomesh && window.tempomesh.state.frameShown === 0, null,
       { timeout: 30000 });
-    const target = manifest.groups[2].first_frame + 7; // frame 37: group 2 starts at 30
-    const ms = await page.evaluate(async (frame) => {
-      const t0 = performance.now();
-      window.tempomesh.seek(frame);
-      while (window.tempomesh.state.frameShown !== window.tempomesh.manifest.groups[window.tempomesh.groupOf[frame]].first_frame)
-        await new Promise((r) => requestAnimationFrame(r));
-      return performance.now() - t0;
-    }, target);
-    const first = manifest.groups[2].first_frame;
-    check(ms <= 1000, `a seek to frame ${target} shows its group's first frame (${first}) in ${ms.toFixed(0)} ms (<= 1000)`);
-    // The known frame, exactly: step to it (paused, step mode one frame at a time).
-    await page.evaluate(async (frame) => {
+    // Seeks to `frame` and waits (at most 10 s) for its group's first frame: the time it took.
+    const seekTo = (frame) => page.evaluate(async (f) => {
       const p = window.tempomesh;
+      const t0 = performance.now();
+      p.seek(f);
+      const first = p.manifest.groups[p.groupOf[f]].first_frame;
+      while (p.state.frameShown !== first && performance.now() - t0 < 10000)
+        await new Promise((r) => requestAnimationFrame(r));
+      return p.state.frameShown === first ? performance.now() - t0 : Infinity;
+    }, frame);
+    // A group outside the three fetched ahead at the start (groups 0-2).
+    const far = manifest.groups[4].first_frame + 7;
+    const ms = await seekTo(far);
+    check(ms <= 1000, `a seek to frame ${far} shows its group's first frame (${manifest.groups[4].first_frame}) in ${ms.toFixed(0)} ms (<= 1000)`);
+    // The known frame, exactly: seek to its group, then step to it (step mode, one frame at a time).
+    const target = manifest.groups[2].first_frame + 7; // frame 37: group 2 starts at 30
+    check(await seekTo(target) <= 1000, `back to group 2 by a seek`);
+    const reached = await page.evaluate(async (frame) => {
+      const p = window.tempomesh;
+      const t0 = performance.now();
       p.step = true;
       p.play();
-      while (p.state.frameShown < frame) await new Promise((r) => requestAnimationFrame(r));
+      while (p.state.frameShown < frame && performance.now() - t0 < 10000) await new Promise((r) => requestAnimationFrame(r));
       p.pause();
+      return p.state.frameShown;
     }, target);
+    check(reached === target, `stepped to frame ${target} (${reached})`);
     const s = await state(page);
     check(s.frameShown === target && s.textureFrame === target, `paused on frame ${target} (${s.frameShown})`);
     const shot = await page.locator('#view canvas').screenshot();
-    if (update || !existsSync(reference)) {
+    if (update) {
       writeFileSync(reference, shot);
       console.log(`reference written: ${reference}`);
+    } else if (!existsSync(reference)) {
+      check(false, `the reference ${reference} exists (write it with --update-reference)`);
     } else {
       const a = PNG.sync.read(shot);
       const b = PNG.sync.read(readFileSync(reference));

@@ -8,7 +8,10 @@ export async function startServe(cli, args, timeoutMs = 10000) {
   const server = spawn(cli, ['serve', ...args, '--port', '0', '-q'], { stdio: ['ignore', 'ignore', 'pipe'] });
   const port = await new Promise((resolve, reject) => {
     let text = '';
-    const timer = setTimeout(() => reject(new Error(`serve did not start: ${text}`)), timeoutMs);
+    const timer = setTimeout(() => {
+      server.kill('SIGTERM');
+      reject(new Error(`serve did not start: ${text}`));
+    }, timeoutMs);
     server.on('exit', (code) => { clearTimeout(timer); reject(new Error(`serve exited (${code}): ${text}`)); });
     server.stderr.on('data', (d) => {
       text += d;

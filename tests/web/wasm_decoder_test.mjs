@@ -47,7 +47,8 @@ const fail = (what) => {
 for (const streamPath of streams) {
   const bytes = readFileSync(streamPath);
   run(gridDump, [streamPath, join(work, 'grid.bin')]);
-  const native = new Int32Array(readFileSync(join(work, 'grid.bin')).buffer.slice(0));
+  const file = readFileSync(join(work, 'grid.bin')); // may be a view into a larger pooled buffer
+  const native = new Int32Array(file.buffer.slice(file.byteOffset, file.byteOffset + file.length));
   const d = new StreamDecoder(module, new Uint8Array(bytes));
   let offset = 0;
   let frames = 0;

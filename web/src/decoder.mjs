@@ -6,6 +6,7 @@ export class StreamDecoder {
   constructor(module, bytes) {
     this.m = module;
     const p = module._malloc(bytes.length);
+    if (!p) throw new Error(`no memory for a stream of ${bytes.length} bytes`);
     module.HEAPU8.set(bytes, p);
     this.handle = module._tm_open(p, bytes.length);
     module._free(p);
@@ -20,6 +21,7 @@ export class StreamDecoder {
 
   _doubles(n, fill) {
     const q = this.m._malloc(8 * n);
+    if (!q) throw new Error('out of memory');
     fill(q);
     const out = Array.from(this.m.HEAPF64.subarray(q / 8, q / 8 + n));
     this.m._free(q);
@@ -28,6 +30,7 @@ export class StreamDecoder {
 
   _u32(n, fill) {
     const q = this.m._malloc(4 * n);
+    if (!q) throw new Error('out of memory');
     const rc = fill(q);
     const out = Array.from(this.m.HEAPU32.subarray(q / 4, q / 4 + n));
     this.m._free(q);

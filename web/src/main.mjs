@@ -25,6 +25,7 @@ document.addEventListener('keydown', (e) => {
   if (e.code === 'Space') { e.preventDefault(); play.onclick(); }
 });
 seek.oninput = () => player.seek(Number(seek.value));
+$('loop').checked = player.loop;
 $('loop').onchange = (e) => { player.loop = e.target.checked; };
 rendition.onchange = () => player.setRendition(rendition.value);
 

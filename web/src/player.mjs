@@ -39,23 +39,31 @@ function mark(name) {
 }
 
 /**
- * Decodes one group's pictures with a fresh VideoDecoder into `frames`, in order, as each
- * comes out (the first can be shown before the last is decoded); resolves when all are.
- * `fed()` is called once every picture is with the decoder (it decodes off this thread).
+ * Decodes one group's pictures with a fresh VideoDecoder into `entry.pictures`, in the order
+ * they come out, as each comes out (the first can be shown before the last is decoded);
+ * resolves when all are. Each picture's timestamp is its frame's in the sequence (`first`
+ * on), so the player tells which frame a picture is from the picture itself. `fed()` is
+ * called once every picture is with the decoder (it decodes off this thread). A group
+ * released meanwhile (`entry.released`: its decoder closed) closes what still comes out and
+ * resolves quietly.
  */
-async function decodePictures(block, codecString, fps, what, frames, fed) {
+async function decodePictures(block, codecString, fps, first, what, entry, fed) {
   let failure = null;
+  let count = 0;
   const decoder = new VideoDecoder({
     output: (frame) => {
       mark('first-picture');
-      frames.push(frame);
+      count += 1;
+      if (entry.released || failure) frame.close();
+      else entry.pictures.push(frame);
     },
-    error: (e) => { failure = e; },
+    error: (e) => { failure = failure || e; },
   });
+  entry.videoDecoder = decoder;
   decoder.configure({ codec: codecString, codedWidth: block.width, codedHeight: block.height });
-  const us = Math.round(1e6 / fps);
   block.packets.forEach((data, i) => {
-    decoder.decode(new EncodedVideoChunk({ type: i === 0 ? 'key' : 'delta', timestamp: i * us, data }));
+    const timestamp = Math.round(((first + i) * 1e6) / fps);
+    decoder.decode(new EncodedVideoChunk({ type: i === 0 ? 'key' : 'delta', timestamp, data }));
   });
   fed();
   try {
@@ -64,11 +72,27 @@ async function decodePictures(block, codecString, fps, what, frames, fed) {
     failure = failure || e;
   }
   if (decoder.state !== 'closed') decoder.close();
-  if (failure || frames.length !== block.packets.length) {
-    frames.forEach((f) => f.close());
-    throw new Error(`${what}: ${failure ? failure.message : `${frames.length} of ${block.packets.length} pictures`}`);
-  }
-  return frames;
+  if (entry.released) return;
+  if (failure || count !== block.packets.length)
+    throw new Error(`${what}: ${failure ? failure.message : `${count} of ${block.packets.length} pictures`}`);
+}
+
+/** The download of a response: [start, end] in ms (the network's own times where the page has them). */
+function downloadTimes(url, start, end) {
+  const timing = performance.getEntriesByName(url, 'resource');
+  const t = timing.length ? timing[timing.length - 1] : null;
+  // Keep the page's timing buffer from filling (250 entries by default: new ones would be lost).
+  if (performance.getEntriesByType('resource').length > 200) performance.clearResourceTimings();
+  return t && t.responseEnd > 0 ? [t.startTime, t.responseEnd] : [start, end];
+}
+
+async function fetchBytes(url, signal) {
+  const start = performance.now();
+  const response = await fetch(url, { signal });
+  if (!response.ok) throw new Error(`${url}: HTTP ${response.status}`);
+  const buffer = await response.arrayBuffer();
+  const [t0, t1] = downloadTimes(url, start, performance.now());
+  return { buffer, start: t0, end: t1 };
 }
 
 export class Player {
@@ -105,13 +129,16 @@ export class Player {
       if (e.data.ok) p.resolve(e.data.group);
       else p.reject(new Error(e.data.error));
     };
-    this.groups = new Map(); // "r:g" -> {promise, value, error, rendition, group}
+    this.groups = new Map(); // group -> {promise, value, error, rendition, group, pictures}
+    // Groups are downloaded one after the other (each group's two files together), so that a
+    // group's download time measures the connection alone; decoding overlaps the next download.
+    this.downloads = Promise.resolve();
     this.listeners = new Set();
     this.throughput = null; // bits per second, smoothed
     this.state = {
       ready: false, playing: false, buffering: true, frame: -1, frameShown: -1, geometryFrame: -1,
       textureFrame: -1, rendition: null, renditionId: null, droppedFrames: 0, stalls: 0, stallMs: 0,
-      longestStallMs: 0, switches: 0, errors: [], firstFrameMs: null, throughputBps: null,
+      longestStallMs: 0, stallLog: [], switches: 0, errors: [], firstFrameMs: null, throughputBps: null,
     };
     this.history = []; // the last shown frames: {frame, geometryFrame, textureFrame, rendition}
     this.startedAt = performance.now();
@@ -140,6 +167,9 @@ export class Player {
     m.groups.forEach((g, i) => this.groupOf.fill(i, g.first_frame, g.first_frame + g.frames));
     if (this.rendition === null) this.rendition = this.pickStart();
     this.time = 0; // seconds into the sequence
+    // At the start and after a seek the clock waits on the first frame until its group is all
+    // decoded (pictures come out over a while; the clock would run ahead of them).
+    this.holding = true;
     // The first groups' fetches first: their decoding (the worker, the VideoDecoder) goes on
     // while this thread makes the WebGL context and compiles the shaders, which holds it for a
     // while (hundreds of ms under a software renderer). The first group's pictures are given to
@@ -199,62 +229,82 @@ export class Player {
     });
   }
 
-  decodeGeometry(url) {
+  /** Decodes a geometry segment's bytes in the worker (the buffer is handed over). */
+  decodeGeometry(buffer) {
     return new Promise((resolve, reject) => {
       const id = this.nextId;
       this.nextId += 1;
       this.pending.set(id, { resolve, reject });
-      this.worker.postMessage({ id, url });
+      this.worker.postMessage({ id, bytes: buffer }, [buffer]);
     });
   }
 
-  /** Group g of rendition r: geometry and pictures, fetched and decoded once. */
-  fetchGroup(r, g) {
-    const key = `${r}:${g}`;
-    if (this.groups.has(key)) return this.groups.get(key);
+  /**
+   * Group g: geometry and pictures, downloaded once, at the rendition chosen when its turn
+   * to download comes (the throughput measured on the groups before it).
+   */
+  fetchGroup(g) {
+    if (this.groups.has(g)) return this.groups.get(g);
     const m = this.manifest;
-    const rendition = m.renditions[r];
-    const seg = rendition.segments[g];
-    const what = `rendition ${rendition.id}, group ${g}`;
-    // `value` is there once the geometry is decoded; its `pictures` fill as they are decoded
-    // (a frame is shown once its picture is there too).
-    const entry = { rendition: r, group: g, value: null, error: null };
-    const start = performance.now();
-    const pictures = seg.texture ? [] : null;
-    const geometry = this.decodeGeometry(new URL(seg.geometry.url, this.manifestUrl).href).then((geo) => {
-      mark('first-geometry');
-      entry.value = { geometry: geo, pictures };
-      return geo;
-    });
-    // `fed` settles once the pictures are with their VideoDecoder, or the fetch failed.
+    const group = m.groups[g];
+    const url = (u) => new URL(u, this.manifestUrl).href;
+    // `value` is there once the geometry is decoded; `pictures` fill as they are decoded (a
+    // frame is shown once its picture is there too).
+    const entry = { rendition: null, group: g, value: null, error: null, pictures: null,
+      abort: new AbortController() };
+    // `fed` settles once the pictures are with their VideoDecoder, or the download failed.
     let fed;
     entry.fed = new Promise((resolve) => { fed = resolve; });
-    const texture = seg.texture
-      ? fetch(new URL(seg.texture.url, this.manifestUrl)).then(async (res) => {
-        if (!res.ok) throw new Error(`${seg.texture.url}: HTTP ${res.status}`);
-        const buffer = await res.arrayBuffer();
-        const block = parseTextureBlock(buffer, m.groups[g].frames, seg.texture.url);
-        entry.textureBytes = buffer.byteLength;
-        await decodePictures(block, rendition.texture.webcodecs_codec, m.fps, seg.texture.url, pictures, fed);
-        return buffer.byteLength;
-      })
-      : Promise.resolve(0);
-    texture.finally(fed).catch(() => {});
-    entry.promise = Promise.all([geometry, texture]).then(([geo, textureBytes]) => {
-      const seconds = (performance.now() - start) / 1000;
-      this.measure(geo.bytes + textureBytes, seconds, m.groups[g].duration_s);
-      return entry.value;
-    }, (e) => {
-      entry.error = e;
-      this.error(`${what}: ${e.message}`);
-      throw e;
+    let what = `group ${g}`;
+    const download = this.downloads.then(() => {
+      if (entry.released) return null;
+      entry.rendition = this.rendition;
+      const seg = m.renditions[entry.rendition].segments[g];
+      what = `rendition ${m.renditions[entry.rendition].id}, group ${g}`;
+      entry.pictures = seg.texture ? [] : null;
+      return Promise.all([fetchBytes(url(seg.geometry.url), entry.abort.signal),
+        seg.texture ? fetchBytes(url(seg.texture.url), entry.abort.signal) : null]);
     });
+    this.downloads = download.catch(() => {});
+    entry.promise = download.then(async (files) => {
+      if (!files) return null; // released before its turn
+      const rendition = m.renditions[entry.rendition];
+      const seg = rendition.segments[g];
+      const [geometryFile, textureFile] = files;
+      const bytes = geometryFile.buffer.byteLength + (textureFile ? textureFile.buffer.byteLength : 0);
+      const seconds = (Math.max(geometryFile.end, textureFile ? textureFile.end : 0)
+        - Math.min(geometryFile.start, textureFile ? textureFile.start : Infinity)) / 1000;
+      this.measure(bytes, seconds, group.duration_s);
+      const geometry = this.decodeGeometry(geometryFile.buffer).then((geo) => {
+        if (geo.frames !== group.frames) throw new Error(`${seg.geometry.url}: ${geo.frames} frames, the manifest says ${group.frames}`);
+        mark('first-geometry');
+        entry.value = { geometry: geo, pictures: entry.pictures };
+      });
+      if (textureFile) {
+        const block = parseTextureBlock(textureFile.buffer, group.frames, seg.texture.url);
+        await Promise.all([geometry,
+          decodePictures(block, rendition.texture.webcodecs_codec, m.fps, group.first_frame, seg.texture.url, entry, fed)]);
+      } else {
+        await geometry;
+      }
+      entry.complete = true;
+      return entry.value;
+    }).catch((e) => {
+      entry.error = e;
+      if (entry.pictures) for (const f of entry.pictures.splice(0)) f.close();
+      if (!entry.released) this.error(`${what}: ${e.message}`);
+      throw e;
+    }).finally(fed);
     entry.promise.catch(() => {});
-    this.groups.set(key, entry);
+    this.groups.set(g, entry);
     return entry;
   }
 
-  /** Throughput from one group's download; the rendition for the groups after it. */
+  /**
+   * Throughput from one group's download (`bytes` in `seconds`); the rendition for the groups
+   * after it: down a step when the group downloaded slower than it plays, up while a finer
+   * rendition's peak fits in the smoothed throughput with headroom.
+   */
   measure(bytes, seconds, duration) {
     const bps = (8 * bytes) / Math.max(seconds, 1e-3);
     this.throughput = this.throughput === null ? bps : 0.6 * this.throughput + 0.4 * bps;
@@ -263,9 +313,8 @@ export class Player {
     const rs = this.manifest.renditions;
     let next = this.rendition;
     if (seconds > duration && next < rs.length - 1) {
-      next += 1; // slower than it plays: down a step
+      next += 1;
     } else {
-      // Up while the finer rendition's peak fits in the throughput with headroom.
       while (next > 0 && rs[next - 1].bandwidth_bps * 1.3 < this.throughput) next -= 1;
     }
     if (next !== this.rendition) {
@@ -274,38 +323,48 @@ export class Player {
     }
   }
 
-  /** Fetches the groups from the one holding `frame` to `ahead` groups on. */
-  prefetch(frame) {
-    const m = this.manifest;
-    const g0 = this.groupOf[Math.min(frame, m.frames - 1)];
-    for (let k = 0; k < this.ahead; k += 1) {
-      let g = g0 + k;
-      if (g >= m.groups.length) {
-        if (!this.loop) break;
-        g -= m.groups.length;
-      }
-      // A group already fetched at another rendition is kept; new ones at the current choice.
-      if (![...this.groups.values()].some((e) => e.group === g)) this.fetchGroup(this.rendition, g);
+  /** The groups from the one holding group g0 to `ahead` groups on (round the end when looping). */
+  windowFrom(g0) {
+    const n = this.manifest.groups.length;
+    const out = [];
+    for (let k = 0; k < Math.min(this.ahead, n); k += 1) {
+      if (g0 + k >= n && !this.loop) break;
+      out.push((g0 + k) % n);
     }
-    // Drop the groups behind (their pictures hold memory).
-    for (const [key, e] of this.groups) {
-      const behind = (e.group < g0 && !(this.loop && g0 + this.ahead > m.groups.length && e.group < (g0 + this.ahead) % m.groups.length));
-      if (behind) this.release(key, e);
-    }
+    return out;
   }
 
-  release(key, e) {
-    if (e.value && e.value.pictures) e.value.pictures.forEach((f) => f.close());
-    this.groups.delete(key);
+  /** Fetches the groups of the window from the one holding `frame`; drops every other group. */
+  prefetch(frame) {
+    const m = this.manifest;
+    const wanted = this.windowFrom(this.groupOf[Math.min(frame, m.frames - 1)]);
+    // A group already fetched (at whichever rendition) is kept.
+    for (const g of wanted) this.fetchGroup(g);
+    for (const e of [...this.groups.values()]) if (!wanted.includes(e.group)) this.release(e);
+  }
+
+  /** Drops a group: its decoder stopped, its pictures (they hold memory) closed. */
+  release(e) {
+    e.released = true;
+    e.abort.abort(); // a download still going (the next group's waits for it)
+    if (e.videoDecoder && e.videoDecoder.state !== 'closed') e.videoDecoder.close();
+    if (e.pictures) for (const f of e.pictures.splice(0)) f.close();
+    this.groups.delete(e.group);
   }
 
   /** The ready entry holding group g, at whichever rendition it was fetched. */
   entryOf(g) {
-    for (const e of this.groups.values()) if (e.group === g) return e;
-    return null;
+    return this.groups.get(g) ?? null;
   }
 
-  play() { this.state.playing = true; this.lastTick = performance.now(); this.emit(); }
+  play() {
+    // At the end (loop off): from the start again.
+    if (this.atEnd) this.seek(0);
+    this.atEnd = false;
+    this.state.playing = true;
+    this.lastTick = performance.now();
+    this.emit();
+  }
   pause() {
     this.state.playing = false;
     // Stay on the frame on screen (the clock may already have moved past it).
@@ -319,6 +378,9 @@ export class Player {
     const g = this.groupOf[Math.max(0, Math.min(frame, m.frames - 1))];
     this.time = m.groups[g].start_s;
     this.state.frame = -1;
+    this.atEnd = false;
+    this.seeking = true; // the wait for the group sought is not a stall
+    this.holding = true;
     this.prefetch(m.groups[g].first_frame);
     this.emit();
   }
@@ -338,10 +400,16 @@ export class Player {
     const entry = this.entryOf(g);
     if (!entry) this.prefetch(wanted);
     if (entry && entry.error) {
-      // A group that cannot be played: skip it, keep going.
-      const next = g + 1 < m.groups.length ? m.groups[g + 1].start_s : 0;
-      this.groups.delete(`${entry.rendition}:${entry.group}`);
-      this.time = next;
+      // A group that cannot be played: skipped, playback goes on with the next one (a last
+      // group that fails without loop is the end).
+      if (g + 1 < m.groups.length || this.loop) {
+        this.release(entry);
+        this.time = g + 1 < m.groups.length ? m.groups[g + 1].start_s : 0;
+      } else if (this.state.playing) {
+        this.state.playing = false;
+        this.atEnd = true;
+        this.emit();
+      }
       return;
     }
     const k = entry && entry.value ? wanted - m.groups[g].first_frame : -1;
@@ -349,20 +417,25 @@ export class Player {
     if (!entry || !entry.value || pictureMissing) {
       if (!this.state.buffering) {
         this.state.buffering = true;
-        this.state.stalls += this.state.frameShown >= 0 ? 1 : 0;
-        this.stallStart = now;
+        // A stall: playing, after a first frame, not waiting for a group sought.
+        this.stallStart = this.state.playing && this.state.frameShown >= 0 && !this.seeking ? now : null;
+        if (this.stallStart !== null) this.state.stalls += 1;
       }
       this.emit();
       return;
     }
     if (this.state.buffering) {
       this.state.buffering = false;
-      if (this.stallStart !== undefined && this.state.frameShown >= 0) {
+      if (this.stallStart !== null && this.stallStart !== undefined) {
         const ms = now - this.stallStart;
         this.state.stallMs += ms;
         this.state.longestStallMs = Math.max(this.state.longestStallMs, ms);
+        this.state.stallLog.push({ frame: wanted, ms: Math.round(ms) });
+        if (this.state.stallLog.length > 50) this.state.stallLog.shift();
       }
+      this.stallStart = null;
     }
+    this.seeking = false;
     if (wanted !== this.state.frame) this.show(wanted, entry);
     this.renderer.render(this.scene, this.camera);
     // On screen once drawn: from the page's navigation start (performance's time origin).
@@ -370,18 +443,22 @@ export class Player {
       this.state.firstFrameMs = performance.now();
       mark('first-frame');
     }
-    if (this.state.playing) {
+    if (this.holding && entry.complete) this.holding = false;
+    if (this.state.playing && !this.holding) {
       const before = wanted;
       this.time = this.step ? (wanted + 1) / this.fps : this.time + dt;
       const after = Math.floor(this.time * this.fps + 1e-6);
-      if (after - before > 1) this.state.droppedFrames += after - before - 1;
+      // Frames the clock passed over unshown (none past the end).
+      const passed = Math.min(after, m.frames) - before - 1;
+      if (passed > 0) this.state.droppedFrames += passed;
       if (after >= m.frames) {
         if (this.loop) this.time = 0;
-        else {
-          // The end: the last frame is the next shown, then the clock stops.
-          this.time = (m.frames - 1) / this.fps;
-          this.state.playing = false;
+        else if (before === m.frames - 1) {
+          this.state.playing = false; // the last frame was shown: the end
+          this.atEnd = true;
           this.emit();
+        } else {
+          this.time = (m.frames - 1) / this.fps; // the last frame is the next shown
         }
       }
       if (this.groupOf[Math.min(after, m.frames - 1)] !== g) this.prefetch(Math.min(after, m.frames - 1));
@@ -410,10 +487,13 @@ export class Player {
     const position = this.mesh.geometry.getAttribute('position');
     position.array.set(geo.positions.subarray(k * n, (k + 1) * n));
     position.needsUpdate = true;
+    // The texture frame is the picture's own (its timestamp), so a picture out of step with
+    // the positions shows.
     let textureFrame = -1;
     if (entry.value.pictures) {
-      this.texture.setFrame(entry.value.pictures[k]);
-      textureFrame = group.first_frame + k;
+      const picture = entry.value.pictures[k];
+      this.texture.setFrame(picture);
+      textureFrame = Math.round((picture.timestamp * this.fps) / 1e6);
     }
     this.state.frame = frame;
     this.state.frameShown = frame;

@@ -1,8 +1,9 @@
-// The player's geometry worker: fetches a group's geometry segment (a complete
-// .tmv stream of one segment, docs/STREAMING.md), decodes it with the
-// WebAssembly decoder (web/wasm) and posts the group's buffers back as
-// transferables, so that decoding never blocks the page's frames.
-//   in:  {id, url}                      fetch and decode
+// The player's geometry worker: decodes a group's geometry segment (a complete
+// .tmv stream of one segment, docs/STREAMING.md) with the WebAssembly decoder
+// (web/wasm) and posts the group's buffers back as transferables, so that
+// decoding never blocks the page's frames. The page downloads the segment (it
+// times the downloads) and hands its bytes over.
+//   in:  {id, bytes}                    an ArrayBuffer, transferred
 //   out: {id, ok: true, group} | {id, ok: false, error}
 import createTempomeshDecoder from './tempomesh_decoder.mjs';
 import { StreamDecoder } from './decoder.mjs';
@@ -10,18 +11,13 @@ import { StreamDecoder } from './decoder.mjs';
 const ready = createTempomeshDecoder();
 
 self.onmessage = async (event) => {
-  const { id, url } = event.data;
+  const { id, bytes } = event.data;
   try {
-    const t0 = performance.now();
-    const response = await fetch(url);
-    if (!response.ok) throw new Error(`${url}: HTTP ${response.status}`);
-    const bytes = new Uint8Array(await response.arrayBuffer());
-    const t1 = performance.now();
     const module = await ready;
-    const decoder = new StreamDecoder(module, bytes);
+    const t0 = performance.now();
+    const decoder = new StreamDecoder(module, new Uint8Array(bytes));
     try {
       const g = decoder.decodeSegment(0);
-      const t2 = performance.now();
       const group = {
         frames: g.frames,
         renderVertices: g.renderVertices,
@@ -29,15 +25,14 @@ self.onmessage = async (event) => {
         positions: g.positions,
         uvs: g.uvs,
         indices: g.indices,
-        bytes: bytes.length,
-        fetchMs: t1 - t0,
-        decodeMs: t2 - t1,
+        bytes: bytes.byteLength,
+        decodeMs: performance.now() - t0,
       };
       self.postMessage({ id, ok: true, group }, [g.positions.buffer, g.uvs.buffer, g.indices.buffer]);
     } finally {
       decoder.close();
     }
   } catch (e) {
-    self.postMessage({ id, ok: false, error: `${url}: ${e.message || e}` });
+    self.postMessage({ id, ok: false, error: `${e.message || e}` });
   }
 };
