@@ -448,8 +448,9 @@ export class Player {
       const before = wanted;
       this.time = this.step ? (wanted + 1) / this.fps : this.time + dt;
       const after = Math.floor(this.time * this.fps + 1e-6);
-      // Frames the clock passed over unshown (none past the end).
-      const passed = Math.min(after, m.frames) - before - 1;
+      // Frames the clock passed over unshown (none past the end; without loop the last
+      // frame is shown next).
+      const passed = Math.min(after, this.loop ? m.frames : m.frames - 1) - before - 1;
       if (passed > 0) this.state.droppedFrames += passed;
       if (after >= m.frames) {
         if (this.loop) this.time = 0;
