@@ -3,17 +3,11 @@
 // bench/decode_speed.cpp.
 //   node bench/wasm_speed.mjs STREAM.tmv [REPEATS]
 import { readFileSync } from 'node:fs';
-import { createRequire } from 'node:module';
-import { dirname, join, resolve } from 'node:path';
-import { fileURLToPath, pathToFileURL } from 'node:url';
 import { StreamDecoder } from '../web/src/decoder.mjs';
+import { loadDecoder, modulePath } from '../tests/web/node_decoder.mjs';
 
-const root = resolve(dirname(fileURLToPath(import.meta.url)), '..');
-const modulePath = join(root, 'web/dist/tempomesh_decoder.mjs');
-globalThis.require = createRequire(import.meta.url);
-globalThis.__dirname = dirname(modulePath);
-const create = (await import(pathToFileURL(modulePath).href)).default;
-const m = await create({ wasmBinary: readFileSync(modulePath.replace(/\.mjs$/, '.wasm')) });
+const m = await loadDecoder();
+if (!m) throw new Error(`${modulePath}: not built (scripts/build_web.sh)`);
 const bytes = new Uint8Array(readFileSync(process.argv[2]));
 const repeats = Number(process.argv[3] || 5);
 const d = new StreamDecoder(m, bytes);

@@ -1,7 +1,7 @@
 // Writes what the native decoder decodes from a stream, for the WebAssembly
 // decoder's test (tests/web/wasm_decoder_test.mjs) to compare bit for bit:
 // per segment and frame, every vertex's grid position (3 x int32, little
-// endian), then per segment the render buffers' sizes. Not a test itself.
+// endian). Not a test itself.
 //   grid_dump STREAM.tmv OUT.bin
 #include "tempomesh/codec/stream.h"
 

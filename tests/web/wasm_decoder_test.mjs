@@ -7,25 +7,20 @@
 // Skips (exit 77) when the module is not built (scripts/build_web.sh).
 //   node wasm_decoder_test.mjs TEMPOMESH_CLI GRID_DUMP
 import { spawnSync } from 'node:child_process';
-import { existsSync, mkdtempSync, readFileSync, rmSync } from 'node:fs';
-import { createRequire } from 'node:module';
+import { mkdtempSync, readFileSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { dirname, join, resolve } from 'node:path';
-import { fileURLToPath, pathToFileURL } from 'node:url';
+import { fileURLToPath } from 'node:url';
 import { StreamDecoder } from '../../web/src/decoder.mjs';
+import { loadDecoder } from './node_decoder.mjs';
 
 const root = resolve(dirname(fileURLToPath(import.meta.url)), '../..');
 const [cli, gridDump] = process.argv.slice(2);
-const modulePath = join(root, 'web/dist/tempomesh_decoder.mjs');
-if (!existsSync(modulePath)) {
+const module = await loadDecoder();
+if (!module) {
   console.log('skipped: the WebAssembly decoder is not built (scripts/build_web.sh)');
   process.exit(77);
 }
-// emscripten 3.1.6's ES module reaches for CommonJS's require and __dirname under Node.
-globalThis.require = createRequire(import.meta.url);
-globalThis.__dirname = dirname(modulePath);
-const create = (await import(pathToFileURL(modulePath).href)).default;
-const module = await create({ wasmBinary: readFileSync(modulePath.replace(/\.mjs$/, '.wasm')) });
 
 const work = mkdtempSync(join(tmpdir(), 'tempomesh-wasm-'));
 process.on('exit', () => rmSync(work, { recursive: true, force: true }));

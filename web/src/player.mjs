@@ -141,7 +141,6 @@ export class Player {
       longestStallMs: 0, stallLog: [], switches: 0, errors: [], firstFrameMs: null, throughputBps: null,
     };
     this.history = []; // the last shown frames: {frame, geometryFrame, textureFrame, rendition}
-    this.startedAt = performance.now();
   }
 
   on(f) { this.listeners.add(f); }

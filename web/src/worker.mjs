@@ -14,7 +14,6 @@ self.onmessage = async (event) => {
   const { id, bytes } = event.data;
   try {
     const module = await ready;
-    const t0 = performance.now();
     const decoder = new StreamDecoder(module, new Uint8Array(bytes));
     try {
       const g = decoder.decodeSegment(0);
@@ -25,8 +24,6 @@ self.onmessage = async (event) => {
         positions: g.positions,
         uvs: g.uvs,
         indices: g.indices,
-        bytes: bytes.byteLength,
-        decodeMs: performance.now() - t0,
       };
       self.postMessage({ id, ok: true, group }, [g.positions.buffer, g.uvs.buffer, g.indices.buffer]);
     } finally {

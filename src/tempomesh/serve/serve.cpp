@@ -224,23 +224,26 @@ struct PackageServer::Impl {
   std::atomic<bool> running{false}, stop_requested{false};
 };
 
+namespace {
+
+/// A folder to serve: its canonical path into `canonical` and an open descriptor (the base
+/// of open_beneath). Throws IoError naming `path`.
+int open_folder(const std::filesystem::path& path, std::filesystem::path& canonical) {
+  std::error_code ec;
+  canonical = std::filesystem::canonical(path, ec);
+  if (ec || !std::filesystem::is_directory(canonical))
+    throw IoError(fmt::format("{}: not a folder to serve", path.string()));
+  const int fd = ::open(canonical.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) throw IoError(fmt::format("{}: cannot open ({})", path.string(), std::strerror(errno)));
+  return fd;
+}
+
+}  // namespace
+
 PackageServer::PackageServer(const std::filesystem::path& root, const ServeOptions& options)
     : impl_(std::make_unique<Impl>()) {
-  std::error_code ec;
-  impl_->root = std::filesystem::canonical(root, ec);
-  if (ec || !std::filesystem::is_directory(impl_->root))
-    throw IoError(fmt::format("{}: not a folder to serve", root.string()));
-  impl_->root_fd = ::open(impl_->root.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (impl_->root_fd < 0)
-    throw IoError(fmt::format("{}: cannot open ({})", root.string(), std::strerror(errno)));
-  if (!options.fallback.empty()) {
-    impl_->fallback = std::filesystem::canonical(options.fallback, ec);
-    if (ec || !std::filesystem::is_directory(impl_->fallback))
-      throw IoError(fmt::format("{}: not a folder to serve", options.fallback.string()));
-    impl_->fallback_fd = ::open(impl_->fallback.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-    if (impl_->fallback_fd < 0)
-      throw IoError(fmt::format("{}: cannot open ({})", options.fallback.string(), std::strerror(errno)));
-  }
+  impl_->root_fd = open_folder(root, impl_->root);
+  if (!options.fallback.empty()) impl_->fallback_fd = open_folder(options.fallback, impl_->fallback);
   impl_->options = options;
   Impl& s = *impl_;
   const std::size_t threads = std::clamp<std::size_t>(options.threads, 1, 256);
