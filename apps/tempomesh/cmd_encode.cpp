@@ -93,6 +93,12 @@ void run_encode(EncodeArgs& args) {
         {"output", args.output},
         {"frames", report.frames.size()},
         {"key_frames", report.key_frames},
+        {"key_rules",
+         [&] {
+           std::vector<KeyRule> rules;
+           for (const FrameReport& f : report.frames) rules.push_back(f.rule);
+           return key_rule_totals(rules);
+         }()},
         {"tolerance", report.tolerance},
         {"grid_step", report.step},
         {"units", report.units},

@@ -58,6 +58,7 @@ void run_track(TrackArgs& args) {
   ProgressBar bar("track", seq.size());
   nlohmann::json frames = nlohmann::json::array();
   std::size_t keys = 0;
+  std::vector<KeyRule> rules;  // per frame
   double deform_seconds = 0.0, error_sum = 0.0;
   std::size_t deformed = 0;
   for (std::size_t i = 0; i < seq.size(); ++i) {
@@ -95,6 +96,7 @@ void run_track(TrackArgs& args) {
     }
     for (const FileContent& f : format_mesh(folder / name, t.mesh)) outputs.write(f.path, f.bytes);
     keys += t.key;
+    rules.push_back(t.rule);
     if (!t.key) {
       deform_seconds += t.seconds;
       error_sum += t.error;
@@ -114,6 +116,7 @@ void run_track(TrackArgs& args) {
                       {"error_max", t.error_max},
                       {"error_outliers", t.error_outliers},
                       {"uncovered", t.uncovered},
+                      {"uncovered_patch", t.uncovered_patch},
                       {"iterations", t.deform.iterations},
                       {"converged", t.deform.converged},
                       {"pairs", t.deform.pairs},
@@ -132,6 +135,7 @@ void run_track(TrackArgs& args) {
         {"output", args.output},
         {"frames", seq.size()},
         {"key_frames", keys},
+        {"key_rules", key_rule_totals(rules)},
         {"mean_error_deformed", deformed ? error_sum / static_cast<double>(deformed) : 0.0},
         {"deform_seconds_per_frame", deformed ? deform_seconds / static_cast<double>(deformed) : 0.0},
         {"seconds", seconds},

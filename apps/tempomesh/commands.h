@@ -30,6 +30,9 @@ void add_track_options(CLI::App* cmd, TrackOptions& options);
 /// frame) and `--uv-from-top` (the files' UVs count v from the image's top).
 void add_sequence_options(CLI::App* cmd, SequenceOptions& options);
 
+/// How many key frames each rule made, by rule name (the --json reports' "key_rules").
+nlohmann::json key_rule_totals(const std::vector<KeyRule>& rules);
+
 /// Prints a --json report on stdout. Strings that are not UTF-8 (file names
 /// are bytes) are printed with U+FFFD in place of the bad bytes, never refused.
 void print_json(const nlohmann::json& report);

@@ -40,6 +40,13 @@ void add_track_options(CLI::App* cmd, TrackOptions& o) {
       ->check(CLI::Range(0.001, 100.0));
 }
 
+nlohmann::json key_rule_totals(const std::vector<KeyRule>& rules) {
+  nlohmann::json totals = nlohmann::json::object();
+  for (KeyRule r : rules)
+    if (r != KeyRule::none) totals[key_rule_name(r)] = totals.value(key_rule_name(r), 0) + 1;
+  return totals;
+}
+
 void print_json(const nlohmann::json& report) {
   const std::string text = report.dump(2, ' ', false, nlohmann::json::error_handler_t::replace);
   std::printf("%s\n", text.c_str());

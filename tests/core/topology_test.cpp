@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace tempomesh {
 namespace {
 
@@ -149,6 +151,67 @@ TEST(Topology, VertexAdjacencyListsEveryEdgeBothWaysWithItsLength) {
       EXPECT_TRUE(back);
     }
   }
+}
+
+/// `mesh` without the faces that have a corner within `r` of `centre` (a hole).
+Mesh holed(const Mesh& mesh, const Vec3& centre, double r) {
+  Mesh m = mesh;
+  m.faces.clear();
+  for (const Tri& t : mesh.faces) {
+    bool near = false;
+    for (std::uint32_t v : t) near = near || (mesh.positions[v] - centre).norm() < r;
+    if (!near) m.faces.push_back(t);
+  }
+  return m;
+}
+
+TEST(Topology, SignatureIgnoresTheTriangulation) {
+  // Two triangulations of one sphere, and of one torus: equal signatures.
+  EXPECT_EQ(topology_signature(test::icosphere(2)), topology_signature(test::icosphere(4)));
+  EXPECT_EQ(topology_signature(test::torus(24)), topology_signature(test::torus(40)));
+  const TopologySignature sphere = topology_signature(test::icosphere(3));
+  ASSERT_EQ(sphere.parts.size(), 1u);
+  EXPECT_EQ(sphere.parts[0].euler, 2);
+  EXPECT_EQ(sphere.parts[0].loops, 0u);
+  const TopologySignature ring = topology_signature(test::torus(32));
+  ASSERT_EQ(ring.parts.size(), 1u);
+  EXPECT_EQ(ring.parts[0].euler, 0);  // genus 1
+}
+
+TEST(Topology, SignatureSeesHandlesPartsAndHolesThatMatter) {
+  const TopologySignature sphere = topology_signature(test::icosphere(4));
+  EXPECT_NE(topology_signature(test::torus(32)), sphere);  // a handle
+  // A second part as large: two parts; debris below 1 % of the area: left out.
+  EXPECT_EQ(
+      topology_signature(merged(test::icosphere(4), translated(test::icosphere(4), {5, 0, 0}))).parts.size(),
+      2u);
+  Mesh debris = test::icosphere(4);
+  for (Vec3& p : debris.positions) p *= 0.05;
+  EXPECT_EQ(topology_signature(merged(test::icosphere(4), translated(debris, {5, 0, 0}))), sphere);
+  // A hole the size of a fifth of the radius: a loop; one missing triangle: none.
+  const Mesh sphere4 = test::icosphere(4);
+  const TopologySignature hole = topology_signature(holed(sphere4, {1, 0, 0}, 0.2));
+  ASSERT_EQ(hole.parts.size(), 1u);
+  EXPECT_EQ(hole.parts[0].loops, 1u);
+  EXPECT_EQ(hole.parts[0].euler, 1);
+  Mesh one = sphere4;
+  one.faces.erase(one.faces.begin());
+  EXPECT_EQ(topology_signature(one), sphere);
+}
+
+TEST(Topology, LargestMarkedPatch) {
+  const Mesh g = test::grid(10);  // 11 x 11 vertices on the unit square
+  std::vector<bool> marked(g.positions.size(), false);
+  EXPECT_EQ(largest_marked_patch(g, marked).vertices, 0u);
+  // A 3 x 3 block of vertices and a lone vertex far from it.
+  for (std::size_t i = 0; i < 3; ++i)
+    for (std::size_t j = 0; j < 3; ++j) marked[i * 11 + j] = true;
+  marked[8 * 11 + 8] = true;
+  const VertexPatch p = largest_marked_patch(g, marked);
+  EXPECT_EQ(p.vertices, 9u);
+  // A vertex's area is a third of its faces' (cells of 0.01): between 1/3 and 1 cell each.
+  EXPECT_GT(p.area, 9 * 0.01 / 3);
+  EXPECT_LT(p.area, 9 * 0.01);
 }
 
 }  // namespace

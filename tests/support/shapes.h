@@ -101,6 +101,24 @@ inline Mesh grid(int n) {
   return m;
 }
 
+/// A torus (genus 1) of n x n quads, radii 1 and 0.3, in two triangles each.
+inline Mesh torus(int n) {
+  Mesh m;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      const double u = 2 * M_PI * i / n, v = 2 * M_PI * j / n;
+      m.positions.push_back(
+          {(1 + 0.3 * std::cos(v)) * std::cos(u), (1 + 0.3 * std::cos(v)) * std::sin(u), 0.3 * std::sin(v)});
+    }
+  auto at = [n](int i, int j) { return static_cast<std::uint32_t>(((i + n) % n) * n + (j + n) % n); };
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      m.faces.push_back({at(i, j), at(i + 1, j), at(i + 1, j + 1)});
+      m.faces.push_back({at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+    }
+  return m;
+}
+
 /// A closed box [0, sx] x [0, sy] x [0, sz] whose sides are grids of squares
 /// of side `step` (two triangles each), welded along the box's edges.
 inline Mesh box(double sx, double sy, double sz, double step) {

@@ -1,4 +1,5 @@
 #include "tempomesh/track/track.h"
+#include "support/shapes.h"
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/geometry.h"
 #include "tempomesh/eval/metrics.h"
@@ -6,6 +7,8 @@
 #include "tempomesh/spatial/bvh.h"
 
 #include <gtest/gtest.h>
+
+#include <limits>
 
 namespace tempomesh {
 namespace {
@@ -47,6 +50,33 @@ TEST(Track, KeyFramesComeByInterval) {
   EXPECT_EQ(f[2].mesh.uvs, f[0].mesh.uvs);
   EXPECT_NE(f[2].mesh.positions, f[0].mesh.positions);
   EXPECT_NE(f[3].mesh.faces, f[0].mesh.faces);  // a new key: its own remeshing
+}
+
+TEST(Track, ATopologyChangeMakesAKeyFrameAndARetriangulationDoesNot) {
+  TrackOptions o;
+  o.key_face_delta = std::numeric_limits<std::size_t>::max();  // face counts alone: no reason
+  o.key_distance = 1e9;
+  o.max_error = 1e9;  // the sphere's key fits a ring badly: not the rule under test
+  o.key_topology = true;
+  Tracker t(o);
+  // The same sphere in another triangulation (four times the faces), a little larger.
+  Mesh finer = test::icosphere(4);
+  for (Vec3& p : finer.positions) p *= 1.01;
+  EXPECT_EQ(t.push(test::icosphere(3)).rule, KeyRule::first);
+  const TrackedFrame same = t.push(finer);
+  EXPECT_FALSE(same.key) << key_rule_name(same.rule);
+  // A ring in its place (genus 1) for one frame: a blip, no reason; for two: a key frame.
+  EXPECT_NE(t.push(test::torus(40)).rule, KeyRule::topology);
+  EXPECT_NE(t.push(finer).rule, KeyRule::topology);
+  EXPECT_NE(t.push(test::torus(40)).rule, KeyRule::topology);
+  const TrackedFrame ring = t.push(test::torus(48));
+  EXPECT_TRUE(ring.key);
+  EXPECT_EQ(ring.rule, KeyRule::topology);
+  // Off: the ring is no reason by itself (the error rules decide).
+  o.key_topology = false;
+  Tracker off(o);
+  off.push(test::icosphere(3));
+  EXPECT_NE(off.push(test::torus(40)).rule, KeyRule::topology);
 }
 
 TEST(Track, OtherRulesFire) {
@@ -112,12 +142,21 @@ TEST(Track, APartTheKeyDoesNotCoverMakesAKeyFrame) {
   TrackOptions o;
   o.key_face_delta = 1u << 30;  // the face count doubles: not the rule under test
   o.key_distance = 1e9;
+  o.key_topology = false;  // nor the new part
   Tracker t(o);
   const TrackedFrame k = t.push(f0);
   EXPECT_LT(k.uncovered, f0.positions.size() / 10);  // the key covers most of its own frame (the baseline)
+  EXPECT_LT(k.uncovered_patch, 0.01);                // scattered: no patch of 1 % of the area
   const TrackedFrame r = t.push(f1);
-  EXPECT_EQ(r.rule, KeyRule::error);
+  EXPECT_EQ(r.rule, KeyRule::coverage);
   EXPECT_GE(r.uncovered, blob.positions.size() * 9 / 10);
+  EXPECT_GT(r.uncovered_patch, 0.05);  // the blob, one patch (0.3^2 of the body's area)
+  // With the topology rule, the new part is the reason.
+  o.key_topology = true;
+  o.topology_frames = 1;
+  Tracker with(o);
+  with.push(f0);
+  EXPECT_EQ(with.push(f1).rule, KeyRule::topology);
   EXPECT_LT(r.deform_error, 0.5 * bounding_box(f0).diagonal());
 }
 

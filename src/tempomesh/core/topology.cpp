@@ -228,4 +228,88 @@ VertexAdjacency vertex_adjacency(const Mesh& m) {
   return g;
 }
 
+VertexPatch largest_marked_patch(const Mesh& mesh, const std::vector<bool>& marked) {
+  const std::size_t n = mesh.positions.size();
+  if (marked.size() != n) return {};
+  DisjointSets sets(n);
+  std::vector<double> area(n, 0.0);
+  for (const Tri& f : mesh.faces) {
+    if (f[0] >= n || f[1] >= n || f[2] >= n) continue;
+    const double a = 0.5 * (mesh.positions[f[1]] - mesh.positions[f[0]])
+                               .cross(mesh.positions[f[2]] - mesh.positions[f[0]])
+                               .norm();
+    for (int c = 0; c < 3; ++c) {
+      area[f[c]] += a / 3.0;
+      const std::uint32_t u = f[c], w = f[(c + 1) % 3];
+      if (marked[u] && marked[w]) sets.unite(u, w);
+    }
+  }
+  std::vector<VertexPatch> patch(n);
+  VertexPatch best;
+  for (std::size_t v = 0; v < n; ++v) {
+    if (!marked[v]) continue;
+    VertexPatch& p = patch[sets.find(static_cast<std::uint32_t>(v))];
+    ++p.vertices;
+    p.area += area[v];
+    if (p.area > best.area || (p.area == best.area && p.vertices > best.vertices)) best = p;
+  }
+  return best;
+}
+
+TopologySignature topology_signature(const Mesh& mesh, const TopologySignatureOptions& options) {
+  TopologySignature sig;
+  const std::size_t n = mesh.positions.size();
+  std::size_t count = 0;
+  const std::vector<std::uint32_t> label = face_components(mesh, &count);
+  if (count == 0) return sig;
+  // Per component: area, faces, used vertices, edges, and the boundary edges' loops.
+  std::vector<double> area(count, 0.0);
+  std::vector<long> faces(count, 0), vertices(count, 0), edges(count, 0);
+  std::vector<std::uint32_t> component_of(n, UINT32_MAX);
+  double total = 0.0;
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    const Tri& t = mesh.faces[f];
+    if (t[0] >= n || t[1] >= n || t[2] >= n) continue;
+    const double a = 0.5 * (mesh.positions[t[1]] - mesh.positions[t[0]])
+                               .cross(mesh.positions[t[2]] - mesh.positions[t[0]])
+                               .norm();
+    area[label[f]] += a;
+    total += a;
+    ++faces[label[f]];
+    for (std::uint32_t v : t) component_of[v] = label[f];
+  }
+  for (std::size_t v = 0; v < n; ++v)
+    if (component_of[v] != UINT32_MAX) ++vertices[component_of[v]];
+  DisjointSets loops(n);
+  std::vector<std::uint8_t> on_boundary(n, 0);
+  for (const Edge& e : unique_edges(mesh)) {
+    if (component_of[e.v0] == UINT32_MAX) continue;
+    ++edges[component_of[e.v0]];
+    if (e.face_count == 1) {
+      loops.unite(e.v0, e.v1);
+      on_boundary[e.v0] = on_boundary[e.v1] = 1;
+    }
+  }
+  // A loop's length in edges: its boundary vertices (each has two boundary edges on a simple loop).
+  std::vector<std::size_t> loop_vertices(n, 0);
+  for (std::size_t v = 0; v < n; ++v)
+    if (on_boundary[v]) ++loop_vertices[loops.find(static_cast<std::uint32_t>(v))];
+  // Short loops are capped (each cap, one face, adds 1 to the Euler characteristic).
+  std::vector<std::size_t> component_loops(count, 0);
+  std::vector<long> capped(count, 0);
+  for (std::size_t v = 0; v < n; ++v) {
+    if (!on_boundary[v] || loops.find(static_cast<std::uint32_t>(v)) != v) continue;
+    if (loop_vertices[v] >= options.min_loop_edges)
+      ++component_loops[component_of[v]];
+    else
+      ++capped[component_of[v]];
+  }
+  for (std::size_t c = 0; c < count; ++c) {
+    if (area[c] < options.min_component_share * total) continue;
+    sig.parts.push_back({vertices[c] - edges[c] + faces[c] + capped[c], component_loops[c]});
+  }
+  std::sort(sig.parts.begin(), sig.parts.end());
+  return sig;
+}
+
 }  // namespace tempomesh

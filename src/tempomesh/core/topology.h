@@ -43,6 +43,40 @@ std::vector<std::uint32_t> face_components(const Mesh& mesh, std::size_t* count)
 /// 0..count-1 in order of first appearance; empty (and `count` 0) without UVs.
 std::vector<std::uint32_t> face_uv_charts(const Mesh& mesh, std::size_t* count = nullptr);
 
+/// A connected set of vertices: how many, and their area (each vertex a third of the area of
+/// every face around it).
+struct VertexPatch {
+  std::size_t vertices = 0;
+  double area = 0.0;
+};
+
+/// The largest connected patch of the `marked` vertices (one flag per vertex), connected
+/// through face edges whose two ends are both marked; by area. Empty when none is marked.
+VertexPatch largest_marked_patch(const Mesh& mesh, const std::vector<bool>& marked);
+
+/// The topology of a mesh's parts that matter: per connected component of at least
+/// `min_component_share` of the mesh's area, its Euler characteristic (V - E + F; 2 - 2g for a
+/// closed orientable surface of genus g) and its boundary loops at least `min_loop_edges`
+/// edges long; shorter loops are capped, as if filled (a missing triangle or two in a
+/// capture is not a hole that matters). Two frames of one surface whose triangulations
+/// differ have equal signatures; an arm that touches the body (a handle), a part that splits
+/// off or a hole that opens changes it.
+struct TopologySignature {
+  struct Part {
+    long euler = 0;
+    std::size_t loops = 0;
+    bool operator==(const Part&) const = default;
+    bool operator<(const Part& o) const { return euler != o.euler ? euler < o.euler : loops < o.loops; }
+  };
+  std::vector<Part> parts;  ///< Sorted, so that equal topologies compare equal.
+  bool operator==(const TopologySignature&) const = default;
+};
+struct TopologySignatureOptions {
+  double min_component_share = 0.01;  ///< Of the total area. Default 1 %.
+  std::size_t min_loop_edges = 8;     ///< Shorter boundary loops are left out. Default 8.
+};
+TopologySignature topology_signature(const Mesh& mesh, const TopologySignatureOptions& options = {});
+
 /// What `analyze_topology` finds.
 struct TopologyReport {
   std::size_t vertices = 0;

@@ -2,6 +2,7 @@
 
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/geometry.h"
+#include "tempomesh/core/topology.h"
 #include "tempomesh/spatial/distance.h"
 
 #include <fmt/format.h>
@@ -23,6 +24,10 @@ const char* key_rule_name(KeyRule r) {
       return "face_delta";
     case KeyRule::error:
       return "error";
+    case KeyRule::coverage:
+      return "coverage";
+    case KeyRule::topology:
+      return "topology";
     default:
       return "none";
   }
@@ -36,10 +41,32 @@ struct Tracker::Impl {
   std::size_t key_index = 0;
   Mesh key;  // remeshed: the group's connectivity and UVs
   std::size_t key_input_faces = 0;
-  ExtremePoints key_extremes;  // of the remeshed key: six of its vertices
+  TopologySignature key_topology;  // of the key's input frame
+  int topology_changed = 0;        // frames in a row (up to this one) whose topology differs from it
+  ExtremePoints key_extremes;      // of the remeshed key: six of its vertices
   std::unique_ptr<KeyFrameDeformer> deformer;
   double key_distance = 0.0, max_error = 0.0;
-  double uncovered_share = 0.0;  // of the key's own frame farther than max_error from the key
+  double uncovered_patch = 0.0;  // the largest such patch of the key's own frame, share of its area
+
+  /// The frame's vertices farther than max_error from a surface: how many, and the largest
+  /// connected patch of them as a share of the frame's area (a part the surface does not
+  /// reach is one patch; the triangulations' differences at creases and tips are scattered).
+  struct Coverage {
+    std::size_t vertices = 0;
+    double patch_share = 0.0;
+  };
+  Coverage coverage(const Mesh& frame, const TriangleBvh& surface) const {
+    const std::vector<double> dist = cloud_to_mesh(frame.positions, surface).distances;
+    std::vector<bool> far(dist.size());
+    Coverage c;
+    for (std::size_t v = 0; v < dist.size(); ++v) {
+      far[v] = std::abs(dist[v]) > max_error;
+      c.vertices += far[v];
+    }
+    const double area = surface_area(frame);
+    if (c.vertices && area > 0) c.patch_share = largest_marked_patch(frame, far).area / area;
+    return c;
+  }
 
   TrackedFrame make_key(const Mesh& frame, std::size_t index, KeyRule rule) {
     TrackedFrame out;
@@ -49,6 +76,8 @@ struct Tracker::Impl {
     key = std::move(r.mesh);
     key_index = index;
     key_input_faces = frame.faces.size();
+    if (o.key_topology) key_topology = topology_signature(frame, o.topology);
+    topology_changed = 0;
     key_extremes = extreme_points(key);
     const BoundingBox box = bounding_box(frame);
     const double diag = (box.max - box.min).norm();
@@ -71,11 +100,10 @@ struct Tracker::Impl {
     // What the key itself leaves uncovered of its frame (debris the remesher
     // dropped, detail finer than its triangles): the coverage rule's baseline.
     const TriangleBvh key_bvh(key, /*signs=*/false);
-    std::size_t uncovered = 0;
-    for (double dist : cloud_to_mesh(frame.positions, key_bvh).distances)
-      uncovered += std::abs(dist) > max_error;
-    uncovered_share = static_cast<double>(uncovered) / static_cast<double>(frame.positions.size());
-    out.uncovered = uncovered;
+    const Coverage c = coverage(frame, key_bvh);
+    uncovered_patch = c.patch_share;
+    out.uncovered = c.vertices;
+    out.uncovered_patch = c.patch_share;
     out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return out;
   }
@@ -107,10 +135,15 @@ TrackedFrame Tracker::push(const Mesh& frame) {
   const std::size_t faces = frame.faces.size();
   const std::size_t delta = faces > d.key_input_faces ? faces - d.key_input_faces : d.key_input_faces - faces;
   KeyRule rule = KeyRule::none;
+  if (d.o.key_topology)
+    d.topology_changed =
+        topology_signature(frame, d.o.topology) == d.key_topology ? 0 : d.topology_changed + 1;
   if (index - d.key_index >= static_cast<std::size_t>(d.o.key_interval))
     rule = KeyRule::interval;
   else if (delta > d.o.key_face_delta)
     rule = KeyRule::face_delta;
+  else if (d.o.key_topology && d.topology_changed >= std::max(1, d.o.topology_frames))
+    rule = KeyRule::topology;
   if (rule != KeyRule::none) return d.make_key(frame, index, rule);
   TrackedFrame out;
   out.frame_bvh = std::make_shared<const TriangleBvh>(frame, /*signs=*/false);
@@ -136,22 +169,22 @@ TrackedFrame Tracker::push(const Mesh& frame) {
   // Coverage, the other way round: the frame's vertices against the deformed
   // key. A part of the frame the key does not reach (a limb the fit lost, a
   // part that split off) leaves the key's own vertices close to the frame.
-  std::size_t uncovered = 0;
+  Impl::Coverage cover;
   if (moved <= d.key_distance) {
     Mesh deformed;
     deformed.positions = x;
     deformed.faces = d.key.faces;
     const TriangleBvh back(deformed, /*signs=*/false);
-    for (double dist : cloud_to_mesh(frame.positions, back).distances)
-      uncovered += std::abs(dist) > d.max_error;
+    cover = d.coverage(frame, back);
   }
+  const std::size_t uncovered = cover.vertices;
   if (moved > d.key_distance)
     rule = KeyRule::distance;
   else if (s.mean_abs > d.max_error || out.deform.folded_faces > 0 ||
-           static_cast<double>(outliers) > d.o.max_error_share * static_cast<double>(x.size()) ||
-           static_cast<double>(uncovered) >
-               (d.uncovered_share + d.o.max_error_share) * static_cast<double>(frame.positions.size()))
-    rule = KeyRule::error;  // a topology change or a lost track, everywhere or in one place
+           static_cast<double>(outliers) > d.o.max_error_share * static_cast<double>(x.size()))
+    rule = KeyRule::error;  // a lost track, everywhere or in one place
+  else if (cover.patch_share > d.uncovered_patch + d.o.max_error_share)
+    rule = KeyRule::coverage;  // a part of the frame the key does not reach
   if (rule != KeyRule::none) {
     TrackedFrame key = d.make_key(frame, index, rule);
     key.extreme_distance = moved;
@@ -159,6 +192,7 @@ TrackedFrame Tracker::push(const Mesh& frame) {
     key.deform_error = s.mean_abs;
     key.error_outliers = outliers;
     key.uncovered = uncovered;
+    key.uncovered_patch = cover.patch_share;
     return key;
   }
   out.mesh = d.key;
@@ -170,6 +204,7 @@ TrackedFrame Tracker::push(const Mesh& frame) {
   out.error_max = s.max_abs;
   out.error_outliers = outliers;
   out.uncovered = uncovered;
+  out.uncovered_patch = cover.patch_share;
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;
 }

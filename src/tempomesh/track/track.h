@@ -5,6 +5,7 @@
 #pragma once
 
 #include "tempomesh/core/mesh.h"
+#include "tempomesh/core/topology.h"
 #include "tempomesh/correspond/correspond.h"
 #include "tempomesh/deform/deform.h"
 #include "tempomesh/remesh/remesh.h"
@@ -28,12 +29,26 @@ struct TrackOptions {
   double key_distance = 0.0;
   /// ... or when the face counts of key and current frame differ by more than this. Default 1000.
   std::size_t key_face_delta = 1000;
+  /// ... or when the frame's topology (`topology_signature`: the Euler characteristic and
+  /// boundary loops of each part that matters) differs from the key frame's. Default off for
+  /// now: marching-cubes-like reconstructions open and close tiny tunnels (the built-in
+  /// sample at 8 000 faces for two frames and more), which this signature counts as handles.
+  bool key_topology = false;
+  /// What `key_topology` counts as a part and as a hole.
+  TopologySignatureOptions topology;
+  /// A topology change must last this many frames in a row (the key frame is the last of
+  /// them): a reconstruction's one-frame blip, a tunnel that opens and closes again, is not
+  /// a reason. Default 2.
+  int topology_frames = 2;
   /// ... or when the deformed key misses the frame: mean unsigned distance of its
   /// vertices to the frame above this, or more than `max_error_share` of its
   /// vertices farther than this (a local failure: a hand leaving the face, a part
-  /// the fit could not follow), or more than that share of the frame's vertices
-  /// farther than this from the deformed key (a part of the frame it does not cover). 0: 0.2 % of the key's
-  /// bounding-box diagonal or a fifth of its mean edge, whichever is larger.
+  /// the fit could not follow); or (the coverage rule) when the frame's vertices farther than
+  /// this from the deformed key form a connected patch larger than that share of the frame's
+  /// area, beyond what the key left uncovered of its own frame (a part of the frame it does
+  /// not reach: one patch; the triangulations' differences at creases and tips are scattered
+  /// vertices). 0: 0.2 % of the key's bounding-box diagonal or a fifth of its mean edge,
+  /// whichever is larger.
   double max_error = 0.0;
   /// See `max_error`. Default 0.005 (64 vertices of a 12 800-vertex key: a
   /// region lost, not a few stragglers); 1 turns the local test off.
@@ -45,7 +60,7 @@ struct TrackOptions {
 };
 
 /// Why a frame became a key frame.
-enum class KeyRule { none = 0, first, interval, distance, face_delta, error };
+enum class KeyRule { none = 0, first, interval, distance, face_delta, error, coverage, topology };
 const char* key_rule_name(KeyRule r);
 
 /// What tracking did with one frame.
@@ -64,7 +79,9 @@ struct TrackedFrame {
   std::size_t error_outliers =
       0;                      ///< Vertices of the deformed key farther than the error bound from the frame.
   std::size_t uncovered = 0;  ///< Vertices of the frame farther than the error bound from the deformed key.
-  DeformReport deform;        ///< For deformed frames.
+  /// The largest connected patch of them, as a share of the frame's area.
+  double uncovered_patch = 0.0;
+  DeformReport deform;  ///< For deformed frames.
   /// The tree the deformation looked this frame up in (built on the input frame), for callers
   /// that look the frame up again (re-baking its texture, texture/bake.h); null for key frames.
   std::shared_ptr<const TriangleBvh> frame_bvh;
