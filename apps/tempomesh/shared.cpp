@@ -18,13 +18,18 @@ void add_track_options(CLI::App* cmd, TrackOptions& o) {
   cmd->add_option("--key-interval", o.key_interval, "New key frame after this many frames")
       ->capture_default_str()
       ->check(CLI::Range(1, 100000));
-  cmd->add_option(
-         "--key-distance", o.key_distance,
-         "New key frame when the six extreme points moved this far in sum (0: 20 cm in the sequence's units)")
-      ->capture_default_str()
+  cmd->add_option_function<double>(
+         "--key-distance", [&o](double v) { o.key_distance = v; },
+         "The paper's rule, off by default: new key frame when the six extreme points moved this far in "
+         "sum (0: 20 cm in the sequence's units)")
       ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--key-face-delta", o.key_face_delta, "New key frame when the face count changed by more")
-      ->capture_default_str();
+  cmd->add_option_function<std::size_t>(
+      "--key-face-delta", [&o](std::size_t v) { o.key_face_delta = v; },
+      "The paper's rule, off by default: new key frame when the face count changed by more (the paper: "
+      "1000)");
+  cmd->add_flag_function(
+      "--no-key-topology", [&o](std::int64_t) { o.key_topology = false; },
+      "No new key frame when the topology (parts, genus, boundary loops) changed");
   cmd->add_option("--max-error", o.max_error,
                   "New key frame when the deformed key's mean distance to the frame exceeds this, or too "
                   "many of its vertices are farther (0: 0.2 % of the diagonal or 0.2 mean edges)")

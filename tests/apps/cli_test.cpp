@@ -52,7 +52,7 @@ TEST(Cli, PackageWritesTheRenditionsAndAManifest) {
       0);
   const std::string frames = (dir / "s/frames").string(), pkg = (dir / "pkg").string();
   const std::string options =
-      " --key-interval 3 --key-distance 1e9 --key-face-delta 1000000 --max-error-share 1 "
+      " --key-interval 3 --no-key-topology --max-error-share 1 "
       "--ladder 1:2.5e-4:128:300,0.5:1e-3:64:100 ";
   const CliResult r = run("package --json" + options + frames + " -o " + pkg, dir);
   ASSERT_EQ(r.code, 0) << r.err;
@@ -289,6 +289,7 @@ TEST(Cli, TrackWritesGroupsAndReports) {
   EXPECT_TRUE(doc["per_frame"][0]["key"].get<bool>());
   EXPECT_EQ(doc["per_frame"][0]["rule"], "first");
   EXPECT_EQ(doc["per_frame"][2]["rule"], "interval");
+  EXPECT_EQ(doc["key_rules"], nlohmann::json({{"first", 1}, {"interval", 1}}));
   // A deformed frame has its key's connectivity and UVs.
   ASSERT_FALSE(doc["per_frame"][1]["key"].get<bool>());
   const Mesh k = read_mesh(dir / "t/00000.obj"), f = read_mesh(dir / "t/00001.obj");
@@ -391,11 +392,12 @@ TEST(Cli, EncodeInfoDecodeEval) {
   ASSERT_EQ(run("sample --frames 5 --faces 4000 --texture-size 32 -o " + (dir / "s").string(), dir).code, 0);
   const std::string frames = (dir / "s/frames").string(), tmv = (dir / "s.tmv").string();
   const CliResult e = run(
-      "encode --json --key-interval 3 --key-distance 1e9 --max-error-share 1 " + frames + " -o " + tmv, dir);
+      "encode --json --key-interval 3 --no-key-topology --max-error-share 1 " + frames + " -o " + tmv, dir);
   ASSERT_EQ(e.code, 0) << e.err;
   const auto enc = nlohmann::json::parse(e.out);
   ASSERT_EQ(enc["per_frame"].size(), 5u);
   EXPECT_EQ(enc["key_frames"], 2);
+  EXPECT_EQ(enc["key_rules"], nlohmann::json({{"first", 1}, {"interval", 1}}));
   EXPECT_TRUE(enc["per_frame"][0]["key"].get<bool>());
   EXPECT_TRUE(enc["per_frame"][3]["key"].get<bool>());
   EXPECT_EQ(enc["totals"]["residual"]["bytes"].get<std::uint64_t>(), std::filesystem::file_size(tmv));
@@ -438,7 +440,7 @@ TEST(Cli, EncodeCarriesEveryFramesTextureToTheDecodedFrames) {
   test::TempDir dir;
   ASSERT_EQ(run("sample --frames 6 --faces 4000 --texture-size 128 -o " + (dir / "s").string(), dir).code, 0);
   const std::string frames = (dir / "s/frames").string(), tmv = (dir / "t.tmv").string();
-  const std::string schedule = " --key-interval 3 --key-distance 1e9 --max-error-share 1 ";
+  const std::string schedule = " --key-interval 3 --no-key-topology --max-error-share 1 ";
   const CliResult e = run(
       "encode --json" + schedule + "--texture-size 64 --texture-quantizer 20 " + frames + " -o " + tmv, dir);
   // (64 texels: the input's 128 scaled down.)

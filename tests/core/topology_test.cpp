@@ -199,6 +199,34 @@ TEST(Topology, SignatureSeesHandlesPartsAndHolesThatMatter) {
   EXPECT_EQ(topology_signature(one), sphere);
 }
 
+TEST(Topology, SmallHandlesAreClosedNecksAreNot) {
+  // A ring whose tube is thin (a loop of 0.19 round it, the diagonal 2.9): a handle a
+  // reconstruction's bridge makes; a thick ring's (1.9 round, diagonal 3.7) is a handle that matters.
+  const Mesh thin = test::torus(64, 0.03), thick = test::torus(32);
+  EXPECT_EQ(small_handles(thin, 0.3), std::vector<long>{1});
+  EXPECT_EQ(small_handles(thick, 0.3), std::vector<long>{0});
+  const TopologySignature sphere = topology_signature(test::icosphere(3));
+  EXPECT_EQ(topology_signature(thin), sphere);
+  EXPECT_NE(topology_signature(test::torus(32)), sphere);
+  TopologySignatureOptions every;
+  every.min_handle_loop = 0;  // every handle counts
+  EXPECT_NE(topology_signature(thin, every), sphere);
+  // Two balls joined by a thin neck: balls round the neck are rings, but cutting one out
+  // splits the surface: no handle.
+  Mesh dumbbell = test::icosphere(5);
+  for (Vec3& p : dumbbell.positions) {
+    const double squeeze = 1 - 0.9 * std::exp(-(p.z() / 0.25) * (p.z() / 0.25));
+    p.x() *= squeeze;
+    p.y() *= squeeze;
+  }
+  EXPECT_EQ(small_handles(dumbbell, 0.4), std::vector<long>{0});
+  EXPECT_EQ(topology_signature(dumbbell), sphere);
+  // The thin ring cut across (a bent tube with two ends): no handle.
+  Mesh cut = thin;
+  cut.faces.resize(cut.faces.size() - 2 * 64);
+  EXPECT_EQ(small_handles(cut, 0.3), std::vector<long>{0});
+}
+
 TEST(Topology, LargestMarkedPatch) {
   const Mesh g = test::grid(10);  // 11 x 11 vertices on the unit square
   std::vector<bool> marked(g.positions.size(), false);

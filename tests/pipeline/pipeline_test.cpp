@@ -276,8 +276,7 @@ TEST(Pipeline, APackageHasEveryRenditionsGroupsAsFilesAndAManifest) {
   const Sequence seq = Sequence::open((dir.path() / "s/frames").string());
   PackageOptions po;
   po.track.key_interval = 4;  // the schedule alone: keys at frames 0 and 4
-  po.track.key_distance = 1e9;
-  po.track.key_face_delta = 1000000;
+  po.track.key_topology = false;
   po.track.max_error = 1e9;
   po.track.max_error_share = 1.0;
   po.texture = true;
@@ -381,10 +380,10 @@ TEST(Pipeline, EncodeSequenceOutputIsPinned) {
   eo.track.key_interval = 5;
   eo.track.max_error_share = 1.0;  // only the mean error counts: most frames are tracked
   const EncodeReport r = encode_sequence(Sequence::from_files(files), dir / "seq.tmv", eo);
-  EXPECT_EQ(r.key_frames, 3u);
+  EXPECT_EQ(r.key_frames, 2u);  // frames 0 and 5, by the interval
   test::Fnv1a h;
   h.add_bytes(read_bytes(dir / "seq.tmv"));
-  EXPECT_EQ(h.hex(), "21a9c8d19ddaabd0") << r.stream_bytes << " bytes";
+  EXPECT_EQ(h.hex(), "2d8313d4c0edf41a") << r.stream_bytes << " bytes";
   std::filesystem::remove_all(dir);
 }
 

@@ -40,8 +40,7 @@ struct Package {
     write_sample(dir.path() / "s", so);
     PackageOptions po;
     po.track.key_interval = 3;  // groups 0-2, 3-5, 6-8
-    po.track.key_distance = 1e9;
-    po.track.key_face_delta = 1000000;
+    po.track.key_topology = false;
     po.track.max_error = 1e9;
     po.track.max_error_share = 1.0;
     po.texture = true;

@@ -101,14 +101,14 @@ inline Mesh grid(int n) {
   return m;
 }
 
-/// A torus (genus 1) of n x n quads, radii 1 and 0.3, in two triangles each.
-inline Mesh torus(int n) {
+/// A torus (genus 1) of n x n quads, radii 1 and `tube`, in two triangles each.
+inline Mesh torus(int n, double tube = 0.3) {
   Mesh m;
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < n; ++j) {
       const double u = 2 * M_PI * i / n, v = 2 * M_PI * j / n;
-      m.positions.push_back(
-          {(1 + 0.3 * std::cos(v)) * std::cos(u), (1 + 0.3 * std::cos(v)) * std::sin(u), 0.3 * std::sin(v)});
+      m.positions.push_back({(1 + tube * std::cos(v)) * std::cos(u), (1 + tube * std::cos(v)) * std::sin(u),
+                             tube * std::sin(v)});
     }
   auto at = [n](int i, int j) { return static_cast<std::uint32_t>(((i + n) % n) * n + (j + n) % n); };
   for (int i = 0; i < n; ++i)

@@ -31,7 +31,6 @@ TEST(Track, KeyFramesComeByInterval) {
   const SampleFigure fig(small_sample());
   TrackOptions o;
   o.key_interval = 3;
-  o.key_distance = 1e9;
   o.max_error = 1e9;
   const auto f = run(fig, 7, o);
   for (std::size_t i = 0; i < f.size(); ++i) {
@@ -53,11 +52,9 @@ TEST(Track, KeyFramesComeByInterval) {
 }
 
 TEST(Track, ATopologyChangeMakesAKeyFrameAndARetriangulationDoesNot) {
+  // Default rules: a change of face count alone is no reason.
   TrackOptions o;
-  o.key_face_delta = std::numeric_limits<std::size_t>::max();  // face counts alone: no reason
-  o.key_distance = 1e9;
   o.max_error = 1e9;  // the sphere's key fits a ring badly: not the rule under test
-  o.key_topology = true;
   Tracker t(o);
   // The same sphere in another triangulation (four times the faces), a little larger.
   Mesh finer = test::icosphere(4);
@@ -65,10 +62,12 @@ TEST(Track, ATopologyChangeMakesAKeyFrameAndARetriangulationDoesNot) {
   EXPECT_EQ(t.push(test::icosphere(3)).rule, KeyRule::first);
   const TrackedFrame same = t.push(finer);
   EXPECT_FALSE(same.key) << key_rule_name(same.rule);
-  // A ring in its place (genus 1) for one frame: a blip, no reason; for two: a key frame.
+  // A ring in its place (genus 1) for two frames: a blip, no reason; for three: a key frame.
   EXPECT_NE(t.push(test::torus(40)).rule, KeyRule::topology);
+  EXPECT_NE(t.push(test::torus(44)).rule, KeyRule::topology);
   EXPECT_NE(t.push(finer).rule, KeyRule::topology);
   EXPECT_NE(t.push(test::torus(40)).rule, KeyRule::topology);
+  EXPECT_NE(t.push(test::torus(44)).rule, KeyRule::topology);
   const TrackedFrame ring = t.push(test::torus(48));
   EXPECT_TRUE(ring.key);
   EXPECT_EQ(ring.rule, KeyRule::topology);
@@ -82,20 +81,18 @@ TEST(Track, ATopologyChangeMakesAKeyFrameAndARetriangulationDoesNot) {
 TEST(Track, OtherRulesFire) {
   const SampleFigure fig(small_sample());
   TrackOptions o;
-  o.key_face_delta = 0;  // every frame has its own face count
-  o.key_distance = 1e9;
+  o.key_face_delta = 0;  // the paper's rule: every frame has its own face count
   o.max_error = 1e9;
   auto f = run(fig, 3, o);
   EXPECT_EQ(f[1].rule, KeyRule::face_delta);
   EXPECT_EQ(f[2].rule, KeyRule::face_delta);
   o = TrackOptions{};
-  o.key_distance = 1e-6;
+  o.key_distance = 1e-6;  // the paper's rule
   o.max_error = 1e9;
   f = run(fig, 2, o);
   EXPECT_EQ(f[1].rule, KeyRule::distance);
   EXPECT_GT(f[1].extreme_distance, 0.0);
   o = TrackOptions{};
-  o.key_distance = 1e9;
   o.max_error = 1e-6;
   f = run(fig, 2, o);
   EXPECT_EQ(f[1].rule, KeyRule::error);
@@ -103,7 +100,6 @@ TEST(Track, OtherRulesFire) {
   // A local failure: with a bound between the mean and the largest distance,
   // the mean alone (share 1) lets the frame pass; any outlier (share 0) does not.
   o = TrackOptions{};
-  o.key_distance = 1e9;
   o.max_error_share = 1.0;
   f = run(fig, 2, o);
   ASSERT_FALSE(f[1].key);
@@ -140,8 +136,6 @@ TEST(Track, APartTheKeyDoesNotCoverMakesAKeyFrame) {
   f1.normals.clear();
   f1.normal_faces.clear();
   TrackOptions o;
-  o.key_face_delta = 1u << 30;  // the face count doubles: not the rule under test
-  o.key_distance = 1e9;
   o.key_topology = false;  // nor the new part
   Tracker t(o);
   const TrackedFrame k = t.push(f0);
@@ -169,7 +163,6 @@ TEST(Track, FollowsTheSampleWithinTheIssueTargets) {
   const SampleFigure fig{SampleOptions{}};
   TrackOptions o;
   o.key_interval = 100;
-  o.key_distance = 1e9;
   o.max_error = 1e9;
   Tracker t(o);
   const SampleFrame f0 = fig.frame(0);

@@ -47,8 +47,8 @@ const run = (args) => {
 };
 // The sample: 90 frames, groups of 15, two renditions.
 run(['sample', '--frames', '90', '--frame-textures', '--texture-size', '256', '-o', join(work, 's'), '-y']);
-run(['package', join(work, 's/frames'), '-o', join(work, 'pkg'), '--key-interval', '15', '--key-distance', '1e9',
-  '--key-face-delta', '1000000', '--max-error', '1e9', '--max-error-share', '1',
+run(['package', join(work, 's/frames'), '-o', join(work, 'pkg'), '--key-interval', '15', '--no-key-topology',
+  '--max-error', '1e9', '--max-error-share', '1',
   '--ladder', '1:2.5e-4:256:1500,0.5:7.5e-4:128:250', '-y']);
 const manifest = JSON.parse(readFileSync(join(work, 'pkg/manifest.json'), 'utf8'));
 

@@ -1,7 +1,11 @@
 #include "tempomesh/core/topology.h"
 
+#include "tempomesh/core/geometry.h"
+
 #include <algorithm>
+#include <limits>
 #include <numeric>
+#include <queue>
 
 namespace tempomesh {
 namespace {
@@ -304,12 +308,183 @@ TopologySignature topology_signature(const Mesh& mesh, const TopologySignatureOp
     else
       ++capped[component_of[v]];
   }
+  std::vector<long> handles(count, 0);
+  if (options.min_handle_loop > 0)
+    handles = small_handles(mesh, options.min_handle_loop * bounding_box(mesh).diagonal());
   for (std::size_t c = 0; c < count; ++c) {
     if (area[c] < options.min_component_share * total) continue;
-    sig.parts.push_back({vertices[c] - edges[c] + faces[c] + capped[c], component_loops[c]});
+    sig.parts.push_back({vertices[c] - edges[c] + faces[c] + capped[c] + 2 * handles[c], component_loops[c]});
   }
   std::sort(sig.parts.begin(), sig.parts.end());
   return sig;
+}
+
+namespace {
+
+/// What cutting `region` (flags per face) out of `faces` (one component) and capping its
+/// rim loops costs the component in genus: (2 - 2 pieces left - Euler(region) + rim loops) / 2,
+/// or -1 when the region meets the mesh's boundary or a non-manifold edge.
+struct CutScratch {
+  std::vector<std::uint32_t> mark;  // per face: the stamp of the last pass that reached it
+  std::vector<std::uint32_t> id;    // per vertex: its index in the region, or none
+  std::vector<std::uint32_t> used;  // the vertices given an index
+  std::uint32_t stamp = 0;
+};
+
+long genus_cut(const Mesh& mesh, const std::vector<std::uint32_t>& across,
+               const std::vector<std::uint32_t>& faces, const std::vector<std::uint32_t>& region,
+               const std::vector<std::uint8_t>& in_region, CutScratch& scratch) {
+  constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+  long rim = 0;
+  std::vector<std::uint32_t>& id = scratch.id;
+  std::vector<std::uint32_t>& used = scratch.used;
+  used.clear();
+  const auto index = [&](std::uint32_t v) {
+    if (id[v] == kNone) {
+      id[v] = static_cast<std::uint32_t>(used.size());
+      used.push_back(v);
+    }
+    return id[v];
+  };
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> rim_edges;
+  bool open = false;
+  for (std::uint32_t f : region) {
+    const Tri& t = mesh.faces[f];
+    for (int k = 0; k < 3 && !open; ++k) {
+      const std::uint32_t g = across[3 * f + k];
+      if (g == kNone) {
+        open = true;
+        break;
+      }
+      const std::uint32_t a = index(t[k]);
+      if (in_region[g]) continue;
+      ++rim;
+      rim_edges.emplace_back(a, index(t[(k + 1) % 3]));
+    }
+  }
+  const std::size_t nv = used.size();
+  for (std::uint32_t v : used) id[v] = kNone;
+  if (open) return -1;
+  const long nf = static_cast<long>(region.size());
+  const long euler = static_cast<long>(nv) - (3 * nf + rim) / 2 + nf;
+  DisjointSets sets(nv);
+  std::vector<std::uint8_t> on_rim(nv, 0);
+  for (const auto& [a, b] : rim_edges) {
+    sets.unite(a, b);
+    on_rim[a] = on_rim[b] = 1;
+  }
+  long loops = 0;
+  for (std::uint32_t i = 0; i < nv; ++i) loops += on_rim[i] && sets.find(i) == i;
+  if (euler == 1 && loops == 1) return 0;  // a disk
+  // The pieces of the rest (faces through edges).
+  std::vector<std::uint32_t>& mark = scratch.mark;
+  const std::uint32_t stamp = ++scratch.stamp;
+  long pieces = 0;
+  std::vector<std::uint32_t> stack;
+  for (std::uint32_t f0 : faces) {
+    if (in_region[f0] || mark[f0] == stamp) continue;
+    ++pieces;
+    mark[f0] = stamp;
+    stack.assign(1, f0);
+    while (!stack.empty()) {
+      const std::uint32_t f = stack.back();
+      stack.pop_back();
+      for (int k = 0; k < 3; ++k) {
+        const std::uint32_t g = across[3 * f + k];
+        if (g != kNone && !in_region[g] && mark[g] != stamp) {
+          mark[g] = stamp;
+          stack.push_back(g);
+        }
+      }
+    }
+  }
+  return std::max(0L, (2 - 2 * pieces - euler + loops) / 2);
+}
+
+}  // namespace
+
+std::vector<long> small_handles(const Mesh& mesh, double loop) {
+  std::size_t count = 0;
+  const std::vector<std::uint32_t> label = face_components(mesh, &count);
+  std::vector<long> handles(count, 0);
+  const std::size_t n = mesh.positions.size();
+  const std::size_t nf = mesh.faces.size();
+  if (count == 0 || !(loop > 0)) return handles;
+  constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+  // The face across each edge (kNone on the boundary and at non-manifold edges).
+  std::vector<std::uint32_t> across(3 * nf, kNone);
+  const std::vector<HalfEdgeKey> h = sorted_half_edges(mesh);
+  for (std::size_t i = 0; i < h.size();) {
+    std::size_t j = i;
+    while (j < h.size() && h[j].key == h[i].key) ++j;
+    if (j - i == 2) {
+      across[3 * h[i].face + h[i].corner] = h[i + 1].face;
+      across[3 * h[i + 1].face + h[i + 1].corner] = h[i].face;
+    }
+    i = j;
+  }
+  std::vector<std::vector<std::uint32_t>> part_faces(count);
+  for (std::uint32_t f = 0; f < nf; ++f)
+    if (label[f] < count) part_faces[label[f]].push_back(f);
+  const VertexAdjacency adj = vertex_adjacency(mesh);
+  const VertexFaces around = vertex_faces(mesh);
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<double> dist(n, inf);
+  std::vector<std::uint8_t> covered(n, 0), in_ball(nf, 0), in_union(nf, 0);
+  std::vector<std::uint32_t> touched, ball;
+  CutScratch scratch;
+  scratch.mark.assign(nf, 0);
+  scratch.id.assign(n, kNone);
+  std::vector<std::vector<std::uint32_t>> cut(count);  // per component, the balls with handles
+  using Item = std::pair<double, std::uint32_t>;
+  for (std::uint32_t seed = 0; seed < n; ++seed) {
+    if (covered[seed] || around.first[seed] == around.first[seed + 1]) continue;
+    // The ball: edge-graph distances up to `loop`; seeds `loop` / 2 apart.
+    std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
+    dist[seed] = 0.0;
+    touched.assign(1, seed);
+    queue.push({0.0, seed});
+    while (!queue.empty()) {
+      const auto [d, v] = queue.top();
+      queue.pop();
+      if (d > dist[v]) continue;
+      if (d <= 0.5 * loop) covered[v] = 1;
+      for (std::uint32_t k = adj.first[v]; k < adj.first[v + 1]; ++k) {
+        const std::uint32_t w = adj.next[k];
+        const double dw = d + adj.length[k];
+        if (dw > loop || dw >= dist[w]) continue;
+        if (dist[w] == inf) touched.push_back(w);
+        dist[w] = dw;
+        queue.push({dw, w});
+      }
+    }
+    ball.clear();
+    for (std::uint32_t v : touched)
+      for (std::uint32_t k = around.first[v]; k < around.first[v + 1]; ++k) {
+        const std::uint32_t f = around.face[k];
+        const Tri& t = mesh.faces[f];
+        if (!in_ball[f] && dist[t[0]] < inf && dist[t[1]] < inf && dist[t[2]] < inf) {
+          in_ball[f] = 1;
+          ball.push_back(f);
+        }
+      }
+    if (!ball.empty()) {
+      const std::uint32_t part = label[ball.front()];
+      if (genus_cut(mesh, across, part_faces[part], ball, in_ball, scratch) > 0)
+        for (std::uint32_t f : ball)
+          if (!in_union[f]) {
+            in_union[f] = 1;
+            cut[part].push_back(f);
+          }
+    }
+    for (std::uint32_t f : ball) in_ball[f] = 0;
+    for (std::uint32_t v : touched) dist[v] = inf;
+  }
+  // All the balls with handles cut out at once: overlapping balls round one bridge count it once.
+  for (std::size_t c = 0; c < count; ++c)
+    if (!cut[c].empty())
+      handles[c] = std::max(0L, genus_cut(mesh, across, part_faces[c], cut[c], in_union, scratch));
+  return handles;
 }
 
 }  // namespace tempomesh

@@ -74,8 +74,20 @@ struct TopologySignature {
 struct TopologySignatureOptions {
   double min_component_share = 0.01;  ///< Of the total area. Default 1 %.
   std::size_t min_loop_edges = 8;     ///< Shorter boundary loops are left out. Default 8.
+  /// Handles with a loop round them shorter than this share of the bounding-box diagonal are
+  /// closed, as if filled (`small_handles`): a reconstruction's thin bridges where two parts
+  /// nearly touch, open in one frame and not the next. 0: every handle counts. Default 0.1.
+  double min_handle_loop = 0.1;
 };
 TopologySignature topology_signature(const Mesh& mesh, const TopologySignatureOptions& options = {});
+
+/// Handles of each connected component (`face_components` labels) that a loop shorter than
+/// about `loop` goes round (a thin bridge, a tunnel): the genus a component loses when every
+/// geodesic ball of radius `loop` (edge-graph distances, from seeds `loop` / 2 apart) is cut
+/// out and its boundary loops capped, counted once per cluster of overlapping balls. Loops
+/// shorter than `loop` are found for certain, up to twice as long may be. Balls that meet the
+/// mesh's boundary or a non-manifold edge are not measured.
+std::vector<long> small_handles(const Mesh& mesh, double loop);
 
 /// What `analyze_topology` finds.
 struct TopologyReport {

@@ -9,6 +9,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 namespace tempomesh {
 
@@ -41,7 +42,8 @@ struct Tracker::Impl {
   std::size_t key_index = 0;
   Mesh key;  // remeshed: the group's connectivity and UVs
   std::size_t key_input_faces = 0;
-  TopologySignature key_topology;  // of the key's input frame
+  TopologySignature key_topology;  // of the key's input frame, small handles closed
+  TopologySignature key_handles;   // ... every handle counted (cheap: most frames equal it)
   int topology_changed = 0;        // frames in a row (up to this one) whose topology differs from it
   ExtremePoints key_extremes;      // of the remeshed key: six of its vertices
   std::unique_ptr<KeyFrameDeformer> deformer;
@@ -68,6 +70,12 @@ struct Tracker::Impl {
     return c;
   }
 
+  [[nodiscard]] TopologySignatureOptions every_handle() const {
+    TopologySignatureOptions every = o.topology;
+    every.min_handle_loop = 0;
+    return every;
+  }
+
   TrackedFrame make_key(const Mesh& frame, std::size_t index, KeyRule rule) {
     TrackedFrame out;
     const auto start = std::chrono::steady_clock::now();
@@ -76,13 +84,18 @@ struct Tracker::Impl {
     key = std::move(r.mesh);
     key_index = index;
     key_input_faces = frame.faces.size();
-    if (o.key_topology) key_topology = topology_signature(frame, o.topology);
+    if (o.key_topology) {
+      key_topology = topology_signature(frame, o.topology);
+      key_handles = topology_signature(frame, every_handle());
+    }
     topology_changed = 0;
     key_extremes = extreme_points(key);
     const BoundingBox box = bounding_box(frame);
     const double diag = (box.max - box.min).norm();
-    if (o.key_distance > 0) {
-      key_distance = o.key_distance;
+    if (!o.key_distance) {
+      key_distance = std::numeric_limits<double>::infinity();
+    } else if (*o.key_distance > 0) {
+      key_distance = *o.key_distance;
     } else {
       const std::string units = guess_units(diag);
       key_distance = units == "mm" ? 200.0 : units == "cm" ? 20.0 : units == "m" ? 0.2 : 0.1 * diag;
@@ -135,12 +148,15 @@ TrackedFrame Tracker::push(const Mesh& frame) {
   const std::size_t faces = frame.faces.size();
   const std::size_t delta = faces > d.key_input_faces ? faces - d.key_input_faces : d.key_input_faces - faces;
   KeyRule rule = KeyRule::none;
-  if (d.o.key_topology)
-    d.topology_changed =
-        topology_signature(frame, d.o.topology) == d.key_topology ? 0 : d.topology_changed + 1;
+  if (d.o.key_topology) {
+    // Measuring the handles' loops costs some 10 times more: only when a handle came or went.
+    const bool same = topology_signature(frame, d.every_handle()) == d.key_handles ||
+                      topology_signature(frame, d.o.topology) == d.key_topology;
+    d.topology_changed = same ? 0 : d.topology_changed + 1;
+  }
   if (index - d.key_index >= static_cast<std::size_t>(d.o.key_interval))
     rule = KeyRule::interval;
-  else if (delta > d.o.key_face_delta)
+  else if (d.o.key_face_delta && delta > *d.o.key_face_delta)
     rule = KeyRule::face_delta;
   else if (d.o.key_topology && d.topology_changed >= std::max(1, d.o.topology_frames))
     rule = KeyRule::topology;

@@ -12,6 +12,7 @@
 #include "tempomesh/spatial/bvh.h"
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -21,25 +22,29 @@ namespace tempomesh {
 struct TrackOptions {
   /// A new key frame after this many frames since the last one. Default 15.
   int key_interval = 15;
-  /// ... or when the key's six extreme points, deformed onto the frame, are
-  /// farther than this in sum from the frame's own extent along their axes
-  /// (the shape changed: a limb moved out, an arm was raised). 0: 20 cm in the
-  /// sequence's units (`guess_units` of the bounding box), 10 % of the
-  /// bounding-box diagonal when the units are unknown.
-  double key_distance = 0.0;
-  /// ... or when the face counts of key and current frame differ by more than this. Default 1000.
-  std::size_t key_face_delta = 1000;
+  /// The paper's distance rule, off by default: a new key frame when the key's six extreme
+  /// points, deformed onto the frame, are farther than this in sum from the frame's own extent
+  /// along their axes (the shape changed: a limb moved out, an arm was raised). 0: 20 cm in the
+  /// sequence's units (`guess_units` of the bounding box), 10 % of the bounding-box diagonal
+  /// when the units are unknown. Off, because a limb that moves out is followed by the
+  /// deformation and checked by the error and coverage rules; the extreme-point sum says only
+  /// that the pose changed.
+  std::optional<double> key_distance;
+  /// The paper's face-count rule, off by default: a new key frame when the face counts of key
+  /// and current frame differ by more than this (the paper: 1000). Off, because a capture's
+  /// triangulation density wobbles from frame to frame over the same surface; what the key's
+  /// connectivity cannot represent is a change of topology (`key_topology`).
+  std::optional<std::size_t> key_face_delta;
   /// ... or when the frame's topology (`topology_signature`: the Euler characteristic and
-  /// boundary loops of each part that matters) differs from the key frame's. Default off for
-  /// now: marching-cubes-like reconstructions open and close tiny tunnels (the built-in
-  /// sample at 8 000 faces for two frames and more), which this signature counts as handles.
-  bool key_topology = false;
+  /// boundary loops of each part that matters, handles with a short loop round them closed)
+  /// differs from the key frame's for `topology_frames` frames in a row. Default on.
+  bool key_topology = true;
   /// What `key_topology` counts as a part and as a hole.
   TopologySignatureOptions topology;
   /// A topology change must last this many frames in a row (the key frame is the last of
-  /// them): a reconstruction's one-frame blip, a tunnel that opens and closes again, is not
-  /// a reason. Default 2.
-  int topology_frames = 2;
+  /// them): a reconstruction's blip, a tunnel that opens and closes again, is not a reason
+  /// (Liam: five one-frame changes and one of two frames in 250). Default 3.
+  int topology_frames = 3;
   /// ... or when the deformed key misses the frame: mean unsigned distance of its
   /// vertices to the frame above this, or more than `max_error_share` of its
   /// vertices farther than this (a local failure: a hand leaving the face, a part
