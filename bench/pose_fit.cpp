@@ -26,6 +26,10 @@ int main(int argc, char** argv) {
       index_truth = true;
     else if (std::strcmp(argv[i], "--candidates") == 0 && i + 1 < argc)
       options.candidates = std::stoul(argv[++i]);
+    else if (std::strcmp(argv[i], "--coarse-nodes") == 0 && i + 1 < argc)
+      options.coarse_nodes = std::stoul(argv[++i]);
+    else if (std::strcmp(argv[i], "--fine-nodes") == 0 && i + 1 < argc)
+      options.fine_nodes = std::stoul(argv[++i]);
     else
       args.emplace_back(argv[i]);
   }

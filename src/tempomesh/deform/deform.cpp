@@ -74,13 +74,24 @@ std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh
       d.o.reverse_pairs ? vertex_normals(target) : std::vector<Vec3>{};
   std::vector<std::uint32_t> reverse_from;
   {
-    const std::size_t want = std::max<std::size_t>(1, n / 2);
+    const std::size_t want =
+        std::max<std::size_t>(1, (d.o.max_pairs > 0 ? std::min(n, d.o.max_pairs) : n) / 2);
     const std::size_t step = std::max<std::size_t>(1, target.positions.size() / want);
     for (std::size_t i = 0; i < target.positions.size(); i += step)
       reverse_from.push_back(static_cast<std::uint32_t>(i));
   }
-  auto add_reverse_pairs = [&] {
-    const PointTree tree(x);
+  // Graph rounds pair a spread subset of the key's vertices when it has more than `max_pairs`.
+  std::vector<std::uint32_t> sample;
+  if (d.o.max_pairs > 0 && n > d.o.max_pairs) {
+    const double stride = static_cast<double>(n) / static_cast<double>(d.o.max_pairs);
+    for (std::size_t i = 0; i < d.o.max_pairs; ++i)
+      sample.push_back(static_cast<std::uint32_t>(std::min<double>(static_cast<double>(n - 1), i * stride)));
+  }
+  std::vector<Vec3> xs(sample.size()), nxs(sample.size());
+  const std::size_t paired = sample.empty() ? n : sample.size();  // the data term's weight
+  // `from` holds the key's vertices, or those of `subset` (their indices into the key).
+  auto add_reverse_pairs = [&](const std::vector<Vec3>& from, const std::vector<std::uint32_t>* subset) {
+    const PointTree tree(from);
     const double cos_max = std::cos(co.max_normal_angle * M_PI / 180.0);
     std::vector<std::uint32_t> nearest(reverse_from.size());
     std::vector<double> dist(reverse_from.size());
@@ -92,7 +103,7 @@ std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh
       }
     });
     for (std::size_t i = 0; i < reverse_from.size(); ++i) {
-      const std::uint32_t tv = reverse_from[i], v = nearest[i];
+      const std::uint32_t tv = reverse_from[i], v = subset ? (*subset)[nearest[i]] : nearest[i];
       if (co.max_distance > 0 && dist[i] > co.max_distance) continue;
       if (target_vertex_normals[tv].dot(nx[v]) < cos_max) continue;
       pairs.source.push_back(v);
@@ -136,7 +147,7 @@ std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh
   const std::size_t levels = d.o.stiffness.size();
   const std::size_t landmark_levels = landmarks ? std::max<std::size_t>(1, levels - 1) : 0;
   auto add_landmarks = [&] {
-    const double w = static_cast<double>(n) / static_cast<double>(d.landmark_vertex.size());
+    const double w = static_cast<double>(paired) / static_cast<double>(d.landmark_vertex.size());
     for (std::size_t i = 0; i < d.landmark_vertex.size(); ++i) {
       pairs.source.push_back(d.landmark_vertex[i]);
       pairs.target.push_back(d.landmark_target[i]);
@@ -151,7 +162,7 @@ std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh
     const std::size_t level = only_landmarks ? step : step - landmark_levels;
     if (level < first_level) continue;
     // The regulariser scaled to the data term: per node edge as much as per pair.
-    const double lambda = d.o.stiffness[level] * static_cast<double>(n) /
+    const double lambda = d.o.stiffness[level] * static_cast<double>(paired) /
                           static_cast<double>(std::max<std::size_t>(1, node_edges));
     bool converged = false;
     double damping = 1e-4;
@@ -166,9 +177,17 @@ std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh
       });
       if (only_landmarks) {
         pairs = Correspondences{};
-      } else {
+      } else if (sample.empty()) {
         pair_up(x, nx);
-        if (d.o.reverse_pairs) add_reverse_pairs();
+        if (d.o.reverse_pairs) add_reverse_pairs(x, nullptr);
+      } else {
+        for (std::size_t i = 0; i < sample.size(); ++i) {
+          xs[i] = x[sample[i]];
+          nxs[i] = nx[sample[i]];
+        }
+        pair_up(xs, nxs);
+        for (std::uint32_t& v : pairs.source) v = sample[v];
+        if (d.o.reverse_pairs) add_reverse_pairs(xs, &sample);
       }
       if (landmarks && level + 1 < levels) add_landmarks();
       const double moved = d.gauss_newton_step(pairs, lambda, damping, it % kRefactorEvery == 0);

@@ -43,6 +43,10 @@ struct DeformOptions {
   /// Pairs: point-to-plane share of the data term (the rest point-to-point). Default 1
   /// (the reverse pairs and the rigidity term hold the key along the surface).
   double point_to_plane = 1.0;
+  /// Graph rounds pair at most this many key vertices, spread over the key's vertex order (and
+  /// half as many target vertices back); 0: all of them. The per-vertex fine fit pairs all.
+  /// Default 0. Pose fitting uses a few thousand: a graph of hundreds of nodes needs no more.
+  std::size_t max_pairs = 0;
   /// Per-vertex fine fit after the graph: rounds (0: off) and membrane stiffness
   /// relative to the data term. Defaults 6 and 0.01.
   int fine_iterations = 6;

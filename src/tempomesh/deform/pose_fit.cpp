@@ -34,16 +34,20 @@ PoseFit fit_pose(const Mesh& key, const Mesh& target, const PoseFitOptions& opti
   const TriangleBvh target_bvh(target);
   // Coarse: landmarks alone through the stiff levels, then closest and reverse
   // pairs down to a soft level.
-  DeformOptions coarse;
-  coarse.node_spacing = spacing_for(key, options.coarse_nodes, 4.0);
-  coarse.stiffness = {10.0, 1.0, 0.1, 0.01, 0.001};
-  coarse.energy_tolerance = 1e-4;
-  coarse.reverse_pairs = true;  // they make the key cover the target (a tail left on the body otherwise)
   // Fine: a denser graph on the coarse result, soft from the start.
   DeformOptions fine;
   fine.node_spacing = spacing_for(key, options.fine_nodes, 2.0);
   fine.stiffness = {0.1, 0.01};
   fine.reverse_pairs = true;
+  fine.iterations = options.fine_rounds;
+  DeformOptions coarse;
+  coarse.node_spacing = spacing_for(key, options.coarse_nodes, 4.0);
+  coarse.stiffness = {10.0, 1.0, 0.1, 0.01, 0.001};
+  coarse.energy_tolerance = 1e-4;
+  coarse.iterations = options.coarse_rounds;
+  coarse.max_pairs = options.coarse_pairs;
+  coarse.fine_iterations = 0;   // the fine graph starts from the coarse graph's shape
+  coarse.reverse_pairs = true;  // they make the key cover the target (a tail left on the body otherwise)
   PoseFit best;
   best.distance = std::numeric_limits<double>::infinity();
   for (std::size_t c = 0; c < matches.size(); ++c) {

@@ -23,10 +23,17 @@ struct PoseFitOptions {
   /// as the right one on a bilaterally symmetric body). Default 2.
   std::size_t candidates = 2;
   /// Graph nodes of the coarse fit (landmarks, then closest points) and of the
-  /// refinement (closest points from the coarse result). Defaults 175 and 600,
+  /// refinement (closest points from the coarse result). Defaults 80 and 600,
   /// at most as many as leave 4 and 2 mean edge lengths between nodes.
-  std::size_t coarse_nodes = 175;
+  std::size_t coarse_nodes = 80;
   std::size_t fine_nodes = 600;
+  /// Rounds per stiffness level at most, coarse and fine (`DeformOptions::iterations`).
+  /// Defaults 15 and 10: the levels that run longer gain little (TOSCA cat0_5k -> cat6_5k:
+  /// 40 and 40 rounds, 8.4 s, C2M std 0.110; 15 and 10, see docs/BENCHMARKS.md).
+  int coarse_rounds = 15;
+  int fine_rounds = 10;
+  /// Key vertices the coarse fit pairs per round (`DeformOptions::max_pairs`). Default 3000.
+  std::size_t coarse_pairs = 3000;
 };
 
 /// What `fit_pose` found.
