@@ -223,7 +223,7 @@ TEST(Topology, SmallHandlesAreClosedNecksAreNot) {
   EXPECT_EQ(topology_signature(dumbbell), sphere);
   // The thin ring cut across (a bent tube with two ends): no handle.
   Mesh cut = thin;
-  cut.faces.resize(cut.faces.size() - 2 * 64);
+  cut.faces.resize(cut.faces.size() - 128u);  // the last ring of quads
   EXPECT_EQ(small_handles(cut, 0.3), std::vector<long>{0});
 }
 
