@@ -85,7 +85,8 @@ std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh
   if (d.o.max_pairs > 0 && n > d.o.max_pairs) {
     const double stride = static_cast<double>(n) / static_cast<double>(d.o.max_pairs);
     for (std::size_t i = 0; i < d.o.max_pairs; ++i)
-      sample.push_back(static_cast<std::uint32_t>(std::min<double>(static_cast<double>(n - 1), i * stride)));
+      sample.push_back(static_cast<std::uint32_t>(
+          std::min<double>(static_cast<double>(n - 1), static_cast<double>(i) * stride)));
   }
   std::vector<Vec3> xs(sample.size()), nxs(sample.size());
   const std::size_t paired = sample.empty() ? n : sample.size();  // the data term's weight
