@@ -260,65 +260,6 @@ VertexPatch largest_marked_patch(const Mesh& mesh, const std::vector<bool>& mark
   return best;
 }
 
-TopologySignature topology_signature(const Mesh& mesh, const TopologySignatureOptions& options) {
-  TopologySignature sig;
-  const std::size_t n = mesh.positions.size();
-  std::size_t count = 0;
-  const std::vector<std::uint32_t> label = face_components(mesh, &count);
-  if (count == 0) return sig;
-  // Per component: area, faces, used vertices, edges, and the boundary edges' loops.
-  std::vector<double> area(count, 0.0);
-  std::vector<long> faces(count, 0), vertices(count, 0), edges(count, 0);
-  std::vector<std::uint32_t> component_of(n, UINT32_MAX);
-  double total = 0.0;
-  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
-    const Tri& t = mesh.faces[f];
-    if (t[0] >= n || t[1] >= n || t[2] >= n) continue;
-    const double a = 0.5 * (mesh.positions[t[1]] - mesh.positions[t[0]])
-                               .cross(mesh.positions[t[2]] - mesh.positions[t[0]])
-                               .norm();
-    area[label[f]] += a;
-    total += a;
-    ++faces[label[f]];
-    for (std::uint32_t v : t) component_of[v] = label[f];
-  }
-  for (std::size_t v = 0; v < n; ++v)
-    if (component_of[v] != UINT32_MAX) ++vertices[component_of[v]];
-  DisjointSets loops(n);
-  std::vector<std::uint8_t> on_boundary(n, 0);
-  for (const Edge& e : unique_edges(mesh)) {
-    if (component_of[e.v0] == UINT32_MAX) continue;
-    ++edges[component_of[e.v0]];
-    if (e.face_count == 1) {
-      loops.unite(e.v0, e.v1);
-      on_boundary[e.v0] = on_boundary[e.v1] = 1;
-    }
-  }
-  // A loop's length in edges: its boundary vertices (each has two boundary edges on a simple loop).
-  std::vector<std::size_t> loop_vertices(n, 0);
-  for (std::size_t v = 0; v < n; ++v)
-    if (on_boundary[v]) ++loop_vertices[loops.find(static_cast<std::uint32_t>(v))];
-  // Short loops are capped (each cap, one face, adds 1 to the Euler characteristic).
-  std::vector<std::size_t> component_loops(count, 0);
-  std::vector<long> capped(count, 0);
-  for (std::size_t v = 0; v < n; ++v) {
-    if (!on_boundary[v] || loops.find(static_cast<std::uint32_t>(v)) != v) continue;
-    if (loop_vertices[v] >= options.min_loop_edges)
-      ++component_loops[component_of[v]];
-    else
-      ++capped[component_of[v]];
-  }
-  std::vector<long> handles(count, 0);
-  if (options.min_handle_loop > 0)
-    handles = small_handles(mesh, options.min_handle_loop * bounding_box(mesh).diagonal());
-  for (std::size_t c = 0; c < count; ++c) {
-    if (area[c] < options.min_component_share * total) continue;
-    sig.parts.push_back({vertices[c] - edges[c] + faces[c] + capped[c] + 2 * handles[c], component_loops[c]});
-  }
-  std::sort(sig.parts.begin(), sig.parts.end());
-  return sig;
-}
-
 namespace {
 
 /// What cutting `region` (flags per face) out of `faces` (one component) and capping its
@@ -348,14 +289,13 @@ long genus_cut(const Mesh& mesh, const std::vector<std::uint32_t>& across,
   };
   std::vector<std::pair<std::uint32_t, std::uint32_t>> rim_edges;
   bool open = false;
-  for (std::uint32_t f : region) {
+  for (std::size_t r = 0; r < region.size() && !open; ++r) {
+    const std::uint32_t f = region[r];
     const Tri& t = mesh.faces[f];
     for (int k = 0; k < 3 && !open; ++k) {
       const std::uint32_t g = across[3 * f + k];
-      if (g == kNone) {
-        open = true;
-        break;
-      }
+      open = g == kNone;
+      if (open) continue;
       const std::uint32_t a = index(t[k]);
       if (in_region[g]) continue;
       ++rim;
@@ -401,11 +341,9 @@ long genus_cut(const Mesh& mesh, const std::vector<std::uint32_t>& across,
   return std::max(0L, (2 - 2 * pieces - euler + loops) / 2);
 }
 
-}  // namespace
-
-std::vector<long> small_handles(const Mesh& mesh, double loop) {
-  std::size_t count = 0;
-  const std::vector<std::uint32_t> label = face_components(mesh, &count);
+/// `small_handles` on components already labelled (`face_components`: `label`, `count`).
+std::vector<long> small_handles_of(const Mesh& mesh, const std::vector<std::uint32_t>& label,
+                                   std::size_t count, double loop) {
   std::vector<long> handles(count, 0);
   const std::size_t n = mesh.positions.size();
   const std::size_t nf = mesh.faces.size();
@@ -414,15 +352,11 @@ std::vector<long> small_handles(const Mesh& mesh, double loop) {
   // The face across each edge (kNone on the boundary and at non-manifold edges).
   std::vector<std::uint32_t> across(3 * nf, kNone);
   const std::vector<HalfEdgeKey> h = sorted_half_edges(mesh);
-  for (std::size_t i = 0; i < h.size();) {
-    std::size_t j = i;
-    while (j < h.size() && h[j].key == h[i].key) ++j;
-    if (j - i == 2) {
-      across[3 * h[i].face + h[i].corner] = h[i + 1].face;
-      across[3 * h[i + 1].face + h[i + 1].corner] = h[i].face;
-    }
-    i = j;
-  }
+  for_each_edge_group(h, [&](std::size_t i, std::size_t j) {
+    if (j - i != 2) return;
+    across[3 * h[i].face + h[i].corner] = h[i + 1].face;
+    across[3 * h[i + 1].face + h[i + 1].corner] = h[i].face;
+  });
   std::vector<std::vector<std::uint32_t>> part_faces(count);
   for (std::uint32_t f = 0; f < nf; ++f)
     if (label[f] < count) part_faces[label[f]].push_back(f);
@@ -485,6 +419,73 @@ std::vector<long> small_handles(const Mesh& mesh, double loop) {
     if (!cut[c].empty())
       handles[c] = std::max(0L, genus_cut(mesh, across, part_faces[c], cut[c], in_union, scratch));
   return handles;
+}
+
+}  // namespace
+
+TopologySignature topology_signature(const Mesh& mesh, const TopologySignatureOptions& options) {
+  TopologySignature sig;
+  const std::size_t n = mesh.positions.size();
+  std::size_t count = 0;
+  const std::vector<std::uint32_t> label = face_components(mesh, &count);
+  if (count == 0) return sig;
+  // Per component: area, faces, used vertices, edges, and the boundary edges' loops.
+  std::vector<double> area(count, 0.0);
+  std::vector<long> faces(count, 0), vertices(count, 0), edges(count, 0);
+  std::vector<std::uint32_t> component_of(n, UINT32_MAX);
+  double total = 0.0;
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    const Tri& t = mesh.faces[f];
+    if (t[0] >= n || t[1] >= n || t[2] >= n) continue;
+    const double a = 0.5 * (mesh.positions[t[1]] - mesh.positions[t[0]])
+                               .cross(mesh.positions[t[2]] - mesh.positions[t[0]])
+                               .norm();
+    area[label[f]] += a;
+    total += a;
+    ++faces[label[f]];
+    for (std::uint32_t v : t) component_of[v] = label[f];
+  }
+  for (std::size_t v = 0; v < n; ++v)
+    if (component_of[v] != UINT32_MAX) ++vertices[component_of[v]];
+  DisjointSets loops(n);
+  std::vector<std::uint8_t> on_boundary(n, 0);
+  for (const Edge& e : unique_edges(mesh)) {
+    if (component_of[e.v0] == UINT32_MAX) continue;
+    ++edges[component_of[e.v0]];
+    if (e.face_count == 1) {
+      loops.unite(e.v0, e.v1);
+      on_boundary[e.v0] = on_boundary[e.v1] = 1;
+    }
+  }
+  // A loop's length in edges: its boundary vertices (each has two boundary edges on a simple loop).
+  std::vector<std::size_t> loop_vertices(n, 0);
+  for (std::size_t v = 0; v < n; ++v)
+    if (on_boundary[v]) ++loop_vertices[loops.find(static_cast<std::uint32_t>(v))];
+  // Short loops are capped (each cap, one face, adds 1 to the Euler characteristic).
+  std::vector<std::size_t> component_loops(count, 0);
+  std::vector<long> capped(count, 0);
+  for (std::size_t v = 0; v < n; ++v) {
+    if (!on_boundary[v] || loops.find(static_cast<std::uint32_t>(v)) != v) continue;
+    if (loop_vertices[v] >= options.min_loop_edges)
+      ++component_loops[component_of[v]];
+    else
+      ++capped[component_of[v]];
+  }
+  std::vector<long> handles(count, 0);
+  if (options.min_handle_loop > 0)
+    handles = small_handles_of(mesh, label, count, options.min_handle_loop * bounding_box(mesh).diagonal());
+  for (std::size_t c = 0; c < count; ++c) {
+    if (area[c] < options.min_component_share * total) continue;
+    sig.parts.push_back({vertices[c] - edges[c] + faces[c] + capped[c] + 2 * handles[c], component_loops[c]});
+  }
+  std::sort(sig.parts.begin(), sig.parts.end());
+  return sig;
+}
+
+std::vector<long> small_handles(const Mesh& mesh, double loop) {
+  std::size_t count = 0;
+  const std::vector<std::uint32_t> label = face_components(mesh, &count);
+  return small_handles_of(mesh, label, count, loop);
 }
 
 }  // namespace tempomesh

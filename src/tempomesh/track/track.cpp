@@ -148,13 +148,14 @@ TrackedFrame Tracker::push(const Mesh& frame) {
   const std::size_t faces = frame.faces.size();
   const std::size_t delta = faces > d.key_input_faces ? faces - d.key_input_faces : d.key_input_faces - faces;
   KeyRule rule = KeyRule::none;
-  if (d.o.key_topology) {
+  const bool interval = index - d.key_index >= static_cast<std::size_t>(d.o.key_interval);
+  if (d.o.key_topology && !interval) {  // (a key frame by the interval starts the count again)
     // Measuring the handles' loops costs some 10 times more: only when a handle came or went.
     const bool same = topology_signature(frame, d.every_handle()) == d.key_handles ||
                       topology_signature(frame, d.o.topology) == d.key_topology;
     d.topology_changed = same ? 0 : d.topology_changed + 1;
   }
-  if (index - d.key_index >= static_cast<std::size_t>(d.o.key_interval))
+  if (interval)
     rule = KeyRule::interval;
   else if (d.o.key_face_delta && delta > *d.o.key_face_delta)
     rule = KeyRule::face_delta;
