@@ -24,9 +24,10 @@ void add_track_options(CLI::App* cmd, TrackOptions& o) {
          "sum (0: 20 cm in the sequence's units)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option_function<std::size_t>(
-      "--key-face-delta", [&o](std::size_t v) { o.key_face_delta = v; },
-      "The paper's rule, off by default: new key frame when the face count changed by more (the paper: "
-      "1000)");
+         "--key-face-delta", [&o](std::size_t v) { o.key_face_delta = v; },
+         "The paper's rule, off by default: new key frame when the face count changed by more (the paper: "
+         "1000)")
+      ->check(CLI::NonNegativeNumber);  // "-5" would read as a face count near 2^64
   cmd->add_flag_function(
       "--no-key-topology", [&o](std::int64_t) { o.key_topology = false; },
       "No new key frame when the topology (parts, genus, boundary loops) changed");

@@ -299,6 +299,8 @@ TEST(Cli, TrackWritesGroupsAndReports) {
   expect_failure("track " + (dir / "none").string() + " -o " + (dir / "x").string(), dir, "none", "");
   expect_failure("track --format stl " + (dir / "s/frames").string() + " -o " + (dir / "x").string(), dir,
                  "--format", "obj or ply");
+  expect_failure("track --key-face-delta -5 " + (dir / "s/frames").string() + " -o " + (dir / "x").string(),
+                 dir, "--key-face-delta", "");
   // A damaged frame stops the run with its name, and the frames written before it are removed again.
   std::filesystem::create_directories(dir / "bad");
   for (const char* name : {"00000.obj", "00001.obj"})
