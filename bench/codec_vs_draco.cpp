@@ -257,9 +257,12 @@ int main(int argc, char** argv) {
     }
     const auto t0 = Clock::now();
     for (std::size_t k = 0; k < trackers.size(); ++k) {
-      const TrackedFrame t = trackers[k]->push(frame);
-      for (std::size_t w = 0; w < writers.size(); ++w)
-        if (writer_tracker[w] == k) writers[w]->push(t);
+      std::vector<TrackedFrame> tracked = trackers[k]->push(frame);
+      if (i + 1 == n)
+        for (TrackedFrame& t : trackers[k]->finish()) tracked.push_back(std::move(t));
+      for (const TrackedFrame& t : tracked)
+        for (std::size_t w = 0; w < writers.size(); ++w)
+          if (writer_tracker[w] == k) writers[w]->push(t);
     }
     track_seconds += seconds_since(t0);
     std::fprintf(stderr, "\rframe %zu/%zu", i + 1, n);

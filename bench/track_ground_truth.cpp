@@ -45,15 +45,23 @@ int main(int argc, char** argv) {
       o.deform.point_to_plane = std::atof(argv[++i]);
     } else if (a == "--fine-stiffness" && i + 1 < argc) {
       o.deform.fine_stiffness = std::atof(argv[++i]);
+    } else if (a == "--last-stiffness" && i + 1 < argc) {  // the softest level of the graph
+      o.deform.stiffness.back() = std::atof(argv[++i]);
+    } else if (a == "--key-interval" && i + 1 < argc) {
+      o.key_interval = std::atoi(argv[++i]);
+    } else if (a == "--key-first") {  // the paper's key placement
+      o.key_placement = KeyPlacement::first;
     } else {
       args.push_back(a);
     }
   }
   if (args.size() < 2) {
-    std::fprintf(stderr,
-                 "usage: %s FRAME_PATTERN|sample FRAMES [KEY_RATIO [FIRST [WOBBLE]]] [--paper-rules] "
-                 "[--no-topology] [--no-predict] [--point-to-plane W] [--fine-stiffness W]\n",
-                 argv[0]);
+    std::fprintf(
+        stderr,
+        "usage: %s FRAME_PATTERN|sample FRAMES [KEY_RATIO [FIRST [WOBBLE]]] [--paper-rules] "
+        "[--no-topology] [--no-predict] [--point-to-plane W] [--fine-stiffness W] [--last-stiffness W] "
+        "[--key-first] [--key-interval N]\n",
+        argv[0]);
     return 2;
   }
   const std::string source = args[0];
@@ -69,87 +77,109 @@ int main(int argc, char** argv) {
   const SampleFigure figure(so);
   try {
     Tracker tracker(o);
-    Mesh truth_key;                   // the key frame's ground-truth mesh
-    std::vector<std::uint32_t> face;  // per tracked vertex: face of truth_key it lies on
-    std::vector<Vec3> bary, rest;     // ... its barycentrics; or (sample) its rest point
+    // Per frame until it comes out of the tracker: its ground truth (and, for the sample, its
+    // input and its vertices' rest points).
+    struct Held {
+      Mesh truth, input;
+      std::vector<Vec3> rest;
+    };
+    std::map<std::size_t, Held> held;
+    // Per remeshed frame: where each vertex of its remesh lies on the true surface (a face of
+    // that frame's truth and barycentrics, or for the sample its rest point).
+    struct Anchor {
+      std::vector<std::uint32_t> face;
+      std::vector<Vec3> bary, rest;
+    };
+    std::map<std::size_t, Anchor> anchors;
     double diag = 0.0, corr_sum = 0.0, surf_sum = 0.0, secs = 0.0;
     int n = 0, keys = 0;
     std::map<std::string, int> rules;
-    for (int i = 0; i < frames; ++i) {
-      Mesh truth, input;
-      if (sample) {
-        SampleFrame f = figure.frame(static_cast<std::size_t>(i));
-        input = f.mesh;
-        truth = f.mesh;
-        truth_key.positions = f.rest;  // rest points per vertex of this frame
-        truth_key.faces = f.mesh.faces;
-      } else {
-        char name[1024];
-        std::snprintf(name, sizeof name, source.c_str(), first + i);
-        truth = read_mesh(name);
-        RemeshOptions ro;
-        ro.target_ratio = 0.8 * (1.0 + wobble * unit(random));
-        ro.iterations = 3;
-        input = remesh(truth, ro).mesh;  // an independent triangulation of this frame
+    auto anchor = [&](const TrackedFrame& t) {
+      const Held& h = held.at(t.frame);
+      const TriangleBvh bvh(sample ? h.input : h.truth);
+      Anchor& a = anchors[t.frame];
+      for (const Vec3& p : t.mesh.positions) {
+        const ClosestPoint c = bvh.closest(p);
+        if (sample) {
+          const Tri& f = h.input.faces[c.face];
+          a.rest.push_back(c.barycentric[0] * h.rest[f[0]] + c.barycentric[1] * h.rest[f[1]] +
+                           c.barycentric[2] * h.rest[f[2]]);
+        } else {
+          a.face.push_back(c.face);
+          a.bary.push_back(c.barycentric);
+        }
       }
-      if (i == 0) {
-        const BoundingBox b = bounding_box(truth);
-        diag = (b.max - b.min).norm();
-      }
-      const TrackedFrame t = tracker.push(input);
+    };
+    auto measure = [&](const TrackedFrame& t) {
+      const std::size_t i = t.frame;
+      const Held& h = held.at(i);
       if (t.key) {
         ++keys;
         ++rules[key_rule_name(t.rule)];
         std::printf(
-            "frame %d: key frame (%s; deformed mean error %.4f %%, extreme-point distance %.4f %%, %zu of "
-            "%zu "
-            "vertices beyond the bound, %zu of the frame's %zu uncovered, %zu folded faces)\n",
+            "frame %zu: key frame (%s; deformed mean error %.4f %%, extreme-point distance %.4f %%, %zu of "
+            "%zu vertices beyond the bound, %zu of the frame's %zu uncovered, %zu folded faces)\n",
             i, key_rule_name(t.rule), 100 * t.deform_error / diag, 100 * t.extreme_distance / diag,
-            t.error_outliers, t.mesh.positions.size(), t.uncovered, input.positions.size(),
+            t.error_outliers, t.mesh.positions.size(), t.uncovered, h.input.positions.size(),
             t.deform.folded_faces);
-        // Ground truth of the new key's vertices: where they lie on this frame's true surface.
-        const TriangleBvh bvh(sample ? input : truth);
-        face.clear();
-        bary.clear();
-        rest.clear();
-        for (const Vec3& p : t.mesh.positions) {
-          const ClosestPoint c = bvh.closest(p);
-          if (sample) {
-            const Tri& f = input.faces[c.face];
-            rest.push_back(c.barycentric[0] * truth_key.positions[f[0]] +
-                           c.barycentric[1] * truth_key.positions[f[1]] +
-                           c.barycentric[2] * truth_key.positions[f[2]]);
-          } else {
-            face.push_back(c.face);
-            bary.push_back(c.barycentric);
-          }
-        }
-        continue;
       }
+      if (t.remeshed) return;
+      const Anchor& a = anchors.at(t.remeshed_index);
       double err = 0.0;
       for (std::size_t v = 0; v < t.mesh.positions.size(); ++v) {
         Vec3 gt;
         if (sample) {
-          gt = figure.pose(rest[v], static_cast<std::size_t>(i));
+          gt = figure.pose(a.rest[v], i);
         } else {
-          const Tri& f = truth.faces[face[v]];
-          gt = bary[v][0] * truth.positions[f[0]] + bary[v][1] * truth.positions[f[1]] +
-               bary[v][2] * truth.positions[f[2]];
+          const Tri& f = h.truth.faces[a.face[v]];
+          gt = a.bary[v][0] * h.truth.positions[f[0]] + a.bary[v][1] * h.truth.positions[f[1]] +
+               a.bary[v][2] * h.truth.positions[f[2]];
         }
         err += (t.mesh.positions[v] - gt).norm();
       }
       err /= static_cast<double>(t.mesh.positions.size());
       CompareOptions co;
       co.sampling.count = 100000;
-      const Comparison c = compare(truth, t.mesh, co);
-      std::printf("frame %d (key %zu): correspondence %.4f %%, surface %.4f %%, %.3f s, %d rounds\n", i,
-                  t.key_index, 100 * err / diag, 100 * c.surface->mean() / diag, t.seconds,
+      const Comparison c = compare(h.truth, t.mesh, co);
+      std::printf("frame %zu (remeshed %zu): correspondence %.4f %%, surface %.4f %%, %.3f s, %d rounds\n", i,
+                  t.remeshed_index, 100 * err / diag, 100 * c.surface->mean() / diag, t.seconds,
                   t.deform.iterations);
       corr_sum += err;
       surf_sum += c.surface->mean();
       secs += t.seconds;
       ++n;
+    };
+    auto take = [&](const std::vector<TrackedFrame>& batch) {
+      for (const TrackedFrame& t : batch)
+        if (t.remeshed) anchor(t);
+      for (const TrackedFrame& t : batch) measure(t);
+      for (const TrackedFrame& t : batch) held.erase(t.frame);
+    };
+    for (int i = 0; i < frames; ++i) {
+      Held h;
+      if (sample) {
+        SampleFrame f = figure.frame(static_cast<std::size_t>(i));
+        h.input = f.mesh;
+        h.truth = f.mesh;
+        h.rest = f.rest;  // rest points per vertex of this frame
+      } else {
+        char name[1024];
+        std::snprintf(name, sizeof name, source.c_str(), first + i);
+        h.truth = read_mesh(name);
+        RemeshOptions ro;
+        ro.target_ratio = 0.8 * (1.0 + wobble * unit(random));
+        ro.iterations = 3;
+        h.input = remesh(h.truth, ro).mesh;  // an independent triangulation of this frame
+      }
+      if (i == 0) {
+        const BoundingBox b = bounding_box(h.truth);
+        diag = (b.max - b.min).norm();
+      }
+      const Mesh input = h.input;
+      held[static_cast<std::size_t>(i)] = std::move(h);
+      take(tracker.push(input));
     }
+    take(tracker.finish());
     std::printf(
         "%d frames, %d key frames; deformed frames: correspondence %.4f %% of the diagonal, surface %.4f %%, "
         "%.3f s each\n",

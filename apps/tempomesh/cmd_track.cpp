@@ -61,14 +61,12 @@ void run_track(TrackArgs& args) {
   std::vector<KeyRule> rules;  // per frame
   double deform_seconds = 0.0, error_sum = 0.0;
   std::size_t deformed = 0;
-  for (std::size_t i = 0; i < seq.size(); ++i) {
-    const Mesh frame = seq.load(i);
-    TrackedFrame t;
-    try {
-      t = tracker.push(frame);
-    } catch (const MeshError& e) {
-      throw Error(fmt::format("frame {} ({}): {}", i, seq.frame_name(i), e.what()));
-    }
+  Image atlas;  // the current group's: its remeshed frame's own texture
+  // One tracked frame out (the tracker hands them over a group at a time, `batch`).
+  auto write = [&](std::vector<TrackedFrame>& batch, std::size_t at) {
+    TrackedFrame& t = batch[at];
+    const std::size_t i = t.frame;
+    const Mesh& frame = *t.input;
     const std::string name = frame_file_name(i, format);
     nlohmann::json texture_report;
     if (!args.textures_out.empty()) {
@@ -76,16 +74,26 @@ void run_track(TrackArgs& args) {
       if (!frame.has_texture())
         throw Error(fmt::format("frame {} ({}): no texture to re-bake (name the textures with --textures)", i,
                                 seq.frame_name(i)));
-      Image texture = load_texture(frame, seq.frame_name(i));
+      if (t.key) {
+        // The group's atlas first: its remeshed frame's own texture (in this batch, at or after
+        // its key frame).
+        std::size_t r = at;
+        while (r < batch.size() && batch[r].key_index == t.key_index && !batch[r].remeshed) ++r;
+        if (r == batch.size() || batch[r].key_index != t.key_index)
+          throw Error(fmt::format("frame {}: its group's remeshed frame is missing", i));
+        atlas = baker.key(batch[r].mesh, load_texture(*batch[r].input, seq.frame_name(batch[r].frame)));
+      }
       const std::filesystem::path png = texture_folder / texture_file_name(i);
       BakeReport report;
-      const Image& out = t.key ? baker.key(t.mesh, std::move(texture))
-                               : baker.frame(t.mesh.positions, frame, texture, &report, t.frame_bvh.get());
+      const Image& out = t.remeshed
+                             ? atlas
+                             : baker.frame(t.mesh.positions, frame, load_texture(frame, seq.frame_name(i)),
+                                           &report, t.frame_bvh.get());
       outputs.write(png, encode_png(out));
       t.mesh.texture_path = png.string();
       texture_report = {{"file", png.string()},
                         {"source", frame.texture_path.empty() ? "embedded" : frame.texture_path}};
-      if (!t.key) {
+      if (!t.remeshed) {
         texture_report["transferred"] = report.transferred;
         texture_report["kept"] = report.kept;
         texture_report["seconds"] = report.seconds;
@@ -97,7 +105,7 @@ void run_track(TrackArgs& args) {
     for (const FileContent& f : format_mesh(folder / name, t.mesh)) outputs.write(f.path, f.bytes);
     keys += t.key;
     rules.push_back(t.rule);
-    if (!t.key) {
+    if (!t.remeshed) {
       deform_seconds += t.seconds;
       error_sum += t.error;
       ++deformed;
@@ -108,6 +116,8 @@ void run_track(TrackArgs& args) {
                       {"key", t.key},
                       {"rule", key_rule_name(t.rule)},
                       {"key_frame", t.key_index},
+                      {"remeshed", t.remeshed},
+                      {"remeshed_frame", t.remeshed_index},
                       {"input_faces", frame.faces.size()},
                       {"vertices", t.mesh.positions.size()},
                       {"extreme_distance", t.extreme_distance},
@@ -124,6 +134,17 @@ void run_track(TrackArgs& args) {
                       {"seconds", t.seconds},
                       {"remesh_seconds", t.remesh_seconds}});
     if (!texture_report.is_null()) frames.back()["texture"] = texture_report;
+  };
+  for (std::size_t i = 0; i < seq.size(); ++i) {
+    std::vector<TrackedFrame> batch;
+    try {
+      batch = tracker.push(seq.load(i));
+      if (i + 1 == seq.size())
+        for (TrackedFrame& t : tracker.finish()) batch.push_back(std::move(t));
+    } catch (const MeshError& e) {
+      throw Error(fmt::format("frame {} ({}): {}", i, seq.frame_name(i), e.what()));
+    }
+    for (std::size_t at = 0; at < batch.size(); ++at) write(batch, at);
     bar.update(i + 1);
   }
   bar.finish();

@@ -28,6 +28,15 @@ void add_track_options(CLI::App* cmd, TrackOptions& o) {
          "The paper's rule, off by default: new key frame when the face count changed by more (the paper: "
          "1000)")
       ->check(CLI::NonNegativeNumber);  // "-5" would read as a face count near 2^64
+  cmd->add_option_function<std::string>(
+         "--key-placement",
+         [&o](const std::string& v) {
+           o.key_placement = v == "first" ? KeyPlacement::first : KeyPlacement::centre;
+         },
+         "Which frame of a group is remeshed: centre (default; deformed forwards and backwards, frames held "
+         "a "
+         "group at a time) or first (the paper's)")
+      ->check(CLI::IsMember({"centre", "first"}));
   cmd->add_flag_function(
       "--no-key-topology", [&o](std::int64_t) { o.key_topology = false; },
       "No new key frame when the topology (parts, genus, boundary loops) changed");

@@ -328,11 +328,21 @@ TEST(Cli, TrackRebakesEachFramesTextureOntoItsKey) {
   EXPECT_EQ(test::listing(dir / "baked"), (std::vector<std::string>{"00000.png", "00001.png", "00002.png"}));
   EXPECT_EQ(doc["per_frame"][0]["texture"]["source"], (dir / "tex/a1.png").string());
   EXPECT_EQ(doc["per_frame"][2]["texture"]["source"], (dir / "tex/a10.png").string());
+  // One group, its middle frame remeshed: its own texture is the group's atlas, the others
+  // (the key frame too) are re-baked onto it.
+  ASSERT_TRUE(doc["per_frame"][0]["key"].get<bool>());
   ASSERT_FALSE(doc["per_frame"][1]["key"].get<bool>());
-  const auto& t1 = doc["per_frame"][1]["texture"];
-  EXPECT_GT(t1["transferred"].get<std::size_t>(), 1000u);
-  EXPECT_LT(t1["kept"].get<std::size_t>(), t1["transferred"].get<std::size_t>() / 5);  // measured 108 of 1300
-  // The key frame's own texture is its group's first; the tracked frame's material names its own.
+  ASSERT_TRUE(doc["per_frame"][1]["remeshed"].get<bool>());
+  EXPECT_FALSE(doc["per_frame"][1]["texture"].contains("transferred"));
+  for (int f : {0, 2}) {
+    ASSERT_FALSE(doc["per_frame"][f]["remeshed"].get<bool>());
+    EXPECT_EQ(doc["per_frame"][f]["remeshed_frame"], 1);
+    const auto& t = doc["per_frame"][f]["texture"];
+    EXPECT_GT(t["transferred"].get<std::size_t>(), 1000u) << f;
+    EXPECT_LT(t["kept"].get<std::size_t>(), t["transferred"].get<std::size_t>() / 5)
+        << f;  // measured 108 of 1300
+  }
+  // The tracked frame's material names its own texture.
   EXPECT_EQ(test::read_text(dir / "baked/00000.png").size() > 0, true);
   EXPECT_NE(test::read_text(dir / "t/00001.mtl").find("map_Kd ../baked/00001.png"), std::string::npos)
       << test::read_text(dir / "t/00001.mtl");

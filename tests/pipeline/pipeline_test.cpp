@@ -76,8 +76,14 @@ TEST(Pipeline, DecoderMatchesTheWriterAndTheTrackedFrames) {
   std::vector<std::vector<std::uint32_t>> orders;
   {
     StreamWriter w(path, o);
+    std::vector<TrackedFrame> tracked;  // the default placement: a group at a time
+    for (std::size_t i = 0; i < so.frames; ++i)
+      for (TrackedFrame& t : tracker.push(fig.frame(i).mesh)) tracked.push_back(std::move(t));
+    for (TrackedFrame& t : tracker.finish()) tracked.push_back(std::move(t));
+    ASSERT_EQ(tracked.size(), so.frames);
     for (std::size_t i = 0; i < so.frames; ++i) {
-      const TrackedFrame t = tracker.push(fig.frame(i).mesh);
+      const TrackedFrame& t = tracked[i];
+      ASSERT_EQ(t.frame, i);
       if (t.key)
         w.add_key(t.mesh);
       else
@@ -186,13 +192,14 @@ TEST(Pipeline, RebakedTexturesAgainstTheExactColourField) {
   // every frame a key here: issue 17).
   TrackOptions to;
   to.max_error_share = 1.0;
+  to.key_placement = KeyPlacement::first;  // frame by frame (the group writer bakes a centred group)
   Tracker tracker(to);
   GroupBaker baker;
   double worst = 1e9, worst_own = 1e9;
   std::size_t keys = 0;
   for (std::size_t i = 0; i < so.frames; ++i) {
     const SampleFrame frame = fig.frame(i);
-    const TrackedFrame t = tracker.push(frame.mesh);
+    const TrackedFrame t = tracker.push(frame.mesh).at(0);
     const double brightness = sample_brightness(i, so.fps);
     const Image texture = paint_frame_texture(frame, so.texture_size, brightness);
     const Image& baked =
@@ -233,11 +240,12 @@ TEST(Pipeline, ACoarserRenditionFollowsTheTrackedKeyWithoutTrackingAgain) {
   TrackOptions to;
   to.key_interval = 100;
   to.max_error_share = 1.0;
+  to.key_placement = KeyPlacement::first;  // frame by frame
   Tracker tracker(to);
   std::unique_ptr<RenditionMap> coarse;
   for (std::size_t i = 0; i < so.frames; ++i) {
     const SampleFrame frame = fig.frame(i);
-    const TrackedFrame t = tracker.push(frame.mesh);
+    const TrackedFrame t = tracker.push(frame.mesh).at(0);
     const TriangleBvh captured(frame.mesh, /*signs=*/false);
     if (t.key) {
       ASSERT_EQ(i, 0u);
@@ -379,11 +387,16 @@ TEST(Pipeline, EncodeSequenceOutputIsPinned) {
   EncodeOptions eo;
   eo.track.key_interval = 5;
   eo.track.max_error_share = 1.0;  // only the mean error counts: most frames are tracked
-  const EncodeReport r = encode_sequence(Sequence::from_files(files), dir / "seq.tmv", eo);
-  EXPECT_EQ(r.key_frames, 2u);  // frames 0 and 5, by the interval
-  test::Fnv1a h;
-  h.add_bytes(read_bytes(dir / "seq.tmv"));
-  EXPECT_EQ(h.hex(), "2d8313d4c0edf41a") << r.stream_bytes << " bytes";
+  // Both placements: the paper's (its bytes as before groups were centred) and the default.
+  for (const KeyPlacement placement : {KeyPlacement::first, KeyPlacement::centre}) {
+    eo.track.key_placement = placement;
+    const EncodeReport r = encode_sequence(Sequence::from_files(files), dir / "seq.tmv", eo);
+    EXPECT_EQ(r.key_frames, 2u);  // frames 0 and 5, by the interval
+    test::Fnv1a h;
+    h.add_bytes(read_bytes(dir / "seq.tmv"));
+    EXPECT_EQ(h.hex(), placement == KeyPlacement::first ? "2d8313d4c0edf41a" : "4315f894ed670d2c")
+        << r.stream_bytes << " bytes";
+  }
   std::filesystem::remove_all(dir);
 }
 

@@ -65,11 +65,50 @@ EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::pa
       if (on_frame) on_frame(report.frames.back());
     }
   };
+  std::vector<double> load_seconds(sequence.size());
+  // One tracked frame to the stream (the tracker hands them over a group at a time).
+  auto write = [&](const TrackedFrame& t) {
+    const std::size_t i = t.frame;
+    const Mesh& frame = *t.input;
+    FrameReport f;
+    f.frame = i;
+    f.input = sequence.frame_name(i);
+    f.key = t.key;
+    f.rule = t.rule;
+    std::error_code ec;
+    const auto file_size = std::filesystem::file_size(sequence.frame_name(i), ec);
+    f.raw_file_bytes = ec ? 0 : file_size;
+    f.raw_vertices = frame.positions.size();
+    f.raw_faces = frame.faces.size();
+    f.raw_bytes = uncompressed_bytes(frame);
+    f.remeshed_vertices = t.mesh.positions.size();
+    f.remeshed_faces = t.mesh.faces.size();
+    f.remeshed_bytes = uncompressed_bytes(t.mesh);
+    f.track_error = t.error;
+    f.seconds = load_seconds.at(i) + t.seconds;
+    pending.push_back(f);
+    const auto t1 = std::chrono::steady_clock::now();
+    Image texture;
+    if (report.texture) {
+      if (!frame.has_texture())
+        throw Error(
+            fmt::format("frame {} ({}): no texture for the texture track", i, sequence.frame_name(i)));
+      texture = load_texture(frame, sequence.frame_name(i));
+    }
+    std::vector<WrittenFrame> coded;
+    try {
+      coded = writer->push(t, t.input, std::make_shared<const Image>(std::move(texture)));
+    } catch (const MeshError& e) {
+      throw Error(fmt::format("frame {} ({}): {}", i, sequence.frame_name(i), e.what()));
+    }
+    code_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+    emit(coded);
+  };
   for (std::size_t i = 0; i < sequence.size(); ++i) {
     const auto t0 = std::chrono::steady_clock::now();
-    const Mesh frame = sequence.load(i);
+    const auto frame = std::make_shared<const Mesh>(sequence.load(i));
     if (!writer) {
-      const double diagonal = bounding_box(frame).diagonal();
+      const double diagonal = bounding_box(*frame).diagonal();
       StreamWriterOptions w;
       w.tolerance = options.tolerance > 0 ? options.tolerance : kDefaultToleranceShare * diagonal;
       w.uv_bits = options.uv_bits;
@@ -82,11 +121,11 @@ EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::pa
       std::optional<GroupTextureOptions> texture;
       if (options.texture.enabled) {
         const EncodeTextureOptions& o = options.texture;
-        if (!frame.has_texture())
+        if (!frame->has_texture())
           throw Error(fmt::format(
               "frame 0 ({}): no texture for the texture track (name the textures with --textures)",
               sequence.frame_name(0)));
-        const Image first = load_texture(frame, sequence.frame_name(0));
+        const Image first = load_texture(*frame, sequence.frame_name(0));
         const int side =
             o.size > 0 ? o.size : std::min(std::max(first.width, first.height), kDefaultMaxTextureSide);
         const double scale = static_cast<double>(side) / std::max(first.width, first.height);
@@ -108,45 +147,9 @@ EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::pa
       writer = std::make_unique<GroupWriter>(output, w, options.smooth_motion, texture);
       report.step = writer->stream().step();
     }
-    TrackedFrame t;
-    try {
-      t = tracker.push(frame);
-    } catch (const MeshError& e) {
-      throw Error(fmt::format("frame {} ({}): {}", i, sequence.frame_name(i), e.what()));
-    }
-    FrameReport f;
-    f.frame = i;
-    f.input = sequence.frame_name(i);
-    f.key = t.key;
-    f.rule = t.rule;
-    std::error_code ec;
-    const auto file_size = std::filesystem::file_size(sequence.frame_name(i), ec);
-    f.raw_file_bytes = ec ? 0 : file_size;
-    f.raw_vertices = frame.positions.size();
-    f.raw_faces = frame.faces.size();
-    f.raw_bytes = uncompressed_bytes(frame);
-    f.remeshed_vertices = t.mesh.positions.size();
-    f.remeshed_faces = t.mesh.faces.size();
-    f.remeshed_bytes = uncompressed_bytes(t.mesh);
-    f.track_error = t.error;
-    f.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    pending.push_back(f);
-    const auto t1 = std::chrono::steady_clock::now();
-    Image texture;
-    if (report.texture) {
-      if (!frame.has_texture())
-        throw Error(
-            fmt::format("frame {} ({}): no texture for the texture track", i, sequence.frame_name(i)));
-      texture = load_texture(frame, sequence.frame_name(i));
-    }
-    std::vector<WrittenFrame> coded;
-    try {
-      coded = writer->push(t, &frame, std::move(texture));
-    } catch (const MeshError& e) {
-      throw Error(fmt::format("frame {} ({}): {}", i, sequence.frame_name(i), e.what()));
-    }
-    code_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
-    emit(coded);
+    load_seconds[i] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    for (const TrackedFrame& t : track_frame(tracker, frame, i, sequence.size(), sequence.frame_name(i)))
+      write(t);
   }
   const auto t1 = std::chrono::steady_clock::now();
   const std::vector<WrittenFrame> coded = writer->finish();

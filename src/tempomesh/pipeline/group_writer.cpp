@@ -3,10 +3,24 @@
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/geometry.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <chrono>
 
 namespace tempomesh {
+
+std::vector<TrackedFrame> track_frame(Tracker& tracker, std::shared_ptr<const Mesh> frame, std::size_t i,
+                                      std::size_t count, const std::string& name) {
+  try {
+    std::vector<TrackedFrame> out = tracker.push(std::move(frame));
+    if (i + 1 == count)
+      for (TrackedFrame& t : tracker.finish()) out.push_back(std::move(t));
+    return out;
+  } catch (const MeshError& e) {
+    throw Error(fmt::format("frame {} ({}): {}", i, name, e.what()));
+  }
+}
 
 void smooth_along_surface(const std::vector<Vec3>& key, std::vector<std::vector<Vec3>>& frames,
                           const std::vector<std::vector<Vec3>>& normals, double normal_limit) {
@@ -81,10 +95,11 @@ std::vector<WrittenFrame> GroupWriter::push(const TrackedFrame& t, std::shared_p
     const WrittenFrame k = writer_.add_key(t.mesh);
     key_ = t.mesh.positions;
     if (texture_) {
-      // The key's own texture (at the track's size) in the UV layout a decoder
-      // sees: the decoded key's UVs.
-      key_picture_ = baker_->key(writer_.decoded_mesh(), *texture);
+      // The UV layout a decoder sees: the decoded key's UVs.
+      key_decoded_ = writer_.decoded_mesh();
+      decoded_.push_back(key_decoded_.positions);
       key_written_ = k;
+      atlas_slot_ = 0;
     } else {
       out.push_back(k);
     }
@@ -92,11 +107,12 @@ std::vector<WrittenFrame> GroupWriter::push(const TrackedFrame& t, std::shared_p
     if (key_.empty()) throw Error("group writer: a frame before the first key frame");
     normals_.push_back(vertex_normals(t.mesh));
     positions_.push_back(t.mesh.positions);
-    if (texture_) {
-      captured_.push_back(std::move(captured));
-      captured_textures_.push_back(std::move(texture));
-      captured_trees_.push_back(t.frame_bvh);  // the tracker's, on the same frame (or null)
-    }
+  }
+  if (texture_) {
+    if (t.remeshed) atlas_slot_ = captured_.size();
+    captured_.push_back(std::move(captured));
+    captured_textures_.push_back(std::move(texture));
+    captured_trees_.push_back(t.frame_bvh);  // the tracker's, on the same frame (or null)
   }
   return out;
 }
@@ -106,21 +122,28 @@ std::vector<WrittenFrame> GroupWriter::flush() {
   if (key_written_) out.push_back(*key_written_);
   if (positions_.empty() && !key_written_) return out;
   if (smooth_) smooth_along_surface(key_, positions_, normals_, normal_limit_);
-  std::vector<Image> pictures;
-  std::vector<WrittenTexture> texture(texture_ ? positions_.size() + 1 : 0);
-  if (texture_) pictures.push_back(std::move(key_picture_));
-  for (std::size_t k = 0; k < positions_.size(); ++k) {
-    out.push_back(writer_.add_frame(positions_[k]));
-    if (texture_) {
-      // Baked at the decoded positions: the texture fits what the decoder shows.
-      const Mesh decoded = writer_.decoded_mesh();
-      WrittenTexture& w = texture[k + 1];
-      pictures.push_back(baker_->frame(decoded.positions, *captured_[k], *captured_textures_[k], &w.bake,
+  for (const std::vector<Vec3>& p : positions_) {
+    out.push_back(writer_.add_frame(p));
+    // The decoded positions: the texture fits what the decoder shows.
+    if (texture_) decoded_.push_back(writer_.decoded_mesh().positions);
+  }
+  if (texture_) {
+    // The remeshed frame's own texture (at the track's size) is the group's atlas; every
+    // other frame's texture is re-baked onto it.
+    std::vector<Image> pictures;
+    std::vector<WrittenTexture> texture(decoded_.size());
+    key_decoded_.positions = decoded_.at(atlas_slot_);
+    const Image atlas = baker_->key(key_decoded_, *captured_textures_.at(atlas_slot_));
+    for (std::size_t k = 0; k < decoded_.size(); ++k) {
+      if (k == atlas_slot_) {
+        pictures.push_back(atlas);
+        continue;
+      }
+      WrittenTexture& w = texture[k];
+      pictures.push_back(baker_->frame(decoded_[k], *captured_[k], *captured_textures_[k], &w.bake,
                                        captured_trees_[k].get()));
       w.bake_seconds = w.bake.seconds;
     }
-  }
-  if (texture_) {
     const auto t0 = std::chrono::steady_clock::now();
     int quantizer = 0;
     std::vector<std::vector<std::uint8_t>> packets = rate_->encode(pictures, &quantizer);
@@ -135,6 +158,7 @@ std::vector<WrittenFrame> GroupWriter::flush() {
     captured_.clear();
     captured_textures_.clear();
     captured_trees_.clear();
+    decoded_.clear();
     key_written_.reset();
   }
   positions_.clear();

@@ -12,11 +12,18 @@
 
 #include <memory>
 #include <optional>
+#include <string>
 
 #include <filesystem>
 #include <vector>
 
 namespace tempomesh {
+
+/// Frame `i` of a sequence of `count` given to the tracker: the frames tracked by now (after the
+/// last frame, also those still held, `Tracker::finish`). A tracking error becomes an Error
+/// naming frame `i` and its file (`name`).
+std::vector<TrackedFrame> track_frame(Tracker& tracker, std::shared_ptr<const Mesh> frame, std::size_t i,
+                                      std::size_t count, const std::string& name);
 
 /// How far smoothing may move a vertex across the surface, as a share of the tolerance.
 inline constexpr double kSmoothNormalShare = 0.5;
@@ -28,9 +35,10 @@ inline constexpr double kSmoothNormalShare = 0.5;
 void smooth_along_surface(const std::vector<Vec3>& key, std::vector<std::vector<Vec3>>& frames,
                           const std::vector<std::vector<Vec3>>& normals, double normal_limit);
 
-/// The texture track of a `GroupWriter`: each frame's own texture re-baked
-/// onto its key frame's atlas (texture/bake.h) at the decoded positions, then
-/// coded as video group by group (video/video.h).
+/// The texture track of a `GroupWriter`: the group's remeshed frame's own
+/// texture is its atlas (`TrackedFrame::remeshed`; the key frame when none is
+/// marked); each other frame's own texture is re-baked onto it (texture/bake.h)
+/// at the decoded positions; then the group is coded as video (video/video.h).
 struct GroupTextureOptions {
   VideoEncoderOptions video;  ///< Codec, picture size (the atlas size), rate.
   BakeOptions bake;           ///< The atlas size is the video's.
@@ -40,7 +48,7 @@ struct GroupTextureOptions {
 struct WrittenTexture {
   std::size_t bytes = 0;       ///< The frame's packet.
   int quantizer = 0;           ///< Of its group.
-  double bake_seconds = 0.0;   ///< Re-baking (0 for a key frame: its own texture, resampled).
+  double bake_seconds = 0.0;   ///< Re-baking (0 for the remeshed frame: its own texture, resampled).
   double video_seconds = 0.0;  ///< The group's video coding, shared among its frames.
   BakeReport bake;
 };
@@ -85,7 +93,10 @@ class GroupWriter {
   std::unique_ptr<TextureRateControl> rate_;
   std::unique_ptr<GroupBaker> baker_;
   std::optional<WrittenFrame> key_written_;
-  Image key_picture_;
+  Mesh key_decoded_;                        // the key as decoded (its UVs lay out the atlas)
+  std::vector<std::vector<Vec3>> decoded_;  // per frame of the group (the key first), decoded
+  std::size_t atlas_slot_ = 0;              // the frame whose own texture is the atlas
+  // Per frame of the group, the key first.
   std::vector<std::shared_ptr<const Mesh>> captured_;
   std::vector<std::shared_ptr<const Image>> captured_textures_;
   std::vector<std::shared_ptr<const TriangleBvh>> captured_trees_;

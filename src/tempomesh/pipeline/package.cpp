@@ -107,18 +107,48 @@ PackageReport package_sequence(const Sequence& sequence, const std::filesystem::
   const TempFolder temp;
   std::vector<Step> steps(options.ladder.size());
   std::string units;
+  auto frame_texture = [&](const Mesh& frame, std::size_t i) {
+    if (!frame.has_texture())
+      throw Error(
+          fmt::format("frame {} ({}): no texture for the texture track (name the textures with "
+                      "--textures)",
+                      i, sequence.frame_name(i)));
+    return std::make_shared<const Image>(load_texture(frame, sequence.frame_name(i)));
+  };
+  // One tracked frame to every rendition (the tracker hands them over a group at a time).
+  auto write = [&](const TrackedFrame& t) {
+    const std::size_t i = t.frame;
+    std::shared_ptr<const Image> texture;
+    if (options.texture) texture = frame_texture(*t.input, i);
+    for (Step& s : steps) {
+      try {
+        TrackedFrame r = t;
+        if (s.rendition.key_ratio < 1.0) {
+          if (t.key) {
+            RemeshOptions ro = options.track.remesh;
+            ro.target_edge = 0.0;
+            ro.target_vertices = 0;
+            ro.target_ratio = s.rendition.key_ratio;
+            s.map = std::make_unique<RenditionMap>(t.mesh, ro);
+          }
+          r.mesh = s.map->key();
+          if (!t.key) r.mesh.positions = s.map->positions(t.mesh.positions);
+        }
+        if (t.key) {
+          s.key_vertices += static_cast<double>(r.mesh.positions.size());
+          ++s.keys;
+        }
+        (void)s.writer->push(r, t.input, texture);
+      } catch (const MeshError& e) {
+        throw Error(fmt::format("frame {} ({}): {}", i, sequence.frame_name(i), e.what()));
+      }
+    }
+  };
   for (std::size_t i = 0; i < sequence.size(); ++i) {
     const auto frame = std::make_shared<const Mesh>(sequence.load(i));
-    std::shared_ptr<const Image> texture;
-    if (options.texture) {
-      if (!frame->has_texture())
-        throw Error(
-            fmt::format("frame {} ({}): no texture for the texture track (name the textures with "
-                        "--textures)",
-                        i, sequence.frame_name(i)));
-      texture = std::make_shared<const Image>(load_texture(*frame, sequence.frame_name(i)));
-    }
     if (i == 0) {
+      std::shared_ptr<const Image> texture;
+      if (options.texture) texture = frame_texture(*frame, 0);
       const double diagonal = bounding_box(*frame).diagonal();
       report.fps = options.fps > 0 ? options.fps : sequence.fps() > 0 ? sequence.fps() : 30.0;
       units = guess_units(diagonal);
@@ -154,35 +184,8 @@ PackageReport package_sequence(const Sequence& sequence, const std::filesystem::
         s.writer = std::make_unique<GroupWriter>(s.stream, w, options.smooth_motion, g);
       }
     }
-    TrackedFrame t;
-    try {
-      t = tracker.push(*frame);
-    } catch (const MeshError& e) {
-      throw Error(fmt::format("frame {} ({}): {}", i, sequence.frame_name(i), e.what()));
-    }
-    for (Step& s : steps) {
-      try {
-        TrackedFrame r = t;
-        if (s.rendition.key_ratio < 1.0) {
-          if (t.key) {
-            RemeshOptions ro = options.track.remesh;
-            ro.target_edge = 0.0;
-            ro.target_vertices = 0;
-            ro.target_ratio = s.rendition.key_ratio;
-            s.map = std::make_unique<RenditionMap>(t.mesh, ro);
-          }
-          r.mesh = s.map->key();
-          if (!t.key) r.mesh.positions = s.map->positions(t.mesh.positions);
-        }
-        if (t.key) {
-          s.key_vertices += static_cast<double>(r.mesh.positions.size());
-          ++s.keys;
-        }
-        (void)s.writer->push(r, frame, texture);
-      } catch (const MeshError& e) {
-        throw Error(fmt::format("frame {} ({}): {}", i, sequence.frame_name(i), e.what()));
-      }
-    }
+    for (const TrackedFrame& t : track_frame(tracker, frame, i, sequence.size(), sequence.frame_name(i)))
+      write(t);
     if (on_frame) on_frame(i);
   }
   for (Step& s : steps) (void)s.writer->finish();

@@ -9,6 +9,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <deque>
 #include <limits>
 
 namespace tempomesh {
@@ -76,8 +77,13 @@ struct Tracker::Impl {
     return every;
   }
 
-  TrackedFrame make_key(const Mesh& frame, std::size_t index, KeyRule rule) {
+  TrackedFrame make_key(const std::shared_ptr<const Mesh>& input, std::size_t index, KeyRule rule) {
+    const Mesh& frame = *input;
     TrackedFrame out;
+    out.frame = index;
+    out.input = input;
+    out.remeshed = true;
+    out.remeshed_index = index;
     const auto start = std::chrono::steady_clock::now();
     RemeshResult r = remesh(frame, o.remesh);
     out.remesh_seconds = r.report.seconds;
@@ -120,6 +126,184 @@ struct Tracker::Impl {
     out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return out;
   }
+
+  /// The rules checked before deforming (the interval aside): the face count and the topology.
+  KeyRule check(const Mesh& frame) {
+    const std::size_t faces = frame.faces.size();
+    const std::size_t delta = faces > key_input_faces ? faces - key_input_faces : key_input_faces - faces;
+    if (o.key_topology) {
+      // Measuring the handles' loops costs some 10 times more: only when a handle came or went.
+      const bool same = topology_signature(frame, every_handle()) == key_handles ||
+                        topology_signature(frame, o.topology) == key_topology;
+      topology_changed = same ? 0 : topology_changed + 1;
+    }
+    if (o.key_face_delta && delta > *o.key_face_delta) return KeyRule::face_delta;
+    if (o.key_topology && topology_changed >= std::max(1, o.topology_frames)) return KeyRule::topology;
+    return KeyRule::none;
+  }
+
+  /// The key deformed onto `frame`, measured; `rule` set when a rule calls for a new key
+  /// (`deformed` false when it fired before the deformation).
+  struct Followed {
+    TrackedFrame t;
+    bool deformed = false;
+  };
+  Followed follow(const std::shared_ptr<const Mesh>& input, std::size_t index) {
+    const Mesh& frame = *input;
+    const auto start = std::chrono::steady_clock::now();
+    Followed r;
+    TrackedFrame& out = r.t;
+    out.frame = index;
+    out.input = input;
+    out.rule = check(frame);
+    if (out.rule != KeyRule::none) return r;
+    r.deformed = true;
+    out.frame_bvh = std::make_shared<const TriangleBvh>(frame, /*signs=*/false);
+    const TriangleBvh& bvh = *out.frame_bvh;
+    std::vector<Vec3> x = deformer->deform(frame, bvh, &out.deform);
+    const CloudToMesh c2m = cloud_to_mesh(x, bvh);
+    const DistanceStats& s = c2m.stats;
+    std::size_t outliers = 0;
+    for (double dist : c2m.distances) outliers += std::abs(dist) > max_error;
+    // The key's six extreme vertices, carried along by the deformation, against
+    // this frame's own extent along the same six directions (the key's axes,
+    // turned as the body turned): apart once the frame's shape has changed,
+    // whatever its motion. Measured along each direction (support values), so
+    // that two far-apart points tying for an extreme do not make it jump.
+    const Similarity turn = fit_similarity(key.positions, x, {}, false);
+    const Eigen::Matrix3d axes = turn.rotation * key_extremes.axes;
+    const ExtremePoints ep = extreme_points(frame, axes);
+    double moved = 0.0;
+    for (std::size_t i = 0; i < 6; ++i) {
+      const Vec3 dir = axes.col(static_cast<Eigen::Index>(i / 2));
+      moved += std::abs(dir.dot(ep.point[i] - x[key_extremes.vertex[i]]));
+    }
+    // Coverage, the other way round: the frame's vertices against the deformed
+    // key. A part of the frame the key does not reach (a limb the fit lost, a
+    // part that split off) leaves the key's own vertices close to the frame.
+    Coverage cover;
+    if (moved <= key_distance) {
+      Mesh deformed;
+      deformed.positions = x;
+      deformed.faces = key.faces;
+      const TriangleBvh back(deformed, /*signs=*/false);
+      cover = coverage(frame, back);
+    }
+    if (moved > key_distance)
+      out.rule = KeyRule::distance;
+    else if (s.mean_abs > max_error || out.deform.folded_faces > 0 ||
+             static_cast<double>(outliers) > o.max_error_share * static_cast<double>(x.size()))
+      out.rule = KeyRule::error;  // a lost track, everywhere or in one place
+    else if (cover.patch_share > uncovered_patch + o.max_error_share)
+      out.rule = KeyRule::coverage;  // a part of the frame the key does not reach
+    out.mesh = key;
+    out.mesh.positions = std::move(x);
+    out.key_index = key_index;
+    out.remeshed_index = key_index;
+    out.extreme_distance = moved;
+    out.deform_error = s.mean_abs;
+    out.error = s.mean_abs;
+    out.error_max = s.max_abs;
+    out.error_outliers = outliers;
+    out.uncovered = cover.vertices;
+    out.uncovered_patch = cover.patch_share;
+    out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return r;
+  }
+
+  /// `KeyPlacement::first`: the frame tracked, or a new key.
+  TrackedFrame push_first(const std::shared_ptr<const Mesh>& frame, std::size_t index) {
+    if (index == 0) return make_key(frame, index, KeyRule::first);
+    if (index - key_index >= static_cast<std::size_t>(o.key_interval))
+      return make_key(frame, index, KeyRule::interval);  // (the topology count starts again)
+    Followed r = follow(frame, index);
+    if (r.t.rule == KeyRule::none) return std::move(r.t);
+    TrackedFrame k = make_key(frame, index, r.t.rule);
+    if (r.deformed) {
+      k.extreme_distance = r.t.extreme_distance;
+      k.deform = r.t.deform;
+      k.deform_error = r.t.deform_error;
+      k.error_outliers = r.t.error_outliers;
+      k.uncovered = r.t.uncovered;
+      k.uncovered_patch = r.t.uncovered_patch;
+    }
+    return k;
+  }
+
+  // `KeyPlacement::centre`: the frames held, from frame `held_first` on, and why the next
+  // group starts.
+  std::deque<std::shared_ptr<const Mesh>> held;
+  std::size_t held_first = 0;
+  KeyRule next_rule = KeyRule::first;
+
+  /// Tracks the first `key_interval` frames held (or all): one group, or more when a rule
+  /// fires; the frames after the point where the forward deformation was lost stay held.
+  std::vector<TrackedFrame> next_group() {
+    const std::size_t n = std::min(held.size(), static_cast<std::size_t>(o.key_interval));
+    std::vector<TrackedFrame> out;
+    std::size_t end = 0;
+    KeyRule end_rule = KeyRule::none;
+    centred_group(0, n, next_rule, out, end, end_rule);
+    held.erase(held.begin(), held.begin() + static_cast<std::ptrdiff_t>(end));
+    held_first += end;
+    next_rule = end_rule;
+    return out;
+  }
+
+  /// Held frames [a, b) as one group around its middle frame, or more groups when a rule
+  /// fires: appends frames [a, end) to `out`, in order, and says why frame `end` starts a group.
+  void centred_group(std::size_t a, std::size_t b, KeyRule rule, std::vector<TrackedFrame>& out,
+                     std::size_t& end, KeyRule& end_rule) {
+    const std::size_t p = a + (b - a - 1) / 2;
+    TrackedFrame centre = make_key(held[p], held_first + p, rule);
+    centre.key = false;
+    centre.rule = KeyRule::none;
+    std::vector<TrackedFrame> forward, backward;
+    end = b;
+    end_rule = KeyRule::interval;
+    for (std::size_t f = p + 1; f < b; ++f) {
+      Followed r = follow(held[f], held_first + f);
+      if (r.t.rule != KeyRule::none) {
+        end = f;
+        end_rule = r.t.rule;
+        break;
+      }
+      forward.push_back(std::move(r.t));
+    }
+    // Backwards: the key at rest again, the topology count from zero.
+    deformer->set_transform(Similarity{});
+    topology_changed = 0;
+    std::size_t start = a;
+    KeyRule start_rule = rule;
+    for (std::size_t f = p; f-- > a;) {
+      Followed r = follow(held[f], held_first + f);
+      if (r.t.rule != KeyRule::none) {
+        start = f + 1;
+        start_rule = r.t.rule;
+        break;
+      }
+      backward.push_back(std::move(r.t));
+    }
+    // The frames before the ones this group reached backwards: groups of their own, first.
+    KeyRule why = rule;
+    for (std::size_t s = a; s < start;) {
+      std::size_t e = 0;
+      KeyRule then = KeyRule::none;
+      centred_group(s, start, why, out, e, then);
+      s = e;
+      why = then;
+    }
+    const std::size_t first = out.size();
+    for (auto it = backward.rbegin(); it != backward.rend(); ++it) out.push_back(std::move(*it));
+    out.push_back(std::move(centre));
+    for (TrackedFrame& t : forward) out.push_back(std::move(t));
+    out[first].key = true;
+    out[first].rule = start_rule;
+    for (std::size_t i = first; i < out.size(); ++i) {
+      out[i].key_index = held_first + start;
+      out[i].remeshed_index = held_first + p;
+    }
+  }
 };
 
 Tracker::Tracker(const TrackOptions& options) : impl_(std::make_unique<Impl>()) {
@@ -129,12 +313,12 @@ Tracker::Tracker(const TrackOptions& options) : impl_(std::make_unique<Impl>()) 
 
 Tracker::~Tracker() = default;
 
-TrackedFrame Tracker::push(const Mesh& frame) {
+std::vector<TrackedFrame> Tracker::push(std::shared_ptr<const Mesh> frame) {
   Impl& d = *impl_;
-  if (frame.empty()) throw MeshError("track: empty frame");
+  if (!frame || frame->empty()) throw MeshError("track: empty frame");
   // A sequence keeps one unit: a frame 10x larger or smaller than the one
   // before (millimetres to metres) once encoded, exit 0, 5 % of the diagonal off.
-  const double diagonal = bounding_box(frame).diagonal();
+  const double diagonal = bounding_box(*frame).diagonal();
   if (d.count > 0 && d.last_diagonal > 0 &&
       (diagonal > kMaxScaleJump * d.last_diagonal || diagonal * kMaxScaleJump < d.last_diagonal))
     throw MeshError(
@@ -143,86 +327,23 @@ TrackedFrame Tracker::push(const Mesh& frame) {
                     diagonal, diagonal / d.last_diagonal, d.last_diagonal));
   d.last_diagonal = diagonal;
   const std::size_t index = d.count++;
-  if (index == 0) return d.make_key(frame, index, KeyRule::first);
-  const auto start = std::chrono::steady_clock::now();
-  const std::size_t faces = frame.faces.size();
-  const std::size_t delta = faces > d.key_input_faces ? faces - d.key_input_faces : d.key_input_faces - faces;
-  KeyRule rule = KeyRule::none;
-  const bool interval = index - d.key_index >= static_cast<std::size_t>(d.o.key_interval);
-  if (d.o.key_topology && !interval) {  // (a key frame by the interval starts the count again)
-    // Measuring the handles' loops costs some 10 times more: only when a handle came or went.
-    const bool same = topology_signature(frame, d.every_handle()) == d.key_handles ||
-                      topology_signature(frame, d.o.topology) == d.key_topology;
-    d.topology_changed = same ? 0 : d.topology_changed + 1;
+  std::vector<TrackedFrame> out;
+  if (d.o.key_placement == KeyPlacement::first) {
+    out.push_back(d.push_first(frame, index));
+    return out;
   }
-  if (interval)
-    rule = KeyRule::interval;
-  else if (d.o.key_face_delta && delta > *d.o.key_face_delta)
-    rule = KeyRule::face_delta;
-  else if (d.o.key_topology && d.topology_changed >= std::max(1, d.o.topology_frames))
-    rule = KeyRule::topology;
-  if (rule != KeyRule::none) return d.make_key(frame, index, rule);
-  TrackedFrame out;
-  out.frame_bvh = std::make_shared<const TriangleBvh>(frame, /*signs=*/false);
-  const TriangleBvh& bvh = *out.frame_bvh;
-  std::vector<Vec3> x = d.deformer->deform(frame, bvh, &out.deform);
-  const CloudToMesh c2m = cloud_to_mesh(x, bvh);
-  const DistanceStats& s = c2m.stats;
-  std::size_t outliers = 0;
-  for (double dist : c2m.distances) outliers += std::abs(dist) > d.max_error;
-  // The key's six extreme vertices, carried along by the deformation, against
-  // this frame's own extent along the same six directions (the key's axes,
-  // turned as the body turned): apart once the frame's shape has changed,
-  // whatever its motion. Measured along each direction (support values), so
-  // that two far-apart points tying for an extreme do not make it jump.
-  const Similarity turn = fit_similarity(d.key.positions, x, {}, false);
-  const Eigen::Matrix3d axes = turn.rotation * d.key_extremes.axes;
-  const ExtremePoints ep = extreme_points(frame, axes);
-  double moved = 0.0;
-  for (std::size_t i = 0; i < 6; ++i) {
-    const Vec3 dir = axes.col(static_cast<Eigen::Index>(i / 2));
-    moved += std::abs(dir.dot(ep.point[i] - x[d.key_extremes.vertex[i]]));
+  d.held.push_back(std::move(frame));
+  if (d.held.size() >= static_cast<std::size_t>(d.o.key_interval)) out = d.next_group();
+  return out;
+}
+
+std::vector<TrackedFrame> Tracker::finish() {
+  Impl& d = *impl_;
+  std::vector<TrackedFrame> out;
+  while (!d.held.empty()) {
+    std::vector<TrackedFrame> g = d.next_group();
+    for (TrackedFrame& t : g) out.push_back(std::move(t));
   }
-  // Coverage, the other way round: the frame's vertices against the deformed
-  // key. A part of the frame the key does not reach (a limb the fit lost, a
-  // part that split off) leaves the key's own vertices close to the frame.
-  Impl::Coverage cover;
-  if (moved <= d.key_distance) {
-    Mesh deformed;
-    deformed.positions = x;
-    deformed.faces = d.key.faces;
-    const TriangleBvh back(deformed, /*signs=*/false);
-    cover = d.coverage(frame, back);
-  }
-  const std::size_t uncovered = cover.vertices;
-  if (moved > d.key_distance)
-    rule = KeyRule::distance;
-  else if (s.mean_abs > d.max_error || out.deform.folded_faces > 0 ||
-           static_cast<double>(outliers) > d.o.max_error_share * static_cast<double>(x.size()))
-    rule = KeyRule::error;  // a lost track, everywhere or in one place
-  else if (cover.patch_share > d.uncovered_patch + d.o.max_error_share)
-    rule = KeyRule::coverage;  // a part of the frame the key does not reach
-  if (rule != KeyRule::none) {
-    TrackedFrame key = d.make_key(frame, index, rule);
-    key.extreme_distance = moved;
-    key.deform = out.deform;
-    key.deform_error = s.mean_abs;
-    key.error_outliers = outliers;
-    key.uncovered = uncovered;
-    key.uncovered_patch = cover.patch_share;
-    return key;
-  }
-  out.mesh = d.key;
-  out.mesh.positions = std::move(x);
-  out.key_index = d.key_index;
-  out.extreme_distance = moved;
-  out.deform_error = s.mean_abs;
-  out.error = s.mean_abs;
-  out.error_max = s.max_abs;
-  out.error_outliers = outliers;
-  out.uncovered = uncovered;
-  out.uncovered_patch = cover.patch_share;
-  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;
 }
 

@@ -1,7 +1,9 @@
-// Tracking (the paper's Sections 3.2 and 3.5): frames are grouped behind key
-// frames; each key frame is remeshed, and each following frame is the key
-// deformed onto it, starting from the previous frame's result, until a rule
-// calls for a new key frame.
+// Tracking (the paper's Sections 3.2 and 3.5): frames are cut into groups that
+// share one connectivity; one frame of each group is remeshed, and every other
+// frame of the group is that remesh deformed onto it, each starting from its
+// neighbour's result, until a rule calls for a new group. The paper remeshes a
+// group's first frame; by default the middle one is remeshed and deformed
+// forwards and backwards (`KeyPlacement`).
 #pragma once
 
 #include "tempomesh/core/mesh.h"
@@ -18,10 +20,26 @@
 
 namespace tempomesh {
 
+/// Which frame of a group is remeshed (`TrackOptions::key_placement`).
+enum class KeyPlacement {
+  /// The paper's: the group's first frame, deformed forwards; frames come out as they go in.
+  first,
+  /// The middle frame of the group, deformed forwards to its end and backwards to its start: a
+  /// deformation drifts with its distance from the remeshed frame (on the built-in sample 0.13 %
+  /// of the diagonal one frame away, 0.74 % fourteen frames away), so that the farthest frame
+  /// is half as far. The tracker holds up to `key_interval` input frames and returns them a
+  /// group at a time, in order. A frame the backward deformation loses starts the group after
+  /// it; the frames before form groups of their own.
+  centre,
+};
+
 /// Options for `Tracker`. Lengths in the sequence's units.
 struct TrackOptions {
-  /// A new key frame after this many frames since the last one. Default 15.
+  /// A new key frame after this many frames since the last one (at most this many frames in a
+  /// group). Default 15.
   int key_interval = 15;
+  /// Which frame of each group is remeshed. Default `KeyPlacement::centre`.
+  KeyPlacement key_placement = KeyPlacement::centre;
   /// The paper's distance rule, off by default: a new key frame when the key's six extreme
   /// points, deformed onto the frame, are farther than this in sum from the frame's own extent
   /// along their axes (the shape changed: a limb moved out, an arm was raised). 0: 20 cm in the
@@ -64,16 +82,23 @@ struct TrackOptions {
   DeformOptions deform;
 };
 
-/// Why a frame became a key frame.
+/// Why a frame became a key frame (starts a group). With `KeyPlacement::centre`, the rule that
+/// ended the previous group fired on this frame going forwards, or on the frame before it going
+/// backwards.
 enum class KeyRule { none = 0, first, interval, distance, face_delta, error, coverage, topology };
 const char* key_rule_name(KeyRule r);
 
 /// What tracking did with one frame.
 struct TrackedFrame {
-  Mesh mesh;  ///< Key connectivity and UVs, this frame's positions.
-  bool key = false;
+  Mesh mesh;              ///< The group's connectivity and UVs, this frame's positions.
+  std::size_t frame = 0;  ///< This frame's index in the sequence.
+  bool key = false;       ///< The group's first frame (a stream's key frame).
+  bool remeshed = false;  ///< This frame's own remesh is the group's connectivity and UVs.
   KeyRule rule = KeyRule::none;
-  std::size_t key_index = 0;  ///< The frame index of this frame's key frame.
+  std::size_t key_index = 0;       ///< The frame index of this frame's key frame (its group's first).
+  std::size_t remeshed_index = 0;  ///< The frame index of its group's remeshed frame.
+  /// The input frame (kept while the tracker held it: a caller needs it once the frame comes out).
+  std::shared_ptr<const Mesh> input;
   /// Sum over the key's six extreme vertices, deformed, of how far this frame
   /// reaches beyond (or short of) them along their axes (the key's, turned with the frame).
   double extreme_distance = 0.0;
@@ -88,7 +113,8 @@ struct TrackedFrame {
   double uncovered_patch = 0.0;
   DeformReport deform;  ///< For deformed frames.
   /// The tree the deformation looked this frame up in (built on the input frame), for callers
-  /// that look the frame up again (re-baking its texture, texture/bake.h); null for key frames.
+  /// that look the frame up again (re-baking its texture, texture/bake.h); null for the
+  /// remeshed frame.
   std::shared_ptr<const TriangleBvh> frame_bvh;
   double seconds = 0.0;  ///< Remeshing or deformation, this frame.
   double remesh_seconds = 0.0;
@@ -99,7 +125,8 @@ struct TrackedFrame {
 inline constexpr double kMaxScaleJump = 10.0;
 
 /// Tracks a sequence frame by frame; only the current key and its deformer are
-/// held, never the whole sequence.
+/// held (with `KeyPlacement::centre`, also up to `key_interval` input frames),
+/// never the whole sequence.
 class Tracker {
  public:
   explicit Tracker(const TrackOptions& options = {});
@@ -107,8 +134,12 @@ class Tracker {
   Tracker(const Tracker&) = delete;
   Tracker& operator=(const Tracker&) = delete;
 
-  /// Takes the next input frame and returns it tracked.
-  TrackedFrame push(const Mesh& frame);
+  /// Takes the next input frame; returns the frames tracked by now, in order: with
+  /// `KeyPlacement::first` this one, with `centre` none or the next group (or more).
+  std::vector<TrackedFrame> push(std::shared_ptr<const Mesh> frame);
+  std::vector<TrackedFrame> push(const Mesh& frame) { return push(std::make_shared<const Mesh>(frame)); }
+  /// After the last frame: the frames still held, tracked.
+  std::vector<TrackedFrame> finish();
 
  private:
   struct Impl;
