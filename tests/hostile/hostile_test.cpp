@@ -352,7 +352,10 @@ TEST_F(HostileOutputs, AnInterruptedEncodeLeavesTheOldStreamAndNoTemporary) {
 
 TEST_F(HostileOutputs, AnInterruptedTrackRemovesItsFramesAndTheFolderItMade) {
   const auto out = dir / "tracked";
-  EXPECT_EQ(interrupt_when_staged("track " + frames + " -o " + out.string(), out / "00000.obj", SIGINT), 130);
+  // Groups of two: the first group's frames are staged while the second is tracked.
+  EXPECT_EQ(interrupt_when_staged("track --key-interval 2 " + frames + " -o " + out.string(),
+                                  out / "00000.obj", SIGINT),
+            130);
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 

@@ -387,15 +387,16 @@ TEST(Pipeline, EncodeSequenceOutputIsPinned) {
   EncodeOptions eo;
   eo.track.key_interval = 5;
   eo.track.max_error_share = 1.0;  // only the mean error counts: most frames are tracked
-  // Both placements: the paper's (its bytes as before groups were centred) and the default.
-  for (const KeyPlacement placement : {KeyPlacement::first, KeyPlacement::centre}) {
-    eo.track.key_placement = placement;
+  // The defaults, and the tracker as it was before issue 17's second part (the paper's
+  // placement, the last stiffness level 0.03): the same bytes as then.
+  for (const bool before : {false, true}) {
+    eo.track.key_placement = before ? KeyPlacement::first : KeyPlacement::centre;
+    eo.track.deform.stiffness.back() = before ? 0.03 : DeformOptions{}.stiffness.back();
     const EncodeReport r = encode_sequence(Sequence::from_files(files), dir / "seq.tmv", eo);
     EXPECT_EQ(r.key_frames, 2u);  // frames 0 and 5, by the interval
     test::Fnv1a h;
     h.add_bytes(read_bytes(dir / "seq.tmv"));
-    EXPECT_EQ(h.hex(), placement == KeyPlacement::first ? "2d8313d4c0edf41a" : "4315f894ed670d2c")
-        << r.stream_bytes << " bytes";
+    EXPECT_EQ(h.hex(), before ? "2d8313d4c0edf41a" : "0a34fd3526ad1e1d") << r.stream_bytes << " bytes";
   }
   std::filesystem::remove_all(dir);
 }

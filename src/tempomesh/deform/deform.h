@@ -22,9 +22,11 @@ struct DeformOptions {
   /// Nodes that move each vertex. Default 4.
   int nodes_per_vertex = 4;
   /// Regulariser weights, stiff to soft: each level runs until it converges.
-  /// Relative to the data term per node. Default {10, 1, 0.1, 0.03}. Warm-started
-  /// calls (every one after the first) run the last level only.
-  std::vector<double> stiffness = {10.0, 1.0, 0.1, 0.03};
+  /// Relative to the data term per node. Default {10, 1, 0.1, 0.02}. Warm-started
+  /// calls (every one after the first) run the last level only. The last level lets limbs
+  /// swing (0.03 before issue 17: fewer error key frames at 0.02 on the sample, the crane
+  /// and the horse, tracked from the middle of each group; docs/BENCHMARKS.md).
+  std::vector<double> stiffness = {10.0, 1.0, 0.1, 0.02};
   /// Rounds per level at most (each: new pairs, one Gauss-Newton step). Default 40.
   int iterations = 40;
   /// A level stops when a round moves the nodes by less than this fraction of

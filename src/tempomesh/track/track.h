@@ -36,8 +36,10 @@ enum class KeyPlacement {
 /// Options for `Tracker`. Lengths in the sequence's units.
 struct TrackOptions {
   /// A new key frame after this many frames since the last one (at most this many frames in a
-  /// group). Default 15.
-  int key_interval = 15;
+  /// group). Default 30 (1 s at 30 fps): with `KeyPlacement::centre` no frame is farther than
+  /// 15 frames from its group's remeshed frame, as far as in the paper's 15-frame groups
+  /// remeshed at their first frame (docs/BENCHMARKS.md: issue 17).
+  int key_interval = 30;
   /// Which frame of each group is remeshed. Default `KeyPlacement::centre`.
   KeyPlacement key_placement = KeyPlacement::centre;
   /// The paper's distance rule, off by default: a new key frame when the key's six extreme
