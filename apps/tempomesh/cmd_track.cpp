@@ -2,6 +2,8 @@
 // the frames that follow it.
 #include "commands.h"
 
+#include "tempomesh/pipeline/group_writer.h"
+
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/files.h"
 #include "tempomesh/core/progress.h"
@@ -136,14 +138,8 @@ void run_track(TrackArgs& args) {
     if (!texture_report.is_null()) frames.back()["texture"] = texture_report;
   };
   for (std::size_t i = 0; i < seq.size(); ++i) {
-    std::vector<TrackedFrame> batch;
-    try {
-      batch = tracker.push(seq.load(i));
-      if (i + 1 == seq.size())
-        for (TrackedFrame& t : tracker.finish()) batch.push_back(std::move(t));
-    } catch (const MeshError& e) {
-      throw Error(fmt::format("frame {} ({}): {}", i, seq.frame_name(i), e.what()));
-    }
+    std::vector<TrackedFrame> batch =
+        track_frame(tracker, std::make_shared<const Mesh>(seq.load(i)), i, seq.size(), seq.frame_name(i));
     for (std::size_t at = 0; at < batch.size(); ++at) write(batch, at);
     bar.update(i + 1);
   }

@@ -33,9 +33,8 @@ void add_track_options(CLI::App* cmd, TrackOptions& o) {
          [&o](const std::string& v) {
            o.key_placement = v == "first" ? KeyPlacement::first : KeyPlacement::centre;
          },
-         "Which frame of a group is remeshed: centre (default; deformed forwards and backwards, frames held "
-         "a "
-         "group at a time) or first (the paper's)")
+         "Which frame of a group is remeshed: centre (default; deformed both ways, a group held at a "
+         "time) or first (the paper's)")
       ->check(CLI::IsMember({"centre", "first"}));
   cmd->add_flag_function(
       "--no-key-topology", [&o](std::int64_t) { o.key_topology = false; },
