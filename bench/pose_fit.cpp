@@ -4,7 +4,9 @@
 // the target, as CloudCompare would, with the time.
 // With --index-truth (meshes whose vertex i corresponds, e.g. TOSCA cat0 and cat6),
 // also the mean distance of each deformed vertex to its true partner.
-// Usage: pose_fit KEY TARGET [OUT] [--index-truth] [--candidates N]     e.g. cat0_5k.off cat6_5k.off
+// Usage: pose_fit KEY TARGET [OUT] [--index-truth] [--candidates N] [--coarse-nodes N] [--fine-nodes N]
+//        [--coarse-pairs N] [--fine-pairs N] [--coarse-rounds N] [--fine-rounds N] [--vertex-rounds N]
+//        e.g. cat0_5k.off cat6_5k.off (PoseFitOptions' defaults otherwise)
 #include "tempomesh/deform/pose_fit.h"
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/geometry.h"
@@ -30,6 +32,16 @@ int main(int argc, char** argv) {
       options.coarse_nodes = std::stoul(argv[++i]);
     else if (std::strcmp(argv[i], "--fine-nodes") == 0 && i + 1 < argc)
       options.fine_nodes = std::stoul(argv[++i]);
+    else if (std::strcmp(argv[i], "--coarse-pairs") == 0 && i + 1 < argc)
+      options.coarse_pairs = std::stoul(argv[++i]);
+    else if (std::strcmp(argv[i], "--fine-pairs") == 0 && i + 1 < argc)
+      options.fine_pairs = std::stoul(argv[++i]);
+    else if (std::strcmp(argv[i], "--coarse-rounds") == 0 && i + 1 < argc)
+      options.coarse_rounds = std::stoi(argv[++i]);
+    else if (std::strcmp(argv[i], "--fine-rounds") == 0 && i + 1 < argc)
+      options.fine_rounds = std::stoi(argv[++i]);
+    else if (std::strcmp(argv[i], "--vertex-rounds") == 0 && i + 1 < argc)
+      options.vertex_rounds = std::stoi(argv[++i]);
     else
       args.emplace_back(argv[i]);
   }
@@ -47,6 +59,7 @@ int main(int argc, char** argv) {
         "s\n",
         args[0].c_str(), args[1].c_str(), fit.positions.size(), fit.candidate, fit.landmarks.cost,
         fit.coarse.iterations, fit.fine.iterations, fit.seconds);
+    std::printf("the winner's coarse fit %.2f s, fine fit %.2f s\n", fit.coarse.seconds, fit.fine.seconds);
     std::printf("C2M signed mean %.4f, std %.4f, mean |d| %.4f, max |d| %.3f; symmetric mean distance %.4f\n",
                 s.mean, s.stddev, s.mean_abs, s.max_abs, fit.distance);
     if (index_truth) {

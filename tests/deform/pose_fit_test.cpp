@@ -1,6 +1,7 @@
 #include "tempomesh/deform/pose_fit.h"
 #include "support/shapes.h"
 #include "tempomesh/core/error.h"
+#include "tempomesh/core/parallel.h"
 #include "tempomesh/eval/metrics.h"
 
 #include <gtest/gtest.h>
@@ -51,6 +52,25 @@ TEST(PoseFit, FollowsATurnedBodyWithALimbSwung) {
   KeyFrameDeformer plain(key);
   const double plain_err = mean_error(plain.deform(target, bvh), target);
   EXPECT_GT(plain_err, 4.0 * err) << "plain " << plain_err << ", pose fit " << err;
+}
+
+TEST(PoseFit, TheCandidatesFittedSideBySideGiveTheSameResultAsOneThread) {
+  // The matchings' coarse fits run on the pool side by side: the winner and its
+  // positions must not depend on the thread count.
+  const Mesh key = test::starfish();
+  Mesh target = swung(key, 60.0 * M_PI / 180.0);
+  for (Vec3& p : target.positions) p = Eigen::AngleAxisd(2.5, Vec3(0, 0, 1)) * p;
+  PoseFitOptions options;
+  options.candidates = 3;
+  const PoseFit parallel = fit_pose(key, target, options);
+  set_thread_count(1);
+  const PoseFit serial = fit_pose(key, target, options);
+  set_thread_count(0);
+  EXPECT_EQ(parallel.candidate, serial.candidate);
+  EXPECT_EQ(parallel.distance, serial.distance);
+  ASSERT_EQ(parallel.positions.size(), serial.positions.size());
+  for (std::size_t v = 0; v < serial.positions.size(); ++v)
+    ASSERT_EQ(parallel.positions[v], serial.positions[v]) << "vertex " << v;
 }
 
 TEST(PoseFit, Errors) {

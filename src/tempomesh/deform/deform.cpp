@@ -169,7 +169,7 @@ std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh
     double damping = 1e-4;
     // The normal matrix is rebuilt and factorised every few rounds only (and
     // whenever a step with the old one fails to lower the energy).
-    constexpr int kRefactorEvery = 8;
+    const int refactor_every = std::max(1, d.o.refactor_every);
     for (int it = 0; it < d.o.iterations; ++it) {
       ++rep.iterations;
       x = d.positions();
@@ -191,7 +191,7 @@ std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh
         if (d.o.reverse_pairs) add_reverse_pairs(xs, &sample);
       }
       if (landmarks && level + 1 < levels) add_landmarks();
-      const double moved = d.gauss_newton_step(pairs, lambda, damping, it % kRefactorEvery == 0);
+      const double moved = d.gauss_newton_step(pairs, lambda, damping, it % refactor_every == 0);
       if (moved < d.o.tolerance * d.spacing || d.last_gain < d.o.energy_tolerance) {
         converged = true;
         break;

@@ -49,6 +49,11 @@ struct DeformOptions {
   /// half as many target vertices back); 0: all of them. The per-vertex fine fit pairs all.
   /// Default 0. Pose fitting uses a few thousand: a graph of hundreds of nodes needs no more.
   std::size_t max_pairs = 0;
+  /// Graph rounds rebuild and factorise the normal matrix every this many rounds of a
+  /// level (and whenever a step with the old one fails to lower the energy). Default 8:
+  /// from frame to frame the pairs change little. Cold starts across a large pose change
+  /// move so much per round that the old factorisation's step mostly fails: 1 there.
+  int refactor_every = 8;
   /// Per-vertex fine fit after the graph: rounds (0: off) and membrane stiffness
   /// relative to the data term. Defaults 6 and 0.01.
   int fine_iterations = 6;

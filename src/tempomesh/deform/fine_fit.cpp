@@ -52,7 +52,8 @@ std::size_t KeyFrameDeformer::Impl::fine_fit(const std::vector<Vec3>& graph, std
   // ring around them are filled in again from the fitted vertices around them,
   // keeping the graph's shape (membrane with the rest held); should folds
   // remain, the region goes back to the graph's positions (a wider one each
-  // round), and at last the graph's positions are returne
+  // round, up to 8 rounds: TOSCA cat0 -> cat6 needs 6 where 275 faces folded,
+  // and 4 threw the whole fit away), and at last the graph's positions are returned.
   auto count_folds = [&](std::vector<std::uint8_t>* mark) {
     std::size_t folds = 0;
     for (const Tri& f : key.faces) {
@@ -97,7 +98,7 @@ std::size_t KeyFrameDeformer::Impl::fine_fit(const std::vector<Vec3>& graph, std
     }
     std::fill(mark.begin(), mark.end(), 0);
   }
-  for (int round = 0; round < 4 && count_folds(&mark) > 0; ++round) {
+  for (int round = 0; round < 8 && count_folds(&mark) > 0; ++round) {
     for (int grow = 0; grow <= round; ++grow) widen(mark);
     for (std::size_t v = 0; v < n; ++v) {
       if (mark[v]) x[v] = graph[v];
