@@ -18,11 +18,24 @@
 #include <algorithm>
 #include <charconv>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 
 namespace tempomesh::cli {
 namespace {
+
+/// How decoded frames are written: coordinates to a hundredth of the stream's tolerance (the
+/// rounding moves a vertex by at most 1 % of what the codec already may; Liam at its default
+/// tolerance, 0.48 mm: 3 decimals, a frame's OBJ 1.59 MB instead of 2.31 MB with every
+/// double's 17 digits), texture coordinates to 2^-22 (a quarter of the finest UV grid the
+/// codec codes, 20 bits: 7 decimals).
+WriteOptions decoded_write_options(double tolerance) {
+  WriteOptions o;
+  o.position_resolution = tolerance > 0 ? tolerance / 100 : 0.0;
+  o.uv_resolution = std::ldexp(1.0, -22);
+  return o;
+}
 
 struct DecodeArgs {
   std::string input, output, frames, format = "obj";
@@ -92,7 +105,8 @@ void run_decode_package(DecodeArgs& args, FrameFormat format) {
       outputs.write(png, encode_png(*picture));
       mesh.texture_path = png.string();
     }
-    for (const FileContent& f : format_mesh(folder / frame_file_name(frame, format), mesh))
+    for (const FileContent& f : format_mesh(folder / frame_file_name(frame, format), mesh,
+                                            decoded_write_options(package.stream_tolerance())))
       outputs.write(f.path, f.bytes);
     bar.update(++n);
   };
@@ -141,6 +155,7 @@ void run_decode(DecodeArgs& args) {
     return;
   }
   const StreamReader reader = StreamReader::open(args.input);
+  const WriteOptions write_options = decoded_write_options(reader.info().tolerance);
   DecodeOptions o;
   o.skip_damaged = args.skip_damaged;
   if (!args.frames.empty()) parse_range(args.frames, o.first, o.last);
@@ -207,7 +222,7 @@ void run_decode(DecodeArgs& args) {
               std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
           texture_seconds += frame_texture_seconds;
         }
-        for (const FileContent& f : format_mesh(path, mesh)) outputs.write(f.path, f.bytes);
+        for (const FileContent& f : format_mesh(path, mesh, write_options)) outputs.write(f.path, f.bytes);
         t_last = std::chrono::steady_clock::now();
         write_seconds += std::chrono::duration<double>(t_last - t0).count() - frame_texture_seconds;
         bar.update(++done);

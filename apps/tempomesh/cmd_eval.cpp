@@ -181,7 +181,7 @@ void run_eval(const EvalArgs& args) {
       ref, test, gt.get(), options, [&](const FrameEvaluation& f, const Comparison& c, const Mesh& tested) {
         if (!args.error_map.empty()) {
           const std::filesystem::path path = numbered_path(args.error_map, f.frame, ref.size());
-          Mesh map;
+          std::vector<FileContent> map;
           if (args.error_map_by == "colour") {  // CIEDE2000 per test vertex, green 0 to red at the scale
             const Mesh reference = ref.load(f.frame);
             if (!reference.has_texture() || !tested.has_texture())
@@ -189,12 +189,12 @@ void run_eval(const EvalArgs& args) {
                                       f.frame, f.reference, f.test));
             const std::vector<double> de = vertex_colour_error(
                 reference, load_texture(reference, f.reference), tested, load_texture(tested, f.test));
-            map = error_map(tested, de, args.map_scale > 0 ? args.map_scale : 10.0);
+            map = format_error_map(path, tested, de, args.map_scale > 0 ? args.map_scale : 10.0, "ciede2000");
           } else {
-            map = error_map(tested, c.c2m.distances,
-                            args.map_scale > 0 ? args.map_scale : 0.005 * f.ref_diagonal);
+            map = format_error_map(path, tested, c.c2m.distances,
+                                   args.map_scale > 0 ? args.map_scale : 0.005 * f.ref_diagonal);
           }
-          for (const FileContent& file : format_mesh(path, map)) maps.write(file.path, file.bytes);
+          for (const FileContent& file : map) maps.write(file.path, file.bytes);
         }
         if (!args.histogram.empty())
           all_c2m.insert(all_c2m.end(), c.c2m.distances.begin(), c.c2m.distances.end());
@@ -352,7 +352,8 @@ void add_eval(CLI::App& app) {
                 "Sign C2M by the nearest feature's pseudo-normal (exact inside/outside) instead of the\n"
                 "nearest face's normal (CloudCompare's rule)");
   cmd->add_option("--error-map", args->error_map,
-                  "Write TEST coloured by signed C2M distance (.ply; %05d or _NNNNN per frame)");
+                  "Write TEST coloured by signed C2M distance, with the distance itself as a scalar field "
+                  "(.ply; %05d or _NNNNN per frame)");
   cmd->add_option("--error-map-by", args->error_map_by,
                   "What the error map shows: distance (signed C2M, blue - green - red) or colour (CIEDE2000 "
                   "of each test vertex's texture colour against REF's nearest point, green 0 to red)")

@@ -3,23 +3,61 @@
 
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/files.h"
+#include "tempomesh/core/geometry.h"
 #include "tempomesh/eval/metrics.h"
 #include "tempomesh/io/io.h"
 #include "tempomesh/remesh/remesh.h"
+#include "tempomesh/spatial/distance.h"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <memory>
+#include <optional>
 
 namespace tempomesh::cli {
 namespace {
 
+/// The remeshed surface's distance to the input, both ways.
+struct Distance {
+  double mean = 0.0;       ///< Symmetric: the mean of the two directions' means.
+  double hausdorff = 0.0;  ///< The larger of the two directions' largest distances.
+  double diagonal = 0.0;   ///< The input's bounding-box diagonal.
+  double seconds = 0.0;
+};
+
+Distance measure_distance(const Mesh& in, const Mesh& out, std::size_t samples) {
+  const auto start = std::chrono::steady_clock::now();
+  Distance d;
+  d.diagonal = bounding_box(in).diagonal();
+  if (samples > 0) {
+    CompareOptions co;
+    co.sampling.count = samples;
+    const Comparison c = compare(in, out, co);
+    d.mean = c.surface->mean();
+    d.hausdorff = c.surface->hausdorff();
+  } else {
+    const TriangleBvh in_bvh(in, /*signs=*/false), out_bvh(out, /*signs=*/false);
+    const DistanceStats a = cloud_to_mesh(out.positions, in_bvh).stats;
+    const DistanceStats b = cloud_to_mesh(in.positions, out_bvh).stats;
+    d.mean = 0.5 * (a.mean_abs + b.mean_abs);
+    d.hausdorff = std::max(a.max_abs, b.max_abs);
+  }
+  d.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return d;
+}
+
 struct RemeshArgs {
   std::string input, output;
   RemeshOptions options;
-  std::size_t samples = 200000;
+  /// The distance report: 0 measures each mesh's vertices against the other's surface
+  /// (both ways, a few tens of milliseconds on a Liam frame); N > 0 samples both surfaces
+  /// with N points each (`compare`, as `eval` does: 200 000 cost 0.6 s there).
+  std::size_t samples = 0;
+  bool distance = true;
   bool json = false;
   OverwritePolicy overwrite;
 };
@@ -36,60 +74,69 @@ void run_remesh(RemeshArgs& args) {
     throw Error(fmt::format("{}: {}", args.input, e.what()));
   }
   write_mesh(args.output, result.mesh);
-  CompareOptions co;
-  co.sampling.count = args.samples;
-  const Comparison distance = compare(in, result.mesh, co);
   const RemeshReport& report = result.report;
-  const nlohmann::json j = {
-      {"input", args.input},
-      {"output", args.output},
-      {"vertices_in", report.vertices_in},
-      {"faces_in", report.faces_in},
-      {"vertices_out", report.vertices_out},
-      {"faces_out", report.faces_out},
-      {"target_edge", report.target_edge},
-      {"min_angle_deg", report.min_angle},
-      {"max_angle_deg", report.max_angle},
-      {"fraction_min_angle_ok", report.fraction_min_angle_ok},
-      {"min_angle_threshold_deg", args.options.min_angle},
-      {"edge_mean", report.edge_mean},
-      {"edge_stddev", report.edge_stddev},
-      {"edge_spread", report.edge_mean > 0 ? report.edge_stddev / report.edge_mean : 0.0},
-      {"constrained_edges", report.feature_edges},
-      {"short_features_dropped", report.short_features_dropped},
-      {"repaired",
-       {{"degenerate_faces_dropped", report.degenerate_faces_dropped},
-        {"non_manifold_edges_opened", report.non_manifold_edges_opened},
-        {"non_manifold_vertices_split", report.non_manifold_vertices_split},
-        {"small_component_faces_dropped", report.small_component_faces_dropped}}},
-      {"hausdorff", distance.surface->hausdorff()},
-      {"mean_distance", distance.surface->mean()},
-      {"hausdorff_fraction_of_diagonal", distance.surface->hausdorff() / distance.ref_diagonal},
-      {"seconds", report.seconds},
-      {"phase_seconds",
-       {{"setup", report.phases.setup},
-        {"split", report.phases.split},
-        {"collapse", report.phases.collapse},
-        {"flip", report.phases.flip},
-        {"relax_project", report.phases.relax},
-        {"angle_pass", report.phases.angle},
-        {"uv_transfer", report.phases.uv}}}};
+  std::optional<Distance> distance;
+  if (args.distance) distance = measure_distance(in, result.mesh, args.samples);
+  nlohmann::json j = {{"input", args.input},
+                      {"output", args.output},
+                      {"vertices_in", report.vertices_in},
+                      {"faces_in", report.faces_in},
+                      {"vertices_out", report.vertices_out},
+                      {"faces_out", report.faces_out},
+                      {"target_edge", report.target_edge},
+                      {"min_angle_deg", report.min_angle},
+                      {"max_angle_deg", report.max_angle},
+                      {"fraction_min_angle_ok", report.fraction_min_angle_ok},
+                      {"min_angle_threshold_deg", args.options.min_angle},
+                      {"edge_mean", report.edge_mean},
+                      {"edge_stddev", report.edge_stddev},
+                      {"edge_spread", report.edge_mean > 0 ? report.edge_stddev / report.edge_mean : 0.0},
+                      {"constrained_edges", report.feature_edges},
+                      {"short_features_dropped", report.short_features_dropped},
+                      {"repaired",
+                       {{"degenerate_faces_dropped", report.degenerate_faces_dropped},
+                        {"non_manifold_edges_opened", report.non_manifold_edges_opened},
+                        {"non_manifold_vertices_split", report.non_manifold_vertices_split},
+                        {"small_component_faces_dropped", report.small_component_faces_dropped}}},
+                      {"seconds", report.seconds},
+                      {"phase_seconds",
+                       {{"setup", report.phases.setup},
+                        {"split", report.phases.split},
+                        {"collapse", report.phases.collapse},
+                        {"flip", report.phases.flip},
+                        {"relax_project", report.phases.relax},
+                        {"angle_pass", report.phases.angle},
+                        {"uv_transfer", report.phases.uv}}}};
+  if (distance) {
+    j["distance_method"] = args.samples ? "surface samples" : "vertices";
+    j["distance_samples_per_side"] = args.samples;
+    j["hausdorff"] = distance->hausdorff;
+    j["mean_distance"] = distance->mean;
+    j["hausdorff_fraction_of_diagonal"] = distance->hausdorff / distance->diagonal;
+    j["distance_seconds"] = distance->seconds;
+  }
   if (args.json) {
     print_json(j);
     return;
   }
   std::printf(
-      "%s", fmt::format(
-                "{} -> {}: {} -> {} vertices, {} -> {} faces (target edge {:.4g}) in {:.2f} s\n"
-                "  angles {:.1f}..{:.1f} deg, {:.1f} % of triangles with min angle >= {:.0f} deg, edge "
-                "spread {:.3f}\n"
-                "  distance to input: mean {:.4g}, Hausdorff {:.4g} ({:.4f} % of the diagonal)\n",
-                args.input, args.output, report.vertices_in, report.vertices_out, report.faces_in,
-                report.faces_out, report.target_edge, report.seconds, report.min_angle, report.max_angle,
-                100 * report.fraction_min_angle_ok, args.options.min_angle,
-                report.edge_mean > 0 ? report.edge_stddev / report.edge_mean : 0.0, distance.surface->mean(),
-                distance.surface->hausdorff(), 100 * distance.surface->hausdorff() / distance.ref_diagonal)
-                .c_str());
+      "%s",
+      fmt::format("{} -> {}: {} -> {} vertices, {} -> {} faces (target edge {:.4g}) in {:.2f} s\n"
+                  "  angles {:.1f}..{:.1f} deg, {:.1f} % of triangles with min angle >= {:.0f} deg, edge "
+                  "spread {:.3f}\n",
+                  args.input, args.output, report.vertices_in, report.vertices_out, report.faces_in,
+                  report.faces_out, report.target_edge, report.seconds, report.min_angle, report.max_angle,
+                  100 * report.fraction_min_angle_ok, args.options.min_angle,
+                  report.edge_mean > 0 ? report.edge_stddev / report.edge_mean : 0.0)
+          .c_str());
+  if (distance)
+    std::printf(
+        "%s", fmt::format("  distance to input ({}): mean {:.4g}, Hausdorff {:.4g} ({:.4f} % of the "
+                          "diagonal)\n",
+                          args.samples ? fmt::format("{} surface samples per side", args.samples)
+                                       : std::string("vertices to surfaces, both ways"),
+                          distance->mean, distance->hausdorff, 100 * distance->hausdorff / distance->diagonal)
+                  .c_str());
 }
 
 }  // namespace
@@ -131,8 +178,11 @@ void add_remesh(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   cmd->add_flag("!--no-uv-seams", args->options.keep_uv_seams, "Do not constrain UV seams");
-  cmd->add_option("--samples", args->samples, "Surface samples for the distance report")
+  cmd->add_option("--samples", args->samples,
+                  "Distance to the input: 0 measures each mesh's vertices against the other's surface; N "
+                  "samples both surfaces with N points each (as eval does, slower)")
       ->capture_default_str();
+  cmd->add_flag("!--no-distance", args->distance, "Skip the distance report");
   cmd->add_flag("--json", args->json, "Print a JSON report on stdout");
   add_overwrite_flags(cmd, args->overwrite);
   cmd->callback([args] { run_remesh(*args); });

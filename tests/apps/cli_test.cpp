@@ -8,7 +8,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 
@@ -244,6 +246,17 @@ TEST(Cli, EvalReportsDistancesAndPictures) {
   for (const char* out : {"map.ply", "h.svg", "p.png"})
     EXPECT_TRUE(std::filesystem::exists(dir / out)) << out;
   EXPECT_EQ(read_mesh(dir / "map.ply").colors.size(), b.positions.size());
+  {  // the signed distance itself, as MeshLab's and CloudCompare's scalars: +1 everywhere
+    const std::string bytes = test::read_text(dir / "map.ply");
+    const std::size_t body = bytes.find("end_header\n");
+    ASSERT_NE(bytes.substr(0, body).find("property float quality\nproperty float scalar_signed_distance\n"),
+              std::string::npos);
+    for (std::size_t v = 0; v < b.positions.size(); v += 97) {
+      float q = 0;
+      std::memcpy(&q, bytes.data() + body + 11 + v * 23 + 15, sizeof q);
+      EXPECT_NEAR(q, 1.0, 0.05) << v;
+    }
+  }
   const CliResult text =
       run("eval --no-surface --ref " + (dir / "ref.ply").string() + " --test " + (dir / "test.obj").string(),
           dir);
@@ -263,7 +276,28 @@ TEST(Cli, RemeshWritesAndReports) {
   EXPECT_NEAR(doc["vertices_out"].get<double>(), 1281.0, 400.0);
   EXPECT_GT(doc["fraction_min_angle_ok"].get<double>(), 0.9);
   EXPECT_LT(doc["hausdorff_fraction_of_diagonal"].get<double>(), 0.01);
+  EXPECT_EQ(doc["distance_method"], "surface samples");
+  EXPECT_EQ(doc["distance_samples_per_side"], 20000);
   EXPECT_EQ(read_mesh(dir / "r.ply").faces.size(), doc["faces_out"].get<std::size_t>());
+  // The default report measures vertices against surfaces (no sampling); --no-distance skips it.
+  const CliResult cheap = run(
+      "remesh --json -y --target-ratio 0.5 " + (dir / "s.obj").string() + " -o " + (dir / "r.ply").string(),
+      dir);
+  ASSERT_EQ(cheap.code, 0) << cheap.err;
+  const auto c = nlohmann::json::parse(cheap.out);
+  EXPECT_EQ(c["distance_method"], "vertices");
+  EXPECT_GT(c["hausdorff"].get<double>(), 0.0);
+  // The sphere's radius is 50: its remesh's vertices sit on its surface, its chords inside.
+  EXPECT_LT(c["hausdorff_fraction_of_diagonal"].get<double>(), 0.01);
+  EXPECT_NEAR(c["mean_distance"].get<double>(), doc["mean_distance"].get<double>(),
+              0.5 * doc["mean_distance"].get<double>());
+  const CliResult none = run(
+      "remesh --json -y --no-distance " + (dir / "s.obj").string() + " -o " + (dir / "r.ply").string(), dir);
+  ASSERT_EQ(none.code, 0) << none.err;
+  const auto n = nlohmann::json::parse(none.out);
+  EXPECT_FALSE(n.contains("hausdorff"));
+  EXPECT_FALSE(n.contains("distance_method"));
+  EXPECT_EQ(n["vertices_in"], 2562);
   expect_failure("remesh " + (dir / "none.obj").string() + " -o " + (dir / "x.obj").string(), dir, "none.obj",
                  "no such file");
   expect_failure("remesh " + (dir / "s.obj").string() + " -o " + (dir / "x.stl").string(), dir, "x.stl",
@@ -432,6 +466,24 @@ TEST(Cli, EncodeInfoDecodeEval) {
   const Mesh k = read_mesh(dir / "d/00000.obj"), f = read_mesh(dir / "d/00002.obj");
   EXPECT_EQ(k.faces, f.faces);  // one connectivity per group
   EXPECT_TRUE(f.has_uvs());
+  {  // Coordinates with the decimals a hundredth of the tolerance needs, no more.
+    const double tolerance = enc["tolerance"].get<double>();
+    const auto wanted = static_cast<std::size_t>(std::ceil(std::log10(0.5 / (tolerance / 100))));
+    std::istringstream text(test::read_text(dir / "d/00002.obj"));
+    std::size_t most = 0, lines = 0;
+    for (std::string line; std::getline(text, line);) {
+      if (line.rfind("v ", 0) != 0) continue;
+      ++lines;
+      std::istringstream words(line.substr(2));
+      for (std::string w; words >> w;) {
+        const std::size_t dot = w.find('.');
+        if (dot != std::string::npos) most = std::max(most, w.size() - dot - 1);
+      }
+    }
+    EXPECT_EQ(lines, f.positions.size());
+    EXPECT_GT(most, 0u);
+    EXPECT_LE(most, wanted) << "tolerance " << tolerance;
+  }
   // Quality against the input frames.
   const CliResult q =
       run("eval --json --samples 20000 --ref " + frames + " --test " + (dir / "d").string(), dir);

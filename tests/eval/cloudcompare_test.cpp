@@ -4,6 +4,7 @@
 // data is absent (scripts/setup.sh installs Debian's cloudcompare).
 #include "support/shapes.h"
 #include "tempomesh/core/geometry.h"
+#include "tempomesh/eval/error_map.h"
 #include "tempomesh/eval/metrics.h"
 #include "tempomesh/io/io.h"
 
@@ -14,6 +15,7 @@
 #include <array>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
 
 namespace tempomesh {
 namespace {
@@ -93,6 +95,33 @@ TEST(CloudCompareAgreement, CraneFrames) {
                           "' crane/mesh_0000.obj crane/mesh_0030.obj";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   check_pair({"crane 30 vs 0", dir / "crane/mesh_0030.obj", dir / "crane/mesh_0000.obj"}, dir);
+}
+
+TEST(CloudCompareAgreement, LoadsTheErrorMapsScalarField) {
+  // The error map as eval writes it: CloudCompare must see the signed distance as a scalar
+  // field named signed_distance, per vertex, with the values written.
+  if (!have_cloudcompare()) GTEST_SKIP() << "CloudCompare is not installed (apt-get install cloudcompare)";
+  test::TempDir dir;
+  const Mesh m = test::icosphere(2, 10.0);
+  std::vector<double> d(m.positions.size());
+  for (std::size_t v = 0; v < d.size(); ++v) d[v] = 0.01 * (static_cast<double>(v) - 80.0);
+  write_error_map(dir / "map.ply", m, d, 1.0);
+  const std::string cmd =
+      "cd '" + dir.path().string() +
+      "' && QT_QPA_PLATFORM=offscreen CloudCompare -SILENT -AUTO_SAVE OFF -O map.ply "
+      "-EXTRACT_VERTICES -C_EXPORT_FMT ASC -ADD_HEADER -SAVE_CLOUDS FILE out.asc > cc.log 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << test::read_text(dir / "cc.log");
+  std::ifstream in(dir / "out.asc");
+  std::string header;
+  std::getline(in, header);
+  EXPECT_EQ(header, "//X Y Z R G B signed_distance") << test::read_text(dir / "cc.log");
+  std::size_t rows = 0;
+  for (double x, y, z, r, g, b, sd; in >> x >> y >> z >> r >> g >> b >> sd; ++rows) {
+    ASSERT_LT(rows, d.size());
+    EXPECT_NEAR(sd, d[rows], 1e-6) << rows;  // CloudCompare keeps the vertex order
+    EXPECT_NEAR(x, m.positions[rows].x(), 1e-4) << rows;
+  }
+  EXPECT_EQ(rows, d.size());
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <stb_image.h>
+#include <cstring>
 #include <fstream>
 
 namespace tempomesh {
@@ -39,6 +40,24 @@ TEST(ErrorMap, WritesColouredPly) {
   EXPECT_EQ(r.colors[0], (Rgb{0, 200, 0}));
   EXPECT_EQ(r.faces, m.faces);
   EXPECT_THROW(write_error_map(dir / "bad.ply", m, {1.0}, 1.0), MeshError);
+  // The distances themselves ride along as the vertex properties `quality` and
+  // `scalar_signed_distance`: after x, y, z (floats) and red, green, blue (uchars), two floats.
+  const std::vector<FileContent> files = format_error_map(dir / "map.ply", m, d, 1.0);
+  ASSERT_EQ(files.size(), 1u);
+  const std::string& bytes = files[0].bytes;
+  const std::size_t body = bytes.find("end_header\n");
+  ASSERT_NE(body, std::string::npos);
+  const std::string header = bytes.substr(0, body);
+  EXPECT_LT(header.find("property uchar blue"), header.find("property float quality")) << header;
+  EXPECT_LT(header.find("property float quality"), header.find("property float scalar_signed_distance"))
+      << header;
+  EXPECT_LT(header.find("property float scalar_signed_distance"), header.find("element face")) << header;
+  for (std::size_t v = 0; v < 8; ++v) {
+    float q[2] = {0, 0};
+    std::memcpy(q, bytes.data() + body + 11 + v * 23 + 15, sizeof q);
+    EXPECT_EQ(q[0], static_cast<float>(d[v])) << v;
+    EXPECT_EQ(q[1], static_cast<float>(d[v])) << v;
+  }
 }
 
 TEST(Plot, HistogramSvgHasAxesAndLabels) {

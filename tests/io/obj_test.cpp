@@ -72,6 +72,28 @@ TEST(Obj, RoundTripIsExactForDoubles) {
   EXPECT_EQ(r.faces, m.faces);
 }
 
+TEST(Obj, ResolutionWritesTheDecimalsItNeedsAndNoMore) {
+  test::TempDir dir;
+  Mesh m = test::cube(1.0, true);
+  m.positions[0] = Vec3(1.23456789, -0.0001, 1000.5);
+  m.uvs[0] = Vec2(0.123456789, 0.5);
+  WriteOptions o;
+  o.position_resolution = 0.004;  // 0.5e-2 > 0.004 > 0.5e-3: three decimals
+  o.uv_resolution = 0.01;         // two
+  const std::string text = format_mesh(dir / "r.obj", m, o)[0].bytes;
+  EXPECT_NE(text.find("\nv 1.235 0 1000.5\n"), std::string::npos) << text.substr(0, 200);
+  EXPECT_NE(text.find("\nvt 0.12 0.5\n"), std::string::npos) << text.substr(0, 400);
+  write_mesh(dir / "r.obj", m, o);
+  const Mesh r = read_mesh(dir / "r.obj");
+  ASSERT_EQ(r.positions.size(), m.positions.size());
+  for (std::size_t v = 0; v < m.positions.size(); ++v)
+    EXPECT_LE((r.positions[v] - m.positions[v]).cwiseAbs().maxCoeff(), o.position_resolution) << v;
+  EXPECT_EQ(r.faces, m.faces);
+  // OFF rounds the same way; 0 (the default) stays exact.
+  EXPECT_NE(format_mesh(dir / "r.off", m, o)[0].bytes.find("\n1.235 0 1000.5\n"), std::string::npos);
+  EXPECT_NE(format_mesh(dir / "e.obj", m)[0].bytes.find("\nv 1.23456789 "), std::string::npos);
+}
+
 TEST(Obj, VertexColours) {
   test::TempDir dir;
   const Mesh m = read_mesh(dir.write("c.obj", "v 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0 0 0 1\nf 1 2 3\n"));

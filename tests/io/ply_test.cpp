@@ -92,6 +92,27 @@ TEST(Ply, RoundTripWithPerFaceTexcoordsColoursAndSeams) {
       EXPECT_LT((r.uvs[r.uv_faces[f][k]] - m.uvs[m.uv_faces[f][k]]).norm(), 1e-7);  // float in PLY
 }
 
+TEST(Ply, VertexQualityIsWrittenAndSkippedOnRead) {
+  test::TempDir dir;
+  const Mesh m = test::cube();
+  WriteOptions o;
+  for (std::size_t v = 0; v < m.positions.size(); ++v)
+    o.vertex_quality.push_back(0.25f * static_cast<float>(v));
+  write_mesh(dir / "q.ply", m, o);
+  const Mesh r = read_mesh(dir / "q.ply");  // an unknown property: read past, the rest intact
+  EXPECT_EQ(r.positions, m.positions);
+  EXPECT_EQ(r.faces, m.faces);
+  EXPECT_NE(format_mesh(dir / "q.ply", m, o)[0].bytes.find(
+                "property float quality\nproperty float scalar_quality\n"),
+            std::string::npos);
+  o.vertex_quality_name = "signed distance";  // not a PLY name
+  EXPECT_THROW(format_mesh(dir / "bad.ply", m, o), IoError);
+  o.vertex_quality_name = "d";
+  o.vertex_quality.pop_back();
+  EXPECT_THROW(format_mesh(dir / "bad.ply", m, o), IoError);
+  EXPECT_EQ(format_mesh(dir / "q.off", m, o).size(), 1u);  // other formats ignore it
+}
+
 TEST(Ply, TruncatedBinaryNamesTheElement) {
   test::TempDir dir;
   const std::string full = binary_cube(false);

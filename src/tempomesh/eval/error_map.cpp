@@ -1,6 +1,7 @@
 #include "tempomesh/eval/error_map.h"
 
 #include "tempomesh/core/error.h"
+#include "tempomesh/core/files.h"
 #include "tempomesh/io/io.h"
 
 #include <fmt/format.h>
@@ -36,15 +37,25 @@ Mesh error_map(const Mesh& mesh, const std::vector<double>& distances, double sc
   return out;
 }
 
-void write_error_map(const std::filesystem::path& path, const Mesh& mesh,
-                     const std::vector<double>& distances, double scale) {
+std::vector<FileContent> format_error_map(const std::filesystem::path& path, const Mesh& mesh,
+                                          const std::vector<double>& distances, double scale,
+                                          const std::string& name) {
   Mesh out;
   try {
     out = error_map(mesh, distances, scale);
   } catch (const MeshError& e) {
     throw MeshError(fmt::format("{}: {}", path.string(), e.what()));
   }
-  write_mesh(path, out);
+  WriteOptions options;
+  options.vertex_quality.assign(distances.begin(), distances.end());
+  options.vertex_quality_name = name;
+  return format_mesh(path, out, options);
+}
+
+void write_error_map(const std::filesystem::path& path, const Mesh& mesh,
+                     const std::vector<double>& distances, double scale) {
+  for (const FileContent& file : format_error_map(path, mesh, distances, scale))
+    write_file_atomically(file.path, file.bytes);
 }
 
 }  // namespace tempomesh

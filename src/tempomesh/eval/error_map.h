@@ -2,8 +2,10 @@
 #pragma once
 
 #include "tempomesh/core/mesh.h"
+#include "tempomesh/io/io.h"
 
 #include <filesystem>
+#include <string>
 #include <vector>
 
 namespace tempomesh {
@@ -17,8 +19,15 @@ Rgb error_color(double d, double scale);
 /// MeshError when the counts differ.
 Mesh error_map(const Mesh& mesh, const std::vector<double>& distances, double scale);
 
-/// Writes `error_map(mesh, distances, scale)` as a binary PLY (or by the
-/// extension of `path`).
+/// The files of `error_map(mesh, distances, scale)` at `path` (io.h's `format_mesh`): a PLY
+/// also carries `distances` per vertex as MeshLab's vertex quality and as CloudCompare's
+/// scalar field `name` (`WriteOptions::vertex_quality`), which both show with their own
+/// colour ramps and histograms. Throws MeshError when the counts differ.
+std::vector<FileContent> format_error_map(const std::filesystem::path& path, const Mesh& mesh,
+                                          const std::vector<double>& distances, double scale,
+                                          const std::string& name = "signed_distance");
+
+/// Writes the files of `format_error_map`, each all or nothing.
 void write_error_map(const std::filesystem::path& path, const Mesh& mesh,
                      const std::vector<double>& distances, double scale);
 

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -80,7 +81,8 @@ std::vector<FileContent> format_mesh(const std::filesystem::path& path, const Me
   const std::string ext = lower_extension(path);
   if (ext == ".obj") return detail::format_obj(path, mesh, options);
   std::vector<FileContent> files;
-  files.push_back({path, ext == ".ply" ? detail::format_ply(path, mesh, options) : detail::format_off(mesh)});
+  files.push_back(
+      {path, ext == ".ply" ? detail::format_ply(path, mesh, options) : detail::format_off(mesh, options)});
   return files;
 }
 
@@ -100,9 +102,28 @@ std::string read_file(const std::filesystem::path& path, std::uint64_t max_bytes
   return read_regular_file(path, max_bytes);
 }
 
-void append_number(std::string& out, double x) {
-  char buf[32];
+int decimals_for(double resolution) {
+  if (!(resolution > 0) || !std::isfinite(resolution)) return -1;
+  return static_cast<int>(std::clamp(std::ceil(std::log10(0.5 / resolution)), 0.0, 17.0));
+}
+
+void append_number(std::string& out, double x, int decimals) {
+  char buf[400];  // fixed notation of the largest double with 17 decimals fits
   std::to_chars_result r;
+  if (decimals >= 0 && std::isfinite(x)) {
+    r = std::to_chars(buf, buf + sizeof buf, x, std::chars_format::fixed, decimals);
+    char* end = r.ptr;
+    if (decimals > 0) {
+      while (end[-1] == '0') --end;
+      if (end[-1] == '.') --end;
+    }
+    if (end - buf == 2 && buf[0] == '-' && buf[1] == '0') {  // -0.0001 to 3 decimals: "0"
+      out += '0';
+      return;
+    }
+    out.append(buf, end);
+    return;
+  }
   const float xf = static_cast<float>(x);
   if (static_cast<double>(xf) == x)
     r = std::to_chars(buf, buf + sizeof buf, xf);

@@ -35,6 +35,19 @@ struct WriteOptions {
   bool write_uvs = true;      ///< Write UVs (OBJ `vt`, PLY texcoords) when the mesh has them.
   bool write_normals = true;  ///< Write normals when the mesh has them.
   bool write_colors = true;   ///< PLY: write vertex colours when the mesh has them.
+  /// OBJ and OFF: each coordinate written with the fewest decimals that keep it within this
+  /// distance of its value (mesh units), e.g. a decoded stream's tolerance / 100 (`decode`);
+  /// 0: exact, the shortest text that reads back as the same number. Default 0.
+  double position_resolution = 0.0;
+  /// OBJ: the same for texture coordinates. Default 0 (exact).
+  double uv_resolution = 0.0;
+  /// PLY: one scalar per vertex, written twice: as the float property `quality` (MeshLab's
+  /// vertex quality) and as `scalar_<vertex_quality_name>` (CloudCompare's convention: it
+  /// loads the scalar field `<vertex_quality_name>`); empty: none. Other formats ignore it.
+  /// Its size must be the vertex count (`format_mesh` throws IoError otherwise).
+  std::vector<float> vertex_quality;
+  /// Letters, digits and underscores. Default "quality".
+  std::string vertex_quality_name = "quality";
 };
 
 /// One file's name and bytes.

@@ -255,9 +255,11 @@ std::vector<FileContent> format_obj(const std::filesystem::path& path, const Mes
   mtl_path.replace_extension(".mtl");
   const std::string material_name = mesh.material_name.empty() ? "material0" : mesh.material_name;
   if (material) out += fmt::format("mtllib {}\nusemtl {}\n", mtl_path.filename().string(), material_name);
-  for (const Vec3& p : mesh.positions) append_line(out, "v", p);
+  const int decimals = decimals_for(options.position_resolution);
+  for (const Vec3& p : mesh.positions) append_line(out, "v", p, decimals);
+  const int uv_decimals = decimals_for(options.uv_resolution);
   if (uv)
-    for (const Vec2& t : mesh.uvs) append_line(out, "vt", t);
+    for (const Vec2& t : mesh.uvs) append_line(out, "vt", t, uv_decimals);
   if (nrm)
     for (const Vec3& n : mesh.normals) append_line(out, "vn", n);
   for (std::size_t f = 0; f < mesh.faces.size(); ++f) {

@@ -139,10 +139,11 @@ Mesh read_off(const std::filesystem::path& path, const ReadOptions& options) {
   return mesh;
 }
 
-std::string format_off(const Mesh& mesh) {
+std::string format_off(const Mesh& mesh, const WriteOptions& options) {
   std::string out = fmt::format("OFF\n{} {} 0\n", mesh.positions.size(), mesh.faces.size());
   out.reserve(out.size() + mesh.positions.size() * 36 + mesh.faces.size() * 24);
-  for (const Vec3& p : mesh.positions) append_line(out, "", p);
+  const int decimals = decimals_for(options.position_resolution);
+  for (const Vec3& p : mesh.positions) append_line(out, "", p, decimals);
   for (const Tri& t : mesh.faces) out += fmt::format("3 {} {} {}\n", t[0], t[1], t[2]);
   return out;
 }

@@ -7,7 +7,9 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <bit>
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <optional>
@@ -418,6 +420,15 @@ std::string format_ply(const std::filesystem::path& path, const Mesh& mesh, cons
   const bool uvs = options.write_uvs && mesh.has_uvs();
   // Normals are written per vertex; per-corner normals that differ are averaged.
   const bool normals = options.write_normals && mesh.has_normals();
+  const bool quality = !options.vertex_quality.empty();
+  if (quality && options.vertex_quality.size() != mesh.positions.size())
+    throw IoError(fmt::format("{}: {} vertex quality values for {} vertices", path.string(),
+                              options.vertex_quality.size(), mesh.positions.size()));
+  const std::string& name = options.vertex_quality_name;
+  if (quality && (name.empty() || !std::all_of(name.begin(), name.end(), [](char c) {
+                    return std::isalnum(static_cast<unsigned char>(c)) || c == '_';
+                  })))
+    throw IoError(fmt::format("{}: bad vertex quality name '{}'", path.string(), name));
   std::vector<Vec3> vnormals;
   if (normals) {
     vnormals.assign(mesh.positions.size(), Vec3::Zero());
@@ -437,6 +448,7 @@ std::string format_ply(const std::filesystem::path& path, const Mesh& mesh, cons
                      mesh.positions.size());
   if (normals) out += "property float nx\nproperty float ny\nproperty float nz\n";
   if (colors) out += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
+  if (quality) out += fmt::format("property float quality\nproperty float scalar_{}\n", name);
   out += fmt::format("element face {}\nproperty list uchar int vertex_indices\n", mesh.faces.size());
   if (uvs) out += "property list uchar float texcoord\n";
   out += "end_header\n";
@@ -452,6 +464,10 @@ std::string format_ply(const std::filesystem::path& path, const Mesh& mesh, cons
       for (int k = 0; k < 3; ++k) put(static_cast<float>(vnormals[i][k]));
     if (colors)
       for (int k = 0; k < 3; ++k) put(mesh.colors[i][k]);
+    if (quality) {
+      put(options.vertex_quality[i]);
+      put(options.vertex_quality[i]);
+    }
   }
   for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
     put(std::uint8_t{3});

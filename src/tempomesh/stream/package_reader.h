@@ -60,6 +60,9 @@ class PackageReader {
   [[nodiscard]] const PackageManifest& manifest() const;
   /// Every byte read so far: the manifest and the group files.
   [[nodiscard]] std::uint64_t bytes_fetched() const;
+  /// Inside `decode`'s sink: the tolerance of the group stream the frame came from (its
+  /// header's: the largest distance of a decoded vertex from the encoder's input); 0 before.
+  [[nodiscard]] double stream_tolerance() const;
 
   /// Decodes frames [first, last] of rendition `rendition`: fetches the groups
   /// that hold them (geometry, and with `textures` their texture files), checks

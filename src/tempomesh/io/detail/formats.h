@@ -21,7 +21,7 @@ Mesh read_gltf_scene(const std::filesystem::path& path, const ReadOptions& optio
 std::vector<FileContent> format_obj(const std::filesystem::path& path, const Mesh& mesh,
                                     const WriteOptions& options);
 std::string format_ply(const std::filesystem::path& path, const Mesh& mesh, const WriteOptions& options);
-std::string format_off(const Mesh& mesh);
+std::string format_off(const Mesh& mesh, const WriteOptions& options);
 
 /// Largest MTL file read (bytes): a material library is a few lines.
 inline constexpr std::uint64_t kMaxMtlBytes = std::uint64_t{16} << 20;
@@ -31,17 +31,22 @@ inline constexpr std::uint64_t kMaxMtlBytes = std::uint64_t{16} << 20;
 std::string read_file(const std::filesystem::path& path, std::uint64_t max_bytes = kMaxInputFileBytes);
 
 /// Appends the shortest text that reads back as exactly `x` (as a float when
-/// `x` is a float value, which keeps float data short).
-void append_number(std::string& out, double x);
+/// `x` is a float value, which keeps float data short); with `decimals` >= 0, `x` rounded
+/// to that many decimals, trailing zeros dropped.
+void append_number(std::string& out, double x, int decimals = -1);
+
+/// The decimals that keep a number within `resolution` of its value (rounding to d
+/// decimals moves it by at most half of 10^-d); -1 (exact) when `resolution` is not positive.
+int decimals_for(double resolution);
 
 /// Appends `prefix`, then the coefficients of `v` separated by spaces, then a newline:
 /// one OBJ/OFF text line such as "v 1 2 3".
 template <typename Vector>
-void append_line(std::string& out, std::string_view prefix, const Vector& v) {
+void append_line(std::string& out, std::string_view prefix, const Vector& v, int decimals = -1) {
   out += prefix;
   for (Eigen::Index k = 0; k < v.size(); ++k) {
     if (k > 0 || !prefix.empty()) out += ' ';
-    append_number(out, v[k]);
+    append_number(out, v[k], decimals);
   }
   out += '\n';
 }
