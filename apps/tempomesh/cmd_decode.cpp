@@ -20,7 +20,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <memory>
+#include <set>
 
 namespace tempomesh::cli {
 namespace {
@@ -35,6 +37,50 @@ WriteOptions decoded_write_options(double tolerance) {
   o.position_resolution = tolerance > 0 ? tolerance / 100 : 0.0;
   o.uv_resolution = std::ldexp(1.0, -22);
   return o;
+}
+
+/// The texture files that the key frames of the segments holding [first, last] name (a
+/// stream without a texture track), found where the stream says (its folder): each to be
+/// copied into `folder` under its own file name (`_2`, `_3` ... on a clash), so that the
+/// decoded frames' MTLs name a file beside them wherever the output goes. One that is
+/// missing is left as the stream names it, with a line in `warnings` (printed once the decode
+/// succeeded); a damaged segment is left to the decode.
+std::map<std::string, std::filesystem::path> texture_copies(const StreamReader& reader,
+                                                            const std::filesystem::path& folder,
+                                                            std::size_t first, std::size_t last,
+                                                            std::vector<std::string>& warnings) {
+  std::map<std::string, std::filesystem::path> copies;
+  std::set<std::string> names, missing;
+  const std::filesystem::path stream_folder = std::filesystem::path(reader.name()).parent_path();
+  for (std::size_t i = 0; i < reader.segments().size(); ++i) {
+    const SegmentInfo& seg = reader.segments()[i];
+    if (std::size_t{seg.first_frame} + seg.frames <= first || seg.first_frame > last) continue;
+    std::string reference;
+    try {
+      reference = reader.key_texture(i);
+    } catch (const DecodeError&) {
+      continue;  // a damaged segment: the decode reports it (or skips it with --skip-damaged)
+    }
+    if (reference.empty()) continue;
+    const std::string from = (stream_folder / reference).lexically_normal().string();
+    if (copies.count(from) || missing.count(from)) continue;
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(from, ec)) {
+      missing.insert(from);
+      warnings.push_back(
+          fmt::format("{}: the texture {} (named by the key frame of frames {}-{}) is not there "
+                      "(copy it beside the stream); the MTLs name it anyway",
+                      reader.name(), from, seg.first_frame, seg.first_frame + seg.frames - 1));
+      continue;
+    }
+    const std::filesystem::path file = std::filesystem::path(from).filename();
+    std::string name = file.string();
+    for (int k = 2; names.count(name); ++k)
+      name = file.stem().string() + "_" + std::to_string(k) + file.extension().string();
+    names.insert(name);
+    copies[from] = folder / name;
+  }
+  return copies;
 }
 
 struct DecodeArgs {
@@ -169,11 +215,18 @@ void run_decode(DecodeArgs& args) {
     for (auto& p : frame_outputs(folder, f, format)) planned.push_back(std::move(p));
     if (textures) planned.push_back(folder / texture_file_name(f));
   }
+  std::vector<std::string> warnings;
+  const std::map<std::string, std::filesystem::path> copies =
+      args.no_textures || reader.info().has_texture()
+          ? std::map<std::string, std::filesystem::path>{}
+          : texture_copies(reader, folder, o.first, o.last, warnings);
+  for (const auto& [from, to] : copies) planned.push_back(to);
   check_outputs(planned, {{}, {args.input}}, args.overwrite);
   // Every frame is staged beside its destination and moved into place only
   // when the whole decode succeeded.
   OutputSet outputs;
   outputs.make_folder(folder);
+  for (const auto& [from, to] : copies) outputs.write(to, read_regular_file(from));
   ProgressBar bar("decode", total);
   nlohmann::json damaged = nlohmann::json::array();
   double decode_seconds = 0.0, write_seconds = 0.0;
@@ -191,6 +244,8 @@ void run_decode(DecodeArgs& args) {
         decode_seconds += std::chrono::duration<double>(t0 - t_last).count();
         const std::filesystem::path path = folder / frame_file_name(frame, format);
         Mesh mesh = args.subdivide > 0 ? subdivide_butterfly(decoded, args.subdivide) : decoded;
+        if (const auto copy = copies.find(mesh.texture_path); copy != copies.end())
+          mesh.texture_path = copy->second.string();
         double frame_texture_seconds = 0.0;
         if (textures) {
           const auto t1 = std::chrono::steady_clock::now();
@@ -238,6 +293,7 @@ void run_decode(DecodeArgs& args) {
   if (n == 0)
     throw Error(fmt::format("{}: every segment in the range is damaged; no frame decoded", args.input));
   outputs.commit();
+  for (const std::string& w : warnings) std::fprintf(stderr, "tempomesh: warning: %s\n", w.c_str());
   if (args.json) {
     const nlohmann::json j = {{"input", args.input},
                               {"output", args.output},
@@ -247,6 +303,8 @@ void run_decode(DecodeArgs& args) {
                               {"decode_seconds", decode_seconds},
                               {"write_seconds", write_seconds},
                               {"textures", textures},
+                              {"texture_files_copied", copies.size()},
+                              {"texture_files_missing", warnings.size()},
                               {"texture_seconds", texture_seconds}};
     print_json(j);
     return;

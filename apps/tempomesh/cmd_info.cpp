@@ -109,6 +109,20 @@ void run_stream_info(const InfoArgs& args) {
     file_bytes = std::filesystem::file_size(path, ec);
   }
   json segments = json::array();
+  // The texture files the key frames name (a stream without a texture track depends on them):
+  // each as the stream holds it, where a decoder looks for it, and whether it is there.
+  json textures = json::array();
+  std::vector<std::string> named;
+  const std::filesystem::path folder = std::filesystem::path(path).parent_path();
+  for (std::size_t i = 0; i < reader.segments().size(); ++i) {
+    const std::string t = reader.key_texture(i);
+    if (t.empty() || std::find(named.begin(), named.end(), t) != named.end()) continue;
+    named.push_back(t);
+    const std::filesystem::path at = (folder / t).lexically_normal();
+    std::error_code ec;
+    textures.push_back(
+        {{"reference", t}, {"path", at.string()}, {"found", std::filesystem::is_regular_file(at, ec)}});
+  }
   for (std::size_t i = 0; i < reader.segments().size(); ++i) {
     const SegmentInfo& s = reader.segments()[i];
     segments.push_back({{"segment", i},
@@ -140,6 +154,7 @@ void run_stream_info(const InfoArgs& args) {
                   {"bytes", file_bytes},
                   {"bytes_per_frame", static_cast<double>(file_bytes) / frames},
                   {"kbit_per_second", 8e-3 * static_cast<double>(file_bytes) / frames * header.fps},
+                  {"texture_files", textures},
                   {"per_segment", segments}};
   json out = j;
   const char* codec_name = header.texture.codec == kTextureCodecVp9 ? "vp9" : "av1";
@@ -179,6 +194,10 @@ void run_stream_info(const InfoArgs& args) {
                           .c_str());
   else
     std::printf("  %-22s none\n", "texture track");
+  for (const auto& t : textures)
+    std::printf("%s", fmt::format("  {:<22} {}{}\n", "texture file", t["path"].get<std::string>(),
+                                  t["found"].get<bool>() ? "" : " (not found: copy it beside the stream)")
+                          .c_str());
   std::printf("\n  %7s %11s %9s %7s %7s %9s %9s\n", "segment", "frames", "bytes", "KB/fr", "key v", "key f",
               "offset");
   for (const auto& s : segments) {

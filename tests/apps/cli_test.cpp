@@ -433,6 +433,42 @@ TEST(Cli, EvalBadInput) {
 namespace tempomesh {
 namespace {
 
+TEST(Cli, DecodeCopiesTheTextureTheStreamNames) {
+  // Geometry only: the key frames name their texture file, relative to the stream's folder
+  // (or by its name alone when it lies elsewhere, as here: copy it beside the stream).
+  test::TempDir dir;
+  ASSERT_EQ(run("sample --frames 3 --faces 2000 --texture-size 32 -o " + (dir / "s").string(), dir).code, 0);
+  std::filesystem::create_directories(dir / "out");
+  const std::string tmv = (dir / "out/s.tmv").string();
+  ASSERT_EQ(run("encode --no-texture-track " + (dir / "s/frames").string() + " -o " + tmv, dir).code, 0);
+  auto texture_files = [&] {
+    const CliResult i = run("info --json " + tmv, dir);
+    EXPECT_EQ(i.code, 0) << i.err;
+    return nlohmann::json::parse(i.out)["texture_files"];
+  };
+  const auto missing = texture_files();
+  ASSERT_EQ(missing.size(), 1u) << missing;
+  EXPECT_EQ(missing[0]["reference"], "texture.png");
+  EXPECT_FALSE(missing[0]["found"].get<bool>());
+  // Not there: decoded all the same, with a warning naming it.
+  const CliResult warned = run("decode " + tmv + " -o " + (dir / "d1").string(), dir);
+  ASSERT_EQ(warned.code, 0) << warned.err;
+  EXPECT_NE(warned.err.find("texture.png"), std::string::npos) << warned.err;
+  EXPECT_NE(warned.err.find("is not there"), std::string::npos) << warned.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "d1/texture.png"));
+  // Beside the stream: copied beside the decoded frames, which name the copy.
+  std::filesystem::copy_file(dir / "s/frames/texture.png", dir / "out/texture.png");
+  EXPECT_TRUE(texture_files()[0]["found"].get<bool>());
+  const CliResult d = run("decode --json " + tmv + " -o " + (dir / "d2").string(), dir);
+  ASSERT_EQ(d.code, 0) << d.err;
+  EXPECT_EQ(d.err.find("warning"), std::string::npos) << d.err;
+  EXPECT_EQ(nlohmann::json::parse(d.out)["texture_files_copied"], 1);
+  EXPECT_EQ(test::read_text(dir / "d2/texture.png"), test::read_text(dir / "s/frames/texture.png"));
+  EXPECT_NE(test::read_text(dir / "d2/00002.mtl").find("map_Kd texture.png\n"), std::string::npos);
+  const Mesh decoded = read_mesh(dir / "d2/00002.obj");
+  EXPECT_EQ(std::filesystem::path(decoded.texture_path), dir / "d2/texture.png");
+}
+
 TEST(Cli, EncodeInfoDecodeEval) {
   test::TempDir dir;
   ASSERT_EQ(run("sample --frames 5 --faces 4000 --texture-size 32 -o " + (dir / "s").string(), dir).code, 0);

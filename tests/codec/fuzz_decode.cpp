@@ -56,14 +56,22 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       DecodeOptions o;
       o.skip_damaged = true;
       r.decode([](std::size_t, const Mesh&) {}, o, [](const SegmentInfo&, const DecodeError&) {});
-      if (r.info().has_texture())  // the texture blocks (their packets go to a video decoder)
-        for (std::size_t i = 0; i < r.segments().size(); ++i) {
-          try {
-            (void)r.segment_texture(i);
-          } catch (const DecodeError&) {
-          }
+      for (std::size_t i = 0; i < r.segments().size(); ++i) {
+        try {
+          (void)r.key_texture(i);  // the key's texture reference alone, as info and decode read it
+        } catch (const DecodeError&) {
         }
+        if (!r.info().has_texture()) continue;
+        try {  // the texture blocks (their packets go to a video decoder)
+          (void)r.segment_texture(i);
+        } catch (const DecodeError&) {
+        }
+      }
     } else if (mode == 1) {
+      try {
+        (void)codec::key_texture_reference(data, size, "fuzz key");
+      } catch (const DecodeError&) {
+      }
       const codec::QuantizedKey k = codec::decode_key(data, size, "fuzz key");
       codec::InterDecoder inter(k);
     } else {

@@ -618,6 +618,15 @@ void check_name(ByteReader& r, const std::string& name, const char* what, bool i
 
 }  // namespace
 
+std::string key_texture_reference(const std::uint8_t* data, std::size_t size, const std::string& what) {
+  ByteReader r(data, size, what);
+  for (int i = 0; i < 6; ++i) (void)r.u32();  // counts, quant, residual step, lattice shift
+  for (int i = 0; i < 7; ++i) (void)r.f64();  // the two grids
+  std::string texture = r.str();
+  check_name(r, texture, "texture reference", true);
+  return texture;
+}
+
 QuantizedKey decode_key(const std::uint8_t* data, std::size_t size, const std::string& what) {
   ByteReader r(data, size, what);
   const std::uint32_t n = r.u32(), m = r.u32(), nuv = r.u32(), quant = r.u32();

@@ -86,6 +86,9 @@ KeyBlock encode_key(const Mesh& mesh, const Grid3& grid, const KeyParameters& pa
 
 /// Decodes a key block. Throws DecodeError("<what>: ...") on damage.
 QuantizedKey decode_key(const std::uint8_t* data, std::size_t size, const std::string& what);
+/// The texture reference of a key block alone (its header read, the chunk not decoded); checked
+/// as `decode_key` checks it. Throws DecodeError starting with `what`.
+std::string key_texture_reference(const std::uint8_t* data, std::size_t size, const std::string& what);
 
 /// The key's connectivity, UVs and material with the given grid positions.
 Mesh to_mesh(const QuantizedKey& key, const std::vector<IVec3>& positions);

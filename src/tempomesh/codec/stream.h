@@ -195,6 +195,9 @@ class StreamReader {
   void decode_segment_grid(std::size_t i, const GridSink& sink, std::size_t first = 0,
                            std::size_t last = std::numeric_limits<std::size_t>::max()) const;
 
+  /// The texture reference of segment `i`'s key frame as the stream holds it (relative to the
+  /// stream's folder; empty: none), without decoding the segment. Throws DecodeError on damage.
+  [[nodiscard]] std::string key_texture(std::size_t i) const;
   /// The texture packets of segment `i` (format 1.1 with a texture track; the
   /// video itself is decoded by video/video.h). Throws DecodeError naming the
   /// file and segment on damage, or when the stream has no texture track.

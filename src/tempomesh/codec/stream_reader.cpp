@@ -378,6 +378,16 @@ SegmentTexture StreamReader::segment_texture(std::size_t i) const {
   return parse_texture(p, i, what, true);
 }
 
+std::string StreamReader::key_texture(std::size_t i) const {
+  std::string what;
+  const std::vector<std::uint8_t> payload = this->payload(i, what);
+  ByteReader r(payload.data(), payload.size(), what);
+  const std::uint32_t key_size = r.u32();
+  const std::uint8_t* key_data = r.view(key_size);
+  return key_texture_reference(key_data, key_size,
+                               what + ", key frame " + std::to_string(segments_[i].first_frame));
+}
+
 void StreamReader::decode_segment_grid(std::size_t i, const GridSink& sink, std::size_t first,
                                        std::size_t last) const {
   std::string what;
