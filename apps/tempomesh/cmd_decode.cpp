@@ -27,15 +27,23 @@
 namespace tempomesh::cli {
 namespace {
 
-/// How decoded frames are written: coordinates to a hundredth of the stream's tolerance (the
-/// rounding moves a vertex by at most 1 % of what the codec already may; Liam at its default
+/// How a decoded frame is written: each coordinate to a hundredth of the stream's tolerance
+/// (a vertex moves by at most 1.7 % of what the codec already may; Liam at its default
 /// tolerance, 0.48 mm: 3 decimals, a frame's OBJ 1.59 MB instead of 2.31 MB with every
-/// double's 17 digits), texture coordinates to 2^-22 (a quarter of the finest UV grid the
-/// codec codes, 20 bits: 7 decimals).
-WriteOptions decoded_write_options(double tolerance) {
+/// double's 17 digits), texture coordinates to a quarter of the finest UV grid the codec
+/// codes over the frame's UV range (20 bits; 7 decimals over [0, 1]).
+WriteOptions decoded_write_options(double tolerance, const Mesh& mesh) {
   WriteOptions o;
   o.position_resolution = tolerance > 0 ? tolerance / 100 : 0.0;
-  o.uv_resolution = std::ldexp(1.0, -22);
+  if (!mesh.uvs.empty()) {
+    Vec2 lo = mesh.uvs[0], hi = mesh.uvs[0];
+    for (const Vec2& t : mesh.uvs) {
+      lo = lo.cwiseMin(t);
+      hi = hi.cwiseMax(t);
+    }
+    const double range = (hi - lo).maxCoeff();
+    o.uv_resolution = range > 0 ? range * std::ldexp(1.0, -22) : 0.0;
+  }
   return o;
 }
 
@@ -74,6 +82,7 @@ std::map<std::string, std::filesystem::path> texture_copies(const StreamReader& 
       continue;
     }
     const std::filesystem::path file = std::filesystem::path(from).filename();
+    if (std::filesystem::equivalent(from, folder / file, ec)) continue;  // decoding beside the stream
     std::string name = file.string();
     for (int k = 2; names.count(name); ++k)
       name = file.stem().string() + "_" + std::to_string(k) + file.extension().string();
@@ -152,7 +161,7 @@ void run_decode_package(DecodeArgs& args, FrameFormat format) {
       mesh.texture_path = png.string();
     }
     for (const FileContent& f : format_mesh(folder / frame_file_name(frame, format), mesh,
-                                            decoded_write_options(package.stream_tolerance())))
+                                            decoded_write_options(package.stream_tolerance(), mesh)))
       outputs.write(f.path, f.bytes);
     bar.update(++n);
   };
@@ -201,7 +210,6 @@ void run_decode(DecodeArgs& args) {
     return;
   }
   const StreamReader reader = StreamReader::open(args.input);
-  const WriteOptions write_options = decoded_write_options(reader.info().tolerance);
   DecodeOptions o;
   o.skip_damaged = args.skip_damaged;
   if (!args.frames.empty()) parse_range(args.frames, o.first, o.last);
@@ -216,6 +224,7 @@ void run_decode(DecodeArgs& args) {
     if (textures) planned.push_back(folder / texture_file_name(f));
   }
   std::vector<std::string> warnings;
+  // Both frame formats name the texture (OBJ in its MTL, PLY in a TextureFile comment).
   const std::map<std::string, std::filesystem::path> copies =
       args.no_textures || reader.info().has_texture()
           ? std::map<std::string, std::filesystem::path>{}
@@ -277,7 +286,9 @@ void run_decode(DecodeArgs& args) {
               std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
           texture_seconds += frame_texture_seconds;
         }
-        for (const FileContent& f : format_mesh(path, mesh, write_options)) outputs.write(f.path, f.bytes);
+        for (const FileContent& f :
+             format_mesh(path, mesh, decoded_write_options(reader.info().tolerance, mesh)))
+          outputs.write(f.path, f.bytes);
         t_last = std::chrono::steady_clock::now();
         write_seconds += std::chrono::duration<double>(t_last - t0).count() - frame_texture_seconds;
         bar.update(++done);

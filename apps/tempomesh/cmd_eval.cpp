@@ -352,8 +352,8 @@ void add_eval(CLI::App& app) {
                 "Sign C2M by the nearest feature's pseudo-normal (exact inside/outside) instead of the\n"
                 "nearest face's normal (CloudCompare's rule)");
   cmd->add_option("--error-map", args->error_map,
-                  "Write TEST coloured by signed C2M distance, with the distance itself as a scalar field "
-                  "(.ply; %05d or _NNNNN per frame)");
+                  "Write TEST coloured by signed C2M distance, with the value itself as a scalar field "
+                  "(signed_distance, or ciede2000 by colour; .ply; %05d or _NNNNN per frame)");
   cmd->add_option("--error-map-by", args->error_map_by,
                   "What the error map shows: distance (signed C2M, blue - green - red) or colour (CIEDE2000 "
                   "of each test vertex's texture colour against REF's nearest point, green 0 to red)")

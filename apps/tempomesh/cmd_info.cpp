@@ -109,13 +109,18 @@ void run_stream_info(const InfoArgs& args) {
     file_bytes = std::filesystem::file_size(path, ec);
   }
   json segments = json::array();
-  // The texture files the key frames name (a stream without a texture track depends on them):
+  // Without a texture track, the texture files the key frames name (the stream depends on them):
   // each as the stream holds it, where a decoder looks for it, and whether it is there.
   json textures = json::array();
   std::vector<std::string> named;
   const std::filesystem::path folder = std::filesystem::path(path).parent_path();
-  for (std::size_t i = 0; i < reader.segments().size(); ++i) {
-    const std::string t = reader.key_texture(i);
+  for (std::size_t i = 0; !header.has_texture() && i < reader.segments().size(); ++i) {
+    std::string t;
+    try {
+      t = reader.key_texture(i);
+    } catch (const DecodeError&) {
+      continue;  // a damaged segment: decoding it says so
+    }
     if (t.empty() || std::find(named.begin(), named.end(), t) != named.end()) continue;
     named.push_back(t);
     const std::filesystem::path at = (folder / t).lexically_normal();

@@ -178,9 +178,10 @@ void add_remesh(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   cmd->add_flag("!--no-uv-seams", args->options.keep_uv_seams, "Do not constrain UV seams");
-  cmd->add_option("--samples", args->samples,
-                  "Distance to the input: 0 measures each mesh's vertices against the other's surface; N "
-                  "samples both surfaces with N points each (as eval does, slower)")
+  cmd->add_option(
+         "--samples", args->samples,
+         "Distance to the input: 0 measures each mesh's vertices against the other's surface (its "
+         "Hausdorff a lower bound); N samples both surfaces with N points each (as eval does, slower)")
       ->capture_default_str();
   cmd->add_flag("!--no-distance", args->distance, "Skip the distance report");
   cmd->add_flag("--json", args->json, "Print a JSON report on stdout");

@@ -467,6 +467,11 @@ TEST(Cli, DecodeCopiesTheTextureTheStreamNames) {
   EXPECT_NE(test::read_text(dir / "d2/00002.mtl").find("map_Kd texture.png\n"), std::string::npos);
   const Mesh decoded = read_mesh(dir / "d2/00002.obj");
   EXPECT_EQ(std::filesystem::path(decoded.texture_path), dir / "d2/texture.png");
+  // Decoded beside the stream: the texture is already there, nothing to copy or replace.
+  const CliResult beside = run("decode --json " + tmv + " -o " + (dir / "out").string(), dir);
+  ASSERT_EQ(beside.code, 0) << beside.err;
+  EXPECT_EQ(nlohmann::json::parse(beside.out)["texture_files_copied"], 0);
+  EXPECT_NE(test::read_text(dir / "out/00000.mtl").find("map_Kd texture.png\n"), std::string::npos);
 }
 
 TEST(Cli, EncodeInfoDecodeEval) {
@@ -674,6 +679,9 @@ TEST(Cli, DecodeBadStreams) {
   expect_failure("decode " + streams + "/damaged_segment1.tmv -o " + (dir / "b").string(), dir, "segment 1",
                  "checksum");
   EXPECT_FALSE(std::filesystem::exists(dir / "b"));  // nothing left behind
+  // info reads headers and the index (and the key frames' texture references), not payloads.
+  const CliResult damaged_info = run("info --json " + streams + "/damaged_segment1.tmv", dir);
+  EXPECT_EQ(damaged_info.code, 0) << damaged_info.err;
   // --skip-damaged: the other segment decodes, the damage is a warning.
   const CliResult r = run(
       "decode --json --skip-damaged " + streams + "/damaged_segment1.tmv -o " + (dir / "c").string(), dir);

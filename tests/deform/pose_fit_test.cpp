@@ -62,10 +62,13 @@ TEST(PoseFit, TheCandidatesFittedSideBySideGiveTheSameResultAsOneThread) {
   for (Vec3& p : target.positions) p = Eigen::AngleAxisd(2.5, Vec3(0, 0, 1)) * p;
   PoseFitOptions options;
   options.candidates = 3;
+  struct Restore {
+    ~Restore() { set_thread_count(0); }
+  } restore;
+  set_thread_count(3);  // one candidate per thread, whatever this machine has
   const PoseFit parallel = fit_pose(key, target, options);
   set_thread_count(1);
   const PoseFit serial = fit_pose(key, target, options);
-  set_thread_count(0);
   EXPECT_EQ(parallel.candidate, serial.candidate);
   EXPECT_EQ(parallel.distance, serial.distance);
   ASSERT_EQ(parallel.positions.size(), serial.positions.size());

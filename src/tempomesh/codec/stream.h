@@ -63,6 +63,10 @@ struct StreamInfo {
   [[nodiscard]] bool has_texture() const { return texture.codec != 0; }
 };
 
+namespace codec {
+struct SegmentHeader;  // detail/container.h
+}  // namespace codec
+
 /// One segment: a key frame and the inter frames that follow it.
 struct SegmentInfo {
   std::uint64_t offset = 0;  ///< Of the segment header, from the start of the file.
@@ -196,7 +200,9 @@ class StreamReader {
                            std::size_t last = std::numeric_limits<std::size_t>::max()) const;
 
   /// The texture reference of segment `i`'s key frame as the stream holds it (relative to the
-  /// stream's folder; empty: none), without decoding the segment. Throws DecodeError on damage.
+  /// stream's folder; empty: none): the segment's header and the key block's first bytes are
+  /// read (at most 64 KiB, not checksummed: decoding the segment checks it), nothing is
+  /// decoded. Throws DecodeError on a damaged header or reference.
   [[nodiscard]] std::string key_texture(std::size_t i) const;
   /// The texture packets of segment `i` (format 1.1 with a texture track; the
   /// video itself is decoded by video/video.h). Throws DecodeError naming the
@@ -224,6 +230,8 @@ class StreamReader {
   std::vector<std::uint8_t> read(std::uint64_t offset, std::uint64_t size, const std::string& what) const;
   /// Segment i's payload, its header and checksum checked; `what` names it in errors.
   std::vector<std::uint8_t> payload(std::size_t i, std::string& what) const;
+  /// Segment i's header, checked against the index and the file's size.
+  codec::SegmentHeader checked_header(std::size_t i, std::string& what) const;
   SegmentTexture parse_texture(const std::vector<std::uint8_t>& payload, std::size_t i,
                                const std::string& what, bool packets) const;
   SegmentTexture segment_texture_header(std::size_t i) const;

@@ -226,7 +226,7 @@ void StreamReader::scan() {
   info_.segments = static_cast<std::uint32_t>(segments_.size());
 }
 
-std::vector<std::uint8_t> StreamReader::payload(std::size_t i, std::string& what) const {
+SegmentHeader StreamReader::checked_header(std::size_t i, std::string& what) const {
   if (i >= segments_.size()) throw DecodeError(name_ + ": no segment " + std::to_string(i));
   const SegmentInfo& s = segments_[i];
   what = name_ + ": segment " + std::to_string(i) + " (" + frames_text(s.first_frame, s.frames) + ")";
@@ -239,7 +239,12 @@ std::vector<std::uint8_t> StreamReader::payload(std::size_t i, std::string& what
   if (h.payload > kMaxPayload || h.payload > size_ - s.offset - kSegmentHeaderSize)
     throw DecodeError(what + ": truncated (payload of " + std::to_string(h.payload) + " bytes, " +
                       std::to_string(size_ - s.offset - kSegmentHeaderSize) + " left in the file)");
-  std::vector<std::uint8_t> payload = read(s.offset + kSegmentHeaderSize, h.payload, what);
+  return h;
+}
+
+std::vector<std::uint8_t> StreamReader::payload(std::size_t i, std::string& what) const {
+  const SegmentHeader h = checked_header(i, what);
+  std::vector<std::uint8_t> payload = read(segments_[i].offset + kSegmentHeaderSize, h.payload, what);
   if (crc32(payload.data(), payload.size()) != h.crc)
     throw DecodeError(what + ": checksum mismatch (damaged)");
   if (h.frames == 0 || h.frames > payload.size() / 4)
@@ -380,11 +385,14 @@ SegmentTexture StreamReader::segment_texture(std::size_t i) const {
 
 std::string StreamReader::key_texture(std::size_t i) const {
   std::string what;
-  const std::vector<std::uint8_t> payload = this->payload(i, what);
-  ByteReader r(payload.data(), payload.size(), what);
+  const std::uint32_t size = checked_header(i, what).payload;
+  // The key block's size, its fixed fields (80 bytes) and the reference (u16 length, at most 65 535).
+  const std::uint32_t prefix = std::min<std::uint32_t>(size, 4 + 80 + 2 + 65535);
+  const std::vector<std::uint8_t> head = read(segments_[i].offset + kSegmentHeaderSize, prefix, what);
+  ByteReader r(head.data(), head.size(), what);
   const std::uint32_t key_size = r.u32();
-  const std::uint8_t* key_data = r.view(key_size);
-  return key_texture_reference(key_data, key_size,
+  const auto available = static_cast<std::uint32_t>(std::min<std::size_t>(key_size, r.left()));
+  return key_texture_reference(r.view(available), available,
                                what + ", key frame " + std::to_string(segments_[i].first_frame));
 }
 

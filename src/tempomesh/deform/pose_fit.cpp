@@ -92,7 +92,9 @@ PoseFit fit_pose(const Mesh& key, const Mesh& target, const PoseFitOptions& opti
       /*min_chunk=*/1);
   PoseFit best;
   for (std::size_t c = 0; c < fits.size(); ++c)
-    if (c == 0 || fits[c].distance < fits[best.candidate].distance) best.candidate = c;
+    if (c == 0 || fits[c].distance < fits[best.candidate].distance ||
+        std::isnan(fits[best.candidate].distance))
+      best.candidate = c;
   best.landmarks = matches[best.candidate];
   best.coarse = fits[best.candidate].report;
   Mesh mid;

@@ -104,14 +104,17 @@ std::string read_file(const std::filesystem::path& path, std::uint64_t max_bytes
 
 int decimals_for(double resolution) {
   if (!(resolution > 0) || !std::isfinite(resolution)) return -1;
-  return static_cast<int>(std::clamp(std::ceil(std::log10(0.5 / resolution)), 0.0, 17.0));
+  const double d = std::ceil(std::log10(0.5 / resolution));
+  if (d > 17) return -1;  // finer than fixed notation's useful digits: exact
+  return static_cast<int>(std::max(d, 0.0));
 }
 
 void append_number(std::string& out, double x, int decimals) {
   char buf[400];  // fixed notation of the largest double with 17 decimals fits
   std::to_chars_result r;
-  if (decimals >= 0 && std::isfinite(x)) {
+  if (decimals >= 0 && decimals <= 17 && std::isfinite(x)) {
     r = std::to_chars(buf, buf + sizeof buf, x, std::chars_format::fixed, decimals);
+    if (r.ec != std::errc{}) throw IoError("number too long to write");  // cannot happen: 400 bytes
     char* end = r.ptr;
     if (decimals > 0) {
       while (end[-1] == '0') --end;

@@ -44,7 +44,7 @@ struct WriteOptions {
   /// PLY: one scalar per vertex, written twice: as the float property `quality` (MeshLab's
   /// vertex quality) and as `scalar_<vertex_quality_name>` (CloudCompare's convention: it
   /// loads the scalar field `<vertex_quality_name>`); empty: none. Other formats ignore it.
-  /// Its size must be the vertex count (`format_mesh` throws IoError otherwise).
+  /// Its size must be the vertex count (writing a PLY throws IoError otherwise).
   std::vector<float> vertex_quality;
   /// Letters, digits and underscores. Default "quality".
   std::string vertex_quality_name = "quality";

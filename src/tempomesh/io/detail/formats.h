@@ -31,12 +31,13 @@ inline constexpr std::uint64_t kMaxMtlBytes = std::uint64_t{16} << 20;
 std::string read_file(const std::filesystem::path& path, std::uint64_t max_bytes = kMaxInputFileBytes);
 
 /// Appends the shortest text that reads back as exactly `x` (as a float when
-/// `x` is a float value, which keeps float data short); with `decimals` >= 0, `x` rounded
+/// `x` is a float value, which keeps float data short); with `decimals` 0 to 17, `x` rounded
 /// to that many decimals, trailing zeros dropped.
 void append_number(std::string& out, double x, int decimals = -1);
 
 /// The decimals that keep a number within `resolution` of its value (rounding to d
-/// decimals moves it by at most half of 10^-d); -1 (exact) when `resolution` is not positive.
+/// decimals moves it by at most half of 10^-d); -1 (exact) when `resolution` is not positive
+/// or would need more than 17.
 int decimals_for(double resolution);
 
 /// Appends `prefix`, then the coefficients of `v` separated by spaces, then a newline:
