@@ -59,7 +59,6 @@ std::map<std::string, std::filesystem::path> texture_copies(const StreamReader& 
                                                             std::vector<std::string>& warnings) {
   std::map<std::string, std::filesystem::path> copies;
   std::set<std::string> names, missing;
-  const std::filesystem::path stream_folder = std::filesystem::path(reader.name()).parent_path();
   for (std::size_t i = 0; i < reader.segments().size(); ++i) {
     const SegmentInfo& seg = reader.segments()[i];
     if (std::size_t{seg.first_frame} + seg.frames <= first || seg.first_frame > last) continue;
@@ -70,7 +69,7 @@ std::map<std::string, std::filesystem::path> texture_copies(const StreamReader& 
       continue;  // a damaged segment: the decode reports it (or skips it with --skip-damaged)
     }
     if (reference.empty()) continue;
-    const std::string from = (stream_folder / reference).lexically_normal().string();
+    const std::string from = reader.resolve_texture(reference);  // what the decoded frames name
     if (copies.count(from) || missing.count(from)) continue;
     std::error_code ec;
     if (!std::filesystem::is_regular_file(from, ec)) {

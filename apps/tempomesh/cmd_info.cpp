@@ -113,7 +113,6 @@ void run_stream_info(const InfoArgs& args) {
   // each as the stream holds it, where a decoder looks for it, and whether it is there.
   json textures = json::array();
   std::vector<std::string> named;
-  const std::filesystem::path folder = std::filesystem::path(path).parent_path();
   for (std::size_t i = 0; !header.has_texture() && i < reader.segments().size(); ++i) {
     std::string t;
     try {
@@ -123,7 +122,7 @@ void run_stream_info(const InfoArgs& args) {
     }
     if (t.empty() || std::find(named.begin(), named.end(), t) != named.end()) continue;
     named.push_back(t);
-    const std::filesystem::path at = (folder / t).lexically_normal();
+    const std::filesystem::path at = reader.resolve_texture(t);
     std::error_code ec;
     textures.push_back(
         {{"reference", t}, {"path", at.string()}, {"found", std::filesystem::is_regular_file(at, ec)}});

@@ -204,6 +204,9 @@ class StreamReader {
   /// read (at most 64 KiB, not checksummed: decoding the segment checks it), nothing is
   /// decoded. Throws DecodeError on a damaged header or reference.
   [[nodiscard]] std::string key_texture(std::size_t i) const;
+  /// Where a key frame's texture reference points: resolved against the folder of the stream
+  /// file (FORMAT.md); a stream read from memory gives the reference as it is.
+  [[nodiscard]] std::string resolve_texture(const std::string& reference) const;
   /// The texture packets of segment `i` (format 1.1 with a texture track; the
   /// video itself is decoded by video/video.h). Throws DecodeError naming the
   /// file and segment on damage, or when the stream has no texture track.

@@ -396,6 +396,11 @@ std::string StreamReader::key_texture(std::size_t i) const {
                                what + ", key frame " + std::to_string(segments_[i].first_frame));
 }
 
+std::string StreamReader::resolve_texture(const std::string& reference) const {
+  if (reference.empty() || !memory_.empty()) return reference;
+  return (std::filesystem::path(name_).parent_path() / reference).lexically_normal().string();
+}
+
 void StreamReader::decode_segment_grid(std::size_t i, const GridSink& sink, std::size_t first,
                                        std::size_t last) const {
   std::string what;
@@ -440,10 +445,7 @@ void StreamReader::decode_segment(std::size_t i, const std::function<void(std::s
       [&](std::size_t frame, const QuantizedKey& key, const std::vector<IVec3>& positions) {
         if (mesh.faces.empty()) {
           mesh = to_mesh(key, positions);
-          // The texture reference is relative to the stream's folder (FORMAT.md).
-          if (!mesh.texture_path.empty() && memory_.empty())
-            mesh.texture_path =
-                (std::filesystem::path(name_).parent_path() / mesh.texture_path).lexically_normal().string();
+          if (!mesh.texture_path.empty()) mesh.texture_path = resolve_texture(mesh.texture_path);
         } else {
           for (std::size_t v = 0; v < positions.size(); ++v) mesh.positions[v] = key.grid.point(positions[v]);
         }
