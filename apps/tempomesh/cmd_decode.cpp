@@ -9,6 +9,7 @@
 #include "tempomesh/io/frame_files.h"
 #include "tempomesh/io/image.h"
 #include "tempomesh/io/io.h"
+#include "tempomesh/io/sequence.h"
 #include "tempomesh/stream/package_reader.h"
 #include "tempomesh/video/video.h"
 
@@ -16,7 +17,6 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
-#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -96,7 +96,7 @@ struct DecodeArgs {
   bool skip_damaged = false, json = false, no_textures = false;
   OverwritePolicy overwrite;
   int subdivide = 0;
-  std::size_t rendition = 0;
+  std::size_t rendition = 0, every = 1;
 };
 
 /// A packaged stream (docs/STREAMING.md): a URL, a folder with a manifest, or the manifest.
@@ -106,33 +106,16 @@ bool is_package(const std::string& input) {
          (std::filesystem::is_directory(p) && std::filesystem::exists(p / "manifest.json"));
 }
 
-/// "A-B", "A-" or "A" into [first, last].
-void parse_range(const std::string& s, std::size_t& first, std::size_t& last) {
-  const auto dash = s.find('-');
-  auto number = [&](const std::string& t) -> std::size_t {
-    if (t.empty() || t.find_first_not_of("0123456789") != std::string::npos)
-      throw Error(fmt::format("--frames {}: expected A-B, A- or A (frame numbers)", s));
-    std::size_t value = 0;
-    const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), value);
-    if (ec != std::errc() || end != t.data() + t.size())
-      throw Error(fmt::format("--frames {}: frame number {} is too large", s, t));
-    return value;
-  };
-  if (dash == std::string::npos) {
-    first = last = number(s);
-    return;
-  }
-  first = number(s.substr(0, dash));
-  last = dash + 1 == s.size() ? std::numeric_limits<std::size_t>::max() : number(s.substr(dash + 1));
-  if (last < first) throw Error(fmt::format("--frames {}: the range is empty", s));
-}
+/// Whether frame `f` of the range is written (--every N keeps first, first + N, ...).
+bool kept(std::size_t f, std::size_t first, std::size_t every) { return (f - first) % every == 0; }
 
 /// Decodes frames of one rendition of a package, fetching only their groups.
 void run_decode_package(DecodeArgs& args, FrameFormat format) {
   PackageReader package = PackageReader::open(args.input);
   const PackageManifest& m = package.manifest();
-  std::size_t first = 0, last = std::numeric_limits<std::size_t>::max();
-  if (!args.frames.empty()) parse_range(args.frames, first, last);
+  const FrameRange range = args.frames.empty() ? FrameRange{} : FrameRange::parse(args.frames);
+  const std::size_t first = range.first;
+  std::size_t last = range.last;
   if (first >= m.frames) throw Error(fmt::format("{}: no frame in the range {}", args.input, args.frames));
   last = std::min(last, m.frames - 1);
   if (args.rendition >= m.renditions.size())
@@ -142,17 +125,21 @@ void run_decode_package(DecodeArgs& args, FrameFormat format) {
       m.renditions[args.rendition].texture && !args.no_textures && format == FrameFormat::obj;
   const std::filesystem::path folder(args.output);
   std::vector<std::filesystem::path> planned;
+  std::size_t wanted = 0;
   for (std::size_t f = first; f <= last; ++f) {
+    if (!kept(f, first, args.every)) continue;
+    ++wanted;
     for (auto& p : frame_outputs(folder, f, format)) planned.push_back(std::move(p));
     if (textures) planned.push_back(folder / texture_file_name(f));
   }
   check_outputs(planned, {{}, {}}, args.overwrite);
   OutputSet outputs;
   outputs.make_folder(folder);
-  ProgressBar bar("decode", last - first + 1);
+  ProgressBar bar("decode", wanted);
   std::size_t n = 0;
   const auto start = std::chrono::steady_clock::now();
   auto sink = [&](std::size_t frame, const Mesh& decoded, const Image* picture) {
+    if (!kept(frame, first, args.every)) return;
     Mesh mesh = args.subdivide > 0 ? subdivide_butterfly(decoded, args.subdivide) : decoded;
     if (picture) {
       const std::filesystem::path png = folder / texture_file_name(frame);
@@ -211,14 +198,21 @@ void run_decode(DecodeArgs& args) {
   const StreamReader reader = StreamReader::open(args.input);
   DecodeOptions o;
   o.skip_damaged = args.skip_damaged;
-  if (!args.frames.empty()) parse_range(args.frames, o.first, o.last);
+  if (!args.frames.empty()) {
+    const FrameRange range = FrameRange::parse(args.frames);
+    o.first = range.first;
+    o.last = range.last;
+  }
   const std::size_t total = reader.info().frames;
   const std::filesystem::path folder(args.output);
   // With a texture track, each frame's picture as FOLDER/%05d.png beside its
   // mesh, named by the MTL relative to it (the folder can be moved).
   const bool textures = reader.info().has_texture() && !args.no_textures && format == FrameFormat::obj;
   std::vector<std::filesystem::path> planned;
+  std::size_t wanted = 0;
   for (std::size_t f = o.first; f < total && f <= o.last; ++f) {
+    if (!kept(f, o.first, args.every)) continue;
+    ++wanted;
     for (auto& p : frame_outputs(folder, f, format)) planned.push_back(std::move(p));
     if (textures) planned.push_back(folder / texture_file_name(f));
   }
@@ -235,7 +229,7 @@ void run_decode(DecodeArgs& args) {
   OutputSet outputs;
   outputs.make_folder(folder);
   for (const auto& [from, to] : copies) outputs.write(to, read_regular_file(from));
-  ProgressBar bar("decode", total);
+  ProgressBar bar("decode", wanted);
   nlohmann::json damaged = nlohmann::json::array();
   double decode_seconds = 0.0, write_seconds = 0.0;
   auto t_last = std::chrono::steady_clock::now();
@@ -246,14 +240,14 @@ void run_decode(DecodeArgs& args) {
   std::unique_ptr<VideoGroupDecoder> video;
   SegmentTexture segment_texture;
   std::size_t texture_first = 0;
-  const std::size_t n = reader.decode(
+  const std::size_t decoded_frames = reader.decode(
       [&](std::size_t frame, const Mesh& decoded) {
         const auto t0 = std::chrono::steady_clock::now();
         decode_seconds += std::chrono::duration<double>(t0 - t_last).count();
-        const std::filesystem::path path = folder / frame_file_name(frame, format);
-        Mesh mesh = args.subdivide > 0 ? subdivide_butterfly(decoded, args.subdivide) : decoded;
-        if (const auto copy = copies.find(mesh.texture_path); copy != copies.end())
-          mesh.texture_path = copy->second.string();
+        // A frame --every leaves out is decoded (its group's texture decoder needs every picture in
+        // order) but not written.
+        const bool keep = kept(frame, o.first, args.every);
+        std::string texture_path;
         double frame_texture_seconds = 0.0;
         if (textures) {
           const auto t1 = std::chrono::steady_clock::now();
@@ -278,12 +272,25 @@ void run_decode(DecodeArgs& args) {
           }
           const auto& p = segment_texture.packets[frame - texture_first];
           const Image picture = video->decode(p.data(), p.size());
-          const std::filesystem::path png = folder / texture_file_name(frame);
-          outputs.write(png, encode_png(picture));
-          mesh.texture_path = png.string();
+          if (keep) {
+            const std::filesystem::path png = folder / texture_file_name(frame);
+            outputs.write(png, encode_png(picture));
+            texture_path = png.string();
+          }
           frame_texture_seconds =
               std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
           texture_seconds += frame_texture_seconds;
+        }
+        if (!keep) {
+          t_last = std::chrono::steady_clock::now();
+          return;
+        }
+        const std::filesystem::path path = folder / frame_file_name(frame, format);
+        Mesh mesh = args.subdivide > 0 ? subdivide_butterfly(decoded, args.subdivide) : decoded;
+        if (textures) {
+          mesh.texture_path = texture_path;
+        } else if (const auto copy = copies.find(mesh.texture_path); copy != copies.end()) {
+          mesh.texture_path = copy->second.string();
         }
         for (const FileContent& f :
              format_mesh(path, mesh, decoded_write_options(reader.info().tolerance, mesh)))
@@ -298,10 +305,14 @@ void run_decode(DecodeArgs& args) {
         std::fprintf(stderr, "tempomesh: warning: skipped: %s\n", e.what());
       });
   bar.finish();
-  if (n == 0 && damaged.empty())
+  const std::size_t n = done;
+  if (decoded_frames == 0 && damaged.empty())
     throw Error(fmt::format("{}: no frame in the range {}", args.input, args.frames));
-  if (n == 0)
+  if (decoded_frames == 0)
     throw Error(fmt::format("{}: every segment in the range is damaged; no frame decoded", args.input));
+  if (n == 0)
+    throw Error(
+        fmt::format("{}: the frames --every {} keeps are all in damaged segments", args.input, args.every));
   outputs.commit();
   for (const std::string& w : warnings) std::fprintf(stderr, "tempomesh: warning: %s\n", w.c_str());
   if (args.json) {
@@ -342,7 +353,12 @@ void add_decode(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("-o,--output", args->output, "Output folder")->required();
   cmd->add_option("--frames", args->frames,
-                  "Only frames A-B (A-: to the end); decodes only the segments needed");
+                  "Only frames A-B (A-: to the end; A: one frame); decodes only the segments needed");
+  cmd->add_option("--every", args->every,
+                  "Write only every N-th of those frames, from the first (each is still decoded: a frame "
+                  "needs its group's)")
+      ->capture_default_str()
+      ->check(CLI::Range(std::size_t{1}, std::size_t{1000000}));
   cmd->add_option("--format", args->format, "Output format: obj or ply")->capture_default_str();
   cmd->add_option(
          "--subdivide", args->subdivide,

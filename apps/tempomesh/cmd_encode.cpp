@@ -19,11 +19,11 @@ namespace tempomesh::cli {
 namespace {
 
 struct EncodeArgs {
-  std::string input, output;
+  InputArgs input;
+  std::string output;
   EncodeOptions options;
   bool json = false;
   OverwritePolicy overwrite;
-  SequenceOptions sequence;
   std::string texture_codec = "av1";
   bool no_texture = false;
 };
@@ -31,7 +31,9 @@ struct EncodeArgs {
 double ratio(double part, double whole) { return whole > 0 ? part / whole : 0.0; }
 
 void run_encode(EncodeArgs& args) {
-  const Sequence seq = Sequence::open(args.input, args.sequence);
+  const Sequence seq = open_input(args.input);
+  // The stream's rate: the input's, over the frames --every keeps.
+  args.options.fps = args.input.fps / static_cast<double>(args.input.every);
   const std::filesystem::path out(args.output);
   if (out.has_parent_path() && !std::filesystem::is_directory(out.parent_path()))
     throw Error(fmt::format("{}: the folder {} does not exist", args.output, out.parent_path().string()));
@@ -55,6 +57,7 @@ void run_encode(EncodeArgs& args) {
       frames.push_back(
           {{"frame", f.frame},
            {"input", f.input},
+           {"input_frame", seq.source_frame(f.frame)},
            {"key", f.key},
            {"rule", key_rule_name(f.rule)},
            {"raw",
@@ -89,7 +92,7 @@ void run_encode(EncodeArgs& args) {
     const double fps = report.fps;
     const double duration = fps > 0 ? frame_count / fps : 0.0;
     const nlohmann::json j = {
-        {"input", args.input},
+        {"input", input_name(args.input.names)},
         {"output", args.output},
         {"frames", report.frames.size()},
         {"key_frames", report.key_frames},
@@ -150,8 +153,8 @@ void run_encode(EncodeArgs& args) {
       fmt::format("{} -> {}: {} frames, {} key frames, tolerance {:.4g}{}\n"
                   "  stream {} bytes ({:.1f} KB per frame, {:.3f} bits per input face); "
                   "{:.2f} % of the input files, {:.2f} % uncompressed\n  {:.1f} s\n",
-                  args.input, args.output, report.frames.size(), report.key_frames, report.tolerance,
-                  report.units.empty() ? "" : " " + report.units, stream,
+                  input_name(args.input.names), args.output, report.frames.size(), report.key_frames,
+                  report.tolerance, report.units.empty() ? "" : " " + report.units, stream,
                   ratio(static_cast<double>(stream), frame_count) / 1000.0,
                   ratio(8.0 * static_cast<double>(stream), static_cast<double>(report.raw_faces)),
                   100.0 * ratio(static_cast<double>(stream), static_cast<double>(report.raw_file_bytes)),
@@ -180,9 +183,8 @@ void add_encode(CLI::App& app) {
       "encode",
       "Encode INPUT into a .tmv stream: remesh the key frames, track (deform each key onto the\n"
       "frames that follow) and code each key frame and, per other frame, its residual.");
-  cmd->add_option("input", args->input,
-                  "Sequence: folder, printf pattern (frames/%05d.obj), file list or animated glTF")
-      ->required();
+  add_input(cmd, args->input,
+            "The input's frame rate (a glTF clip is baked at it); the stream's is it over --every");
   cmd->add_option("-o,--output", args->output, "Output stream (.tmv)")->required();
   cmd->add_option("--tolerance", args->options.tolerance,
                   "Largest distance of a decoded vertex from the tracked one (0: 0.025 % of the bounding-box "
@@ -192,9 +194,6 @@ void add_encode(CLI::App& app) {
   cmd->add_option("--uv-bits", args->options.uv_bits, "UV quantization bits")
       ->capture_default_str()
       ->check(CLI::Range(1, 20));
-  cmd->add_option("--fps", args->options.fps, "Frames per second (0: the input's, else 30)")
-      ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
   add_track_options(cmd, args->options.track);
   cmd->add_flag("--no-texture-track", args->no_texture,
                 "Geometry only: no texture track even when the frames have textures (the key frames then "
@@ -220,7 +219,6 @@ void add_encode(CLI::App& app) {
   cmd->add_flag("--json", args->json,
                 "Print the paper's Table 2 per frame and in total (raw, remeshed, residual) as JSON");
   add_overwrite_flags(cmd, args->overwrite);
-  add_sequence_options(cmd, args->sequence);
   cmd->callback([args] { run_encode(*args); });
 }
 

@@ -32,7 +32,11 @@ namespace {
 using nlohmann::json;
 
 struct EvalArgs {
-  std::string ref, test, gt;
+  std::vector<std::string> ref, test, gt;
+  std::string frames, ref_frames, test_frames;
+  std::size_t every = 1, ref_every = 0, test_every = 0;  // 0: --every's
+  double fps = 30.0;
+  std::string clip;
   std::size_t samples = 200000;
   double density = 0.0;
   std::uint64_t seed = 1;
@@ -140,10 +144,24 @@ std::string show(double v, const char* format) {
 }
 
 void run_eval(const EvalArgs& args) {
-  const Sequence ref = Sequence::open(args.ref, args.ref_options),
-                 test = Sequence::open(args.test, args.test_options);
+  // --frames and --every choose the same frames of each sequence; --ref-frames, --ref-every,
+  // --test-frames and --test-every one side's instead (the ground truth's are the reference's).
+  auto side = [&](SequenceOptions so) {
+    so.gltf.fps = args.fps;
+    so.gltf.clip = args.clip;
+    return so;
+  };
+  const bool own_ref = !args.ref_frames.empty(), own_test = !args.test_frames.empty();
+  const std::string& ref_frames = own_ref ? args.ref_frames : args.frames;
+  const std::size_t ref_every = args.ref_every ? args.ref_every : args.every;
+  const char* ref_option = own_ref ? "--ref-frames" : "--frames";
+  const Sequence ref = open_sequence(args.ref, side(args.ref_options), ref_frames, ref_every, ref_option),
+                 test = open_sequence(
+                     args.test, side(args.test_options), own_test ? args.test_frames : args.frames,
+                     args.test_every ? args.test_every : args.every, own_test ? "--test-frames" : "--frames");
   std::unique_ptr<Sequence> gt;
-  if (!args.gt.empty()) gt = std::make_unique<Sequence>(Sequence::open(args.gt));
+  if (!args.gt.empty())
+    gt = std::make_unique<Sequence>(open_sequence(args.gt, side({}), ref_frames, ref_every, ref_option));
   CompareOptions options;
   options.sampling.count = args.samples;
   options.sampling.density = args.density;
@@ -155,7 +173,7 @@ void run_eval(const EvalArgs& args) {
   std::vector<std::filesystem::path> planned;
   if (!args.error_map.empty())
     for (std::size_t f = 0; f < ref.size(); ++f)
-      planned.push_back(numbered_path(args.error_map, f, ref.size()));
+      planned.push_back(numbered_path(args.error_map, ref.source_frame(f), ref.size()));
   if (!args.histogram.empty()) planned.emplace_back(args.histogram);
   if (!args.plot.empty()) planned.emplace_back(args.plot);
   if (!args.picture.empty()) {
@@ -180,7 +198,8 @@ void run_eval(const EvalArgs& args) {
   const SequenceEvaluation evaluation = evaluate_sequence(
       ref, test, gt.get(), options, [&](const FrameEvaluation& f, const Comparison& c, const Mesh& tested) {
         if (!args.error_map.empty()) {
-          const std::filesystem::path path = numbered_path(args.error_map, f.frame, ref.size());
+          const std::filesystem::path path =
+              numbered_path(args.error_map, ref.source_frame(f.frame), ref.size());
           std::vector<FileContent> map;
           if (args.error_map_by == "colour") {  // CIEDE2000 per test vertex, green 0 to red at the scale
             const Mesh reference = ref.load(f.frame);
@@ -274,7 +293,11 @@ void run_eval(const EvalArgs& args) {
       summary["colour"] = nullptr;
     }
     json frames = json::array();
-    for (const FrameEvaluation& f : evaluation.frames) frames.push_back(frame_json(f));
+    for (const FrameEvaluation& f : evaluation.frames) {
+      frames.push_back(frame_json(f));
+      frames.back()["ref_frame"] = ref.source_frame(f.frame);
+      frames.back()["test_frame"] = test.source_frame(f.frame);
+    }
     print_json(json{{"summary", summary}, {"per_frame", frames}});
     return;
   }
@@ -315,9 +338,26 @@ void add_eval(CLI::App& app) {
       "Measure TEST against REF (meshes or sequences, paired frame by frame): cloud-to-mesh\n"
       "distance of TEST's vertices (as CloudCompare's C2M), symmetric surface distance and\n"
       "Hausdorff over dense samples, MPEG D1/D2 PSNR, and with --gt the correspondence error.");
-  cmd->add_option("--ref", args->ref, "Reference mesh or sequence (the original frames)")->required();
-  cmd->add_option("--test", args->test, "Test mesh or sequence (e.g. decoded frames)")->required();
-  cmd->add_option("--gt", args->gt, "Ground truth: meshes whose vertex i is where TEST's vertex i should be");
+  cmd->add_option(
+         "--ref", args->ref,
+         "Reference mesh or sequence (the original frames): a folder, a printf pattern, mesh files in "
+         "order or an animated glTF")
+      ->required();
+  cmd->add_option("--test", args->test, "Test mesh or sequence (e.g. decoded frames), likewise")->required();
+  cmd->add_option("--gt", args->gt,
+                  "Ground truth: meshes whose vertex i is where TEST's vertex i should be (frames chosen as "
+                  "REF's)");
+  add_frame_selection(cmd, args->frames, args->every);
+  cmd->add_option("--ref-frames", args->ref_frames, "REF's frames A-B instead of --frames' (and GT's)");
+  cmd->add_option("--ref-every", args->ref_every, "Every N-th of REF's instead of --every's (and GT's)")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{1000000}));
+  cmd->add_option("--test-frames", args->test_frames, "TEST's frames A-B instead of --frames'");
+  cmd->add_option("--test-every", args->test_every, "Every N-th of TEST's instead of --every's")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{1000000}));
+  cmd->add_option("--fps", args->fps, "The rate an animated glTF is baked at")
+      ->capture_default_str()
+      ->check(CLI::Range(0.001, 1000.0));
+  cmd->add_option("--clip", args->clip, "An animated glTF's clip (name or index; default: the first)");
   cmd->add_option("--samples", args->samples, "Surface samples per mesh")
       ->capture_default_str()
       ->check(CLI::Range(1000, 200000000));

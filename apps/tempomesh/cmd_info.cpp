@@ -90,17 +90,14 @@ void print_mesh(const json& j) {
 }
 
 struct InfoArgs {
-  std::vector<std::string> inputs;
-  std::string clip;
-  double fps = 30.0;
+  InputArgs input;
   bool json = false;
   bool per_frame = false;
-  SequenceOptions sequence;
 };
 
 /// A .tmv stream: header, segments, sizes.
 void run_stream_info(const InfoArgs& args) {
-  const std::string& path = args.inputs[0];
+  const std::string& path = args.input.names[0];
   const StreamReader reader = StreamReader::open(path);
   const StreamInfo& header = reader.info();
   std::uint64_t file_bytes = 0;
@@ -215,23 +212,26 @@ void run_stream_info(const InfoArgs& args) {
 }
 
 void run_info(const InfoArgs& args) {
-  if (args.inputs.size() == 1 && std::filesystem::path(args.inputs[0]).extension() == ".tmv") {
+  const std::vector<std::string>& names = args.input.names;
+  if (names.size() == 1 && std::filesystem::path(names[0]).extension() == ".tmv") {
+    if (!args.input.frames.empty() || args.input.every != 1)
+      throw Error(
+          fmt::format("{}: --frames and --every choose frames of a mesh sequence; `tempomesh decode "
+                      "--frames` reads a stream's",
+                      names[0]));
     run_stream_info(args);
     return;
   }
-  SequenceOptions so = args.sequence;
-  so.gltf.clip = args.clip;
-  so.gltf.fps = args.fps;
-  Sequence seq = args.inputs.size() == 1 ? Sequence::open(args.inputs[0], so)
-                                         : Sequence::from_files({args.inputs.begin(), args.inputs.end()}, so);
+  const Sequence seq = open_input(args.input);
+  const double fps = args.input.fps;
   json clips = json::array();
   for (const GltfClip& c : seq.clips()) {
     clips.push_back({{"name", c.name},
                      {"seconds", c.duration},
-                     {"frames", static_cast<std::size_t>(std::floor(c.duration * args.fps + 1e-9)) + 1}});
+                     {"frames", static_cast<std::size_t>(std::floor(c.duration * fps + 1e-9)) + 1}});
   }
 
-  if (seq.size() == 1 && seq.kind() == "file") {
+  if (seq.size() == 1 && seq.kind() == "file" && !seq.selected()) {
     json j = mesh_json(summarize_mesh(seq.load(0)));
     j["file"] = seq.frame_name(0);
     if (!clips.empty()) j["clips"] = clips;
@@ -249,7 +249,7 @@ void run_info(const InfoArgs& args) {
   json frames = json::array();
   const SequenceSummary ranges = summarize_sequence(seq, [&](std::size_t i, const MeshSummary& m) {
     json j = mesh_json(m);
-    j["frame"] = i;
+    j["frame"] = seq.source_frame(i);
     j["file"] = seq.frame_name(i);
     frames.push_back(std::move(j));
     bar.update(i + 1);
@@ -257,7 +257,7 @@ void run_info(const InfoArgs& args) {
   bar.finish();
   const double diag = ranges.bbox.diagonal();
   json summary = {
-      {"input", args.inputs.size() == 1 ? args.inputs[0] : fmt::format("{} files", args.inputs.size())},
+      {"input", input_name(names)},
       {"kind", seq.kind()},
       {"frames", seq.size()},
       {"fps", seq.fps() > 0 ? json(seq.fps()) : json(nullptr)},
@@ -274,13 +274,15 @@ void run_info(const InfoArgs& args) {
       {"all_manifold", ranges.all_manifold},
       {"all_single_component", ranges.all_single_component}};
   if (!clips.empty()) summary["clips"] = clips;
+  if (seq.selected()) summary["frames_in_input"] = seq.source_size();
   if (args.json) {
     summary["per_frame"] = frames;
     print_json(summary);
     return;
   }
-  std::printf("%s  (%s, %zu frames%s)\n", summary["input"].get<std::string>().c_str(), seq.kind().c_str(),
-              seq.size(), seq.fps() > 0 ? fmt::format(" at {} fps", seq.fps()).c_str() : "");
+  std::printf("%s  (%s, %zu frames%s%s)\n", summary["input"].get<std::string>().c_str(), seq.kind().c_str(),
+              seq.size(), seq.selected() ? fmt::format(" of {}", seq.source_size()).c_str() : "",
+              seq.fps() > 0 ? fmt::format(" at {} fps", seq.fps()).c_str() : "");
   std::printf("  %-22s %zu .. %zu\n", "vertices", ranges.min_vertices, ranges.max_vertices);
   std::printf("  %-22s %zu .. %zu (%zu distinct counts, changes between %zu frame pairs)\n", "faces",
               ranges.min_faces, ranges.max_faces, ranges.distinct_face_counts, ranges.face_count_changes);
@@ -319,14 +321,10 @@ void add_info(CLI::App& app) {
       "info",
       "Describe a mesh (.obj .ply .off .gltf .glb .drc) or a sequence: a folder, a printf\n"
       "pattern such as frames/%05d.obj, several files, or an animated glTF (baked at --fps).");
-  cmd->add_option("inputs", args->inputs, "Mesh file, folder, pattern or files, or a .tmv stream")
-      ->required();
-  cmd->add_option("--clip", args->clip, "glTF animation clip (name or index; default: the first)");
-  cmd->add_option("--fps", args->fps, "Frames per second for baking a glTF clip")
-      ->capture_default_str()
-      ->check(CLI::PositiveNumber);
-  cmd->add_flag("--frames", args->per_frame, "List every frame of a sequence");
-  add_sequence_options(cmd, args->sequence);
+  add_input(cmd, args->input, "The input's frame rate (a glTF clip is baked at it)",
+            "A mesh file, a sequence (a folder, a printf pattern, mesh files in order, an animated glTF) "
+            "or a .tmv stream");
+  cmd->add_flag("--per-frame", args->per_frame, "List every frame of a sequence");
   cmd->add_flag("--json", args->json, "Print a JSON report on stdout (per frame for sequences)");
   cmd->callback([args] { run_info(*args); });
 }

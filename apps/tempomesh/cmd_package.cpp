@@ -18,15 +18,16 @@ namespace tempomesh::cli {
 namespace {
 
 struct PackageArgs {
-  std::string input, output, ladder, texture_codec = "av1";
+  InputArgs input;
+  std::string output, ladder, texture_codec = "av1";
   PackageOptions options;
   bool json = false, no_texture = false;
   OverwritePolicy overwrite;
-  SequenceOptions sequence;
 };
 
 void run_package(PackageArgs& args) {
-  const Sequence seq = Sequence::open(args.input, args.sequence);
+  const Sequence seq = open_input(args.input);
+  args.options.fps = args.input.fps / static_cast<double>(args.input.every);
   const std::filesystem::path dir(args.output);
   if (std::filesystem::exists(dir) && !std::filesystem::is_directory(dir))
     throw Error(fmt::format("{}: not a folder", args.output));
@@ -67,7 +68,7 @@ void run_package(PackageArgs& args) {
                             {"texture_width", r.texture_width},
                             {"texture_height", r.texture_height}});
     }
-    print_json({{"input", args.input},
+    print_json({{"input", input_name(args.input.names)},
                 {"output", args.output},
                 {"manifest", (dir / "manifest.json").string()},
                 {"frames", report.frames},
@@ -79,7 +80,7 @@ void run_package(PackageArgs& args) {
     return;
   }
   std::printf("%s", fmt::format("{} -> {}: {} frames in {} groups, {} renditions, {} files, {:.1f} s\n",
-                                args.input, args.output, report.frames, report.groups,
+                                input_name(args.input.names), args.output, report.frames, report.groups,
                                 report.renditions.size(), report.files.size(), report.seconds)
                         .c_str());
   for (std::size_t k = 0; k < report.renditions.size(); ++k) {
@@ -105,9 +106,8 @@ void add_package(CLI::App& app) {
       "Package INPUT for streaming into OUTDIR: track it once, code it at a ladder of renditions that\n"
       "share its key frames, and write each group's geometry and texture as files of their own beside\n"
       "OUTDIR/manifest.json (docs/STREAMING.md), for `tempomesh serve` or any static web server.");
-  cmd->add_option("input", args->input,
-                  "Sequence: folder, printf pattern (frames/%05d.obj), file list or animated glTF")
-      ->required();
+  add_input(cmd, args->input,
+            "The input's frame rate (a glTF clip is baked at it); the stream's is it over --every");
   cmd->add_option("-o,--output", args->output, "Output folder")->required();
   cmd->add_option("--ladder", args->ladder,
                   "Renditions, comma-separated, each key_ratio:tolerance_share:texture_size:texture_kbps "
@@ -115,9 +115,6 @@ void add_package(CLI::App& app) {
   cmd->add_option("--uv-bits", args->options.uv_bits, "UV quantization bits")
       ->capture_default_str()
       ->check(CLI::Range(1, 20));
-  cmd->add_option("--fps", args->options.fps, "Frames per second (0: the input's, else 30)")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0, 1000.0));
   add_track_options(cmd, args->options.track);
   cmd->add_flag("--no-texture-track", args->no_texture, "Geometry only, even when the frames have textures");
   cmd->add_option("--texture-codec", args->texture_codec, "Texture codec: av1 or vp9")->capture_default_str();
@@ -128,7 +125,6 @@ void add_package(CLI::App& app) {
   cmd->add_flag("--json", args->json,
                 "Print a JSON report (per rendition: rates, key vertices, texture size)");
   add_overwrite_flags(cmd, args->overwrite);
-  add_sequence_options(cmd, args->sequence);
   cmd->callback([args] { run_package(*args); });
 }
 

@@ -27,26 +27,29 @@ namespace tempomesh::cli {
 namespace {
 
 struct TrackArgs {
-  std::string input, output, format = "obj", textures_out;
+  InputArgs input;
+  std::string output, format = "obj", textures_out;
   TrackOptions options;
   bool json = false;
   OverwritePolicy overwrite;
-  SequenceOptions sequence;
 };
 
 void run_track(TrackArgs& args) {
   const FrameFormat format = parse_format_option(args.format);
-  const Sequence seq = Sequence::open(args.input, args.sequence);
+  const Sequence seq = open_input(args.input);
+  // Output frames are numbered by the input frame they track (as decode numbers by the stream's).
+  auto number = [&seq](std::size_t i) { return seq.source_frame(i); };
   const std::filesystem::path folder(args.output);
   const RunInputs inputs{{&seq}, {}};
   check_output_folder(folder, inputs);
   std::vector<std::filesystem::path> planned;
   for (std::size_t i = 0; i < seq.size(); ++i)
-    for (auto& p : frame_outputs(folder, i, format)) planned.push_back(std::move(p));
+    for (auto& p : frame_outputs(folder, number(i), format)) planned.push_back(std::move(p));
   const std::filesystem::path texture_folder(args.textures_out);
   if (!args.textures_out.empty()) {
     check_output_folder(texture_folder, inputs);
-    for (std::size_t i = 0; i < seq.size(); ++i) planned.push_back(texture_folder / texture_file_name(i));
+    for (std::size_t i = 0; i < seq.size(); ++i)
+      planned.push_back(texture_folder / texture_file_name(number(i)));
   }
   check_outputs(planned, inputs, args.overwrite);
   OutputSet outputs;  // staged; moved into place when every frame is tracked
@@ -69,7 +72,7 @@ void run_track(TrackArgs& args) {
     TrackedFrame& t = batch[at];
     const std::size_t i = t.frame;
     const Mesh& frame = *t.input;
-    const std::string name = frame_file_name(i, format);
+    const std::string name = frame_file_name(number(i), format);
     nlohmann::json texture_report;
     if (!args.textures_out.empty()) {
       // This frame's own texture in the key's layout; the tracked frame's material names it.
@@ -85,7 +88,7 @@ void run_track(TrackArgs& args) {
           throw Error(fmt::format("frame {}: its group's remeshed frame is missing", i));
         atlas = baker.key(batch[r].mesh, load_texture(*batch[r].input, seq.frame_name(batch[r].frame)));
       }
-      const std::filesystem::path png = texture_folder / texture_file_name(i);
+      const std::filesystem::path png = texture_folder / texture_file_name(number(i));
       BakeReport report;
       const Image& out = t.remeshed
                              ? atlas
@@ -114,6 +117,7 @@ void run_track(TrackArgs& args) {
     }
     frames.push_back({{"frame", i},
                       {"input", seq.frame_name(i)},
+                      {"input_frame", number(i)},
                       {"output", name},
                       {"key", t.key},
                       {"rule", key_rule_name(t.rule)},
@@ -148,7 +152,7 @@ void run_track(TrackArgs& args) {
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (args.json) {
     const nlohmann::json j = {
-        {"input", args.input},
+        {"input", input_name(args.input.names)},
         {"output", args.output},
         {"frames", seq.size()},
         {"key_frames", keys},
@@ -164,7 +168,7 @@ void run_track(TrackArgs& args) {
   std::printf(
       "%s", fmt::format("{} -> {}: {} frames, {} key frames; deformed frames: mean distance to input {:.4g}, "
                         "{:.3f} s each; {:.1f} s in all\n",
-                        args.input, args.output, seq.size(), keys,
+                        input_name(args.input.names), args.output, seq.size(), keys,
                         deformed ? error_sum / static_cast<double>(deformed) : 0.0,
                         deformed ? deform_seconds / static_cast<double>(deformed) : 0.0, seconds)
                 .c_str());
@@ -178,17 +182,14 @@ void add_track(CLI::App& app) {
       "track",
       "Group the frames of INPUT behind key frames: remesh each key frame and deform it onto\n"
       "the frames that follow (warm-started), so that a group shares one connectivity and UVs;\n"
-      "write OUTDIR/%05d.obj (or .ply).");
-  cmd->add_option("input", args->input,
-                  "Sequence: folder, printf pattern (frames/%05d.obj), file list or animated glTF")
-      ->required();
+      "write OUTDIR/%05d.obj (or .ply), numbered by the input frame each one tracks.");
+  add_input(cmd, args->input, "The input's frame rate (a glTF clip is baked at it)");
   cmd->add_option("-o,--output", args->output, "Output folder")->required();
   add_track_options(cmd, args->options);
   cmd->add_option("--format", args->format, "Output format: obj or ply")->capture_default_str();
   cmd->add_flag("--json", args->json,
                 "Print a JSON report (per frame: key or not, rule, error, iterations, seconds)");
   add_overwrite_flags(cmd, args->overwrite);
-  add_sequence_options(cmd, args->sequence);
   cmd->add_option(
       "--textures-out", args->textures_out,
       "Also write each frame's own texture re-baked onto its key frame's UV atlas, as DIR/%05d.png "

@@ -30,6 +30,43 @@ void add_track_options(CLI::App* cmd, TrackOptions& options);
 /// frame) and `--uv-from-top` (the files' UVs count v from the image's top).
 void add_sequence_options(CLI::App* cmd, SequenceOptions& options);
 
+/// The input sequence of a verb, and which of its frames the run uses.
+struct InputArgs {
+  /// One folder, printf pattern or animated glTF, or mesh files in order.
+  std::vector<std::string> names;
+  SequenceOptions sequence;  ///< --textures, --uv-from-top, --clip (and the glTF baking rate)
+  std::string frames;        ///< --frames A-B, A- or A
+  std::size_t every = 1;     ///< --every N
+  double fps = 30.0;         ///< --fps: the input's frame rate (a glTF clip is baked at it)
+};
+
+/// The help line of a sequence argument.
+inline constexpr const char* sequence_help =
+    "Sequence: a folder, a printf pattern (frames/%05d.obj), mesh files in order, or an animated glTF";
+
+/// Adds the verb's positional INPUT (one or more names) and the options that
+/// choose and read its frames: --frames, --every, --fps, --clip, --textures,
+/// --uv-from-top. `fps_help` says what the frame rate is used for.
+void add_input(CLI::App* cmd, InputArgs& input, const char* fps_help, const char* input_help = sequence_help);
+
+/// Adds --fps (the glTF baking rate, into `options.gltf.fps`) and --clip.
+void add_gltf_options(CLI::App* cmd, SequenceOptions& options, double& fps, const char* fps_help);
+
+/// Adds --frames and --every alone (for `eval`, whose sequences are options).
+void add_frame_selection(CLI::App* cmd, std::string& frames, std::size_t& every);
+
+/// Opens a sequence: one name with `Sequence::open`, several as a list of
+/// files; then the frames `frames` (A-B, A-, A; empty: all) and `every` choose.
+/// `frames_option` names the option in errors.
+Sequence open_sequence(const std::vector<std::string>& names, const SequenceOptions& options,
+                       const std::string& frames, std::size_t every, const char* frames_option = "--frames");
+
+/// The verb's input sequence, with its frames chosen (`open_sequence`).
+Sequence open_input(const InputArgs& input);
+
+/// How a report names the input: the name, or "N files".
+std::string input_name(const std::vector<std::string>& names);
+
 /// How many key frames each rule made, by rule name (the --json reports' "key_rules").
 nlohmann::json key_rule_totals(const std::vector<KeyRule>& rules);
 

@@ -85,6 +85,48 @@ void add_sequence_options(CLI::App* cmd, SequenceOptions& options) {
       "for the web, as Liam's); glTF files are always read right");
 }
 
+void add_frame_selection(CLI::App* cmd, std::string& frames, std::size_t& every) {
+  cmd->add_option("--frames", frames,
+                  "Only frames A-B of the input (A-: to the end; A: one frame), counted from 0 in the "
+                  "sequence's order (as `info --per-frame` lists them)");
+  cmd->add_option("--every", every, "Only every N-th of those frames, from the first")
+      ->capture_default_str()
+      ->check(CLI::Range(std::size_t{1}, std::size_t{1000000}));
+}
+
+void add_gltf_options(CLI::App* cmd, SequenceOptions& options, double& fps, const char* fps_help) {
+  cmd->add_option("--fps", fps, fps_help)->capture_default_str()->check(CLI::Range(0.001, 1000.0));
+  cmd->add_option("--clip", options.gltf.clip,
+                  "The animated glTF's clip (name or index; default: the first)");
+}
+
+void add_input(CLI::App* cmd, InputArgs& input, const char* fps_help, const char* input_help) {
+  cmd->add_option("input", input.names, input_help)->required();
+  add_frame_selection(cmd, input.frames, input.every);
+  add_gltf_options(cmd, input.sequence, input.fps, fps_help);
+  add_sequence_options(cmd, input.sequence);
+}
+
+Sequence open_sequence(const std::vector<std::string>& names, const SequenceOptions& options,
+                       const std::string& frames, std::size_t every, const char* frames_option) {
+  if (names.empty()) throw Error("no input sequence named");
+  Sequence seq = names.size() == 1 ? Sequence::open(names[0], options)
+                                   : Sequence::from_files({names.begin(), names.end()}, options);
+  FrameRange range = frames.empty() ? FrameRange{} : FrameRange::parse(frames, frames_option);
+  range.every = every;
+  return range.all() ? seq : seq.select(range);
+}
+
+Sequence open_input(const InputArgs& input) {
+  SequenceOptions options = input.sequence;
+  options.gltf.fps = input.fps;
+  return open_sequence(input.names, options, input.frames, input.every);
+}
+
+std::string input_name(const std::vector<std::string>& names) {
+  return names.size() == 1 ? names[0] : fmt::format("{} files", names.size());
+}
+
 void add_overwrite_flags(CLI::App* cmd, OverwritePolicy& policy) {
   CLI::Option* yes = cmd->add_flag("-y,--overwrite", policy.yes, "Replace outputs that exist without asking");
   cmd->add_flag("-n,--no-overwrite", policy.no,

@@ -541,6 +541,107 @@ TEST(Cli, EncodeInfoDecodeEval) {
   expect_failure("decode --frames x " + tmv + " -o " + (dir / "n").string(), dir, "--frames x", "expected");
 }
 
+TEST(Cli, FramesEveryAndFileListsOnEveryVerb) {
+  test::TempDir dir;
+  ASSERT_EQ(run("sample --frames 6 --faces 2000 --texture-size 16 -o " + (dir / "s").string(), dir).code, 0);
+  const std::string frames = (dir / "s/frames").string();
+  auto file = [&](int i) { return (dir / fmt::format("s/frames/{:05d}.obj", i)).string(); };
+  {  // info: frames 1 and 3 of 6, listed by their number in the input.
+    const CliResult r = run("info --json --frames 1-4 --every 2 " + frames, dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto doc = nlohmann::json::parse(r.out);
+    EXPECT_EQ(doc["frames"], 2);
+    EXPECT_EQ(doc["frames_in_input"], 6);
+    ASSERT_EQ(doc["per_frame"].size(), 2u);
+    EXPECT_EQ(doc["per_frame"][0]["frame"], 1);
+    EXPECT_EQ(doc["per_frame"][1]["frame"], 3);
+    EXPECT_EQ(doc["per_frame"][1]["file"], file(3));
+    const CliResult list = run("info --per-frame --frames 2 " + frames, dir);
+    ASSERT_EQ(list.code, 0) << list.err;
+    EXPECT_NE(list.out.find("1 frames of 6"), std::string::npos) << list.out;
+    EXPECT_NE(list.out.find("00002.obj"), std::string::npos) << list.out;
+  }
+  {  // track: a file list, and a range whose frames keep their input numbers.
+    const CliResult l = run("track --json " + file(4) + " " + file(1) + " -o " + (dir / "l").string(), dir);
+    ASSERT_EQ(l.code, 0) << l.err;
+    const auto doc = nlohmann::json::parse(l.out);
+    EXPECT_EQ(doc["frames"], 2);
+    EXPECT_EQ(doc["input"], "2 files");
+    EXPECT_EQ(doc["per_frame"][0]["input"], file(4));
+    const CliResult r =
+        run("track --json --frames 2-5 --every 2 " + frames + " -o " + (dir / "t").string(), dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto t = nlohmann::json::parse(r.out);
+    EXPECT_EQ(t["frames"], 2);
+    EXPECT_EQ(t["per_frame"][1]["input_frame"], 4);
+    EXPECT_TRUE(std::filesystem::exists(dir / "t/00002.obj"));
+    EXPECT_TRUE(std::filesystem::exists(dir / "t/00004.obj"));
+    EXPECT_FALSE(std::filesystem::exists(dir / "t/00000.obj"));
+    EXPECT_FALSE(std::filesystem::exists(dir / "t/00003.obj"));
+  }
+  const std::string tmv = (dir / "e.tmv").string();
+  {  // encode: frames 1, 3, 5 at half the input's rate.
+    const CliResult r =
+        run("encode --json --no-texture-track --frames 1- --every 2 --fps 24 " + frames + " -o " + tmv, dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto doc = nlohmann::json::parse(r.out);
+    EXPECT_EQ(doc["frames"], 3);
+    EXPECT_DOUBLE_EQ(doc["fps"].get<double>(), 12.0);
+    EXPECT_EQ(doc["per_frame"][2]["input_frame"], 5);
+    EXPECT_EQ(doc["per_frame"][2]["input"], file(5));
+    const CliResult i = run("info --json " + tmv, dir);
+    ASSERT_EQ(i.code, 0) << i.err;
+    EXPECT_EQ(nlohmann::json::parse(i.out)["frames"], 3);
+    expect_failure("info --frames 1 " + tmv, dir, "e.tmv", "mesh sequence");
+  }
+  {  // decode: every other frame of the stream, numbered by the stream's frames.
+    const CliResult r = run("decode --json --every 2 " + tmv + " -o " + (dir / "d").string(), dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(nlohmann::json::parse(r.out)["frames_written"], 2);
+    EXPECT_TRUE(std::filesystem::exists(dir / "d/00000.obj"));
+    EXPECT_FALSE(std::filesystem::exists(dir / "d/00001.obj"));
+    EXPECT_TRUE(std::filesystem::exists(dir / "d/00002.obj"));
+  }
+  {  // eval: decoded stream frames 0 and 2 are input frames 1 and 5.
+    const CliResult r = run("eval --json --samples 5000 --ref " + frames +
+                                " --ref-frames 1-5 --ref-every 4 --test " + (dir / "d").string(),
+                            dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto doc = nlohmann::json::parse(r.out);
+    ASSERT_EQ(doc["per_frame"].size(), 2u);
+    EXPECT_EQ(doc["per_frame"][1]["ref_frame"], 5);
+    EXPECT_EQ(doc["per_frame"][1]["test_frame"], 1);  // d/00002.obj, the second file of d
+    EXPECT_EQ(doc["per_frame"][1]["test"], (dir / "d/00002.obj").string());
+    EXPECT_EQ(doc["per_frame"][1]["ref"], file(5));
+    const double tolerance = nlohmann::json::parse(run("info --json " + tmv, dir).out)["tolerance"];
+    EXPECT_LT(doc["per_frame"][1]["c2m"]["mean_abs"].get<double>(), 10 * tolerance);
+    // Files on the command line, and a frame set against another one: not zero.
+    const CliResult w = run("eval --json --no-surface --ref " + file(0) + " " + file(1) + " --test " +
+                                frames + " --test-frames 2-3",
+                            dir);
+    ASSERT_EQ(w.code, 0) << w.err;
+    EXPECT_GT(nlohmann::json::parse(w.out)["per_frame"][0]["c2m"]["mean_abs"].get<double>(), 0.0);
+  }
+  expect_failure("track --frames 3-1 " + frames + " -o " + (dir / "x").string(), dir, "--frames 3-1",
+                 "empty");
+  expect_failure("encode --frames 10- " + frames + " -o " + (dir / "x.tmv").string(), dir, frames,
+                 "none from 10");
+  expect_failure("eval --ref " + frames + " --test " + frames + " --ref-frames x", dir, "--ref-frames x",
+                 "expected");
+  {  // --frames and --every choose both sides' frames: frames 0 and 3 against themselves.
+    const CliResult r = run("eval --json --no-surface --every 3 --ref " + frames + " --test " + frames, dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto doc = nlohmann::json::parse(r.out);
+    ASSERT_EQ(doc["per_frame"].size(), 2u);
+    EXPECT_EQ(doc["per_frame"][1]["test_frame"], 3);
+    EXPECT_DOUBLE_EQ(doc["per_frame"][1]["c2m"]["mean_abs"].get<double>(), 0.0);
+  }
+  const CliResult zero = run("info --every 0 " + frames, dir);
+  EXPECT_NE(zero.code, 0);
+  EXPECT_NE(zero.err.find("--every"), std::string::npos) << zero.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "x"));
+}
+
 TEST(Cli, EncodeCarriesEveryFramesTextureToTheDecodedFrames) {
   test::TempDir dir;
   ASSERT_EQ(run("sample --frames 6 --faces 4000 --texture-size 128 -o " + (dir / "s").string(), dir).code, 0);

@@ -47,6 +47,60 @@ TEST_F(SequenceTest, FolderSortsNumerically) {
   EXPECT_DOUBLE_EQ(s.load(3).positions[7].x(), 10.0);
 }
 
+TEST(FrameRangeParse, RangesAndErrors) {
+  FrameRange r = FrameRange::parse("3-7");
+  EXPECT_EQ(r.first, 3u);
+  EXPECT_EQ(r.last, 7u);
+  EXPECT_EQ(r.every, 1u);
+  r = FrameRange::parse("12");
+  EXPECT_EQ(r.first, 12u);
+  EXPECT_EQ(r.last, 12u);
+  r = FrameRange::parse("5-");
+  EXPECT_EQ(r.first, 5u);
+  EXPECT_EQ(r.last, std::numeric_limits<std::size_t>::max());
+  EXPECT_FALSE(r.all());
+  EXPECT_TRUE(FrameRange::parse("0-").all());
+  for (const char* bad : {"", "-", "-4", "a-b", "3-2", "1-2-3", "1.5", "99999999999999999999999"}) {
+    try {
+      (void)FrameRange::parse(bad, "--ref-frames");
+      ADD_FAILURE() << "accepted '" << bad << "'";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("--ref-frames"), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST_F(SequenceTest, SelectChoosesFramesAndComposes) {
+  const Sequence all = Sequence::open(dir_.path().string());  // 1 2 3 10
+  FrameRange r;
+  r.first = 1;
+  r.every = 2;
+  const Sequence odd = all.select(r);  // frames 1 and 3: 2.obj, 10.obj
+  ASSERT_EQ(odd.size(), 2u);
+  EXPECT_TRUE(odd.selected());
+  EXPECT_EQ(odd.source_size(), 4u);
+  EXPECT_EQ(odd.source_frame(0), 1u);
+  EXPECT_EQ(odd.source_frame(1), 3u);
+  EXPECT_EQ(std::filesystem::path(odd.frame_name(1)).filename(), "10.obj");
+  EXPECT_DOUBLE_EQ(odd.load(1).positions[7].x(), 10.0);
+  EXPECT_THROW((void)odd.load(2), IoError);
+  // A selection of a selection counts in the selection and maps to the source.
+  const Sequence last = odd.select(FrameRange::parse("1"));
+  ASSERT_EQ(last.size(), 1u);
+  EXPECT_EQ(last.source_frame(0), 3u);
+  EXPECT_DOUBLE_EQ(last.load(0).positions[7].x(), 10.0);
+  // A range past the end is clipped; one that starts past it holds nothing.
+  EXPECT_EQ(all.select(FrameRange::parse("2-100")).size(), 2u);
+  EXPECT_THROW((void)all.select(FrameRange::parse("4-")), IoError);
+  // Outputs in the source's folder stay refused by the selection.
+  EXPECT_TRUE(odd.reads(dir_ / "1.obj"));
+  // Every-th from near the largest count does not wrap around.
+  FrameRange huge;
+  huge.first = 3;
+  huge.every = std::numeric_limits<std::size_t>::max();
+  EXPECT_EQ(all.select(huge).size(), 1u);
+}
+
 TEST_F(SequenceTest, PrintfPattern) {
   for (int i : {0, 7, 12}) write_mesh(dir_ / fmt_name(i), test::cube(1.0 + i));
   const Sequence s = Sequence::open((dir_.path() / "f_%05d.ply").string());

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <charconv>
 
 namespace tempomesh {
 namespace {
@@ -139,6 +140,51 @@ bool natural_less(const std::string& a, const std::string& b) {
   return a.size() - i < b.size() - j;
 }
 
+FrameRange FrameRange::parse(std::string_view text, std::string_view option) {
+  auto number = [&](std::string_view t) -> std::size_t {
+    if (t.empty() || t.find_first_not_of("0123456789") != std::string_view::npos)
+      throw Error(fmt::format("{} {}: expected A-B, A- or A (frame numbers from 0)", option, text));
+    std::size_t value = 0;
+    const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), value);
+    if (ec != std::errc() || end != t.data() + t.size())
+      throw Error(fmt::format("{} {}: frame number {} is too large", option, text, t));
+    return value;
+  };
+  FrameRange r;
+  const auto dash = text.find('-');
+  if (dash == std::string_view::npos) {
+    r.first = r.last = number(text);
+    return r;
+  }
+  r.first = number(text.substr(0, dash));
+  if (dash + 1 != text.size()) r.last = number(text.substr(dash + 1));
+  if (r.last < r.first) throw Error(fmt::format("{} {}: the range is empty (B < A)", option, text));
+  return r;
+}
+
+Sequence Sequence::select(const FrameRange& range) const {
+  if (range.every == 0) throw IoError(fmt::format("{}: every 0th frame is no frame", source_));
+  const std::size_t n = size();
+  if (range.first >= n)
+    throw IoError(fmt::format("{}: has frames 0 to {}; none from {} on", source_, n - 1, range.first));
+  Sequence s = *this;
+  s.chosen_.clear();
+  s.fps_ = fps_ / static_cast<double>(range.every);
+  const std::size_t last = std::min(range.last, n - 1);
+  for (std::size_t i = range.first; i <= last; i += range.every) {
+    s.chosen_.push_back(source_frame(i));
+    if (last - i < range.every) break;  // i + every would pass last (or wrap)
+  }
+  return s;
+}
+
+std::size_t Sequence::source_frame(std::size_t i) const {
+  if (chosen_.empty()) return i;
+  return chosen_.at(i);
+}
+
+std::size_t Sequence::source_size() const { return gltf_ ? gltf_->frame_count() : files_.size(); }
+
 Sequence Sequence::from_files(std::vector<fs::path> files, const SequenceOptions& options) {
   Sequence s;
   s.kind_ = "files";
@@ -207,10 +253,11 @@ void Sequence::attach_textures() {
   std::string pattern;
   textures_ = list_files(spec, is_image_file, folder, pattern);
   if (textures_.empty()) throw IoError(fmt::format("{}: textures: no .png/.jpg/.jpeg image found", spec));
-  if (textures_.size() != size())
+  const std::size_t n = source_size();
+  if (textures_.size() != n)
     throw IoError(fmt::format("{}: textures: {} image{} for {} frame{} of {} (one per frame is needed)", spec,
-                              textures_.size(), textures_.size() == 1 ? "" : "s", size(),
-                              size() == 1 ? "" : "s", source_));
+                              textures_.size(), textures_.size() == 1 ? "" : "s", n, n == 1 ? "" : "s",
+                              source_));
 }
 
 bool Sequence::reads(const std::filesystem::path& path) const {
@@ -227,15 +274,17 @@ bool Sequence::reads(const std::filesystem::path& path) const {
 
 std::vector<GltfClip> Sequence::clips() const { return gltf_ ? gltf_->clips() : std::vector<GltfClip>{}; }
 
-std::size_t Sequence::size() const { return gltf_ ? gltf_->frame_count() : files_.size(); }
+std::size_t Sequence::size() const { return chosen_.empty() ? source_size() : chosen_.size(); }
 
-std::string Sequence::frame_name(std::size_t i) const {
+std::string Sequence::frame_name(std::size_t k) const {
+  const std::size_t i = source_frame(k);
   if (gltf_) return fmt::format("{}@{}", gltf_name_, i);
   return files_.at(i).string();
 }
 
-Mesh Sequence::load(std::size_t i) const {
-  if (i >= size()) throw IoError(fmt::format("frame {} out of range (sequence has {})", i, size()));
+Mesh Sequence::load(std::size_t k) const {
+  if (k >= size()) throw IoError(fmt::format("frame {} out of range (sequence has {})", k, size()));
+  const std::size_t i = source_frame(k);
   if (!gltf_) {
     Mesh mesh = read_mesh(files_[i], options_.read);
     if (!textures_.empty()) {
@@ -250,7 +299,7 @@ Mesh Sequence::load(std::size_t i) const {
     mesh.texture_data.reset();
   }
   try {
-    validate(mesh, frame_name(i));
+    validate(mesh, frame_name(k));
   } catch (const MeshError& e) {
     throw IoError(e.what());
   }

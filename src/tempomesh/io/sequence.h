@@ -5,9 +5,12 @@
 #include "tempomesh/io/gltf.h"
 #include "tempomesh/io/io.h"
 
+#include <cstddef>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace tempomesh {
@@ -21,6 +24,24 @@ struct SequenceOptions {
   /// a printf pattern (`tex/%05d.png`); one image per frame, in frame order.
   /// Empty: each frame's own (OBJ `map_Kd`, PLY `TextureFile`, glTF image URI).
   std::string textures;
+};
+
+/// Which frames of a sequence a run uses: frames `first` to `last` (inclusive,
+/// counted from 0 in the sequence's order; a `last` past the end means to the
+/// end), every `every`-th of them from `first` on.
+struct FrameRange {
+  std::size_t first = 0;
+  std::size_t last = std::numeric_limits<std::size_t>::max();
+  std::size_t every = 1;  ///< 1: every frame; 2: first, first + 2, ...
+
+  /// Parses "A-B", "A-" (to the end) or "A" (one frame); `every` stays 1.
+  /// Throws Error naming `option` and the text when it is not such a range or
+  /// it is empty (B < A).
+  static FrameRange parse(std::string_view text, std::string_view option = "--frames");
+  /// Whether the range keeps every frame of any sequence.
+  [[nodiscard]] bool all() const {
+    return first == 0 && every == 1 && last == std::numeric_limits<std::size_t>::max();
+  }
 };
 
 /// Frames of a 4D capture. Frames are read on demand by `load`, so memory does
@@ -40,6 +61,19 @@ class Sequence {
 
   /// A sequence of the given files, in the given order.
   static Sequence from_files(std::vector<std::filesystem::path> files, const SequenceOptions& options = {});
+
+  /// The frames of `range` as a sequence of their own (frame `i` of the result
+  /// is frame `source_frame(i)` of this one; its textures and what `reads`
+  /// refuses stay this sequence's; its fps is this one's / `range.every`). Throws IoError naming the sequence
+  /// when the range holds none of its frames.
+  [[nodiscard]] Sequence select(const FrameRange& range) const;
+  /// Which frame of the sequence `open`/`from_files` made frame `i` is (`i`
+  /// unless `select` chose frames).
+  [[nodiscard]] std::size_t source_frame(std::size_t i) const;
+  /// Whether `select` chose frames (some of the source's are left out).
+  [[nodiscard]] bool selected() const { return !chosen_.empty(); }
+  /// Frames of the source sequence before any `select`.
+  [[nodiscard]] std::size_t source_size() const;
 
   [[nodiscard]] std::size_t size() const;
   /// File name of frame `i` (for a baked glTF clip: `file.glb#clip@frame`).
@@ -78,6 +112,7 @@ class Sequence {
   std::shared_ptr<const GltfAnimation> gltf_;  // shared so Sequence stays copyable
   std::string gltf_name_;
   std::vector<std::filesystem::path> textures_;
+  std::vector<std::size_t> chosen_;  // select's frames of the source (empty: all of them)
 
   void attach_textures();
 };
