@@ -79,6 +79,10 @@ void run_encode(EncodeArgs& args) {
             ratio(8.0 * static_cast<double>(f.bytes), static_cast<double>(f.raw_faces))},
            {"predictor", f.predictor},
            {"track_error", f.track_error},
+           {"input_distance",
+            {{"mean", f.input_distance.mean_abs},
+             {"rms", f.input_distance.rms},
+             {"max", f.input_distance.max_abs}}},
            {"seconds", f.seconds}});
     if (report.texture)
       for (std::size_t k = 0; k < report.frames.size(); ++k) {
@@ -104,6 +108,11 @@ void run_encode(EncodeArgs& args) {
          }()},
         {"tolerance", report.tolerance},
         {"grid_step", report.step},
+        {"input_distance",
+         {{"mean", report.input_distance_mean},
+          {"rms", report.input_distance_rms},
+          {"max", report.input_distance_max},
+          {"max_frame", report.input_distance_max_frame}}},
         {"units", report.units},
         {"totals",
          {{"raw",
@@ -152,13 +161,17 @@ void run_encode(EncodeArgs& args) {
       "%s",
       fmt::format("{} -> {}: {} frames, {} key frames, tolerance {:.4g}{}\n"
                   "  stream {} bytes ({:.1f} KB per frame, {:.3f} bits per input face); "
-                  "{:.2f} % of the input files, {:.2f} % uncompressed\n  {:.1f} s\n",
+                  "{:.2f} % of the input files, {:.2f} % uncompressed\n"
+                  "  decoded vs input frames (vertices to the input surface): mean {:.4g}, RMS {:.4g}, "
+                  "max {:.4g}{} (frame {})\n  {:.1f} s\n",
                   input_name(args.input.names), args.output, report.frames.size(), report.key_frames,
                   report.tolerance, report.units.empty() ? "" : " " + report.units, stream,
                   ratio(static_cast<double>(stream), frame_count) / 1000.0,
                   ratio(8.0 * static_cast<double>(stream), static_cast<double>(report.raw_faces)),
                   100.0 * ratio(static_cast<double>(stream), static_cast<double>(report.raw_file_bytes)),
                   100.0 * ratio(static_cast<double>(stream), static_cast<double>(report.raw_bytes)),
+                  report.input_distance_mean, report.input_distance_rms, report.input_distance_max,
+                  report.units.empty() ? "" : " " + report.units, report.input_distance_max_frame,
                   report.seconds)
           .c_str());
   if (report.texture) {

@@ -37,7 +37,7 @@ struct EvalArgs {
   std::size_t every = 1, ref_every = 0, test_every = 0;  // 0: --every's
   double fps = 30.0;
   std::string clip;
-  std::size_t samples = 200000;
+  std::size_t samples = 1000000;
   double density = 0.0;
   std::uint64_t seed = 1;
   double peak = 0.0;
@@ -85,6 +85,7 @@ json frame_json(const FrameEvaluation& f) {
                     {"max_ref_to_test", s.max_ref_to_test},
                     {"samples_ref", s.ref_samples},
                     {"samples_test", s.test_samples},
+                    {"psnr_db", num(s.psnr(f.peak))},
                     {"fraction_of_diagonal",
                      {{"mean", s.mean() / d}, {"rms", s.rms() / d}, {"hausdorff", s.hausdorff() / d}}}};
   }
@@ -95,6 +96,7 @@ json frame_json(const FrameEvaluation& f) {
                {"mse_test_to_ref", p->mse_test_to_ref},
                {"mse_ref_to_test", p->mse_ref_to_test}};
   }
+  if (f.d1) j["d1"]["floor_db"] = num(f.d1->floor);
   if (f.correspondence) j["correspondence"] = stats_json(*f.correspondence, d);
   if (f.colour) {
     auto direction = [](const ColourDirection& c) {
@@ -261,6 +263,22 @@ void run_eval(const EvalArgs& args) {
   }
   maps.commit();
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  // A D1 within 1 dB of its sampling floor measures the sampling more than the meshes.
+  std::vector<std::size_t> at_floor;
+  for (const FrameEvaluation& f : evaluation.frames)
+    if (f.d1 && std::isfinite(f.d1->psnr) && f.d1->psnr > f.d1->floor - 1.0) at_floor.push_back(f.frame);
+  std::vector<std::string> warnings;
+  if (!at_floor.empty()) {
+    const FrameEvaluation& f = evaluation.frames[at_floor.front()];
+    warnings.push_back(fmt::format(
+        "D1 PSNR is within 1 dB of its sampling floor in {} of {} frames (frame {}: {:.2f} dB, floor {:.2f} "
+        "dB "
+        "at {} samples): it measures the sampling, not the meshes; use more --samples (4x: floor +6 dB) or "
+        "read the point-to-surface PSNR",
+        at_floor.size(), evaluation.frames.size(), f.frame, f.d1->psnr, f.d1->floor,
+        f.surface ? f.surface->ref_samples : args.samples));
+  }
+  for (const std::string& w : warnings) std::fprintf(stderr, "tempomesh: warning: %s\n", w.c_str());
 
   if (args.json) {
     json summary = {{"frames", ref.size()},
@@ -273,12 +291,18 @@ void run_eval(const EvalArgs& args) {
     if (!args.no_surface) {
       summary["surface_rms"] = over_json(evaluation.surface_rms);
       summary["hausdorff"] = over_json(evaluation.hausdorff);
-      summary["d1_psnr_db"] = evaluation.d1_psnr.frames
-                                  ? json{{"mean_over_frames", evaluation.d1_psnr.mean},
-                                         {"lowest", evaluation.d1_psnr.worst},
-                                         {"lowest_frame", evaluation.d1_psnr.worst_frame}}
-                                  : json(nullptr);
+      auto lowest = [](const OverFrames& o) {
+        return o.frames
+                   ? json{{"mean_over_frames", o.mean}, {"lowest", o.worst}, {"lowest_frame", o.worst_frame}}
+                   : json(nullptr);
+      };
+      summary["d1_psnr_db"] = lowest(evaluation.d1_psnr);
+      if (evaluation.d1_psnr.frames) summary["d1_psnr_db"]["floor"] = lowest(evaluation.d1_floor);
+      summary["d2_psnr_db"] = lowest(evaluation.d2_psnr);
+      summary["surface_psnr_db"] = lowest(evaluation.surface_psnr);
+      summary["d1_frames_at_floor"] = at_floor.size();
     }
+    summary["warnings"] = warnings;
     if (gt) summary["correspondence_mean"] = over_json(evaluation.correspondence_mean);
     if (evaluation.colour_y_psnr.frames > 0) {
       auto lowest = [](const OverFrames& o) {
@@ -302,14 +326,15 @@ void run_eval(const EvalArgs& args) {
     return;
   }
   const bool colour = evaluation.colour_y_psnr.frames > 0;
-  std::printf("%6s %11s %11s %11s %11s %11s %11s %9s %9s%s%s\n", "frame", "c2m mean", "c2m std", "c2m |d|",
-              "c2m max", "surf rms", "hausdorff", "D1 dB", "D2 dB", gt ? "   corr mean" : "",
-              colour ? "   Y dB  Cb dB  Cr dB   dE00" : "");
+  std::printf("%6s %11s %11s %11s %11s %11s %11s %9s %9s %9s%s%s\n", "frame", "c2m mean", "c2m std",
+              "c2m |d|", "c2m max", "surf rms", "hausdorff", "P2S dB", "D1 dB", "D2 dB",
+              gt ? "   corr mean" : "", colour ? "   Y dB  Cb dB  Cr dB   dE00" : "");
   for (const FrameEvaluation& f : evaluation.frames) {
     const bool s = f.surface.has_value();
-    std::printf("%6zu %11.5g %11.5g %11.5g %11.5g %11s %11s %9s %9s", f.frame, f.c2m.mean, f.c2m.stddev,
+    std::printf("%6zu %11.5g %11.5g %11.5g %11.5g %11s %11s %9s %9s %9s", f.frame, f.c2m.mean, f.c2m.stddev,
                 f.c2m.mean_abs, f.c2m.max_abs, s ? show(f.surface->rms(), "{:.5g}").c_str() : "-",
                 s ? show(f.surface->hausdorff(), "{:.5g}").c_str() : "-",
+                s ? show(f.surface->psnr(f.peak), "{:.2f}").c_str() : "-",
                 f.d1 ? show(f.d1->psnr, "{:.2f}").c_str() : "-",
                 f.d2 ? show(f.d2->psnr, "{:.2f}").c_str() : "-");
     if (f.correspondence) std::printf(" %11.5g", f.correspondence->mean_abs);
@@ -319,6 +344,15 @@ void run_eval(const EvalArgs& args) {
     }
     std::printf("\n");
   }
+  if (evaluation.d1_psnr.frames)
+    std::printf(
+        "PSNR (peak %s, worse direction): point-to-surface %s dB mean, D1 %.2f dB mean (sampling floor "
+        "%.2f dB at %zu samples per mesh), D2 %s dB mean\n",
+        args.peak > 0 ? fmt::format("{:.6g}", args.peak).c_str() : "REF's diagonal",
+        evaluation.surface_psnr.frames ? show(evaluation.surface_psnr.mean, "{:.2f}").c_str() : "inf",
+        evaluation.d1_psnr.mean, evaluation.d1_floor.mean,
+        evaluation.frames.front().surface ? evaluation.frames.front().surface->ref_samples : args.samples,
+        evaluation.d2_psnr.frames ? show(evaluation.d2_psnr.mean, "{:.2f}").c_str() : "inf");
   if (colour)
     std::printf(
         "colour (BT.709, 8-bit peak, worse direction): Y %.2f dB mean (lowest %.2f, frame %zu), "
@@ -358,7 +392,9 @@ void add_eval(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::Range(0.001, 1000.0));
   cmd->add_option("--clip", args->clip, "An animated glTF's clip (name or index; default: the first)");
-  cmd->add_option("--samples", args->samples, "Surface samples per mesh")
+  cmd->add_option("--samples", args->samples,
+                  "Surface samples per mesh (D1's sampling floor rises 6 dB per 4x; the point-to-surface "
+                  "PSNR and the distances hardly move)")
       ->capture_default_str()
       ->check(CLI::Range(1000, 200000000));
   cmd->add_option("--density", args->density, "Samples per unit area (overrides --samples)")

@@ -531,6 +531,39 @@ TEST(Cli, EncodeInfoDecodeEval) {
   ASSERT_EQ(q.code, 0) << q.err;
   const auto ev = nlohmann::json::parse(q.out);
   EXPECT_GT(ev["summary"]["d1_psnr_db"]["lowest"].get<double>(), 50.0);
+  // encode said how far the decoded frames are from the input: eval's C2M of them, to the
+  // decimals the decoded OBJs keep.
+  const double c2m = ev["summary"]["c2m_mean_abs"]["mean_over_frames"], tol = enc["tolerance"];
+  EXPECT_NEAR(enc["input_distance"]["mean"].get<double>(), c2m, 0.01 * tol);
+  EXPECT_NEAR(enc["input_distance"]["max"].get<double>(), ev["summary"]["c2m_max_abs"]["worst"].get<double>(),
+              0.01 * tol);
+  EXPECT_NE(e.out.find("\"input_distance\""), std::string::npos);
+  // At 2 000 samples D1 is at its sampling floor: eval says so, and the point-to-surface PSNR,
+  // which has none, reads higher.
+  const CliResult q2 =
+      run("eval --json --samples 2000 --ref " + frames + " --test " + (dir / "d").string(), dir);
+  ASSERT_EQ(q2.code, 0) << q2.err;
+  const auto ev2 = nlohmann::json::parse(q2.out);
+  const auto& summary = ev2["summary"];
+  const double d1 = summary["d1_psnr_db"]["mean_over_frames"],
+               floor = summary["d1_psnr_db"]["floor"]["mean_over_frames"];
+  EXPECT_GT(d1, floor - 1.0);
+  EXPECT_EQ(summary["d1_frames_at_floor"], 5);
+  ASSERT_EQ(summary["warnings"].size(), 1u);
+  EXPECT_NE(summary["warnings"][0].get<std::string>().find("sampling floor"), std::string::npos);
+  EXPECT_NE(q2.err.find("warning: D1 PSNR is within 1 dB of its sampling floor"), std::string::npos)
+      << q2.err;
+  EXPECT_GT(summary["surface_psnr_db"]["mean_over_frames"].get<double>(), d1 + 3.0);
+  EXPECT_TRUE(ev2["per_frame"][0]["d1"]["floor_db"].is_number());
+  EXPECT_TRUE(ev2["per_frame"][0]["surface"]["psnr_db"].is_number());
+  // Not at 20 000 (this stream's D1 is lower than the default's): no warning.
+  EXPECT_TRUE(ev["summary"]["warnings"].empty());
+  EXPECT_LT(ev["summary"]["d1_psnr_db"]["mean_over_frames"].get<double>(),
+            ev["summary"]["d1_psnr_db"]["floor"]["mean_over_frames"].get<double>() - 1.0);
+  // The text report names the floor next to D1.
+  const CliResult text = run("eval --samples 20000 --ref " + frames + " --test " + (dir / "d").string(), dir);
+  ASSERT_EQ(text.code, 0) << text.err;
+  EXPECT_NE(text.out.find("sampling floor"), std::string::npos) << text.out;
 
   // --frames decodes only what it asks for.
   const CliResult r = run("decode --frames 3-4 " + tmv + " -o " + (dir / "r").string(), dir);

@@ -5,6 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <numbers>
+
 namespace tempomesh {
 namespace {
 
@@ -71,6 +74,52 @@ TEST(Compare, PlaneOffsetByAKnownDistance) {
   EXPECT_DOUBLE_EQ(d1.psnr, c.d1->psnr);
   EXPECT_NEAR(point_cloud_psnr(ref, test, quick().sampling, 1.0).first.psnr, 10 * std::log10(3.0 / 0.0625),
               1e-6);
+}
+
+TEST(Compare, D1SamplingFloorAndPointToSurfacePsnr) {
+  // One plane, triangulated two ways (the diagonals of the quads flipped): the same surface,
+  // sampled at other points. D1 then measures only the sampling: 10 log10(3 p^2 pi rho), rho
+  // the samples per unit area; the point-to-surface PSNR sees the true distance, zero.
+  Mesh ref = test::grid(40);
+  for (Vec3& p : ref.positions) p *= 10.0;
+  Mesh other = ref;
+  other.faces.clear();
+  const int n = 40;
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {  // the other diagonal of every quad
+      const auto v = [&](int i, int j) { return static_cast<std::uint32_t>(j * (n + 1) + i); };
+      other.faces.push_back({v(x, y), v(x + 1, y), v(x, y + 1)});
+      other.faces.push_back({v(x + 1, y), v(x + 1, y + 1), v(x, y + 1)});
+    }
+  other.uv_faces = other.faces;
+  CompareOptions o;
+  o.sampling.count = 100000;
+  const Comparison c = compare(ref, other, o);
+  ASSERT_TRUE(c.d1 && c.surface);
+  const double p = std::sqrt(200.0), rho = 100000.0 / 100.0;
+  const double floor = 10 * std::log10(3 * p * p * std::numbers::pi * rho);
+  EXPECT_NEAR(c.d1->floor, floor, 0.01);
+  // The measured D1 is the floor, or a little above: the samples are stratified by face (more
+  // even than independent points, whose spacing the floor assumes).
+  EXPECT_GT(c.d1->psnr, floor - 0.1);
+  EXPECT_LT(c.d1->psnr, floor + 1.0);
+  EXPECT_TRUE(std::isinf(c.surface->psnr(c.peak)) || c.surface->psnr(c.peak) > floor + 100);
+  EXPECT_TRUE(std::isnan(c.d2->floor));
+  // 4x the samples: the floor 6 dB higher.
+  o.sampling.count = 400000;
+  EXPECT_NEAR(compare(ref, other, o).d1->floor, floor + 10 * std::log10(4.0), 0.01);
+  // Offset by 0.25: the point-to-surface PSNR is 10 log10(3 p^2 / 0.25^2) at any sample count.
+  o.sampling.count = 20000;
+  const Comparison off = compare(ref, moved(other, Vec3(0, 0, 0.25)), o);
+  EXPECT_NEAR(off.surface->psnr(off.peak), 10 * std::log10(3 * p * p / 0.0625), 1e-6);
+  EXPECT_NEAR(off.surface->psnr(1.0), 10 * std::log10(3.0 / 0.0625), 1e-6);
+  // ... and D1 there is the offset's MSE plus the floor's (the model the floor stands for).
+  const double floor_mse = 1.0 / (std::numbers::pi * 20000.0 / 100.0);
+  EXPECT_GT(off.d1->mse, 0.0625 + 0.5 * floor_mse);
+  EXPECT_LT(off.d1->mse, 0.0625 + 1.05 * floor_mse);
+  // point_cloud_psnr reports the same floor.
+  EXPECT_NEAR(point_cloud_psnr(ref, other, o.sampling).first.floor,
+              d1_sampling_floor(20000, 100.0, 20000, 100.0, p), 0.01);
 }
 
 TEST(Compare, TranslatedCopy) {

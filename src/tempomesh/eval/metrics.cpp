@@ -7,8 +7,10 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 
 namespace tempomesh {
 namespace {
@@ -62,6 +64,21 @@ double SurfaceDistance::rms() const {
   return std::sqrt((a * rms_test_to_ref * rms_test_to_ref + b * rms_ref_to_test * rms_ref_to_test) / (a + b));
 }
 
+double SurfaceDistance::psnr(double peak) const {
+  const double worst = std::max(rms_test_to_ref, rms_ref_to_test);
+  if (!(worst > 0.0)) return std::numeric_limits<double>::infinity();
+  return 10.0 * std::log10(3.0 * peak * peak / (worst * worst));
+}
+
+double d1_sampling_floor(std::size_t ref_samples, double ref_area, std::size_t test_samples, double test_area,
+                         double peak) {
+  // Test samples search the reference cloud (its density sets that direction's floor), and back.
+  const double rho =
+      std::min(static_cast<double>(ref_samples) / ref_area, static_cast<double>(test_samples) / test_area);
+  if (!(rho > 0.0) || !std::isfinite(rho)) return std::numeric_limits<double>::quiet_NaN();
+  return 10.0 * std::log10(3.0 * peak * peak * std::numbers::pi * rho);
+}
+
 DistanceStats correspondence_error(const std::vector<Vec3>& test, const std::vector<Vec3>& truth) {
   if (test.size() != truth.size()) {
     throw MeshError(fmt::format("ground truth has {} vertices, the test mesh {}", truth.size(), test.size()));
@@ -81,7 +98,10 @@ std::pair<Psnr, Psnr> point_cloud_psnr(const Mesh& reference, const Mesh& test,
   double p_tr = 0, l_tr = 0, p_rt = 0, l_rt = 0;
   nearest_errors(test_s, ref_s, &p_tr, &l_tr);
   nearest_errors(ref_s, test_s, &p_rt, &l_rt);
-  return {make_psnr(p_tr, p_rt, peak), make_psnr(l_tr, l_rt, peak)};
+  Psnr d1 = make_psnr(p_tr, p_rt, peak);
+  d1.floor = d1_sampling_floor(ref_s.points.size(), surface_area(reference), test_s.points.size(),
+                               surface_area(test), peak);
+  return {d1, make_psnr(l_tr, l_rt, peak)};
 }
 
 Comparison compare(const Mesh& reference, const Mesh& test, const CompareOptions& options,
@@ -109,6 +129,8 @@ Comparison compare(const Mesh& reference, const Mesh& test, const CompareOptions
     nearest_errors(test_s, ref_s, &p_tr, &l_tr);
     nearest_errors(ref_s, test_s, &p_rt, &l_rt);
     r.d1 = make_psnr(p_tr, p_rt, r.peak);
+    r.d1->floor = d1_sampling_floor(ref_s.points.size(), surface_area(reference), test_s.points.size(),
+                                    surface_area(test), r.peak);
     r.d2 = make_psnr(l_tr, l_rt, r.peak);
   }
   if (ground_truth) r.correspondence = correspondence_error(test.positions, ground_truth->positions);

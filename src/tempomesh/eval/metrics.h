@@ -8,6 +8,7 @@
 #include "tempomesh/spatial/distance.h"
 #include "tempomesh/spatial/sampling.h"
 
+#include <limits>
 #include <optional>
 #include <utility>
 #include <vector>
@@ -23,6 +24,10 @@ struct SurfaceDistance {
   [[nodiscard]] double mean() const { return 0.5 * (mean_test_to_ref + mean_ref_to_test); }
   [[nodiscard]] double rms() const;
   [[nodiscard]] double hausdorff() const { return std::max(max_test_to_ref, max_ref_to_test); }
+  /// Point-to-surface PSNR, dB: 10 log10(3 peak^2 / rms^2) of the worse
+  /// direction, each sample's distance to the other *surface* (not to its
+  /// nearest sample), so it has no sampling floor; +inf when both rms are 0.
+  [[nodiscard]] double psnr(double peak) const;
 };
 
 /// MPEG-style point-cloud PSNR over surface samples (pc_error's D1 and D2).
@@ -31,7 +36,23 @@ struct Psnr {
   double mse_ref_to_test = 0.0;
   double mse = 0.0;   ///< The worse (larger) direction.
   double psnr = 0.0;  ///< 10 log10(3 peak^2 / mse), dB; +inf when mse is 0.
+  /// The sampling floor, dB (D1 only; NaN for D2): the PSNR two independent
+  /// samplings of one surface get, 10 log10(3 peak^2 pi rho) with rho the
+  /// searched cloud's samples per unit area (a uniform sample's squared
+  /// distance to the nearest of another uniform sampling of the surface
+  /// averages 1 / (pi rho)), of the direction whose floor is lower. The
+  /// samples are stratified by face, so a real floor lies up to about 0.6 dB
+  /// above the estimate (0.14 dB on a Liam frame at 1M samples). A figure
+  /// near it measures the sampling, not the meshes: use more samples, or the
+  /// point-to-surface PSNR (SurfaceDistance::psnr). D2 (point to plane) has a
+  /// far higher floor, set by the surface's curvature; it is not estimated.
+  double floor = std::numeric_limits<double>::quiet_NaN();
 };
+
+/// The D1 sampling floor (Psnr::floor), dB, of clouds of `ref_samples` over
+/// `ref_area` and `test_samples` over `test_area` (squared mesh units).
+double d1_sampling_floor(std::size_t ref_samples, double ref_area, std::size_t test_samples, double test_area,
+                         double peak);
 
 /// Options for `compare`.
 struct CompareOptions {

@@ -93,6 +93,22 @@ SequenceEvaluation evaluate_sequence(const Sequence& reference, const Sequence& 
       over_frames(r.frames, [](F f) -> Opt { return f.surface ? Opt(f.surface->hausdorff()) : Opt(); });
   r.d1_psnr = over_frames(
       r.frames, [](F f) -> Opt { return f.d1 && std::isfinite(f.d1->psnr) ? Opt(f.d1->psnr) : Opt(); }, true);
+  r.d1_floor = over_frames(
+      r.frames,
+      [](F f) -> Opt {
+        return f.d1 && std::isfinite(f.d1->psnr) && std::isfinite(f.d1->floor) ? Opt(f.d1->floor) : Opt();
+      },
+      true);
+  r.d2_psnr = over_frames(
+      r.frames, [](F f) -> Opt { return f.d2 && std::isfinite(f.d2->psnr) ? Opt(f.d2->psnr) : Opt(); }, true);
+  r.surface_psnr = over_frames(
+      r.frames,
+      [](F f) -> Opt {
+        if (!f.surface) return Opt();
+        const double p = f.surface->psnr(f.peak);
+        return std::isfinite(p) ? Opt(p) : Opt();
+      },
+      true);
   r.correspondence_mean = over_frames(
       r.frames, [](F f) -> Opt { return f.correspondence ? Opt(f.correspondence->mean_abs) : Opt(); });
   auto colour = [&](int k) {

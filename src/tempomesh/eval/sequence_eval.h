@@ -45,7 +45,10 @@ struct SequenceEvaluation {
   OverFrames c2m_mean_abs, c2m_std, c2m_max_abs;  ///< Of the per-frame C2M statistics.
   OverFrames surface_rms, hausdorff;              ///< With `CompareOptions::surface`.
   OverFrames d1_psnr;                             ///< Frames with a finite D1 PSNR; worst = lowest.
-  OverFrames correspondence_mean;                 ///< With ground truth.
+  OverFrames d1_floor;             ///< D1's sampling floor (Psnr::floor) of those frames; worst = lowest.
+  OverFrames d2_psnr;              ///< Frames with a finite D2 PSNR; worst = lowest.
+  OverFrames surface_psnr;         ///< Point-to-surface PSNR (SurfaceDistance::psnr), finite; worst = lowest.
+  OverFrames correspondence_mean;  ///< With ground truth.
   OverFrames colour_y_psnr, colour_cb_psnr, colour_cr_psnr;  ///< Frames with colour; worst = lowest.
   OverFrames colour_delta_e;                                 ///< Mean CIEDE2000; worst = largest.
   double seconds = 0.0;

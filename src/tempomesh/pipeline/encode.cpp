@@ -30,6 +30,8 @@ EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::pa
   std::unique_ptr<GroupWriter> writer;
   std::vector<FrameReport> pending;  // reported once their group is written
   double code_seconds = 0.0;
+  std::size_t distance_frames = 0, vertices = 0;  // of the input distances
+  double squares = 0.0;
   auto emit = [&](const std::vector<WrittenFrame>& coded) {
     for (const WrittenFrame& c : coded) {
       auto it = std::find_if(pending.begin(), pending.end(),
@@ -41,6 +43,7 @@ EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::pa
       f.residual_faces = c.residual_faces;
       f.bytes = c.bytes;
       f.predictor = c.predictor;
+      f.input_distance = writer->input_distances().at(c.frame);
       f.seconds += code_seconds / static_cast<double>(coded.size());
       if (report.texture) {
         const WrittenTexture& w = writer->textures().at(c.frame);
@@ -61,6 +64,16 @@ EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::pa
       report.remeshed_bytes += f.remeshed_bytes;
       report.residual_vertices += f.residual_vertices;
       report.residual_faces += f.residual_faces;
+      if (f.input_distance.count > 0) {
+        distance_frames += 1;
+        report.input_distance_mean += f.input_distance.mean_abs;
+        squares += f.input_distance.rms * f.input_distance.rms * static_cast<double>(f.input_distance.count);
+        vertices += f.input_distance.count;
+        if (f.input_distance.max_abs > report.input_distance_max) {
+          report.input_distance_max = f.input_distance.max_abs;
+          report.input_distance_max_frame = f.frame;
+        }
+      }
       report.frames.push_back(f);
       if (on_frame) on_frame(report.frames.back());
     }
@@ -156,6 +169,10 @@ EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::pa
   code_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
   emit(coded);
   report.stream_bytes = writer->stream().bytes_written();
+  if (distance_frames > 0) {
+    report.input_distance_mean /= static_cast<double>(distance_frames);
+    report.input_distance_rms = std::sqrt(squares / static_cast<double>(vertices));
+  }
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;
 }

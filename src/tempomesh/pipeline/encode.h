@@ -5,6 +5,7 @@
 
 #include "tempomesh/io/sequence.h"
 #include "tempomesh/pipeline/group_writer.h"
+#include "tempomesh/spatial/distance.h"
 #include "tempomesh/track/track.h"
 
 #include <cstdint>
@@ -73,7 +74,10 @@ struct FrameReport {
   std::uint64_t bytes = 0;  ///< Bytes of the frame in the stream.
   int predictor = 0;
   double track_error = 0.0;  ///< Mean distance of the tracked vertices to the input frame.
-  double seconds = 0.0;      ///< Tracking and coding.
+  /// The decoded frame's vertices to the input frame's surface (unsigned: mean,
+  /// RMS, max): tracking, smoothing and coding together (GroupWriter::input_distances).
+  DistanceStats input_distance;
+  double seconds = 0.0;  ///< Tracking and coding.
   // Texture track (0 without one).
   std::uint64_t texture_bytes = 0;  ///< The frame's video packet.
   int texture_quantizer = 0;
@@ -93,6 +97,11 @@ struct EncodeReport {
   double seconds = 0.0;
   std::string units;
   double fps = 0.0;  ///< Of the stream.
+  /// The decoded frames against the input frames (FrameReport::input_distance):
+  /// the mean over frames of each frame's mean and the RMS over every decoded
+  /// vertex of the sequence; the largest distance and its frame.
+  double input_distance_mean = 0.0, input_distance_rms = 0.0, input_distance_max = 0.0;
+  std::size_t input_distance_max_frame = 0;
   // Texture track.
   bool texture = false;
   VideoCodec texture_codec = VideoCodec::av1;

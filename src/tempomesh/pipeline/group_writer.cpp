@@ -90,9 +90,14 @@ std::vector<WrittenFrame> GroupWriter::push(const TrackedFrame& t, std::shared_p
   std::vector<WrittenFrame> out;
   if (texture_ && (!captured || !texture || texture->empty()))
     throw Error("group writer: the texture track needs each frame's captured mesh and texture");
+  // The input frame's tree: the tracker's, or (for the remeshed frame, which has none) built here.
+  std::shared_ptr<const TriangleBvh> tree = t.frame_bvh;
+  if (!tree && t.input && !t.input->faces.empty())
+    tree = std::make_shared<const TriangleBvh>(*t.input, false);
   if (t.key) {
     out = flush();
     const WrittenFrame k = writer_.add_key(t.mesh);
+    measure(k.frame, tree.get());
     key_ = t.mesh.positions;
     if (texture_) {
       // The UV layout a decoder sees: the decoded key's UVs.
@@ -107,12 +112,13 @@ std::vector<WrittenFrame> GroupWriter::push(const TrackedFrame& t, std::shared_p
     if (key_.empty()) throw Error("group writer: a frame before the first key frame");
     normals_.push_back(vertex_normals(t.mesh));
     positions_.push_back(t.mesh.positions);
+    input_trees_.push_back(tree);
   }
   if (texture_) {
     if (t.remeshed) atlas_slot_ = captured_.size();
     captured_.push_back(std::move(captured));
     captured_textures_.push_back(std::move(texture));
-    captured_trees_.push_back(t.frame_bvh);  // the tracker's, on the same frame (or null)
+    captured_trees_.push_back(tree);  // on the same frame
   }
   return out;
 }
@@ -122,8 +128,9 @@ std::vector<WrittenFrame> GroupWriter::flush() {
   if (key_written_) out.push_back(*key_written_);
   if (positions_.empty() && !key_written_) return out;
   if (smooth_) smooth_along_surface(key_, positions_, normals_, normal_limit_);
-  for (const std::vector<Vec3>& p : positions_) {
-    out.push_back(writer_.add_frame(p));
+  for (std::size_t k = 0; k < positions_.size(); ++k) {
+    out.push_back(writer_.add_frame(positions_[k]));
+    measure(out.back().frame, input_trees_[k].get());
     // The decoded positions: the texture fits what the decoder shows.
     if (texture_) decoded_.push_back(writer_.decoded_mesh().positions);
   }
@@ -163,7 +170,13 @@ std::vector<WrittenFrame> GroupWriter::flush() {
   }
   positions_.clear();
   normals_.clear();
+  input_trees_.clear();
   return out;
+}
+
+void GroupWriter::measure(std::size_t frame, const TriangleBvh* tree) {
+  if (input_distances_.size() <= frame) input_distances_.resize(frame + 1);
+  if (tree) input_distances_[frame] = cloud_to_mesh(writer_.decoded_positions(), *tree).stats;
 }
 std::vector<WrittenFrame> GroupWriter::finish() {
   std::vector<WrittenFrame> out = flush();

@@ -6,6 +6,8 @@
 #include "tempomesh/codec/stream.h"
 #include "tempomesh/core/image.h"
 #include "tempomesh/core/mesh.h"
+#include "tempomesh/spatial/bvh.h"
+#include "tempomesh/spatial/distance.h"
 #include "tempomesh/texture/bake.h"
 #include "tempomesh/track/track.h"
 #include "tempomesh/video/video.h"
@@ -75,6 +77,12 @@ class GroupWriter {
                                  std::shared_ptr<const Image> texture);
   /// With a texture track: what it did with each frame written so far, by frame number.
   [[nodiscard]] const std::vector<WrittenTexture>& textures() const { return textures_; }
+  /// How far each frame written so far is, as decoded, from its input frame: the
+  /// unsigned distances of its decoded vertices to the input's surface (mean,
+  /// RMS, max; as `cloud_to_mesh`), by frame number. What a user compares:
+  /// the tracking's error and the coding's together. Frames pushed without
+  /// their input (`TrackedFrame::input` null) have count 0.
+  [[nodiscard]] const std::vector<DistanceStats>& input_distances() const { return input_distances_; }
   /// Writes the last group, the index and the header; returns the frames written.
   std::vector<WrittenFrame> finish();
   [[nodiscard]] StreamWriter& stream() { return writer_; }
@@ -101,6 +109,10 @@ class GroupWriter {
   std::vector<std::shared_ptr<const Image>> captured_textures_;
   std::vector<std::shared_ptr<const TriangleBvh>> captured_trees_;
   std::vector<WrittenTexture> textures_;
+  // The input frames' trees, per inter frame of the group, and the distances measured with them.
+  std::vector<std::shared_ptr<const TriangleBvh>> input_trees_;
+  std::vector<DistanceStats> input_distances_;
+  void measure(std::size_t frame, const TriangleBvh* tree);
 };
 
 }  // namespace tempomesh
