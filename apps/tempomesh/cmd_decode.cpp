@@ -5,6 +5,7 @@
 #include "tempomesh/codec/stream.h"
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/files.h"
+#include "tempomesh/core/log.h"
 #include "tempomesh/core/progress.h"
 #include "tempomesh/io/frame_files.h"
 #include "tempomesh/io/image.h"
@@ -149,6 +150,7 @@ void run_decode_package(DecodeArgs& args, FrameFormat format) {
     for (const FileContent& f : format_mesh(folder / frame_file_name(frame, format), mesh,
                                             decoded_write_options(package.stream_tolerance(), mesh)))
       outputs.write(f.path, f.bytes);
+    note(fmt::format("decode: frame {} -> {}", frame, (folder / frame_file_name(frame, format)).string()));
     bar.update(++n);
   };
   std::size_t skipped = 0;
@@ -163,7 +165,7 @@ void run_decode_package(DecodeArgs& args, FrameFormat format) {
       try {
         package.decode(args.rendition, std::max(first, g.first_frame), std::min(last, end), textures, sink);
       } catch (const DecodeError& e) {
-        std::fprintf(stderr, "tempomesh: warning: skipped: %s\n", e.what());
+        warn(fmt::format("skipped: {}", e.what()));
         ++skipped;
       }
     }
@@ -297,12 +299,13 @@ void run_decode(DecodeArgs& args) {
           outputs.write(f.path, f.bytes);
         t_last = std::chrono::steady_clock::now();
         write_seconds += std::chrono::duration<double>(t_last - t0).count() - frame_texture_seconds;
+        note(fmt::format("decode: frame {} -> {}", frame, path.string()));
         bar.update(++done);
       },
       o,
       [&](const SegmentInfo& s, const DecodeError& e) {
         damaged.push_back({{"first_frame", s.first_frame}, {"frames", s.frames}, {"error", e.what()}});
-        std::fprintf(stderr, "tempomesh: warning: skipped: %s\n", e.what());
+        warn(fmt::format("skipped: {}", e.what()));
       });
   bar.finish();
   const std::size_t n = done;
@@ -314,7 +317,7 @@ void run_decode(DecodeArgs& args) {
     throw Error(
         fmt::format("{}: the frames --every {} keeps are all in damaged segments", args.input, args.every));
   outputs.commit();
-  for (const std::string& w : warnings) std::fprintf(stderr, "tempomesh: warning: %s\n", w.c_str());
+  for (const std::string& w : warnings) warn(w);
   if (args.json) {
     const nlohmann::json j = {{"input", args.input},
                               {"output", args.output},
@@ -330,13 +333,13 @@ void run_decode(DecodeArgs& args) {
     print_json(j);
     return;
   }
-  std::printf(
-      "%s",
-      fmt::format("{} -> {}: {} of {} frames ({:.2f} ms per frame decoding, {:.2f} ms writing){}\n",
-                  args.input, args.output, n, total, n ? 1e3 * decode_seconds / static_cast<double>(n) : 0.0,
-                  n ? 1e3 * write_seconds / static_cast<double>(n) : 0.0,
-                  damaged.empty() ? "" : fmt::format("; {} damaged segments skipped", damaged.size()))
-          .c_str());
+  std::printf("%s",
+              fmt::format("{} -> {}: {} of {} frames ({:.2f} ms per frame decoding, {:.2f} ms writing){}\n",
+                          args.input, args.output, n, total,
+                          decoded_frames ? 1e3 * decode_seconds / static_cast<double>(decoded_frames) : 0.0,
+                          n ? 1e3 * write_seconds / static_cast<double>(n) : 0.0,
+                          damaged.empty() ? "" : fmt::format("; {} damaged segments skipped", damaged.size()))
+                  .c_str());
 }
 
 }  // namespace

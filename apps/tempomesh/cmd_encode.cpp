@@ -4,6 +4,7 @@
 
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/files.h"
+#include "tempomesh/core/log.h"
 #include "tempomesh/core/progress.h"
 #include "tempomesh/pipeline/encode.h"
 #include "tempomesh/video/video.h"
@@ -46,8 +47,19 @@ void run_encode(EncodeArgs& args) {
   ProgressBar bar("encode", seq.size());
   // The stream is written beside `out` and moved onto it only when complete
   // (StreamWriter): a failed or interrupted encode leaves `out` as it was.
-  const EncodeReport report =
-      encode_sequence(seq, out, args.options, [&](const FrameReport& f) { bar.update(f.frame + 1); });
+  // The bar counts frames tracked (each frame as it is read and deformed; a group's frames are
+  // written together at its end). -v notes each frame as it is written.
+  const EncodeReport report = encode_sequence(
+      seq, out, args.options,
+      [&](const FrameReport& f) {
+        note(fmt::format(
+            "encode: frame {} ({}): {}{} bytes, {} of {} vertices corrected, decoded vs input "
+            "mean {:.4g} max {:.4g}{}",
+            f.frame, f.input, f.key ? fmt::format("key ({}), ", key_rule_name(f.rule)) : "", f.bytes,
+            f.residual_vertices, f.remeshed_vertices, f.input_distance.mean_abs, f.input_distance.max_abs,
+            f.texture_bytes ? fmt::format(", texture {} bytes", f.texture_bytes) : ""));
+      },
+      [&](std::size_t n) { bar.update(n); });
   bar.finish();
   const double frame_count = static_cast<double>(report.frames.size());
   const std::uint64_t stream = report.stream_bytes;
@@ -79,10 +91,11 @@ void run_encode(EncodeArgs& args) {
             ratio(8.0 * static_cast<double>(f.bytes), static_cast<double>(f.raw_faces))},
            {"predictor", f.predictor},
            {"track_error", f.track_error},
-           {"input_distance",
-            {{"mean", f.input_distance.mean_abs},
-             {"rms", f.input_distance.rms},
-             {"max", f.input_distance.max_abs}}},
+           {"input_distance", f.input_distance.count == 0
+                                  ? nlohmann::json(nullptr)
+                                  : nlohmann::json{{"mean", f.input_distance.mean_abs},
+                                                   {"rms", f.input_distance.rms},
+                                                   {"max", f.input_distance.max_abs}}},
            {"seconds", f.seconds}});
     if (report.texture)
       for (std::size_t k = 0; k < report.frames.size(); ++k) {
@@ -112,8 +125,9 @@ void run_encode(EncodeArgs& args) {
          {{"mean", report.input_distance_mean},
           {"rms", report.input_distance_rms},
           {"max", report.input_distance_max},
-          {"max_frame", report.input_distance_max_frame}}},
-        {"units", report.units},
+          {"max_frame", report.input_distance_max_frame},
+          {"max_input_frame", seq.source_frame(report.input_distance_max_frame)}}},
+        {"units", report.units.empty() ? "unknown" : report.units},
         {"totals",
          {{"raw",
            {{"file_bytes", report.raw_file_bytes},
@@ -163,7 +177,7 @@ void run_encode(EncodeArgs& args) {
                   "  stream {} bytes ({:.1f} KB per frame, {:.3f} bits per input face); "
                   "{:.2f} % of the input files, {:.2f} % uncompressed\n"
                   "  decoded vs input frames (vertices to the input surface): mean {:.4g}, RMS {:.4g}, "
-                  "max {:.4g}{} (frame {})\n  {:.1f} s\n",
+                  "max {:.4g}{} (input frame {})\n  {:.1f} s\n",
                   input_name(args.input.names), args.output, report.frames.size(), report.key_frames,
                   report.tolerance, report.units.empty() ? "" : " " + report.units, stream,
                   ratio(static_cast<double>(stream), frame_count) / 1000.0,
@@ -171,8 +185,8 @@ void run_encode(EncodeArgs& args) {
                   100.0 * ratio(static_cast<double>(stream), static_cast<double>(report.raw_file_bytes)),
                   100.0 * ratio(static_cast<double>(stream), static_cast<double>(report.raw_bytes)),
                   report.input_distance_mean, report.input_distance_rms, report.input_distance_max,
-                  report.units.empty() ? "" : " " + report.units, report.input_distance_max_frame,
-                  report.seconds)
+                  report.units.empty() ? "" : " " + report.units,
+                  seq.source_frame(report.input_distance_max_frame), report.seconds)
           .c_str());
   if (report.texture) {
     const double duration = report.fps > 0 ? frame_count / report.fps : 0.0;

@@ -4,6 +4,7 @@
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/files.h"
 #include "tempomesh/core/geometry.h"
+#include "tempomesh/core/log.h"
 #include "tempomesh/core/progress.h"
 #include "tempomesh/eval/colour.h"
 #include "tempomesh/eval/error_map.h"
@@ -223,6 +224,11 @@ void run_eval(const EvalArgs& args) {
         s_std.values.push_back(f.c2m.stddev);
         s_rms.values.push_back(f.surface ? f.surface->rms() : std::numeric_limits<double>::quiet_NaN());
         if (f.correspondence) s_corr.values.push_back(f.correspondence->mean_abs);
+        note(fmt::format("eval: frame {} ({} vs {}): C2M mean |d| {:.4g}, max {:.4g}{}", f.frame, f.reference,
+                         f.test, f.c2m.mean_abs, f.c2m.max_abs,
+                         f.d1 ? fmt::format(", point-to-surface {:.2f} dB, D1 {:.2f} dB (floor {:.2f})",
+                                            f.surface->psnr(f.peak), f.d1->psnr, f.d1->floor)
+                              : ""));
         bar.update(f.frame + 1);
       });
   bar.finish();
@@ -266,19 +272,20 @@ void run_eval(const EvalArgs& args) {
   // A D1 within 1 dB of its sampling floor measures the sampling more than the meshes.
   std::vector<std::size_t> at_floor;
   for (const FrameEvaluation& f : evaluation.frames)
-    if (f.d1 && std::isfinite(f.d1->psnr) && f.d1->psnr > f.d1->floor - 1.0) at_floor.push_back(f.frame);
+    if (f.d1 && std::isfinite(f.d1->psnr) && std::abs(f.d1->psnr - f.d1->floor) < 1.0)
+      at_floor.push_back(f.frame);
   std::vector<std::string> warnings;
   if (!at_floor.empty()) {
     const FrameEvaluation& f = evaluation.frames[at_floor.front()];
     warnings.push_back(fmt::format(
-        "D1 PSNR is within 1 dB of its sampling floor in {} of {} frames (frame {}: {:.2f} dB, floor {:.2f} "
-        "dB "
-        "at {} samples): it measures the sampling, not the meshes; use more --samples (4x: floor +6 dB) or "
-        "read the point-to-surface PSNR",
-        at_floor.size(), evaluation.frames.size(), f.frame, f.d1->psnr, f.d1->floor,
-        f.surface ? f.surface->ref_samples : args.samples));
+        "D1 PSNR is within 1 dB of its sampling floor in {} of {} frames (frame {}, REF's {}: {:.2f} dB, "
+        "floor "
+        "{:.2f} dB at {} samples): it measures the sampling, not the meshes; use more --samples (4x: floor "
+        "+6 dB) or read the point-to-surface PSNR",
+        at_floor.size(), evaluation.frames.size(), f.frame, ref.source_frame(f.frame), f.d1->psnr,
+        f.d1->floor, f.surface ? f.surface->ref_samples : args.samples));
   }
-  for (const std::string& w : warnings) std::fprintf(stderr, "tempomesh: warning: %s\n", w.c_str());
+  for (const std::string& w : warnings) warn(w);
 
   if (args.json) {
     json summary = {{"frames", ref.size()},
@@ -331,12 +338,12 @@ void run_eval(const EvalArgs& args) {
               gt ? "   corr mean" : "", colour ? "   Y dB  Cb dB  Cr dB   dE00" : "");
   for (const FrameEvaluation& f : evaluation.frames) {
     const bool s = f.surface.has_value();
-    std::printf("%6zu %11.5g %11.5g %11.5g %11.5g %11s %11s %9s %9s %9s", f.frame, f.c2m.mean, f.c2m.stddev,
-                f.c2m.mean_abs, f.c2m.max_abs, s ? show(f.surface->rms(), "{:.5g}").c_str() : "-",
-                s ? show(f.surface->hausdorff(), "{:.5g}").c_str() : "-",
-                s ? show(f.surface->psnr(f.peak), "{:.2f}").c_str() : "-",
-                f.d1 ? show(f.d1->psnr, "{:.2f}").c_str() : "-",
-                f.d2 ? show(f.d2->psnr, "{:.2f}").c_str() : "-");
+    std::printf(
+        "%6zu %11.5g %11.5g %11.5g %11.5g %11s %11s %9s %9s %9s", ref.source_frame(f.frame), f.c2m.mean,
+        f.c2m.stddev, f.c2m.mean_abs, f.c2m.max_abs, s ? show(f.surface->rms(), "{:.5g}").c_str() : "-",
+        s ? show(f.surface->hausdorff(), "{:.5g}").c_str() : "-",
+        s ? show(f.surface->psnr(f.peak), "{:.2f}").c_str() : "-",
+        f.d1 ? show(f.d1->psnr, "{:.2f}").c_str() : "-", f.d2 ? show(f.d2->psnr, "{:.2f}").c_str() : "-");
     if (f.correspondence) std::printf(" %11.5g", f.correspondence->mean_abs);
     if (f.colour) {
       const Vec3 p = f.colour->psnr();
@@ -357,8 +364,9 @@ void run_eval(const EvalArgs& args) {
     std::printf(
         "colour (BT.709, 8-bit peak, worse direction): Y %.2f dB mean (lowest %.2f, frame %zu), "
         "Cb %.2f, Cr %.2f, CIEDE2000 %.2f\n",
-        evaluation.colour_y_psnr.mean, evaluation.colour_y_psnr.worst, evaluation.colour_y_psnr.worst_frame,
-        evaluation.colour_cb_psnr.mean, evaluation.colour_cr_psnr.mean, evaluation.colour_delta_e.mean);
+        evaluation.colour_y_psnr.mean, evaluation.colour_y_psnr.worst,
+        ref.source_frame(evaluation.colour_y_psnr.worst_frame), evaluation.colour_cb_psnr.mean,
+        evaluation.colour_cr_psnr.mean, evaluation.colour_delta_e.mean);
   std::printf("units: %s; reference bbox diagonal %.6g; distances signed + outside the reference; %.1f s\n",
               unit_label.c_str(), evaluation.ref_diagonal_frame0, seconds);
 }
@@ -407,7 +415,9 @@ void add_eval(CLI::App& app) {
       "--picture", args->picture,
       "Also write FILE.png: frame --picture-frame of REF (left) and TEST (right), textured, from one "
       "camera (orthographic, framed by REF's box)");
-  cmd->add_option("--picture-frame", args->picture_frame, "Frame of the picture")->capture_default_str();
+  cmd->add_option("--picture-frame", args->picture_frame,
+                  "Frame of the picture, counted among the frames compared (0: the first pair)")
+      ->capture_default_str();
   cmd->add_option("--picture-view", args->picture_view,
                   "Camera of the picture: front (looking along -Z), back, left, right")
       ->capture_default_str();

@@ -4,6 +4,7 @@
 #include "tempomesh/codec/stream.h"
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/geometry.h"
+#include "tempomesh/core/log.h"
 #include "tempomesh/core/progress.h"
 #include "tempomesh/core/topology.h"
 #include "tempomesh/io/sequence.h"
@@ -37,7 +38,7 @@ json mesh_json(const MeshSummary& m) {
       {"texture", m.texture},
       {"bbox",
        {{"min", vec_json(m.bbox.min)}, {"max", vec_json(m.bbox.max)}, {"diagonal", m.bbox.diagonal()}}},
-      {"units_guess", m.units_guess},
+      {"units", m.units_guess},
       {"area", m.area},
       {"edges", {{"count", e.count}, {"min", e.min}, {"mean", e.mean}, {"max", e.max}, {"stddev", e.stddev}}},
       {"components", t.components},
@@ -73,12 +74,14 @@ void print_mesh(const json& j) {
                                b["min"][2].get<double>()));
   line("bbox max", fmt::format("{:.6g} {:.6g} {:.6g}", b["max"][0].get<double>(), b["max"][1].get<double>(),
                                b["max"][2].get<double>()));
-  line("bbox diagonal", fmt::format("{:.6g} (units look like {})", b["diagonal"].get<double>(),
-                                    j["units_guess"].get<std::string>()));
-  line("area", fmt::format("{:.6g}", j["area"].get<double>()));
+  const std::string units = j["units"].get<std::string>(), u = unit_suffix(units);
+  line("bbox diagonal", fmt::format("{:.6g}{} (units guessed from the size{})", b["diagonal"].get<double>(),
+                                    u, u.empty() ? ": unknown" : ""));
+  line("area", fmt::format("{:.6g}{}", j["area"].get<double>(), u.empty() ? "" : u + "^2"));
   const auto& e = j["edges"];
-  line("edges", fmt::format("{} (length min {:.4g}, mean {:.4g}, max {:.4g})", e["count"].get<std::size_t>(),
-                            e["min"].get<double>(), e["mean"].get<double>(), e["max"].get<double>()));
+  line("edges",
+       fmt::format("{} (length min {:.4g}, mean {:.4g}, max {:.4g}{})", e["count"].get<std::size_t>(),
+                   e["min"].get<double>(), e["mean"].get<double>(), e["max"].get<double>(), u));
   line("components", fmt::format("{}", j["components"].get<std::size_t>()));
   line("boundary edges", fmt::format("{}", j["boundary_edges"].get<std::size_t>()));
   line("non-manifold edges", fmt::format("{}", j["non_manifold_edges"].get<std::size_t>()));
@@ -249,9 +252,12 @@ void run_info(const InfoArgs& args) {
   json frames = json::array();
   const SequenceSummary ranges = summarize_sequence(seq, [&](std::size_t i, const MeshSummary& m) {
     json j = mesh_json(m);
-    j["frame"] = seq.source_frame(i);
+    j["frame"] = i;
+    j["input_frame"] = seq.source_frame(i);
     j["file"] = seq.frame_name(i);
     frames.push_back(std::move(j));
+    note(fmt::format("info: frame {} ({}): {} vertices, {} faces", seq.source_frame(i), seq.frame_name(i),
+                     m.topology.vertices, m.topology.faces));
     bar.update(i + 1);
   });
   bar.finish();
@@ -268,7 +274,7 @@ void run_info(const InfoArgs& args) {
         {"distinct_counts", ranges.distinct_face_counts},
         {"changes", ranges.face_count_changes}}},
       {"bbox", {{"min", vec_json(ranges.bbox.min)}, {"max", vec_json(ranges.bbox.max)}, {"diagonal", diag}}},
-      {"units_guess", ranges.units_guess},
+      {"units", ranges.units_guess},
       {"all_uv", ranges.all_uv},
       {"all_closed", ranges.all_closed},
       {"all_manifold", ranges.all_manifold},
@@ -304,7 +310,7 @@ void run_info(const InfoArgs& args) {
     std::printf("\n  %6s %8s %8s %8s %5s %8s %6s  %s\n", "frame", "verts", "faces", "uvs", "comp", "boundary",
                 "nm-e", "file");
     for (const auto& j : frames) {
-      std::printf("  %6zu %8zu %8zu %8zu %5zu %8zu %6zu  %s\n", j["frame"].get<std::size_t>(),
+      std::printf("  %6zu %8zu %8zu %8zu %5zu %8zu %6zu  %s\n", j["input_frame"].get<std::size_t>(),
                   j["vertices"].get<std::size_t>(), j["faces"].get<std::size_t>(),
                   j["uvs"].get<std::size_t>(), j["components"].get<std::size_t>(),
                   j["boundary_edges"].get<std::size_t>(), j["non_manifold_edges"].get<std::size_t>(),

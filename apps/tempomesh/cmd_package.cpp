@@ -3,6 +3,7 @@
 #include "commands.h"
 
 #include "tempomesh/core/error.h"
+#include "tempomesh/core/log.h"
 #include "tempomesh/core/progress.h"
 #include "tempomesh/pipeline/package.h"
 #include "tempomesh/video/video.h"
@@ -48,8 +49,10 @@ void run_package(PackageArgs& args) {
   }
   check_outputs(planned, {{&seq}, {}}, args.overwrite);
   ProgressBar bar("package", seq.size());
-  const PackageReport report =
-      package_sequence(seq, dir, args.options, [&](std::size_t i) { bar.update(i + 1); });
+  const PackageReport report = package_sequence(seq, dir, args.options, [&](std::size_t i) {
+    note(fmt::format("package: frame {} ({}) tracked", i, seq.frame_name(i)));
+    bar.update(i + 1);
+  });
   bar.finish();
   const double duration = report.fps > 0 ? static_cast<double>(report.frames) / report.fps : 0.0;
   auto kbps = [&](std::uint64_t bytes) {

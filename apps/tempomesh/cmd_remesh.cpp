@@ -4,6 +4,7 @@
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/files.h"
 #include "tempomesh/core/geometry.h"
+#include "tempomesh/core/log.h"
 #include "tempomesh/eval/metrics.h"
 #include "tempomesh/io/io.h"
 #include "tempomesh/remesh/remesh.h"
@@ -73,12 +74,21 @@ void run_remesh(RemeshArgs& args) {
   } catch (const MeshError& e) {
     throw Error(fmt::format("{}: {}", args.input, e.what()));
   }
-  write_mesh(args.output, result.mesh);
   const RemeshReport& report = result.report;
+  note(
+      fmt::format("remesh: {} -> {} vertices in {:.3f} s (setup {:.3f}, split {:.3f}, collapse {:.3f}, flip "
+                  "{:.3f}, relax and project {:.3f}, angle pass {:.3f}, UVs {:.3f})",
+                  report.vertices_in, report.vertices_out, report.seconds, report.phases.setup,
+                  report.phases.split, report.phases.collapse, report.phases.flip, report.phases.relax,
+                  report.phases.angle, report.phases.uv));
+  write_mesh(args.output, result.mesh);
+  note(fmt::format("remesh: wrote {}", args.output));
   std::optional<Distance> distance;
   if (args.distance) distance = measure_distance(in, result.mesh, args.samples);
+  const std::string units = guess_units(bounding_box(in).diagonal()), u = unit_suffix(units);
   nlohmann::json j = {{"input", args.input},
                       {"output", args.output},
+                      {"units", units},
                       {"vertices_in", report.vertices_in},
                       {"faces_in", report.faces_in},
                       {"vertices_out", report.vertices_out},
@@ -121,22 +131,23 @@ void run_remesh(RemeshArgs& args) {
   }
   std::printf(
       "%s",
-      fmt::format("{} -> {}: {} -> {} vertices, {} -> {} faces (target edge {:.4g}) in {:.2f} s\n"
+      fmt::format("{} -> {}: {} -> {} vertices, {} -> {} faces (target edge {:.4g}{}) in {:.2f} s\n"
                   "  angles {:.1f}..{:.1f} deg, {:.1f} % of triangles with min angle >= {:.0f} deg, edge "
                   "spread {:.3f}\n",
                   args.input, args.output, report.vertices_in, report.vertices_out, report.faces_in,
-                  report.faces_out, report.target_edge, report.seconds, report.min_angle, report.max_angle,
+                  report.faces_out, report.target_edge, u, report.seconds, report.min_angle, report.max_angle,
                   100 * report.fraction_min_angle_ok, args.options.min_angle,
                   report.edge_mean > 0 ? report.edge_stddev / report.edge_mean : 0.0)
           .c_str());
   if (distance)
     std::printf(
-        "%s", fmt::format("  distance to input ({}): mean {:.4g}, Hausdorff {:.4g} ({:.4f} % of the "
-                          "diagonal)\n",
-                          args.samples ? fmt::format("{} surface samples per side", args.samples)
-                                       : std::string("vertices to surfaces, both ways"),
-                          distance->mean, distance->hausdorff, 100 * distance->hausdorff / distance->diagonal)
-                  .c_str());
+        "%s",
+        fmt::format("  distance to input ({}): mean {:.4g}{}, Hausdorff {:.4g}{} ({:.4f} % of the "
+                    "diagonal)\n",
+                    args.samples ? fmt::format("{} surface samples per side", args.samples)
+                                 : std::string("vertices to surfaces, both ways"),
+                    distance->mean, u, distance->hausdorff, u, 100 * distance->hausdorff / distance->diagonal)
+            .c_str());
 }
 
 }  // namespace
@@ -173,8 +184,9 @@ void add_remesh(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::Range(0.0, 180.0));
   cmd->add_option(
-         "--max-error", args->options.max_collapse_error,
-         "Largest distance a collapse may put between a removed vertex and the surface, in target edges")
+         "--collapse-error", args->options.max_collapse_error,
+         "Largest distance a collapse may put between a removed vertex and the surface, as a share of the "
+         "target edge (encode's and track's --max-error is a length)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   cmd->add_flag("!--no-uv-seams", args->options.keep_uv_seams, "Do not constrain UV seams");

@@ -1,6 +1,7 @@
 // tempomesh sample: writes the built-in synthetic capture sequence.
 #include "commands.h"
 
+#include "tempomesh/core/log.h"
 #include "tempomesh/core/progress.h"
 #include "tempomesh/sample/sample.h"
 
@@ -52,8 +53,10 @@ void add_sample(CLI::App& app) {
     check_outputs(sample_files(args->out, args->options), {}, args->overwrite);
     const auto start = std::chrono::steady_clock::now();
     ProgressBar bar("sample", args->options.frames);
-    const SampleWriteResult r =
-        write_sample(args->out, args->options, [&](std::size_t done) { bar.update(done); });
+    const SampleWriteResult r = write_sample(args->out, args->options, [&](std::size_t done) {
+      note(fmt::format("sample: frame {} of {} written", done, args->options.frames));
+      bar.update(done);
+    });
     bar.finish();
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (args->json) {
@@ -63,7 +66,8 @@ void add_sample(CLI::App& app) {
                                 {"vertices_max", r.max_vertices},
                                 {"faces_min", r.min_faces},
                                 {"faces_max", r.max_faces},
-                                {"grid_spacing_mm", r.grid_spacing},
+                                {"units", "mm"},
+                                {"grid_spacing", r.grid_spacing},
                                 {"seconds", seconds}};
       print_json(j);
     } else {

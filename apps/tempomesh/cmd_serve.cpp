@@ -2,6 +2,7 @@
 #include "commands.h"
 
 #include "tempomesh/core/error.h"
+#include "tempomesh/core/log.h"
 #include "tempomesh/serve/serve.h"
 
 #include <fmt/format.h>
@@ -48,6 +49,7 @@ std::filesystem::path find_player() {
 
 void run_serve(ServeArgs& args) {
   if (!std::filesystem::is_directory(args.dir)) throw Error(fmt::format("{}: not a folder", args.dir));
+  if (args.quiet) set_verbosity(Verbosity::quiet);
   std::atomic<std::uint64_t> requests{0};
   std::mutex log_mutex;
   args.options.log = [&](const std::string& line) {
@@ -67,11 +69,14 @@ void run_serve(ServeArgs& args) {
     args.options.fallback = args.player.empty() ? find_player() : std::filesystem::path(args.player);
     if (args.options.fallback.empty() &&
         !std::filesystem::exists(std::filesystem::path(args.dir) / "index.html"))
-      std::fprintf(stderr,
-                   "serve: no web player found (scripts/build_web.sh builds it; --player DIR names one): "
-                   "only the files of %s\n",
-                   args.dir.c_str());
+      warn(
+          fmt::format("serve: no web player found (scripts/build_web.sh builds it; --player DIR names one): "
+                      "only the files of {}",
+                      args.dir));
   }
+  note(fmt::format("serve: {} workers, player {}, CORS {}, cross-origin isolation {}", args.options.threads,
+                   args.options.fallback.empty() ? "none" : args.options.fallback.string(),
+                   args.options.cors ? "on" : "off", args.options.cross_origin_isolation ? "on" : "off"));
   PackageServer server(args.dir, args.options);
   server.bind();
   const std::string url = fmt::format("http://{}:{}/", args.options.host, server.port());
@@ -137,7 +142,7 @@ void add_serve(CLI::App& app) {
                   "The web player's folder, served behind DIR (default: TEMPOMESH_WEB_DIR, the installed "
                   "share/tempomesh/web, or the source tree's web/ once scripts/build_web.sh built it)");
   cmd->add_flag("--no-player", args->no_player, "Serve DIR alone");
-  cmd->add_flag("-q,--quiet", args->quiet, "No access log");
+  cmd->add_flag("-q,--quiet", args->quiet, "No access log and no warnings (errors and the address only)");
   cmd->add_flag("--json", args->json, "Print a JSON report on stdout when stopped (URL, requests)");
   cmd->callback([args] { run_serve(*args); });
 }

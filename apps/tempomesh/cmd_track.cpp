@@ -6,6 +6,8 @@
 
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/files.h"
+#include "tempomesh/core/geometry.h"
+#include "tempomesh/core/log.h"
 #include "tempomesh/core/progress.h"
 #include "tempomesh/io/frame_files.h"
 #include "tempomesh/io/image.h"
@@ -140,10 +142,19 @@ void run_track(TrackArgs& args) {
                       {"seconds", t.seconds},
                       {"remesh_seconds", t.remesh_seconds}});
     if (!texture_report.is_null()) frames.back()["texture"] = texture_report;
+    note(fmt::format("track: frame {} ({}) -> {}: {}{} vertices, mean distance to the input {:.4g}, {:.2f} s",
+                     i, seq.frame_name(i), name,
+                     t.key        ? fmt::format("key ({}), ", key_rule_name(t.rule))
+                     : t.remeshed ? "remeshed, "
+                                  : "",
+                     t.mesh.positions.size(), t.error, t.seconds));
   };
+  std::string units = "unknown";  // guessed from the first frame's size
   for (std::size_t i = 0; i < seq.size(); ++i) {
+    auto frame = std::make_shared<const Mesh>(seq.load(i));
+    if (i == 0) units = guess_units(bounding_box(*frame).diagonal());
     std::vector<TrackedFrame> batch =
-        track_frame(tracker, std::make_shared<const Mesh>(seq.load(i)), i, seq.size(), seq.frame_name(i));
+        track_frame(tracker, std::move(frame), i, seq.size(), seq.frame_name(i));
     for (std::size_t at = 0; at < batch.size(); ++at) write(batch, at);
     bar.update(i + 1);
   }
@@ -154,6 +165,7 @@ void run_track(TrackArgs& args) {
     const nlohmann::json j = {
         {"input", input_name(args.input.names)},
         {"output", args.output},
+        {"units", units},
         {"frames", seq.size()},
         {"key_frames", keys},
         {"key_rules", key_rule_totals(rules)},
@@ -166,12 +178,13 @@ void run_track(TrackArgs& args) {
     return;
   }
   std::printf(
-      "%s", fmt::format("{} -> {}: {} frames, {} key frames; deformed frames: mean distance to input {:.4g}, "
-                        "{:.3f} s each; {:.1f} s in all\n",
-                        input_name(args.input.names), args.output, seq.size(), keys,
-                        deformed ? error_sum / static_cast<double>(deformed) : 0.0,
-                        deformed ? deform_seconds / static_cast<double>(deformed) : 0.0, seconds)
-                .c_str());
+      "%s",
+      fmt::format("{} -> {}: {} frames, {} key frames; deformed frames: mean distance to input {:.4g}{}, "
+                  "{:.3f} s each; {:.1f} s in all\n",
+                  input_name(args.input.names), args.output, seq.size(), keys,
+                  deformed ? error_sum / static_cast<double>(deformed) : 0.0, unit_suffix(units),
+                  deformed ? deform_seconds / static_cast<double>(deformed) : 0.0, seconds)
+          .c_str());
 }
 
 }  // namespace

@@ -64,6 +64,10 @@ Sequence open_sequence(const std::vector<std::string>& names, const SequenceOpti
 /// The verb's input sequence, with its frames chosen (`open_sequence`).
 Sequence open_input(const InputArgs& input);
 
+/// " mm" (a space and the unit) for a length printed in `units`; "" when they
+/// are unknown (the README's convention: JSON names the unit once, in "units").
+std::string unit_suffix(const std::string& units);
+
 /// How a report names the input: the name, or "N files".
 std::string input_name(const std::vector<std::string>& names);
 

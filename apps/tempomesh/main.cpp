@@ -3,6 +3,7 @@
 
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/files.h"
+#include "tempomesh/core/log.h"
 #include "tempomesh/core/parallel.h"
 #include "tempomesh/core/version.h"
 
@@ -15,6 +16,11 @@
 #include <string>
 
 namespace {
+
+// The exit codes the README documents (signals: 128 + the signal, core/files.h).
+constexpr int kExitError = 1;     // bad input, a failed run: one line on stderr
+constexpr int kExitUsage = 2;     // a bad command line: unknown option, bad value
+constexpr int kExitInternal = 3;  // a bug
 
 int run(int argc, char** argv) {
   // Interrupted runs remove their unfinished outputs and exit 128 + signal.
@@ -44,6 +50,15 @@ int run(int argc, char** argv) {
   for (CLI::App* verb : app.get_subcommands([](CLI::App*) { return true; })) {
     for (CLI::Option* option : verb->get_options())
       if (option->get_type_name().starts_with("FLOAT")) option->check(finite);
+    // -q and -v on every verb (serve's -q also stops its access log).
+    CLI::Option* verbose = verb->add_flag_function(
+        "-v,--verbose", [](std::int64_t) { tempomesh::set_verbosity(tempomesh::Verbosity::verbose); },
+        "Also a line on stderr per step of the work (per frame)");
+    if (verb->get_name() != "serve")
+      verb->add_flag_function(
+              "-q,--quiet", [](std::int64_t) { tempomesh::set_verbosity(tempomesh::Verbosity::quiet); },
+              "Nothing on stderr but errors: no progress bar, no warnings (--json reports keep them)")
+          ->excludes(verbose);
     verb->add_option_function<std::size_t>(
             "--threads", [](const std::size_t& n) { tempomesh::set_thread_count(n); },
             "Threads to use (default: TEMPOMESH_THREADS, else the CPUs this process may run on)")
@@ -55,7 +70,7 @@ int run(int argc, char** argv) {
     if (end == env || *end != '\0' || n == 0 || n > 1024) {
       std::fprintf(stderr,
                    "tempomesh: error: TEMPOMESH_THREADS=%s: expected a number of threads, 1 to 1024\n", env);
-      return 1;
+      return kExitUsage;
     }
   }
   try {
@@ -67,15 +82,16 @@ int run(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    // One line, like every other error, and CLI11's own exit code.
+    // One line, like every other error; a bad command line is exit 2 whatever CLI11 calls it
+    // (its own codes are 105-109), as argparse and click do.
     std::fprintf(stderr, "tempomesh: error: %s (see --help)\n", e.what());
-    return e.get_exit_code() != 0 ? e.get_exit_code() : 1;
+    return kExitUsage;
   } catch (const tempomesh::Error& e) {
     std::fprintf(stderr, "tempomesh: error: %s\n", e.what());
-    return 1;
+    return kExitError;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "tempomesh: internal error: %s\n", e.what());
-    return 2;
+    return kExitInternal;
   }
   return 0;
 }
@@ -87,6 +103,6 @@ int main(int argc, char** argv) {
     return run(argc, argv);
   } catch (...) {  // only if reporting an error failed in turn
     std::fputs("tempomesh: internal error\n", stderr);
-    return 2;
+    return kExitInternal;
   }
 }

@@ -110,17 +110,26 @@ void add_input(CLI::App* cmd, InputArgs& input, const char* fps_help, const char
 Sequence open_sequence(const std::vector<std::string>& names, const SequenceOptions& options,
                        const std::string& frames, std::size_t every, const char* frames_option) {
   if (names.empty()) throw Error("no input sequence named");
+  FrameRange range =
+      frames.empty() ? FrameRange{} : FrameRange::parse(frames, frames_option);  // before reading
+  range.every = every;
   Sequence seq = names.size() == 1 ? Sequence::open(names[0], options)
                                    : Sequence::from_files({names.begin(), names.end()}, options);
-  FrameRange range = frames.empty() ? FrameRange{} : FrameRange::parse(frames, frames_option);
-  range.every = every;
-  return range.all() ? seq : seq.select(range);
+  if (range.all()) return seq;
+  if (range.first >= seq.size())
+    throw Error(
+        fmt::format("{} {}: {} has frames 0 to {}", frames_option, frames, seq.source(), seq.size() - 1));
+  return seq.select(range);
 }
 
 Sequence open_input(const InputArgs& input) {
   SequenceOptions options = input.sequence;
   options.gltf.fps = input.fps;
   return open_sequence(input.names, options, input.frames, input.every);
+}
+
+std::string unit_suffix(const std::string& units) {
+  return units.empty() || units == "unknown" ? std::string() : " " + units;
 }
 
 std::string input_name(const std::vector<std::string>& names) {

@@ -21,7 +21,7 @@ function(tempomesh_stage name)
 endfunction()
 
 tempomesh_stage(core
-  SOURCES core/mesh.cpp core/geometry.cpp core/topology.cpp core/progress.cpp core/files.cpp core/parallel.cpp
+  SOURCES core/mesh.cpp core/geometry.cpp core/topology.cpp core/progress.cpp core/log.cpp core/files.cpp core/parallel.cpp
           core/image.cpp core/sha256.cpp
   PUBLIC Eigen3::Eigen Threads::Threads
   PRIVATE fmt::fmt)

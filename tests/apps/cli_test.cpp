@@ -40,7 +40,12 @@ TEST(Cli, HelpForEveryVerb) {
     const CliResult r = run(std::string(verb) + " --help", dir);
     EXPECT_EQ(r.code, 0) << verb;
     EXPECT_NE(r.out.find("--json"), std::string::npos) << verb;
+    EXPECT_NE(r.out.find("--quiet"), std::string::npos) << verb;
+    EXPECT_NE(r.out.find("--verbose"), std::string::npos) << verb;
   }
+  const CliResult both = run("info -q -v x.obj", dir);
+  EXPECT_NE(both.code, 0);
+  EXPECT_NE(both.err.find("excludes"), std::string::npos) << both.err;
   EXPECT_NE(run("", dir).code, 0);
   EXPECT_NE(run("frobnicate", dir).code, 0);
 }
@@ -192,7 +197,7 @@ TEST(Cli, SampleThenInfoOnTheSequence) {
   EXPECT_EQ(doc["all_manifold"], true);
   EXPECT_EQ(doc["all_uv"], true);
   EXPECT_EQ(doc["per_frame"].size(), 3u);
-  EXPECT_EQ(doc["units_guess"], "mm");
+  EXPECT_EQ(doc["units"], "mm");
 }
 
 TEST(Cli, BadInputGivesOneLineAndNonZeroExit) {
@@ -219,6 +224,11 @@ TEST(Cli, BadInputGivesOneLineAndNonZeroExit) {
   expect_failure("info " + dir.write("bad.drc", "DRACO garbage bytes").string(), dir, "bad.drc", "Draco");
   expect_failure("info " + (dir / "frames_%04d.obj").string(), dir, "frames_%04d.obj", "no file matches");
   expect_failure("sample --frames 0 -o " + (dir / "x").string(), dir, "frames", "");
+  // A bad command line is exit 2 (CLI11's own codes are 105-109), bad input exit 1.
+  EXPECT_EQ(run("info --frobnicate " + (dir / "r.obj").string(), dir).code, 2);
+  EXPECT_EQ(run("sample --frames 0 -o " + (dir / "x").string(), dir).code, 2);
+  EXPECT_EQ(run("info", dir).code, 2);
+  EXPECT_EQ(run("info " + (dir / "nope.obj").string(), dir).code, 1);
 }
 
 TEST(Cli, EvalReportsDistancesAndPictures) {
@@ -278,6 +288,7 @@ TEST(Cli, RemeshWritesAndReports) {
   EXPECT_LT(doc["hausdorff_fraction_of_diagonal"].get<double>(), 0.01);
   EXPECT_EQ(doc["distance_method"], "surface samples");
   EXPECT_EQ(doc["distance_samples_per_side"], 20000);
+  EXPECT_EQ(doc["units"], "cm");  // a diagonal of 173: guessed, named once
   EXPECT_EQ(read_mesh(dir / "r.ply").faces.size(), doc["faces_out"].get<std::size_t>());
   // The default report measures vertices against surfaces (no sampling); --no-distance skips it.
   const CliResult cheap = run(
@@ -286,6 +297,11 @@ TEST(Cli, RemeshWritesAndReports) {
   ASSERT_EQ(cheap.code, 0) << cheap.err;
   const auto c = nlohmann::json::parse(cheap.out);
   EXPECT_EQ(c["distance_method"], "vertices");
+  const CliResult text = run(
+      "remesh -y --target-ratio 0.5 " + (dir / "s.obj").string() + " -o " + (dir / "r.ply").string(), dir);
+  EXPECT_NE(text.out.find(fmt::format("Hausdorff {:.4g} cm", c["hausdorff"].get<double>())),
+            std::string::npos)
+      << text.out;
   EXPECT_GT(c["hausdorff"].get<double>(), 0.0);
   // The sphere's radius is 50: its remesh's vertices sit on its surface, its chords inside.
   EXPECT_LT(c["hausdorff_fraction_of_diagonal"].get<double>(), 0.01);
@@ -324,6 +340,7 @@ TEST(Cli, TrackWritesGroupsAndReports) {
   EXPECT_EQ(doc["per_frame"][0]["rule"], "first");
   EXPECT_EQ(doc["per_frame"][2]["rule"], "interval");
   EXPECT_EQ(doc["key_rules"], nlohmann::json({{"first", 1}, {"interval", 1}}));
+  EXPECT_EQ(doc["units"], "mm");
   // A deformed frame has its key's connectivity and UVs.
   ASSERT_FALSE(doc["per_frame"][1]["key"].get<bool>());
   const Mesh k = read_mesh(dir / "t/00000.obj"), f = read_mesh(dir / "t/00001.obj");
@@ -554,6 +571,25 @@ TEST(Cli, EncodeInfoDecodeEval) {
   EXPECT_NE(q2.err.find("warning: D1 PSNR is within 1 dB of its sampling floor"), std::string::npos)
       << q2.err;
   EXPECT_GT(summary["surface_psnr_db"]["mean_over_frames"].get<double>(), d1 + 3.0);
+  {  // -q: the warning only in the report; -v: a line per frame.
+    const CliResult quiet =
+        run("eval -q --json --samples 2000 --ref " + frames + " --test " + (dir / "d").string(), dir);
+    ASSERT_EQ(quiet.code, 0) << quiet.err;
+    EXPECT_TRUE(quiet.err.empty()) << quiet.err;
+    EXPECT_EQ(nlohmann::json::parse(quiet.out)["summary"]["warnings"].size(), 1u);
+    const CliResult verbose =
+        run("eval -v --samples 2000 --ref " + frames + " --test " + (dir / "d").string(), dir);
+    ASSERT_EQ(verbose.code, 0) << verbose.err;
+    EXPECT_NE(verbose.err.find("tempomesh: eval: frame 4 ("), std::string::npos) << verbose.err;
+    const CliResult decode_v = run("decode -v -y " + tmv + " -o " + (dir / "d").string(), dir);
+    ASSERT_EQ(decode_v.code, 0) << decode_v.err;
+    EXPECT_NE(decode_v.err.find("tempomesh: decode: frame 4 -> "), std::string::npos) << decode_v.err;
+    const CliResult encode_v = run(
+        "encode -v -y --key-interval 3 --no-key-topology --max-error-share 1 " + frames + " -o " + tmv, dir);
+    ASSERT_EQ(encode_v.code, 0) << encode_v.err;
+    EXPECT_NE(encode_v.err.find("tempomesh: encode: frame 3 ("), std::string::npos) << encode_v.err;
+    EXPECT_NE(encode_v.err.find("key (interval)"), std::string::npos) << encode_v.err;
+  }
   EXPECT_TRUE(ev2["per_frame"][0]["d1"]["floor_db"].is_number());
   EXPECT_TRUE(ev2["per_frame"][0]["surface"]["psnr_db"].is_number());
   // Not at 20 000 (this stream's D1 is lower than the default's): no warning.
@@ -586,8 +622,9 @@ TEST(Cli, FramesEveryAndFileListsOnEveryVerb) {
     EXPECT_EQ(doc["frames"], 2);
     EXPECT_EQ(doc["frames_in_input"], 6);
     ASSERT_EQ(doc["per_frame"].size(), 2u);
-    EXPECT_EQ(doc["per_frame"][0]["frame"], 1);
-    EXPECT_EQ(doc["per_frame"][1]["frame"], 3);
+    EXPECT_EQ(doc["per_frame"][0]["input_frame"], 1);
+    EXPECT_EQ(doc["per_frame"][1]["frame"], 1);
+    EXPECT_EQ(doc["per_frame"][1]["input_frame"], 3);
     EXPECT_EQ(doc["per_frame"][1]["file"], file(3));
     const CliResult list = run("info --per-frame --frames 2 " + frames, dir);
     ASSERT_EQ(list.code, 0) << list.err;
@@ -602,7 +639,9 @@ TEST(Cli, FramesEveryAndFileListsOnEveryVerb) {
     EXPECT_EQ(doc["input"], "2 files");
     EXPECT_EQ(doc["per_frame"][0]["input"], file(4));
     const CliResult r =
-        run("track --json --frames 2-5 --every 2 " + frames + " -o " + (dir / "t").string(), dir);
+        run("track -v --json --frames 2-5 --every 2 " + frames + " -o " + (dir / "t").string(), dir);
+    EXPECT_NE(r.err.find("tempomesh: track: frame 1 (" + file(4) + ") -> 00004.obj"), std::string::npos)
+        << r.err;
     ASSERT_EQ(r.code, 0) << r.err;
     const auto t = nlohmann::json::parse(r.out);
     EXPECT_EQ(t["frames"], 2);
@@ -657,8 +696,8 @@ TEST(Cli, FramesEveryAndFileListsOnEveryVerb) {
   }
   expect_failure("track --frames 3-1 " + frames + " -o " + (dir / "x").string(), dir, "--frames 3-1",
                  "empty");
-  expect_failure("encode --frames 10- " + frames + " -o " + (dir / "x.tmv").string(), dir, frames,
-                 "none from 10");
+  expect_failure("encode --frames 10- " + frames + " -o " + (dir / "x.tmv").string(), dir, "--frames 10-",
+                 "has frames 0 to 5");
   expect_failure("eval --ref " + frames + " --test " + frames + " --ref-frames x", dir, "--ref-frames x",
                  "expected");
   {  // --frames and --every choose both sides' frames: frames 0 and 3 against themselves.

@@ -275,10 +275,11 @@ TEST_F(HostileOutputs, OddArgumentsGetAMessageNotAnInternalError) {
 
 TEST_F(HostileOutputs, NonsenseIsRefusedNotComputed) {
   const std::string out = " -o " + (dir / "x.tmv").string();
-  // NaN passed every range check (NaN < 0 is false) and wrote NaN meshes.
+  // NaN passed every range check (NaN < 0 is false) and wrote NaN meshes. A bad value is a bad
+  // command line: exit 2.
   for (const std::string option : {"--tolerance nan", "--fps NaN", "--max-error nan"})
-    EXPECT_EQ(test::run_cli("encode " + frames + out + " " + option, dir).code, 105) << option;
-  EXPECT_EQ(test::run_cli("sample --motion nan -o " + (dir / "m").string(), dir).code, 105);
+    EXPECT_EQ(test::run_cli("encode " + frames + out + " " + option, dir).code, 2) << option;
+  EXPECT_EQ(test::run_cli("sample --motion nan -o " + (dir / "m").string(), dir).code, 2);
   EXPECT_FALSE(std::filesystem::exists(dir / "m"));
   // Out of memory before; now refused with the estimate.
   const std::string frame0 = frames + "/00000.obj";

@@ -350,8 +350,19 @@ TEST(Pipeline, EncodeSequenceReportsTable2) {
   const auto dir = temp_path("frames");
   const std::vector<std::filesystem::path> files = write_frames(fig, dir);
   const auto out = dir / "seq.tmv";
-  const EncodeReport r = encode_sequence(Sequence::from_files(files), out);
+  // Progress counts every frame as it is tracked, before its group is written.
+  std::vector<std::size_t> tracked;
+  std::size_t written = 0, tracked_before_first_write = 0;
+  const EncodeReport r = encode_sequence(
+      Sequence::from_files(files), out, {},
+      [&](const FrameReport&) {
+        if (written++ == 0) tracked_before_first_write = tracked.size();
+      },
+      [&](std::size_t n) { tracked.push_back(n); });
   ASSERT_EQ(r.frames.size(), so.frames);
+  EXPECT_EQ(tracked, (std::vector<std::size_t>{1, 2, 3, 4}));
+  EXPECT_EQ(written, so.frames);
+  EXPECT_GE(tracked_before_first_write, 1u);
   EXPECT_EQ(r.stream_bytes, std::filesystem::file_size(out));
   EXPECT_GE(r.key_frames, 1u);
   std::uint64_t sum = 0;
@@ -365,7 +376,14 @@ TEST(Pipeline, EncodeSequenceReportsTable2) {
     if (f.key) {
       EXPECT_EQ(f.residual_vertices, f.remeshed_vertices);
     }
+    // The decoded frame's distance to its input: measured on every vertex, within the
+    // tracking error plus the coding tolerance.
+    EXPECT_EQ(f.input_distance.count, f.remeshed_vertices);
+    EXPECT_LE(f.input_distance.mean_abs, f.track_error + r.tolerance);
+    EXPECT_LE(f.input_distance.mean_abs, r.input_distance_max);
   }
+  EXPECT_GT(r.input_distance_mean, 0.0);
+  EXPECT_GE(r.input_distance_rms, r.input_distance_mean);
   EXPECT_EQ(faces, r.raw_faces);
   EXPECT_LT(sum, r.stream_bytes);  // plus headers and the index
   EXPECT_GT(r.tolerance, 0.0);

@@ -1,5 +1,7 @@
 #include "tempomesh/core/progress.h"
 
+#include "tempomesh/core/log.h"
+
 #include <unistd.h>
 
 #include <cstdio>
@@ -9,7 +11,7 @@ namespace tempomesh {
 ProgressBar::ProgressBar(std::string label, std::size_t total, bool enabled)
     : label_(std::move(label)),
       total_(total),
-      active_(enabled && total > 0 && isatty(STDERR_FILENO) == 1),
+      active_(enabled && total > 0 && verbosity() != Verbosity::quiet && isatty(STDERR_FILENO) == 1),
       start_(std::chrono::steady_clock::now()),
       last_draw_(start_ - std::chrono::seconds(1)) {}
 

@@ -8,7 +8,8 @@
 namespace tempomesh {
 
 /// Draws `label [#####.....] done/total  eta` on stderr while work runs.
-/// Silent when stderr is not a terminal (pipes, CI logs) or when disabled.
+/// Silent when stderr is not a terminal (pipes, CI logs), when disabled, or
+/// when the verbosity is quiet (core/log.h).
 class ProgressBar {
  public:
   ProgressBar(std::string label, std::size_t total, bool enabled = true);

@@ -22,7 +22,8 @@ std::uint64_t uncompressed_bytes(const Mesh& mesh) {
 
 EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::path& output,
                              const EncodeOptions& options,
-                             const std::function<void(const FrameReport&)>& on_frame) {
+                             const std::function<void(const FrameReport&)>& on_frame,
+                             const std::function<void(std::size_t)>& on_tracked) {
   if (sequence.size() == 0) throw Error("encode: the sequence has no frames");
   const auto start = std::chrono::steady_clock::now();
   EncodeReport report;
@@ -163,6 +164,7 @@ EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::pa
     load_seconds[i] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     for (const TrackedFrame& t : track_frame(tracker, frame, i, sequence.size(), sequence.frame_name(i)))
       write(t);
+    if (on_tracked) on_tracked(i + 1);
   }
   const auto t1 = std::chrono::steady_clock::now();
   const std::vector<WrittenFrame> coded = writer->finish();

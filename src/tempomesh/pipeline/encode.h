@@ -114,10 +114,13 @@ struct EncodeReport {
 std::uint64_t uncompressed_bytes(const Mesh& mesh);
 
 /// Tracks `sequence` and writes it to `output` as a .tmv stream. `on_frame` is
-/// called after each frame is written (inter frames wait for the end of their group). Throws Error naming the
-/// frame on bad input; the output file is then incomplete (the caller removes it).
+/// called after each frame is written (inter frames wait for the end of their
+/// group); `on_tracked(n)` after each frame read and handed to the tracker (n
+/// frames so far: a progress bar's count). Throws Error naming the frame on bad
+/// input; the output file is then incomplete (the caller removes it).
 EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::path& output,
                              const EncodeOptions& options = {},
-                             const std::function<void(const FrameReport&)>& on_frame = {});
+                             const std::function<void(const FrameReport&)>& on_frame = {},
+                             const std::function<void(std::size_t)>& on_tracked = {});
 
 }  // namespace tempomesh

@@ -91,8 +91,9 @@ std::vector<WrittenFrame> GroupWriter::push(const TrackedFrame& t, std::shared_p
   if (texture_ && (!captured || !texture || texture->empty()))
     throw Error("group writer: the texture track needs each frame's captured mesh and texture");
   // The input frame's tree: the tracker's, or (for the remeshed frame, which has none) built here.
+  // Built only to measure (the baker builds its own tree when given none).
   std::shared_ptr<const TriangleBvh> tree = t.frame_bvh;
-  if (!tree && t.input && !t.input->faces.empty())
+  if (!tree && measure_input_ && t.input && !t.input->faces.empty())
     tree = std::make_shared<const TriangleBvh>(*t.input, false);
   if (t.key) {
     out = flush();
@@ -112,7 +113,7 @@ std::vector<WrittenFrame> GroupWriter::push(const TrackedFrame& t, std::shared_p
     if (key_.empty()) throw Error("group writer: a frame before the first key frame");
     normals_.push_back(vertex_normals(t.mesh));
     positions_.push_back(t.mesh.positions);
-    input_trees_.push_back(tree);
+    input_trees_.push_back(measure_input_ ? tree : nullptr);
   }
   if (texture_) {
     if (t.remeshed) atlas_slot_ = captured_.size();
@@ -176,7 +177,8 @@ std::vector<WrittenFrame> GroupWriter::flush() {
 
 void GroupWriter::measure(std::size_t frame, const TriangleBvh* tree) {
   if (input_distances_.size() <= frame) input_distances_.resize(frame + 1);
-  if (tree) input_distances_[frame] = cloud_to_mesh(writer_.decoded_positions(), *tree).stats;
+  if (tree && measure_input_)
+    input_distances_[frame] = cloud_to_mesh(writer_.decoded_positions(), *tree).stats;
 }
 std::vector<WrittenFrame> GroupWriter::finish() {
   std::vector<WrittenFrame> out = flush();

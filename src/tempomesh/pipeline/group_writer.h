@@ -57,8 +57,9 @@ struct WrittenTexture {
 
 /// Writes tracked frames to a stream group by group: the inter frames of a
 /// group are held until its end so that their motion can be smoothed
-/// (`smooth_along_surface`), then coded. Memory: one group (with a texture
-/// track, also the group's captured frames and their textures).
+/// (`smooth_along_surface`), then coded. Memory: one group, with its input
+/// frames' trees while `measure_input` is on (with a texture track, also the
+/// group's captured frames and their textures).
 class GroupWriter {
  public:
   /// With `texture`, the stream has a texture track (`options.texture_*` are set from it).
@@ -83,6 +84,9 @@ class GroupWriter {
   /// the tracking's error and the coding's together. Frames pushed without
   /// their input (`TrackedFrame::input` null) have count 0.
   [[nodiscard]] const std::vector<DistanceStats>& input_distances() const { return input_distances_; }
+  /// Whether to measure them (default on; a writer whose caller does not read them, or a
+  /// second writer of one tracking, saves the trees and the time).
+  void measure_input(bool on) { measure_input_ = on; }
   /// Writes the last group, the index and the header; returns the frames written.
   std::vector<WrittenFrame> finish();
   [[nodiscard]] StreamWriter& stream() { return writer_; }
@@ -112,6 +116,7 @@ class GroupWriter {
   // The input frames' trees, per inter frame of the group, and the distances measured with them.
   std::vector<std::shared_ptr<const TriangleBvh>> input_trees_;
   std::vector<DistanceStats> input_distances_;
+  bool measure_input_ = true;
   void measure(std::size_t frame, const TriangleBvh* tree);
 };
 

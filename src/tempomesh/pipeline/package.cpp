@@ -182,6 +182,7 @@ PackageReport package_sequence(const Sequence& sequence, const std::filesystem::
           g = t;
         }
         s.writer = std::make_unique<GroupWriter>(s.stream, w, options.smooth_motion, g);
+        s.writer->measure_input(false);  // the package reports no distances
       }
     }
     for (const TrackedFrame& t : track_frame(tracker, frame, i, sequence.size(), sequence.frame_name(i)))

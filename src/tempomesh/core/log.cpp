@@ -1,0 +1,37 @@
+#include "tempomesh/core/log.h"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdio>
+#include <mutex>
+
+namespace tempomesh {
+namespace {
+
+std::atomic<Verbosity> g_verbosity{Verbosity::normal};
+std::mutex g_stderr;
+
+void line(const char* prefix, const std::string& text) {
+  const std::lock_guard<std::mutex> lock(g_stderr);
+  // On a terminal a progress bar may hold the line: erase it (the bar redraws itself).
+  if (isatty(STDERR_FILENO) == 1) std::fputs("\r\033[K", stderr);
+  std::fprintf(stderr, "%s%s\n", prefix, text.c_str());
+  std::fflush(stderr);
+}
+
+}  // namespace
+
+void set_verbosity(Verbosity v) { g_verbosity.store(v); }
+
+Verbosity verbosity() { return g_verbosity.load(); }
+
+void warn(const std::string& text) {
+  if (verbosity() != Verbosity::quiet) line("tempomesh: warning: ", text);
+}
+
+void note(const std::string& text) {
+  if (verbosity() == Verbosity::verbose) line("tempomesh: ", text);
+}
+
+}  // namespace tempomesh

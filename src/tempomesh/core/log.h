@@ -1,0 +1,26 @@
+// What a run says on stderr besides its errors: warnings and, with -v, notes.
+// The command line sets the verbosity once (`-q`, `-v`); the library's stages
+// report through these so that `-q` silences them all.
+#pragma once
+
+#include <string>
+
+namespace tempomesh {
+
+enum class Verbosity {
+  quiet,    ///< Errors only: no progress bar, no warnings (reports keep them).
+  normal,   ///< Progress bars (on a terminal) and warnings.
+  verbose,  ///< Also a note per step (per frame) of long work.
+};
+
+/// Sets the process's verbosity (default normal). Not thread-safe: set it before work starts.
+void set_verbosity(Verbosity v);
+[[nodiscard]] Verbosity verbosity();
+
+/// "tempomesh: warning: TEXT" on stderr unless quiet.
+void warn(const std::string& text);
+/// "tempomesh: TEXT" on stderr when verbose. Safe to call from several threads
+/// (lines are written whole); erases a progress bar's line first on a terminal.
+void note(const std::string& text);
+
+}  // namespace tempomesh
