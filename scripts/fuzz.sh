@@ -29,7 +29,7 @@ data=${TEMPOMESH_DATA:-$root/../shared/data}
 # httplib's own defines (its TLS, zlib and brotli parts), so that its classes have the layout
 # of the library they link against.
 read -r -a httplib_flags <<<"$(pkg-config --cflags cpp-httplib 2>/dev/null || true)"
-flags=(-std=c++20 -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=undefined -I "$root/src"
+flags=(-std=c++20 -O1 -gline-tables-only -fsanitize=address,undefined -fno-sanitize-recover=undefined -I "$root/src"
   -I /usr/include/eigen3 "${httplib_flags[@]}")
 limits=(-rss_limit_mb=2048 -malloc_limit_mb=512 -timeout=10 -print_final_stats=1)
 export ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1

@@ -36,8 +36,10 @@ fi
 
 if [ "${TEMPOMESH_SKIP_ASAN:-0}" != 1 ]; then
   echo "== sanitizer build (ASan + UBSan)"
-  bash scripts/build.sh build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTEMPOMESH_STRICT=ON \
-    -DTEMPOMESH_SANITIZE=ON -DTEMPOMESH_BUILD_BENCH=OFF
+  # -O1 -g1 (line tables: stack traces keep files and lines), as ASan's docs advise: a heavy
+  # file compiles in a third of -O2 -g's time (deform.cpp 13.7 s against 40.6 s).
+  bash scripts/build.sh build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" \
+    -DTEMPOMESH_STRICT=ON -DTEMPOMESH_SANITIZE=ON -DTEMPOMESH_BUILD_BENCH=OFF
   echo "== sanitizer tests"
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --test-dir build-asan --output-on-failure -j2
