@@ -22,6 +22,7 @@ out=${1:-out/sample}
 "$tm" info "$out/sample.tmv"
 "$tm" decode "$out/sample.tmv" -o "$out/decoded" -y
 "$tm" eval --ref "$out/frames/%05d.obj" --test "$out/decoded/%05d.obj" --plot "$out/decoded_error.svg" \
+  --key-frames-from "$out/sample.tmv" \
   --picture "$out/side_by_side.png" --picture-frame 20 -y
 # The same sequence packaged for streaming (a ladder of renditions sharing its key frames), and the
 # web player (the WASM decoder and three.js bundled, all served from this machine).

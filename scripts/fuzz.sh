@@ -54,7 +54,7 @@ object() {
   echo "$name"
 }
 core=()
-for f in mesh geometry topology files parallel image; do core+=("$(object "$src/core/$f.cpp")"); done
+for f in mesh geometry topology files parallel image log; do core+=("$(object "$src/core/$f.cpp")"); done
 
 run_target() {  # name corpus seconds [max_len]
   local name=$1 corpus=$2 time=$3 max_len=${4:-}

@@ -1,6 +1,7 @@
 // tempomesh eval: how far a test mesh or sequence is from a reference.
 #include "commands.h"
 
+#include "tempomesh/codec/stream.h"
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/files.h"
 #include "tempomesh/core/geometry.h"
@@ -44,7 +45,7 @@ struct EvalArgs {
   double peak = 0.0;
   bool no_surface = false, no_colour = false;
   bool pseudo_normal = false;
-  std::string error_map, error_map_by = "distance", histogram, plot, units, key_frames;
+  std::string error_map, error_map_by = "distance", histogram, plot, units, key_frames, key_frames_from;
   double map_scale = 0.0;
   bool json = false;
   OverwritePolicy overwrite;
@@ -142,6 +143,37 @@ std::vector<std::size_t> parse_list(const std::string& s) {
   return out;
 }
 
+/// The key frames a run made: a .tmv stream's (each segment's first frame) or those a `track
+/// --json` or `encode --json` report marks (`per_frame[i].key`, at `per_frame[i].frame`).
+std::vector<std::size_t> key_frames_from(const std::string& path) {
+  if (std::filesystem::path(path).extension() == ".tmv") {
+    std::vector<std::size_t> keys;
+    const StreamReader reader = StreamReader::open(path);  // held: segments() refers into it
+    for (const SegmentInfo& s : reader.segments()) keys.push_back(s.first_frame);
+    return keys;
+  }
+  json report;
+  try {
+    report = json::parse(read_regular_file(path));
+  } catch (const json::exception& e) {
+    throw Error(fmt::format("{}: --key-frames-from: not JSON ({})", path, e.what()));
+  }
+  const auto frames = report.find("per_frame");
+  if (!report.is_object() || frames == report.end() || !frames->is_array())
+    throw Error(
+        fmt::format("{}: --key-frames-from: expected a .tmv or the --json report of track or encode "
+                    "(with per_frame)",
+                    path));
+  std::vector<std::size_t> keys;
+  for (const json& f : *frames) {
+    const auto key = f.find("key"), frame = f.find("frame");
+    if (key == f.end() || !key->is_boolean() || frame == f.end() || !frame->is_number_unsigned())
+      throw Error(fmt::format("{}: --key-frames-from: a per_frame entry without key and frame", path));
+    if (key->get<bool>()) keys.push_back(frame->get<std::size_t>());
+  }
+  return keys;
+}
+
 std::string show(double v, const char* format) {
   return std::isfinite(v) ? fmt::format(fmt::runtime(format), v) : std::string("-");
 }
@@ -188,6 +220,12 @@ void run_eval(const EvalArgs& args) {
     planned.emplace_back(args.picture);
   }
   const RenderView view = parse_render_view(args.picture_view);
+  // The plot's key frames, read before the work (a bad file fails at once).
+  std::vector<std::size_t> marked = parse_list(args.key_frames);
+  if (!args.key_frames_from.empty()) {
+    const std::vector<std::size_t> more = key_frames_from(args.key_frames_from);
+    marked.insert(marked.end(), more.begin(), more.end());
+  }
   RunInputs inputs{{&ref, &test}, {}};
   if (gt) inputs.sequences.push_back(gt.get());
   check_outputs(planned, inputs, args.overwrite);
@@ -245,7 +283,7 @@ void run_eval(const EvalArgs& args) {
     PlotOptions po;
     po.title = "Error per frame";
     po.y_label = fmt::format("distance ({})", unit_label);
-    po.key_frames = parse_list(args.key_frames);
+    po.key_frames = marked;
     std::vector<PlotSeries> series = {s_mean, s_std};
     if (!args.no_surface) series.push_back(s_rms);
     if (!s_corr.values.empty()) series.push_back(s_corr);
@@ -451,7 +489,11 @@ void add_eval(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--histogram", args->histogram, "Write the signed C2M histogram (.png or .svg)");
   cmd->add_option("--plot", args->plot, "Write the error per frame (.png or .svg)");
-  cmd->add_option("--key-frames", args->key_frames, "Frames to mark on the plot, comma-separated");
+  cmd->add_option("--key-frames", args->key_frames,
+                  "Frames to mark on the plot, comma-separated (counted among the frames compared)");
+  cmd->add_option("--key-frames-from", args->key_frames_from,
+                  "Also mark the key frames of a stream (.tmv: each segment's first frame) or of a `track "
+                  "--json` / `encode --json` report (its per_frame keys), counted as that run's frames");
   cmd->add_option("--units", args->units,
                   "Name of the length unit for reports (default: guessed from the size)");
   cmd->add_flag("--json", args->json, "Print a JSON report (summary and per frame) on stdout");

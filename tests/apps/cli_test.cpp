@@ -596,6 +596,28 @@ TEST(Cli, EncodeInfoDecodeEval) {
   EXPECT_TRUE(ev["summary"]["warnings"].empty());
   EXPECT_LT(ev["summary"]["d1_psnr_db"]["mean_over_frames"].get<double>(),
             ev["summary"]["d1_psnr_db"]["floor"]["mean_over_frames"].get<double>() - 1.0);
+  {  // The plot marks the stream's key frames (0 and 3), from the stream or encode's report.
+    const std::string report = dir.write("encode.json", e.out).string();
+    for (const std::string& from : {tmv, report}) {
+      const std::string svg = (dir / "p.svg").string();
+      const CliResult p = run("eval -y --no-surface --plot " + svg + " --key-frames-from " + from +
+                                  " --ref " + frames + " --test " + (dir / "d").string(),
+                              dir);
+      ASSERT_EQ(p.code, 0) << p.err;
+      const std::string text = test::read_text(svg);
+      EXPECT_NE(text.find(">key frames<"), std::string::npos) << from;
+      std::size_t grey = 0;
+      for (std::size_t at = text.find("stroke=\"#969696\" stroke-width=\"1.00\""); at != std::string::npos;
+           at = text.find("stroke=\"#969696\" stroke-width=\"1.00\"", at + 1))
+        ++grey;
+      EXPECT_EQ(grey, 3u) << from;  // two key frames and the legend's swatch
+    }
+    expect_failure("eval --no-surface --plot " + (dir / "q.svg").string() + " --key-frames-from " +
+                       dir.write("bad.json", "{\"frames\": 3}").string() + " --ref " + frames + " --test " +
+                       (dir / "d").string(),
+                   dir, "bad.json", "per_frame");
+    EXPECT_FALSE(std::filesystem::exists(dir / "q.svg"));
+  }
   // The text report names the floor next to D1.
   const CliResult text = run("eval --samples 20000 --ref " + frames + " --test " + (dir / "d").string(), dir);
   ASSERT_EQ(text.code, 0) << text.err;

@@ -7,7 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <stb_image.h>
-#include <cstring>
+
+#include <algorithm>
 #include <fstream>
 
 namespace tempomesh {
@@ -101,6 +102,59 @@ TEST(Plot, PngIsARealImage) {
   stbi_image_free(img);
   EXPECT_GT(blue, 300u);
   EXPECT_GT(white, static_cast<std::size_t>(w * h) / 2);
+}
+
+/// The values of attribute `name` (e.g. `y1`) of the SVG elements `<tag ...>` that contain `has`.
+std::vector<double> svg_attributes(const std::string& svg, const std::string& tag, const std::string& has,
+                                   const std::string& name) {
+  std::vector<double> out;
+  for (std::size_t p = svg.find("<" + tag + " "); p != std::string::npos;
+       p = svg.find("<" + tag + " ", p + 1)) {
+    const std::string element = svg.substr(p, svg.find('\n', p) - p);
+    if (element.find(has) == std::string::npos) continue;
+    const std::size_t at = element.find(" " + name + "=\"");
+    if (at != std::string::npos) out.push_back(std::stod(element.substr(at + name.size() + 3)));
+  }
+  return out;
+}
+
+TEST(Plot, TheLegendNeverCoversTheCurves) {
+  // Curves through the whole height, the top included (the demo's frames 45-58 lay under the
+  // old legend box in the top-right corner): the legend sits above the plot area.
+  test::TempDir dir;
+  std::vector<double> up, flat;
+  for (int i = 0; i < 60; ++i) {
+    up.push_back(i);
+    flat.push_back(59.0);
+  }
+  PlotOptions o;
+  o.key_frames = {0, 30};
+  const std::vector<PlotSeries> series = {{"C2M mean |d|", up},
+                                          {"C2M std", flat},
+                                          {"surface RMS", up},
+                                          {"correspondence mean", flat},
+                                          {"a fifth, long series name", up}};
+  write_plot(dir / "p.svg", series, o);
+  const std::string svg = slurp(dir / "p.svg");
+  std::vector<double> data = svg_attributes(svg, "line", "stroke-width=\"2.00\"", "y1");
+  const std::vector<double> y2 = svg_attributes(svg, "line", "stroke-width=\"2.00\"", "y2");
+  data.insert(data.end(), y2.begin(), y2.end());
+  ASSERT_EQ(data.size(), 2u * 5 * 59);
+  const double top = *std::min_element(data.begin(), data.end());
+  double lowest_legend = 0;
+  for (const PlotSeries& p : series) {
+    const std::vector<double> y = svg_attributes(svg, "text", ">" + p.name + "<", "y");
+    ASSERT_EQ(y.size(), 1u) << p.name;
+    EXPECT_LT(y[0] + 8, top) << p.name;  // the text's half height above the highest curve
+    lowest_legend = std::max(lowest_legend, y[0]);
+  }
+  EXPECT_EQ(svg_attributes(svg, "text", ">key frames<", "y").size(), 1u);
+  // Five entries and the key frames do not fit one row of a 900-wide plot: two rows.
+  EXPECT_GT(lowest_legend, 44 + 20.0);
+  // Without key frames in range, no key-frame entry.
+  o.key_frames = {100};
+  write_plot(dir / "q.svg", series, o);
+  EXPECT_TRUE(svg_attributes(slurp(dir / "q.svg"), "text", ">key frames<", "y").empty());
 }
 
 TEST(Plot, BadInput) {

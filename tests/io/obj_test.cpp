@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 namespace tempomesh {
 namespace {
 
@@ -36,6 +38,32 @@ TEST(Obj, ReadsPositionsUvsNormalsAndPolygons) {
   EXPECT_EQ(m.normal_faces[1], (Tri{0, 0, 0}));
   EXPECT_EQ(m.material_name, "skin");
   EXPECT_EQ(m.texture_path, (dir.path() / "tex/skin.png").string());
+}
+
+TEST(Obj, SeveralTexturedMaterialsAreAWarningOnce) {
+  test::TempDir dir;
+  dir.write("two.mtl", "newmtl a\nmap_Kd a.png\nnewmtl b\nmap_Kd b.png\nnewmtl c\nmap_Kd a.png\n");
+  const std::string body =
+      "mtllib two.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nvt 1 1\n";
+  const auto p = dir.write("two.obj", body + "usemtl a\nf 1/1 2/2 3/3\nusemtl b\nf 2/2 4/4 3/3\n");
+  // Materials that share one texture are no loss: no warning.
+  const auto same = dir.write("same.obj", body + "usemtl a\nf 1/1 2/2 3/3\nusemtl c\nf 2/2 4/4 3/3\n");
+  testing::internal::CaptureStderr();
+  const Mesh one = read_mesh(same);
+  EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
+  EXPECT_EQ(one.texture_path, (dir.path() / "a.png").string());
+  testing::internal::CaptureStderr();
+  const Mesh m = read_mesh(p);
+  const Mesh again = read_mesh(p);  // a sequence of such frames: said once
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(m.texture_path, (dir.path() / "a.png").string());  // the first material's
+  EXPECT_EQ(m.faces.size(), 2u);
+  EXPECT_EQ(again.faces, m.faces);
+  EXPECT_NE(
+      err.find("tempomesh: warning: " + p.string() + ": its faces use 2 materials with 2 different textures"),
+      std::string::npos)
+      << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
 }
 
 TEST(Obj, RoundTripKeepsUvSeamsApartFromPositions) {

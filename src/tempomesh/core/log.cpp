@@ -5,12 +5,15 @@
 #include <atomic>
 #include <cstdio>
 #include <mutex>
+#include <set>
 
 namespace tempomesh {
 namespace {
 
 std::atomic<Verbosity> g_verbosity{Verbosity::normal};
 std::mutex g_stderr;
+std::mutex g_once;
+std::set<std::string> g_warned;  // warn_once's keys
 
 void line(const char* prefix, const std::string& text) {
   const std::lock_guard<std::mutex> lock(g_stderr);
@@ -28,6 +31,14 @@ Verbosity verbosity() { return g_verbosity.load(); }
 
 void warn(const std::string& text) {
   if (verbosity() != Verbosity::quiet) line("tempomesh: warning: ", text);
+}
+
+void warn_once(const std::string& key, const std::string& text) {
+  {
+    const std::lock_guard<std::mutex> lock(g_once);
+    if (!g_warned.insert(key).second) return;
+  }
+  warn(text);
 }
 
 void note(const std::string& text) {

@@ -19,6 +19,9 @@ void set_verbosity(Verbosity v);
 
 /// "tempomesh: warning: TEXT" on stderr unless quiet.
 void warn(const std::string& text);
+/// `warn(text)` the first time it is called with `key` in this process, nothing
+/// after (a reader's warning about one frame of a sequence would repeat for every frame).
+void warn_once(const std::string& key, const std::string& text);
 /// "tempomesh: TEXT" on stderr when verbose. Safe to call from several threads
 /// (lines are written whole); erases a progress bar's line first on a terminal.
 void note(const std::string& text);

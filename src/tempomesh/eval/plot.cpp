@@ -273,23 +273,47 @@ void write_plot(const std::filesystem::path& path, const std::vector<PlotSeries>
   if (hi <= lo) hi = lo + 1.0;
   Frame f(o.width, o.height, 0.0, std::max<double>(1.0, static_cast<double>(n - 1)), lo,
           hi + 0.08 * (hi - lo));
+  // The legend in rows between the title and the plot area, never over a curve: entries left to
+  // right from the plot's left edge, wrapping at its right one (the key frames' grey line too).
+  struct Item {
+    std::string name;
+    Color colour;
+    double stroke = 3.0;
+    double x = 0.0;
+    int row = 0;
+  };
+  std::vector<Item> items;
+  for (std::size_t i = 0; i < series.size(); ++i)
+    items.push_back({series[i].name, kPalette[i % kPalette.size()]});
+  const bool keys =
+      std::any_of(o.key_frames.begin(), o.key_frames.end(), [&](std::size_t k) { return k < n; });
+  if (keys) items.push_back({"key frames", Color{150, 150, 150}, 1.0});
+  constexpr double kLegendText = 13, kRow = 20, kSwatch = 25;
+  double x = f.left;
+  int row = 0;
+  for (Item& it : items) {
+    const double width = kSwatch + 6 + detail::text_width(it.name) * kLegendText / 10.0 + 22;
+    if (x > f.left && x + width > f.w - f.right) {
+      x = f.left;
+      ++row;
+    }
+    it.x = x;
+    it.row = row;
+    x += width;
+  }
+  const int rows = items.empty() ? 0 : row + 1;
+  f.top = 44 + kRow * rows + 10;
   draw_axes(*canvas, f, o.title, o.x_label, o.y_label);
+  for (const Item& it : items) {
+    const double ly = 44 + kRow * it.row + kRow / 2;
+    canvas->line(it.x, ly, it.x + kSwatch, ly, it.colour, it.stroke);
+    canvas->text(it.x + kSwatch + 6, ly, it.name, kLegendText, Anchor::start, kBlack);
+  }
   for (std::size_t k : o.key_frames) {
     if (k < n)
       canvas->line(f.px(static_cast<double>(k)), f.py(f.y0), f.px(static_cast<double>(k)), f.py(f.y1),
                    Color{150, 150, 150}, 1);
   }
-  // Legend box in the top-right corner, drawn over the curves after them.
-  auto legend = [&] {
-    canvas->rect(f.w - f.right - 178, f.top, 176, 8 + 20 * static_cast<double>(series.size()),
-                 Color{255, 255, 255});
-    for (std::size_t i = 0; i < series.size(); ++i) {
-      const Color col = kPalette[i % kPalette.size()];
-      const double ly = f.top + 12 + 20 * static_cast<double>(i);
-      canvas->line(f.w - f.right - 170, ly, f.w - f.right - 145, ly, col, 3);
-      canvas->text(f.w - f.right - 140, ly, series[i].name, 13, Anchor::start, kBlack);
-    }
-  };
   for (std::size_t i = 0; i < series.size(); ++i) {
     const Color col = kPalette[i % kPalette.size()];
     const auto& v = series[i].values;
@@ -300,10 +324,6 @@ void write_plot(const std::filesystem::path& path, const std::vector<PlotSeries>
       }
     }
     if (v.size() == 1 && std::isfinite(v[0])) canvas->rect(f.px(0) - 3, f.py(v[0]) - 3, 6, 6, col);
-  }
-  legend();
-  if (!o.key_frames.empty()) {
-    canvas->text(f.left + 8, f.top + 10, "grey lines: key frames", 11, Anchor::start, kDark);
   }
   canvas->save(path);
 }

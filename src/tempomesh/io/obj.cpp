@@ -4,11 +4,14 @@
 // std::from_chars for numbers: a 5 MB capture frame parses in a few tens of
 // milliseconds (bench/io_bench.cpp compares it with tinyobjloader).
 #include "tempomesh/core/error.h"
+#include "tempomesh/core/log.h"
 #include "tempomesh/io/detail/formats.h"
 
 #include <fmt/format.h>
 
 #include <cmath>
+#include <map>
+#include <set>
 #include <string_view>
 
 namespace tempomesh::detail {
@@ -94,15 +97,26 @@ std::uint32_t resolve_index(long long i, std::size_t count, const char* what, co
   return static_cast<std::uint32_t>(r);
 }
 
-/// The base-colour texture of material `name` in an MTL file (empty when absent).
-std::string mtl_texture(const std::filesystem::path& mtl_path, const std::string& name) {
+/// The base-colour textures (`map_Kd`) of an MTL file's materials, by name, and the first one.
+struct MtlTextures {
+  std::map<std::string, std::string> by_name;
+  std::string first;
+  /// Material `name`'s texture; with no name, the file's first (empty when absent).
+  [[nodiscard]] std::string of(const std::string& name) const {
+    if (name.empty()) return first;
+    const auto it = by_name.find(name);
+    return it == by_name.end() ? std::string() : it->second;
+  }
+};
+
+MtlTextures mtl_textures(const std::filesystem::path& mtl_path) {
+  MtlTextures out;
   std::error_code ec;
-  if (!std::filesystem::exists(mtl_path, ec)) return {};
+  if (!std::filesystem::exists(mtl_path, ec)) return out;
   const std::string text = read_file(mtl_path, kMaxMtlBytes);
   LineCursor lines(text);
   std::string_view line;
   std::string current;
-  std::string first_texture;
   while (lines.next(&line)) {
     line = trim(line);
     if (line.starts_with("newmtl")) {
@@ -113,11 +127,11 @@ std::string mtl_texture(const std::filesystem::path& mtl_path, const std::string
       const std::size_t sp = rest.find_last_of(" \t");
       const std::string file(sp == std::string_view::npos ? rest : rest.substr(sp + 1));
       std::string resolved = (mtl_path.parent_path() / file).lexically_normal().string();
-      if (current == name) return resolved;
-      if (first_texture.empty()) first_texture = resolved;
+      if (out.first.empty()) out.first = resolved;
+      out.by_name.emplace(current, std::move(resolved));  // the first map_Kd of a material counts
     }
   }
-  return name.empty() ? first_texture : std::string();
+  return out;
 }
 
 }  // namespace
@@ -127,6 +141,9 @@ Mesh read_obj(const std::filesystem::path& path, const ReadOptions& options) {
   const std::string file = path.string();
   Mesh mesh;
   std::string mtllib;
+  // The materials the faces name (the first is the mesh's; a few are enough to tell one from several).
+  constexpr std::size_t kMaxMaterialsNamed = 256;
+  std::set<std::string> materials;
   LineCursor lines(text);
   std::string_view line;
   bool any_face_uv = false;
@@ -219,8 +236,10 @@ Mesh read_obj(const std::filesystem::path& path, const ReadOptions& options) {
       }
     } else if (line.starts_with("mtllib") && mtllib.empty()) {
       mtllib = std::string(trim(line.substr(6)));
-    } else if (line.starts_with("usemtl") && mesh.material_name.empty()) {
-      mesh.material_name = std::string(trim(line.substr(6)));
+    } else if (line.starts_with("usemtl")) {
+      std::string name(trim(line.substr(6)));
+      if (mesh.material_name.empty()) mesh.material_name = name;
+      if (materials.size() < kMaxMaterialsNamed) materials.insert(std::move(name));
     }
     // o, g, s, l, p and other statements do not affect a triangle mesh.
   }
@@ -234,11 +253,24 @@ Mesh read_obj(const std::filesystem::path& path, const ReadOptions& options) {
     mesh.normal_faces.clear();
   }
   if (!mtllib.empty()) {
+    MtlTextures textures;
     try {
-      mesh.texture_path = mtl_texture(path.parent_path() / mtllib, mesh.material_name);
+      textures = mtl_textures(path.parent_path() / mtllib);
     } catch (const IoError& e) {
       throw IoError(fmt::format("{}: mtllib {}: {}", file, mtllib, e.what()));
     }
+    mesh.texture_path = textures.of(mesh.material_name);
+    // One texture per mesh: say so when the faces use materials with different ones.
+    std::set<std::string> distinct;
+    for (const std::string& m : materials)
+      if (const std::string t = textures.of(m); !t.empty()) distinct.insert(t);
+    if (distinct.size() > 1)
+      warn_once("obj-materials:" + mtllib,
+                fmt::format("{}: its faces use {} materials with {} different textures; only the first "
+                            "material's ({}) is kept, for every face (tempomesh reads one texture per mesh: "
+                            "bake them into one atlas first)",
+                            file, materials.size(), distinct.size(),
+                            mesh.texture_path.empty() ? "none" : mesh.texture_path));
   }
   return mesh;
 }
