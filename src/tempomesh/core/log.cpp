@@ -36,7 +36,8 @@ void warn(const std::string& text) {
 void warn_once(const std::string& key, const std::string& text) {
   {
     const std::lock_guard<std::mutex> lock(g_once);
-    if (!g_warned.insert(key).second) return;
+    // Bounded: past 4096 kinds of warning, the rest are taken as said.
+    if (g_warned.size() >= 4096 || !g_warned.insert(key).second) return;
   }
   warn(text);
 }
