@@ -107,14 +107,23 @@ bool is_package(const std::string& input) {
          (std::filesystem::is_directory(p) && std::filesystem::exists(p / "manifest.json"));
 }
 
+/// --frames: all frames when empty; a bad range is a bad command line.
+FrameRange frame_range_option(const std::string& text) {
+  try {
+    return text.empty() ? FrameRange{} : FrameRange::parse(text);
+  } catch (const Error& e) {
+    throw UsageError(e.what());
+  }
+}
+
 /// Whether frame `f` of the range is written (--every N keeps first, first + N, ...).
 bool kept(std::size_t f, std::size_t first, std::size_t every) { return (f - first) % every == 0; }
 
 /// Decodes frames of one rendition of a package, fetching only their groups.
 void run_decode_package(DecodeArgs& args, FrameFormat format) {
+  const FrameRange range = frame_range_option(args.frames);  // before anything is fetched
   PackageReader package = PackageReader::open(args.input);
   const PackageManifest& m = package.manifest();
-  const FrameRange range = args.frames.empty() ? FrameRange{} : FrameRange::parse(args.frames);
   const std::size_t first = range.first;
   std::size_t last = range.last;
   if (first >= m.frames) throw Error(fmt::format("{}: no frame in the range {}", args.input, args.frames));
@@ -197,14 +206,12 @@ void run_decode(DecodeArgs& args) {
     run_decode_package(args, format);
     return;
   }
+  const FrameRange range = frame_range_option(args.frames);  // before the stream is read
   const StreamReader reader = StreamReader::open(args.input);
   DecodeOptions o;
   o.skip_damaged = args.skip_damaged;
-  if (!args.frames.empty()) {
-    const FrameRange range = FrameRange::parse(args.frames);
-    o.first = range.first;
-    o.last = range.last;
-  }
+  o.first = range.first;
+  o.last = range.last;
   const std::size_t total = reader.info().frames;
   const std::filesystem::path folder(args.output);
   // With a texture track, each frame's picture as FOLDER/%05d.png beside its

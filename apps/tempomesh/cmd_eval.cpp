@@ -21,6 +21,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -134,11 +135,11 @@ std::vector<std::size_t> parse_list(const std::string& s) {
   std::string item;
   while (std::getline(in, item, ',')) {
     if (item.empty()) continue;
-    try {
-      out.push_back(static_cast<std::size_t>(std::stoul(item)));
-    } catch (const std::exception&) {
-      throw Error(fmt::format("--key-frames: '{}' is not a frame number", item));
-    }
+    std::size_t value = 0;
+    const auto [end, ec] = std::from_chars(item.data(), item.data() + item.size(), value);
+    if (ec != std::errc() || end != item.data() + item.size())  // "-1", "1x", too large
+      throw UsageError(fmt::format("--key-frames: '{}' is not a frame number", item));
+    out.push_back(value);
   }
   return out;
 }
@@ -168,7 +169,8 @@ std::vector<std::size_t> key_frames_from(const std::string& path) {
   for (const json& f : *frames) {
     const auto key = f.find("key"), frame = f.find("frame");
     if (key == f.end() || !key->is_boolean() || frame == f.end() || !frame->is_number_unsigned())
-      throw Error(fmt::format("{}: --key-frames-from: a per_frame entry without key and frame", path));
+      throw Error(fmt::format(
+          "{}: --key-frames-from: a per_frame entry without a key flag and a frame number", path));
     if (key->get<bool>()) keys.push_back(frame->get<std::size_t>());
   }
   return keys;
@@ -219,7 +221,12 @@ void run_eval(const EvalArgs& args) {
           fmt::format("--picture-frame {}: the sequences have {} frames", args.picture_frame, ref.size()));
     planned.emplace_back(args.picture);
   }
-  const RenderView view = parse_render_view(args.picture_view);
+  RenderView view = RenderView::front;
+  try {
+    view = parse_render_view(args.picture_view);
+  } catch (const Error& e) {
+    throw UsageError(fmt::format("--picture-view: {}", e.what()));
+  }
   // The plot's key frames, read before the work (a bad file fails at once).
   std::vector<std::size_t> marked = parse_list(args.key_frames);
   if (!args.key_frames_from.empty()) {
@@ -488,12 +495,14 @@ void add_eval(CLI::App& app) {
          "difference with --error-map-by colour (default 10)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--histogram", args->histogram, "Write the signed C2M histogram (.png or .svg)");
-  cmd->add_option("--plot", args->plot, "Write the error per frame (.png or .svg)");
+  CLI::Option* plot = cmd->add_option("--plot", args->plot, "Write the error per frame (.png or .svg)");
   cmd->add_option("--key-frames", args->key_frames,
-                  "Frames to mark on the plot, comma-separated (counted among the frames compared)");
+                  "Frames to mark on the plot, comma-separated (counted among the frames compared)")
+      ->needs(plot);
   cmd->add_option("--key-frames-from", args->key_frames_from,
                   "Also mark the key frames of a stream (.tmv: each segment's first frame) or of a `track "
-                  "--json` / `encode --json` report (its per_frame keys), counted as that run's frames");
+                  "--json` / `encode --json` report (its per_frame keys), counted as that run's frames")
+      ->needs(plot);
   cmd->add_option("--units", args->units,
                   "Name of the length unit for reports (default: guessed from the size)");
   cmd->add_flag("--json", args->json, "Print a JSON report (summary and per frame) on stdout");

@@ -1,6 +1,7 @@
 // The verbs of the tempomesh command line; each registers its subcommand.
 #pragma once
 
+#include "tempomesh/core/error.h"
 #include "tempomesh/io/frame_files.h"
 #include "tempomesh/io/sequence.h"
 #include "tempomesh/track/track.h"
@@ -12,6 +13,13 @@
 #include <vector>
 
 namespace tempomesh::cli {
+
+/// A bad value of an option that the verb reads itself (a frame range, a format, a list): a
+/// bad command line, exit 2 like CLI11's own checks (main.cpp).
+class UsageError : public Error {
+ public:
+  using Error::Error;
+};
 
 void add_eval(CLI::App& app);
 void add_info(CLI::App& app);

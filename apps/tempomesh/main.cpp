@@ -52,12 +52,20 @@ int run(int argc, char** argv) {
       if (option->get_type_name().starts_with("FLOAT")) option->check(finite);
     // -q and -v on every verb (serve's -q also stops its access log).
     CLI::Option* verbose = verb->add_flag_function(
-        "-v,--verbose", [](std::int64_t) { tempomesh::set_verbosity(tempomesh::Verbosity::verbose); },
+        "-v,--verbose",
+        [](std::int64_t n) {
+          if (n > 0) tempomesh::set_verbosity(tempomesh::Verbosity::verbose);
+        },
         "Also a line on stderr per step of the work (per frame)");
-    if (verb->get_name() != "serve")
+    if (verb->get_name() == "serve")
+      verb->get_option("--quiet")->excludes(verbose);  // serve's own -q: no access log either
+    else
       verb->add_flag_function(
-              "-q,--quiet", [](std::int64_t) { tempomesh::set_verbosity(tempomesh::Verbosity::quiet); },
-              "Nothing on stderr but errors: no progress bar, no warnings (--json reports keep them)")
+              "-q,--quiet",
+              [](std::int64_t n) {
+                if (n > 0) tempomesh::set_verbosity(tempomesh::Verbosity::quiet);
+              },
+              "Nothing on stderr but errors: no progress bar, no warnings")
           ->excludes(verbose);
     verb->add_option_function<std::size_t>(
             "--threads", [](const std::size_t& n) { tempomesh::set_thread_count(n); },
@@ -84,6 +92,9 @@ int run(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     // One line, like every other error; a bad command line is exit 2 whatever CLI11 calls it
     // (its own codes are 105-109), as argparse and click do.
+    std::fprintf(stderr, "tempomesh: error: %s (see --help)\n", e.what());
+    return kExitUsage;
+  } catch (const tempomesh::cli::UsageError& e) {
     std::fprintf(stderr, "tempomesh: error: %s (see --help)\n", e.what());
     return kExitUsage;
   } catch (const tempomesh::Error& e) {

@@ -70,7 +70,7 @@ FrameFormat parse_format_option(const std::string& value) {
   try {
     return parse_frame_format(value);
   } catch (const Error&) {
-    throw Error(fmt::format("--format {}: expected obj or ply", value));
+    throw UsageError(fmt::format("--format {}: expected obj or ply", value));
   }
 }
 
@@ -110,8 +110,12 @@ void add_input(CLI::App* cmd, InputArgs& input, const char* fps_help, const char
 Sequence open_sequence(const std::vector<std::string>& names, const SequenceOptions& options,
                        const std::string& frames, std::size_t every, const char* frames_option) {
   if (names.empty()) throw Error("no input sequence named");
-  FrameRange range =
-      frames.empty() ? FrameRange{} : FrameRange::parse(frames, frames_option);  // before reading
+  FrameRange range;  // parsed before the input is read
+  try {
+    if (!frames.empty()) range = FrameRange::parse(frames, frames_option);
+  } catch (const Error& e) {
+    throw UsageError(e.what());
+  }
   range.every = every;
   Sequence seq = names.size() == 1 ? Sequence::open(names[0], options)
                                    : Sequence::from_files({names.begin(), names.end()}, options);

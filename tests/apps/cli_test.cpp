@@ -228,6 +228,10 @@ TEST(Cli, BadInputGivesOneLineAndNonZeroExit) {
   EXPECT_EQ(run("info --frobnicate " + (dir / "r.obj").string(), dir).code, 2);
   EXPECT_EQ(run("sample --frames 0 -o " + (dir / "x").string(), dir).code, 2);
   EXPECT_EQ(run("info", dir).code, 2);
+  EXPECT_EQ(run("info --frames 3-x " + (dir / "r.obj").string(), dir).code, 2);  // read by the verb
+  EXPECT_EQ(run("track --format stl x -o " + (dir / "y").string(), dir).code, 2);
+  EXPECT_EQ(run("serve -q -v " + dir.path().string(), dir).code, 2);
+  EXPECT_EQ(run("eval --key-frames 1 --ref a.obj --test b.obj", dir).code, 2);  // needs --plot
   EXPECT_EQ(run("info " + (dir / "nope.obj").string(), dir).code, 1);
 }
 

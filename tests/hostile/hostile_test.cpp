@@ -26,9 +26,10 @@ const std::filesystem::path kFiles = TEMPOMESH_HOSTILE_FILES;
 using test::listing;
 std::string slurp(const std::filesystem::path& p) { return test::read_text(p); }
 
-/// Exit 1 (an error, not a crash or a time-out) with one line on stderr naming `file` and saying `what`.
-void expect_refused(const CliResult& r, const std::string& file, const std::string& what) {
-  EXPECT_EQ(r.code, 1) << r.err;
+/// Exit `code` (1: an error; 2: a bad command line; not a crash or a time-out) with one line on
+/// stderr naming `file` and saying `what`.
+void expect_refused(const CliResult& r, const std::string& file, const std::string& what, int code = 1) {
+  EXPECT_EQ(r.code, code) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   EXPECT_NE(r.err.find(file), std::string::npos) << r.err;
   EXPECT_NE(r.err.find(what), std::string::npos) << r.err;
@@ -252,11 +253,12 @@ TEST_F(HostileOutputs, SkippingEveryDamagedSegmentIsAnError) {
 TEST_F(HostileOutputs, OddArgumentsGetAMessageNotAnInternalError) {
   const auto tmv = dir / "s.tmv";
   ASSERT_EQ(test::run_cli("encode " + frames + " -o " + tmv.string(), dir).code, 0);
-  // Each of these once ended in "internal error" (exit 2).
+  // Each of these once ended in "internal error" (then exit 2, now 3). A frame range is part of
+  // the command line: exit 2.
   expect_refused(test::run_cli("decode " + tmv.string() + " -o " + (dir / "d").string() +
                                    " --frames 99999999999999999999999",
                                dir),
-                 "--frames 99999999999999999999999", "too large");
+                 "--frames 99999999999999999999999", "too large", 2);
   expect_refused(test::run_cli("eval --samples 1000 --ref " + frames + " --test " + frames +
                                    " --error-map '" + (dir / "%s%n.ply").string() + "'",
                                dir),

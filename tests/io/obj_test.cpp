@@ -59,9 +59,31 @@ TEST(Obj, SeveralTexturedMaterialsAreAWarningOnce) {
   EXPECT_EQ(m.texture_path, (dir.path() / "a.png").string());  // the first material's
   EXPECT_EQ(m.faces.size(), 2u);
   EXPECT_EQ(again.faces, m.faces);
-  EXPECT_NE(
-      err.find("tempomesh: warning: " + p.string() + ": its faces use 2 materials with 2 different textures"),
-      std::string::npos)
+  EXPECT_NE(err.find("tempomesh: warning: " + p.string() +
+                     ": its faces use 2 materials and 2 textures between them"),
+            std::string::npos)
+      << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+}
+
+TEST(Obj, AFirstMaterialWithoutTextureIsAWarningToo) {
+  // Frames of one folder, each with its own MTL (as `tempomesh sample` writes them): said once.
+  test::TempDir dir;
+  const std::string body =
+      "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nusemtl\nusemtl plain\n"
+      "f 1/1 2/2 3/3\nusemtl skin\nf 1/1 3/3 2/2\n";
+  testing::internal::CaptureStderr();
+  for (const char* name : {"00000", "00001"}) {
+    dir.write(std::string(name) + ".mtl", "newmtl plain\nKd 1 1 1\nnewmtl skin\nmap_Kd skin.png\n");
+    const Mesh m =
+        read_mesh(dir.write(std::string(name) + ".obj", "mtllib " + std::string(name) + ".mtl\n" + body));
+    EXPECT_EQ(m.material_name, "plain");  // the bare usemtl names nothing
+    EXPECT_TRUE(m.texture_path.empty());
+  }
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_NE(err.find("00000.obj: its faces use 2 materials and 1 texture between them; only the first "
+                     "material's texture (none) is kept"),
+            std::string::npos)
       << err;
   EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
 }

@@ -11,12 +11,11 @@ namespace tempomesh {
 namespace {
 
 std::atomic<Verbosity> g_verbosity{Verbosity::normal};
-std::mutex g_stderr;
 std::mutex g_once;
 std::set<std::string> g_warned;  // warn_once's keys
 
 void line(const char* prefix, const std::string& text) {
-  const std::lock_guard<std::mutex> lock(g_stderr);
+  const std::lock_guard<std::mutex> lock(stderr_mutex());
   // On a terminal a progress bar may hold the line: erase it (the bar redraws itself).
   if (isatty(STDERR_FILENO) == 1) std::fputs("\r\033[K", stderr);
   std::fprintf(stderr, "%s%s\n", prefix, text.c_str());
@@ -24,6 +23,11 @@ void line(const char* prefix, const std::string& text) {
 }
 
 }  // namespace
+
+std::mutex& stderr_mutex() {
+  static std::mutex m;
+  return m;
+}
 
 void set_verbosity(Verbosity v) { g_verbosity.store(v); }
 

@@ -3,6 +3,7 @@
 // report through these so that `-q` silences them all.
 #pragma once
 
+#include <mutex>
 #include <string>
 
 namespace tempomesh {
@@ -22,6 +23,9 @@ void warn(const std::string& text);
 /// `warn(text)` the first time it is called with `key` in this process, nothing
 /// after (a reader's warning about one frame of a sequence would repeat for every frame).
 void warn_once(const std::string& key, const std::string& text);
+/// The lock every line on stderr is written under (a progress bar's redraw too), so that lines
+/// from several threads do not interleave.
+std::mutex& stderr_mutex();
 /// "tempomesh: TEXT" on stderr when verbose. Safe to call from several threads
 /// (lines are written whole); erases a progress bar's line first on a terminal.
 void note(const std::string& text);

@@ -27,6 +27,7 @@ void ProgressBar::update(std::size_t done) {
   const int filled = static_cast<int>(frac * kWidth);
   const double elapsed = std::chrono::duration<double>(now - start_).count();
   const double eta = done > 0 ? elapsed * (1.0 - frac) / frac : 0.0;
+  const std::lock_guard<std::mutex> lock(stderr_mutex());
   char bar[kWidth + 1];
   for (int i = 0; i < kWidth; ++i) bar[i] = i < filled ? '#' : '.';
   bar[kWidth] = '\0';
@@ -36,6 +37,7 @@ void ProgressBar::update(std::size_t done) {
 
 void ProgressBar::finish() {
   if (!active_) return;
+  const std::lock_guard<std::mutex> lock(stderr_mutex());
   std::fprintf(stderr, "\r\033[K");
   std::fflush(stderr);
   active_ = false;

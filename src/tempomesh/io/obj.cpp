@@ -238,6 +238,7 @@ Mesh read_obj(const std::filesystem::path& path, const ReadOptions& options) {
       mtllib = std::string(trim(line.substr(6)));
     } else if (line.starts_with("usemtl")) {
       std::string name(trim(line.substr(6)));
+      if (name.empty()) continue;  // a bare usemtl names nothing
       if (mesh.material_name.empty()) mesh.material_name = name;
       if (materials.size() < kMaxMaterialsNamed) materials.insert(std::move(name));
     }
@@ -264,13 +265,15 @@ Mesh read_obj(const std::filesystem::path& path, const ReadOptions& options) {
     std::set<std::string> distinct;
     for (const std::string& m : materials)
       if (const std::string t = textures.of(m); !t.empty()) distinct.insert(t);
-    if (distinct.size() > 1)
-      warn_once("obj-materials:" + mtllib,
-                fmt::format("{}: its faces use {} materials with {} different textures; only the first "
-                            "material's ({}) is kept, for every face (tempomesh reads one texture per mesh: "
-                            "bake them into one atlas first)",
-                            file, materials.size(), distinct.size(),
-                            mesh.texture_path.empty() ? "none" : mesh.texture_path));
+    // Several textures, or one that is not the mesh's (its first material has none): faces lose theirs.
+    if (distinct.size() > 1 || (distinct.size() == 1 && *distinct.begin() != mesh.texture_path))
+      warn_once("obj-materials:" + path.parent_path().string(),  // once per folder: a sequence's frames
+                fmt::format(
+                    "{}: its faces use {} materials and {} texture{} between them; only the first "
+                    "material's texture ({}) is kept, for every face (tempomesh reads one texture per mesh: "
+                    "bake them into one atlas first)",
+                    file, materials.size(), distinct.size(), distinct.size() == 1 ? "" : "s",
+                    mesh.texture_path.empty() ? "none" : mesh.texture_path));
   }
   return mesh;
 }
