@@ -107,15 +107,6 @@ bool is_package(const std::string& input) {
          (std::filesystem::is_directory(p) && std::filesystem::exists(p / "manifest.json"));
 }
 
-/// --frames: all frames when empty; a bad range is a bad command line.
-FrameRange frame_range_option(const std::string& text) {
-  try {
-    return text.empty() ? FrameRange{} : FrameRange::parse(text);
-  } catch (const Error& e) {
-    throw UsageError(e.what());
-  }
-}
-
 /// Whether frame `f` of the range is written (--every N keeps first, first + N, ...).
 bool kept(std::size_t f, std::size_t first, std::size_t every) { return (f - first) % every == 0; }
 

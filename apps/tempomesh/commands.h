@@ -63,6 +63,10 @@ void add_gltf_options(CLI::App* cmd, SequenceOptions& options, double& fps, cons
 /// Adds --frames and --every alone (for `eval`, whose sequences are options).
 void add_frame_selection(CLI::App* cmd, std::string& frames, std::size_t& every);
 
+/// The value of a --frames option (A-B, A-, A; empty: every frame). A bad one is a
+/// UsageError naming `option`.
+FrameRange frame_range_option(const std::string& text, const char* option = "--frames");
+
 /// Opens a sequence: one name with `Sequence::open`, several as a list of
 /// files; then the frames `frames` (A-B, A-, A; empty: all) and `every` choose.
 /// `frames_option` names the option in errors.

@@ -107,15 +107,18 @@ void add_input(CLI::App* cmd, InputArgs& input, const char* fps_help, const char
   add_sequence_options(cmd, input.sequence);
 }
 
-Sequence open_sequence(const std::vector<std::string>& names, const SequenceOptions& options,
-                       const std::string& frames, std::size_t every, const char* frames_option) {
-  if (names.empty()) throw Error("no input sequence named");
-  FrameRange range;  // parsed before the input is read
+FrameRange frame_range_option(const std::string& text, const char* option) {
   try {
-    if (!frames.empty()) range = FrameRange::parse(frames, frames_option);
+    return text.empty() ? FrameRange{} : FrameRange::parse(text, option);
   } catch (const Error& e) {
     throw UsageError(e.what());
   }
+}
+
+Sequence open_sequence(const std::vector<std::string>& names, const SequenceOptions& options,
+                       const std::string& frames, std::size_t every, const char* frames_option) {
+  if (names.empty()) throw Error("no input sequence named");
+  FrameRange range = frame_range_option(frames, frames_option);  // before the input is read
   range.every = every;
   Sequence seq = names.size() == 1 ? Sequence::open(names[0], options)
                                    : Sequence::from_files({names.begin(), names.end()}, options);
