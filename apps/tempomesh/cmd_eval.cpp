@@ -129,6 +129,12 @@ json over_json(const OverFrames& o) {
   return {{"mean_over_frames", o.mean}, {"worst", o.worst}, {"worst_frame", o.worst_frame}};
 }
 
+/// The same for a PSNR, whose worst is its lowest.
+json lowest_json(const OverFrames& o) {
+  if (o.frames == 0) return nullptr;
+  return {{"mean_over_frames", o.mean}, {"lowest", o.worst}, {"lowest_frame", o.worst_frame}};
+}
+
 std::vector<std::size_t> parse_list(const std::string& s) {
   std::vector<std::size_t> out;
   std::stringstream in(s);
@@ -343,27 +349,19 @@ void run_eval(const EvalArgs& args) {
     if (!args.no_surface) {
       summary["surface_rms"] = over_json(evaluation.surface_rms);
       summary["hausdorff"] = over_json(evaluation.hausdorff);
-      auto lowest = [](const OverFrames& o) {
-        return o.frames
-                   ? json{{"mean_over_frames", o.mean}, {"lowest", o.worst}, {"lowest_frame", o.worst_frame}}
-                   : json(nullptr);
-      };
-      summary["d1_psnr_db"] = lowest(evaluation.d1_psnr);
-      if (evaluation.d1_psnr.frames) summary["d1_psnr_db"]["floor"] = lowest(evaluation.d1_floor);
-      summary["d2_psnr_db"] = lowest(evaluation.d2_psnr);
-      summary["surface_psnr_db"] = lowest(evaluation.surface_psnr);
+      summary["d1_psnr_db"] = lowest_json(evaluation.d1_psnr);
+      if (evaluation.d1_psnr.frames) summary["d1_psnr_db"]["floor"] = lowest_json(evaluation.d1_floor);
+      summary["d2_psnr_db"] = lowest_json(evaluation.d2_psnr);
+      summary["surface_psnr_db"] = lowest_json(evaluation.surface_psnr);
       summary["d1_frames_at_floor"] = at_floor.size();
     }
     summary["warnings"] = warnings;
     if (gt) summary["correspondence_mean"] = over_json(evaluation.correspondence_mean);
     if (evaluation.colour_y_psnr.frames > 0) {
-      auto lowest = [](const OverFrames& o) {
-        return json{{"mean_over_frames", o.mean}, {"lowest", o.worst}, {"lowest_frame", o.worst_frame}};
-      };
       summary["colour"] = {{"frames", evaluation.colour_y_psnr.frames},
-                           {"y_psnr_db", lowest(evaluation.colour_y_psnr)},
-                           {"cb_psnr_db", lowest(evaluation.colour_cb_psnr)},
-                           {"cr_psnr_db", lowest(evaluation.colour_cr_psnr)},
+                           {"y_psnr_db", lowest_json(evaluation.colour_y_psnr)},
+                           {"cb_psnr_db", lowest_json(evaluation.colour_cb_psnr)},
+                           {"cr_psnr_db", lowest_json(evaluation.colour_cr_psnr)},
                            {"delta_e2000", over_json(evaluation.colour_delta_e)}};
     } else {
       summary["colour"] = nullptr;
