@@ -131,9 +131,32 @@ TEST(Image, BadFilesGetOneLineErrors) {
 
 TEST(Image, EncodeRefusesAnEmptyImage) {
   EXPECT_THROW((void)encode_png(Image()), MeshError);
+  EXPECT_THROW((void)encode_jpeg(Image()), MeshError);
   Image bad(4, 4);
   bad.rgb.resize(5);
   EXPECT_THROW((void)encode_png(bad), MeshError);
+  EXPECT_THROW((void)encode_jpeg(bad), MeshError);
+  EXPECT_THROW((void)encode_jpeg(gradient(8, 8), 0), MeshError);
+}
+
+TEST(Image, JpegRoundTripsCloseAndSmallerAtLowerQuality) {
+  Image im(64, 48);  // smooth, as a texture is
+  for (int y = 0; y < 48; ++y)
+    for (int x = 0; x < 64; ++x)
+      im.set(x, y,
+             {static_cast<std::uint8_t>(60 + 2 * x), static_cast<std::uint8_t>(40 + 3 * y),
+              static_cast<std::uint8_t>(128 + 60 * std::sin(0.2 * (x + y)))});
+  const std::string q90 = encode_jpeg(im), q50 = encode_jpeg(im, 50);
+  EXPECT_EQ(q90.substr(0, 2), "\xff\xd8");
+  EXPECT_LT(q50.size(), q90.size());
+  const Image back = decode_image(q90, "q90.jpg");
+  ASSERT_EQ(back.width, 64);
+  ASSERT_EQ(back.height, 48);
+  double sum = 0;
+  for (std::size_t i = 0; i < im.rgb.size(); ++i) sum += std::abs(double(back.rgb[i]) - double(im.rgb[i]));
+  const double mean = sum / static_cast<double>(im.rgb.size());
+  EXPECT_GT(mean, 0.0);  // lossy
+  EXPECT_LE(mean, 2.0);
 }
 
 }  // namespace

@@ -100,4 +100,23 @@ std::string encode_png(const Image& image) {
   return out;
 }
 
+std::string encode_jpeg(const Image& image, int quality) {
+  if (image.empty() || image.rgb.size() != static_cast<std::size_t>(image.width) * image.height * 3)
+    throw MeshError("encode_jpeg: empty image or pixel count not width x height");
+  if (quality < 1 || quality > 100)
+    throw MeshError(fmt::format("encode_jpeg: quality {} is not 1..100", quality));
+  const std::unique_ptr<void, int (*)(tjhandle)> tj(tjInitCompress(), tjDestroy);
+  if (!tj) throw MeshError("encode_jpeg: the JPEG encoder could not start");
+  unsigned char* out = nullptr;
+  unsigned long size = 0;  // NOLINT(google-runtime-int): libjpeg-turbo's type
+  if (tjCompress2(tj.get(), image.rgb.data(), image.width, image.width * 3, image.height, TJPF_RGB, &out,
+                  &size, TJSAMP_420, quality, TJFLAG_ACCURATEDCT) != 0) {
+    tjFree(out);
+    throw MeshError(fmt::format("encode_jpeg: {}", tjGetErrorStr2(tj.get())));
+  }
+  std::string bytes(reinterpret_cast<const char*>(out), size);
+  tjFree(out);
+  return bytes;
+}
+
 }  // namespace tempomesh

@@ -32,4 +32,8 @@ Image load_texture(const Mesh& mesh, const std::string& what = "embedded texture
 /// `image` as PNG file bytes (libpng's defaults).
 std::string encode_png(const Image& image);
 
+/// A baseline JPEG of `image` (libjpeg-turbo; 4:2:0 chroma), quality 1..100.
+/// Throws MeshError on an empty image or a quality out of range.
+std::string encode_jpeg(const Image& image, int quality = 90);
+
 }  // namespace tempomesh
