@@ -372,7 +372,9 @@ struct GltfAnimation::Impl {
 
   /// Concatenates every triangle primitive of the scene posed by `pose`.
   /// Positions are per glTF vertex (unwelded); `uv_present` tells whether every primitive has TEXCOORD_0.
-  Mesh assemble(const std::vector<NodePose>& pose) const {
+  /// `hidden`, when given, marks each vertex of a node whose transform is singular in
+  /// this pose (scaled to nothing: a node an animation shows only part of the time).
+  Mesh assemble(const std::vector<NodePose>& pose, std::vector<char>* hidden = nullptr) const {
     const std::vector<Mat4> global = global_transforms(pose);
     Mesh mesh;
     bool all_uv = true;
@@ -445,6 +447,8 @@ struct GltfAnimation::Impl {
             fail("skin attributes differ in size from positions");
         }
         const std::uint32_t base = static_cast<std::uint32_t>(mesh.positions.size());
+        if (hidden)
+          hidden->resize(base + nv, !skinned && global[n].topLeftCorner<3, 3>().determinant() == 0.0);
         for (std::size_t i = 0; i < nv; ++i) {
           const Eigen::Vector4d p(pos[3 * i], pos[3 * i + 1], pos[3 * i + 2], 1.0);
           Eigen::Vector4d q;
@@ -508,7 +512,8 @@ struct GltfAnimation::Impl {
   }
 
   void build_weld_map() {
-    const Mesh rest_mesh = assemble(rest_pose);
+    std::vector<char> hidden;
+    const Mesh rest_mesh = assemble(rest_pose, &hidden);
     weld_map.resize(rest_mesh.positions.size());
     if (!weld) {
       for (std::size_t i = 0; i < weld_map.size(); ++i) weld_map[i] = static_cast<std::uint32_t>(i);
@@ -518,6 +523,11 @@ struct GltfAnimation::Impl {
     std::map<std::array<double, 3>, std::uint32_t> seen;
     std::uint32_t next = 0;
     for (std::size_t i = 0; i < rest_mesh.positions.size(); ++i) {
+      // A node hidden at rest has every vertex at one point: its vertices stay apart.
+      if (i < hidden.size() && hidden[i]) {
+        weld_map[i] = next++;
+        continue;
+      }
       const Vec3& p = rest_mesh.positions[i];
       const auto [it, inserted] = seen.emplace(std::array<double, 3>{p.x(), p.y(), p.z()}, next);
       if (inserted) ++next;

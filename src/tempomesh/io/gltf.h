@@ -28,7 +28,9 @@ struct GltfAnimationOptions {
   /// Frames per second of the baked sequence. Default 30.
   double fps = 30.0;
   /// Merge vertices that glTF splits at UV/normal seams (by their position in
-  /// the unanimated scene), so each frame is one connected surface. Default on.
+  /// the unanimated scene), so each frame is one connected surface; a node
+  /// scaled to nothing at rest (shown only by the animation) keeps its vertices
+  /// apart. Default on.
   bool weld_positions = true;
 };
 
