@@ -58,6 +58,9 @@ list(REVERSE pc_order)
 foreach(target IN LISTS pc_order)
   string(APPEND TEMPOMESH_PC_LIBS " -l${target}")
 endforeach()
+if(TEMPOMESH_HAVE_MESHOPT)
+  string(APPEND TEMPOMESH_PC_LIBS " -lmeshoptimizer")  # Debian's meshoptimizer has no .pc file
+endif()
 string(STRIP "${TEMPOMESH_PC_LIBS}" TEMPOMESH_PC_LIBS)
 # The prefix relative to the .pc file, so that the package works wherever
 # `cmake --install --prefix` puts it.

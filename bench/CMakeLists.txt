@@ -46,3 +46,6 @@ target_link_libraries(bake PRIVATE tempomesh::texture tempomesh::io fmt::fmt tem
 # The web player's decoding path built natively, against its WebAssembly build (bench/wasm_vs_native.sh).
 add_executable(decode_speed decode_speed.cpp ${PROJECT_SOURCE_DIR}/web/wasm/decoder.cpp)
 target_link_libraries(decode_speed PRIVATE tempomesh::codec tempomesh_options)
+# How far an exported .glb's frames are from the stream's (bench/glb_vs_gltfpack.sh).
+add_executable(glb_error glb_error.cpp)
+target_link_libraries(glb_error PRIVATE tempomesh::io tempomesh::codec tempomesh::spatial fmt::fmt tempomesh_options)

@@ -18,6 +18,12 @@ pkg_check_modules(DAV1D REQUIRED IMPORTED_TARGET dav1d)
 pkg_check_modules(VPX REQUIRED IMPORTED_TARGET vpx)
 # Serving packaged streams (serve/serve.cpp): cpp-httplib (MIT; Debian builds it with OpenSSL, zlib, brotli).
 pkg_check_modules(CPPHTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+# glTF export's EXT_meshopt_compression (MIT; Debian's libmeshoptimizer-dev), optional.
+find_package(meshoptimizer CONFIG QUIET)
+set(TEMPOMESH_HAVE_MESHOPT ${meshoptimizer_FOUND})
+if(NOT meshoptimizer_FOUND)
+  message(STATUS "meshoptimizer not found: glTF export without EXT_meshopt_compression")
+endif()
 if(TEMPOMESH_BUILD_TESTS)
   find_package(GTest REQUIRED)
 endif()

@@ -9,7 +9,7 @@ packages=(
   libcli11-dev libfmt-dev libstb-dev libpng-dev libturbojpeg0-dev libaom-dev libdav1d-dev libvpx-dev
   libgtest-dev libgmock-dev libbenchmark-dev libtinyobjloader-dev
   cloudcompare clang libclang-rt-14-dev clang-format clang-tidy
-  libcpp-httplib-dev python3-jsonschema
+  libcpp-httplib-dev libmeshoptimizer-dev python3-jsonschema
   emscripten chromium
 )
 # cloudcompare is the reference the eval stage is checked against (tests/eval);
@@ -19,7 +19,8 @@ packages=(
 # decode texture images; libaom, dav1d and libvpx code the texture track (AV1, VP9;
 # BSD-licensed, used directly rather than through libavcodec); nodejs and npm run
 # tools/ktx2png (KTX2/Basis textures). cpp-httplib serves packaged streams (tempomesh
-# serve); python3-jsonschema checks manifests against docs/schema in the tests.
+# serve); meshoptimizer compresses exported glTF (EXT_meshopt_compression);
+# python3-jsonschema checks manifests against docs/schema in the tests.
 # emscripten compiles the stream decoder to WebAssembly for the web player
 # (scripts/build_web.sh); Debian's chromium runs the player's tests headless.
 

@@ -24,6 +24,11 @@ tempomesh_test(io_off_test io/off_test.cpp tempomesh::io)
 tempomesh_test(io_draco_test io/draco_test.cpp tempomesh::io draco::draco)
 tempomesh_test(io_gltf_test io/gltf_test.cpp tempomesh::io nlohmann_json::nlohmann_json)
 tempomesh_test(io_sequence_test io/sequence_test.cpp tempomesh::io)
+tempomesh_test(io_glb_export_test io/glb_export_test.cpp tempomesh::io nlohmann_json::nlohmann_json)
+if(TEMPOMESH_HAVE_MESHOPT)  # decodes the compressed views to check them
+  target_link_libraries(io_glb_export_test PRIVATE meshoptimizer::meshoptimizer)
+  target_compile_definitions(io_glb_export_test PRIVATE TEMPOMESH_HAVE_MESHOPT)
+endif()
 tempomesh_test(io_image_test io/image_test.cpp tempomesh::io stb)
 target_include_directories(io_image_test PRIVATE ${STB_INCLUDE_DIR})
 # ktx2png (tools/ktx2png, under Node) on one Liam KTX2 file; skips without Node, npm ci or the data.
@@ -89,7 +94,11 @@ if(NOT TEMPOMESH_SANITIZE)
                      $<TARGET_FILE:tempomesh> $<TARGET_FILE:grid_dump>)
     add_test(NAME WebPlayer.PlaysSeeksAndSwitchesInHeadlessChromium
              COMMAND ${TEMPOMESH_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/web/player_test.mjs $<TARGET_FILE:tempomesh>)
+    # Exported glTF read by three.js's GLTFLoader and stepped frame by frame.
+    add_test(NAME WebGlb.PlaysEveryFrameInThreeJsInHeadlessChromium
+             COMMAND ${TEMPOMESH_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/web/glb_test.mjs $<TARGET_FILE:tempomesh>)
     set_tests_properties(WebDecoder.MatchesTheNativeDecoderBitForBit WebPlayer.PlaysSeeksAndSwitchesInHeadlessChromium
+                         WebGlb.PlaysEveryFrameInThreeJsInHeadlessChromium
                          PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
   endif()
 endif()

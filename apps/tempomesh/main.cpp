@@ -29,6 +29,7 @@ int run(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("tempomesh ") + tempomesh::kVersion);
   tempomesh::cli::add_decode(app);
+  tempomesh::cli::add_export(app);
   tempomesh::cli::add_encode(app);
   tempomesh::cli::add_package(app);
   tempomesh::cli::add_serve(app);

@@ -27,7 +27,7 @@ tempomesh_stage(core
   PRIVATE fmt::fmt)
 
 tempomesh_stage(io
-  SOURCES io/io.cpp io/obj.cpp io/ply.cpp io/off.cpp io/draco.cpp io/gltf.cpp io/sequence.cpp io/frame_files.cpp
+  SOURCES io/io.cpp io/obj.cpp io/ply.cpp io/off.cpp io/draco.cpp io/gltf.cpp io/glb_export.cpp io/sequence.cpp io/frame_files.cpp
           io/summary.cpp io/image.cpp io/detail/tiny_gltf_impl.cpp
   PUBLIC tempomesh::core
   PRIVATE fmt::fmt draco::draco nlohmann_json::nlohmann_json)
@@ -37,6 +37,13 @@ target_compile_definitions(tempomesh_io PRIVATE TINYGLTF_NO_STB_IMAGE TINYGLTF_N
 set_source_files_properties(io/detail/tiny_gltf_impl.cpp PROPERTIES COMPILE_OPTIONS "-w")
 # Texture images: PNG through libpng, JPEG through libjpeg-turbo (io/image.cpp).
 target_link_libraries(tempomesh_io PRIVATE PNG::PNG PkgConfig::TURBOJPEG)
+# glTF export's EXT_meshopt_compression (io/glb_export.cpp), when Debian's
+# libmeshoptimizer-dev is there (cmake/dependencies.cmake); without it the
+# export writes uncompressed files and says so when asked to compress.
+if(TEMPOMESH_HAVE_MESHOPT)
+  target_link_libraries(tempomesh_io PRIVATE meshoptimizer::meshoptimizer)
+  target_compile_definitions(tempomesh_io PRIVATE TEMPOMESH_HAVE_MESHOPT)
+endif()
 
 tempomesh_stage(sample
   SOURCES sample/sample.cpp

@@ -1,6 +1,8 @@
 // End-to-end checks of the tempomesh command line: exit codes and messages.
 #include "support/cli.h"
 #include "support/shapes.h"
+#include "tempomesh/io/glb_export.h"
+#include "tempomesh/io/gltf.h"
 #include "tempomesh/io/image.h"
 #include "tempomesh/io/io.h"
 
@@ -866,6 +868,121 @@ TEST(Cli, EncodeCarriesEveryFramesTextureToTheDecodedFrames) {
                      (dir / "x.tmv").string(),
                  dir, "4.png", "not a PNG or JPEG");
   EXPECT_FALSE(std::filesystem::exists(dir / "x.tmv"));
+}
+
+/// The Khronos glTF validator's verdict on `files` (tools/gltf_validate); "" when it is not
+/// installed (then said once on stdout).
+std::string validate_gltf(const std::vector<std::filesystem::path>& files) {
+  const std::string root = TEMPOMESH_SOURCE_DIR;
+  if (test::run_shell("command -v node >/dev/null 2>&1").code != 0 ||
+      !std::filesystem::exists(root + "/node_modules/gltf-validator")) {
+    std::printf("glTF files not validated: node or the npm packages are missing (npm ci)\n");
+    return "";
+  }
+  std::string cmd = "cd '" + root + "' && node tools/gltf_validate/gltf_validate.mjs --json";
+  for (const auto& f : files) cmd += " '" + f.string() + "'";
+  const CliResult r = test::run_shell(cmd + " 2>&1");
+  EXPECT_EQ(r.code, 0) << r.out;
+  return r.out;
+}
+
+TEST(Cli, ExportAndDecodeGlbPlayEveryDecodedFrame) {
+  test::TempDir dir;
+  ASSERT_EQ(
+      run("sample --frames 6 --faces 3000 --texture-size 64 --frame-textures -o " + (dir / "s").string(), dir)
+          .code,
+      0);
+  const std::string tmv = (dir / "s.tmv").string();
+  ASSERT_EQ(run("encode --key-interval 3 --no-key-topology --max-error 1e9 --max-error-share 1 "
+                "--texture-bitrate 300 " +
+                    (dir / "s/frames").string() + " -o " + tmv,
+                dir)
+                .code,
+            0);
+  ASSERT_EQ(run("decode " + tmv + " -o " + (dir / "obj").string(), dir).code, 0);
+
+  // decode --format glb: one file per group, each frame its own mesh and texture (a texture track).
+  const CliResult per = run("decode --json --format glb " + tmv + " -o " + (dir / "glb").string(), dir);
+  ASSERT_EQ(per.code, 0) << per.err;
+  const auto pj = nlohmann::json::parse(per.out);
+  ASSERT_EQ(pj["glb"].size(), 2U);
+  EXPECT_EQ(pj["glb"][1]["file"], (dir / "glb/00003.glb").string());
+  EXPECT_EQ(pj["glb"][1]["layout"], "frames");
+  EXPECT_EQ(pj["glb"][1]["images"], 3);
+  EXPECT_FALSE(std::filesystem::exists(dir / "glb/00000.png"));  // embedded, not beside
+
+  // export: one file, both groups on one timeline; read back frame by frame (the glTF reader
+  // bakes the animation) against the decoded OBJ frames.
+  const CliResult all = run("export --json " + tmv + " -o " + (dir / "all.glb").string(), dir);
+  ASSERT_EQ(all.code, 0) << all.err;
+  const auto aj = nlohmann::json::parse(all.out)["glb"][0];
+  EXPECT_EQ(aj["groups"], 2);
+  EXPECT_EQ(aj["frames"], 6);
+  EXPECT_NEAR(aj["seconds"].get<double>(), 6.0 / 30.0, 1e-9);
+  const double error = aj["max_position_error"].get<double>();  // mm
+  EXPECT_LE(error, 0.05);  // sqrt(3)/2 of a 16-bit step over the sample's ~1.8 m: 0.024 mm
+  GltfAnimationOptions ro;
+  ro.weld_positions = false;
+  const GltfAnimation anim(dir / "all.glb", ro);
+  std::size_t offset = 0;  // faces of the frames' meshes before frame k's
+  for (std::size_t k = 0; k < 6; ++k) {
+    const Mesh obj = read_mesh(dir / fmt::format("obj/{:05}.obj", k));
+    const Mesh baked = anim.frame(k);
+    ASSERT_GE(baked.faces.size(), offset + obj.faces.size());
+    double worst = 0;
+    for (std::size_t f = 0; f < obj.faces.size(); ++f)
+      for (std::size_t c = 0; c < 3; ++c)
+        worst = std::max(
+            worst,
+            (baked.positions[baked.faces[offset + f][c]] * 1000.0 - obj.positions[obj.faces[f][c]]).norm());
+    // glTF is in metres (the stream's mm scaled by the node); the OBJ rounds to 1/100 of the tolerance.
+    EXPECT_LE(worst, error + 0.01) << "frame " << k;
+    offset += obj.faces.size();
+  }
+
+  // The morph layout, every other frame (played at 15 fps): one texture per group, said once.
+  const CliResult morph =
+      run("export --json --glb-layout morph --every 2 " + tmv + " -o " + (dir / "m.glb").string(), dir);
+  ASSERT_EQ(morph.code, 0) << morph.err;
+  const auto mj = nlohmann::json::parse(morph.out)["glb"][0];
+  EXPECT_EQ(mj["frames"], 3);
+  EXPECT_EQ(mj["morph_targets"], 1);  // frames 0, 2 | 4: one target in the first group
+  EXPECT_NEAR(mj["seconds"].get<double>(), 3.0 / 15.0, 1e-9);
+  EXPECT_NE(morph.err.find("one texture per group"), std::string::npos) << morph.err;
+  // A package: the units come from its group streams (the manifest names none).
+  ASSERT_EQ(
+      run("package -q --key-interval 3 --no-key-topology --max-error-share 1 --ladder 1:2.5e-4:64:300 " +
+              (dir / "s/frames").string() + " -o " + (dir / "pkg").string(),
+          dir)
+          .code,
+      0);
+  const CliResult pkg =
+      run("export --json " + (dir / "pkg").string() + " -o " + (dir / "p.glb").string(), dir);
+  ASSERT_EQ(pkg.code, 0) << pkg.err;
+  EXPECT_EQ(nlohmann::json::parse(pkg.out)["glb"][0]["frames"], 6);
+  EXPECT_EQ(pkg.err.find("unit"), std::string::npos) << pkg.err;
+  std::vector<std::filesystem::path> files = {dir / "all.glb", dir / "m.glb", dir / "glb/00000.glb",
+                                              dir / "p.glb"};
+  if (glb_meshopt_available()) {  // the CLI is built on the same library
+    const CliResult mo = run("export --json --meshopt " + tmv + " -o " + (dir / "mo.glb").string(), dir);
+    ASSERT_EQ(mo.code, 0) << mo.err;
+    EXPECT_LT(nlohmann::json::parse(mo.out)["glb"][0]["geometry_bytes"].get<double>(),
+              aj["geometry_bytes"].get<double>());
+    files.push_back(dir / "mo.glb");
+  }
+  // The Khronos validator: no error in any of them.
+  const std::string report = validate_gltf(files);
+  if (!report.empty()) {
+    const auto v = nlohmann::json::parse(report);
+    for (const auto& f : v) EXPECT_EQ(f["errors"], 0) << f.dump();
+  }
+
+  // Bad command lines and outputs: one line, nothing written.
+  expect_failure("export " + tmv + " -o " + (dir / "x.obj").string(), dir, "x.obj", "writes a .glb");
+  expect_failure("export -n " + tmv + " -o " + (dir / "all.glb").string(), dir, "all.glb", "exists");
+  expect_failure("export " + tmv + " -o " + tmv, dir, "s.tmv", ".glb");
+  expect_failure("decode --format gltf " + tmv + " -o " + (dir / "x").string(), dir, "--format", "glb");
+  EXPECT_FALSE(std::filesystem::exists(dir / "x"));
 }
 
 TEST(Cli, DecodeBadStreams) {

@@ -133,6 +133,7 @@ struct PackageReader::Impl {
   PackageManifest manifest;
   std::uint64_t fetched = 0;
   double tolerance = 0.0;  // of the group stream being decoded
+  std::string units;       // of the group stream being decoded
 
   /// The file `rel` of the package, of at most `max_bytes` (more is a DecodeError: a body is
   /// never read past what the manifest says it holds).
@@ -225,6 +226,7 @@ PackageReader PackageReader::open(const std::string& source) {
 const PackageManifest& PackageReader::manifest() const { return impl_->manifest; }
 std::uint64_t PackageReader::bytes_fetched() const { return impl_->fetched; }
 double PackageReader::stream_tolerance() const { return impl_->tolerance; }
+const std::string& PackageReader::stream_units() const { return impl_->units; }
 
 void PackageReader::decode(std::size_t rendition, std::size_t first, std::size_t last, bool textures,
                            const std::function<void(std::size_t, const Mesh&, const Image*)>& sink) {
@@ -244,6 +246,7 @@ void PackageReader::decode(std::size_t rendition, std::size_t first, std::size_t
       throw DecodeError(
           fmt::format("{}: {} frames, the manifest says {}", what, reader.info().frames, group.frames));
     s.tolerance = reader.info().tolerance;
+    s.units = reader.info().units;
     std::optional<SegmentTexture> texture;
     std::unique_ptr<VideoGroupDecoder> video;
     std::size_t decoded_pictures = 0;

@@ -63,6 +63,8 @@ class PackageReader {
   /// Inside `decode`'s sink: the tolerance of the group stream the frame came from (its
   /// header's: the largest distance of a decoded vertex from the encoder's input); 0 before.
   [[nodiscard]] double stream_tolerance() const;
+  /// Inside `decode`'s sink: the units the group stream's header names ("mm", ...; may be empty).
+  [[nodiscard]] const std::string& stream_units() const;
 
   /// Decodes frames [first, last] of rendition `rendition`: fetches the groups
   /// that hold them (geometry, and with `textures` their texture files), checks
