@@ -58,9 +58,10 @@ int main(int argc, char** argv) {
       sum += frame_sum;
       count += n;
     });
-    std::printf("%s\n", fmt::format("all: {} vertices, mean {:.4f}, max {:.4f} ({})", count,
-                                    count ? sum / static_cast<double>(count) : 0.0, worst, reader.info().units)
-                            .c_str());
+    std::printf("%s\n",
+                fmt::format("all: {} vertices, mean {:.4f}, max {:.4f} ({})", count,
+                            count ? sum / static_cast<double>(count) : 0.0, worst, reader.info().units)
+                    .c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "glb_error: %s\n", e.what());
     return 1;

@@ -75,7 +75,6 @@ GlbGroup moving_cube(std::size_t frames, double size = 100.0) {
   return g;
 }
 
-
 /// Corner c of face f of `baked` (the reader's mesh of the file) against the
 /// input frame: the largest distance over every corner, in input units.
 double corner_error(const Mesh& baked, std::size_t face_offset, const Mesh& input,
@@ -157,7 +156,8 @@ TEST(GlbExport, FramesLayoutShowsOneMeshWithItsOwnTexturePerFrame) {
   EXPECT_EQ(m[0]["primitives"][0]["indices"], m[2]["primitives"][0]["indices"]);
   EXPECT_FALSE(glb.doc["nodes"][2].contains("scale"));  // frame 0 shown at rest, the others hidden
   EXPECT_EQ(glb.doc["nodes"][3]["scale"], json::array({0.0, 0.0, 0.0}));
-  EXPECT_EQ(m[0]["primitives"][0]["attributes"]["TEXCOORD_0"], m[2]["primitives"][0]["attributes"]["TEXCOORD_0"]);
+  EXPECT_EQ(m[0]["primitives"][0]["attributes"]["TEXCOORD_0"],
+            m[2]["primitives"][0]["attributes"]["TEXCOORD_0"]);
   EXPECT_NE(m[0]["primitives"][0]["attributes"]["POSITION"], m[2]["primitives"][0]["attributes"]["POSITION"]);
 
   dir.write("frames.glb", r.bytes);
@@ -165,23 +165,25 @@ TEST(GlbExport, FramesLayoutShowsOneMeshWithItsOwnTexturePerFrame) {
   const double step = 140.0 / 65535.0;
   // Read back welded (the reader's default: the meshes hidden at rest stay apart) and not.
   for (const bool weld : {true, false}) {
-  GltfAnimationOptions ro;
-  ro.weld_positions = weld;
-  const GltfAnimation anim(dir / "frames.glb", ro);
-  for (std::size_t k = 0; k < 3; ++k) {
-    const Mesh baked = anim.frame(k);
-    ASSERT_EQ(baked.faces.size(), 3 * nf);  // every frame's mesh, the hidden ones scaled to a point
-    for (std::size_t j = 0; j < 3; ++j) {
-      if (j == k) {
-        EXPECT_LE(corner_error(baked, j * nf, group.mesh, group.frames[k], 0.001), std::sqrt(3.0) / 2 * step + 1e-6);
-        continue;
+    GltfAnimationOptions ro;
+    ro.weld_positions = weld;
+    const GltfAnimation anim(dir / "frames.glb", ro);
+    for (std::size_t k = 0; k < 3; ++k) {
+      const Mesh baked = anim.frame(k);
+      ASSERT_EQ(baked.faces.size(), 3 * nf);  // every frame's mesh, the hidden ones scaled to a point
+      for (std::size_t j = 0; j < 3; ++j) {
+        if (j == k) {
+          EXPECT_LE(corner_error(baked, j * nf, group.mesh, group.frames[k], 0.001),
+                    std::sqrt(3.0) / 2 * step + 1e-6);
+          continue;
+        }
+        const Vec3 first = baked.positions[baked.faces[j * nf][0]];  // hidden: one point
+        for (std::size_t f = 0; f < nf; ++f)
+          for (std::size_t c = 0; c < 3; ++c)
+            EXPECT_EQ(baked.positions[baked.faces[j * nf + f][c]], first)
+                << "frame " << k << " shows mesh " << j;
       }
-      const Vec3 first = baked.positions[baked.faces[j * nf][0]];  // hidden: one point
-      for (std::size_t f = 0; f < nf; ++f)
-        for (std::size_t c = 0; c < 3; ++c)
-          EXPECT_EQ(baked.positions[baked.faces[j * nf + f][c]], first) << "frame " << k << " shows mesh " << j;
     }
-  }
   }
 }
 
@@ -226,7 +228,8 @@ TEST(GlbExport, FewerBitsMakeACoarserGridAndByteOffsets) {
   const test::TempDir dir;
   GlbGroup group = moving_cube(3, 1.0);  // small motion: 0.05 of the box per frame
   for (std::size_t k = 0; k < 3; ++k)
-    for (Vec3& p : group.frames[k]) p.x() = p.x() / (1.0 + 0.1 * static_cast<double>(k)) + 0.001 * static_cast<double>(k);
+    for (Vec3& p : group.frames[k])
+      p.x() = p.x() / (1.0 + 0.1 * static_cast<double>(k)) + 0.001 * static_cast<double>(k);
   group.mesh.uvs[0] = Vec2(-1e-4, 1.0 + 1e-4);  // strays out by less than the slack: clamped, still 16-bit
   GlbOptions o;
   o.position_bits = 10;
@@ -245,12 +248,13 @@ TEST(GlbExport, FewerBitsMakeACoarserGridAndByteOffsets) {
   ro.weld_positions = false;
   const GltfAnimation anim(dir / "coarse.glb", ro);
   for (std::size_t k = 0; k < 3; ++k)
-    EXPECT_LE(corner_error(anim.frame(k), 0, group.mesh, group.frames[k], 1.0), std::sqrt(3.0) / 2 * step + 1e-6);
+    EXPECT_LE(corner_error(anim.frame(k), 0, group.mesh, group.frames[k], 1.0),
+              std::sqrt(3.0) / 2 * step + 1e-6);
   // Further out, the UVs are floats.
   group.mesh.uvs[0] = Vec2(-0.01, 0.5);
   const Glb far = parse(encode_glb({group}, o).bytes);
   EXPECT_EQ(far.doc["accessors"][far.doc["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"].get<int>()]
-               ["componentType"],
+                   ["componentType"],
             5126);
 }
 
@@ -311,11 +315,13 @@ std::string view_bytes(const Glb& glb, std::size_t index) {
   const json& e = v["extensions"]["EXT_meshopt_compression"];
   const auto count = e["count"].get<std::size_t>();
   const auto stride = e["byteStride"].get<std::size_t>();
-  const std::string src = glb.bin.substr(e["byteOffset"].get<std::size_t>(), e["byteLength"].get<std::size_t>());
+  const std::string src =
+      glb.bin.substr(e["byteOffset"].get<std::size_t>(), e["byteLength"].get<std::size_t>());
   std::string out(count * stride, '\0');
   const auto* data = reinterpret_cast<const unsigned char*>(src.data());
-  const int rc = e["mode"] == "TRIANGLES" ? meshopt_decodeIndexBuffer(out.data(), count, stride, data, src.size())
-                                          : meshopt_decodeVertexBuffer(out.data(), count, stride, data, src.size());
+  const int rc = e["mode"] == "TRIANGLES"
+                     ? meshopt_decodeIndexBuffer(out.data(), count, stride, data, src.size())
+                     : meshopt_decodeVertexBuffer(out.data(), count, stride, data, src.size());
   EXPECT_EQ(rc, 0) << "view " << index;
   return out.substr(0, v["byteLength"].get<std::size_t>());
 }
@@ -328,8 +334,8 @@ std::vector<std::string> triangles(const Glb& glb) {
     const json& acc = glb.doc["accessors"][a];
     const json& view = glb.doc["bufferViews"][acc["bufferView"].get<std::size_t>()];
     const std::size_t size = acc["componentType"] == 5123 && acc["type"] == "SCALAR" ? 2
-                             : acc["componentType"] == 5125                         ? 4
-                                                                                    : 0;
+                             : acc["componentType"] == 5125                          ? 4
+                                                                                     : 0;
     const std::size_t stride = view.contains("byteStride") ? view["byteStride"].get<std::size_t>() : size;
     return std::make_pair(view_bytes(glb, acc["bufferView"].get<std::size_t>()), stride);
   };
@@ -346,7 +352,8 @@ std::vector<std::string> triangles(const Glb& glb) {
       for (const auto& [bytes, stride] : attributes) corner[c] += bytes.substr(v * stride, stride);
     }
     // The index codec may rotate a triangle (same winding): start at its smallest corner.
-    const std::size_t r = static_cast<std::size_t>(std::min_element(corner.begin(), corner.end()) - corner.begin());
+    const std::size_t r =
+        static_cast<std::size_t>(std::min_element(corner.begin(), corner.end()) - corner.begin());
     out.push_back(corner[r] + corner[(r + 1) % 3] + corner[(r + 2) % 3]);
   }
   std::sort(out.begin(), out.end());

@@ -134,11 +134,13 @@ class Builder {
           std::memcpy(&index[i], data.data() + 4 * i, 4);
         }
       }
-      out.resize(meshopt_encodeIndexBufferBound(count, count == 0 ? 0 : *std::max_element(index.begin(), index.end()) + 1));
+      out.resize(meshopt_encodeIndexBufferBound(
+          count, count == 0 ? 0 : *std::max_element(index.begin(), index.end()) + 1));
       size = meshopt_encodeIndexBuffer(out.data(), out.size(), index.data(), count);
     } else {
       out.resize(meshopt_encodeVertexBufferBound(count, static_cast<std::size_t>(element)));
-      size = meshopt_encodeVertexBuffer(out.data(), out.size(), data.data(), count, static_cast<std::size_t>(element));
+      size = meshopt_encodeVertexBuffer(out.data(), out.size(), data.data(), count,
+                                        static_cast<std::size_t>(element));
     }
     if (size == 0) throw MeshError("encode_glb: meshopt could not encode a buffer");
     return {reinterpret_cast<const char*>(out.data()), size};
@@ -194,7 +196,8 @@ void optimize_order(Split& s) {
   std::vector<unsigned int> triangles(s.indices.size());
   meshopt_optimizeVertexCache(triangles.data(), s.indices.data(), s.indices.size(), nv);
   std::vector<unsigned int> remap(nv);
-  const std::size_t used = meshopt_optimizeVertexFetchRemap(remap.data(), triangles.data(), triangles.size(), nv);
+  const std::size_t used =
+      meshopt_optimizeVertexFetchRemap(remap.data(), triangles.data(), triangles.size(), nv);
   Split out;
   out.position.resize(used);
   out.uv.resize(used);
@@ -227,7 +230,8 @@ void check_group(const GlbGroup& g, std::size_t index, GlbLayout layout) {
     for (std::uint32_t v : t)
       if (v >= n) throw MeshError(what + ": a face indexes a vertex past the frame's");
   if (g.mesh.has_uvs()) {
-    if (g.mesh.uv_faces.size() != g.mesh.faces.size()) throw MeshError(what + ": uv_faces do not match its faces");
+    if (g.mesh.uv_faces.size() != g.mesh.faces.size())
+      throw MeshError(what + ": uv_faces do not match its faces");
     for (const Tri& t : g.mesh.uv_faces)
       for (std::uint32_t v : t)
         if (v >= g.mesh.uvs.size()) throw MeshError(what + ": a UV face indexes past the UVs");
@@ -314,21 +318,25 @@ GlbResult encode_glb(const std::vector<GlbGroup>& groups, const GlbOptions& opti
   auto material = [&](const GlbImage* picture) -> int {
     if (!picture) {
       if (untextured_material < 0) {
-        materials.push_back(
-            {{"name", "untextured"},
-             {"pbrMetallicRoughness",
-              {{"baseColorFactor", {0.8, 0.8, 0.8, 1.0}}, {"metallicFactor", 0.0}, {"roughnessFactor", 0.8}}}});
+        materials.push_back({{"name", "untextured"},
+                             {"pbrMetallicRoughness",
+                              {{"baseColorFactor", {0.8, 0.8, 0.8, 1.0}},
+                               {"metallicFactor", 0.0},
+                               {"roughnessFactor", 0.8}}}});
         untextured_material = static_cast<int>(materials.size()) - 1;
       }
       return untextured_material;
     }
     if (const auto it = material_of.find(picture->bytes.get()); it != material_of.end()) return it->second;
-    images.push_back({{"bufferView", b.plain_view(*picture->bytes, false)}, {"mimeType", picture->mime_type}});
+    images.push_back(
+        {{"bufferView", b.plain_view(*picture->bytes, false)}, {"mimeType", picture->mime_type}});
     result.image_bytes += picture->bytes->size();
     textures.push_back({{"source", images.size() - 1}, {"sampler", 0}});
     json m = {{"name", fmt::format("texture {}", images.size() - 1)},
               {"pbrMetallicRoughness",
-               {{"baseColorTexture", {{"index", textures.size() - 1}}}, {"metallicFactor", 0.0}, {"roughnessFactor", 1.0}}}};
+               {{"baseColorTexture", {{"index", textures.size() - 1}}},
+                {"metallicFactor", 0.0},
+                {"roughnessFactor", 1.0}}}};
     if (options.unlit) {
       m["extensions"]["KHR_materials_unlit"] = json::object();
       unlit_any = true;
@@ -342,7 +350,9 @@ GlbResult encode_glb(const std::vector<GlbGroup>& groups, const GlbOptions& opti
   for (std::size_t gi = 0; gi < groups.size(); ++gi) {
     const GlbGroup& g = groups[gi];
     const std::size_t n = g.frames.size();
-    auto number = [&](std::size_t k) { return g.frame_numbers.empty() ? frame_base + k : g.frame_numbers[k]; };
+    auto number = [&](std::size_t k) {
+      return g.frame_numbers.empty() ? frame_base + k : g.frame_numbers[k];
+    };
     // UVs only with a texture for them to map (as gltfpack does): without, the surface is
     // not split at the UV seams either.
     const bool uvs = g.mesh.has_uvs() && !g.pictures.empty();
@@ -530,17 +540,19 @@ GlbResult encode_glb(const std::vector<GlbGroup>& groups, const GlbOptions& opti
         }
         anim.add(b, times, weights, "SCALAR", grid_node, "weights");
       }
-      if (groups.size() > 1) visibility(b, anim, group_node, frame_base, frame_base + n, total_frames, options.fps);
+      if (groups.size() > 1)
+        visibility(b, anim, group_node, frame_base, frame_base + n, total_frames, options.fps);
     } else {
       for (std::size_t k = 0; k < n; ++k) {
         const GlbImage* picture = g.pictures.size() > 1 ? &g.pictures[k] : group_picture;
-        meshes.push_back(
-            {{"name", fmt::format("frame {:05}", number(k))}, {"primitives", {primitive(position_accessor(k, false), picture)}}});
+        meshes.push_back({{"name", fmt::format("frame {:05}", number(k))},
+                          {"primitives", {primitive(position_accessor(k, false), picture)}}});
         const int frame_node = static_cast<int>(nodes.size());
         nodes.push_back({{"name", fmt::format("frame {:05}", number(k))}, {"mesh", meshes.size() - 1}});
         if (frame_base + k > 0) nodes.back()["scale"] = {0.0, 0.0, 0.0};  // hidden at rest (above)
         nodes[static_cast<std::size_t>(grid_node)]["children"].push_back(frame_node);
-        if (animated) visibility(b, anim, frame_node, frame_base + k, frame_base + k + 1, total_frames, options.fps);
+        if (animated)
+          visibility(b, anim, frame_node, frame_base + k, frame_base + k + 1, total_frames, options.fps);
       }
     }
     frame_base += n;
@@ -550,7 +562,10 @@ GlbResult encode_glb(const std::vector<GlbGroup>& groups, const GlbOptions& opti
   for (json& node : nodes)
     if (node.contains("children") && node["children"].empty()) node.erase("children");
 
-  json doc = {{"asset", {{"version", "2.0"}, {"generator", options.generator.empty() ? fmt::format("tempomesh {}", kVersion) : options.generator}}},
+  json doc = {{"asset",
+               {{"version", "2.0"},
+                {"generator",
+                 options.generator.empty() ? fmt::format("tempomesh {}", kVersion) : options.generator}}},
               {"scene", 0},
               {"scenes", {{{"nodes", scene_nodes}}}},
               {"nodes", nodes},
@@ -579,7 +594,8 @@ GlbResult encode_glb(const std::vector<GlbGroup>& groups, const GlbOptions& opti
   pad4(bin);
   json buffers = json::array({{{"byteLength", bin.size()}}});
   if (options.meshopt)
-    buffers.push_back({{"byteLength", b.fallback_bytes()}, {"extensions", {{"EXT_meshopt_compression", {{"fallback", true}}}}}});
+    buffers.push_back({{"byteLength", b.fallback_bytes()},
+                       {"extensions", {{"EXT_meshopt_compression", {{"fallback", true}}}}}});
   doc["buffers"] = buffers;
   doc["bufferViews"] = b.views();
   doc["accessors"] = b.accessors();

@@ -79,7 +79,7 @@ struct GlbOptions {
 struct GlbResult {
   std::string bytes;  ///< The .glb file.
   std::size_t groups = 0, frames = 0;
-  std::size_t vertices = 0;       ///< glTF vertices of all groups (split at UV seams), counted once per group.
+  std::size_t vertices = 0;  ///< glTF vertices of all groups (split at UV seams), counted once per group.
   std::size_t morph_targets = 0;  ///< Over all groups.
   std::size_t images = 0;
   std::size_t image_bytes = 0;      ///< Of the embedded images.
