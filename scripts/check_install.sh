@@ -20,11 +20,13 @@ if find "$prefix/include" -path '*/detail/*' | grep -q .; then
   exit 1
 fi
 headers=$(cd "$prefix/include" && find tempomesh -name '*.h' | sort)
-for h in $headers; do
-  echo "#include <$h>" >"$work/one.cpp"
-  g++ -std=c++20 -fsyntax-only -Wall -Wextra -Werror -I "$prefix/include" -isystem /usr/include/eigen3 \
-    "$work/one.cpp" || { echo "install: $h does not compile on its own" >&2; exit 1; }
-done
+export prefix
+# shellcheck disable=SC2016
+if ! xargs -P "$(nproc)" -I{} sh -c 'echo "#include <{}>" | g++ -std=c++20 -fsyntax-only -Wall -Wextra -Werror \
+    -I "$prefix/include" -isystem /usr/include/eigen3 -x c++ - || { echo "install: {} does not compile on its own" >&2; exit 1; }' \
+    <<<"$headers"; then
+  exit 1
+fi
 
 # 2. A consumer through find_package(tempomesh CONFIG), and through pkg-config.
 "$prefix/bin/tempomesh" sample -o "$work/sample" --frames 1 --faces 3000 >/dev/null

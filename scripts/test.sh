@@ -9,44 +9,65 @@
 #        TEMPOMESH_SKIP_ASAN=1 scripts/test.sh   (no sanitizer pass)
 #        TEMPOMESH_SKIP_TIDY=1 scripts/test.sh   (no clang-tidy pass)
 #        TEMPOMESH_FUZZ_SECONDS=N scripts/test.sh (the decoder N seconds, each reader N/2;
-#                                                  default 60; 0: skip)
+#                                                  default 40; 0: skip)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
+# Each pass's wall time, printed at the end (and when a pass fails): CI's budget is 60 minutes.
+phase_name="setup" phase_start=$SECONDS timings=""
+phase() {
+  timings+=$(printf '%6d s  %s\n' $((SECONDS - phase_start)) "$phase_name")$'\n'
+  phase_name=$1 phase_start=$SECONDS
+  echo "== $1"
+}
+report_timings() {
+  timings+=$(printf '%6d s  %s\n' $((SECONDS - phase_start)) "$phase_name")$'\n'
+  printf '== wall time per pass\n%s%6d s  in all\n' "$timings" "$SECONDS"
+}
+trap report_timings EXIT
 bash scripts/setup.sh
 
-echo "== formatting (clang-format)"
+phase "formatting (clang-format)"
 bash scripts/format.sh --check
 
-echo "== release build (-Werror)"
+phase "release build (-Werror)"
 bash scripts/build.sh build -DTEMPOMESH_STRICT=ON
-echo "== web player (emscripten, esbuild)"
+phase "web player (emscripten, esbuild)"
 bash scripts/build_web.sh build-wasm
-echo "== layering"
+phase "layering"
 bash scripts/check_layers.sh build
-echo "== release tests"
+phase "release tests"
 ctest --test-dir build --output-on-failure -j2
-echo "== the installed library"
+phase "the installed library"
 bash scripts/check_install.sh build
 
 if [ "${TEMPOMESH_SKIP_TIDY:-0}" != 1 ]; then
-  echo "== clang-tidy (.clang-tidy)"
+  phase "clang-tidy (.clang-tidy)"
   bash scripts/tidy.sh build
 fi
 
 if [ "${TEMPOMESH_SKIP_ASAN:-0}" != 1 ]; then
-  echo "== sanitizer build (ASan + UBSan)"
+  phase "sanitizer build (ASan + UBSan, clang)"
   # -O1 -g1 (line tables: stack traces keep files and lines), as ASan's docs advise: a heavy
-  # file compiles in a third of -O2 -g's time (deform.cpp 13.7 s against 40.6 s).
-  bash scripts/build.sh build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" \
-    -DTEMPOMESH_STRICT=ON -DTEMPOMESH_SANITIZE=ON -DTEMPOMESH_BUILD_BENCH=OFF
-  echo "== sanitizer tests"
+  # file compiles in a third of -O2 -g's time (deform.cpp 13.7 s against 40.6 s). Built with
+  # clang (the release tree is gcc's, so both compilers build with -Werror): gcc's UBSan
+  # instrumentation of header-heavy code (CLI11, nlohmann::json) is slow to compile, the
+  # tree took 10.7 min with g++ against 7.0 with clang++ on the 2-core VM.
+  CC=clang CXX=clang++ bash scripts/build.sh build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" -DTEMPOMESH_STRICT=ON -DTEMPOMESH_SANITIZE=ON \
+    -DTEMPOMESH_BUILD_BENCH=OFF
+  phase "sanitizer tests"
+  # Every test but five of the tracker's on the whole sample capture, which were a fifth of
+  # the pass's time (193 of 980 CPU seconds): their figures are checked in the release tree,
+  # and the code they run (key rules, centred groups, deformation both ways) runs under the
+  # sanitizers in the other Track tests and in every Pipeline and Cli encode.
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    ctest --test-dir build-asan --output-on-failure -j2
+    ctest --test-dir build-asan --output-on-failure -j2 \
+    -E '^Track\.(FollowsTheSamplesFastSwingWithoutAKeyFrame|TheDefaultRemeshesEachGroupsMiddleFrameAndDeformsItBothWays|OtherRulesFire|FollowsTheSampleWithinTheIssueTargets|KeyFramesComeByInterval)$'
 fi
 
-fuzz_seconds=${TEMPOMESH_FUZZ_SECONDS:-60}
+fuzz_seconds=${TEMPOMESH_FUZZ_SECONDS:-40}
 if [ "$fuzz_seconds" != 0 ]; then
-  echo "== fuzzing the stream decoder (${fuzz_seconds} s) and the mesh readers ($((fuzz_seconds / 2)) s each)"
+  phase "fuzzing the stream decoder (${fuzz_seconds} s) and the mesh readers ($((fuzz_seconds / 2)) s each)"
   bash scripts/fuzz.sh "$fuzz_seconds"
 fi

@@ -407,6 +407,16 @@ TEST(Pipeline, EncodeSequenceOutputIsPinned) {
   eo.track.max_error_share = 1.0;  // only the mean error counts: most frames are tracked
   // The defaults, and the tracker as it was before issue 17's second part (the paper's
   // placement, the last stiffness level 0.03): the same bytes as then.
+  // The bytes are the compiler's: clang's floating-point code (the sanitizer tree's) differs
+  // from gcc's (the release tree's) in the last bits of the tracker's solves, and the stream
+  // with them. Each is pinned.
+#if defined(__clang__)
+  const char* const pinned_now = "30738bfa4b21d935";
+  const char* const pinned_before = "31445ac1b0753b36";
+#else
+  const char* const pinned_now = "0a34fd3526ad1e1d";
+  const char* const pinned_before = "2d8313d4c0edf41a";
+#endif
   for (const bool before : {false, true}) {
     eo.track.key_placement = before ? KeyPlacement::first : KeyPlacement::centre;
     eo.track.deform.stiffness.back() = before ? 0.03 : DeformOptions{}.stiffness.back();
@@ -414,7 +424,7 @@ TEST(Pipeline, EncodeSequenceOutputIsPinned) {
     EXPECT_EQ(r.key_frames, 2u);  // frames 0 and 5, by the interval
     test::Fnv1a h;
     h.add_bytes(read_bytes(dir / "seq.tmv"));
-    EXPECT_EQ(h.hex(), before ? "2d8313d4c0edf41a" : "0a34fd3526ad1e1d") << r.stream_bytes << " bytes";
+    EXPECT_EQ(h.hex(), before ? pinned_before : pinned_now) << r.stream_bytes << " bytes";
   }
   std::filesystem::remove_all(dir);
 }
