@@ -63,6 +63,8 @@ tempomesh_test(stream_package_reader_test stream/package_reader_test.cpp tempome
 set(test_streams "${CMAKE_CURRENT_SOURCE_DIR}/codec/streams")
 tempomesh_test(codec_test codec/codec_test.cpp tempomesh::codec tempomesh::sample)
 target_compile_definitions(codec_test PRIVATE TEMPOMESH_TEST_STREAMS="${test_streams}")
+tempomesh_test(codec_concat_test codec/concat_test.cpp tempomesh::codec)
+target_compile_definitions(codec_concat_test PRIVATE TEMPOMESH_TEST_STREAMS="${test_streams}")
 tempomesh_test(codec_bitstream_test codec/bitstream_test.cpp tempomesh::codec tempomesh::sample)
 target_compile_definitions(codec_bitstream_test PRIVATE TEMPOMESH_TEST_STREAMS="${test_streams}")
 tempomesh_test(pipeline_test pipeline/pipeline_test.cpp tempomesh::pipeline tempomesh::sample tempomesh::spatial)
@@ -85,6 +87,11 @@ target_compile_definitions(hostile_test PRIVATE TEMPOMESH_HOSTILE_FILES="${CMAKE
 # skip with a message (exit 77) when the player, Chromium or the npm packages are
 # missing; not run in the sanitizer tree (the browser's work would dominate it).
 if(NOT TEMPOMESH_SANITIZE)
+  # A one-node Slurm on loopback (started and stopped by the script) runs scripts/slurm/ on the
+  # sample capture; skips (exit 77) where slurm-wlm and munge are missing or cannot start.
+  add_test(NAME Slurm.ArrayJobEncodesChunksAndJoinsThem
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/slurm_test.sh $<TARGET_FILE:tempomesh> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(Slurm.ArrayJobEncodesChunksAndJoinsThem PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
   add_executable(grid_dump web/grid_dump.cpp)
   target_link_libraries(grid_dump PRIVATE tempomesh::codec)
   find_program(TEMPOMESH_NODE node)

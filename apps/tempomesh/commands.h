@@ -29,6 +29,7 @@ void add_track(CLI::App& app);
 void add_encode(CLI::App& app);
 void add_decode(CLI::App& app);
 void add_export(CLI::App& app);
+void add_concat(CLI::App& app);
 void add_package(CLI::App& app);
 void add_serve(CLI::App& app);
 

@@ -31,6 +31,7 @@ int run(int argc, char** argv) {
   tempomesh::cli::add_decode(app);
   tempomesh::cli::add_export(app);
   tempomesh::cli::add_encode(app);
+  tempomesh::cli::add_concat(app);
   tempomesh::cli::add_package(app);
   tempomesh::cli::add_serve(app);
   tempomesh::cli::add_eval(app);

@@ -96,6 +96,7 @@ include(${CMAKE_CURRENT_LIST_DIR}/../../cmake/decoder_sources.cmake)
 set(codec_decoder_sources ${tempomesh_codec_decoder_sources})
 tempomesh_stage(codec
   SOURCES ${codec_decoder_sources} codec/inter_encoder.cpp codec/detail/lattice_fit.cpp codec/stream_writer.cpp
+          codec/concat.cpp
           codec/refine.cpp
   PUBLIC tempomesh::core)
 

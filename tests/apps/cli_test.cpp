@@ -37,8 +37,8 @@ void expect_failure(const std::string& args, const test::TempDir& dir, const std
 
 TEST(Cli, HelpForEveryVerb) {
   test::TempDir dir;
-  for (const char* verb :
-       {"decode", "encode", "eval", "info", "package", "remesh", "sample", "serve", "track"}) {
+  for (const char* verb : {"concat", "decode", "encode", "eval", "export", "info", "package", "remesh",
+                           "sample", "serve", "track"}) {
     const CliResult r = run(std::string(verb) + " --help", dir);
     EXPECT_EQ(r.code, 0) << verb;
     EXPECT_NE(r.out.find("--json"), std::string::npos) << verb;
@@ -571,7 +571,10 @@ TEST(Cli, EncodeInfoDecodeEval) {
   const double d1 = summary["d1_psnr_db"]["mean_over_frames"],
                floor = summary["d1_psnr_db"]["floor"]["mean_over_frames"];
   EXPECT_GT(d1, floor - 1.0);
-  EXPECT_EQ(summary["d1_frames_at_floor"], 5);
+  // All 5 frames with gcc's encode; clang's (the sanitizer tree's: its floating-point code
+  // tracks a little differently) leaves one frame just over 1 dB from the floor.
+  EXPECT_GE(summary["d1_frames_at_floor"], 4);
+  EXPECT_LE(summary["d1_frames_at_floor"], 5);
   ASSERT_EQ(summary["warnings"].size(), 1u);
   EXPECT_NE(summary["warnings"][0].get<std::string>().find("sampling floor"), std::string::npos);
   EXPECT_NE(q2.err.find("warning: D1 PSNR is within 1 dB of its sampling floor"), std::string::npos)
@@ -740,6 +743,75 @@ TEST(Cli, FramesEveryAndFileListsOnEveryVerb) {
   EXPECT_NE(zero.code, 0);
   EXPECT_NE(zero.err.find("--every"), std::string::npos) << zero.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "x"));
+}
+
+TEST(Cli, ConcatJoinsChunksEncodedApartIntoOneStream) {
+  test::TempDir dir;
+  ASSERT_EQ(run("sample --frames 6 --faces 3000 --texture-size 64 -o " + (dir / "s").string(), dir).code, 0);
+  const std::string frames = (dir / "s/frames").string();
+  const auto encode_at = [&](int texels) {
+    return fmt::format(
+        "encode --key-interval 2 --no-key-topology --max-error-share 1 --texture-size {} "
+        "--texture-quantizer 30 {}",
+        texels, frames);
+  };
+  const std::string encode = encode_at(32);
+  const std::string a = (dir / "a.tmv").string(), b = (dir / "b.tmv").string(),
+                    all = (dir / "all.tmv").string();
+  ASSERT_EQ(run(encode + " --frames 0-2 -o " + a, dir).code, 0);
+  const CliResult eb = run(encode + " --json --frames 3-5 -o " + b, dir);
+  ASSERT_EQ(eb.code, 0) << eb.err;
+  // A chunk takes its defaults from the input's first frame, as every other chunk does.
+  const auto ia = nlohmann::json::parse(run("info --json " + a, dir).out);
+  const auto ib = nlohmann::json::parse(run("info --json " + b, dir).out);
+  EXPECT_EQ(ia["version"], "1.2");
+  EXPECT_EQ(ia["tolerance"], ib["tolerance"]);
+  EXPECT_EQ(ib["chunk"], nlohmann::json({{"first_input_frame", 3}, {"step", 1}, {"input_frames", 6}}));
+  EXPECT_NE(run("info " + b, dir).out.find("input frames 3-5 of 6"), std::string::npos);
+
+  const CliResult c = run("concat --json " + a + " " + b + " -o " + all, dir);
+  ASSERT_EQ(c.code, 0) << c.err;
+  const auto doc = nlohmann::json::parse(c.out);
+  EXPECT_EQ(doc["frames"], 6);
+  EXPECT_EQ(doc["segments"], ia["segments"].get<int>() + ib["segments"].get<int>());
+  EXPECT_EQ(doc["parts"][1]["first_frame"], 3);
+  EXPECT_EQ(doc["bytes"].get<std::uint64_t>(), std::filesystem::file_size(all));
+  // The segments' bytes: the chunks' files less their headers, indexes and records.
+  // (One header of 112 bytes, one 32-byte chunk record, and the index's 12 fixed bytes fewer.)
+  EXPECT_EQ(std::filesystem::file_size(all) + 112 + 32 + 12,
+            std::filesystem::file_size(a) + std::filesystem::file_size(b));
+  const auto info = nlohmann::json::parse(run("info --json " + all, dir).out);
+  EXPECT_EQ(info["chunk"]["input_frames"], 6);
+  EXPECT_EQ(info["texture"]["width"], 32);
+
+  // The joined stream decodes as the chunks do, file for file (meshes and pictures).
+  ASSERT_EQ(run("decode " + all + " -o " + (dir / "d").string(), dir).code, 0);
+  ASSERT_EQ(run("decode " + a + " -o " + (dir / "da").string(), dir).code, 0);
+  ASSERT_EQ(run("decode " + b + " -o " + (dir / "db").string(), dir).code, 0);
+  const auto body = [&](const std::string& name) {  // the OBJ from its first vertex (not its header)
+    const std::string text = test::read_text(dir / (name + ".obj"));
+    return text.substr(std::min(text.size(), text.find("\nv ")));
+  };
+  for (int f = 0; f < 6; ++f) {
+    const std::string joined = fmt::format("d/{:05d}", f);
+    const std::string part = f < 3 ? fmt::format("da/{:05d}", f) : fmt::format("db/{:05d}", f - 3);
+    EXPECT_GT(body(joined).size(), 1000u) << joined;
+    EXPECT_EQ(body(joined), body(part)) << joined;
+    EXPECT_EQ(test::read_text(dir / (joined + ".png")), test::read_text(dir / (part + ".png"))) << joined;
+  }
+
+  expect_failure("concat " + b + " " + a + " -o " + (dir / "x.tmv").string(), dir, "a.tmv",
+                 "overlaps or comes before");
+  expect_failure("concat " + a + " " + a + " -o " + (dir / "x.tmv").string(), dir, "a.tmv",
+                 "overlaps or comes before");
+  expect_failure("concat -y " + a + " " + b + " -o " + a, dir, "a.tmv", "input");
+  ASSERT_EQ(run(encode_at(16) + " -y --frames 3-5 -o " + b, dir).code, 0);
+  expect_failure("concat " + a + " " + b + " -o " + (dir / "x.tmv").string(), dir, "b.tmv", "texture track");
+  const std::string whole = (dir / "whole.tmv").string();
+  ASSERT_EQ(run(encode + " --no-texture-track -o " + whole, dir).code, 0);
+  expect_failure("concat " + whole + " " + a + " -o " + (dir / "x.tmv").string(), dir, "whole.tmv",
+                 "no chunk record");
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.tmv"));
 }
 
 TEST(Cli, EncodeCarriesEveryFramesTextureToTheDecodedFrames) {

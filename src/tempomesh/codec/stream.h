@@ -16,6 +16,7 @@
 #include <functional>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,9 +24,10 @@ namespace tempomesh {
 
 /// The format's version, kept apart from the library's (docs/FORMAT.md).
 inline constexpr std::uint16_t kTmvVersionMajor = 1;
-/// The newest minor version: 1.1 adds the texture track. A stream without
-/// one is written as 1.0, byte for byte what a 1.0 encoder writes.
-inline constexpr std::uint16_t kTmvVersionMinor = 1;
+/// The newest minor version: 1.1 adds the texture track, 1.2 the chunk
+/// record. A stream without either is written as 1.0, byte for byte what a
+/// 1.0 encoder writes; one without a chunk record as 1.1 or 1.0.
+inline constexpr std::uint16_t kTmvVersionMinor = 2;
 
 /// The texture track's codec ids (docs/FORMAT.md; video/video.h's VideoCodec has the same values).
 inline constexpr std::uint32_t kTextureCodecAv1 = 1, kTextureCodecVp9 = 2;
@@ -47,6 +49,17 @@ struct SegmentTexture {
   std::vector<std::vector<std::uint8_t>> packets;
 };
 
+/// Version 1.2's chunk record (docs/FORMAT.md, "Chunk record"): which frames
+/// of the input a stream encoded from part of it holds, so that chunks encoded
+/// apart (`tempomesh encode --frames`, one per cluster task) can be joined
+/// (`concat_streams`) and checked for gaps and overlaps.
+struct ChunkInfo {
+  std::uint32_t first = 0;         ///< The input frame that the stream's frame 0 is.
+  std::uint32_t step = 1;          ///< Input frames from one frame to the next (`--every`).
+  std::uint32_t input_frames = 0;  ///< Frames of the whole input.
+  friend bool operator==(const ChunkInfo&, const ChunkInfo&) = default;
+};
+
 /// What the header of a stream says.
 struct StreamInfo {
   int version_major = kTmvVersionMajor, version_minor = kTmvVersionMinor;
@@ -60,6 +73,9 @@ struct StreamInfo {
   bool indexed =
       true;  ///< False when the index was missing or damaged and the segments were found by scanning.
   TextureTrackInfo texture;  ///< Version 1.1: the texture track (codec 0: none).
+  /// Version 1.2: the chunk record, when the stream has one (read only from an
+  /// indexed stream: it lies before the index).
+  std::optional<ChunkInfo> chunk;
   [[nodiscard]] bool has_texture() const { return texture.codec != 0; }
 };
 
@@ -93,6 +109,8 @@ struct StreamWriterOptions {
   /// segment then needs `StreamWriter::set_texture`. Codec 0: none (format 1.0).
   std::uint32_t texture_codec = 0;
   int texture_width = 0, texture_height = 0;
+  /// A chunk record (format 1.2): the frames are part of a longer input.
+  std::optional<ChunkInfo> chunk;
 };
 
 /// What the writer did with one frame.
@@ -218,6 +236,9 @@ class StreamReader {
   /// geometry blocks: nothing is decoded or coded again. Throws DecodeError
   /// naming the file and segment on damage.
   [[nodiscard]] SegmentFiles segment_files(std::size_t i, const Vec3& bbox_min, const Vec3& bbox_max) const;
+  /// Segment `i` as the stream holds it, header and payload, both checksums
+  /// checked (nothing is decoded). Throws DecodeError naming the file and segment on damage.
+  [[nodiscard]] std::vector<std::uint8_t> segment_bytes(std::size_t i) const;
 
   /// Decodes the segments that hold frames in [options.first, options.last].
   /// With `skip_damaged`, a damaged segment is reported to `on_damage` and

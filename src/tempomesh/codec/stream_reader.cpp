@@ -133,6 +133,13 @@ void StreamReader::load() {
     scan();
   }
   info_.indexed = indexed;
+  // 1.2: the chunk record just before the index (a damaged one is treated as none).
+  if (indexed && info_.version_minor >= 2 && index_offset >= kHeaderSize + kChunkRecordSize) {
+    const std::vector<std::uint8_t> record =
+        read(index_offset - kChunkRecordSize, kChunkRecordSize, "chunk record");
+    ChunkInfo chunk;
+    if (parse_chunk_record(record.data(), chunk)) info_.chunk = chunk;
+  }
   if (texture) {
     // The track's codec and size: from the first whole segment's texture block
     // (all segments must agree, `segment_texture` checks). With every segment
@@ -304,6 +311,7 @@ SegmentFiles StreamReader::segment_files(std::size_t i, const Vec3& bbox_min, co
   index.u32(crc32(index.data().data(), index.size()));
   StreamInfo info = info_;
   info.texture = {};
+  info.chunk.reset();
   info.frames = s.frames;
   info.segments = 1;
   info.bbox_min = bbox_min;
@@ -315,6 +323,14 @@ SegmentFiles StreamReader::segment_files(std::size_t i, const Vec3& bbox_min, co
                       all.begin() + static_cast<std::ptrdiff_t>(geometry_size));
   out.geometry.insert(out.geometry.end(), index.data().begin(), index.data().end());
   return out;
+}
+
+std::vector<std::uint8_t> StreamReader::segment_bytes(std::size_t i) const {
+  std::string what;
+  std::vector<std::uint8_t> bytes = payload(i, what);
+  const std::vector<std::uint8_t> header = read(segments_[i].offset, kSegmentHeaderSize, what);
+  bytes.insert(bytes.begin(), header.begin(), header.end());
+  return bytes;
 }
 
 SegmentTexture parse_texture_block(const std::uint8_t* data, std::size_t size, std::uint32_t first_frame,

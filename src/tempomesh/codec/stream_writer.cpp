@@ -66,6 +66,7 @@ StreamWriter::Impl::Impl(const std::filesystem::path& path, const StreamWriterOp
         options.texture_height > kMaxTextureSide)
       throw Error("stream writer: texture track size out of range");
   }
+  if (options.chunk && options.chunk->step < 1) throw Error("stream writer: a chunk's step must be >= 1");
   out_.open(staged_.temp(), std::ios::binary | std::ios::trunc);
   if (!out_) throw IoError(path.string() + ": cannot create the file");
   // A provisional header without an index: a reader of an unfinished file scans.
@@ -82,6 +83,7 @@ StreamInfo StreamWriter::Impl::base_info() const {
   info.texture.codec = options_.texture_codec;
   info.texture.width = options_.texture_width;
   info.texture.height = options_.texture_height;
+  info.chunk = options_.chunk;
   return info;
 }
 
@@ -289,6 +291,7 @@ void StreamWriter::Impl::finish() {
     if (options_.texture_codec != 0) w.u32(s.texture_offset);
   }
   w.u32(crc32(w.data().data(), w.size()));
+  if (options_.chunk) write(chunk_record_bytes(*options_.chunk));  // 1.2: just before the index
   const std::uint64_t index_offset = offset_;
   const auto index_size = static_cast<std::uint32_t>(w.size());
   write(w.data());

@@ -170,6 +170,7 @@ Sequence Sequence::select(const FrameRange& range) const {
   Sequence s = *this;
   s.chosen_.clear();
   s.fps_ = fps_ / static_cast<double>(range.every);
+  s.step_ = step_ * range.every;
   const std::size_t last = std::min(range.last, n - 1);
   for (std::size_t i = range.first; i <= last; i += range.every) {
     s.chosen_.push_back(source_frame(i));
@@ -181,6 +182,12 @@ Sequence Sequence::select(const FrameRange& range) const {
 std::size_t Sequence::source_frame(std::size_t i) const {
   if (chosen_.empty()) return i;
   return chosen_.at(i);
+}
+
+Mesh Sequence::load_source(std::size_t i) const {
+  Sequence all = *this;
+  all.chosen_.clear();
+  return all.load(i);
 }
 
 std::size_t Sequence::source_size() const { return gltf_ ? gltf_->frame_count() : files_.size(); }

@@ -74,6 +74,10 @@ class Sequence {
   [[nodiscard]] bool selected() const { return !chosen_.empty(); }
   /// Frames of the source sequence before any `select`.
   [[nodiscard]] std::size_t source_size() const;
+  /// Source frames from one chosen frame to the next (the product of the `every`s of `select`; 1 without).
+  [[nodiscard]] std::size_t source_step() const { return step_; }
+  /// Reads frame `i` of the source sequence (before any `select`), as `load` would.
+  [[nodiscard]] Mesh load_source(std::size_t i) const;
 
   [[nodiscard]] std::size_t size() const;
   /// File name of frame `i` (for a baked glTF clip: `file.glb#clip@frame`).
@@ -113,6 +117,7 @@ class Sequence {
   std::string gltf_name_;
   std::vector<std::filesystem::path> textures_;
   std::vector<std::size_t> chosen_;  // select's frames of the source (empty: all of them)
+  std::size_t step_ = 1;             // source frames between chosen ones
 
   void attach_textures();
 };

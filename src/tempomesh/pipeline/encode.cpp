@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <optional>
 #include <system_error>
 
@@ -122,8 +124,20 @@ EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::pa
     const auto t0 = std::chrono::steady_clock::now();
     const auto frame = std::make_shared<const Mesh>(sequence.load(i));
     if (!writer) {
-      const double diagonal = bounding_box(*frame).diagonal();
+      // A chunk of a longer input (frames chosen by --frames/--every) takes its defaults from
+      // the input's first frame, as every other chunk of it does, so that chunks encoded
+      // apart agree and join (codec/concat.h).
+      const Mesh source_first = sequence.selected() ? sequence.load_source(0) : Mesh{};
+      const Mesh& reference = sequence.selected() ? source_first : *frame;
+      const double diagonal = bounding_box(reference).diagonal();
       StreamWriterOptions w;
+      if (sequence.selected()) {
+        if (sequence.source_size() > std::numeric_limits<std::uint32_t>::max())
+          throw Error(fmt::format("{}: too many frames for a stream", sequence.source()));
+        w.chunk = ChunkInfo{static_cast<std::uint32_t>(sequence.source_frame(0)),
+                            static_cast<std::uint32_t>(sequence.source_step()),
+                            static_cast<std::uint32_t>(sequence.source_size())};
+      }
       w.tolerance = options.tolerance > 0 ? options.tolerance : kDefaultToleranceShare * diagonal;
       w.uv_bits = options.uv_bits;
       w.fps = options.fps > 0 ? options.fps : sequence.fps() > 0 ? sequence.fps() : 30.0;
@@ -139,7 +153,8 @@ EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::pa
           throw Error(fmt::format(
               "frame 0 ({}): no texture for the texture track (name the textures with --textures)",
               sequence.frame_name(0)));
-        const Image first = load_texture(*frame, sequence.frame_name(0));
+        const Image first = reference.has_texture() ? load_texture(reference, sequence.source())
+                                                    : load_texture(*frame, sequence.frame_name(0));
         const int side =
             o.size > 0 ? o.size : std::min(std::max(first.width, first.height), kDefaultMaxTextureSide);
         const double scale = static_cast<double>(side) / std::max(first.width, first.height);

@@ -12,7 +12,7 @@ std::vector<std::uint8_t> header_bytes(const StreamInfo& info, std::uint64_t ind
   ByteWriter w;
   w.bytes(kMagic.data(), kMagic.size());
   w.u16(kTmvVersionMajor);
-  w.u16(info.has_texture() ? 1 : 0);  // 1.0 unless the stream uses what 1.1 added
+  w.u16(info.chunk ? 2 : info.has_texture() ? 1 : 0);  // the oldest minor version with what it uses
   w.u32((info.has_uvs ? kFlagUvs : 0) | (info.has_texture() ? kFlagTexture : 0));
   w.u32(info.frames);
   w.u32(info.segments);
@@ -27,6 +27,28 @@ std::vector<std::uint8_t> header_bytes(const StreamInfo& info, std::uint64_t ind
   w.bytes(units.data(), units.size());
   w.u32(crc32(w.data().data(), w.size()));
   return w.take();
+}
+
+std::vector<std::uint8_t> chunk_record_bytes(const ChunkInfo& chunk) {
+  ByteWriter w;
+  w.u32(kChunkMagic);
+  w.u32(chunk.first);
+  w.u32(chunk.step);
+  w.u32(chunk.input_frames);
+  for (int i = 0; i < 3; ++i) w.u32(0);  // reserved
+  w.u32(crc32(w.data().data(), w.size()));
+  return w.take();
+}
+
+bool parse_chunk_record(const std::uint8_t* p, ChunkInfo& chunk) {
+  ByteReader r(p, kChunkRecordSize, "chunk record");
+  if (r.u32() != kChunkMagic) return false;
+  chunk.first = r.u32();
+  chunk.step = r.u32();
+  chunk.input_frames = r.u32();
+  bool reserved_zero = true;
+  for (int i = 0; i < 3; ++i) reserved_zero = r.u32() == 0 && reserved_zero;
+  return r.u32() == crc32(p, kChunkRecordSize - 4) && reserved_zero && chunk.step >= 1;
 }
 
 std::vector<std::uint8_t> segment_header_bytes(const SegmentHeader& h) {

@@ -17,6 +17,8 @@ inline constexpr std::array<std::uint8_t, 8> kMagic = {0x89, 'T', 'M', 'V', 0x0D
 inline constexpr std::size_t kHeaderSize = 112;
 inline constexpr std::uint32_t kSegmentMagic = 0x47534D54;  // "TMSG"
 inline constexpr std::uint32_t kIndexMagic = 0x58494D54;    // "TMIX"
+inline constexpr std::uint32_t kChunkMagic = 0x4B434D54;    // "TMCK" (1.2)
+inline constexpr std::size_t kChunkRecordSize = 32;
 inline constexpr std::size_t kSegmentHeaderSize = 28;
 inline constexpr std::size_t kIndexEntrySize = 28;
 inline constexpr std::size_t kIndexEntrySizeTexture = 32;  // 1.1 with a texture track: + u32 texture offset
@@ -34,6 +36,11 @@ inline constexpr double kLatticeCells = 12.0;
 /// The header's bytes (112) for `info` and an index at `index_offset` (0: none).
 std::vector<std::uint8_t> header_bytes(const StreamInfo& info, std::uint64_t index_offset,
                                        std::uint32_t index_size);
+
+/// The chunk record's bytes (32).
+std::vector<std::uint8_t> chunk_record_bytes(const ChunkInfo& chunk);
+/// Parses the 32 bytes at `p`; false when the magic, a reserved field or the checksum is wrong.
+bool parse_chunk_record(const std::uint8_t* p, ChunkInfo& chunk);
 
 struct SegmentHeader {
   std::uint32_t index = 0, first_frame = 0, frames = 0, payload = 0, crc = 0;

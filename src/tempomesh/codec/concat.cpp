@@ -1,0 +1,208 @@
+#include "tempomesh/codec/concat.h"
+
+#include "tempomesh/codec/detail/bytes.h"
+#include "tempomesh/codec/detail/container.h"
+#include "tempomesh/core/files.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <limits>
+
+namespace tempomesh {
+
+using namespace codec;
+
+namespace {
+
+/// "input frames 100-199" (every step-th from first).
+std::string input_frames_text(const ChunkInfo& c, std::uint32_t frames) {
+  const std::uint64_t last = std::uint64_t{c.first} + std::uint64_t{c.step} * (frames > 0 ? frames - 1 : 0);
+  std::string text =
+      frames == 1 ? fmt::format("input frame {}", c.first) : fmt::format("input frames {}-{}", c.first, last);
+  if (c.step > 1) text += fmt::format(" every {}", c.step);
+  return text;
+}
+
+}  // namespace
+
+void check_chunks_tile(const std::vector<ChunkInfo>& chunks, const std::vector<std::uint32_t>& frames,
+                       const std::vector<std::string>& names) {
+  for (std::size_t i = 1; i < chunks.size(); ++i) {
+    const ChunkInfo& a = chunks[i - 1];
+    const ChunkInfo& b = chunks[i];
+    if (b.step != a.step)
+      throw Error(fmt::format("{}: a chunk of every {} input frames after {} of every {}", names[i], b.step,
+                              names[i - 1], a.step));
+    if (b.input_frames != a.input_frames)
+      throw Error(
+          fmt::format("{}: a chunk of a {}-frame input after {} of a {}-frame one (not the same input)",
+                      names[i], b.input_frames, names[i - 1], a.input_frames));
+    const std::uint64_t next = std::uint64_t{a.first} + std::uint64_t{a.step} * frames[i - 1];
+    if (b.first != next) {
+      const char* what = b.first > next ? "leaves a gap after" : "overlaps or comes before";
+      throw Error(fmt::format("{} ({}) {} {} ({}): the next chunk must start at input frame {}", names[i],
+                              input_frames_text(b, frames[i]), what, names[i - 1],
+                              input_frames_text(a, frames[i - 1]), next));
+    }
+  }
+}
+
+ConcatResult concat_streams(const std::vector<std::filesystem::path>& inputs,
+                            const std::filesystem::path& output, const ConcatOptions& options) {
+  if (inputs.empty()) throw Error("concat: no input streams");
+  for (const std::filesystem::path& in : inputs)
+    if (same_file(in, output))
+      throw Error(fmt::format("{}: the output is one of the inputs (it would be lost)", output.string()));
+  std::vector<StreamReader> readers;
+  readers.reserve(inputs.size());
+  ConcatResult result;
+  std::vector<ChunkInfo> chunks;
+  std::vector<std::uint32_t> frames;
+  std::vector<std::string> names;
+  std::uint64_t total_frames = 0, total_segments = 0;
+  for (const std::filesystem::path& in : inputs) {
+    readers.push_back(StreamReader::open(in));
+    const StreamReader& r = readers.back();
+    const StreamInfo& info = r.info();
+    if (!info.indexed)
+      throw DecodeError(r.name() + ": its index is missing or damaged (an unfinished or damaged stream)");
+    if (!info.chunk)
+      throw Error(r.name() +
+                  ": no chunk record (only streams encoded from part of an input, with "
+                  "--frames, can be joined)");
+    // A texture track of unknown size: no segment's texture block could be read; say why.
+    if (info.has_texture() && info.texture.width == 0) (void)r.segment_texture(0);
+    const StreamInfo& first = readers.front().info();
+    const auto differ = [&](const std::string& what, const std::string& a, const std::string& b) {
+      throw Error(fmt::format("{}: {} {}, but {} has {} (chunks of one encode agree)", r.name(), what, b,
+                              readers.front().name(), a));
+    };
+    if (info.version_minor != first.version_minor)
+      differ("format version", fmt::format("1.{}", first.version_minor),
+             fmt::format("1.{}", info.version_minor));
+    if (info.has_uvs != first.has_uvs)
+      differ("UVs:", first.has_uvs ? "yes" : "no", info.has_uvs ? "yes" : "no");
+    if (info.texture.codec != first.texture.codec || info.texture.width != first.texture.width ||
+        info.texture.height != first.texture.height) {
+      const auto track = [](const TextureTrackInfo& t) {
+        return t.codec == 0
+                   ? std::string("none")
+                   : fmt::format("{} {}x{}", t.codec == kTextureCodecAv1 ? "AV1" : "VP9", t.width, t.height);
+      };
+      differ("texture track", track(first.texture), track(info.texture));
+    }
+    if (info.fps != first.fps) differ("fps", fmt::format("{}", first.fps), fmt::format("{}", info.fps));
+    if (info.tolerance != first.tolerance)
+      differ("tolerance", fmt::format("{}", first.tolerance), fmt::format("{}", info.tolerance));
+    if (info.units != first.units) differ("units", "'" + first.units + "'", "'" + info.units + "'");
+    if (total_frames + info.frames > std::numeric_limits<std::uint32_t>::max() ||
+        total_segments + r.segments().size() > std::numeric_limits<std::uint32_t>::max())
+      throw Error(r.name() + ": the joined stream would have more than 2^32 frames or segments");
+    ConcatPart part;
+    part.name = r.name();
+    part.first_frame = static_cast<std::uint32_t>(total_frames);
+    part.frames = info.frames;
+    part.segments = static_cast<std::uint32_t>(r.segments().size());
+    part.chunk = *info.chunk;
+    result.parts.push_back(part);
+    chunks.push_back(*info.chunk);
+    frames.push_back(info.frames);
+    names.push_back(r.name());
+    total_frames += info.frames;
+    total_segments += r.segments().size();
+  }
+  check_chunks_tile(chunks, frames, names);
+  // Without a texture track, key frames name texture files relative to their stream's folder;
+  // the payloads are copied as they are, so they must resolve the same from the output's.
+  const std::filesystem::path out_folder =
+      std::filesystem::weakly_canonical(std::filesystem::absolute(output).parent_path());
+  for (std::size_t p = 0; p < readers.size(); ++p) {
+    const StreamReader& r = readers[p];
+    if (r.info().has_texture() ||
+        std::filesystem::weakly_canonical(std::filesystem::absolute(inputs[p]).parent_path()) == out_folder)
+      continue;
+    for (std::size_t i = 0; i < r.segments().size(); ++i) {
+      const std::string reference = r.key_texture(i);
+      if (!reference.empty() && std::filesystem::path(reference).is_relative())
+        throw Error(
+            fmt::format("{}: its key frames name their texture ({}) relative to its folder, which "
+                        "the joined stream would not find from {}; write it beside the chunks, or "
+                        "encode with a texture track",
+                        r.name(), reference, out_folder.string()));
+    }
+  }
+
+  StreamInfo info = readers.front().info();
+  info.frames = static_cast<std::uint32_t>(total_frames);
+  info.segments = static_cast<std::uint32_t>(total_segments);
+  info.chunk = chunks.front();
+  info.texture.bytes = 0;
+  for (const StreamReader& r : readers) {
+    info.bbox_min = info.bbox_min.cwiseMin(r.info().bbox_min);
+    info.bbox_max = info.bbox_max.cwiseMax(r.info().bbox_max);
+    info.texture.bytes += r.info().texture.bytes;
+  }
+
+  StagedFile staged(output);
+  std::ofstream out(staged.temp(), std::ios::binary | std::ios::trunc);
+  if (!out) throw IoError(output.string() + ": cannot create the file");
+  std::uint64_t offset = 0;
+  const auto write = [&](const std::vector<std::uint8_t>& bytes) {
+    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    if (!out) throw IoError(output.string() + ": write failed: " + std::strerror(errno));
+    offset += bytes.size();
+  };
+  StreamInfo provisional = info;  // as the writer's: no index, no counts (a reader of a cut-off file scans)
+  provisional.frames = provisional.segments = 0;
+  write(header_bytes(provisional, 0, 0));
+  const bool texture = info.has_texture();
+  ByteWriter index;
+  index.u32(kIndexMagic);
+  index.u32(info.segments);
+  std::uint32_t segment = 0;
+  for (std::size_t p = 0; p < readers.size(); ++p) {
+    const StreamReader& r = readers[p];
+    for (std::size_t i = 0; i < r.segments().size(); ++i, ++segment) {
+      std::vector<std::uint8_t> bytes = r.segment_bytes(i);  // both checksums checked
+      SegmentHeader h;
+      if (!parse_segment_header(bytes.data(), h))
+        throw DecodeError(r.name() + ": segment " + std::to_string(i) + ": segment header damaged");
+      h.index = segment;
+      h.first_frame += result.parts[p].first_frame;
+      const std::vector<std::uint8_t> header = segment_header_bytes(h);
+      std::copy(header.begin(), header.end(), bytes.begin());
+      const SegmentInfo& s = r.segments()[i];
+      index.u64(offset);
+      index.u32(static_cast<std::uint32_t>(bytes.size()));
+      index.u32(h.first_frame);
+      index.u32(s.frames);
+      index.u32(s.vertices);
+      index.u32(s.faces);
+      if (texture) index.u32(s.texture_offset);
+      write(bytes);
+      if (options.on_segment) options.on_segment(segment + 1, info.segments);
+    }
+  }
+  index.u32(crc32(index.data().data(), index.size()));
+  write(chunk_record_bytes(*info.chunk));
+  const std::uint64_t index_offset = offset;
+  write(index.data());
+  out.seekp(0);
+  const std::vector<std::uint8_t> header =
+      header_bytes(info, index_offset, static_cast<std::uint32_t>(index.size()));
+  out.write(reinterpret_cast<const char*>(header.data()), static_cast<std::streamsize>(header.size()));
+  out.close();
+  if (!out) throw IoError(output.string() + ": write failed: " + std::strerror(errno));
+  staged.commit();
+  result.info = info;
+  result.info.version_major = kTmvVersionMajor;
+  result.info.version_minor = 2;
+  result.bytes = offset;
+  return result;
+}
+
+}  // namespace tempomesh
