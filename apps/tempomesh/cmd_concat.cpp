@@ -42,7 +42,7 @@ void run_concat(const ConcatArgs& args) {
   if (bar) bar->finish();
   const StreamInfo& info = result.info;
   const ChunkInfo& chunk = *info.chunk;
-  const std::uint64_t last = std::uint64_t{chunk.first} + std::uint64_t{chunk.step} * (info.frames - 1);
+  const std::uint64_t last = chunk.last_input_frame(info.frames);
   if (args.json) {
     nlohmann::json parts = nlohmann::json::array();
     for (const ConcatPart& p : result.parts)

@@ -67,11 +67,8 @@ bool finished_chunk(const std::filesystem::path& path, const Sequence& chunk, do
   try {
     const StreamReader r = StreamReader::open(path);
     const StreamInfo& info = r.info();
-    const ChunkInfo expected{static_cast<std::uint32_t>(chunk.source_frame(0)),
-                             static_cast<std::uint32_t>(chunk.source_step()),
-                             static_cast<std::uint32_t>(chunk.source_size())};
-    return info.indexed && info.chunk == expected && info.frames == chunk.size() &&
-           (tolerance <= 0 || info.tolerance == tolerance);
+    return info.indexed && info.chunk.has_value() && info.chunk == chunk_info(chunk) &&
+           info.frames == chunk.size() && (tolerance <= 0 || info.tolerance == tolerance);
   } catch (const Error&) {
     return false;
   }

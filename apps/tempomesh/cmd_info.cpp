@@ -205,14 +205,11 @@ void run_stream_info(const InfoArgs& args) {
   else
     std::printf("  %-22s none\n", "texture track");
   if (header.chunk)
-    std::printf("%s",
-                fmt::format("  {:<22} input frames {}-{}{} of {} (joins with `tempomesh concat`)\n", "chunk",
-                            header.chunk->first,
-                            std::uint64_t{header.chunk->first} +
-                                std::uint64_t{header.chunk->step} * (header.frames ? header.frames - 1 : 0),
-                            header.chunk->step > 1 ? fmt::format(" every {}", header.chunk->step) : "",
-                            header.chunk->input_frames)
-                    .c_str());
+    std::printf("%s", fmt::format("  {:<22} input frames {}-{}{} of {} (joins with `tempomesh concat`)\n",
+                                  "chunk", header.chunk->first, header.chunk->last_input_frame(header.frames),
+                                  header.chunk->step > 1 ? fmt::format(" every {}", header.chunk->step) : "",
+                                  header.chunk->input_frames)
+                          .c_str());
   for (const auto& t : textures)
     std::printf("%s", fmt::format("  {:<22} {}{}\n", "texture file", t["path"].get<std::string>(),
                                   t["found"].get<bool>() ? "" : " (not found: copy it beside the stream)")

@@ -12,8 +12,10 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 namespace tempomesh {
@@ -812,6 +814,92 @@ TEST(Cli, ConcatJoinsChunksEncodedApartIntoOneStream) {
   expect_failure("concat " + whole + " " + a + " -o " + (dir / "x.tmv").string(), dir, "whole.tmv",
                  "no chunk record");
   EXPECT_FALSE(std::filesystem::exists(dir / "x.tmv"));
+}
+
+/// Sets an environment variable for the commands a test runs, and puts it back after.
+class ScopedEnv {
+ public:
+  ScopedEnv(const char* name, const char* value) : name_(name) {
+    if (const char* old = std::getenv(name)) old_ = old;
+    if (value)
+      ::setenv(name, value, 1);
+    else
+      ::unsetenv(name);
+  }
+  ScopedEnv(const ScopedEnv&) = delete;
+  ScopedEnv& operator=(const ScopedEnv&) = delete;
+  ~ScopedEnv() {
+    if (old_)
+      ::setenv(name_.c_str(), old_->c_str(), 1);
+    else
+      ::unsetenv(name_.c_str());
+  }
+
+ private:
+  std::string name_;
+  std::optional<std::string> old_;
+};
+
+TEST(Cli, EncodeChunksTakeTheirNumberFromTheClusterAndSkipFinishedWork) {
+  test::TempDir dir;
+  ASSERT_EQ(run("sample --frames 6 --faces 3000 --texture-size 64 -o " + (dir / "s").string(), dir).code, 0);
+  const std::string base =
+      "encode --key-interval 2 --no-key-topology --max-error-share 1 --no-texture-track " +
+      (dir / "s/frames").string();
+  const std::string encode = base + " --chunks 3 -o " + (dir / "c.tmv").string();
+  const ScopedEnv no_slurm("SLURM_ARRAY_TASK_ID", nullptr);
+  const ScopedEnv no_job("JOB_COMPLETION_INDEX", nullptr);
+  expect_failure(encode, dir, "--chunks", "which chunk?");
+  expect_failure(encode + " --chunk 3", dir, "--chunks 3", "no chunk 3");
+  expect_failure(base + " --chunks 7 --chunk 0 -o " + (dir / "c.tmv").string(), dir, "s/frames",
+                 "only 6 frames");
+  expect_failure(fmt::format("{} --chunks 3 --chunk 0 -o {}/c%%.tmv", base, dir.path().string()), dir,
+                 "c%%.tmv", "the chunk's number");
+
+  // --chunk, then a Kubernetes Indexed Job's index, then Slurm's: _NNNNN before the extension.
+  ASSERT_EQ(run(encode + " --chunk 0", dir).code, 0);
+  {
+    const ScopedEnv job("JOB_COMPLETION_INDEX", "1");
+    const CliResult r = run(encode + " --json", dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(nlohmann::json::parse(r.out)["chunk"], nlohmann::json({{"index", 1}, {"chunks", 3}}));
+  }
+  {
+    const ScopedEnv slurm("SLURM_ARRAY_TASK_ID", "2");
+    ASSERT_EQ(run(encode, dir).code, 0);
+  }
+  for (int i = 0; i < 3; ++i) {
+    const auto info = nlohmann::json::parse(
+        run(fmt::format("info --json {}/c_{:05d}.tmv", dir.path().string(), i), dir).out);
+    EXPECT_EQ(info["frames"], 2) << i;
+    EXPECT_EQ(info["chunk"],
+              nlohmann::json({{"first_input_frame", 2 * i}, {"step", 1}, {"input_frames", 6}}));
+  }
+
+  // A retried task finds its chunk finished and leaves it as it is, even without -y.
+  const auto first = dir / "c_00000.tmv";
+  const std::string before = test::read_text(first);
+  const auto written = std::filesystem::last_write_time(first);
+  const CliResult again = run(encode + " --chunk 0 --json", dir);
+  ASSERT_EQ(again.code, 0) << again.err;
+  const auto skipped = nlohmann::json::parse(again.out);
+  EXPECT_EQ(skipped["skipped"], true);
+  EXPECT_EQ(skipped["last_input_frame"], 1);
+  EXPECT_NE(run(encode + " --chunk 0", dir).out.find("encoded already; nothing to do"), std::string::npos);
+  EXPECT_EQ(test::read_text(first), before);
+  EXPECT_EQ(std::filesystem::last_write_time(first), written);
+  // A chunk of other settings is not the finished work: without -y it is refused, not replaced.
+  const CliResult other = run(encode + " --chunk 0 --tolerance 0.5", dir);
+  EXPECT_NE(other.code, 0);
+  EXPECT_EQ(test::read_text(first), before);
+
+  const std::string all = (dir / "all.tmv").string();
+  const CliResult joined =
+      run(fmt::format("concat --json {0}/c_00000.tmv {0}/c_00001.tmv {0}/c_00002.tmv -o {1}",
+                      dir.path().string(), all),
+          dir);
+  ASSERT_EQ(joined.code, 0) << joined.err;
+  EXPECT_EQ(nlohmann::json::parse(joined.out)["frames"], 6);
 }
 
 TEST(Cli, EncodeCarriesEveryFramesTextureToTheDecodedFrames) {

@@ -20,9 +20,8 @@ namespace {
 
 /// "input frames 100-199" (every step-th from first).
 std::string input_frames_text(const ChunkInfo& c, std::uint32_t frames) {
-  const std::uint64_t last = std::uint64_t{c.first} + std::uint64_t{c.step} * (frames > 0 ? frames - 1 : 0);
-  std::string text =
-      frames == 1 ? fmt::format("input frame {}", c.first) : fmt::format("input frames {}-{}", c.first, last);
+  std::string text = frames == 1 ? fmt::format("input frame {}", c.first)
+                                 : fmt::format("input frames {}-{}", c.first, c.last_input_frame(frames));
   if (c.step > 1) text += fmt::format(" every {}", c.step);
   return text;
 }

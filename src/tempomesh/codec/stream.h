@@ -57,6 +57,10 @@ struct ChunkInfo {
   std::uint32_t first = 0;         ///< The input frame that the stream's frame 0 is.
   std::uint32_t step = 1;          ///< Input frames from one frame to the next (`--every`).
   std::uint32_t input_frames = 0;  ///< Frames of the whole input.
+  /// The input frame that a stream of `frames` frames ends with.
+  [[nodiscard]] std::uint64_t last_input_frame(std::uint32_t frames) const {
+    return std::uint64_t{first} + std::uint64_t{step} * (frames > 0 ? frames - 1 : 0);
+  }
   friend bool operator==(const ChunkInfo&, const ChunkInfo&) = default;
 };
 

@@ -22,6 +22,15 @@ std::uint64_t uncompressed_bytes(const Mesh& mesh) {
   return b;
 }
 
+std::optional<ChunkInfo> chunk_info(const Sequence& sequence) {
+  if (!sequence.selected()) return std::nullopt;
+  if (sequence.source_size() > std::numeric_limits<std::uint32_t>::max())
+    throw Error(fmt::format("{}: too many frames for a stream", sequence.source()));
+  return ChunkInfo{static_cast<std::uint32_t>(sequence.source_frame(0)),
+                   static_cast<std::uint32_t>(sequence.source_step()),
+                   static_cast<std::uint32_t>(sequence.source_size())};
+}
+
 EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::path& output,
                              const EncodeOptions& options,
                              const std::function<void(const FrameReport&)>& on_frame,
@@ -131,13 +140,7 @@ EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::pa
       const Mesh& reference = sequence.selected() ? source_first : *frame;
       const double diagonal = bounding_box(reference).diagonal();
       StreamWriterOptions w;
-      if (sequence.selected()) {
-        if (sequence.source_size() > std::numeric_limits<std::uint32_t>::max())
-          throw Error(fmt::format("{}: too many frames for a stream", sequence.source()));
-        w.chunk = ChunkInfo{static_cast<std::uint32_t>(sequence.source_frame(0)),
-                            static_cast<std::uint32_t>(sequence.source_step()),
-                            static_cast<std::uint32_t>(sequence.source_size())};
-      }
+      w.chunk = chunk_info(sequence);
       w.tolerance = options.tolerance > 0 ? options.tolerance : kDefaultToleranceShare * diagonal;
       w.uv_bits = options.uv_bits;
       w.fps = options.fps > 0 ? options.fps : sequence.fps() > 0 ? sequence.fps() : 30.0;

@@ -3,6 +3,7 @@
 // written one at a time; memory holds one key-frame group.
 #pragma once
 
+#include "tempomesh/codec/stream.h"
 #include "tempomesh/io/sequence.h"
 #include "tempomesh/pipeline/group_writer.h"
 #include "tempomesh/spatial/distance.h"
@@ -11,6 +12,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -112,6 +114,11 @@ struct EncodeReport {
 /// Uncompressed size of a mesh: 12 bytes per position, 8 per UV, 12 per face
 /// and per UV face (float32 and uint32).
 std::uint64_t uncompressed_bytes(const Mesh& mesh);
+
+/// The chunk record (codec/stream.h) that `encode_sequence` writes for `sequence`:
+/// none for a whole input, else where the selected frames lie in it. Throws Error
+/// when the input has more frames than a stream can count.
+std::optional<ChunkInfo> chunk_info(const Sequence& sequence);
 
 /// Tracks `sequence` and writes it to `output` as a .tmv stream. `on_frame` is
 /// called after each frame is written (inter frames wait for the end of their
