@@ -150,8 +150,9 @@ void run_track(TrackArgs& args) {
                      t.mesh.positions.size(), t.error, t.seconds));
   };
   std::string units = "unknown";  // guessed from the first frame's size
+  FrameReader reader(seq);        // the next frames read while the tracker works
   for (std::size_t i = 0; i < seq.size(); ++i) {
-    auto frame = std::make_shared<const Mesh>(seq.load(i));
+    std::shared_ptr<const Mesh> frame = reader.next();
     if (i == 0) units = guess_units(bounding_box(*frame).diagonal());
     std::vector<TrackedFrame> batch =
         track_frame(tracker, std::move(frame), i, seq.size(), seq.frame_name(i));

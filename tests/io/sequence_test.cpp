@@ -70,6 +70,31 @@ TEST(FrameRangeParse, RangesAndErrors) {
   }
 }
 
+TEST_F(SequenceTest, FrameReaderReadsInOrderAheadOrNot) {
+  const Sequence s = Sequence::open(dir_.path().string());  // 1 2 3 10
+  for (std::size_t ahead : {0u, 1u, 3u, 10u}) {
+    FrameReader reader(s, ahead);
+    for (double size : {1.0, 2.0, 3.0, 10.0}) {
+      double seconds = -1.0;
+      const std::shared_ptr<const Mesh> m = reader.next(&seconds);
+      ASSERT_TRUE(m) << ahead;
+      EXPECT_DOUBLE_EQ(m->positions[7].x(), size) << ahead;
+      EXPECT_GE(seconds, 0.0);
+    }
+    EXPECT_EQ(reader.frames_read(), 4u);
+    EXPECT_FALSE(reader.next());
+  }
+  // A damaged frame ahead: its error comes when it is asked for, after the frames before it.
+  dir_.write("3.obj", "v 0 0 0\nf 1 2 3\n");
+  FrameReader reader(s, 3);
+  EXPECT_TRUE(reader.next());
+  EXPECT_TRUE(reader.next());
+  EXPECT_THROW((void)reader.next(), IoError);
+  // Left with frames still being read: the destructor waits for them.
+  FrameReader early(s, 3);
+  EXPECT_TRUE(early.next());
+}
+
 TEST_F(SequenceTest, SelectChoosesFramesAndComposes) {
   const Sequence all = Sequence::open(dir_.path().string());  // 1 2 3 10
   FrameRange r;

@@ -2,11 +2,13 @@
 
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/files.h"
+#include "tempomesh/core/parallel.h"
 
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <charconv>
+#include <chrono>
 
 namespace tempomesh {
 namespace {
@@ -182,6 +184,46 @@ Sequence Sequence::select(const FrameRange& range) const {
 std::size_t Sequence::source_frame(std::size_t i) const {
   if (chosen_.empty()) return i;
   return chosen_.at(i);
+}
+
+struct FrameReader::Pending {
+  std::shared_ptr<const Mesh> mesh;
+  double seconds = 0.0;
+  std::optional<BackgroundTask> task;
+};
+
+FrameReader::FrameReader(const Sequence& sequence, std::optional<std::size_t> ahead)
+    : sequence_(sequence), ahead_(ahead.value_or(thread_count())) {}
+
+FrameReader::~FrameReader() = default;  // each Pending's task waits for its frame
+
+std::shared_ptr<const Mesh> FrameReader::next(double* seconds) {
+  if (next_ >= sequence_.size()) return nullptr;
+  const auto read = [this](std::size_t i, Pending& p) {
+    const auto t0 = std::chrono::steady_clock::now();
+    p.mesh = std::make_shared<const Mesh>(sequence_.load(i));
+    p.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  // Frames next_ + 1 .. next_ + ahead_ read on the pool; this one here unless started already.
+  const std::size_t end = std::min(sequence_.size(), next_ + 1 + ahead_);
+  if (started_ == next_) {
+    pending_.push_back(std::make_shared<Pending>());
+    ++started_;
+  }
+  for (; started_ < end; ++started_) {
+    auto p = std::make_shared<Pending>();
+    p->task.emplace([read, i = started_, raw = p.get()] { read(i, *raw); });
+    pending_.push_back(std::move(p));
+  }
+  const std::shared_ptr<Pending> p = std::move(pending_.front());
+  pending_.pop_front();
+  if (p->task)
+    p->task->wait();  // helps with the pool's queue meanwhile: reads the next frames
+  else
+    read(next_, *p);
+  ++next_;
+  if (seconds) *seconds = p->seconds;
+  return std::move(p->mesh);
 }
 
 Mesh Sequence::load_source(std::size_t i) const {

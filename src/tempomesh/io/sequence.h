@@ -6,9 +6,11 @@
 #include "tempomesh/io/io.h"
 
 #include <cstddef>
+#include <deque>
 #include <filesystem>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -120,6 +122,32 @@ class Sequence {
   std::size_t step_ = 1;             // source frames between chosen ones
 
   void attach_textures();
+};
+
+/// Reads a sequence's frames in order, the next few read ahead on the thread pool
+/// (core/parallel.h) while the caller works on the current one: the reading of
+/// a key-frame group then takes all the cores, not one. Memory: at most `ahead`
+/// frames beyond the one returned. Results do not depend on the thread count.
+class FrameReader {
+ public:
+  /// Reads `sequence` (which must outlive the reader), `ahead` frames ahead
+  /// (default: one per thread the pool runs; 0: none, each frame read when asked for).
+  explicit FrameReader(const Sequence& sequence, std::optional<std::size_t> ahead = std::nullopt);
+  FrameReader(const FrameReader&) = delete;
+  FrameReader& operator=(const FrameReader&) = delete;
+  ~FrameReader();  ///< Waits for the frames being read.
+
+  /// The next frame (0, 1, ...: `frames_read()` before the call), or null after
+  /// the last; `seconds` gets the time its reading took. Throws what
+  /// Sequence::load throws for it.
+  std::shared_ptr<const Mesh> next(double* seconds = nullptr);
+  [[nodiscard]] std::size_t frames_read() const { return next_; }
+
+ private:
+  struct Pending;
+  const Sequence& sequence_;
+  std::size_t ahead_ = 0, next_ = 0, started_ = 0;
+  std::deque<std::shared_ptr<Pending>> pending_;  // frames next_ .. started_ - 1
 };
 
 /// Orders strings by their digit runs' numeric values: "2.obj" < "10.obj".

@@ -129,9 +129,11 @@ EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::pa
     code_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
     emit(coded);
   };
+  FrameReader reader(sequence);  // the next frames read while the tracker works
   for (std::size_t i = 0; i < sequence.size(); ++i) {
+    double read_seconds = 0.0;
+    const std::shared_ptr<const Mesh> frame = reader.next(&read_seconds);
     const auto t0 = std::chrono::steady_clock::now();
-    const auto frame = std::make_shared<const Mesh>(sequence.load(i));
     if (!writer) {
       // A chunk of a longer input (frames chosen by --frames/--every) takes its defaults from
       // the input's first frame, as every other chunk of it does, so that chunks encoded
@@ -179,7 +181,8 @@ EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::pa
       writer = std::make_unique<GroupWriter>(output, w, options.smooth_motion, texture);
       report.step = writer->stream().step();
     }
-    load_seconds[i] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    load_seconds[i] =
+        read_seconds + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     for (const TrackedFrame& t : track_frame(tracker, frame, i, sequence.size(), sequence.frame_name(i)))
       write(t);
     if (on_tracked) on_tracked(i + 1);

@@ -144,8 +144,9 @@ PackageReport package_sequence(const Sequence& sequence, const std::filesystem::
       }
     }
   };
+  FrameReader frames(sequence);  // the next frames read while the tracker works
   for (std::size_t i = 0; i < sequence.size(); ++i) {
-    const auto frame = std::make_shared<const Mesh>(sequence.load(i));
+    const std::shared_ptr<const Mesh> frame = frames.next();
     if (i == 0) {
       std::shared_ptr<const Image> texture;
       if (options.texture) texture = frame_texture(*frame, 0);

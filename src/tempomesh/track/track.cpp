@@ -2,6 +2,7 @@
 
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/geometry.h"
+#include "tempomesh/core/parallel.h"
 #include "tempomesh/core/topology.h"
 #include "tempomesh/spatial/distance.h"
 
@@ -11,6 +12,7 @@
 #include <cmath>
 #include <deque>
 #include <limits>
+#include <optional>
 
 namespace tempomesh {
 
@@ -45,9 +47,16 @@ struct Tracker::Impl {
   std::size_t key_input_faces = 0;
   TopologySignature key_topology;  // of the key's input frame, small handles closed
   TopologySignature key_handles;   // ... every handle counted (cheap: most frames equal it)
-  int topology_changed = 0;        // frames in a row (up to this one) whose topology differs from it
   ExtremePoints key_extremes;      // of the remeshed key: six of its vertices
-  std::unique_ptr<KeyFrameDeformer> deformer;
+  /// A run of frames deformed from the key one after the other (forwards or backwards): the
+  /// key's deformer, warm from the frame before, and the frames in a row (up to this one)
+  /// whose topology differs from the key's. The two runs of a centred group are apart, and
+  /// run side by side.
+  struct Chain {
+    std::unique_ptr<KeyFrameDeformer> deformer;
+    int topology_changed = 0;
+  };
+  Chain chain;  // the key's forward run
   double key_distance = 0.0, max_error = 0.0;
   double uncovered_patch = 0.0;  // the largest such patch of the key's own frame, share of its area
 
@@ -94,7 +103,6 @@ struct Tracker::Impl {
       key_topology = topology_signature(frame, o.topology);
       key_handles = topology_signature(frame, every_handle());
     }
-    topology_changed = 0;
     key_extremes = extreme_points(key);
     const BoundingBox box = bounding_box(frame);
     const double diag = (box.max - box.min).norm();
@@ -107,7 +115,7 @@ struct Tracker::Impl {
       key_distance = units == "mm" ? 200.0 : units == "cm" ? 20.0 : units == "m" ? 0.2 : 0.1 * diag;
     }
     max_error = o.max_error > 0 ? o.max_error : std::max(0.002 * diag, 0.2 * edge_stats(key).mean);
-    deformer = std::make_unique<KeyFrameDeformer>(key, o.deform);
+    chain = Chain{std::make_unique<KeyFrameDeformer>(key, o.deform), 0};
     out.mesh = key;
     out.key = true;
     out.rule = rule;
@@ -128,17 +136,17 @@ struct Tracker::Impl {
   }
 
   /// The rules checked before deforming (the interval aside): the face count and the topology.
-  KeyRule check(const Mesh& frame) {
+  KeyRule check(Chain& run, const Mesh& frame) const {
     const std::size_t faces = frame.faces.size();
     const std::size_t delta = faces > key_input_faces ? faces - key_input_faces : key_input_faces - faces;
     if (o.key_topology) {
       // Measuring the handles' loops costs some 10 times more: only when a handle came or went.
       const bool same = topology_signature(frame, every_handle()) == key_handles ||
                         topology_signature(frame, o.topology) == key_topology;
-      topology_changed = same ? 0 : topology_changed + 1;
+      run.topology_changed = same ? 0 : run.topology_changed + 1;
     }
     if (o.key_face_delta && delta > *o.key_face_delta) return KeyRule::face_delta;
-    if (o.key_topology && topology_changed >= std::max(1, o.topology_frames)) return KeyRule::topology;
+    if (o.key_topology && run.topology_changed >= std::max(1, o.topology_frames)) return KeyRule::topology;
     return KeyRule::none;
   }
 
@@ -148,19 +156,19 @@ struct Tracker::Impl {
     TrackedFrame t;
     bool deformed = false;
   };
-  Followed follow(const std::shared_ptr<const Mesh>& input, std::size_t index) {
+  Followed follow(Chain& run, const std::shared_ptr<const Mesh>& input, std::size_t index) const {
     const Mesh& frame = *input;
     const auto start = std::chrono::steady_clock::now();
     Followed r;
     TrackedFrame& out = r.t;
     out.frame = index;
     out.input = input;
-    out.rule = check(frame);
+    out.rule = check(run, frame);
     if (out.rule != KeyRule::none) return r;
     r.deformed = true;
     out.frame_bvh = std::make_shared<const TriangleBvh>(frame, /*signs=*/false);
     const TriangleBvh& bvh = *out.frame_bvh;
-    std::vector<Vec3> x = deformer->deform(frame, bvh, &out.deform);
+    std::vector<Vec3> x = run.deformer->deform(frame, bvh, &out.deform);
     const CloudToMesh c2m = cloud_to_mesh(x, bvh);
     const DistanceStats& s = c2m.stats;
     std::size_t outliers = 0;
@@ -216,7 +224,7 @@ struct Tracker::Impl {
     if (index == 0) return make_key(frame, index, KeyRule::first);
     if (index - key_index >= static_cast<std::size_t>(o.key_interval))
       return make_key(frame, index, KeyRule::interval);  // (the topology count starts again)
-    Followed r = follow(frame, index);
+    Followed r = follow(chain, frame, index);
     if (r.t.rule == KeyRule::none) return std::move(r.t);
     TrackedFrame k = make_key(frame, index, r.t.rule);
     if (r.deformed) {
@@ -259,10 +267,28 @@ struct Tracker::Impl {
     centre.key = false;
     centre.rule = KeyRule::none;
     std::vector<TrackedFrame> forward, backward;
+    // Backwards from the key at rest, on a deformer of its own (the same start as the
+    // forward run's), beside the forward run: the two depend on the key alone.
+    std::size_t start = a;
+    KeyRule start_rule = rule;
+    auto run_backward = [&, this] {
+      Chain back{std::make_unique<KeyFrameDeformer>(key, o.deform), 0};
+      for (std::size_t f = p; f-- > a;) {
+        Followed r = follow(back, held[f], held_first + f);
+        if (r.t.rule != KeyRule::none) {
+          start = f + 1;
+          start_rule = r.t.rule;
+          break;
+        }
+        backward.push_back(std::move(r.t));
+      }
+    };
+    std::optional<BackgroundTask> backward_run;
+    if (p > a) backward_run.emplace(run_backward);
     end = b;
     end_rule = KeyRule::interval;
     for (std::size_t f = p + 1; f < b; ++f) {
-      Followed r = follow(held[f], held_first + f);
+      Followed r = follow(chain, held[f], held_first + f);
       if (r.t.rule != KeyRule::none) {
         end = f;
         end_rule = r.t.rule;
@@ -270,20 +296,7 @@ struct Tracker::Impl {
       }
       forward.push_back(std::move(r.t));
     }
-    // Backwards: the key at rest again, the topology count from zero.
-    deformer->set_transform(Similarity{});
-    topology_changed = 0;
-    std::size_t start = a;
-    KeyRule start_rule = rule;
-    for (std::size_t f = p; f-- > a;) {
-      Followed r = follow(held[f], held_first + f);
-      if (r.t.rule != KeyRule::none) {
-        start = f + 1;
-        start_rule = r.t.rule;
-        break;
-      }
-      backward.push_back(std::move(r.t));
-    }
+    if (backward_run) backward_run->wait();
     // The frames before the ones this group reached backwards: groups of their own, first.
     KeyRule why = rule;
     for (std::size_t s = a; s < start;) {
