@@ -43,22 +43,29 @@ class Pool {
     pthread_sigmask(SIG_SETMASK, &old, nullptr);
   }
 
-  void submit(std::function<void()> task) {
+  /// What a queued task is, most urgent first: a loop's chunk, background
+  /// work (BackgroundTask), background work for idle threads.
+  enum Kind : int { kChunk = 0, kBackground = 1, kIdle = 2 };
+
+  /// Queues a task.
+  void submit(std::function<void()> task, Kind kind = kChunk) {
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      queue_.push_back(std::move(task));
+      queue_.push_back({std::move(task), kind});
     }
     wake_.notify_one();
   }
 
-  /// Runs one queued task on the calling thread; false when none is queued.
-  bool run_one() {
+  /// Runs the most urgent queued task (the first queued of its kind) on the
+  /// calling thread; false when none is queued. With `chunks_only`, only a
+  /// loop's chunk: a thread waiting for its loop helps with loops, never
+  /// starts background work that may run for long (a tracker's whole run of
+  /// frames) while its own loop's callers wait.
+  bool run_one(bool chunks_only) {
     std::function<void()> task;
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      if (queue_.empty()) return false;
-      task = std::move(queue_.front());
-      queue_.pop_front();
+      if (!take(chunks_only ? kChunk : kIdle, task)) return false;
     }
     task();
     return true;
@@ -77,8 +84,7 @@ class Pool {
         std::unique_lock<std::mutex> lock(mutex_);
         wake_.wait(lock, [&] { return stop_ || !queue_.empty(); });
         if (queue_.empty()) return;  // stopping, nothing left
-        task = std::move(queue_.front());
-        queue_.pop_front();
+        take(kIdle, task);
       }
       task();
     }
@@ -99,7 +105,23 @@ class Pool {
   static thread_local bool in_worker_;
   std::mutex resize_mutex_, mutex_;
   std::condition_variable wake_;
-  std::deque<std::function<void()>> queue_;
+  struct Task {
+    std::function<void()> run;
+    Kind kind = kChunk;
+  };
+  /// Moves the most urgent queued task of a kind up to `least` into `task` (mutex_ held).
+  bool take(Kind least, std::function<void()>& task) {
+    auto best = queue_.end();
+    for (auto it = queue_.begin(); it != queue_.end(); ++it) {
+      if (it->kind <= least && (best == queue_.end() || it->kind < best->kind)) best = it;
+      if (best != queue_.end() && best->kind == kChunk) break;
+    }
+    if (best == queue_.end()) return false;
+    task = std::move(best->run);
+    queue_.erase(best);
+    return true;
+  }
+  std::deque<Task> queue_;
   std::vector<std::thread> threads_;
   bool stop_ = false;
 };
@@ -129,15 +151,16 @@ struct Completion {
     if (e && !error) error = e;
     if (--left == 0) done.notify_all();
   }
-  /// Helps with the pool's queue until every task has finished.
-  void wait() {
+  /// Helps with the pool's queue until every task has finished (with
+  /// `chunks_only`, only with loops' chunks: Pool::run_one).
+  void wait(bool chunks_only) {
     Pool& pool = Pool::instance();
     for (;;) {
       {
         std::lock_guard<std::mutex> lock(mutex);
         if (left == 0) return;
       }
-      if (pool.run_one()) continue;
+      if (pool.run_one(chunks_only)) continue;
       std::unique_lock<std::mutex> lock(mutex);
       done.wait(lock, [&] { return left == 0; });
       return;
@@ -192,7 +215,7 @@ void run_chunks(std::size_t chunks, const std::function<void(std::size_t)>& chun
   } catch (...) {
     first = std::current_exception();
   }
-  completion.wait();  // the others reference `chunk`: wait for them even after an exception
+  completion.wait(true);  // the others reference `chunk`: wait for them even after an exception
   if (first) std::rethrow_exception(first);
   if (completion.error) std::rethrow_exception(completion.error);
 }
@@ -203,25 +226,28 @@ struct BackgroundTask::State {
   Completion completion;
 };
 
-BackgroundTask::BackgroundTask(std::function<void()> work) : state_(std::make_shared<State>()) {
+BackgroundTask::BackgroundTask(std::function<void()> work, Priority priority)
+    : state_(std::make_shared<State>()) {
   state_->completion.left = 1;
   if (thread_count() > 1) Pool::instance().resize(thread_count() - 1);
-  Pool::instance().submit([state = state_, work = std::move(work)] {
-    std::exception_ptr error;
-    try {
-      work();
-    } catch (...) {
-      error = std::current_exception();
-    }
-    state->completion.finish(error);
-  });
+  Pool::instance().submit(
+      [state = state_, work = std::move(work)] {
+        std::exception_ptr error;
+        try {
+          work();
+        } catch (...) {
+          error = std::current_exception();
+        }
+        state->completion.finish(error);
+      },
+      priority == Priority::when_idle ? Pool::kIdle : Pool::kBackground);
 }
 
 void BackgroundTask::wait() {
-  state_->completion.wait();
+  state_->completion.wait(false);
   if (state_->completion.error) std::rethrow_exception(std::exchange(state_->completion.error, nullptr));
 }
 
-BackgroundTask::~BackgroundTask() { state_->completion.wait(); }
+BackgroundTask::~BackgroundTask() { state_->completion.wait(false); }
 
 }  // namespace tempomesh

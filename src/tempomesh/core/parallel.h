@@ -53,7 +53,11 @@ void parallel_for(std::size_t n, Fn&& fn, std::size_t min_chunk = 1024) {
 /// other work goes on). With one thread it runs when `wait` is called.
 class BackgroundTask {
  public:
-  explicit BackgroundTask(std::function<void()> work);
+  /// How soon the pool takes the work up: before any other queued background
+  /// work (`normal`, in the order queued), or only when nothing else is queued
+  /// (`when_idle`: reading ahead that must not delay the work it feeds).
+  enum class Priority { normal, when_idle };
+  explicit BackgroundTask(std::function<void()> work, Priority priority = Priority::normal);
   BackgroundTask(const BackgroundTask&) = delete;
   BackgroundTask& operator=(const BackgroundTask&) = delete;
   /// Waits for the work (helping with the pool's queue meanwhile) and

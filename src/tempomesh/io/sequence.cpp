@@ -212,7 +212,8 @@ std::shared_ptr<const Mesh> FrameReader::next(double* seconds) {
   }
   for (; started_ < end; ++started_) {
     auto p = std::make_shared<Pending>();
-    p->task.emplace([read, i = started_, raw = p.get()] { read(i, *raw); });
+    p->task.emplace([read, i = started_, raw = p.get()] { read(i, *raw); },
+                    BackgroundTask::Priority::when_idle);
     pending_.push_back(std::move(p));
   }
   const std::shared_ptr<Pending> p = std::move(pending_.front());
