@@ -891,6 +891,7 @@ TEST(Cli, EncodeChunksTakeTheirNumberFromTheClusterAndSkipFinishedWork) {
   // A chunk of other settings is not the finished work: without -y it is refused, not replaced.
   const CliResult other = run(encode + " --chunk 0 --tolerance 0.5", dir);
   EXPECT_NE(other.code, 0);
+  EXPECT_NE(other.err.find("exists; -y replaces it"), std::string::npos) << other.err;
   EXPECT_EQ(test::read_text(first), before);
 
   const std::string all = (dir / "all.tmv").string();

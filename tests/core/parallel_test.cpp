@@ -95,8 +95,10 @@ class BusyWorker {
   }
   BusyWorker(const BusyWorker&) = delete;
   BusyWorker& operator=(const BusyWorker&) = delete;
+  /// Lets the worker go on, without waiting for it (the worker alone then takes up the queue).
+  void let_go() { release_ = true; }
   void release() {
-    release_ = true;
+    let_go();
     task_.wait();
   }
   ~BusyWorker() { release_ = true; }
@@ -123,6 +125,29 @@ TEST(Parallel, AThreadWaitingForItsLoopStartsNoBackgroundWork) {
   EXPECT_TRUE(ran.load());
 }
 
+TEST(Parallel, AThreadWaitingForBackgroundWorkStartsNoReadingAhead) {
+  const Threads t(2);
+  BusyWorker worker;
+  std::atomic<bool> idle_ran{false};
+  BackgroundTask idle([&] { idle_ran = true; }, BackgroundTask::Priority::when_idle);
+  std::atomic<bool> ran{false};
+  BackgroundTask normal([&] { ran = true; });
+  normal.wait();  // runs it here (the worker is busy), and not the idle work queued before it
+  EXPECT_TRUE(ran.load());
+  EXPECT_FALSE(idle_ran.load());
+  worker.release();
+  idle.wait();
+  EXPECT_TRUE(idle_ran.load());
+}
+
+TEST(Parallel, OneThreadRunsBackgroundWorkWhenWaitedFor) {
+  const Threads t(1);
+  std::atomic<int> runs{0};
+  BackgroundTask task([&] { ++runs; });
+  task.wait();
+  EXPECT_EQ(runs.load(), 1);
+}
+
 TEST(Parallel, WorkForIdleThreadsComesAfterOtherBackgroundWork) {
   const Threads t(2);
   BusyWorker worker;
@@ -136,7 +161,14 @@ TEST(Parallel, WorkForIdleThreadsComesAfterOtherBackgroundWork) {
   };
   BackgroundTask idle(log("idle"), BackgroundTask::Priority::when_idle);
   BackgroundTask normal(log("normal"));
-  worker.release();  // the worker takes up the queue: the normal work first
+  worker.let_go();  // the worker alone takes up the queue: the normal work first
+  for (int i = 0; i < 10000; ++i) {
+    {
+      const std::lock_guard<std::mutex> lock(m);
+      if (order.size() == 2) break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
   normal.wait();
   idle.wait();
   EXPECT_EQ(order, (std::vector<std::string>{"normal", "idle"}));

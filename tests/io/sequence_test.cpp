@@ -84,12 +84,17 @@ TEST_F(SequenceTest, FrameReaderReadsInOrderAheadOrNot) {
     EXPECT_EQ(reader.frames_read(), 4u);
     EXPECT_FALSE(reader.next());
   }
+  EXPECT_EQ(FrameReader(s).frames_read(), 0u);
   // A damaged frame ahead: its error comes when it is asked for, after the frames before it.
   dir_.write("3.obj", "v 0 0 0\nf 1 2 3\n");
   FrameReader reader(s, 3);
   EXPECT_TRUE(reader.next());
   EXPECT_TRUE(reader.next());
   EXPECT_THROW((void)reader.next(), IoError);
+  const std::shared_ptr<const Mesh> after = reader.next();  // the frame after the damaged one
+  ASSERT_TRUE(after);
+  EXPECT_DOUBLE_EQ(after->positions[7].x(), 10.0);
+  EXPECT_FALSE(reader.next());
   // Left with frames still being read: the destructor waits for them.
   FrameReader early(s, 3);
   EXPECT_TRUE(early.next());

@@ -56,16 +56,17 @@ class Pool {
     wake_.notify_one();
   }
 
-  /// Runs the most urgent queued task (the first queued of its kind) on the
-  /// calling thread; false when none is queued. With `chunks_only`, only a
-  /// loop's chunk: a thread waiting for its loop helps with loops, never
-  /// starts background work that may run for long (a tracker's whole run of
-  /// frames) while its own loop's callers wait.
-  bool run_one(bool chunks_only) {
+  /// Runs the most urgent queued task (the first queued of its kind) of a kind
+  /// up to `least` urgent on the calling thread; false when none is queued. A
+  /// thread waiting for some work helps with work as urgent, never with less:
+  /// one waiting for its loop runs only loops' chunks (never background work
+  /// that may run for long, a tracker's whole run of frames, while its loop's
+  /// callers wait), one waiting for background work never starts reading ahead.
+  bool run_one(Kind least) {
     std::function<void()> task;
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      if (!take(chunks_only ? kChunk : kIdle, task)) return false;
+      if (!take(least, task)) return false;
     }
     task();
     return true;
@@ -151,16 +152,16 @@ struct Completion {
     if (e && !error) error = e;
     if (--left == 0) done.notify_all();
   }
-  /// Helps with the pool's queue until every task has finished (with
-  /// `chunks_only`, only with loops' chunks: Pool::run_one).
-  void wait(bool chunks_only) {
+  /// Helps with the pool's queue until every task has finished (with tasks up
+  /// to `least` urgent: Pool::run_one).
+  void wait(Pool::Kind least) {
     Pool& pool = Pool::instance();
     for (;;) {
       {
         std::lock_guard<std::mutex> lock(mutex);
         if (left == 0) return;
       }
-      if (pool.run_one(chunks_only)) continue;
+      if (pool.run_one(least)) continue;
       std::unique_lock<std::mutex> lock(mutex);
       done.wait(lock, [&] { return left == 0; });
       return;
@@ -215,7 +216,7 @@ void run_chunks(std::size_t chunks, const std::function<void(std::size_t)>& chun
   } catch (...) {
     first = std::current_exception();
   }
-  completion.wait(true);  // the others reference `chunk`: wait for them even after an exception
+  completion.wait(Pool::kChunk);  // the others reference `chunk`: wait for them even after an exception
   if (first) std::rethrow_exception(first);
   if (completion.error) std::rethrow_exception(completion.error);
 }
@@ -224,11 +225,13 @@ void run_chunks(std::size_t chunks, const std::function<void(std::size_t)>& chun
 
 struct BackgroundTask::State {
   Completion completion;
+  Pool::Kind kind = Pool::kBackground;
 };
 
 BackgroundTask::BackgroundTask(std::function<void()> work, Priority priority)
     : state_(std::make_shared<State>()) {
   state_->completion.left = 1;
+  state_->kind = priority == Priority::when_idle ? Pool::kIdle : Pool::kBackground;
   if (thread_count() > 1) Pool::instance().resize(thread_count() - 1);
   Pool::instance().submit(
       [state = state_, work = std::move(work)] {
@@ -240,14 +243,14 @@ BackgroundTask::BackgroundTask(std::function<void()> work, Priority priority)
         }
         state->completion.finish(error);
       },
-      priority == Priority::when_idle ? Pool::kIdle : Pool::kBackground);
+      state_->kind);
 }
 
 void BackgroundTask::wait() {
-  state_->completion.wait(false);
+  state_->completion.wait(state_->kind);
   if (state_->completion.error) std::rethrow_exception(std::exchange(state_->completion.error, nullptr));
 }
 
-BackgroundTask::~BackgroundTask() { state_->completion.wait(false); }
+BackgroundTask::~BackgroundTask() { state_->completion.wait(state_->kind); }
 
 }  // namespace tempomesh

@@ -60,8 +60,8 @@ class BackgroundTask {
   explicit BackgroundTask(std::function<void()> work, Priority priority = Priority::normal);
   BackgroundTask(const BackgroundTask&) = delete;
   BackgroundTask& operator=(const BackgroundTask&) = delete;
-  /// Waits for the work (helping with the pool's queue meanwhile) and
-  /// rethrows what it threw.
+  /// Waits for the work (helping meanwhile with queued work at least as
+  /// urgent as this one, its own included) and rethrows what it threw.
   void wait();
   ~BackgroundTask();  ///< Waits; what the work threw is dropped.
 

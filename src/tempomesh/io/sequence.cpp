@@ -193,7 +193,7 @@ struct FrameReader::Pending {
 };
 
 FrameReader::FrameReader(const Sequence& sequence, std::optional<std::size_t> ahead)
-    : sequence_(sequence), ahead_(ahead.value_or(thread_count())) {}
+    : sequence_(sequence), ahead_(ahead.value_or(std::min<std::size_t>(thread_count(), kMaxDefaultAhead))) {}
 
 FrameReader::~FrameReader() = default;  // each Pending's task waits for its frame
 
@@ -218,11 +218,11 @@ std::shared_ptr<const Mesh> FrameReader::next(double* seconds) {
   }
   const std::shared_ptr<Pending> p = std::move(pending_.front());
   pending_.pop_front();
+  const std::size_t i = next_++;  // a frame that fails to read is passed, as any other
   if (p->task)
     p->task->wait();  // helps with the pool's queue meanwhile: reads the next frames
   else
-    read(next_, *p);
-  ++next_;
+    read(i, *p);
   if (seconds) *seconds = p->seconds;
   return std::move(p->mesh);
 }

@@ -130,16 +130,19 @@ class Sequence {
 /// frames beyond the one returned. Results do not depend on the thread count.
 class FrameReader {
  public:
+  /// The default read-ahead: one frame per thread the pool runs, at most this many.
+  static constexpr std::size_t kMaxDefaultAhead = 4;
   /// Reads `sequence` (which must outlive the reader), `ahead` frames ahead
-  /// (default: one per thread the pool runs; 0: none, each frame read when asked for).
+  /// (default: one per thread, at most kMaxDefaultAhead; 0: none, each frame
+  /// read when asked for).
   explicit FrameReader(const Sequence& sequence, std::optional<std::size_t> ahead = std::nullopt);
   FrameReader(const FrameReader&) = delete;
   FrameReader& operator=(const FrameReader&) = delete;
-  ~FrameReader();  ///< Waits for the frames being read.
+  ~FrameReader();  ///< Waits for the frames being read, and reads those queued (up to `ahead`).
 
   /// The next frame (0, 1, ...: `frames_read()` before the call), or null after
   /// the last; `seconds` gets the time its reading took. Throws what
-  /// Sequence::load throws for it.
+  /// Sequence::load throws for it (the next call then gives the frame after it).
   std::shared_ptr<const Mesh> next(double* seconds = nullptr);
   [[nodiscard]] std::size_t frames_read() const { return next_; }
 
