@@ -25,7 +25,7 @@ declare -A allowed=(
   [video]="core"
   [serve]="core"
   [stream]="core codec video"
-  [pipeline]="core io spatial remesh correspond deform track codec texture video"
+  [pipeline]="core io spatial remesh correspond deform track codec texture video stream"
 )
 
 fail=0

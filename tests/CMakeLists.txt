@@ -61,6 +61,7 @@ tempomesh_test(texture_bake_test texture/bake_test.cpp tempomesh::texture tempom
 tempomesh_test(video_test video/video_test.cpp tempomesh::video)
 tempomesh_test(serve_test serve/serve_test.cpp tempomesh::serve PkgConfig::CPPHTTPLIB)
 tempomesh_test(stream_package_reader_test stream/package_reader_test.cpp tempomesh::stream tempomesh::serve tempomesh::pipeline tempomesh::sample nlohmann_json::nlohmann_json fmt::fmt)
+tempomesh_test(stream_package_concat_test stream/package_concat_test.cpp tempomesh::stream tempomesh::pipeline tempomesh::sample nlohmann_json::nlohmann_json fmt::fmt)
 set(test_streams "${CMAKE_CURRENT_SOURCE_DIR}/codec/streams")
 tempomesh_test(codec_test codec/codec_test.cpp tempomesh::codec tempomesh::sample)
 target_compile_definitions(codec_test PRIVATE TEMPOMESH_TEST_STREAMS="${test_streams}")

@@ -1,15 +1,19 @@
 // tempomesh concat: join streams encoded apart (chunks of one input) into one,
-// without decoding or coding anything again (codec/concat.h).
+// or packages made apart into one, without decoding or coding anything again
+// (codec/concat.h, stream/package_concat.h).
 #include "commands.h"
 
 #include "tempomesh/codec/concat.h"
 #include "tempomesh/core/error.h"
+#include "tempomesh/core/files.h"
 #include "tempomesh/core/log.h"
 #include "tempomesh/core/progress.h"
+#include "tempomesh/stream/package_concat.h"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -25,7 +29,95 @@ struct ConcatArgs {
   OverwritePolicy overwrite;
 };
 
+/// Warns when joined chunks do not cover their whole input.
+void warn_uncovered(const ChunkInfo& chunk, std::uint64_t last) {
+  if (chunk.first >= chunk.step || last + chunk.step < chunk.input_frames)
+    warn(fmt::format("concat: the input has {} frames: the joined chunks do not cover all of them",
+                     chunk.input_frames));
+}
+
+std::string input_frames_text(const ChunkInfo& chunk, std::uint64_t last) {
+  return fmt::format("input frames {}-{}{} of {}", chunk.first, last,
+                     chunk.step > 1 ? fmt::format(" every {}", chunk.step) : "", chunk.input_frames);
+}
+
+nlohmann::json chunk_json(const ChunkInfo& chunk) {
+  return {{"first_input_frame", chunk.first}, {"step", chunk.step}, {"input_frames", chunk.input_frames}};
+}
+
+/// Whether `input` names a package (its folder or its manifest) rather than a stream.
+bool is_package(const std::string& input) {
+  const std::filesystem::path p(input);
+  return std::filesystem::is_directory(p) || p.extension() == ".json";
+}
+
+void run_package_concat(const ConcatArgs& args) {
+  const std::filesystem::path out(args.output);
+  if (std::filesystem::exists(out) && !std::filesystem::is_directory(out))
+    throw Error(
+        fmt::format("{}: not a folder (the inputs are packages: the output is one too)", args.output));
+  RunInputs inputs;
+  for (const std::string& in : args.inputs) {
+    std::filesystem::path manifest(in);
+    if (std::filesystem::is_directory(manifest)) manifest /= "manifest.json";
+    inputs.files.push_back(manifest);
+  }
+  // The files the join may replace: as a package of the first input's renditions.
+  const PackageManifest first = parse_manifest(read_regular_file(inputs.files.front(), kMaxManifestBytes),
+                                               inputs.files.front().string());
+  check_outputs(package_outputs(out, first.renditions.size()), inputs, args.overwrite);
+  std::optional<ProgressBar> bar;  // made once the files are counted
+  PackageConcatOptions options;
+  options.on_file = [&](std::size_t done, std::size_t total) {
+    if (!bar) bar.emplace("concat", total);
+    bar->update(done);
+  };
+  const PackageConcatResult result = concat_packages(inputs.files, out, options);
+  if (bar) bar->finish();
+  const PackageManifest& m = result.manifest;
+  const ChunkInfo& chunk = *m.chunk;
+  const std::uint64_t last = chunk.last_input_frame(static_cast<std::uint32_t>(m.frames));
+  if (args.json) {
+    nlohmann::json parts = nlohmann::json::array(), renditions = nlohmann::json::array();
+    for (const PackageConcatPart& p : result.parts)
+      parts.push_back({{"input", p.name},
+                       {"first_frame", p.first_frame},
+                       {"frames", p.frames},
+                       {"groups", p.groups},
+                       {"first_input_frame", p.chunk.first}});
+    for (const PackageManifest::Rendition& r : m.renditions)
+      renditions.push_back({{"id", r.id},
+                            {"bandwidth_bps", r.bandwidth_bps},
+                            {"average_bandwidth_bps", r.average_bandwidth_bps},
+                            {"key_vertices", r.key_vertices}});
+    print_json({{"output", args.output},
+                {"manifest", (out / "manifest.json").string()},
+                {"frames", m.frames},
+                {"groups", m.groups.size()},
+                {"files", result.files.size()},
+                {"bytes", result.bytes},
+                {"fps", m.fps},
+                {"units", m.units},
+                {"chunk", chunk_json(chunk)},
+                {"renditions", renditions},
+                {"parts", parts}});
+    return;
+  }
+  std::printf("%s",
+              fmt::format("{} packages -> {}: {} frames ({}), {} groups, {} renditions, {} files, {} bytes\n",
+                          result.parts.size(), args.output, m.frames, input_frames_text(chunk, last),
+                          m.groups.size(), m.renditions.size(), result.files.size(), result.bytes)
+                  .c_str());
+  warn_uncovered(chunk, last);
+}
+
 void run_concat(const ConcatArgs& args) {
+  const std::size_t packages =
+      static_cast<std::size_t>(std::count_if(args.inputs.begin(), args.inputs.end(), is_package));
+  if (packages == args.inputs.size()) return run_package_concat(args);
+  if (packages > 0)
+    throw Error(fmt::format("{}: a package among streams (join streams with streams, packages with packages)",
+                            *std::find_if(args.inputs.begin(), args.inputs.end(), is_package)));
   const std::filesystem::path out(args.output);
   if (out.has_parent_path() && !std::filesystem::is_directory(out.parent_path()))
     throw Error(fmt::format("{}: the folder {} does not exist", args.output, out.parent_path().string()));
@@ -51,28 +143,22 @@ void run_concat(const ConcatArgs& args) {
                        {"frames", p.frames},
                        {"segments", p.segments},
                        {"first_input_frame", p.chunk.first}});
-    print_json(
-        {{"output", args.output},
-         {"frames", info.frames},
-         {"segments", info.segments},
-         {"bytes", result.bytes},
-         {"fps", info.fps},
-         {"tolerance", info.tolerance},
-         {"units", info.units},
-         {"chunk",
-          {{"first_input_frame", chunk.first}, {"step", chunk.step}, {"input_frames", chunk.input_frames}}},
-         {"parts", parts}});
+    print_json({{"output", args.output},
+                {"frames", info.frames},
+                {"segments", info.segments},
+                {"bytes", result.bytes},
+                {"fps", info.fps},
+                {"tolerance", info.tolerance},
+                {"units", info.units},
+                {"chunk", chunk_json(chunk)},
+                {"parts", parts}});
     return;
   }
-  std::printf("%s",
-              fmt::format("{} streams -> {}: {} frames (input frames {}-{}{} of {}), {} segments, {} bytes\n",
-                          result.parts.size(), args.output, info.frames, chunk.first, last,
-                          chunk.step > 1 ? fmt::format(" every {}", chunk.step) : "", chunk.input_frames,
-                          info.segments, result.bytes)
-                  .c_str());
-  if (chunk.first >= chunk.step || last + chunk.step < chunk.input_frames)
-    warn(fmt::format("concat: the input has {} frames: the joined chunks do not cover all of them",
-                     chunk.input_frames));
+  std::printf(
+      "%s", fmt::format("{} streams -> {}: {} frames ({}), {} segments, {} bytes\n", result.parts.size(),
+                        args.output, info.frames, input_frames_text(chunk, last), info.segments, result.bytes)
+                .c_str());
+  warn_uncovered(chunk, last);
 }
 
 }  // namespace
@@ -84,12 +170,14 @@ void add_concat(CLI::App& app) {
       "Join streams encoded apart from one input (tempomesh encode --frames A-B, one chunk per task)\n"
       "into one stream, in the order given: segments are copied byte for byte, only their headers\n"
       "are renumbered. Chunks must follow each other in the input (no gap, no overlap) and agree\n"
-      "on fps, tolerance, units and texture track.");
-  cmd->add_option("inputs", args->inputs, "The chunks (.tmv), in input order")
+      "on fps, tolerance, units and texture track. Packages (tempomesh package --frames A-B: their\n"
+      "folders or manifests) join the same way into a package: files copied, the manifest anew.");
+  cmd->add_option("inputs", args->inputs, "The chunks (.tmv), or the packages (folders), in input order")
       ->required()
-      ->check(CLI::ExistingFile);
-  cmd->add_option("-o,--output", args->output, "The joined stream (.tmv)")->required();
-  cmd->add_flag("--json", args->json, "Print the joined stream's frames, segments and parts as JSON");
+      ->check(CLI::ExistingPath);
+  cmd->add_option("-o,--output", args->output, "The joined stream (.tmv), or package (a folder)")->required();
+  cmd->add_flag("--json", args->json,
+                "Print the joined stream's (package's) frames, segments (groups) and parts as JSON");
   add_overwrite_flags(cmd, args->overwrite);
   cmd->callback([args] { run_concat(*args); });
 }

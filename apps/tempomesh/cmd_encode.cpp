@@ -32,35 +32,10 @@ struct EncodeArgs {
   OverwritePolicy overwrite;
   std::string texture_codec = "av1";
   bool no_texture = false;
-  std::size_t chunks = 0;  ///< --chunks N: encode one of N chunks of the frames
-  long chunk = -1;         ///< --chunk I (else the cluster's array index)
+  ChunkArgs chunk;  ///< --chunks N: encode one of N chunks of the frames
 };
 
 double ratio(double part, double whole) { return whole > 0 ? part / whole : 0.0; }
-
-/// An environment variable as a non-negative integer; nullopt when unset. A bad value is a UsageError.
-std::optional<std::size_t> env_index(const char* name) {
-  const char* value = std::getenv(name);
-  if (value == nullptr || *value == 0) return std::nullopt;
-  char* end = nullptr;
-  errno = 0;
-  const unsigned long long v = std::strtoull(value, &end, 10);
-  if (*end != 0 || errno != 0 || value[0] == '-')
-    throw UsageError(fmt::format("${}={}: expected a task index (0, 1, ...)", name, value));
-  return static_cast<std::size_t>(v);
-}
-
-/// The task's chunk: --chunk, else Slurm's array index (the array's indices are the chunks'
-/// numbers, so `sbatch --array=17` re-runs chunk 17 alone), else a Kubernetes Indexed Job's
-/// completion index.
-std::size_t chunk_index(const EncodeArgs& args) {
-  if (args.chunk >= 0) return static_cast<std::size_t>(args.chunk);
-  if (const auto id = env_index("SLURM_ARRAY_TASK_ID")) return *id;
-  if (const auto index = env_index("JOB_COMPLETION_INDEX")) return *index;
-  throw UsageError(
-      "--chunks: which chunk? Give --chunk I, or run as a Slurm array task ($SLURM_ARRAY_TASK_ID) or a "
-      "Kubernetes Indexed Job ($JOB_COMPLETION_INDEX)");
-}
 
 /// Whether `path` is a whole stream of exactly this chunk (a retried task's finished work).
 bool finished_chunk(const std::filesystem::path& path, const Sequence& chunk, double tolerance) {
@@ -76,41 +51,11 @@ bool finished_chunk(const std::filesystem::path& path, const Sequence& chunk, do
 
 void run_encode(EncodeArgs& args) {
   Sequence seq = open_input(args.input);
-  std::size_t chunk = 0;
-  if (args.chunks > 0) {
-    chunk = chunk_index(args);
-    if (chunk >= args.chunks)
-      throw UsageError(
-          fmt::format("--chunks {}: no chunk {} (they are 0 to {})", args.chunks, chunk, args.chunks - 1));
-    if (args.chunks > seq.size())
-      throw UsageError(
-          fmt::format("--chunks {}: {} has only {} frames", args.chunks, seq.source(), seq.size()));
-    const std::size_t first = chunk * seq.size() / args.chunks, end = (chunk + 1) * seq.size() / args.chunks;
-    seq = seq.select(FrameRange{first, end - 1, 1});
-    // -o's %d (or, without one, _NNNNN before the extension) takes the chunk's number.
-    if (args.chunks > 1 &&
-        numbered_path(args.output, 0, args.chunks) == numbered_path(args.output, 1, args.chunks))
-      throw UsageError(
-          fmt::format("-o {}: with --chunks, the name takes the chunk's number (%d or %05d)", args.output));
-    args.output = numbered_path(args.output, chunk, args.chunks).string();
-    if (finished_chunk(args.output, seq, args.options.tolerance)) {
-      // A retried task: its chunk was finished before (streams are renamed into place whole).
-      const std::size_t last = seq.source_frame(seq.size() - 1);
-      if (args.json)
-        print_json({{"input", input_name(args.input.names)},
-                    {"output", args.output},
-                    {"chunk", {{"index", chunk}, {"chunks", args.chunks}}},
-                    {"first_input_frame", seq.source_frame(0)},
-                    {"last_input_frame", last},
-                    {"frames", seq.size()},
-                    {"skipped", true}});
-      else
-        std::printf("%s",
-                    fmt::format("{}: chunk {} of {} (input frames {}-{}) is encoded already; nothing to do\n",
-                                args.output, chunk, args.chunks, seq.source_frame(0), last)
-                        .c_str());
-      return;
-    }
+  const std::size_t chunk = select_chunk(args.chunk, seq, args.output);
+  if (args.chunk.chunks > 0 && finished_chunk(args.output, seq, args.options.tolerance)) {
+    // A retried task: its chunk was finished before (streams are renamed into place whole).
+    print_finished_chunk(args.chunk, chunk, seq, args.input.names, args.output, args.json, "encoded");
+    return;
   }
   // The stream's rate: the input's, over the frames --every keeps.
   args.options.fps = args.input.fps / static_cast<double>(args.input.every);
@@ -234,8 +179,8 @@ void run_encode(EncodeArgs& args) {
         {"per_frame", frames}};
     nlohmann::json out_json = j;
     out_json["fps"] = fps;
-    if (args.chunks > 0) {
-      out_json["chunk"] = {{"index", chunk}, {"chunks", args.chunks}};
+    if (args.chunk.chunks > 0) {
+      out_json["chunk"] = {{"index", chunk}, {"chunks", args.chunk.chunks}};
       out_json["skipped"] = false;
     }
     out_json["geometry_kbit_per_s"] =
@@ -328,18 +273,7 @@ void add_encode(CLI::App& app) {
       ->check(CLI::Range(-1, 10));
   cmd->add_flag("--json", args->json,
                 "Print the paper's Table 2 per frame and in total (raw, remeshed, residual) as JSON");
-  CLI::Option* chunks =
-      cmd->add_option(
-             "--chunks", args->chunks,
-             "Encode one of N chunks of the frames (for a cluster: one task each; join them with "
-             "`tempomesh concat`). -o's %d (work/chunk_%05d.tmv), or else _NNNNN before its extension, "
-             "takes the chunk's number; a chunk finished before is left as it is")
-          ->check(CLI::Range(std::size_t{1}, std::size_t{1000000}));
-  cmd->add_option("--chunk", args->chunk,
-                  "Which chunk (0 .. N-1); default: $SLURM_ARRAY_TASK_ID, else $JOB_COMPLETION_INDEX (a "
-                  "Kubernetes Indexed Job)")
-      ->check(CLI::NonNegativeNumber)
-      ->needs(chunks);
+  add_chunk_options(cmd, args->chunk, "Encode", "work/chunk_%05d.tmv");
   add_overwrite_flags(cmd, args->overwrite);
   cmd->callback([args] { run_encode(*args); });
 }

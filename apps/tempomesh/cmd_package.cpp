@@ -3,9 +3,11 @@
 #include "commands.h"
 
 #include "tempomesh/core/error.h"
+#include "tempomesh/core/files.h"
 #include "tempomesh/core/log.h"
 #include "tempomesh/core/progress.h"
 #include "tempomesh/pipeline/package.h"
+#include "tempomesh/stream/manifest.h"
 #include "tempomesh/video/video.h"
 
 #include <fmt/format.h>
@@ -24,30 +26,55 @@ struct PackageArgs {
   PackageOptions options;
   bool json = false, no_texture = false;
   OverwritePolicy overwrite;
+  ChunkArgs chunk;  ///< --chunks N: package one of N chunks of the frames
 };
 
+/// Whether `dir` holds a whole package of exactly this chunk at this ladder (a retried
+/// task's finished work): its manifest's chunk record, frames and ladder steps are this
+/// run's and every file it lists is there at its size. (The manifest is renamed into place
+/// after every other file, so it exists only once they do.)
+bool finished_package(const std::filesystem::path& dir, const Sequence& chunk,
+                      const std::vector<Rendition>& ladder) {
+  try {
+    const std::filesystem::path path = dir / "manifest.json";
+    const PackageManifest m = parse_manifest(read_regular_file(path, kMaxManifestBytes), path.string());
+    if (!m.chunk.has_value() || m.chunk != chunk_info(chunk) || m.frames != chunk.size() ||
+        m.renditions.size() != ladder.size())
+      return false;
+    for (std::size_t k = 0; k < ladder.size(); ++k) {
+      const PackageManifest::Rendition& r = m.renditions[k];
+      if (r.ladder_step != ladder_step_text(ladder[k])) return false;
+      for (const auto* files : {&r.geometry, &r.texture_files})
+        for (const PackageFile& f : *files) {
+          std::error_code ec;
+          if (std::filesystem::file_size(dir / f.url, ec) != f.bytes || ec) return false;
+        }
+    }
+    return true;
+  } catch (const Error&) {
+    return false;
+  }
+}
+
 void run_package(PackageArgs& args) {
-  const Sequence seq = open_input(args.input);
+  Sequence seq = open_input(args.input);
+  if (!args.ladder.empty()) args.options.ladder = parse_ladder(args.ladder);
+  const std::size_t chunk = select_chunk(args.chunk, seq, args.output);
+  if (args.chunk.chunks > 0 && finished_package(args.output, seq, args.options.ladder)) {
+    // A retried task: its chunk was packaged before (the manifest is renamed into place last).
+    print_finished_chunk(args.chunk, chunk, seq, args.input.names, args.output, args.json, "packaged");
+    return;
+  }
   args.options.fps = args.input.fps / static_cast<double>(args.input.every);
   const std::filesystem::path dir(args.output);
   if (std::filesystem::exists(dir) && !std::filesystem::is_directory(dir))
     throw Error(fmt::format("{}: not a folder", args.output));
   check_output_folder(dir, {{&seq}, {}});
-  if (!args.ladder.empty()) args.options.ladder = parse_ladder(args.ladder);
   const auto codec = parse_video_codec(args.texture_codec);
   if (!codec) throw Error(fmt::format("--texture-codec {}: expected av1 or vp9", args.texture_codec));
   args.options.codec = *codec;
   args.options.texture = !args.no_texture && seq.size() > 0 && seq.load(0).has_texture();
-  // The files a package of this ladder writes that exist already: the manifest and the rendition
-  // folders' segment files (their count is known only at the end, so every NNNNN.tmv/.tmt there).
-  std::vector<std::filesystem::path> planned = {dir / "manifest.json"};
-  for (std::size_t k = 0; k < args.options.ladder.size(); ++k) {
-    const std::filesystem::path folder = dir / fmt::format("r{}", k);
-    if (!std::filesystem::is_directory(folder)) continue;
-    for (const auto& e : std::filesystem::directory_iterator(folder))
-      if (e.path().extension() == ".tmv" || e.path().extension() == ".tmt") planned.push_back(e.path());
-  }
-  check_outputs(planned, {{&seq}, {}}, args.overwrite);
+  check_outputs(package_outputs(dir, args.options.ladder.size()), {{&seq}, {}}, args.overwrite);
   ProgressBar bar("package", seq.size());
   const PackageReport report = package_sequence(seq, dir, args.options, [&](std::size_t i) {
     note(fmt::format("package: frame {} ({}) tracked", i, seq.frame_name(i)));
@@ -71,15 +98,20 @@ void run_package(PackageArgs& args) {
                             {"texture_width", r.texture_width},
                             {"texture_height", r.texture_height}});
     }
-    print_json({{"input", input_name(args.input.names)},
-                {"output", args.output},
-                {"manifest", (dir / "manifest.json").string()},
-                {"frames", report.frames},
-                {"groups", report.groups},
-                {"fps", report.fps},
-                {"files", report.files.size()},
-                {"renditions", renditions},
-                {"seconds", report.seconds}});
+    nlohmann::json j = {{"input", input_name(args.input.names)},
+                        {"output", args.output},
+                        {"manifest", (dir / "manifest.json").string()},
+                        {"frames", report.frames},
+                        {"groups", report.groups},
+                        {"fps", report.fps},
+                        {"files", report.files.size()},
+                        {"renditions", renditions},
+                        {"seconds", report.seconds}};
+    if (args.chunk.chunks > 0) {
+      j["chunk"] = {{"index", chunk}, {"chunks", args.chunk.chunks}};
+      j["skipped"] = false;
+    }
+    print_json(j);
     return;
   }
   std::printf("%s", fmt::format("{} -> {}: {} frames in {} groups, {} renditions, {} files, {:.1f} s\n",
@@ -127,6 +159,7 @@ void add_package(CLI::App& app) {
       ->check(CLI::Range(-1, 10));
   cmd->add_flag("--json", args->json,
                 "Print a JSON report (per rendition: rates, key vertices, texture size)");
+  add_chunk_options(cmd, args->chunk, "Package", "work/chunk_%05d");
   add_overwrite_flags(cmd, args->overwrite);
   cmd->callback([args] { run_package(*args); });
 }

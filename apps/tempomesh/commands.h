@@ -104,6 +104,29 @@ struct OverwritePolicy {
 };
 void add_overwrite_flags(CLI::App* cmd, OverwritePolicy& policy);
 
+/// --chunks N and --chunk I (encode, package): one of N chunks of the input's frames, for one
+/// task of a cluster's array job (docs/SCALING.md).
+struct ChunkArgs {
+  std::size_t chunks = 0;  ///< 0: all the frames
+  long chunk = -1;         ///< -1: the cluster's task index
+};
+/// Adds --chunks and --chunk to `cmd`; `what` is the verb's work ("Encode", "Package") and
+/// `output` names what -o is numbered as (work/chunk_%05d.tmv).
+void add_chunk_options(CLI::App* cmd, ChunkArgs& args, const char* what, const char* output);
+
+/// The task's chunk of `seq` with --chunks: its index (--chunk, else $SLURM_ARRAY_TASK_ID,
+/// else $JOB_COMPLETION_INDEX), `seq` narrowed to its frames, `output` numbered with it (-o's
+/// %d, else _NNNNN before the extension). Returns 0 and changes nothing without --chunks.
+/// Throws UsageError (no index, one out of range, more chunks than frames, an -o without a
+/// number).
+std::size_t select_chunk(const ChunkArgs& args, Sequence& seq, std::string& output);
+
+/// Says that chunk `chunk` (of `seq`, written to `output`) was finished by an earlier run of
+/// the task (`done`: "encoded", "packaged"), as JSON with `json`.
+void print_finished_chunk(const ChunkArgs& args, std::size_t chunk, const Sequence& seq,
+                          const std::vector<std::string>& input_names, const std::string& output, bool json,
+                          const char* done);
+
 /// The inputs of a run: sequences, and single files (a stream).
 struct RunInputs {
   std::vector<const Sequence*> sequences;
@@ -119,6 +142,12 @@ void check_outputs(const std::vector<std::filesystem::path>& outputs, const RunI
 
 /// Refuses an output folder that is the folder an input sequence is listed from.
 void check_output_folder(const std::filesystem::path& folder, const RunInputs& inputs);
+
+/// The files a package of `renditions` renditions written into `folder` may replace, for the
+/// overwrite check: its manifest and every NNNNN.tmv/.tmt in its rendition folders (their
+/// count is known only at the end).
+std::vector<std::filesystem::path> package_outputs(const std::filesystem::path& folder,
+                                                   std::size_t renditions);
 
 /// The files `write_mesh(path, ...)` may write: `path`, and for an OBJ its `.mtl`.
 std::vector<std::filesystem::path> mesh_outputs(const std::filesystem::path& path);

@@ -3,6 +3,7 @@
 
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/files.h"
+#include "tempomesh/io/frame_files.h"
 
 #include <unistd.h>
 
@@ -10,7 +11,10 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <cstdio>
+#include <cstdlib>
+#include <optional>
 
 namespace tempomesh::cli {
 
@@ -150,6 +154,88 @@ void add_overwrite_flags(CLI::App* cmd, OverwritePolicy& policy) {
       ->excludes(yes);
 }
 
+void add_chunk_options(CLI::App* cmd, ChunkArgs& args, const char* what, const char* output) {
+  CLI::Option* chunks =
+      cmd->add_option(
+             "--chunks", args.chunks,
+             fmt::format("{} one of N chunks of the frames (for a cluster: one task each; join them "
+                         "with `tempomesh concat`). -o's %d ({}), or else _NNNNN before its "
+                         "extension, takes the chunk's number; a chunk finished before is left as it is",
+                         what, output))
+          ->check(CLI::Range(std::size_t{1}, std::size_t{1000000}));
+  cmd->add_option("--chunk", args.chunk,
+                  "Which chunk (0 .. N-1); default: $SLURM_ARRAY_TASK_ID, else $JOB_COMPLETION_INDEX (a "
+                  "Kubernetes Indexed Job)")
+      ->check(CLI::NonNegativeNumber)
+      ->needs(chunks);
+}
+
+namespace {
+
+/// An environment variable as a non-negative integer; nullopt when unset. A bad value is a UsageError.
+std::optional<std::size_t> env_index(const char* name) {
+  const char* value = std::getenv(name);
+  if (value == nullptr || *value == 0) return std::nullopt;
+  char* end = nullptr;
+  errno = 0;
+  const unsigned long long v = std::strtoull(value, &end, 10);
+  if (*end != 0 || errno != 0 || value[0] == '-')
+    throw UsageError(fmt::format("${}={}: expected a task index (0, 1, ...)", name, value));
+  return static_cast<std::size_t>(v);
+}
+
+}  // namespace
+
+std::size_t select_chunk(const ChunkArgs& args, Sequence& seq, std::string& output) {
+  if (args.chunks == 0) return 0;
+  // --chunk, else Slurm's array index (the array's indices are the chunks' numbers, so
+  // `sbatch --array=17` re-runs chunk 17 alone), else a Kubernetes Indexed Job's index.
+  std::size_t chunk = 0;
+  if (args.chunk >= 0) {
+    chunk = static_cast<std::size_t>(args.chunk);
+  } else if (const auto id = env_index("SLURM_ARRAY_TASK_ID")) {
+    chunk = *id;
+  } else if (const auto index = env_index("JOB_COMPLETION_INDEX")) {
+    chunk = *index;
+  } else {
+    throw UsageError(
+        "--chunks: which chunk? Give --chunk I, or run as a Slurm array task ($SLURM_ARRAY_TASK_ID) or a "
+        "Kubernetes Indexed Job ($JOB_COMPLETION_INDEX)");
+  }
+  if (chunk >= args.chunks)
+    throw UsageError(
+        fmt::format("--chunks {}: no chunk {} (they are 0 to {})", args.chunks, chunk, args.chunks - 1));
+  if (args.chunks > seq.size())
+    throw UsageError(
+        fmt::format("--chunks {}: {} has only {} frames", args.chunks, seq.source(), seq.size()));
+  const std::size_t first = chunk * seq.size() / args.chunks, end = (chunk + 1) * seq.size() / args.chunks;
+  seq = seq.select(FrameRange{first, end - 1, 1});
+  // -o's %d (or, without one, _NNNNN before the extension) takes the chunk's number.
+  if (args.chunks > 1 && numbered_path(output, 0, args.chunks) == numbered_path(output, 1, args.chunks))
+    throw UsageError(
+        fmt::format("-o {}: with --chunks, the name takes the chunk's number (%d or %05d)", output));
+  output = numbered_path(output, chunk, args.chunks).string();
+  return chunk;
+}
+
+void print_finished_chunk(const ChunkArgs& args, std::size_t chunk, const Sequence& seq,
+                          const std::vector<std::string>& input_names, const std::string& output, bool json,
+                          const char* done) {
+  const std::size_t last = seq.source_frame(seq.size() - 1);
+  if (json)
+    print_json({{"input", input_name(input_names)},
+                {"output", output},
+                {"chunk", {{"index", chunk}, {"chunks", args.chunks}}},
+                {"first_input_frame", seq.source_frame(0)},
+                {"last_input_frame", last},
+                {"frames", seq.size()},
+                {"skipped", true}});
+  else
+    std::printf("%s", fmt::format("{}: chunk {} of {} (input frames {}-{}) is {} already; nothing to do\n",
+                                  output, chunk, args.chunks, seq.source_frame(0), last, done)
+                          .c_str());
+}
+
 namespace {
 
 bool ask_on_terminal(const std::string& question) {
@@ -193,6 +279,18 @@ void check_output_folder(const std::filesystem::path& folder, const RunInputs& i
     if (!in->folder().empty() && same_file(folder, in->folder()))
       throw Error(fmt::format("{}: is the folder of the input sequence {}; choose another output folder",
                               folder.string(), in->source()));
+}
+
+std::vector<std::filesystem::path> package_outputs(const std::filesystem::path& folder,
+                                                   std::size_t renditions) {
+  std::vector<std::filesystem::path> planned = {folder / "manifest.json"};
+  for (std::size_t k = 0; k < renditions; ++k) {
+    const std::filesystem::path r = folder / fmt::format("r{}", k);
+    if (!std::filesystem::is_directory(r)) continue;
+    for (const auto& e : std::filesystem::directory_iterator(r))
+      if (e.path().extension() == ".tmv" || e.path().extension() == ".tmt") planned.push_back(e.path());
+  }
+  return planned;
 }
 
 std::vector<std::filesystem::path> mesh_outputs(const std::filesystem::path& path) {

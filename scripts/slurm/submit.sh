@@ -1,13 +1,20 @@
 #!/usr/bin/env bash
 # Encodes INPUT on a Slurm cluster as CHUNKS array tasks and joins them into OUTPUT
 # (docs/SCALING.md): submits encode.sbatch as an array job and join.sbatch to run once
-# every task has succeeded (--dependency=afterok), and prints both job ids.
-#   scripts/slurm/submit.sh INPUT OUTPUT CHUNKS [encode options...]
+# every task has succeeded (--dependency=afterok), and prints both job ids. With
+# --package, the tasks package their chunks for streaming and OUTPUT is the joined
+# package's folder.
+#   scripts/slurm/submit.sh [--package] INPUT OUTPUT CHUNKS [encode or package options...]
 # The chunks go to $WORK (default: OUTPUT.chunks); $TEMPOMESH names the binary (default: the
 # one on the PATH; the jobs inherit the environment). Extra sbatch options: $SBATCH_OPTIONS.
 set -euo pipefail
+mode=() verb=encode
+if [ "${1:-}" = --package ]; then
+  mode=(--package) verb=package
+  shift
+fi
 if [ $# -lt 3 ]; then
-  echo "usage: submit.sh INPUT OUTPUT CHUNKS [encode options...]" >&2
+  echo "usage: submit.sh [--package] INPUT OUTPUT CHUNKS [encode or package options...]" >&2
   exit 2
 fi
 here=$(cd "$(dirname "$0")" && pwd)
@@ -19,8 +26,8 @@ if ! [[ $chunks =~ ^[1-9][0-9]*$ ]]; then
 fi
 work=${WORK:-$output.chunks}
 read -r -a extra <<<"${SBATCH_OPTIONS:-}"
-array=$(sbatch --parsable "${extra[@]}" --array=0-$((chunks - 1)) "$here/encode.sbatch" "$input" "$work" "$chunks" "$@")
+array=$(sbatch --parsable "${extra[@]}" --array=0-$((chunks - 1)) "$here/encode.sbatch" "${mode[@]}" "$input" "$work" "$chunks" "$@")
 array=${array%%;*}
-join=$(sbatch --parsable "${extra[@]}" --dependency=afterok:"$array" "$here/join.sbatch" "$work" "$chunks" "$output")
+join=$(sbatch --parsable "${extra[@]}" --dependency=afterok:"$array" "$here/join.sbatch" "${mode[@]}" "$work" "$chunks" "$output")
 join=${join%%;*}
-echo "encode: array job $array ($chunks tasks, chunks in $work); join: job $join -> $output"
+echo "$verb: array job $array ($chunks tasks, chunks in $work); join: job $join -> $output"

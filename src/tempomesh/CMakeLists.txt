@@ -120,16 +120,17 @@ tempomesh_stage(serve
   PUBLIC tempomesh::core
   PRIVATE fmt::fmt PkgConfig::CPPHTTPLIB Threads::Threads)
 
-# Reading packaged streams from a folder or over HTTP (cpp-httplib's client).
+# Packaged streams' manifests, reading packages from a folder or over HTTP (cpp-httplib's
+# client), joining packages of chunks.
 tempomesh_stage(stream
-  SOURCES stream/package_reader.cpp
-  PUBLIC tempomesh::core
-  PRIVATE tempomesh::codec tempomesh::video fmt::fmt nlohmann_json::nlohmann_json PkgConfig::CPPHTTPLIB)
+  SOURCES stream/manifest.cpp stream/package_reader.cpp stream/package_concat.cpp
+  PUBLIC tempomesh::core tempomesh::codec
+  PRIVATE tempomesh::video fmt::fmt nlohmann_json::nlohmann_json PkgConfig::CPPHTTPLIB)
 
 tempomesh_stage(pipeline
   SOURCES pipeline/encode.cpp pipeline/group_writer.cpp pipeline/rendition.cpp pipeline/package.cpp
   PUBLIC tempomesh::codec tempomesh::track tempomesh::io tempomesh::texture tempomesh::video tempomesh::remesh
-  PRIVATE tempomesh::spatial fmt::fmt nlohmann_json::nlohmann_json)
+  PRIVATE tempomesh::spatial tempomesh::stream fmt::fmt nlohmann_json::nlohmann_json)
 
 # --- install: libraries, public headers (not detail/), CMake package, pkg-config
 get_property(stages GLOBAL PROPERTY TEMPOMESH_STAGES)

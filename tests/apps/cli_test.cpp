@@ -37,6 +37,24 @@ void expect_failure(const std::string& args, const test::TempDir& dir, const std
   EXPECT_TRUE(r.out.empty()) << r.out;
 }
 
+/// An OBJ file from its first vertex (not its header, which names its own .mtl).
+std::string obj_body(const std::filesystem::path& obj) {
+  const std::string text = test::read_text(obj);
+  return text.substr(std::min(text.size(), text.find("\nv ")));
+}
+
+/// Whether python3-jsonschema is there to check manifests against docs/schema.
+bool have_jsonschema() { return test::run_shell("python3 -c 'import jsonschema' 2>&1").code == 0; }
+
+/// Checks `manifest` against docs/schema/manifest.schema.json (code 0: valid).
+CliResult validate_manifest(const std::filesystem::path& manifest) {
+  const std::string schema = std::string(TEMPOMESH_SOURCE_DIR) + "/docs/schema/manifest.schema.json";
+  return test::run_shell(
+      "python3 -c 'import json, sys, jsonschema; jsonschema.validate(json.load(open(sys.argv[1])), "
+      "json.load(open(sys.argv[2])))' '" +
+      manifest.string() + "' '" + schema + "' 2>&1");
+}
+
 TEST(Cli, HelpForEveryVerb) {
   test::TempDir dir;
   for (const char* verb : {"concat", "decode", "encode", "eval", "export", "info", "package", "remesh",
@@ -78,22 +96,16 @@ TEST(Cli, PackageWritesTheRenditionsAndAManifest) {
   EXPECT_EQ(m["renditions"][1]["texture"]["width"], 64);
   EXPECT_TRUE(std::filesystem::exists(dir / "pkg/r1/00001.tmt"));
   // The manifest against its schema (docs/schema), and a damaged one refused.
-  const std::string schema = std::string(TEMPOMESH_SOURCE_DIR) + "/docs/schema/manifest.schema.json";
-  auto validate = [&](const std::filesystem::path& manifest) {
-    return test::run_shell(
-        "python3 -c 'import json, sys, jsonschema; jsonschema.validate(json.load(open(sys.argv[1])), "
-        "json.load(open(sys.argv[2])))' '" +
-        manifest.string() + "' '" + schema + "' 2>&1");
-  };
-  if (test::run_shell("python3 -c 'import jsonschema' 2>&1").code != 0) {
+  if (!have_jsonschema()) {
     std::printf(
         "manifest schema not checked: python3-jsonschema is missing (scripts/setup.sh installs it)\n");
   } else {
-    EXPECT_EQ(validate(dir / "pkg/manifest.json").code, 0) << validate(dir / "pkg/manifest.json").out;
+    EXPECT_EQ(validate_manifest(dir / "pkg/manifest.json").code, 0)
+        << validate_manifest(dir / "pkg/manifest.json").out;
     auto bad = m;
     bad["renditions"][0]["segments"][0]["geometry"]["url"] = "../../etc/passwd";
     std::ofstream(dir / "bad.json") << bad.dump();
-    EXPECT_NE(validate(dir / "bad.json").code, 0);
+    EXPECT_NE(validate_manifest(dir / "bad.json").code, 0);
   }
   // Again: the files exist, so without -y nothing is replaced; with -y the same files again.
   const std::string before = test::read_text(dir / "pkg/manifest.json");
@@ -790,10 +802,7 @@ TEST(Cli, ConcatJoinsChunksEncodedApartIntoOneStream) {
   ASSERT_EQ(run("decode " + all + " -o " + (dir / "d").string(), dir).code, 0);
   ASSERT_EQ(run("decode " + a + " -o " + (dir / "da").string(), dir).code, 0);
   ASSERT_EQ(run("decode " + b + " -o " + (dir / "db").string(), dir).code, 0);
-  const auto body = [&](const std::string& name) {  // the OBJ from its first vertex (not its header)
-    const std::string text = test::read_text(dir / (name + ".obj"));
-    return text.substr(std::min(text.size(), text.find("\nv ")));
-  };
+  const auto body = [&](const std::string& name) { return obj_body(dir / (name + ".obj")); };
   for (int f = 0; f < 6; ++f) {
     const std::string joined = fmt::format("d/{:05d}", f);
     const std::string part = f < 3 ? fmt::format("da/{:05d}", f) : fmt::format("db/{:05d}", f - 3);
@@ -814,6 +823,84 @@ TEST(Cli, ConcatJoinsChunksEncodedApartIntoOneStream) {
   expect_failure("concat " + whole + " " + a + " -o " + (dir / "x.tmv").string(), dir, "whole.tmv",
                  "no chunk record");
   EXPECT_FALSE(std::filesystem::exists(dir / "x.tmv"));
+}
+
+TEST(Cli, ConcatJoinsPackagesMadeApart) {
+  test::TempDir dir;
+  ASSERT_EQ(
+      run("sample --frames 6 --faces 4000 --texture-size 128 --frame-textures -o " + (dir / "s").string(),
+          dir)
+          .code,
+      0);
+  const std::string frames = (dir / "s/frames").string();
+  const std::string package =
+      "package --key-interval 2 --no-key-topology --max-error-share 1 --ladder "
+      "1:2.5e-4:64:300,0.5:1e-3:32:100 " +
+      frames;
+  const std::string a = (dir / "a").string(), b = (dir / "b").string(), all = (dir / "all").string();
+  ASSERT_EQ(run(package + " --frames 0-2 -o " + a, dir).code, 0);
+  ASSERT_EQ(run(package + " --frames 3-5 -o " + b, dir).code, 0);
+  const auto mb = nlohmann::json::parse(test::read_text(dir / "b/manifest.json"));
+  EXPECT_EQ(mb["chunk"], nlohmann::json({{"first_input_frame", 3}, {"step", 1}, {"input_frames", 6}}));
+  EXPECT_EQ(mb["version"], "1.1");
+
+  const CliResult c =
+      run("concat --json " + a + " " + (dir / "b/manifest.json").string() + " -o " + all, dir);
+  ASSERT_EQ(c.code, 0) << c.err;
+  const auto doc = nlohmann::json::parse(c.out);
+  EXPECT_EQ(doc["frames"], 6);
+  EXPECT_EQ(doc["groups"], 4);  // 0-1, 2 | 3-4, 5
+  EXPECT_EQ(doc["files"], 2 * 2 * 4 + 1);
+  EXPECT_EQ(doc["parts"][1]["first_frame"], 3);
+  EXPECT_EQ(doc["chunk"]["input_frames"], 6);
+  ASSERT_EQ(doc["renditions"].size(), 2u);
+  if (have_jsonschema()) {
+    const CliResult valid = validate_manifest(dir / "all/manifest.json");
+    EXPECT_EQ(valid.code, 0) << valid.out;
+  }
+  // The joined package decodes as the two do, file for file (meshes and pictures).
+  ASSERT_EQ(run("decode " + all + " -o " + (dir / "d").string(), dir).code, 0);
+  ASSERT_EQ(run("decode " + a + " -o " + (dir / "da").string(), dir).code, 0);
+  ASSERT_EQ(run("decode " + b + " -o " + (dir / "db").string(), dir).code, 0);
+  for (int f = 0; f < 6; ++f) {
+    const std::string joined = fmt::format("d/{:05d}", f);
+    const std::string part = f < 3 ? fmt::format("da/{:05d}", f) : fmt::format("db/{:05d}", f - 3);
+    const std::string mesh = obj_body(dir / (joined + ".obj"));
+    EXPECT_GT(mesh.size(), 1000u) << joined;
+    EXPECT_TRUE(mesh == obj_body(dir / (part + ".obj"))) << joined;
+    EXPECT_TRUE(test::read_text(dir / (joined + ".png")) == test::read_text(dir / (part + ".png"))) << joined;
+  }
+  // Again: the files exist, so without -y nothing is replaced; refusals name the input.
+  const std::string before = test::read_text(dir / "all/manifest.json");
+  expect_failure("concat -n " + a + " " + b + " -o " + all, dir, "manifest.json", "exists");
+  EXPECT_EQ(test::read_text(dir / "all/manifest.json"), before);
+  ASSERT_EQ(run("concat -y " + a + " " + b + " -o " + all, dir).code, 0);
+  EXPECT_EQ(test::read_text(dir / "all/manifest.json"), before);
+  expect_failure("concat " + b + " " + a + " -o " + (dir / "x").string(), dir, "a/manifest.json",
+                 "overlaps or comes before");
+  expect_failure("concat -y " + a + " " + b + " -o " + b, dir, "b", "input");
+  std::ofstream(dir / "whole.tmv") << "not read";
+  expect_failure("concat " + a + " " + (dir / "whole.tmv").string() + " -o " + (dir / "x").string(), dir, "a",
+                 "a package among streams");
+  ASSERT_EQ(run(package + " -o " + (dir / "whole").string(), dir).code, 0);
+  expect_failure("concat " + (dir / "whole").string() + " " + b + " -o " + (dir / "x").string(), dir,
+                 "whole/manifest.json", "no chunk record");
+  EXPECT_FALSE(std::filesystem::exists(dir / "x"));
+
+  // A cluster task's chunk (--chunks): the same package as --frames gives; a retried task
+  // finds it finished and leaves it; at another ladder it is not finished (and exists).
+  const std::string task = package + " --chunks 2 --chunk 1 -o " + (dir / "p_%d").string();
+  ASSERT_EQ(run(task, dir).code, 0);
+  EXPECT_EQ(test::read_text(dir / "p_1/manifest.json"), test::read_text(dir / "b/manifest.json"));
+  const auto written = std::filesystem::last_write_time(dir / "p_1/manifest.json");
+  const CliResult retry = run(task + " --json", dir);
+  ASSERT_EQ(retry.code, 0) << retry.err;
+  EXPECT_EQ(nlohmann::json::parse(retry.out)["skipped"], true);
+  EXPECT_EQ(std::filesystem::last_write_time(dir / "p_1/manifest.json"), written);
+  const std::string other =
+      "package --key-interval 2 --no-key-topology --max-error-share 1 --ladder 1:2.5e-4:64:200 " + frames +
+      " --chunks 2 --chunk 1 -o " + (dir / "p_%d").string();
+  expect_failure(other, dir, "manifest.json", "exists");
 }
 
 /// Sets an environment variable for the commands a test runs, and puts it back after.

@@ -16,6 +16,7 @@
 #include "tempomesh/spatial/bvh.h"
 #include "tempomesh/spatial/distance.h"
 #include "tempomesh/spatial/sampling.h"
+#include "tempomesh/stream/manifest.h"
 #include "tempomesh/texture/bake.h"
 #include "tempomesh/track/track.h"
 #include "tempomesh/video/video.h"
@@ -298,6 +299,9 @@ TEST(Pipeline, APackageHasEveryRenditionsGroupsAsFilesAndAManifest) {
   EXPECT_EQ(report.renditions[1].texture_width, 64);
   const nlohmann::json m = nlohmann::json::parse(test::read_text(dir / "pkg/manifest.json"));
   EXPECT_EQ(m["version"], kManifestVersion);
+  EXPECT_FALSE(m.contains("chunk"));  // the whole input
+  EXPECT_EQ(m["renditions"][0]["ladder_step"], "1:0.00025:128:400");
+  EXPECT_EQ(parse_ladder(m["renditions"][1]["ladder_step"].get<std::string>())[0].tolerance_share, 1e-3);
   EXPECT_EQ(m["frames"], 8);
   ASSERT_EQ(m["groups"].size(), 2u);
   EXPECT_EQ(m["groups"][1]["first_frame"], 4);

@@ -6,7 +6,9 @@
 #   - the joined stream is the chunks' segments (a concat of the chunk files again gives
 #     the same bytes) and decodes file for file as the chunks do;
 #   - a retried task finds its chunk finished and leaves it as it is;
-#   - its frames are as close to the input as the single-process encode's.
+#   - its frames are as close to the input as the single-process encode's;
+#   - packaging works the same (submit.sh --package): the joined package is a concat of
+#     the chunk packages and decodes frame for frame as they do.
 # Exits 77 (skipped, with the reason) where the daemons are missing or cannot start.
 #   tests/slurm/slurm_test.sh TEMPOMESH_CLI SOURCE_DIR
 set -euo pipefail
@@ -99,23 +101,28 @@ t1=$(date +%s.%N)
 # One CPU per task: the node runs two tasks at once.
 export TEMPOMESH=$cli WORK=$tmp/work SBATCH_OPTIONS="--chdir=$tmp --cpus-per-task=1"
 bash "$src/scripts/slurm/submit.sh" "$frames" "$tmp/joined.tmv" 4 "${options[@]}" | tee "$tmp/submit.txt"
-join=$(sed -n 's/.*join: job \([0-9]*\).*/\1/p' "$tmp/submit.txt")
-state=""
-for _ in $(seq 600); do
-  job=$(scontrol show job "$join" 2>/dev/null || true)
-  state=$(sed -n 's/.*JobState=\([A-Z_]*\).*/\1/p' <<<"$job")
-  case $state in COMPLETED | FAILED | CANCELLED | TIMEOUT | NODE_FAIL | OUT_OF_MEMORY) break ;; esac
-  # An array task failed: the join's afterok can never be met.
-  if grep -q "Reason=DependencyNeverSatisfied" <<<"$job"; then state="never started (a task failed)"; break; fi
-  sleep 0.5
-done
+# Waits (at most 5 minutes) for the join job that submit.sh's output (the file $1) names to
+# end; fails unless it completed.
+wait_for_join() {
+  local join state="" job
+  join=$(sed -n 's/.*join: job \([0-9]*\).*/\1/p' "$1")
+  for _ in $(seq 600); do
+    job=$(scontrol show job "$join" 2>/dev/null || true)
+    state=$(sed -n 's/.*JobState=\([A-Z_]*\).*/\1/p' <<<"$job")
+    case $state in COMPLETED | FAILED | CANCELLED | TIMEOUT | NODE_FAIL | OUT_OF_MEMORY) break ;; esac
+    # An array task failed: the join's afterok can never be met.
+    if grep -q "Reason=DependencyNeverSatisfied" <<<"$job"; then state="never started (a task failed)"; break; fi
+    sleep 0.5
+  done
+  if [ "$state" != COMPLETED ]; then
+    echo "FAIL: the join job ended $state"
+    cat "$tmp"/tempomesh-*.out 2>/dev/null || true
+    logs
+    exit 1
+  fi
+}
+wait_for_join "$tmp/submit.txt"
 t2=$(date +%s.%N)
-if [ "$state" != COMPLETED ]; then
-  echo "FAIL: the join job ended $state"
-  cat "$tmp"/tempomesh-*.out 2>/dev/null || true
-  logs
-  exit 1
-fi
 fail() { echo "FAIL: $*"; exit 1; }
 chunks=("$tmp"/work/chunk_0000{0,1,2,3}.tmv)
 for c in "${chunks[@]}"; do [ -f "$c" ] || fail "$c missing"; done
@@ -130,21 +137,28 @@ i = json.load(open(sys.argv[1]))
 assert i["frames"] == 24 and i["indexed"] and i["chunk"] == {"first_input_frame": 0, "step": 1, "input_frames": 24}, i
 assert i["texture"]["width"] == 32, i["texture"]
 PY
-# It decodes as its chunks do, file for file (meshes and pictures).
-"$cli" decode "$tmp/joined.tmv" -o "$tmp/d" >/dev/null
-frame=0
-for c in "${chunks[@]}"; do
-  n=$(basename "$c" .tmv)
-  "$cli" decode "$c" -o "$tmp/$n" >/dev/null
-  for f in "$tmp/$n"/*.obj; do
-    k=$(basename "$f" .obj)
-    joined=$(printf '%s/d/%05d' "$tmp" $((frame + 10#$k)))
-    cmp <(sed -n '/^v /,$p' "$f") <(sed -n '/^v /,$p' "$joined.obj") || fail "$f differs from $joined.obj"
-    cmp "$tmp/$n/$k.png" "$joined.png" || fail "$tmp/$n/$k.png differs from $joined.png"
+# Decodes the joined $1 into $tmp/$2 and each part after it into $tmp/$2_K, and fails unless
+# the joined frames are the parts', one after another, file for file (meshes and pictures),
+# 24 in all.
+decodes_as_parts() {
+  local joined=$1 out=$tmp/$2 frame=0 k=0 f n at
+  shift 2
+  "$cli" decode "$joined" -o "$out" >/dev/null
+  for c in "$@"; do
+    "$cli" decode "$c" -o "${out}_$k" >/dev/null
+    n=0
+    for f in "${out}_$k"/*.obj; do
+      at=$(printf '%s/%05d' "$out" $((frame + n)))
+      cmp <(sed -n '/^v /,$p' "$f") <(sed -n '/^v /,$p' "$at.obj") || fail "$f differs from $at.obj"
+      cmp "${f%.obj}.png" "$at.png" || fail "${f%.obj}.png differs from $at.png"
+      n=$((n + 1))
+    done
+    frame=$((frame + n)) k=$((k + 1))
   done
-  frame=$((frame + $(ls "$tmp/$n"/*.obj | wc -l)))
-done
-[ "$frame" = 24 ] || fail "the chunks decode to $frame frames, not 24"
+  [ "$frame" = 24 ] || fail "the parts of $joined decode to $frame frames, not 24"
+}
+# It decodes as its chunks do.
+decodes_as_parts "$tmp/joined.tmv" d "${chunks[@]}"
 
 # A retried task (its chunk finished) does nothing.
 before=$(stat -c %Y.%s "${chunks[2]}")
@@ -174,4 +188,22 @@ print(f"slurm: 4-task array + join {t2 - t1:.1f} s wall, one process {t1 - t0:.1
       f"(tolerance {tol:.4g}; c2m, input vertices to the decoded surface)")
 assert jm <= 1.25 * sm + tol, (jm, sm, tol)
 PY
+# The same for streaming: two tasks package their chunks (a two-step ladder) and the join
+# makes one package of them, the chunks' files renumbered; it decodes as they do.
+ladder=(--ladder "1:2.5e-4:64:300,0.5:1e-3:32:100")
+WORK=$tmp/pwork bash "$src/scripts/slurm/submit.sh" --package "$frames" "$tmp/joined_pkg" 2 "${ladder[@]}" |
+  tee "$tmp/submit_pkg.txt"
+wait_for_join "$tmp/submit_pkg.txt"
+parts=("$tmp"/pwork/chunk_0000{0,1})
+"$cli" concat "${parts[@]}" -o "$tmp/again_pkg" >/dev/null
+diff -r "$tmp/joined_pkg" "$tmp/again_pkg" || fail "the join job's package differs from a concat of its chunks"
+python3 - "$tmp/joined_pkg/manifest.json" <<'PY' || fail "the joined package's manifest"
+import json, sys
+m = json.load(open(sys.argv[1]))
+assert m["frames"] == 24 and m["chunk"] == {"first_input_frame": 0, "step": 1, "input_frames": 24}, m["chunk"]
+assert [g["first_frame"] for g in m["groups"]] == sorted(g["first_frame"] for g in m["groups"])
+assert len(m["renditions"]) == 2 and m["renditions"][1]["texture"]["width"] == 32, m["renditions"]
+PY
+decodes_as_parts "$tmp/joined_pkg" dp "${parts[@]}"
+echo "slurm: packaging: a 2-task array and its join; the joined package is a concat of the chunks and decodes as they do"
 echo "slurm: passed"

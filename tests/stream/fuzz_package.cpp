@@ -1,12 +1,12 @@
 // libFuzzer target for what a packaged stream's reader and server parse from
 // the network (scripts/fuzz.sh, target "package"); the first byte picks:
-//   0: a manifest (stream/package_reader.cpp, parse_manifest);
+//   0: a manifest (stream/manifest.cpp, parse_manifest), and what it parsed written back and parsed again;
 //   1: a Range header against a file size (8 bytes, then the header) (serve/serve.cpp);
 //   2: a request path resolved under /usr/share/doc (serve/serve.cpp).
 // Invariants are checked: ranges inside the file and in order, paths inside the root.
 #include "tempomesh/core/error.h"
 #include "tempomesh/serve/serve.h"
-#include "tempomesh/stream/package_reader.h"
+#include "tempomesh/stream/manifest.h"
 
 #include <cstddef>
 #include <cstdint>
@@ -26,6 +26,17 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         if (frames != m.frames) __builtin_trap();
         for (const auto& r : m.renditions)
           if (r.geometry.size() != m.groups.size()) __builtin_trap();
+        // What is accepted is written back as it was read (the rates as they stand).
+        const PackageManifest again = parse_manifest(write_manifest(m), "fuzz again");
+        if (again.frames != m.frames || again.groups.size() != m.groups.size() ||
+            again.renditions.size() != m.renditions.size() || again.chunk != m.chunk ||
+            again.units != m.units)
+          __builtin_trap();
+        for (std::size_t k = 0; k < m.renditions.size(); ++k)
+          if (again.renditions[k].tolerance != m.renditions[k].tolerance ||
+              again.renditions[k].bandwidth_bps != m.renditions[k].bandwidth_bps ||
+              again.renditions[k].geometry.size() != m.renditions[k].geometry.size())
+            __builtin_trap();
       } catch (const Error&) {
       }
       break;

@@ -7,6 +7,7 @@
 #include "tempomesh/core/sha256.h"
 #include "tempomesh/io/image.h"
 #include "tempomesh/pipeline/rendition.h"
+#include "tempomesh/stream/manifest.h"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -27,6 +28,10 @@ namespace tempomesh {
 std::vector<Rendition> default_ladder() {
   return {
       {1.0, 2.5e-4, 1024, 6000}, {1.0, 5e-4, 1024, 2800}, {0.6, 5e-4, 1024, 1300}, {0.4, 7.5e-4, 512, 600}};
+}
+
+std::string ladder_step_text(const Rendition& r) {
+  return fmt::format("{}:{}:{}:{}", r.key_ratio, r.tolerance_share, r.texture_size, r.texture_kbps);
 }
 
 std::vector<Rendition> parse_ladder(const std::string& text) {
@@ -84,15 +89,9 @@ struct Step {
   std::filesystem::path stream;
   std::unique_ptr<GroupWriter> writer;
   std::unique_ptr<RenditionMap> map;
-  double key_vertices = 0.0;
-  std::size_t keys = 0;
   double tolerance = 0.0;
   int width = 0, height = 0;
 };
-
-nlohmann::json box_json(const Vec3& lo, const Vec3& hi) {
-  return {{"min", {lo.x(), lo.y(), lo.z()}}, {"max", {hi.x(), hi.y(), hi.z()}}};
-}
 
 }  // namespace
 
@@ -134,10 +133,6 @@ PackageReport package_sequence(const Sequence& sequence, const std::filesystem::
           r.mesh = s.map->key();
           if (!t.key) r.mesh.positions = s.map->positions(t.mesh.positions);
         }
-        if (t.key) {
-          s.key_vertices += static_cast<double>(r.mesh.positions.size());
-          ++s.keys;
-        }
         (void)s.writer->push(r, t.input, texture);
       } catch (const MeshError& e) {
         throw Error(fmt::format("frame {} ({}): {}", i, sequence.frame_name(i), e.what()));
@@ -148,9 +143,19 @@ PackageReport package_sequence(const Sequence& sequence, const std::filesystem::
   for (std::size_t i = 0; i < sequence.size(); ++i) {
     const std::shared_ptr<const Mesh> frame = frames.next();
     if (i == 0) {
-      std::shared_ptr<const Image> texture;
-      if (options.texture) texture = frame_texture(*frame, 0);
-      const double diagonal = bounding_box(*frame).diagonal();
+      // A package of part of a longer input (frames chosen by --frames/--every) takes its
+      // defaults (tolerances, units, texture sizes) from the input's first frame, as every
+      // other package of it does, so that packages made apart agree and join
+      // (stream/package_concat.h).
+      const std::shared_ptr<const Mesh> reference =
+          sequence.selected() ? std::make_shared<const Mesh>(sequence.load_source(0)) : frame;
+      std::shared_ptr<const Image> texture;  // the reference's: it sets the pictures' sizes
+      if (options.texture) {
+        texture = frame_texture(*frame, 0);  // the first frame has one, or a clear error
+        if (reference != frame && reference->has_texture())
+          texture = std::make_shared<const Image>(load_texture(*reference, sequence.source()));
+      }
+      const double diagonal = bounding_box(*reference).diagonal();
       report.fps = options.fps > 0 ? options.fps : sequence.fps() > 0 ? sequence.fps() : 30.0;
       units = guess_units(diagonal);
       if (units == "unknown") units.clear();
@@ -195,8 +200,14 @@ PackageReport package_sequence(const Sequence& sequence, const std::filesystem::
   // The files: each rendition's groups as a geometry stream and a texture file.
   OutputSet out;
   out.make_folder(dir);
-  nlohmann::json groups = nlohmann::json::array(), renditions = nlohmann::json::array();
-  Vec3 all_lo = Vec3::Constant(std::numeric_limits<double>::infinity()), all_hi = -all_lo;
+  PackageManifest manifest;
+  manifest.generator = "tempomesh package";
+  manifest.frames = sequence.size();
+  manifest.fps = report.fps;
+  manifest.units = units;
+  manifest.chunk = chunk_info(sequence);
+  manifest.bbox_min = Vec3::Constant(std::numeric_limits<double>::infinity());
+  manifest.bbox_max = -manifest.bbox_min;
   std::vector<SegmentInfo> schedule;
   for (std::size_t k = 0; k < steps.size(); ++k) {
     Step& s = steps[k];
@@ -210,14 +221,18 @@ PackageReport package_sequence(const Sequence& sequence, const std::filesystem::
                            })) {
       throw Error("package: the renditions' groups differ (they share one key-frame schedule)");
     }
-    const std::string folder = fmt::format("r{}", k);
-    out.make_folder(dir / folder);
-    nlohmann::json segments = nlohmann::json::array();
-    RenditionReport rr;
-    rr.tolerance = s.tolerance;
-    rr.texture_width = s.width;
-    rr.texture_height = s.height;
-    double peak_bps = 0.0;
+    PackageManifest::Rendition r;
+    r.id = fmt::format("r{}", k);
+    r.tolerance = s.tolerance;
+    r.ladder_step = ladder_step_text(s.rendition);
+    r.texture = s.width > 0;
+    if (r.texture) {
+      r.texture_codec = video_codec_name(options.codec);
+      r.webcodecs_codec = webcodecs_codec_string(options.codec, s.width, s.height);
+      r.texture_width = s.width;
+      r.texture_height = s.height;
+    }
+    out.make_folder(dir / r.id);
     for (std::size_t g = 0; g < reader.segments().size(); ++g) {
       const SegmentInfo& si = reader.segments()[g];
       Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
@@ -229,66 +244,38 @@ PackageReport package_sequence(const Sequence& sequence, const std::filesystem::
       });
       const SegmentFiles files = reader.segment_files(g, lo, hi);
       auto file = [&](const std::vector<std::uint8_t>& bytes, const char* extension) {
-        const std::string name = fmt::format("{}/{:05d}.{}", folder, g, extension);
-        out.write(dir / name, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
-        return nlohmann::json{
-            {"url", name}, {"bytes", bytes.size()}, {"sha256", sha256_hex(bytes.data(), bytes.size())}};
+        PackageFile f{fmt::format("{}/{:05d}.{}", r.id, g, extension), bytes.size(),
+                      sha256_hex(bytes.data(), bytes.size())};
+        out.write(dir / f.url, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+        return f;
       };
-      nlohmann::json segment = {{"geometry", file(files.geometry, "tmv")}, {"key_vertices", si.vertices}};
-      rr.geometry_bytes += files.geometry.size();
-      std::uint64_t bytes = files.geometry.size();
-      if (!files.texture.empty()) {
-        segment["texture"] = file(files.texture, "tmt");
-        rr.texture_bytes += files.texture.size();
-        bytes += files.texture.size();
-      }
-      peak_bps = std::max(peak_bps, 8.0 * static_cast<double>(bytes) * report.fps / si.frames);
-      segments.push_back(segment);
+      r.geometry.push_back(file(files.geometry, "tmv"));
+      if (r.texture) r.texture_files.push_back(file(files.texture, "tmt"));
+      r.group_key_vertices.push_back(si.vertices);
       if (k == 0) {
-        groups.push_back({{"index", g},
-                          {"first_frame", si.first_frame},
-                          {"frames", si.frames},
-                          {"start_s", si.first_frame / report.fps},
-                          {"duration_s", si.frames / report.fps},
-                          {"bbox", box_json(lo, hi)}});
-        all_lo = all_lo.cwiseMin(lo);
-        all_hi = all_hi.cwiseMax(hi);
+        manifest.groups.push_back({si.first_frame, si.frames, lo, hi});
+        manifest.bbox_min = manifest.bbox_min.cwiseMin(lo);
+        manifest.bbox_max = manifest.bbox_max.cwiseMax(hi);
       }
     }
-    rr.key_vertices = s.keys ? s.key_vertices / static_cast<double>(s.keys) : 0.0;
-    const double seconds = static_cast<double>(reader.info().frames) / report.fps;
-    nlohmann::json r = {
-        {"id", folder},
-        {"bandwidth_bps", std::lround(peak_bps)},
-        {"average_bandwidth_bps",
-         std::lround(8.0 * static_cast<double>(rr.geometry_bytes + rr.texture_bytes) / seconds)},
-        {"geometry_bps", std::lround(8.0 * static_cast<double>(rr.geometry_bytes) / seconds)},
-        {"tolerance", rr.tolerance},
-        {"key_vertices", std::lround(rr.key_vertices)},
-        {"segments", segments}};
-    if (s.width > 0) {
-      r["texture"] = {{"codec", video_codec_name(options.codec)},
-                      {"webcodecs_codec", webcodecs_codec_string(options.codec, s.width, s.height)},
-                      {"width", s.width},
-                      {"height", s.height},
-                      {"bps", std::lround(8.0 * static_cast<double>(rr.texture_bytes) / seconds)}};
-    }
-    renditions.push_back(r);
+    manifest.renditions.push_back(std::move(r));
+  }
+  update_rates(manifest);
+  for (const PackageManifest::Rendition& r : manifest.renditions) {
+    RenditionReport rr;
+    rr.tolerance = r.tolerance;
+    rr.texture_width = r.texture_width;
+    rr.texture_height = r.texture_height;
+    for (const PackageFile& f : r.geometry) rr.geometry_bytes += f.bytes;
+    for (const PackageFile& f : r.texture_files) rr.texture_bytes += f.bytes;
+    double key_vertices = 0.0;
+    for (const std::uint64_t v : r.group_key_vertices) key_vertices += static_cast<double>(v);
+    rr.key_vertices = key_vertices / static_cast<double>(r.group_key_vertices.size());
     report.renditions.push_back(rr);
   }
   report.frames = sequence.size();
   report.groups = schedule.size();
-  const nlohmann::json manifest = {{"format", "tempomesh-package"},
-                                   {"version", kManifestVersion},
-                                   {"generator", "tempomesh package"},
-                                   {"frames", report.frames},
-                                   {"fps", report.fps},
-                                   {"duration_s", static_cast<double>(report.frames) / report.fps},
-                                   {"units", units},
-                                   {"bbox", box_json(all_lo, all_hi)},
-                                   {"groups", groups},
-                                   {"renditions", renditions}};
-  out.write(dir / "manifest.json", manifest.dump(1) + "\n");
+  out.write(dir / "manifest.json", write_manifest(manifest));
   report.files = out.commit();
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;

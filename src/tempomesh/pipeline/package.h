@@ -36,6 +36,10 @@ std::vector<Rendition> default_ladder();
 /// `1:2.5e-4:1024:6000,0.4:7.5e-4:512:600`). Throws Error naming the step.
 std::vector<Rendition> parse_ladder(const std::string& text);
 
+/// One step as `parse_ladder` reads it (`key_ratio:tolerance_share:texture_size:texture_kbps`,
+/// the numbers in their shortest exact form), as the manifest records it.
+std::string ladder_step_text(const Rendition& rendition);
+
 /// Options for `package_sequence`.
 struct PackageOptions {
   TrackOptions track;  ///< One tracking for every rendition.
@@ -72,11 +76,12 @@ struct PackageReport {
 /// geometry, a stream of its own) and `dir/rK/NNNNN.tmt` (its texture block).
 /// All files are staged and moved into place at the end; on an error nothing
 /// is left. `on_frame(i)` after frame i is tracked. Throws Error naming the frame.
+///
+/// For frames chosen from a longer input (`Sequence::selected`), the manifest carries a
+/// chunk record and the defaults (tolerances, units, texture sizes) come from the input's
+/// first frame, so that packages of consecutive chunks join (`concat_packages`).
 PackageReport package_sequence(const Sequence& sequence, const std::filesystem::path& dir,
                                const PackageOptions& options = {},
                                const std::function<void(std::size_t)>& on_frame = {});
-
-/// The manifest's format version (docs/STREAMING.md).
-inline constexpr const char* kManifestVersion = "1.0";
 
 }  // namespace tempomesh

@@ -16,114 +16,6 @@
 #include <optional>
 
 namespace tempomesh {
-namespace {
-
-constexpr std::size_t kMaxManifestBytes = 16u << 20;
-constexpr std::size_t kMaxGroups = 1000000, kMaxRenditions = 64;
-constexpr std::uint64_t kMaxFileBytes = 1u << 30;
-/// Frames a manifest may hold (as the stream format's frame numbers, 32 bits; 18 days at 30
-/// fps), so that no sum of group lengths wraps and no reader sizes a list by a lie.
-constexpr std::uint64_t kMaxFrames = std::uint64_t{1} << 24;
-
-/// A non-negative integer of at most `max`, or DecodeError (negative numbers, fractions and
-/// floats beyond 64 bits are refused before any conversion).
-std::uint64_t unsigned_of(const nlohmann::json& j, const char* key, std::uint64_t max,
-                          const std::string& what) {
-  const nlohmann::json& v = j.at(key);
-  if (!v.is_number_unsigned() && !(v.is_number_integer() && v.get<std::int64_t>() >= 0))
-    throw DecodeError(fmt::format("{}: \"{}\" is not a non-negative integer", what, key));
-  const std::uint64_t x = v.get<std::uint64_t>();
-  if (x > max) throw DecodeError(fmt::format("{}: \"{}\" {} is more than {}", what, key, x, max));
-  return x;
-}
-
-PackageFile file_of(const nlohmann::json& j, const std::string& what) {
-  PackageFile f;
-  f.url = j.at("url").get<std::string>();
-  f.bytes = unsigned_of(j, "bytes", kMaxFileBytes, what);
-  f.sha256 = j.at("sha256").get<std::string>();
-  // As the schema's pattern: segments of [A-Za-z0-9_-] and dots, none starting with a dot or a
-  // dash, separated by single slashes.
-  bool url_ok =
-      !f.url.empty() && f.url.size() <= 1024 &&
-      f.url.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_./-") ==
-          std::string::npos;
-  for (std::size_t i = 0; url_ok && i < f.url.size(); ++i)
-    if ((i == 0 || f.url[i - 1] == '/') && (f.url[i] == '.' || f.url[i] == '-' || f.url[i] == '/'))
-      url_ok = false;
-  if (url_ok && f.url.back() == '/') url_ok = false;
-  if (!url_ok)
-    throw DecodeError(fmt::format("{}: URL \"{}\" is not a relative path of the package", what, f.url));
-  if (f.bytes == 0) throw DecodeError(fmt::format("{}: {} of 0 bytes", what, f.url));
-  if (f.sha256.size() != 64 || f.sha256.find_first_not_of("0123456789abcdef") != std::string::npos)
-    throw DecodeError(fmt::format("{}: not a SHA-256", what));
-  return f;
-}
-
-}  // namespace
-
-PackageManifest parse_manifest(const std::string& json, const std::string& name) {
-  if (json.size() > kMaxManifestBytes)
-    throw DecodeError(fmt::format("{}: manifest of {} bytes", name, json.size()));
-  PackageManifest m;
-  try {
-    const nlohmann::json j = nlohmann::json::parse(json);
-    if (j.at("format") != "tempomesh-package") throw DecodeError(name + ": not a tempomesh package manifest");
-    m.version = j.at("version").get<std::string>();
-    if (m.version.rfind("1.", 0) != 0)
-      throw DecodeError(fmt::format("{}: manifest version {} (this reader reads 1.x)", name, m.version));
-    m.frames = unsigned_of(j, "frames", kMaxFrames, name);
-    if (!j.at("fps").is_number()) throw DecodeError(name + ": \"fps\" is not a number");
-    m.fps = j.at("fps").get<double>();
-    if (!(m.fps > 0 && m.fps <= 1000)) throw DecodeError(fmt::format("{}: fps {}", name, m.fps));
-    const auto& groups = j.at("groups");
-    if (groups.empty() || groups.size() > kMaxGroups)
-      throw DecodeError(fmt::format("{}: {} groups", name, groups.size()));
-    std::size_t next = 0;
-    for (const auto& g : groups) {
-      const std::string what = fmt::format("{}: group {}", name, m.groups.size());
-      PackageManifest::Group group{unsigned_of(g, "first_frame", kMaxFrames, what),
-                                   unsigned_of(g, "frames", kMaxFrames, what)};
-      if (group.first_frame != next || group.frames == 0 || group.frames > m.frames)
-        throw DecodeError(fmt::format("{}: group {} does not follow the one before (frames {}+{})", name,
-                                      m.groups.size(), group.first_frame, group.frames));
-      next += group.frames;
-      m.groups.push_back(group);
-    }
-    if (next != m.frames)
-      throw DecodeError(fmt::format("{}: the groups hold {} of {} frames", name, next, m.frames));
-    const auto& renditions = j.at("renditions");
-    if (renditions.empty() || renditions.size() > kMaxRenditions)
-      throw DecodeError(fmt::format("{}: {} renditions", name, renditions.size()));
-    for (const auto& r : renditions) {
-      PackageManifest::Rendition out;
-      out.id = r.at("id").get<std::string>();
-      const std::string rendition = fmt::format("{}: rendition {}", name, m.renditions.size());
-      out.bandwidth_bps = unsigned_of(r, "bandwidth_bps", std::uint64_t{1} << 40, rendition);
-      out.texture = r.contains("texture");
-      if (out.texture) {
-        out.texture_width =
-            static_cast<int>(unsigned_of(r["texture"], "width", 16384, rendition + ", texture"));
-        out.texture_height =
-            static_cast<int>(unsigned_of(r["texture"], "height", 16384, rendition + ", texture"));
-      }
-      const auto& segments = r.at("segments");
-      if (segments.size() != m.groups.size())
-        throw DecodeError(fmt::format("{}: rendition {} has {} segments for {} groups", name, out.id,
-                                      segments.size(), m.groups.size()));
-      for (std::size_t g = 0; g < segments.size(); ++g) {
-        const std::string what = fmt::format("{}: rendition {}, group {}", name, out.id, g);
-        out.geometry.push_back(file_of(segments[g].at("geometry"), what));
-        if (out.texture) out.texture_files.push_back(file_of(segments[g].at("texture"), what));
-      }
-      m.renditions.push_back(std::move(out));
-    }
-  } catch (const nlohmann::json::exception& e) {
-    throw DecodeError(fmt::format("{}: not a valid manifest ({})", name, e.what()));
-  }
-  return m;
-}
-
 struct PackageReader::Impl {
   std::string source;
   // HTTP: the client and the manifest's folder on the server; else the folder on disk.
@@ -170,11 +62,7 @@ struct PackageReader::Impl {
 
   std::vector<std::uint8_t> fetch(const PackageFile& f, const std::string& what) {
     const std::string bytes = get(f.url, f.bytes, what);
-    if (bytes.size() != f.bytes)
-      throw DecodeError(
-          fmt::format("{}: {} has {} bytes, the manifest says {}", what, f.url, bytes.size(), f.bytes));
-    if (sha256_hex(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()) != f.sha256)
-      throw DecodeError(fmt::format("{}: {} does not match its SHA-256 (damaged)", what, f.url));
+    check_package_file(bytes, f, what);
     return {bytes.begin(), bytes.end()};
   }
 };

@@ -5,6 +5,7 @@
 
 #include "tempomesh/core/image.h"
 #include "tempomesh/core/mesh.h"
+#include "tempomesh/stream/manifest.h"
 
 #include <cstdint>
 #include <functional>
@@ -13,38 +14,6 @@
 #include <vector>
 
 namespace tempomesh {
-
-/// One file of a package, as the manifest lists it.
-struct PackageFile {
-  std::string url;  ///< Relative to the manifest.
-  std::uint64_t bytes = 0;
-  std::string sha256;
-};
-
-/// What a manifest says (the fields a reader needs).
-struct PackageManifest {
-  std::string version;
-  std::size_t frames = 0;
-  double fps = 0.0;
-  struct Group {
-    std::size_t first_frame = 0, frames = 0;
-  };
-  std::vector<Group> groups;
-  struct Rendition {
-    std::string id;
-    std::uint64_t bandwidth_bps = 0;
-    bool texture = false;
-    int texture_width = 0, texture_height = 0;
-    std::vector<PackageFile> geometry, texture_files;  ///< One per group.
-  };
-  std::vector<Rendition> renditions;
-};
-
-/// Parses and checks a manifest: its version (1.x), groups that tile the
-/// frames in order, one geometry file (and a texture file with a track) per
-/// group in every rendition, URLs without `..`, counts within limits. Throws
-/// DecodeError starting with `name` on anything else.
-PackageManifest parse_manifest(const std::string& json, const std::string& name);
 
 /// A package opened from `DIR`, `DIR/manifest.json` or
 /// `http://host[:port]/path/manifest.json`.

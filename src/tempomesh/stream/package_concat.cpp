@@ -1,0 +1,167 @@
+#include "tempomesh/stream/package_concat.h"
+
+#include "tempomesh/codec/concat.h"
+#include "tempomesh/core/error.h"
+#include "tempomesh/core/files.h"
+
+#include <fmt/format.h>
+
+#include <limits>
+
+namespace tempomesh {
+namespace {
+
+/// One input: its manifest and the folder its URLs are relative to.
+struct Input {
+  std::string name;
+  std::filesystem::path folder;
+  PackageManifest manifest;
+};
+
+Input open_input(const std::filesystem::path& path) {
+  Input in;
+  std::filesystem::path manifest = path;
+  if (std::filesystem::is_directory(manifest)) manifest /= "manifest.json";
+  in.name = manifest.string();
+  in.folder = manifest.has_parent_path() ? manifest.parent_path() : std::filesystem::path(".");
+  in.manifest = parse_manifest(read_regular_file(manifest, kMaxManifestBytes), in.name);
+  return in;
+}
+
+/// Refuses `in` unless it agrees with `first` on what applies to all frames.
+void check_agrees(const Input& in, const Input& first) {
+  const PackageManifest& a = first.manifest;
+  const PackageManifest& b = in.manifest;
+  const auto differ = [&](const std::string& what, const std::string& x, const std::string& y) {
+    throw Error(fmt::format("{}: {} {}, but {} has {} (packages of one input and one ladder agree)", in.name,
+                            what, y, first.name, x));
+  };
+  if (b.fps != a.fps) differ("fps", fmt::format("{}", a.fps), fmt::format("{}", b.fps));
+  if (b.units != a.units) differ("units", "'" + a.units + "'", "'" + b.units + "'");
+  if (b.renditions.size() != a.renditions.size())
+    differ("renditions:", std::to_string(a.renditions.size()), std::to_string(b.renditions.size()));
+  for (std::size_t k = 0; k < a.renditions.size(); ++k) {
+    const PackageManifest::Rendition& x = a.renditions[k];
+    const PackageManifest::Rendition& y = b.renditions[k];
+    const std::string r = fmt::format("rendition {}:", k);
+    if (y.id != x.id) differ(r + " id", x.id, y.id);
+    if (y.tolerance != x.tolerance)
+      differ(r + " tolerance", fmt::format("{}", x.tolerance), fmt::format("{}", y.tolerance));
+    if (y.ladder_step != x.ladder_step)
+      differ(r + " ladder step", "'" + x.ladder_step + "'", "'" + y.ladder_step + "'");
+    const auto track = [](const PackageManifest::Rendition& t) {
+      return t.texture ? fmt::format("{} {}x{} ({})", t.texture_codec, t.texture_width, t.texture_height,
+                                     t.webcodecs_codec)
+                       : std::string("none");
+    };
+    if (track(y) != track(x)) differ(r + " texture track", track(x), track(y));
+  }
+}
+
+}  // namespace
+
+PackageConcatResult concat_packages(const std::vector<std::filesystem::path>& inputs,
+                                    const std::filesystem::path& output,
+                                    const PackageConcatOptions& options) {
+  if (inputs.empty()) throw Error("concat: no input packages");
+  std::vector<Input> in;
+  in.reserve(inputs.size());
+  for (const std::filesystem::path& path : inputs) {
+    in.push_back(open_input(path));
+    if (same_file(in.back().folder, output))
+      throw Error(fmt::format("{}: the output folder is the folder of the input {} (it would be lost)",
+                              output.string(), in.back().name));
+  }
+  PackageConcatResult result;
+  std::vector<ChunkInfo> chunks;
+  std::vector<std::uint32_t> frames;
+  std::vector<std::string> names;
+  std::uint64_t total_frames = 0, total_groups = 0, total_files = 0;
+  for (const Input& p : in) {
+    const PackageManifest& m = p.manifest;
+    if (!m.chunk)
+      throw Error(p.name +
+                  ": no chunk record (only packages of part of an input, made with --frames, can be "
+                  "joined)");
+    check_agrees(p, in.front());
+    if (total_frames + m.frames > kMaxPackageFrames || total_groups + m.groups.size() > kMaxPackageGroups)
+      throw Error(fmt::format("{}: the joined package would have more than {} frames or {} groups", p.name,
+                              kMaxPackageFrames, kMaxPackageGroups));
+    PackageConcatPart part;
+    part.name = p.name;
+    part.first_frame = total_frames;
+    part.frames = m.frames;
+    part.groups = m.groups.size();
+    part.chunk = *m.chunk;
+    result.parts.push_back(part);
+    chunks.push_back(*m.chunk);
+    frames.push_back(static_cast<std::uint32_t>(m.frames));
+    names.push_back(p.name);
+    total_frames += m.frames;
+    total_groups += m.groups.size();
+    for (const PackageManifest::Rendition& r : m.renditions)
+      total_files += r.geometry.size() + r.texture_files.size();
+  }
+  check_chunks_tile(chunks, frames, names);
+
+  // The joined manifest: the first input's, its groups and files those of all, renumbered.
+  PackageManifest& joined = result.manifest;
+  joined = in.front().manifest;
+  joined.version = kManifestVersion;
+  joined.generator = "tempomesh concat";
+  joined.frames = total_frames;
+  joined.groups.clear();
+  for (PackageManifest::Rendition& r : joined.renditions) {
+    r.geometry.clear();
+    r.texture_files.clear();
+    r.group_key_vertices.clear();
+  }
+  OutputSet out;
+  out.make_folder(output);
+  for (const PackageManifest::Rendition& r : joined.renditions) out.make_folder(output / r.id);
+  std::size_t copied = 0;
+  for (std::size_t p = 0; p < in.size(); ++p) {
+    const PackageManifest& m = in[p].manifest;
+    joined.bbox_min = joined.bbox_min.cwiseMin(m.bbox_min);
+    joined.bbox_max = joined.bbox_max.cwiseMax(m.bbox_max);
+    const std::size_t first_group = joined.groups.size();
+    for (PackageManifest::Group g : m.groups) {
+      g.first_frame += result.parts[p].first_frame;
+      joined.groups.push_back(g);
+    }
+    for (std::size_t k = 0; k < m.renditions.size(); ++k) {
+      const PackageManifest::Rendition& from = m.renditions[k];
+      PackageManifest::Rendition& to = joined.renditions[k];
+      const auto copy = [&](const PackageFile& f, std::size_t g, const char* extension) {
+        const std::string what = fmt::format("{}: rendition {}, group {}", in[p].name, from.id, g);
+        std::string bytes;
+        try {
+          bytes = read_regular_file(in[p].folder / f.url, f.bytes);
+        } catch (const IoError& e) {
+          throw DecodeError(fmt::format("{}: {}", what, e.what()));
+        }
+        check_package_file(bytes, f, what);
+        PackageFile moved = f;
+        moved.url = fmt::format("{}/{:05d}.{}", to.id, first_group + g, extension);
+        out.write(output / moved.url, bytes);
+        result.bytes += bytes.size();
+        if (options.on_file) options.on_file(++copied, total_files);
+        return moved;
+      };
+      for (std::size_t g = 0; g < m.groups.size(); ++g) {
+        to.geometry.push_back(copy(from.geometry[g], g, "tmv"));
+        if (to.texture) to.texture_files.push_back(copy(from.texture_files[g], g, "tmt"));
+        to.group_key_vertices.push_back(from.group_key_vertices[g]);
+      }
+    }
+  }
+  joined.chunk = chunks.front();
+  update_rates(joined);
+  const std::string manifest = write_manifest(joined);
+  out.write(output / "manifest.json", manifest);
+  result.bytes += manifest.size();
+  result.files = out.commit();
+  return result;
+}
+
+}  // namespace tempomesh
