@@ -113,7 +113,7 @@ fi
 if [[ " $targets " == *" package "* ]]; then
   package=()
   for f in codec/key_coder codec/detail/inter_state codec/inter_decoder codec/detail/container codec/stream_reader \
-    video/video stream/package_reader serve/serve core/sha256; do
+    video/video stream/manifest stream/package_reader serve/serve core/sha256; do
     package+=("$(object "$src/$f.cpp")")
   done
   clang++ "${flags[@]}" -fsanitize=fuzzer "$root/tests/stream/fuzz_package.cpp" "${package[@]}" "${core[@]}" \

@@ -30,11 +30,11 @@ struct PackageArgs {
 };
 
 /// Whether `dir` holds a whole package of exactly this chunk at this ladder (a retried
-/// task's finished work): its manifest's chunk record, frames and ladder steps are this
-/// run's and every file it lists is there at its size. (The manifest is renamed into place
-/// after every other file, so it exists only once they do.)
+/// task's finished work): its manifest's chunk record, frames, ladder steps and texture
+/// track (or none) are this run's and every file it lists is there at its size. (The manifest is renamed into
+/// place after every other file, so it exists only once they do.)
 bool finished_package(const std::filesystem::path& dir, const Sequence& chunk,
-                      const std::vector<Rendition>& ladder) {
+                      const std::vector<Rendition>& ladder, bool texture, VideoCodec codec) {
   try {
     const std::filesystem::path path = dir / "manifest.json";
     const PackageManifest m = parse_manifest(read_regular_file(path, kMaxManifestBytes), path.string());
@@ -43,7 +43,9 @@ bool finished_package(const std::filesystem::path& dir, const Sequence& chunk,
       return false;
     for (std::size_t k = 0; k < ladder.size(); ++k) {
       const PackageManifest::Rendition& r = m.renditions[k];
-      if (r.ladder_step != ladder_step_text(ladder[k])) return false;
+      if (r.ladder_step != ladder_step_text(ladder[k]) || r.texture != texture ||
+          (texture && r.texture_codec != video_codec_name(codec)))
+        return false;
       for (const auto* files : {&r.geometry, &r.texture_files})
         for (const PackageFile& f : *files) {
           std::error_code ec;
@@ -60,7 +62,12 @@ void run_package(PackageArgs& args) {
   Sequence seq = open_input(args.input);
   if (!args.ladder.empty()) args.options.ladder = parse_ladder(args.ladder);
   const std::size_t chunk = select_chunk(args.chunk, seq, args.output);
-  if (args.chunk.chunks > 0 && finished_package(args.output, seq, args.options.ladder)) {
+  const auto codec = parse_video_codec(args.texture_codec);
+  if (!codec) throw Error(fmt::format("--texture-codec {}: expected av1 or vp9", args.texture_codec));
+  args.options.codec = *codec;
+  args.options.texture = !args.no_texture && seq.size() > 0 && seq.load(0).has_texture();
+  if (args.chunk.chunks > 0 &&
+      finished_package(args.output, seq, args.options.ladder, args.options.texture, args.options.codec)) {
     // A retried task: its chunk was packaged before (the manifest is renamed into place last).
     print_finished_chunk(args.chunk, chunk, seq, args.input.names, args.output, args.json, "packaged");
     return;
@@ -70,10 +77,6 @@ void run_package(PackageArgs& args) {
   if (std::filesystem::exists(dir) && !std::filesystem::is_directory(dir))
     throw Error(fmt::format("{}: not a folder", args.output));
   check_output_folder(dir, {{&seq}, {}});
-  const auto codec = parse_video_codec(args.texture_codec);
-  if (!codec) throw Error(fmt::format("--texture-codec {}: expected av1 or vp9", args.texture_codec));
-  args.options.codec = *codec;
-  args.options.texture = !args.no_texture && seq.size() > 0 && seq.load(0).has_texture();
   check_outputs(package_outputs(dir, args.options.ladder.size()), {{&seq}, {}}, args.overwrite);
   ProgressBar bar("package", seq.size());
   const PackageReport report = package_sequence(seq, dir, args.options, [&](std::size_t i) {

@@ -210,7 +210,9 @@ std::size_t select_chunk(const ChunkArgs& args, Sequence& seq, std::string& outp
         fmt::format("--chunks {}: {} has only {} frames", args.chunks, seq.source(), seq.size()));
   const std::size_t first = chunk * seq.size() / args.chunks, end = (chunk + 1) * seq.size() / args.chunks;
   seq = seq.select(FrameRange{first, end - 1, 1});
-  // -o's %d (or, without one, _NNNNN before the extension) takes the chunk's number.
+  // -o's %d (or, without one, _NNNNN before the extension) takes the chunk's number (a
+  // folder's name, not a name inside it: without its trailing slashes).
+  while (output.size() > 1 && output.back() == '/') output.pop_back();
   if (args.chunks > 1 && numbered_path(output, 0, args.chunks) == numbered_path(output, 1, args.chunks))
     throw UsageError(
         fmt::format("-o {}: with --chunks, the name takes the chunk's number (%d or %05d)", output));

@@ -26,8 +26,8 @@ if ! [[ $chunks =~ ^[1-9][0-9]*$ ]]; then
 fi
 work=${WORK:-$output.chunks}
 read -r -a extra <<<"${SBATCH_OPTIONS:-}"
-array=$(sbatch --parsable "${extra[@]}" --array=0-$((chunks - 1)) "$here/encode.sbatch" "${mode[@]}" "$input" "$work" "$chunks" "$@")
+array=$(sbatch --parsable ${extra[@]+"${extra[@]}"} --array=0-$((chunks - 1)) "$here/encode.sbatch" ${mode[@]+"${mode[@]}"} "$input" "$work" "$chunks" "$@")
 array=${array%%;*}
-join=$(sbatch --parsable "${extra[@]}" --dependency=afterok:"$array" "$here/join.sbatch" "${mode[@]}" "$work" "$chunks" "$output")
+join=$(sbatch --parsable ${extra[@]+"${extra[@]}"} --dependency=afterok:"$array" "$here/join.sbatch" ${mode[@]+"${mode[@]}"} "$work" "$chunks" "$output")
 join=${join%%;*}
 echo "$verb: array job $array ($chunks tasks, chunks in $work); join: job $join -> $output"

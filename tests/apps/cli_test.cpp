@@ -901,6 +901,7 @@ TEST(Cli, ConcatJoinsPackagesMadeApart) {
       "package --key-interval 2 --no-key-topology --max-error-share 1 --ladder 1:2.5e-4:64:200 " + frames +
       " --chunks 2 --chunk 1 -o " + (dir / "p_%d").string();
   expect_failure(other, dir, "manifest.json", "exists");
+  expect_failure(task + " --no-texture-track", dir, "manifest.json", "exists");
 }
 
 /// Sets an environment variable for the commands a test runs, and puts it back after.

@@ -14,6 +14,42 @@
 
 using namespace tempomesh;
 
+namespace {
+
+bool same_files(const std::vector<PackageFile>& a, const std::vector<PackageFile>& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (a[i].url != b[i].url || a[i].bytes != b[i].bytes || a[i].sha256 != b[i].sha256) return false;
+  return true;
+}
+
+/// Whether two manifests say the same (every field the model holds).
+bool same_manifest(const PackageManifest& a, const PackageManifest& b) {
+  if (a.version != b.version || a.generator != b.generator || a.frames != b.frames || a.fps != b.fps ||
+      a.units != b.units || a.bbox_min != b.bbox_min || a.bbox_max != b.bbox_max || a.chunk != b.chunk ||
+      a.groups.size() != b.groups.size() || a.renditions.size() != b.renditions.size())
+    return false;
+  for (std::size_t g = 0; g < a.groups.size(); ++g)
+    if (a.groups[g].first_frame != b.groups[g].first_frame || a.groups[g].frames != b.groups[g].frames ||
+        a.groups[g].bbox_min != b.groups[g].bbox_min || a.groups[g].bbox_max != b.groups[g].bbox_max)
+      return false;
+  for (std::size_t k = 0; k < a.renditions.size(); ++k) {
+    const PackageManifest::Rendition& x = a.renditions[k];
+    const PackageManifest::Rendition& y = b.renditions[k];
+    if (x.id != y.id || x.bandwidth_bps != y.bandwidth_bps ||
+        x.average_bandwidth_bps != y.average_bandwidth_bps || x.geometry_bps != y.geometry_bps ||
+        x.texture_bps != y.texture_bps || x.tolerance != y.tolerance || x.key_vertices != y.key_vertices ||
+        x.ladder_step != y.ladder_step || x.texture != y.texture || x.texture_codec != y.texture_codec ||
+        x.webcodecs_codec != y.webcodecs_codec || x.texture_width != y.texture_width ||
+        x.texture_height != y.texture_height || !same_files(x.geometry, y.geometry) ||
+        !same_files(x.texture_files, y.texture_files) || x.group_key_vertices != y.group_key_vertices)
+      return false;
+  }
+  return true;
+}
+
+}  // namespace
+
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size < 1) return 0;
   const std::string rest(reinterpret_cast<const char*>(data + 1), size - 1);
@@ -26,17 +62,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         if (frames != m.frames) __builtin_trap();
         for (const auto& r : m.renditions)
           if (r.geometry.size() != m.groups.size()) __builtin_trap();
-        // What is accepted is written back as it was read (the rates as they stand).
-        const PackageManifest again = parse_manifest(write_manifest(m), "fuzz again");
-        if (again.frames != m.frames || again.groups.size() != m.groups.size() ||
-            again.renditions.size() != m.renditions.size() || again.chunk != m.chunk ||
-            again.units != m.units)
-          __builtin_trap();
-        for (std::size_t k = 0; k < m.renditions.size(); ++k)
-          if (again.renditions[k].tolerance != m.renditions[k].tolerance ||
-              again.renditions[k].bandwidth_bps != m.renditions[k].bandwidth_bps ||
-              again.renditions[k].geometry.size() != m.renditions[k].geometry.size())
+        // What is accepted is written back as it was read (the rates as they stand), and read
+        // again; only a manifest that grew past the limit when written out may be refused.
+        const std::string text = write_manifest(m);
+        if (text.size() <= kMaxManifestBytes) {
+          PackageManifest again;
+          try {
+            again = parse_manifest(text, "fuzz again");
+          } catch (const Error&) {
             __builtin_trap();
+          }
+          if (!same_manifest(again, m)) __builtin_trap();
+        }
       } catch (const Error&) {
       }
       break;

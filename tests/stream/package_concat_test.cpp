@@ -221,6 +221,10 @@ TEST_F(PackageConcat, GapsOverlapsAndDisagreementsAreRefusedWithNothingWritten) 
                           out);
   });
   EXPECT_NE(e.find("rendition 0: tolerance 1"), std::string::npos) << e;
+  e = error_of([&] {
+    (void)concat_packages({path("a"), edited("newer", [](auto& m) { m["version"] = "1.9"; })}, out);
+  });
+  EXPECT_NE(e.find("manifest version 1.9, newer"), std::string::npos) << e;
   EXPECT_FALSE(fs::exists(out));
   // The output may not be an input's folder.
   e = error_of([&] { (void)concat_packages({path("a"), path("b")}, path("b")); });

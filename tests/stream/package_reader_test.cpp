@@ -255,6 +255,22 @@ TEST(PackageReader, ManifestsThatLieAreRefused) {
   j = good;
   j["fps"] = "30";
   refused(j, "fps as a string");
+  j = good;
+  j["fps"] = 1e-300;
+  refused(j, "an fps whose frames last for ever");
+  j = good;
+  j["renditions"][0]["texture"]["width"] = 1;
+  refused(j, "a picture one texel wide");
+  j = good;
+  j["renditions"][0]["id"] = "../r0";
+  refused(j, "a rendition id that is not rK");
+  j = good;
+  j["chunk"] = {{"first_input_frame", 5}, {"step", 1}, {"input_frames", 10}};
+  refused(j, "a chunk record that runs past its input");
+  j["chunk"]["first_input_frame"] = 1;
+  EXPECT_EQ(parse_manifest(j.dump(), "m").chunk, (ChunkInfo{1, 1, 10}));
+  j["chunk"]["step"] = 0;
+  refused(j, "a chunk record of step 0");
   EXPECT_THROW((void)parse_manifest("{not json", "m"), DecodeError);
   EXPECT_THROW((void)parse_manifest(std::string(65u << 20, ' '), "m"), DecodeError);
 }

@@ -275,7 +275,10 @@ PackageReport package_sequence(const Sequence& sequence, const std::filesystem::
   }
   report.frames = sequence.size();
   report.groups = schedule.size();
-  out.write(dir / "manifest.json", write_manifest(manifest));
+  // What is written is what a reader reads (within its size, the rates within its limits).
+  const std::string text = write_manifest(manifest);
+  (void)parse_manifest(text, (dir / "manifest.json").string());
+  out.write(dir / "manifest.json", text);
   report.files = out.commit();
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;

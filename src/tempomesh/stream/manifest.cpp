@@ -114,7 +114,8 @@ PackageManifest parse_manifest(const std::string& json, const std::string& name)
     if (j.contains("generator")) m.generator = string_of(j, "generator", 256, name);
     m.frames = unsigned_of(j, "frames", kMaxPackageFrames, name);
     m.fps = number_of(j, "fps", name);
-    if (!(m.fps > 0 && m.fps <= 1000)) throw DecodeError(fmt::format("{}: fps {}", name, m.fps));
+    if (!(m.fps >= 1e-3 && m.fps <= 1000))
+      throw DecodeError(fmt::format("{}: fps {} (0.001 to 1000)", name, m.fps));
     m.units = string_of(j, "units", 8, name);
     box_of(j, m.bbox_min, m.bbox_max, name);
     if (j.contains("chunk")) {
@@ -176,6 +177,9 @@ PackageManifest parse_manifest(const std::string& json, const std::string& name)
         out.webcodecs_codec = string_of(t, "webcodecs_codec", 64, what);
         out.texture_width = static_cast<int>(unsigned_of(t, "width", 16384, what));
         out.texture_height = static_cast<int>(unsigned_of(t, "height", 16384, what));
+        if (out.texture_width < 2 || out.texture_height < 2)
+          throw DecodeError(
+              fmt::format("{}: a picture of {}x{}", what, out.texture_width, out.texture_height));
         out.texture_bps = unsigned_of(t, "bps", kMaxBps, what);
       }
       const auto& segments = r.at("segments");

@@ -28,6 +28,15 @@ Input open_input(const std::filesystem::path& path) {
   return in;
 }
 
+/// The N of a version "1.N" (parse_manifest has checked the "1."); a number too long for
+/// an int is taken as newer than any.
+int minor_version(const std::string& version) {
+  const std::string minor = version.substr(2);
+  if (minor.empty() || minor.size() > 6 || minor.find_first_not_of("0123456789") != std::string::npos)
+    return std::numeric_limits<int>::max();
+  return std::stoi(minor);
+}
+
 /// Refuses `in` unless it agrees with `first` on what applies to all frames.
 void check_agrees(const Input& in, const Input& first) {
   const PackageManifest& a = first.manifest;
@@ -81,8 +90,13 @@ PackageConcatResult concat_packages(const std::vector<std::filesystem::path>& in
     const PackageManifest& m = p.manifest;
     if (!m.chunk)
       throw Error(p.name +
-                  ": no chunk record (only packages of part of an input, made with --frames, can be "
-                  "joined)");
+                  ": no chunk record (only packages of part of an input, made with --frames or --chunks, "
+                  "can be joined; a package made before manifest version 1.1 has none: package it again)");
+    if (minor_version(m.version) > minor_version(kManifestVersion))
+      throw Error(
+          fmt::format("{}: manifest version {}, newer than this tempomesh writes ({}): its fields "
+                      "would be lost in the join",
+                      p.name, m.version, kManifestVersion));
     check_agrees(p, in.front());
     if (total_frames + m.frames > kMaxPackageFrames || total_groups + m.groups.size() > kMaxPackageGroups)
       throw Error(fmt::format("{}: the joined package would have more than {} frames or {} groups", p.name,
@@ -116,10 +130,14 @@ PackageConcatResult concat_packages(const std::vector<std::filesystem::path>& in
     r.texture_files.clear();
     r.group_key_vertices.clear();
   }
-  OutputSet out;
-  out.make_folder(output);
-  for (const PackageManifest::Rendition& r : joined.renditions) out.make_folder(output / r.id);
-  std::size_t copied = 0;
+  // Every file's place in the join: (input, its file, the joined file).
+  struct Copy {
+    std::size_t part;
+    PackageFile from, to;
+    std::string what;
+  };
+  std::vector<Copy> copies;
+  copies.reserve(total_files);
   for (std::size_t p = 0; p < in.size(); ++p) {
     const PackageManifest& m = in[p].manifest;
     joined.bbox_min = joined.bbox_min.cwiseMin(m.bbox_min);
@@ -132,32 +150,46 @@ PackageConcatResult concat_packages(const std::vector<std::filesystem::path>& in
     for (std::size_t k = 0; k < m.renditions.size(); ++k) {
       const PackageManifest::Rendition& from = m.renditions[k];
       PackageManifest::Rendition& to = joined.renditions[k];
-      const auto copy = [&](const PackageFile& f, std::size_t g, const char* extension) {
-        const std::string what = fmt::format("{}: rendition {}, group {}", in[p].name, from.id, g);
-        std::string bytes;
-        try {
-          bytes = read_regular_file(in[p].folder / f.url, f.bytes);
-        } catch (const IoError& e) {
-          throw DecodeError(fmt::format("{}: {}", what, e.what()));
-        }
-        check_package_file(bytes, f, what);
+      const auto place = [&](const PackageFile& f, std::size_t g, const char* extension) {
         PackageFile moved = f;
         moved.url = fmt::format("{}/{:05d}.{}", to.id, first_group + g, extension);
-        out.write(output / moved.url, bytes);
-        result.bytes += bytes.size();
-        if (options.on_file) options.on_file(++copied, total_files);
+        copies.push_back({p, f, moved, fmt::format("{}: rendition {}, group {}", in[p].name, from.id, g)});
         return moved;
       };
       for (std::size_t g = 0; g < m.groups.size(); ++g) {
-        to.geometry.push_back(copy(from.geometry[g], g, "tmv"));
-        if (to.texture) to.texture_files.push_back(copy(from.texture_files[g], g, "tmt"));
+        to.geometry.push_back(place(from.geometry[g], g, "tmv"));
+        if (to.texture) to.texture_files.push_back(place(from.texture_files[g], g, "tmt"));
         to.group_key_vertices.push_back(from.group_key_vertices[g]);
       }
     }
   }
   joined.chunk = chunks.front();
   update_rates(joined);
+  // The joined manifest must be one a reader reads (within its size, its rates within the
+  // limits): known before a byte is copied.
   const std::string manifest = write_manifest(joined);
+  try {
+    (void)parse_manifest(manifest, "the joined manifest");
+  } catch (const DecodeError& e) {
+    throw Error(fmt::format("{}: the join would not be a readable package ({})", output.string(), e.what()));
+  }
+
+  OutputSet out;
+  out.make_folder(output);
+  for (const PackageManifest::Rendition& r : joined.renditions) out.make_folder(output / r.id);
+  for (std::size_t i = 0; i < copies.size(); ++i) {
+    const Copy& c = copies[i];
+    std::string bytes;
+    try {
+      bytes = read_regular_file(in[c.part].folder / c.from.url, c.from.bytes);
+    } catch (const IoError& e) {
+      throw DecodeError(fmt::format("{}: {}", c.what, e.what()));
+    }
+    check_package_file(bytes, c.from, c.what);
+    out.write(output / c.to.url, bytes);
+    result.bytes += bytes.size();
+    if (options.on_file) options.on_file(i + 1, copies.size());
+  }
   out.write(output / "manifest.json", manifest);
   result.bytes += manifest.size();
   result.files = out.commit();

@@ -51,7 +51,10 @@ struct PackageConcatResult {
 /// picture size). Each chunk must start at the input frame where the one before ends
 /// (first + frames x step): a gap, an overlap or chunks out of order are refused, naming
 /// both. The joined manifest's groups, rates and bounding box are recomputed from the parts;
-/// its chunk record covers all their frames. The output may not be one of the inputs.
+/// its chunk record covers all their frames; it must be one `parse_manifest` reads (its size
+/// and rates within the limits), which is checked before any file is copied. Inputs of a
+/// newer manifest minor version than `kManifestVersion` are refused (their fields would be
+/// lost). The output may not be one of the inputs.
 ///
 /// Throws Error (DecodeError for a damaged input: a bad manifest, a file whose size or
 /// SHA-256 is not its manifest's) naming the input and the problem.
