@@ -5,7 +5,6 @@
 
 #include "tempomesh/codec/concat.h"
 #include "tempomesh/core/error.h"
-#include "tempomesh/core/files.h"
 #include "tempomesh/core/log.h"
 #include "tempomesh/core/progress.h"
 #include "tempomesh/stream/package_concat.h"
@@ -57,14 +56,9 @@ void run_package_concat(const ConcatArgs& args) {
     throw Error(
         fmt::format("{}: not a folder (the inputs are packages: the output is one too)", args.output));
   RunInputs inputs;
-  for (const std::string& in : args.inputs) {
-    std::filesystem::path manifest(in);
-    if (std::filesystem::is_directory(manifest)) manifest /= "manifest.json";
-    inputs.files.push_back(manifest);
-  }
+  for (const std::string& in : args.inputs) inputs.files.push_back(manifest_path(in));
   // The files the join may replace: as a package of the first input's renditions.
-  const PackageManifest first = parse_manifest(read_regular_file(inputs.files.front(), kMaxManifestBytes),
-                                               inputs.files.front().string());
+  const PackageManifest first = read_manifest(inputs.files.front());
   check_outputs(package_outputs(out, first.renditions.size()), inputs, args.overwrite);
   std::optional<ProgressBar> bar;  // made once the files are counted
   PackageConcatOptions options;

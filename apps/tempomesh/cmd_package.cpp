@@ -3,7 +3,6 @@
 #include "commands.h"
 
 #include "tempomesh/core/error.h"
-#include "tempomesh/core/files.h"
 #include "tempomesh/core/log.h"
 #include "tempomesh/core/progress.h"
 #include "tempomesh/pipeline/package.h"
@@ -36,8 +35,7 @@ struct PackageArgs {
 bool finished_package(const std::filesystem::path& dir, const Sequence& chunk,
                       const std::vector<Rendition>& ladder, bool texture, VideoCodec codec) {
   try {
-    const std::filesystem::path path = dir / "manifest.json";
-    const PackageManifest m = parse_manifest(read_regular_file(path, kMaxManifestBytes), path.string());
+    const PackageManifest m = read_manifest(dir / "manifest.json");
     if (!m.chunk.has_value() || m.chunk != chunk_info(chunk) || m.frames != chunk.size() ||
         m.renditions.size() != ladder.size())
       return false;

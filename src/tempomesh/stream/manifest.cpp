@@ -1,6 +1,7 @@
 #include "tempomesh/stream/manifest.h"
 
 #include "tempomesh/core/error.h"
+#include "tempomesh/core/files.h"
 #include "tempomesh/core/sha256.h"
 
 #include <fmt/format.h>
@@ -198,6 +199,15 @@ PackageManifest parse_manifest(const std::string& json, const std::string& name)
     throw DecodeError(fmt::format("{}: not a valid manifest ({})", name, e.what()));
   }
   return m;
+}
+
+std::filesystem::path manifest_path(const std::filesystem::path& path) {
+  return std::filesystem::is_directory(path) ? path / "manifest.json" : path;
+}
+
+PackageManifest read_manifest(const std::filesystem::path& path) {
+  const std::filesystem::path file = manifest_path(path);
+  return parse_manifest(read_regular_file(file, kMaxManifestBytes), file.string());
 }
 
 void check_package_file(const std::string& bytes, const PackageFile& file, const std::string& what) {

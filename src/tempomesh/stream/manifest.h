@@ -9,6 +9,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
@@ -75,6 +76,13 @@ struct PackageManifest {
 /// field the schema requires of the type it names. Throws DecodeError starting with `name`
 /// on anything else.
 PackageManifest parse_manifest(const std::string& json, const std::string& name);
+
+/// A package's manifest file: `path` itself, or `path/manifest.json` when `path` is a folder.
+std::filesystem::path manifest_path(const std::filesystem::path& path);
+
+/// Reads and parses the manifest of the package at `path` (its folder or its manifest
+/// file; `manifest_path`). Throws IoError or DecodeError naming the file.
+PackageManifest read_manifest(const std::filesystem::path& path);
 
 /// Checks that `bytes`, read for `file`, are its size and SHA-256. Throws DecodeError
 /// starting with `what` ("... has N bytes, the manifest says M", "... does not match its

@@ -20,11 +20,10 @@ struct Input {
 
 Input open_input(const std::filesystem::path& path) {
   Input in;
-  std::filesystem::path manifest = path;
-  if (std::filesystem::is_directory(manifest)) manifest /= "manifest.json";
+  const std::filesystem::path manifest = manifest_path(path);
   in.name = manifest.string();
   in.folder = manifest.has_parent_path() ? manifest.parent_path() : std::filesystem::path(".");
-  in.manifest = parse_manifest(read_regular_file(manifest, kMaxManifestBytes), in.name);
+  in.manifest = read_manifest(manifest);
   return in;
 }
 
