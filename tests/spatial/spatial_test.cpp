@@ -49,6 +49,50 @@ TEST(TriangleBvh, MatchesBruteForce) {
   }
 }
 
+TEST(TriangleBvh, ABoundedSearchFindsWhatTheSearchFindsBitForBit) {
+  // A flat grid far from the origin, every face twice: queries above its vertices and edges
+  // tie between many faces. Bounded by any face (the answer's twin, a neighbour, one far
+  // away), the search must give the unbounded answer exactly, ties included; a hint, which is
+  // tried first, may take the other twin.
+  Mesh m;
+  constexpr int kCells = 12;
+  const Vec3 origin(1.0e4, -2.5e3, 7.0e3);
+  for (int y = 0; y <= kCells; ++y)
+    for (int x = 0; x <= kCells; ++x) m.positions.push_back(origin + Vec3(0.1 * x, 0.1 * y, 0.0));
+  for (int y = 0; y < kCells; ++y)
+    for (int x = 0; x < kCells; ++x) {
+      const auto v = static_cast<std::uint32_t>(y * (kCells + 1) + x);
+      m.faces.push_back({v, v + 1, v + kCells + 2});
+      m.faces.push_back({v, v + kCells + 2, v + kCells + 1});
+    }
+  const auto once = static_cast<std::uint32_t>(m.faces.size());
+  for (std::uint32_t f = 0; f < once; ++f) m.faces.push_back(m.faces[f]);
+  const TriangleBvh bvh(m, false);
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<int> cell(0, kCells);
+  std::uniform_int_distribution<std::uint32_t> any_face(0, 2 * once - 1);
+  std::uniform_real_distribution<double> height(-0.3, 0.3);
+  int hint_took_the_twin = 0;
+  for (int i = 0; i < 400; ++i) {
+    // Above a vertex, or above the middle of an edge, or anywhere (a quarter of each kind).
+    Vec3 p = origin + Vec3(0.1 * cell(rng), 0.1 * cell(rng), height(rng));
+    if (i % 4 == 1) p.x() += 0.05;
+    if (i % 4 == 2) p += Vec3(0.05, 0.05, 0.0);
+    if (i % 4 == 3) p += Vec3(0.037 * height(rng), 0.021 * height(rng), 0.0);
+    const ClosestPoint c = bvh.closest(p);
+    EXPECT_NEAR(c.distance, test::point_mesh_distance(p, m), 1e-9) << i;
+    const std::uint32_t twin = c.face < once ? c.face + once : c.face - once;
+    for (const std::uint32_t near : {twin, c.face, any_face(rng), UINT32_MAX}) {
+      const ClosestPoint b = bvh.closest_bounded(p, near);
+      EXPECT_EQ(b.face, c.face) << i << " bounded by " << near;
+      EXPECT_EQ(b.distance, c.distance) << i << " bounded by " << near;
+      EXPECT_EQ(b.barycentric, c.barycentric) << i << " bounded by " << near;
+    }
+    hint_took_the_twin += bvh.closest(p, twin).face == twin;
+  }
+  EXPECT_GT(hint_took_the_twin, 0);  // the case the bound exists for
+}
+
 TEST(TriangleBvh, SignsInsideAndOutside) {
   const Mesh m = test::cube(2.0);
   const TriangleBvh bvh(m);

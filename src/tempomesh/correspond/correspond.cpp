@@ -112,10 +112,13 @@ Similarity refine_icp(const std::vector<Vec3>& points, const TriangleBvh& target
   if (points.size() < 3) return s;
   std::vector<Vec3> to(points.size());
   std::vector<double> dist(points.size()), w(points.size());
+  // Each point's face of the round before, which bounds its next search (faster; the same answer).
+  std::vector<std::uint32_t> face(points.size(), UINT32_MAX);
   for (int it = 0; it < iterations; ++it) {
     parallel_for(points.size(), [&](std::size_t b, std::size_t e) {
       for (std::size_t i = b; i < e; ++i) {
-        const ClosestPoint c = target.closest(s.apply(points[i]));
+        const ClosestPoint c = target.closest_bounded(s.apply(points[i]), face[i]);
+        face[i] = c.face;
         to[i] = c.point;
         dist[i] = c.distance;
       }
@@ -197,15 +200,20 @@ Alignment align(const Mesh& source, const Mesh& target, const TriangleBvh& targe
 
 Correspondences correspond(const std::vector<Vec3>& points, const std::vector<Vec3>& normals,
                            const Mesh& target, const TriangleBvh& bvh,
-                           const std::vector<Vec3>& target_face_normals, const CorrespondOptions& o) {
+                           const std::vector<Vec3>& target_face_normals, const CorrespondOptions& o,
+                           std::vector<std::uint32_t>* nearest_faces) {
   if (!normals.empty() && normals.size() != points.size())
     throw MeshError("correspond: normals and points differ in count");
   if (target_face_normals.size() != target.faces.size())
     throw MeshError("correspond: one target face normal per face needed");
   const std::size_t n = points.size();
   std::vector<ClosestPoint> hit(n);
+  if (nearest_faces && nearest_faces->size() != n) nearest_faces->assign(n, UINT32_MAX);
   parallel_for(n, [&](std::size_t b, std::size_t e) {
-    for (std::size_t i = b; i < e; ++i) hit[i] = bvh.closest(points[i]);
+    for (std::size_t i = b; i < e; ++i) {
+      hit[i] = bvh.closest_bounded(points[i], nearest_faces ? (*nearest_faces)[i] : UINT32_MAX);
+      if (nearest_faces) (*nearest_faces)[i] = hit[i].face;
+    }
   });
   const double cos_max = std::cos(o.max_normal_angle * std::numbers::pi / 180.0);
   enum : std::uint8_t { kKept, kFar, kNormal, kClaim };

@@ -97,10 +97,16 @@ struct Correspondences {
 /// Closest-point pairs with bad-pair rejection; points with no valid partner
 /// stay unconnected (absent). `source_normals` may be empty (no normal test).
 /// `target_face_normals` are the target's unit face normals (face_normals()).
+/// `nearest_faces`, when given, holds a target face per source point that
+/// bounds its search (`TriangleBvh::closest_bounded`; UINT32_MAX: none;
+/// resized and filled with none when its size is not the points'), and gets
+/// each point's nearest face: calls that pair points which moved a little
+/// since the last call with the same target run faster, with the same result.
 /// Parallel over points.
 Correspondences correspond(const std::vector<Vec3>& source_points, const std::vector<Vec3>& source_normals,
                            const Mesh& target, const TriangleBvh& target_bvh,
                            const std::vector<Vec3>& target_face_normals,
-                           const CorrespondOptions& options = {});
+                           const CorrespondOptions& options = {},
+                           std::vector<std::uint32_t>* nearest_faces = nullptr);
 
 }  // namespace tempomesh

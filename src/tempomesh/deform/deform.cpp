@@ -60,9 +60,11 @@ std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh
   DeformReport rep;
   std::vector<Vec3> x(n), nx(n);
   Correspondences pairs;
+  // Each point's nearest face of the last round on this target, tried first by the next.
+  std::vector<std::uint32_t> nearest_faces;
   auto pair_up = [&](const std::vector<Vec3>& at,
                      const std::vector<Vec3>& normals) -> const Correspondences& {
-    pairs = correspond(at, normals, target, target_bvh, target_normals, co);
+    pairs = correspond(at, normals, target, target_bvh, target_normals, co, &nearest_faces);
     rep.pairs = pairs.size();
     rep.rejected = pairs.rejected_distance + pairs.rejected_normal + pairs.rejected_claim;
     return pairs;

@@ -65,6 +65,8 @@ Vec3 closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, cons
 
 TriangleBvh::TriangleBvh(const Mesh& mesh, bool signs) : pos_(mesh.positions) {
   const std::size_t nf = mesh.faces.size(), nv = mesh.positions.size();
+  for (const Vec3& q : pos_) margin_ = std::max(margin_, q.cwiseAbs().maxCoeff());
+  margin_ = std::ldexp(margin_, -30);
   face_.resize(nf);
   std::iota(face_.begin(), face_.end(), 0u);
   nodes_.reserve(node_count(static_cast<std::uint32_t>(nf)));
@@ -185,17 +187,22 @@ void TriangleBvh::build(const Mesh& mesh) {
 }
 
 ClosestPoint TriangleBvh::closest(const Vec3& p, std::uint32_t hint_face) const {
-  return search(p, hint_face, [](std::uint32_t) { return true; });
+  return search(p, hint_face, UINT32_MAX, [](std::uint32_t) { return true; });
+}
+
+ClosestPoint TriangleBvh::closest_bounded(const Vec3& p, std::uint32_t near_face) const {
+  return search(p, UINT32_MAX, near_face, [](std::uint32_t) { return true; });
 }
 
 ClosestPoint TriangleBvh::closest_in_group(const Vec3& p, std::uint32_t hint_face,
                                            const std::vector<std::uint32_t>& group,
                                            std::uint32_t wanted) const {
-  return search(p, hint_face, [&](std::uint32_t f) { return group[f] == wanted; });
+  return search(p, hint_face, UINT32_MAX, [&](std::uint32_t f) { return group[f] == wanted; });
 }
 
 template <typename Accept>
-ClosestPoint TriangleBvh::search(const Vec3& p, std::uint32_t hint_face, Accept&& accept) const {
+ClosestPoint TriangleBvh::search(const Vec3& p, std::uint32_t hint_face, std::uint32_t near_face,
+                                 Accept&& accept) const {
   ClosestPoint best;
   best.distance = std::numeric_limits<double>::infinity();
   if (tri_.empty()) return best;
@@ -218,12 +225,24 @@ ClosestPoint TriangleBvh::search(const Vec3& p, std::uint32_t hint_face, Accept&
     }
   };
   if (hint_face < slot_.size()) try_triangle(slot_[hint_face]);
+  // A bound from a face near the answer (the answer is at most as far, up to
+  // rounding): parts of the tree beyond it hold no face that could win, so
+  // skipping them changes nothing else, neither the order of the search nor
+  // which of two tied faces it meets first.
+  double bound_sq = std::numeric_limits<double>::infinity();
+  if (near_face < slot_.size()) {
+    const Tri& t = tri_[slot_[near_face]];
+    const Vec3 w = closest_point_on_triangle(p, pos_[t[0]], pos_[t[1]], pos_[t[2]]);
+    const double r = (p - (w[0] * pos_[t[0]] + w[1] * pos_[t[1]] + w[2] * pos_[t[2]])).norm() + margin_;
+    bound_sq = r * r;
+  }
   std::uint32_t stack[128];
   int top = 0;
   stack[top++] = 0;
   while (top > 0) {
     const Node& node = nodes_[stack[--top]];
-    if (box_distance_sq(p, node.lo, node.hi) >= best_sq) continue;
+    const double box_sq = box_distance_sq(p, node.lo, node.hi);
+    if (box_sq >= best_sq || box_sq > bound_sq) continue;
     if (node.count > 0) {
       for (std::uint32_t i = node.first; i < node.first + node.count; ++i) try_triangle(i);
       continue;

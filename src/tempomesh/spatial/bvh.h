@@ -37,6 +37,12 @@ class TriangleBvh {
   /// none) is tried first, which prunes most of the tree when the answer is
   /// near it (a point that moved a little since its last query).
   [[nodiscard]] ClosestPoint closest(const Vec3& p, std::uint32_t hint_face) const;
+  /// The same as `closest(p)`, bit for bit, faster when `near_face` (a face
+  /// index, or UINT32_MAX for none) is near the answer: its distance bounds
+  /// the search, which then skips every part of the tree beyond it (a point
+  /// that moved a little since its last query). Unlike a hint it is not
+  /// tried first, so where faces tie the same one is found as without it.
+  [[nodiscard]] ClosestPoint closest_bounded(const Vec3& p, std::uint32_t near_face) const;
   /// The nearest point among the faces f with group[f] == wanted (`group`
   /// has one entry per face), e.g. within one UV chart. Distance is infinite
   /// when no face is in the group.
@@ -58,14 +64,15 @@ class TriangleBvh {
   };
   void build(const Mesh& mesh);
   template <typename Accept>
-  ClosestPoint search(const Vec3& p, std::uint32_t hint_face, Accept&& accept) const;
+  ClosestPoint search(const Vec3& p, std::uint32_t hint_face, std::uint32_t near_face, Accept&& accept) const;
 
   std::vector<Vec3> pos_;            // the mesh's positions
   std::vector<Tri> tri_;             // vertex indices, in leaf order
   std::vector<std::uint32_t> face_;  // original face index of tri_[i]
   std::vector<std::uint32_t> slot_;  // leaf-order index of each original face
   std::vector<Node> nodes_;
-  std::vector<SignNormals> sign_;               // per tri_ entry, when signs are kept
+  double margin_ = 0.0;            // far above the rounding of a distance: 2^-30 of the largest coordinate
+  std::vector<SignNormals> sign_;  // per tri_ entry, when signs are kept
   std::vector<Eigen::Vector3f> vertex_normal_;  // per vertex, angle-weighted, when signs are kept
 };
 
