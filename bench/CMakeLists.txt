@@ -4,6 +4,11 @@ target_link_libraries(io_bench PRIVATE tempomesh::io benchmark::benchmark tinyob
 target_include_directories(io_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(io_bench PRIVATE TEMPOMESH_DATA_DIR="${TEMPOMESH_DATA_DIR}")
 
+add_executable(closest_bench closest_bench.cpp)
+target_link_libraries(closest_bench PRIVATE tempomesh::spatial tempomesh::io benchmark::benchmark tempomesh_options)
+target_include_directories(closest_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(closest_bench PRIVATE TEMPOMESH_DATA_DIR="${TEMPOMESH_DATA_DIR}")
+
 add_executable(eval_bench eval_bench.cpp)
 target_link_libraries(eval_bench PRIVATE tempomesh::eval tempomesh::io benchmark::benchmark tempomesh_options)
 target_include_directories(eval_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)

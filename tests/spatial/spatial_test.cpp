@@ -53,7 +53,7 @@ TEST(TriangleBvh, ABoundedSearchFindsWhatTheSearchFindsBitForBit) {
   // A flat grid far from the origin, every face twice: queries above its vertices and edges
   // tie between many faces. Bounded by any face (the answer's twin, a neighbour, one far
   // away), the search must give the unbounded answer exactly, ties included; a hint, which is
-  // tried first, may take the other twin.
+  // tried first, keeps the twin instead.
   Mesh m;
   constexpr int kCells = 12;
   const Vec3 origin(1.0e4, -2.5e3, 7.0e3);
@@ -90,7 +90,7 @@ TEST(TriangleBvh, ABoundedSearchFindsWhatTheSearchFindsBitForBit) {
     }
     hint_took_the_twin += bvh.closest(p, twin).face == twin;
   }
-  EXPECT_GT(hint_took_the_twin, 0);  // the case the bound exists for
+  EXPECT_EQ(hint_took_the_twin, 400);  // the case the bound exists for
 }
 
 TEST(TriangleBvh, SignsInsideAndOutside) {

@@ -60,7 +60,7 @@ std::vector<Vec3> KeyFrameDeformer::deform(const Mesh& target, const TriangleBvh
   DeformReport rep;
   std::vector<Vec3> x(n), nx(n);
   Correspondences pairs;
-  // Each point's nearest face of the last round on this target, tried first by the next.
+  // Each point's nearest face of the last round on this target, which bounds its next search.
   std::vector<std::uint32_t> nearest_faces;
   auto pair_up = [&](const std::vector<Vec3>& at,
                      const std::vector<Vec3>& normals) -> const Correspondences& {

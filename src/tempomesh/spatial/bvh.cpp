@@ -233,7 +233,9 @@ ClosestPoint TriangleBvh::search(const Vec3& p, std::uint32_t hint_face, std::ui
   if (near_face < slot_.size()) {
     const Tri& t = tri_[slot_[near_face]];
     const Vec3 w = closest_point_on_triangle(p, pos_[t[0]], pos_[t[1]], pos_[t[2]]);
-    const double r = (p - (w[0] * pos_[t[0]] + w[1] * pos_[t[1]] + w[2] * pos_[t[2]])).norm() + margin_;
+    // The rounding scales with the coordinates, the query point's included.
+    const double margin = std::max(margin_, std::ldexp(p.cwiseAbs().maxCoeff(), -30));
+    const double r = (p - (w[0] * pos_[t[0]] + w[1] * pos_[t[1]] + w[2] * pos_[t[2]])).norm() + margin;
     bound_sq = r * r;
   }
   std::uint32_t stack[128];

@@ -42,6 +42,9 @@ class TriangleBvh {
   /// the search, which then skips every part of the tree beyond it (a point
   /// that moved a little since its last query). Unlike a hint it is not
   /// tried first, so where faces tie the same one is found as without it.
+  /// (The one exception: on a nearly degenerate face rounding can put the
+  /// point `closest` computes off the face, nearer than the face itself; such
+  /// a point may be missed here, and the true nearest point found instead.)
   [[nodiscard]] ClosestPoint closest_bounded(const Vec3& p, std::uint32_t near_face) const;
   /// The nearest point among the faces f with group[f] == wanted (`group`
   /// has one entry per face), e.g. within one UV chart. Distance is infinite
