@@ -61,14 +61,16 @@ void BM_Closest(benchmark::State& state, const std::string& frame, Query query) 
     }
     benchmark::DoNotOptimize(sum);
   }
-  state.counters["ns_per_query"] = benchmark::Counter(
-      static_cast<double>(points.size()), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["ns_per_query"] =
+      benchmark::Counter(static_cast<double>(points.size()),
+                         benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
   state.counters["faces"] = static_cast<double>(m.faces.size());
 }
 BENCHMARK_CAPTURE(BM_Closest, frame1_unbounded, "00001.drc", Query::unbounded)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Closest, frame1_bounded, "00001.drc", Query::bounded)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Closest, frame1_hinted, "00001.drc", Query::hinted)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Closest, frame10_unbounded, "00010.drc", Query::unbounded)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Closest, frame10_unbounded, "00010.drc", Query::unbounded)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Closest, frame10_bounded, "00010.drc", Query::bounded)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Closest, frame10_hinted, "00010.drc", Query::hinted)->Unit(benchmark::kMillisecond);
 
