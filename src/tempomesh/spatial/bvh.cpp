@@ -210,14 +210,19 @@ ClosestPoint TriangleBvh::search(const Vec3& p, std::uint32_t hint_face, std::ui
   std::uint32_t best_tri = 0;
   Vec3 best_bary = Vec3::Zero();
   bool found = false;
-  auto try_triangle = [&](std::uint32_t i) {
-    if (!accept(face_[i])) return;
-    found = true;
+  // Squared distance from p to triangle i (leaf order); `bary` gets its nearest point.
+  auto distance_sq = [&](std::uint32_t i, Vec3& bary) {
     const Vec3& a = pos_[tri_[i][0]];
     const Vec3& b = pos_[tri_[i][1]];
     const Vec3& c = pos_[tri_[i][2]];
-    const Vec3 bary = closest_point_on_triangle(p, a, b, c);
-    const double d = (p - (bary[0] * a + bary[1] * b + bary[2] * c)).squaredNorm();
+    bary = closest_point_on_triangle(p, a, b, c);
+    return (p - (bary[0] * a + bary[1] * b + bary[2] * c)).squaredNorm();
+  };
+  auto try_triangle = [&](std::uint32_t i) {
+    if (!accept(face_[i])) return;
+    found = true;
+    Vec3 bary;
+    const double d = distance_sq(i, bary);
     if (d < best_sq) {
       best_sq = d;
       best_tri = i;
@@ -231,11 +236,10 @@ ClosestPoint TriangleBvh::search(const Vec3& p, std::uint32_t hint_face, std::ui
   // which of two tied faces it meets first.
   double bound_sq = std::numeric_limits<double>::infinity();
   if (near_face < slot_.size()) {
-    const Tri& t = tri_[slot_[near_face]];
-    const Vec3 w = closest_point_on_triangle(p, pos_[t[0]], pos_[t[1]], pos_[t[2]]);
+    Vec3 bary;
     // The rounding scales with the coordinates, the query point's included.
     const double margin = std::max(margin_, std::ldexp(p.cwiseAbs().maxCoeff(), -30));
-    const double r = (p - (w[0] * pos_[t[0]] + w[1] * pos_[t[1]] + w[2] * pos_[t[2]])).norm() + margin;
+    const double r = std::sqrt(distance_sq(slot_[near_face], bary)) + margin;
     bound_sq = r * r;
   }
   std::uint32_t stack[128];
