@@ -36,8 +36,13 @@ phase "web player (emscripten, esbuild)"
 bash scripts/build_web.sh build-wasm
 phase "layering"
 bash scripts/check_layers.sh build
-phase "release tests"
-ctest --test-dir build --output-on-failure -j2
+phase "release tests (TMPDIR apart from the checkout)"
+# The tests must not care where the checkout, the build tree or TMPDIR lie: this pass runs them
+# with TMPDIR a fresh folder apart from the checkout, the sanitizer pass with the checkout (and
+# its build tree) inside TMPDIR, as a clone under /tmp has it.
+release_tmp=$(mktemp -d)
+TMPDIR=$release_tmp ctest --test-dir build --output-on-failure -j2
+rm -rf "$release_tmp"
 phase "the installed library"
 bash scripts/check_install.sh build
 
@@ -56,12 +61,12 @@ if [ "${TEMPOMESH_SKIP_ASAN:-0}" != 1 ]; then
   CC=clang CXX=clang++ bash scripts/build.sh build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" -DTEMPOMESH_STRICT=ON -DTEMPOMESH_SANITIZE=ON \
     -DTEMPOMESH_BUILD_BENCH=OFF
-  phase "sanitizer tests"
+  phase "sanitizer tests (the checkout inside TMPDIR)"
   # Every test but five of the tracker's on the whole sample capture, which were a fifth of
   # the pass's time (193 of 980 CPU seconds): their figures are checked in the release tree,
   # and the code they run (key rules, centred groups, deformation both ways) runs under the
   # sanitizers in the other Track tests and in every Pipeline and Cli encode.
-  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  TMPDIR=$root ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --test-dir build-asan --output-on-failure -j2 \
     -E '^Track\.(FollowsTheSamplesFastSwingWithoutAKeyFrame|TheDefaultRemeshesEachGroupsMiddleFrameAndDeformsItBothWays|OtherRulesFire|FollowsTheSampleWithinTheIssueTargets|KeyFramesComeByInterval)$'
 fi

@@ -152,7 +152,7 @@ port=$(sed -n 's|.*http://127.0.0.1:\([0-9]*\)/.*|\1|p' err.txt)
 python3 -c 'import sys, urllib.request; print(urllib.request.urlopen("http://127.0.0.1:" + sys.argv[1] + "/manifest.json", timeout=10).read().decode())' "$port" >got.txt
 )"
                                   << "timeout -s KILL 20 '" << tm
-                                  << "' serve pkg --port \"$port\" >/dev/null 2>taken.txt\n"
+                                  << "' serve pkg --no-player --port \"$port\" >/dev/null 2>taken.txt\n"
                                   << R"(echo $? >taken_code
 kill -TERM $pid
 wait $pid
@@ -163,7 +163,8 @@ echo "$port"
   const std::string port = r.out.substr(0, r.out.find('\n'));
   ASSERT_FALSE(port.empty());
   EXPECT_NE(test::read_text(dir / "got.txt").find("tempomesh-package"), std::string::npos);
-  // The taken port: one line naming it, exit 1.
+  // The taken port: one line naming it, exit 1 (--no-player: no warning whether or not the web
+  // player is built).
   const std::string taken = test::read_text(dir / "taken.txt");
   EXPECT_EQ(std::count(taken.begin(), taken.end(), '\n'), 1) << taken;
   EXPECT_NE(taken.find(":" + port), std::string::npos) << taken;

@@ -12,17 +12,12 @@
 #include <iterator>
 #include <set>
 
-#include <unistd.h>
-
 namespace tempomesh {
 namespace {
 
 using test::read_bytes;
 
-std::filesystem::path temp_path(const std::string& name) {
-  return std::filesystem::temp_directory_path() /
-         ("tempomesh_bitstream_" + std::to_string(::getpid()) + "_" + name);
-}
+using test::test_path;
 
 /// The lines of `dir/decoded.txt` for `name`.
 std::vector<std::string> recorded_hashes(const std::filesystem::path& dir, const std::string& name) {
@@ -38,7 +33,7 @@ TEST(Bitstream, TheEncoderReproducesEveryGoldenStreamByteForByte) {
   for (const test::GoldenStream& g : test::golden_streams()) {
     const std::vector<std::uint8_t> golden = read_bytes(test::golden_dir() / g.name);
     ASSERT_GT(golden.size(), 1000u) << g.name;
-    const auto path = temp_path(g.name);
+    const auto path = test_path(g.name);
     g.write(path);
     const std::vector<std::uint8_t> now = read_bytes(path);
     std::filesystem::remove(path);

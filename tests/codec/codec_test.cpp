@@ -20,8 +20,6 @@
 #include <random>
 #include <set>
 
-#include <unistd.h>
-
 namespace tempomesh {
 namespace {
 
@@ -206,10 +204,7 @@ TEST(Refine, ButterflyKeepsVerticesAndApproachesTheSmoothSurface) {
 // ---------------------------------------------------------------------------
 // Streams
 
-std::filesystem::path temp_path(const std::string& name) {
-  return std::filesystem::temp_directory_path() /
-         ("tempomesh_codec_test_" + std::to_string(::getpid()) + "_" + name);
-}
+using test::test_path;
 
 using test::read_bytes;
 
@@ -260,7 +255,7 @@ TEST(KeyCoder, NamesThatWouldInjectIntoDecodedFilesAreRefused) {
 }
 
 TEST(Stream, TextureNamedRelativeToTheStreamsFolder) {
-  const auto dir = temp_path("named");
+  const auto dir = test_path("named");
   std::filesystem::create_directories(dir / "tex");
   Mesh sphere = test::stream_sphere();
   StreamWriterOptions o;
@@ -286,7 +281,7 @@ TEST(Stream, TextureNamedRelativeToTheStreamsFolder) {
 
 TEST(Stream, EveryFrameWithinTheTolerance) {
   for (const double tol : {2e-3, 5e-4}) {
-    const auto path = temp_path("tol.tmv");
+    const auto path = test_path("tol.tmv");
     const std::vector<WrittenFrame> coded = test::write_stream(path, tol);
     const StreamReader r = StreamReader::open(path);
     EXPECT_EQ(r.info().frames, test::kStreamFrames);
@@ -329,7 +324,7 @@ TEST(Stream, ALongGroupStaysWithinTheTolerance) {
   };
   constexpr int kFrames = 120;
   const double tol = 2e-3;
-  const auto path = temp_path("long.tmv");
+  const auto path = test_path("long.tmv");
   StreamWriterOptions o;
   o.tolerance = tol;
   {
@@ -357,7 +352,7 @@ TEST(Stream, ALongGroupStaysWithinTheTolerance) {
 }
 
 TEST(Stream, StillAndRigidlyMovingFramesCostAlmostNothing) {
-  const auto path = temp_path("still.tmv");
+  const auto path = test_path("still.tmv");
   StreamWriterOptions o;
   o.tolerance = 1e-3;
   StreamWriter w(path, o);
@@ -377,7 +372,7 @@ TEST(Stream, StillAndRigidlyMovingFramesCostAlmostNothing) {
 }
 
 TEST(Stream, FrameRangeDecodesOnlyItsSegments) {
-  const auto path = temp_path("range.tmv");
+  const auto path = test_path("range.tmv");
   test::write_stream(path);
   const StreamReader r = StreamReader::open(path);
   DecodeOptions o;
@@ -524,7 +519,7 @@ void write_textured_stream(const std::filesystem::path& path) {
 }
 
 TEST(Stream, TextureTrackRoundTripAndVersion) {
-  const auto path = temp_path("textured.tmv");
+  const auto path = test_path("textured.tmv");
   write_textured_stream(path);
   const std::vector<std::uint8_t> bytes = read_bytes(path);
   EXPECT_EQ(bytes[10], 1);  // version 1.1
@@ -568,7 +563,7 @@ TEST(Stream, TextureTrackRoundTripAndVersion) {
 TEST(Stream, EverySegmentSplitsIntoAGeometryStreamAndATextureFile) {
   // The files of a packaged stream: each segment's geometry as a stream of its
   // own (frames from 0) that decodes to the same meshes, and its texture block.
-  const auto path = temp_path("split.tmv");
+  const auto path = test_path("split.tmv");
   write_textured_stream(path);
   const StreamReader r = StreamReader::open(path);
   const auto whole = decode_all(r);
@@ -603,7 +598,7 @@ TEST(Stream, EverySegmentSplitsIntoAGeometryStreamAndATextureFile) {
                  DecodeError);
   }
   // Without a texture track: the texture part is empty.
-  const auto plain = temp_path("split_plain.tmv");
+  const auto plain = test_path("split_plain.tmv");
   test::write_stream(plain);
   const StreamReader p = StreamReader::open(plain);
   EXPECT_TRUE(p.segment_files(0, Vec3::Zero(), Vec3::Ones()).texture.empty());
@@ -612,7 +607,7 @@ TEST(Stream, EverySegmentSplitsIntoAGeometryStreamAndATextureFile) {
 }
 
 TEST(Stream, AStreamWithoutATextureTrackIsVersion10) {
-  const auto path = temp_path("plain.tmv");
+  const auto path = test_path("plain.tmv");
   test::write_stream(path);
   const std::vector<std::uint8_t> bytes = read_bytes(path);
   EXPECT_EQ(bytes[10], 0);
@@ -623,7 +618,7 @@ TEST(Stream, AStreamWithoutATextureTrackIsVersion10) {
 }
 
 TEST(Stream, TextureTrackWriterRefusesMissingPackets) {
-  const auto path = temp_path("missing.tmv");
+  const auto path = test_path("missing.tmv");
   StreamWriterOptions o;
   o.tolerance = 1e-3;
   o.texture_codec = kTextureCodecAv1;
@@ -646,7 +641,7 @@ TEST(Stream, TextureTrackWriterRefusesMissingPackets) {
 }
 
 TEST(Stream, DamagedTextureBlocksAreDecodeErrors) {
-  const auto path = temp_path("damaged_texture.tmv");
+  const auto path = test_path("damaged_texture.tmv");
   write_textured_stream(path);
   const std::vector<std::uint8_t> good = read_bytes(path);
   std::filesystem::remove(path);

@@ -15,16 +15,12 @@
 #include <map>
 #include <string>
 
-#include <unistd.h>
-
 namespace tempomesh {
 namespace {
 
 namespace fs = std::filesystem;
 
-fs::path temp_path(const std::string& name) {
-  return fs::temp_directory_path() / ("tempomesh_concat_test_" + std::to_string(::getpid()) + "_" + name);
-}
+using test::test_path;
 
 struct ChunkSpec {
   int first = 0, frames = 0;  ///< Input frames [first, first + frames).
@@ -44,7 +40,7 @@ std::vector<std::uint8_t> packet(int frame) {
 /// Writes input frames [first, first + frames) of the sphere sequence as a chunk: a key
 /// every kStreamKeyEvery frames of the chunk, from its first.
 fs::path write_chunk(const std::string& name, const ChunkSpec& c) {
-  const fs::path path = temp_path(name);
+  const fs::path path = test_path(name);
   StreamWriterOptions o;
   o.tolerance = c.tolerance;
   o.fps = c.fps;
@@ -59,7 +55,7 @@ fs::path write_chunk(const std::string& name, const ChunkSpec& c) {
   std::vector<std::vector<std::uint8_t>> packets;
   for (int k = 0; k < c.frames; ++k) {
     const int t = c.first + k * static_cast<int>(c.step);
-    const Mesh f = test::stream_frame(t);
+    const Mesh f = test::beside(test::stream_frame(t), path);
     if (k % test::kStreamKeyEvery == 0) {
       if (k > 0 && c.texture) w.set_texture(std::move(packets));
       packets.clear();
@@ -97,7 +93,7 @@ TEST(Concat, JoinsChunksSegmentForSegmentAndDecodesLikeThem) {
   std::vector<fs::path> chunks;
   for (std::size_t i = 0; i < specs.size(); ++i)
     chunks.push_back(write_chunk("chunk" + std::to_string(i) + ".tmv", specs[i]));
-  const fs::path joined = temp_path("joined.tmv");
+  const fs::path joined = test_path("joined.tmv");
   const ConcatResult result = concat_streams(chunks, joined);
   EXPECT_EQ(result.info.frames, 16u);
   ASSERT_EQ(result.parts.size(), 3u);
@@ -149,7 +145,7 @@ TEST(Concat, JoinsChunksSegmentForSegmentAndDecodesLikeThem) {
   // The joined stream joins again: a chunk of a longer input.
   const fs::path more = write_chunk("more.tmv", {16, 3, 1, 19});
   const fs::path part = write_chunk("part.tmv", {0, 16, 1, 19});
-  const fs::path again = temp_path("again.tmv");
+  const fs::path again = test_path("again.tmv");
   EXPECT_NE(concat_error({joined, more}, again).find("a chunk of a 19-frame input after"), std::string::npos);
   EXPECT_EQ(concat_streams({part, more}, again).info.frames, 19u);
   for (const fs::path& p : chunks) fs::remove(p);
@@ -160,7 +156,7 @@ TEST(Concat, EveryNthFrameChunksJoinAtTheirStep) {
   ChunkSpec a{1, 3, 2, 20}, b{7, 4, 2, 20};
   a.texture = b.texture = false;
   const fs::path pa = write_chunk("step_a.tmv", a), pb = write_chunk("step_b.tmv", b);
-  const fs::path out = temp_path("step.tmv");
+  const fs::path out = test_path("step.tmv");
   const ConcatResult r = concat_streams({pa, pb}, out);
   EXPECT_EQ(r.info.frames, 7u);
   EXPECT_EQ(*r.info.chunk, (ChunkInfo{1, 2, 20}));
@@ -174,7 +170,7 @@ TEST(Concat, EveryNthFrameChunksJoinAtTheirStep) {
 TEST(Concat, RefusesChunksThatDoNotTileOrAgree) {
   const fs::path a = write_chunk("a.tmv", {0, 5});
   const fs::path b = write_chunk("b.tmv", {5, 5});
-  const fs::path out = temp_path("refused.tmv");
+  const fs::path out = test_path("refused.tmv");
   {
     std::ofstream keep(out);
     keep << "the user's file";
@@ -214,20 +210,20 @@ TEST(Concat, RefusesChunksThatDoNotTileOrAgree) {
   // A damaged segment (a flipped payload byte) is refused, not copied.
   std::vector<std::uint8_t> bytes = test::read_bytes(b);
   bytes[112 + 28 + 20] ^= 0x40;
-  const fs::path damaged = temp_path("damaged.tmv");
+  const fs::path damaged = test_path("damaged.tmv");
   std::ofstream(damaged, std::ios::binary)
       .write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
   // Geometry-only chunks whose keys name "sphere.png" beside them join only beside them.
   ChunkSpec ga{0, 5}, gb{5, 5};
   ga.texture = gb.texture = false;
   const fs::path pa = write_chunk("geometry_a.tmv", ga), pb = write_chunk("geometry_b.tmv", gb);
-  fs::create_directories(temp_path("elsewhere"));
-  const std::string moved = concat_error({pa, pb}, temp_path("elsewhere") / "joined.tmv");
+  fs::create_directories(test_path("elsewhere"));
+  const std::string moved = concat_error({pa, pb}, test_path("elsewhere") / "joined.tmv");
   EXPECT_NE(moved.find("name their texture (sphere.png) relative to its folder"), std::string::npos) << moved;
-  EXPECT_FALSE(fs::exists(temp_path("elsewhere") / "joined.tmv"));
-  const fs::path beside = temp_path("geometry_joined.tmv");
+  EXPECT_FALSE(fs::exists(test_path("elsewhere") / "joined.tmv"));
+  const fs::path beside = test_path("geometry_joined.tmv");
   EXPECT_EQ(concat_streams({pa, pb}, beside).info.frames, 10u);
-  for (const fs::path& p : {pa, pb, beside, temp_path("elsewhere")}) fs::remove_all(p);
+  for (const fs::path& p : {pa, pb, beside, test_path("elsewhere")}) fs::remove_all(p);
 
   const std::string damage = concat_error({a, damaged}, out);
   EXPECT_NE(damage.find("checksum mismatch"), std::string::npos) << damage;
@@ -238,14 +234,14 @@ TEST(Concat, RefusesChunksThatDoNotTileOrAgree) {
       .write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
   EXPECT_NE(concat_error({a, damaged}, out).find("index is missing or damaged"), std::string::npos);
   EXPECT_EQ(test::read_text(out), "the user's file");
-  for (const fs::path& p : {a, b, out, damaged, temp_path("bad.tmv")}) fs::remove(p);
+  for (const fs::path& p : {a, b, out, damaged, test_path("bad.tmv")}) fs::remove(p);
 }
 
 TEST(Concat, AChunkRecordIsVersion12AndAStreamWithoutOneIsUnchanged) {
   ChunkSpec plain{0, 8};
   plain.texture = plain.record = false;
   const fs::path p = write_chunk("plain.tmv", plain);
-  const fs::path golden = temp_path("golden.tmv");
+  const fs::path golden = test_path("golden.tmv");
   test::write_stream(golden);
   EXPECT_EQ(test::read_bytes(p), test::read_bytes(golden));  // 1.0, byte for byte
   EXPECT_FALSE(StreamReader::open(p).info().chunk.has_value());

@@ -37,6 +37,14 @@ inline Mesh stream_sphere() {
   return m;
 }
 
+/// `mesh` with its texture file (a bare name) beside the stream `stream`, so that the stream
+/// names it by that name wherever the test's folder lies (a relative name would be taken
+/// from the working directory: the build tree's).
+inline Mesh beside(Mesh mesh, const std::filesystem::path& stream) {
+  mesh.texture_path = (stream.parent_path() / mesh.texture_path).string();
+  return mesh;
+}
+
 /// Frame t of the sequence: the sphere twisted about z (0.25 t rad per unit
 /// of height), stretched and moved along x.
 inline Mesh stream_frame(int t) {
@@ -63,7 +71,7 @@ inline std::vector<WrittenFrame> write_stream(const std::filesystem::path& path,
   StreamWriter w(path, o);
   std::vector<WrittenFrame> out;
   for (int t = 0; t < kStreamFrames; ++t) {
-    const Mesh f = stream_frame(t);
+    const Mesh f = beside(stream_frame(t), path);
     out.push_back(t % kStreamKeyEvery == 0 ? w.add_key(f) : w.add_frame(f.positions));
   }
   w.finish();

@@ -33,15 +33,10 @@
 #include <map>
 #include <memory>
 
-#include <unistd.h>
-
 namespace tempomesh {
 namespace {
 
-std::filesystem::path temp_path(const std::string& name) {
-  return std::filesystem::temp_directory_path() /
-         ("tempomesh_pipeline_test_" + std::to_string(::getpid()) + "_" + name);
-}
+using test::test_path;
 
 using test::read_bytes;
 
@@ -70,7 +65,7 @@ TEST(Pipeline, DecoderMatchesTheWriterAndTheTrackedFrames) {
   so.target_faces = 6000;
   const SampleFigure fig(so);
   Tracker tracker;
-  const auto path = temp_path("sample.tmv");
+  const auto path = test_path("sample.tmv");
   StreamWriterOptions o;
   o.tolerance = 1e-3 * bounding_box(fig.frame(0).mesh).diagonal();
   std::vector<std::vector<Vec3>> expected;  // the writer's decoded positions, key input order
@@ -351,7 +346,7 @@ TEST(Pipeline, EncodeSequenceReportsTable2) {
   so.frames = 4;
   so.target_faces = 5000;
   const SampleFigure fig(so);
-  const auto dir = temp_path("frames");
+  const auto dir = test_path("frames");
   const std::vector<std::filesystem::path> files = write_frames(fig, dir);
   const auto out = dir / "seq.tmv";
   // Progress counts every frame as it is tracked, before its group is written.
@@ -404,7 +399,7 @@ TEST(Pipeline, EncodeSequenceOutputIsPinned) {
   so.frames = 8;
   so.target_faces = 4000;
   const SampleFigure fig(so);
-  const auto dir = temp_path("pinned");
+  const auto dir = test_path("pinned");
   const std::vector<std::filesystem::path> files = write_frames(fig, dir);
   EncodeOptions eo;
   eo.track.key_interval = 5;

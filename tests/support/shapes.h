@@ -210,6 +210,19 @@ class TempDir {
   std::filesystem::path path_;
 };
 
+/// The test process's own folder, made at its first use under the system temp dir and removed
+/// at exit: a test writes its inputs and outputs there (`test_path`), so that nothing it
+/// writes or compares depends on where the checkout, the build tree or TMPDIR lie (ctest runs
+/// every test in a process of its own, in the build tree: a stream written straight into TMPDIR
+/// named a texture beside the build tree by a path that changed with their places).
+inline const TempDir& process_dir() {
+  static const TempDir dir;
+  return dir;
+}
+
+/// `name` in the test process's own folder (`process_dir`).
+inline std::filesystem::path test_path(const std::string& name) { return process_dir() / name; }
+
 /// Distance from p to triangle (a, b, c) (Ericson, Real-Time Collision Detection 5.1.5).
 /// Directions and lengths of `starfish`'s spikes.
 inline const Vec3 kSpike[4] = {Vec3(1, 1, 1).normalized(), Vec3(1, -1, -1).normalized(),
