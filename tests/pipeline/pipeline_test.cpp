@@ -10,6 +10,7 @@
 #include "tempomesh/codec/stream.h"
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/geometry.h"
+#include "tempomesh/core/parallel.h"
 #include "tempomesh/core/sha256.h"
 #include "tempomesh/io/io.h"
 #include "tempomesh/sample/sample.h"
@@ -17,6 +18,7 @@
 #include "tempomesh/spatial/distance.h"
 #include "tempomesh/spatial/sampling.h"
 #include "tempomesh/stream/manifest.h"
+#include "tempomesh/stream/package_reader.h"
 #include "tempomesh/texture/bake.h"
 #include "tempomesh/track/track.h"
 #include "tempomesh/video/video.h"
@@ -27,6 +29,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -339,6 +342,56 @@ TEST(Pipeline, APackageHasEveryRenditionsGroupsAsFilesAndAManifest) {
   EXPECT_THROW((void)parse_ladder("1:2.5e-4:1024"), Error);
   EXPECT_THROW((void)parse_ladder("2:2.5e-4:1024:6000"), Error);
   EXPECT_EQ(parse_ladder("1:2.5e-4:1024:6000,0.4:7.5e-4:512:600").size(), 2u);
+}
+
+TEST(Pipeline, PackageOutputIsPinned) {
+  // The whole packager (read -> remesh -> track -> smooth -> code each rendition, re-bake and
+  // code the textures as AV1, split into files, the manifest) on eight textured frames of the
+  // sample, and what a reader decodes of it: every file's bytes and every decoded frame's
+  // positions and picture are pinned, so that a refactoring proves it keeps them. (The video
+  // encoder's tiles follow its threads: two, whatever the machine.)
+  set_thread_count(2);
+  test::TempDir dir;
+  SampleOptions so;
+  so.frames = 8;
+  so.target_faces = 3000;
+  so.texture_size = 128;
+  so.frame_textures = true;
+  write_sample(dir.path() / "s", so);
+  const Sequence seq = Sequence::open((dir.path() / "s/frames").string());
+  PackageOptions po;
+  po.track.key_interval = 5;
+  po.texture = true;
+  po.ladder = {{1.0, 2.5e-4, 128, 400}, {0.5, 1e-3, 64, 100}};
+  (void)package_sequence(seq, dir / "pkg", po);
+  const std::string manifest = test::read_text(dir / "pkg/manifest.json");
+  test::Fnv1a files;
+  files.add_bytes(std::vector<std::uint8_t>(manifest.begin(), manifest.end()));
+  const nlohmann::json m = nlohmann::json::parse(manifest);
+  for (const auto& r : m["renditions"])
+    for (const auto& segment : r["segments"])
+      for (const char* part : {"geometry", "texture"}) {
+        const std::string bytes = test::read_text(dir / "pkg" / segment[part]["url"].get<std::string>());
+        files.add_bytes(std::vector<std::uint8_t>(bytes.begin(), bytes.end()));
+      }
+  test::Fnv1a decoded;
+  PackageReader reader = PackageReader::open((dir / "pkg").string());
+  reader.decode(1, 0, 7, true, [&](std::size_t frame, const Mesh& mesh, const Image* picture) {
+    decoded.add(static_cast<std::uint32_t>(frame));
+    for (const Vec3& p : mesh.positions)
+      for (int a = 0; a < 3; ++a) {
+        std::uint64_t bits = 0;
+        std::memcpy(&bits, &p[a], 8);
+        decoded.add(static_cast<std::uint32_t>(bits));
+        decoded.add(static_cast<std::uint32_t>(bits >> 32));
+      }
+    ASSERT_NE(picture, nullptr);
+    decoded.add_bytes(picture->rgb);
+  });
+  set_thread_count(0);
+  // (gcc's release tree and clang's sanitizer tree agree on these.)
+  EXPECT_EQ(files.hex(), "9b652b7fead43e4b");
+  EXPECT_EQ(decoded.hex(), "7dd61c2c68ab9a3e");
 }
 
 TEST(Pipeline, EncodeSequenceReportsTable2) {
