@@ -179,46 +179,46 @@ int main(int argc, char** argv) {
       r.param = qp;
       draco_rows.push_back(r);
     }
-  // Ours: one tracker, one writer per tolerance.
-  // One tracker per (remeshing ratio, key interval); the interval is named
-  // only when several are compared.
-  std::vector<std::unique_ptr<Tracker>> trackers;
-  std::vector<std::string> tracker_file, tracker_label;
-  for (double r : ratios)
-    for (double k : intervals) {
-      TrackOptions o;
-      o.remesh.target_ratio = r;
-      o.key_interval = static_cast<int>(k);
-      trackers.push_back(std::make_unique<Tracker>(o));
-      const bool named = intervals.size() > 1;
-      tracker_file.push_back(named ? fmt::format("{}_k{}", r, o.key_interval) : fmt::format("{}", r));
-      tracker_label.push_back(named ? fmt::format("{} keys every {}", r, o.key_interval)
-                                    : fmt::format("{}", r));
-    }
-  std::vector<std::size_t> writer_tracker;
+  // Ours: one run (read -> remesh -> track) per (remeshing ratio, key interval), its groups
+  // written at every tolerance (a stream sink each, pipeline/encode.h). The interval is named
+  // only when several are compared. (A run over the first N frames of a longer input is a
+  // chunk of it: its streams carry a 32-byte chunk record.)
+  const Sequence ours = n < seq.size() ? seq.select(FrameRange{0, n - 1, 1}) : seq;
+  const double diagonal = bounding_box(seq.load(0)).diagonal();
   std::vector<std::string> writer_file;
-  std::vector<std::unique_ptr<GroupWriter>> writers;
   std::vector<Row> our_rows;
-  double diagonal = 0.0, track_seconds = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const Mesh frame = seq.load(i);
-    if (i == 0) {
-      diagonal = bounding_box(frame).diagonal();
-      for (std::size_t k = 0; k < trackers.size(); ++k)
-        for (double t : tolerances) {
-          StreamWriterOptions o;
-          o.tolerance = t * diagonal;
-          writer_file.push_back(fmt::format("r{}_t{}.tmv", tracker_file[k], t));
-          writers.push_back(std::make_unique<GroupWriter>(tmp / writer_file.back(), o));
-          writer_tracker.push_back(k);
-          Row r;
-          r.ours = true;
-          r.param = t;
-          r.name = fmt::format("tempomesh ratio {} tolerance {:.2g} diag ({:.3g})", tracker_label[k], t,
-                               o.tolerance);
-          our_rows.push_back(r);
-        }
+  double track_seconds = 0.0;
+  for (double ratio : ratios)
+    for (double interval : intervals) {
+      PipelineOptions o;
+      o.track.remesh.target_ratio = ratio;
+      o.track.key_interval = static_cast<int>(interval);
+      const bool named = intervals.size() > 1;
+      const std::string file =
+          named ? fmt::format("{}_k{}", ratio, o.track.key_interval) : fmt::format("{}", ratio);
+      const std::string label =
+          named ? fmt::format("{} keys every {}", ratio, o.track.key_interval) : fmt::format("{}", ratio);
+      std::vector<std::unique_ptr<StreamSink>> streams;
+      std::vector<GroupSink*> sinks;
+      for (double t : tolerances) {
+        o.tolerance_share = t;
+        writer_file.push_back(fmt::format("r{}_t{}.tmv", file, t));
+        streams.push_back(std::make_unique<StreamSink>(tmp / writer_file.back(), o));
+        sinks.push_back(streams.back().get());
+        Row r;
+        r.ours = true;
+        r.param = t;
+        r.name = fmt::format("tempomesh ratio {} tolerance {:.2g} diag ({:.3g})", label, t, t * diagonal);
+        our_rows.push_back(r);
+      }
+      track_seconds += run_pipeline(ours, o, sinks, {[&](std::size_t done) {
+                                      std::fprintf(stderr, "\rtracking: frame %zu/%zu", done, n);
+                                    }})
+                           .seconds;
+      std::fprintf(stderr, "\n");
     }
+  for (std::size_t i = 0; i < n && with_draco; ++i) {
+    const Mesh frame = seq.load(i);
     const bool measure = i % every == 0;
     for (Row& r : draco_rows) {
       const bool uvs = r.uvs && frame.has_uvs();
@@ -255,21 +255,10 @@ int main(int argc, char** argv) {
         ++r.psnr_count;
       }
     }
-    const auto t0 = Clock::now();
-    for (std::size_t k = 0; k < trackers.size(); ++k) {
-      std::vector<TrackedFrame> tracked = trackers[k]->push(frame);
-      if (i + 1 == n)
-        for (TrackedFrame& t : trackers[k]->finish()) tracked.push_back(std::move(t));
-      for (const TrackedFrame& t : tracked)
-        for (std::size_t w = 0; w < writers.size(); ++w)
-          if (writer_tracker[w] == k) writers[w]->push(t);
-    }
-    track_seconds += seconds_since(t0);
-    std::fprintf(stderr, "\rframe %zu/%zu", i + 1, n);
+    std::fprintf(stderr, "\rdraco: frame %zu/%zu", i + 1, n);
   }
   std::fprintf(stderr, "\n");
-  for (std::size_t k = 0; k < writers.size(); ++k) {
-    writers[k]->finish();
+  for (std::size_t k = 0; k < our_rows.size(); ++k) {
     Row& r = our_rows[k];
     const std::filesystem::path path = tmp / writer_file[k];
     r.bytes = static_cast<double>(std::filesystem::file_size(path));
@@ -321,7 +310,8 @@ int main(int argc, char** argv) {
   std::filesystem::remove_all(tmp);
 
   std::printf(
-      "%s: %zu frames, D1 PSNR over every %zu-th frame (%zu samples per mesh%s), tracking %.2f s per frame "
+      "%s: %zu frames, D1 PSNR over every %zu-th frame (%zu samples per mesh%s), tracking and coding %.2f s "
+      "per frame "
       "(all ratios)\n\n",
       input.c_str(), n, every, samples,
       subdivide ? fmt::format("; ours after {} level(s) of butterfly subdivision", subdivide).c_str() : "",

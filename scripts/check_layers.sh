@@ -24,8 +24,8 @@ declare -A allowed=(
   [eval]="core spatial io"
   [video]="core"
   [serve]="core"
-  [stream]="core codec video"
-  [pipeline]="core io spatial remesh correspond deform track codec texture video stream"
+  [package]="core codec video"
+  [pipeline]="core io spatial remesh correspond deform track codec texture video package"
 )
 
 fail=0

@@ -6,7 +6,7 @@
 #   fuzz_video       the texture track's video decoders (dav1d, libvpx) through
 #                    tests/video/fuzz_video.cpp, seeded with the packets of a stream the CLI writes;
 #   fuzz_package     a packaged stream's manifest, Range headers and request paths
-#                    (tests/stream/fuzz_package.cpp), seeded with a package the CLI writes;
+#                    (tests/package/fuzz_package.cpp), seeded with a package the CLI writes;
 #   fuzz_read_obj/ply/off/gltf/glb/drc/png
 #                    the mesh readers and the texture image decoder (PNG and
 #                    JPEG; tests/io/fuzz_read.cpp, one binary per format), seeded with real files from ../shared/data (where
@@ -113,10 +113,10 @@ fi
 if [[ " $targets " == *" package "* ]]; then
   package=()
   for f in codec/key_coder codec/detail/inter_state codec/inter_decoder codec/detail/container codec/stream_reader \
-    video/video stream/manifest stream/package_reader serve/serve core/sha256; do
+    video/video package/manifest package/package_reader serve/serve core/sha256; do
     package+=("$(object "$src/$f.cpp")")
   done
-  clang++ "${flags[@]}" -fsanitize=fuzzer "$root/tests/stream/fuzz_package.cpp" "${package[@]}" "${core[@]}" \
+  clang++ "${flags[@]}" -fsanitize=fuzzer "$root/tests/package/fuzz_package.cpp" "${package[@]}" "${core[@]}" \
     -lcpp-httplib -laom -ldav1d -lvpx -lfmt -lpthread -o "$out/fuzz_package"
   mkdir -p "$out/corpus_package"
   # Seeds: a manifest the CLI writes, Range headers, request paths.

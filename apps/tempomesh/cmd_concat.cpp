@@ -1,13 +1,13 @@
 // tempomesh concat: join streams encoded apart (chunks of one input) into one,
 // or packages made apart into one, without decoding or coding anything again
-// (codec/concat.h, stream/package_concat.h).
+// (codec/concat.h, package/package_concat.h).
 #include "commands.h"
 
 #include "tempomesh/codec/concat.h"
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/log.h"
 #include "tempomesh/core/progress.h"
-#include "tempomesh/stream/package_concat.h"
+#include "tempomesh/package/package_concat.h"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -59,7 +59,7 @@ void run_package_concat(const ConcatArgs& args) {
   for (const std::string& in : args.inputs) inputs.files.push_back(manifest_path(in));
   // The files the join may replace: as a package of the first input's renditions.
   const PackageManifest first = read_manifest(inputs.files.front());
-  check_outputs(package_outputs(out, first.renditions.size()), inputs, args.overwrite);
+  check_outputs(package_files(out, first.renditions.size()), inputs, args.overwrite);
   std::optional<ProgressBar> bar;  // made once the files are counted
   PackageConcatOptions options;
   options.on_file = [&](std::size_t done, std::size_t total) {

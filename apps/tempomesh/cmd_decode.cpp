@@ -12,7 +12,7 @@
 #include "tempomesh/io/image.h"
 #include "tempomesh/io/io.h"
 #include "tempomesh/io/sequence.h"
-#include "tempomesh/stream/package_reader.h"
+#include "tempomesh/package/package_reader.h"
 #include "tempomesh/video/video.h"
 
 #include <fmt/format.h>

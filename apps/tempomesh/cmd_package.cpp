@@ -5,8 +5,8 @@
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/log.h"
 #include "tempomesh/core/progress.h"
+#include "tempomesh/package/manifest.h"
 #include "tempomesh/pipeline/package.h"
-#include "tempomesh/stream/manifest.h"
 #include "tempomesh/video/video.h"
 
 #include <fmt/format.h>
@@ -28,58 +28,29 @@ struct PackageArgs {
   ChunkArgs chunk;  ///< --chunks N: package one of N chunks of the frames
 };
 
-/// Whether `dir` holds a whole package of exactly this chunk at this ladder (a retried
-/// task's finished work): its manifest's chunk record, frames, ladder steps and texture
-/// track (or none) are this run's and every file it lists is there at its size. (The manifest is renamed into
-/// place after every other file, so it exists only once they do.)
-bool finished_package(const std::filesystem::path& dir, const Sequence& chunk,
-                      const std::vector<Rendition>& ladder, bool texture, VideoCodec codec) {
-  try {
-    const PackageManifest m = read_manifest(dir / "manifest.json");
-    if (!m.chunk.has_value() || m.chunk != chunk_info(chunk) || m.frames != chunk.size() ||
-        m.renditions.size() != ladder.size())
-      return false;
-    for (std::size_t k = 0; k < ladder.size(); ++k) {
-      const PackageManifest::Rendition& r = m.renditions[k];
-      if (r.ladder_step != ladder_step_text(ladder[k]) || r.texture != texture ||
-          (texture && r.texture_codec != video_codec_name(codec)))
-        return false;
-      for (const auto* files : {&r.geometry, &r.texture_files})
-        for (const PackageFile& f : *files) {
-          std::error_code ec;
-          if (std::filesystem::file_size(dir / f.url, ec) != f.bytes || ec) return false;
-        }
-    }
-    return true;
-  } catch (const Error&) {
-    return false;
-  }
-}
-
 void run_package(PackageArgs& args) {
   Sequence seq = open_input(args.input);
   if (!args.ladder.empty()) args.options.ladder = parse_ladder(args.ladder);
   const std::size_t chunk = select_chunk(args.chunk, seq, args.output);
   const auto codec = parse_video_codec(args.texture_codec);
   if (!codec) throw Error(fmt::format("--texture-codec {}: expected av1 or vp9", args.texture_codec));
-  args.options.codec = *codec;
-  args.options.texture = !args.no_texture && seq.size() > 0 && seq.load(0).has_texture();
-  if (args.chunk.chunks > 0 &&
-      finished_package(args.output, seq, args.options.ladder, args.options.texture, args.options.codec)) {
+  args.options.run.texture.codec = *codec;
+  args.options.run.texture.enabled = !args.no_texture && seq.size() > 0 && seq.load(0).has_texture();
+  if (args.chunk.chunks > 0 && finished_package(args.output, seq, args.options)) {
     // A retried task: its chunk was packaged before (the manifest is renamed into place last).
     print_finished_chunk(args.chunk, chunk, seq, args.input.names, args.output, args.json, "packaged");
     return;
   }
-  args.options.fps = args.input.fps / static_cast<double>(args.input.every);
+  args.options.run.fps = args.input.fps / static_cast<double>(args.input.every);
   const std::filesystem::path dir(args.output);
   if (std::filesystem::exists(dir) && !std::filesystem::is_directory(dir))
     throw Error(fmt::format("{}: not a folder", args.output));
   check_output_folder(dir, {{&seq}, {}});
-  check_outputs(package_outputs(dir, args.options.ladder.size()), {{&seq}, {}}, args.overwrite);
+  check_outputs(package_files(dir, args.options.ladder.size()), {{&seq}, {}}, args.overwrite);
   ProgressBar bar("package", seq.size());
-  const PackageReport report = package_sequence(seq, dir, args.options, [&](std::size_t i) {
-    note(fmt::format("package: frame {} ({}) tracked", i, seq.frame_name(i)));
-    bar.update(i + 1);
+  const PackageReport report = package_sequence(seq, dir, args.options, [&](std::size_t n) {
+    note(fmt::format("package: frame {} ({}) tracked", n - 1, seq.frame_name(n - 1)));
+    bar.update(n);
   });
   bar.finish();
   const double duration = report.fps > 0 ? static_cast<double>(report.frames) / report.fps : 0.0;
@@ -148,13 +119,13 @@ void add_package(CLI::App& app) {
   cmd->add_option("--ladder", args->ladder,
                   "Renditions, comma-separated, each key_ratio:tolerance_share:texture_size:texture_kbps "
                   "(default 1:2.5e-4:1024:6000,1:5e-4:1024:2800,0.6:5e-4:1024:1300,0.4:7.5e-4:512:600)");
-  cmd->add_option("--uv-bits", args->options.uv_bits, "UV quantization bits")
+  cmd->add_option("--uv-bits", args->options.run.uv_bits, "UV quantization bits")
       ->capture_default_str()
       ->check(CLI::Range(1, 20));
-  add_track_options(cmd, args->options.track);
+  add_track_options(cmd, args->options.run.track);
   cmd->add_flag("--no-texture-track", args->no_texture, "Geometry only, even when the frames have textures");
   cmd->add_option("--texture-codec", args->texture_codec, "Texture codec: av1 or vp9")->capture_default_str();
-  cmd->add_option("--texture-speed", args->options.speed,
+  cmd->add_option("--texture-speed", args->options.run.texture.speed,
                   "Video encoder speed (AV1 5..10, VP9 5..9; -1: 8 and 7)")
       ->capture_default_str()
       ->check(CLI::Range(-1, 10));

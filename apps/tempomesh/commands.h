@@ -143,12 +143,6 @@ void check_outputs(const std::vector<std::filesystem::path>& outputs, const RunI
 /// Refuses an output folder that is the folder an input sequence is listed from.
 void check_output_folder(const std::filesystem::path& folder, const RunInputs& inputs);
 
-/// The files a package of `renditions` renditions written into `folder` may replace, for the
-/// overwrite check: its manifest and every NNNNN.tmv/.tmt in its rendition folders (their
-/// count is known only at the end).
-std::vector<std::filesystem::path> package_outputs(const std::filesystem::path& folder,
-                                                   std::size_t renditions);
-
 /// The files `write_mesh(path, ...)` may write: `path`, and for an OBJ its `.mtl`.
 std::vector<std::filesystem::path> mesh_outputs(const std::filesystem::path& path);
 

@@ -283,18 +283,6 @@ void check_output_folder(const std::filesystem::path& folder, const RunInputs& i
                               folder.string(), in->source()));
 }
 
-std::vector<std::filesystem::path> package_outputs(const std::filesystem::path& folder,
-                                                   std::size_t renditions) {
-  std::vector<std::filesystem::path> planned = {folder / "manifest.json"};
-  for (std::size_t k = 0; k < renditions; ++k) {
-    const std::filesystem::path r = folder / fmt::format("r{}", k);
-    if (!std::filesystem::is_directory(r)) continue;
-    for (const auto& e : std::filesystem::directory_iterator(r))
-      if (e.path().extension() == ".tmv" || e.path().extension() == ".tmt") planned.push_back(e.path());
-  }
-  return planned;
-}
-
 std::vector<std::filesystem::path> mesh_outputs(const std::filesystem::path& path) {
   std::string ext = path.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(),

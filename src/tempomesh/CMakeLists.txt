@@ -84,7 +84,7 @@ tempomesh_stage(deform
   PRIVATE Threads::Threads)
 
 tempomesh_stage(track
-  SOURCES track/track.cpp
+  SOURCES track/track.cpp track/smooth.cpp
   PUBLIC tempomesh::core tempomesh::correspond tempomesh::deform tempomesh::remesh tempomesh::spatial
   PRIVATE fmt::fmt)
 
@@ -122,15 +122,16 @@ tempomesh_stage(serve
 
 # Packaged streams' manifests, reading packages from a folder or over HTTP (cpp-httplib's
 # client), joining packages of chunks.
-tempomesh_stage(stream
-  SOURCES stream/manifest.cpp stream/package_reader.cpp stream/package_concat.cpp
+tempomesh_stage(package
+  SOURCES package/manifest.cpp package/package_reader.cpp package/package_concat.cpp package/package_writer.cpp
   PUBLIC tempomesh::core tempomesh::codec
   PRIVATE tempomesh::video fmt::fmt nlohmann_json::nlohmann_json PkgConfig::CPPHTTPLIB)
 
 tempomesh_stage(pipeline
-  SOURCES pipeline/encode.cpp pipeline/group_writer.cpp pipeline/rendition.cpp pipeline/package.cpp
+  SOURCES pipeline/options.cpp pipeline/driver.cpp pipeline/group_writer.cpp pipeline/encode.cpp pipeline/rendition.cpp
+          pipeline/package.cpp pipeline/track_files.cpp
   PUBLIC tempomesh::codec tempomesh::track tempomesh::io tempomesh::texture tempomesh::video tempomesh::remesh
-  PRIVATE tempomesh::spatial tempomesh::stream fmt::fmt nlohmann_json::nlohmann_json)
+  PRIVATE tempomesh::spatial tempomesh::package fmt::fmt nlohmann_json::nlohmann_json)
 
 # --- install: libraries, public headers (not detail/), CMake package, pkg-config
 get_property(stages GLOBAL PROPERTY TEMPOMESH_STAGES)

@@ -5,6 +5,7 @@
 #include "tempomesh/pipeline/group_writer.h"
 #include "tempomesh/pipeline/package.h"
 #include "tempomesh/pipeline/rendition.h"
+#include "tempomesh/track/smooth.h"
 
 #include "codec/test_streams.h"
 #include "tempomesh/codec/stream.h"
@@ -13,12 +14,12 @@
 #include "tempomesh/core/parallel.h"
 #include "tempomesh/core/sha256.h"
 #include "tempomesh/io/io.h"
+#include "tempomesh/package/manifest.h"
+#include "tempomesh/package/package_reader.h"
 #include "tempomesh/sample/sample.h"
 #include "tempomesh/spatial/bvh.h"
 #include "tempomesh/spatial/distance.h"
 #include "tempomesh/spatial/sampling.h"
-#include "tempomesh/stream/manifest.h"
-#include "tempomesh/stream/package_reader.h"
 #include "tempomesh/texture/bake.h"
 #include "tempomesh/track/track.h"
 #include "tempomesh/video/video.h"
@@ -282,11 +283,11 @@ TEST(Pipeline, APackageHasEveryRenditionsGroupsAsFilesAndAManifest) {
   write_sample(dir.path() / "s", so);
   const Sequence seq = Sequence::open((dir.path() / "s/frames").string());
   PackageOptions po;
-  po.track.key_interval = 4;  // the schedule alone: keys at frames 0 and 4
-  po.track.key_topology = false;
-  po.track.max_error = 1e9;
-  po.track.max_error_share = 1.0;
-  po.texture = true;
+  po.run.track.key_interval = 4;  // the schedule alone: keys at frames 0 and 4
+  po.run.track.key_topology = false;
+  po.run.track.max_error = 1e9;
+  po.run.track.max_error_share = 1.0;
+  po.run.texture.enabled = true;
   po.ladder = {{1.0, 2.5e-4, 128, 400}, {0.5, 1e-3, 64, 100}};
   const PackageReport report = package_sequence(seq, dir / "pkg", po);
   EXPECT_EQ(report.frames, 8u);
@@ -360,8 +361,8 @@ TEST(Pipeline, PackageOutputIsPinned) {
   write_sample(dir.path() / "s", so);
   const Sequence seq = Sequence::open((dir.path() / "s/frames").string());
   PackageOptions po;
-  po.track.key_interval = 5;
-  po.texture = true;
+  po.run.track.key_interval = 5;
+  po.run.texture.enabled = true;
   po.ladder = {{1.0, 2.5e-4, 128, 400}, {0.5, 1e-3, 64, 100}};
   (void)package_sequence(seq, dir / "pkg", po);
   const std::string manifest = test::read_text(dir / "pkg/manifest.json");

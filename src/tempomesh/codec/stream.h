@@ -115,6 +115,10 @@ struct StreamWriterOptions {
   int texture_width = 0, texture_height = 0;
   /// A chunk record (format 1.2): the frames are part of a longer input.
   std::optional<ChunkInfo> chunk;
+  /// The folder that key frames name their texture file relative to (its bare name when it
+  /// lies outside): where a reader will look, the stream's own (empty, the default) or a
+  /// package's for a stream that is cut into one.
+  std::filesystem::path texture_folder;
 };
 
 /// What the writer did with one frame.

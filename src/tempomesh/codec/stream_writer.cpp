@@ -103,13 +103,14 @@ void StreamWriter::Impl::note_bbox(const std::vector<IVec3>& q, const Grid3& gri
 
 namespace {
 
-/// `texture` (a path as the caller names it) relative to the folder of
-/// `stream`; its file name alone when it lies outside that folder.
-std::string texture_reference(const std::string& texture, const std::filesystem::path& stream) {
+/// `texture` (a path as the caller names it) relative to `folder`; its file name alone when it
+/// lies outside that folder.
+std::string texture_reference(const std::string& texture, const std::filesystem::path& folder) {
   if (texture.empty()) return texture;
   std::error_code ec;
   const std::filesystem::path tex = std::filesystem::absolute(texture, ec).lexically_normal();
-  const std::filesystem::path dir = std::filesystem::absolute(stream, ec).parent_path().lexically_normal();
+  std::filesystem::path dir = std::filesystem::absolute(folder, ec).lexically_normal();
+  if (dir.filename().empty()) dir = dir.parent_path();  // "pkg/": the folder itself
   std::filesystem::path rel = tex.lexically_relative(dir);
   if (ec || rel.empty() || *rel.begin() == "..") rel = tex.filename();
   return rel.generic_string();
@@ -144,7 +145,11 @@ WrittenFrame StreamWriter::Impl::add_key(const Mesh& key) {
       if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
         throw Error("key frame " + std::to_string(frames_) +
                     ": the texture or material name holds a control character");
-  const std::string reference = texture_reference(key.texture_path, path_);
+  std::error_code ec;
+  const std::filesystem::path folder = options_.texture_folder.empty()
+                                           ? std::filesystem::absolute(path_, ec).parent_path()
+                                           : options_.texture_folder;
+  const std::string reference = texture_reference(key.texture_path, folder);
   if (reference == key.texture_path) {
     key_ = encode_key(key, grid, coding);
   } else {

@@ -1,62 +1,28 @@
-// The encoder's pipeline (`tempomesh encode`): read -> remesh the key frames
-// -> track -> smooth each group's motion -> code. Frames are read, tracked and
-// written one at a time; memory holds one key-frame group.
+// The encoder (`tempomesh encode`): the run (pipeline/driver.h: read -> remesh the key
+// frames -> track) into one sink, the stream (pipeline/group_writer.h: smooth each group's
+// motion -> code, re-bake and code the textures), and the paper's Table 2 per frame. Memory
+// holds one key-frame group.
 #pragma once
 
 #include "tempomesh/codec/stream.h"
 #include "tempomesh/io/sequence.h"
-#include "tempomesh/pipeline/group_writer.h"
+#include "tempomesh/pipeline/driver.h"
+#include "tempomesh/pipeline/options.h"
 #include "tempomesh/spatial/distance.h"
 #include "tempomesh/track/track.h"
 
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 namespace tempomesh {
 
-/// The texture track of `encode_sequence` (docs/FORMAT.md, "Texture track").
-struct EncodeTextureOptions {
-  /// Re-bake every frame's own texture onto its key frame's atlas and code the
-  /// atlases as video. Every frame needs a texture (`Mesh::texture_path`).
-  bool enabled = false;
-  VideoCodec codec = VideoCodec::av1;
-  /// The atlas's longest side, texels (the other in proportion; both even).
-  /// 0: the first frame's texture size, at most `kDefaultMaxTextureSide`.
-  int size = 0;
-  int bitrate_kbps = 2000;  ///< Target bit rate of the texture track, kbit/s.
-  int quantizer = -1;       ///< >= 0: constant quality at this quantizer instead (0..63).
-  int speed = -1;           ///< Encoder speed (VideoEncoderOptions::speed).
-  BakeOptions bake;         ///< Re-baking (its size is the atlas's).
-};
-
-/// Largest default atlas side (a bigger input texture is scaled down to it).
-inline constexpr int kDefaultMaxTextureSide = 2048;
-
-/// Options for `encode_sequence`.
-struct EncodeOptions {
-  TrackOptions track;  ///< Key-frame rules, remeshing and deformation.
-  /// Largest distance of a decoded vertex from the tracked one, in the
-  /// sequence's units. 0: `kDefaultToleranceShare` of the first frame's
-  /// bounding-box diagonal (D1 PSNR >= 70 dB against the input on the data in
-  /// docs/BENCHMARKS.md).
-  double tolerance = 0.0;
-  int uv_bits = 12;  ///< UV quantization bits (over the UVs' range).
-  double fps = 0.0;  ///< 0: the sequence's own rate, else 30.
-  /// Smooth each tracked vertex's motion over time (binomial window of five
-  /// frames within its group): along the surface freely, across it by at most
-  /// `kSmoothNormalShare` of the tolerance. The shape stays within that bound,
-  /// the vertices stop jittering (the capture's per-frame triangulation
-  /// noise), and inter frames need far fewer corrections. Default on.
-  bool smooth_motion = true;
-  EncodeTextureOptions texture;
-};
-
-/// The default tolerance as a share of the bounding-box diagonal.
-inline constexpr double kDefaultToleranceShare = 2.5e-4;
+/// Options for `encode_sequence`: the run's (pipeline/options.h).
+using EncodeOptions = PipelineOptions;
 
 /// The paper's Table 2 for one frame.
 struct FrameReport {
@@ -115,16 +81,40 @@ struct EncodeReport {
 /// and per UV face (float32 and uint32).
 std::uint64_t uncompressed_bytes(const Mesh& mesh);
 
-/// The chunk record (codec/stream.h) that `encode_sequence` writes for `sequence`:
-/// none for a whole input, else where the selected frames lie in it. Throws Error
-/// when the input has more frames than a stream can count.
-std::optional<ChunkInfo> chunk_info(const Sequence& sequence);
+class GroupWriter;
 
-/// Tracks `sequence` and writes it to `output` as a .tmv stream. `on_frame` is
-/// called after each frame is written (inter frames wait for the end of their
-/// group); `on_tracked(n)` after each frame read and handed to the tracker (n
-/// frames so far: a progress bar's count). Throws Error naming the frame on bad
-/// input; the output file is then incomplete (the caller removes it).
+/// The sink that writes a run's groups to a .tmv stream (pipeline/group_writer.h) and
+/// reports each frame (the paper's Table 2): `encode_sequence`'s, and any run's that wants
+/// a stream (several of them, each at its own options, share one tracking).
+class StreamSink : public GroupSink {
+ public:
+  /// A stream at `output` coded with `options` (their tracking is the run's); `on_frame` after
+  /// each frame is written (a group's frames at its end).
+  StreamSink(std::filesystem::path output, const PipelineOptions& options,
+             std::function<void(const FrameReport&)> on_frame = {});
+  ~StreamSink() override;
+  StreamSink(const StreamSink&) = delete;
+  StreamSink& operator=(const StreamSink&) = delete;
+  void begin(const RunSetup& setup) override;
+  void write(const TrackedGroup& group) override;
+  void finish() override;
+  /// Every frame written so far and the totals (`seconds` is the caller's to set).
+  [[nodiscard]] const EncodeReport& report() const { return report_; }
+
+ private:
+  std::filesystem::path output_;
+  PipelineOptions options_;
+  std::function<void(const FrameReport&)> on_frame_;
+  std::unique_ptr<GroupWriter> writer_;
+  EncodeReport report_;
+  double squares_ = 0.0;  // of the input distances
+  std::size_t distance_frames_ = 0, vertices_ = 0;
+};
+
+/// Tracks `sequence` and writes it to `output` as a .tmv stream (written beside it and
+/// renamed when complete). `on_frame` is called after each frame is written (a group's
+/// frames at its end); `on_tracked(n)` after each frame read and handed to the tracker (n
+/// frames so far: a progress bar's count). Throws Error naming the frame on bad input.
 EncodeReport encode_sequence(const Sequence& sequence, const std::filesystem::path& output,
                              const EncodeOptions& options = {},
                              const std::function<void(const FrameReport&)>& on_frame = {},

@@ -1,50 +1,35 @@
-// Tracked frames to a .tmv stream, group by group: a key-frame group's inter
-// frames are held until the group ends, their vertex trajectories smoothed
-// along the surface, then coded.
+// Tracked groups to a .tmv stream (the sink behind `encode` and each rendition of
+// `package`): a group's trajectories smoothed along the surface (track/smooth.h), its key and
+// inter frames coded, and with a texture track every frame's own texture re-baked onto the
+// key's atlas at the decoded positions and the group coded as one closed group of pictures.
 #pragma once
 
 #include "tempomesh/codec/stream.h"
 #include "tempomesh/core/image.h"
-#include "tempomesh/core/mesh.h"
-#include "tempomesh/spatial/bvh.h"
+#include "tempomesh/pipeline/driver.h"
 #include "tempomesh/spatial/distance.h"
 #include "tempomesh/texture/bake.h"
-#include "tempomesh/track/track.h"
 #include "tempomesh/video/video.h"
 
+#include <filesystem>
 #include <memory>
 #include <optional>
-#include <string>
-
-#include <filesystem>
 #include <vector>
 
 namespace tempomesh {
 
-/// Frame `i` of a sequence of `count` given to the tracker: the frames tracked by now (after the
-/// last frame, also those still held, `Tracker::finish`). A tracking error becomes an Error
-/// naming frame `i` and its file (`name`).
-std::vector<TrackedFrame> track_frame(Tracker& tracker, std::shared_ptr<const Mesh> frame, std::size_t i,
-                                      std::size_t count, const std::string& name);
-
-/// How far smoothing may move a vertex across the surface, as a share of the tolerance.
-inline constexpr double kSmoothNormalShare = 0.5;
-
-/// Smooths the vertex trajectories of one group (`frames[k]` is frame k + 1
-/// after the key, `normals[k]` its unit vertex normals): freely along the
-/// surface, by at most `normal_limit` across it; see `EncodeOptions::smooth_motion`.
-/// The key is not moved.
-void smooth_along_surface(const std::vector<Vec3>& key, std::vector<std::vector<Vec3>>& frames,
-                          const std::vector<std::vector<Vec3>>& normals, double normal_limit);
-
-/// The texture track of a `GroupWriter`: the group's remeshed frame's own
-/// texture is its atlas (`TrackedFrame::remeshed`; the key frame when none is
-/// marked); each other frame's own texture is re-baked onto it (texture/bake.h)
-/// at the decoded positions; then the group is coded as video (video/video.h).
-struct GroupTextureOptions {
-  VideoEncoderOptions video;  ///< Codec, picture size (the atlas size), rate.
-  BakeOptions bake;           ///< The atlas size is the video's.
+/// A group's pictures in its key's UV layout: the remeshed frame's own texture resampled onto
+/// the atlas, every other frame's own texture re-baked onto it (texture/bake.h).
+struct GroupPictures {
+  std::vector<Image> pictures;      ///< Per frame of the group.
+  std::vector<BakeReport> reports;  ///< Per frame (the remeshed frame's is empty).
 };
+
+/// Bakes `group`'s pictures with `baker` (in frame order: a texel a frame does not show
+/// keeps the frame before's colour): `layout` is the key's connectivity and UVs (the
+/// decoder's, or the tracker's), `positions[k]` frame k's vertices in that layout.
+GroupPictures bake_group(GroupBaker& baker, Mesh layout, const std::vector<std::vector<Vec3>>& positions,
+                         const TrackedGroup& group);
 
 /// What the texture track did with one frame.
 struct WrittenTexture {
@@ -55,69 +40,43 @@ struct WrittenTexture {
   BakeReport bake;
 };
 
-/// Writes tracked frames to a stream group by group: the inter frames of a
-/// group are held until its end so that their motion can be smoothed
-/// (`smooth_along_surface`), then coded. Memory: one group, with its input
-/// frames' trees while `measure_input` is on (with a texture track, also the
-/// group's captured frames and their textures).
+/// Writes tracked groups to a stream coded with a run's options. Memory: one group.
 class GroupWriter {
  public:
-  /// With `texture`, the stream has a texture track (`options.texture_*` are set from it).
-  GroupWriter(const std::filesystem::path& path, const StreamWriterOptions& options, bool smooth = true,
-              const std::optional<GroupTextureOptions>& texture = std::nullopt);
-  /// Takes the next tracked frame; returns the frames this call wrote (a key
-  /// frame writes the previous group, then itself). With a texture track,
-  /// `captured` is the input frame and `texture` its own image; a key frame
-  /// is returned with the rest of its group. The frame's tree (`TrackedFrame::frame_bvh`) is kept
-  /// for re-baking it at the group's end.
-  std::vector<WrittenFrame> push(const TrackedFrame& frame, const Mesh* captured = nullptr,
-                                 Image texture = {});
-  /// The same with the captured frame and its texture shared (several writers
-  /// of one tracking, `package_sequence`, hold one copy).
-  std::vector<WrittenFrame> push(const TrackedFrame& frame, std::shared_ptr<const Mesh> captured,
-                                 std::shared_ptr<const Image> texture);
+  /// A stream at `path` (staged beside it, renamed by `finish`) coded with `options` in a
+  /// run set up as `setup` (pipeline/driver.h's `stream_options`); with
+  /// `options.texture.enabled`, a texture track. Key frames name their texture files relative
+  /// to `texture_folder` (StreamWriterOptions::texture_folder; empty: the stream's).
+  GroupWriter(const std::filesystem::path& path, const PipelineOptions& options, const RunSetup& setup,
+              const std::filesystem::path& texture_folder = {});
+  /// Codes `group`; returns what the stream writer did with each of its frames, in order.
+  std::vector<WrittenFrame> write(const TrackedGroup& group);
+  /// Writes the index and the header and moves the stream into place.
+  void finish();
+
   /// With a texture track: what it did with each frame written so far, by frame number.
   [[nodiscard]] const std::vector<WrittenTexture>& textures() const { return textures_; }
-  /// How far each frame written so far is, as decoded, from its input frame: the
-  /// unsigned distances of its decoded vertices to the input's surface (mean,
-  /// RMS, max; as `cloud_to_mesh`), by frame number. What a user compares:
-  /// the tracking's error and the coding's together. Frames pushed without
-  /// their input (`TrackedFrame::input` null) have count 0.
+  /// How far each frame written so far is, as decoded, from its input frame: the unsigned
+  /// distances of its decoded vertices to the input's surface (mean, RMS, max; as
+  /// `cloud_to_mesh`), by frame number: the tracking's error and the coding's together.
   [[nodiscard]] const std::vector<DistanceStats>& input_distances() const { return input_distances_; }
-  /// Whether to measure them (default on; a writer whose caller does not read them, or a
-  /// second writer of one tracking, saves the trees and the time).
+  /// Whether to measure them (default on; a writer whose caller does not read them saves the
+  /// time).
   void measure_input(bool on) { measure_input_ = on; }
-  /// Writes the last group, the index and the header; returns the frames written.
-  std::vector<WrittenFrame> finish();
   [[nodiscard]] StreamWriter& stream() { return writer_; }
 
  private:
-  std::vector<WrittenFrame> flush();
-  static StreamWriterOptions with_texture(StreamWriterOptions options,
-                                          const std::optional<GroupTextureOptions>& texture);
+  void measure(std::size_t frame, const TriangleBvh* tree);
+
   StreamWriter writer_;
   bool smooth_;
   double normal_limit_;
-  std::vector<Vec3> key_;
-  std::vector<std::vector<Vec3>> positions_, normals_;
-  // Texture track.
-  std::optional<GroupTextureOptions> texture_;
+  std::optional<VideoEncoderOptions> video_;
   std::unique_ptr<TextureRateControl> rate_;
   std::unique_ptr<GroupBaker> baker_;
-  std::optional<WrittenFrame> key_written_;
-  Mesh key_decoded_;                        // the key as decoded (its UVs lay out the atlas)
-  std::vector<std::vector<Vec3>> decoded_;  // per frame of the group (the key first), decoded
-  std::size_t atlas_slot_ = 0;              // the frame whose own texture is the atlas
-  // Per frame of the group, the key first.
-  std::vector<std::shared_ptr<const Mesh>> captured_;
-  std::vector<std::shared_ptr<const Image>> captured_textures_;
-  std::vector<std::shared_ptr<const TriangleBvh>> captured_trees_;
   std::vector<WrittenTexture> textures_;
-  // The input frames' trees, per inter frame of the group, and the distances measured with them.
-  std::vector<std::shared_ptr<const TriangleBvh>> input_trees_;
   std::vector<DistanceStats> input_distances_;
   bool measure_input_ = true;
-  void measure(std::size_t frame, const TriangleBvh* tree);
 };
 
 }  // namespace tempomesh

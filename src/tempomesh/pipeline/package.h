@@ -6,7 +6,7 @@
 #pragma once
 
 #include "tempomesh/io/sequence.h"
-#include "tempomesh/pipeline/encode.h"
+#include "tempomesh/pipeline/options.h"
 
 #include <cstdint>
 #include <filesystem>
@@ -16,42 +16,12 @@
 
 namespace tempomesh {
 
-/// One step of the ladder.
-struct Rendition {
-  /// Key vertices as a share of the tracked key's (1: the tracked key itself;
-  /// less: a coarser key bound to it, pipeline/rendition.h).
-  double key_ratio = 1.0;
-  /// Tolerance as a share of the first frame's bounding-box diagonal.
-  double tolerance_share = kDefaultToleranceShare;
-  int texture_size = 1024;  ///< The atlas's longest side, texels (at most the input's).
-  int texture_kbps = 2000;  ///< The texture track's rate, kbit/s.
-};
-
-/// Four steps from about 8 to 1 Mbit/s in total on a 27 000-vertex capture
-/// (Liam; docs/STREAMING.md).
-std::vector<Rendition> default_ladder();
-
-/// Parses a ladder, steps separated by commas, each
-/// `key_ratio:tolerance_share:texture_size:texture_kbps` (for example
-/// `1:2.5e-4:1024:6000,0.4:7.5e-4:512:600`). Throws Error naming the step.
-std::vector<Rendition> parse_ladder(const std::string& text);
-
-/// One step as `parse_ladder` reads it (`key_ratio:tolerance_share:texture_size:texture_kbps`,
-/// the numbers in their shortest exact form), as the manifest records it.
-std::string ladder_step_text(const Rendition& rendition);
-
-/// Options for `package_sequence`.
+/// Options for `package_sequence`: the run's (one tracking for every rendition), and the
+/// ladder, each step's overrides of them (pipeline/options.h). With
+/// `run.texture.enabled`, a texture track in every rendition (every frame needs a texture).
 struct PackageOptions {
-  TrackOptions track;  ///< One tracking for every rendition.
+  PipelineOptions run;
   std::vector<Rendition> ladder = default_ladder();
-  /// A texture track in every rendition (every frame needs a texture).
-  bool texture = false;
-  VideoCodec codec = VideoCodec::av1;
-  int speed = -1;  ///< Video encoder speed.
-  BakeOptions bake;
-  int uv_bits = 12;
-  double fps = 0.0;  ///< 0: the sequence's own rate, else 30.
-  bool smooth_motion = true;
 };
 
 /// What one rendition came to.
@@ -75,7 +45,8 @@ struct PackageReport {
 /// `dir/manifest.json` and per rendition k `dir/rK/NNNNN.tmv` (group N's
 /// geometry, a stream of its own) and `dir/rK/NNNNN.tmt` (its texture block).
 /// All files are staged and moved into place at the end; on an error nothing
-/// is left. `on_frame(i)` after frame i is tracked. Throws Error naming the frame.
+/// is left. `on_frame(n)` after each frame is read and tracked, with the frames so far.
+/// Throws Error naming the frame.
 ///
 /// For frames chosen from a longer input (`Sequence::selected`), the manifest carries a
 /// chunk record and the defaults (tolerances, units, texture sizes) come from the input's
@@ -83,5 +54,11 @@ struct PackageReport {
 PackageReport package_sequence(const Sequence& sequence, const std::filesystem::path& dir,
                                const PackageOptions& options = {},
                                const std::function<void(std::size_t)>& on_frame = {});
+
+/// Whether `dir` holds a whole package of exactly `chunk` (frames chosen from a longer input)
+/// coded with `options`: its manifest's chunk record, frames, ladder steps and texture track
+/// (or none) are this run's, and every file it lists is there at its size (a retried cluster
+/// task's finished work: the manifest is renamed into place after every other file).
+bool finished_package(const std::filesystem::path& dir, const Sequence& chunk, const PackageOptions& options);
 
 }  // namespace tempomesh

@@ -1,4 +1,4 @@
-#include "tempomesh/stream/package_reader.h"
+#include "tempomesh/package/package_reader.h"
 
 #include "tempomesh/codec/stream.h"
 #include "tempomesh/core/error.h"

@@ -6,7 +6,7 @@
 // on the way; only the manifest is made anew (docs/STREAMING.md, "Joining packages").
 #pragma once
 
-#include "tempomesh/stream/manifest.h"
+#include "tempomesh/package/manifest.h"
 
 #include <cstddef>
 #include <cstdint>

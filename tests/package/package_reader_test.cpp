@@ -1,7 +1,7 @@
 // Reading a package from a folder and over HTTP (a server on a loopback port,
 // started and stopped here): only the groups asked for are fetched, every file
 // checked, damage named.
-#include "tempomesh/stream/package_reader.h"
+#include "tempomesh/package/package_reader.h"
 
 #include "tempomesh/core/error.h"
 #include "tempomesh/io/sequence.h"
@@ -39,11 +39,11 @@ struct Package {
     so.frame_textures = true;
     write_sample(dir.path() / "s", so);
     PackageOptions po;
-    po.track.key_interval = 3;  // groups 0-2, 3-5, 6-8
-    po.track.key_topology = false;
-    po.track.max_error = 1e9;
-    po.track.max_error_share = 1.0;
-    po.texture = true;
+    po.run.track.key_interval = 3;  // groups 0-2, 3-5, 6-8
+    po.run.track.key_topology = false;
+    po.run.track.max_error = 1e9;
+    po.run.track.max_error_share = 1.0;
+    po.run.texture.enabled = true;
     po.ladder = {{1.0, 2.5e-4, 64, 200}, {0.5, 1e-3, 32, 60}};
     root = dir.path() / "pkg";
     (void)package_sequence(Sequence::open((dir.path() / "s/frames").string()), root, po);

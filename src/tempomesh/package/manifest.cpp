@@ -1,4 +1,4 @@
-#include "tempomesh/stream/manifest.h"
+#include "tempomesh/package/manifest.h"
 
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/files.h"
@@ -202,7 +202,26 @@ PackageManifest parse_manifest(const std::string& json, const std::string& name)
 }
 
 std::filesystem::path manifest_path(const std::filesystem::path& path) {
-  return std::filesystem::is_directory(path) ? path / "manifest.json" : path;
+  return std::filesystem::is_directory(path) ? path / kManifestName : path;
+}
+
+std::string rendition_id(std::size_t k) { return fmt::format("r{}", k); }
+
+std::string group_file_url(const std::string& rendition, std::size_t group, GroupFile file) {
+  return fmt::format("{}/{:05d}.{}", rendition, group, file == GroupFile::geometry ? "tmv" : "tmt");
+}
+
+std::vector<std::filesystem::path> package_files(const std::filesystem::path& folder,
+                                                 std::size_t renditions) {
+  std::vector<std::filesystem::path> files = {folder / kManifestName};
+  for (std::size_t k = 0; k < renditions; ++k) {
+    const std::filesystem::path r = folder / rendition_id(k);
+    std::error_code ec;
+    if (!std::filesystem::is_directory(r, ec)) continue;
+    for (const auto& e : std::filesystem::directory_iterator(r))
+      if (e.path().extension() == ".tmv" || e.path().extension() == ".tmt") files.push_back(e.path());
+  }
+  return files;
 }
 
 PackageManifest read_manifest(const std::filesystem::path& path) {

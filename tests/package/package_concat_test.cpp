@@ -2,14 +2,14 @@
 // are the chunks' byte for byte, its groups and rates run on, it decodes as the
 // chunks do one by one; gaps, overlaps, disagreements and damage are refused
 // with nothing written.
-#include "tempomesh/stream/package_concat.h"
+#include "tempomesh/package/package_concat.h"
 
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/sha256.h"
 #include "tempomesh/io/sequence.h"
+#include "tempomesh/package/package_reader.h"
 #include "tempomesh/pipeline/package.h"
 #include "tempomesh/sample/sample.h"
-#include "tempomesh/stream/package_reader.h"
 
 #include "support/shapes.h"
 
@@ -44,11 +44,11 @@ class PackageConcat : public ::testing::Test {
     write_sample(dir->path() / "s", so);
     const Sequence seq = Sequence::open((dir->path() / "s/frames").string());
     PackageOptions po;
-    po.track.key_interval = 3;
-    po.track.key_topology = false;
-    po.track.max_error = 1e9;
-    po.track.max_error_share = 1.0;
-    po.texture = true;
+    po.run.track.key_interval = 3;
+    po.run.track.key_topology = false;
+    po.run.track.max_error = 1e9;
+    po.run.track.max_error_share = 1.0;
+    po.run.texture.enabled = true;
     po.ladder = {{1.0, 2.5e-4, 64, 200}, {0.5, 1e-3, 32, 60}};
     const auto package = [&](const char* name, std::size_t first, std::size_t last) {
       (void)package_sequence(seq.select({first, last, 1}), dir->path() / name, po);

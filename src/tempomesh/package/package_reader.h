@@ -5,7 +5,7 @@
 
 #include "tempomesh/core/image.h"
 #include "tempomesh/core/mesh.h"
-#include "tempomesh/stream/manifest.h"
+#include "tempomesh/package/manifest.h"
 
 #include <cstdint>
 #include <functional>

@@ -1,12 +1,12 @@
 // libFuzzer target for what a packaged stream's reader and server parse from
 // the network (scripts/fuzz.sh, target "package"); the first byte picks:
-//   0: a manifest (stream/manifest.cpp, parse_manifest), and what it parsed written back and parsed again;
+//   0: a manifest (package/manifest.cpp, parse_manifest), and what it parsed written back and parsed again;
 //   1: a Range header against a file size (8 bytes, then the header) (serve/serve.cpp);
 //   2: a request path resolved under /usr/share/doc (serve/serve.cpp).
 // Invariants are checked: ranges inside the file and in order, paths inside the root.
 #include "tempomesh/core/error.h"
+#include "tempomesh/package/manifest.h"
 #include "tempomesh/serve/serve.h"
-#include "tempomesh/stream/manifest.h"
 
 #include <cstddef>
 #include <cstdint>

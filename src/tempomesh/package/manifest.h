@@ -1,7 +1,7 @@
 // A packaged stream's manifest (docs/STREAMING.md, docs/schema/manifest.schema.json):
 // what it holds, read from JSON with every field checked, and written back. `tempomesh
-// package` (pipeline/package.h) writes one, `tempomesh concat` (stream/package_concat.h)
-// joins several, the readers (stream/package_reader.h, web/src/player.mjs) read it.
+// package` (pipeline/package.h) writes one, `tempomesh concat` (package/package_concat.h)
+// joins several, the readers (package/package_reader.h, web/src/player.mjs) read it.
 #pragma once
 
 #include "tempomesh/codec/stream.h"
@@ -79,6 +79,28 @@ PackageManifest parse_manifest(const std::string& json, const std::string& name)
 
 /// A package's manifest file: `path` itself, or `path/manifest.json` when `path` is a folder.
 std::filesystem::path manifest_path(const std::filesystem::path& path);
+
+// The package's file layout (docs/STREAMING.md), spelled here alone: `manifest.json`, and per
+// rendition k a folder `rK` holding group N's files `NNNNN.tmv` (its geometry) and `NNNNN.tmt`
+// (its texture block).
+
+/// The manifest's name in a package's folder: "manifest.json".
+inline constexpr const char* kManifestName = "manifest.json";
+
+/// The id of rendition `k`, also its folder's name: "r0", "r1", ...
+std::string rendition_id(std::size_t k);
+
+/// Which of a group's files.
+enum class GroupFile { geometry, texture };
+
+/// Group `group`'s file of rendition `rendition` (its id), relative to the manifest:
+/// "r0/00012.tmv" for its geometry, "r0/00012.tmt" for its texture block.
+std::string group_file_url(const std::string& rendition, std::size_t group, GroupFile file);
+
+/// The files that a package of `renditions` renditions written into `folder` may replace:
+/// its manifest and every group file already in its rendition folders (how many groups a
+/// package has is known only once it is written). For a run's check of its outputs.
+std::vector<std::filesystem::path> package_files(const std::filesystem::path& folder, std::size_t renditions);
 
 /// Reads and parses the manifest of the package at `path` (its folder or its manifest
 /// file; `manifest_path`). Throws IoError or DecodeError naming the file.

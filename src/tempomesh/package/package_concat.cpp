@@ -1,4 +1,4 @@
-#include "tempomesh/stream/package_concat.h"
+#include "tempomesh/package/package_concat.h"
 
 #include "tempomesh/codec/concat.h"
 #include "tempomesh/core/error.h"
@@ -149,15 +149,15 @@ PackageConcatResult concat_packages(const std::vector<std::filesystem::path>& in
     for (std::size_t k = 0; k < m.renditions.size(); ++k) {
       const PackageManifest::Rendition& from = m.renditions[k];
       PackageManifest::Rendition& to = joined.renditions[k];
-      const auto place = [&](const PackageFile& f, std::size_t g, const char* extension) {
+      const auto place = [&](const PackageFile& f, std::size_t g, GroupFile kind) {
         PackageFile moved = f;
-        moved.url = fmt::format("{}/{:05d}.{}", to.id, first_group + g, extension);
+        moved.url = group_file_url(to.id, first_group + g, kind);
         copies.push_back({p, f, moved, fmt::format("{}: rendition {}, group {}", in[p].name, from.id, g)});
         return moved;
       };
       for (std::size_t g = 0; g < m.groups.size(); ++g) {
-        to.geometry.push_back(place(from.geometry[g], g, "tmv"));
-        if (to.texture) to.texture_files.push_back(place(from.texture_files[g], g, "tmt"));
+        to.geometry.push_back(place(from.geometry[g], g, GroupFile::geometry));
+        if (to.texture) to.texture_files.push_back(place(from.texture_files[g], g, GroupFile::texture));
         to.group_key_vertices.push_back(from.group_key_vertices[g]);
       }
     }
@@ -189,7 +189,7 @@ PackageConcatResult concat_packages(const std::vector<std::filesystem::path>& in
     result.bytes += bytes.size();
     if (options.on_file) options.on_file(i + 1, copies.size());
   }
-  out.write(output / "manifest.json", manifest);
+  out.write(output / kManifestName, manifest);
   result.bytes += manifest.size();
   result.files = out.commit();
   return result;
