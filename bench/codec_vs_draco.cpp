@@ -15,9 +15,9 @@
 // K-th decoded frame against its input frame, S surface samples per mesh.
 // Prints one row per configuration and the byte
 // ratio at equal PSNR (docs/BENCHMARKS.md).
-#include "tempomesh/codec/refine.h"
 #include "tempomesh/codec/stream.h"
 #include "tempomesh/core/geometry.h"
+#include "tempomesh/core/subdivide.h"
 #include "tempomesh/eval/metrics.h"
 #include "tempomesh/io/sequence.h"
 #include "tempomesh/pipeline/encode.h"

@@ -4,4 +4,4 @@
 # (web/wasm/CMakeLists.txt) compile this one list: no fork of the decoder.
 set(tempomesh_codec_decoder_sources codec/key_coder.cpp codec/detail/inter_state.cpp codec/inter_decoder.cpp
     codec/detail/container.cpp codec/stream_reader.cpp)
-set(tempomesh_core_decoder_sources core/mesh.cpp core/files.cpp)
+set(tempomesh_core_decoder_sources core/mesh.cpp core/files.cpp core/seams.cpp)

@@ -25,7 +25,7 @@ declare -A allowed=(
   [video]="core"
   [serve]="core"
   [package]="core codec video"
-  [pipeline]="core io spatial remesh correspond deform track codec texture video package"
+  [pipeline]="core io spatial remesh correspond deform track codec texture video package eval"
 )
 
 fail=0

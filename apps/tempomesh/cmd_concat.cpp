@@ -8,6 +8,7 @@
 #include "tempomesh/core/log.h"
 #include "tempomesh/core/progress.h"
 #include "tempomesh/package/package_concat.h"
+#include "tempomesh/pipeline/report.h"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -40,10 +41,6 @@ std::string input_frames_text(const ChunkInfo& chunk, std::uint64_t last) {
                      chunk.step > 1 ? fmt::format(" every {}", chunk.step) : "", chunk.input_frames);
 }
 
-nlohmann::json chunk_json(const ChunkInfo& chunk) {
-  return {{"first_input_frame", chunk.first}, {"step", chunk.step}, {"input_frames", chunk.input_frames}};
-}
-
 /// Whether `input` names a package (its folder or its manifest) rather than a stream.
 bool is_package(const std::string& input) {
   const std::filesystem::path p(input);
@@ -72,30 +69,9 @@ void run_package_concat(const ConcatArgs& args) {
   const ChunkInfo& chunk = *m.chunk;
   const std::uint64_t last = chunk.last_input_frame(static_cast<std::uint32_t>(m.frames));
   if (args.json) {
-    nlohmann::json parts = nlohmann::json::array(), renditions = nlohmann::json::array();
-    for (const PackageConcatPart& p : result.parts)
-      parts.push_back({{"input", p.name},
-                       {"first_frame", p.first_frame},
-                       {"frames", p.frames},
-                       {"groups", p.groups},
-                       {"first_input_frame", p.chunk.first}});
-    for (const PackageManifest::Rendition& r : m.renditions)
-      renditions.push_back({{"id", r.id},
-                            {"bandwidth_bps", r.bandwidth_bps},
-                            {"average_bandwidth_bps", r.average_bandwidth_bps},
-                            {"key_vertices", r.key_vertices}});
-    print_json({{"output", args.output},
-                {"manifest", (out / "manifest.json").string()},
-                {"frames", m.frames},
-                {"groups", m.groups.size()},
-                {"files", result.files.size()},
-                {"bytes", result.bytes},
-                {"fps", m.fps},
-                {"units", m.units},
-                {"chunk", chunk_json(chunk)},
-                {"renditions", renditions},
-                {"parts", parts}});
-    return;
+    nlohmann::json j = concat_json(result);
+    j.update({{"output", args.output}, {"manifest", (out / kManifestName).string()}});
+    return print_json(j);
   }
   std::printf("%s",
               fmt::format("{} packages -> {}: {} frames ({}), {} groups, {} renditions, {} files, {} bytes\n",
@@ -113,8 +89,7 @@ void run_concat(const ConcatArgs& args) {
     throw Error(fmt::format("{}: a package among streams (join streams with streams, packages with packages)",
                             *std::find_if(args.inputs.begin(), args.inputs.end(), is_package)));
   const std::filesystem::path out(args.output);
-  if (out.has_parent_path() && !std::filesystem::is_directory(out.parent_path()))
-    throw Error(fmt::format("{}: the folder {} does not exist", args.output, out.parent_path().string()));
+  check_output_parent(out);
   RunInputs inputs;
   for (const std::string& in : args.inputs) inputs.files.emplace_back(in);
   check_outputs({out}, inputs, args.overwrite);
@@ -130,23 +105,9 @@ void run_concat(const ConcatArgs& args) {
   const ChunkInfo& chunk = *info.chunk;
   const std::uint64_t last = chunk.last_input_frame(info.frames);
   if (args.json) {
-    nlohmann::json parts = nlohmann::json::array();
-    for (const ConcatPart& p : result.parts)
-      parts.push_back({{"input", p.name},
-                       {"first_frame", p.first_frame},
-                       {"frames", p.frames},
-                       {"segments", p.segments},
-                       {"first_input_frame", p.chunk.first}});
-    print_json({{"output", args.output},
-                {"frames", info.frames},
-                {"segments", info.segments},
-                {"bytes", result.bytes},
-                {"fps", info.fps},
-                {"tolerance", info.tolerance},
-                {"units", info.units},
-                {"chunk", chunk_json(chunk)},
-                {"parts", parts}});
-    return;
+    nlohmann::json j = concat_json(result);
+    j["output"] = args.output;
+    return print_json(j);
   }
   std::printf(
       "%s", fmt::format("{} streams -> {}: {} frames ({}), {} segments, {} bytes\n", result.parts.size(),

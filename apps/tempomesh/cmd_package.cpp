@@ -1,19 +1,15 @@
-// tempomesh package: one tracking of a sequence coded at a ladder of renditions,
-// written as per-group files and a manifest for streaming (docs/STREAMING.md).
+// tempomesh package: one tracking of a sequence coded at a ladder of renditions, written as
+// per-group files and a manifest for streaming (pipeline/package.h, docs/STREAMING.md).
 #include "commands.h"
 
-#include "tempomesh/core/error.h"
 #include "tempomesh/core/log.h"
 #include "tempomesh/core/progress.h"
 #include "tempomesh/package/manifest.h"
 #include "tempomesh/pipeline/package.h"
-#include "tempomesh/video/video.h"
+#include "tempomesh/pipeline/report.h"
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 
-#include <cstdio>
-#include <filesystem>
 #include <memory>
 
 namespace tempomesh::cli {
@@ -21,27 +17,44 @@ namespace {
 
 struct PackageArgs {
   InputArgs input;
-  std::string output, ladder, texture_codec = "av1";
+  std::string output, ladder;
   PackageOptions options;
-  bool json = false, no_texture = false;
+  CodingArgs coding;
+  bool json = false;
   OverwritePolicy overwrite;
   ChunkArgs chunk;  ///< --chunks N: package one of N chunks of the frames
 };
+
+std::string summary(const PackageArgs& args, const PackageReport& report) {
+  const double duration = report.fps > 0 ? static_cast<double>(report.frames) / report.fps : 0.0;
+  const auto kbps = [&](std::uint64_t b) {
+    return duration > 0 ? 8.0 * static_cast<double>(b) / duration / 1000.0 : 0.0;
+  };
+  std::string text = fmt::format("{} -> {}: {} frames in {} groups, {} renditions, {} files, {:.1f} s\n",
+                                 input_name(args.input.names), args.output, report.frames, report.groups,
+                                 report.renditions.size(), report.files.size(), report.seconds);
+  for (std::size_t k = 0; k < report.renditions.size(); ++k) {
+    const RenditionReport& r = report.renditions[k];
+    text += fmt::format(
+        "  {}: {:.0f} kbit/s (geometry {:.0f}, texture {:.0f}), {:.0f} key vertices, tolerance {:.3g}{}\n",
+        rendition_id(k), kbps(r.geometry_bytes + r.texture_bytes), kbps(r.geometry_bytes),
+        kbps(r.texture_bytes), r.key_vertices, r.tolerance,
+        r.texture_width > 0 ? fmt::format(", texture {}x{}", r.texture_width, r.texture_height)
+                            : std::string());
+  }
+  return text;
+}
 
 void run_package(PackageArgs& args) {
   Sequence seq = open_input(args.input);
   if (!args.ladder.empty()) args.options.ladder = parse_ladder(args.ladder);
   const std::size_t chunk = select_chunk(args.chunk, seq, args.output);
-  const auto codec = parse_video_codec(args.texture_codec);
-  if (!codec) throw Error(fmt::format("--texture-codec {}: expected av1 or vp9", args.texture_codec));
-  args.options.run.texture.codec = *codec;
-  args.options.run.texture.enabled = !args.no_texture && seq.size() > 0 && seq.load(0).has_texture();
+  finish_coding_options(args.options.run, args.coding, args.input, seq);
   if (args.chunk.chunks > 0 && finished_package(args.output, seq, args.options)) {
     // A retried task: its chunk was packaged before (the manifest is renamed into place last).
     print_finished_chunk(args.chunk, chunk, seq, args.input.names, args.output, args.json, "packaged");
     return;
   }
-  args.options.run.fps = args.input.fps / static_cast<double>(args.input.every);
   const std::filesystem::path dir(args.output);
   if (std::filesystem::exists(dir) && !std::filesystem::is_directory(dir))
     throw Error(fmt::format("{}: not a folder", args.output));
@@ -53,55 +66,13 @@ void run_package(PackageArgs& args) {
     bar.update(n);
   });
   bar.finish();
-  const double duration = report.fps > 0 ? static_cast<double>(report.frames) / report.fps : 0.0;
-  auto kbps = [&](std::uint64_t bytes) {
-    return duration > 0 ? 8.0 * static_cast<double>(bytes) / duration / 1000.0 : 0.0;
-  };
-  if (args.json) {
-    nlohmann::json renditions = nlohmann::json::array();
-    for (std::size_t k = 0; k < report.renditions.size(); ++k) {
-      const RenditionReport& r = report.renditions[k];
-      renditions.push_back({{"id", fmt::format("r{}", k)},
-                            {"kbit_per_s", kbps(r.geometry_bytes + r.texture_bytes)},
-                            {"geometry_kbit_per_s", kbps(r.geometry_bytes)},
-                            {"texture_kbit_per_s", kbps(r.texture_bytes)},
-                            {"key_vertices", r.key_vertices},
-                            {"tolerance", r.tolerance},
-                            {"texture_width", r.texture_width},
-                            {"texture_height", r.texture_height}});
-    }
-    nlohmann::json j = {{"input", input_name(args.input.names)},
-                        {"output", args.output},
-                        {"manifest", (dir / "manifest.json").string()},
-                        {"frames", report.frames},
-                        {"groups", report.groups},
-                        {"fps", report.fps},
-                        {"files", report.files.size()},
-                        {"renditions", renditions},
-                        {"seconds", report.seconds}};
-    if (args.chunk.chunks > 0) {
-      j["chunk"] = {{"index", chunk}, {"chunks", args.chunk.chunks}};
-      j["skipped"] = false;
-    }
-    print_json(j);
-    return;
-  }
-  std::printf("%s", fmt::format("{} -> {}: {} frames in {} groups, {} renditions, {} files, {:.1f} s\n",
-                                input_name(args.input.names), args.output, report.frames, report.groups,
-                                report.renditions.size(), report.files.size(), report.seconds)
-                        .c_str());
-  for (std::size_t k = 0; k < report.renditions.size(); ++k) {
-    const RenditionReport& r = report.renditions[k];
-    std::printf(
-        "%s",
-        fmt::format("  r{}: {:.0f} kbit/s (geometry {:.0f}, texture {:.0f}), {:.0f} key vertices, "
-                    "tolerance {:.3g}{}\n",
-                    k, kbps(r.geometry_bytes + r.texture_bytes), kbps(r.geometry_bytes),
-                    kbps(r.texture_bytes), r.key_vertices, r.tolerance,
-                    r.texture_width > 0 ? fmt::format(", texture {}x{}", r.texture_width, r.texture_height)
-                                        : std::string())
-            .c_str());
-  }
+  if (!args.json) return print_text(summary(args, report));
+  nlohmann::json j = package_json(report);
+  j["input"] = input_name(args.input.names);
+  j["output"] = args.output;
+  j["manifest"] = (dir / kManifestName).string();
+  add_chunk_json(j, args.chunk, chunk);
+  print_json(j);
 }
 
 }  // namespace
@@ -119,16 +90,7 @@ void add_package(CLI::App& app) {
   cmd->add_option("--ladder", args->ladder,
                   "Renditions, comma-separated, each key_ratio:tolerance_share:texture_size:texture_kbps "
                   "(default 1:2.5e-4:1024:6000,1:5e-4:1024:2800,0.6:5e-4:1024:1300,0.4:7.5e-4:512:600)");
-  cmd->add_option("--uv-bits", args->options.run.uv_bits, "UV quantization bits")
-      ->capture_default_str()
-      ->check(CLI::Range(1, 20));
-  add_track_options(cmd, args->options.run.track);
-  cmd->add_flag("--no-texture-track", args->no_texture, "Geometry only, even when the frames have textures");
-  cmd->add_option("--texture-codec", args->texture_codec, "Texture codec: av1 or vp9")->capture_default_str();
-  cmd->add_option("--texture-speed", args->options.run.texture.speed,
-                  "Video encoder speed (AV1 5..10, VP9 5..9; -1: 8 and 7)")
-      ->capture_default_str()
-      ->check(CLI::Range(-1, 10));
+  add_coding_options(cmd, args->options.run, args->coding);
   cmd->add_flag("--json", args->json,
                 "Print a JSON report (per rendition: rates, key vertices, texture size)");
   add_chunk_options(cmd, args->chunk, "Package", "work/chunk_%05d");

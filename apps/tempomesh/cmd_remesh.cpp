@@ -7,6 +7,7 @@
 #include "tempomesh/core/log.h"
 #include "tempomesh/eval/metrics.h"
 #include "tempomesh/io/io.h"
+#include "tempomesh/pipeline/report.h"
 #include "tempomesh/remesh/remesh.h"
 #include "tempomesh/spatial/distance.h"
 
@@ -66,7 +67,7 @@ struct RemeshArgs {
 void run_remesh(RemeshArgs& args) {
   check_writable_mesh_path(args.output);  // before reading and remeshing
   const Sequence input = Sequence::from_files({args.input});
-  check_outputs(mesh_outputs(args.output), {{&input}, {}}, args.overwrite);
+  check_outputs(mesh_files(args.output), {{&input}, {}}, args.overwrite);
   const Mesh in = read_mesh(args.input);
   RemeshResult result;
   try {
@@ -86,37 +87,8 @@ void run_remesh(RemeshArgs& args) {
   std::optional<Distance> distance;
   if (args.distance) distance = measure_distance(in, result.mesh, args.samples);
   const std::string units = guess_units(bounding_box(in).diagonal()), u = unit_suffix(units);
-  nlohmann::json j = {{"input", args.input},
-                      {"output", args.output},
-                      {"units", units},
-                      {"vertices_in", report.vertices_in},
-                      {"faces_in", report.faces_in},
-                      {"vertices_out", report.vertices_out},
-                      {"faces_out", report.faces_out},
-                      {"target_edge", report.target_edge},
-                      {"min_angle_deg", report.min_angle},
-                      {"max_angle_deg", report.max_angle},
-                      {"fraction_min_angle_ok", report.fraction_min_angle_ok},
-                      {"min_angle_threshold_deg", args.options.min_angle},
-                      {"edge_mean", report.edge_mean},
-                      {"edge_stddev", report.edge_stddev},
-                      {"edge_spread", report.edge_mean > 0 ? report.edge_stddev / report.edge_mean : 0.0},
-                      {"constrained_edges", report.feature_edges},
-                      {"short_features_dropped", report.short_features_dropped},
-                      {"repaired",
-                       {{"degenerate_faces_dropped", report.degenerate_faces_dropped},
-                        {"non_manifold_edges_opened", report.non_manifold_edges_opened},
-                        {"non_manifold_vertices_split", report.non_manifold_vertices_split},
-                        {"small_component_faces_dropped", report.small_component_faces_dropped}}},
-                      {"seconds", report.seconds},
-                      {"phase_seconds",
-                       {{"setup", report.phases.setup},
-                        {"split", report.phases.split},
-                        {"collapse", report.phases.collapse},
-                        {"flip", report.phases.flip},
-                        {"relax_project", report.phases.relax},
-                        {"angle_pass", report.phases.angle},
-                        {"uv_transfer", report.phases.uv}}}};
+  nlohmann::json j = remesh_json(report, args.options.min_angle);
+  j.update({{"input", args.input}, {"output", args.output}, {"units", units}});
   if (distance) {
     j["distance_method"] = args.samples ? "surface samples" : "vertices";
     j["distance_samples_per_side"] = args.samples;

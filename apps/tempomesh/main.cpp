@@ -96,7 +96,7 @@ int run(int argc, char** argv) {
     // (its own codes are 105-109), as argparse and click do.
     std::fprintf(stderr, "tempomesh: error: %s (see --help)\n", e.what());
     return kExitUsage;
-  } catch (const tempomesh::cli::UsageError& e) {
+  } catch (const tempomesh::UsageError& e) {
     std::fprintf(stderr, "tempomesh: error: %s (see --help)\n", e.what());
     return kExitUsage;
   } catch (const tempomesh::Error& e) {

@@ -1,9 +1,10 @@
-// Pieces the verbs share: the tracking options, and the files a run wrote.
+// Pieces the verbs share: the input and tracking options, chunks, and the checks of a run's outputs.
 #include "commands.h"
 
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/files.h"
 #include "tempomesh/io/frame_files.h"
+#include "tempomesh/video/video.h"
 
 #include <unistd.h>
 
@@ -58,16 +59,37 @@ void add_track_options(CLI::App* cmd, TrackOptions& o) {
       ->check(CLI::Range(0.001, 100.0));
 }
 
-nlohmann::json key_rule_totals(const std::vector<KeyRule>& rules) {
-  nlohmann::json totals = nlohmann::json::object();
-  for (KeyRule r : rules)
-    if (r != KeyRule::none) totals[key_rule_name(r)] = totals.value(key_rule_name(r), 0) + 1;
-  return totals;
-}
-
 void print_json(const nlohmann::json& report) {
   const std::string text = report.dump(2, ' ', false, nlohmann::json::error_handler_t::replace);
   std::printf("%s\n", text.c_str());
+}
+
+void print_text(const std::string& text) { std::fputs(text.c_str(), stdout); }
+
+void add_coding_options(CLI::App* cmd, PipelineOptions& options, CodingArgs& coding) {
+  cmd->add_option("--uv-bits", options.uv_bits, "UV quantization bits")->capture_default_str();
+  add_track_options(cmd, options.track);
+  cmd->add_flag("--no-texture-track", coding.no_texture,
+                "Geometry only: no texture track even when the frames have textures (the key frames then "
+                "name their own texture files)");
+  cmd->add_option("--texture-codec", coding.texture_codec,
+                  "Texture track codec: av1 (libaom/dav1d) or vp9 (libvpx)")
+      ->capture_default_str();
+  cmd->add_option("--texture-speed", options.texture.speed,
+                  "Video encoder speed (AV1 5..10, VP9 5..9; -1: 8 and 7)")
+      ->capture_default_str();
+}
+
+void finish_coding_options(PipelineOptions& options, const CodingArgs& coding, const InputArgs& input,
+                           const Sequence& seq) {
+  const auto codec = parse_video_codec(coding.texture_codec);
+  if (!codec) throw UsageError(fmt::format("--texture-codec {}: expected av1 or vp9", coding.texture_codec));
+  options.texture.codec = *codec;
+  // A texture track whenever the frames have textures (unless --no-texture-track).
+  options.texture.enabled = !coding.no_texture && seq.size() > 0 && seq.load(0).has_texture();
+  // The output's rate: the input's, over the frames --every keeps.
+  options.fps = input.fps / static_cast<double>(input.every);
+  check_options(options);
 }
 
 FrameFormat parse_format_option(const std::string& value) {
@@ -238,6 +260,12 @@ void print_finished_chunk(const ChunkArgs& args, std::size_t chunk, const Sequen
                           .c_str());
 }
 
+void add_chunk_json(nlohmann::json& report, const ChunkArgs& args, std::size_t chunk) {
+  if (args.chunks == 0) return;
+  report["chunk"] = {{"index", chunk}, {"chunks", args.chunks}};
+  report["skipped"] = false;
+}
+
 namespace {
 
 bool ask_on_terminal(const std::string& question) {
@@ -283,19 +311,10 @@ void check_output_folder(const std::filesystem::path& folder, const RunInputs& i
                               folder.string(), in->source()));
 }
 
-std::vector<std::filesystem::path> mesh_outputs(const std::filesystem::path& path) {
-  std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  if (ext != ".obj") return {path};
-  std::filesystem::path mtl = path;
-  mtl.replace_extension(".mtl");
-  return {path, mtl};
-}
-
-std::vector<std::filesystem::path> frame_outputs(const std::filesystem::path& folder, std::size_t frame,
-                                                 FrameFormat format) {
-  return mesh_outputs(folder / frame_file_name(frame, format));
+void check_output_parent(const std::filesystem::path& output) {
+  if (output.has_parent_path() && !std::filesystem::is_directory(output.parent_path()))
+    throw Error(
+        fmt::format("{}: the folder {} does not exist", output.string(), output.parent_path().string()));
 }
 
 }  // namespace tempomesh::cli

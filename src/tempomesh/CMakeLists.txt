@@ -22,13 +22,13 @@ endfunction()
 
 tempomesh_stage(core
   SOURCES core/mesh.cpp core/geometry.cpp core/topology.cpp core/progress.cpp core/log.cpp core/files.cpp core/parallel.cpp
-          core/image.cpp core/sha256.cpp
+          core/image.cpp core/sha256.cpp core/seams.cpp core/subdivide.cpp
   PUBLIC Eigen3::Eigen Threads::Threads
   PRIVATE fmt::fmt)
 
 tempomesh_stage(io
   SOURCES io/io.cpp io/obj.cpp io/ply.cpp io/off.cpp io/draco.cpp io/gltf.cpp io/glb_export.cpp io/sequence.cpp io/frame_files.cpp
-          io/summary.cpp io/image.cpp io/detail/tiny_gltf_impl.cpp
+          io/summary.cpp io/image.cpp io/frame_writer.cpp io/glb_writer.cpp io/detail/tiny_gltf_impl.cpp
   PUBLIC tempomesh::core
   PRIVATE fmt::fmt draco::draco nlohmann_json::nlohmann_json)
 # tinygltf is compiled here from Debian's header (its shared library's ABI does
@@ -97,7 +97,6 @@ set(codec_decoder_sources ${tempomesh_codec_decoder_sources})
 tempomesh_stage(codec
   SOURCES ${codec_decoder_sources} codec/inter_encoder.cpp codec/detail/lattice_fit.cpp codec/stream_writer.cpp
           codec/concat.cpp
-          codec/refine.cpp
   PUBLIC tempomesh::core)
 
 # Texture: each frame's own texture re-baked onto the key frame's atlas.
@@ -129,9 +128,10 @@ tempomesh_stage(package
 
 tempomesh_stage(pipeline
   SOURCES pipeline/options.cpp pipeline/driver.cpp pipeline/group_writer.cpp pipeline/encode.cpp pipeline/rendition.cpp
-          pipeline/package.cpp pipeline/track_files.cpp
+          pipeline/package.cpp pipeline/track_files.cpp pipeline/source.cpp pipeline/evaluate.cpp pipeline/report.cpp
   PUBLIC tempomesh::codec tempomesh::track tempomesh::io tempomesh::texture tempomesh::video tempomesh::remesh
-  PRIVATE tempomesh::spatial tempomesh::package fmt::fmt nlohmann_json::nlohmann_json)
+         tempomesh::package tempomesh::eval
+  PRIVATE tempomesh::spatial fmt::fmt nlohmann_json::nlohmann_json)
 
 # --- install: libraries, public headers (not detail/), CMake package, pkg-config
 get_property(stages GLOBAL PROPERTY TEMPOMESH_STAGES)

@@ -7,7 +7,7 @@
 
 #include "codec/test_streams.h"
 #include "support/shapes.h"
-#include "tempomesh/codec/refine.h"
+#include "tempomesh/core/subdivide.h"
 
 #include <gtest/gtest.h>
 

@@ -40,7 +40,7 @@ TEST_F(SequenceEvalTest, PerFrameFiguresAndTheWorstFrame) {
   o.sampling.count = 20000;
   std::size_t calls = 0;
   const SequenceEvaluation e = evaluate_sequence(
-      ref, test, nullptr, o, [&](const FrameEvaluation& f, const Comparison& c, const Mesh& t) {
+      ref, test, nullptr, o, [&](const FrameEvaluation& f, const Comparison& c, const Mesh& t, const Image*) {
         EXPECT_EQ(f.frame, calls++);
         EXPECT_EQ(c.c2m.distances.size(), t.positions.size());  // the per-vertex distances reach the sink
       });

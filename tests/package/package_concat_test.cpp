@@ -9,6 +9,7 @@
 #include "tempomesh/io/sequence.h"
 #include "tempomesh/package/package_reader.h"
 #include "tempomesh/pipeline/package.h"
+#include "tempomesh/pipeline/source.h"
 #include "tempomesh/sample/sample.h"
 
 #include "support/shapes.h"
@@ -70,10 +71,17 @@ class PackageConcat : public ::testing::Test {
   static std::map<std::size_t, std::pair<Mesh, std::vector<std::uint8_t>>> decode(const fs::path& package,
                                                                                   std::size_t rendition) {
     std::map<std::size_t, std::pair<Mesh, std::vector<std::uint8_t>>> out;
-    PackageReader r = PackageReader::open(package.string());
-    r.decode(rendition, 0, r.manifest().frames - 1, true, [&](std::size_t f, const Mesh& m, const Image* p) {
-      out[f] = {m, p ? p->rgb : std::vector<std::uint8_t>{}};
-    });
+    struct Frames : FrameWriter {
+      std::map<std::size_t, std::pair<Mesh, std::vector<std::uint8_t>>>& out;
+      explicit Frames(std::map<std::size_t, std::pair<Mesh, std::vector<std::uint8_t>>>& o) : out(o) {}
+      void frame(std::size_t f, const Mesh& m, const Image* p) override {
+        out[f] = {m, p ? p->rgb : std::vector<std::uint8_t>{}};
+      }
+    } frames(out);
+    SourceOptions o;
+    o.rendition = rendition;
+    FrameSource r = FrameSource::open(package.string(), o);
+    (void)r.read(0, r.info().frames - 1, frames);
     return out;
   }
   /// The message of the Error `f` throws (fails when it throws none).

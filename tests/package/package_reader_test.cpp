@@ -6,6 +6,7 @@
 #include "tempomesh/core/error.h"
 #include "tempomesh/io/sequence.h"
 #include "tempomesh/pipeline/package.h"
+#include "tempomesh/pipeline/source.h"
 #include "tempomesh/sample/sample.h"
 #include "tempomesh/serve/serve.h"
 
@@ -53,14 +54,27 @@ struct Package {
   }
 };
 
-std::map<std::size_t, Mesh> decode(PackageReader& r, std::size_t rendition, std::size_t first,
-                                   std::size_t last, std::size_t* pictures = nullptr) {
-  std::map<std::size_t, Mesh> out;
-  r.decode(rendition, first, last, pictures != nullptr, [&](std::size_t f, const Mesh& m, const Image* p) {
-    out[f] = m;
-    if (pictures && p && !p->empty()) ++*pictures;
-  });
-  return out;
+/// Frames [first, last] of `rendition` (pipeline/source.h reads through PackageReader).
+std::map<std::size_t, Mesh> decode(FrameSource& r, std::size_t rendition, std::size_t first, std::size_t last,
+                                   std::size_t* pictures = nullptr) {
+  struct Frames : FrameWriter {
+    std::map<std::size_t, Mesh> out;
+    std::size_t* pictures = nullptr;
+    void frame(std::size_t f, const Mesh& m, const Image* p) override {
+      out[f] = m;
+      if (pictures && p && !p->empty()) ++*pictures;
+    }
+  } frames;
+  frames.pictures = pictures;
+  r.set_rendition(rendition);
+  (void)r.read(first, last, frames);
+  return frames.out;
+}
+
+FrameSource open(const std::string& source, bool pictures = false) {
+  SourceOptions o;
+  o.pictures = pictures;
+  return FrameSource::open(source, o);
 }
 
 TEST(PackageReader, FetchesOnlyTheGroupsOfTheFramesAskedFor) {
@@ -71,15 +85,15 @@ TEST(PackageReader, FetchesOnlyTheGroupsOfTheFramesAskedFor) {
     const auto& s = m["renditions"][rendition]["segments"][g];
     return s["geometry"]["bytes"].get<std::uint64_t>() + s["texture"]["bytes"].get<std::uint64_t>();
   };
-  PackageReader local = PackageReader::open(p.root.string());
-  ASSERT_EQ(local.manifest().groups.size(), 3u);
-  EXPECT_EQ(local.bytes_fetched(), manifest_bytes);
+  FrameSource local = open(p.root.string(), true);
+  ASSERT_EQ(local.manifest()->groups.size(), 3u);
+  EXPECT_EQ(local.bytes_read(), manifest_bytes);
   std::size_t pictures = 0;
   const auto frames = decode(local, 1, 4, 5, &pictures);  // group 1 alone
   ASSERT_EQ(frames.size(), 2u);
   EXPECT_EQ(frames.begin()->first, 4u);
   EXPECT_EQ(pictures, 2u);
-  EXPECT_EQ(local.bytes_fetched(), manifest_bytes + group_bytes(1, 1));
+  EXPECT_EQ(local.bytes_read(), manifest_bytes + group_bytes(1, 1));
 
   // Over HTTP: the same bytes fetched, the same meshes.
   ServeOptions o;
@@ -87,20 +101,19 @@ TEST(PackageReader, FetchesOnlyTheGroupsOfTheFramesAskedFor) {
   PackageServer server(p.root, o);
   server.bind();
   std::thread t([&] { server.run(); });
-  PackageReader remote = PackageReader::open(fmt::format("http://127.0.0.1:{}/manifest.json", server.port()));
+  FrameSource remote = open(fmt::format("http://127.0.0.1:{}/manifest.json", server.port()), true);
   pictures = 0;
   const auto over_http = decode(remote, 1, 4, 5, &pictures);
-  EXPECT_EQ(remote.bytes_fetched(), manifest_bytes + group_bytes(1, 1));
+  EXPECT_EQ(remote.bytes_read(), manifest_bytes + group_bytes(1, 1));
   ASSERT_EQ(over_http.size(), 2u);
   for (const auto& [f, mesh] : frames) EXPECT_EQ(over_http.at(f).positions, mesh.positions) << f;
   // Frames across a group boundary: both groups; geometry only: no texture file.
-  PackageReader again = PackageReader::open(fmt::format("http://127.0.0.1:{}/", server.port()));
+  FrameSource again = open(fmt::format("http://127.0.0.1:{}/", server.port()));
   EXPECT_EQ(decode(again, 0, 2, 3).size(), 2u);
-  EXPECT_EQ(again.bytes_fetched(),
+  EXPECT_EQ(again.bytes_read(),
             manifest_bytes + m["renditions"][0]["segments"][0]["geometry"]["bytes"].get<std::uint64_t>() +
                 m["renditions"][0]["segments"][1]["geometry"]["bytes"].get<std::uint64_t>());
-  EXPECT_THROW(PackageReader::open(fmt::format("http://127.0.0.1:{}/nothing/manifest.json", server.port())),
-               IoError);
+  EXPECT_THROW(open(fmt::format("http://127.0.0.1:{}/nothing/manifest.json", server.port())), IoError);
   server.stop();
   t.join();
 }
@@ -126,7 +139,7 @@ TEST(PackageReader, ASeekFetchesOneGeometryAndOneTextureSegment) {
         const std::lock_guard<std::mutex> lock(log_mutex);
         requests.clear();
       }
-      PackageReader r = PackageReader::open(fmt::format("http://127.0.0.1:{}/manifest.json", server.port()));
+      FrameSource r = open(fmt::format("http://127.0.0.1:{}/manifest.json", server.port()), true);
       const std::size_t first = m["groups"][g]["first_frame"];
       std::size_t pictures = 0;
       const auto frames = decode(r, rendition, first, first, &pictures);  // the group's first frame
@@ -134,8 +147,8 @@ TEST(PackageReader, ASeekFetchesOneGeometryAndOneTextureSegment) {
       EXPECT_EQ(frames.begin()->first, first);
       EXPECT_EQ(pictures, 1u);
       const auto& seg = m["renditions"][rendition]["segments"][g];
-      EXPECT_EQ(r.bytes_fetched(), manifest_bytes + seg["geometry"]["bytes"].get<std::uint64_t>() +
-                                       seg["texture"]["bytes"].get<std::uint64_t>())
+      EXPECT_EQ(r.bytes_read(), manifest_bytes + seg["geometry"]["bytes"].get<std::uint64_t>() +
+                                    seg["texture"]["bytes"].get<std::uint64_t>())
           << "rendition " << rendition << " group " << g;
       // The server logs a request after answering it, on the thread that served it: the lines
       // come in any order, the last a moment after the reader has its bytes.
@@ -176,7 +189,7 @@ TEST(PackageReader, DamageIsNamed) {
   std::string bytes = test::read_text(p.root / url);
   bytes[bytes.size() / 2] = static_cast<char>(bytes[bytes.size() / 2] ^ 0x20);
   std::ofstream(p.root / url, std::ios::binary) << bytes;
-  PackageReader r = PackageReader::open(p.root.string());
+  FrameSource r = open(p.root.string());
   EXPECT_EQ(decode(r, 0, 0, 5).size(), 6u);  // the groups before are intact
   try {
     (void)decode(r, 0, 6, 8);
@@ -189,11 +202,12 @@ TEST(PackageReader, DamageIsNamed) {
   // A texture segment cut short: named too, its geometry alone still decodes.
   const std::string tex = m["renditions"][1]["segments"][1]["texture"]["url"];
   fs::resize_file(p.root / tex, fs::file_size(p.root / tex) / 2);
-  PackageReader again = PackageReader::open(p.root.string());
+  FrameSource again = open(p.root.string());
   EXPECT_EQ(decode(again, 1, 3, 5).size(), 3u);
+  FrameSource with_pictures = open(p.root.string(), true);
   std::size_t pictures = 0;
   try {
-    (void)decode(again, 1, 3, 5, &pictures);
+    (void)decode(with_pictures, 1, 3, 5, &pictures);
     ADD_FAILURE() << "a cut texture segment decoded";
   } catch (const DecodeError& e) {
     EXPECT_NE(std::string(e.what()).find("group 1"), std::string::npos) << e.what();

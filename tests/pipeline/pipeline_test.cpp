@@ -15,7 +15,7 @@
 #include "tempomesh/core/sha256.h"
 #include "tempomesh/io/io.h"
 #include "tempomesh/package/manifest.h"
-#include "tempomesh/package/package_reader.h"
+#include "tempomesh/pipeline/source.h"
 #include "tempomesh/sample/sample.h"
 #include "tempomesh/spatial/bvh.h"
 #include "tempomesh/spatial/distance.h"
@@ -375,20 +375,26 @@ TEST(Pipeline, PackageOutputIsPinned) {
         const std::string bytes = test::read_text(dir / "pkg" / segment[part]["url"].get<std::string>());
         files.add_bytes(std::vector<std::uint8_t>(bytes.begin(), bytes.end()));
       }
-  test::Fnv1a decoded;
-  PackageReader reader = PackageReader::open((dir / "pkg").string());
-  reader.decode(1, 0, 7, true, [&](std::size_t frame, const Mesh& mesh, const Image* picture) {
-    decoded.add(static_cast<std::uint32_t>(frame));
-    for (const Vec3& p : mesh.positions)
-      for (int a = 0; a < 3; ++a) {
-        std::uint64_t bits = 0;
-        std::memcpy(&bits, &p[a], 8);
-        decoded.add(static_cast<std::uint32_t>(bits));
-        decoded.add(static_cast<std::uint32_t>(bits >> 32));
-      }
-    ASSERT_NE(picture, nullptr);
-    decoded.add_bytes(picture->rgb);
-  });
+  struct Hash : FrameWriter {
+    test::Fnv1a decoded;
+    void frame(std::size_t frame, const Mesh& mesh, const Image* picture) override {
+      decoded.add(static_cast<std::uint32_t>(frame));
+      for (const Vec3& p : mesh.positions)
+        for (int a = 0; a < 3; ++a) {
+          std::uint64_t bits = 0;
+          std::memcpy(&bits, &p[a], 8);
+          decoded.add(static_cast<std::uint32_t>(bits));
+          decoded.add(static_cast<std::uint32_t>(bits >> 32));
+        }
+      ASSERT_NE(picture, nullptr);
+      decoded.add_bytes(picture->rgb);
+    }
+  } hash;
+  SourceOptions source;
+  source.rendition = 1;
+  FrameSource reader = FrameSource::open((dir / "pkg").string(), source);
+  EXPECT_EQ(reader.read(0, 7, hash).written, 8u);
+  const test::Fnv1a& decoded = hash.decoded;
   set_thread_count(0);
   // (gcc's release tree and clang's sanitizer tree agree on these.)
   EXPECT_EQ(files.hex(), "9b652b7fead43e4b");

@@ -12,6 +12,7 @@
 // Errors never escape: a call that fails returns a null or negative result and
 // tm_error() says why (the DecodeError's one line, naming the segment).
 #include "tempomesh/codec/stream.h"
+#include "tempomesh/core/seams.h"
 
 #ifdef __EMSCRIPTEN__
 #include <emscripten/emscripten.h>
@@ -23,7 +24,6 @@
 #include <cstring>
 #include <exception>
 #include <string>
-#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -57,36 +57,19 @@ R guarded(F&& f, R fail) {
   return fail;
 }
 
-/// The render vertices of a key: one per distinct (vertex, UV) pair of its faces' corners.
+/// The render vertices of a key: one per distinct (vertex, UV) pair of its faces' corners, as
+/// the glTF export splits them (core/seams.h).
 void split_by_uv(const tempomesh::codec::QuantizedKey& key, Decoder& d) {
-  const bool has_uvs = !key.uv_faces.empty();
-  d.indices.assign(key.faces.size() * 3, 0);
-  d.vertex_of.clear();
+  tempomesh::SeamSplit s = tempomesh::split_uv_seams(key.faces, key.uv_faces);
+  d.indices = std::move(s.indices);
+  d.vertex_of = std::move(s.position);
   d.uvs.clear();
-  if (!has_uvs) {
-    d.vertex_of.resize(key.positions.size());
-    for (std::uint32_t v = 0; v < d.vertex_of.size(); ++v) d.vertex_of[v] = v;
-    for (std::size_t f = 0; f < key.faces.size(); ++f)
-      for (int c = 0; c < 3; ++c) d.indices[3 * f + c] = key.faces[f][c];
-    d.render_vertices = static_cast<std::uint32_t>(d.vertex_of.size());
-    return;
-  }
-  std::unordered_map<std::uint64_t, std::uint32_t> index;
-  index.reserve(key.positions.size() * 2);
-  for (std::size_t f = 0; f < key.faces.size(); ++f) {
-    for (int c = 0; c < 3; ++c) {
-      const std::uint32_t v = key.faces[f][c], t = key.uv_faces[f][c];
-      const std::uint64_t k = (static_cast<std::uint64_t>(v) << 32) | t;
-      auto [it, added] = index.emplace(k, static_cast<std::uint32_t>(d.vertex_of.size()));
-      if (added) {
-        d.vertex_of.push_back(v);
-        const tempomesh::Vec2 uv = key.uv_grid.point(key.uvs[t]);
-        d.uvs.push_back(static_cast<float>(uv.x()));
-        d.uvs.push_back(static_cast<float>(uv.y()));
-      }
-      d.indices[3 * f + c] = it->second;
+  if (!key.uv_faces.empty())
+    for (const std::uint32_t t : s.uv) {
+      const tempomesh::Vec2 uv = key.uv_grid.point(key.uvs[t]);
+      d.uvs.push_back(static_cast<float>(uv.x()));
+      d.uvs.push_back(static_cast<float>(uv.y()));
     }
-  }
   d.render_vertices = static_cast<std::uint32_t>(d.vertex_of.size());
 }
 

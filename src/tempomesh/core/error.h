@@ -33,4 +33,12 @@ class MeshError : public Error {
   using Error::Error;
 };
 
+/// A value a caller chose is out of its range or malformed (an option's: a frame range, a
+/// ladder, a format). The message names the option; the command line exits 2 on it, as on
+/// its own parser's errors.
+class UsageError : public Error {
+ public:
+  using Error::Error;
+};
+
 }  // namespace tempomesh

@@ -35,6 +35,55 @@ OverFrames over_frames(const std::vector<FrameEvaluation>& frames, Value&& value
 
 }  // namespace
 
+SequenceEvaluator::SequenceEvaluator(const Sequence& reference, const Sequence* ground_truth,
+                                     const CompareOptions& options, FrameEvaluationSink on_frame)
+    : reference_(reference),
+      ground_truth_(ground_truth),
+      options_(options),
+      on_frame_(std::move(on_frame)),
+      start_(std::chrono::steady_clock::now()) {}
+
+void SequenceEvaluator::add(const Mesh& tst, const std::string& name, const Image* texture) {
+  const std::size_t i = result_.frames.size();
+  if (i >= reference_.size())
+    throw Error(fmt::format("{} has {} frames, fewer than the frames under test", reference_.source(),
+                            reference_.size()));
+  const Mesh ref = reference_.load(i);
+  Mesh truth;
+  if (ground_truth_) truth = ground_truth_->load(i);
+  Comparison c;
+  try {
+    c = compare(ref, tst, options_, ground_truth_ ? &truth : nullptr);
+  } catch (const MeshError& e) {
+    throw Error(fmt::format("frame {} ({} vs {}): {}", i, reference_.frame_name(i), name, e.what()));
+  }
+  FrameEvaluation f;
+  f.frame = i;
+  f.reference = reference_.frame_name(i);
+  f.test = name;
+  f.ref_diagonal = c.ref_diagonal;
+  f.peak = c.peak;
+  f.c2m = c.c2m.stats;
+  f.surface = c.surface;
+  f.d1 = c.d1;
+  f.d2 = c.d2;
+  f.correspondence = c.correspondence;
+  if (options_.colour && ref.has_texture() && (texture || tst.has_texture())) {
+    try {
+      ColourOptions co;
+      co.sampling = options_.sampling;
+      f.colour = compare_colour(ref, load_texture(ref, reference_.frame_name(i)), tst,
+                                texture ? *texture : load_texture(tst, name), co);
+    } catch (const Error& e) {
+      throw Error(
+          fmt::format("frame {} ({} vs {}): colour: {}", i, reference_.frame_name(i), name, e.what()));
+    }
+  }
+  if (i == 0) result_.ref_diagonal_frame0 = c.ref_diagonal;
+  result_.frames.push_back(f);
+  if (on_frame_) on_frame_(result_.frames.back(), c, tst, texture);
+}
+
 SequenceEvaluation evaluate_sequence(const Sequence& reference, const Sequence& test,
                                      const Sequence* ground_truth, const CompareOptions& options,
                                      const FrameEvaluationSink& on_frame) {
@@ -44,45 +93,16 @@ SequenceEvaluation evaluate_sequence(const Sequence& reference, const Sequence& 
   if (ground_truth && ground_truth->size() != test.size())
     throw Error(fmt::format("{} has {} frames but {} has {}", ground_truth->source(), ground_truth->size(),
                             test.source(), test.size()));
-  const auto start = std::chrono::steady_clock::now();
-  SequenceEvaluation r;
-  for (std::size_t i = 0; i < reference.size(); ++i) {
-    const Mesh ref = reference.load(i), tst = test.load(i);
-    Mesh truth;
-    if (ground_truth) truth = ground_truth->load(i);
-    Comparison c;
-    try {
-      c = compare(ref, tst, options, ground_truth ? &truth : nullptr);
-    } catch (const MeshError& e) {
-      throw Error(
-          fmt::format("frame {} ({} vs {}): {}", i, reference.frame_name(i), test.frame_name(i), e.what()));
-    }
-    FrameEvaluation f;
-    f.frame = i;
-    f.reference = reference.frame_name(i);
-    f.test = test.frame_name(i);
-    f.ref_diagonal = c.ref_diagonal;
-    f.peak = c.peak;
-    f.c2m = c.c2m.stats;
-    f.surface = c.surface;
-    f.d1 = c.d1;
-    f.d2 = c.d2;
-    f.correspondence = c.correspondence;
-    if (options.colour && ref.has_texture() && tst.has_texture()) {
-      try {
-        ColourOptions co;
-        co.sampling = options.sampling;
-        f.colour = compare_colour(ref, load_texture(ref, reference.frame_name(i)), tst,
-                                  load_texture(tst, test.frame_name(i)), co);
-      } catch (const Error& e) {
-        throw Error(fmt::format("frame {} ({} vs {}): colour: {}", i, reference.frame_name(i),
-                                test.frame_name(i), e.what()));
-      }
-    }
-    if (i == 0) r.ref_diagonal_frame0 = c.ref_diagonal;
-    r.frames.push_back(f);
-    if (on_frame) on_frame(r.frames.back(), c, tst);
-  }
+  SequenceEvaluator evaluator(reference, ground_truth, options, on_frame);
+  for (std::size_t i = 0; i < test.size(); ++i) evaluator.add(test.load(i), test.frame_name(i));
+  return evaluator.finish();
+}
+
+SequenceEvaluation SequenceEvaluator::finish() {
+  if (result_.frames.size() != reference_.size())
+    throw Error(fmt::format("{} has {} frames but {} were under test: sequences are paired frame by frame",
+                            reference_.source(), reference_.size(), result_.frames.size()));
+  SequenceEvaluation& r = result_;
   using F = const FrameEvaluation&;
   using Opt = std::optional<double>;
   r.c2m_mean_abs = over_frames(r.frames, [](F f) -> Opt { return f.c2m.mean_abs; });
@@ -120,7 +140,7 @@ SequenceEvaluation evaluate_sequence(const Sequence& reference, const Sequence& 
   r.colour_cr_psnr = colour(2);
   r.colour_delta_e =
       over_frames(r.frames, [](F f) -> Opt { return f.colour ? Opt(f.colour->delta_e()) : Opt(); });
-  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   return r;
 }
 

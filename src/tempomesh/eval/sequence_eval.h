@@ -3,11 +3,13 @@
 // sequence the mean and the worst frame of each headline figure.
 #pragma once
 
+#include "tempomesh/core/image.h"
 #include "tempomesh/eval/colour.h"
 #include "tempomesh/eval/metrics.h"
 #include "tempomesh/io/sequence.h"
 #include "tempomesh/spatial/distance.h"
 
+#include <chrono>
 #include <cstddef>
 #include <functional>
 #include <optional>
@@ -55,8 +57,33 @@ struct SequenceEvaluation {
 };
 
 /// Called after each frame with its evaluation, the full comparison (per-vertex
-/// distances, for error maps and histograms) and the test frame.
-using FrameEvaluationSink = std::function<void(const FrameEvaluation&, const Comparison&, const Mesh& test)>;
+/// distances, for error maps and histograms), the test frame and its texture (null: the
+/// file the mesh names, or none).
+using FrameEvaluationSink =
+    std::function<void(const FrameEvaluation&, const Comparison&, const Mesh& test, const Image* texture)>;
+
+/// Measures test frames against a reference sequence one at a time, frame i of the test
+/// against frame i of the reference (and of the ground truth): `evaluate_sequence`'s work for
+/// test frames that come from anywhere (a decoded stream: pipeline/source.h).
+class SequenceEvaluator {
+ public:
+  SequenceEvaluator(const Sequence& reference, const Sequence* ground_truth, const CompareOptions& options,
+                    FrameEvaluationSink on_frame = {});
+  /// The next test frame (0, 1, ...), named `name` in messages and reports; its texture
+  /// `texture`, or (null) the file the mesh names. Throws Error naming the frame and both
+  /// names when it cannot be compared, or when the reference has no more frames.
+  void add(const Mesh& test, const std::string& name, const Image* texture = nullptr);
+  /// The figures over the frames added (which must be all the reference's).
+  SequenceEvaluation finish();
+
+ private:
+  const Sequence& reference_;
+  const Sequence* ground_truth_;
+  CompareOptions options_;
+  FrameEvaluationSink on_frame_;
+  SequenceEvaluation result_;
+  std::chrono::steady_clock::time_point start_;
+};
 
 /// Compares `test` against `reference` frame by frame (frame i with frame i);
 /// with `ground_truth` (frames whose vertex v is where test vertex v should

@@ -1,6 +1,7 @@
 #include "tempomesh/io/glb_export.h"
 
 #include "tempomesh/core/error.h"
+#include "tempomesh/core/seams.h"
 #include "tempomesh/core/version.h"
 
 #include <fmt/format.h>
@@ -159,32 +160,11 @@ class Builder {
   std::size_t fallback_bytes_ = 0, geometry_bytes_ = 0;
 };
 
-/// A group's glTF vertices: one per distinct (position, UV) pair of its corners.
-struct Split {
-  std::vector<std::uint32_t> position;  ///< Of each glTF vertex: its index in the frames.
-  std::vector<std::uint32_t> uv;        ///< Of each glTF vertex: its index in mesh.uvs (if UVs).
-  std::vector<std::uint32_t> indices;   ///< Three per face.
-};
+/// A group's glTF vertices: one per distinct (position, UV) pair of its corners (core/seams.h).
+using Split = SeamSplit;
 
 Split split_vertices(const Mesh& mesh, bool uvs) {
-  Split s;
-  std::unordered_map<std::uint64_t, std::uint32_t> seen;
-  seen.reserve(mesh.faces.size() * 2);
-  s.indices.reserve(mesh.faces.size() * 3);
-  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
-    for (int c = 0; c < 3; ++c) {
-      const std::uint32_t p = mesh.faces[f][static_cast<std::size_t>(c)];
-      const std::uint32_t t = uvs ? mesh.uv_faces[f][static_cast<std::size_t>(c)] : 0;
-      const std::uint64_t key = (std::uint64_t{p} << 32) | t;
-      auto [it, fresh] = seen.try_emplace(key, static_cast<std::uint32_t>(s.position.size()));
-      if (fresh) {
-        s.position.push_back(p);
-        s.uv.push_back(t);
-      }
-      s.indices.push_back(it->second);
-    }
-  }
-  return s;
+  return split_uv_seams(mesh.faces, uvs ? mesh.uv_faces : std::vector<Tri>{});
 }
 
 /// With meshopt: triangles in vertex-cache order and vertices in the order the

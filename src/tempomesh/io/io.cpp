@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -84,6 +85,16 @@ std::vector<FileContent> format_mesh(const std::filesystem::path& path, const Me
   files.push_back(
       {path, ext == ".ply" ? detail::format_ply(path, mesh, options) : detail::format_off(mesh, options)});
   return files;
+}
+
+std::vector<std::filesystem::path> mesh_files(const std::filesystem::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (ext != ".obj") return {path};
+  std::filesystem::path mtl = path;
+  mtl.replace_extension(".mtl");
+  return {path, mtl};
 }
 
 std::vector<std::filesystem::path> write_mesh(const std::filesystem::path& path, const Mesh& mesh,

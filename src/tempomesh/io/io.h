@@ -70,6 +70,10 @@ std::vector<FileContent> format_mesh(const std::filesystem::path& path, const Me
 std::vector<std::filesystem::path> write_mesh(const std::filesystem::path& path, const Mesh& mesh,
                                               const WriteOptions& options = {});
 
+/// The files `write_mesh(path, ...)` may write: `path`, and for an OBJ its `.mtl` (for a
+/// run's check of its outputs before any work).
+std::vector<std::filesystem::path> mesh_files(const std::filesystem::path& path);
+
 /// Throws the IoError `write_mesh` would throw for an extension it cannot write,
 /// so a command can refuse a bad output path before doing any work.
 void check_writable_mesh_path(const std::filesystem::path& path);

@@ -4,7 +4,6 @@
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/files.h"
 #include "tempomesh/core/sha256.h"
-#include "tempomesh/video/video.h"
 
 #include <fmt/format.h>
 #include <httplib.h>
@@ -24,8 +23,6 @@ struct PackageReader::Impl {
   std::filesystem::path folder;
   PackageManifest manifest;
   std::uint64_t fetched = 0;
-  double tolerance = 0.0;  // of the group stream being decoded
-  std::string units;       // of the group stream being decoded
 
   /// The file `rel` of the package, of at most `max_bytes` (more is a DecodeError: a body is
   /// never read past what the manifest says it holds).
@@ -113,57 +110,26 @@ PackageReader PackageReader::open(const std::string& source) {
 
 const PackageManifest& PackageReader::manifest() const { return impl_->manifest; }
 std::uint64_t PackageReader::bytes_fetched() const { return impl_->fetched; }
-double PackageReader::stream_tolerance() const { return impl_->tolerance; }
-const std::string& PackageReader::stream_units() const { return impl_->units; }
-
-void PackageReader::decode(std::size_t rendition, std::size_t first, std::size_t last, bool textures,
-                           const std::function<void(std::size_t, const Mesh&, const Image*)>& sink) {
+PackageGroup PackageReader::fetch_group(std::size_t rendition, std::size_t group, bool textures) {
   Impl& s = *impl_;
   const PackageManifest& m = s.manifest;
   if (rendition >= m.renditions.size())
     throw Error(fmt::format("{}: no rendition {} (it has {})", s.source, rendition, m.renditions.size()));
+  if (group >= m.groups.size())
+    throw Error(fmt::format("{}: no group {} (it has {})", s.source, group, m.groups.size()));
   const PackageManifest::Rendition& r = m.renditions[rendition];
-  textures = textures && r.texture;
-  for (std::size_t g = 0; g < m.groups.size(); ++g) {
-    const PackageManifest::Group& group = m.groups[g];
-    const std::size_t end = group.first_frame + group.frames;  // one past the group's last frame
-    if (end <= first || group.first_frame > last) continue;
-    const std::string what = fmt::format("{}: rendition {}, group {}", s.source, r.id, g);
-    const StreamReader reader = StreamReader::from_memory(s.fetch(r.geometry[g], what), what);
-    if (reader.info().frames != group.frames)
-      throw DecodeError(
-          fmt::format("{}: {} frames, the manifest says {}", what, reader.info().frames, group.frames));
-    s.tolerance = reader.info().tolerance;
-    s.units = reader.info().units;
-    std::optional<SegmentTexture> texture;
-    std::unique_ptr<VideoGroupDecoder> video;
-    std::size_t decoded_pictures = 0;
-    if (textures) {
-      const std::vector<std::uint8_t> bytes = s.fetch(r.texture_files[g], what);
-      texture = parse_texture_block(bytes.data(), bytes.size(), static_cast<std::uint32_t>(group.first_frame),
-                                    static_cast<std::uint32_t>(group.frames), what + ", texture");
-      const auto codec = video_codec_from_id(texture->codec);
-      if (!codec) throw DecodeError(what + ": unknown texture codec");
-      video = std::make_unique<VideoGroupDecoder>(*codec, texture->width, texture->height);
-    }
-    DecodeOptions o;
-    o.first = first > group.first_frame ? first - group.first_frame : 0;
-    o.last = std::min(last, end - 1) - group.first_frame;
-    reader.decode(
-        [&](std::size_t f, const Mesh& mesh) {
-          if (!texture) {
-            sink(group.first_frame + f, mesh, nullptr);
-            return;
-          }
-          Image picture;
-          while (decoded_pictures <= f) {  // pictures before the range's first are decoded, not shown
-            const auto& p = texture->packets[decoded_pictures++];
-            picture = video->decode(p.data(), p.size());
-          }
-          sink(group.first_frame + f, mesh, &picture);
-        },
-        o);
+  const PackageManifest::Group& g = m.groups[group];
+  const std::string what = fmt::format("{}: rendition {}, group {}", s.source, r.id, group);
+  PackageGroup out{StreamReader::from_memory(s.fetch(r.geometry[group], what), what), std::nullopt};
+  if (out.geometry.info().frames != g.frames)
+    throw DecodeError(
+        fmt::format("{}: {} frames, the manifest says {}", what, out.geometry.info().frames, g.frames));
+  if (textures && r.texture) {
+    const std::vector<std::uint8_t> bytes = s.fetch(r.texture_files[group], what);
+    out.texture = parse_texture_block(bytes.data(), bytes.size(), static_cast<std::uint32_t>(g.first_frame),
+                                      static_cast<std::uint32_t>(g.frames), what + ", texture");
   }
+  return out;
 }
 
 }  // namespace tempomesh

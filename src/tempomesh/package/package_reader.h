@@ -1,19 +1,24 @@
-// Reading a packaged stream (docs/STREAMING.md) from a folder or over HTTP,
-// group by group: only the files of the groups asked for are fetched, each
-// checked against the manifest's size and SHA-256.
+// Reading a packaged stream (docs/STREAMING.md) from a folder or over HTTP, group by group:
+// only the files of the groups asked for are fetched, each checked against the manifest's
+// size and SHA-256. pipeline/source.h decodes them (with a .tmv's) into frames and pictures.
 #pragma once
 
-#include "tempomesh/core/image.h"
-#include "tempomesh/core/mesh.h"
+#include "tempomesh/codec/stream.h"
 #include "tempomesh/package/manifest.h"
 
 #include <cstdint>
-#include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 namespace tempomesh {
+
+/// One group's files, fetched and checked.
+struct PackageGroup {
+  StreamReader geometry;                  ///< The group's geometry stream (its frames from 0).
+  std::optional<SegmentTexture> texture;  ///< Its texture block, when asked for and there.
+};
 
 /// A package opened from `DIR`, `DIR/manifest.json` or
 /// `http://host[:port]/path/manifest.json`.
@@ -29,19 +34,11 @@ class PackageReader {
   [[nodiscard]] const PackageManifest& manifest() const;
   /// Every byte read so far: the manifest and the group files.
   [[nodiscard]] std::uint64_t bytes_fetched() const;
-  /// Inside `decode`'s sink: the tolerance of the group stream the frame came from (its
-  /// header's: the largest distance of a decoded vertex from the encoder's input); 0 before.
-  [[nodiscard]] double stream_tolerance() const;
-  /// Inside `decode`'s sink: the units the group stream's header names ("mm", ...; may be empty).
-  [[nodiscard]] const std::string& stream_units() const;
-
-  /// Decodes frames [first, last] of rendition `rendition`: fetches the groups
-  /// that hold them (geometry, and with `textures` their texture files), checks
-  /// each file's size and hash, and calls `sink(frame, mesh, picture)` per
-  /// frame (`picture` null without textures). Throws DecodeError naming the
-  /// group and file on damage.
-  void decode(std::size_t rendition, std::size_t first, std::size_t last, bool textures,
-              const std::function<void(std::size_t, const Mesh&, const Image*)>& sink);
+  /// Group `group`'s files of rendition `rendition`, fetched and checked against the
+  /// manifest (size, SHA-256, frames): its geometry stream, and with `textures` and a texture
+  /// track its texture block. Throws Error (no such rendition or group) or DecodeError naming
+  /// the group and file on damage. (pipeline/source.h decodes them.)
+  [[nodiscard]] PackageGroup fetch_group(std::size_t rendition, std::size_t group, bool textures);
 
  private:
   PackageReader();

@@ -16,7 +16,8 @@ namespace {
 
 /// Whether two renditions' segments start at the same frames.
 bool same_schedule(const std::vector<SegmentInfo>& a, const std::vector<SegmentInfo>& b) {
-  return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](const SegmentInfo& x, const SegmentInfo& y) {
+  return a.size() == b.size() &&
+         std::equal(a.begin(), a.end(), b.begin(), [](const SegmentInfo& x, const SegmentInfo& y) {
            return x.first_frame == y.first_frame && x.frames == y.frames;
          });
 }
@@ -35,7 +36,8 @@ void describe_texture(const StreamInfo& info, PackageManifest::Rendition& r) {
 
 }  // namespace
 
-PackageWritten write_package(const std::filesystem::path& dir, const std::vector<PackageRenditionStream>& renditions,
+PackageWritten write_package(const std::filesystem::path& dir,
+                             const std::vector<PackageRenditionStream>& renditions,
                              const PackageDescription& description) {
   if (renditions.empty()) throw Error("package: no rendition");
   OutputSet out;

@@ -43,7 +43,8 @@ struct PackageWritten {
 /// it is checked to read back (`parse_manifest`) before it is written. Throws Error (a
 /// schedule that differs, a manifest a reader would refuse) or DecodeError (a damaged stream);
 /// nothing is then left in `dir`.
-PackageWritten write_package(const std::filesystem::path& dir, const std::vector<PackageRenditionStream>& renditions,
+PackageWritten write_package(const std::filesystem::path& dir,
+                             const std::vector<PackageRenditionStream>& renditions,
                              const PackageDescription& description);
 
 }  // namespace tempomesh

@@ -44,8 +44,9 @@ double seconds_since(Clock::time_point t) { return std::chrono::duration<double>
 
 /// The error of a frame that has no texture for the texture track.
 Error no_texture(const Sequence& sequence, std::size_t i) {
-  return Error(fmt::format("frame {} ({}): no texture to re-bake for the texture track (name the textures with --textures)",
-                           i, sequence.frame_name(i)));
+  return Error(fmt::format(
+      "frame {} ({}): no texture to re-bake for the texture track (name the textures with --textures)", i,
+      sequence.frame_name(i)));
 }
 
 /// The run's defaults, from the reference frame: the input's first frame (`first` for a
@@ -75,8 +76,9 @@ RunSetup set_up(const Sequence& sequence, const Mesh& first, const PipelineOptio
 /// batch ends.
 class GroupAssembler {
  public:
-  GroupAssembler(const Sequence& sequence, const PipelineOptions& options, const std::vector<GroupSink*>& sinks,
-                 const std::vector<double>& read_seconds, RunReport& report)
+  GroupAssembler(const Sequence& sequence, const PipelineOptions& options,
+                 const std::vector<GroupSink*>& sinks, const std::vector<double>& read_seconds,
+                 RunReport& report)
       : sequence_(sequence), options_(options), sinks_(sinks), read_seconds_(read_seconds), report_(report) {}
 
   void add(TrackedFrame&& t) {
@@ -100,7 +102,8 @@ class GroupAssembler {
       try {
         sink->write(group_);
       } catch (const MeshError& e) {
-        throw Error(fmt::format("frames {}-{} ({} ...): {}", first, last, group_.inputs.front().name, e.what()));
+        throw Error(
+            fmt::format("frames {}-{} ({} ...): {}", first, last, group_.inputs.front().name, e.what()));
       }
     }
     report_.groups += 1;

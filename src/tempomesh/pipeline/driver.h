@@ -27,10 +27,10 @@ namespace tempomesh {
 /// the input's first frame, as for every other chunk of it, so that chunks made apart agree
 /// and join (codec/concat.h, package/package_concat.h).
 struct RunSetup {
-  std::size_t frames = 0;  ///< Of the run.
-  double diagonal = 0.0;   ///< The reference frame's bounding-box diagonal.
-  std::string units;       ///< Guessed from the diagonal (`guess_units`); empty when unknown.
-  double fps = 0.0;        ///< The option's, else the sequence's, else 30.
+  std::size_t frames = 0;          ///< Of the run.
+  double diagonal = 0.0;           ///< The reference frame's bounding-box diagonal.
+  std::string units;               ///< Guessed from the diagonal (`guess_units`); empty when unknown.
+  double fps = 0.0;                ///< The option's, else the sequence's, else 30.
   std::optional<ChunkInfo> chunk;  ///< Where the frames lie in a longer input (`chunk_info`).
   /// The reference frame's texture size (0 without a texture track).
   int texture_width = 0, texture_height = 0;
@@ -38,9 +38,9 @@ struct RunSetup {
 
 /// One input frame of a group, as the driver read it.
 struct GroupInput {
-  std::string name;              ///< Its file (`Sequence::frame_name`).
-  std::size_t input_frame = 0;   ///< Its index in the input (`Sequence::source_frame`).
-  double read_seconds = 0.0;     ///< Reading it (and, for the first, the run's set-up).
+  std::string name;                      ///< Its file (`Sequence::frame_name`).
+  std::size_t input_frame = 0;           ///< Its index in the input (`Sequence::source_frame`).
+  double read_seconds = 0.0;             ///< Reading it (and, for the first, the run's set-up).
   std::shared_ptr<const Image> texture;  ///< Its own texture (with a texture track; else null).
 };
 

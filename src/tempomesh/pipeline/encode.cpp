@@ -33,6 +33,7 @@ void StreamSink::begin(const RunSetup& setup) {
   report_.texture_codec = options_.texture.codec;
   report_.texture_width = w.texture_width;
   report_.texture_height = w.texture_height;
+  report_.texture_target_kbps = options_.texture.quantizer >= 0 ? 0 : options_.texture.bitrate_kbps;
 }
 
 namespace {
@@ -42,6 +43,7 @@ FrameReport describe(const TrackedFrame& t, const GroupInput& in) {
   FrameReport f;
   f.frame = t.frame;
   f.input = in.name;
+  f.input_frame = in.input_frame;
   f.key = t.key;
   f.rule = t.rule;
   std::error_code ec;

@@ -27,7 +27,8 @@ using EncodeOptions = PipelineOptions;
 /// The paper's Table 2 for one frame.
 struct FrameReport {
   std::size_t frame = 0;
-  std::string input;  ///< The input frame's file name.
+  std::string input;            ///< The input frame's file name.
+  std::size_t input_frame = 0;  ///< Its index in the input (a chunk's frames are some of it).
   bool key = false;
   KeyRule rule = KeyRule::none;
   // Raw: the input frame.
@@ -75,6 +76,7 @@ struct EncodeReport {
   VideoCodec texture_codec = VideoCodec::av1;
   int texture_width = 0, texture_height = 0;
   std::uint64_t texture_bytes = 0;  ///< Of all video packets.
+  int texture_target_kbps = 0;      ///< The rate asked for (0: a constant quantizer).
 };
 
 /// Uncompressed size of a mesh: 12 bytes per position, 8 per UV, 12 per face

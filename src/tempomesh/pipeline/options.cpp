@@ -12,7 +12,7 @@ namespace tempomesh {
 
 void check_options(const PipelineOptions& o) {
   const auto refuse = [](const char* option, const std::string& value, const std::string& range) {
-    throw Error(fmt::format("{} {}: out of range ({})", option, value, range));
+    throw UsageError(fmt::format("{} {}: out of range ({})", option, value, range));
   };
   if (!(o.fps == 0 || (o.fps > 0 && std::isfinite(o.fps))))
     refuse("--fps", fmt::format("{}", o.fps), "a positive number");
@@ -77,7 +77,7 @@ std::vector<Rendition> parse_ladder(const std::string& text) {
     std::istringstream in(step);
     in >> r.key_ratio >> c1 >> r.tolerance_share >> c2 >> r.texture_size >> c3 >> r.texture_kbps;
     if (!in || c1 != ':' || c2 != ':' || c3 != ':' || !in.eof())
-      throw Error(fmt::format(
+      throw UsageError(fmt::format(
           "--ladder: step \"{}\" is not key_ratio:tolerance_share:texture_size:texture_kbps", step));
     // The overrides' ranges are the options' own; a step's atlas has a size.
     try {
@@ -86,12 +86,12 @@ std::vector<Rendition> parse_ladder(const std::string& text) {
       if (r.texture_size == 0) throw Error("texture size 0: a step names its atlas's size");
       check_options(rendition_options(PipelineOptions{}, r));
     } catch (const Error& e) {
-      throw Error(fmt::format("--ladder: step \"{}\": {}", step, e.what()));
+      throw UsageError(fmt::format("--ladder: step \"{}\": {}", step, e.what()));
     }
     out.push_back(r);
   }
-  if (out.empty()) throw Error("--ladder: no steps");
-  if (out.size() > 16) throw Error("--ladder: at most 16 steps");
+  if (out.empty()) throw UsageError("--ladder: no steps");
+  if (out.size() > 16) throw UsageError("--ladder: at most 16 steps");
   return out;
 }
 

@@ -40,7 +40,7 @@ struct TextureTrackOptions {
   int bitrate_kbps = 2000;
   /// >= 0: constant quality at this quantizer (0 .. kMaxQuantizer) instead of a rate.
   int quantizer = -1;
-  int speed = -1;  ///< Video encoder speed (VideoEncoderOptions::speed; -1 its default).
+  int speed = -1;    ///< Video encoder speed (VideoEncoderOptions::speed; -1 its default).
   BakeOptions bake;  ///< Re-baking (its size is the atlas's).
 };
 
@@ -63,8 +63,8 @@ struct PipelineOptions {
   TextureTrackOptions texture;
 };
 
-/// Throws Error naming the option (as the command line spells it: `--tolerance`, ...) when a
-/// value is out of its range.
+/// Throws UsageError naming the option (as the command line spells it: `--tolerance`, ...)
+/// when a value is out of its range.
 void check_options(const PipelineOptions& options);
 
 /// The tolerance `options` code with for a reference frame of bounding-box diagonal
@@ -95,7 +95,7 @@ std::vector<Rendition> default_ladder();
 /// Parses a ladder, steps separated by commas, each
 /// `key_ratio:tolerance_share:texture_size:texture_kbps` (for example
 /// `1:2.5e-4:1024:6000,0.4:7.5e-4:512:600`); each value within the range of the option it
-/// overrides. Throws Error naming the step.
+/// overrides. Throws UsageError naming the step.
 std::vector<Rendition> parse_ladder(const std::string& text);
 
 /// One step as `parse_ladder` reads it (the numbers in their shortest exact form), as the

@@ -22,8 +22,9 @@ struct TrackFilesOptions {
   /// The run's; with `run.texture.enabled` every frame's texture is re-baked into `texture_folder`.
   PipelineOptions run;
   FrameFormat format = FrameFormat::obj;
-  std::filesystem::path folder;          ///< The tracked frames: `NNNNN.obj` (or .ply), N the input frame.
-  std::filesystem::path texture_folder;  ///< With a texture track: `NNNNN.png`, named by the frames' materials.
+  std::filesystem::path folder;  ///< The tracked frames: `NNNNN.obj` (or .ply), N the input frame.
+  std::filesystem::path
+      texture_folder;  ///< With a texture track: `NNNNN.png`, named by the frames' materials.
 };
 
 /// What tracking did with one frame: `TrackedFrame`'s figures, without its meshes.

@@ -1,4 +1,4 @@
-#include "tempomesh/codec/refine.h"
+#include "tempomesh/core/subdivide.h"
 
 #include "tempomesh/core/error.h"
 

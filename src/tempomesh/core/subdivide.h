@@ -1,4 +1,4 @@
-// Decoder-side refinement: interpolating subdivision of decoded frames. The
+// Interpolating subdivision (pure geometry; `decode --subdivide` refines decoded frames). The
 // stream is unchanged; the output has four times the faces and follows the
 // captured surface more closely between the coded vertices.
 #pragma once

@@ -1,0 +1,295 @@
+#include "tempomesh/pipeline/source.h"
+
+#include "tempomesh/core/error.h"
+#include "tempomesh/core/subdivide.h"
+#include "tempomesh/package/package_reader.h"
+#include "tempomesh/video/video.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <optional>
+#include <system_error>
+
+namespace tempomesh {
+
+bool is_package(const std::string& input) {
+  const std::filesystem::path p(input);
+  std::error_code ec;
+  return input.rfind("http://", 0) == 0 || p.filename() == kManifestName ||
+         (std::filesystem::is_directory(p, ec) && std::filesystem::exists(p / kManifestName, ec));
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+}  // namespace
+
+struct FrameSource::Impl {
+  SourceOptions o;
+  SourceInfo info;
+  std::optional<StreamReader> stream;    // a .tmv
+  std::optional<PackageReader> package;  // a package
+
+  void open_stream(const std::string& input) {
+    stream.emplace(StreamReader::open(input));
+    const StreamInfo& h = stream->info();
+    info.frames = h.frames;
+    info.fps = h.fps;
+    info.units = h.units;
+    info.tolerance = h.tolerance;
+    info.texture = h.has_texture();
+    info.texture_codec = h.texture.codec;
+    info.texture_width = h.texture.width;
+    info.texture_height = h.texture.height;
+    for (std::size_t i = 0; i < stream->segments().size(); ++i) {
+      const SegmentInfo& s = stream->segments()[i];
+      info.groups.push_back({i, s.first_frame, s.frames, h.tolerance, h.units});
+    }
+    info.folder = std::filesystem::path(input).parent_path();
+  }
+
+  void open_package(const std::string& input) {
+    package.emplace(PackageReader::open(input));
+    info.package = true;
+    info.remote = input.rfind("http://", 0) == 0;
+    if (!info.remote) info.folder = manifest_path(input).parent_path();
+    choose(o.rendition);
+  }
+
+  /// A package's rendition `k`: its tolerance and texture track.
+  void choose(std::size_t k) {
+    const PackageManifest& m = package->manifest();
+    if (k >= m.renditions.size())
+      throw Error(fmt::format("--rendition {}: {} has renditions 0 to {}", k, info.name, m.renditions.size() - 1));
+    o.rendition = k;
+    const PackageManifest::Rendition& r = m.renditions[k];
+    info.frames = m.frames;
+    info.fps = m.fps;
+    info.units = m.units;
+    info.tolerance = r.tolerance;
+    info.texture = r.texture;
+    info.texture_codec = r.texture ? static_cast<std::uint32_t>(*parse_video_codec(r.texture_codec)) : 0;
+    info.texture_width = r.texture_width;
+    info.texture_height = r.texture_height;
+    info.groups.clear();
+    for (std::size_t g = 0; g < m.groups.size(); ++g)
+      info.groups.push_back({g, m.groups[g].first_frame, m.groups[g].frames, r.tolerance, m.units});
+    info.renditions = m.renditions.size();
+    info.rendition = r.id;
+  }
+
+  /// One group's geometry (a stream and its segment) and, with pictures, its texture block.
+  struct Group {
+    std::optional<StreamReader> owned;  // a package group's own stream
+    const StreamReader* reader = nullptr;
+    std::size_t segment = 0;
+    std::optional<SegmentTexture> texture;
+  };
+
+  Group load(std::size_t g) {
+    Group out;
+    const bool pictures = o.pictures && info.texture;
+    if (stream) {
+      out.reader = &*stream;
+      out.segment = g;
+      if (pictures) out.texture = stream->segment_texture(g);
+      return out;
+    }
+    PackageGroup files = package->fetch_group(o.rendition, g, pictures);
+    out.owned.emplace(std::move(files.geometry));
+    out.reader = &*out.owned;
+    out.texture = std::move(files.texture);
+    return out;
+  }
+
+  /// Decodes group `g`'s frames in [first, last] into `writer` (its pictures in step).
+  void read_group(const FrameGroup& g, std::size_t first, std::size_t last, FrameWriter& writer,
+                  SourceRead& result, const std::function<void(std::size_t, std::size_t)>& on_frame) {
+    auto t = Clock::now();
+    Group group = load(g.index);
+    std::unique_ptr<VideoGroupDecoder> video;
+    if (group.texture) {
+      const auto codec = video_codec_from_id(group.texture->codec);
+      if (!codec) throw DecodeError(fmt::format("{}: group {}: unknown texture codec", info.name, g.index));
+      video = std::make_unique<VideoGroupDecoder>(*codec, group.texture->width, group.texture->height);
+    }
+    // The group's stream counts its frames from its own first (a package's) or the stream's.
+    const std::size_t base = group.owned ? g.first_frame : 0;
+    bool begun = false;
+    std::size_t pictures = 0;
+    Image picture;
+    group.reader->decode_segment(
+        group.segment,
+        [&](std::size_t local, const Mesh& decoded) {
+          const std::size_t frame = base + local;
+          result.decode_seconds += seconds_since(t);
+          ++result.decoded;
+          if (video) {  // pictures before the range's first are decoded, not handed over
+            const auto t0 = Clock::now();
+            for (; pictures <= frame - g.first_frame; ++pictures) {
+              const auto& p = group.texture->packets[pictures];
+              picture = video->decode(p.data(), p.size());
+            }
+            result.texture_seconds += seconds_since(t0);
+          }
+          if ((frame - first) % o.every == 0) {
+            const auto t0 = Clock::now();
+            if (!begun) writer.begin_group(g);
+            begun = true;
+            Mesh refined;
+            if (o.subdivide > 0) refined = subdivide_butterfly(decoded, o.subdivide);
+            writer.frame(frame, o.subdivide > 0 ? refined : decoded, video ? &picture : nullptr);
+            ++result.written;
+            result.write_seconds += seconds_since(t0);
+            if (on_frame) on_frame(frame, result.written);
+          }
+          t = Clock::now();
+        },
+        first > base ? first - base : 0, last - base);
+  }
+};
+
+FrameSource::FrameSource() : impl_(std::make_unique<Impl>()) {}
+FrameSource::~FrameSource() = default;
+FrameSource::FrameSource(FrameSource&&) noexcept = default;
+FrameSource& FrameSource::operator=(FrameSource&&) noexcept = default;
+
+FrameSource FrameSource::open(const std::string& input, const SourceOptions& options) {
+  FrameSource s;
+  s.impl_->o = options;
+  s.impl_->o.every = std::max<std::size_t>(1, options.every);
+  s.impl_->info.name = input;
+  if (is_package(input))
+    s.impl_->open_package(input);
+  else
+    s.impl_->open_stream(input);
+  return s;
+}
+
+const SourceInfo& FrameSource::info() const { return impl_->info; }
+
+void FrameSource::set_rendition(std::size_t rendition) {
+  if (!impl_->package) {
+    if (rendition != 0) throw Error(fmt::format("--rendition {}: {} is a stream (one rendition)", rendition, impl_->info.name));
+    return;
+  }
+  impl_->choose(rendition);
+}
+const StreamReader* FrameSource::stream() const { return impl_->stream ? &*impl_->stream : nullptr; }
+const PackageManifest* FrameSource::manifest() const {
+  return impl_->package ? &impl_->package->manifest() : nullptr;
+}
+
+std::uint64_t FrameSource::bytes_read() const {
+  if (impl_->package) return impl_->package->bytes_fetched();
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(impl_->info.name, ec);
+  return ec ? 0 : size;
+}
+
+std::vector<KeyTexture> FrameSource::key_textures(std::size_t first, std::size_t last) const {
+  std::vector<KeyTexture> out;
+  const StreamReader* reader = stream();
+  if (!reader || reader->info().has_texture()) return out;
+  for (std::size_t i = 0; i < reader->segments().size(); ++i) {
+    const SegmentInfo& seg = reader->segments()[i];
+    if (std::size_t{seg.first_frame} + seg.frames <= first || seg.first_frame > last) continue;
+    std::string reference;
+    try {
+      reference = reader->key_texture(i);
+    } catch (const DecodeError&) {
+      continue;  // a damaged segment: reading it says so (or skips it)
+    }
+    if (reference.empty()) continue;
+    const std::string path = reader->resolve_texture(reference);  // what the decoded frames name
+    if (std::any_of(out.begin(), out.end(), [&](const KeyTexture& k) { return k.path == path; })) continue;
+    std::error_code ec;
+    out.push_back({reference, path, std::filesystem::is_regular_file(path, ec), seg.first_frame, seg.frames});
+  }
+  return out;
+}
+
+SourceRead FrameSource::read(std::size_t first, std::size_t last, FrameWriter& writer,
+                             const std::function<void(std::size_t, std::size_t)>& on_frame,
+                             const std::function<void(const DamagedGroup&)>& on_damage) {
+  Impl& s = *impl_;
+  SourceRead result;
+  last = std::min(last, s.info.frames == 0 ? 0 : s.info.frames - 1);
+  for (const FrameGroup& g : s.info.groups) {
+    if (g.first_frame + g.frames <= first || g.first_frame > last || first > last) continue;
+    try {
+      s.read_group(g, first, last, writer, result, on_frame);
+    } catch (const DecodeError& e) {
+      if (!s.o.skip_damaged) throw;
+      result.damaged.push_back({g.first_frame, g.frames, e.what()});
+      if (on_damage) on_damage(result.damaged.back());
+    }
+  }
+  writer.finish();
+  return result;
+}
+
+namespace {
+
+/// The one frame asked for.
+class OneFrame : public FrameWriter {
+ public:
+  explicit OneFrame(DecodedFrame& out) : out_(out) {}
+  void frame(std::size_t, const Mesh& mesh, const Image* picture) override {
+    out_.mesh = mesh;
+    if (picture) out_.picture = *picture;
+  }
+
+ private:
+  DecodedFrame& out_;
+};
+
+}  // namespace
+
+DecodedFrame FrameSource::frame_at(std::size_t frame) {
+  DecodedFrame out;
+  OneFrame writer(out);
+  if (read(frame, frame, writer).written != 1)
+    throw DecodeError(fmt::format("{}: frame {} could not be decoded", impl_->info.name, frame));
+  return out;
+}
+
+namespace {
+
+/// Decoded frames into an evaluation.
+class EvaluatingWriter : public FrameWriter {
+ public:
+  explicit EvaluatingWriter(SequenceEvaluator& evaluator, std::string source)
+      : evaluator_(evaluator), source_(std::move(source)) {}
+  void frame(std::size_t frame, const Mesh& mesh, const Image* picture) override {
+    evaluator_.add(mesh, fmt::format("{} frame {}", source_, frame), picture);
+  }
+
+ private:
+  SequenceEvaluator& evaluator_;
+  std::string source_;
+};
+
+}  // namespace
+
+SequenceEvaluation evaluate_source(const Sequence& reference, FrameSource& test, std::size_t first,
+                                   const Sequence* ground_truth, const CompareOptions& options,
+                                   const FrameEvaluationSink& on_frame) {
+  if (ground_truth && ground_truth->size() != reference.size())
+    throw Error(fmt::format("{} has {} frames but {} has {}", ground_truth->source(), ground_truth->size(),
+                            reference.source(), reference.size()));
+  SequenceEvaluator evaluator(reference, ground_truth, options, on_frame);
+  EvaluatingWriter writer(evaluator, test.info().name);
+  const std::size_t last = first + reference.size() - 1;
+  const SourceRead read = test.read(first, last, writer);
+  if (!read.damaged.empty())
+    throw DecodeError(read.damaged.front().error);
+  return evaluator.finish();
+}
+
+}  // namespace tempomesh
