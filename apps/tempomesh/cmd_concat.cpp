@@ -1,21 +1,17 @@
-// tempomesh concat: join streams encoded apart (chunks of one input) into one,
-// or packages made apart into one, without decoding or coding anything again
-// (codec/concat.h, package/package_concat.h).
+// tempomesh concat: join streams encoded apart (chunks of one input) into one, or packages made
+// apart into one, without decoding or coding anything again (codec/concat.h,
+// package/package_concat.h).
 #include "commands.h"
 
 #include "tempomesh/codec/concat.h"
-#include "tempomesh/core/error.h"
 #include "tempomesh/core/log.h"
 #include "tempomesh/core/progress.h"
 #include "tempomesh/package/package_concat.h"
 #include "tempomesh/pipeline/report.h"
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 
 #include <algorithm>
-#include <cstdio>
-#include <filesystem>
 #include <memory>
 #include <optional>
 
@@ -29,91 +25,66 @@ struct ConcatArgs {
   OverwritePolicy overwrite;
 };
 
-/// Warns when joined chunks do not cover their whole input.
-void warn_uncovered(const ChunkInfo& chunk, std::uint64_t last) {
+/// "input frames 100-199 of 400" of joined chunks; warns when they do not cover their whole input.
+std::string covered(const ChunkInfo& chunk, std::size_t frames) {
+  const std::uint64_t last = chunk.last_input_frame(static_cast<std::uint32_t>(frames));
   if (chunk.first >= chunk.step || last + chunk.step < chunk.input_frames)
     warn(fmt::format("concat: the input has {} frames: the joined chunks do not cover all of them",
                      chunk.input_frames));
-}
-
-std::string input_frames_text(const ChunkInfo& chunk, std::uint64_t last) {
   return fmt::format("input frames {}-{}{} of {}", chunk.first, last,
                      chunk.step > 1 ? fmt::format(" every {}", chunk.step) : "", chunk.input_frames);
 }
 
 /// Whether `input` names a package (its folder or its manifest) rather than a stream.
-bool is_package(const std::string& input) {
+bool is_package_input(const std::string& input) {
   const std::filesystem::path p(input);
   return std::filesystem::is_directory(p) || p.extension() == ".json";
 }
 
-void run_package_concat(const ConcatArgs& args) {
+void run_concat(const ConcatArgs& args) {
+  const auto packages = std::count_if(args.inputs.begin(), args.inputs.end(), is_package_input);
+  const bool join_packages = static_cast<std::size_t>(packages) == args.inputs.size();
+  if (packages > 0 && !join_packages)
+    throw Error(fmt::format("{}: a package among streams (join streams with streams, packages with packages)",
+                            *std::find_if(args.inputs.begin(), args.inputs.end(), is_package_input)));
   const std::filesystem::path out(args.output);
-  if (std::filesystem::exists(out) && !std::filesystem::is_directory(out))
+  RunInputs inputs;
+  for (const std::string& in : args.inputs)
+    inputs.files.push_back(join_packages ? manifest_path(in) : std::filesystem::path(in));
+  if (join_packages && std::filesystem::exists(out) && !std::filesystem::is_directory(out))
     throw Error(
         fmt::format("{}: not a folder (the inputs are packages: the output is one too)", args.output));
-  RunInputs inputs;
-  for (const std::string& in : args.inputs) inputs.files.push_back(manifest_path(in));
-  // The files the join may replace: as a package of the first input's renditions.
-  const PackageManifest first = read_manifest(inputs.files.front());
-  check_outputs(package_files(out, first.renditions.size()), inputs, args.overwrite);
-  std::optional<ProgressBar> bar;  // made once the files are counted
-  PackageConcatOptions options;
-  options.on_file = [&](std::size_t done, std::size_t total) {
+  if (!join_packages) check_output_parent(out);
+  // The files a package join may replace: as a package of the first input's renditions.
+  check_outputs(join_packages ? package_files(out, read_manifest(inputs.files.front()).renditions.size())
+                              : std::vector<std::filesystem::path>{out},
+                inputs, args.overwrite);
+  std::optional<ProgressBar> bar;  // made once the files or segments are counted
+  const auto progress = [&](std::size_t done, std::size_t total) {
     if (!bar) bar.emplace("concat", total);
     bar->update(done);
   };
-  const PackageConcatResult result = concat_packages(inputs.files, out, options);
-  if (bar) bar->finish();
-  const PackageManifest& m = result.manifest;
-  const ChunkInfo& chunk = *m.chunk;
-  const std::uint64_t last = chunk.last_input_frame(static_cast<std::uint32_t>(m.frames));
-  if (args.json) {
-    nlohmann::json j = concat_json(result);
-    j.update({{"output", args.output}, {"manifest", (out / kManifestName).string()}});
-    return print_json(j);
+  nlohmann::json j;
+  std::string text;
+  if (join_packages) {
+    const PackageConcatResult r = concat_packages(inputs.files, out, {progress});
+    const PackageManifest& m = r.manifest;
+    j = concat_json(r);
+    j["manifest"] = (out / kManifestName).string();
+    text = fmt::format("{} packages -> {}: {} frames ({}), {} groups, {} renditions, {} files, {} bytes\n",
+                       r.parts.size(), args.output, m.frames, covered(*m.chunk, m.frames), m.groups.size(),
+                       m.renditions.size(), r.files.size(), r.bytes);
+  } else {
+    const ConcatResult r = concat_streams(inputs.files, out, {progress});
+    j = concat_json(r);
+    text =
+        fmt::format("{} streams -> {}: {} frames ({}), {} segments, {} bytes\n", r.parts.size(), args.output,
+                    r.info.frames, covered(*r.info.chunk, r.info.frames), r.info.segments, r.bytes);
   }
-  std::printf("%s",
-              fmt::format("{} packages -> {}: {} frames ({}), {} groups, {} renditions, {} files, {} bytes\n",
-                          result.parts.size(), args.output, m.frames, input_frames_text(chunk, last),
-                          m.groups.size(), m.renditions.size(), result.files.size(), result.bytes)
-                  .c_str());
-  warn_uncovered(chunk, last);
-}
-
-void run_concat(const ConcatArgs& args) {
-  const std::size_t packages =
-      static_cast<std::size_t>(std::count_if(args.inputs.begin(), args.inputs.end(), is_package));
-  if (packages == args.inputs.size()) return run_package_concat(args);
-  if (packages > 0)
-    throw Error(fmt::format("{}: a package among streams (join streams with streams, packages with packages)",
-                            *std::find_if(args.inputs.begin(), args.inputs.end(), is_package)));
-  const std::filesystem::path out(args.output);
-  check_output_parent(out);
-  RunInputs inputs;
-  for (const std::string& in : args.inputs) inputs.files.emplace_back(in);
-  check_outputs({out}, inputs, args.overwrite);
-  std::optional<ProgressBar> bar;  // made once the segments are counted
-  ConcatOptions options;
-  options.on_segment = [&](std::size_t done, std::size_t total) {
-    if (!bar) bar.emplace("concat", total);
-    bar->update(done);
-  };
-  const ConcatResult result = concat_streams(inputs.files, out, options);
   if (bar) bar->finish();
-  const StreamInfo& info = result.info;
-  const ChunkInfo& chunk = *info.chunk;
-  const std::uint64_t last = chunk.last_input_frame(info.frames);
-  if (args.json) {
-    nlohmann::json j = concat_json(result);
-    j["output"] = args.output;
-    return print_json(j);
-  }
-  std::printf(
-      "%s", fmt::format("{} streams -> {}: {} frames ({}), {} segments, {} bytes\n", result.parts.size(),
-                        args.output, info.frames, input_frames_text(chunk, last), info.segments, result.bytes)
-                .c_str());
-  warn_uncovered(chunk, last);
+  j["output"] = args.output;
+  if (args.json) return print_json(j);
+  print_text(text);
 }
 
 }  // namespace

@@ -20,22 +20,6 @@
 namespace tempomesh::cli {
 namespace {
 
-/// The .glb files `decode --format glb` writes for groups holding frames [first, last], of
-/// which every `every`-th from `first` is kept: one per group, named by its first kept frame.
-std::vector<std::filesystem::path> glb_files(const DecodeArgs& args, const SourceInfo& in, std::size_t first,
-                                             std::size_t last) {
-  if (args.export_file) return {args.output};
-  std::vector<std::filesystem::path> files;
-  for (const FrameGroup& g : in.groups) {
-    std::size_t f = std::max(first, g.first_frame);
-    const std::size_t end = std::min(last, g.first_frame + g.frames - 1);
-    if (const std::size_t r = (f - first) % args.every; r != 0) f += args.every - r;
-    if (f <= end && g.first_frame <= last)
-      files.push_back(std::filesystem::path(args.output) / glb_file_name(f));
-  }
-  return files;
-}
-
 GlbWriterOptions glb_options(const DecodeArgs& args, const SourceInfo& in) {
   GlbWriterOptions o;
   (args.export_file ? o.file : o.folder) = args.output;
@@ -84,7 +68,9 @@ void run_decode(DecodeArgs& args) {
   std::size_t wanted = 0;
   for (std::size_t f = first; f <= last; f += args.every, ++wanted)
     for (auto& p : mesh_frame_files(folder, f, format, pictures)) planned.push_back(std::move(p));
-  if (glb) planned = glb_files(args, in, first, last);
+  if (glb)
+    planned = args.export_file ? std::vector<std::filesystem::path>{folder}
+                               : glb_group_files(folder, in.groups, first, last, args.every);
   // A stream without a texture track: the key frames' texture files, copied beside the frames.
   std::vector<std::string> warnings;
   std::vector<std::filesystem::path> textures;
@@ -151,18 +137,7 @@ void run_decode(DecodeArgs& args) {
             {"texture_files_missing", missing},
             {"seconds", seconds}});
   if (args.json) return print_json(j);
-  std::size_t glb_bytes = 0;
-  for (const GlbFileReport& f : files) glb_bytes += f.bytes;
-  print_text(fmt::format(
-      "{} -> {}: {} of {} frames{}{} ({:.2f} ms per frame decoding, {:.2f} ms writing){}{}\n", args.input,
-      args.output, read.written, in.frames, in.package ? " of rendition " + in.rendition : "",
-      files.empty() ? ""
-                    : fmt::format(", as {} .glb file{} ({:.1f} MB)", files.size(),
-                                  files.size() == 1 ? "" : "s", 1e-6 * static_cast<double>(glb_bytes)),
-      1e3 * (read.decode_seconds + read.texture_seconds) / static_cast<double>(read.decoded),
-      1e3 * read.write_seconds / static_cast<double>(read.written),
-      in.package ? fmt::format(", {} bytes fetched", source.bytes_read()) : "",
-      read.damaged.empty() ? "" : fmt::format("; {} damaged segments skipped", read.damaged.size())));
+  print_text(decode_text(source, read, files, args.output));
 }
 
 void add_glb_options(CLI::App* cmd, GlbArgs& glb) {

@@ -10,10 +10,11 @@ void add_export(CLI::App& app) {
   auto args = std::make_shared<DecodeArgs>();
   args->format = "glb";
   args->export_file = true;
-  CLI::App* cmd = app.add_subcommand("export",
-                                     "Decode a stream into one glTF 2.0 binary (.glb) that plays in Blender, "
-                                     "three.js and Unity: every key-frame group a mesh, its frames animated, one "
-                                     "after another on one timeline.");
+  CLI::App* cmd =
+      app.add_subcommand("export",
+                         "Decode a stream into one glTF 2.0 binary (.glb) that plays in Blender, "
+                         "three.js and Unity: every key-frame group a mesh, its frames animated, one "
+                         "after another on one timeline.");
   add_decode_options(cmd, *args);
   cmd->add_option("-o,--output", args->output, "Output file (.glb)")->required();
   cmd->add_flag("--no-textures", args->no_textures, "Leave the textures out");

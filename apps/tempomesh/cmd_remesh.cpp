@@ -23,35 +23,6 @@
 namespace tempomesh::cli {
 namespace {
 
-/// The remeshed surface's distance to the input, both ways.
-struct Distance {
-  double mean = 0.0;       ///< Symmetric: the mean of the two directions' means.
-  double hausdorff = 0.0;  ///< The larger of the two directions' largest distances.
-  double diagonal = 0.0;   ///< The input's bounding-box diagonal.
-  double seconds = 0.0;
-};
-
-Distance measure_distance(const Mesh& in, const Mesh& out, std::size_t samples) {
-  const auto start = std::chrono::steady_clock::now();
-  Distance d;
-  d.diagonal = bounding_box(in).diagonal();
-  if (samples > 0) {
-    CompareOptions co;
-    co.sampling.count = samples;
-    const Comparison c = compare(in, out, co);
-    d.mean = c.surface->mean();
-    d.hausdorff = c.surface->hausdorff();
-  } else {
-    const TriangleBvh in_bvh(in, /*signs=*/false), out_bvh(out, /*signs=*/false);
-    const DistanceStats a = cloud_to_mesh(out.positions, in_bvh).stats;
-    const DistanceStats b = cloud_to_mesh(in.positions, out_bvh).stats;
-    d.mean = 0.5 * (a.mean_abs + b.mean_abs);
-    d.hausdorff = std::max(a.max_abs, b.max_abs);
-  }
-  d.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return d;
-}
-
 struct RemeshArgs {
   std::string input, output;
   RemeshOptions options;
@@ -84,8 +55,8 @@ void run_remesh(RemeshArgs& args) {
                   report.phases.angle, report.phases.uv));
   write_mesh(args.output, result.mesh);
   note(fmt::format("remesh: wrote {}", args.output));
-  std::optional<Distance> distance;
-  if (args.distance) distance = measure_distance(in, result.mesh, args.samples);
+  std::optional<TwoWayDistance> distance;
+  if (args.distance) distance = two_way_distance(in, result.mesh, args.samples);
   const std::string units = guess_units(bounding_box(in).diagonal()), u = unit_suffix(units);
   nlohmann::json j = remesh_json(report, args.options.min_angle);
   j.update({{"input", args.input}, {"output", args.output}, {"units", units}});

@@ -4,6 +4,7 @@
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/files.h"
 #include "tempomesh/io/frame_files.h"
+#include "tempomesh/pipeline/chunks.h"
 #include "tempomesh/video/video.h"
 
 #include <unistd.h>
@@ -192,54 +193,18 @@ void add_chunk_options(CLI::App* cmd, ChunkArgs& args, const char* what, const c
       ->needs(chunks);
 }
 
-namespace {
-
-/// An environment variable as a non-negative integer; nullopt when unset. A bad value is a UsageError.
-std::optional<std::size_t> env_index(const char* name) {
-  const char* value = std::getenv(name);
-  if (value == nullptr || *value == 0) return std::nullopt;
-  char* end = nullptr;
-  errno = 0;
-  const unsigned long long v = std::strtoull(value, &end, 10);
-  if (*end != 0 || errno != 0 || value[0] == '-')
-    throw UsageError(fmt::format("${}={}: expected a task index (0, 1, ...)", name, value));
-  return static_cast<std::size_t>(v);
-}
-
-}  // namespace
-
 std::size_t select_chunk(const ChunkArgs& args, Sequence& seq, std::string& output) {
   if (args.chunks == 0) return 0;
-  // --chunk, else Slurm's array index (the array's indices are the chunks' numbers, so
-  // `sbatch --array=17` re-runs chunk 17 alone), else a Kubernetes Indexed Job's index.
-  std::size_t chunk = 0;
-  if (args.chunk >= 0) {
-    chunk = static_cast<std::size_t>(args.chunk);
-  } else if (const auto id = env_index("SLURM_ARRAY_TASK_ID")) {
-    chunk = *id;
-  } else if (const auto index = env_index("JOB_COMPLETION_INDEX")) {
-    chunk = *index;
-  } else {
+  // --chunk, else the cluster's task index.
+  const std::optional<std::size_t> task =
+      args.chunk >= 0 ? static_cast<std::size_t>(args.chunk) : cluster_task_index();
+  if (!task)
     throw UsageError(
         "--chunks: which chunk? Give --chunk I, or run as a Slurm array task ($SLURM_ARRAY_TASK_ID) or a "
         "Kubernetes Indexed Job ($JOB_COMPLETION_INDEX)");
-  }
-  if (chunk >= args.chunks)
-    throw UsageError(
-        fmt::format("--chunks {}: no chunk {} (they are 0 to {})", args.chunks, chunk, args.chunks - 1));
-  if (args.chunks > seq.size())
-    throw UsageError(
-        fmt::format("--chunks {}: {} has only {} frames", args.chunks, seq.source(), seq.size()));
-  const std::size_t first = chunk * seq.size() / args.chunks, end = (chunk + 1) * seq.size() / args.chunks;
-  seq = seq.select(FrameRange{first, end - 1, 1});
-  // -o's %d (or, without one, _NNNNN before the extension) takes the chunk's number (a
-  // folder's name, not a name inside it: without its trailing slashes).
-  while (output.size() > 1 && output.back() == '/') output.pop_back();
-  if (args.chunks > 1 && numbered_path(output, 0, args.chunks) == numbered_path(output, 1, args.chunks))
-    throw UsageError(
-        fmt::format("-o {}: with --chunks, the name takes the chunk's number (%d or %05d)", output));
-  output = numbered_path(output, chunk, args.chunks).string();
-  return chunk;
+  seq = chunk_of(seq, *task, args.chunks);
+  output = chunk_output(output, *task, args.chunks);
+  return *task;
 }
 
 void print_finished_chunk(const ChunkArgs& args, std::size_t chunk, const Sequence& seq,

@@ -128,7 +128,8 @@ tempomesh_stage(package
 
 tempomesh_stage(pipeline
   SOURCES pipeline/options.cpp pipeline/driver.cpp pipeline/group_writer.cpp pipeline/encode.cpp pipeline/rendition.cpp
-          pipeline/package.cpp pipeline/track_files.cpp pipeline/source.cpp pipeline/evaluate.cpp pipeline/report.cpp
+          pipeline/package.cpp pipeline/track_files.cpp pipeline/chunks.cpp pipeline/source.cpp pipeline/evaluate.cpp
+          pipeline/report.cpp
   PUBLIC tempomesh::codec tempomesh::track tempomesh::io tempomesh::texture tempomesh::video tempomesh::remesh
          tempomesh::package tempomesh::eval
   PRIVATE tempomesh::spatial fmt::fmt nlohmann_json::nlohmann_json)

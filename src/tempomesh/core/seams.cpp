@@ -8,7 +8,8 @@ namespace tempomesh {
 
 SeamSplit split_uv_seams(const std::vector<Tri>& faces, const std::vector<Tri>& uv_faces) {
   const bool uvs = !uv_faces.empty();
-  if (uvs && uv_faces.size() != faces.size()) throw MeshError("split_uv_seams: a UV triangle per face, or none");
+  if (uvs && uv_faces.size() != faces.size())
+    throw MeshError("split_uv_seams: a UV triangle per face, or none");
   SeamSplit s;
   std::unordered_map<std::uint64_t, std::uint32_t> seen;
   seen.reserve(faces.size() * 2);

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -135,6 +136,27 @@ Comparison compare(const Mesh& reference, const Mesh& test, const CompareOptions
   }
   if (ground_truth) r.correspondence = correspondence_error(test.positions, ground_truth->positions);
   return r;
+}
+
+TwoWayDistance two_way_distance(const Mesh& a, const Mesh& b, std::size_t samples) {
+  const auto start = std::chrono::steady_clock::now();
+  TwoWayDistance d;
+  d.diagonal = bounding_box(a).diagonal();
+  if (samples > 0) {
+    CompareOptions co;
+    co.sampling.count = samples;
+    const Comparison c = compare(a, b, co);
+    d.mean = c.surface->mean();
+    d.hausdorff = c.surface->hausdorff();
+  } else {
+    const TriangleBvh a_bvh(a, /*signs=*/false), b_bvh(b, /*signs=*/false);
+    const DistanceStats ab = cloud_to_mesh(b.positions, a_bvh).stats;
+    const DistanceStats ba = cloud_to_mesh(a.positions, b_bvh).stats;
+    d.mean = 0.5 * (ab.mean_abs + ba.mean_abs);
+    d.hausdorff = std::max(ab.max_abs, ba.max_abs);
+  }
+  d.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return d;
 }
 
 }  // namespace tempomesh

@@ -87,6 +87,19 @@ std::pair<Psnr, Psnr> point_cloud_psnr(const Mesh& reference, const Mesh& test,
                                        const SamplingOptions& sampling = {}, double peak = 0.0);
 
 /// Distances |test_i - truth_i|: the error of a tracked vertex against where it should be.
+/// Two surfaces' distance to each other, both ways (a remesh against its input).
+struct TwoWayDistance {
+  double mean = 0.0;       ///< Symmetric: the mean of the two directions' means.
+  double hausdorff = 0.0;  ///< The larger of the two directions' largest distances.
+  double diagonal = 0.0;   ///< The first mesh's bounding-box diagonal.
+  double seconds = 0.0;
+};
+
+/// How far `b` and `a` are apart: with `samples` 0, each one's vertices against the other's
+/// surface (a few tens of milliseconds on a Liam frame; the Hausdorff a lower bound); with N,
+/// N surface samples of each (`compare`, as `eval` measures).
+TwoWayDistance two_way_distance(const Mesh& a, const Mesh& b, std::size_t samples = 0);
+
 DistanceStats correspondence_error(const std::vector<Vec3>& test, const std::vector<Vec3>& truth);
 
 }  // namespace tempomesh

@@ -52,8 +52,8 @@ void MeshFramesWriter::frame(std::size_t frame, const Mesh& decoded, const Image
     outputs_.write(f.path, f.bytes);
 }
 
-std::map<std::string, std::filesystem::path> texture_copies(const std::vector<std::filesystem::path>& textures,
-                                                            const std::filesystem::path& folder) {
+std::map<std::string, std::filesystem::path> texture_copies(
+    const std::vector<std::filesystem::path>& textures, const std::filesystem::path& folder) {
   std::map<std::string, std::filesystem::path> copies;
   std::set<std::string> names;
   for (const std::filesystem::path& from : textures) {

@@ -24,8 +24,9 @@ struct FrameGroup {
   std::size_t index = 0;        ///< Of the group in its stream or package.
   std::size_t first_frame = 0;  ///< Its first frame's number.
   std::size_t frames = 0;
-  double tolerance = 0.0;  ///< Its stream's: the largest distance of a decoded vertex from the encoder's input.
-  std::string units;       ///< Its stream's ("mm", ...; may be empty).
+  double tolerance =
+      0.0;            ///< Its stream's: the largest distance of a decoded vertex from the encoder's input.
+  std::string units;  ///< Its stream's ("mm", ...; may be empty).
 };
 
 /// Where decoded frames go.
@@ -71,8 +72,8 @@ class MeshFramesWriter : public FrameWriter {
 
 /// Where `textures` (files that decoded frames name) are copied into `folder`: each under its
 /// own file name (`_2`, `_3` ... on a clash); none that already lies there.
-std::map<std::string, std::filesystem::path> texture_copies(const std::vector<std::filesystem::path>& textures,
-                                                            const std::filesystem::path& folder);
+std::map<std::string, std::filesystem::path> texture_copies(
+    const std::vector<std::filesystem::path>& textures, const std::filesystem::path& folder);
 
 /// The files `MeshFramesWriter` writes for frame `frame`: `NNNNN.obj` and its `.mtl` (and with
 /// `picture` `NNNNN.png`), or `NNNNN.ply`; for a run's check of its outputs.

@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <memory>
 
 namespace tempomesh {
@@ -22,6 +23,19 @@ GlbImage glb_image(std::shared_ptr<const std::string> bytes, const std::string& 
 
 std::string glb_file_name(std::size_t frame) { return fmt::format("{:05}.glb", frame); }
 
+std::vector<std::filesystem::path> glb_group_files(const std::filesystem::path& folder,
+                                                   const std::vector<FrameGroup>& groups, std::size_t first,
+                                                   std::size_t last, std::size_t every) {
+  std::vector<std::filesystem::path> files;
+  for (const FrameGroup& g : groups) {
+    std::size_t f = std::max(first, g.first_frame);
+    const std::size_t end = std::min(last, g.first_frame + g.frames - 1);
+    if (const std::size_t r = (f - first) % every; r != 0) f += every - r;
+    if (f <= end && g.first_frame <= last) files.push_back(folder / glb_file_name(f));
+  }
+  return files;
+}
+
 double metres_per_unit(const std::string& units) {
   if (units == "mm") return 0.001;
   if (units == "cm") return 0.01;
@@ -31,14 +45,15 @@ double metres_per_unit(const std::string& units) {
   return 0.0;
 }
 
-GlbFramesWriter::GlbFramesWriter(GlbWriterOptions options, OutputSet& outputs, std::vector<std::string>& warnings)
+GlbFramesWriter::GlbFramesWriter(GlbWriterOptions options, OutputSet& outputs,
+                                 std::vector<std::string>& warnings)
     : o_(std::move(options)), outputs_(outputs), warnings_(warnings) {
   options_.layout = o_.layout.value_or(o_.texture_track ? GlbLayout::frames : GlbLayout::morph);
   if (options_.layout == GlbLayout::morph && o_.texture_track && o_.pictures)
-    warnings_.push_back(
-        fmt::format("{}: the morph layout holds one texture per group, its first frame's (--glb-layout frames "
-                    "keeps every frame's)",
-                    o_.input));
+    warnings_.push_back(fmt::format(
+        "{}: the morph layout holds one texture per group, its first frame's (--glb-layout frames "
+        "keeps every frame's)",
+        o_.input));
   options_.fps = o_.fps;
   options_.quantize = o_.quantize;
   options_.position_bits = o_.position_bits;
@@ -53,10 +68,10 @@ void GlbFramesWriter::begin_group(const FrameGroup& group) {
   const std::string units = o_.units.empty() ? group.units : o_.units;
   options_.metres_per_unit = metres_per_unit(units);
   if (options_.metres_per_unit == 0.0) {
-    warnings_.push_back(
-        fmt::format("{}: {} unit, so the glTF takes its coordinates as metres (--units mm, cm, m, in or ft says "
-                    "what they are)",
-                    o_.input, units.empty() || units == "unknown" ? std::string("no") : "an unknown " + units));
+    warnings_.push_back(fmt::format(
+        "{}: {} unit, so the glTF takes its coordinates as metres (--units mm, cm, m, in or ft says "
+        "what they are)",
+        o_.input, units.empty() || units == "unknown" ? std::string("no") : "an unknown " + units));
     options_.metres_per_unit = 1.0;
   }
   units_known_ = true;

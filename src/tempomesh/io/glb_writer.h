@@ -26,8 +26,8 @@ struct GlbWriterOptions {
   bool texture_track = false;  ///< The frames come with pictures from a texture track.
   bool pictures = true;        ///< Embed the pictures (as JPEG), or the key frames' texture files.
   int jpeg_quality = 90;
-  double fps = 30.0;           ///< Of the frames written.
-  std::string units;           ///< The coordinates' unit when the stream names none or the wrong one.
+  double fps = 30.0;  ///< Of the frames written.
+  std::string units;  ///< The coordinates' unit when the stream names none or the wrong one.
   bool quantize = true;
   int position_bits = 16;
   bool meshopt = false;
@@ -78,6 +78,13 @@ class GlbFramesWriter : public FrameWriter {
 
 /// The file of the group whose first written frame is `frame`: "00012.glb".
 std::string glb_file_name(std::size_t frame);
+
+/// The files a `GlbFramesWriter` writes into `folder` (one per group) for `groups` when frames
+/// [first, last] of them are read, every `every`-th from `first`: one per group with a frame
+/// kept, named by its first; for a run's check of its outputs.
+std::vector<std::filesystem::path> glb_group_files(const std::filesystem::path& folder,
+                                                   const std::vector<FrameGroup>& groups, std::size_t first,
+                                                   std::size_t last, std::size_t every);
 
 /// Metres per unit of `units` ("mm", "cm", "m", "in", "ft"); 0 for any other (or none).
 double metres_per_unit(const std::string& units);

@@ -21,7 +21,8 @@ namespace {
 /// The per-frame series of the plot, the histogram's distances and the files, as frames come.
 struct Figures {
   std::vector<double> all_c2m;
-  PlotSeries mean{"C2M mean |d|", {}}, std{"C2M std", {}}, rms{"surface RMS", {}}, corr{"correspondence mean", {}};
+  PlotSeries mean{"C2M mean |d|", {}}, std{"C2M std", {}}, rms{"surface RMS", {}},
+      corr{"correspondence mean", {}};
   OutputSet files;  // the maps and the picture, moved into place when the evaluation succeeded
 };
 
@@ -35,15 +36,18 @@ void add_frame(const Sequence& ref, const EvaluateOptions& o, Figures& out, cons
       if (!reference.has_texture() || !(texture || tested.has_texture()))
         throw Error(fmt::format("frame {} ({} vs {}): --error-map-by colour needs a texture on both", f.frame,
                                 f.reference, f.test));
-      const std::vector<double> de = vertex_colour_error(reference, load_texture(reference, f.reference), tested,
-                                                         texture ? *texture : load_texture(tested, f.test));
+      const std::vector<double> de =
+          vertex_colour_error(reference, load_texture(reference, f.reference), tested,
+                              texture ? *texture : load_texture(tested, f.test));
       map = format_error_map(path, tested, de, o.map_scale > 0 ? o.map_scale : 10.0, "ciede2000");
     } else {
-      map = format_error_map(path, tested, c.c2m.distances, o.map_scale > 0 ? o.map_scale : 0.005 * f.ref_diagonal);
+      map = format_error_map(path, tested, c.c2m.distances,
+                             o.map_scale > 0 ? o.map_scale : 0.005 * f.ref_diagonal);
     }
     for (const FileContent& file : map) out.files.write(file.path, file.bytes);
   }
-  if (!o.histogram.empty()) out.all_c2m.insert(out.all_c2m.end(), c.c2m.distances.begin(), c.c2m.distances.end());
+  if (!o.histogram.empty())
+    out.all_c2m.insert(out.all_c2m.end(), c.c2m.distances.begin(), c.c2m.distances.end());
   out.mean.values.push_back(f.c2m.mean_abs);
   out.std.values.push_back(f.c2m.stddev);
   out.rms.values.push_back(f.surface ? f.surface->rms() : std::numeric_limits<double>::quiet_NaN());
@@ -104,44 +108,52 @@ std::string show(double v, const char* format) {
 std::vector<std::filesystem::path> evaluate_outputs(const Sequence& ref, const EvaluateOptions& o) {
   std::vector<std::filesystem::path> planned;
   if (!o.error_map.empty())
-    for (std::size_t f = 0; f < ref.size(); ++f) planned.push_back(numbered_path(o.error_map, ref.source_frame(f), ref.size()));
+    for (std::size_t f = 0; f < ref.size(); ++f)
+      planned.push_back(numbered_path(o.error_map, ref.source_frame(f), ref.size()));
   if (!o.histogram.empty()) planned.push_back(o.histogram);
   if (!o.plot.empty()) planned.push_back(o.plot);
   if (!o.picture.empty()) {
     if (o.picture.extension() != ".png")
       throw Error(fmt::format("{}: the picture is written as .png", o.picture.string()));
     if (o.picture_frame >= ref.size())
-      throw Error(fmt::format("--picture-frame {}: the sequences have {} frames", o.picture_frame, ref.size()));
+      throw Error(
+          fmt::format("--picture-frame {}: the sequences have {} frames", o.picture_frame, ref.size()));
     planned.push_back(o.picture);
   }
   return planned;
 }
 
 EvaluateReport evaluate(const Sequence& ref, const TestFrames& test, const Sequence* ground_truth,
-                        const EvaluateOptions& o, const std::function<void(const FrameEvaluation&)>& on_frame) {
+                        const EvaluateOptions& o,
+                        const std::function<void(const FrameEvaluation&)>& on_frame) {
   Figures figures;
-  const FrameEvaluationSink sink = [&](const FrameEvaluation& f, const Comparison& c, const Mesh& t, const Image* tex) {
+  const FrameEvaluationSink sink = [&](const FrameEvaluation& f, const Comparison& c, const Mesh& t,
+                                       const Image* tex) {
     add_frame(ref, o, figures, f, c, t, tex);
     if (on_frame) on_frame(f);
   };
   EvaluateReport r;
-  r.evaluation = test.sequence ? evaluate_sequence(ref, *test.sequence, ground_truth, o.compare, sink)
-                               : evaluate_source(ref, *test.source, test.first, ground_truth, o.compare, sink);
+  r.evaluation = test.sequence
+                     ? evaluate_sequence(ref, *test.sequence, ground_truth, o.compare, sink)
+                     : evaluate_source(ref, *test.source, test.first, ground_truth, o.compare, sink);
   const SequenceEvaluation& e = r.evaluation;
   r.units = o.units.empty() ? guess_units(e.ref_diagonal_frame0) : o.units;
   write_figures(ref, test, o, figures, r.units == "unknown" ? "mesh units" : r.units);
   r.files = figures.files.commit();
   // A D1 within 1 dB of its sampling floor measures the sampling more than the meshes.
   for (const FrameEvaluation& f : e.frames)
-    if (f.d1 && std::isfinite(f.d1->psnr) && std::abs(f.d1->psnr - f.d1->floor) < 1.0) r.at_floor.push_back(f.frame);
+    if (f.d1 && std::isfinite(f.d1->psnr) && std::abs(f.d1->psnr - f.d1->floor) < 1.0)
+      r.at_floor.push_back(f.frame);
   if (!r.at_floor.empty()) {
     const FrameEvaluation& f = e.frames[r.at_floor.front()];
-    r.warnings.push_back(fmt::format(
-        "D1 PSNR is within 1 dB of its sampling floor in {} of {} frames (frame {}, REF's {}: {:.2f} dB, floor "
-        "{:.2f} dB at {} samples): it measures the sampling, not the meshes; use more --samples (4x: floor +6 dB) "
-        "or read the point-to-surface PSNR",
-        r.at_floor.size(), e.frames.size(), f.frame, ref.source_frame(f.frame), f.d1->psnr, f.d1->floor,
-        f.surface ? f.surface->ref_samples : o.compare.sampling.count));
+    r.warnings.push_back(
+        fmt::format("D1 PSNR is within 1 dB of its sampling floor in {} of {} frames (frame {}, REF's {}: "
+                    "{:.2f} dB, floor "
+                    "{:.2f} dB at {} samples): it measures the sampling, not the meshes; use more --samples "
+                    "(4x: floor +6 dB) "
+                    "or read the point-to-surface PSNR",
+                    r.at_floor.size(), e.frames.size(), f.frame, ref.source_frame(f.frame), f.d1->psnr,
+                    f.d1->floor, f.surface ? f.surface->ref_samples : o.compare.sampling.count));
   }
   return r;
 }
@@ -167,8 +179,8 @@ std::vector<std::size_t> key_frames_of(const std::filesystem::path& path) {
   for (const nlohmann::json& f : *frames) {
     const auto key = f.find("key"), frame = f.find("frame");
     if (key == f.end() || !key->is_boolean() || frame == f.end() || !frame->is_number_unsigned())
-      throw Error(fmt::format("{}: --key-frames-from: a per_frame entry without a key flag and a frame number",
-                              path.string()));
+      throw Error(fmt::format(
+          "{}: --key-frames-from: a per_frame entry without a key flag and a frame number", path.string()));
     if (key->get<bool>()) keys.push_back(frame->get<std::size_t>());
   }
   return keys;
@@ -178,16 +190,18 @@ std::string evaluation_text(const EvaluateReport& report, const Sequence& ref, b
                             std::size_t samples) {
   const SequenceEvaluation& e = report.evaluation;
   const bool colour = e.colour_y_psnr.frames > 0;
-  std::string t = fmt::format("{:>6} {:>11} {:>11} {:>11} {:>11} {:>11} {:>11} {:>9} {:>9} {:>9}{}{}\n", "frame",
-                              "c2m mean", "c2m std", "c2m |d|", "c2m max", "surf rms", "hausdorff", "P2S dB", "D1 dB",
-                              "D2 dB", gt ? "   corr mean" : "", colour ? "   Y dB  Cb dB  Cr dB   dE00" : "");
+  std::string t =
+      fmt::format("{:>6} {:>11} {:>11} {:>11} {:>11} {:>11} {:>11} {:>9} {:>9} {:>9}{}{}\n", "frame",
+                  "c2m mean", "c2m std", "c2m |d|", "c2m max", "surf rms", "hausdorff", "P2S dB", "D1 dB",
+                  "D2 dB", gt ? "   corr mean" : "", colour ? "   Y dB  Cb dB  Cr dB   dE00" : "");
   for (const FrameEvaluation& f : e.frames) {
     const bool s = f.surface.has_value();
     t += fmt::format("{:>6} {:>11.5g} {:>11.5g} {:>11.5g} {:>11.5g} {:>11} {:>11} {:>9} {:>9} {:>9}",
                      ref.source_frame(f.frame), f.c2m.mean, f.c2m.stddev, f.c2m.mean_abs, f.c2m.max_abs,
-                     s ? show(f.surface->rms(), "{:.5g}") : "-", s ? show(f.surface->hausdorff(), "{:.5g}") : "-",
-                     s ? show(f.surface->psnr(f.peak), "{:.2f}") : "-", f.d1 ? show(f.d1->psnr, "{:.2f}") : "-",
-                     f.d2 ? show(f.d2->psnr, "{:.2f}") : "-");
+                     s ? show(f.surface->rms(), "{:.5g}") : "-",
+                     s ? show(f.surface->hausdorff(), "{:.5g}") : "-",
+                     s ? show(f.surface->psnr(f.peak), "{:.2f}") : "-",
+                     f.d1 ? show(f.d1->psnr, "{:.2f}") : "-", f.d2 ? show(f.d2->psnr, "{:.2f}") : "-");
     if (f.correspondence) t += fmt::format(" {:>11.5g}", f.correspondence->mean_abs);
     if (f.colour) {
       const Vec3 p = f.colour->psnr();
@@ -197,7 +211,8 @@ std::string evaluation_text(const EvaluateReport& report, const Sequence& ref, b
   }
   if (e.d1_psnr.frames)
     t += fmt::format(
-        "PSNR (peak {}, worse direction): point-to-surface {} dB mean, D1 {:.2f} dB mean (sampling floor {:.2f} dB "
+        "PSNR (peak {}, worse direction): point-to-surface {} dB mean, D1 {:.2f} dB mean (sampling floor "
+        "{:.2f} dB "
         "at {} samples per mesh), D2 {} dB mean\n",
         peak > 0 ? fmt::format("{:.6g}", peak) : "REF's diagonal",
         e.surface_psnr.frames ? show(e.surface_psnr.mean, "{:.2f}") : "inf", e.d1_psnr.mean, e.d1_floor.mean,
@@ -205,12 +220,14 @@ std::string evaluation_text(const EvaluateReport& report, const Sequence& ref, b
         e.d2_psnr.frames ? show(e.d2_psnr.mean, "{:.2f}") : "inf");
   if (colour)
     t += fmt::format(
-        "colour (BT.709, 8-bit peak, worse direction): Y {:.2f} dB mean (lowest {:.2f}, frame {}), Cb {:.2f}, Cr "
+        "colour (BT.709, 8-bit peak, worse direction): Y {:.2f} dB mean (lowest {:.2f}, frame {}), Cb "
+        "{:.2f}, Cr "
         "{:.2f}, CIEDE2000 {:.2f}\n",
         e.colour_y_psnr.mean, e.colour_y_psnr.worst, ref.source_frame(e.colour_y_psnr.worst_frame),
         e.colour_cb_psnr.mean, e.colour_cr_psnr.mean, e.colour_delta_e.mean);
-  t += fmt::format("units: {}; reference bbox diagonal {:.6g}; distances signed + outside the reference; {:.1f} s\n",
-                   report.units == "unknown" ? "mesh units" : report.units, e.ref_diagonal_frame0, e.seconds);
+  t += fmt::format(
+      "units: {}; reference bbox diagonal {:.6g}; distances signed + outside the reference; {:.1f} s\n",
+      report.units == "unknown" ? "mesh units" : report.units, e.ref_diagonal_frame0, e.seconds);
   return t;
 }
 

@@ -30,8 +30,8 @@ struct EvaluateOptions {
   std::string error_map;
   ErrorMapBy error_map_by = ErrorMapBy::distance;
   double map_scale = 0.0;  ///< Where the map saturates; 0: 0.5 % of the diagonal, or a CIEDE2000 of 10.
-  std::filesystem::path histogram;  ///< The signed C2M histogram (.png or .svg); empty: none.
-  std::filesystem::path plot;       ///< The error per frame (.png or .svg); empty: none.
+  std::filesystem::path histogram;      ///< The signed C2M histogram (.png or .svg); empty: none.
+  std::filesystem::path plot;           ///< The error per frame (.png or .svg); empty: none.
   std::vector<std::size_t> key_frames;  ///< Marked on the plot.
   /// A picture of frame `picture_frame` of the reference (left) and the test (right), textured,
   /// from one camera framed by the reference's box (.png); empty: none.
@@ -48,7 +48,9 @@ struct TestFrames {
   FrameSource* source = nullptr;
   std::size_t first = 0;
   /// The input's number of test frame `i`.
-  [[nodiscard]] std::size_t frame(std::size_t i) const { return sequence ? sequence->source_frame(i) : first + i; }
+  [[nodiscard]] std::size_t frame(std::size_t i) const {
+    return sequence ? sequence->source_frame(i) : first + i;
+  }
 };
 
 /// What `evaluate` measured and wrote.
@@ -63,7 +65,8 @@ struct EvaluateReport {
 
 /// The files `evaluate` writes, for a run's check of its outputs before any work. Throws Error
 /// on a picture that is not a .png or a picture frame past the reference's.
-std::vector<std::filesystem::path> evaluate_outputs(const Sequence& reference, const EvaluateOptions& options);
+std::vector<std::filesystem::path> evaluate_outputs(const Sequence& reference,
+                                                    const EvaluateOptions& options);
 
 /// Measures `test` against `reference` (and `ground_truth`) and writes the figures asked for
 /// (staged; moved into place only when every frame is measured). `on_frame` after each frame.

@@ -28,23 +28,26 @@ json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 json vec_json(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
 
 /// Raw, remeshed and residual sizes (the paper's Table 2) and their ratios.
-json table2(std::uint64_t file_bytes, std::uint64_t raw_bytes, std::size_t raw_vertices, std::size_t raw_faces,
-            std::uint64_t remeshed_bytes, std::size_t remeshed_vertices, std::size_t remeshed_faces,
-            std::uint64_t bytes, std::size_t residual_vertices, std::size_t residual_faces) {
-  return {{"raw", {{"file_bytes", file_bytes}, {"bytes", raw_bytes}, {"vertices", raw_vertices}, {"faces", raw_faces}}},
-          {"remeshed", {{"bytes", remeshed_bytes}, {"vertices", remeshed_vertices}, {"faces", remeshed_faces}}},
-          {"residual", {{"bytes", bytes}, {"vertices", residual_vertices}, {"faces", residual_faces}}},
-          {"ratio",
-           {{"bytes_vs_raw_file", ratio(bytes, file_bytes)},
-            {"bytes_vs_raw", ratio(bytes, raw_bytes)},
-            {"vertices", ratio(residual_vertices, raw_vertices)},
-            {"faces", ratio(residual_faces, raw_faces)}}},
-          {"bits_per_input_face", ratio(8.0 * static_cast<double>(bytes), static_cast<double>(raw_faces))}};
+json table2(std::uint64_t file_bytes, std::uint64_t raw_bytes, std::size_t raw_vertices,
+            std::size_t raw_faces, std::uint64_t remeshed_bytes, std::size_t remeshed_vertices,
+            std::size_t remeshed_faces, std::uint64_t bytes, std::size_t residual_vertices,
+            std::size_t residual_faces) {
+  return {
+      {"raw",
+       {{"file_bytes", file_bytes}, {"bytes", raw_bytes}, {"vertices", raw_vertices}, {"faces", raw_faces}}},
+      {"remeshed", {{"bytes", remeshed_bytes}, {"vertices", remeshed_vertices}, {"faces", remeshed_faces}}},
+      {"residual", {{"bytes", bytes}, {"vertices", residual_vertices}, {"faces", residual_faces}}},
+      {"ratio",
+       {{"bytes_vs_raw_file", ratio(bytes, file_bytes)},
+        {"bytes_vs_raw", ratio(bytes, raw_bytes)},
+        {"vertices", ratio(residual_vertices, raw_vertices)},
+        {"faces", ratio(residual_faces, raw_faces)}}},
+      {"bits_per_input_face", ratio(8.0 * static_cast<double>(bytes), static_cast<double>(raw_faces))}};
 }
 
 json frame_json(const FrameReport& f, bool texture) {
-  json j = table2(f.raw_file_bytes, f.raw_bytes, f.raw_vertices, f.raw_faces, f.remeshed_bytes, f.remeshed_vertices,
-                  f.remeshed_faces, f.bytes, f.residual_vertices, f.residual_faces);
+  json j = table2(f.raw_file_bytes, f.raw_bytes, f.raw_vertices, f.raw_faces, f.remeshed_bytes,
+                  f.remeshed_vertices, f.remeshed_faces, f.bytes, f.residual_vertices, f.residual_faces);
   j.update({{"frame", f.frame},
             {"input", f.input},
             {"input_frame", f.input_frame},
@@ -52,11 +55,10 @@ json frame_json(const FrameReport& f, bool texture) {
             {"rule", key_rule_name(f.rule)},
             {"predictor", f.predictor},
             {"track_error", f.track_error},
-            {"input_distance", f.input_distance.count == 0
-                                   ? json(nullptr)
-                                   : json{{"mean", f.input_distance.mean_abs},
-                                          {"rms", f.input_distance.rms},
-                                          {"max", f.input_distance.max_abs}}},
+            {"input_distance", f.input_distance.count == 0 ? json(nullptr)
+                                                           : json{{"mean", f.input_distance.mean_abs},
+                                                                  {"rms", f.input_distance.rms},
+                                                                  {"max", f.input_distance.max_abs}}},
             {"seconds", f.seconds}});
   if (texture)
     j["texture"] = {{"bytes", f.texture_bytes},
@@ -188,12 +190,167 @@ json manifest_json(const PackageManifest& m) {
           {"seconds", m.fps > 0 ? static_cast<double>(m.frames) / m.fps : 0.0},
           {"groups", m.groups.size()},
           {"units", m.units},
-          {"bbox", {{"min", vec_json(m.bbox_min)}, {"max", vec_json(m.bbox_max)}, {"diagonal", (m.bbox_max - m.bbox_min).norm()}}},
+          {"bbox",
+           {{"min", vec_json(m.bbox_min)},
+            {"max", vec_json(m.bbox_max)},
+            {"diagonal", (m.bbox_max - m.bbox_min).norm()}}},
           {"chunk", m.chunk ? chunk_json(*m.chunk) : json(nullptr)},
           {"renditions", renditions}};
 }
 
+std::string box_text(const json& b) {
+  return fmt::format("{:.6g} {:.6g} {:.6g} .. {:.6g} {:.6g} {:.6g}", b["min"][0].get<double>(),
+                     b["min"][1].get<double>(), b["min"][2].get<double>(), b["max"][0].get<double>(),
+                     b["max"][1].get<double>(), b["max"][2].get<double>());
+}
+
+std::string line(const char* key, const std::string& value) {
+  return fmt::format("  {:<22} {}\n", key, value);
+}
+
+/// " mm" for a length in `units`; "" when they are unknown.
+std::string unit_suffix(const json& units) {
+  const std::string u = units.get<std::string>();
+  return u.empty() || u == "unknown" ? std::string() : " " + u;
+}
+
+/// A stream's description as text (its JSON, source_json).
+std::string stream_text(const json& j) {
+  const auto frames = j["frames"].get<std::uint32_t>();
+  const double per_frame = j["bytes_per_frame"].get<double>();
+  std::string t = fmt::format("{}  (.tmv {}, {} frames at {} fps, {} segments{})\n",
+                              j["input"].get<std::string>(), j["version"].get<std::string>(), frames,
+                              j["fps"].get<double>(), j["segments"].get<std::uint32_t>(),
+                              j["indexed"].get<bool>() ? "" : ", index missing: segments found by scanning");
+  t += line("bytes", fmt::format("{} ({:.1f} KB per frame, {:.0f} kbit/s)", j["bytes"].get<std::uint64_t>(),
+                                 per_frame / 1000.0, j["kbit_per_second"].get<double>()));
+  t += line("tolerance", fmt::format("{:.6g}{}", j["tolerance"].get<double>(), unit_suffix(j["units"])));
+  t += line("bbox", box_text(j["bbox"]));
+  t += line("UVs", j["uvs"].get<bool>() ? "yes" : "no");
+  const json& tex = j["texture"];
+  t += line("texture track",
+            tex.is_null() ? "none"
+                          : fmt::format("{} {}x{}, {} bytes ({:.0f} kbit/s), one closed GOP per segment",
+                                        tex["codec"].get<std::string>(), tex["width"].get<int>(),
+                                        tex["height"].get<int>(), tex["bytes"].get<std::uint64_t>(),
+                                        tex["kbit_per_second"].get<double>()));
+  if (const json& c = j["chunk"]; !c.is_null()) {
+    const auto first = c["first_input_frame"].get<std::uint64_t>(), step = c["step"].get<std::uint64_t>();
+    t += line("chunk", fmt::format("input frames {}-{}{} of {} (joins with `tempomesh concat`)", first,
+                                   first + step * (frames > 0 ? frames - 1 : 0),
+                                   step > 1 ? fmt::format(" every {}", step) : "",
+                                   c["input_frames"].get<std::uint64_t>()));
+  }
+  for (const json& f : j["texture_files"])
+    t += line("texture file", f["path"].get<std::string>() +
+                                  (f["found"].get<bool>() ? "" : " (not found: copy it beside the stream)"));
+  t += fmt::format("\n  {:>7} {:>11} {:>9} {:>7} {:>7} {:>9} {:>9}\n", "segment", "frames", "bytes", "KB/fr",
+                   "key v", "key f", "offset");
+  for (const json& s : j["per_segment"]) {
+    const auto first = s["first_frame"].get<std::uint32_t>(), count = s["frames"].get<std::uint32_t>();
+    t += fmt::format("  {:>7} {:>11} {:>9} {:>7.1f} {:>7} {:>9} {:>9}\n", s["segment"].get<std::size_t>(),
+                     fmt::format("{}-{}", first, first + count - 1), s["bytes"].get<std::uint32_t>(),
+                     s["bytes"].get<double>() / count / 1000.0, s["key_vertices"].get<std::uint32_t>(),
+                     s["key_faces"].get<std::uint32_t>(), s["offset"].get<std::uint64_t>());
+  }
+  return t;
+}
+
+/// A package's description as text.
+std::string package_text(const json& j) {
+  std::string t =
+      fmt::format("{}  (package {}, {} frames at {} fps in {} groups)\n", j["input"].get<std::string>(),
+                  j["version"].get<std::string>(), j["frames"].get<std::size_t>(), j["fps"].get<double>(),
+                  j["groups"].get<std::size_t>());
+  t += line("bbox", box_text(j["bbox"]));
+  for (const json& r : j["renditions"])
+    t += line(
+        ("rendition " + r["id"].get<std::string>()).c_str(),
+        fmt::format("{:.0f} kbit/s at peak ({:.0f} on average), {} key vertices, tolerance {:.3g}{}{}",
+                    r["bandwidth_bps"].get<double>() / 1000.0,
+                    r["average_bandwidth_bps"].get<double>() / 1000.0, r["key_vertices"].get<std::uint64_t>(),
+                    r["tolerance"].get<double>(), unit_suffix(j["units"]),
+                    r["texture"].is_null()
+                        ? ""
+                        : fmt::format(", {} {}x{}", r["texture"]["codec"].get<std::string>(),
+                                      r["texture"]["width"].get<int>(), r["texture"]["height"].get<int>())));
+  return t;
+}
+
 }  // namespace
+
+std::string source_text(const json& j) { return j["format"] == "tmv" ? stream_text(j) : package_text(j); }
+
+/// A mesh's description as text (its JSON, mesh_json).
+std::string mesh_text(const json& j) {
+  const std::string u = unit_suffix(j["units"]);
+  const json& e = j["edges"];
+  const auto uvs = j["uvs"].get<std::size_t>();
+  const std::string tex = j["texture"].get<std::string>();
+  return line("vertices", fmt::format("{}", j["vertices"].get<std::size_t>())) +
+         line("faces", fmt::format("{}", j["faces"].get<std::size_t>())) +
+         line("uvs",
+              uvs ? fmt::format("{} ({} charts, {} seam edges)", uvs, j["uv_charts"].get<std::size_t>(),
+                                j["uv_seam_edges"].get<std::size_t>())
+                  : std::string("none")) +
+         line("normals", fmt::format("{}", j["normals"].get<std::size_t>())) +
+         line("vertex colours", j["colors"].get<bool>() ? "yes" : "no") +
+         line("texture", tex.empty() ? "none" : tex) + line("bbox", box_text(j["bbox"])) +
+         line("bbox diagonal",
+              fmt::format("{:.6g}{} (units guessed from the size{})", j["bbox"]["diagonal"].get<double>(), u,
+                          u.empty() ? ": unknown" : "")) +
+         line("area", fmt::format("{:.6g}{}", j["area"].get<double>(), u.empty() ? "" : u + "^2")) +
+         line("edges",
+              fmt::format("{} (length min {:.4g}, mean {:.4g}, max {:.4g}{})", e["count"].get<std::size_t>(),
+                          e["min"].get<double>(), e["mean"].get<double>(), e["max"].get<double>(), u)) +
+         line("components", fmt::format("{}", j["components"].get<std::size_t>())) +
+         line("boundary edges", fmt::format("{}", j["boundary_edges"].get<std::size_t>())) +
+         line("non-manifold edges", fmt::format("{}", j["non_manifold_edges"].get<std::size_t>())) +
+         line("non-manifold vertices", fmt::format("{}", j["non_manifold_vertices"].get<std::size_t>())) +
+         line("isolated vertices", fmt::format("{}", j["isolated_vertices"].get<std::size_t>())) +
+         line("degenerate faces", fmt::format("{}", j["degenerate_faces"].get<std::size_t>())) +
+         line("closed / manifold", fmt::format("{} / {}", j["closed"].get<bool>() ? "yes" : "no",
+                                               j["manifold"].get<bool>() ? "yes" : "no"));
+}
+
+/// A sequence's description as text (its JSON, sequence_json).
+std::string sequence_text(const json& j, bool per_frame) {
+  const json& v = j["vertices"];
+  const json& f = j["faces"];
+  std::string t = fmt::format(
+      "{}  ({}, {} frames{}{})\n", j["input"].get<std::string>(), j["kind"].get<std::string>(),
+      j["frames"].get<std::size_t>(),
+      j.contains("frames_in_input") ? fmt::format(" of {}", j["frames_in_input"].get<std::size_t>()) : "",
+      j["fps"].is_null() ? "" : fmt::format(" at {} fps", j["fps"].get<double>()));
+  t += line("vertices", fmt::format("{} .. {}", v["min"].get<std::size_t>(), v["max"].get<std::size_t>()));
+  t += line("faces", fmt::format("{} .. {} ({} distinct counts, changes between {} frame pairs)",
+                                 f["min"].get<std::size_t>(), f["max"].get<std::size_t>(),
+                                 f["distinct_counts"].get<std::size_t>(), f["changes"].get<std::size_t>()));
+  t += line("bbox (all frames)", box_text(j["bbox"]));
+  t += line("bbox diagonal", fmt::format("{:.6g} (units look like {})", j["bbox"]["diagonal"].get<double>(),
+                                         j["units"].get<std::string>()));
+  t += line("UVs in every frame", j["all_uv"].get<bool>() ? "yes" : "no");
+  t += line("closed/manifold/1 comp.",
+            fmt::format("{} / {} / {}", j["all_closed"].get<bool>() ? "all" : "not all",
+                        j["all_manifold"].get<bool>() ? "all" : "not all",
+                        j["all_single_component"].get<bool>() ? "all" : "not all"));
+  if (j.contains("clips")) {
+    std::string clips;
+    for (const json& c : j["clips"])
+      clips += fmt::format(" {} ({:.2f} s)", c["name"].get<std::string>(), c["seconds"].get<double>());
+    t += fmt::format("  {:<22}{}\n", "clips", clips);
+  }
+  if (!per_frame) return t;
+  t += fmt::format("\n  {:>6} {:>8} {:>8} {:>8} {:>5} {:>8} {:>6}  {}\n", "frame", "verts", "faces", "uvs",
+                   "comp", "boundary", "nm-e", "file");
+  for (const json& p : j["per_frame"])
+    t += fmt::format("  {:>6} {:>8} {:>8} {:>8} {:>5} {:>8} {:>6}  {}\n", p["input_frame"].get<std::size_t>(),
+                     p["vertices"].get<std::size_t>(), p["faces"].get<std::size_t>(),
+                     p["uvs"].get<std::size_t>(), p["components"].get<std::size_t>(),
+                     p["boundary_edges"].get<std::size_t>(), p["non_manifold_edges"].get<std::size_t>(),
+                     p["file"].get<std::string>());
+  return t;
+}
 
 json key_rule_totals(const std::vector<KeyRule>& rules) {
   json totals = json::object();
@@ -215,8 +372,9 @@ json encode_json(const EncodeReport& r) {
   }
   const double count = static_cast<double>(r.frames.size());
   const double duration = r.fps > 0 ? count / r.fps : 0.0;
-  json totals = table2(r.raw_file_bytes, r.raw_bytes, r.raw_vertices, r.raw_faces, r.remeshed_bytes,
-                       r.remeshed_vertices, r.remeshed_faces, r.stream_bytes, r.residual_vertices, r.residual_faces);
+  json totals =
+      table2(r.raw_file_bytes, r.raw_bytes, r.raw_vertices, r.raw_faces, r.remeshed_bytes,
+             r.remeshed_vertices, r.remeshed_faces, r.stream_bytes, r.residual_vertices, r.residual_faces);
   totals["bytes_per_frame"] = ratio(static_cast<double>(r.stream_bytes), count);
   json j = {{"frames", r.frames.size()},
             {"key_frames", r.key_frames},
@@ -228,8 +386,9 @@ json encode_json(const EncodeReport& r) {
               {"rms", r.input_distance_rms},
               {"max", r.input_distance_max},
               {"max_frame", r.input_distance_max_frame},
-              {"max_input_frame",
-               r.input_distance_max_frame < r.frames.size() ? r.frames[r.input_distance_max_frame].input_frame : 0}}},
+              {"max_input_frame", r.input_distance_max_frame < r.frames.size()
+                                      ? r.frames[r.input_distance_max_frame].input_frame
+                                      : 0}}},
             {"units", r.units.empty() ? "unknown" : r.units},
             {"totals", totals},
             {"seconds", r.seconds},
@@ -237,7 +396,8 @@ json encode_json(const EncodeReport& r) {
             {"geometry_kbit_per_s", kbps(r.stream_bytes - r.texture_bytes, duration)},
             {"per_frame", frames}};
   if (r.texture) {
-    j["texture"] = texture_track_json(r.texture_codec, r.texture_width, r.texture_height, r.texture_bytes, duration);
+    j["texture"] =
+        texture_track_json(r.texture_codec, r.texture_width, r.texture_height, r.texture_bytes, duration);
     j["texture"]["target_kbit_per_s"] = r.texture_target_kbps;
   }
   return j;
@@ -317,12 +477,8 @@ json package_json(const PackageReport& r) {
                           {"texture_width", x.texture_width},
                           {"texture_height", x.texture_height}});
   }
-  return {{"frames", r.frames},
-          {"groups", r.groups},
-          {"fps", r.fps},
-          {"files", r.files.size()},
-          {"renditions", renditions},
-          {"seconds", r.seconds}};
+  return {{"frames", r.frames},      {"groups", r.groups},       {"fps", r.fps},
+          {"files", r.files.size()}, {"renditions", renditions}, {"seconds", r.seconds}};
 }
 
 json glb_json(const GlbFileReport& f) {
@@ -344,7 +500,8 @@ json glb_json(const GlbFileReport& f) {
           {"seconds", r.animation_seconds}};
 }
 
-json decode_json(const FrameSource& source, const SourceRead& read, const std::vector<GlbFileReport>& glb_files) {
+json decode_json(const FrameSource& source, const SourceRead& read,
+                 const std::vector<GlbFileReport>& glb_files) {
   const SourceInfo& in = source.info();
   json damaged = json::array();
   for (const DamagedGroup& d : read.damaged)
@@ -365,6 +522,23 @@ json decode_json(const FrameSource& source, const SourceRead& read, const std::v
   return j;
 }
 
+std::string decode_text(const FrameSource& source, const SourceRead& read,
+                        const std::vector<GlbFileReport>& files, const std::string& output) {
+  const SourceInfo& in = source.info();
+  std::size_t glb_bytes = 0;
+  for (const GlbFileReport& f : files) glb_bytes += f.bytes;
+  return fmt::format(
+      "{} -> {}: {} of {} frames{}{} ({:.2f} ms per frame decoding, {:.2f} ms writing){}{}\n", in.name,
+      output, read.written, in.frames, in.package ? " of rendition " + in.rendition : "",
+      files.empty() ? ""
+                    : fmt::format(", as {} .glb file{} ({:.1f} MB)", files.size(),
+                                  files.size() == 1 ? "" : "s", 1e-6 * static_cast<double>(glb_bytes)),
+      1e3 * ratio(read.decode_seconds + read.texture_seconds, static_cast<double>(read.decoded)),
+      1e3 * ratio(read.write_seconds, static_cast<double>(read.written)),
+      in.package ? fmt::format(", {} bytes fetched", source.bytes_read()) : "",
+      read.damaged.empty() ? "" : fmt::format("; {} damaged segments skipped", read.damaged.size()));
+}
+
 json source_json(const FrameSource& source) {
   return source.stream() ? stream_json(source) : manifest_json(*source.manifest());
 }
@@ -379,7 +553,8 @@ json mesh_json(const MeshSummary& m) {
       {"normals", m.normals},
       {"colors", m.colors},
       {"texture", m.texture},
-      {"bbox", {{"min", vec_json(m.bbox.min)}, {"max", vec_json(m.bbox.max)}, {"diagonal", m.bbox.diagonal()}}},
+      {"bbox",
+       {{"min", vec_json(m.bbox.min)}, {"max", vec_json(m.bbox.max)}, {"diagonal", m.bbox.diagonal()}}},
       {"units", m.units_guess},
       {"area", m.area},
       {"edges", {{"count", e.count}, {"min", e.min}, {"mean", e.mean}, {"max", e.max}, {"stddev", e.stddev}}},
@@ -405,7 +580,8 @@ json sequence_json(const SequenceSummary& s) {
             {"max", s.max_faces},
             {"distinct_counts", s.distinct_face_counts},
             {"changes", s.face_count_changes}}},
-          {"bbox", {{"min", vec_json(s.bbox.min)}, {"max", vec_json(s.bbox.max)}, {"diagonal", s.bbox.diagonal()}}},
+          {"bbox",
+           {{"min", vec_json(s.bbox.min)}, {"max", vec_json(s.bbox.max)}, {"diagonal", s.bbox.diagonal()}}},
           {"units", s.units_guess},
           {"all_uv", s.all_uv},
           {"all_closed", s.all_closed},

@@ -39,10 +39,20 @@ nlohmann::json decode_json(const FrameSource& source, const SourceRead& read,
                            const std::vector<GlbFileReport>& glb_files);
 /// One glTF file written.
 nlohmann::json glb_json(const GlbFileReport& file);
+/// The same as a line of text, the output named `output`.
+std::string decode_text(const FrameSource& source, const SourceRead& read,
+                        const std::vector<GlbFileReport>& glb_files, const std::string& output);
 
 /// A stream's or a package's description (`info`): its header (a package's manifest), its
 /// groups, its texture track and files.
 nlohmann::json source_json(const FrameSource& source);
+
+/// `info`'s documents as text: a stream's or package's (`source_json` with "input"), a mesh's
+/// (`mesh_json`), a sequence's (`sequence_json` with "input", "kind", "fps" and, per frame,
+/// "per_frame").
+std::string source_text(const nlohmann::json& source);
+std::string mesh_text(const nlohmann::json& mesh);
+std::string sequence_text(const nlohmann::json& sequence, bool per_frame);
 
 /// A mesh's description (`info`).
 nlohmann::json mesh_json(const MeshSummary& mesh);

@@ -65,7 +65,8 @@ struct FrameSource::Impl {
   void choose(std::size_t k) {
     const PackageManifest& m = package->manifest();
     if (k >= m.renditions.size())
-      throw Error(fmt::format("--rendition {}: {} has renditions 0 to {}", k, info.name, m.renditions.size() - 1));
+      throw Error(
+          fmt::format("--rendition {}: {} has renditions 0 to {}", k, info.name, m.renditions.size() - 1));
     o.rendition = k;
     const PackageManifest::Rendition& r = m.renditions[k];
     info.frames = m.frames;
@@ -175,7 +176,8 @@ const SourceInfo& FrameSource::info() const { return impl_->info; }
 
 void FrameSource::set_rendition(std::size_t rendition) {
   if (!impl_->package) {
-    if (rendition != 0) throw Error(fmt::format("--rendition {}: {} is a stream (one rendition)", rendition, impl_->info.name));
+    if (rendition != 0)
+      throw Error(fmt::format("--rendition {}: {} is a stream (one rendition)", rendition, impl_->info.name));
     return;
   }
   impl_->choose(rendition);
@@ -287,8 +289,7 @@ SequenceEvaluation evaluate_source(const Sequence& reference, FrameSource& test,
   EvaluatingWriter writer(evaluator, test.info().name);
   const std::size_t last = first + reference.size() - 1;
   const SourceRead read = test.read(first, last, writer);
-  if (!read.damaged.empty())
-    throw DecodeError(read.damaged.front().error);
+  if (!read.damaged.empty()) throw DecodeError(read.damaged.front().error);
   return evaluator.finish();
 }
 

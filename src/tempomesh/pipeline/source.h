@@ -105,8 +105,8 @@ class FrameSource {
   /// The texture files the key frames of the groups holding frames [first, last] name, each
   /// once, in order (a stream without a texture track; a package's are not fetched to list
   /// them: none). A damaged group is left to `read`.
-  [[nodiscard]] std::vector<KeyTexture> key_textures(std::size_t first = 0,
-                                                     std::size_t last = std::numeric_limits<std::size_t>::max()) const;
+  [[nodiscard]] std::vector<KeyTexture> key_textures(
+      std::size_t first = 0, std::size_t last = std::numeric_limits<std::size_t>::max()) const;
 
   /// Decodes the groups that hold frames [first, last] and hands their frames in the range
   /// (every `every`-th) to `writer`, each group announced first (`begin_group`, once it has a
