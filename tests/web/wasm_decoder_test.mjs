@@ -11,7 +11,7 @@ import { mkdtempSync, readFileSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { StreamDecoder } from '../../web/src/decoder.mjs';
+import { StreamDecoder, textureBlock, textureCodecName } from '../../web/src/decoder.mjs';
 import { loadDecoder } from './node_decoder.mjs';
 
 const root = resolve(dirname(fileURLToPath(import.meta.url)), '../..');
@@ -63,6 +63,25 @@ for (const streamPath of streams) {
     if (out.positions.length !== 3 * out.frames * out.renderVertices) fail(`segment ${s}: positions`);
   }
   if (offset !== native.length) fail(`${native.length - offset} native grid values left over`);
+  // Each texture block's layout as the WASM module reads it (the player's only reader of it)
+  // against the native reader's; the codec's name from the format's table; a cut block refused.
+  const layouts = JSON.parse(readFileSync(join(work, 'grid.bin.json'), 'utf8'));
+  layouts.forEach((native, s) => {
+    const block = readFileSync(join(work, `grid.bin.${s}.tmt`));
+    const t = textureBlock(module, new Uint8Array(block), native.frames);
+    if (t.codec !== native.codec || t.width !== native.width || t.height !== native.height
+        || JSON.stringify(t.packets) !== JSON.stringify(native.packets))
+      fail(`segment ${s}: texture block layout ${JSON.stringify(t)} differs from the native ${JSON.stringify(native)}`);
+    if (textureCodecName(module, t.codec) !== native.name) fail(`codec ${t.codec}: named ${textureCodecName(module, t.codec)}`);
+    let refused = false;
+    try {
+      textureBlock(module, new Uint8Array(block.subarray(0, block.length - 1)), native.frames);
+    } catch (e) {
+      refused = /texture block/.test(e.message);
+    }
+    if (!refused) fail(`segment ${s}: a texture block one byte short was not refused by name`);
+  });
+  if (d.info.textureCodec && !layouts.length) fail('a texture track without texture blocks');
   if (frames !== d.info.frames) fail(`${frames} frames decoded of ${d.info.frames}`);
   d.close();
 
@@ -89,7 +108,8 @@ for (const streamPath of streams) {
     }
     if (!reported) fail('a damaged stream decoded without an error');
   }
-  console.log(`${streamPath}: ${d.info.segments} segments, ${frames} frames, grid identical to the native decoder's`);
+  console.log(`${streamPath}: ${d.info.segments} segments, ${frames} frames, grid identical to the native decoder's`
+    + (layouts.length ? `; ${layouts.length} texture blocks laid out as the native reader finds them` : ''));
 }
 
 if (failures) process.exit(1);

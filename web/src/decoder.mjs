@@ -69,3 +69,31 @@ export class StreamDecoder {
     this.handle = 0;
   }
 }
+
+/**
+ * A group's texture block (a package's .tmt file) of `frames` frames, read by the C++ decoder's
+ * own layout (codec/detail/container): {codec, width, height, packets: [[offset, size], ...]},
+ * offsets into `bytes`. Throws an Error naming the damage.
+ */
+export function textureBlock(module, bytes, frames) {
+  const m = module;
+  const p = m._malloc(Math.max(1, bytes.length));
+  const q = m._malloc(4 * (3 + 2 * frames));
+  if (!p || !q) throw new Error(`no memory for a texture block of ${bytes.length} bytes`);
+  try {
+    m.HEAPU8.set(bytes, p);
+    if (m._tm_texture_block(p, bytes.length, frames, q) !== 0) throw new Error(m.UTF8ToString(m._tm_error()));
+    const v = m.HEAPU32.subarray(q / 4, q / 4 + 3 + 2 * frames);
+    const packets = [];
+    for (let k = 0; k < frames; k += 1) packets.push([v[3 + 2 * k], v[4 + 2 * k]]);
+    return { codec: v[0], width: v[1], height: v[2], packets };
+  } finally {
+    m._free(p);
+    m._free(q);
+  }
+}
+
+/** The name of texture codec `id` in the format's table ("av1", "vp9"; "" for another). */
+export function textureCodecName(module, id) {
+  return module.UTF8ToString(module._tm_texture_codec_name(id));
+}

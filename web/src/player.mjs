@@ -7,29 +7,6 @@
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 
-/** The texture block of docs/FORMAT.md: {codec, width, height, packets}. */
-export function parseTextureBlock(buffer, frames, what) {
-  const v = new DataView(buffer);
-  if (buffer.byteLength < 8) throw new Error(`${what}: texture block of ${buffer.byteLength} bytes`);
-  const codec = v.getUint8(0);
-  const width = v.getUint16(2, true);
-  const height = v.getUint16(4, true);
-  if ((codec !== 1 && codec !== 2) || v.getUint8(1) !== 0 || v.getUint16(6, true) !== 0)
-    throw new Error(`${what}: not a texture block`);
-  const packets = [];
-  let at = 8;
-  for (let i = 0; i < frames; i += 1) {
-    if (at + 4 > buffer.byteLength) throw new Error(`${what}: cut at frame ${i}`);
-    const size = v.getUint32(at, true);
-    at += 4;
-    if (size < 1 || at + size > buffer.byteLength) throw new Error(`${what}: frame ${i} of ${size} bytes`);
-    packets.push(new Uint8Array(buffer, at, size));
-    at += size;
-  }
-  if (at !== buffer.byteLength) throw new Error(`${what}: ${buffer.byteLength - at} bytes after the last frame`);
-  return { codec, width, height, packets };
-}
-
 /** A performance mark, once per page: where the first frame's time goes (bench/web_playback.mjs). */
 const marked = new Set();
 function mark(name) {
@@ -126,7 +103,7 @@ export class Player {
       const p = this.pending.get(e.data.id);
       if (!p) return;
       this.pending.delete(e.data.id);
-      if (e.data.ok) p.resolve(e.data.group);
+      if (e.data.ok) p.resolve(e.data);
       else p.reject(new Error(e.data.error));
     };
     this.groups = new Map(); // group -> {promise, value, error, rendition, group, pictures}
@@ -228,14 +205,25 @@ export class Player {
     });
   }
 
-  /** Decodes a geometry segment's bytes in the worker (the buffer is handed over). */
-  decodeGeometry(buffer) {
-    return new Promise((resolve, reject) => {
-      const id = this.nextId;
-      this.nextId += 1;
-      this.pending.set(id, { resolve, reject });
-      this.worker.postMessage({ id, bytes: buffer }, [buffer]);
-    });
+  /** A promise of the worker's answer to request `id`. */
+  answer(id) {
+    return new Promise((resolve, reject) => this.pending.set(id, { resolve, reject }));
+  }
+
+  /**
+   * Hands a group's files to the worker (their buffers handed over): the geometry decoded, the
+   * texture block's layout read by the decoder's own code (the pictures' answer comes first).
+   * Returns {geometry, texture}: promises of the decoded group and of {block, texture} (null
+   * without a texture file).
+   */
+  decodeGroupFiles(geometry, texture, frames) {
+    const id = this.nextId;
+    const textureId = id + 1;
+    this.nextId += 2;
+    const decoded = { geometry: this.answer(id).then((a) => a.group), texture: null };
+    if (texture) decoded.texture = this.answer(textureId);
+    this.worker.postMessage({ id, bytes: geometry, textureId, texture, frames }, texture ? [geometry, texture] : [geometry]);
+    return decoded;
   }
 
   /**
@@ -274,15 +262,21 @@ export class Player {
       const seconds = (Math.max(geometryFile.end, textureFile ? textureFile.end : 0)
         - Math.min(geometryFile.start, textureFile ? textureFile.start : Infinity)) / 1000;
       this.measure(bytes, seconds, group.duration_s);
-      const geometry = this.decodeGeometry(geometryFile.buffer).then((geo) => {
+      const decoded = this.decodeGroupFiles(geometryFile.buffer, textureFile ? textureFile.buffer : null, group.frames);
+      const geometry = decoded.geometry.then((geo) => {
         if (geo.frames !== group.frames) throw new Error(`${seg.geometry.url}: ${geo.frames} frames, the manifest says ${group.frames}`);
         mark('first-geometry');
         entry.value = { geometry: geo, pictures: entry.pictures };
       });
       if (textureFile) {
-        const block = parseTextureBlock(textureFile.buffer, group.frames, seg.texture.url);
-        await Promise.all([geometry,
-          decodePictures(block, rendition.texture.webcodecs_codec, m.fps, group.first_frame, seg.texture.url, entry, fed)]);
+        const pictures = decoded.texture.catch((e) => {
+          throw new Error(`${seg.texture.url}: ${e.message}`);
+        }).then(({ block, texture }) => {
+          const packets = block.packets.map(([offset, size]) => new Uint8Array(texture, offset, size));
+          return decodePictures({ width: block.width, height: block.height, packets },
+            rendition.texture.webcodecs_codec, m.fps, group.first_frame, seg.texture.url, entry, fed);
+        });
+        await Promise.all([geometry, pictures]);
       } else {
         await geometry;
       }

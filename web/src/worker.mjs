@@ -1,19 +1,37 @@
-// The player's geometry worker: decodes a group's geometry segment (a complete
-// .tmv stream of one segment, docs/STREAMING.md) with the WebAssembly decoder
-// (web/wasm) and posts the group's buffers back as transferables, so that
-// decoding never blocks the page's frames. The page downloads the segment (it
-// times the downloads) and hands its bytes over.
-//   in:  {id, bytes}                    an ArrayBuffer, transferred
-//   out: {id, ok: true, group} | {id, ok: false, error}
+// The player's decoding worker: decodes a group's geometry segment (a complete .tmv stream of
+// one segment, docs/STREAMING.md) with the WebAssembly decoder (web/wasm) and reads its texture
+// block's layout with the same module, posting the results back as transferables, so that
+// decoding never blocks the page's frames. The page downloads the files (it times the
+// downloads) and hands their bytes over.
+//   in:  {id, bytes, textureId?, texture?, frames}   ArrayBuffers, transferred
+//   out: first, with a texture: {id: textureId, ok: true, block: {codec, width, height, packets}, texture}
+//        (the texture's buffer back, `packets` [offset, size] into it), then
+//        {id, ok: true, group} | {id, ok: false, error}
 import createTempomeshDecoder from './tempomesh_decoder.mjs';
-import { StreamDecoder } from './decoder.mjs';
+import { StreamDecoder, textureBlock } from './decoder.mjs';
 
 const ready = createTempomeshDecoder();
 
 self.onmessage = async (event) => {
-  const { id, bytes } = event.data;
+  const { id, bytes, textureId, texture, frames } = event.data;
+  let module;
   try {
-    const module = await ready;
+    module = await ready;
+  } catch (e) {
+    if (texture) self.postMessage({ id: textureId, ok: false, error: `${e.message || e}` });
+    self.postMessage({ id, ok: false, error: `${e.message || e}` });
+    return;
+  }
+  if (texture) {
+    // The pictures first: their VideoDecoder starts while the geometry decodes.
+    try {
+      const block = textureBlock(module, new Uint8Array(texture), frames);
+      self.postMessage({ id: textureId, ok: true, block, texture }, [texture]);
+    } catch (e) {
+      self.postMessage({ id: textureId, ok: false, error: `${e.message || e}` });
+    }
+  }
+  try {
     const decoder = new StreamDecoder(module, new Uint8Array(bytes));
     try {
       const g = decoder.decodeSegment(0);

@@ -164,6 +164,34 @@ EMSCRIPTEN_KEEPALIVE void tm_counts(const Decoder* d, std::uint32_t* out) {
   out[3] = d->faces;
 }
 
+/// A group's texture block (docs/FORMAT.md; a package's .tmt file) of `frames` frames into `out`
+/// (3 + 2 x frames numbers): codec id, width, height, then per frame its packet's offset in the
+/// block and size; 0, or -1 on damage (tm_error says why). The block's layout is the codec's own
+/// (`texture_block_layout`): the player keeps no copy of it.
+EMSCRIPTEN_KEEPALIVE int tm_texture_block(const std::uint8_t* data, std::uint32_t size, std::uint32_t frames,
+                                          std::uint32_t* out) {
+  return guarded(
+      [&]() -> int {
+        const tempomesh::TextureBlockLayout t =
+            tempomesh::texture_block_layout(data, size, 0, frames, "texture block");
+        out[0] = t.codec;
+        out[1] = static_cast<std::uint32_t>(t.width);
+        out[2] = static_cast<std::uint32_t>(t.height);
+        for (std::size_t k = 0; k < t.packets.size(); ++k) {
+          out[3 + 2 * k] = static_cast<std::uint32_t>(t.packets[k].first);
+          out[4 + 2 * k] = static_cast<std::uint32_t>(t.packets[k].second);
+        }
+        return 0;
+      },
+      -1);
+}
+
+/// The name of texture codec `id` ("av1", "vp9"; "" for another): the format's table, for the
+/// player's checks and the tests that hold the JavaScript side to it.
+EMSCRIPTEN_KEEPALIVE const char* tm_texture_codec_name(std::uint32_t id) {
+  return tempomesh::texture_codec_name(id).data();
+}
+
 EMSCRIPTEN_KEEPALIVE const std::int32_t* tm_grid(const Decoder* d) { return d->grid.data(); }
 EMSCRIPTEN_KEEPALIVE const float* tm_positions(const Decoder* d) { return d->positions.data(); }
 EMSCRIPTEN_KEEPALIVE const float* tm_uvs(const Decoder* d) { return d->uvs.data(); }

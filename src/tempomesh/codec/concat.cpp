@@ -50,15 +50,41 @@ void check_chunks_tile(const std::vector<ChunkInfo>& chunks, const std::vector<s
   }
 }
 
-ConcatResult concat_streams(const std::vector<std::filesystem::path>& inputs,
-                            const std::filesystem::path& output, const ConcatOptions& options) {
-  if (inputs.empty()) throw Error("concat: no input streams");
-  for (const std::filesystem::path& in : inputs)
-    if (same_file(in, output))
-      throw Error(fmt::format("{}: the output is one of the inputs (it would be lost)", output.string()));
+namespace {
+
+/// Refuses a chunk whose header says of its frames what the first one's does not.
+void check_agrees(const StreamReader& r, const StreamReader& front) {
+  const StreamInfo& info = r.info();
+  const StreamInfo& first = front.info();
+  const auto differ = [&](const std::string& what, const std::string& a, const std::string& b) {
+    throw Error(fmt::format("{}: {} {}, but {} has {} (chunks of one encode agree)", r.name(), what, b,
+                            front.name(), a));
+  };
+  if (info.version_minor != first.version_minor)
+    differ("format version", fmt::format("1.{}", first.version_minor),
+           fmt::format("1.{}", info.version_minor));
+  if (info.has_uvs != first.has_uvs)
+    differ("UVs:", first.has_uvs ? "yes" : "no", info.has_uvs ? "yes" : "no");
+  if (info.texture.codec != first.texture.codec || info.texture.width != first.texture.width ||
+      info.texture.height != first.texture.height) {
+    const auto track = [](const TextureTrackInfo& t) {
+      return t.codec == 0 ? std::string("none")
+                          : fmt::format("{} {}x{}", texture_codec_name(t.codec), t.width, t.height);
+    };
+    differ("texture track", track(first.texture), track(info.texture));
+  }
+  if (info.fps != first.fps) differ("fps", fmt::format("{}", first.fps), fmt::format("{}", info.fps));
+  if (info.tolerance != first.tolerance)
+    differ("tolerance", fmt::format("{}", first.tolerance), fmt::format("{}", info.tolerance));
+  if (info.units != first.units) differ("units", "'" + first.units + "'", "'" + info.units + "'");
+}
+
+/// Opens the chunks and checks that they can be joined: whole, with chunk records, agreeing,
+/// tiling their input; `result.parts` says where each goes.
+std::vector<StreamReader> open_chunks(const std::vector<std::filesystem::path>& inputs,
+                                      ConcatResult& result) {
   std::vector<StreamReader> readers;
   readers.reserve(inputs.size());
-  ConcatResult result;
   std::vector<ChunkInfo> chunks;
   std::vector<std::uint32_t> frames;
   std::vector<std::string> names;
@@ -71,43 +97,16 @@ ConcatResult concat_streams(const std::vector<std::filesystem::path>& inputs,
       throw DecodeError(r.name() + ": its index is missing or damaged (an unfinished or damaged stream)");
     if (!info.chunk)
       throw Error(r.name() +
-                  ": no chunk record (only streams encoded from part of an input, with "
-                  "--frames, can be joined)");
+                  ": no chunk record (only streams encoded from part of an input, with --frames, can be "
+                  "joined)");
     // A texture track of unknown size: no segment's texture block could be read; say why.
     if (info.has_texture() && info.texture.width == 0) (void)r.segment_texture(0);
-    const StreamInfo& first = readers.front().info();
-    const auto differ = [&](const std::string& what, const std::string& a, const std::string& b) {
-      throw Error(fmt::format("{}: {} {}, but {} has {} (chunks of one encode agree)", r.name(), what, b,
-                              readers.front().name(), a));
-    };
-    if (info.version_minor != first.version_minor)
-      differ("format version", fmt::format("1.{}", first.version_minor),
-             fmt::format("1.{}", info.version_minor));
-    if (info.has_uvs != first.has_uvs)
-      differ("UVs:", first.has_uvs ? "yes" : "no", info.has_uvs ? "yes" : "no");
-    if (info.texture.codec != first.texture.codec || info.texture.width != first.texture.width ||
-        info.texture.height != first.texture.height) {
-      const auto track = [](const TextureTrackInfo& t) {
-        return t.codec == 0
-                   ? std::string("none")
-                   : fmt::format("{} {}x{}", t.codec == kTextureCodecAv1 ? "AV1" : "VP9", t.width, t.height);
-      };
-      differ("texture track", track(first.texture), track(info.texture));
-    }
-    if (info.fps != first.fps) differ("fps", fmt::format("{}", first.fps), fmt::format("{}", info.fps));
-    if (info.tolerance != first.tolerance)
-      differ("tolerance", fmt::format("{}", first.tolerance), fmt::format("{}", info.tolerance));
-    if (info.units != first.units) differ("units", "'" + first.units + "'", "'" + info.units + "'");
+    check_agrees(r, readers.front());
     if (total_frames + info.frames > std::numeric_limits<std::uint32_t>::max() ||
         total_segments + r.segments().size() > std::numeric_limits<std::uint32_t>::max())
       throw Error(r.name() + ": the joined stream would have more than 2^32 frames or segments");
-    ConcatPart part;
-    part.name = r.name();
-    part.first_frame = static_cast<std::uint32_t>(total_frames);
-    part.frames = info.frames;
-    part.segments = static_cast<std::uint32_t>(r.segments().size());
-    part.chunk = *info.chunk;
-    result.parts.push_back(part);
+    result.parts.push_back({r.name(), static_cast<std::uint32_t>(total_frames), info.frames,
+                            static_cast<std::uint32_t>(r.segments().size()), *info.chunk});
     chunks.push_back(*info.chunk);
     frames.push_back(info.frames);
     names.push_back(r.name());
@@ -115,8 +114,14 @@ ConcatResult concat_streams(const std::vector<std::filesystem::path>& inputs,
     total_segments += r.segments().size();
   }
   check_chunks_tile(chunks, frames, names);
-  // Without a texture track, key frames name texture files relative to their stream's folder;
-  // the payloads are copied as they are, so they must resolve the same from the output's.
+  return readers;
+}
+
+/// Without a texture track, key frames name texture files relative to their stream's folder; the
+/// payloads are copied as they are, so they must resolve the same from the output's.
+void check_texture_references(const std::vector<StreamReader>& readers,
+                              const std::vector<std::filesystem::path>& inputs,
+                              const std::filesystem::path& output) {
   const std::filesystem::path out_folder =
       std::filesystem::weakly_canonical(std::filesystem::absolute(output).parent_path());
   for (std::size_t p = 0; p < readers.size(); ++p) {
@@ -128,19 +133,32 @@ ConcatResult concat_streams(const std::vector<std::filesystem::path>& inputs,
       const std::string reference = r.key_texture(i);
       if (!reference.empty() && std::filesystem::path(reference).is_relative())
         throw Error(
-            fmt::format("{}: its key frames name their texture ({}) relative to its folder, which "
-                        "the joined stream would not find from {}; write it beside the chunks, or "
-                        "encode with a texture track",
+            fmt::format("{}: its key frames name their texture ({}) relative to its folder, which the "
+                        "joined stream would not find from {}; write it beside the chunks, or encode "
+                        "with a texture track",
                         r.name(), reference, out_folder.string()));
     }
   }
+}
 
+}  // namespace
+
+ConcatResult concat_streams(const std::vector<std::filesystem::path>& inputs,
+                            const std::filesystem::path& output, const ConcatOptions& options) {
+  if (inputs.empty()) throw Error("concat: no input streams");
+  for (const std::filesystem::path& in : inputs)
+    if (same_file(in, output))
+      throw Error(fmt::format("{}: the output is one of the inputs (it would be lost)", output.string()));
+  ConcatResult result;
+  const std::vector<StreamReader> readers = open_chunks(inputs, result);
+  check_texture_references(readers, inputs, output);
   StreamInfo info = readers.front().info();
-  info.frames = static_cast<std::uint32_t>(total_frames);
-  info.segments = static_cast<std::uint32_t>(total_segments);
-  info.chunk = chunks.front();
+  info.frames = result.parts.back().first_frame + result.parts.back().frames;
+  info.segments = 0;
+  info.chunk = result.parts.front().chunk;
   info.texture.bytes = 0;
   for (const StreamReader& r : readers) {
+    info.segments += static_cast<std::uint32_t>(r.segments().size());
     info.bbox_min = info.bbox_min.cwiseMin(r.info().bbox_min);
     info.bbox_max = info.bbox_max.cwiseMax(r.info().bbox_max);
     info.texture.bytes += r.info().texture.bytes;
@@ -158,41 +176,34 @@ ConcatResult concat_streams(const std::vector<std::filesystem::path>& inputs,
   StreamInfo provisional = info;  // as the writer's: no index, no counts (a reader of a cut-off file scans)
   provisional.frames = provisional.segments = 0;
   write(header_bytes(provisional, 0, 0));
-  const bool texture = info.has_texture();
-  ByteWriter index;
-  index.u32(kIndexMagic);
-  index.u32(info.segments);
-  std::uint32_t segment = 0;
+  std::vector<SegmentInfo> index;
   for (std::size_t p = 0; p < readers.size(); ++p) {
     const StreamReader& r = readers[p];
-    for (std::size_t i = 0; i < r.segments().size(); ++i, ++segment) {
+    for (std::size_t i = 0; i < r.segments().size(); ++i) {
       std::vector<std::uint8_t> bytes = r.segment_bytes(i);  // both checksums checked
       SegmentHeader h;
       if (!parse_segment_header(bytes.data(), h))
         throw DecodeError(r.name() + ": segment " + std::to_string(i) + ": segment header damaged");
-      h.index = segment;
+      h.index = static_cast<std::uint32_t>(index.size());
       h.first_frame += result.parts[p].first_frame;
       const std::vector<std::uint8_t> header = segment_header_bytes(h);
       std::copy(header.begin(), header.end(), bytes.begin());
-      const SegmentInfo& s = r.segments()[i];
-      index.u64(offset);
-      index.u32(static_cast<std::uint32_t>(bytes.size()));
-      index.u32(h.first_frame);
-      index.u32(s.frames);
-      index.u32(s.vertices);
-      index.u32(s.faces);
-      if (texture) index.u32(s.texture_offset);
+      SegmentInfo s = r.segments()[i];
+      s.offset = offset;
+      s.bytes = static_cast<std::uint32_t>(bytes.size());
+      s.first_frame = h.first_frame;
+      index.push_back(s);
       write(bytes);
-      if (options.on_segment) options.on_segment(segment + 1, info.segments);
+      if (options.on_segment) options.on_segment(index.size(), info.segments);
     }
   }
-  index.u32(crc32(index.data().data(), index.size()));
   write(chunk_record_bytes(*info.chunk));
   const std::uint64_t index_offset = offset;
-  write(index.data());
+  const std::vector<std::uint8_t> index_data = index_bytes(index, info.has_texture());
+  write(index_data);
   out.seekp(0);
   const std::vector<std::uint8_t> header =
-      header_bytes(info, index_offset, static_cast<std::uint32_t>(index.size()));
+      header_bytes(info, index_offset, static_cast<std::uint32_t>(index_data.size()));
   out.write(reinterpret_cast<const char*>(header.data()), static_cast<std::streamsize>(header.size()));
   out.close();
   if (!out) throw IoError(output.string() + ": write failed: " + std::strerror(errno));

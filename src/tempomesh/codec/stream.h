@@ -7,6 +7,7 @@
 #pragma once
 
 #include "tempomesh/codec/key_coder.h"
+#include "tempomesh/codec/texture_codec.h"
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/mesh.h"
 
@@ -18,6 +19,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace tempomesh {
@@ -29,8 +31,6 @@ inline constexpr std::uint16_t kTmvVersionMajor = 1;
 /// 1.0 encoder writes; one without a chunk record as 1.1 or 1.0.
 inline constexpr std::uint16_t kTmvVersionMinor = 2;
 
-/// The texture track's codec ids (docs/FORMAT.md; video/video.h's VideoCodec has the same values).
-inline constexpr std::uint32_t kTextureCodecAv1 = 1, kTextureCodecVp9 = 2;
 /// Largest texture track picture side the format takes (texels).
 inline constexpr int kMaxTextureSide = 8192;
 
@@ -182,6 +182,19 @@ class StreamWriter {
 struct SegmentFiles {
   std::vector<std::uint8_t> geometry, texture;
 };
+
+/// Where a texture block's packets lie (`texture_block_layout`).
+struct TextureBlockLayout {
+  std::uint32_t codec = 0;
+  int width = 0, height = 0;
+  std::vector<std::pair<std::size_t, std::size_t>> packets;  ///< Per frame: offset in the block, bytes.
+};
+
+/// The layout of a texture block of `frames` frames, every size checked as `parse_texture_block`
+/// checks it, nothing copied (a browser hands the packets to its decoder as views). Throws
+/// DecodeError starting with `what` on damage.
+TextureBlockLayout texture_block_layout(const std::uint8_t* data, std::size_t size, std::uint32_t first_frame,
+                                        std::uint32_t frames, const std::string& what);
 
 /// Parses a texture block (docs/FORMAT.md, "Texture block") of `frames`
 /// frames, the first numbered `first_frame` in messages: a segment's, or a

@@ -63,69 +63,28 @@ void StreamReader::load() {
     throw DecodeError(name_ + ": header truncated (" + std::to_string(size_) + " bytes)");
   }
   const std::vector<std::uint8_t> head = read(0, kHeaderSize, "header");
-  if (!std::equal(kMagic.begin(), kMagic.end(), head.begin()))
-    throw DecodeError(name_ + ": not a .tmv stream (bad magic)");
-  ByteReader r(head.data(), head.size(), name_ + ": header");
-  r.view(kMagic.size());
-  info_.version_major = r.u16();
-  info_.version_minor = r.u16();
-  if (info_.version_major != kTmvVersionMajor)
-    throw DecodeError(name_ + ": unsupported format version " + std::to_string(info_.version_major) + "." +
-                      std::to_string(info_.version_minor) + " (this decoder reads " +
-                      std::to_string(kTmvVersionMajor) + ".x)");
-  const std::uint32_t flags = r.u32();
-  info_.has_uvs = (flags & kFlagUvs) != 0;
-  const bool texture = (flags & kFlagTexture) != 0;
-  const std::uint32_t known = kFlagUvs | (info_.version_minor >= 1 ? kFlagTexture : 0u);
-  if ((flags & ~known) != 0)  // reserved bits must be zero (a later minor version may use them)
-    throw DecodeError(name_ + ": reserved header flags set (0x" + hex32(flags & ~known) +
-                      "): damaged, or written by a newer encoder");
-  const std::size_t entry_size = texture ? kIndexEntrySizeTexture : kIndexEntrySize;
-  info_.frames = r.u32();
-  info_.segments = r.u32();
-  info_.fps = r.f64();
-  info_.tolerance = r.f64();
-  for (int a = 0; a < 3; ++a) info_.bbox_min[a] = r.f64();
-  for (int a = 0; a < 3; ++a) info_.bbox_max[a] = r.f64();
-  const std::uint64_t index_offset = r.u64();
-  const std::uint32_t index_size = r.u32();
-  const std::uint8_t* units = r.view(8);
-  info_.units.assign(reinterpret_cast<const char*>(units), strnlen(reinterpret_cast<const char*>(units), 8));
-  const std::uint32_t crc = r.u32();
-  if (crc != crc32(head.data(), kHeaderSize - 4))
-    throw DecodeError(name_ + ": header damaged (checksum mismatch)");
+  const Header h = parse_header(head.data(), name_);
+  info_ = h.info;
+  const bool texture = h.texture;
+  const std::uint64_t index_offset = h.index_offset;
+  const std::uint32_t index_size = h.index_size;
 
   // The index, when the header points to one that is whole.
   bool indexed = false;
   if (index_offset >= kHeaderSize && index_size >= 12 && index_offset <= size_ &&
-      index_size <= size_ - index_offset && (index_size - 12) % entry_size == 0) {
-    const std::vector<std::uint8_t> index = read(index_offset, index_size, "index");
-    ByteReader x(index.data(), index.size(), name_ + ": index");
-    const std::uint32_t magic = x.u32(), count = x.u32();
-    const bool whole = magic == kIndexMagic && count == (index_size - 12) / entry_size &&
-                       crc32(index.data(), index.size() - 4) ==
-                           ByteReader(index.data() + index.size() - 4, 4, "index").u32();
-    if (whole) {
+      index_size <= size_ - index_offset) {
+    const auto index = parse_index(read(index_offset, index_size, "index"), texture);
+    if (index) {
       std::uint64_t next_frame = 0;
-      segments_.reserve(count);
-      for (std::uint32_t i = 0; i < count; ++i) {
-        SegmentInfo s;
-        s.offset = x.u64();
-        s.bytes = x.u32();
-        s.first_frame = x.u32();
-        s.frames = x.u32();
-        s.vertices = x.u32();
-        s.faces = x.u32();
-        if (texture) s.texture_offset = x.u32();
+      for (const SegmentInfo& s : *index) {
         if (s.first_frame != next_frame || s.frames == 0 || s.offset > size_ || s.bytes > size_ - s.offset ||
-            (texture && (s.texture_offset < kSegmentHeaderSize + 8 || s.texture_offset > s.bytes))) {
-          segments_.clear();
+            (texture && (s.texture_offset < kSegmentHeaderSize + 8 || s.texture_offset > s.bytes)))
           break;
-        }
         next_frame += s.frames;
         segments_.push_back(s);
       }
-      indexed = segments_.size() == count && next_frame == info_.frames && count == info_.segments;
+      indexed =
+          segments_.size() == index->size() && next_frame == info_.frames && index->size() == info_.segments;
     }
   }
   if (!indexed) {
@@ -299,16 +258,11 @@ SegmentFiles StreamReader::segment_files(std::size_t i, const Vec3& bbox_min, co
   h.payload = static_cast<std::uint32_t>(geometry_size);
   h.crc = crc32(all.data(), geometry_size);
   const std::vector<std::uint8_t> segment = segment_header_bytes(h);
-  ByteWriter index;
-  index.u32(kIndexMagic);
-  index.u32(1);
-  index.u64(kHeaderSize);
-  index.u32(static_cast<std::uint32_t>(kSegmentHeaderSize + geometry_size));
-  index.u32(0);
-  index.u32(s.frames);
-  index.u32(s.vertices);
-  index.u32(s.faces);
-  index.u32(crc32(index.data().data(), index.size()));
+  SegmentInfo entry = s;
+  entry.offset = kHeaderSize;
+  entry.bytes = static_cast<std::uint32_t>(kSegmentHeaderSize + geometry_size);
+  entry.first_frame = 0;
+  const std::vector<std::uint8_t> index = index_bytes({entry}, false);
   StreamInfo info = info_;
   info.texture = {};
   info.chunk.reset();
@@ -321,7 +275,7 @@ SegmentFiles StreamReader::segment_files(std::size_t i, const Vec3& bbox_min, co
   out.geometry.insert(out.geometry.end(), segment.begin(), segment.end());
   out.geometry.insert(out.geometry.end(), all.begin(),
                       all.begin() + static_cast<std::ptrdiff_t>(geometry_size));
-  out.geometry.insert(out.geometry.end(), index.data().begin(), index.data().end());
+  out.geometry.insert(out.geometry.end(), index.begin(), index.end());
   return out;
 }
 
@@ -331,38 +285,6 @@ std::vector<std::uint8_t> StreamReader::segment_bytes(std::size_t i) const {
   const std::vector<std::uint8_t> header = read(segments_[i].offset, kSegmentHeaderSize, what);
   bytes.insert(bytes.begin(), header.begin(), header.end());
   return bytes;
-}
-
-SegmentTexture parse_texture_block(const std::uint8_t* data, std::size_t size, std::uint32_t first_frame,
-                                   std::uint32_t frames, const std::string& what, bool packets) {
-  ByteReader r(data, size, what);
-  if (size < kTextureBlockHeader) throw DecodeError(what + ": truncated");
-  SegmentTexture t;
-  t.codec = r.u8();
-  const std::uint8_t zero = r.u8();
-  t.width = r.u16();
-  t.height = r.u16();
-  const std::uint16_t zero2 = r.u16();
-  if (zero != 0 || zero2 != 0) throw DecodeError(what + ": reserved bytes set");
-  if (t.codec != kTextureCodecAv1 && t.codec != kTextureCodecVp9)
-    throw DecodeError(what + ": unknown codec " + std::to_string(t.codec));
-  if (t.width < 2 || t.height < 2 || t.width > kMaxTextureSide || t.height > kMaxTextureSide)
-    throw DecodeError(what + ": a picture of " + std::to_string(t.width) + "x" + std::to_string(t.height));
-  if (!packets) return t;
-  if (frames > size / 4) throw DecodeError(what + ": more frames than the block can hold");
-  t.packets.reserve(frames);
-  for (std::uint32_t k = 0; k < frames; ++k) {
-    if (r.left() < 4) throw DecodeError(what + ": truncated at frame " + std::to_string(first_frame + k));
-    const std::uint32_t n = r.u32();
-    if (n == 0 || n > r.left())
-      throw DecodeError(what + ": packet of frame " + std::to_string(first_frame + k) + " has " +
-                        std::to_string(n) + " bytes, " + std::to_string(r.left()) + " left");
-    const std::uint8_t* p = r.view(n);
-    t.packets.emplace_back(p, p + n);
-  }
-  if (r.left() != 0)
-    throw DecodeError(what + ": " + std::to_string(r.left()) + " unexpected bytes after the last packet");
-  return t;
 }
 
 SegmentTexture StreamReader::parse_texture(const std::vector<std::uint8_t>& payload, std::size_t i,

@@ -237,23 +237,13 @@ void StreamWriter::Impl::flush_segment() {
       throw Error("stream writer: segment " + std::to_string(segments_.size()) + " (" +
                   frames_text(segment_first_, segment_frames_) +
                   ") needs one texture packet per frame, has " + std::to_string(texture_.size()));
-    ByteWriter t;
-    t.u8(static_cast<std::uint8_t>(options_.texture_codec));
-    t.u8(0);
-    t.u16(static_cast<std::uint16_t>(options_.texture_width));
-    t.u16(static_cast<std::uint16_t>(options_.texture_height));
-    t.u16(0);
-    for (const auto& p : texture_) {
-      if (p.empty() || p.size() > kMaxPayload)
-        throw Error("stream writer: an empty or oversized texture packet");
-      t.u32(static_cast<std::uint32_t>(p.size()));
-      t.bytes(p);
-    }
+    const std::vector<std::uint8_t> t = texture_block_bytes(options_.texture_codec, options_.texture_width,
+                                                            options_.texture_height, texture_);
     if (payload_.size() + 4 + t.size() > kMaxPayload)
       throw Error("stream writer: segment too large for the format");
     payload_.u32(static_cast<std::uint32_t>(t.size()));
     texture_offset = static_cast<std::uint32_t>(kSegmentHeaderSize + payload_.size());
-    payload_.bytes(t.data());
+    payload_.bytes(t);
     texture_bytes_ += t.size();
     texture_.clear();
     texture_set_ = false;
@@ -283,23 +273,11 @@ void StreamWriter::Impl::flush_segment() {
 void StreamWriter::Impl::finish() {
   if (finished_) return;
   flush_segment();
-  ByteWriter w;
-  w.u32(kIndexMagic);
-  w.u32(static_cast<std::uint32_t>(segments_.size()));
-  for (const SegmentInfo& s : segments_) {
-    w.u64(s.offset);
-    w.u32(s.bytes);
-    w.u32(s.first_frame);
-    w.u32(s.frames);
-    w.u32(s.vertices);
-    w.u32(s.faces);
-    if (options_.texture_codec != 0) w.u32(s.texture_offset);
-  }
-  w.u32(crc32(w.data().data(), w.size()));
+  const std::vector<std::uint8_t> index = index_bytes(segments_, options_.texture_codec != 0);
   if (options_.chunk) write(chunk_record_bytes(*options_.chunk));  // 1.2: just before the index
   const std::uint64_t index_offset = offset_;
-  const auto index_size = static_cast<std::uint32_t>(w.size());
-  write(w.data());
+  const auto index_size = static_cast<std::uint32_t>(index.size());
+  write(index);
   StreamInfo info = base_info();
   info.has_uvs = has_uvs_;
   info.frames = frames_;

@@ -271,316 +271,361 @@ bool glb_meshopt_available() {
 #endif
 }
 
-GlbResult encode_glb(const std::vector<GlbGroup>& groups, const GlbOptions& options) {
-  if (groups.empty()) throw MeshError("encode_glb: no group");
-  if (!(options.fps > 0) || !std::isfinite(options.fps)) throw MeshError("encode_glb: fps must be positive");
-  if (!(options.metres_per_unit > 0) || !std::isfinite(options.metres_per_unit))
-    throw MeshError("encode_glb: metres_per_unit must be positive");
-  if (options.position_bits < 8 || options.position_bits > 16)
-    throw MeshError(fmt::format("encode_glb: position_bits {} is not 8..16", options.position_bits));
-  if (options.meshopt && !glb_meshopt_available())
-    throw MeshError("encode_glb: this build has no meshoptimizer (EXT_meshopt_compression)");
-  for (std::size_t g = 0; g < groups.size(); ++g) check_group(groups[g], g, options.layout);
+namespace {
 
-  GlbResult result;
-  Builder b(options.meshopt);
-  json nodes = json::array(), meshes = json::array(), materials = json::array(), textures = json::array(),
-       images = json::array(), scene_nodes = json::array();
-  Animation anim;
-  bool unlit_any = false;
-  std::size_t total_frames = 0;
-  for (const GlbGroup& g : groups) total_frames += g.frames.size();
-  result.animation_seconds = static_cast<double>(total_frames) / options.fps;
-  const bool animated = total_frames > 1;
-  // Images are embedded once each (a picture shared by groups is shared in the file too).
-  std::unordered_map<const std::string*, int> material_of;
-  int untextured_material = -1;
-  auto material = [&](const GlbImage* picture) -> int {
-    if (!picture) {
-      if (untextured_material < 0) {
-        materials.push_back({{"name", "untextured"},
-                             {"pbrMetallicRoughness",
-                              {{"baseColorFactor", {0.8, 0.8, 0.8, 1.0}},
-                               {"metallicFactor", 0.0},
-                               {"roughnessFactor", 0.8}}}});
-        untextured_material = static_cast<int>(materials.size()) - 1;
-      }
-      return untextured_material;
+/// A group's positions on its grid: its bounding box over every frame, one step = the box's
+/// side / (2^position_bits - 1); each glTF vertex's grid integers per frame when quantized.
+struct GroupGrid {
+  Vec3 lo = Vec3::Zero();
+  double step = 1.0;
+  std::vector<std::vector<std::int32_t>> q;  ///< Per frame, 3 per glTF vertex (quantized only).
+};
+
+GroupGrid group_grid(const GlbGroup& g, const Split& split, const GlbOptions& o, double& max_error) {
+  GroupGrid grid;
+  Vec3 hi = g.frames[0][0];
+  grid.lo = hi;
+  for (const auto& f : g.frames)
+    for (const Vec3& p : f) {
+      grid.lo = grid.lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
     }
-    if (const auto it = material_of.find(picture->bytes.get()); it != material_of.end()) return it->second;
-    images.push_back(
-        {{"bufferView", b.plain_view(*picture->bytes, false)}, {"mimeType", picture->mime_type}});
-    result.image_bytes += picture->bytes->size();
-    textures.push_back({{"source", images.size() - 1}, {"sampler", 0}});
-    json m = {{"name", fmt::format("texture {}", images.size() - 1)},
-              {"pbrMetallicRoughness",
-               {{"baseColorTexture", {{"index", textures.size() - 1}}},
-                {"metallicFactor", 0.0},
-                {"roughnessFactor", 1.0}}}};
-    if (options.unlit) {
-      m["extensions"]["KHR_materials_unlit"] = json::object();
-      unlit_any = true;
+  const double extent = (hi - grid.lo).maxCoeff();
+  const double steps = std::ldexp(1.0, o.position_bits) - 1;
+  grid.step = o.quantize ? (extent > 0 ? extent / steps : 1.0) : 1.0;
+  const std::size_t n = g.frames.size(), nv = split.position.size();
+  grid.q.resize(o.quantize ? n : 0);
+  for (std::size_t k = 0; k < grid.q.size(); ++k) {
+    grid.q[k].resize(3 * nv);
+    for (std::size_t v = 0; v < nv; ++v) {
+      const Vec3 r = (g.frames[k][split.position[v]] - grid.lo) / grid.step;
+      for (int a = 0; a < 3; ++a)
+        grid.q[k][3 * v + static_cast<std::size_t>(a)] =
+            static_cast<std::int32_t>(std::clamp(std::lround(r[a]), 0L, static_cast<long>(steps)));
     }
-    materials.push_back(std::move(m));
-    material_of[picture->bytes.get()] = static_cast<int>(materials.size()) - 1;
-    return material_of[picture->bytes.get()];
-  };
-
-  std::size_t frame_base = 0;
-  for (std::size_t gi = 0; gi < groups.size(); ++gi) {
-    const GlbGroup& g = groups[gi];
-    const std::size_t n = g.frames.size();
-    auto number = [&](std::size_t k) {
-      return g.frame_numbers.empty() ? frame_base + k : g.frame_numbers[k];
-    };
-    // UVs only with a texture for them to map (as gltfpack does): without, the surface is
-    // not split at the UV seams either.
-    const bool uvs = g.mesh.has_uvs() && !g.pictures.empty();
-    Split split = split_vertices(g.mesh, uvs);
-    if (options.meshopt) optimize_order(split);
-    const std::size_t nv = split.position.size();
-    result.vertices += nv;
-    result.frames += n;
-
-    // The group's grid: its bounding box over every frame, one step = the box's side / 65535.
-    Vec3 lo = g.frames[0][0], hi = lo;
-    for (const auto& f : g.frames)
-      for (const Vec3& p : f) {
-        lo = lo.cwiseMin(p);
-        hi = hi.cwiseMax(p);
-      }
-    const double extent = (hi - lo).maxCoeff();
-    const double steps = std::ldexp(1.0, options.position_bits) - 1;
-    const double step = options.quantize ? (extent > 0 ? extent / steps : 1.0) : 1.0;
-
-    // Positions of frame k as the file holds them: grid integers, or floats from the box's corner.
-    std::vector<std::vector<std::int32_t>> q(options.quantize ? n : 0);
-    auto exported = [&](std::size_t k, std::size_t v) -> Vec3 {
-      const Vec3& p = g.frames[k][split.position[v]];
-      if (!options.quantize) return (p - lo).cast<float>().cast<double>() + lo;
-      return lo + step * Vec3(q[k][3 * v], q[k][3 * v + 1], q[k][3 * v + 2]);
-    };
-    for (std::size_t k = 0; k < q.size(); ++k) {
-      q[k].resize(3 * nv);
-      for (std::size_t v = 0; v < nv; ++v) {
-        const Vec3 r = (g.frames[k][split.position[v]] - lo) / step;
-        for (int a = 0; a < 3; ++a)
-          q[k][3 * v + static_cast<std::size_t>(a)] =
-              static_cast<std::int32_t>(std::clamp(std::lround(r[a]), 0L, static_cast<long>(steps)));
-      }
-    }
-    for (std::size_t k = 0; k < n; ++k)
-      for (std::size_t v = 0; v < nv; ++v)
-        result.max_position_error =
-            std::max(result.max_position_error, (exported(k, v) - g.frames[k][split.position[v]]).norm());
-
-    // A POSITION accessor (absolute for frame k, or frame k's offsets from frame 0).
-    auto position_accessor = [&](std::size_t k, bool offsets) -> int {
-      std::string data;
-      std::array<double, 3> mn{}, mx{};
-      mn.fill(std::numeric_limits<double>::max());
-      mx.fill(std::numeric_limits<double>::lowest());
-      // Offsets as bytes where every one fits, else shorts, else floats (of grid steps).
-      std::int32_t largest = 0;
-      if (options.quantize && offsets)
-        for (std::size_t i = 0; i < 3 * nv; ++i) largest = std::max(largest, std::abs(q[k][i] - q[0][i]));
-      int component = kFloat, stride = 12;
-      if (options.quantize) {
-        component = !offsets ? kUnsignedShort : largest <= 127 ? kByte : largest <= 32767 ? kShort : kFloat;
-        stride = component == kFloat ? 12 : component == kByte ? 4 : 8;
-      }
-      for (std::size_t v = 0; v < nv; ++v) {
-        for (std::size_t a = 0; a < 3; ++a) {
-          double value = 0;
-          if (options.quantize) {
-            value = offsets ? q[k][3 * v + a] - q[0][3 * v + a] : q[k][3 * v + a];
-          } else {
-            const double p = g.frames[k][split.position[v]][static_cast<int>(a)] - lo[static_cast<int>(a)];
-            const double p0 = g.frames[0][split.position[v]][static_cast<int>(a)] - lo[static_cast<int>(a)];
-            value = offsets ? static_cast<double>(static_cast<float>(p) - static_cast<float>(p0))
-                            : static_cast<double>(static_cast<float>(p));
-          }
-          mn[a] = std::min(mn[a], value);
-          mx[a] = std::max(mx[a], value);
-          if (component == kFloat) {
-            append(data, static_cast<float>(value));
-          } else if (component == kByte) {
-            append(data, static_cast<std::int8_t>(value));
-          } else if (component == kShort) {
-            append(data, static_cast<std::int16_t>(value));
-          } else {
-            append(data, static_cast<std::uint16_t>(value));
-          }
-        }
-        if (stride == 8) append(data, std::uint16_t{0});  // each element on 4 bytes
-        if (stride == 4) append(data, std::int8_t{0});
-      }
-      json a = {{"bufferView", b.vertex_view(data, stride, nv, false)},
-                {"componentType", component},
-                {"count", nv},
-                {"type", "VEC3"},
-                {"min", mn},
-                {"max", mx}};
-      return b.accessor(std::move(a));
-    };
-
-    // Indices and UVs, shared by every frame of the group.
-    const bool short_indices = nv <= 65535;
-    std::string index_data;
-    for (std::uint32_t i : split.indices) {
-      if (short_indices) {
-        append(index_data, static_cast<std::uint16_t>(i));
-      } else {
-        append(index_data, i);
-      }
-    }
-    const int index_view = b.vertex_view(index_data, short_indices ? 2 : 4, split.indices.size(), true);
-    const int indices = b.accessor({{"bufferView", index_view},
-                                    {"componentType", short_indices ? kUnsignedShort : kUnsignedInt},
-                                    {"count", split.indices.size()},
-                                    {"type", "SCALAR"}});
-    int uv_accessor = -1;
-    if (uvs) {
-      bool unit = options.quantize;
-      for (std::size_t v = 0; v < nv && unit; ++v) {
-        const Vec2& t = g.mesh.uvs[split.uv[v]];
-        unit = t.x() >= -kUvSlack && t.x() <= 1 + kUvSlack && t.y() >= -kUvSlack && t.y() <= 1 + kUvSlack;
-      }
-      std::string data;
-      for (std::size_t v = 0; v < nv; ++v) {
-        const Vec2& t = g.mesh.uvs[split.uv[v]];
-        const double s = t.x(), u = 1.0 - t.y();  // glTF's v runs down the image
-        if (unit) {
-          append(data, static_cast<std::uint16_t>(std::lround(std::clamp(s, 0.0, 1.0) * kUvSteps)));
-          append(data, static_cast<std::uint16_t>(std::lround(std::clamp(u, 0.0, 1.0) * kUvSteps)));
-        } else {
-          append(data, static_cast<float>(s));
-          append(data, static_cast<float>(u));
-        }
-      }
-      json a = {{"bufferView", b.vertex_view(data, unit ? 4 : 8, nv, false)},
-                {"componentType", unit ? kUnsignedShort : kFloat},
-                {"count", nv},
-                {"type", "VEC2"}};
-      if (unit) a["normalized"] = true;
-      uv_accessor = b.accessor(std::move(a));
-    }
-    auto primitive = [&](int position, const GlbImage* picture) {
-      json p = {{"attributes", {{"POSITION", position}}}, {"indices", indices}, {"mode", 4}};
-      if (uv_accessor >= 0) p["attributes"]["TEXCOORD_0"] = uv_accessor;
-      p["material"] = material(uv_accessor >= 0 ? picture : nullptr);
-      return p;
-    };
-    const GlbImage* group_picture = g.pictures.empty() ? nullptr : &g.pictures[0];
-
-    // The group's node (named by its frames), holding the grid's transform.
-    const std::string name = n == 1 ? fmt::format("frame {:05}", number(0))
-                                    : fmt::format("frames {:05}-{:05}", number(0), number(n - 1));
-    const Vec3 translation = lo * options.metres_per_unit;
-    const double scale = step * options.metres_per_unit;
-    const int group_node = static_cast<int>(nodes.size());
-    nodes.push_back({{"name", name},
-                     {"extras", {{"first_frame", number(0)}, {"frames", n}}},
-                     {"children", json::array()}});
-    // What the animation hides at its start is hidden at rest too, so that a viewer
-    // that does not play it shows the first frame alone.
-    const bool hidden_at_rest = options.layout == GlbLayout::morph && groups.size() > 1 && frame_base > 0;
-    if (hidden_at_rest) nodes[static_cast<std::size_t>(group_node)]["scale"] = {0.0, 0.0, 0.0};
-    scene_nodes.push_back(group_node);
-    const int grid_node = static_cast<int>(nodes.size());
-    nodes.push_back({{"name", name + " grid"},
-                     {"translation", {translation.x(), translation.y(), translation.z()}},
-                     {"scale", {scale, scale, scale}},
-                     {"children", json::array()}});
-    nodes[static_cast<std::size_t>(group_node)]["children"].push_back(grid_node);
-
-    if (options.layout == GlbLayout::morph) {
-      json prim = primitive(position_accessor(0, false), group_picture);
-      json names = json::array();
-      for (std::size_t k = 1; k < n; ++k) {
-        prim["targets"].push_back({{"POSITION", position_accessor(k, true)}});
-        names.push_back(fmt::format("frame {:05}", number(k)));
-      }
-      json mesh = {{"name", name}, {"primitives", {prim}}};
-      if (n > 1) {
-        mesh["weights"] = std::vector<double>(n - 1, 0.0);
-        mesh["extras"]["targetNames"] = names;
-      }
-      meshes.push_back(std::move(mesh));
-      nodes[static_cast<std::size_t>(grid_node)]["mesh"] = meshes.size() - 1;
-      result.morph_targets += n - 1;
-      if (n > 1) {
-        // Frame k at (frame_base + k) / fps: weight k - 1 on, the others off; the last held
-        // to the group's end.
-        std::vector<float> times, weights;
-        for (std::size_t k = 0; k <= n; ++k) {
-          times.push_back(key_time(static_cast<double>(frame_base + k) / options.fps));
-          const std::size_t on = std::min(k, n - 1);
-          for (std::size_t w = 1; w < n; ++w) weights.push_back(w == on ? 1.0F : 0.0F);
-        }
-        anim.add(b, times, weights, "SCALAR", grid_node, "weights");
-      }
-      if (groups.size() > 1)
-        visibility(b, anim, group_node, frame_base, frame_base + n, total_frames, options.fps);
-    } else {
-      for (std::size_t k = 0; k < n; ++k) {
-        const GlbImage* picture = g.pictures.size() > 1 ? &g.pictures[k] : group_picture;
-        meshes.push_back({{"name", fmt::format("frame {:05}", number(k))},
-                          {"primitives", {primitive(position_accessor(k, false), picture)}}});
-        const int frame_node = static_cast<int>(nodes.size());
-        nodes.push_back({{"name", fmt::format("frame {:05}", number(k))}, {"mesh", meshes.size() - 1}});
-        if (frame_base + k > 0) nodes.back()["scale"] = {0.0, 0.0, 0.0};  // hidden at rest (above)
-        nodes[static_cast<std::size_t>(grid_node)]["children"].push_back(frame_node);
-        if (animated)
-          visibility(b, anim, frame_node, frame_base + k, frame_base + k + 1, total_frames, options.fps);
-      }
-    }
-    frame_base += n;
   }
-  result.groups = groups.size();
-  result.images = images.size();
-  for (json& node : nodes)
-    if (node.contains("children") && node["children"].empty()) node.erase("children");
+  // Positions of frame k as the file holds them: grid integers, or floats from the box's corner.
+  for (std::size_t k = 0; k < n; ++k)
+    for (std::size_t v = 0; v < nv; ++v) {
+      const Vec3& p = g.frames[k][split.position[v]];
+      const Vec3 exported =
+          o.quantize
+              ? Vec3(grid.lo + grid.step * Vec3(grid.q[k][3 * v], grid.q[k][3 * v + 1], grid.q[k][3 * v + 2]))
+              : Vec3((p - grid.lo).cast<float>().cast<double>() + grid.lo);
+      max_error = std::max(max_error, (exported - p).norm());
+    }
+  return grid;
+}
 
+/// A POSITION accessor: absolute for frame k, or (`offsets`) frame k's offsets from frame 0;
+/// offsets as bytes where every one fits, else shorts, else floats (of grid steps).
+int position_accessor(Builder& b, const GlbGroup& g, const Split& split, const GroupGrid& grid, std::size_t k,
+                      bool offsets, bool quantize) {
+  const std::size_t nv = split.position.size();
+  const auto& q = grid.q;
+  std::string data;
+  std::array<double, 3> mn{}, mx{};
+  mn.fill(std::numeric_limits<double>::max());
+  mx.fill(std::numeric_limits<double>::lowest());
+  std::int32_t largest = 0;
+  if (quantize && offsets)
+    for (std::size_t i = 0; i < 3 * nv; ++i) largest = std::max(largest, std::abs(q[k][i] - q[0][i]));
+  int component = kFloat, stride = 12;
+  if (quantize) {
+    component = !offsets ? kUnsignedShort : largest <= 127 ? kByte : largest <= 32767 ? kShort : kFloat;
+    stride = component == kFloat ? 12 : component == kByte ? 4 : 8;
+  }
+  for (std::size_t v = 0; v < nv; ++v) {
+    for (std::size_t a = 0; a < 3; ++a) {
+      double value = 0;
+      if (quantize) {
+        value = offsets ? q[k][3 * v + a] - q[0][3 * v + a] : q[k][3 * v + a];
+      } else {
+        const double p = g.frames[k][split.position[v]][static_cast<int>(a)] - grid.lo[static_cast<int>(a)];
+        const double p0 = g.frames[0][split.position[v]][static_cast<int>(a)] - grid.lo[static_cast<int>(a)];
+        value = offsets ? static_cast<double>(static_cast<float>(p) - static_cast<float>(p0))
+                        : static_cast<double>(static_cast<float>(p));
+      }
+      mn[a] = std::min(mn[a], value);
+      mx[a] = std::max(mx[a], value);
+      if (component == kFloat) {
+        append(data, static_cast<float>(value));
+      } else if (component == kByte) {
+        append(data, static_cast<std::int8_t>(value));
+      } else if (component == kShort) {
+        append(data, static_cast<std::int16_t>(value));
+      } else {
+        append(data, static_cast<std::uint16_t>(value));
+      }
+    }
+    if (stride == 8) append(data, std::uint16_t{0});  // each element on 4 bytes
+    if (stride == 4) append(data, std::int8_t{0});
+  }
+  return b.accessor({{"bufferView", b.vertex_view(data, stride, nv, false)},
+                     {"componentType", component},
+                     {"count", nv},
+                     {"type", "VEC3"},
+                     {"min", mn},
+                     {"max", mx}});
+}
+
+/// The triangles' indices, shared by every frame of a group (shorts where they fit).
+int index_accessor(Builder& b, const Split& split) {
+  const bool short_indices = split.position.size() <= 65535;
+  std::string data;
+  for (std::uint32_t i : split.indices) {
+    if (short_indices) {
+      append(data, static_cast<std::uint16_t>(i));
+    } else {
+      append(data, i);
+    }
+  }
+  const int view = b.vertex_view(data, short_indices ? 2 : 4, split.indices.size(), true);
+  return b.accessor({{"bufferView", view},
+                     {"componentType", short_indices ? kUnsignedShort : kUnsignedInt},
+                     {"count", split.indices.size()},
+                     {"type", "SCALAR"}});
+}
+
+/// The UVs, shared by every frame of a group: 16-bit normalized where every one lies in
+/// [0, 1] (within kUvSlack), else floats; glTF's v runs down the image.
+int uv_accessor(Builder& b, const GlbGroup& g, const Split& split, bool quantize) {
+  const std::size_t nv = split.position.size();
+  bool unit = quantize;
+  for (std::size_t v = 0; v < nv && unit; ++v) {
+    const Vec2& t = g.mesh.uvs[split.uv[v]];
+    unit = t.x() >= -kUvSlack && t.x() <= 1 + kUvSlack && t.y() >= -kUvSlack && t.y() <= 1 + kUvSlack;
+  }
+  std::string data;
+  for (std::size_t v = 0; v < nv; ++v) {
+    const Vec2& t = g.mesh.uvs[split.uv[v]];
+    const double s = t.x(), u = 1.0 - t.y();
+    if (unit) {
+      append(data, static_cast<std::uint16_t>(std::lround(std::clamp(s, 0.0, 1.0) * kUvSteps)));
+      append(data, static_cast<std::uint16_t>(std::lround(std::clamp(u, 0.0, 1.0) * kUvSteps)));
+    } else {
+      append(data, static_cast<float>(s));
+      append(data, static_cast<float>(u));
+    }
+  }
+  json a = {{"bufferView", b.vertex_view(data, unit ? 4 : 8, nv, false)},
+            {"componentType", unit ? kUnsignedShort : kFloat},
+            {"count", nv},
+            {"type", "VEC2"}};
+  if (unit) a["normalized"] = true;
+  return b.accessor(std::move(a));
+}
+
+/// The .glb being built: its nodes, meshes, materials and images, and its one animation,
+/// group after group on one timeline.
+class Document {
+ public:
+  Document(const GlbOptions& options, const std::vector<GlbGroup>& groups)
+      : o_(options), b_(options.meshopt) {
+    for (const GlbGroup& g : groups) total_frames_ += g.frames.size();
+    groups_ = groups.size();
+    result_.animation_seconds = static_cast<double>(total_frames_) / o_.fps;
+  }
+  void add_group(const GlbGroup& g);
+  GlbResult finish();
+
+ private:
+  /// A group's mesh and node, where its primitives go.
+  struct Placed {
+    const GlbGroup& g;
+    std::string name;
+    int group_node = 0, grid_node = 0, indices = 0, uvs = -1;
+  };
+  int material(const GlbImage* picture);
+  json primitive(const Placed& p, int position, const GlbImage* picture);
+  void add_morph(const Placed& p, const Split& split, const GroupGrid& grid);
+  void add_frames(const Placed& p, const Split& split, const GroupGrid& grid);
+  [[nodiscard]] std::size_t number(const GlbGroup& g, std::size_t k) const {
+    return g.frame_numbers.empty() ? frame_base_ + k : g.frame_numbers[k];
+  }
+
+  const GlbOptions& o_;
+  Builder b_;
+  json nodes_ = json::array(), meshes_ = json::array(), materials_ = json::array(), textures_ = json::array(),
+       images_ = json::array(), scene_nodes_ = json::array();
+  Animation anim_;
+  bool unlit_any_ = false;
+  std::size_t total_frames_ = 0, groups_ = 0, frame_base_ = 0;
+  // Images are embedded once each (a picture shared by groups is shared in the file too).
+  std::unordered_map<const std::string*, int> material_of_;
+  int untextured_material_ = -1;
+  GlbResult result_;
+};
+
+int Document::material(const GlbImage* picture) {
+  if (!picture) {
+    if (untextured_material_ < 0) {
+      materials_.push_back(
+          {{"name", "untextured"},
+           {"pbrMetallicRoughness",
+            {{"baseColorFactor", {0.8, 0.8, 0.8, 1.0}}, {"metallicFactor", 0.0}, {"roughnessFactor", 0.8}}}});
+      untextured_material_ = static_cast<int>(materials_.size()) - 1;
+    }
+    return untextured_material_;
+  }
+  if (const auto it = material_of_.find(picture->bytes.get()); it != material_of_.end()) return it->second;
+  images_.push_back(
+      {{"bufferView", b_.plain_view(*picture->bytes, false)}, {"mimeType", picture->mime_type}});
+  result_.image_bytes += picture->bytes->size();
+  textures_.push_back({{"source", images_.size() - 1}, {"sampler", 0}});
+  json m = {{"name", fmt::format("texture {}", images_.size() - 1)},
+            {"pbrMetallicRoughness",
+             {{"baseColorTexture", {{"index", textures_.size() - 1}}},
+              {"metallicFactor", 0.0},
+              {"roughnessFactor", 1.0}}}};
+  if (o_.unlit) {
+    m["extensions"]["KHR_materials_unlit"] = json::object();
+    unlit_any_ = true;
+  }
+  materials_.push_back(std::move(m));
+  material_of_[picture->bytes.get()] = static_cast<int>(materials_.size()) - 1;
+  return material_of_[picture->bytes.get()];
+}
+
+json Document::primitive(const Placed& p, int position, const GlbImage* picture) {
+  json prim = {{"attributes", {{"POSITION", position}}}, {"indices", p.indices}, {"mode", 4}};
+  if (p.uvs >= 0) prim["attributes"]["TEXCOORD_0"] = p.uvs;
+  prim["material"] = material(p.uvs >= 0 ? picture : nullptr);
+  return prim;
+}
+
+void Document::add_group(const GlbGroup& g) {
+  const std::size_t n = g.frames.size();
+  // UVs only with a texture for them to map (as gltfpack does): without, the surface is
+  // not split at the UV seams either.
+  const bool uvs = g.mesh.has_uvs() && !g.pictures.empty();
+  Split split = split_vertices(g.mesh, uvs);
+  if (o_.meshopt) optimize_order(split);
+  result_.vertices += split.position.size();
+  result_.frames += n;
+  const GroupGrid grid = group_grid(g, split, o_, result_.max_position_error);
+  Placed p{g, n == 1 ? fmt::format("frame {:05}", number(g, 0))
+                     : fmt::format("frames {:05}-{:05}", number(g, 0), number(g, n - 1))};
+  p.indices = index_accessor(b_, split);
+  if (uvs) p.uvs = uv_accessor(b_, g, split, o_.quantize);
+  // The group's node (named by its frames), holding the grid's transform.
+  const Vec3 translation = grid.lo * o_.metres_per_unit;
+  const double scale = grid.step * o_.metres_per_unit;
+  p.group_node = static_cast<int>(nodes_.size());
+  nodes_.push_back({{"name", p.name},
+                    {"extras", {{"first_frame", number(g, 0)}, {"frames", n}}},
+                    {"children", json::array()}});
+  // What the animation hides at its start is hidden at rest too, so that a viewer that does not
+  // play it shows the first frame alone.
+  if (o_.layout == GlbLayout::morph && groups_ > 1 && frame_base_ > 0)
+    nodes_[static_cast<std::size_t>(p.group_node)]["scale"] = {0.0, 0.0, 0.0};
+  scene_nodes_.push_back(p.group_node);
+  p.grid_node = static_cast<int>(nodes_.size());
+  nodes_.push_back({{"name", p.name + " grid"},
+                    {"translation", {translation.x(), translation.y(), translation.z()}},
+                    {"scale", {scale, scale, scale}},
+                    {"children", json::array()}});
+  nodes_[static_cast<std::size_t>(p.group_node)]["children"].push_back(p.grid_node);
+  if (o_.layout == GlbLayout::morph)
+    add_morph(p, split, grid);
+  else
+    add_frames(p, split, grid);
+  frame_base_ += n;
+}
+
+void Document::add_morph(const Placed& p, const Split& split, const GroupGrid& grid) {
+  const GlbGroup& g = p.g;
+  const std::size_t n = g.frames.size();
+  json prim = primitive(p, position_accessor(b_, g, split, grid, 0, false, o_.quantize),
+                        g.pictures.empty() ? nullptr : &g.pictures[0]);
+  json names = json::array();
+  for (std::size_t k = 1; k < n; ++k) {
+    prim["targets"].push_back({{"POSITION", position_accessor(b_, g, split, grid, k, true, o_.quantize)}});
+    names.push_back(fmt::format("frame {:05}", number(g, k)));
+  }
+  json mesh = {{"name", p.name}, {"primitives", {prim}}};
+  if (n > 1) {
+    mesh["weights"] = std::vector<double>(n - 1, 0.0);
+    mesh["extras"]["targetNames"] = names;
+  }
+  meshes_.push_back(std::move(mesh));
+  nodes_[static_cast<std::size_t>(p.grid_node)]["mesh"] = meshes_.size() - 1;
+  result_.morph_targets += n - 1;
+  if (n > 1) {
+    // Frame k at (frame_base + k) / fps: weight k - 1 on, the others off; the last held to the
+    // group's end.
+    std::vector<float> times, weights;
+    for (std::size_t k = 0; k <= n; ++k) {
+      times.push_back(key_time(static_cast<double>(frame_base_ + k) / o_.fps));
+      const std::size_t on = std::min(k, n - 1);
+      for (std::size_t w = 1; w < n; ++w) weights.push_back(w == on ? 1.0F : 0.0F);
+    }
+    anim_.add(b_, times, weights, "SCALAR", p.grid_node, "weights");
+  }
+  if (groups_ > 1) visibility(b_, anim_, p.group_node, frame_base_, frame_base_ + n, total_frames_, o_.fps);
+}
+
+void Document::add_frames(const Placed& p, const Split& split, const GroupGrid& grid) {
+  const GlbGroup& g = p.g;
+  for (std::size_t k = 0; k < g.frames.size(); ++k) {
+    const GlbImage* picture = g.pictures.size() > 1 ? &g.pictures[k]
+                              : g.pictures.empty()  ? nullptr
+                                                    : &g.pictures[0];
+    meshes_.push_back(
+        {{"name", fmt::format("frame {:05}", number(g, k))},
+         {"primitives",
+          {primitive(p, position_accessor(b_, g, split, grid, k, false, o_.quantize), picture)}}});
+    const int frame_node = static_cast<int>(nodes_.size());
+    nodes_.push_back({{"name", fmt::format("frame {:05}", number(g, k))}, {"mesh", meshes_.size() - 1}});
+    if (frame_base_ + k > 0) nodes_.back()["scale"] = {0.0, 0.0, 0.0};  // hidden at rest (above)
+    nodes_[static_cast<std::size_t>(p.grid_node)]["children"].push_back(frame_node);
+    if (total_frames_ > 1)
+      visibility(b_, anim_, frame_node, frame_base_ + k, frame_base_ + k + 1, total_frames_, o_.fps);
+  }
+}
+
+GlbResult Document::finish() {
+  result_.groups = groups_;
+  result_.images = images_.size();
+  for (json& node : nodes_)
+    if (node.contains("children") && node["children"].empty()) node.erase("children");
   json doc = {{"asset",
                {{"version", "2.0"},
-                {"generator",
-                 options.generator.empty() ? fmt::format("tempomesh {}", kVersion) : options.generator}}},
+                {"generator", o_.generator.empty() ? fmt::format("tempomesh {}", kVersion) : o_.generator}}},
               {"scene", 0},
-              {"scenes", {{{"nodes", scene_nodes}}}},
-              {"nodes", nodes},
-              {"meshes", meshes},
-              {"materials", materials}};
-  if (!images.empty()) {
-    doc["images"] = images;
-    doc["textures"] = textures;
+              {"scenes", {{{"nodes", scene_nodes_}}}},
+              {"nodes", nodes_},
+              {"meshes", meshes_},
+              {"materials", materials_}};
+  if (!images_.empty()) {
+    doc["images"] = images_;
+    doc["textures"] = textures_;
     doc["samplers"] = {{{"magFilter", 9729}, {"minFilter", 9987}, {"wrapS", 33071}, {"wrapT", 33071}}};
   }
-  if (!anim.channels.empty())
-    doc["animations"] = {{{"name", "frames"}, {"samplers", anim.samplers}, {"channels", anim.channels}}};
+  if (!anim_.channels.empty())
+    doc["animations"] = {{{"name", "frames"}, {"samplers", anim_.samplers}, {"channels", anim_.channels}}};
   json used = json::array(), required = json::array();
-  if (options.quantize) {
+  if (o_.quantize) {
     used.push_back("KHR_mesh_quantization");
     required.push_back("KHR_mesh_quantization");
   }
-  if (unlit_any) used.push_back("KHR_materials_unlit");
-  if (options.meshopt) {
+  if (unlit_any_) used.push_back("KHR_materials_unlit");
+  if (o_.meshopt) {
     used.push_back("EXT_meshopt_compression");
     required.push_back("EXT_meshopt_compression");
   }
   if (!used.empty()) doc["extensionsUsed"] = used;
   if (!required.empty()) doc["extensionsRequired"] = required;
-  std::string& bin = b.bin();
+  std::string& bin = b_.bin();
   pad4(bin);
   json buffers = json::array({{{"byteLength", bin.size()}}});
-  if (options.meshopt)
-    buffers.push_back({{"byteLength", b.fallback_bytes()},
+  if (o_.meshopt)
+    buffers.push_back({{"byteLength", b_.fallback_bytes()},
                        {"extensions", {{"EXT_meshopt_compression", {{"fallback", true}}}}}});
   doc["buffers"] = buffers;
-  doc["bufferViews"] = b.views();
-  doc["accessors"] = b.accessors();
-  result.geometry_bytes = b.geometry_bytes();
-
+  doc["bufferViews"] = b_.views();
+  doc["accessors"] = b_.accessors();
+  result_.geometry_bytes = b_.geometry_bytes();
   std::string text = doc.dump();
   pad4(text, ' ');
   const std::size_t total = 12 + 8 + text.size() + 8 + bin.size();
@@ -596,8 +641,25 @@ GlbResult encode_glb(const std::vector<GlbGroup>& groups, const GlbOptions& opti
   append(head, static_cast<std::uint32_t>(bin.size()));
   append(head, std::uint32_t{0x004E4942});  // "BIN\0"
   bin.insert(0, head);  // in place when the binary chunk has the room (no second copy of it)
-  result.bytes = std::move(bin);
-  return result;
+  result_.bytes = std::move(bin);
+  return std::move(result_);
+}
+
+}  // namespace
+
+GlbResult encode_glb(const std::vector<GlbGroup>& groups, const GlbOptions& options) {
+  if (groups.empty()) throw MeshError("encode_glb: no group");
+  if (!(options.fps > 0) || !std::isfinite(options.fps)) throw MeshError("encode_glb: fps must be positive");
+  if (!(options.metres_per_unit > 0) || !std::isfinite(options.metres_per_unit))
+    throw MeshError("encode_glb: metres_per_unit must be positive");
+  if (options.position_bits < 8 || options.position_bits > 16)
+    throw MeshError(fmt::format("encode_glb: position_bits {} is not 8..16", options.position_bits));
+  if (options.meshopt && !glb_meshopt_available())
+    throw MeshError("encode_glb: this build has no meshoptimizer (EXT_meshopt_compression)");
+  for (std::size_t g = 0; g < groups.size(); ++g) check_group(groups[g], g, options.layout);
+  Document doc(options, groups);
+  for (const GlbGroup& g : groups) doc.add_group(g);
+  return doc.finish();
 }
 
 }  // namespace tempomesh

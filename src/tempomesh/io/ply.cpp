@@ -185,23 +185,20 @@ std::size_t min_entry_bytes(const Element& e, Format format) {
   return n;
 }
 
-}  // namespace
+/// What a PLY header says.
+struct Header {
+  Format format = Format::ascii;
+  std::vector<Element> elements;
+  std::string texture_path;  ///< A TextureFile comment's, resolved beside the file.
+};
 
-Mesh read_ply(const std::filesystem::path& path, const ReadOptions& options) {
-  const std::string data = read_file(path);
+Header read_header(const std::string& data, std::size_t header_end, const std::filesystem::path& path) {
   const std::string file = path.string();
-  if (!data.starts_with("ply")) throw IoError(fmt::format("{}: not a PLY file (no 'ply' magic)", file));
-  const std::size_t header_end = data.find("end_header");
-  if (header_end == std::string::npos) throw IoError(fmt::format("{}: PLY header has no end_header", file));
-  std::size_t body_start = data.find('\n', header_end);
-  body_start = body_start == std::string::npos ? data.size() : body_start + 1;
-
-  // Header.
+  Header h;
+  std::optional<Format> format;
+  std::vector<Element>& elements = h.elements;
   std::istringstream header(data.substr(0, header_end));
   std::string line;
-  std::optional<Format> format;
-  std::vector<Element> elements;
-  Mesh mesh;
   std::size_t line_no = 0;
   while (std::getline(header, line)) {
     ++line_no;
@@ -260,7 +257,7 @@ Mesh read_ply(const std::filesystem::path& path, const ReadOptions& options) {
       if ((key == "TextureFile" || key == "texturefile") && b != std::string::npos) {
         std::string v = value.substr(b);
         while (!v.empty() && (v.back() == '\r' || v.back() == ' ')) v.pop_back();
-        mesh.texture_path = (path.parent_path() / v).lexically_normal().string();
+        h.texture_path = (path.parent_path() / v).lexically_normal().string();
       }
     } else if (word == "ply" || word == "obj_info" || word.empty()) {
       // nothing to do
@@ -269,12 +266,159 @@ Mesh read_ply(const std::filesystem::path& path, const ReadOptions& options) {
     }
   }
   if (!format) throw IoError(fmt::format("{}: PLY header has no format line", file));
+  h.format = *format;
+  return h;
+}
 
-  BodyReader in(std::string_view(data).substr(body_start), *format, file);
+/// The vertex element: positions, and the normals, colours and UVs it has.
+void read_vertices(BodyReader& in, const Element& e, const ReadOptions& options, Mesh& mesh) {
+  const int ix = find_property(e, {"x"}), iy = find_property(e, {"y"}), iz = find_property(e, {"z"});
+  if (ix < 0 || iy < 0 || iz < 0) in.fail("vertex element lacks x, y or z");
+  const int inx = find_property(e, {"nx"}), iny = find_property(e, {"ny"}), inz = find_property(e, {"nz"});
+  const int ir = find_property(e, {"red", "r", "diffuse_red"});
+  const int ig = find_property(e, {"green", "g", "diffuse_green"});
+  const int ib = find_property(e, {"blue", "b", "diffuse_blue"});
+  const int iu = find_property(e, {"u", "s", "texture_u", "texture_s"});
+  const int iv = find_property(e, {"v", "t", "texture_v", "texture_t"});
+  const bool normals = options.read_normals && inx >= 0 && iny >= 0 && inz >= 0;
+  const bool colors = ir >= 0 && ig >= 0 && ib >= 0;
+  const bool uvs = iu >= 0 && iv >= 0;
+  const bool float_color =
+      colors && (e.properties[ir].type == Type::f32 || e.properties[ir].type == Type::f64);
+  mesh.positions.resize(e.count);
+  if (normals) mesh.normals.resize(e.count);
+  if (colors) mesh.colors.resize(e.count);
+  if (uvs) mesh.uvs.resize(e.count);
+  std::vector<double> row(e.properties.size());
+  for (std::size_t i = 0; i < e.count; ++i) {
+    in.set_context(&e, i);
+    for (std::size_t k = 0; k < e.properties.size(); ++k) {
+      const Property& p = e.properties[k];
+      if (p.is_list) {
+        const std::size_t n = in.read_list_length(p.count_type);
+        for (std::size_t j = 0; j < n; ++j) in.read(p.type);
+        row[k] = 0.0;
+      } else {
+        row[k] = in.read(p.type);
+      }
+    }
+    mesh.positions[i] = Vec3(row[ix], row[iy], row[iz]);
+    if (!mesh.positions[i].allFinite()) in.fail("non-finite coordinate");
+    if (normals) mesh.normals[i] = Vec3(row[inx], row[iny], row[inz]);
+    if (uvs) mesh.uvs[i] = Vec2(row[iu], row[iv]);
+    if (colors) {
+      auto c8 = [&](double x) {
+        if (float_color) x *= 255.0;
+        return static_cast<std::uint8_t>(std::lround(std::clamp(x, 0.0, 255.0)));
+      };
+      mesh.colors[i] = {c8(row[ir]), c8(row[ig]), c8(row[ib])};
+    }
+  }
+}
+
+/// The face element: polygons (fanned into triangles) and their per-corner texcoords.
+void read_faces(BodyReader& in, const Element& e, Mesh& mesh) {
+  const int ii = find_property(e, {"vertex_indices", "vertex_index"});
+  const int it = find_property(e, {"texcoord", "texcoords"});
+  if (ii < 0 || !e.properties[ii].is_list) in.fail("face element lacks a vertex_indices list");
+  if (it >= 0 && !e.properties[it].is_list) in.fail("face texcoord is not a list");
+  std::vector<std::uint32_t> poly;
+  std::vector<Vec2> corner_uv;
+  std::vector<Vec2> face_uvs;  // per-corner UVs from a texcoord list
+  std::vector<Tri> face_uv_tris;
+  for (std::size_t i = 0; i < e.count; ++i) {
+    in.set_context(&e, i);
+    poly.clear();
+    corner_uv.clear();
+    for (std::size_t k = 0; k < e.properties.size(); ++k) {
+      const Property& p = e.properties[k];
+      if (!p.is_list) {
+        in.read(p.type);
+        continue;
+      }
+      const std::size_t count = in.read_list_length(p.count_type);
+      for (std::size_t j = 0; j < count; ++j) {
+        const double x = in.read(p.type);
+        if (static_cast<int>(k) == ii) {
+          if (x < 0 || x >= static_cast<double>(mesh.positions.size())) {
+            in.fail(fmt::format("vertex index {} out of range (have {})", x, mesh.positions.size()));
+          }
+          poly.push_back(static_cast<std::uint32_t>(x));
+        } else if (static_cast<int>(k) == it) {
+          if (j % 2 == 0)
+            corner_uv.emplace_back(x, 0.0);
+          else
+            corner_uv.back().y() = x;
+        }
+      }
+    }
+    if (poly.size() < 3) in.fail(fmt::format("face has {} vertices, at least 3 needed", poly.size()));
+    const bool with_uv = it >= 0 && corner_uv.size() == poly.size();
+    if (it >= 0 && !corner_uv.empty() && !with_uv) in.fail("texcoord list does not match the face's corners");
+    const std::size_t base = face_uvs.size();
+    if (with_uv) face_uvs.insert(face_uvs.end(), corner_uv.begin(), corner_uv.end());
+    for (std::size_t k = 1; k + 1 < poly.size(); ++k) {
+      mesh.faces.push_back({poly[0], poly[k], poly[k + 1]});
+      if (with_uv) {
+        face_uv_tris.push_back({static_cast<std::uint32_t>(base), static_cast<std::uint32_t>(base + k),
+                                static_cast<std::uint32_t>(base + k + 1)});
+      }
+    }
+  }
+  if (!face_uv_tris.empty() && face_uv_tris.size() == mesh.faces.size()) {
+    // Per-face texcoords: merge equal corner UVs so charts stay connected.
+    std::unordered_map<std::uint64_t, std::uint32_t> seen;
+    std::vector<std::uint32_t> remap(face_uvs.size());
+    std::vector<Vec2> unique;
+    for (std::size_t c = 0; c < face_uvs.size(); ++c) {
+      const float u = static_cast<float>(face_uvs[c].x());
+      const float v = static_cast<float>(face_uvs[c].y());
+      std::uint64_t key =
+          (std::uint64_t{std::bit_cast<std::uint32_t>(u)} << 32) | std::bit_cast<std::uint32_t>(v);
+      const auto [pos, inserted] = seen.emplace(key, static_cast<std::uint32_t>(unique.size()));
+      if (inserted) unique.push_back(face_uvs[c]);
+      remap[c] = pos->second;
+    }
+    for (Tri& t : face_uv_tris)
+      for (auto& i : t) i = remap[i];
+    mesh.uvs = std::move(unique);
+    mesh.uv_faces = std::move(face_uv_tris);
+  }
+}
+
+/// An element the reader does not use, read past.
+void skip_element(BodyReader& in, const Element& e) {
+  for (std::size_t i = 0; i < e.count; ++i) {
+    in.set_context(&e, i);
+    for (const Property& p : e.properties) {
+      if (!p.is_list) {
+        in.read(p.type);
+        continue;
+      }
+      const std::size_t n = in.read_list_length(p.count_type);
+      for (std::size_t j = 0; j < n; ++j) in.read(p.type);
+    }
+  }
+}
+
+}  // namespace
+
+Mesh read_ply(const std::filesystem::path& path, const ReadOptions& options) {
+  const std::string data = read_file(path);
+  const std::string file = path.string();
+  if (!data.starts_with("ply")) throw IoError(fmt::format("{}: not a PLY file (no 'ply' magic)", file));
+  const std::size_t header_end = data.find("end_header");
+  if (header_end == std::string::npos) throw IoError(fmt::format("{}: PLY header has no end_header", file));
+  std::size_t body_start = data.find('\n', header_end);
+  body_start = body_start == std::string::npos ? data.size() : body_start + 1;
+  const Header h = read_header(data, header_end, path);
+  Mesh mesh;
+  mesh.texture_path = h.texture_path;
+  BodyReader in(std::string_view(data).substr(body_start), h.format, file);
   bool have_vertices = false;
-  for (const Element& e : elements) {
+  for (const Element& e : h.elements) {
     in.set_context(&e, 0);
-    const std::size_t min_bytes = min_entry_bytes(e, *format);
+    const std::size_t min_bytes = min_entry_bytes(e, h.format);
     if (min_bytes > 0 && e.count > in.remaining() / min_bytes) {
       in.fail(fmt::format("header says {} entries but only {} bytes remain", e.count, in.remaining()));
     }
@@ -283,130 +427,12 @@ Mesh read_ply(const std::filesystem::path& path, const ReadOptions& options) {
     if (e.properties.empty() && e.name != "vertex") continue;
     if (e.name == "vertex") {
       have_vertices = true;
-      const int ix = find_property(e, {"x"}), iy = find_property(e, {"y"}), iz = find_property(e, {"z"});
-      if (ix < 0 || iy < 0 || iz < 0) in.fail("vertex element lacks x, y or z");
-      const int inx = find_property(e, {"nx"}), iny = find_property(e, {"ny"}),
-                inz = find_property(e, {"nz"});
-      const int ir = find_property(e, {"red", "r", "diffuse_red"});
-      const int ig = find_property(e, {"green", "g", "diffuse_green"});
-      const int ib = find_property(e, {"blue", "b", "diffuse_blue"});
-      const int iu = find_property(e, {"u", "s", "texture_u", "texture_s"});
-      const int iv = find_property(e, {"v", "t", "texture_v", "texture_t"});
-      const bool normals = options.read_normals && inx >= 0 && iny >= 0 && inz >= 0;
-      const bool colors = ir >= 0 && ig >= 0 && ib >= 0;
-      const bool uvs = iu >= 0 && iv >= 0;
-      const bool float_color =
-          colors && (e.properties[ir].type == Type::f32 || e.properties[ir].type == Type::f64);
-      mesh.positions.resize(e.count);
-      if (normals) mesh.normals.resize(e.count);
-      if (colors) mesh.colors.resize(e.count);
-      if (uvs) mesh.uvs.resize(e.count);
-      std::vector<double> row(e.properties.size());
-      for (std::size_t i = 0; i < e.count; ++i) {
-        in.set_context(&e, i);
-        for (std::size_t k = 0; k < e.properties.size(); ++k) {
-          const Property& p = e.properties[k];
-          if (p.is_list) {
-            const std::size_t n = in.read_list_length(p.count_type);
-            for (std::size_t j = 0; j < n; ++j) in.read(p.type);
-            row[k] = 0.0;
-          } else {
-            row[k] = in.read(p.type);
-          }
-        }
-        mesh.positions[i] = Vec3(row[ix], row[iy], row[iz]);
-        if (!mesh.positions[i].allFinite()) in.fail("non-finite coordinate");
-        if (normals) mesh.normals[i] = Vec3(row[inx], row[iny], row[inz]);
-        if (uvs) mesh.uvs[i] = Vec2(row[iu], row[iv]);
-        if (colors) {
-          auto c8 = [&](double x) {
-            if (float_color) x *= 255.0;
-            return static_cast<std::uint8_t>(std::lround(std::clamp(x, 0.0, 255.0)));
-          };
-          mesh.colors[i] = {c8(row[ir]), c8(row[ig]), c8(row[ib])};
-        }
-      }
+      read_vertices(in, e, options, mesh);
     } else if (e.name == "face") {
-      const int ii = find_property(e, {"vertex_indices", "vertex_index"});
-      const int it = find_property(e, {"texcoord", "texcoords"});
-      if (ii < 0 || !e.properties[ii].is_list) in.fail("face element lacks a vertex_indices list");
-      if (it >= 0 && !e.properties[it].is_list) in.fail("face texcoord is not a list");
       if (!have_vertices) in.fail("faces come before the vertex element");
-      std::vector<std::uint32_t> poly;
-      std::vector<Vec2> corner_uv;
-      std::vector<Vec2> face_uvs;  // per-corner UVs from a texcoord list
-      std::vector<Tri> face_uv_tris;
-      for (std::size_t i = 0; i < e.count; ++i) {
-        in.set_context(&e, i);
-        poly.clear();
-        corner_uv.clear();
-        for (std::size_t k = 0; k < e.properties.size(); ++k) {
-          const Property& p = e.properties[k];
-          if (!p.is_list) {
-            in.read(p.type);
-            continue;
-          }
-          const std::size_t count = in.read_list_length(p.count_type);
-          for (std::size_t j = 0; j < count; ++j) {
-            const double x = in.read(p.type);
-            if (static_cast<int>(k) == ii) {
-              if (x < 0 || x >= static_cast<double>(mesh.positions.size())) {
-                in.fail(fmt::format("vertex index {} out of range (have {})", x, mesh.positions.size()));
-              }
-              poly.push_back(static_cast<std::uint32_t>(x));
-            } else if (static_cast<int>(k) == it) {
-              if (j % 2 == 0)
-                corner_uv.emplace_back(x, 0.0);
-              else
-                corner_uv.back().y() = x;
-            }
-          }
-        }
-        if (poly.size() < 3) in.fail(fmt::format("face has {} vertices, at least 3 needed", poly.size()));
-        const bool with_uv = it >= 0 && corner_uv.size() == poly.size();
-        if (it >= 0 && !corner_uv.empty() && !with_uv)
-          in.fail("texcoord list does not match the face's corners");
-        const std::size_t base = face_uvs.size();
-        if (with_uv) face_uvs.insert(face_uvs.end(), corner_uv.begin(), corner_uv.end());
-        for (std::size_t k = 1; k + 1 < poly.size(); ++k) {
-          mesh.faces.push_back({poly[0], poly[k], poly[k + 1]});
-          if (with_uv) {
-            face_uv_tris.push_back({static_cast<std::uint32_t>(base), static_cast<std::uint32_t>(base + k),
-                                    static_cast<std::uint32_t>(base + k + 1)});
-          }
-        }
-      }
-      if (!face_uv_tris.empty() && face_uv_tris.size() == mesh.faces.size()) {
-        // Per-face texcoords: merge equal corner UVs so charts stay connected.
-        std::unordered_map<std::uint64_t, std::uint32_t> seen;
-        std::vector<std::uint32_t> remap(face_uvs.size());
-        std::vector<Vec2> unique;
-        for (std::size_t c = 0; c < face_uvs.size(); ++c) {
-          const float u = static_cast<float>(face_uvs[c].x());
-          const float v = static_cast<float>(face_uvs[c].y());
-          std::uint64_t key =
-              (std::uint64_t{std::bit_cast<std::uint32_t>(u)} << 32) | std::bit_cast<std::uint32_t>(v);
-          const auto [pos, inserted] = seen.emplace(key, static_cast<std::uint32_t>(unique.size()));
-          if (inserted) unique.push_back(face_uvs[c]);
-          remap[c] = pos->second;
-        }
-        for (Tri& t : face_uv_tris)
-          for (auto& i : t) i = remap[i];
-        mesh.uvs = std::move(unique);
-        mesh.uv_faces = std::move(face_uv_tris);
-      }
+      read_faces(in, e, mesh);
     } else {
-      for (std::size_t i = 0; i < e.count; ++i) {
-        in.set_context(&e, i);
-        for (const Property& p : e.properties) {
-          if (!p.is_list) {
-            in.read(p.type);
-            continue;
-          }
-          const std::size_t n = in.read_list_length(p.count_type);
-          for (std::size_t j = 0; j < n; ++j) in.read(p.type);
-        }
-      }
+      skip_element(in, e);
     }
   }
   if (!have_vertices) throw IoError(fmt::format("{}: PLY file has no vertex element", file));

@@ -173,7 +173,7 @@ PackageManifest parse_manifest(const std::string& json, const std::string& name)
         const nlohmann::json& t = r["texture"];
         const std::string what = rendition + ", texture";
         out.texture_codec = string_of(t, "codec", 8, what);
-        if (out.texture_codec != "av1" && out.texture_codec != "vp9")
+        if (texture_codec_id(out.texture_codec) == 0)
           throw DecodeError(fmt::format("{}: codec \"{}\" (av1 or vp9)", what, out.texture_codec));
         out.webcodecs_codec = string_of(t, "webcodecs_codec", 64, what);
         out.texture_width = static_cast<int>(unsigned_of(t, "width", 16384, what));

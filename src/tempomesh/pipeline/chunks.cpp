@@ -34,7 +34,8 @@ Sequence chunk_of(const Sequence& sequence, std::size_t chunk, std::size_t chunk
   if (chunk >= chunks)
     throw UsageError(fmt::format("--chunks {}: no chunk {} (they are 0 to {})", chunks, chunk, chunks - 1));
   if (chunks > sequence.size())
-    throw UsageError(fmt::format("--chunks {}: {} has only {} frames", chunks, sequence.source(), sequence.size()));
+    throw UsageError(
+        fmt::format("--chunks {}: {} has only {} frames", chunks, sequence.source(), sequence.size()));
   const std::size_t first = chunk * sequence.size() / chunks, end = (chunk + 1) * sequence.size() / chunks;
   return sequence.select(FrameRange{first, end - 1, 1});
 }
@@ -42,7 +43,8 @@ Sequence chunk_of(const Sequence& sequence, std::size_t chunk, std::size_t chunk
 std::string chunk_output(std::string output, std::size_t chunk, std::size_t chunks) {
   while (output.size() > 1 && output.back() == '/') output.pop_back();
   if (chunks > 1 && numbered_path(output, 0, chunks) == numbered_path(output, 1, chunks))
-    throw UsageError(fmt::format("-o {}: with --chunks, the name takes the chunk's number (%d or %05d)", output));
+    throw UsageError(
+        fmt::format("-o {}: with --chunks, the name takes the chunk's number (%d or %05d)", output));
   return numbered_path(output, chunk, chunks).string();
 }
 

@@ -152,7 +152,7 @@ json stream_json(const FrameSource& source) {
   if (header.has_texture()) {
     const auto codec = video_codec_from_id(header.texture.codec);
     j["texture"] = {
-        {"codec", header.texture.codec == kTextureCodecVp9 ? "vp9" : "av1"},
+        {"codec", std::string(texture_codec_name(header.texture.codec))},
         {"webcodecs_codec",
          codec ? webcodecs_codec_string(*codec, header.texture.width, header.texture.height) : std::string()},
         {"width", header.texture.width},

@@ -19,18 +19,17 @@
 
 namespace tempomesh {
 
-std::string_view video_codec_name(VideoCodec codec) { return codec == VideoCodec::vp9 ? "vp9" : "av1"; }
+std::string_view video_codec_name(VideoCodec codec) {
+  return texture_codec_name(static_cast<std::uint32_t>(codec));
+}
 
 std::optional<VideoCodec> parse_video_codec(std::string_view name) {
-  if (name == "av1") return VideoCodec::av1;
-  if (name == "vp9") return VideoCodec::vp9;
-  return std::nullopt;
+  return video_codec_from_id(texture_codec_id(name));
 }
 
 std::optional<VideoCodec> video_codec_from_id(std::uint32_t id) {
-  if (id == static_cast<std::uint32_t>(VideoCodec::av1)) return VideoCodec::av1;
-  if (id == static_cast<std::uint32_t>(VideoCodec::vp9)) return VideoCodec::vp9;
-  return std::nullopt;
+  if (texture_codec_name(id).empty()) return std::nullopt;
+  return static_cast<VideoCodec>(id);
 }
 
 namespace {

@@ -5,6 +5,7 @@
 // overhead format; VP9: one frame or superframe), one per shown frame.
 #pragma once
 
+#include "tempomesh/codec/texture_codec.h"
 #include "tempomesh/core/image.h"
 
 #include <cstdint>
@@ -16,8 +17,8 @@
 
 namespace tempomesh {
 
-/// A video codec of the texture track; the values are the format's codec ids (docs/FORMAT.md).
-enum class VideoCodec : std::uint8_t { av1 = 1, vp9 = 2 };
+/// A video codec of the texture track; the values are the format's codec ids (codec/texture_codec.h).
+enum class VideoCodec : std::uint8_t { av1 = kTextureCodecAv1, vp9 = kTextureCodecVp9 };
 
 /// "av1" or "vp9".
 std::string_view video_codec_name(VideoCodec codec);

@@ -1,9 +1,11 @@
 #include "tempomesh/codec/detail/container.h"
 
 #include "tempomesh/codec/detail/bytes.h"
+#include "tempomesh/core/error.h"
 
 #include <algorithm>
 #include <cstring>
+#include <string>
 
 namespace tempomesh::codec {
 
@@ -27,6 +29,99 @@ std::vector<std::uint8_t> header_bytes(const StreamInfo& info, std::uint64_t ind
   w.bytes(units.data(), units.size());
   w.u32(crc32(w.data().data(), w.size()));
   return w.take();
+}
+
+Header parse_header(const std::uint8_t* p, const std::string& name) {
+  if (!std::equal(kMagic.begin(), kMagic.end(), p))
+    throw DecodeError(name + ": not a .tmv stream (bad magic)");
+  Header h;
+  StreamInfo& info = h.info;
+  ByteReader r(p, kHeaderSize, name + ": header");
+  r.view(kMagic.size());
+  info.version_major = r.u16();
+  info.version_minor = r.u16();
+  if (info.version_major != kTmvVersionMajor)
+    throw DecodeError(name + ": unsupported format version " + std::to_string(info.version_major) + "." +
+                      std::to_string(info.version_minor) + " (this decoder reads " +
+                      std::to_string(kTmvVersionMajor) + ".x)");
+  const std::uint32_t flags = r.u32();
+  info.has_uvs = (flags & kFlagUvs) != 0;
+  h.texture = (flags & kFlagTexture) != 0;
+  const std::uint32_t known = kFlagUvs | (info.version_minor >= 1 ? kFlagTexture : 0u);
+  if ((flags & ~known) != 0)  // reserved bits must be zero (a later minor version may use them)
+    throw DecodeError(name + ": reserved header flags set (0x" + hex32(flags & ~known) +
+                      "): damaged, or written by a newer encoder");
+  info.frames = r.u32();
+  info.segments = r.u32();
+  info.fps = r.f64();
+  info.tolerance = r.f64();
+  for (int a = 0; a < 3; ++a) info.bbox_min[a] = r.f64();
+  for (int a = 0; a < 3; ++a) info.bbox_max[a] = r.f64();
+  h.index_offset = r.u64();
+  h.index_size = r.u32();
+  const std::uint8_t* units = r.view(8);
+  info.units.assign(reinterpret_cast<const char*>(units), strnlen(reinterpret_cast<const char*>(units), 8));
+  if (r.u32() != crc32(p, kHeaderSize - 4)) throw DecodeError(name + ": header damaged (checksum mismatch)");
+  return h;
+}
+
+std::size_t index_size(std::size_t segments, bool texture) {
+  return 12 + segments * (texture ? kIndexEntrySizeTexture : kIndexEntrySize);
+}
+
+std::vector<std::uint8_t> index_bytes(const std::vector<SegmentInfo>& segments, bool texture) {
+  ByteWriter w;
+  w.u32(kIndexMagic);
+  w.u32(static_cast<std::uint32_t>(segments.size()));
+  for (const SegmentInfo& s : segments) {
+    w.u64(s.offset);
+    w.u32(s.bytes);
+    w.u32(s.first_frame);
+    w.u32(s.frames);
+    w.u32(s.vertices);
+    w.u32(s.faces);
+    if (texture) w.u32(s.texture_offset);
+  }
+  w.u32(crc32(w.data().data(), w.size()));
+  return w.take();
+}
+
+std::optional<std::vector<SegmentInfo>> parse_index(const std::vector<std::uint8_t>& bytes, bool texture) {
+  const std::size_t entry = texture ? kIndexEntrySizeTexture : kIndexEntrySize;
+  if (bytes.size() < 12 || (bytes.size() - 12) % entry != 0) return std::nullopt;
+  ByteReader x(bytes.data(), bytes.size(), "index");
+  const std::uint32_t magic = x.u32(), count = x.u32();
+  if (magic != kIndexMagic || count != (bytes.size() - 12) / entry ||
+      crc32(bytes.data(), bytes.size() - 4) != ByteReader(bytes.data() + bytes.size() - 4, 4, "index").u32())
+    return std::nullopt;
+  std::vector<SegmentInfo> segments(count);
+  for (SegmentInfo& s : segments) {
+    s.offset = x.u64();
+    s.bytes = x.u32();
+    s.first_frame = x.u32();
+    s.frames = x.u32();
+    s.vertices = x.u32();
+    s.faces = x.u32();
+    if (texture) s.texture_offset = x.u32();
+  }
+  return segments;
+}
+
+std::vector<std::uint8_t> texture_block_bytes(std::uint32_t codec, int width, int height,
+                                              const std::vector<std::vector<std::uint8_t>>& packets) {
+  ByteWriter t;
+  t.u8(static_cast<std::uint8_t>(codec));
+  t.u8(0);
+  t.u16(static_cast<std::uint16_t>(width));
+  t.u16(static_cast<std::uint16_t>(height));
+  t.u16(0);
+  for (const auto& p : packets) {
+    if (p.empty() || p.size() > kMaxPayload)
+      throw Error("stream writer: an empty or oversized texture packet");
+    t.u32(static_cast<std::uint32_t>(p.size()));
+    t.bytes(p);
+  }
+  return t.take();
 }
 
 std::vector<std::uint8_t> chunk_record_bytes(const ChunkInfo& chunk) {
@@ -87,3 +182,64 @@ std::string frames_text(std::uint32_t first, std::uint32_t count) {
 }
 
 }  // namespace tempomesh::codec
+
+namespace tempomesh {
+
+using namespace codec;
+
+namespace {
+
+/// The block's fixed part: codec, picture size, reserved bytes.
+SegmentTexture texture_block_head(ByteReader& r, std::size_t size, const std::string& what) {
+  if (size < kTextureBlockHeader) throw DecodeError(what + ": truncated");
+  SegmentTexture t;
+  t.codec = r.u8();
+  const std::uint8_t zero = r.u8();
+  t.width = r.u16();
+  t.height = r.u16();
+  const std::uint16_t zero2 = r.u16();
+  if (zero != 0 || zero2 != 0) throw DecodeError(what + ": reserved bytes set");
+  if (t.codec != kTextureCodecAv1 && t.codec != kTextureCodecVp9)
+    throw DecodeError(what + ": unknown codec " + std::to_string(t.codec));
+  if (t.width < 2 || t.height < 2 || t.width > kMaxTextureSide || t.height > kMaxTextureSide)
+    throw DecodeError(what + ": a picture of " + std::to_string(t.width) + "x" + std::to_string(t.height));
+  return t;
+}
+
+}  // namespace
+
+TextureBlockLayout texture_block_layout(const std::uint8_t* data, std::size_t size, std::uint32_t first_frame,
+                                        std::uint32_t frames, const std::string& what) {
+  ByteReader r(data, size, what);
+  const SegmentTexture head = texture_block_head(r, size, what);
+  TextureBlockLayout t{head.codec, head.width, head.height, {}};
+  if (frames > size / 4) throw DecodeError(what + ": more frames than the block can hold");
+  t.packets.reserve(frames);
+  for (std::uint32_t k = 0; k < frames; ++k) {
+    if (r.left() < 4) throw DecodeError(what + ": truncated at frame " + std::to_string(first_frame + k));
+    const std::uint32_t n = r.u32();
+    if (n == 0 || n > r.left())
+      throw DecodeError(what + ": packet of frame " + std::to_string(first_frame + k) + " has " +
+                        std::to_string(n) + " bytes, " + std::to_string(r.left()) + " left");
+    t.packets.emplace_back(r.position(), n);
+    r.view(n);
+  }
+  if (r.left() != 0)
+    throw DecodeError(what + ": " + std::to_string(r.left()) + " unexpected bytes after the last packet");
+  return t;
+}
+
+SegmentTexture parse_texture_block(const std::uint8_t* data, std::size_t size, std::uint32_t first_frame,
+                                   std::uint32_t frames, const std::string& what, bool packets) {
+  if (!packets) {
+    ByteReader r(data, size, what);
+    return texture_block_head(r, size, what);
+  }
+  const TextureBlockLayout layout = texture_block_layout(data, size, first_frame, frames, what);
+  SegmentTexture t{layout.codec, layout.width, layout.height, {}};
+  t.packets.reserve(layout.packets.size());
+  for (const auto& [offset, n] : layout.packets) t.packets.emplace_back(data + offset, data + offset + n);
+  return t;
+}
+
+}  // namespace tempomesh

@@ -8,6 +8,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,33 @@ inline constexpr double kLatticeCells = 12.0;
 /// The header's bytes (112) for `info` and an index at `index_offset` (0: none).
 std::vector<std::uint8_t> header_bytes(const StreamInfo& info, std::uint64_t index_offset,
                                        std::uint32_t index_size);
+
+/// What a header says: the stream's description (`indexed`, `segments` and the texture track's
+/// size are the reader's to find) and where its index lies.
+struct Header {
+  StreamInfo info;
+  bool texture = false;  ///< The texture-track flag.
+  std::uint64_t index_offset = 0;
+  std::uint32_t index_size = 0;
+};
+/// Parses the 112 bytes at `p`. Throws DecodeError starting with `name` on a bad magic, a major
+/// version this reader does not read, reserved flags set or a checksum mismatch.
+Header parse_header(const std::uint8_t* p, const std::string& name);
+
+/// The index's bytes: its magic, the count, one entry per segment (offset, bytes, first frame,
+/// frames, key vertices, key faces; with a texture track its texture block's offset), the checksum.
+std::vector<std::uint8_t> index_bytes(const std::vector<SegmentInfo>& segments, bool texture);
+/// The entries of the index `bytes`; none when its magic, size or checksum is wrong (what the
+/// entries say is the reader's to check).
+std::optional<std::vector<SegmentInfo>> parse_index(const std::vector<std::uint8_t>& bytes, bool texture);
+/// The index's size for `segments` entries.
+std::size_t index_size(std::size_t segments, bool texture);
+
+/// A texture block's bytes (docs/FORMAT.md, "Texture block"): codec, picture size, and per frame
+/// its packet's size and bytes. Throws Error on an empty or oversized packet. (The block is read
+/// by `parse_texture_block`, codec/stream.h.)
+std::vector<std::uint8_t> texture_block_bytes(std::uint32_t codec, int width, int height,
+                                              const std::vector<std::vector<std::uint8_t>>& packets);
 
 /// The chunk record's bytes (32).
 std::vector<std::uint8_t> chunk_record_bytes(const ChunkInfo& chunk);
