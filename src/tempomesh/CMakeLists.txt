@@ -84,7 +84,7 @@ tempomesh_stage(deform
   PRIVATE Threads::Threads)
 
 tempomesh_stage(track
-  SOURCES track/track.cpp track/smooth.cpp
+  SOURCES track/track.cpp track/key_rules.cpp track/smooth.cpp
   PUBLIC tempomesh::core tempomesh::correspond tempomesh::deform tempomesh::remesh tempomesh::spatial
   PRIVATE fmt::fmt)
 

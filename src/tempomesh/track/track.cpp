@@ -5,6 +5,7 @@
 #include "tempomesh/core/parallel.h"
 #include "tempomesh/core/topology.h"
 #include "tempomesh/spatial/distance.h"
+#include "tempomesh/track/detail/key_rules.h"
 
 #include <fmt/format.h>
 
@@ -41,43 +42,21 @@ struct Tracker::Impl {
   TrackOptions o;
   std::size_t count = 0;
   double last_diagonal = 0.0;  // of the previous frame's bounding box
-  // The current key frame.
+  // The current key frame, as the rules see it (track/detail/key_rules.h).
   std::size_t key_index = 0;
   Mesh key;  // remeshed: the group's connectivity and UVs
-  std::size_t key_input_faces = 0;
-  TopologySignature key_topology;  // of the key's input frame, small handles closed
-  TopologySignature key_handles;   // ... every handle counted (cheap: most frames equal it)
-  ExtremePoints key_extremes;      // of the remeshed key: six of its vertices
+  track::KeyFacts facts;
   /// A run of frames deformed from the key one after the other (forwards or backwards): the
-  /// key's deformer, warm from the frame before, and the frames in a row (up to this one)
-  /// whose topology differs from the key's. The two runs of a centred group are apart, and
-  /// run side by side.
+  /// key's deformer, warm from the frame before, and the rules, which may count frames in a row.
+  /// The two runs of a centred group are apart, and run side by side.
   struct Chain {
     std::unique_ptr<KeyFrameDeformer> deformer;
-    int topology_changed = 0;
+    std::vector<std::unique_ptr<track::KeyFrameRule>> rules;
   };
   Chain chain;  // the key's forward run
-  double key_distance = 0.0, max_error = 0.0;
-  double uncovered_patch = 0.0;  // the largest such patch of the key's own frame, share of its area
 
-  /// The frame's vertices farther than max_error from a surface: how many, and the largest
-  /// connected patch of them as a share of the frame's area (a part the surface does not
-  /// reach is one patch; the triangulations' differences at creases and tips are scattered).
-  struct Coverage {
-    std::size_t vertices = 0;
-    double patch_share = 0.0;
-  };
-  Coverage coverage(const Mesh& frame, const TriangleBvh& surface) const {
-    const std::vector<double> dist = cloud_to_mesh(frame.positions, surface).distances;
-    std::vector<bool> far(dist.size());
-    Coverage c;
-    for (std::size_t v = 0; v < dist.size(); ++v) {
-      far[v] = std::abs(dist[v]) > max_error;
-      c.vertices += far[v];
-    }
-    const double area = surface_area(frame);
-    if (c.vertices && area > 0) c.patch_share = largest_marked_patch(frame, far).area / area;
-    return c;
+  [[nodiscard]] Chain new_chain() const {
+    return Chain{std::make_unique<KeyFrameDeformer>(key, o.deform), track::key_frame_rules(o)};
   }
 
   [[nodiscard]] TopologySignatureOptions every_handle() const {
@@ -98,24 +77,25 @@ struct Tracker::Impl {
     out.remesh_seconds = r.report.seconds;
     key = std::move(r.mesh);
     key_index = index;
-    key_input_faces = frame.faces.size();
+    facts.key = &key;
+    facts.input_faces = frame.faces.size();
     if (o.key_topology) {
-      key_topology = topology_signature(frame, o.topology);
-      key_handles = topology_signature(frame, every_handle());
+      facts.topology = topology_signature(frame, o.topology);
+      facts.handles = topology_signature(frame, every_handle());
     }
-    key_extremes = extreme_points(key);
+    facts.extremes = extreme_points(key);
     const BoundingBox box = bounding_box(frame);
     const double diag = (box.max - box.min).norm();
     if (!o.key_distance) {
-      key_distance = std::numeric_limits<double>::infinity();
+      facts.key_distance = std::numeric_limits<double>::infinity();
     } else if (*o.key_distance > 0) {
-      key_distance = *o.key_distance;
+      facts.key_distance = *o.key_distance;
     } else {
       const std::string units = guess_units(diag);
-      key_distance = units == "mm" ? 200.0 : units == "cm" ? 20.0 : units == "m" ? 0.2 : 0.1 * diag;
+      facts.key_distance = units == "mm" ? 200.0 : units == "cm" ? 20.0 : units == "m" ? 0.2 : 0.1 * diag;
     }
-    max_error = o.max_error > 0 ? o.max_error : std::max(0.002 * diag, 0.2 * edge_stats(key).mean);
-    chain = Chain{std::make_unique<KeyFrameDeformer>(key, o.deform), 0};
+    facts.max_error = o.max_error > 0 ? o.max_error : std::max(0.002 * diag, 0.2 * edge_stats(key).mean);
+    chain = new_chain();
     out.mesh = key;
     out.key = true;
     out.rule = rule;
@@ -127,27 +107,12 @@ struct Tracker::Impl {
     // What the key itself leaves uncovered of its frame (debris the remesher
     // dropped, detail finer than its triangles): the coverage rule's baseline.
     const TriangleBvh key_bvh(key, /*signs=*/false);
-    const Coverage c = coverage(frame, key_bvh);
-    uncovered_patch = c.patch_share;
+    const track::Coverage c = track::measure_coverage(frame, key_bvh, facts.max_error);
+    facts.uncovered_patch = c.patch_share;
     out.uncovered = c.vertices;
     out.uncovered_patch = c.patch_share;
     out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return out;
-  }
-
-  /// The rules checked before deforming (the interval aside): the face count and the topology.
-  KeyRule check(Chain& run, const Mesh& frame) const {
-    const std::size_t faces = frame.faces.size();
-    const std::size_t delta = faces > key_input_faces ? faces - key_input_faces : key_input_faces - faces;
-    if (o.key_topology) {
-      // Measuring the handles' loops costs some 10 times more: only when a handle came or went.
-      const bool same = topology_signature(frame, every_handle()) == key_handles ||
-                        topology_signature(frame, o.topology) == key_topology;
-      run.topology_changed = same ? 0 : run.topology_changed + 1;
-    }
-    if (o.key_face_delta && delta > *o.key_face_delta) return KeyRule::face_delta;
-    if (o.key_topology && run.topology_changed >= std::max(1, o.topology_frames)) return KeyRule::topology;
-    return KeyRule::none;
   }
 
   /// The key deformed onto `frame`, measured; `rule` set when a rule calls for a new key
@@ -163,58 +128,43 @@ struct Tracker::Impl {
     TrackedFrame& out = r.t;
     out.frame = index;
     out.input = input;
-    out.rule = check(run, frame);
+    track::FrameCheck check(facts, o, frame);
+    out.rule = track::first_firing(run.rules, check, /*before_deformation=*/true);
     if (out.rule != KeyRule::none) return r;
     r.deformed = true;
     out.frame_bvh = std::make_shared<const TriangleBvh>(frame, /*signs=*/false);
     const TriangleBvh& bvh = *out.frame_bvh;
     std::vector<Vec3> x = run.deformer->deform(frame, bvh, &out.deform);
     const CloudToMesh c2m = cloud_to_mesh(x, bvh);
-    const DistanceStats& s = c2m.stats;
-    std::size_t outliers = 0;
-    for (double dist : c2m.distances) outliers += std::abs(dist) > max_error;
-    // The key's six extreme vertices, carried along by the deformation, against
-    // this frame's own extent along the same six directions (the key's axes,
-    // turned as the body turned): apart once the frame's shape has changed,
-    // whatever its motion. Measured along each direction (support values), so
-    // that two far-apart points tying for an extreme do not make it jump.
+    check.deformed = &x;
+    check.error = c2m.stats;
+    for (double dist : c2m.distances) check.outliers += std::abs(dist) > facts.max_error;
+    check.folded_faces = out.deform.folded_faces;
+    // The key's six extreme vertices, carried along by the deformation, against this frame's own
+    // extent along the same six directions (the key's axes, turned as the body turned): apart once
+    // the frame's shape has changed, whatever its motion. Measured along each direction (support
+    // values), so that two far-apart points tying for an extreme do not make it jump.
     const Similarity turn = fit_similarity(key.positions, x, {}, false);
-    const Eigen::Matrix3d axes = turn.rotation * key_extremes.axes;
+    const Eigen::Matrix3d axes = turn.rotation * facts.extremes.axes;
     const ExtremePoints ep = extreme_points(frame, axes);
-    double moved = 0.0;
     for (std::size_t i = 0; i < 6; ++i) {
       const Vec3 dir = axes.col(static_cast<Eigen::Index>(i / 2));
-      moved += std::abs(dir.dot(ep.point[i] - x[key_extremes.vertex[i]]));
+      check.moved += std::abs(dir.dot(ep.point[i] - x[facts.extremes.vertex[i]]));
     }
-    // Coverage, the other way round: the frame's vertices against the deformed
-    // key. A part of the frame the key does not reach (a limb the fit lost, a
-    // part that split off) leaves the key's own vertices close to the frame.
-    Coverage cover;
-    if (moved <= key_distance) {
-      Mesh deformed;
-      deformed.positions = x;
-      deformed.faces = key.faces;
-      const TriangleBvh back(deformed, /*signs=*/false);
-      cover = coverage(frame, back);
+    out.rule = track::first_firing(run.rules, check, /*before_deformation=*/false);
+    if (check.measured_coverage()) {
+      out.uncovered = check.coverage().vertices;
+      out.uncovered_patch = check.coverage().patch_share;
     }
-    if (moved > key_distance)
-      out.rule = KeyRule::distance;
-    else if (s.mean_abs > max_error || out.deform.folded_faces > 0 ||
-             static_cast<double>(outliers) > o.max_error_share * static_cast<double>(x.size()))
-      out.rule = KeyRule::error;  // a lost track, everywhere or in one place
-    else if (cover.patch_share > uncovered_patch + o.max_error_share)
-      out.rule = KeyRule::coverage;  // a part of the frame the key does not reach
     out.mesh = key;
     out.mesh.positions = std::move(x);
     out.key_index = key_index;
     out.remeshed_index = key_index;
-    out.extreme_distance = moved;
-    out.deform_error = s.mean_abs;
-    out.error = s.mean_abs;
-    out.error_max = s.max_abs;
-    out.error_outliers = outliers;
-    out.uncovered = cover.vertices;
-    out.uncovered_patch = cover.patch_share;
+    out.extreme_distance = check.moved;
+    out.deform_error = check.error.mean_abs;
+    out.error = check.error.mean_abs;
+    out.error_max = check.error.max_abs;
+    out.error_outliers = check.outliers;
     out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return r;
   }
@@ -272,7 +222,7 @@ struct Tracker::Impl {
     std::size_t start = a;
     KeyRule start_rule = rule;
     auto run_backward = [&, this] {
-      Chain back{std::make_unique<KeyFrameDeformer>(key, o.deform), 0};
+      Chain back = new_chain();
       for (std::size_t f = p; f-- > a;) {
         Followed r = follow(back, held[f], held_first + f);
         if (r.t.rule != KeyRule::none) {

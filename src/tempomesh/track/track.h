@@ -86,7 +86,7 @@ struct TrackOptions {
 
 /// Why a frame became a key frame (starts a group). With `KeyPlacement::centre`, the rule that
 /// ended the previous group fired on this frame going forwards, or on the frame before it going
-/// backwards.
+/// backwards. The rules are objects in one list, checked in this order (track/key_rules.cpp).
 enum class KeyRule { none = 0, first, interval, distance, face_delta, error, coverage, topology };
 const char* key_rule_name(KeyRule r);
 
@@ -109,8 +109,10 @@ struct TrackedFrame {
   double error = 0.0;  ///< Mean unsigned distance of the output's vertices to the input frame.
   double error_max = 0.0;
   std::size_t error_outliers =
-      0;                      ///< Vertices of the deformed key farther than the error bound from the frame.
-  std::size_t uncovered = 0;  ///< Vertices of the frame farther than the error bound from the deformed key.
+      0;  ///< Vertices of the deformed key farther than the error bound from the frame.
+  /// Vertices of the frame farther than the error bound from the deformed key (the coverage
+  /// rule's measure: taken when the rules checked before it let the frame through, else 0).
+  std::size_t uncovered = 0;
   /// The largest connected patch of them, as a share of the frame's area.
   double uncovered_patch = 0.0;
   DeformReport deform;  ///< For deformed frames.
