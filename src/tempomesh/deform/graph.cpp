@@ -18,6 +18,48 @@ std::uint32_t value_slot(const SparseMatrix& A, std::uint32_t r, std::uint32_t c
   return static_cast<std::uint32_t>(it - inner);
 }
 
+namespace {
+
+/// Dijkstra over a mesh's edges from one vertex up to a radius; its buffers reused from ball to
+/// ball (each ball resets what it touched).
+class GeodesicBall {
+ public:
+  explicit GeodesicBall(const VertexAdjacency& adj)
+      : adj_(adj), best_(adj.first.size() - 1, std::numeric_limits<double>::infinity()) {}
+  /// visit(v, d) for every vertex within `radius` of `src` (once, at its distance).
+  template <class Visit>
+  void grow(std::uint32_t src, double radius, Visit&& visit) {
+    std::vector<std::pair<std::uint32_t, double>> seen;
+    queue_.push({0.0, src});
+    best_[src] = 0.0;
+    seen.emplace_back(src, 0.0);
+    while (!queue_.empty()) {
+      const auto [d, v] = queue_.top();
+      queue_.pop();
+      if (d > best_[v]) continue;
+      visit(v, d);
+      for (std::uint32_t e = adj_.first[v]; e < adj_.first[v + 1]; ++e) {
+        const std::uint32_t w = adj_.next[e];
+        const double nd = d + adj_.length[e];
+        if (nd <= radius && nd < best_[w]) {
+          if (!std::isfinite(best_[w])) seen.emplace_back(w, nd);
+          best_[w] = nd;
+          queue_.push({nd, w});
+        }
+      }
+    }
+    for (const auto& s : seen) best_[s.first] = std::numeric_limits<double>::infinity();
+  }
+
+ private:
+  using Item = std::pair<double, std::uint32_t>;
+  const VertexAdjacency& adj_;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> queue_;
+  std::vector<double> best_;
+};
+
+}  // namespace
+
 void KeyFrameDeformer::Impl::build() {
   const std::size_t n = key.positions.size();
   if (n == 0 || key.faces.empty()) throw MeshError("deform: the key frame is empty");
@@ -28,38 +70,13 @@ void KeyFrameDeformer::Impl::build() {
   key_normals = vertex_normals(key);
   const VertexAdjacency adj = vertex_adjacency(key);
   // Nodes: greedy geodesic sampling, a vertex becomes a node when no node is within `spacing`.
+  GeodesicBall ball(adj);
   std::vector<double> near(n, std::numeric_limits<double>::infinity());
-  using Item = std::pair<double, std::uint32_t>;
-  std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
-  std::vector<double> best(n, std::numeric_limits<double>::infinity());
-  auto grow = [&](std::uint32_t src, double radius, auto&& visit) {
-    // Dijkstra from src up to radius; visit(v, d) for every vertex reached (once, at its distance).
-    std::vector<std::pair<std::uint32_t, double>> seen;
-    queue.push({0.0, src});
-    best[src] = 0.0;
-    seen.emplace_back(src, 0.0);
-    while (!queue.empty()) {
-      const auto [d, v] = queue.top();
-      queue.pop();
-      if (d > best[v]) continue;
-      visit(v, d);
-      for (std::uint32_t e = adj.first[v]; e < adj.first[v + 1]; ++e) {
-        const std::uint32_t w = adj.next[e];
-        const double nd = d + adj.length[e];
-        if (nd <= radius && nd < best[w]) {
-          if (!std::isfinite(best[w])) seen.emplace_back(w, nd);
-          best[w] = nd;
-          queue.push({nd, w});
-        }
-      }
-    }
-    for (const auto& s : seen) best[s.first] = std::numeric_limits<double>::infinity();
-  };
   std::vector<std::uint32_t> node_vertex;
   for (std::uint32_t v = 0; v < n; ++v) {
     if (near[v] <= spacing || adj.first[v] == adj.first[v + 1]) continue;  // covered, or isolated
     node_vertex.push_back(v);
-    grow(v, spacing, [&](std::uint32_t w, double d) { near[w] = std::min(near[w], d); });
+    ball.grow(v, spacing, [&](std::uint32_t w, double d) { near[w] = std::min(near[w], d); });
   }
   const std::size_t m = node_vertex.size();
   g.resize(m);
@@ -69,7 +86,7 @@ void KeyFrameDeformer::Impl::build() {
   const std::size_t slots = static_cast<std::size_t>(k) + 1;
   std::vector<std::pair<double, std::uint32_t>> cand(n * slots, {std::numeric_limits<double>::infinity(), 0});
   for (std::uint32_t j = 0; j < m; ++j) {
-    grow(node_vertex[j], 2.0 * spacing, [&](std::uint32_t w, double d) {
+    ball.grow(node_vertex[j], 2.0 * spacing, [&](std::uint32_t w, double d) {
       auto* c = &cand[w * slots];
       if (d >= c[slots - 1].first) return;
       std::size_t i = slots - 1;
@@ -80,6 +97,16 @@ void KeyFrameDeformer::Impl::build() {
       c[i] = {d, j};
     });
   }
+  weigh(cand);
+  R.assign(m, Eigen::Matrix3d::Identity());
+  t.assign(m, Vec3::Zero());
+  scale.assign(m, 1.0);
+  lay_out_system();
+  lay_out_fine_fit(adj);
+}
+
+void KeyFrameDeformer::Impl::weigh(const std::vector<std::pair<double, std::uint32_t>>& cand) {
+  const std::size_t n = key.positions.size(), m = g.size(), slots = static_cast<std::size_t>(k) + 1;
   node_of.assign(n * static_cast<std::size_t>(k), 0);
   weight_of.assign(n * static_cast<std::size_t>(k), 0.0);
   std::vector<std::vector<std::uint32_t>> nb(m);
@@ -115,18 +142,17 @@ void KeyFrameDeformer::Impl::build() {
   for (std::size_t j = 0; j < m; ++j) vertex_first[j + 1] += vertex_first[j];
   vertex_list.resize(vertex_first.back());
   vertex_weight.resize(vertex_first.back());
-  {
-    std::vector<std::uint32_t> fill(vertex_first.begin(), vertex_first.end() - 1);
-    for (std::size_t s2 = 0; s2 < node_of.size(); ++s2) {
-      if (weight_of[s2] <= 0) continue;
-      const std::uint32_t at = fill[node_of[s2]]++;
-      vertex_list[at] = static_cast<std::uint32_t>(s2 / static_cast<std::size_t>(k));
-      vertex_weight[at] = weight_of[s2];
-    }
+  std::vector<std::uint32_t> fill(vertex_first.begin(), vertex_first.end() - 1);
+  for (std::size_t s2 = 0; s2 < node_of.size(); ++s2) {
+    if (weight_of[s2] <= 0) continue;
+    const std::uint32_t at = fill[node_of[s2]]++;
+    vertex_list[at] = static_cast<std::uint32_t>(s2 / static_cast<std::size_t>(k));
+    vertex_weight[at] = weight_of[s2];
   }
-  R.assign(m, Eigen::Matrix3d::Identity());
-  t.assign(m, Vec3::Zero());
-  scale.assign(m, 1.0);
+}
+
+void KeyFrameDeformer::Impl::lay_out_system() {
+  const std::size_t n = key.positions.size(), m = g.size();
   // The normal matrix's pattern: node blocks plus graph edges (co-influence covers the data term).
   edge_first.assign(m + 1, 0);
   for (std::uint32_t j = 0; j < m; ++j)
@@ -171,7 +197,11 @@ void KeyFrameDeformer::Impl::build() {
         data_block[sa * static_cast<std::size_t>(k) + static_cast<std::size_t>(b)] =
             node_of[sa] == node_of[sb] ? node_of[sa] : edge_block[edge_index(node_of[sa], node_of[sb])];
       }
+}
+
+void KeyFrameDeformer::Impl::lay_out_fine_fit(const VertexAdjacency& adj) {
   // Fine fit: uniform Laplacian over the key's edges.
+  const std::size_t n = key.positions.size();
   std::vector<Eigen::Triplet<double>> lt;
   for (std::uint32_t v = 0; v < n; ++v) {
     const auto deg = static_cast<double>(adj.first[v + 1] - adj.first[v]);

@@ -105,6 +105,8 @@ PackageReport package_sequence(const Sequence& sequence, const std::filesystem::
   const TempFolder temp;
   std::vector<std::unique_ptr<RenditionSink>> steps;
   std::vector<GroupSink*> sinks;
+  steps.reserve(options.ladder.size());
+  sinks.reserve(options.ladder.size());
   for (std::size_t k = 0; k < options.ladder.size(); ++k) {
     steps.push_back(std::make_unique<RenditionSink>(temp.path() / (rendition_id(k) + ".tmv"),
                                                     options.ladder[k], options.run, dir));
@@ -112,6 +114,7 @@ PackageReport package_sequence(const Sequence& sequence, const std::filesystem::
   }
   const RunReport run = run_pipeline(sequence, options.run, sinks, {on_frame});
   std::vector<PackageRenditionStream> streams;
+  streams.reserve(steps.size());
   for (const auto& s : steps) streams.push_back(s->stream());
   PackageDescription description;
   description.fps = run.setup.fps;

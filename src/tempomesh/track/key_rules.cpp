@@ -80,7 +80,8 @@ class ErrorRule : public KeyFrameRule {
   [[nodiscard]] KeyRule id() const override { return KeyRule::error; }
   bool fires(FrameCheck& f) override {
     return f.error.mean_abs > f.key.max_error || f.folded_faces > 0 ||
-           static_cast<double>(f.outliers) > f.options.max_error_share * static_cast<double>(f.deformed->size());
+           static_cast<double>(f.outliers) >
+               f.options.max_error_share * static_cast<double>(f.deformed->size());
   }
 };
 

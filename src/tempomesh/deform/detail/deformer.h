@@ -7,6 +7,7 @@
 #pragma once
 
 #include "tempomesh/core/parallel.h"
+#include "tempomesh/core/topology.h"
 #include "tempomesh/deform/deform.h"
 
 #include <Eigen/SparseCholesky>
@@ -14,6 +15,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <utility>
 #include <vector>
 
 namespace tempomesh {
@@ -69,6 +71,12 @@ struct KeyFrameDeformer::Impl {
   /// Samples the nodes, weighs them to the vertices, and lays out the
   /// patterns of the normal matrix and the fine fit's Laplacian.
   void build();
+  /// build()'s steps: each vertex's nodes and weights from its candidates (per vertex k + 1
+  /// slots of (geodesic distance, node), nearest first), the node graph and each node's
+  /// vertices; the normal matrix's pattern; the fine fit's Laplacian over the key's edges.
+  void weigh(const std::vector<std::pair<double, std::uint32_t>>& candidates);
+  void lay_out_system();
+  void lay_out_fine_fit(const VertexAdjacency& adj);
 
   [[nodiscard]] Vec3 deformed(std::uint32_t v) const {
     Vec3 x = Vec3::Zero();
@@ -95,6 +103,9 @@ struct KeyFrameDeformer::Impl {
 
   /// The key's vertices under the current graph.
   [[nodiscard]] std::vector<Vec3> positions() const;
+  /// A frame's start (deform.cpp): after a frame, the nodes' constant-velocity prediction
+  /// (`predict`) and the whole key's rigid pre-fit onto the target (`rigid_prefit`).
+  void warm_start(const TriangleBvh& target_bvh);
   /// The pair rejection options, with the defaults scaled to the node spacing.
   [[nodiscard]] CorrespondOptions pair_options() const;
   /// Index of node l in node j's neighbour list (flattened).

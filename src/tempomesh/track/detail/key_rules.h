@@ -31,14 +31,14 @@ Coverage measure_coverage(const Mesh& frame, const TriangleBvh& surface, double 
 
 /// The key frame the rules compare with: what they need of it, fixed for its group.
 struct KeyFacts {
-  const Mesh* key = nullptr;      ///< The remeshed key (connectivity, UVs, positions at its frame).
-  std::size_t input_faces = 0;    ///< Of its input frame.
-  TopologySignature topology;     ///< Of its input frame, small handles closed.
-  TopologySignature handles;      ///< ... every handle counted.
-  ExtremePoints extremes;         ///< Of the remeshed key.
-  double key_distance = 0.0;      ///< The distance rule's bound (infinite: off).
-  double max_error = 0.0;         ///< The error bound.
-  double uncovered_patch = 0.0;   ///< The largest patch the key leaves uncovered of its own frame.
+  const Mesh* key = nullptr;     ///< The remeshed key (connectivity, UVs, positions at its frame).
+  std::size_t input_faces = 0;   ///< Of its input frame.
+  TopologySignature topology;    ///< Of its input frame, small handles closed.
+  TopologySignature handles;     ///< ... every handle counted.
+  ExtremePoints extremes;        ///< Of the remeshed key.
+  double key_distance = 0.0;     ///< The distance rule's bound (infinite: off).
+  double max_error = 0.0;        ///< The error bound.
+  double uncovered_patch = 0.0;  ///< The largest patch the key leaves uncovered of its own frame.
 };
 
 /// One frame checked against the key: the frame, and after the deformation the deformed key
@@ -53,9 +53,9 @@ class FrameCheck {
   const Mesh& frame;
   // After the deformation.
   const std::vector<Vec3>* deformed = nullptr;
-  DistanceStats error;         ///< The deformed key's distances to the frame.
-  std::size_t outliers = 0;    ///< Its vertices farther than the bound.
-  double moved = 0.0;          ///< The extreme points' distance sum (TrackedFrame::extreme_distance).
+  DistanceStats error;       ///< The deformed key's distances to the frame.
+  std::size_t outliers = 0;  ///< Its vertices farther than the bound.
+  double moved = 0.0;        ///< The extreme points' distance sum (TrackedFrame::extreme_distance).
   std::size_t folded_faces = 0;
   /// The frame's vertices against the deformed key: a part of the frame the key does not reach
   /// (a limb the fit lost, a part that split off) leaves the key's own vertices close to the frame.
@@ -85,6 +85,7 @@ class KeyFrameRule {
 std::vector<std::unique_ptr<KeyFrameRule>> key_frame_rules(const TrackOptions& options);
 
 /// The first of `rules` of the given stage that fires on `frame`, or `KeyRule::none`.
-KeyRule first_firing(std::vector<std::unique_ptr<KeyFrameRule>>& rules, FrameCheck& frame, bool before_deformation);
+KeyRule first_firing(std::vector<std::unique_ptr<KeyFrameRule>>& rules, FrameCheck& frame,
+                     bool before_deformation);
 
 }  // namespace tempomesh::track
