@@ -110,8 +110,11 @@ void add_encode(CLI::App& app) {
             "The input's frame rate (a glTF clip is baked at it); the stream's is it over --every");
   cmd->add_option("-o,--output", args->output, "Output stream (.tmv)")->required();
   cmd->add_option("--tolerance", args->options.tolerance,
-                  "Largest distance of a decoded vertex from the tracked one (0: 0.025 % of the bounding-box "
-                  "diagonal)")
+                  "Largest distance of a decoded vertex from the tracked one (0: --tolerance-share of the "
+                  "bounding-box diagonal)")
+      ->capture_default_str();
+  cmd->add_option("--tolerance-share", args->options.tolerance_share,
+                  "With --tolerance 0: the tolerance as a share of the bounding-box diagonal")
       ->capture_default_str();
   add_coding_options(cmd, args->options, args->coding);
   cmd->add_option("--texture-bitrate", args->options.texture.bitrate_kbps,

@@ -60,37 +60,23 @@ void run_remesh(RemeshArgs& args) {
   const std::string units = guess_units(bounding_box(in).diagonal()), u = unit_suffix(units);
   nlohmann::json j = remesh_json(report, args.options.min_angle);
   j.update({{"input", args.input}, {"output", args.output}, {"units", units}});
-  if (distance) {
-    j["distance_method"] = args.samples ? "surface samples" : "vertices";
-    j["distance_samples_per_side"] = args.samples;
-    j["hausdorff"] = distance->hausdorff;
-    j["mean_distance"] = distance->mean;
-    j["hausdorff_fraction_of_diagonal"] = distance->hausdorff / distance->diagonal;
-    j["distance_seconds"] = distance->seconds;
-  }
-  if (args.json) {
-    print_json(j);
-    return;
-  }
-  std::printf(
-      "%s",
+  if (distance) j.update(distance_json(*distance, args.samples));
+  if (args.json) return print_json(j);
+  print_text(
       fmt::format("{} -> {}: {} -> {} vertices, {} -> {} faces (target edge {:.4g}{}) in {:.2f} s\n"
                   "  angles {:.1f}..{:.1f} deg, {:.1f} % of triangles with min angle >= {:.0f} deg, edge "
                   "spread {:.3f}\n",
                   args.input, args.output, report.vertices_in, report.vertices_out, report.faces_in,
                   report.faces_out, report.target_edge, u, report.seconds, report.min_angle, report.max_angle,
                   100 * report.fraction_min_angle_ok, args.options.min_angle,
-                  report.edge_mean > 0 ? report.edge_stddev / report.edge_mean : 0.0)
-          .c_str());
+                  report.edge_mean > 0 ? report.edge_stddev / report.edge_mean : 0.0));
   if (distance)
-    std::printf(
-        "%s",
-        fmt::format("  distance to input ({}): mean {:.4g}{}, Hausdorff {:.4g}{} ({:.4f} % of the "
-                    "diagonal)\n",
-                    args.samples ? fmt::format("{} surface samples per side", args.samples)
-                                 : std::string("vertices to surfaces, both ways"),
-                    distance->mean, u, distance->hausdorff, u, 100 * distance->hausdorff / distance->diagonal)
-            .c_str());
+    print_text(fmt::format(
+        "  distance to input ({}): mean {:.4g}{}, Hausdorff {:.4g}{} ({:.4f} % of the "
+        "diagonal)\n",
+        args.samples ? fmt::format("{} surface samples per side", args.samples)
+                     : std::string("vertices to surfaces, both ways"),
+        distance->mean, u, distance->hausdorff, u, 100 * distance->hausdorff / distance->diagonal));
 }
 
 }  // namespace

@@ -48,7 +48,8 @@ TEST(FrameWriter, MeshFramesAreNumberedWithTheirPicturesAndCopiedTextures) {
     outputs.commit();
   }
   EXPECT_EQ(test::read_text(dir / "out/skin_2.png"), "\x89PNG b");
-  EXPECT_TRUE(texture_copies({dir / "out/skin.png"}, dir / "out").empty());  // already there: not copied onto itself
+  EXPECT_TRUE(
+      texture_copies({dir / "out/skin.png"}, dir / "out").empty());  // already there: not copied onto itself
   EXPECT_NE(test::read_text(dir / "out/00000.mtl").find("00000.png"), std::string::npos);
   EXPECT_NE(test::read_text(dir / "out/00001.mtl").find("skin_2.png"), std::string::npos);
   const Mesh back = read_mesh(dir / "out/00001.obj");
@@ -56,13 +57,15 @@ TEST(FrameWriter, MeshFramesAreNumberedWithTheirPicturesAndCopiedTextures) {
   EXPECT_NEAR(back.positions[1].x(), frame_mesh(1).positions[1].x(), 1e-5);  // within a hundredth of 1e-3
   EXPECT_EQ(mesh_frame_files(dir / "out", 7, FrameFormat::obj, true),
             (std::vector<fs::path>{dir / "out/00007.obj", dir / "out/00007.mtl", dir / "out/00007.png"}));
-  EXPECT_EQ(mesh_frame_files(dir / "out", 7, FrameFormat::ply, true), (std::vector<fs::path>{dir / "out/00007.ply"}));
+  EXPECT_EQ(mesh_frame_files(dir / "out", 7, FrameFormat::ply, true),
+            (std::vector<fs::path>{dir / "out/00007.ply"}));
 }
 
 TEST(FrameWriter, GlbFilesPerGroupOrOneForAll) {
   test::TempDir dir;
   const std::vector<FrameGroup> groups = {{0, 0, 3, 1e-3, "mm"}, {1, 3, 2, 1e-3, "mm"}};
-  EXPECT_EQ(glb_group_files(dir / "g", groups, 1, 4, 2), (std::vector<fs::path>{dir / "g/00001.glb", dir / "g/00003.glb"}));
+  EXPECT_EQ(glb_group_files(dir / "g", groups, 1, 4, 2),
+            (std::vector<fs::path>{dir / "g/00001.glb", dir / "g/00003.glb"}));
   for (const bool one : {false, true}) {
     OutputSet outputs;
     std::vector<std::string> warnings;
@@ -72,7 +75,8 @@ TEST(FrameWriter, GlbFilesPerGroupOrOneForAll) {
     GlbFramesWriter writer(o, outputs, warnings);
     for (const FrameGroup& g : groups) {
       writer.begin_group(g);
-      for (std::size_t f = g.first_frame; f < g.first_frame + g.frames; ++f) writer.frame(f, frame_mesh(f), nullptr);
+      for (std::size_t f = g.first_frame; f < g.first_frame + g.frames; ++f)
+        writer.frame(f, frame_mesh(f), nullptr);
     }
     writer.finish();
     outputs.commit();

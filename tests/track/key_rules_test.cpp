@@ -25,12 +25,13 @@ std::vector<KeyRule> ids(const std::vector<std::unique_ptr<track::KeyFrameRule>>
 
 TEST(KeyRules, TheOptionsChooseTheRulesAndTheirOrder) {
   TrackOptions o;
-  EXPECT_EQ(ids(track::key_frame_rules(o)), (std::vector<KeyRule>{KeyRule::topology, KeyRule::error, KeyRule::coverage}));
+  EXPECT_EQ(ids(track::key_frame_rules(o)),
+            (std::vector<KeyRule>{KeyRule::topology, KeyRule::error, KeyRule::coverage}));
   o.key_face_delta = 1000;
   o.key_distance = 0.0;
   o.key_topology = false;
-  EXPECT_EQ(ids(track::key_frame_rules(o)),
-            (std::vector<KeyRule>{KeyRule::face_delta, KeyRule::distance, KeyRule::error, KeyRule::coverage}));
+  EXPECT_EQ(ids(track::key_frame_rules(o)), (std::vector<KeyRule>{KeyRule::face_delta, KeyRule::distance,
+                                                                  KeyRule::error, KeyRule::coverage}));
 }
 
 TEST(KeyRules, EachFiresOnItsOwnMeasureTheFirstDecides) {

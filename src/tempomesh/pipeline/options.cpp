@@ -27,13 +27,14 @@ void check_options(const PipelineOptions& o) {
   if (t.size != 0 && (t.size < kMinVideoSide || t.size > kMaxVideoSide))
     refuse("--texture-size", fmt::format("{}", t.size),
            fmt::format("0 (the input's) or {} to {} texels", kMinVideoSide, kMaxVideoSide));
-  if (t.bitrate_kbps < kMinTextureKbps || t.bitrate_kbps > kMaxTextureKbps)
+  if (t.bitrate_kbps < kMinVideoKbps || t.bitrate_kbps > kMaxVideoKbps)
     refuse("--texture-bitrate", fmt::format("{}", t.bitrate_kbps),
-           fmt::format("{} to {} kbit/s", kMinTextureKbps, kMaxTextureKbps));
+           fmt::format("{} to {} kbit/s", kMinVideoKbps, kMaxVideoKbps));
   if (t.quantizer < -1 || t.quantizer > kMaxQuantizer)
     refuse("--texture-quantizer", fmt::format("{}", t.quantizer), fmt::format("0 to {}", kMaxQuantizer));
-  if (t.speed < -1 || t.speed > 10)
-    refuse("--texture-speed", fmt::format("{}", t.speed), "-1 (the codec's default) or 0 to 10");
+  if (t.speed < -1 || t.speed > kMaxVideoSpeed)
+    refuse("--texture-speed", fmt::format("{}", t.speed),
+           fmt::format("-1 (the codec's default) or 0 to {}", kMaxVideoSpeed));
 }
 
 double tolerance_of(const PipelineOptions& options, double diagonal) {

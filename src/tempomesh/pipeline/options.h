@@ -21,8 +21,6 @@ inline constexpr double kDefaultToleranceShare = 2.5e-4;
 inline constexpr double kMaxToleranceShare = 0.1;
 /// Largest default atlas side (a bigger input texture is scaled down to it).
 inline constexpr int kDefaultMaxTextureSide = 2048;
-/// Texture track rates a run takes, kbit/s.
-inline constexpr int kMinTextureKbps = 1, kMaxTextureKbps = 1000000;
 /// UV quantization bits a run takes (the stream writer's range).
 inline constexpr int kMinUvBits = 1, kMaxUvBits = 20;
 
@@ -36,7 +34,7 @@ struct TextureTrackOptions {
   /// The atlas's longest side, texels (the other in proportion; both even), at most the
   /// reference frame's texture's. 0: that texture's, at most `kDefaultMaxTextureSide`.
   int size = 0;
-  /// Target rate of the texture track, kbit/s (kMinTextureKbps .. kMaxTextureKbps).
+  /// Target rate of the texture track, kbit/s (kMinVideoKbps .. kMaxVideoKbps, video/video.h).
   int bitrate_kbps = 2000;
   /// >= 0: constant quality at this quantizer (0 .. kMaxQuantizer) instead of a rate.
   int quantizer = -1;

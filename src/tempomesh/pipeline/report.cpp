@@ -696,6 +696,15 @@ json remesh_json(const RemeshReport& r, double min_angle_threshold) {
             {"uv_transfer", r.phases.uv}}}};
 }
 
+json distance_json(const TwoWayDistance& d, std::size_t samples) {
+  return {{"distance_method", samples ? "surface samples" : "vertices"},
+          {"distance_samples_per_side", samples},
+          {"hausdorff", d.hausdorff},
+          {"mean_distance", d.mean},
+          {"hausdorff_fraction_of_diagonal", d.hausdorff / d.diagonal},
+          {"distance_seconds", d.seconds}};
+}
+
 json concat_json(const ConcatResult& result) {
   const StreamInfo& info = result.info;
   json parts = json::array();

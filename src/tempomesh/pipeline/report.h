@@ -4,6 +4,7 @@
 #pragma once
 
 #include "tempomesh/codec/concat.h"
+#include "tempomesh/eval/metrics.h"
 #include "tempomesh/eval/sequence_eval.h"
 #include "tempomesh/io/glb_writer.h"
 #include "tempomesh/io/summary.h"
@@ -63,8 +64,10 @@ nlohmann::json sequence_json(const SequenceSummary& summary);
 nlohmann::json frame_evaluation_json(const FrameEvaluation& frame);
 nlohmann::json evaluation_json(const SequenceEvaluation& evaluation, bool surface);
 
-/// `remesh`'s report.
+/// `remesh`'s report, and the remeshed surface's distance to its input (`two_way_distance` with
+/// `samples`).
 nlohmann::json remesh_json(const RemeshReport& report, double min_angle_threshold);
+nlohmann::json distance_json(const TwoWayDistance& distance, std::size_t samples);
 
 /// The joins of `concat`: streams, packages.
 nlohmann::json concat_json(const ConcatResult& result);

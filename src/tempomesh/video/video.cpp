@@ -320,11 +320,13 @@ class Vp9Backend final : public Backend {
 
 void check_encoder_options(const VideoEncoderOptions& options) {
   check_size(options.width, options.height, "texture video");
-  if (options.bitrate_kbps < 1 || options.bitrate_kbps > 1000000)
-    throw Error(fmt::format("texture video: a bit rate of {} kbit/s (1 .. 1000000)", options.bitrate_kbps));
+  if (options.bitrate_kbps < kMinVideoKbps || options.bitrate_kbps > kMaxVideoKbps)
+    throw Error(fmt::format("texture video: a bit rate of {} kbit/s ({} .. {})", options.bitrate_kbps,
+                            kMinVideoKbps, kMaxVideoKbps));
   if (!(options.fps > 0 && options.fps <= 1000))
     throw Error("texture video: the frame rate must be in (0, 1000]");
-  if (options.speed < -1 || options.speed > 10) throw Error("texture video: the speed must be -1 or 0..10");
+  if (options.speed < -1 || options.speed > kMaxVideoSpeed)
+    throw Error(fmt::format("texture video: the speed must be -1 or 0..{}", kMaxVideoSpeed));
   if (options.quantizer < -1 || options.quantizer > kMaxQuantizer)
     throw Error(fmt::format("texture video: the quantizer must be -1 or 0..{}", kMaxQuantizer));
 }

@@ -31,6 +31,11 @@ std::string webcodecs_codec_string(VideoCodec codec, int width, int height);
 
 /// Picture sizes the texture track takes (each side, texels; even).
 inline constexpr int kMinVideoSide = 16, kMaxVideoSide = 8192;
+/// Rates the texture track takes, kbit/s (`VideoEncoderOptions::bitrate_kbps`; the one range,
+/// the run's option checks it too: pipeline/options.h).
+inline constexpr int kMinVideoKbps = 1, kMaxVideoKbps = 1000000;
+/// Encoder speeds the options take (-1: the codec's default).
+inline constexpr int kMaxVideoSpeed = 10;
 
 /// Options for `VideoTrackEncoder`.
 struct VideoEncoderOptions {
