@@ -16,6 +16,11 @@ pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 pkg_check_modules(AOM REQUIRED IMPORTED_TARGET aom)
 pkg_check_modules(DAV1D REQUIRED IMPORTED_TARGET dav1d)
 pkg_check_modules(VPX REQUIRED IMPORTED_TARGET vpx)
+# The sound track (audio/): files read by libsndfile (LGPL, linked dynamically: WAV, FLAC,
+# Ogg Vorbis/Opus, MP3), resampled by soxr (LGPL), coded by libopus (BSD).
+pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
+pkg_check_modules(SOXR REQUIRED IMPORTED_TARGET soxr)
+pkg_check_modules(OPUS REQUIRED IMPORTED_TARGET opus)
 # Serving packaged streams (serve/serve.cpp): cpp-httplib (MIT; Debian builds it with OpenSSL, zlib, brotli).
 pkg_check_modules(CPPHTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 # glTF export's EXT_meshopt_compression (MIT; Debian's libmeshoptimizer-dev), optional.

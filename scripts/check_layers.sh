@@ -14,7 +14,7 @@ declare -A allowed=(
   [core]=""
   [io]="core"
   [spatial]="core"
-  [sample]="core io"
+  [sample]="core io audio codec"
   [remesh]="core spatial"
   [correspond]="core spatial"
   [deform]="core spatial correspond"
@@ -23,9 +23,10 @@ declare -A allowed=(
   [texture]="core spatial"
   [eval]="core spatial io"
   [video]="core codec"
+  [audio]="core codec"
   [serve]="core"
   [package]="core codec video"
-  [pipeline]="core io spatial remesh correspond deform track codec texture video package eval"
+  [pipeline]="core io spatial remesh correspond deform track codec texture video audio package eval"
 )
 
 fail=0

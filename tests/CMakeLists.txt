@@ -64,6 +64,7 @@ tempomesh_test(track_smooth_test track/smooth_test.cpp tempomesh::track)
 tempomesh_test(track_key_rules_test track/key_rules_test.cpp tempomesh::track)
 tempomesh_test(texture_bake_test texture/bake_test.cpp tempomesh::texture tempomesh::spatial)
 tempomesh_test(video_test video/video_test.cpp tempomesh::video)
+tempomesh_test(audio_test audio/audio_test.cpp tempomesh::audio)
 tempomesh_test(serve_test serve/serve_test.cpp tempomesh::serve PkgConfig::CPPHTTPLIB)
 tempomesh_test(package_reader_test package/package_reader_test.cpp tempomesh::package tempomesh::serve tempomesh::pipeline tempomesh::sample nlohmann_json::nlohmann_json fmt::fmt)
 tempomesh_test(package_concat_test package/package_concat_test.cpp tempomesh::package tempomesh::pipeline tempomesh::sample nlohmann_json::nlohmann_json fmt::fmt)
@@ -77,6 +78,7 @@ target_compile_definitions(codec_bitstream_test PRIVATE TEMPOMESH_TEST_STREAMS="
 tempomesh_test(pipeline_test pipeline/pipeline_test.cpp tempomesh::pipeline tempomesh::sample tempomesh::spatial)
 tempomesh_test(pipeline_driver_test pipeline/driver_test.cpp tempomesh::pipeline tempomesh::sample)
 tempomesh_test(pipeline_source_test pipeline/source_test.cpp tempomesh::pipeline tempomesh::sample)
+tempomesh_test(pipeline_sound_test pipeline/sound_test.cpp tempomesh::pipeline tempomesh::sample)
 target_compile_definitions(pipeline_test PRIVATE TEMPOMESH_TEST_STREAMS="${test_streams}")
 # Writes a new format version's folder of tests/codec/streams/ (golden and
 # must-fail streams, decoded hashes); not a test.

@@ -2,6 +2,7 @@
 // source of decoded frames (pipeline/source.h) into one of io's frame writers.
 #include "commands.h"
 
+#include "tempomesh/audio/sound.h"
 #include "tempomesh/core/files.h"
 #include "tempomesh/core/log.h"
 #include "tempomesh/core/progress.h"
@@ -56,6 +57,7 @@ void run_decode(DecodeArgs& args) {
   so.skip_damaged = args.skip_damaged;
   so.every = args.every;
   so.subdivide = args.subdivide;
+  so.sound = !args.no_audio;
   FrameSource source = FrameSource::open(args.input, so);
   const SourceInfo& in = source.info();
   if (range.first >= in.frames)
@@ -89,6 +91,11 @@ void run_decode(DecodeArgs& args) {
   }
   const auto copies = texture_copies(textures, folder);
   for (const auto& [from, to] : copies) planned.push_back(to);
+  // The sound track, beside the frames (glTF has no ratified audio extension).
+  const bool audio = so.sound && in.sound.codec != 0;
+  const std::filesystem::path audio_file =
+      args.export_file ? std::filesystem::path(folder).replace_extension(".wav") : folder / kDecodedSoundName;
+  if (audio) planned.push_back(audio_file);
   check_outputs(
       planned,
       {{},
@@ -125,6 +132,11 @@ void run_decode(DecodeArgs& args) {
   if (read.written == 0)
     throw Error(
         fmt::format("{}: the frames --every {} keeps are all in damaged segments", args.input, args.every));
+  if (audio) {
+    if (!audio_file.parent_path().empty()) outputs.make_folder(audio_file.parent_path());
+    const std::vector<std::uint8_t> wav = wav_bytes(read.sound);
+    outputs.write(audio_file, std::string_view(reinterpret_cast<const char*>(wav.data()), wav.size()));
+  }
   outputs.commit();
   for (const std::string& w : warnings) warn(w);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -135,6 +147,7 @@ void run_decode(DecodeArgs& args) {
             {"textures", pictures},
             {"texture_files_copied", copies.size()},
             {"texture_files_missing", missing},
+            {"sound_file", audio ? nlohmann::json(audio_file.string()) : nlohmann::json(nullptr)},
             {"seconds", seconds}});
   if (args.json) return print_json(j);
   print_text(decode_text(source, read, files, args.output));
@@ -186,7 +199,10 @@ void add_decode_options(CLI::App* cmd, DecodeArgs& args) {
       ->capture_default_str()
       ->check(CLI::Range(0, kMaxSubdivisionLevels));
   cmd->add_flag("--skip-damaged", args.skip_damaged,
-                "Skip damaged segments (reported on stderr) and decode the others");
+                "Skip damaged segments (reported on stderr) and decode the others; their sound is silence");
+  cmd->add_flag("--no-audio", args.no_audio,
+                "Leave the sound track out (otherwise written as 16-bit WAV: OUTDIR/audio.wav, or beside "
+                "the .glb of export, the frames' time span at normal speed whatever --every is)");
   cmd->add_flag("--json", args.json, "Print a JSON report on stdout");
   add_overwrite_flags(cmd, args.overwrite);
 }

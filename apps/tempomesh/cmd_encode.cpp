@@ -73,7 +73,7 @@ void run_encode(EncodeArgs& args) {
   finish_coding_options(args.options, args.coding, args.input, seq);
   const std::filesystem::path out(args.output);
   check_output_parent(out);
-  check_outputs({out}, {{&seq}, {}}, args.overwrite);
+  check_outputs({out}, {{&seq}, sound_inputs(args.options.sound)}, args.overwrite);
   // The stream is written beside `out` and moved onto it only when complete: a failed or
   // interrupted encode leaves `out` as it was. The bar counts frames tracked; -v notes each
   // frame as it is written (a group's frames together at its end).
@@ -117,6 +117,7 @@ void add_encode(CLI::App& app) {
                   "With --tolerance 0: the tolerance as a share of the bounding-box diagonal")
       ->capture_default_str();
   add_coding_options(cmd, args->options, args->coding);
+  add_sound_options(cmd, args->options.sound);
   cmd->add_option("--texture-bitrate", args->options.texture.bitrate_kbps,
                   "Texture track bit rate, kbit/s (on average over the stream)")
       ->capture_default_str();

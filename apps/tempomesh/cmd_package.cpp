@@ -59,7 +59,8 @@ void run_package(PackageArgs& args) {
   if (std::filesystem::exists(dir) && !std::filesystem::is_directory(dir))
     throw Error(fmt::format("{}: not a folder", args.output));
   check_output_folder(dir, {{&seq}, {}});
-  check_outputs(package_files(dir, args.options.ladder.size()), {{&seq}, {}}, args.overwrite);
+  check_outputs(package_files(dir, args.options.ladder.size()),
+                {{&seq}, sound_inputs(args.options.run.sound)}, args.overwrite);
   ProgressBar bar("package", seq.size());
   const PackageReport report = package_sequence(seq, dir, args.options, [&](std::size_t n) {
     note(fmt::format("package: frame {} ({}) tracked", n - 1, seq.frame_name(n - 1)));
@@ -91,6 +92,7 @@ void add_package(CLI::App& app) {
                   "Renditions, comma-separated, each key_ratio:tolerance_share:texture_size:texture_kbps "
                   "(default 1:2.5e-4:1024:6000,1:5e-4:1024:2800,0.6:5e-4:1024:1300,0.4:7.5e-4:512:600)");
   add_coding_options(cmd, args->options.run, args->coding);
+  add_sound_options(cmd, args->options.run.sound);
   cmd->add_flag("--json", args->json,
                 "Print a JSON report (per rendition: rates, key vertices, texture size)");
   add_chunk_options(cmd, args->chunk, "Package", "work/chunk_%05d");

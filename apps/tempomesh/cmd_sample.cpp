@@ -18,7 +18,7 @@ void add_sample(CLI::App& app) {
   struct Args {
     std::string out;
     SampleOptions options;
-    bool json = false;
+    bool json = false, no_sound = false;
     OverwritePolicy overwrite;
   };
   auto args = std::make_shared<Args>();
@@ -26,7 +26,8 @@ void add_sample(CLI::App& app) {
       "sample",
       "Write the built-in sample capture: an articulated figure (mm, Y up) polygonized anew every\n"
       "frame, as DIR/frames/%05d.obj with UVs and texture.png, plus the ground truth\n"
-      "DIR/rest/%05d.ply (each vertex's rest-pose point) and DIR/sample.json.");
+      "DIR/rest/%05d.ply (each vertex's rest-pose point), its sound DIR/audio.wav (a click at\n"
+      "each foot strike: a truth for sync) and DIR/sample.json.");
   cmd->add_option("-o,--output", args->out, "Output folder (created)")->required();
   cmd->add_option("--frames", args->options.frames, "Number of frames")
       ->capture_default_str()
@@ -47,9 +48,11 @@ void add_sample(CLI::App& app) {
       "--frame-textures", args->options.frame_textures,
       "Every frame its own UV layout and texture (DIR/frames/%05d.png), painted from a colour field on "
       "the rest surface with a brightness that varies over time: an exact truth for texture transfer");
+  cmd->add_flag("--no-sound", args->no_sound, "No sound track (DIR/audio.wav)");
   cmd->add_flag("--json", args->json, "Print a JSON report on stdout");
   add_overwrite_flags(cmd, args->overwrite);
   cmd->callback([args] {
+    args->options.sound = !args->no_sound;
     check_outputs(sample_files(args->out, args->options), {}, args->overwrite);
     const auto start = std::chrono::steady_clock::now();
     ProgressBar bar("sample", args->options.frames);
@@ -60,15 +63,21 @@ void add_sample(CLI::App& app) {
     bar.finish();
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (args->json) {
-      const nlohmann::json j = {{"output", args->out},
-                                {"frames", r.frames},
-                                {"vertices_min", r.min_vertices},
-                                {"vertices_max", r.max_vertices},
-                                {"faces_min", r.min_faces},
-                                {"faces_max", r.max_faces},
-                                {"units", "mm"},
-                                {"grid_spacing", r.grid_spacing},
-                                {"seconds", seconds}};
+      const nlohmann::json j = {
+          {"output", args->out},
+          {"frames", r.frames},
+          {"vertices_min", r.min_vertices},
+          {"vertices_max", r.max_vertices},
+          {"faces_min", r.min_faces},
+          {"faces_max", r.max_faces},
+          {"units", "mm"},
+          {"grid_spacing", r.grid_spacing},
+          {"sound", args->options.sound
+                        ? nlohmann::json((std::filesystem::path(args->out) / "audio.wav").string())
+                        : nlohmann::json(nullptr)},
+          {"click_frames", args->options.sound ? nlohmann::json(sample_click_frames(args->options))
+                                               : nlohmann::json(nullptr)},
+          {"seconds", seconds}};
       print_json(j);
     } else {
       std::printf(

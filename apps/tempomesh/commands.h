@@ -70,6 +70,8 @@ struct CodingArgs {
   bool no_texture = false;
 };
 void add_coding_options(CLI::App* cmd, PipelineOptions& options, CodingArgs& coding);
+/// --audio, --audio-offset, --audio-bitrate (encode, package).
+void add_sound_options(CLI::App* cmd, SoundTrackOptions& sound);
 /// The run's options for `seq` (its rate over --every, the texture track when its frames have
 /// textures), checked (`check_options`).
 void finish_coding_options(PipelineOptions& options, const CodingArgs& coding, const InputArgs& input,
@@ -125,6 +127,8 @@ struct RunInputs {
 /// applies `policy` to those that exist. Throws Error with one line naming the file.
 void check_outputs(const std::vector<std::filesystem::path>& outputs, const RunInputs& inputs,
                    const OverwritePolicy& policy);
+/// The sound file of a run, as an input that no output may be (none without a sound track).
+std::vector<std::filesystem::path> sound_inputs(const SoundTrackOptions& sound);
 /// Refuses an output folder that is the folder an input sequence is listed from.
 void check_output_folder(const std::filesystem::path& folder, const RunInputs& inputs);
 /// Refuses an output whose folder does not exist.
@@ -141,7 +145,7 @@ struct GlbArgs {
 /// decode's and export's arguments.
 struct DecodeArgs {
   std::string input, output, frames, format = "obj";
-  bool skip_damaged = false, json = false, no_textures = false;
+  bool skip_damaged = false, json = false, no_textures = false, no_audio = false;
   OverwritePolicy overwrite;
   int subdivide = 0;
   std::size_t rendition = 0, every = 1;

@@ -81,6 +81,23 @@ void add_coding_options(CLI::App* cmd, PipelineOptions& options, CodingArgs& cod
       ->capture_default_str();
 }
 
+void add_sound_options(CLI::App* cmd, SoundTrackOptions& sound) {
+  cmd->add_option("--audio", sound.file,
+                  "A sound track: this file (WAV, FLAC, Ogg Vorbis/Opus, MP3, ...), resampled to 48 kHz and "
+                  "coded as Opus, mono or stereo as the file; each key-frame group carries its own span");
+  cmd->add_option("--audio-offset", sound.offset,
+                  "Where frame 0 lies in the sound, seconds (negative: the sound starts later)")
+      ->capture_default_str();
+  cmd->add_option("--audio-bitrate", sound.bitrate_kbps,
+                  "Sound track bit rate, kbit/s (6..510; 0: 48 mono, 80 stereo)")
+      ->capture_default_str();
+}
+
+std::vector<std::filesystem::path> sound_inputs(const SoundTrackOptions& sound) {
+  if (sound.file.empty()) return {};
+  return {sound.file};
+}
+
 void finish_coding_options(PipelineOptions& options, const CodingArgs& coding, const InputArgs& input,
                            const Sequence& seq) {
   const auto codec = parse_video_codec(coding.texture_codec);

@@ -47,7 +47,7 @@ endif()
 
 tempomesh_stage(sample
   SOURCES sample/sample.cpp
-  PUBLIC tempomesh::core
+  PUBLIC tempomesh::core tempomesh::audio
   PRIVATE tempomesh::io fmt::fmt nlohmann_json::nlohmann_json Threads::Threads stb)
 target_include_directories(tempomesh_sample PRIVATE ${STB_INCLUDE_DIR})
 
@@ -112,6 +112,12 @@ tempomesh_stage(video
   PUBLIC tempomesh::core
   PRIVATE fmt::fmt PkgConfig::AOM PkgConfig::DAV1D PkgConfig::VPX)
 
+# The sound track: sound files (libsndfile), resampling (soxr), Opus (libopus).
+tempomesh_stage(audio
+  SOURCES audio/sound.cpp audio/opus.cpp
+  PUBLIC tempomesh::core tempomesh::codec
+  PRIVATE PkgConfig::SNDFILE PkgConfig::SOXR PkgConfig::OPUS)
+
 # The stages put together: read -> track -> smooth -> code -> bake -> video.
 # Serving packaged streams over HTTP (cpp-httplib, Debian's libcpp-httplib-dev).
 tempomesh_stage(serve
@@ -130,8 +136,8 @@ tempomesh_stage(pipeline
   SOURCES pipeline/options.cpp pipeline/driver.cpp pipeline/group_writer.cpp pipeline/encode.cpp pipeline/rendition.cpp
           pipeline/package.cpp pipeline/track_files.cpp pipeline/chunks.cpp pipeline/source.cpp pipeline/evaluate.cpp
           pipeline/report.cpp
-  PUBLIC tempomesh::codec tempomesh::track tempomesh::io tempomesh::texture tempomesh::video tempomesh::remesh
-         tempomesh::package tempomesh::eval
+  PUBLIC tempomesh::codec tempomesh::track tempomesh::io tempomesh::texture tempomesh::video tempomesh::audio
+         tempomesh::remesh tempomesh::package tempomesh::eval
   PRIVATE tempomesh::spatial fmt::fmt nlohmann_json::nlohmann_json)
 
 # --- install: libraries, public headers (not detail/), CMake package, pkg-config

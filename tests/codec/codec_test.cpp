@@ -638,6 +638,170 @@ TEST(Stream, DamagedTextureBlocksAreDecodeErrors) {
   EXPECT_EQ(decode_all(damaged(0, 7)).size(), static_cast<std::size_t>(test::kStreamFrames));
 }
 
+// ---------------------------------------------------------------------------
+// Sound track (format 1.3): the container's side; Opus itself is tested in tests/audio.
+
+/// Fake sound of a segment: `frames` frames of 1600 samples (30 fps), one packet per 960
+/// samples beyond a skip of 1272, each holding its segment's first frame.
+SegmentSound fake_sound(std::uint32_t first_frame, std::uint32_t frames, int channels) {
+  SegmentSound s;
+  s.codec = kSoundCodecOpus;
+  s.channels = channels;
+  s.rate = kSoundRate;
+  s.first_sample = std::uint64_t{first_frame} * 1600;
+  s.samples = frames * 1600;
+  s.skip = 1272;
+  for (std::uint32_t k = 0; k * 960 < s.skip + s.samples; ++k)
+    s.packets.push_back(std::vector<std::uint8_t>(k % 5 + 3, static_cast<std::uint8_t>(first_frame + k)));
+  return s;
+}
+
+/// The sphere sequence, with a sound track of fake packets when `channels` > 0.
+void write_sound_stream(const std::filesystem::path& path, int channels) {
+  StreamWriterOptions o;
+  o.tolerance = test::kStreamTolerance;
+  o.units = "m";
+  o.sound_channels = channels;
+  StreamWriter w(path, o);
+  for (int t = 0; t < test::kStreamFrames; ++t) {
+    const Mesh f = test::stream_frame(t);
+    if (t % test::kStreamKeyEvery == 0) {
+      w.add_key(f);
+      const int frames = std::min(test::kStreamKeyEvery, test::kStreamFrames - t);
+      if (channels > 0)
+        w.set_sound(fake_sound(static_cast<std::uint32_t>(t), static_cast<std::uint32_t>(frames), channels));
+    } else {
+      w.add_frame(f.positions);
+    }
+  }
+  w.finish();
+}
+
+TEST(Stream, SoundTrackRoundTripVersionAndWhatOlderReadersSee) {
+  const auto path = test_path("sound.tmv"), plain = test_path("plain.tmv");
+  write_sound_stream(path, 2);
+  write_sound_stream(plain, 0);
+  const std::vector<std::uint8_t> bytes = read_bytes(path);
+  EXPECT_EQ(bytes[10], 3);              // version 1.3
+  EXPECT_EQ(read_bytes(plain)[10], 0);  // without it, 1.0 as before
+  const StreamReader r = StreamReader::open(path);
+  ASSERT_TRUE(r.info().has_sound());
+  EXPECT_EQ(r.info().sound.channels, 2);
+  EXPECT_EQ(r.info().sound.rate, kSoundRate);
+  EXPECT_EQ(r.info().sound.samples, std::uint64_t{test::kStreamFrames} * 1600);
+  std::uint64_t sound_bytes = 0;
+  for (std::size_t i = 0; i < r.segments().size(); ++i) {
+    const SegmentInfo& s = r.segments()[i];
+    const SegmentSound got = r.segment_sound(i);
+    const SegmentSound want = fake_sound(s.first_frame, s.frames, 2);
+    EXPECT_EQ(got.packets, want.packets);
+    EXPECT_EQ(got.first_sample, want.first_sample);
+    EXPECT_EQ(got.samples, want.samples);
+    EXPECT_EQ(got.skip, want.skip);
+    EXPECT_EQ(s.sound_bytes,
+              sound_block_bytes(want, static_cast<std::uint32_t>(i), s.first_frame, s.frames).size());
+    sound_bytes += s.sound_bytes;
+  }
+  EXPECT_EQ(r.info().sound.bytes, sound_bytes);
+  // The geometry decodes as the stream without sound does, bit for bit, and the segments
+  // (what the index names) are the plain stream's bytes.
+  const StreamReader p = StreamReader::open(plain);
+  const auto frames = decode_all(r), plain_frames = decode_all(p);
+  ASSERT_EQ(frames.size(), plain_frames.size());
+  for (const auto& [t, m] : frames) EXPECT_EQ(m.positions, plain_frames.at(t).positions);
+  for (std::size_t i = 0; i < r.segments().size(); ++i) EXPECT_EQ(r.segment_bytes(i), p.segment_bytes(i));
+  // An older reader: the same bytes said to be 1.2 (header checksum made anew) read as a
+  // stream without sound, every frame decoding, by the index and by scanning.
+  std::vector<std::uint8_t> older = bytes;
+  older[10] = 2;
+  const std::uint32_t crc = codec::crc32(older.data(), 108);
+  for (int k = 0; k < 4; ++k) older[108 + k] = static_cast<std::uint8_t>(crc >> (8 * k));
+  const StreamReader o = StreamReader::from_memory(older);
+  EXPECT_FALSE(o.info().has_sound());
+  EXPECT_TRUE(o.info().indexed);
+  EXPECT_EQ(decode_all(o).size(), frames.size());
+  const std::uint64_t end =
+      r.segments().back().offset + r.segments().back().bytes + r.segments().back().sound_bytes;
+  std::vector<std::uint8_t> older_cut(older.begin(), older.begin() + static_cast<long>(end));
+  const StreamReader os = StreamReader::from_memory(older_cut);
+  EXPECT_FALSE(os.info().indexed);
+  EXPECT_EQ(os.segments().size(), r.segments().size());
+  EXPECT_EQ(decode_all(os).size(), frames.size());
+  // Scanning a 1.3 stream (index cut off) finds the sound after each segment.
+  const StreamReader scanned = StreamReader::from_memory(
+      std::vector<std::uint8_t>(bytes.begin(), bytes.begin() + static_cast<long>(end)));
+  EXPECT_FALSE(scanned.info().indexed);
+  ASSERT_TRUE(scanned.info().has_sound());
+  EXPECT_EQ(scanned.info().sound.samples, r.info().sound.samples);
+  EXPECT_EQ(scanned.segment_sound(1).packets, r.segment_sound(1).packets);
+  std::filesystem::remove(path);
+  std::filesystem::remove(plain);
+}
+
+TEST(Stream, DamagedSoundIsTheSoundsErrorNotTheFrames) {
+  const auto path = test_path("sound_damaged.tmv");
+  write_sound_stream(path, 1);
+  std::vector<std::uint8_t> bytes = read_bytes(path);
+  const StreamReader r = StreamReader::open(path);
+  const SegmentInfo& s1 = r.segments()[1];
+  // A byte of segment 1's sound payload flipped: its checksum fails; its frames decode.
+  std::vector<std::uint8_t> payload = bytes;
+  payload[s1.offset + s1.bytes + kSoundBlockHeaderSize + 20] ^= 0x40;
+  const StreamReader a = StreamReader::from_memory(payload);
+  EXPECT_THROW((void)a.segment_sound(1), DecodeError);
+  EXPECT_NO_THROW((void)a.segment_sound(0));
+  EXPECT_EQ(decode_all(a).size(), static_cast<std::size_t>(test::kStreamFrames));
+  // Its header damaged: the block is not found (missing), the rest as before.
+  std::vector<std::uint8_t> header = bytes;
+  header[s1.offset + s1.bytes + 6] ^= 0x01;
+  const StreamReader b = StreamReader::from_memory(header);
+  EXPECT_EQ(b.segments()[1].sound_bytes, 0u);
+  try {
+    (void)b.segment_sound(1);
+    ADD_FAILURE() << "a missing sound block was read";
+  } catch (const DecodeError& e) {
+    EXPECT_NE(std::string(e.what()).find("segment 1"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(b.info().sound.samples, r.info().sound.samples - r.segments()[1].sound_samples);
+  // Every truncation and every byte flipped in a sound block: an error or the sound, never a crash.
+  const std::uint64_t at = s1.offset + s1.bytes;
+  for (std::uint64_t k = 0; k < s1.sound_bytes; ++k) {
+    std::vector<std::uint8_t> flipped = bytes;
+    flipped[at + k] ^= 0xA5;
+    try {
+      const StreamReader f = StreamReader::from_memory(flipped);
+      (void)f.segment_sound(1);
+    } catch (const DecodeError&) {
+    }
+  }
+  std::filesystem::remove(path);
+}
+
+TEST(Stream, SoundTrackWriterRefusesMissingOrMisplacedSound) {
+  const auto path = test_path("sound_refused.tmv");
+  StreamWriterOptions o;
+  o.tolerance = test::kStreamTolerance;
+  o.sound_channels = 1;
+  {
+    StreamWriter w(path, o);
+    w.add_key(test::stream_frame(0));
+    EXPECT_THROW(w.finish(), Error);  // no sound for the segment
+  }
+  {
+    StreamWriter w(path, o);
+    w.add_key(test::stream_frame(0));
+    EXPECT_THROW(w.set_sound(fake_sound(1, 1, 1)), Error);  // starts at 1600, not 0
+    EXPECT_THROW(w.set_sound(fake_sound(0, 1, 2)), Error);  // two channels in a mono track
+  }
+  o.sound_channels = 0;
+  {
+    StreamWriter w(path, o);
+    w.add_key(test::stream_frame(0));
+    EXPECT_THROW(w.set_sound(fake_sound(0, 1, 1)), Error);  // no track
+  }
+  EXPECT_FALSE(std::filesystem::exists(path));
+}
+
 TEST(Stream, GarbageIntoTheFrameDecodersIsRejected) {
   // Past the checksums: the coders themselves must reject or survive garbage.
   std::mt19937 rng(3);

@@ -73,6 +73,12 @@ void check_agrees(const StreamReader& r, const StreamReader& front) {
     };
     differ("texture track", track(first.texture), track(info.texture));
   }
+  if (info.sound.codec != first.sound.codec || info.sound.channels != first.sound.channels) {
+    const auto track = [](const SoundTrackInfo& t) {
+      return t.codec == 0 ? std::string("none") : fmt::format("opus, {} channels", t.channels);
+    };
+    differ("sound track", track(first.sound), track(info.sound));
+  }
   if (info.fps != first.fps) differ("fps", fmt::format("{}", first.fps), fmt::format("{}", info.fps));
   if (info.tolerance != first.tolerance)
     differ("tolerance", fmt::format("{}", first.tolerance), fmt::format("{}", info.tolerance));
@@ -157,6 +163,7 @@ ConcatResult concat_streams(const std::vector<std::filesystem::path>& inputs,
   info.segments = 0;
   info.chunk = result.parts.front().chunk;
   info.texture.bytes = 0;
+  info.sound.samples = info.sound.bytes = 0;
   for (const StreamReader& r : readers) {
     info.segments += static_cast<std::uint32_t>(r.segments().size());
     info.bbox_min = info.bbox_min.cwiseMin(r.info().bbox_min);
@@ -177,8 +184,10 @@ ConcatResult concat_streams(const std::vector<std::filesystem::path>& inputs,
   provisional.frames = provisional.segments = 0;
   write(header_bytes(provisional, 0, 0));
   std::vector<SegmentInfo> index;
+  std::uint64_t sound_samples = 0;  // of the joined stream's sound so far
   for (std::size_t p = 0; p < readers.size(); ++p) {
     const StreamReader& r = readers[p];
+    const std::uint64_t sound_start = sound_samples;  // where this chunk's sound goes
     for (std::size_t i = 0; i < r.segments().size(); ++i) {
       std::vector<std::uint8_t> bytes = r.segment_bytes(i);  // both checksums checked
       SegmentHeader h;
@@ -192,8 +201,26 @@ ConcatResult concat_streams(const std::vector<std::filesystem::path>& inputs,
       s.offset = offset;
       s.bytes = static_cast<std::uint32_t>(bytes.size());
       s.first_frame = h.first_frame;
-      index.push_back(s);
       write(bytes);
+      if (info.has_sound()) {
+        // 1.3: the segment's sound block, copied likewise; its first sample runs on from the
+        // chunks before, so the joined sound has no gap (each chunk holds its frames' span).
+        std::vector<std::uint8_t> sound = r.sound_block(i);  // both checksums checked
+        SoundBlockHeader sh;
+        parse_sound_block_header(sound.data(), sh);
+        if (sh.first_sample != sound_samples - sound_start)
+          throw DecodeError(fmt::format("{}: segment {}'s sound starts at sample {}, not {}", r.name(), i,
+                                        sh.first_sample, sound_samples - sound_start));
+        const std::vector<std::uint8_t> rewritten =
+            rewrite_sound_header(std::move(sound), h.index, h.first_frame, sound_samples);
+        sound_samples += sh.samples;
+        s.sound_bytes = static_cast<std::uint32_t>(rewritten.size());
+        s.sound_first_sample = sound_samples - sh.samples;
+        info.sound.samples += sh.samples;
+        info.sound.bytes += rewritten.size();
+        write(rewritten);
+      }
+      index.push_back(s);
       if (options.on_segment) options.on_segment(index.size(), info.segments);
     }
   }
@@ -210,7 +237,7 @@ ConcatResult concat_streams(const std::vector<std::filesystem::path>& inputs,
   staged.commit();
   result.info = info;
   result.info.version_major = kTmvVersionMajor;
-  result.info.version_minor = 2;
+  result.info.version_minor = info.has_sound() ? 3 : 2;
   result.bytes = offset;
   return result;
 }

@@ -27,9 +27,10 @@ namespace tempomesh {
 /// The format's version, kept apart from the library's (docs/FORMAT.md).
 inline constexpr std::uint16_t kTmvVersionMajor = 1;
 /// The newest minor version: 1.1 adds the texture track, 1.2 the chunk
-/// record. A stream without either is written as 1.0, byte for byte what a
-/// 1.0 encoder writes; one without a chunk record as 1.1 or 1.0.
-inline constexpr std::uint16_t kTmvVersionMinor = 2;
+/// record, 1.3 the sound track. A stream is written as the oldest minor version
+/// that holds what it uses: without any of them, 1.0, byte for byte what a 1.0
+/// encoder writes.
+inline constexpr std::uint16_t kTmvVersionMinor = 3;
 
 /// Largest texture track picture side the format takes (texels).
 inline constexpr int kMaxTextureSide = 8192;
@@ -46,6 +47,37 @@ struct TextureTrackInfo {
 struct SegmentTexture {
   std::uint32_t codec = 0;
   int width = 0, height = 0;
+  std::vector<std::vector<std::uint8_t>> packets;
+};
+
+/// The sound track's codec ids (docs/FORMAT.md, "Sound block"): Opus (RFC 6716) is the only one.
+inline constexpr std::uint32_t kSoundCodecOpus = 1;
+/// The sound track's sample rate (Opus's own), samples per second per channel.
+inline constexpr int kSoundRate = 48000;
+/// Most channels a sound track has (mono or stereo).
+inline constexpr int kMaxSoundChannels = 2;
+
+/// A stream's sound track (version 1.3): each segment's sound, coded on its own.
+struct SoundTrackInfo {
+  std::uint32_t codec = 0;  ///< 0: no track; kSoundCodecOpus.
+  int channels = 0;
+  int rate = 0;               ///< kSoundRate.
+  std::uint64_t samples = 0;  ///< Per channel, of the sound blocks found.
+  std::uint64_t bytes = 0;    ///< Of the sound blocks found.
+};
+
+/// One segment's sound (docs/FORMAT.md, "Sound block"): the samples of the segment's time span,
+/// coded on their own so that a decoder starting at the segment needs nothing before it. The
+/// packets decode (with a fresh decoder) to `skip` samples that are thrown away (the encoder's
+/// delay and the pre-roll that warms the decoder up), then the segment's `samples`, then at
+/// most one packet's worth more, also thrown away.
+struct SegmentSound {
+  std::uint32_t codec = 0;
+  int channels = 0;
+  int rate = 0;
+  std::uint64_t first_sample = 0;  ///< Of the stream's sound: where the segment's first frame starts.
+  std::uint32_t samples = 0;       ///< Per channel: the segment's time span.
+  std::uint32_t skip = 0;          ///< Decoded samples before the first (per channel).
   std::vector<std::vector<std::uint8_t>> packets;
 };
 
@@ -80,7 +112,9 @@ struct StreamInfo {
   /// Version 1.2: the chunk record, when the stream has one (read only from an
   /// indexed stream: it lies before the index).
   std::optional<ChunkInfo> chunk;
+  SoundTrackInfo sound;  ///< Version 1.3: the sound track (codec 0: none).
   [[nodiscard]] bool has_texture() const { return texture.codec != 0; }
+  [[nodiscard]] bool has_sound() const { return sound.codec != 0; }
 };
 
 namespace codec {
@@ -98,6 +132,11 @@ struct SegmentInfo {
   /// starts, from the segment header (0: unknown, the index was lost); its
   /// size is `bytes - texture_offset`.
   std::uint32_t texture_offset = 0;
+  /// Version 1.3 with a sound track: the bytes of the segment's sound block, which follows the
+  /// segment at `offset + bytes` (0: none, or damaged), and where its samples lie.
+  std::uint32_t sound_bytes = 0;
+  std::uint64_t sound_first_sample = 0;
+  std::uint32_t sound_samples = 0;
 };
 
 /// Options for `StreamWriter`.
@@ -115,6 +154,9 @@ struct StreamWriterOptions {
   int texture_width = 0, texture_height = 0;
   /// A chunk record (format 1.2): the frames are part of a longer input.
   std::optional<ChunkInfo> chunk;
+  /// A sound track (format 1.3): its channels (1 or 2); every segment then needs
+  /// `StreamWriter::set_sound`. 0: none.
+  int sound_channels = 0;
   /// The folder that key frames name their texture file relative to (its bare name when it
   /// lies outside): where a reader will look, the stream's own (empty, the default) or a
   /// package's for a stream that is cut into one.
@@ -152,6 +194,10 @@ class StreamWriter {
   /// The current segment's texture: one packet per frame (given before the
   /// next `add_key` or `finish`, which throw without it when the track is on).
   void set_texture(std::vector<std::vector<std::uint8_t>> packets);
+  /// The current segment's sound (`SegmentSound`: Opus, the writer's channels, the segment's
+  /// frames' time span), given before the next `add_key` or `finish`, which throw without it
+  /// when the track is on. `first_sample` must follow the previous segment's sound.
+  void set_sound(SegmentSound sound);
   /// Writes the last segment, the index and the final header, and moves the
   /// stream into place.
   void finish();
@@ -182,6 +228,29 @@ class StreamWriter {
 struct SegmentFiles {
   std::vector<std::uint8_t> geometry, texture;
 };
+
+/// The fixed part of a sound block's header (docs/FORMAT.md, "Sound block"): what a reader
+/// learns of a segment's sound without reading its payload.
+struct SoundBlockHeader {
+  std::uint32_t segment = 0, first_frame = 0, frames = 0;
+  std::uint64_t first_sample = 0;
+  std::uint32_t samples = 0, payload = 0, crc = 0;
+};
+/// Bytes of a sound block's header.
+inline constexpr std::size_t kSoundBlockHeaderSize = 40;
+
+/// A sound block's bytes: the header (`segment`, its frames) and the payload of `sound`.
+/// Throws Error on a packet that is empty or longer than the format allows, or a codec,
+/// channel count or rate it does not take.
+std::vector<std::uint8_t> sound_block_bytes(const SegmentSound& sound, std::uint32_t segment,
+                                            std::uint32_t first_frame, std::uint32_t frames);
+/// Parses a sound block's header (40 bytes at `p`); false when its magic or checksum is wrong.
+bool parse_sound_block_header(const std::uint8_t* p, SoundBlockHeader& header);
+/// Parses a sound block's payload (`size` bytes at `data`, the header `header` already
+/// parsed): every count checked against the bytes left and the format's limits, the checksum
+/// against the header's. Throws DecodeError starting with `what` on damage.
+SegmentSound parse_sound_payload(const std::uint8_t* data, std::size_t size, const SoundBlockHeader& header,
+                                 const std::string& what);
 
 /// Where a texture block's packets lie (`texture_block_layout`).
 struct TextureBlockLayout {
@@ -250,6 +319,13 @@ class StreamReader {
   /// video itself is decoded by video/video.h). Throws DecodeError naming the
   /// file and segment on damage, or when the stream has no texture track.
   [[nodiscard]] SegmentTexture segment_texture(std::size_t i) const;
+  /// The sound of segment `i` (format 1.3 with a sound track; the packets are decoded by
+  /// audio/opus.h). Throws DecodeError naming the file and segment on damage, when the segment's
+  /// sound block is missing, or when the stream has no sound track.
+  [[nodiscard]] SegmentSound segment_sound(std::size_t i) const;
+  /// Segment `i`'s sound block as the stream holds it (header and payload, both checked);
+  /// empty when the stream has no sound track. Throws DecodeError as `segment_sound`.
+  [[nodiscard]] std::vector<std::uint8_t> sound_block(std::size_t i) const;
 
   /// Segment `i` as the files of a packaged stream (`SegmentFiles`); the
   /// geometry stream's header carries `bbox_min`/`bbox_max` (the segment's
@@ -280,6 +356,8 @@ class StreamReader {
   SegmentTexture parse_texture(const std::vector<std::uint8_t>& payload, std::size_t i,
                                const std::string& what, bool packets) const;
   SegmentTexture segment_texture_header(std::size_t i) const;
+  /// 1.3: finds the sound block after each segment (a damaged one is left as none).
+  void load_sound();
 
   std::string name_;
   std::shared_ptr<std::ifstream> file_;  // file-backed

@@ -118,6 +118,63 @@ void StreamReader::load() {
     if (indexed)
       for (const SegmentInfo& s : segments_) info_.texture.bytes += s.bytes - s.texture_offset;
   }
+  if (info_.version_minor >= 3) load_sound();
+}
+
+void StreamReader::load_sound() {
+  // Each segment's sound block follows it; one whose header is damaged, or that names other
+  // frames, is left as none (decoding that segment's sound says so).
+  for (std::size_t i = 0; i < segments_.size(); ++i) {
+    SegmentInfo& s = segments_[i];
+    const std::uint64_t at = s.offset + s.bytes;
+    if (at > size_ || size_ - at < kSoundBlockHeaderSize + kSoundPayloadHeader) continue;
+    const std::vector<std::uint8_t> head =
+        read(at, kSoundBlockHeaderSize + kSoundPayloadHeader, "sound block");
+    SoundBlockHeader h;
+    if (!parse_sound_block_header(head.data(), h) || h.first_frame != s.first_frame || h.frames != s.frames ||
+        h.payload > size_ - at - kSoundBlockHeaderSize || h.payload < kSoundPayloadHeader)
+      continue;
+    s.sound_bytes = static_cast<std::uint32_t>(kSoundBlockHeaderSize + h.payload);
+    s.sound_first_sample = h.first_sample;
+    s.sound_samples = h.samples;
+    if (info_.sound.codec == 0) {
+      // The track's codec and channels: from the first block (every block must agree).
+      ByteReader r(head.data() + kSoundBlockHeaderSize, kSoundPayloadHeader, "sound block");
+      info_.sound.codec = r.u8();
+      info_.sound.channels = r.u8();
+      r.u16();
+      info_.sound.rate = static_cast<int>(r.u32());
+    }
+    info_.sound.samples += h.samples;
+    info_.sound.bytes += s.sound_bytes;
+  }
+}
+
+std::vector<std::uint8_t> StreamReader::sound_block(std::size_t i) const {
+  if (!info_.has_sound()) return {};
+  if (i >= segments_.size()) throw DecodeError(name_ + ": no segment " + std::to_string(i));
+  const SegmentInfo& s = segments_[i];
+  const std::string what =
+      name_ + ": segment " + std::to_string(i) + " (" + frames_text(s.first_frame, s.frames) + ")'s sound";
+  if (s.sound_bytes == 0) throw DecodeError(what + ": missing or damaged");
+  std::vector<std::uint8_t> block = read(s.offset + s.bytes, s.sound_bytes, what);
+  SoundBlockHeader h;
+  if (!parse_sound_block_header(block.data(), h)) throw DecodeError(what + ": damaged header");
+  const SegmentSound sound = parse_sound_payload(block.data() + kSoundBlockHeaderSize,
+                                                 block.size() - kSoundBlockHeaderSize, h, what);
+  if (sound.channels != info_.sound.channels || sound.codec != info_.sound.codec)
+    throw DecodeError(what + ": " + std::to_string(sound.channels) + " channels where the track has " +
+                      std::to_string(info_.sound.channels));
+  return block;
+}
+
+SegmentSound StreamReader::segment_sound(std::size_t i) const {
+  if (!info_.has_sound()) throw DecodeError(name_ + ": the stream has no sound track");
+  const std::vector<std::uint8_t> block = sound_block(i);
+  SoundBlockHeader h;
+  parse_sound_block_header(block.data(), h);
+  return parse_sound_payload(block.data() + kSoundBlockHeaderSize, block.size() - kSoundBlockHeaderSize, h,
+                             name_ + ": segment " + std::to_string(i) + "'s sound");
 }
 
 void StreamReader::scan() {

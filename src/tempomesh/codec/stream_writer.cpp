@@ -12,6 +12,7 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <optional>
 
 namespace tempomesh {
 
@@ -45,6 +46,8 @@ struct StreamWriter::Impl {
   std::vector<std::vector<std::uint8_t>> texture_;  // the current segment's packets
   bool texture_set_ = false;
   std::uint64_t texture_bytes_ = 0;
+  std::optional<SegmentSound> sound_;  // the current segment's
+  std::uint64_t sound_samples_ = 0;    // of the segments written
   std::vector<SegmentInfo> segments_;
   [[nodiscard]] StreamInfo base_info() const;
 };
@@ -67,6 +70,8 @@ StreamWriter::Impl::Impl(const std::filesystem::path& path, const StreamWriterOp
       throw Error("stream writer: texture track size out of range");
   }
   if (options.chunk && options.chunk->step < 1) throw Error("stream writer: a chunk's step must be >= 1");
+  if (options.sound_channels < 0 || options.sound_channels > kMaxSoundChannels)
+    throw Error("stream writer: a sound track of " + std::to_string(options.sound_channels) + " channels");
   out_.open(staged_.temp(), std::ios::binary | std::ios::trunc);
   if (!out_) throw IoError(path.string() + ": cannot create the file");
   // A provisional header without an index: a reader of an unfinished file scans.
@@ -84,6 +89,11 @@ StreamInfo StreamWriter::Impl::base_info() const {
   info.texture.width = options_.texture_width;
   info.texture.height = options_.texture_height;
   info.chunk = options_.chunk;
+  if (options_.sound_channels > 0) {
+    info.sound.codec = kSoundCodecOpus;
+    info.sound.channels = options_.sound_channels;
+    info.sound.rate = kSoundRate;
+  }
   return info;
 }
 
@@ -160,6 +170,7 @@ WrittenFrame StreamWriter::Impl::add_key(const Mesh& key) {
   inter_ = std::make_unique<InterEncoder>(key_.decoded);
   texture_.clear();
   texture_set_ = false;
+  sound_.reset();
   inter_->set_dead_zone(kQuant / 2);
   has_uvs_ = has_uvs_ || !key_.decoded.uv_faces.empty();
   payload_ = ByteWriter{};
@@ -211,6 +222,20 @@ void StreamWriter::set_texture(std::vector<std::vector<std::uint8_t>> packets) {
   if (!impl_->inter_) throw Error("stream writer: a texture before the first key frame");
   impl_->texture_ = std::move(packets);
   impl_->texture_set_ = true;
+}
+
+void StreamWriter::set_sound(SegmentSound sound) {
+  const Impl& w = *impl_;
+  if (w.options_.sound_channels == 0) throw Error("stream writer: the stream has no sound track");
+  if (!w.inter_) throw Error("stream writer: a sound before the first key frame");
+  if (sound.channels != w.options_.sound_channels)
+    throw Error("stream writer: a segment's sound has " + std::to_string(sound.channels) +
+                " channels, the track " + std::to_string(w.options_.sound_channels));
+  if (sound.first_sample != w.sound_samples_)
+    throw Error("stream writer: segment " + std::to_string(w.segments_.size()) +
+                "'s sound starts at sample " + std::to_string(sound.first_sample) +
+                ", the previous one ended at " + std::to_string(w.sound_samples_));
+  impl_->sound_ = std::move(sound);
 }
 
 Mesh StreamWriter::decoded_mesh() const {
@@ -265,6 +290,19 @@ void StreamWriter::Impl::flush_segment() {
   s.texture_offset = texture_offset;
   write(segment_header_bytes(h));
   write(payload_.data());
+  if (options_.sound_channels != 0) {
+    // 1.3: the segment's sound block follows it, outside the segment (older readers skip it).
+    if (!sound_)
+      throw Error("stream writer: segment " + std::to_string(segments_.size()) + " (" +
+                  frames_text(segment_first_, segment_frames_) + ") needs its sound");
+    const std::vector<std::uint8_t> block = sound_block_bytes(*sound_, h.index, h.first_frame, h.frames);
+    s.sound_bytes = static_cast<std::uint32_t>(block.size());
+    s.sound_first_sample = sound_->first_sample;
+    s.sound_samples = sound_->samples;
+    sound_samples_ += sound_->samples;
+    write(block);
+    sound_.reset();
+  }
   segments_.push_back(s);
   inter_.reset();
   payload_ = ByteWriter{};

@@ -7,6 +7,7 @@
 // (pipeline/track_files.h). A new output is a sink.
 #pragma once
 
+#include "tempomesh/audio/sound.h"
 #include "tempomesh/codec/stream.h"
 #include "tempomesh/core/image.h"
 #include "tempomesh/io/sequence.h"
@@ -34,6 +35,10 @@ struct RunSetup {
   std::optional<ChunkInfo> chunk;  ///< Where the frames lie in a longer input (`chunk_info`).
   /// The reference frame's texture size (0 without a texture track).
   int texture_width = 0, texture_height = 0;
+  /// The sound track's sound at kSoundRate (null without one), and the sample of it where the
+  /// input's frame 0 starts (`SoundTrackOptions::offset`).
+  std::shared_ptr<const Sound> sound;
+  std::int64_t sound_start = 0;
 };
 
 /// One input frame of a group, as the driver read it.
@@ -50,6 +55,8 @@ struct TrackedGroup {
   std::vector<GroupInput> inputs;  ///< Per frame.
   /// The index in `frames` of the remeshed frame, whose own texture is the group's atlas.
   std::size_t remeshed = 0;
+  /// The group's time span of the sound track, coded (with a sound track).
+  std::optional<SegmentSound> sound;
 };
 
 /// Where a run's groups go.
@@ -89,9 +96,13 @@ RunReport run_pipeline(const Sequence& sequence, const PipelineOptions& options,
 /// frames lie in it. Throws Error when the input has more frames than a stream can count.
 std::optional<ChunkInfo> chunk_info(const Sequence& sequence);
 
+/// Where input frame `input_frame` starts in the sound track, samples at kSoundRate from the
+/// input's frame 0, for frames at `input_fps`: round(input_frame x kSoundRate / input_fps).
+std::uint64_t frame_sample(std::uint64_t input_frame, double input_fps);
+
 /// The stream writer's options for a stream coded with `options` in a run set up as `setup`:
-/// its tolerance, UV bits, rate, units, chunk record, and the texture track's codec and
-/// atlas size (with `options.texture.enabled`).
+/// its tolerance, UV bits, rate, units, chunk record, the texture track's codec and atlas size
+/// (with `options.texture.enabled`), and the sound track's channels (with a sound).
 StreamWriterOptions stream_options(const PipelineOptions& options, const RunSetup& setup);
 
 }  // namespace tempomesh

@@ -1,5 +1,6 @@
 #include "tempomesh/pipeline/encode.h"
 
+#include "tempomesh/audio/opus.h"
 #include "tempomesh/core/error.h"
 #include "tempomesh/pipeline/group_writer.h"
 
@@ -34,6 +35,11 @@ void StreamSink::begin(const RunSetup& setup) {
   report_.texture_width = w.texture_width;
   report_.texture_height = w.texture_height;
   report_.texture_target_kbps = options_.texture.quantizer >= 0 ? 0 : options_.texture.bitrate_kbps;
+  if (setup.sound) {
+    report_.sound_channels = setup.sound->channels;
+    report_.sound_kbps = options_.sound.bitrate_kbps > 0 ? options_.sound.bitrate_kbps
+                                                         : default_sound_kbps(setup.sound->channels);
+  }
 }
 
 namespace {
@@ -67,6 +73,10 @@ void StreamSink::write(const TrackedGroup& group) {
   const std::vector<WrittenFrame> coded = writer_->write(group);
   const double code_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EncodeReport& r = report_;
+  if (group.sound) {
+    r.sound_bytes += sound_block_bytes(*group.sound, 0, 0, 0).size();
+    r.sound_samples += group.sound->samples;
+  }
   for (std::size_t k = 0; k < coded.size(); ++k) {
     const WrittenFrame& c = coded[k];
     FrameReport f = describe(group.frames[k], group.inputs[k]);

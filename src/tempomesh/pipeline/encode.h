@@ -77,6 +77,11 @@ struct EncodeReport {
   int texture_width = 0, texture_height = 0;
   std::uint64_t texture_bytes = 0;  ///< Of all video packets.
   int texture_target_kbps = 0;      ///< The rate asked for (0: a constant quantizer).
+  // Sound track.
+  int sound_channels = 0;         ///< 0: none.
+  int sound_kbps = 0;             ///< The Opus rate asked for.
+  std::uint64_t sound_bytes = 0;  ///< Of all sound blocks (headers included).
+  std::uint64_t sound_samples = 0;
 };
 
 /// Uncompressed size of a mesh: 12 bytes per position, 8 per UV, 12 per face

@@ -75,6 +75,7 @@ std::vector<WrittenFrame> GroupWriter::write(const TrackedGroup& group) {
   std::vector<WrittenFrame> out;
   const TrackedFrame& key = group.frames.front();
   out.push_back(writer_.add_key(key.mesh));
+  if (group.sound) writer_.set_sound(*group.sound);
   measure(out.back().frame, tree_of(key).get());
   // With a texture track, the decoded frames (the layout a decoder sees, in its vertex order).
   Mesh decoded_key;

@@ -1,5 +1,7 @@
 #include "tempomesh/pipeline/options.h"
 
+#include "tempomesh/audio/opus.h"
+
 #include "tempomesh/core/error.h"
 
 #include <fmt/format.h>
@@ -35,6 +37,11 @@ void check_options(const PipelineOptions& o) {
   if (t.speed < -1 || t.speed > kMaxVideoSpeed)
     refuse("--texture-speed", fmt::format("{}", t.speed),
            fmt::format("-1 (the codec's default) or 0 to {}", kMaxVideoSpeed));
+  const SoundTrackOptions& a = o.sound;
+  if (!std::isfinite(a.offset)) refuse("--audio-offset", fmt::format("{}", a.offset), "a number of seconds");
+  if (a.bitrate_kbps != 0 && (a.bitrate_kbps < kMinSoundKbps || a.bitrate_kbps > kMaxSoundKbps))
+    refuse("--audio-bitrate", fmt::format("{}", a.bitrate_kbps),
+           fmt::format("0 (48 mono, 80 stereo) or {} to {} kbit/s", kMinSoundKbps, kMaxSoundKbps));
 }
 
 double tolerance_of(const PipelineOptions& options, double diagonal) {

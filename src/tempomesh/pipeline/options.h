@@ -8,6 +8,7 @@
 #include "tempomesh/track/track.h"
 #include "tempomesh/video/video.h"
 
+#include <filesystem>
 #include <string>
 #include <utility>
 #include <vector>
@@ -42,6 +43,18 @@ struct TextureTrackOptions {
   BakeOptions bake;  ///< Re-baking (its size is the atlas's).
 };
 
+/// The sound track (docs/FORMAT.md, "Sound block"): a sound file's sound, resampled to 48 kHz
+/// and coded as Opus, each group carrying its own time span.
+struct SoundTrackOptions {
+  /// The sound file (WAV, FLAC, Ogg Vorbis/Opus, MP3, ...: audio/sound.h); empty: no sound track.
+  std::filesystem::path file;
+  /// Where the input's frame 0 lies in the sound, seconds (negative: the sound starts after
+  /// it). Sound missing before or after the frames is silence (warned).
+  double offset = 0.0;
+  /// Opus rate, kbit/s (kMinSoundKbps .. kMaxSoundKbps); 0: 48 mono, 80 stereo.
+  int bitrate_kbps = 0;
+};
+
 /// How a run tracks and codes a sequence: what `encode`, `package` and `track` share.
 struct PipelineOptions {
   TrackOptions track;  ///< Key-frame rules, remeshing and deformation.
@@ -59,6 +72,7 @@ struct PipelineOptions {
   /// tolerance (track/smooth.h). Default on.
   bool smooth_motion = true;
   TextureTrackOptions texture;
+  SoundTrackOptions sound;
 };
 
 /// Throws UsageError naming the option (as the command line spells it: `--tolerance`, ...)

@@ -67,6 +67,7 @@ class RenditionSink : public GroupSink {
     TrackedGroup coarse;
     coarse.inputs = group.inputs;
     coarse.remeshed = group.remeshed;
+    coarse.sound = group.sound;
     for (const TrackedFrame& t : group.frames) {
       TrackedFrame r = t;
       if (t.key) {

@@ -96,6 +96,17 @@ json lowest_json(const OverFrames& o) {
   return {{"mean_over_frames", o.mean}, {"lowest", o.worst}, {"lowest_frame", o.worst_frame}};
 }
 
+json sound_track_json(const SoundTrackInfo& sound, double seconds) {
+  return {{"codec", "opus"},
+          {"webcodecs_codec", "opus"},
+          {"channels", sound.channels},
+          {"rate", sound.rate},
+          {"samples", sound.samples},
+          {"seconds", sound.rate > 0 ? static_cast<double>(sound.samples) / sound.rate : 0.0},
+          {"bytes", sound.bytes},
+          {"kbit_per_second", seconds > 0 ? 8e-3 * static_cast<double>(sound.bytes) / seconds : 0.0}};
+}
+
 json texture_track_json(VideoCodec codec, int width, int height, std::uint64_t bytes, double seconds) {
   return {{"codec", std::string(video_codec_name(codec))},
           {"webcodecs_codec", webcodecs_codec_string(codec, width, height)},
@@ -120,6 +131,7 @@ json stream_json(const FrameSource& source) {
                         {"key_faces", s.faces}});
     if (header.has_texture() && s.texture_offset != 0)
       segments.back()["texture_bytes"] = s.bytes - s.texture_offset;
+    if (header.has_sound()) segments.back()["sound_bytes"] = s.sound_bytes;
   }
   // Without a texture track, the texture files the key frames name (the stream depends on
   // them): each as the stream holds it, where a decoder looks for it, and whether it is there.
@@ -148,7 +160,9 @@ json stream_json(const FrameSource& source) {
             {"texture_files", textures},
             {"per_segment", segments},
             {"texture", nullptr},
+            {"sound", nullptr},
             {"chunk", header.chunk ? chunk_json(*header.chunk) : json(nullptr)}};
+  if (header.has_sound()) j["sound"] = sound_track_json(header.sound, header.frames / header.fps);
   if (header.has_texture()) {
     const auto codec = video_codec_from_id(header.texture.codec);
     j["texture"] = {
@@ -234,6 +248,12 @@ std::string stream_text(const json& j) {
                                         tex["codec"].get<std::string>(), tex["width"].get<int>(),
                                         tex["height"].get<int>(), tex["bytes"].get<std::uint64_t>(),
                                         tex["kbit_per_second"].get<double>()));
+  if (const json& a = j["sound"]; !a.is_null())
+    t += line("sound track",
+              fmt::format("opus, {}, {:.3f} s at {} Hz, {} bytes ({:.0f} kbit/s), each segment on its own",
+                          a["channels"].get<int>() == 1 ? "mono" : "stereo", a["seconds"].get<double>(),
+                          a["rate"].get<int>(), a["bytes"].get<std::uint64_t>(),
+                          a["kbit_per_second"].get<double>()));
   if (const json& c = j["chunk"]; !c.is_null()) {
     const auto first = c["first_input_frame"].get<std::uint64_t>(), step = c["step"].get<std::uint64_t>();
     t += line("chunk", fmt::format("input frames {}-{}{} of {} (joins with `tempomesh concat`)", first,
@@ -393,12 +413,17 @@ json encode_json(const EncodeReport& r) {
             {"totals", totals},
             {"seconds", r.seconds},
             {"fps", r.fps},
-            {"geometry_kbit_per_s", kbps(r.stream_bytes - r.texture_bytes, duration)},
+            {"geometry_kbit_per_s", kbps(r.stream_bytes - r.texture_bytes - r.sound_bytes, duration)},
             {"per_frame", frames}};
   if (r.texture) {
     j["texture"] =
         texture_track_json(r.texture_codec, r.texture_width, r.texture_height, r.texture_bytes, duration);
     j["texture"]["target_kbit_per_s"] = r.texture_target_kbps;
+  }
+  if (r.sound_channels > 0) {
+    j["sound"] = sound_track_json(
+        {kSoundCodecOpus, r.sound_channels, kSoundRate, r.sound_samples, r.sound_bytes}, duration);
+    j["sound"]["target_kbit_per_s"] = r.sound_kbps;
   }
   return j;
 }

@@ -1,5 +1,6 @@
 #include "tempomesh/pipeline/source.h"
 
+#include "tempomesh/audio/opus.h"
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/subdivide.h"
 #include "tempomesh/package/package_reader.h"
@@ -9,6 +10,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <optional>
 #include <system_error>
 
@@ -46,6 +48,7 @@ struct FrameSource::Impl {
     info.texture_codec = h.texture.codec;
     info.texture_width = h.texture.width;
     info.texture_height = h.texture.height;
+    info.sound = h.sound;
     for (std::size_t i = 0; i < stream->segments().size(); ++i) {
       const SegmentInfo& s = stream->segments()[i];
       info.groups.push_back({i, s.first_frame, s.frames, h.tolerance, h.units});
@@ -82,6 +85,63 @@ struct FrameSource::Impl {
       info.groups.push_back({g, m.groups[g].first_frame, m.groups[g].frames, r.tolerance, m.units});
     info.renditions = m.renditions.size();
     info.rendition = r.id;
+  }
+
+  /// Where group `g`'s sound starts in the track: as its block says, else (a block lost) at
+  /// its first frame's time.
+  [[nodiscard]] std::uint64_t group_sample(const FrameGroup& g) const {
+    if (stream) {
+      const SegmentInfo& s = stream->segments()[g.index];
+      if (s.sound_bytes != 0) return s.sound_first_sample;
+    }
+    return static_cast<std::uint64_t>(
+        std::llround(static_cast<double>(g.first_frame) * kSoundRate / info.fps));
+  }
+
+  /// The part of group `g`'s `samples` samples that frames [first, last] span: [lo, hi).
+  [[nodiscard]] std::pair<std::uint64_t, std::uint64_t> clip(const FrameGroup& g, std::uint64_t samples,
+                                                             std::size_t first, std::size_t last) const {
+    const auto at = [&](std::size_t frames) {
+      return std::min<std::uint64_t>(
+          samples,
+          static_cast<std::uint64_t>(std::llround(static_cast<double>(frames) * kSoundRate / info.fps)));
+    };
+    const std::uint64_t lo = first > g.first_frame ? at(first - g.first_frame) : 0;
+    const std::uint64_t hi = last + 1 < g.first_frame + g.frames ? at(last + 1 - g.first_frame) : samples;
+    return {lo, std::max(lo, hi)};
+  }
+
+  /// The samples group `g` holds (as its block says; else its frames' span).
+  [[nodiscard]] std::uint64_t group_samples(const FrameGroup& g) const {
+    if (stream) {
+      const SegmentInfo& s = stream->segments()[g.index];
+      if (s.sound_bytes != 0) return s.sound_samples;
+    }
+    return static_cast<std::uint64_t>(
+               std::llround(static_cast<double>(g.first_frame + g.frames) * kSoundRate / info.fps)) -
+           static_cast<std::uint64_t>(
+               std::llround(static_cast<double>(g.first_frame) * kSoundRate / info.fps));
+  }
+
+  /// Decodes group `g`'s sound into `out` (which starts at track sample `start`), its part in
+  /// frames [first, last].
+  void read_sound(const FrameGroup& g, std::size_t first, std::size_t last, std::uint64_t start, Sound& out) {
+    const std::string what =
+        fmt::format("{}: group {} ({})'s sound", info.name, g.index,
+                    g.frames == 1 ? fmt::format("frame {}", g.first_frame)
+                                  : fmt::format("frames {}-{}", g.first_frame, g.first_frame + g.frames - 1));
+    const SegmentSound sound = stream->segment_sound(g.index);
+    const std::vector<float> samples = decode_segment_sound(sound, what);
+    const auto [lo, hi] = clip(g, sound.samples, first, last);
+    const auto channels = static_cast<std::size_t>(out.channels);
+    const std::uint64_t at = sound.first_sample + lo;
+    if (at < start) return;
+    const std::size_t offset = static_cast<std::size_t>(at - start) * channels;
+    const std::size_t n =
+        std::min<std::size_t>(static_cast<std::size_t>(hi - lo) * channels,
+                              out.samples.size() > offset ? out.samples.size() - offset : 0);
+    std::copy_n(samples.begin() + static_cast<std::ptrdiff_t>(lo * channels), n,
+                out.samples.begin() + static_cast<std::ptrdiff_t>(offset));
   }
 
   /// One group's geometry (a stream and its segment) and, with pictures, its texture block.
@@ -222,14 +282,42 @@ SourceRead FrameSource::read(std::size_t first, std::size_t last, FrameWriter& w
   Impl& s = *impl_;
   SourceRead result;
   last = std::min(last, s.info.frames == 0 ? 0 : s.info.frames - 1);
-  for (const FrameGroup& g : s.info.groups) {
-    if (g.first_frame + g.frames <= first || g.first_frame > last || first > last) continue;
+  std::vector<const FrameGroup*> groups;
+  for (const FrameGroup& g : s.info.groups)
+    if (g.first_frame + g.frames > first && g.first_frame <= last && first <= last) groups.push_back(&g);
+  // The range's sound: silence to begin with, each group's part written over it.
+  const bool sound = s.o.sound && s.info.sound.codec != 0 && s.stream && !groups.empty();
+  std::uint64_t sound_start = 0;
+  if (sound) {
+    const FrameGroup& a = *groups.front();
+    const FrameGroup& b = *groups.back();
+    sound_start = s.group_sample(a) + s.clip(a, s.group_samples(a), first, last).first;
+    const std::uint64_t end = s.group_sample(b) + s.clip(b, s.group_samples(b), first, last).second;
+    const auto channels = static_cast<std::uint64_t>(s.info.sound.channels);
+    if (end < sound_start || (end - sound_start) * channels > kMaxSoundSamples)
+      throw DecodeError(fmt::format("{}: the sound of frames {}-{} is too long to decode at once",
+                                    s.info.name, first, last));
+    result.sound.rate = kSoundRate;
+    result.sound.channels = s.info.sound.channels;
+    result.sound.samples.assign(static_cast<std::size_t>((end - sound_start) * channels), 0.0f);
+  }
+  for (const FrameGroup* group : groups) {
+    const FrameGroup& g = *group;
     try {
       s.read_group(g, first, last, writer, result, on_frame);
     } catch (const DecodeError& e) {
       if (!s.o.skip_damaged) throw;
       result.damaged.push_back({g.first_frame, g.frames, e.what()});
       if (on_damage) on_damage(result.damaged.back());
+      continue;  // its sound is left out with its frames
+    }
+    if (!sound) continue;
+    try {
+      s.read_sound(g, first, last, sound_start, result.sound);
+    } catch (const DecodeError& e) {
+      if (!s.o.skip_damaged) throw;
+      result.sound_damaged.push_back({g.first_frame, g.frames, e.what()});
+      if (on_damage) on_damage(result.sound_damaged.back());
     }
   }
   writer.finish();

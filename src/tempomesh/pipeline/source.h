@@ -5,6 +5,7 @@
 // `info` and `eval` read through it.
 #pragma once
 
+#include "tempomesh/audio/sound.h"
 #include "tempomesh/codec/stream.h"
 #include "tempomesh/eval/sequence_eval.h"
 #include "tempomesh/io/frame_writer.h"
@@ -33,6 +34,8 @@ struct SourceOptions {
   /// decoded: a frame needs its group's frames before it).
   std::size_t every = 1;
   int subdivide = 0;  ///< Levels of butterfly subdivision (core/subdivide.h) of each frame handed over.
+  /// Decode the sound track of the range read (`SourceRead::sound`), when there is one.
+  bool sound = true;
 };
 
 /// What a source holds.
@@ -46,6 +49,7 @@ struct SourceInfo {
   bool texture = false;    ///< A texture track (the package's rendition's).
   std::uint32_t texture_codec = 0;
   int texture_width = 0, texture_height = 0;
+  SoundTrackInfo sound;            ///< The sound track (codec 0: none).
   std::vector<FrameGroup> groups;  ///< Key-frame groups (a package's tolerance and units per rendition).
   std::size_t renditions = 1;
   std::string rendition;  ///< Of a package: the id of the rendition read.
@@ -65,6 +69,11 @@ struct SourceRead {
   std::size_t decoded = 0;  ///< Frames decoded in the range (those `every` leaves out too).
   std::size_t written = 0;  ///< Frames handed to the writer.
   std::vector<DamagedGroup> damaged;
+  /// With a sound track (and `SourceOptions::sound`): the range's sound, from the start of its
+  /// first frame to the end of its last, at kSoundRate and normal speed whatever `every` is;
+  /// silence where a group was left out (`damaged`) or its sound was (`sound_damaged`).
+  Sound sound;
+  std::vector<DamagedGroup> sound_damaged;
   double decode_seconds = 0.0, texture_seconds = 0.0, write_seconds = 0.0;
 };
 

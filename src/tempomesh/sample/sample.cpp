@@ -103,6 +103,9 @@ double rest_field(const Vec3& q) {
 }
 
 /// Bone transforms (posed = T * rest) at time t seconds.
+/// The sample sound's rate (the sound track's own, codec/stream.h's kSoundRate).
+constexpr int kSampleSoundRate = 48000;
+
 std::array<Affine, kBones.size()> pose_at(double t, double motion) {
   const double w = 2.0 * kPi * t / 2.0;  // 2 s cycle
   std::array<Eigen::Quaterniond, kBones.size()> rot;
@@ -822,14 +825,55 @@ SampleWriteResult write_sample(const std::filesystem::path& dir, const SampleOpt
                        : "frames/%05d.obj (+ .mtl, texture.png)"},
         {"ground_truth", "rest/%05d.ply: frame's triangles with each vertex at its rest-pose point"}}},
       {"per_frame", frames}};
+  if (options.sound) {
+    const std::vector<std::uint8_t> wav = wav_bytes(sample_sound(options));
+    outputs.write(dir / "audio.wav", std::string_view(reinterpret_cast<const char*>(wav.data()), wav.size()));
+    meta["sound"] = {{"file", "audio.wav"},
+                     {"rate", kSampleSoundRate},
+                     {"channels", 1},
+                     {"click_frames", sample_click_frames(options)},
+                     {"click", "a 4 ms 2 kHz burst starting at its frame's time (frame / fps)"}};
+  }
   outputs.write(dir / "sample.json", meta.dump(2) + '\n');
   outputs.commit();
   return result;
 }
 
+std::vector<std::size_t> sample_click_frames(const SampleOptions& options) {
+  std::vector<std::size_t> frames;
+  for (double t = 0.5;; t += 1.0) {
+    const auto f = static_cast<std::size_t>(std::llround(t * options.fps));
+    if (f >= options.frames) break;
+    frames.push_back(f);
+  }
+  return frames;
+}
+
+Sound sample_sound(const SampleOptions& options) {
+  Sound s;
+  s.rate = kSampleSoundRate;
+  s.channels = 1;
+  const auto at = [&](std::size_t frame) {
+    return static_cast<std::size_t>(std::llround(static_cast<double>(frame) * s.rate / options.fps));
+  };
+  s.samples.resize(at(options.frames));
+  for (std::size_t i = 0; i < s.samples.size(); ++i)
+    s.samples[i] = static_cast<float>(0.02 * std::sin(2.0 * kPi * 110.0 * static_cast<double>(i) / s.rate));
+  const std::size_t burst = static_cast<std::size_t>(s.rate) / 250;  // 4 ms
+  for (std::size_t f : sample_click_frames(options))
+    for (std::size_t i = 0; i < burst && at(f) + i < s.samples.size(); ++i) {
+      const double window =
+          0.5 - 0.5 * std::cos(2.0 * kPi * static_cast<double>(i) / static_cast<double>(burst));
+      s.samples[at(f) + i] +=
+          static_cast<float>(0.8 * window * std::sin(2.0 * kPi * 2000.0 * static_cast<double>(i) / s.rate));
+    }
+  return s;
+}
+
 std::vector<std::filesystem::path> sample_files(const std::filesystem::path& dir,
                                                 const SampleOptions& options) {
   std::vector<std::filesystem::path> files = {dir / "sample.json"};
+  if (options.sound) files.push_back(dir / "audio.wav");
   if (!options.frame_textures) files.push_back(dir / "frames" / "texture.png");
   for (std::size_t i = 0; i < options.frames; ++i) {
     const std::string name = fmt::format("{:05d}", i);

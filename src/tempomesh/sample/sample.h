@@ -2,6 +2,7 @@
 // polygonized anew every frame, with exact ground-truth correspondences.
 #pragma once
 
+#include "tempomesh/audio/sound.h"
 #include "tempomesh/core/image.h"
 #include "tempomesh/core/mesh.h"
 
@@ -24,7 +25,18 @@ struct SampleOptions {
   /// `sample_colour` on the rest surface times `sample_brightness` (a capture's light varies): an exact
   /// colour truth for texture transfer. Off: one atlas (`sample_texture`) for all frames.
   bool frame_textures = false;
+  /// A sound track, `audio.wav` (48 kHz mono): a click at the start of every frame where a foot
+  /// strikes (`sample_click_frames`) over a quiet hum, an exact truth for sync. Default on.
+  bool sound = true;
 };
+
+/// The frames at whose start the sample's sound clicks: each foot strike (a leg at the front
+/// of its swing: 0.5 s into the 2 s walk cycle and every 1 s after), the frame nearest it.
+std::vector<std::size_t> sample_click_frames(const SampleOptions& options);
+/// The sample's sound track (`SampleOptions::sound`): `options.frames` frames' time at 48 kHz,
+/// mono; each click a 4 ms burst of a 2 kHz tone (Hann window, peak 0.8) starting exactly at its
+/// frame's time, the hum a 110 Hz tone at 0.02.
+Sound sample_sound(const SampleOptions& options);
 
 /// The colour field of the per-frame textures at rest-space point `rest` (mm):
 /// smooth waves of 130..500 mm in each channel, 25..230 (of 0..255).
@@ -92,7 +104,8 @@ struct SampleWriteResult {
 
 /// Writes the sample to `dir`: `frames/00000.obj` (+ `.mtl`) ... with
 /// `frames/texture.png`, the ground truth `rest/00000.ply` (the same
-/// triangles with rest-pose positions) and `sample.json` describing it.
+/// triangles with rest-pose positions), `audio.wav` (with `options.sound`) and `sample.json`
+/// describing it.
 /// `progress(done)` is called after each frame when given. All or nothing:
 /// the files are staged beside their destinations and moved into place when
 /// every one is written (core/files.h's OutputSet).

@@ -14,7 +14,8 @@ std::vector<std::uint8_t> header_bytes(const StreamInfo& info, std::uint64_t ind
   ByteWriter w;
   w.bytes(kMagic.data(), kMagic.size());
   w.u16(kTmvVersionMajor);
-  w.u16(info.chunk ? 2 : info.has_texture() ? 1 : 0);  // the oldest minor version with what it uses
+  // The oldest minor version with what the stream uses.
+  w.u16(info.has_sound() ? 3 : info.chunk ? 2 : info.has_texture() ? 1 : 0);
   w.u32((info.has_uvs ? kFlagUvs : 0) | (info.has_texture() ? kFlagTexture : 0));
   w.u32(info.frames);
   w.u32(info.segments);
@@ -227,6 +228,128 @@ TextureBlockLayout texture_block_layout(const std::uint8_t* data, std::size_t si
   if (r.left() != 0)
     throw DecodeError(what + ": " + std::to_string(r.left()) + " unexpected bytes after the last packet");
   return t;
+}
+
+namespace {
+
+std::vector<std::uint8_t> sound_header_bytes(const SoundBlockHeader& h) {
+  ByteWriter w;
+  w.u32(kSoundMagic);
+  w.u32(h.segment);
+  w.u32(h.first_frame);
+  w.u32(h.frames);
+  w.u64(h.first_sample);
+  w.u32(h.samples);
+  w.u32(h.payload);
+  w.u32(h.crc);
+  w.u32(crc32(w.data().data(), w.size()));
+  return w.take();
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> sound_block_bytes(const SegmentSound& sound, std::uint32_t segment,
+                                            std::uint32_t first_frame, std::uint32_t frames) {
+  if (sound.codec != kSoundCodecOpus)
+    throw Error("stream writer: unknown sound codec " + std::to_string(sound.codec));
+  if (sound.channels < 1 || sound.channels > kMaxSoundChannels || sound.rate != kSoundRate)
+    throw Error("stream writer: sound of " + std::to_string(sound.channels) + " channels at " +
+                std::to_string(sound.rate) + " Hz (the format takes 1 or 2 at 48000)");
+  if (std::uint64_t{sound.skip} + sound.samples >
+      std::uint64_t{kMaxSoundPacketSamples} * sound.packets.size())
+    throw Error("stream writer: a segment's sound packets are too few for its samples");
+  ByteWriter p;
+  p.u8(static_cast<std::uint8_t>(sound.codec));
+  p.u8(static_cast<std::uint8_t>(sound.channels));
+  p.u16(0);
+  p.u32(static_cast<std::uint32_t>(sound.rate));
+  p.u32(sound.skip);
+  p.u32(static_cast<std::uint32_t>(sound.packets.size()));
+  for (const auto& packet : sound.packets) {
+    if (packet.empty() || packet.size() > kMaxSoundPacket)
+      throw Error("stream writer: an empty or oversized sound packet");
+    p.u16(static_cast<std::uint16_t>(packet.size()));
+    p.bytes(packet);
+  }
+  if (p.size() > kMaxPayload) throw Error("stream writer: a segment's sound is too long");
+  const SoundBlockHeader h{segment,
+                           first_frame,
+                           frames,
+                           sound.first_sample,
+                           sound.samples,
+                           static_cast<std::uint32_t>(p.size()),
+                           crc32(p.data().data(), p.size())};
+  std::vector<std::uint8_t> block = sound_header_bytes(h);
+  block.insert(block.end(), p.data().begin(), p.data().end());
+  return block;
+}
+
+std::vector<std::uint8_t> codec::rewrite_sound_header(std::vector<std::uint8_t> block, std::uint32_t segment,
+                                                      std::uint32_t first_frame, std::uint64_t first_sample) {
+  SoundBlockHeader h;
+  if (block.size() < kSoundBlockHeaderSize || !parse_sound_block_header(block.data(), h))
+    throw DecodeError("sound block: damaged header");
+  h.segment = segment;
+  h.first_frame = first_frame;
+  h.first_sample = first_sample;
+  const std::vector<std::uint8_t> header = sound_header_bytes(h);
+  std::copy(header.begin(), header.end(), block.begin());
+  return block;
+}
+
+bool parse_sound_block_header(const std::uint8_t* p, SoundBlockHeader& h) {
+  ByteReader r(p, kSoundBlockHeaderSize, "sound block header");
+  if (r.u32() != kSoundMagic) return false;
+  h.segment = r.u32();
+  h.first_frame = r.u32();
+  h.frames = r.u32();
+  h.first_sample = r.u64();
+  h.samples = r.u32();
+  h.payload = r.u32();
+  h.crc = r.u32();
+  return r.u32() == crc32(p, kSoundBlockHeaderSize - 4) && h.payload <= kMaxPayload;
+}
+
+SegmentSound parse_sound_payload(const std::uint8_t* data, std::size_t size, const SoundBlockHeader& header,
+                                 const std::string& what) {
+  if (size != header.payload)
+    throw DecodeError(what + ": " + std::to_string(size) + " bytes where the header says " +
+                      std::to_string(header.payload));
+  if (crc32(data, size) != header.crc) throw DecodeError(what + ": damaged (checksum mismatch)");
+  if (size < kSoundPayloadHeader) throw DecodeError(what + ": truncated");
+  ByteReader r(data, size, what);
+  SegmentSound s;
+  s.codec = r.u8();
+  s.channels = r.u8();
+  const std::uint16_t zero = r.u16();
+  s.rate = static_cast<int>(r.u32());
+  s.skip = r.u32();
+  const std::uint32_t count = r.u32();
+  s.first_sample = header.first_sample;
+  s.samples = header.samples;
+  if (zero != 0) throw DecodeError(what + ": reserved bytes set");
+  if (s.codec != kSoundCodecOpus)
+    throw DecodeError(what + ": unknown sound codec " + std::to_string(s.codec));
+  if (s.channels < 1 || s.channels > kMaxSoundChannels || s.rate != kSoundRate)
+    throw DecodeError(what + ": " + std::to_string(s.channels) + " channels at " + std::to_string(s.rate) +
+                      " Hz (the format takes 1 or 2 at 48000)");
+  if (count > r.left() / 3) throw DecodeError(what + ": more packets than the block can hold");
+  if (std::uint64_t{s.skip} + s.samples > std::uint64_t{kMaxSoundPacketSamples} * count)
+    throw DecodeError(what + ": " + std::to_string(count) + " packets cannot hold " +
+                      std::to_string(std::uint64_t{s.skip} + s.samples) + " samples");
+  s.packets.reserve(count);
+  for (std::uint32_t k = 0; k < count; ++k) {
+    if (r.left() < 2) throw DecodeError(what + ": truncated at packet " + std::to_string(k));
+    const std::uint16_t n = r.u16();
+    if (n == 0 || n > r.left())
+      throw DecodeError(what + ": packet " + std::to_string(k) + " has " + std::to_string(n) + " bytes, " +
+                        std::to_string(r.left()) + " left");
+    const std::uint8_t* b = r.view(n);
+    s.packets.emplace_back(b, b + n);
+  }
+  if (r.left() != 0)
+    throw DecodeError(what + ": " + std::to_string(r.left()) + " unexpected bytes after the last packet");
+  return s;
 }
 
 SegmentTexture parse_texture_block(const std::uint8_t* data, std::size_t size, std::uint32_t first_frame,

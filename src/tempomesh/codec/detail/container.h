@@ -20,6 +20,13 @@ inline constexpr std::uint32_t kSegmentMagic = 0x47534D54;  // "TMSG"
 inline constexpr std::uint32_t kIndexMagic = 0x58494D54;    // "TMIX"
 inline constexpr std::uint32_t kChunkMagic = 0x4B434D54;    // "TMCK" (1.2)
 inline constexpr std::size_t kChunkRecordSize = 32;
+inline constexpr std::uint32_t kSoundMagic = 0x55414D54;  // "TMAU" (1.3)
+/// A sound block payload's fixed part: u8 codec, u8 channels, u16 0, u32 rate, u32 skip, u32 packets.
+inline constexpr std::size_t kSoundPayloadHeader = 16;
+/// Longest sound packet the format takes (bytes; RFC 6716's longest frame is 1275).
+inline constexpr std::size_t kMaxSoundPacket = 65535;
+/// Most samples one sound packet decodes to, per channel (Opus's longest packet, 120 ms).
+inline constexpr std::uint32_t kMaxSoundPacketSamples = 5760;
 inline constexpr std::size_t kSegmentHeaderSize = 28;
 inline constexpr std::size_t kIndexEntrySize = 28;
 inline constexpr std::size_t kIndexEntrySizeTexture = 32;  // 1.1 with a texture track: + u32 texture offset
@@ -64,6 +71,11 @@ std::size_t index_size(std::size_t segments, bool texture);
 /// by `parse_texture_block`, codec/stream.h.)
 std::vector<std::uint8_t> texture_block_bytes(std::uint32_t codec, int width, int height,
                                               const std::vector<std::vector<std::uint8_t>>& packets);
+
+/// A whole sound block (`sound_block_bytes`) renumbered: its segment, first frame and first
+/// sample set, its header checksum made anew; the payload is kept as it is.
+std::vector<std::uint8_t> rewrite_sound_header(std::vector<std::uint8_t> block, std::uint32_t segment,
+                                               std::uint32_t first_frame, std::uint64_t first_sample);
 
 /// The chunk record's bytes (32).
 std::vector<std::uint8_t> chunk_record_bytes(const ChunkInfo& chunk);
