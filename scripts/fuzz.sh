@@ -5,6 +5,9 @@
 #                    encoder, no Eigen sparse solver), seeded with tests/codec/streams/;
 #   fuzz_video       the texture track's video decoders (dav1d, libvpx) through
 #                    tests/video/fuzz_video.cpp, seeded with the packets of a stream the CLI writes;
+#   fuzz_sound       the sound decoders: sound files through libsndfile, and a stream's sound
+#                    blocks through libopus (tests/audio/fuzz_sound.cpp), seeded with the sample's
+#                    WAV in other formats (sox, where present) and a stream with a sound track;
 #   fuzz_package     a packaged stream's manifest, Range headers and request paths
 #                    (tests/package/fuzz_package.cpp), seeded with a package the CLI writes;
 #   fuzz_read_obj/ply/off/gltf/glb/drc/png
@@ -13,14 +16,14 @@
 #                    present), small meshes the CLI writes and tests/hostile/files/.
 # Usage: scripts/fuzz.sh [SECONDS] [TARGET...]
 #   SECONDS: the decoder's time (default 60; TEMPOMESH_FUZZ_SECONDS too); each
-#   reader gets half of it. TARGETs: a subset (decode video package obj ply off gltf glb drc png).
+#   reader gets half of it. TARGETs: a subset (decode video sound package obj ply off gltf glb drc png).
 # A finding (crash, leak, time-out, memory limit, an exception other than
 # tempomesh::Error) fails the script; its input is kept in build-fuzz/.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 seconds=${1:-${TEMPOMESH_FUZZ_SECONDS:-60}}
 shift || true
-targets=${*:-decode video package obj ply off gltf glb drc png}
+targets=${*:-decode video sound package obj ply off gltf glb drc png}
 reader_seconds=$(( seconds / 2 > 0 ? seconds / 2 : 1 ))
 out=$root/build-fuzz
 mkdir -p "$out/obj"
@@ -29,8 +32,10 @@ data=${TEMPOMESH_DATA:-$root/../shared/data}
 # httplib's own defines (its TLS, zlib and brotli parts), so that its classes have the layout
 # of the library they link against.
 read -r -a httplib_flags <<<"$(pkg-config --cflags cpp-httplib 2>/dev/null || true)"
+# libopus's header lives in its own folder.
+read -r -a opus_flags <<<"$(pkg-config --cflags opus 2>/dev/null || true)"
 flags=(-std=c++20 -O1 -gline-tables-only -fsanitize=address,undefined -fno-sanitize-recover=undefined -I "$root/src"
-  -I /usr/include/eigen3 "${httplib_flags[@]}")
+  -I /usr/include/eigen3 "${httplib_flags[@]}" "${opus_flags[@]}")
 limits=(-rss_limit_mb=2048 -malloc_limit_mb=512 -timeout=10 -print_final_stats=1)
 export ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1
 
@@ -108,6 +113,35 @@ if [[ " $targets " == *" video "* ]]; then
     [ -f "$f" ] && { printf '\x00'; cat "$f"; } > "$out/corpus_video/0_$(basename "$f" .tmv)"
   done
   run_target fuzz_video corpus_video "$reader_seconds" 262144
+fi
+
+if [[ " $targets " == *" sound "* ]]; then
+  sound=()
+  for f in codec/key_coder codec/detail/inter_state codec/inter_decoder codec/detail/container codec/stream_reader \
+    audio/sound audio/opus; do
+    sound+=("$(object "$src/$f.cpp")")
+  done
+  clang++ "${flags[@]}" -fsanitize=fuzzer "$root/tests/audio/fuzz_sound.cpp" "${sound[@]}" "${core[@]}" \
+    -lsndfile -lsoxr -lopus -lfmt -lpthread -o "$out/fuzz_sound"
+  mkdir -p "$out/corpus_sound"
+  # Seeds: the sample's sound as WAV (and FLAC, Ogg Vorbis, MP3 where sox writes them), short;
+  # a stream with a sound track, written by the CLI.
+  cli=$root/build/apps/tempomesh/tempomesh
+  if [ -x "$cli" ] && [ ! -f "$out/sound.tmv" ]; then
+    "$cli" sample --frames 3 --faces 600 --texture-size 16 -o "$out/sound_sample" -y >/dev/null
+    "$cli" encode "$out/sound_sample/frames" -o "$out/sound.tmv" --no-texture-track \
+      --audio "$out/sound_sample/audio.wav" --audio-bitrate 12 -y >/dev/null
+  fi
+  if [ -f "$out/sound_sample/audio.wav" ]; then
+    { printf '\x00'; cat "$out/sound_sample/audio.wav"; } > "$out/corpus_sound/0_wav"
+    for ext in flac ogg mp3; do
+      if command -v sox >/dev/null && sox "$out/sound_sample/audio.wav" -r 8000 "$out/sound_sample/s.$ext" 2>/dev/null; then
+        { printf '\x00'; cat "$out/sound_sample/s.$ext"; } > "$out/corpus_sound/0_$ext"
+      fi
+    done
+  fi
+  [ -f "$out/sound.tmv" ] && { printf '\x01'; cat "$out/sound.tmv"; } > "$out/corpus_sound/1_stream"
+  LSAN_OPTIONS=suppressions=$root/tests/audio/lsan.supp run_target fuzz_sound corpus_sound "$reader_seconds" 65536
 fi
 
 if [[ " $targets " == *" package "* ]]; then

@@ -106,6 +106,9 @@ TEST(Sound, ResamplingKeepsLengthPitchAndLevel) {
   EXPECT_NEAR(10 * std::log10(power / static_cast<double>(r.frames() - 2000) / 0.125), 0.0, 0.05);
   // The same rate: the same sound.
   EXPECT_EQ(resample(r, kSoundRate).samples, r.samples);
+  // Too short to give a sample at the new rate (fuzz_sound's find): none, no crash.
+  const Sound tiny{524291, 1, {0.1f, 0.2f, 0.3f}};
+  EXPECT_EQ(resample(tiny, kSoundRate).frames(), 0u);
 }
 
 TEST(SoundCoding, ASegmentDecodesToItsSpanInStepAndAtItsLevel) {

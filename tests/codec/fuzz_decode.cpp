@@ -1,7 +1,7 @@
 // libFuzzer target for the .tmv decoder (scripts/fuzz.sh builds and runs it).
 // The first byte picks what the rest is fed to:
 //   0: a whole stream (header, index or scan, segments with their checksums,
-//      texture blocks);
+//      texture and sound blocks);
 //   1: a key block (past the checksum: the coder itself);
 //   2: inter frame blocks for a fixed key frame (split at every 0xFF 0x00 pair).
 #include "tempomesh/codec/inter_coder.h"
@@ -60,6 +60,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         try {
           (void)r.key_texture(i);  // the key's texture reference alone, as info and decode read it
         } catch (const DecodeError&) {
+        }
+        if (r.info().has_sound()) {
+          try {  // the sound blocks (their packets go to the Opus decoder: tests/audio/fuzz_sound.cpp)
+            (void)r.segment_sound(i);
+          } catch (const DecodeError&) {
+          }
         }
         if (!r.info().has_texture()) continue;
         try {  // the texture blocks (their packets go to a video decoder)

@@ -100,6 +100,7 @@ Sound resample(const Sound& sound, int rate) {
   const auto out_frames = static_cast<std::size_t>(
       std::llround(static_cast<double>(in_frames) * rate / static_cast<double>(sound.rate)));
   out.samples.assign(out_frames * static_cast<std::size_t>(sound.channels), 0.0f);
+  if (out_frames == 0) return out;  // (soxr takes a null output for a flush)
   const soxr_io_spec_t io = soxr_io_spec(SOXR_FLOAT32_I, SOXR_FLOAT32_I);
   const soxr_quality_spec_t quality = soxr_quality_spec(SOXR_HQ, 0);
   std::size_t done_in = 0, done_out = 0;
