@@ -1235,6 +1235,61 @@ TEST(Cli, ExportAndDecodeGlbPlayEveryDecodedFrame) {
   EXPECT_FALSE(std::filesystem::exists(dir / "x"));
 }
 
+TEST(Cli, TheSoundTrackFromEncodeToDecodeExportAndPackage) {
+  test::TempDir dir;
+  const std::string d = dir.path().string();
+  ASSERT_EQ(run("sample --frames 20 --faces 3000 -o " + d + "/s", dir).code, 0);
+  ASSERT_TRUE(std::filesystem::exists(dir / "s/audio.wav"));
+  const std::string encode =
+      "encode " + d + "/s/frames --no-texture-track --key-interval 10 -o " + d + "/a.tmv";
+  CliResult r = run(encode + " --audio " + d + "/s/audio.wav --json", dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json e = nlohmann::json::parse(r.out);
+  EXPECT_EQ(e["sound"]["channels"], 1);
+  EXPECT_EQ(e["sound"]["samples"], 20 * 1600);
+  EXPECT_EQ(e["sound"]["target_kbit_per_s"], 48);
+  r = run("info " + d + "/a.tmv", dir);
+  EXPECT_NE(r.out.find("sound track            opus, mono, 0.667 s at 48000 Hz"), std::string::npos) << r.out;
+  // decode: the frames' sound beside them, 16-bit: 44 bytes of header and 2 a sample.
+  r = run("decode " + d + "/a.tmv --frames 5-14 --every 2 -o " + d + "/out --json", dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["sound_file"], d + "/out/audio.wav");
+  EXPECT_EQ(std::filesystem::file_size(dir / "out/audio.wav"), 44u + 2 * 10 * 1600);
+  ASSERT_EQ(run("decode " + d + "/a.tmv --no-audio -o " + d + "/quiet", dir).code, 0);
+  EXPECT_FALSE(std::filesystem::exists(dir / "quiet/audio.wav"));
+  // export: the sound beside the .glb, of the same name.
+  ASSERT_EQ(run("export " + d + "/a.tmv -o " + d + "/a.glb", dir).code, 0);
+  EXPECT_EQ(std::filesystem::file_size(dir / "a.wav"), 44u + 2 * 20 * 1600);
+  // package: one sound track in the manifest (1.2), valid against its schema.
+  r = run("package " + d + "/s/frames --no-texture-track --key-interval 10 --audio " + d +
+              "/s/audio.wav -o " + d + "/pkg",
+          dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json m = nlohmann::json::parse(test::read_text(dir / "pkg/manifest.json"));
+  EXPECT_EQ(m["version"], "1.2");
+  EXPECT_EQ(m["sound"]["segments"].size(), m["groups"].size());
+  if (have_jsonschema()) {
+    EXPECT_EQ(validate_manifest(dir / "pkg/manifest.json").code, 0);
+  }
+  r = run("info " + d + "/pkg", dir);
+  EXPECT_NE(r.out.find("sound track            opus, mono"), std::string::npos) << r.out;
+  // Bad sound: one line naming the file, nothing written, nothing lost.
+  const std::string again = "encode " + d + "/s/frames --no-texture-track -o " + d + "/b.tmv";
+  expect_failure(again + " --audio " + dir.write("not.wav", "RIFF but not really").string(), dir, "not.wav",
+                 "not a sound file");
+  expect_failure(again + " --audio " + d + "/nope.wav", dir, "nope.wav", "no such file");
+  if (test::run_shell("mkfifo " + d + "/fifo.wav").code == 0)
+    expect_failure(again + " --audio " + d + "/fifo.wav", dir, "fifo.wav", "not a regular file");
+  EXPECT_EQ(run(again + " --audio " + d + "/s/audio.wav --audio-bitrate 2", dir).code, 2);
+  EXPECT_EQ(run(again + " --audio " + d + "/s/audio.wav --audio-offset nan", dir).code, 2);
+  EXPECT_FALSE(std::filesystem::exists(dir / "b.tmv"));
+  // The sound file is an input: never an output.
+  expect_failure("encode " + d + "/s/frames --no-texture-track -o " + d + "/s/audio.wav --audio " + d +
+                     "/s/audio.wav -y",
+                 dir, "audio.wav", "input");
+  EXPECT_EQ(std::filesystem::file_size(dir / "s/audio.wav"), 44u + 2 * 20 * 1600);
+}
+
 TEST(Cli, DecodeBadStreams) {
   test::TempDir dir;
   const std::string streams = TEMPOMESH_TEST_STREAMS;

@@ -155,8 +155,9 @@ TEST(SoundCoding, SegmentsJoinWithoutAGapOrAClick) {
   }
   joins.pop_back();
   const Sound reference = span(s, 8000, joined.frames());
-  const Sound whole{kSoundRate, 1,
-                    decode_segment_sound(encoder.encode(8000, static_cast<std::uint32_t>(joined.frames()), 0), "t")};
+  const Sound whole{
+      kSoundRate, 1,
+      decode_segment_sound(encoder.encode(8000, static_cast<std::uint32_t>(joined.frames()), 0), "t")};
   const SoundComparison c = compare_sound(reference, joined, 480);
   EXPECT_LE(std::abs(c.lag), 48);  // 1 ms
   EXPECT_NEAR(c.level_db, 0.0, 0.5);

@@ -296,7 +296,7 @@ TEST(Pipeline, APackageHasEveryRenditionsGroupsAsFilesAndAManifest) {
   EXPECT_LT(report.renditions[1].geometry_bytes, report.renditions[0].geometry_bytes);
   EXPECT_EQ(report.renditions[1].texture_width, 64);
   const nlohmann::json m = nlohmann::json::parse(test::read_text(dir / "pkg/manifest.json"));
-  EXPECT_EQ(m["version"], kManifestVersion);
+  EXPECT_EQ(m["version"], "1.1");     // the oldest that holds what it uses: no sound track
   EXPECT_FALSE(m.contains("chunk"));  // the whole input
   EXPECT_EQ(m["renditions"][0]["ladder_step"], "1:0.00025:128:400");
   EXPECT_EQ(parse_ladder(m["renditions"][1]["ladder_step"].get<std::string>())[0].tolerance_share, 1e-3);

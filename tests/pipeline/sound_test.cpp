@@ -2,11 +2,13 @@
 // (pipeline/driver.h), the stream carries it, the one source decodes a range's sound in step
 // with its frames (pipeline/source.h), and chunks join without a gap (codec/concat.h). The
 // sample's clicks, each at a known frame's time, are the truth for sync.
-#include "support/shapes.h"
 #include "tempomesh/audio/sound.h"
+#include "support/shapes.h"
 #include "tempomesh/codec/concat.h"
 #include "tempomesh/core/error.h"
+#include "tempomesh/package/package_concat.h"
 #include "tempomesh/pipeline/encode.h"
+#include "tempomesh/pipeline/package.h"
 #include "tempomesh/pipeline/source.h"
 #include "tempomesh/sample/sample.h"
 
@@ -103,11 +105,13 @@ TEST(SoundTrack, TheDecodedSoundIsTheInputsInStepAndAtItsLevel) {
 TEST(SoundTrack, ARangeStartingAnywhereHasTheWholeDecodesSamples) {
   const SoundInputs& in = inputs();
   const SourceRead all = read_range(in.stream, 0, 49);
-  for (const auto& [first, last] : std::vector<std::pair<std::size_t, std::size_t>>{{10, 29}, {20, 49}, {13, 27}, {49, 49}}) {
+  for (const auto& [first, last] :
+       std::vector<std::pair<std::size_t, std::size_t>>{{10, 29}, {20, 49}, {13, 27}, {49, 49}}) {
     const SourceRead part = read_range(in.stream, first, last);
     ASSERT_EQ(part.sound.frames(), (last + 1 - first) * 1600) << first;
     for (std::size_t i = 0; i < part.sound.frames(); ++i)
-      ASSERT_EQ(part.sound.samples[i], all.sound.samples[first * 1600 + i]) << "frames " << first << "-" << last << " sample " << i;
+      ASSERT_EQ(part.sound.samples[i], all.sound.samples[first * 1600 + i])
+          << "frames " << first << "-" << last << " sample " << i;
   }
   // Every N-th frame: the sound is still the range's, at normal speed.
   const SourceRead every = read_range(in.stream, 0, 49, false, 3);
@@ -190,6 +194,82 @@ TEST(SoundTrack, ChunksJoinWithoutAGap) {
   const fs::path quiet = in.dir / "quiet.tmv";
   (void)encode_sequence(seq.select(FrameRange{20, 34, 1}), quiet, silent);
   EXPECT_THROW(concat_streams({chunks[0], quiet}, in.dir / "mixed.tmv"), Error);
+}
+
+TEST(SoundTrack, APackageHasOneSoundTrackForEveryRendition) {
+  SoundInputs& in = inputs();
+  const Sequence seq = Sequence::open((in.dir / "s/frames").string());
+  PackageOptions po;
+  po.run = in.eo;
+  po.ladder = {{1.0, 2.5e-4, 64, 200}, {0.5, 1e-3, 32, 60}};
+  const fs::path pkg = in.dir / "pkg";
+  (void)package_sequence(seq, pkg, po);
+  const PackageManifest m = read_manifest(pkg);
+  EXPECT_EQ(m.version, "1.2");
+  ASSERT_TRUE(m.sound);
+  EXPECT_EQ(m.sound->channels, 1);
+  ASSERT_EQ(m.sound->files.size(), m.groups.size());
+  std::uint64_t sound = 0;
+  for (const PackageFile& f : m.sound->files) {
+    EXPECT_EQ(f.url.rfind("audio/", 0), 0u);
+    EXPECT_TRUE(fs::exists(pkg / f.url));
+    sound += f.bytes;
+  }
+  const double seconds = 50 / 30.0;
+  EXPECT_EQ(m.sound->bps,
+            static_cast<std::uint64_t>(std::llround(8.0 * static_cast<double>(sound) / seconds)));
+  // Counted in every rendition's rate: the sound's and the geometry's together.
+  for (const PackageManifest::Rendition& r : m.renditions) {
+    std::uint64_t geometry = 0;
+    for (const PackageFile& f : r.geometry) geometry += f.bytes;
+    EXPECT_NEAR(static_cast<double>(r.average_bandwidth_bps),
+                8.0 * static_cast<double>(geometry + sound) / seconds, 1.0)
+        << r.id;
+  }
+  // Each rendition decodes to the stream's sound, sample for sample (the same groups, coded once).
+  const SourceRead stream = read_range(in.stream, 0, 49);
+  for (std::size_t k = 0; k < m.renditions.size(); ++k) {
+    SourceOptions o;
+    o.rendition = k;
+    FrameSource source = FrameSource::open(pkg.string(), o);
+    EXPECT_EQ(source.info().sound.channels, 1);
+    Collect c;
+    EXPECT_EQ(source.read(0, 49, c).sound.samples, stream.sound.samples) << "rendition " << k;
+  }
+  // A damaged sound file: the group's sound is silence, its frames decode.
+  {
+    std::fstream f(pkg / m.sound->files[1].url, std::ios::binary | std::ios::in | std::ios::out);
+    f.seekp(60);
+    f.put('\x55');
+  }
+  SourceOptions skip;
+  skip.skip_damaged = true;
+  FrameSource source = FrameSource::open(pkg.string(), skip);
+  Collect c;
+  const SourceRead read = source.read(0, 49, c);
+  EXPECT_EQ(read.written, 50u);
+  ASSERT_EQ(read.sound_damaged.size(), 1u);
+  EXPECT_NE(read.sound_damaged[0].error.find("SHA-256"), std::string::npos) << read.sound_damaged[0].error;
+  // Packages of chunks join with their sound, renumbered to run on without a gap.
+  std::vector<fs::path> parts;
+  for (const auto& [a, b] : std::vector<std::pair<std::size_t, std::size_t>>{{0, 24}, {25, 49}}) {
+    parts.push_back(in.dir / ("pkg_" + std::to_string(a)));
+    (void)package_sequence(seq.select(FrameRange{a, b, 1}), parts.back(), po);
+  }
+  const fs::path joined = in.dir / "pkg_joined";
+  (void)concat_packages(parts, joined);
+  const PackageManifest j = read_manifest(joined);
+  ASSERT_TRUE(j.sound);
+  EXPECT_EQ(j.sound->files.size(), j.groups.size());
+  FrameSource js = FrameSource::open(joined.string());
+  Collect jc;
+  const SourceRead jr = js.read(0, 49, jc);
+  EXPECT_TRUE(jr.sound_damaged.empty());
+  ASSERT_EQ(jr.sound.frames(), 50u * 1600);
+  const Sound input = read_sound(in.dir / "s" / "audio.wav");
+  const SoundComparison cmp = compare_sound(input, jr.sound, 480);
+  EXPECT_LE(std::abs(cmp.lag), 48);
+  EXPECT_NEAR(cmp.level_db, 0.0, 0.5);
 }
 
 TEST(SoundTrack, SoundThatIsNotThereOrShortIsSaidSo) {

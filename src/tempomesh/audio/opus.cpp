@@ -20,22 +20,20 @@ struct SoundEncoder::Impl {
   }
 };
 
-SoundEncoder::SoundEncoder(const Sound& sound, const SoundEncoderOptions& options)
-    : impl_(new Impl{sound}) {
+SoundEncoder::SoundEncoder(const Sound& sound, const SoundEncoderOptions& options) : impl_(new Impl{sound}) {
   if (sound.rate != kSoundRate) throw Error("sound encoder: the sound must be at 48000 Hz");
   if (sound.channels < 1 || sound.channels > kMaxSoundChannels)
     throw Error("sound encoder: " + std::to_string(sound.channels) +
                 " channels (a sound track is mono or stereo: mix it down first)");
   const int kbps = options.bitrate_kbps > 0 ? options.bitrate_kbps : default_sound_kbps(sound.channels);
   if (kbps < kMinSoundKbps || kbps > kMaxSoundKbps)
-    throw Error("sound encoder: a rate of " + std::to_string(kbps) + " kbit/s (" + std::to_string(kMinSoundKbps) +
-                ".." + std::to_string(kMaxSoundKbps) + ")");
+    throw Error("sound encoder: a rate of " + std::to_string(kbps) + " kbit/s (" +
+                std::to_string(kMinSoundKbps) + ".." + std::to_string(kMaxSoundKbps) + ")");
   impl_->channels = sound.channels;
   impl_->kbps = kbps;
   int error = OPUS_OK;
   impl_->encoder = opus_encoder_create(kSoundRate, sound.channels, OPUS_APPLICATION_AUDIO, &error);
-  if (error != OPUS_OK || !impl_->encoder)
-    throw Error(std::string("sound encoder: ") + opus_strerror(error));
+  if (error != OPUS_OK || !impl_->encoder) throw Error(std::string("sound encoder: ") + opus_strerror(error));
   opus_encoder_ctl(impl_->encoder, OPUS_SET_BITRATE(kbps * 1000));
   opus_encoder_ctl(impl_->encoder, OPUS_SET_VBR(1));
   opus_encoder_ctl(impl_->encoder, OPUS_SET_VBR_CONSTRAINT(1));  // a streaming rate: close to the target
@@ -100,13 +98,15 @@ std::vector<float> decode_segment_sound(const SegmentSound& sound, const std::st
   std::vector<float> pcm(5760 * channels);  // Opus's longest packet, 120 ms
   for (std::size_t k = 0; k < sound.packets.size() && out.size() < wanted * channels; ++k) {
     const auto& p = sound.packets[k];
-    const int n = opus_decode_float(decoder, p.data(), static_cast<opus_int32>(p.size()), pcm.data(), 5760, 0);
+    const int n =
+        opus_decode_float(decoder, p.data(), static_cast<opus_int32>(p.size()), pcm.data(), 5760, 0);
     if (n < 0) throw DecodeError(what + ": packet " + std::to_string(k) + ": " + opus_strerror(n));
-    out.insert(out.end(), pcm.begin(), pcm.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(n) * channels));
+    out.insert(out.end(), pcm.begin(),
+               pcm.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(n) * channels));
   }
   if (out.size() < wanted * channels)
-    throw DecodeError(what + ": its packets decode to " + std::to_string(out.size() / channels) + " samples, " +
-                      std::to_string(wanted) + " needed");
+    throw DecodeError(what + ": its packets decode to " + std::to_string(out.size() / channels) +
+                      " samples, " + std::to_string(wanted) + " needed");
   out.erase(out.begin(), out.begin() + static_cast<std::ptrdiff_t>(std::size_t{sound.skip} * channels));
   out.resize(std::size_t{sound.samples} * channels);
   return out;

@@ -31,8 +31,9 @@ int default_sound_kbps(int channels);
 
 /// Options for `SoundEncoder`.
 struct SoundEncoderOptions {
-  int bitrate_kbps = 0;  ///< Target rate, kbit/s (kMinSoundKbps .. kMaxSoundKbps); 0: `default_sound_kbps`. Constrained VBR.
-  int complexity = 10;   ///< libopus's complexity, 0 (fastest) .. 10 (best).
+  int bitrate_kbps =
+      0;  ///< Target rate, kbit/s (kMinSoundKbps .. kMaxSoundKbps); 0: `default_sound_kbps`. Constrained VBR.
+  int complexity = 10;  ///< libopus's complexity, 0 (fastest) .. 10 (best).
 };
 
 /// Codes spans of one sound (at kSoundRate, 1 or 2 channels) segment by segment.

@@ -74,7 +74,8 @@ Sound decode_sound_file(const std::uint8_t* bytes, std::size_t size, const std::
     if (sound.samples.size() + values > kMaxSoundSamples)
       throw DecodeError(name + ": longer than " + std::to_string(kMaxSoundSamples / channels / sound.rate) +
                         " s, the longest sound read");
-    sound.samples.insert(sound.samples.end(), block.begin(), block.begin() + static_cast<std::ptrdiff_t>(values));
+    sound.samples.insert(sound.samples.end(), block.begin(),
+                         block.begin() + static_cast<std::ptrdiff_t>(values));
   }
   if (sf_error(file.get()) != SF_ERR_NO_ERROR && sound.samples.empty())
     throw DecodeError(name + ": " + sf_strerror(file.get()));
@@ -91,7 +92,8 @@ Sound read_sound(const std::filesystem::path& path) {
 }
 
 Sound resample(const Sound& sound, int rate) {
-  if (rate <= 0 || sound.rate <= 0 || sound.channels <= 0) throw Error("resample: a rate or channel count of 0");
+  if (rate <= 0 || sound.rate <= 0 || sound.channels <= 0)
+    throw Error("resample: a rate or channel count of 0");
   if (rate == sound.rate) return sound;
   Sound out;
   out.rate = rate;
@@ -104,9 +106,9 @@ Sound resample(const Sound& sound, int rate) {
   const soxr_io_spec_t io = soxr_io_spec(SOXR_FLOAT32_I, SOXR_FLOAT32_I);
   const soxr_quality_spec_t quality = soxr_quality_spec(SOXR_HQ, 0);
   std::size_t done_in = 0, done_out = 0;
-  const soxr_error_t e = soxr_oneshot(sound.rate, rate, static_cast<unsigned>(sound.channels),
-                                      sound.samples.data(), in_frames, &done_in, out.samples.data(), out_frames,
-                                      &done_out, &io, &quality, nullptr);
+  const soxr_error_t e =
+      soxr_oneshot(sound.rate, rate, static_cast<unsigned>(sound.channels), sound.samples.data(), in_frames,
+                   &done_in, out.samples.data(), out_frames, &done_out, &io, &quality, nullptr);
   if (e) throw Error(std::string("resample: ") + e);
   out.samples.resize(done_out * static_cast<std::size_t>(sound.channels));
   out.samples.resize(out_frames * static_cast<std::size_t>(sound.channels), 0.0f);
@@ -149,8 +151,12 @@ SoundComparison compare_sound(const Sound& reference, const Sound& test, long ma
     throw Error("compare_sound: the sounds differ in rate or channels");
   const auto channels = static_cast<std::size_t>(reference.channels);
   const auto n = static_cast<long>(std::min(reference.frames(), test.frames()));
-  const auto ref = [&](long i) { return static_cast<double>(reference.samples[static_cast<std::size_t>(i) * channels]); };
-  const auto tst = [&](long i) { return static_cast<double>(test.samples[static_cast<std::size_t>(i) * channels]); };
+  const auto ref = [&](long i) {
+    return static_cast<double>(reference.samples[static_cast<std::size_t>(i) * channels]);
+  };
+  const auto tst = [&](long i) {
+    return static_cast<double>(test.samples[static_cast<std::size_t>(i) * channels]);
+  };
   SoundComparison c;
   double best = -1e300;
   for (long lag = -max_lag; lag <= max_lag; ++lag) {

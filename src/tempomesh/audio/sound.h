@@ -36,11 +36,10 @@ inline constexpr int kMaxSoundFileChannels = 64;
 /// stereo at 48 kHz).
 inline constexpr std::size_t kMaxSoundSamples = std::size_t{1} << 28;
 
-/// The sound in the `size` bytes at `bytes`, a sound file's contents (any format libsndfile 1.2 reads: WAV, AIFF,
-/// FLAC, Ogg Vorbis, Ogg Opus, MP3, ...), decoded to floats at its own rate. Throws
-/// DecodeError starting with `name` when the bytes are not sound libsndfile reads, or say 0
-/// channels, a rate outside [kMinSoundFileRate, kMaxSoundFileRate], no samples, or more than
-/// kMaxSoundSamples.
+/// The sound in the `size` bytes at `bytes`, a sound file's contents (any format libsndfile 1.2 reads: WAV,
+/// AIFF, FLAC, Ogg Vorbis, Ogg Opus, MP3, ...), decoded to floats at its own rate. Throws DecodeError
+/// starting with `name` when the bytes are not sound libsndfile reads, or say 0 channels, a rate outside
+/// [kMinSoundFileRate, kMaxSoundFileRate], no samples, or more than kMaxSoundSamples.
 Sound decode_sound_file(const std::uint8_t* bytes, std::size_t size, const std::string& name);
 
 /// `decode_sound_file` of the file at `path`, read whole (core/files.h's `read_regular_file`: a FIFO,
@@ -58,9 +57,9 @@ std::vector<std::uint8_t> wav_bytes(const Sound& sound);
 
 /// How a sound compares with a reference (`compare_sound`).
 struct SoundComparison {
-  long lag = 0;           ///< Samples `test` lags `reference` by (the cross-correlation's peak).
-  double level_db = 0.0;  ///< RMS level of `test` over `reference`'s, dB (after the lag).
-  double snr_db = 0.0;    ///< Reference power over the difference's (after the lag), dB.
+  long lag = 0;             ///< Samples `test` lags `reference` by (the cross-correlation's peak).
+  double level_db = 0.0;    ///< RMS level of `test` over `reference`'s, dB (after the lag).
+  double snr_db = 0.0;      ///< Reference power over the difference's (after the lag), dB.
   std::size_t samples = 0;  ///< Compared, per channel.
 };
 

@@ -212,7 +212,7 @@ ConcatResult concat_streams(const std::vector<std::filesystem::path>& inputs,
           throw DecodeError(fmt::format("{}: segment {}'s sound starts at sample {}, not {}", r.name(), i,
                                         sh.first_sample, sound_samples - sound_start));
         const std::vector<std::uint8_t> rewritten =
-            rewrite_sound_header(std::move(sound), h.index, h.first_frame, sound_samples);
+            renumber_sound_block(std::move(sound), h.index, h.first_frame, sound_samples);
         sound_samples += sh.samples;
         s.sound_bytes = static_cast<std::uint32_t>(rewritten.size());
         s.sound_first_sample = sound_samples - sh.samples;

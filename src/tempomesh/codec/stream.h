@@ -246,6 +246,14 @@ std::vector<std::uint8_t> sound_block_bytes(const SegmentSound& sound, std::uint
                                             std::uint32_t first_frame, std::uint32_t frames);
 /// Parses a sound block's header (40 bytes at `p`); false when its magic or checksum is wrong.
 bool parse_sound_block_header(const std::uint8_t* p, SoundBlockHeader& header);
+/// A whole sound block (`sound_block_bytes`) renumbered for a join: its segment, first frame
+/// and first sample set, its header checksum made anew; the payload is kept as it is. Throws
+/// DecodeError when its header is damaged.
+std::vector<std::uint8_t> renumber_sound_block(std::vector<std::uint8_t> block, std::uint32_t segment,
+                                               std::uint32_t first_frame, std::uint64_t first_sample);
+/// Parses a whole sound block (`size` bytes at `data`: header and payload, as a package's sound
+/// file holds it). Throws DecodeError starting with `what` on damage.
+SegmentSound parse_sound_block(const std::uint8_t* data, std::size_t size, const std::string& what);
 /// Parses a sound block's payload (`size` bytes at `data`, the header `header` already
 /// parsed): every count checked against the bytes left and the format's limits, the checksum
 /// against the header's. Throws DecodeError starting with `what` on damage.

@@ -195,6 +195,26 @@ PackageManifest parse_manifest(const std::string& json, const std::string& name)
       }
       m.renditions.push_back(std::move(out));
     }
+    if (j.contains("sound")) {
+      const nlohmann::json& a = j["sound"];
+      const std::string what = name + ": sound";
+      PackageManifest::Sound sound;
+      sound.codec = string_of(a, "codec", 8, what);
+      if (sound.codec != "opus") throw DecodeError(fmt::format("{}: codec \"{}\" (opus)", what, sound.codec));
+      sound.webcodecs_codec = string_of(a, "webcodecs_codec", 64, what);
+      sound.channels = static_cast<int>(unsigned_of(a, "channels", kMaxSoundChannels, what));
+      sound.rate = static_cast<int>(unsigned_of(a, "rate", kSoundRate, what));
+      if (sound.channels < 1 || sound.rate != kSoundRate)
+        throw DecodeError(
+            fmt::format("{}: {} channels at {} Hz (1 or 2 at 48000)", what, sound.channels, sound.rate));
+      sound.bps = unsigned_of(a, "bps", kMaxBps, what);
+      const auto& files = a.at("segments");
+      if (!files.is_array() || files.size() != m.groups.size())
+        throw DecodeError(fmt::format("{}: {} segments for {} groups", what, files.size(), m.groups.size()));
+      for (std::size_t g = 0; g < files.size(); ++g)
+        sound.files.push_back(file_of(files[g], fmt::format("{}, group {}", what, g)));
+      m.sound = std::move(sound);
+    }
   } catch (const nlohmann::json::exception& e) {
     throw DecodeError(fmt::format("{}: not a valid manifest ({})", name, e.what()));
   }
@@ -211,12 +231,17 @@ std::string group_file_url(const std::string& rendition, std::size_t group, Grou
   return fmt::format("{}/{:05d}.{}", rendition, group, file == GroupFile::geometry ? "tmv" : "tmt");
 }
 
+std::string sound_file_url(std::size_t group) { return fmt::format("audio/{:05d}.tma", group); }
+
 std::vector<std::filesystem::path> package_files(const std::filesystem::path& folder,
                                                  std::size_t renditions) {
   std::vector<std::filesystem::path> files = {folder / kManifestName};
+  std::error_code ec;
+  if (std::filesystem::is_directory(folder / "audio", ec))
+    for (const auto& e : std::filesystem::directory_iterator(folder / "audio"))
+      if (e.path().extension() == ".tma") files.push_back(e.path());
   for (std::size_t k = 0; k < renditions; ++k) {
     const std::filesystem::path r = folder / rendition_id(k);
-    std::error_code ec;
     if (!std::filesystem::is_directory(r, ec)) continue;
     for (const auto& e : std::filesystem::directory_iterator(r))
       if (e.path().extension() == ".tmv" || e.path().extension() == ".tmt") files.push_back(e.path());
@@ -239,11 +264,18 @@ void check_package_file(const std::string& bytes, const PackageFile& file, const
 
 void update_rates(PackageManifest& m) {
   const double seconds = static_cast<double>(m.frames) / m.fps;
+  // The sound track is fetched with every rendition: counted in each one's rate.
+  std::uint64_t sound = 0;
+  const auto sound_bytes = [&](std::size_t g) -> std::uint64_t {
+    return m.sound && g < m.sound->files.size() ? m.sound->files[g].bytes : 0;
+  };
+  for (std::size_t g = 0; g < m.groups.size(); ++g) sound += sound_bytes(g);
+  if (m.sound) m.sound->bps = rounded(8.0 * static_cast<double>(sound) / seconds);
   for (PackageManifest::Rendition& r : m.renditions) {
     std::uint64_t geometry = 0, texture = 0, key_vertices = 0;
     double peak_bps = 0.0;
     for (std::size_t g = 0; g < m.groups.size() && g < r.geometry.size(); ++g) {
-      std::uint64_t bytes = r.geometry[g].bytes;
+      std::uint64_t bytes = r.geometry[g].bytes + sound_bytes(g);
       geometry += r.geometry[g].bytes;
       if (g < r.texture_files.size()) {
         bytes += r.texture_files[g].bytes;
@@ -254,7 +286,7 @@ void update_rates(PackageManifest& m) {
                           8.0 * static_cast<double>(bytes) * m.fps / static_cast<double>(m.groups[g].frames));
     }
     r.bandwidth_bps = rounded(peak_bps);
-    r.average_bandwidth_bps = rounded(8.0 * static_cast<double>(geometry + texture) / seconds);
+    r.average_bandwidth_bps = rounded(8.0 * static_cast<double>(geometry + texture + sound) / seconds);
     r.geometry_bps = rounded(8.0 * static_cast<double>(geometry) / seconds);
     r.texture_bps = rounded(8.0 * static_cast<double>(texture) / seconds);
     r.key_vertices = m.groups.empty()
@@ -299,7 +331,7 @@ std::string write_manifest(const PackageManifest& m) {
     renditions.push_back(out);
   }
   nlohmann::json j = {{"format", "tempomesh-package"},
-                      {"version", m.version},
+                      {"version", m.sound ? "1.2" : "1.1"},  // the oldest that holds what it uses
                       {"frames", m.frames},
                       {"fps", m.fps},
                       {"duration_s", static_cast<double>(m.frames) / m.fps},
@@ -308,6 +340,13 @@ std::string write_manifest(const PackageManifest& m) {
                       {"groups", groups},
                       {"renditions", renditions}};
   if (!m.generator.empty()) j["generator"] = m.generator;
+  if (m.sound) {
+    nlohmann::json files = nlohmann::json::array();
+    for (const PackageFile& f : m.sound->files) files.push_back(file_json(f));
+    j["sound"] = {{"codec", m.sound->codec},       {"webcodecs_codec", m.sound->webcodecs_codec},
+                  {"channels", m.sound->channels}, {"rate", m.sound->rate},
+                  {"bps", m.sound->bps},           {"segments", files}};
+  }
   if (m.chunk)
     j["chunk"] = {{"first_input_frame", m.chunk->first},
                   {"step", m.chunk->step},

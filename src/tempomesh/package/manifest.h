@@ -16,9 +16,10 @@
 
 namespace tempomesh {
 
-/// The manifest's format version that is written: 1.1 adds the chunk record and each
-/// rendition's ladder step. A reader reads every 1.x.
-inline constexpr const char* kManifestVersion = "1.1";
+/// The newest manifest format version: 1.1 adds the chunk record and each rendition's ladder
+/// step, 1.2 the sound track. A manifest is written as the oldest that holds what it uses (1.1
+/// without a sound track); a reader reads every 1.x.
+inline constexpr const char* kManifestVersion = "1.2";
 
 /// The longest manifest read (bytes); `parse_manifest` refuses longer ones.
 inline constexpr std::size_t kMaxManifestBytes = 16u << 20;
@@ -68,6 +69,16 @@ struct PackageManifest {
     std::vector<std::uint64_t> group_key_vertices;     ///< One per group.
   };
   std::vector<Rendition> renditions;
+  /// 1.2: the sound track, one for every rendition (sound does not switch with bandwidth):
+  /// per group its sound block (docs/FORMAT.md, "Sound block"), as the stream holds it.
+  struct Sound {
+    std::string codec = "opus", webcodecs_codec = "opus";
+    int channels = 0;
+    int rate = kSoundRate;
+    std::uint64_t bps = 0;           ///< Over the whole sequence.
+    std::vector<PackageFile> files;  ///< One per group.
+  };
+  std::optional<Sound> sound;
 };
 
 /// Parses and checks a manifest: its version (1.x), groups that tile the frames in order,
@@ -82,7 +93,8 @@ std::filesystem::path manifest_path(const std::filesystem::path& path);
 
 // The package's file layout (docs/STREAMING.md), spelled here alone: `manifest.json`, and per
 // rendition k a folder `rK` holding group N's files `NNNNN.tmv` (its geometry) and `NNNNN.tmt`
-// (its texture block).
+// (its texture block), and with a sound track a folder `audio` holding group N's `NNNNN.tma`
+// (its sound block), shared by the renditions.
 
 /// The manifest's name in a package's folder: "manifest.json".
 inline constexpr const char* kManifestName = "manifest.json";
@@ -96,6 +108,9 @@ enum class GroupFile { geometry, texture };
 /// Group `group`'s file of rendition `rendition` (its id), relative to the manifest:
 /// "r0/00012.tmv" for its geometry, "r0/00012.tmt" for its texture block.
 std::string group_file_url(const std::string& rendition, std::size_t group, GroupFile file);
+
+/// Group `group`'s sound file, relative to the manifest: "audio/00012.tma".
+std::string sound_file_url(std::size_t group);
 
 /// The files that a package of `renditions` renditions written into `folder` may replace:
 /// its manifest and every group file already in its rendition folders (how many groups a
@@ -111,8 +126,9 @@ PackageManifest read_manifest(const std::filesystem::path& path);
 /// SHA-256 (damaged)").
 void check_package_file(const std::string& bytes, const PackageFile& file, const std::string& what);
 
-/// Sets every rendition's bit rates and mean key vertices from its files' sizes, the
-/// groups' lengths and the rate (what `write_manifest` writes; docs/STREAMING.md).
+/// Sets every rendition's bit rates and mean key vertices from its files' sizes (the sound
+/// track's counted in each), the groups' lengths and the rate (what `write_manifest` writes;
+/// docs/STREAMING.md).
 void update_rates(PackageManifest& manifest);
 
 /// The manifest as JSON text (with the groups' `start_s` and `duration_s` from their frames

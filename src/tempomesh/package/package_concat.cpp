@@ -3,6 +3,7 @@
 #include "tempomesh/codec/concat.h"
 #include "tempomesh/core/error.h"
 #include "tempomesh/core/files.h"
+#include "tempomesh/core/sha256.h"
 
 #include <fmt/format.h>
 
@@ -46,6 +47,10 @@ void check_agrees(const Input& in, const Input& first) {
   };
   if (b.fps != a.fps) differ("fps", fmt::format("{}", a.fps), fmt::format("{}", b.fps));
   if (b.units != a.units) differ("units", "'" + a.units + "'", "'" + b.units + "'");
+  const auto sound = [](const PackageManifest& m) {
+    return m.sound ? fmt::format("opus, {} channels", m.sound->channels) : std::string("none");
+  };
+  if (sound(b) != sound(a)) differ("sound track", sound(a), sound(b));
   if (b.renditions.size() != a.renditions.size())
     differ("renditions:", std::to_string(a.renditions.size()), std::to_string(b.renditions.size()));
   for (std::size_t k = 0; k < a.renditions.size(); ++k) {
@@ -129,6 +134,11 @@ PackageConcatResult concat_packages(const std::vector<std::filesystem::path>& in
     r.texture_files.clear();
     r.group_key_vertices.clear();
   }
+  if (joined.sound) joined.sound->files.clear();
+  // The sound files are renumbered (their group, first frame and first sample run on), so
+  // read here, checked, and written from memory.
+  std::vector<std::pair<PackageFile, std::string>> sounds;
+  std::uint64_t sound_samples = 0;
   // Every file's place in the join: (input, its file, the joined file).
   struct Copy {
     std::size_t part;
@@ -161,6 +171,28 @@ PackageConcatResult concat_packages(const std::vector<std::filesystem::path>& in
         to.group_key_vertices.push_back(from.group_key_vertices[g]);
       }
     }
+    for (std::size_t g = 0; m.sound && g < m.groups.size(); ++g) {
+      const PackageFile& f = m.sound->files[g];
+      const std::string what = fmt::format("{}: group {}'s sound", in[p].name, g);
+      std::string bytes;
+      try {
+        bytes = read_regular_file(in[p].folder / f.url, f.bytes);
+      } catch (const IoError& e) {
+        throw DecodeError(fmt::format("{}: {}", what, e.what()));
+      }
+      check_package_file(bytes, f, what);
+      const SegmentSound sound =
+          parse_sound_block(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size(), what);
+      const std::size_t group = first_group + g;
+      const std::vector<std::uint8_t> renumbered =
+          renumber_sound_block({bytes.begin(), bytes.end()}, static_cast<std::uint32_t>(group),
+                               static_cast<std::uint32_t>(joined.groups[group].first_frame), sound_samples);
+      sound_samples += sound.samples;
+      PackageFile moved{sound_file_url(group), renumbered.size(),
+                        sha256_hex(renumbered.data(), renumbered.size())};
+      joined.sound->files.push_back(moved);
+      sounds.emplace_back(moved, std::string(renumbered.begin(), renumbered.end()));
+    }
   }
   joined.chunk = chunks.front();
   update_rates(joined);
@@ -176,6 +208,11 @@ PackageConcatResult concat_packages(const std::vector<std::filesystem::path>& in
   OutputSet out;
   out.make_folder(output);
   for (const PackageManifest::Rendition& r : joined.renditions) out.make_folder(output / r.id);
+  if (joined.sound) out.make_folder(output / "audio");
+  for (const auto& [file, bytes] : sounds) {
+    out.write(output / file.url, bytes);
+    result.bytes += bytes.size();
+  }
   for (std::size_t i = 0; i < copies.size(); ++i) {
     const Copy& c = copies[i];
     std::string bytes;

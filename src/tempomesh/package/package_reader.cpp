@@ -132,4 +132,25 @@ PackageGroup PackageReader::fetch_group(std::size_t rendition, std::size_t group
   return out;
 }
 
+SegmentSound PackageReader::fetch_sound(std::size_t group) {
+  Impl& s = *impl_;
+  const PackageManifest& m = s.manifest;
+  if (!m.sound) throw Error(fmt::format("{}: no sound track", s.source));
+  if (group >= m.groups.size())
+    throw Error(fmt::format("{}: no group {} (it has {})", s.source, group, m.groups.size()));
+  const PackageManifest::Group& g = m.groups[group];
+  const std::string what = fmt::format("{}: group {}'s sound", s.source, group);
+  const std::vector<std::uint8_t> bytes = s.fetch(m.sound->files[group], what);
+  SegmentSound sound = parse_sound_block(bytes.data(), bytes.size(), what);
+  SoundBlockHeader h;
+  (void)parse_sound_block_header(bytes.data(), h);
+  if (h.first_frame != g.first_frame || h.frames != g.frames)
+    throw DecodeError(fmt::format("{}: it holds frames {}+{}, the group {}+{}", what, h.first_frame, h.frames,
+                                  g.first_frame, g.frames));
+  if (sound.channels != m.sound->channels)
+    throw DecodeError(
+        fmt::format("{}: {} channels, the manifest says {}", what, sound.channels, m.sound->channels));
+  return sound;
+}
+
 }  // namespace tempomesh

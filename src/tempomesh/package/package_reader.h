@@ -39,6 +39,10 @@ class PackageReader {
   /// track its texture block. Throws Error (no such rendition or group) or DecodeError naming
   /// the group and file on damage. (pipeline/source.h decodes them.)
   [[nodiscard]] PackageGroup fetch_group(std::size_t rendition, std::size_t group, bool textures);
+  /// Group `group`'s sound (manifest 1.2 with a sound track), fetched and checked against the
+  /// manifest (size, SHA-256) and the group (its frames). Throws Error (no sound track, no such
+  /// group) or DecodeError naming the group and file on damage.
+  [[nodiscard]] SegmentSound fetch_sound(std::size_t group);
 
  private:
   PackageReader();

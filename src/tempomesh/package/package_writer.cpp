@@ -91,6 +91,19 @@ PackageWritten write_package(const std::filesystem::path& dir,
       }
     }
     manifest.renditions.push_back(std::move(r));
+    if (k == 0 && reader.info().has_sound()) {
+      // The sound track, one for every rendition: rendition 0's sound blocks as they are.
+      PackageManifest::Sound sound;
+      sound.channels = reader.info().sound.channels;
+      out.make_folder(dir / "audio");
+      for (std::size_t g = 0; g < reader.segments().size(); ++g) {
+        const std::vector<std::uint8_t> bytes = reader.sound_block(g);
+        PackageFile f{sound_file_url(g), bytes.size(), sha256_hex(bytes.data(), bytes.size())};
+        out.write(dir / f.url, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+        sound.files.push_back(std::move(f));
+      }
+      manifest.sound = std::move(sound);
+    }
   }
   update_rates(manifest);
   // What is written is what a reader reads (within its size, the rates within its limits).

@@ -209,6 +209,12 @@ json manifest_json(const PackageManifest& m) {
             {"max", vec_json(m.bbox_max)},
             {"diagonal", (m.bbox_max - m.bbox_min).norm()}}},
           {"chunk", m.chunk ? chunk_json(*m.chunk) : json(nullptr)},
+          {"sound", m.sound ? json{{"codec", m.sound->codec},
+                                   {"webcodecs_codec", m.sound->webcodecs_codec},
+                                   {"channels", m.sound->channels},
+                                   {"rate", m.sound->rate},
+                                   {"kbit_per_second", 1e-3 * static_cast<double>(m.sound->bps)}}
+                            : json(nullptr)},
           {"renditions", renditions}};
 }
 
@@ -283,6 +289,10 @@ std::string package_text(const json& j) {
                   j["version"].get<std::string>(), j["frames"].get<std::size_t>(), j["fps"].get<double>(),
                   j["groups"].get<std::size_t>());
   t += line("bbox", box_text(j["bbox"]));
+  if (const json& a = j["sound"]; !a.is_null())
+    t += line("sound track", fmt::format("opus, {}, {:.0f} kbit/s, one for every rendition (counted in each)",
+                                         a["channels"].get<int>() == 1 ? "mono" : "stereo",
+                                         a["kbit_per_second"].get<double>()));
   for (const json& r : j["renditions"])
     t += line(
         ("rendition " + r["id"].get<std::string>()).c_str(),

@@ -85,6 +85,13 @@ struct FrameSource::Impl {
       info.groups.push_back({g, m.groups[g].first_frame, m.groups[g].frames, r.tolerance, m.units});
     info.renditions = m.renditions.size();
     info.rendition = r.id;
+    info.sound = {};
+    if (m.sound) {
+      info.sound.codec = kSoundCodecOpus;
+      info.sound.channels = m.sound->channels;
+      info.sound.rate = m.sound->rate;
+      for (const PackageFile& f : m.sound->files) info.sound.bytes += f.bytes;
+    }
   }
 
   /// Where group `g`'s sound starts in the track: as its block says, else (a block lost) at
@@ -130,12 +137,14 @@ struct FrameSource::Impl {
         fmt::format("{}: group {} ({})'s sound", info.name, g.index,
                     g.frames == 1 ? fmt::format("frame {}", g.first_frame)
                                   : fmt::format("frames {}-{}", g.first_frame, g.first_frame + g.frames - 1));
-    const SegmentSound sound = stream->segment_sound(g.index);
+    const SegmentSound sound = stream ? stream->segment_sound(g.index) : package->fetch_sound(g.index);
     const std::vector<float> samples = decode_segment_sound(sound, what);
-    const auto [lo, hi] = clip(g, sound.samples, first, last);
+    auto [lo, hi] = clip(g, sound.samples, first, last);
     const auto channels = static_cast<std::size_t>(out.channels);
+    // (A package's first group's start is taken from its frames' time, which may round a
+    // sample from where its block puts it: what lies before the range's start is left out.)
+    if (sound.first_sample + lo < start) lo = std::min(hi, start - sound.first_sample);
     const std::uint64_t at = sound.first_sample + lo;
-    if (at < start) return;
     const std::size_t offset = static_cast<std::size_t>(at - start) * channels;
     const std::size_t n =
         std::min<std::size_t>(static_cast<std::size_t>(hi - lo) * channels,
@@ -286,7 +295,7 @@ SourceRead FrameSource::read(std::size_t first, std::size_t last, FrameWriter& w
   for (const FrameGroup& g : s.info.groups)
     if (g.first_frame + g.frames > first && g.first_frame <= last && first <= last) groups.push_back(&g);
   // The range's sound: silence to begin with, each group's part written over it.
-  const bool sound = s.o.sound && s.info.sound.codec != 0 && s.stream && !groups.empty();
+  const bool sound = s.o.sound && s.info.sound.codec != 0 && !groups.empty();
   std::uint64_t sound_start = 0;
   if (sound) {
     const FrameGroup& a = *groups.front();

@@ -284,8 +284,8 @@ std::vector<std::uint8_t> sound_block_bytes(const SegmentSound& sound, std::uint
   return block;
 }
 
-std::vector<std::uint8_t> codec::rewrite_sound_header(std::vector<std::uint8_t> block, std::uint32_t segment,
-                                                      std::uint32_t first_frame, std::uint64_t first_sample) {
+std::vector<std::uint8_t> renumber_sound_block(std::vector<std::uint8_t> block, std::uint32_t segment,
+                                               std::uint32_t first_frame, std::uint64_t first_sample) {
   SoundBlockHeader h;
   if (block.size() < kSoundBlockHeaderSize || !parse_sound_block_header(block.data(), h))
     throw DecodeError("sound block: damaged header");
@@ -308,6 +308,13 @@ bool parse_sound_block_header(const std::uint8_t* p, SoundBlockHeader& h) {
   h.payload = r.u32();
   h.crc = r.u32();
   return r.u32() == crc32(p, kSoundBlockHeaderSize - 4) && h.payload <= kMaxPayload;
+}
+
+SegmentSound parse_sound_block(const std::uint8_t* data, std::size_t size, const std::string& what) {
+  SoundBlockHeader h;
+  if (size < kSoundBlockHeaderSize || !parse_sound_block_header(data, h))
+    throw DecodeError(what + ": not a sound block, or its header is damaged");
+  return parse_sound_payload(data + kSoundBlockHeaderSize, size - kSoundBlockHeaderSize, h, what);
 }
 
 SegmentSound parse_sound_payload(const std::uint8_t* data, std::size_t size, const SoundBlockHeader& header,

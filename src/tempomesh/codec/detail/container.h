@@ -72,11 +72,6 @@ std::size_t index_size(std::size_t segments, bool texture);
 std::vector<std::uint8_t> texture_block_bytes(std::uint32_t codec, int width, int height,
                                               const std::vector<std::vector<std::uint8_t>>& packets);
 
-/// A whole sound block (`sound_block_bytes`) renumbered: its segment, first frame and first
-/// sample set, its header checksum made anew; the payload is kept as it is.
-std::vector<std::uint8_t> rewrite_sound_header(std::vector<std::uint8_t> block, std::uint32_t segment,
-                                               std::uint32_t first_frame, std::uint64_t first_sample);
-
 /// The chunk record's bytes (32).
 std::vector<std::uint8_t> chunk_record_bytes(const ChunkInfo& chunk);
 /// Parses the 32 bytes at `p`; false when the magic, a reserved field or the checksum is wrong.
