@@ -112,10 +112,14 @@ if(NOT TEMPOMESH_SANITIZE)
                      $<TARGET_FILE:tempomesh> $<TARGET_FILE:grid_dump>)
     add_test(NAME WebPlayer.PlaysSeeksAndSwitchesInHeadlessChromium
              COMMAND ${TEMPOMESH_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/web/player_test.mjs $<TARGET_FILE:tempomesh>)
+    # The sound in step with the picture: the sample's clicks heard on their frames.
+    add_test(NAME WebPlayer.SoundLeadsAndPictureFollowsInHeadlessChromium
+             COMMAND ${TEMPOMESH_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/web/sound_sync_test.mjs $<TARGET_FILE:tempomesh>)
     # Exported glTF read by three.js's GLTFLoader and stepped frame by frame.
     add_test(NAME WebGlb.PlaysEveryFrameInThreeJsInHeadlessChromium
              COMMAND ${TEMPOMESH_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/web/glb_test.mjs $<TARGET_FILE:tempomesh>)
     set_tests_properties(WebDecoder.MatchesTheNativeDecoderBitForBit WebPlayer.PlaysSeeksAndSwitchesInHeadlessChromium
+                         WebPlayer.SoundLeadsAndPictureFollowsInHeadlessChromium
                          WebGlb.PlaysEveryFrameInThreeJsInHeadlessChromium
                          PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
   endif()

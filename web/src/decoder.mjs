@@ -93,6 +93,34 @@ export function textureBlock(module, bytes, frames) {
   }
 }
 
+/**
+ * A group's sound block (a package's .tma file), read by the C++ decoder's own layout
+ * (codec/detail/container): {codec, channels, rate, firstSample, samples, skip, firstFrame,
+ * frames, packets: [[offset, size], ...]}, offsets into `bytes`. Throws an Error naming the damage.
+ */
+export function soundBlock(module, bytes) {
+  const m = module;
+  const capacity = 10 + 2 * Math.floor(bytes.length / 3);
+  const p = m._malloc(Math.max(1, bytes.length));
+  const q = m._malloc(4 * capacity);
+  if (!p || !q) throw new Error(`no memory for a sound block of ${bytes.length} bytes`);
+  try {
+    m.HEAPU8.set(bytes, p);
+    const n = m._tm_sound_block(p, bytes.length, q, capacity);
+    if (n < 0) throw new Error(m.UTF8ToString(m._tm_error()));
+    const v = m.HEAPU32.subarray(q / 4, q / 4 + 10 + 2 * n);
+    const packets = [];
+    for (let k = 0; k < n; k += 1) packets.push([v[10 + 2 * k], v[11 + 2 * k]]);
+    return {
+      codec: v[0], channels: v[1], rate: v[2], firstSample: v[3] + v[4] * 4294967296, samples: v[5],
+      skip: v[6], firstFrame: v[7], frames: v[8], packets,
+    };
+  } finally {
+    m._free(p);
+    m._free(q);
+  }
+}
+
 /** The name of texture codec `id` in the format's table ("av1", "vp9"; "" for another). */
 export function textureCodecName(module, id) {
   return module.UTF8ToString(module._tm_texture_codec_name(id));

@@ -13,6 +13,8 @@ const player = new Player(document.getElementById('view'), manifest, {
   start: params.has('start') ? Number(params.get('start')) : null,
   step: params.get('step') === '1',
   view: params.get('view') || 'front',
+  sound: params.get('sound') !== '0',
+  muted: params.get('muted') === '1',
 });
 window.tempomesh = player;
 
@@ -20,7 +22,17 @@ const $ = (id) => document.getElementById(id);
 const play = $('play');
 const seek = $('seek');
 const rendition = $('rendition');
+// The browser's autoplay rule: sound waits for a gesture. Any click or key on the page lets
+// it play (the picture plays meanwhile on the page's clock, the mute button showing it).
+const unlock = () => { player.unlockSound(); };
+document.addEventListener('pointerdown', unlock);
+document.addEventListener('keydown', unlock);
 play.onclick = () => (player.state.playing ? player.pause() : player.play());
+$('mute').onclick = () => {
+  if (player.state.sound.blocked) player.unlockSound();
+  else player.muted = !player.muted;
+};
+$('volume').oninput = (e) => { player.volume = Number(e.target.value); };
 document.addEventListener('keydown', (e) => {
   if (e.code === 'Space') { e.preventDefault(); play.onclick(); }
 });
@@ -37,6 +49,11 @@ player.on((s) => {
     $('counter').textContent = `frame ${s.frameShown + 1} / ${player.manifest.frames} · ${s.renditionId}`;
     if (document.activeElement !== seek) seek.value = String(s.frameShown);
   }
+  const mute = $('mute');
+  mute.style.display = s.sound.present ? '' : 'none';
+  $('volume').style.display = s.sound.present ? '' : 'none';
+  mute.textContent = s.sound.blocked ? '🔇 click for sound' : s.sound.muted ? '🔇' : '🔊';
+  mute.title = s.sound.blocked ? 'The browser holds the sound until you click' : 'Mute / unmute';
   if (s.errors.length !== shownErrors) {
     shownErrors = s.errors.length;
     $('errors').textContent = s.errors.slice(-5).join('\n');

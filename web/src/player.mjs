@@ -3,9 +3,12 @@
 // texture of each group by WebCodecs' VideoDecoder into VideoFrames; a frame is
 // shown only when both its geometry and its picture are there, so the two
 // never drift. Groups are fetched a few ahead, at a rendition chosen from the
-// measured throughput and switched at group boundaries.
+// measured throughput and switched at group boundaries. With a sound track (manifest 1.2)
+// each group's sound is decoded by WebCodecs' AudioDecoder and played through an
+// AudioContext whose clock leads: the frame shown is the one the sound is at.
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
+import { SoundOutput, decodeSound } from './sound.mjs';
 
 /** A performance mark, once per page: where the first frame's time goes (bench/web_playback.mjs). */
 const marked = new Set();
@@ -76,7 +79,8 @@ export class Player {
   /**
    * @param {HTMLElement} container where the canvas goes
    * @param {string} manifestUrl
-   * @param {object} options {workerUrl, ahead (groups fetched ahead, 3), rendition ('auto' or an index), loop}
+   * @param {object} options {workerUrl, ahead (groups fetched ahead, 3), rendition ('auto' or an index), loop,
+   *   sound (play the sound track, true), muted (false), volume (1)}
    */
   constructor(container, manifestUrl, options = {}) {
     this.container = container;
@@ -91,6 +95,9 @@ export class Player {
     // advancing one frame per rendered frame instead of by wall time.
     this.step = options.step ?? false;
     this.view = options.view ?? 'front';
+    // The sound track (none in step mode: its clock is the rendered frames').
+    this.soundWanted = (options.sound ?? true) && !this.step;
+    this.sound = null;
     const early = window.tempomeshEarly;
     this.worker = early && early.worker
       ? early.worker
@@ -116,6 +123,10 @@ export class Player {
       ready: false, playing: false, buffering: true, frame: -1, frameShown: -1, geometryFrame: -1,
       textureFrame: -1, rendition: null, renditionId: null, droppedFrames: 0, stalls: 0, stallMs: 0,
       longestStallMs: 0, stallLog: [], switches: 0, errors: [], firstFrameMs: null, throughputBps: null,
+      // present: a sound track plays; blocked: the browser waits for a user's gesture (the
+      // clock is the page's until then); running: sound and picture in step now.
+      sound: { present: false, blocked: false, running: false, muted: options.muted ?? false,
+        volume: options.volume ?? 1, errors: 0 },
     };
     this.history = []; // the last shown frames: {frame, geometryFrame, textureFrame, rendition}
   }
@@ -142,6 +153,17 @@ export class Player {
     this.groupOf = new Int32Array(m.frames);
     m.groups.forEach((g, i) => this.groupOf.fill(i, g.first_frame, g.first_frame + g.frames));
     if (this.rendition === null) this.rendition = this.pickStart();
+    if (m.sound && this.soundWanted && typeof AudioDecoder !== 'undefined') {
+      this.sound = new SoundOutput(m.sound.rate);
+      this.sound.setVolume(this.state.sound.volume, this.state.sound.muted);
+      this.state.sound.present = true;
+      const update = () => {
+        this.state.sound.blocked = !this.sound.allowed;
+        this.emit();
+      };
+      this.sound.context.onstatechange = update;
+      update();
+    }
     this.time = 0; // seconds into the sequence
     // At the start and after a seek the clock waits on the first frame until its group is all
     // decoded (pictures come out over a while; the clock would run ahead of them).
@@ -216,14 +238,36 @@ export class Player {
    * Returns {geometry, texture}: promises of the decoded group and of {block, texture} (null
    * without a texture file).
    */
-  decodeGroupFiles(geometry, texture, frames) {
+  decodeGroupFiles(geometry, texture, sound, frames) {
     const id = this.nextId;
     const textureId = id + 1;
-    this.nextId += 2;
-    const decoded = { geometry: this.answer(id).then((a) => a.group), texture: null };
+    const soundId = id + 2;
+    this.nextId += 3;
+    const decoded = { geometry: this.answer(id).then((a) => a.group), texture: null, sound: null };
     if (texture) decoded.texture = this.answer(textureId);
-    this.worker.postMessage({ id, bytes: geometry, textureId, texture, frames }, texture ? [geometry, texture] : [geometry]);
+    if (sound) decoded.sound = this.answer(soundId);
+    this.worker.postMessage({ id, bytes: geometry, textureId, texture, soundId, sound, frames },
+      [geometry, texture, sound].filter((b) => b));
     return decoded;
+  }
+
+  /**
+   * Group g's sound, decoded, to the output; a file missing or damaged is reported and the
+   * group plays in silence.
+   */
+  playSound(g, decoded, url, entry) {
+    decoded.catch((e) => { throw new Error(`${url}: ${e.message}`); })
+      .then(({ block, sound }) => {
+        if (block.firstFrame !== this.manifest.groups[g].first_frame)
+          throw new Error(`${url}: the sound of frame ${block.firstFrame}, the group's first is ${this.manifest.groups[g].first_frame}`);
+        return decodeSound(block, sound, url);
+      })
+      .then((sound) => { if (!entry.released && this.sound) this.sound.add(g, sound); })
+      .catch((e) => {
+        if (entry.released) return;
+        this.state.sound.errors += 1;
+        this.error(`${e.message} (its group plays in silence)`);
+      });
   }
 
   /**
@@ -249,20 +293,31 @@ export class Player {
       const seg = m.renditions[entry.rendition].segments[g];
       what = `rendition ${m.renditions[entry.rendition].id}, group ${g}`;
       entry.pictures = seg.texture ? [] : null;
+      // The sound with the group's files: a failure is the sound's alone (reported, silence).
+      const sound = this.sound ? fetchBytes(url(m.sound.segments[g].url), entry.abort.signal)
+        .catch((e) => ({ failed: e })) : null;
       return Promise.all([fetchBytes(url(seg.geometry.url), entry.abort.signal),
-        seg.texture ? fetchBytes(url(seg.texture.url), entry.abort.signal) : null]);
+        seg.texture ? fetchBytes(url(seg.texture.url), entry.abort.signal) : null, sound]);
     });
     this.downloads = download.catch(() => {});
     entry.promise = download.then(async (files) => {
       if (!files) return null; // released before its turn
       const rendition = m.renditions[entry.rendition];
       const seg = rendition.segments[g];
-      const [geometryFile, textureFile] = files;
-      const bytes = geometryFile.buffer.byteLength + (textureFile ? textureFile.buffer.byteLength : 0);
-      const seconds = (Math.max(geometryFile.end, textureFile ? textureFile.end : 0)
-        - Math.min(geometryFile.start, textureFile ? textureFile.start : Infinity)) / 1000;
+      const [geometryFile, textureFile, soundResult] = files;
+      const soundFile = soundResult && !soundResult.failed ? soundResult : null;
+      const timed = [geometryFile, textureFile, soundFile].filter((f) => f);
+      const bytes = timed.reduce((n, f) => n + f.buffer.byteLength, 0);
+      const seconds = (Math.max(...timed.map((f) => f.end)) - Math.min(...timed.map((f) => f.start))) / 1000;
       this.measure(bytes, seconds, group.duration_s);
-      const decoded = this.decodeGroupFiles(geometryFile.buffer, textureFile ? textureFile.buffer : null, group.frames);
+      const decoded = this.decodeGroupFiles(geometryFile.buffer, textureFile ? textureFile.buffer : null,
+        soundFile ? soundFile.buffer : null, group.frames);
+      const soundUrl = this.sound ? m.sound.segments[g].url : null;
+      if (soundResult && soundResult.failed && !entry.released) {
+        this.state.sound.errors += 1;
+        this.error(`${soundUrl}: ${soundResult.failed.message} (its group plays in silence)`);
+      }
+      if (decoded.sound) this.playSound(g, decoded.sound, soundUrl, entry);
       const geometry = decoded.geometry.then((geo) => {
         if (geo.frames !== group.frames) throw new Error(`${seg.geometry.url}: ${geo.frames} frames, the manifest says ${group.frames}`);
         mark('first-geometry');
@@ -342,6 +397,7 @@ export class Player {
     e.abort.abort(); // a download still going (the next group's waits for it)
     if (e.videoDecoder && e.videoDecoder.state !== 'closed') e.videoDecoder.close();
     if (e.pictures) for (const f of e.pictures.splice(0)) f.close();
+    if (this.sound) this.sound.remove(e.group);
     this.groups.delete(e.group);
   }
 
@@ -360,6 +416,7 @@ export class Player {
   }
   pause() {
     this.state.playing = false;
+    this.stopSound();
     // Stay on the frame on screen (the clock may already have moved past it).
     if (this.state.frameShown >= 0) this.time = this.state.frameShown / this.fps;
     this.emit();
@@ -374,8 +431,37 @@ export class Player {
     this.atEnd = false;
     this.seeking = true; // the wait for the group sought is not a stall
     this.holding = true;
+    this.stopSound();
     this.prefetch(m.groups[g].first_frame);
     this.emit();
+  }
+
+  /** The sound's volume (0..1) and mute. */
+  get muted() { return this.state.sound.muted; }
+  set muted(v) { this.state.sound.muted = !!v; this.applyVolume(); }
+  get volume() { return this.state.sound.volume; }
+  set volume(v) { this.state.sound.volume = Math.max(0, Math.min(1, Number(v))); this.applyVolume(); }
+  applyVolume() {
+    if (this.sound) this.sound.setVolume(this.state.sound.volume, this.state.sound.muted);
+    this.emit();
+  }
+
+  /**
+   * Lets the sound play where the browser waits for a user's gesture (call it from one: a
+   * click, a key); the clock goes over to the sound's.
+   */
+  unlockSound() {
+    if (!this.sound || this.sound.allowed) return Promise.resolve();
+    return this.sound.unlock().then(() => {
+      this.state.sound.blocked = !this.sound.allowed;
+      this.emit();
+    });
+  }
+
+  /** Stops the sound (pause, stall, seek): the picture's time stands until it starts again. */
+  stopSound() {
+    if (this.sound && this.sound.running) this.sound.stop();
+    this.state.sound.running = false;
   }
 
   setRendition(choice) {
@@ -408,6 +494,7 @@ export class Player {
     const k = entry && entry.value ? wanted - m.groups[g].first_frame : -1;
     const pictureMissing = entry && entry.value && entry.value.pictures && !entry.value.pictures[k];
     if (!entry || !entry.value || pictureMissing) {
+      this.stopSound(); // a stall pauses the sound
       if (!this.state.buffering) {
         this.state.buffering = true;
         // A stall: playing, after a first frame, not waiting for a group sought.
@@ -439,15 +526,28 @@ export class Player {
     if (this.holding && entry.complete) this.holding = false;
     if (this.state.playing && !this.holding) {
       const before = wanted;
-      this.time = this.step ? (wanted + 1) / this.fps : this.time + dt;
+      if (this.sound && this.sound.allowed) {
+        // The sound's clock leads: started at the picture's time, then followed (never back).
+        if (!this.sound.running) {
+          this.sound.start(this.time);
+          this.state.sound.running = true;
+        }
+        this.time = Math.max(this.time, this.sound.now());
+      } else {
+        this.time = this.step ? (wanted + 1) / this.fps : this.time + dt;
+      }
       const after = Math.floor(this.time * this.fps + 1e-6);
       // Frames the clock passed over unshown (none past the end; without loop the last
       // frame is shown next).
       const passed = Math.min(after, this.loop ? m.frames : m.frames - 1) - before - 1;
       if (passed > 0) this.state.droppedFrames += passed;
       if (after >= m.frames) {
-        if (this.loop) this.time = 0;
-        else if (before === m.frames - 1) {
+        if (this.loop) {
+          const duration = m.frames / this.fps;
+          this.time = Math.max(0, this.time - duration);
+          if (this.sound && this.sound.running) this.sound.wrap(duration);
+        } else if (before === m.frames - 1) {
+          this.stopSound();
           this.state.playing = false; // the last frame was shown: the end
           this.atEnd = true;
           this.emit();
@@ -493,7 +593,11 @@ export class Player {
     this.state.frameShown = frame;
     this.state.geometryFrame = group.first_frame + k;
     this.state.textureFrame = textureFrame;
-    this.history.push({ frame, geometryFrame: this.state.geometryFrame, textureFrame, rendition: entry.rendition });
+    // With the sound leading, the time it was at (and its context's) when the frame was shown.
+    const heard = this.sound && this.sound.running ? this.sound.now() : null;
+    this.state.soundTime = heard;
+    this.history.push({ frame, geometryFrame: this.state.geometryFrame, textureFrame, rendition: entry.rendition,
+      soundTime: heard, contextTime: heard === null ? null : this.sound.context.currentTime });
     if (this.history.length > 2000) this.history.shift();
     this.emit();
   }

@@ -3,22 +3,24 @@
 // block's layout with the same module, posting the results back as transferables, so that
 // decoding never blocks the page's frames. The page downloads the files (it times the
 // downloads) and hands their bytes over.
-//   in:  {id, bytes, textureId?, texture?, frames}   ArrayBuffers, transferred
+//   in:  {id, bytes, textureId?, texture?, soundId?, sound?, frames}   ArrayBuffers, transferred
 //   out: first, with a texture: {id: textureId, ok: true, block: {codec, width, height, packets}, texture}
-//        (the texture's buffer back, `packets` [offset, size] into it), then
+//        (the texture's buffer back, `packets` [offset, size] into it), with a sound block
+//        {id: soundId, ok: true, block: {codec, channels, ..., packets}, sound} likewise, then
 //        {id, ok: true, group} | {id, ok: false, error}
 import createTempomeshDecoder from './tempomesh_decoder.mjs';
-import { StreamDecoder, textureBlock } from './decoder.mjs';
+import { StreamDecoder, soundBlock, textureBlock } from './decoder.mjs';
 
 const ready = createTempomeshDecoder();
 
 self.onmessage = async (event) => {
-  const { id, bytes, textureId, texture, frames } = event.data;
+  const { id, bytes, textureId, texture, soundId, sound, frames } = event.data;
   let module;
   try {
     module = await ready;
   } catch (e) {
     if (texture) self.postMessage({ id: textureId, ok: false, error: `${e.message || e}` });
+    if (sound) self.postMessage({ id: soundId, ok: false, error: `${e.message || e}` });
     self.postMessage({ id, ok: false, error: `${e.message || e}` });
     return;
   }
@@ -29,6 +31,14 @@ self.onmessage = async (event) => {
       self.postMessage({ id: textureId, ok: true, block, texture }, [texture]);
     } catch (e) {
       self.postMessage({ id: textureId, ok: false, error: `${e.message || e}` });
+    }
+  }
+  if (sound) {
+    try {
+      const block = soundBlock(module, new Uint8Array(sound));
+      self.postMessage({ id: soundId, ok: true, block, sound }, [sound]);
+    } catch (e) {
+      self.postMessage({ id: soundId, ok: false, error: `${e.message || e}` });
     }
   }
   try {

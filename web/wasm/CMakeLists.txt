@@ -34,5 +34,5 @@ target_link_options(tempomesh_decoder PRIVATE
   -sENVIRONMENT=web,worker,node
   -sALLOW_MEMORY_GROWTH=1 -sMAXIMUM_MEMORY=2GB
   -sFILESYSTEM=0
-  "-sEXPORTED_FUNCTIONS=['_malloc','_free','_tm_error','_tm_open','_tm_close','_tm_info','_tm_segment_info','_tm_decode_segment','_tm_counts','_tm_texture_block','_tm_texture_codec_name','_tm_grid','_tm_positions','_tm_uvs','_tm_indices']"
+  "-sEXPORTED_FUNCTIONS=['_malloc','_free','_tm_error','_tm_open','_tm_close','_tm_info','_tm_segment_info','_tm_decode_segment','_tm_counts','_tm_texture_block','_tm_sound_block','_tm_texture_codec_name','_tm_grid','_tm_positions','_tm_uvs','_tm_indices']"
   "-sEXPORTED_RUNTIME_METHODS=['UTF8ToString','HEAPU8','HEAP32','HEAPU32','HEAPF32','HEAPF64']")

@@ -186,6 +186,42 @@ EMSCRIPTEN_KEEPALIVE int tm_texture_block(const std::uint8_t* data, std::uint32_
       -1);
 }
 
+/// Numbers before a sound block's packets in `tm_sound_block`'s answer.
+constexpr std::uint32_t kSoundHead = 10;
+
+/// A group's sound block (docs/FORMAT.md, "Sound block"; a package's .tma file) into `out`, which
+/// holds `capacity` numbers: codec id, channels, rate, first sample (low and high 32 bits),
+/// samples, skip, first frame, frames, packet count N, then per packet its offset in the block
+/// and size (kSoundHead + 2 N numbers; N is at most size / 3). Returns N, or -1 on damage or a
+/// short `out` (tm_error says why). The layout is the codec's own (`sound_block_layout`).
+EMSCRIPTEN_KEEPALIVE int tm_sound_block(const std::uint8_t* data, std::uint32_t size, std::uint32_t* out,
+                                        std::uint32_t capacity) {
+  return guarded(
+      [&]() -> int {
+        const tempomesh::SoundBlockLayout b = tempomesh::sound_block_layout(data, size, "sound block");
+        if (capacity < kSoundHead + 2 * b.packets.size())
+          throw tempomesh::Error("sound block: too many packets");
+        const tempomesh::SegmentSound& s = b.sound;
+        const std::uint32_t head[kSoundHead] = {s.codec,
+                                                static_cast<std::uint32_t>(s.channels),
+                                                static_cast<std::uint32_t>(s.rate),
+                                                static_cast<std::uint32_t>(s.first_sample & 0xFFFFFFFFu),
+                                                static_cast<std::uint32_t>(s.first_sample >> 32),
+                                                s.samples,
+                                                s.skip,
+                                                b.header.first_frame,
+                                                b.header.frames,
+                                                static_cast<std::uint32_t>(b.packets.size())};
+        std::copy(head, head + kSoundHead, out);
+        for (std::size_t k = 0; k < b.packets.size(); ++k) {
+          out[kSoundHead + 2 * k] = static_cast<std::uint32_t>(b.packets[k].first);
+          out[kSoundHead + 2 * k + 1] = static_cast<std::uint32_t>(b.packets[k].second);
+        }
+        return static_cast<int>(b.packets.size());
+      },
+      -1);
+}
+
 /// The name of texture codec `id` ("av1", "vp9"; "" for another): the format's table, for the
 /// player's checks and the tests that hold the JavaScript side to it.
 EMSCRIPTEN_KEEPALIVE const char* tm_texture_codec_name(std::uint32_t id) {

@@ -251,6 +251,18 @@ bool parse_sound_block_header(const std::uint8_t* p, SoundBlockHeader& header);
 /// DecodeError when its header is damaged.
 std::vector<std::uint8_t> renumber_sound_block(std::vector<std::uint8_t> block, std::uint32_t segment,
                                                std::uint32_t first_frame, std::uint64_t first_sample);
+/// Where a whole sound block's parts lie (`sound_block_layout`): the segment's sound but for its
+/// packets, which are (offset in the block, bytes) pairs.
+struct SoundBlockLayout {
+  SoundBlockHeader header;
+  SegmentSound sound;  ///< Every field but `packets` (left empty).
+  std::vector<std::pair<std::size_t, std::size_t>> packets;
+};
+/// The layout of a whole sound block (`size` bytes at `data`: header and payload, as a package's
+/// sound file holds it), every count and size checked as `parse_sound_payload` checks them,
+/// nothing copied (a browser hands the packets to its decoder as views). Throws DecodeError
+/// starting with `what` on damage.
+SoundBlockLayout sound_block_layout(const std::uint8_t* data, std::size_t size, const std::string& what);
 /// Parses a whole sound block (`size` bytes at `data`: header and payload, as a package's sound
 /// file holds it). Throws DecodeError starting with `what` on damage.
 SegmentSound parse_sound_block(const std::uint8_t* data, std::size_t size, const std::string& what);

@@ -310,22 +310,19 @@ bool parse_sound_block_header(const std::uint8_t* p, SoundBlockHeader& h) {
   return r.u32() == crc32(p, kSoundBlockHeaderSize - 4) && h.payload <= kMaxPayload;
 }
 
-SegmentSound parse_sound_block(const std::uint8_t* data, std::size_t size, const std::string& what) {
-  SoundBlockHeader h;
-  if (size < kSoundBlockHeaderSize || !parse_sound_block_header(data, h))
-    throw DecodeError(what + ": not a sound block, or its header is damaged");
-  return parse_sound_payload(data + kSoundBlockHeaderSize, size - kSoundBlockHeaderSize, h, what);
-}
+namespace {
 
-SegmentSound parse_sound_payload(const std::uint8_t* data, std::size_t size, const SoundBlockHeader& header,
-                                 const std::string& what) {
+/// A sound payload's layout: its fixed part into `sound`, its packets' places (offsets from
+/// `data`) into `packets`, every count checked.
+void sound_payload_layout(const std::uint8_t* data, std::size_t size, const SoundBlockHeader& header,
+                          const std::string& what, SegmentSound& s,
+                          std::vector<std::pair<std::size_t, std::size_t>>& packets) {
   if (size != header.payload)
     throw DecodeError(what + ": " + std::to_string(size) + " bytes where the header says " +
                       std::to_string(header.payload));
   if (crc32(data, size) != header.crc) throw DecodeError(what + ": damaged (checksum mismatch)");
   if (size < kSoundPayloadHeader) throw DecodeError(what + ": truncated");
   ByteReader r(data, size, what);
-  SegmentSound s;
   s.codec = r.u8();
   s.channels = r.u8();
   const std::uint16_t zero = r.u16();
@@ -344,18 +341,46 @@ SegmentSound parse_sound_payload(const std::uint8_t* data, std::size_t size, con
   if (std::uint64_t{s.skip} + s.samples > std::uint64_t{kMaxSoundPacketSamples} * count)
     throw DecodeError(what + ": " + std::to_string(count) + " packets cannot hold " +
                       std::to_string(std::uint64_t{s.skip} + s.samples) + " samples");
-  s.packets.reserve(count);
+  packets.reserve(count);
   for (std::uint32_t k = 0; k < count; ++k) {
     if (r.left() < 2) throw DecodeError(what + ": truncated at packet " + std::to_string(k));
     const std::uint16_t n = r.u16();
     if (n == 0 || n > r.left())
       throw DecodeError(what + ": packet " + std::to_string(k) + " has " + std::to_string(n) + " bytes, " +
                         std::to_string(r.left()) + " left");
-    const std::uint8_t* b = r.view(n);
-    s.packets.emplace_back(b, b + n);
+    packets.emplace_back(static_cast<std::size_t>(r.position()), n);
+    r.view(n);
   }
   if (r.left() != 0)
     throw DecodeError(what + ": " + std::to_string(r.left()) + " unexpected bytes after the last packet");
+}
+
+}  // namespace
+
+SoundBlockLayout sound_block_layout(const std::uint8_t* data, std::size_t size, const std::string& what) {
+  SoundBlockLayout out;
+  if (size < kSoundBlockHeaderSize || !parse_sound_block_header(data, out.header))
+    throw DecodeError(what + ": not a sound block, or its header is damaged");
+  sound_payload_layout(data + kSoundBlockHeaderSize, size - kSoundBlockHeaderSize, out.header, what,
+                       out.sound, out.packets);
+  for (auto& p : out.packets) p.first += kSoundBlockHeaderSize;
+  return out;
+}
+
+SegmentSound parse_sound_block(const std::uint8_t* data, std::size_t size, const std::string& what) {
+  SoundBlockHeader h;
+  if (size < kSoundBlockHeaderSize || !parse_sound_block_header(data, h))
+    throw DecodeError(what + ": not a sound block, or its header is damaged");
+  return parse_sound_payload(data + kSoundBlockHeaderSize, size - kSoundBlockHeaderSize, h, what);
+}
+
+SegmentSound parse_sound_payload(const std::uint8_t* data, std::size_t size, const SoundBlockHeader& header,
+                                 const std::string& what) {
+  SegmentSound s;
+  std::vector<std::pair<std::size_t, std::size_t>> packets;
+  sound_payload_layout(data, size, header, what, s, packets);
+  s.packets.reserve(packets.size());
+  for (const auto& [offset, n] : packets) s.packets.emplace_back(data + offset, data + offset + n);
   return s;
 }
 
