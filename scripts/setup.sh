@@ -10,7 +10,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev libtinyobjloader-dev
   cloudcompare clang libclang-rt-14-dev clang-format clang-tidy
   libcpp-httplib-dev libmeshoptimizer-dev python3-jsonschema
-  libsndfile1-dev libsoxr-dev libopus-dev
+  libsndfile1-dev libsoxr-dev libopus-dev libwebm-dev
   emscripten chromium slurm-wlm munge
 )
 # cloudcompare is the reference the eval stage is checked against (tests/eval);
@@ -22,7 +22,7 @@ packages=(
 # tools/ktx2png (KTX2/Basis textures). cpp-httplib serves packaged streams (tempomesh
 # serve); meshoptimizer compresses exported glTF (EXT_meshopt_compression);
 # libsndfile reads sound files (WAV, FLAC, Ogg, MP3), soxr resamples them and libopus codes the
-# sound track (audio/). python3-jsonschema checks manifests against docs/schema in the tests. slurm-wlm and munge
+# sound track (audio/); libwebm's parser reads back the WebM files decode writes (tests/io). python3-jsonschema checks manifests against docs/schema in the tests. slurm-wlm and munge
 # run a one-node Slurm on loopback for the cluster path's test (tests/slurm, scripts/slurm).
 # emscripten compiles the stream decoder to WebAssembly for the web player
 # (scripts/build_web.sh); Debian's chromium runs the player's tests headless.

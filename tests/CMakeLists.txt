@@ -33,6 +33,8 @@ if(TEMPOMESH_HAVE_MESHOPT)  # decodes the compressed views to check them
   target_link_libraries(io_glb_export_test PRIVATE meshoptimizer::meshoptimizer)
   target_compile_definitions(io_glb_export_test PRIVATE TEMPOMESH_HAVE_MESHOPT)
 endif()
+# WebM files read back by libwebm's parser (Debian's libwebm-dev ships it alone).
+tempomesh_test(io_webm_test io/webm_test.cpp tempomesh::io webm)
 tempomesh_test(io_image_test io/image_test.cpp tempomesh::io stb)
 target_include_directories(io_image_test PRIVATE ${STB_INCLUDE_DIR})
 # ktx2png (tools/ktx2png, under Node) on one Liam KTX2 file; skips without Node, npm ci or the data.

@@ -11,12 +11,14 @@
 #include "tempomesh/io/glb_writer.h"
 #include "tempomesh/pipeline/report.h"
 #include "tempomesh/pipeline/source.h"
+#include "tempomesh/pipeline/webm_export.h"
 
 #include <fmt/format.h>
 
 #include <chrono>
 #include <cstdio>
 #include <memory>
+#include <optional>
 
 namespace tempomesh::cli {
 namespace {
@@ -96,6 +98,13 @@ void run_decode(DecodeArgs& args) {
   const std::filesystem::path audio_file =
       args.export_file ? std::filesystem::path(folder).replace_extension(".wav") : folder / kDecodedSoundName;
   if (audio) planned.push_back(audio_file);
+  if (!args.webm.empty()) {
+    if (std::filesystem::path(args.webm).extension() != ".webm")
+      throw UsageError(fmt::format("--webm {}: a .webm file", args.webm));
+    if (!in.texture && in.sound.codec == 0)
+      throw Error(fmt::format("{}: no texture track and no sound track for --webm", args.input));
+    planned.push_back(args.webm);
+  }
   check_outputs(
       planned,
       {{},
@@ -132,6 +141,12 @@ void run_decode(DecodeArgs& args) {
   if (read.written == 0)
     throw Error(
         fmt::format("{}: the frames --every {} keeps are all in damaged segments", args.input, args.every));
+  std::optional<WebmExport> webm;
+  if (!args.webm.empty()) {
+    webm = webm_of(source, first, last);
+    outputs.write(args.webm,
+                  std::string_view(reinterpret_cast<const char*>(webm->bytes.data()), webm->bytes.size()));
+  }
   if (audio) {
     if (!audio_file.parent_path().empty()) outputs.make_folder(audio_file.parent_path());
     const std::vector<std::uint8_t> wav = wav_bytes(read.sound);
@@ -148,6 +163,14 @@ void run_decode(DecodeArgs& args) {
             {"texture_files_copied", copies.size()},
             {"texture_files_missing", missing},
             {"sound_file", audio ? nlohmann::json(audio_file.string()) : nlohmann::json(nullptr)},
+            {"webm", webm ? nlohmann::json{{"file", args.webm},
+                                           {"bytes", webm->bytes.size()},
+                                           {"first_frame", webm->first_frame},
+                                           {"frames", webm->frames},
+                                           {"video", webm->video},
+                                           {"sound", webm->sound},
+                                           {"sound_kbit_per_s", webm->sound_kbps}}
+                          : nlohmann::json(nullptr)},
             {"seconds", seconds}});
   if (args.json) return print_json(j);
   print_text(decode_text(source, read, files, args.output));
@@ -200,6 +223,10 @@ void add_decode_options(CLI::App* cmd, DecodeArgs& args) {
       ->check(CLI::Range(0, kMaxSubdivisionLevels));
   cmd->add_flag("--skip-damaged", args.skip_damaged,
                 "Skip damaged segments (reported on stderr) and decode the others; their sound is silence");
+  cmd->add_option("--webm", args.webm,
+                  "Also write the texture track and the sound as one WebM FILE.webm that ordinary players "
+                  "open (the atlas as coded, the sound coded again as one Opus track; the whole groups "
+                  "that hold the frames)");
   cmd->add_flag("--no-audio", args.no_audio,
                 "Leave the sound track out (otherwise written as 16-bit WAV: OUTDIR/audio.wav, or beside "
                 "the .glb of export, the frames' time span at normal speed whatever --every is)");

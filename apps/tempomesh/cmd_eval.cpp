@@ -25,7 +25,7 @@ struct EvalArgs {
   std::size_t every = 1, ref_every = 0, test_every = 0;  // 0: --every's
   double fps = 30.0;
   std::string clip;
-  std::size_t samples = 1000000, rendition = 0;
+  std::size_t samples = 0, rendition = 0;  ///< samples 0: kPairSamples or kSequenceSamples
   double density = 0.0;
   std::uint64_t seed = 1;
   double peak = 0.0;
@@ -102,9 +102,15 @@ std::vector<std::size_t> parse_list(const std::string& s) {
   return out;
 }
 
-EvaluateOptions evaluate_options(const EvalArgs& args) {
+/// Surface samples per mesh by default: for one pair of meshes, enough that D1 on a default
+/// stream is off its sampling floor; for a sequence, a fifth of that, so that a minute's
+/// capture is measured in well under a minute (D1 then sits near its floor, which is reported:
+/// read the point-to-surface PSNR, which has none, or ask for more).
+constexpr std::size_t kPairSamples = 1000000, kSequenceSamples = 200000;
+
+EvaluateOptions evaluate_options(const EvalArgs& args, std::size_t frames) {
   EvaluateOptions o;
-  o.compare.sampling.count = args.samples;
+  o.compare.sampling.count = args.samples > 0 ? args.samples : frames > 1 ? kSequenceSamples : kPairSamples;
   o.compare.sampling.density = args.density;
   o.compare.sampling.seed = args.seed;
   o.compare.peak = args.peak;
@@ -134,7 +140,7 @@ EvaluateOptions evaluate_options(const EvalArgs& args) {
 
 void run_eval(const EvalArgs& args) {
   EvalInputs in = open_inputs(args);
-  const EvaluateOptions options = evaluate_options(args);
+  const EvaluateOptions options = evaluate_options(args, in.ref.size());
   RunInputs inputs{{&in.ref}, {}};
   if (in.test) inputs.sequences.push_back(in.test.get());
   if (in.gt) inputs.sequences.push_back(in.gt.get());
@@ -151,7 +157,9 @@ void run_eval(const EvalArgs& args) {
   });
   bar.finish();
   for (const std::string& w : r.warnings) warn(w);
-  if (!args.json) return print_text(evaluation_text(r, in.ref, in.gt != nullptr, args.peak, args.samples));
+  if (!args.json)
+    return print_text(
+        evaluation_text(r, in.ref, in.gt != nullptr, args.peak, options.compare.sampling.count));
   json j = evaluation_json(r.evaluation, !args.no_surface);
   j["summary"].update({{"units", r.units}, {"seconds", r.evaluation.seconds}, {"warnings", r.warnings}});
   if (!args.no_surface) j["summary"]["d1_frames_at_floor"] = r.at_floor.size();
@@ -202,9 +210,18 @@ void add_eval(CLI::App& app) {
   cmd->add_option(
          "--samples", args->samples,
          "Surface samples per mesh (D1's sampling floor rises 6 dB per 4x; the point-to-surface PSNR and "
-         "the distances hardly move)")
+         "the distances hardly move); 0: 1000000 for a pair of meshes, 200000 a frame for sequences")
       ->capture_default_str()
-      ->check(CLI::Range(1000, 200000000));
+      ->check(CLI::Validator(
+          [](std::string& v) {
+            std::size_t n = 0;
+            const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), n);
+            const bool number = ec == std::errc() && end == v.data() + v.size();
+            return number && (n == 0 || (n >= 1000 && n <= 200000000))
+                       ? std::string()
+                       : std::string("0, or 1000 to 200000000");
+          },
+          "0 or 1000..200000000"));
   cmd->add_option("--density", args->density, "Samples per unit area (overrides --samples)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--seed", args->seed, "Sampling seed")->capture_default_str();

@@ -144,7 +144,7 @@ struct GlbArgs {
 
 /// decode's and export's arguments.
 struct DecodeArgs {
-  std::string input, output, frames, format = "obj";
+  std::string input, output, frames, format = "obj", webm;
   bool skip_damaged = false, json = false, no_textures = false, no_audio = false;
   OverwritePolicy overwrite;
   int subdivide = 0;

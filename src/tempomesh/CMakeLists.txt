@@ -28,7 +28,7 @@ tempomesh_stage(core
 
 tempomesh_stage(io
   SOURCES io/io.cpp io/obj.cpp io/ply.cpp io/off.cpp io/draco.cpp io/gltf.cpp io/glb_export.cpp io/sequence.cpp io/frame_files.cpp
-          io/summary.cpp io/image.cpp io/frame_writer.cpp io/glb_writer.cpp io/detail/tiny_gltf_impl.cpp
+          io/summary.cpp io/image.cpp io/frame_writer.cpp io/glb_writer.cpp io/webm.cpp io/detail/tiny_gltf_impl.cpp
   PUBLIC tempomesh::core
   PRIVATE fmt::fmt draco::draco nlohmann_json::nlohmann_json)
 # tinygltf is compiled here from Debian's header (its shared library's ABI does
@@ -135,7 +135,7 @@ tempomesh_stage(package
 tempomesh_stage(pipeline
   SOURCES pipeline/options.cpp pipeline/driver.cpp pipeline/group_writer.cpp pipeline/encode.cpp pipeline/rendition.cpp
           pipeline/package.cpp pipeline/track_files.cpp pipeline/chunks.cpp pipeline/source.cpp pipeline/evaluate.cpp
-          pipeline/report.cpp
+          pipeline/report.cpp pipeline/webm_export.cpp
   PUBLIC tempomesh::codec tempomesh::track tempomesh::io tempomesh::texture tempomesh::video tempomesh::audio
          tempomesh::remesh tempomesh::package tempomesh::eval
   PRIVATE tempomesh::spatial fmt::fmt nlohmann_json::nlohmann_json)

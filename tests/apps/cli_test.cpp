@@ -1257,6 +1257,16 @@ TEST(Cli, TheSoundTrackFromEncodeToDecodeExportAndPackage) {
   EXPECT_EQ(std::filesystem::file_size(dir / "out/audio.wav"), 44u + 2 * 10 * 1600);
   ASSERT_EQ(run("decode " + d + "/a.tmv --no-audio -o " + d + "/quiet", dir).code, 0);
   EXPECT_FALSE(std::filesystem::exists(dir / "quiet/audio.wav"));
+  // --webm: the sound (and a texture track, where there is one) as one WebM file.
+  r = run("decode " + d + "/a.tmv --no-audio -o " + d + "/w --webm " + d + "/a.webm --json", dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json w = nlohmann::json::parse(r.out)["webm"];
+  EXPECT_EQ(w["sound"], true);
+  EXPECT_EQ(w["video"], false);
+  EXPECT_EQ(w["frames"], 20);
+  EXPECT_EQ(std::filesystem::file_size(dir / "a.webm"), w["bytes"].get<std::size_t>());
+  EXPECT_EQ(test::read_text(dir / "a.webm").substr(0, 4), "\x1a\x45\xdf\xa3");  // EBML
+  EXPECT_EQ(run("decode " + d + "/a.tmv -o " + d + "/w2 --webm " + d + "/a.mkv", dir).code, 2);
   // export: the sound beside the .glb, of the same name.
   ASSERT_EQ(run("export " + d + "/a.tmv -o " + d + "/a.glb", dir).code, 0);
   EXPECT_EQ(std::filesystem::file_size(dir / "a.wav"), 44u + 2 * 20 * 1600);

@@ -8,7 +8,9 @@
 //   2. a stall (the sound file's group held back) pauses the sound; pause and play keep step;
 //   3. a missing sound file is reported and its group plays in silence, the picture going on;
 //   4. without a user's gesture (Chromium's own autoplay rule) the picture plays on the page's
-//      clock and the mute button offers the sound; a click gives it.
+//      clock and the mute button offers the sound; a click gives it;
+//   5. `decode --webm`: the texture track and the sound as one WebM that Chromium's own <video>
+//      plays to its end, every frame and the sound decoded.
 // Skips (exit 77, with the reason) when Chromium, the npm packages or the built player are missing.
 //   node sound_sync_test.mjs TEMPOMESH_CLI [PACKAGE_DIR]   (a package of your own: Liam's, say)
 import { spawnSync } from 'node:child_process';
@@ -215,6 +217,29 @@ try {
     } finally {
       await strict.close();
     }
+  }
+  // 5. The WebM that decode writes, in Chromium's <video>.
+  if (!own) {
+    // (its group 3's sound file is gone, section 2: --skip-damaged gives silence there)
+    run(['decode', pkg, '--rendition', '0', '--no-audio', '--skip-damaged', '-o', join(work, 'dec'), '--webm', join(pkg, 'sample.webm'), '-y']);
+    const page = await browser.newPage();
+    await page.goto(`${base}manifest.json`);
+    const v = await page.evaluate(async () => {
+      const video = document.createElement('video');
+      video.src = 'sample.webm';
+      document.body.appendChild(video);
+      const error = await new Promise((r) => { video.onloadedmetadata = () => r(null); video.onerror = () => r(video.error ? video.error.message : 'error'); });
+      if (error) return { error };
+      const meta = { duration: video.duration, width: video.videoWidth };
+      await video.play();
+      await new Promise((r) => { video.onended = r; setTimeout(r, 20000); });
+      const q = video.getVideoPlaybackQuality();
+      return { ...meta, ended: video.ended, frames: q.totalVideoFrames, sound: video.webkitAudioDecodedByteCount };
+    });
+    const seconds = manifest.frames / fps;
+    check(!v.error && Math.abs(v.duration - seconds) < 0.05 && v.ended && v.frames === manifest.frames && v.sound > 0,
+      `the WebM plays in <video>: ${v.error || `${v.duration} s (${seconds}), ${v.frames} frames of ${manifest.frames}, ${v.sound} bytes of sound decoded`}`);
+    await page.close();
   }
 } finally {
   if (browser) await browser.close();

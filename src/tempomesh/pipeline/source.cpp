@@ -29,6 +29,12 @@ using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
+/// Whether `e` says a group's file is damaged or (a package's) missing: what `skip_damaged`
+/// leaves out of the sound.
+bool damaged_or_missing(const Error& e) {
+  return dynamic_cast<const DecodeError*>(&e) != nullptr || dynamic_cast<const IoError*>(&e) != nullptr;
+}
+
 }  // namespace
 
 struct FrameSource::Impl {
@@ -151,6 +157,32 @@ struct FrameSource::Impl {
                               out.samples.size() > offset ? out.samples.size() - offset : 0);
     std::copy_n(samples.begin() + static_cast<std::ptrdiff_t>(lo * channels), n,
                 out.samples.begin() + static_cast<std::ptrdiff_t>(offset));
+  }
+
+  /// The groups holding frames of [first, last].
+  [[nodiscard]] std::vector<const FrameGroup*> groups_of(std::size_t first, std::size_t last) const {
+    std::vector<const FrameGroup*> out;
+    for (const FrameGroup& g : info.groups)
+      if (g.first_frame + g.frames > first && g.first_frame <= last && first <= last) out.push_back(&g);
+    return out;
+  }
+
+  /// Makes `out` the silence of frames [first, last] of `groups` (their sound is written over it)
+  /// and returns the track sample it starts at.
+  std::uint64_t begin_sound(const std::vector<const FrameGroup*>& groups, std::size_t first, std::size_t last,
+                            Sound& out) const {
+    const FrameGroup& a = *groups.front();
+    const FrameGroup& b = *groups.back();
+    const std::uint64_t start = group_sample(a) + clip(a, group_samples(a), first, last).first;
+    const std::uint64_t end = group_sample(b) + clip(b, group_samples(b), first, last).second;
+    const auto channels = static_cast<std::uint64_t>(info.sound.channels);
+    if (end < start || (end - start) * channels > kMaxSoundSamples)
+      throw DecodeError(
+          fmt::format("{}: the sound of frames {}-{} is too long to decode at once", info.name, first, last));
+    out.rate = kSoundRate;
+    out.channels = info.sound.channels;
+    out.samples.assign(static_cast<std::size_t>((end - start) * channels), 0.0f);
+    return start;
   }
 
   /// One group's geometry (a stream and its segment) and, with pictures, its texture block.
@@ -291,25 +323,10 @@ SourceRead FrameSource::read(std::size_t first, std::size_t last, FrameWriter& w
   Impl& s = *impl_;
   SourceRead result;
   last = std::min(last, s.info.frames == 0 ? 0 : s.info.frames - 1);
-  std::vector<const FrameGroup*> groups;
-  for (const FrameGroup& g : s.info.groups)
-    if (g.first_frame + g.frames > first && g.first_frame <= last && first <= last) groups.push_back(&g);
+  const std::vector<const FrameGroup*> groups = s.groups_of(first, last);
   // The range's sound: silence to begin with, each group's part written over it.
   const bool sound = s.o.sound && s.info.sound.codec != 0 && !groups.empty();
-  std::uint64_t sound_start = 0;
-  if (sound) {
-    const FrameGroup& a = *groups.front();
-    const FrameGroup& b = *groups.back();
-    sound_start = s.group_sample(a) + s.clip(a, s.group_samples(a), first, last).first;
-    const std::uint64_t end = s.group_sample(b) + s.clip(b, s.group_samples(b), first, last).second;
-    const auto channels = static_cast<std::uint64_t>(s.info.sound.channels);
-    if (end < sound_start || (end - sound_start) * channels > kMaxSoundSamples)
-      throw DecodeError(fmt::format("{}: the sound of frames {}-{} is too long to decode at once",
-                                    s.info.name, first, last));
-    result.sound.rate = kSoundRate;
-    result.sound.channels = s.info.sound.channels;
-    result.sound.samples.assign(static_cast<std::size_t>((end - sound_start) * channels), 0.0f);
-  }
+  const std::uint64_t sound_start = sound ? s.begin_sound(groups, first, last, result.sound) : 0;
   for (const FrameGroup* group : groups) {
     const FrameGroup& g = *group;
     try {
@@ -323,14 +340,45 @@ SourceRead FrameSource::read(std::size_t first, std::size_t last, FrameWriter& w
     if (!sound) continue;
     try {
       s.read_sound(g, first, last, sound_start, result.sound);
-    } catch (const DecodeError& e) {
-      if (!s.o.skip_damaged) throw;
+    } catch (const Error& e) {  // damaged, or (a package's) missing
+      if (!s.o.skip_damaged || !damaged_or_missing(e)) throw;
       result.sound_damaged.push_back({g.first_frame, g.frames, e.what()});
       if (on_damage) on_damage(result.sound_damaged.back());
     }
   }
   writer.finish();
   return result;
+}
+
+SourceSound FrameSource::sound(std::size_t first, std::size_t last,
+                               const std::function<void(const DamagedGroup&)>& on_damage) {
+  Impl& s = *impl_;
+  SourceSound out;
+  if (s.info.sound.codec == 0) return out;
+  last = std::min(last, s.info.frames == 0 ? 0 : s.info.frames - 1);
+  const std::vector<const FrameGroup*> groups = s.groups_of(first, last);
+  if (groups.empty()) return out;
+  const std::uint64_t start = s.begin_sound(groups, first, last, out.sound);
+  for (const FrameGroup* g : groups) {
+    try {
+      s.read_sound(*g, first, last, start, out.sound);
+    } catch (const Error& e) {  // damaged, or (a package's) missing
+      if (!s.o.skip_damaged || !damaged_or_missing(e)) throw;
+      out.damaged.push_back({g->first_frame, g->frames, e.what()});
+      if (on_damage) on_damage(out.damaged.back());
+    }
+  }
+  return out;
+}
+
+SegmentTexture FrameSource::texture_block(std::size_t group) {
+  Impl& s = *impl_;
+  if (!s.info.texture) throw Error(fmt::format("{}: no texture track", s.info.name));
+  if (group >= s.info.groups.size()) throw Error(fmt::format("{}: no group {}", s.info.name, group));
+  if (s.stream) return s.stream->segment_texture(group);
+  PackageGroup files = s.package->fetch_group(s.o.rendition, group, true);
+  if (!files.texture) throw DecodeError(fmt::format("{}: group {} has no texture block", s.info.name, group));
+  return std::move(*files.texture);
 }
 
 namespace {

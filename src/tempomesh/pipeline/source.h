@@ -77,6 +77,12 @@ struct SourceRead {
   double decode_seconds = 0.0, texture_seconds = 0.0, write_seconds = 0.0;
 };
 
+/// The sound of a range alone (`FrameSource::sound`).
+struct SourceSound {
+  Sound sound;  ///< As `SourceRead::sound`: the range's time span, silence where a group's was lost.
+  std::vector<DamagedGroup> damaged;
+};
+
 /// A texture file that a stream's key frames name (a stream without a texture track).
 struct KeyTexture {
   std::string reference;       ///< As the stream holds it.
@@ -124,6 +130,15 @@ class FrameSource {
   /// damage (unless `skip_damaged`).
   /// Frame `frame` alone, with its picture: its group decoded up to it.
   DecodedFrame frame_at(std::size_t frame);
+
+  /// The sound of frames [first, last] (as `read` gives it), the frames not decoded; none
+  /// without a sound track. A damaged group's sound is silence with `skip_damaged` (reported
+  /// to `on_damage`), else a DecodeError.
+  SourceSound sound(std::size_t first, std::size_t last,
+                    const std::function<void(const DamagedGroup&)>& on_damage = {});
+  /// Group `group`'s texture block (its packets as coded): a stream's segment's, a package's
+  /// rendition's file. Throws Error without a texture track, DecodeError on damage.
+  SegmentTexture texture_block(std::size_t group);
 
   SourceRead read(std::size_t first, std::size_t last, FrameWriter& writer,
                   const std::function<void(std::size_t, std::size_t)>& on_frame = {},

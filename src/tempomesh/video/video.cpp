@@ -61,6 +61,16 @@ std::string webcodecs_codec_string(VideoCodec codec, int width, int height) {
   return fmt::format("vp09.00.{:02d}.08", level_for(area, kLevels));
 }
 
+std::vector<std::uint8_t> av1_codec_configuration(int width, int height) {
+  // "av01.0.LLM.08": the level from the string, the rest what the encoder writes.
+  const std::string codec = webcodecs_codec_string(VideoCodec::av1, width, height);
+  const int level = std::stoi(codec.substr(7, 2));
+  return {0x81,                                     // marker 1, version 1
+          static_cast<std::uint8_t>(level & 0x1F),  // seq_profile 0, seq_level_idx_0
+          0x0C,   // main tier, 8 bits, not monochrome, chroma subsampled in x and y, position unknown
+          0x00};  // no initial presentation delay
+}
+
 // --- colour ---------------------------------------------------------------
 
 namespace {

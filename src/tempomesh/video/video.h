@@ -28,6 +28,10 @@ std::optional<VideoCodec> parse_video_codec(std::string_view name);
 std::optional<VideoCodec> video_codec_from_id(std::uint32_t id);
 /// The WebCodecs codec string of a stream of this codec and size (for a player).
 std::string webcodecs_codec_string(VideoCodec codec, int width, int height);
+/// The AV1 codec configuration record (av1C, as Matroska's and MP4's AV1 mappings carry it) of
+/// the texture track's AV1 at this size: profile 0, the level of `webcodecs_codec_string`, main
+/// tier, 8-bit 4:2:0; no configuration OBUs (each key frame's unit carries its sequence header).
+std::vector<std::uint8_t> av1_codec_configuration(int width, int height);
 
 /// Picture sizes the texture track takes (each side, texels; even).
 inline constexpr int kMinVideoSide = 16, kMaxVideoSide = 8192;
