@@ -54,3 +54,8 @@ target_link_libraries(decode_speed PRIVATE tempomesh::codec tempomesh_options)
 # How far an exported .glb's frames are from the stream's (bench/glb_vs_gltfpack.sh).
 add_executable(glb_error glb_error.cpp)
 target_link_libraries(glb_error PRIVATE tempomesh::io tempomesh::codec tempomesh::spatial fmt::fmt tempomesh_options)
+
+# The sound track kept: a decoded sound against its input (lag, level, SNR), and decodes
+# starting at each group against the whole (docs/BENCHMARKS.md, "Sound").
+add_executable(sound_sync sound_sync.cpp)
+target_link_libraries(sound_sync PRIVATE tempomesh::pipeline tempomesh::audio nlohmann_json::nlohmann_json tempomesh_options)

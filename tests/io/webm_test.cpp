@@ -42,7 +42,8 @@ struct Seen : webm::Callback {
     tracks[t.track_number.value()] = t;
     return webm::Status(webm::Status::kOkCompleted);
   }
-  webm::Status OnClusterBegin(const webm::ElementMetadata&, const webm::Cluster& c, webm::Action* a) override {
+  webm::Status OnClusterBegin(const webm::ElementMetadata&, const webm::Cluster& c,
+                              webm::Action* a) override {
     cluster_ms = static_cast<std::int64_t>(c.timecode.value());
     ++clusters;
     *a = webm::Action::kRead;
@@ -93,7 +94,8 @@ TEST(Webm, VideoAndSoundReadBackAsWritten) {
     v.push_back({static_cast<std::uint64_t>(k) * 1000000000 / 30, k % 15 == 0,
                  payload(static_cast<std::size_t>(100 + k), static_cast<std::uint8_t>(k))});
   for (int k = 0; k < 101; ++k)  // 20 ms packets
-    a.push_back({static_cast<std::uint64_t>(k) * 20000000, true, payload(40, static_cast<std::uint8_t>(200 + k % 50))});
+    a.push_back({static_cast<std::uint64_t>(k) * 20000000, true,
+                 payload(40, static_cast<std::uint8_t>(200 + k % 50))});
   const Seen s = parse(webm_bytes(video, v, sound, a, 2.0));
   EXPECT_EQ(s.doc_type, "webm");
   EXPECT_EQ(s.scale, 1e6);
@@ -136,7 +138,8 @@ TEST(Webm, SoundAloneAndBadBlocks) {
   sound.channels = 1;
   sound.codec_private = opus_head(1, 312);
   std::vector<WebmBlock> a;
-  for (int k = 0; k < 2000; ++k) a.push_back({static_cast<std::uint64_t>(k) * 20000000, true, payload(10, 1)});
+  for (int k = 0; k < 2000; ++k)
+    a.push_back({static_cast<std::uint64_t>(k) * 20000000, true, payload(10, 1)});
   const Seen s = parse(webm_bytes(std::nullopt, {}, sound, a, 40.0));
   ASSERT_EQ(s.tracks.size(), 1u);
   EXPECT_EQ(s.blocks.size(), a.size());

@@ -1,11 +1,13 @@
 // The player's sound in headless Chromium (Debian's, by playwright-core), against `tempomesh
 // serve` on a free loopback port, both started and stopped here. The sample's sound clicks at
 // known frames (each foot strike: `tempomesh sample`'s sample.json), the truth for sync:
-//   1. played through at real time, then after three seeks and after a forced rendition switch:
+//   1. played through at real time, then after three seeks, after a forced rendition switch and
+//      round a loop:
 //      at every frame shown, the frame is floor(t x fps) within one frame, t the sound's clock;
 //      each click, found in what the AudioContext renders (an AudioWorklet tap), lands on its
 //      frame within one frame, and the next frame shown is its frame within one;
-//   2. a stall (the sound file's group held back) pauses the sound; pause and play keep step;
+//   2. a stall (a group's geometry held back by the network) pauses the sound, and the picture and
+//      the sound go on in step after it; pause and play keep step;
 //   3. a missing sound file is reported and its group plays in silence, the picture going on;
 //   4. without a user's gesture (Chromium's own autoplay rule) the picture plays on the page's
 //      clock and the mute button offers the sound; a click gives it;
@@ -96,6 +98,16 @@ async function playFor(page, ms) {
   return page.evaluate((n) => window.tempomesh.history.slice(n), from);
 }
 
+/** Plays from where the player is to the last frame (at most 120 s); returns the frames shown. */
+async function playToEnd(page) {
+  const from = await page.evaluate(() => window.tempomesh.history.length);
+  await page.evaluate(() => window.tempomesh.play());
+  await page.waitForFunction(() => window.tempomesh.state.frameShown >= window.tempomesh.manifest.frames - 1, null,
+    { timeout: 120000 });
+  await page.waitForTimeout(300);
+  return page.evaluate((n) => window.tempomesh.history.slice(n), from);
+}
+
 /** Every shown frame against the sound's clock: the largest gap, in frames. */
 function worstLag(history, fps) {
   let worst = 0;
@@ -134,10 +146,12 @@ try {
       !window.tempomesh.state.sound.blocked, null, { timeout: 60000 });
     check(await page.evaluate(() => window.tempomesh.state.sound.present), 'the player has the sound track');
     await tap(page);
-    const whole = await playFor(page, 1000 * (manifest.frames / fps) + 1500);
+    const whole = await playToEnd(page);
     const latency = await page.evaluate(() => window.tempomesh.sound.context.outputLatency || 0);
+    if (process.env.TEMPOMESH_DEBUG) console.log(JSON.stringify(await page.evaluate(() => ({ stalls: window.tempomesh.state.stallLog, latency: window.tempomesh.sound.context.outputLatency, base: window.tempomesh.sound.context.baseLatency, clicks: window.clicks }))));
     const heard = whole.filter((h) => h.soundTime !== null);
-    check(heard.length > 0.8 * manifest.frames, `a whole play: ${heard.length} of ${manifest.frames} frames shown on the sound's clock`);
+    check(whole.length > 0 && heard.length >= 0.9 * whole.length && whole[whole.length - 1].frame >= manifest.frames - 2,
+      `a whole play to the end on the sound's clock: ${heard.length} of the ${whole.length} frames shown (of ${manifest.frames}; a slow renderer drops some), ${(await page.evaluate(() => window.tempomesh.state.stalls))} stalls`);
     check(worstLag(whole, fps) <= 1, `every frame shown is floor(t x ${fps}) within one frame (worst ${worstLag(whole, fps)})`);
     const times = await page.evaluate(() => window.clicks.splice(0));
     if (clicks.length) {
@@ -154,7 +168,7 @@ try {
       parts.push(...await playFor(page, 1200));
     }
     await page.evaluate(() => { window.tempomesh.seek(0); window.tempomesh.setRendition(String(window.tempomesh.manifest.renditions.length - 1)); });
-    const switched = await playFor(page, 1000 * (manifest.frames / fps) + 1500);
+    const switched = await playToEnd(page);
     parts.push(...switched);
     check(worstLag(parts, fps) <= 1, `after three seeks and a switch, every frame within one of the sound's (worst ${worstLag(parts, fps)})`);
     check(switched.some((h) => h.rendition === manifest.renditions.length - 1), 'the switch took effect');
@@ -166,6 +180,13 @@ try {
     }
     const s = await page.evaluate(() => window.tempomesh.state);
     check(s.errors.length === 0 && errors.length === 0, `no errors (${[...s.errors, ...errors].join('; ')})`);
+    // A loop: from the last group round to the start, in step across the end.
+    await page.evaluate(() => { const p = window.tempomesh; p.pause(); p.loop = true; p.seek(p.manifest.frames - 1); });
+    const looped = await playFor(page, 1000 * manifest.groups[manifest.groups.length - 1].duration_s + 1500);
+    const wrapped = looped.findIndex((h, i) => i > 0 && h.frame < looped[i - 1].frame);
+    check(wrapped > 0 && worstLag(looped.slice(wrapped), fps) <= 1 && worstLag(looped.slice(0, wrapped), fps) <= 1,
+      `a loop goes round in step (frame ${wrapped > 0 ? looped[wrapped - 1].frame : '?'} to ${wrapped > 0 ? looped[wrapped].frame : '?'}, worst ${worstLag(looped, fps)})`);
+    await page.evaluate(() => { window.tempomesh.loop = false; });
     // Pause keeps the sound's time; play goes on from it.
     await page.evaluate(() => { window.tempomesh.seek(0); });
     await playFor(page, 800);
@@ -182,7 +203,32 @@ try {
       `play resumes from frame ${paused.at} in step (${resumed.length ? resumed[0].frame : 'none'})`);
     await page.close();
   }
-  // 2. A missing sound file: reported, its group silent, the picture on to the end.
+  // 2. A stall: group 6's geometry held back 2.5 s by the network; the sound stops while the
+  //    picture waits, and both go on in step.
+  if (!own) {
+    const page = await browser.newPage({ viewport: { width: 320, height: 240 } });
+    const held = manifest.renditions[0].segments[6].geometry.url;
+    await page.route(`**/${held}`, async (route) => {
+      await new Promise((r) => setTimeout(r, 2500));
+      await route.continue();
+    });
+    await page.goto(`${base}?loop=0&rendition=0`);
+    const g6 = manifest.groups[6].first_frame;
+    await page.waitForFunction((f) => window.tempomesh && window.tempomesh.state.frameShown === f - 1 &&
+      window.tempomesh.state.buffering, g6, { timeout: 60000 });
+    const during = await page.evaluate(() => ({ running: window.tempomesh.state.sound.running,
+      playing: window.tempomesh.sound.running }));
+    await page.waitForFunction(() => window.tempomesh.state.frameShown >= window.tempomesh.manifest.frames - 1, null,
+      { timeout: 60000 });
+    const s = await page.evaluate(() => window.tempomesh.state);
+    const history = await page.evaluate(() => window.tempomesh.history);
+    const after = history.filter((h) => h.frame >= g6);
+    check(!during.running && !during.playing && s.stalls >= 1,
+      `a stall at frame ${g6} stops the sound (${s.stalls} stalls, ${Math.round(s.longestStallMs)} ms)`);
+    check(after.length > 0 && worstLag(after, fps) <= 1, `after the stall, every frame within one of the sound's (worst ${worstLag(after, fps)})`);
+    await page.close();
+  }
+  // 3. A missing sound file: reported, its group silent, the picture on to the end.
   if (!own) {
     rmSync(join(pkg, manifest.sound.segments[3].url));
     const page = await browser.newPage({ viewport: { width: 320, height: 240 } });
@@ -198,7 +244,7 @@ try {
       'its group\'s frames are shown');
     await page.close();
   }
-  // 3. Chromium's autoplay rule: no sound before a gesture, the picture plays; a click gives sound.
+  // 4. Chromium's autoplay rule: no sound before a gesture, the picture plays; a click gives sound.
   {
     const strict = await chromium.launch({ executablePath: chromiumPath, headless: true, args: chromiumArgs });
     try {

@@ -474,8 +474,16 @@ export class Player {
     const m = this.manifest;
     const dt = Math.min((now - this.lastTick) / 1000, 0.25);
     this.lastTick = now;
+    // While the sound plays, the frame wanted is the one it is at now (not at the last tick: a
+    // slow renderer's ticks come far apart).
+    if (this.sound && this.sound.running) this.time = Math.max(this.time, this.sound.now());
     const wanted = Math.min(Math.floor(this.time * this.fps + 1e-6), m.frames - 1);
     const g = this.groupOf[wanted];
+    // The window moves on with the clock (whichever clock moved it into this group).
+    if (g !== this.windowGroup) {
+      this.windowGroup = g;
+      this.prefetch(wanted);
+    }
     const entry = this.entryOf(g);
     if (!entry) this.prefetch(wanted);
     if (entry && entry.error) {
@@ -494,7 +502,10 @@ export class Player {
     const k = entry && entry.value ? wanted - m.groups[g].first_frame : -1;
     const pictureMissing = entry && entry.value && entry.value.pictures && !entry.value.pictures[k];
     if (!entry || !entry.value || pictureMissing) {
-      this.stopSound(); // a stall pauses the sound
+      // A stall pauses the sound, to go on from the start of the frame that is not there yet
+      // (not from where the clock had got to: its first sound would be lost).
+      if (this.sound && this.sound.running) this.time = Math.min(this.time, wanted / this.fps);
+      this.stopSound();
       if (!this.state.buffering) {
         this.state.buffering = true;
         // A stall: playing, after a first frame, not waiting for a group sought.

@@ -60,7 +60,8 @@ export async function decodeSound(block, bytes, what) {
 /**
  * The sound's output and clock: one AudioContext at the track's rate, a gain for volume and
  * mute, the groups' buffers scheduled at their times. `anchor` is the context time at which the
- * sequence's time 0 plays (while running); the sequence's time is the context's minus it.
+ * sequence's time 0 is rendered (while running); what is heard is the sequence's time of the
+ * context's less its output latency.
  */
 export class SoundOutput {
   constructor(rate) {
@@ -107,10 +108,14 @@ export class SoundOutput {
     this.buffers.delete(g);
   }
 
-  /** Plays from sequence time `time` on: every group's sound held scheduled at its time. */
+  /**
+   * Plays from sequence time `time` on: every group's sound held scheduled at its time, the
+   * first sample rendered 20 ms from now (heard the output's latency after that: `now()` says
+   * what is heard, so the picture waits for it).
+   */
   start(time) {
     this.stop();
-    this.anchor = this.context.currentTime - (this.context.outputLatency || 0) - time + 0.02;
+    this.anchor = this.context.currentTime - time + 0.02;
     this.running = true;
     for (const g of this.buffers.keys()) this.schedule(g);
   }

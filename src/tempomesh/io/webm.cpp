@@ -93,7 +93,8 @@ struct Pending {
 }  // namespace
 
 std::vector<std::uint8_t> opus_head(int channels, std::uint16_t pre_skip) {
-  std::vector<std::uint8_t> h = {'O', 'p', 'u', 's', 'H', 'e', 'a', 'd', 1, static_cast<std::uint8_t>(channels)};
+  std::vector<std::uint8_t> h = {'O', 'p', 'u', 's', 'H',
+                                 'e', 'a', 'd', 1,   static_cast<std::uint8_t>(channels)};
   h.push_back(static_cast<std::uint8_t>(pre_skip & 0xFF));
   h.push_back(static_cast<std::uint8_t>(pre_skip >> 8));
   for (std::uint32_t rate = 48000, i = 0; i < 4; ++i) h.push_back(static_cast<std::uint8_t>(rate >> (8 * i)));
@@ -103,9 +104,10 @@ std::vector<std::uint8_t> opus_head(int channels, std::uint16_t pre_skip) {
   return h;
 }
 
-std::vector<std::uint8_t> webm_bytes(const std::optional<WebmTrack>& video, const std::vector<WebmBlock>& video_blocks,
-                                     const std::optional<WebmTrack>& sound, const std::vector<WebmBlock>& sound_blocks,
-                                     double duration_s) {
+std::vector<std::uint8_t> webm_bytes(const std::optional<WebmTrack>& video,
+                                     const std::vector<WebmBlock>& video_blocks,
+                                     const std::optional<WebmTrack>& sound,
+                                     const std::vector<WebmBlock>& sound_blocks, double duration_s) {
   const auto ordered = [](const std::vector<WebmBlock>& b) {
     return std::is_sorted(b.begin(), b.end(),
                           [](const WebmBlock& x, const WebmBlock& y) { return x.time_ns < y.time_ns; });

@@ -39,8 +39,9 @@ std::vector<std::uint8_t> opus_head(int channels, std::uint16_t pre_skip);
 /// order, clusters starting at each video key frame (at most 30 s apart), timestamps in
 /// milliseconds, `duration_s` in the segment's info. Throws Error on a block out of order or a
 /// first video block that is not a key frame.
-std::vector<std::uint8_t> webm_bytes(const std::optional<WebmTrack>& video, const std::vector<WebmBlock>& video_blocks,
-                                     const std::optional<WebmTrack>& sound, const std::vector<WebmBlock>& sound_blocks,
-                                     double duration_s);
+std::vector<std::uint8_t> webm_bytes(const std::optional<WebmTrack>& video,
+                                     const std::vector<WebmBlock>& video_blocks,
+                                     const std::optional<WebmTrack>& sound,
+                                     const std::vector<WebmBlock>& sound_blocks, double duration_s);
 
 }  // namespace tempomesh

@@ -31,14 +31,15 @@ WebmExport webm_of(FrameSource& source, std::size_t first, std::size_t last) {
     if (!codec) throw DecodeError(fmt::format("{}: unknown texture codec {}", in.name, in.texture_codec));
     video = WebmTrack{};
     video->codec_id = *codec == VideoCodec::av1 ? "V_AV1" : "V_VP9";
-    if (*codec == VideoCodec::av1) video->codec_private = av1_codec_configuration(in.texture_width, in.texture_height);
+    if (*codec == VideoCodec::av1)
+      video->codec_private = av1_codec_configuration(in.texture_width, in.texture_height);
     video->width = in.texture_width;
     video->height = in.texture_height;
     for (const FrameGroup* g : groups) {
       SegmentTexture t = source.texture_block(g->index);
       for (std::size_t k = 0; k < t.packets.size(); ++k)
-        video_blocks.push_back(
-            {ns(static_cast<double>(g->first_frame + k - out.first_frame) / in.fps), k == 0, std::move(t.packets[k])});
+        video_blocks.push_back({ns(static_cast<double>(g->first_frame + k - out.first_frame) / in.fps),
+                                k == 0, std::move(t.packets[k])});
     }
     out.video = true;
   }
@@ -55,7 +56,8 @@ WebmExport webm_of(FrameSource& source, std::size_t first, std::size_t last) {
     sound->codec_delay_ns = ns(static_cast<double>(coded.skip) / kSoundRate);
     sound->seek_preroll_ns = 80000000;  // RFC 7845's 80 ms
     for (std::size_t k = 0; k < coded.packets.size(); ++k)
-      sound_blocks.push_back({ns(static_cast<double>(k * kSoundPacketSamples) / kSoundRate), true, coded.packets[k]});
+      sound_blocks.push_back(
+          {ns(static_cast<double>(k * kSoundPacketSamples) / kSoundRate), true, coded.packets[k]});
     out.sound = true;
     out.sound_kbps = encoder.bitrate_kbps();
   }
