@@ -27,22 +27,28 @@ struct NoFrames : FrameWriter {
 
 int main(int argc, char** argv) {
   if (argc < 3) {
-    std::fprintf(stderr, "usage: sound_sync INPUT DECODED.wav [--offset S] [--stream S.tmv] [--max-lag-ms M]\n");
+    std::fprintf(stderr,
+                 "usage: sound_sync INPUT DECODED.wav [--offset S] [--stream S.tmv] [--max-lag-ms M]\n");
     return 2;
   }
   double offset = 0.0, max_lag_ms = 20.0;
   std::string stream;
   for (int i = 3; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
-    if (a == "--offset") offset = std::stod(argv[i + 1]);
-    else if (a == "--stream") stream = argv[i + 1];
-    else if (a == "--max-lag-ms") max_lag_ms = std::stod(argv[i + 1]);
+    if (a == "--offset")
+      offset = std::stod(argv[i + 1]);
+    else if (a == "--stream")
+      stream = argv[i + 1];
+    else if (a == "--max-lag-ms")
+      max_lag_ms = std::stod(argv[i + 1]);
   }
   try {
     Sound input = resample(read_sound(argv[1]), 48000);
     const Sound decoded = read_sound(argv[2]);
-    const auto skip = static_cast<std::size_t>(std::llround(offset * 48000)) * static_cast<std::size_t>(input.channels);
-    input.samples.erase(input.samples.begin(), input.samples.begin() + static_cast<std::ptrdiff_t>(std::min(skip, input.samples.size())));
+    const auto skip =
+        static_cast<std::size_t>(std::llround(offset * 48000)) * static_cast<std::size_t>(input.channels);
+    input.samples.erase(input.samples.begin(), input.samples.begin() + static_cast<std::ptrdiff_t>(std::min(
+                                                                           skip, input.samples.size())));
     if (input.channels != decoded.channels) throw Error("the input and the decoded sound differ in channels");
     const SoundComparison c = compare_sound(input, decoded, std::lround(max_lag_ms * 48));
     nlohmann::json j = {{"input", argv[1]},
