@@ -1238,7 +1238,7 @@ TEST(Cli, ExportAndDecodeGlbPlayEveryDecodedFrame) {
 TEST(Cli, TheSoundTrackFromEncodeToDecodeExportAndPackage) {
   test::TempDir dir;
   const std::string d = dir.path().string();
-  ASSERT_EQ(run("sample --frames 20 --faces 3000 -o " + d + "/s", dir).code, 0);
+  ASSERT_EQ(run("sample --frames 20 --faces 1000 -o " + d + "/s", dir).code, 0);
   ASSERT_TRUE(std::filesystem::exists(dir / "s/audio.wav"));
   const std::string encode =
       "encode " + d + "/s/frames --no-texture-track --key-interval 10 -o " + d + "/a.tmv";

@@ -777,6 +777,33 @@ TEST(Stream, DamagedSoundIsTheSoundsErrorNotTheFrames) {
   std::filesystem::remove(path);
 }
 
+TEST(Stream, ASoundBlockThatIsNotItsFramesSpanIsMissing) {
+  // A block whose samples are not its frames' time span (here 10 more than 1600 a frame at 30
+  // fps) is not taken: what a decoder allocates is bounded by the frames, not by the block.
+  const auto path = test_path("sound_span.tmv");
+  StreamWriterOptions o;
+  o.tolerance = test::kStreamTolerance;
+  o.sound_channels = 1;
+  StreamWriter w(path, o);
+  w.add_key(test::stream_frame(0));
+  SegmentSound s = fake_sound(0, 1, 1);
+  s.samples += 10;
+  s.packets.push_back({1, 2, 3});
+  w.set_sound(s);
+  w.add_key(test::stream_frame(1));
+  SegmentSound next = fake_sound(1, 1, 1);
+  next.first_sample = s.samples;
+  w.set_sound(next);
+  w.finish();
+  const StreamReader r = StreamReader::open(path);
+  ASSERT_TRUE(r.info().has_sound());
+  EXPECT_EQ(r.segments()[0].sound_bytes, 0u);
+  EXPECT_GT(r.segments()[1].sound_bytes, 0u);
+  EXPECT_THROW((void)r.segment_sound(0), DecodeError);
+  EXPECT_EQ(r.segment_sound(1).samples, 1600u);
+  std::filesystem::remove(path);
+}
+
 TEST(Stream, SoundTrackWriterRefusesMissingOrMisplacedSound) {
   const auto path = test_path("sound_refused.tmv");
   StreamWriterOptions o;

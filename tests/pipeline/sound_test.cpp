@@ -51,7 +51,7 @@ struct SoundInputs {
   fs::path stream;
   SoundInputs() {
     so.frames = 50;
-    so.target_faces = 3000;
+    so.target_faces = 1000;  // small: what is tested is the sound
     so.texture_size = 64;
     write_sample(dir / "s", so);
     eo.track.key_interval = 10;  // the schedule alone: keys at frames 0, 10, 20, ...
@@ -250,8 +250,10 @@ TEST(SoundTrack, APackageHasOneSoundTrackForEveryRendition) {
   EXPECT_EQ(read.written, 50u);
   ASSERT_EQ(read.sound_damaged.size(), 1u);
   EXPECT_NE(read.sound_damaged[0].error.find("SHA-256"), std::string::npos) << read.sound_damaged[0].error;
-  // Packages of chunks join with their sound, renumbered to run on without a gap.
+  // Packages of chunks join with their sound, renumbered to run on without a gap (one
+  // rendition each: the sound is the same for every one).
   std::vector<fs::path> parts;
+  po.ladder.resize(1);
   for (const auto& [a, b] : std::vector<std::pair<std::size_t, std::size_t>>{{0, 24}, {25, 49}}) {
     parts.push_back(in.dir / ("pkg_" + std::to_string(a)));
     (void)package_sequence(seq.select(FrameRange{a, b, 1}), parts.back(), po);
@@ -270,6 +272,27 @@ TEST(SoundTrack, APackageHasOneSoundTrackForEveryRendition) {
   const SoundComparison cmp = compare_sound(input, jr.sound, 480);
   EXPECT_LE(std::abs(cmp.lag), 48);
   EXPECT_NEAR(cmp.level_db, 0.0, 0.5);
+}
+
+TEST(SoundTrack, EveryNthFrameKeepsTheSoundAtItsSpeed) {
+  // Every 2nd frame: the stream plays at 15 fps, each frame at its input frame's time, so the
+  // sound keeps its speed and its clicks their times.
+  SoundInputs& in = inputs();
+  EncodeOptions eo = in.eo;
+  eo.fps = 15.0;
+  eo.track.key_interval = 5;
+  const fs::path out = in.dir / "every2.tmv";
+  (void)encode_sequence(Sequence::open((in.dir / "s/frames").string()).select(FrameRange{0, 49, 2}), out, eo);
+  const StreamReader r = StreamReader::open(out);
+  EXPECT_EQ(r.info().frames, 25u);
+  EXPECT_EQ(r.info().fps, 15.0);
+  EXPECT_EQ(r.info().sound.samples, 50u * 1600);  // the input's 50 frames' time
+  const SourceRead read = read_range(out, 0, 24);
+  ASSERT_EQ(read.sound.frames(), 50u * 1600);
+  const std::vector<std::size_t> clicks = click_onsets(read.sound);
+  ASSERT_EQ(clicks.size(), 2u);
+  EXPECT_NEAR(static_cast<double>(clicks[0]), 15.0 * 1600, 48.0);
+  EXPECT_NEAR(static_cast<double>(clicks[1]), 45.0 * 1600, 48.0);
 }
 
 TEST(SoundTrack, SoundThatIsNotThereOrShortIsSaidSo) {

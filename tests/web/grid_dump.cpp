@@ -3,7 +3,8 @@
 // per segment and frame, every vertex's grid position (3 x int32, little
 // endian); with a texture track, each segment's texture block as OUT.bin.N.tmt (a package's
 // texture file) and, in OUT.bin.json, the layout the native reader finds in each (codec id
-// and name, picture size, each packet's offset and size). Not a test itself.
+// and name, picture size, each packet's offset and size); with a sound track, each segment's
+// sound block as OUT.bin.N.tma and its layout in OUT.bin.sound.json. Not a test itself.
 //   grid_dump STREAM.tmv OUT.bin
 #include "tempomesh/codec/stream.h"
 
@@ -46,6 +47,28 @@ int main(int argc, char** argv) {
       json += "]}";
     }
     std::ofstream(std::string(argv[2]) + ".json") << json << "]\n";
+    // With a sound track, each segment's sound block as OUT.bin.N.tma (a package's sound file)
+    // and, in OUT.bin.sound.json, the layout the native reader finds in it.
+    std::string sound = "[";
+    for (std::size_t s = 0; reader.info().has_sound() && s < reader.segments().size(); ++s) {
+      const std::vector<std::uint8_t> block = reader.sound_block(s);
+      std::ofstream(std::string(argv[2]) + "." + std::to_string(s) + ".tma", std::ios::binary)
+          .write(reinterpret_cast<const char*>(block.data()), static_cast<std::streamsize>(block.size()));
+      const tempomesh::SoundBlockLayout b =
+          tempomesh::sound_block_layout(block.data(), block.size(), "block");
+      sound +=
+          (s ? "," : "") + std::string("{\"codec\":") + std::to_string(b.sound.codec) +
+          ",\"channels\":" + std::to_string(b.sound.channels) + ",\"rate\":" + std::to_string(b.sound.rate) +
+          ",\"firstSample\":" + std::to_string(b.sound.first_sample) +
+          ",\"samples\":" + std::to_string(b.sound.samples) + ",\"skip\":" + std::to_string(b.sound.skip) +
+          ",\"firstFrame\":" + std::to_string(b.header.first_frame) +
+          ",\"frames\":" + std::to_string(b.header.frames) + ",\"packets\":[";
+      for (std::size_t k = 0; k < b.packets.size(); ++k)
+        sound += (k ? "," : "") + std::string("[") + std::to_string(b.packets[k].first) + "," +
+                 std::to_string(b.packets[k].second) + "]";
+      sound += "]}";
+    }
+    std::ofstream(std::string(argv[2]) + ".sound.json") << sound << "]\n";
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s\n", e.what());
     return 1;

@@ -147,7 +147,7 @@ try {
     check(await page.evaluate(() => window.tempomesh.state.sound.present), 'the player has the sound track');
     await tap(page);
     const whole = await playToEnd(page);
-    const latency = await page.evaluate(() => window.tempomesh.sound.context.outputLatency || 0);
+    const latency = await page.evaluate(() => window.tempomesh.sound.latency());
     if (process.env.TEMPOMESH_DEBUG) console.log(JSON.stringify(await page.evaluate(() => ({ stalls: window.tempomesh.state.stallLog, latency: window.tempomesh.sound.context.outputLatency, base: window.tempomesh.sound.context.baseLatency, clicks: window.clicks }))));
     const heard = whole.filter((h) => h.soundTime !== null);
     check(whole.length > 0 && heard.length >= 0.9 * whole.length && whole[whole.length - 1].frame >= manifest.frames - 2,

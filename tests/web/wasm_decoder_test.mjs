@@ -11,7 +11,7 @@ import { mkdtempSync, readFileSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { StreamDecoder, textureBlock, textureCodecName } from '../../web/src/decoder.mjs';
+import { StreamDecoder, soundBlock, textureBlock, textureCodecName } from '../../web/src/decoder.mjs';
 import { loadDecoder } from './node_decoder.mjs';
 
 const root = resolve(dirname(fileURLToPath(import.meta.url)), '../..');
@@ -29,7 +29,8 @@ const run = (cmd, args) => {
   if (r.status !== 0) throw new Error(`${cmd} ${args.join(' ')}: ${r.stderr}`);
 };
 run(cli, ['sample', '--frames', '40', '--faces', '6000', '--frame-textures', '--texture-size', '128', '-o', join(work, 's'), '-y']);
-run(cli, ['encode', join(work, 's/frames'), '-o', join(work, 's.tmv'), '--texture-bitrate', '300', '-y']);
+run(cli, ['encode', join(work, 's/frames'), '-o', join(work, 's.tmv'), '--texture-bitrate', '300', '--audio',
+  join(work, 's/audio.wav'), '-y']);
 const streams = [join(root, 'tests/codec/streams/v1.0/golden_sample.tmv'),
   join(root, 'tests/codec/streams/v1.0/golden_sphere.tmv'), join(work, 's.tmv')];
 
@@ -82,6 +83,24 @@ for (const streamPath of streams) {
     if (!refused) fail(`segment ${s}: a texture block one byte short was not refused by name`);
   });
   if (d.info.textureCodec && !layouts.length) fail('a texture track without texture blocks');
+  // Each sound block's layout as the WASM module reads it (the player's reader) against the
+  // native one's; a cut block refused by name.
+  const sounds = JSON.parse(readFileSync(join(work, 'grid.bin.sound.json'), 'utf8'));
+  sounds.forEach((native, s) => {
+    const block = readFileSync(join(work, `grid.bin.${s}.tma`));
+    const b = soundBlock(module, new Uint8Array(block));
+    const fields = ['codec', 'channels', 'rate', 'firstSample', 'samples', 'skip', 'firstFrame', 'frames'];
+    if (fields.some((f) => b[f] !== native[f]) || JSON.stringify(b.packets) !== JSON.stringify(native.packets))
+      fail(`segment ${s}: sound block layout ${JSON.stringify(b)} differs from the native ${JSON.stringify(native)}`);
+    let refused = false;
+    try {
+      soundBlock(module, new Uint8Array(block.subarray(0, block.length - 1)));
+    } catch (e) {
+      refused = /sound block/.test(e.message);
+    }
+    if (!refused) fail(`segment ${s}: a sound block one byte short was not refused by name`);
+  });
+  if (streamPath.endsWith('s.tmv') && sounds.length !== d.info.segments) fail(`${sounds.length} sound blocks for ${d.info.segments} segments`);
   if (frames !== d.info.frames) fail(`${frames} frames decoded of ${d.info.frames}`);
   d.close();
 
@@ -109,7 +128,8 @@ for (const streamPath of streams) {
     if (!reported) fail('a damaged stream decoded without an error');
   }
   console.log(`${streamPath}: ${d.info.segments} segments, ${frames} frames, grid identical to the native decoder's`
-    + (layouts.length ? `; ${layouts.length} texture blocks laid out as the native reader finds them` : ''));
+    + (layouts.length ? `; ${layouts.length} texture blocks laid out as the native reader finds them` : '')
+    + (sounds.length ? `; ${sounds.length} sound blocks likewise` : ''));
 }
 
 if (failures) process.exit(1);

@@ -159,6 +159,9 @@ export class Player {
       this.state.sound.present = true;
       const update = () => {
         this.state.sound.blocked = !this.sound.allowed;
+        // Suspended (a background tab, an interruption): the sound's clock stops, so the picture
+        // takes its own until the next tick that may start the sound again in step.
+        if (!this.sound.allowed) this.stopSound();
         this.emit();
       };
       this.sound.context.onstatechange = update;
@@ -491,6 +494,7 @@ export class Player {
       // group that fails without loop is the end).
       if (g + 1 < m.groups.length || this.loop) {
         this.release(entry);
+        this.stopSound(); // the sound starts again at the next group, with the picture
         this.time = g + 1 < m.groups.length ? m.groups[g + 1].start_s : 0;
       } else if (this.state.playing) {
         this.state.playing = false;
@@ -538,6 +542,7 @@ export class Player {
     if (this.state.playing && !this.holding) {
       const before = wanted;
       if (this.sound && this.sound.allowed) {
+        this.sound.loopDuration = this.loop ? m.frames / this.fps : 0;
         // The sound's clock leads: started at the picture's time, then followed (never back).
         if (!this.sound.running) {
           this.sound.start(this.time);

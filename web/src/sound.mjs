@@ -14,14 +14,19 @@ export async function decodeSound(block, bytes, what) {
   const parts = [];
   const decoder = new AudioDecoder({
     output: (data) => {
-      const planes = [];
-      for (let c = 0; c < block.channels; c += 1) {
-        const plane = new Float32Array(data.numberOfFrames);
-        data.copyTo(plane, { planeIndex: c, format: 'f32-planar' });
-        planes.push(plane);
+      try {
+        const planes = [];
+        for (let c = 0; c < block.channels; c += 1) {
+          const plane = new Float32Array(data.numberOfFrames);
+          data.copyTo(plane, { planeIndex: c, format: 'f32-planar' });
+          planes.push(plane);
+        }
+        parts.push(planes);
+      } catch (e) {
+        failure = failure || e;
+      } finally {
+        data.close();
       }
-      parts.push(planes);
-      data.close();
     },
     error: (e) => { failure = failure || e; },
   });
@@ -74,6 +79,14 @@ export class SoundOutput {
     this.buffers = new Map(); // group -> {buffer, start}
     this.volume = 1;
     this.muted = false;
+    // With a loop: the sequence's length, so that its first groups are scheduled for the next
+    // time round before the end comes (no gap at the seam); 0 without.
+    this.loopDuration = 0;
+  }
+
+  /** Seconds from a sample's render to its being heard: the context's and the output's. */
+  latency() {
+    return (this.context.baseLatency || 0) + (this.context.outputLatency || 0);
   }
 
   /** Whether the browser lets the context run (its autoplay rule: a user's gesture first). */
@@ -90,7 +103,7 @@ export class SoundOutput {
 
   /** The sequence's time now: what is heard (the output's latency taken off). */
   now() {
-    return this.context.currentTime - (this.context.outputLatency || 0) - this.anchor;
+    return this.context.currentTime - this.latency() - this.anchor;
   }
 
   /** Keeps group `g`'s sound (null: none, silence) for when it is due. */
@@ -126,17 +139,21 @@ export class SoundOutput {
     for (const g of [...this.sources.keys()]) this.unschedule(g);
   }
 
-  /** Moves the clock on by a loop's `duration` (the sequence starts again). */
+  /**
+   * Moves the clock on by a loop's `duration` (the sequence starts again). What was scheduled
+   * for the next time round (`loopDuration`) plays on; the end's sound finishes.
+   */
   wrap(duration) {
     this.anchor += duration;
-    for (const g of [...this.sources.keys()]) this.unschedule(g);
     for (const g of this.buffers.keys()) this.schedule(g);
   }
 
   schedule(g) {
     const b = this.buffers.get(g);
     if (!b || this.sources.has(g)) return;
-    const when = this.anchor + b.start;
+    let when = this.anchor + b.start;
+    // Over this time round: with a loop, due the next time round.
+    if (this.context.currentTime - when >= b.buffer.duration && this.loopDuration > 0) when += this.loopDuration;
     const late = this.context.currentTime - when;
     if (late >= b.buffer.duration) return; // already over
     const source = this.context.createBufferSource();

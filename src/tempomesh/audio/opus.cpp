@@ -95,7 +95,7 @@ std::vector<float> decode_segment_sound(const SegmentSound& sound, const std::st
   const std::uint64_t wanted = std::uint64_t{sound.skip} + sound.samples;
   std::vector<float> out;
   out.reserve(static_cast<std::size_t>(wanted + kSoundPacketSamples) * channels);
-  std::vector<float> pcm(5760 * channels);  // Opus's longest packet, 120 ms
+  std::vector<float> pcm(kMaxSoundPacketSamples * channels);
   for (std::size_t k = 0; k < sound.packets.size() && out.size() < wanted * channels; ++k) {
     const auto& p = sound.packets[k];
     const int n =

@@ -99,8 +99,11 @@ Sound resample(const Sound& sound, int rate) {
   out.rate = rate;
   out.channels = sound.channels;
   const std::size_t in_frames = sound.frames();
-  const auto out_frames = static_cast<std::size_t>(
-      std::llround(static_cast<double>(in_frames) * rate / static_cast<double>(sound.rate)));
+  const double out_length = static_cast<double>(in_frames) * rate / static_cast<double>(sound.rate);
+  if (out_length * sound.channels > static_cast<double>(kMaxSoundSamples))
+    throw DecodeError("resample: " + std::to_string(in_frames) + " samples at " + std::to_string(sound.rate) +
+                      " Hz are longer at " + std::to_string(rate) + " Hz than the longest sound read");
+  const auto out_frames = static_cast<std::size_t>(std::llround(out_length));
   out.samples.assign(out_frames * static_cast<std::size_t>(sound.channels), 0.0f);
   if (out_frames == 0) return out;  // (soxr takes a null output for a flush)
   const soxr_io_spec_t io = soxr_io_spec(SOXR_FLOAT32_I, SOXR_FLOAT32_I);

@@ -56,6 +56,11 @@ inline constexpr std::uint32_t kSoundCodecOpus = 1;
 inline constexpr int kSoundRate = 48000;
 /// Most channels a sound track has (mono or stereo).
 inline constexpr int kMaxSoundChannels = 2;
+/// Most samples one sound packet decodes to, per channel (Opus's longest packet, 120 ms).
+inline constexpr std::uint32_t kMaxSoundPacketSamples = 5760;
+/// Most samples a segment's sound holds, per channel (2 minutes: a key-frame group longer than
+/// that carries no sound), and most it skips (1 s), so that a decoder's memory is bounded.
+inline constexpr std::uint32_t kMaxSoundBlockSamples = 120 * 48000, kMaxSoundSkip = 48000;
 
 /// A stream's sound track (version 1.3): each segment's sound, coded on its own.
 struct SoundTrackInfo {

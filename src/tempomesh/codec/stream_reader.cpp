@@ -6,6 +6,7 @@
 #include "tempomesh/core/files.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <limits>
 #include <optional>
@@ -134,16 +135,32 @@ void StreamReader::load_sound() {
     if (!parse_sound_block_header(head.data(), h) || h.first_frame != s.first_frame || h.frames != s.frames ||
         h.payload > size_ - at - kSoundBlockHeaderSize || h.payload < kSoundPayloadHeader)
       continue;
+    // Its samples must be its frames' time span (to a sample or two: a joined chunk's spans
+    // come from its input's frame times), which bounds what decoding it may allocate.
+    const auto span = [&](std::uint64_t frame) {
+      return static_cast<double>(frame) * kSoundRate / (info_.fps > 0 ? info_.fps : 30.0);
+    };
+    const double expected =
+        std::round(span(std::uint64_t{h.first_frame} + h.frames)) - std::round(span(h.first_frame));
+    if (h.samples > kMaxSoundBlockSamples || std::abs(static_cast<double>(h.samples) - expected) > 2.0)
+      continue;
     s.sound_bytes = static_cast<std::uint32_t>(kSoundBlockHeaderSize + h.payload);
     s.sound_first_sample = h.first_sample;
     s.sound_samples = h.samples;
     if (info_.sound.codec == 0) {
-      // The track's codec and channels: from the first block (every block must agree).
-      ByteReader r(head.data() + kSoundBlockHeaderSize, kSoundPayloadHeader, "sound block");
-      info_.sound.codec = r.u8();
-      info_.sound.channels = r.u8();
-      r.u16();
-      info_.sound.rate = static_cast<int>(r.u32());
+      // The track's codec and channels: from the first block that is whole (its checksum
+      // holds), so that one damaged byte does not stand for the track (every block must agree).
+      try {
+        const std::vector<std::uint8_t> whole = read(at, s.sound_bytes, "sound block");
+        const SegmentSound first =
+            parse_sound_payload(whole.data() + kSoundBlockHeaderSize, h.payload, h, name_);
+        info_.sound.codec = first.codec;
+        info_.sound.channels = first.channels;
+        info_.sound.rate = first.rate;
+      } catch (const DecodeError&) {
+        s.sound_bytes = 0;  // damaged: this segment's sound is missing
+        continue;
+      }
     }
     info_.sound.samples += h.samples;
     info_.sound.bytes += s.sound_bytes;
@@ -323,6 +340,7 @@ SegmentFiles StreamReader::segment_files(std::size_t i, const Vec3& bbox_min, co
   StreamInfo info = info_;
   info.texture = {};
   info.chunk.reset();
+  info.sound = {};  // a package's geometry file holds no sound (the package's own files do)
   info.frames = s.frames;
   info.segments = 1;
   info.bbox_min = bbox_min;

@@ -71,6 +71,40 @@ void check_agrees(const Input& in, const Input& first) {
   }
 }
 
+/// The sound files of `in`, its groups from `first_group` on in the join: read, checked (size,
+/// SHA-256, a first sample that runs on), renumbered to run on from `samples` (which they
+/// advance), added to `joined`'s sound and to `files` (the bytes to write).
+void join_sound(const Input& in, std::size_t first_group, PackageManifest& joined, std::uint64_t& samples,
+                std::vector<std::pair<PackageFile, std::string>>& files) {
+  const PackageManifest& m = in.manifest;
+  const std::uint64_t part_start = samples;  // where this package's sound goes
+  for (std::size_t g = 0; g < m.groups.size(); ++g) {
+    const PackageFile& f = m.sound->files[g];
+    const std::string what = fmt::format("{}: group {}'s sound", in.name, g);
+    std::string bytes;
+    try {
+      bytes = read_regular_file(in.folder / f.url, f.bytes);
+    } catch (const IoError& e) {
+      throw DecodeError(fmt::format("{}: {}", what, e.what()));
+    }
+    check_package_file(bytes, f, what);
+    const SegmentSound sound =
+        parse_sound_block(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size(), what);
+    if (sound.first_sample != samples - part_start)
+      throw DecodeError(fmt::format("{}: starts at sample {}, not {} (its package's sound has a gap)", what,
+                                    sound.first_sample, samples - part_start));
+    const std::size_t group = first_group + g;
+    const std::vector<std::uint8_t> renumbered =
+        renumber_sound_block({bytes.begin(), bytes.end()}, static_cast<std::uint32_t>(group),
+                             static_cast<std::uint32_t>(joined.groups[group].first_frame), samples);
+    samples += sound.samples;
+    PackageFile moved{sound_file_url(group), renumbered.size(),
+                      sha256_hex(renumbered.data(), renumbered.size())};
+    joined.sound->files.push_back(moved);
+    files.emplace_back(moved, std::string(renumbered.begin(), renumbered.end()));
+  }
+}
+
 }  // namespace
 
 PackageConcatResult concat_packages(const std::vector<std::filesystem::path>& inputs,
@@ -171,28 +205,7 @@ PackageConcatResult concat_packages(const std::vector<std::filesystem::path>& in
         to.group_key_vertices.push_back(from.group_key_vertices[g]);
       }
     }
-    for (std::size_t g = 0; m.sound && g < m.groups.size(); ++g) {
-      const PackageFile& f = m.sound->files[g];
-      const std::string what = fmt::format("{}: group {}'s sound", in[p].name, g);
-      std::string bytes;
-      try {
-        bytes = read_regular_file(in[p].folder / f.url, f.bytes);
-      } catch (const IoError& e) {
-        throw DecodeError(fmt::format("{}: {}", what, e.what()));
-      }
-      check_package_file(bytes, f, what);
-      const SegmentSound sound =
-          parse_sound_block(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size(), what);
-      const std::size_t group = first_group + g;
-      const std::vector<std::uint8_t> renumbered =
-          renumber_sound_block({bytes.begin(), bytes.end()}, static_cast<std::uint32_t>(group),
-                               static_cast<std::uint32_t>(joined.groups[group].first_frame), sound_samples);
-      sound_samples += sound.samples;
-      PackageFile moved{sound_file_url(group), renumbered.size(),
-                        sha256_hex(renumbered.data(), renumbered.size())};
-      joined.sound->files.push_back(moved);
-      sounds.emplace_back(moved, std::string(renumbered.begin(), renumbered.end()));
-    }
+    if (m.sound) join_sound(in[p], first_group, joined, sound_samples, sounds);
   }
   joined.chunk = chunks.front();
   update_rates(joined);

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <limits>
 #include <optional>
@@ -147,6 +148,13 @@ SegmentSound PackageReader::fetch_sound(std::size_t group) {
   if (h.first_frame != g.first_frame || h.frames != g.frames)
     throw DecodeError(fmt::format("{}: it holds frames {}+{}, the group {}+{}", what, h.first_frame, h.frames,
                                   g.first_frame, g.frames));
+  const auto time = [&](std::size_t frame) {
+    return static_cast<std::int64_t>(std::llround(static_cast<double>(frame) * kSoundRate / m.fps));
+  };
+  if (std::abs(static_cast<std::int64_t>(sound.samples) -
+               (time(g.first_frame + g.frames) - time(g.first_frame))) > 2)
+    throw DecodeError(
+        fmt::format("{}: {} samples for {} frames at {} fps", what, sound.samples, g.frames, m.fps));
   if (sound.channels != m.sound->channels)
     throw DecodeError(
         fmt::format("{}: {} channels, the manifest says {}", what, sound.channels, m.sound->channels));

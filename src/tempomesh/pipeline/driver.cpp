@@ -67,7 +67,11 @@ std::shared_ptr<const Sound> load_sound(const SoundTrackOptions& options) {
         fmt::format("{}: {} channels; the sound track is mono or stereo (mix it down first, e.g. "
                     "sox IN OUT remix 1,3,5 2,4,6)",
                     options.file.string(), sound.channels));
-  return std::make_shared<const Sound>(resample(sound, kSoundRate));
+  try {
+    return std::make_shared<const Sound>(resample(sound, kSoundRate));
+  } catch (const DecodeError& e) {
+    throw DecodeError(fmt::format("{}: {}", options.file.string(), e.what()));
+  }
 }
 
 /// Warns when the sound does not cover the frames: the part missing is silence.
@@ -159,6 +163,11 @@ class GroupAssembler {
       const std::uint64_t a = frame_sample(group_.inputs.front().input_frame, input_fps_);
       const std::uint64_t b =
           frame_sample(group_.inputs.back().input_frame + sequence_.source_step(), input_fps_);
+      if (b - a > kMaxSoundBlockSamples)
+        throw Error(fmt::format(
+            "frames {}-{}: a key-frame group of {:.1f} s; one with sound lasts at most {} s "
+            "(a shorter --key-interval)",
+            first, last, static_cast<double>(b - a) / kSoundRate, kMaxSoundBlockSamples / kSoundRate));
       group_.sound = sound_->encode(sound_start_ + static_cast<std::int64_t>(a),
                                     static_cast<std::uint32_t>(b - a), a - zero);
     }

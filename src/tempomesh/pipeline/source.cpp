@@ -100,6 +100,11 @@ struct FrameSource::Impl {
     }
   }
 
+  /// The track sample where frame `frame` starts by its time (a block's own first sample is exact).
+  [[nodiscard]] std::uint64_t time_sample(std::size_t frame) const {
+    return static_cast<std::uint64_t>(std::llround(static_cast<double>(frame) * kSoundRate / info.fps));
+  }
+
   /// Where group `g`'s sound starts in the track: as its block says, else (a block lost) at
   /// its first frame's time.
   [[nodiscard]] std::uint64_t group_sample(const FrameGroup& g) const {
@@ -107,20 +112,19 @@ struct FrameSource::Impl {
       const SegmentInfo& s = stream->segments()[g.index];
       if (s.sound_bytes != 0) return s.sound_first_sample;
     }
-    return static_cast<std::uint64_t>(
-        std::llround(static_cast<double>(g.first_frame) * kSoundRate / info.fps));
+    return time_sample(g.first_frame);
   }
 
   /// The part of group `g`'s `samples` samples that frames [first, last] span: [lo, hi).
   [[nodiscard]] std::pair<std::uint64_t, std::uint64_t> clip(const FrameGroup& g, std::uint64_t samples,
                                                              std::size_t first, std::size_t last) const {
-    const auto at = [&](std::size_t frames) {
-      return std::min<std::uint64_t>(
-          samples,
-          static_cast<std::uint64_t>(std::llround(static_cast<double>(frames) * kSoundRate / info.fps)));
+    // Offsets from the group's start by the frames' times (round(f r) - round(a r), the same
+    // however the group lies).
+    const auto at = [&](std::size_t frame) {
+      return std::min<std::uint64_t>(samples, time_sample(frame) - time_sample(g.first_frame));
     };
-    const std::uint64_t lo = first > g.first_frame ? at(first - g.first_frame) : 0;
-    const std::uint64_t hi = last + 1 < g.first_frame + g.frames ? at(last + 1 - g.first_frame) : samples;
+    const std::uint64_t lo = first > g.first_frame ? at(first) : 0;
+    const std::uint64_t hi = last + 1 < g.first_frame + g.frames ? at(last + 1) : samples;
     return {lo, std::max(lo, hi)};
   }
 
@@ -130,10 +134,7 @@ struct FrameSource::Impl {
       const SegmentInfo& s = stream->segments()[g.index];
       if (s.sound_bytes != 0) return s.sound_samples;
     }
-    return static_cast<std::uint64_t>(
-               std::llround(static_cast<double>(g.first_frame + g.frames) * kSoundRate / info.fps)) -
-           static_cast<std::uint64_t>(
-               std::llround(static_cast<double>(g.first_frame) * kSoundRate / info.fps));
+    return time_sample(g.first_frame + g.frames) - time_sample(g.first_frame);
   }
 
   /// Decodes group `g`'s sound into `out` (which starts at track sample `start`), its part in
@@ -175,8 +176,8 @@ struct FrameSource::Impl {
     const FrameGroup& b = *groups.back();
     const std::uint64_t start = group_sample(a) + clip(a, group_samples(a), first, last).first;
     const std::uint64_t end = group_sample(b) + clip(b, group_samples(b), first, last).second;
-    const auto channels = static_cast<std::uint64_t>(info.sound.channels);
-    if (end < start || (end - start) * channels > kMaxSoundSamples)
+    const auto channels = static_cast<std::uint64_t>(std::max(1, info.sound.channels));
+    if (end < start || end - start > kMaxSoundSamples / channels)
       throw DecodeError(
           fmt::format("{}: the sound of frames {}-{} is too long to decode at once", info.name, first, last));
     out.rate = kSoundRate;

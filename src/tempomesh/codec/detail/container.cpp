@@ -258,6 +258,8 @@ std::vector<std::uint8_t> sound_block_bytes(const SegmentSound& sound, std::uint
   if (std::uint64_t{sound.skip} + sound.samples >
       std::uint64_t{kMaxSoundPacketSamples} * sound.packets.size())
     throw Error("stream writer: a segment's sound packets are too few for its samples");
+  if (sound.samples > kMaxSoundBlockSamples || sound.skip > kMaxSoundSkip)
+    throw Error("stream writer: a segment's sound is longer than 2 minutes (shorten the key-frame groups)");
   ByteWriter p;
   p.u8(static_cast<std::uint8_t>(sound.codec));
   p.u8(static_cast<std::uint8_t>(sound.channels));
@@ -288,7 +290,7 @@ std::vector<std::uint8_t> renumber_sound_block(std::vector<std::uint8_t> block, 
                                                std::uint32_t first_frame, std::uint64_t first_sample) {
   SoundBlockHeader h;
   if (block.size() < kSoundBlockHeaderSize || !parse_sound_block_header(block.data(), h))
-    throw DecodeError("sound block: damaged header");
+    throw DecodeError("sound block: damaged header (segment " + std::to_string(segment) + ")");
   h.segment = segment;
   h.first_frame = first_frame;
   h.first_sample = first_sample;
@@ -338,6 +340,10 @@ void sound_payload_layout(const std::uint8_t* data, std::size_t size, const Soun
     throw DecodeError(what + ": " + std::to_string(s.channels) + " channels at " + std::to_string(s.rate) +
                       " Hz (the format takes 1 or 2 at 48000)");
   if (count > r.left() / 3) throw DecodeError(what + ": more packets than the block can hold");
+  if (s.samples > kMaxSoundBlockSamples || s.skip > kMaxSoundSkip)
+    throw DecodeError(what + ": " + std::to_string(s.samples) + " samples after " + std::to_string(s.skip) +
+                      " skipped (at most " + std::to_string(kMaxSoundBlockSamples) + " after " +
+                      std::to_string(kMaxSoundSkip) + ")");
   if (std::uint64_t{s.skip} + s.samples > std::uint64_t{kMaxSoundPacketSamples} * count)
     throw DecodeError(what + ": " + std::to_string(count) + " packets cannot hold " +
                       std::to_string(std::uint64_t{s.skip} + s.samples) + " samples");

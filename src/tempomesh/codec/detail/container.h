@@ -25,8 +25,7 @@ inline constexpr std::uint32_t kSoundMagic = 0x55414D54;  // "TMAU" (1.3)
 inline constexpr std::size_t kSoundPayloadHeader = 16;
 /// Longest sound packet the format takes (bytes; RFC 6716's longest frame is 1275).
 inline constexpr std::size_t kMaxSoundPacket = 65535;
-/// Most samples one sound packet decodes to, per channel (Opus's longest packet, 120 ms).
-inline constexpr std::uint32_t kMaxSoundPacketSamples = 5760;
+
 inline constexpr std::size_t kSegmentHeaderSize = 28;
 inline constexpr std::size_t kIndexEntrySize = 28;
 inline constexpr std::size_t kIndexEntrySizeTexture = 32;  // 1.1 with a texture track: + u32 texture offset
