@@ -51,7 +51,7 @@ struct SoundInputs {
   fs::path stream;
   SoundInputs() {
     so.frames = 50;
-    so.target_faces = 1000;  // small: what is tested is the sound
+    so.target_faces = 500;  // the fewest the sample makes: what is tested is the sound
     so.texture_size = 64;
     write_sample(dir / "s", so);
     eo.track.key_interval = 10;  // the schedule alone: keys at frames 0, 10, 20, ...
@@ -89,8 +89,8 @@ TEST(SoundTrack, TheDecodedSoundIsTheInputsInStepAndAtItsLevel) {
   const SourceRead all = read_range(in.stream, 0, 49);
   ASSERT_EQ(all.sound.frames(), 50u * 1600);
   const Sound input = read_sound(in.dir / "s" / "audio.wav");
-  const SoundComparison c = compare_sound(input, all.sound, 480);
-  EXPECT_LE(std::abs(c.lag), 48);  // 1 ms
+  const SoundComparison c = compare_sound(input, all.sound, 96);  // 2 ms either way: the bound is 1 ms
+  EXPECT_LE(std::abs(c.lag), 48);                                 // 1 ms
   EXPECT_NEAR(c.level_db, 0.0, 0.5);
   // Each click at its frame's time: within a millisecond (the truth is exact).
   const std::vector<std::size_t> clicks = click_onsets(all.sound);
@@ -181,7 +181,7 @@ TEST(SoundTrack, ChunksJoinWithoutAGap) {
   // The chunks' groups are not the whole encode's, so the coding differs; in step and level
   // with the input all the same, every click where it belongs.
   const Sound input = read_sound(in.dir / "s" / "audio.wav");
-  const SoundComparison c = compare_sound(input, read.sound, 480);
+  const SoundComparison c = compare_sound(input, read.sound, 96);  // 2 ms either way: the bound is 1 ms
   EXPECT_LE(std::abs(c.lag), 48);
   EXPECT_NEAR(c.level_db, 0.0, 0.5);
   const std::vector<std::size_t> clicks = click_onsets(read.sound), truth = click_onsets(whole.sound);
@@ -269,7 +269,7 @@ TEST(SoundTrack, APackageHasOneSoundTrackForEveryRendition) {
   EXPECT_TRUE(jr.sound_damaged.empty());
   ASSERT_EQ(jr.sound.frames(), 50u * 1600);
   const Sound input = read_sound(in.dir / "s" / "audio.wav");
-  const SoundComparison cmp = compare_sound(input, jr.sound, 480);
+  const SoundComparison cmp = compare_sound(input, jr.sound, 96);  // 2 ms either way: the bound is 1 ms
   EXPECT_LE(std::abs(cmp.lag), 48);
   EXPECT_NEAR(cmp.level_db, 0.0, 0.5);
 }
