@@ -148,7 +148,6 @@ try {
     await tap(page);
     const whole = await playToEnd(page);
     const latency = await page.evaluate(() => window.tempomesh.sound.latency());
-    if (process.env.TEMPOMESH_DEBUG) console.log(JSON.stringify(await page.evaluate(() => ({ stalls: window.tempomesh.state.stallLog, latency: window.tempomesh.sound.context.outputLatency, base: window.tempomesh.sound.context.baseLatency, clicks: window.clicks }))));
     const heard = whole.filter((h) => h.soundTime !== null);
     check(whole.length > 0 && heard.length >= 0.9 * whole.length && whole[whole.length - 1].frame >= manifest.frames - 2,
       `a whole play to the end on the sound's clock: ${heard.length} of the ${whole.length} frames shown (of ${manifest.frames}; a slow renderer drops some), ${(await page.evaluate(() => window.tempomesh.state.stalls))} stalls`);

@@ -372,6 +372,10 @@ SourceSound FrameSource::sound(std::size_t first, std::size_t last,
   return out;
 }
 
+std::vector<const FrameGroup*> FrameSource::groups(std::size_t first, std::size_t last) const {
+  return impl_->groups_of(first, last);
+}
+
 SegmentTexture FrameSource::texture_block(std::size_t group) {
   Impl& s = *impl_;
   if (!s.info.texture) throw Error(fmt::format("{}: no texture track", s.info.name));

@@ -136,6 +136,8 @@ class FrameSource {
   /// to `on_damage`), else a DecodeError.
   SourceSound sound(std::size_t first, std::size_t last,
                     const std::function<void(const DamagedGroup&)>& on_damage = {});
+  /// The groups that hold frames of [first, last], in order (pointers into `info().groups`).
+  [[nodiscard]] std::vector<const FrameGroup*> groups(std::size_t first, std::size_t last) const;
   /// Group `group`'s texture block (its packets as coded): a stream's segment's, a package's
   /// rendition's file. Throws Error without a texture track, DecodeError on damage.
   SegmentTexture texture_block(std::size_t group);

@@ -17,9 +17,7 @@ WebmExport webm_of(FrameSource& source, std::size_t first, std::size_t last) {
     throw Error(fmt::format("{}: no texture track and no sound track to write as WebM", in.name));
   WebmExport out;
   last = std::min(last, in.frames - 1);
-  std::vector<const FrameGroup*> groups;
-  for (const FrameGroup& g : in.groups)
-    if (g.first_frame + g.frames > first && g.first_frame <= last) groups.push_back(&g);
+  const std::vector<const FrameGroup*> groups = source.groups(first, last);
   if (groups.empty()) throw Error(fmt::format("{}: no frame in {}-{}", in.name, first, last));
   out.first_frame = groups.front()->first_frame;
   out.frames = groups.back()->first_frame + groups.back()->frames - out.first_frame;
