@@ -17,7 +17,7 @@ namespace {
 
 struct PackageArgs {
   InputArgs input;
-  std::string output, ladder;
+  std::string output, ladder, front;
   PackageOptions options;
   CodingArgs coding;
   bool json = false;
@@ -48,6 +48,7 @@ std::string summary(const PackageArgs& args, const PackageReport& report) {
 void run_package(PackageArgs& args) {
   Sequence seq = open_input(args.input);
   if (!args.ladder.empty()) args.options.ladder = parse_ladder(args.ladder);
+  if (!args.front.empty() && args.front != "auto") args.options.front = parse_front(args.front);
   const std::size_t chunk = select_chunk(args.chunk, seq, args.output);
   finish_coding_options(args.options.run, args.coding, args.input, seq);
   if (args.chunk.chunks > 0 && finished_package(args.output, seq, args.options)) {
@@ -93,6 +94,10 @@ void add_package(CLI::App& app) {
                   "(default 1:2.5e-4:1024:6000,1:5e-4:1024:2800,0.6:5e-4:1024:1300,0.4:7.5e-4:512:600)");
   add_coding_options(cmd, args->options.run, args->coding);
   add_sound_options(cmd, args->options.run.sound);
+  cmd->add_option(
+      "--front", args->front,
+      "The direction the performer faces, which a player opens on: +z, -z, +x, -x or x,z "
+      "(+Y up); default auto: found from the shoulders and feet of the first frames, recorded when found");
   cmd->add_flag("--json", args->json,
                 "Print a JSON report (per rendition: rates, key vertices, texture size)");
   add_chunk_options(cmd, args->chunk, "Package", "work/chunk_%05d");

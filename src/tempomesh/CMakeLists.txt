@@ -22,7 +22,7 @@ endfunction()
 
 tempomesh_stage(core
   SOURCES core/mesh.cpp core/geometry.cpp core/topology.cpp core/progress.cpp core/log.cpp core/files.cpp core/parallel.cpp
-          core/image.cpp core/sha256.cpp core/seams.cpp core/subdivide.cpp
+          core/image.cpp core/sha256.cpp core/seams.cpp core/subdivide.cpp core/facing.cpp
   PUBLIC Eigen3::Eigen Threads::Threads
   PRIVATE fmt::fmt)
 

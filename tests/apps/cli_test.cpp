@@ -836,14 +836,15 @@ TEST(Cli, ConcatJoinsPackagesMadeApart) {
   const std::string frames = (dir / "s/frames").string();
   const std::string package =
       "package --key-interval 2 --no-key-topology --max-error-share 1 --ladder "
-      "1:2.5e-4:64:300,0.5:1e-3:32:100 " +
+      "1:2.5e-4:64:300,0.5:1e-3:32:100 --front=-z " +
       frames;
   const std::string a = (dir / "a").string(), b = (dir / "b").string(), all = (dir / "all").string();
   ASSERT_EQ(run(package + " --frames 0-2 -o " + a, dir).code, 0);
   ASSERT_EQ(run(package + " --frames 3-5 -o " + b, dir).code, 0);
   const auto mb = nlohmann::json::parse(test::read_text(dir / "b/manifest.json"));
   EXPECT_EQ(mb["chunk"], nlohmann::json({{"first_input_frame", 3}, {"step", 1}, {"input_frames", 6}}));
-  EXPECT_EQ(mb["version"], "1.1");
+  EXPECT_EQ(mb["version"], "1.3");  // the front given
+  EXPECT_EQ(mb["front"], nlohmann::json({{"direction", {0.0, 0.0, -1.0}}, {"source", "given"}}));
 
   const CliResult c =
       run("concat --json " + a + " " + (dir / "b/manifest.json").string() + " -o " + all, dir);
@@ -855,6 +856,7 @@ TEST(Cli, ConcatJoinsPackagesMadeApart) {
   EXPECT_EQ(doc["parts"][1]["first_frame"], 3);
   EXPECT_EQ(doc["chunk"]["input_frames"], 6);
   ASSERT_EQ(doc["renditions"].size(), 2u);
+  EXPECT_EQ(nlohmann::json::parse(test::read_text(dir / "all/manifest.json"))["front"], mb["front"]);
   if (have_jsonschema()) {
     const CliResult valid = validate_manifest(dir / "all/manifest.json");
     EXPECT_EQ(valid.code, 0) << valid.out;
@@ -1276,7 +1278,7 @@ TEST(Cli, TheSoundTrackFromEncodeToDecodeExportAndPackage) {
           dir);
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json m = nlohmann::json::parse(test::read_text(dir / "pkg/manifest.json"));
-  EXPECT_EQ(m["version"], "1.2");
+  EXPECT_EQ(m["version"], m.contains("front") ? "1.3" : "1.2");  // a sound track, a front if found
   EXPECT_EQ(m["sound"]["segments"].size(), m["groups"].size());
   if (have_jsonschema()) {
     EXPECT_EQ(validate_manifest(dir / "pkg/manifest.json").code, 0);

@@ -2,6 +2,7 @@
 // what the files hold (their SOURCE.md, and draco_decoder where installed).
 // Every test skips with a message when the data is absent.
 #include "support/shapes.h"
+#include "tempomesh/core/facing.h"
 #include "tempomesh/core/geometry.h"
 #include "tempomesh/core/topology.h"
 #include "tempomesh/io/gltf.h"
@@ -10,8 +11,10 @@
 
 #include "support/data.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
 
 namespace tempomesh {
@@ -68,6 +71,19 @@ TEST(SharedData, LiamFramesAreClosedManifolds) {
     EXPECT_EQ(t.boundary_edges, 0u) << f;
     EXPECT_EQ(t.non_manifold_edges, 0u) << f;
     EXPECT_GT(t.uv_charts, 1u) << f;
+  }
+}
+
+TEST(SharedData, LiamFacesMinusZ) {
+  // Liam faces -Z (his face, the texture's front, and the way his toes point): found so on
+  // every 25th frame, within 20 degrees, from the geometry alone.
+  REQUIRE_DATA("liam_volumetric_uvol/geometry_draco");
+  for (int f = 0; f < 250; f += 25) {
+    const Mesh m = read_mesh(data_path / fmt::format("{:05d}.drc", f));
+    const FrontEstimate e = estimate_front(m);
+    ASSERT_TRUE(e.found) << f;
+    EXPECT_LT(e.front.z(), -std::cos(20.0 * 3.14159265 / 180.0)) << f << ": " << e.front.transpose();
+    EXPECT_GT(e.confidence, 0.01) << f;
   }
 }
 

@@ -285,6 +285,25 @@ TEST(PackageReader, ManifestsThatLieAreRefused) {
   EXPECT_EQ(parse_manifest(j.dump(), "m").chunk, (ChunkInfo{1, 1, 10}));
   j["chunk"]["step"] = 0;
   refused(j, "a chunk record of step 0");
+  // 1.3: the front, a horizontal unit vector and where it came from.
+  j = good;
+  j["front"] = {{"direction", {0.6, 0.0, -0.8}}, {"source", "estimated"}};
+  const PackageManifest front = parse_manifest(j.dump(), "m");
+  ASSERT_TRUE(front.front.has_value());
+  EXPECT_EQ(front.front->direction, Vec3(0.6, 0.0, -0.8));
+  EXPECT_EQ(front.front->source, "estimated");
+  EXPECT_NE(write_manifest(front).find("\"front\""), std::string::npos);
+  EXPECT_EQ(parse_manifest(write_manifest(front), "m").front->direction, Vec3(0.6, 0.0, -0.8));
+  j["front"]["direction"] = {0.0, 1.0, 0.0};
+  refused(j, "a front straight up");
+  j["front"]["direction"] = {2.0, 0.0, 0.0};
+  refused(j, "a front of length 2");
+  j["front"]["direction"] = {1.0, 0.0};
+  refused(j, "a front of two numbers");
+  j["front"] = {{"direction", {1.0, 0.0, 0.0}}, {"source", "guessed"}};
+  refused(j, "a front from an unknown source");
+  j["front"] = "+z";
+  refused(j, "a front that is not an object");
   EXPECT_THROW((void)parse_manifest("{not json", "m"), DecodeError);
   EXPECT_THROW((void)parse_manifest(std::string(65u << 20, ' '), "m"), DecodeError);
 }

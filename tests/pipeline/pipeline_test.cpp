@@ -296,7 +296,13 @@ TEST(Pipeline, APackageHasEveryRenditionsGroupsAsFilesAndAManifest) {
   EXPECT_LT(report.renditions[1].geometry_bytes, report.renditions[0].geometry_bytes);
   EXPECT_EQ(report.renditions[1].texture_width, 64);
   const nlohmann::json m = nlohmann::json::parse(test::read_text(dir / "pkg/manifest.json"));
-  EXPECT_EQ(m["version"], "1.1");     // the oldest that holds what it uses: no sound track
+  EXPECT_EQ(m["version"], "1.3");  // the oldest that holds what it uses: a front, no sound track
+  // The sample faces +Z at its start (its body turns by 0.6 rad over 2 s): found from its frames.
+  ASSERT_TRUE(report.front.has_value());
+  EXPECT_EQ(m["front"]["source"], "estimated");
+  const Vec3 front(m["front"]["direction"][0].get<double>(), m["front"]["direction"][1].get<double>(),
+                   m["front"]["direction"][2].get<double>());
+  EXPECT_GT(front.dot(Vec3::UnitZ()), std::cos(15.0 * 3.14159265 / 180.0)) << front.transpose();
   EXPECT_FALSE(m.contains("chunk"));  // the whole input
   EXPECT_EQ(m["renditions"][0]["ladder_step"], "1:0.00025:128:400");
   EXPECT_EQ(parse_ladder(m["renditions"][1]["ladder_step"].get<std::string>())[0].tolerance_share, 1e-3);
@@ -342,6 +348,34 @@ TEST(Pipeline, APackageHasEveryRenditionsGroupsAsFilesAndAManifest) {
   EXPECT_THROW((void)parse_ladder("1:2.5e-4:1024"), Error);
   EXPECT_THROW((void)parse_ladder("2:2.5e-4:1024:6000"), Error);
   EXPECT_EQ(parse_ladder("1:2.5e-4:1024:6000,0.4:7.5e-4:512:600").size(), 2u);
+}
+
+TEST(Pipeline, TheFrontGivenIsRecordedAsGiven) {
+  EXPECT_EQ(parse_front("-z"), -Vec3::UnitZ());
+  EXPECT_EQ(parse_front("+x"), Vec3::UnitX());
+  EXPECT_TRUE(parse_front("3,4").isApprox(Vec3(0.6, 0.0, 0.8)));
+  EXPECT_TRUE(parse_front("3,0,-4").isApprox(Vec3(0.6, 0.0, -0.8)));
+  for (const char* bad : {"", "up", "1", "1,2,3", "0,0", "1,,2", "1,2,3,4", "nan,1", "+y"})
+    EXPECT_THROW((void)parse_front(bad), UsageError) << bad;
+  test::TempDir dir;
+  SampleOptions so;
+  so.frames = 2;
+  so.target_faces = 1500;
+  so.sound = false;
+  write_sample(dir.path() / "s", so);
+  const Sequence seq = Sequence::open((dir.path() / "s/frames").string());
+  PackageOptions po;
+  po.ladder = {{1.0, 1e-3, 128, 100}};
+  po.front = Vec3(-2.0, 0.5, 0.0);  // the library's caller: any length, the vertical dropped
+  const PackageReport report = package_sequence(seq, dir / "pkg", po);
+  ASSERT_TRUE(report.front.has_value());
+  EXPECT_EQ(report.front->source, "given");
+  const PackageManifest m = read_manifest(dir / "pkg");
+  ASSERT_TRUE(m.front.has_value());
+  EXPECT_EQ(m.front->direction, -Vec3::UnitX());
+  EXPECT_EQ(m.version, "1.3");
+  po.front = Vec3(0.0, 1.0, 0.0);
+  EXPECT_THROW((void)package_sequence(seq, dir / "pkg2", po), Error);
 }
 
 TEST(Pipeline, PackageOutputIsPinned) {

@@ -99,6 +99,23 @@ nlohmann::json box_json(const Vec3& lo, const Vec3& hi) {
 
 std::uint64_t rounded(double x) { return static_cast<std::uint64_t>(std::llround(x)); }
 
+/// The front record: a direction of length about 1 at right angles to +Y, and its source.
+PackageManifest::Front front_of(const nlohmann::json& f, const std::string& what) {
+  if (!f.is_object()) throw DecodeError(what + ": not an object");
+  PackageManifest::Front front;
+  const nlohmann::json& d = f.contains("direction") ? f["direction"] : nlohmann::json();
+  if (!d.is_array() || d.size() != 3 || !d[0].is_number() || !d[1].is_number() || !d[2].is_number())
+    throw DecodeError(what + ": \"direction\" is not three numbers");
+  front.direction = Vec3(d[0].get<double>(), d[1].get<double>(), d[2].get<double>());
+  const double length = front.direction.norm();
+  if (!(std::abs(length - 1.0) <= 0.01) || !(std::abs(front.direction.y()) <= 0.01))
+    throw DecodeError(what + ": \"direction\" is not a horizontal unit vector");
+  front.source = string_of(f, "source", 16, what);
+  if (front.source != "estimated" && front.source != "given")
+    throw DecodeError(fmt::format("{}: source \"{}\" (estimated or given)", what, front.source));
+  return front;
+}
+
 }  // namespace
 
 PackageManifest parse_manifest(const std::string& json, const std::string& name) {
@@ -195,6 +212,7 @@ PackageManifest parse_manifest(const std::string& json, const std::string& name)
       }
       m.renditions.push_back(std::move(out));
     }
+    if (j.contains("front")) m.front = front_of(j["front"], name + ": front");
     if (j.contains("sound")) {
       const nlohmann::json& a = j["sound"];
       const std::string what = name + ": sound";
@@ -331,7 +349,10 @@ std::string write_manifest(const PackageManifest& m) {
     renditions.push_back(out);
   }
   nlohmann::json j = {{"format", "tempomesh-package"},
-                      {"version", m.sound ? "1.2" : "1.1"},  // the oldest that holds what it uses
+                      // the oldest that holds what it uses
+                      {"version", m.front   ? "1.3"
+                                  : m.sound ? "1.2"
+                                            : "1.1"},
                       {"frames", m.frames},
                       {"fps", m.fps},
                       {"duration_s", static_cast<double>(m.frames) / m.fps},
@@ -346,6 +367,12 @@ std::string write_manifest(const PackageManifest& m) {
     j["sound"] = {{"codec", m.sound->codec},       {"webcodecs_codec", m.sound->webcodecs_codec},
                   {"channels", m.sound->channels}, {"rate", m.sound->rate},
                   {"bps", m.sound->bps},           {"segments", files}};
+  }
+  if (m.front) {
+    // Three decimals: a tenth of a degree, and the same text on every machine.
+    const auto r = [](double x) { return std::round(x * 1000.0) / 1000.0 + 0.0; };
+    const Vec3& d = m.front->direction;
+    j["front"] = {{"direction", {r(d.x()), r(d.y()), r(d.z())}}, {"source", m.front->source}};
   }
   if (m.chunk)
     j["chunk"] = {{"first_input_frame", m.chunk->first},

@@ -17,9 +17,9 @@
 namespace tempomesh {
 
 /// The newest manifest format version: 1.1 adds the chunk record and each rendition's ladder
-/// step, 1.2 the sound track. A manifest is written as the oldest that holds what it uses (1.1
-/// without a sound track); a reader reads every 1.x.
-inline constexpr const char* kManifestVersion = "1.2";
+/// step, 1.2 the sound track, 1.3 the performer's front. A manifest is written as the oldest
+/// that holds what it uses (1.1 without a sound track or a front); a reader reads every 1.x.
+inline constexpr const char* kManifestVersion = "1.3";
 
 /// The longest manifest read (bytes); `parse_manifest` refuses longer ones.
 inline constexpr std::size_t kMaxManifestBytes = 16u << 20;
@@ -79,6 +79,13 @@ struct PackageManifest {
     std::vector<PackageFile> files;  ///< One per group.
   };
   std::optional<Sound> sound;
+  /// 1.3: the direction the performer faces at the start (a player opens on it), in the
+  /// stream's coordinates: unit, at right angles to +Y.
+  struct Front {
+    Vec3 direction = Vec3::UnitZ();
+    std::string source;  ///< "estimated" (core/facing.h, from the first second) or "given" (--front).
+  };
+  std::optional<Front> front;
 };
 
 /// Parses and checks a manifest: its version (1.x), groups that tile the frames in order,

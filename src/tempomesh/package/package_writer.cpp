@@ -48,6 +48,7 @@ PackageWritten write_package(const std::filesystem::path& dir,
   manifest.fps = description.fps;
   manifest.units = description.units;
   manifest.chunk = description.chunk;
+  manifest.front = description.front;
   manifest.bbox_min = Vec3::Constant(std::numeric_limits<double>::infinity());
   manifest.bbox_max = -manifest.bbox_min;
   std::vector<SegmentInfo> schedule;

@@ -27,7 +27,8 @@ struct PackageDescription {
   std::string generator = "tempomesh package";
   double fps = 0.0;
   std::string units;
-  std::optional<ChunkInfo> chunk;  ///< Frames of a longer input (`tempomesh package --frames`).
+  std::optional<ChunkInfo> chunk;               ///< Frames of a longer input (`tempomesh package --frames`).
+  std::optional<PackageManifest::Front> front;  ///< Where the performer faces (none: unknown).
 };
 
 /// What `write_package` wrote.

@@ -1,6 +1,7 @@
 #include "tempomesh/pipeline/package.h"
 
 #include "tempomesh/core/error.h"
+#include "tempomesh/core/facing.h"
 #include "tempomesh/package/manifest.h"
 #include "tempomesh/package/package_writer.h"
 #include "tempomesh/pipeline/driver.h"
@@ -9,7 +10,9 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <memory>
@@ -97,12 +100,77 @@ class RenditionSink : public GroupSink {
   std::unique_ptr<RenditionMap> map_;
 };
 
+/// The run's first third of a second of tracked frames (what a player opens on), for the
+/// package's front (`FrontEstimator`).
+class FrontSink : public GroupSink {
+ public:
+  void begin(const RunSetup& setup) override {
+    frames_ = std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(setup.fps / 3.0)));
+  }
+  void write(const TrackedGroup& group) override {
+    for (const TrackedFrame& t : group.frames)
+      if (seen_++ < frames_) estimator_.add(t.mesh);
+  }
+  void finish() override {}
+  [[nodiscard]] std::optional<Vec3> front() const { return estimator_.front(); }
+
+ private:
+  std::size_t frames_ = 0, seen_ = 0;
+  FrontEstimator estimator_;
+};
+
 }  // namespace
+
+Vec3 parse_front(const std::string& text) {
+  const std::string what = fmt::format("--front {}", text);
+  static const std::pair<const char*, Vec3> kAxes[] = {{"+z", Vec3::UnitZ()}, {"-z", -Vec3::UnitZ()},
+                                                       {"+x", Vec3::UnitX()}, {"-x", -Vec3::UnitX()},
+                                                       {"z", Vec3::UnitZ()},  {"x", Vec3::UnitX()}};
+  for (const auto& [name, axis] : kAxes)
+    if (text == name) return axis;
+  std::vector<double> numbers;
+  std::size_t at = 0;
+  while (at <= text.size() && numbers.size() < 4) {
+    const std::size_t comma = std::min(text.find(',', at), text.size());
+    const std::string part = text.substr(at, comma - at);
+    char* end = nullptr;
+    const double x = std::strtod(part.c_str(), &end);
+    if (part.empty() || end != part.c_str() + part.size() || !std::isfinite(x))
+      throw UsageError(what + ": not an axis (+z, -z, +x, -x) nor numbers x,z or x,y,z");
+    numbers.push_back(x);
+    at = comma + 1;
+  }
+  if (numbers.size() != 2 && numbers.size() != 3)
+    throw UsageError(what + ": not an axis (+z, -z, +x, -x) nor numbers x,z or x,y,z");
+  if (numbers.size() == 3 && numbers[1] != 0.0)
+    throw UsageError(what + ": the front is horizontal (y, up, is 0)");
+  const Vec3 d(numbers.front(), 0.0, numbers.back());
+  if (!(d.norm() > 1e-9)) throw UsageError(what + ": a direction of length 0");
+  return d.normalized();
+}
+
+void FrontEstimator::add(const Mesh& frame) {
+  const FrontEstimate e = estimate_front(frame);
+  if (!e.found) return;
+  sum_ += e.confidence * e.front;
+  weight_ += e.confidence;
+}
+
+std::optional<Vec3> FrontEstimator::front() const {
+  if (!(weight_ > 0.0) || sum_.norm() < 0.5 * weight_) return std::nullopt;
+  return sum_.normalized();
+}
 
 PackageReport package_sequence(const Sequence& sequence, const std::filesystem::path& dir,
                                const PackageOptions& options,
                                const std::function<void(std::size_t)>& on_frame) {
   if (options.ladder.empty()) throw Error("package: the ladder has no steps");
+  std::optional<Vec3> given;
+  if (options.front) {
+    const Vec3 flat(options.front->x(), 0.0, options.front->z());
+    if (!(flat.norm() > 1e-9)) throw Error("package: the front given is not horizontal");
+    given = flat.normalized();
+  }
   const TempFolder temp;
   std::vector<std::unique_ptr<RenditionSink>> steps;
   std::vector<GroupSink*> sinks;
@@ -113,6 +181,8 @@ PackageReport package_sequence(const Sequence& sequence, const std::filesystem::
                                                     options.ladder[k], options.run, dir));
     sinks.push_back(steps.back().get());
   }
+  FrontSink front;
+  if (!options.front) sinks.push_back(&front);
   const RunReport run = run_pipeline(sequence, options.run, sinks, {on_frame});
   std::vector<PackageRenditionStream> streams;
   streams.reserve(steps.size());
@@ -121,6 +191,11 @@ PackageReport package_sequence(const Sequence& sequence, const std::filesystem::
   description.fps = run.setup.fps;
   description.units = run.setup.units;
   description.chunk = run.setup.chunk;
+  if (given) {
+    description.front = PackageManifest::Front{*given, "given"};
+  } else if (const std::optional<Vec3> found = front.front()) {
+    description.front = PackageManifest::Front{*found, "estimated"};
+  }
   const PackageWritten written = write_package(dir, streams, description);
   const PackageManifest& m = written.manifest;
   PackageReport report;
@@ -128,6 +203,7 @@ PackageReport package_sequence(const Sequence& sequence, const std::filesystem::
   report.groups = m.groups.size();
   report.fps = m.fps;
   report.files = written.files;
+  report.front = m.front;
   for (const PackageManifest::Rendition& r : m.renditions) {
     RenditionReport rr;
     rr.tolerance = r.tolerance;

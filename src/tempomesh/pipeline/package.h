@@ -6,11 +6,13 @@
 #pragma once
 
 #include "tempomesh/io/sequence.h"
+#include "tempomesh/package/manifest.h"
 #include "tempomesh/pipeline/options.h"
 
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -22,6 +24,26 @@ namespace tempomesh {
 struct PackageOptions {
   PipelineOptions run;
   std::vector<Rendition> ladder = default_ladder();
+  /// The direction the performer faces (`--front`; horizontal, any length); none: estimated
+  /// from the first third of a second of tracked frames (`estimate_front`), recorded when found.
+  std::optional<Vec3> front;
+};
+
+/// `--front`'s text: an axis ("+z", "-z", "+x", "-x") or a horizontal direction "x,z" or
+/// "x,0,z" in the stream's coordinates (+Y up). Throws UsageError naming what is wrong.
+Vec3 parse_front(const std::string& text);
+
+/// The front of a package from its tracked frames' estimates (`estimate_front`, each frame's
+/// weighted by its confidence): their mean direction, or none where the estimates are
+/// missing or disagree (the mean's length under half their weight).
+class FrontEstimator {
+ public:
+  void add(const Mesh& frame);
+  [[nodiscard]] std::optional<Vec3> front() const;
+
+ private:
+  Vec3 sum_ = Vec3::Zero();
+  double weight_ = 0.0;
 };
 
 /// What one rendition came to.
@@ -37,7 +59,8 @@ struct PackageReport {
   std::size_t frames = 0, groups = 0;
   double fps = 0.0;
   std::vector<RenditionReport> renditions;
-  std::vector<std::filesystem::path> files;  ///< Every file written, the manifest last.
+  std::optional<PackageManifest::Front> front;  ///< As the manifest records it.
+  std::vector<std::filesystem::path> files;     ///< Every file written, the manifest last.
   double seconds = 0.0;
 };
 

@@ -96,6 +96,13 @@ json lowest_json(const OverFrames& o) {
   return {{"mean_over_frames", o.mean}, {"lowest", o.worst}, {"lowest_frame", o.worst_frame}};
 }
 
+/// A package's front: {"direction": [x, y, z], "source": ...}, or null where none is recorded.
+json front_json(const std::optional<PackageManifest::Front>& front) {
+  if (!front) return nullptr;
+  const Vec3 d = front->direction + Vec3::Zero();  // no -0 in the text
+  return {{"direction", vec_json(Vec3(d.x() + 0.0, d.y() + 0.0, d.z() + 0.0))}, {"source", front->source}};
+}
+
 json sound_track_json(const SoundTrackInfo& sound, double seconds) {
   return {{"codec", "opus"},
           {"webcodecs_codec", "opus"},
@@ -209,6 +216,7 @@ json manifest_json(const PackageManifest& m) {
             {"max", vec_json(m.bbox_max)},
             {"diagonal", (m.bbox_max - m.bbox_min).norm()}}},
           {"chunk", m.chunk ? chunk_json(*m.chunk) : json(nullptr)},
+          {"front", front_json(m.front)},
           {"sound", m.sound ? json{{"codec", m.sound->codec},
                                    {"webcodecs_codec", m.sound->webcodecs_codec},
                                    {"channels", m.sound->channels},
@@ -289,6 +297,10 @@ std::string package_text(const json& j) {
                   j["version"].get<std::string>(), j["frames"].get<std::size_t>(), j["fps"].get<double>(),
                   j["groups"].get<std::size_t>());
   t += line("bbox", box_text(j["bbox"]));
+  if (const json& f = j["front"]; !f.is_null())
+    t += line("front", fmt::format("{:.3g} {:.3g} {:.3g} ({})", f["direction"][0].get<double>(),
+                                   f["direction"][1].get<double>(), f["direction"][2].get<double>(),
+                                   f["source"].get<std::string>()));
   if (const json& a = j["sound"]; !a.is_null())
     t += line("sound track", fmt::format("opus, {}, {:.0f} kbit/s, one for every rendition (counted in each)",
                                          a["channels"].get<int>() == 1 ? "mono" : "stereo",
@@ -513,7 +525,8 @@ json package_json(const PackageReport& r) {
                           {"texture_height", x.texture_height}});
   }
   return {{"frames", r.frames},      {"groups", r.groups},       {"fps", r.fps},
-          {"files", r.files.size()}, {"renditions", renditions}, {"seconds", r.seconds}};
+          {"files", r.files.size()}, {"renditions", renditions}, {"front", front_json(r.front)},
+          {"seconds", r.seconds}};
 }
 
 json glb_json(const GlbFileReport& f) {
