@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Builds the web player into web/dist: the WebAssembly decoder (emscripten,
-# web/wasm) and the page's scripts bundled by esbuild (three.js from npm), so
-# that `tempomesh serve` serves everything from this machine, nothing from a CDN.
+# web/wasm), the decoding worker, the three.js module tempomesh-three.mjs (three.js
+# left to the host: imported by its bare name) with its TypeScript declarations, and
+# the player page's script bundled by esbuild (three.js from npm), so that
+# `tempomesh serve` serves everything from this machine, nothing from a CDN.
 #   scripts/build_web.sh [BUILD_DIR]   (default build-wasm)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -21,4 +23,8 @@ esbuild=$root/node_modules/.bin/esbuild
 # The worker imports the decoder module as a file beside it (it loads its .wasm by URL).
 "$esbuild" "$root/web/src/worker.mjs" --bundle --format=esm --minify --sourcemap --outfile="$dist/worker.js" \
   --external:./tempomesh_decoder.mjs --log-level=warning
+# The three.js module (web/package.json's export): three.js is the host's.
+"$esbuild" "$root/web/src/tempomesh-three.mjs" --bundle --format=esm --minify --sourcemap \
+  --external:three --outfile="$dist/tempomesh-three.mjs" --log-level=warning
+cp "$root/web/src/tempomesh-three.d.ts" "$dist/"
 echo "web player: $dist"

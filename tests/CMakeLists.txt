@@ -118,11 +118,16 @@ if(NOT TEMPOMESH_SANITIZE)
     # The sound in step with the picture: the sample's clicks heard on their frames.
     add_test(NAME WebPlayer.SoundLeadsAndPictureFollowsInHeadlessChromium
              COMMAND ${TEMPOMESH_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/web/sound_sync_test.mjs $<TARGET_FILE:tempomesh>)
+    # The three.js module in hosts of its own (examples/web/): two packages in one scene, leaks,
+    # four at once, the first frame, the performer's front, the WebXR page.
+    add_test(NAME WebVolume.TwoPackagesInAHostsSceneInHeadlessChromium
+             COMMAND ${TEMPOMESH_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/web/volume_test.mjs $<TARGET_FILE:tempomesh>)
     # Exported glTF read by three.js's GLTFLoader and stepped frame by frame.
     add_test(NAME WebGlb.PlaysEveryFrameInThreeJsInHeadlessChromium
              COMMAND ${TEMPOMESH_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/web/glb_test.mjs $<TARGET_FILE:tempomesh>)
     set_tests_properties(WebDecoder.MatchesTheNativeDecoderBitForBit WebPlayer.PlaysSeeksAndSwitchesInHeadlessChromium
                          WebPlayer.SoundLeadsAndPictureFollowsInHeadlessChromium
+                         WebVolume.TwoPackagesInAHostsSceneInHeadlessChromium
                          WebGlb.PlaysEveryFrameInThreeJsInHeadlessChromium
                          PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
   endif()

@@ -11,6 +11,7 @@ install(TARGETS tempomesh EXPORT tempomeshTargets RUNTIME DESTINATION ${CMAKE_IN
 # share/tempomesh/web once installed.
 target_compile_definitions(tempomesh PRIVATE TEMPOMESH_SOURCE_WEB_DIR="${PROJECT_SOURCE_DIR}/web"
                            TEMPOMESH_INSTALLED_WEB_DIR="${CMAKE_INSTALL_DATADIR}/tempomesh/web")
-install(FILES ${PROJECT_SOURCE_DIR}/web/index.html DESTINATION ${CMAKE_INSTALL_DATADIR}/tempomesh/web)
+install(FILES ${PROJECT_SOURCE_DIR}/web/index.html ${PROJECT_SOURCE_DIR}/web/package.json
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/tempomesh/web)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/web/dist DESTINATION ${CMAKE_INSTALL_DATADIR}/tempomesh/web OPTIONAL
         PATTERN "*.map" EXCLUDE)

@@ -1,18 +1,19 @@
-// The player's page (web/index.html): the controls around a Player. The
-// manifest is ?manifest=URL, else manifest.json beside the page. The player
-// is window.tempomesh (its .state and .history are what the tests read).
+// The player's page (web/index.html): the controls around a Player (web/src/player.mjs, a
+// host of the three.js module's TempomeshVolume). The manifest is ?manifest=URL, else
+// manifest.json beside the page. The player is window.tempomesh (its .state and .history are
+// what the tests read).
 import { Player } from './player.mjs';
 
 performance.mark('tempomesh:bundle'); // the bundle (three.js and the player) parsed and running
 const params = new URLSearchParams(location.search);
 const manifest = params.get('manifest') || 'manifest.json';
 const player = new Player(document.getElementById('view'), manifest, {
-  workerUrl: new URL('./worker.js', import.meta.url),
   rendition: params.get('rendition') || 'auto',
   loop: params.get('loop') !== '0',
   start: params.has('start') ? Number(params.get('start')) : null,
   step: params.get('step') === '1',
   view: params.get('view') || 'front',
+  face: params.get('face') !== '0', // 0: the stream's own axes (the camera on its +Z for 'front')
   sound: params.get('sound') !== '0',
   muted: params.get('muted') === '1',
 });
@@ -32,7 +33,7 @@ $('mute').onclick = () => {
   if (player.state.sound.blocked) player.unlockSound();
   else player.muted = !player.muted;
 };
-$('volume').oninput = (e) => { player.volume = Number(e.target.value); };
+$('volume').oninput = (e) => { player.volumeLevel = Number(e.target.value); };
 document.addEventListener('keydown', (e) => {
   if (e.code === 'Space') { e.preventDefault(); play.onclick(); }
 });

@@ -69,8 +69,14 @@ export async function decodeSound(block, bytes, what) {
  * context's less its output latency.
  */
 export class SoundOutput {
-  constructor(rate) {
-    this.context = new AudioContext({ sampleRate: rate, latencyHint: 'playback' });
+  /**
+   * @param {number} rate the track's sample rate
+   * @param {AudioContext} [context] one to share (several volumes: the page's, at `rate`); else
+   *   one of its own, closed with it
+   */
+  constructor(rate, context = null) {
+    this.owned = !context;
+    this.context = context || new AudioContext({ sampleRate: rate, latencyHint: 'playback' });
     this.gain = this.context.createGain();
     this.gain.connect(this.context.destination);
     this.running = false; // scheduled and playing in step with the picture
@@ -177,6 +183,7 @@ export class SoundOutput {
   close() {
     this.stop();
     this.buffers.clear();
-    return this.context.close();
+    this.gain.disconnect();
+    return this.owned ? this.context.close() : Promise.resolve();
   }
 }

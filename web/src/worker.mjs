@@ -1,23 +1,33 @@
-// The player's decoding worker: decodes a group's geometry segment (a complete .tmv stream of
+// A decoding worker of the volumes' pool (web/src/pool.mjs): decodes a group's geometry segment (a complete .tmv stream of
 // one segment, docs/STREAMING.md) with the WebAssembly decoder (web/wasm) and reads its texture
 // block's layout with the same module, posting the results back as transferables, so that
 // decoding never blocks the page's frames. The page downloads the files (it times the
 // downloads) and hands their bytes over.
-//   in:  {id, bytes, textureId?, texture?, soundId?, sound?, frames}   ArrayBuffers, transferred
+//   in:  first {init: {wasmUrl}} (the .wasm's URL; null: beside tempomesh_decoder.mjs), then
+//        {id, bytes, textureId?, texture?, soundId?, sound?, frames}   ArrayBuffers, transferred
 //   out: first, with a texture: {id: textureId, ok: true, block: {codec, width, height, packets}, texture}
 //        (the texture's buffer back, `packets` [offset, size] into it), with a sound block
 //        {id: soundId, ok: true, block: {codec, channels, ..., packets}, sound} likewise, then
-//        {id, ok: true, group} | {id, ok: false, error}
+//        {id, ok: true, group, ms (the decoding's time)} | {id, ok: false, error}
 import createTempomeshDecoder from './tempomesh_decoder.mjs';
 import { StreamDecoder, soundBlock, textureBlock } from './decoder.mjs';
 
-const ready = createTempomeshDecoder();
+let ready = null;
+/** The decoder's module, made once (its .wasm from `wasmUrl` where given). */
+function decoderModule(wasmUrl) {
+  if (!ready) ready = createTempomeshDecoder(wasmUrl ? { locateFile: (name) => (name.endsWith('.wasm') ? wasmUrl : name) } : {});
+  return ready;
+}
 
 self.onmessage = async (event) => {
+  if (event.data.init) {
+    decoderModule(event.data.init.wasmUrl).catch(() => {}); // compiles meanwhile; a failure is answered per request
+    return;
+  }
   const { id, bytes, textureId, texture, soundId, sound, frames } = event.data;
   let module;
   try {
-    module = await ready;
+    module = await decoderModule(null);
   } catch (e) {
     if (texture) self.postMessage({ id: textureId, ok: false, error: `${e.message || e}` });
     if (sound) self.postMessage({ id: soundId, ok: false, error: `${e.message || e}` });
@@ -42,6 +52,7 @@ self.onmessage = async (event) => {
     }
   }
   try {
+    const t0 = performance.now();
     const decoder = new StreamDecoder(module, new Uint8Array(bytes));
     try {
       const g = decoder.decodeSegment(0);
@@ -53,7 +64,7 @@ self.onmessage = async (event) => {
         uvs: g.uvs,
         indices: g.indices,
       };
-      self.postMessage({ id, ok: true, group }, [g.positions.buffer, g.uvs.buffer, g.indices.buffer]);
+      self.postMessage({ id, ok: true, group, ms: performance.now() - t0 }, [g.positions.buffer, g.uvs.buffer, g.indices.buffer]);
     } finally {
       decoder.close();
     }
