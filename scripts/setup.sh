@@ -44,7 +44,8 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 # The npm packages (package.json, pinned by package-lock.json): three's Basis
-# transcoder for tools/ktx2png. Installed again only when the lock file changed.
+# transcoder for tools/ktx2png, the browser tests' playwright-core, TypeScript and three's types
+# for the module's declarations. Installed again only when the lock file changed.
 root=$(cd "$(dirname "$0")/.." && pwd)
 if [ ! -f "$root/node_modules/.package-lock.json" ] || [ "$root/package-lock.json" -nt "$root/node_modules/.package-lock.json" ]; then
   echo "setup: npm ci" >&2

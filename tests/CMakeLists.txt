@@ -122,12 +122,15 @@ if(NOT TEMPOMESH_SANITIZE)
     # four at once, the first frame, the performer's front, the WebXR page.
     add_test(NAME WebVolume.TwoPackagesInAHostsSceneInHeadlessChromium
              COMMAND ${TEMPOMESH_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/web/volume_test.mjs $<TARGET_FILE:tempomesh>)
+    add_test(NAME WebVolume.TypeDeclarationsCompileWithATypeScriptHost
+             COMMAND ${TEMPOMESH_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/web/types_test.mjs)
     # Exported glTF read by three.js's GLTFLoader and stepped frame by frame.
     add_test(NAME WebGlb.PlaysEveryFrameInThreeJsInHeadlessChromium
              COMMAND ${TEMPOMESH_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/web/glb_test.mjs $<TARGET_FILE:tempomesh>)
     set_tests_properties(WebDecoder.MatchesTheNativeDecoderBitForBit WebPlayer.PlaysSeeksAndSwitchesInHeadlessChromium
                          WebPlayer.SoundLeadsAndPictureFollowsInHeadlessChromium
                          WebVolume.TwoPackagesInAHostsSceneInHeadlessChromium
+                         WebVolume.TypeDeclarationsCompileWithATypeScriptHost
                          WebGlb.PlaysEveryFrameInThreeJsInHeadlessChromium
                          PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
   endif()
