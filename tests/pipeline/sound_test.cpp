@@ -205,7 +205,7 @@ TEST(SoundTrack, APackageHasOneSoundTrackForEveryRendition) {
   const fs::path pkg = in.dir / "pkg";
   (void)package_sequence(seq, pkg, po);
   const PackageManifest m = read_manifest(pkg);
-  EXPECT_EQ(m.version, "1.2");
+  EXPECT_EQ(m.version, m.front ? "1.3" : "1.2");  // a sound track, and a front where found
   ASSERT_TRUE(m.sound);
   EXPECT_EQ(m.sound->channels, 1);
   ASSERT_EQ(m.sound->files.size(), m.groups.size());
