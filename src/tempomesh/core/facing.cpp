@@ -69,7 +69,7 @@ FrontEstimate estimate_front(const Mesh& mesh, const FrontOptions& options) {
   constexpr std::size_t kFewest = 8;
   if (torso.faces < kFewest) return out;
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> solver(torso.covariance());
-  const Eigen::Vector2d eigen = solver.eigenvalues();  // ascending
+  const Eigen::Vector2d& eigen = solver.eigenvalues();  // ascending
   // As deep as wide: no axis (a 5 % difference of spread at least).
   if (!(eigen(0) < 0.95 * eigen(1))) return out;
   Eigen::Vector2d axis = solver.eigenvectors().col(0);
