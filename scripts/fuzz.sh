@@ -58,6 +58,18 @@ object() {
   fi
   echo "$name"
 }
+# Every object the targets link, compiled as many at a time as there are cores first (the
+# targets below then find them made: `object` compiles only what is missing or older than its
+# source, and reports a failure there, one at a time).
+prebuild=(core/mesh core/geometry core/topology core/files core/parallel core/image core/log core/sha256
+  codec/key_coder codec/detail/inter_state codec/inter_decoder codec/detail/container codec/stream_reader
+  video/video audio/sound audio/opus package/manifest package/package_reader serve/serve
+  io/io io/obj io/ply io/off io/draco io/gltf io/image io/detail/tiny_gltf_impl)
+for f in "${prebuild[@]}"; do
+  while [ "$(jobs -rp | wc -l)" -ge "$(nproc)" ]; do wait -n || true; done
+  (object "$src/$f.cpp" >/dev/null 2>&1 || true) &
+done
+wait
 core=()
 for f in mesh geometry topology files parallel image log; do core+=("$(object "$src/core/$f.cpp")"); done
 

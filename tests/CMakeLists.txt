@@ -105,7 +105,7 @@ if(NOT TEMPOMESH_SANITIZE)
   # sample capture; skips (exit 77) where slurm-wlm and munge are missing or cannot start.
   add_test(NAME Slurm.ArrayJobEncodesChunksAndJoinsThem
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/slurm_test.sh $<TARGET_FILE:tempomesh> ${PROJECT_SOURCE_DIR})
-  set_tests_properties(Slurm.ArrayJobEncodesChunksAndJoinsThem PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+  set_tests_properties(Slurm.ArrayJobEncodesChunksAndJoinsThem PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 COST 30)
   add_executable(grid_dump web/grid_dump.cpp)
   target_link_libraries(grid_dump PRIVATE tempomesh::codec)
   find_program(TEMPOMESH_NODE node)
@@ -133,5 +133,10 @@ if(NOT TEMPOMESH_SANITIZE)
                          WebVolume.TypeDeclarationsCompileWithATypeScriptHost
                          WebGlb.PlaysEveryFrameInThreeJsInHeadlessChromium
                          PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+    # The longest first (a fresh clone has no timings for ctest to order by): their minutes
+    # overlap the many short tests instead of following them.
+    set_tests_properties(WebVolume.TwoPackagesInAHostsSceneInHeadlessChromium PROPERTIES COST 120)
+    set_tests_properties(WebPlayer.SoundLeadsAndPictureFollowsInHeadlessChromium
+                         WebPlayer.PlaysSeeksAndSwitchesInHeadlessChromium PROPERTIES COST 70)
   endif()
 endif()

@@ -6,12 +6,13 @@
 //   2. two different packages (the sample, and the sample at another motion, rate and size)
 //      play together: on every frame shown geometry frame = texture frame, for both; seeking
 //      one leaves the other's frame and clock untouched; switching one's rendition leaves the
-//      other's alone;
+//      other's alone; they share one pool of workers and one network estimate;
 //   3. nothing leaks: 20 create/play/dispose cycles and 10 loops of one volume bring the open
 //      VideoFrames back to 0 and the JS heap back within 10 % of its baseline;
 //   4. four volumes at once in real time: their decoding time per shown frame, all four
 //      together, under the frame period;
-//   5. the first frame from the call that loads it, with the host's renderer made;
+//   5. the first frame from the call that loads it, with the host's renderer made; the module
+//      from another origin (a CDN), its worker and WebAssembly beside it there;
 //   6. the page and the module open on the performer's front (the sample's is +Z; Liam's -Z
 //      where the data is there): a screenshot against renderings from its known front and back;
 //   7. the WebXR example loads, and asks for an immersive session when its buttons are clicked.
@@ -201,6 +202,18 @@ try {
     await page.close();
   }
 
+  // 2b. Two volumes share one pool of workers and one network estimate.
+  {
+    const page = await newPage({ width: 320, height: 240 });
+    await page.goto(host('n=2&b=/a/manifest.json&shadows=0'));
+    await waitFor(page, () => window.host && window.host.ready && window.host.frames.length > 20);
+    const shared = await page.evaluate(async () => (await import('tempomesh-three')).sharedState());
+    check(shared.users === 2 && shared.streams === 2 && shared.workers >= 1 && shared.throughputBps > 0,
+      `two volumes share one pool (${shared.workers} worker(s)) and one estimate (${shared.streams} streams, ${(shared.throughputBps / 1e6).toFixed(1)} Mbit/s)`);
+    check(page.errors.length === 0, `no errors (${page.errors.join('; ')})`);
+    await page.close();
+  }
+
   // 3. Nothing leaks: 20 create/play/dispose cycles, then 10 loops of one volume.
   {
     const page = await newPage({ width: 320, height: 240 });
@@ -368,6 +381,36 @@ try {
     check(warm <= 800, `first frame of another volume ${warm.toFixed(0)} ms after its load(), drawn (<= 800)`);
     check(page.errors.length === 0, `no errors (${page.errors.join('; ')})`);
     await page.close();
+  }
+
+  // 5b. From another origin (a CDN): the module imported from a second server's URL (with
+  // CORS), its worker and WebAssembly found beside it there (the worker started through a
+  // same-origin blob), three.js the host's through its import map.
+  {
+    const { server: cdn, base: cdnBase } = await startServe(cli, [root, '--no-player', '--cors']);
+    try {
+      const page = await newPage();
+      await page.goto(host('n=0'));
+      await waitFor(page, () => window.host && window.host.ready);
+      const r = await page.evaluate(async (from) => {
+        const mod = await import(`${from}web/dist/tempomesh-three.mjs`);
+        const v = new mod.TempomeshVolume('/a/manifest.json', { rendition: 0 });
+        window.host.scene.add(v);
+        window.host.volumes.push(v);
+        await v.load();
+        const fetched = performance.getEntriesByType('resource').map((e) => e.name).filter((n) => n.startsWith(from));
+        return { frame: v.frame, isObject3D: v instanceof window.host.THREE.Object3D, fetched };
+      }, cdnBase);
+      const names = r.fetched.map((n) => n.slice(cdnBase.length));
+      check(r.frame === 0 && r.isObject3D, `the module from another origin plays in the host's scene (frame ${r.frame}, one three.js)`);
+      // (The .wasm is fetched inside the worker, beside its decoder module: not in the page's timeline.)
+      check(['web/dist/worker.js', 'web/dist/tempomesh_decoder.mjs'].every((f) => names.includes(f)),
+        `its worker and decoder came from there too (${names.join(', ')})`);
+      check(page.errors.length === 0, `no errors (${page.errors.join('; ')})`);
+      await page.close();
+    } finally {
+      cdn.kill('SIGTERM');
+    }
   }
 
   // 6. The page opens on the performer's front: its first frame against renderings of the stream
