@@ -133,8 +133,13 @@ if(NOT TEMPOMESH_SANITIZE)
                          WebVolume.TypeDeclarationsCompileWithATypeScriptHost
                          WebGlb.PlaysEveryFrameInThreeJsInHeadlessChromium
                          PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
-    # The longest first (a fresh clone has no timings for ctest to order by): their minutes
-    # overlap the many short tests instead of following them.
+    # The browsers one at a time (two software renderers on two cores would miss the frames
+    # the timing checks look for), and the longest first (a fresh clone has no timings for
+    # ctest to order by): their minutes overlap the many short tests instead of following them.
+    set_tests_properties(WebPlayer.PlaysSeeksAndSwitchesInHeadlessChromium
+                         WebPlayer.SoundLeadsAndPictureFollowsInHeadlessChromium
+                         WebVolume.TwoPackagesInAHostsSceneInHeadlessChromium
+                         WebGlb.PlaysEveryFrameInThreeJsInHeadlessChromium PROPERTIES RESOURCE_LOCK chromium)
     set_tests_properties(WebVolume.TwoPackagesInAHostsSceneInHeadlessChromium PROPERTIES COST 120)
     set_tests_properties(WebPlayer.SoundLeadsAndPictureFollowsInHeadlessChromium
                          WebPlayer.PlaysSeeksAndSwitchesInHeadlessChromium PROPERTIES COST 70)
