@@ -60,7 +60,6 @@ async function decodePictures(block, codecString, fps, first, what, entry, fed) 
     failure = failure || e;
   }
   if (decoder.state !== 'closed') decoder.close();
-  entry.pictureMs = performance.now() - t0;
   entry.pictureSpan = [t0, performance.now()];
   if (entry.released) return;
   if (failure || count !== block.packets.length)
@@ -368,7 +367,6 @@ export class TempomeshVolume extends THREE.Object3D {
       const geometry = decoded.geometry.then((geo) => {
         if (geo.frames !== group.frames) throw new Error(`${seg.geometry.url}: ${geo.frames} frames, the manifest says ${group.frames}`);
         mark('first-geometry');
-        entry.workerMs = geo.ms;
         entry.geometrySpan = [performance.now() - geo.ms, performance.now()];
         entry.value = { geometry: geo, pictures: entry.pictures };
       });
@@ -387,8 +385,9 @@ export class TempomeshVolume extends THREE.Object3D {
       }
       entry.complete = true;
       // The group's decoding (its geometry in the worker, its pictures in the VideoDecoder).
-      this.state.decodeMs += entry.workerMs || 0;
-      this.state.pictureMs += entry.pictureMs || 0;
+      const ms = (span) => (span ? span[1] - span[0] : 0);
+      this.state.decodeMs += ms(entry.geometrySpan);
+      this.state.pictureMs += ms(entry.pictureSpan);
       this.state.decodedFrames += group.frames;
       for (const span of [entry.geometrySpan, entry.pictureSpan]) if (span) this.state.decodeSpans.push(span);
       if (this.state.decodeSpans.length > 400) this.state.decodeSpans.splice(0, 200);

@@ -99,7 +99,7 @@ json lowest_json(const OverFrames& o) {
 /// A package's front: {"direction": [x, y, z], "source": ...}, or null where none is recorded.
 json front_json(const std::optional<PackageManifest::Front>& front) {
   if (!front) return nullptr;
-  const Vec3 d = front->direction + Vec3::Zero();  // no -0 in the text
+  const Vec3& d = front->direction;  // + 0.0: no -0 in the text
   return {{"direction", vec_json(Vec3(d.x() + 0.0, d.y() + 0.0, d.z() + 0.0))}, {"source", front->source}};
 }
 
