@@ -23,11 +23,12 @@ bool same_files(const std::vector<PackageFile>& a, const std::vector<PackageFile
   return true;
 }
 
-/// Whether two manifests say the same (every field the model holds).
+/// Whether a manifest read back (`a`) says what the one written (`b`) said: every field the
+/// model holds, the version the one the writer chose.
 bool same_manifest(const PackageManifest& a, const PackageManifest& b) {
-  if (a.version != b.version || a.generator != b.generator || a.frames != b.frames || a.fps != b.fps ||
-      a.units != b.units || a.bbox_min != b.bbox_min || a.bbox_max != b.bbox_max || a.chunk != b.chunk ||
-      a.groups.size() != b.groups.size() || a.renditions.size() != b.renditions.size())
+  if (a.version != manifest_version(b) || a.generator != b.generator || a.frames != b.frames ||
+      a.fps != b.fps || a.units != b.units || a.bbox_min != b.bbox_min || a.bbox_max != b.bbox_max ||
+      a.chunk != b.chunk || a.groups.size() != b.groups.size() || a.renditions.size() != b.renditions.size())
     return false;
   for (std::size_t g = 0; g < a.groups.size(); ++g)
     if (a.groups[g].first_frame != b.groups[g].first_frame || a.groups[g].frames != b.groups[g].frames ||
@@ -45,6 +46,15 @@ bool same_manifest(const PackageManifest& a, const PackageManifest& b) {
         !same_files(x.texture_files, y.texture_files) || x.group_key_vertices != y.group_key_vertices)
       return false;
   }
+  if (a.sound.has_value() != b.sound.has_value() || a.front.has_value() != b.front.has_value()) return false;
+  if (a.sound && (a.sound->codec != b.sound->codec || a.sound->webcodecs_codec != b.sound->webcodecs_codec ||
+                  a.sound->channels != b.sound->channels || a.sound->rate != b.sound->rate ||
+                  a.sound->bps != b.sound->bps || !same_files(a.sound->files, b.sound->files)))
+    return false;
+  // The front is written to 3 decimals and read back as a unit vector.
+  if (a.front && (!((a.front->direction - b.front->direction).cwiseAbs().maxCoeff() <= 2e-3) ||
+                  a.front->source != b.front->source || a.front->direction.y() != 0.0))
+    return false;
   return true;
 }
 

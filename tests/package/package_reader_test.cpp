@@ -290,10 +290,21 @@ TEST(PackageReader, ManifestsThatLieAreRefused) {
   j["front"] = {{"direction", {0.6, 0.0, -0.8}}, {"source", "estimated"}};
   const PackageManifest front = parse_manifest(j.dump(), "m");
   ASSERT_TRUE(front.front.has_value());
-  EXPECT_EQ(front.front->direction, Vec3(0.6, 0.0, -0.8));
+  EXPECT_LT((front.front->direction - Vec3(0.6, 0.0, -0.8)).norm(), 1e-12);
   EXPECT_EQ(front.front->source, "estimated");
   EXPECT_NE(write_manifest(front).find("\"front\""), std::string::npos);
-  EXPECT_EQ(parse_manifest(write_manifest(front), "m").front->direction, Vec3(0.6, 0.0, -0.8));
+  EXPECT_LT((parse_manifest(write_manifest(front), "m").front->direction - Vec3(0.6, 0.0, -0.8)).norm(),
+            1e-12);
+  // Near enough (the text's 3 decimals) is read as exactly horizontal and of length 1.
+  j["front"]["direction"] = {0.601, 0.004, -0.8};
+  const Vec3 near = parse_manifest(j.dump(), "m").front->direction;
+  EXPECT_EQ(near.y(), 0.0);
+  EXPECT_NEAR(near.norm(), 1.0, 1e-12);
+  // A version that says more than the manifest uses is written as the one it needs.
+  j = good;
+  j["version"] = "1.3";
+  EXPECT_EQ(manifest_version(parse_manifest(j.dump(), "m")), std::string("1.1"));
+  EXPECT_NE(write_manifest(parse_manifest(j.dump(), "m")).find("\"version\": \"1.1\""), std::string::npos);
   j["front"]["direction"] = {0.0, 1.0, 0.0};
   refused(j, "a front straight up");
   j["front"]["direction"] = {2.0, 0.0, 0.0};

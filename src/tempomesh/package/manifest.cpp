@@ -99,7 +99,8 @@ nlohmann::json box_json(const Vec3& lo, const Vec3& hi) {
 
 std::uint64_t rounded(double x) { return static_cast<std::uint64_t>(std::llround(x)); }
 
-/// The front record: a direction of length about 1 at right angles to +Y, and its source.
+/// The front record: a direction of length about 1 at right angles to +Y (within 0.01), and
+/// its source.
 PackageManifest::Front front_of(const nlohmann::json& f, const std::string& what) {
   if (!f.is_object()) throw DecodeError(what + ": not an object");
   PackageManifest::Front front;
@@ -110,6 +111,9 @@ PackageManifest::Front front_of(const nlohmann::json& f, const std::string& what
   const double length = front.direction.norm();
   if (!(std::abs(length - 1.0) <= 0.01) || !(std::abs(front.direction.y()) <= 0.01))
     throw DecodeError(what + ": \"direction\" is not a horizontal unit vector");
+  // Held as the model says: exactly horizontal and of length 1 (the text keeps 3 decimals).
+  front.direction.y() = 0.0;
+  front.direction.normalize();
   front.source = string_of(f, "source", 16, what);
   if (front.source != "estimated" && front.source != "given")
     throw DecodeError(fmt::format("{}: source \"{}\" (estimated or given)", what, front.source));
@@ -313,6 +317,12 @@ void update_rates(PackageManifest& m) {
   }
 }
 
+const char* manifest_version(const PackageManifest& m) {
+  if (m.front) return "1.3";
+  if (m.sound) return "1.2";
+  return "1.1";
+}
+
 std::string write_manifest(const PackageManifest& m) {
   nlohmann::json groups = nlohmann::json::array(), renditions = nlohmann::json::array();
   for (std::size_t g = 0; g < m.groups.size(); ++g) {
@@ -349,10 +359,7 @@ std::string write_manifest(const PackageManifest& m) {
     renditions.push_back(out);
   }
   nlohmann::json j = {{"format", "tempomesh-package"},
-                      // the oldest that holds what it uses
-                      {"version", m.front   ? "1.3"
-                                  : m.sound ? "1.2"
-                                            : "1.1"},
+                      {"version", manifest_version(m)},
                       {"frames", m.frames},
                       {"fps", m.fps},
                       {"duration_s", static_cast<double>(m.frames) / m.fps},

@@ -138,8 +138,13 @@ void check_package_file(const std::string& bytes, const PackageFile& file, const
 /// docs/STREAMING.md).
 void update_rates(PackageManifest& manifest);
 
+/// The version a manifest is written as: the oldest that holds what it uses ("1.3" with a
+/// front, "1.2" with a sound track, else "1.1"), whatever `manifest.version` says (that is
+/// the version it was read as).
+const char* manifest_version(const PackageManifest& manifest);
+
 /// The manifest as JSON text (with the groups' `start_s` and `duration_s` from their frames
-/// and the rate), as `parse_manifest` reads it back.
+/// and the rate, and the version `manifest_version` gives), as `parse_manifest` reads it back.
 std::string write_manifest(const PackageManifest& manifest);
 
 }  // namespace tempomesh
