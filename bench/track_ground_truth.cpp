@@ -43,6 +43,12 @@ int main(int argc, char** argv) {
       o.deform.predict = false;
     } else if (a == "--point-to-plane" && i + 1 < argc) {
       o.deform.point_to_plane = std::atof(argv[++i]);
+    } else if (a == "--claim-ratio" && i + 1 < argc) {  // the pairs' claim rejection (0: off)
+      o.deform.correspond.claim_ratio = std::atof(argv[++i]);
+    } else if (a == "--normal-angle" && i + 1 < argc) {  // the pairs' normal rejection, degrees
+      o.deform.correspond.max_normal_angle = std::atof(argv[++i]);
+    } else if (a == "--fine-iterations" && i + 1 < argc) {
+      o.deform.fine_iterations = std::atoi(argv[++i]);
     } else if (a == "--fine-stiffness" && i + 1 < argc) {
       o.deform.fine_stiffness = std::atof(argv[++i]);
     } else if (a == "--last-stiffness" && i + 1 < argc) {  // the softest level of the graph
@@ -60,7 +66,8 @@ int main(int argc, char** argv) {
         stderr,
         "usage: %s FRAME_PATTERN|sample FRAMES [KEY_RATIO [FIRST [WOBBLE]]] [--paper-rules] "
         "[--no-topology] [--no-predict] [--point-to-plane W] [--fine-stiffness W] [--last-stiffness W] "
-        "[--key-first] [--key-interval N]\n",
+        "[--key-first] [--key-interval N] [--claim-ratio R] [--normal-angle DEG] "
+        "[--fine-iterations N]\n",
         argv[0]);
     return 2;
   }
@@ -91,7 +98,8 @@ int main(int argc, char** argv) {
       std::vector<Vec3> bary, rest;
     };
     std::map<std::size_t, Anchor> anchors;
-    double diag = 0.0, corr_sum = 0.0, surf_sum = 0.0, secs = 0.0;
+    double diag = 0.0, corr_sum = 0.0, surf_sum = 0.0, secs = 0.0, lag_p999_worst = 0.0, lag_max_worst = 0.0,
+           truth_p999_worst = 0.0, truth_max_worst = 0.0;
     int n = 0, keys = 0;
     std::map<std::string, int> rules;
     auto anchor = [&](const TrackedFrame& t) {
@@ -126,8 +134,9 @@ int main(int argc, char** argv) {
       if (t.remeshed) return;
       const Anchor& a = anchors.at(t.remeshed_index);
       double err = 0.0;
+      std::vector<Vec3> truth(t.mesh.positions.size());
       for (std::size_t v = 0; v < t.mesh.positions.size(); ++v) {
-        Vec3 gt;
+        Vec3& gt = truth[v];
         if (sample) {
           gt = figure.pose(a.rest[v], i);
         } else {
@@ -141,9 +150,31 @@ int main(int argc, char** argv) {
       CompareOptions co;
       co.sampling.count = 100000;
       const Comparison c = compare(h.truth, t.mesh, co);
-      std::printf("frame %zu (remeshed %zu): correspondence %.4f %%, surface %.4f %%, %.3f s, %d rounds\n", i,
-                  t.remeshed_index, 100 * err / diag, 100 * c.surface->mean() / diag, t.seconds,
-                  t.deform.iterations);
+      // The lag: the tracked vertices' distance to the input surface (no ground truth needed).
+      const TriangleBvh input_tree(h.input, /*signs=*/false);
+      const std::vector<double> lag = cloud_to_mesh(t.mesh.positions, input_tree).distances;
+      std::size_t worst = 0;
+      for (std::size_t v = 0; v < lag.size(); ++v)
+        if (std::abs(lag[v]) > std::abs(lag[worst])) worst = v;
+      const DistanceStats ls = distance_stats(lag);
+      // The same of the true positions: where the input's triangles do not follow its own motion
+      // (the sample's, stretched by skinning between forearm and hip) even the truth is off it.
+      const DistanceStats ts = distance_stats(cloud_to_mesh(truth, input_tree).distances);
+      std::printf(
+          "frame %zu (remeshed %zu): correspondence %.4f %%, surface %.4f %%, lag p99.9 %.4f %% max %.4f %% "
+          "(the truth's %.4f %% and %.4f %%), %.3f s, %d rounds",
+          i, t.remeshed_index, 100 * err / diag, 100 * c.surface->mean() / diag, 100 * ls.p999_abs / diag,
+          100 * ls.max_abs / diag, 100 * ts.p999_abs / diag, 100 * ts.max_abs / diag, t.seconds,
+          t.deform.iterations);
+      if (sample) {
+        const Vec3& r = a.rest[worst];
+        std::printf(" (worst at rest %.0f %.0f %.0f)", r.x(), r.y(), r.z());
+      }
+      std::printf("\n");
+      lag_p999_worst = std::max(lag_p999_worst, ls.p999_abs);
+      lag_max_worst = std::max(lag_max_worst, ls.max_abs);
+      truth_p999_worst = std::max(truth_p999_worst, ts.p999_abs);
+      truth_max_worst = std::max(truth_max_worst, ts.max_abs);
       corr_sum += err;
       surf_sum += c.surface->mean();
       secs += t.seconds;
@@ -182,9 +213,11 @@ int main(int argc, char** argv) {
     take(tracker.finish());
     std::printf(
         "%d frames, %d key frames; deformed frames: correspondence %.4f %% of the diagonal, surface %.4f %%, "
-        "%.3f s each\n",
+        "%.3f s each; lag (tracked vertices to the input) worst frame's p99.9 %.4f %%, worst vertex %.4f %% "
+        "(%.3g and %.3g in the input's units; the true positions' %.4f %% and %.4f %%)\n",
         frames, keys, n ? 100 * corr_sum / n / diag : 0.0, n ? 100 * surf_sum / n / diag : 0.0,
-        n ? secs / n : 0.0);
+        n ? secs / n : 0.0, 100 * lag_p999_worst / diag, 100 * lag_max_worst / diag, lag_p999_worst,
+        lag_max_worst, 100 * truth_p999_worst / diag, 100 * truth_max_worst / diag);
     std::printf("key frames by rule:");
     for (const auto& [rule, count] : rules) std::printf(" %s %d", rule.c_str(), count);
     std::printf("\n");

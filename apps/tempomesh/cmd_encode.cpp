@@ -54,6 +54,13 @@ std::string summary(const EncodeArgs& args, const EncodeReport& r) {
       100.0 * ratio(bytes, static_cast<double>(r.raw_file_bytes)),
       100.0 * ratio(bytes, static_cast<double>(r.raw_bytes)), r.input_distance_mean, r.input_distance_rms,
       r.input_distance_max, u, r.frames.at(r.input_distance_max_frame).input_frame, r.seconds);
+  if (r.lagging_frames > 0)
+    text += fmt::format(
+        "  lag: {} frames have more than 0.1 % of their vertices beyond {:.3g}{} ({} tolerances) of the "
+        "input (frame {}: {:.2f} %; largest 99.9th percentile {:.3g}{}, frame {}): parts the tracking did "
+        "not follow\n",
+        r.lagging_frames, r.lag_bound, u, kLagTolerances, r.lagging_max_frame, 100.0 * r.lagging_max,
+        r.input_distance_p999_max, u, r.input_distance_p999_max_frame);
   if (r.texture)
     text += fmt::format("  texture track: {} {}x{}, {} bytes ({:.0f} kbit/s; geometry {:.0f} kbit/s)\n",
                         video_codec_name(r.texture_codec), r.texture_width, r.texture_height, r.texture_bytes,

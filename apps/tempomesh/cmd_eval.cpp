@@ -29,6 +29,7 @@ struct EvalArgs {
   double density = 0.0;
   std::uint64_t seed = 1;
   double peak = 0.0;
+  double lag_bound = 0.0;  ///< 0: four of a stream's tolerances, else 0.1 % of REF's diagonal
   bool no_surface = false, no_colour = false;
   bool pseudo_normal = false;
   std::string error_map, error_map_by = "distance", histogram, plot, units, key_frames, key_frames_from;
@@ -140,7 +141,12 @@ EvaluateOptions evaluate_options(const EvalArgs& args, std::size_t frames) {
 
 void run_eval(const EvalArgs& args) {
   EvalInputs in = open_inputs(args);
-  const EvaluateOptions options = evaluate_options(args, in.ref.size());
+  EvaluateOptions options = evaluate_options(args, in.ref.size());
+  // The lag check: beyond what the coding allows, a stream's parts that the tracking lost.
+  if (args.lag_bound > 0)
+    options.compare.lag_bound = args.lag_bound;
+  else if (in.stream && in.stream->info().tolerance > 0)
+    options.compare.lag_bound = kLagTolerances * in.stream->info().tolerance;
   RunInputs inputs{{&in.ref}, {}};
   if (in.test) inputs.sequences.push_back(in.test.get());
   if (in.gt) inputs.sequences.push_back(in.gt.get());
@@ -226,6 +232,10 @@ void add_eval(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--seed", args->seed, "Sampling seed")->capture_default_str();
   cmd->add_option("--peak", args->peak, "PSNR peak (default: REF's bounding-box diagonal)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--lag-bound", args->lag_bound,
+                  "The lag check: a TEST vertex farther than this from REF's surface lags (default: four of "
+                  "a stream's tolerances; else 0.1 % of REF's diagonal, four default tolerances)")
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--no-surface", args->no_surface, "Only C2M (no sampling, no PSNR, no colour)");
   cmd->add_option(

@@ -576,6 +576,18 @@ TEST(Cli, EncodeInfoDecodeEval) {
   EXPECT_NEAR(enc["input_distance"]["max"].get<double>(), ev["summary"]["c2m_max_abs"]["worst"].get<double>(),
               0.01 * tol);
   EXPECT_NE(e.out.find("\"input_distance\""), std::string::npos);
+  // The lag check, the same in both: the bound four tolerances, the 99.9th percentile and the
+  // frames beyond it (eval of decoded OBJs has no stream's tolerance: given the same bound).
+  const double bound = enc["lag"]["bound"];
+  EXPECT_NEAR(bound, 4.0 * tol, 1e-12);
+  const CliResult lag = run("eval --json --no-surface --lag-bound " + fmt::format("{:.17g}", bound) +
+                                " --ref " + frames + " --test " + (dir / "d").string(),
+                            dir);
+  ASSERT_EQ(lag.code, 0) << lag.err;
+  const auto lj = nlohmann::json::parse(lag.out);
+  EXPECT_NEAR(enc["input_distance"]["p999_max"].get<double>(),
+              lj["summary"]["c2m_p999_abs"]["worst"].get<double>(), 0.01 * tol);
+  EXPECT_EQ(enc["lag"]["lagging_frames"], lj["summary"]["lag"]["lagging_frames"]);
   // At 2 000 samples D1 is at its sampling floor: eval says so, and the point-to-surface PSNR,
   // which has none, reads higher.
   const CliResult q2 =

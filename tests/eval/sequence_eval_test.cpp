@@ -59,6 +59,19 @@ TEST_F(SequenceEvalTest, PerFrameFiguresAndTheWorstFrame) {
   EXPECT_EQ(e.correspondence_mean.frames, 0u);  // no ground truth
   EXPECT_DOUBLE_EQ(e.ref_diagonal_frame0, e.frames[0].ref_diagonal);
   EXPECT_NE(e.frames[2].test.find("2.ply"), std::string::npos);
+  // The lag check: by default beyond 0.1 % of the diagonal (0.0035 for this sphere), which every
+  // vertex of the moved frames is on the sides the shift moved out of the surface.
+  EXPECT_NEAR(e.frames[0].lag_bound, 1e-3 * e.frames[0].ref_diagonal, 1e-12);
+  EXPECT_EQ(e.frames[0].lagging, 0.0);
+  EXPECT_GT(e.frames[1].lagging, 0.5);
+  EXPECT_LT(e.frames[1].lagging, 1.0);
+  EXPECT_GT(e.frames[1].lagging, e.frames[2].lagging);
+  EXPECT_EQ(e.lagging.worst_frame, 1u);
+  EXPECT_EQ(e.lagging_frames, 2u);
+  EXPECT_LE(e.frames[1].c2m.p999_abs, e.frames[1].c2m.max_abs);
+  EXPECT_NEAR(e.c2m_p999_abs.worst, 0.02, 2e-3);
+  o.lag_bound = 0.05;  // beyond every shift
+  EXPECT_EQ(evaluate_sequence(ref, test, nullptr, o).lagging_frames, 0u);
   // The ground truth: the reference itself, vertex for vertex.
   const SequenceEvaluation g = evaluate_sequence(ref, test, &ref, o);
   EXPECT_EQ(g.correspondence_mean.frames, 3u);

@@ -458,7 +458,7 @@ TEST(Pipeline, EncodeSequenceReportsTable2) {
   EXPECT_EQ(r.stream_bytes, std::filesystem::file_size(out));
   EXPECT_GE(r.key_frames, 1u);
   std::uint64_t sum = 0;
-  std::size_t faces = 0;
+  std::size_t faces = 0, lagging = 0;
   for (const FrameReport& f : r.frames) {
     sum += f.bytes;
     faces += f.raw_faces;
@@ -473,7 +473,14 @@ TEST(Pipeline, EncodeSequenceReportsTable2) {
     EXPECT_EQ(f.input_distance.count, f.remeshed_vertices);
     EXPECT_LE(f.input_distance.mean_abs, f.track_error + r.tolerance);
     EXPECT_LE(f.input_distance.mean_abs, r.input_distance_max);
+    EXPECT_LE(f.input_distance.p999_abs, f.input_distance.max_abs);
+    EXPECT_LE(f.input_distance.p999_abs, r.input_distance_p999_max);
+    EXPECT_GE(f.lagging, 0.0);
+    EXPECT_LE(f.lagging, r.lagging_max);
+    lagging += f.lagging > kLaggingShare;
   }
+  EXPECT_EQ(r.lagging_frames, lagging);
+  EXPECT_DOUBLE_EQ(r.lag_bound, kLagTolerances * r.tolerance);
   EXPECT_GT(r.input_distance_mean, 0.0);
   EXPECT_GE(r.input_distance_rms, r.input_distance_mean);
   EXPECT_EQ(faces, r.raw_faces);

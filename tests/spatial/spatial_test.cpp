@@ -174,6 +174,24 @@ TEST(Stats, KnownValues) {
   EXPECT_NEAR(big.stddev, 1.0, 1e-6);  // no cancellation
 }
 
+TEST(Stats, ThePercentileAndTheShareBeyondABound) {
+  // 2000 distances: 1997 of magnitude 1, then -5, 7 and 9. The 99.9th percentile (nearest rank:
+  // the 1998th smallest magnitude) is 5: two in a thousand lie beyond it.
+  std::vector<double> d(1997, 1.0);
+  d[10] = -1.0;
+  d.insert(d.begin() + 500, -5.0);
+  d.push_back(9.0);
+  d.insert(d.begin(), 7.0);
+  const DistanceStats s = distance_stats(d);
+  EXPECT_EQ(s.p999_abs, 5.0);
+  EXPECT_EQ(s.max_abs, 9.0);
+  EXPECT_DOUBLE_EQ(share_beyond(d, 1.0), 3.0 / 2000.0);
+  EXPECT_DOUBLE_EQ(share_beyond(d, 5.0), 2.0 / 2000.0);
+  EXPECT_EQ(share_beyond(d, 9.0), 0.0);
+  EXPECT_EQ(share_beyond({}, 1.0), 0.0);
+  EXPECT_EQ(distance_stats({-4.0}).p999_abs, 4.0);  // one value: itself
+}
+
 TEST(Sampling, DeterministicAreaProportionalOnTheSurface) {
   const Mesh m = test::cube(2.0);
   SamplingOptions o;

@@ -63,6 +63,10 @@ struct CompareOptions {
   /// `evaluate_sequence`: also the colour error (eval/colour.h, with `sampling`)
   /// of frames whose reference and test both name a texture. Default on.
   bool colour = true;
+  /// `evaluate_sequence`'s lag check (FrameEvaluation::lagging): a test vertex farther than this
+  /// from the reference surface lags (mesh units); 0: 0.1 % of the reference frame's diagonal
+  /// (four of a stream's default tolerances; `tempomesh eval` gives a stream four of its own).
+  double lag_bound = 0.0;
 };
 
 /// Everything `compare` measures for one (reference, test) pair.

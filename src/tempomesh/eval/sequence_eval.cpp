@@ -64,6 +64,8 @@ void SequenceEvaluator::add(const Mesh& tst, const std::string& name, const Imag
   f.ref_diagonal = c.ref_diagonal;
   f.peak = c.peak;
   f.c2m = c.c2m.stats;
+  f.lag_bound = options_.lag_bound > 0 ? options_.lag_bound : 1e-3 * c.ref_diagonal;
+  f.lagging = share_beyond(c.c2m.distances, f.lag_bound);
   f.surface = c.surface;
   f.d1 = c.d1;
   f.d2 = c.d2;
@@ -108,6 +110,10 @@ SequenceEvaluation SequenceEvaluator::finish() {
   r.c2m_mean_abs = over_frames(r.frames, [](F f) -> Opt { return f.c2m.mean_abs; });
   r.c2m_std = over_frames(r.frames, [](F f) -> Opt { return f.c2m.stddev; });
   r.c2m_max_abs = over_frames(r.frames, [](F f) -> Opt { return f.c2m.max_abs; });
+  r.c2m_p999_abs = over_frames(r.frames, [](F f) -> Opt { return f.c2m.p999_abs; });
+  r.lagging = over_frames(r.frames, [](F f) -> Opt { return f.lagging; });
+  r.lagging_frames = 0;
+  for (const FrameEvaluation& f : r.frames) r.lagging_frames += f.lagging > 1e-3;
   r.surface_rms = over_frames(r.frames, [](F f) -> Opt { return f.surface ? Opt(f.surface->rms()) : Opt(); });
   r.hausdorff =
       over_frames(r.frames, [](F f) -> Opt { return f.surface ? Opt(f.surface->hausdorff()) : Opt(); });

@@ -26,6 +26,9 @@ struct FrameEvaluation {
   double ref_diagonal = 0.0;    ///< The reference frame's bounding-box diagonal.
   double peak = 0.0;            ///< PSNR peak used.
   DistanceStats c2m;            ///< Test vertices to the reference surface (signed).
+  /// The lag check: the share (0..1) of the test's vertices farther than `lag_bound` from the
+  /// reference surface (CompareOptions::lag_bound): parts that lag, seen without a ground truth.
+  double lag_bound = 0.0, lagging = 0.0;
   std::optional<SurfaceDistance> surface;
   std::optional<Psnr> d1, d2;
   std::optional<DistanceStats> correspondence;  ///< With ground truth.
@@ -45,10 +48,14 @@ struct SequenceEvaluation {
   std::vector<FrameEvaluation> frames;
   double ref_diagonal_frame0 = 0.0;
   OverFrames c2m_mean_abs, c2m_std, c2m_max_abs;  ///< Of the per-frame C2M statistics.
-  OverFrames surface_rms, hausdorff;              ///< With `CompareOptions::surface`.
-  OverFrames d1_psnr;                             ///< Frames with a finite D1 PSNR; worst = lowest.
-  OverFrames d1_floor;             ///< D1's sampling floor (Psnr::floor) of those frames; worst = lowest.
-  OverFrames d2_psnr;              ///< Frames with a finite D2 PSNR; worst = lowest.
+  OverFrames c2m_p999_abs;                        ///< The 99.9th percentile of |C2M|.
+  OverFrames lagging;                             ///< FrameEvaluation::lagging; worst = largest.
+  /// Frames with more than one in a thousand of their vertices beyond the lag bound.
+  std::size_t lagging_frames = 0;
+  OverFrames surface_rms, hausdorff;  ///< With `CompareOptions::surface`.
+  OverFrames d1_psnr;                 ///< Frames with a finite D1 PSNR; worst = lowest.
+  OverFrames d1_floor;                ///< D1's sampling floor (Psnr::floor) of those frames; worst = lowest.
+  OverFrames d2_psnr;                 ///< Frames with a finite D2 PSNR; worst = lowest.
   OverFrames surface_psnr;         ///< Point-to-surface PSNR (SurfaceDistance::psnr), finite; worst = lowest.
   OverFrames correspondence_mean;  ///< With ground truth.
   OverFrames colour_y_psnr, colour_cb_psnr, colour_cr_psnr;  ///< Frames with colour; worst = lowest.

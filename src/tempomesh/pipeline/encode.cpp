@@ -85,6 +85,7 @@ void StreamSink::write(const TrackedGroup& group) {
     f.bytes = c.bytes;
     f.predictor = c.predictor;
     f.input_distance = writer_->input_distances().at(c.frame);
+    f.lagging = writer_->lagging().at(c.frame);
     f.seconds += code_seconds / static_cast<double>(coded.size());
     if (r.texture) {
       const WrittenTexture& w = writer_->textures().at(c.frame);
@@ -113,6 +114,16 @@ void StreamSink::write(const TrackedGroup& group) {
       if (f.input_distance.max_abs > r.input_distance_max) {
         r.input_distance_max = f.input_distance.max_abs;
         r.input_distance_max_frame = f.frame;
+      }
+      r.lag_bound = writer_->lag_bound();
+      r.lagging_frames += f.lagging > kLaggingShare;
+      if (f.lagging > r.lagging_max) {
+        r.lagging_max = f.lagging;
+        r.lagging_max_frame = f.frame;
+      }
+      if (f.input_distance.p999_abs > r.input_distance_p999_max) {
+        r.input_distance_p999_max = f.input_distance.p999_abs;
+        r.input_distance_p999_max_frame = f.frame;
       }
     }
     r.frames.push_back(f);

@@ -46,6 +46,9 @@ struct FrameReport {
   /// The decoded frame's vertices to the input frame's surface (unsigned: mean,
   /// RMS, max): tracking, smoothing and coding together (GroupWriter::input_distances).
   DistanceStats input_distance;
+  /// The lag check: the share (0..1) of the decoded vertices farther than
+  /// `EncodeReport::lag_bound` from the input's surface (GroupWriter::lagging).
+  double lagging = 0.0;
   double seconds = 0.0;  ///< Tracking and coding.
   // Texture track (0 without one).
   std::uint64_t texture_bytes = 0;  ///< The frame's video packet.
@@ -71,6 +74,13 @@ struct EncodeReport {
   /// vertex of the sequence; the largest distance and its frame.
   double input_distance_mean = 0.0, input_distance_rms = 0.0, input_distance_max = 0.0;
   std::size_t input_distance_max_frame = 0;
+  /// The lag check (no ground truth needed): the bound (`kLagTolerances` tolerances), the frames
+  /// with more than 0.1 % of their decoded vertices beyond it, the largest share and its frame,
+  /// the largest 99.9th percentile of the distances and its frame.
+  double lag_bound = 0.0;
+  std::size_t lagging_frames = 0;
+  double lagging_max = 0.0, input_distance_p999_max = 0.0;
+  std::size_t lagging_max_frame = 0, input_distance_p999_max_frame = 0;
   // Texture track.
   bool texture = false;
   VideoCodec texture_codec = VideoCodec::av1;

@@ -225,6 +225,13 @@ std::string evaluation_text(const EvaluateReport& report, const Sequence& ref, b
         "{:.2f}, CIEDE2000 {:.2f}\n",
         e.colour_y_psnr.mean, e.colour_y_psnr.worst, ref.source_frame(e.colour_y_psnr.worst_frame),
         e.colour_cb_psnr.mean, e.colour_cr_psnr.mean, e.colour_delta_e.mean);
+  if (!e.frames.empty())
+    t += fmt::format(
+        "lag (test vertices beyond {:.4g} of the reference surface): {} of {} frames have more than 0.1 %; "
+        "worst frame {} ({:.2f} %); 99.9th percentile of |c2m| {:.4g} mean, {:.4g} worst (frame {})\n",
+        e.frames.front().lag_bound, e.lagging_frames, e.frames.size(),
+        ref.source_frame(e.lagging.worst_frame), 100.0 * e.lagging.worst, e.c2m_p999_abs.mean,
+        e.c2m_p999_abs.worst, ref.source_frame(e.c2m_p999_abs.worst_frame));
   t += fmt::format(
       "units: {}; reference bbox diagonal {:.6g}; distances signed + outside the reference; {:.1f} s\n",
       report.units == "unknown" ? "mesh units" : report.units, e.ref_diagonal_frame0, e.seconds);

@@ -44,7 +44,8 @@ GroupWriter::GroupWriter(const std::filesystem::path& path, const PipelineOption
                          const RunSetup& setup, const std::filesystem::path& texture_folder)
     : writer_(path, with_folder(stream_options(options, setup), texture_folder)),
       smooth_(options.smooth_motion),
-      normal_limit_(kSmoothNormalShare * tolerance_of(options, setup.diagonal)) {
+      normal_limit_(kSmoothNormalShare * tolerance_of(options, setup.diagonal)),
+      lag_bound_(kLagTolerances * tolerance_of(options, setup.diagonal)) {
   if (!options.texture.enabled) return;
   const StreamWriterOptions w = stream_options(options, setup);
   VideoEncoderOptions v;
@@ -118,9 +119,15 @@ std::vector<WrittenFrame> GroupWriter::write(const TrackedGroup& group) {
 }
 
 void GroupWriter::measure(std::size_t frame, const TriangleBvh* tree) {
-  if (input_distances_.size() <= frame) input_distances_.resize(frame + 1);
-  if (tree && measure_input_)
-    input_distances_[frame] = cloud_to_mesh(writer_.decoded_positions(), *tree).stats;
+  if (input_distances_.size() <= frame) {
+    input_distances_.resize(frame + 1);
+    lagging_.resize(frame + 1);
+  }
+  if (tree && measure_input_) {
+    const CloudToMesh c = cloud_to_mesh(writer_.decoded_positions(), *tree);
+    input_distances_[frame] = c.stats;
+    lagging_[frame] = share_beyond(c.distances, lag_bound_);
+  }
 }
 
 void GroupWriter::finish() { writer_.finish(); }

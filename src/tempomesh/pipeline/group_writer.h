@@ -60,6 +60,10 @@ class GroupWriter {
   /// distances of its decoded vertices to the input's surface (mean, RMS, max; as
   /// `cloud_to_mesh`), by frame number: the tracking's error and the coding's together.
   [[nodiscard]] const std::vector<DistanceStats>& input_distances() const { return input_distances_; }
+  /// ... and the share of its decoded vertices farther than `lag_bound()` from the input (0..1).
+  [[nodiscard]] const std::vector<double>& lagging() const { return lagging_; }
+  /// `kLagTolerances` times the run's tolerance.
+  [[nodiscard]] double lag_bound() const { return lag_bound_; }
   /// Whether to measure them (default on; a writer whose caller does not read them saves the
   /// time).
   void measure_input(bool on) { measure_input_ = on; }
@@ -76,6 +80,8 @@ class GroupWriter {
   std::unique_ptr<GroupBaker> baker_;
   std::vector<WrittenTexture> textures_;
   std::vector<DistanceStats> input_distances_;
+  std::vector<double> lagging_;
+  double lag_bound_ = 0.0;
   bool measure_input_ = true;
 };
 

@@ -58,7 +58,9 @@ json frame_json(const FrameReport& f, bool texture) {
             {"input_distance", f.input_distance.count == 0 ? json(nullptr)
                                                            : json{{"mean", f.input_distance.mean_abs},
                                                                   {"rms", f.input_distance.rms},
-                                                                  {"max", f.input_distance.max_abs}}},
+                                                                  {"p999", f.input_distance.p999_abs},
+                                                                  {"max", f.input_distance.max_abs},
+                                                                  {"lagging", f.lagging}}},
             {"seconds", f.seconds}});
   if (texture)
     j["texture"] = {{"bytes", f.texture_bytes},
@@ -75,13 +77,15 @@ json stats_json(const DistanceStats& s, double diag) {
           {"mean_abs", s.mean_abs},
           {"rms", s.rms},
           {"max_abs", s.max_abs},
+          {"p999_abs", s.p999_abs},
           {"count", s.count},
           {"fraction_of_diagonal",
            {{"mean", s.mean / diag},
             {"std", s.stddev / diag},
             {"mean_abs", s.mean_abs / diag},
             {"rms", s.rms / diag},
-            {"max_abs", s.max_abs / diag}}}};
+            {"max_abs", s.max_abs / diag},
+            {"p999_abs", s.p999_abs / diag}}}};
 }
 
 /// Mean over frames and worst frame, or null when no frame has the figure.
@@ -418,25 +422,32 @@ json encode_json(const EncodeReport& r) {
       table2(r.raw_file_bytes, r.raw_bytes, r.raw_vertices, r.raw_faces, r.remeshed_bytes,
              r.remeshed_vertices, r.remeshed_faces, r.stream_bytes, r.residual_vertices, r.residual_faces);
   totals["bytes_per_frame"] = ratio(static_cast<double>(r.stream_bytes), count);
-  json j = {{"frames", r.frames.size()},
-            {"key_frames", r.key_frames},
-            {"key_rules", key_rule_totals(rules)},
-            {"tolerance", r.tolerance},
-            {"grid_step", r.step},
-            {"input_distance",
-             {{"mean", r.input_distance_mean},
-              {"rms", r.input_distance_rms},
-              {"max", r.input_distance_max},
-              {"max_frame", r.input_distance_max_frame},
-              {"max_input_frame", r.input_distance_max_frame < r.frames.size()
-                                      ? r.frames[r.input_distance_max_frame].input_frame
-                                      : 0}}},
-            {"units", r.units.empty() ? "unknown" : r.units},
-            {"totals", totals},
-            {"seconds", r.seconds},
-            {"fps", r.fps},
-            {"geometry_kbit_per_s", kbps(r.stream_bytes - r.texture_bytes - r.sound_bytes, duration)},
-            {"per_frame", frames}};
+  json j = {
+      {"frames", r.frames.size()},
+      {"key_frames", r.key_frames},
+      {"key_rules", key_rule_totals(rules)},
+      {"tolerance", r.tolerance},
+      {"grid_step", r.step},
+      {"input_distance",
+       {{"mean", r.input_distance_mean},
+        {"rms", r.input_distance_rms},
+        {"max", r.input_distance_max},
+        {"max_frame", r.input_distance_max_frame},
+        {"max_input_frame",
+         r.input_distance_max_frame < r.frames.size() ? r.frames[r.input_distance_max_frame].input_frame : 0},
+        {"p999_max", r.input_distance_p999_max},
+        {"p999_max_frame", r.input_distance_p999_max_frame}}},
+      {"lag",
+       {{"bound", r.lag_bound},
+        {"lagging_frames", r.lagging_frames},
+        {"lagging_max", r.lagging_max},
+        {"lagging_max_frame", r.lagging_max_frame}}},
+      {"units", r.units.empty() ? "unknown" : r.units},
+      {"totals", totals},
+      {"seconds", r.seconds},
+      {"fps", r.fps},
+      {"geometry_kbit_per_s", kbps(r.stream_bytes - r.texture_bytes - r.sound_bytes, duration)},
+      {"per_frame", frames}};
   if (r.texture) {
     j["texture"] =
         texture_track_json(r.texture_codec, r.texture_width, r.texture_height, r.texture_bytes, duration);
@@ -471,6 +482,7 @@ json track_json(const TrackReport& r) {
               {"extreme_distance", f.extreme_distance},
               {"deform_error", f.deform_error},
               {"error_mean", f.error},
+              {"error_p999", f.error_p999},
               {"error_max", f.error_max},
               {"error_outliers", f.error_outliers},
               {"uncovered", f.uncovered},
@@ -639,7 +651,10 @@ json sequence_json(const SequenceSummary& s) {
 
 json frame_evaluation_json(const FrameEvaluation& f) {
   const double d = f.ref_diagonal;
-  json j = {{"ref_diagonal", d}, {"peak", f.peak}, {"c2m", stats_json(f.c2m, d)}};
+  json j = {{"ref_diagonal", d},
+            {"peak", f.peak},
+            {"c2m", stats_json(f.c2m, d)},
+            {"lag", {{"bound", f.lag_bound}, {"lagging", f.lagging}}}};
   if (f.surface) {
     const SurfaceDistance& s = *f.surface;
     j["surface"] = {{"mean", s.mean()},
@@ -692,6 +707,8 @@ json evaluation_json(const SequenceEvaluation& e, bool surface) {
                   {"c2m_mean_abs", over_json(e.c2m_mean_abs)},
                   {"c2m_std", over_json(e.c2m_std)},
                   {"c2m_max_abs", over_json(e.c2m_max_abs)},
+                  {"c2m_p999_abs", over_json(e.c2m_p999_abs)},
+                  {"lag", {{"lagging", over_json(e.lagging)}, {"lagging_frames", e.lagging_frames}}},
                   {"colour", nullptr}};
   if (surface) {
     summary["surface_rms"] = over_json(e.surface_rms);

@@ -23,6 +23,7 @@ TrackFrameReport describe(const TrackedFrame& t, const GroupInput& in) {
   r.extreme_distance = t.extreme_distance;
   r.deform_error = t.deform_error;
   r.error = t.error;
+  r.error_p999 = t.error_p999;
   r.error_max = t.error_max;
   r.error_outliers = t.error_outliers;
   r.uncovered = t.uncovered;

@@ -36,7 +36,7 @@ struct TrackFrameReport {
   KeyRule rule = KeyRule::none;
   std::size_t key_frame = 0, remeshed_frame = 0;  ///< Run frames of its group's key and remeshed frame.
   std::size_t input_faces = 0, vertices = 0;
-  double extreme_distance = 0.0, deform_error = 0.0, error = 0.0, error_max = 0.0;
+  double extreme_distance = 0.0, deform_error = 0.0, error = 0.0, error_p999 = 0.0, error_max = 0.0;
   std::size_t error_outliers = 0, uncovered = 0;
   double uncovered_patch = 0.0;
   DeformReport deform;

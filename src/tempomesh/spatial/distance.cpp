@@ -27,7 +27,19 @@ DistanceStats distance_stats(const std::vector<double>& distances) {
   double var = 0.0;
   for (double x : distances) var += (x - s.mean) * (x - s.mean);
   s.stddev = std::sqrt(var / n);
+  std::vector<double> magnitude(distances.size());
+  for (std::size_t i = 0; i < distances.size(); ++i) magnitude[i] = std::abs(distances[i]);
+  const auto rank = static_cast<std::size_t>(std::ceil(0.999 * n)) - 1;
+  std::nth_element(magnitude.begin(), magnitude.begin() + static_cast<std::ptrdiff_t>(rank), magnitude.end());
+  s.p999_abs = magnitude[rank];
   return s;
+}
+
+double share_beyond(const std::vector<double>& distances, double bound) {
+  if (distances.empty()) return 0.0;
+  std::size_t n = 0;
+  for (double x : distances) n += std::abs(x) > bound;
+  return static_cast<double>(n) / static_cast<double>(distances.size());
 }
 
 CloudToMesh cloud_to_mesh(const std::vector<Vec3>& points, const TriangleBvh& reference, SignRule rule) {

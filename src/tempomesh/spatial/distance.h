@@ -18,8 +18,14 @@ struct DistanceStats {
   double mean_abs = 0.0;  ///< Mean of |d|.
   double rms = 0.0;       ///< sqrt(mean of d^2).
   double max_abs = 0.0;   ///< Largest |d|.
+  /// The 99.9th percentile of |d| (nearest rank: the smallest value that at least 99.9 % of
+  /// them do not exceed): the worst but for one in a thousand, a lagging part's size where the
+  /// largest may be one stray vertex.
+  double p999_abs = 0.0;
 };
 DistanceStats distance_stats(const std::vector<double>& distances);
+/// The share of `distances` (0..1) whose magnitude exceeds `bound`.
+double share_beyond(const std::vector<double>& distances, double bound);
 
 /// Cloud-to-mesh distance as CloudCompare's C2M computes it.
 struct CloudToMesh {

@@ -103,6 +103,7 @@ struct Tracker::Impl {
     const TriangleBvh bvh(frame, /*signs=*/false);
     const DistanceStats s = cloud_to_mesh(key.positions, bvh).stats;
     out.error = s.mean_abs;
+    out.error_p999 = s.p999_abs;
     out.error_max = s.max_abs;
     // What the key itself leaves uncovered of its frame (debris the remesher
     // dropped, detail finer than its triangles): the coverage rule's baseline.
@@ -163,6 +164,7 @@ struct Tracker::Impl {
     out.extreme_distance = check.moved;
     out.deform_error = check.error.mean_abs;
     out.error = check.error.mean_abs;
+    out.error_p999 = check.error.p999_abs;
     out.error_max = check.error.max_abs;
     out.error_outliers = check.outliers;
     out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

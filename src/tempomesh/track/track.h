@@ -107,6 +107,9 @@ struct TrackedFrame {
   /// Mean distance of the deformed key to this frame (also when the frame then became a key).
   double deform_error = 0.0;
   double error = 0.0;  ///< Mean unsigned distance of the output's vertices to the input frame.
+  /// ... their 99.9th percentile (a part that lags: a hand the deformation did not follow
+  /// shows here while the mean hardly moves), and their largest.
+  double error_p999 = 0.0;
   double error_max = 0.0;
   std::size_t error_outliers =
       0;  ///< Vertices of the deformed key farther than the error bound from the frame.
