@@ -113,7 +113,7 @@ SequenceEvaluation SequenceEvaluator::finish() {
   r.c2m_p999_abs = over_frames(r.frames, [](F f) -> Opt { return f.c2m.p999_abs; });
   r.lagging = over_frames(r.frames, [](F f) -> Opt { return f.lagging; });
   r.lagging_frames = 0;
-  for (const FrameEvaluation& f : r.frames) r.lagging_frames += f.lagging > 1e-3;
+  for (const FrameEvaluation& f : r.frames) r.lagging_frames += f.lagging > kLaggingShare;
   r.surface_rms = over_frames(r.frames, [](F f) -> Opt { return f.surface ? Opt(f.surface->rms()) : Opt(); });
   r.hausdorff =
       over_frames(r.frames, [](F f) -> Opt { return f.surface ? Opt(f.surface->hausdorff()) : Opt(); });

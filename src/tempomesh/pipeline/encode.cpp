@@ -115,7 +115,6 @@ void StreamSink::write(const TrackedGroup& group) {
         r.input_distance_max = f.input_distance.max_abs;
         r.input_distance_max_frame = f.frame;
       }
-      r.lag_bound = writer_->lag_bound();
       r.lagging_frames += f.lagging > kLaggingShare;
       if (f.lagging > r.lagging_max) {
         r.lagging_max = f.lagging;
@@ -134,6 +133,7 @@ void StreamSink::write(const TrackedGroup& group) {
 void StreamSink::finish() {
   writer_->finish();
   report_.stream_bytes = writer_->stream().bytes_written();
+  report_.lag_bound = writer_->lag_bound();
   if (distance_frames_ > 0) {
     report_.input_distance_mean /= static_cast<double>(distance_frames_);
     report_.input_distance_rms = std::sqrt(squares_ / static_cast<double>(vertices_));

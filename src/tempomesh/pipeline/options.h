@@ -25,9 +25,6 @@ inline constexpr double kMaxToleranceShare = 0.1;
 /// that did not follow (a limb, a crevice) or a key's remesh that left detail out. Four: on the
 /// sample, 2 mm at its 0.49 mm tolerance.
 inline constexpr double kLagTolerances = 4.0;
-/// A frame lags when more than this share of its decoded vertices lie beyond the bound (one in
-/// a thousand: its 99.9th percentile beyond it).
-inline constexpr double kLaggingShare = 0.001;
 /// Largest default atlas side (a bigger input texture is scaled down to it).
 inline constexpr int kDefaultMaxTextureSide = 2048;
 /// UV quantization bits a run takes (the stream writer's range).

@@ -26,6 +26,9 @@ struct DistanceStats {
 DistanceStats distance_stats(const std::vector<double>& distances);
 /// The share of `distances` (0..1) whose magnitude exceeds `bound`.
 double share_beyond(const std::vector<double>& distances, double bound);
+/// The lag checks' rule (`encode`'s and `eval`'s): a frame lags when more than this share of its
+/// vertices lie beyond the lag bound (one in a thousand: its 99.9th percentile beyond it).
+inline constexpr double kLaggingShare = 0.001;
 
 /// Cloud-to-mesh distance as CloudCompare's C2M computes it.
 struct CloudToMesh {
