@@ -243,6 +243,20 @@ TEST(Track, OtherRulesFire) {
   const auto local = run(fig, 2, o);
   EXPECT_EQ(local[1].rule, KeyRule::error);
   EXPECT_GT(local[1].error_outliers, 0u);
+  // A small part far off: the 99.9th percentile beyond `lost_part_bounds` bounds makes a key
+  // frame although the share rule is off and the mean is within the bound.
+  o = TrackOptions{};
+  o.max_error_share = 1.0;
+  o.lost_part_bounds = 0.0;
+  const auto far = run(fig, 2, o);
+  ASSERT_FALSE(far[1].key);
+  ASSERT_GT(far[1].error_p999, 1.1 * far[1].error);
+  ASSERT_LE(far[1].error_p999, far[1].error_max);
+  o.max_error = 1.05 * far[1].error;
+  o.lost_part_bounds = 1.1 * far[1].error_p999 / o.max_error;
+  EXPECT_FALSE(run(fig, 2, o)[1].key);
+  o.lost_part_bounds = 0.9 * far[1].error_p999 / o.max_error;
+  EXPECT_EQ(run(fig, 2, o)[1].rule, KeyRule::error);
   o = TrackOptions{};
   o.key_interval = 0;
   EXPECT_THROW(Tracker{o}, MeshError);

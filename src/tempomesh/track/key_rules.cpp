@@ -73,13 +73,16 @@ class DistanceRule : public KeyFrameRule {
   bool fires(FrameCheck& f) override { return f.moved > f.key.key_distance; }
 };
 
-/// The deformed key misses the frame: its mean distance beyond the bound, faces folded, or more
-/// than `max_error_share` of its vertices beyond the bound (a lost track, everywhere or in one place).
+/// The deformed key misses the frame: its mean distance beyond the bound, faces folded, more
+/// than `max_error_share` of its vertices beyond the bound (a lost track, everywhere or in one
+/// place), or its 99.9th percentile beyond `lost_part_bounds` bounds (a small part far off).
 class ErrorRule : public KeyFrameRule {
  public:
   [[nodiscard]] KeyRule id() const override { return KeyRule::error; }
   bool fires(FrameCheck& f) override {
     return f.error.mean_abs > f.key.max_error || f.folded_faces > 0 ||
+           (f.options.lost_part_bounds > 0 &&
+            f.error.p999_abs > f.options.lost_part_bounds * f.key.max_error) ||
            static_cast<double>(f.outliers) >
                f.options.max_error_share * static_cast<double>(f.deformed->size());
   }

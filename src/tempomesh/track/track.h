@@ -78,6 +78,12 @@ struct TrackOptions {
   /// See `max_error`. Default 0.005 (64 vertices of a 12 800-vertex key: a
   /// region lost, not a few stragglers); 1 turns the local test off.
   double max_error_share = 0.005;
+  /// ... or (a small part lost) when the 99.9th percentile of the deformed key's distances to the
+  /// frame exceeds this many error bounds: a tail or a trunk tip left far off, on too few
+  /// vertices for `max_error_share` (the Sumner elephant, frames 40-42: 45-55 bounds on 0.1-0.3 %
+  /// of the vertices; tracked frames elsewhere reach 2-4.4 on the sample, the crane, the horse
+  /// and the elephant). Default 10; 0 turns it off.
+  double lost_part_bounds = 10.0;
   /// How key frames are remeshed (their connectivity and UVs are what the group shares).
   RemeshOptions remesh;
   /// How the key is deformed onto each frame.
