@@ -48,7 +48,7 @@ endif()
 tempomesh_stage(sample
   SOURCES sample/sample.cpp
   PUBLIC tempomesh::core tempomesh::audio
-  PRIVATE tempomesh::io fmt::fmt nlohmann_json::nlohmann_json Threads::Threads stb)
+  PRIVATE tempomesh::io tempomesh::remesh tempomesh::spatial fmt::fmt nlohmann_json::nlohmann_json Threads::Threads stb)
 target_include_directories(tempomesh_sample PRIVATE ${STB_INCLUDE_DIR})
 
 # Spatial queries every geometric stage shares: closest points on triangles

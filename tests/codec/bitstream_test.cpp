@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <fstream>
 #include <iterator>
 #include <set>
@@ -30,7 +31,14 @@ std::vector<std::string> recorded_hashes(const std::filesystem::path& dir, const
 
 TEST(Bitstream, TheEncoderReproducesEveryGoldenStreamByteForByte) {
   ASSERT_FALSE(test::golden_streams().empty());
+  std::size_t held = 0;
   for (const test::GoldenStream& g : test::golden_streams()) {
+    if (*g.input_since != '\0') {
+      // The sample's own encoder output is pinned in pipeline_test (EncodeSequenceOutputIsPinned).
+      std::printf("%s: its input changed with %s; its decoding is still pinned\n", g.name, g.input_since);
+      continue;
+    }
+    ++held;
     const std::vector<std::uint8_t> golden = read_bytes(test::golden_dir() / g.name);
     ASSERT_GT(golden.size(), 1000u) << g.name;
     const auto path = test_path(g.name);
@@ -44,6 +52,7 @@ TEST(Bitstream, TheEncoderReproducesEveryGoldenStreamByteForByte) {
     EXPECT_EQ(first_difference, now.size())
         << g.name << ": the encoder's output differs from byte " << first_difference;
   }
+  EXPECT_GE(held, 1u);
 }
 
 TEST(Bitstream, EveryVersionsGoldenStreamsDecodeToTheirRecordedValues) {

@@ -112,14 +112,20 @@ inline std::vector<WrittenFrame> write_sample_stream(const std::filesystem::path
 }
 
 /// The golden streams of this version and how each is made.
+/// `input_since` is not empty when the input this version's golden was written from is gone:
+/// the encoder can no longer be held to its bytes (the decoder still is, to its records), and a
+/// new version's folder is written from today's input.
 struct GoldenStream {
   const char* name;
   void (*write)(const std::filesystem::path&);
+  const char* input_since = "";
 };
 inline const std::vector<GoldenStream>& golden_streams() {
   static const std::vector<GoldenStream> streams = {
       {"golden_sphere.tmv", [](const std::filesystem::path& p) { write_stream(p); }},
-      {"golden_sample.tmv", [](const std::filesystem::path& p) { write_sample_stream(p); }},
+      {"golden_sample.tmv", [](const std::filesystem::path& p) { write_sample_stream(p); },
+       "issue 40 (the sample's arms turned out from its body, its stretched edges split, its coarse "
+       "frames remeshed from fine ones)"},
   };
   return streams;
 }

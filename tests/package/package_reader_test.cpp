@@ -301,10 +301,14 @@ TEST(PackageReader, ManifestsThatLieAreRefused) {
   EXPECT_EQ(near.y(), 0.0);
   EXPECT_NEAR(near.norm(), 1.0, 1e-12);
   // A version that says more than the manifest uses is written as the one it needs.
+  nlohmann::json older = good;
+  older.erase("front");  // (the sample's package has one, which needs 1.3)
+  older["version"] = "1.3";
+  EXPECT_EQ(manifest_version(parse_manifest(older.dump(), "m")), std::string("1.1"));
+  EXPECT_NE(write_manifest(parse_manifest(older.dump(), "m")).find("\"version\": \"1.1\""),
+            std::string::npos);
   j = good;
-  j["version"] = "1.3";
-  EXPECT_EQ(manifest_version(parse_manifest(j.dump(), "m")), std::string("1.1"));
-  EXPECT_NE(write_manifest(parse_manifest(j.dump(), "m")).find("\"version\": \"1.1\""), std::string::npos);
+  j["front"] = {{"direction", {0.6, 0.0, -0.8}}, {"source", "estimated"}};
   j["front"]["direction"] = {0.0, 1.0, 0.0};
   refused(j, "a front straight up");
   j["front"]["direction"] = {2.0, 0.0, 0.0};

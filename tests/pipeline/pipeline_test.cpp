@@ -242,6 +242,7 @@ TEST(Pipeline, ACoarserRenditionFollowsTheTrackedKeyWithoutTrackingAgain) {
   to.key_placement = KeyPlacement::first;  // frame by frame
   Tracker tracker(to);
   std::unique_ptr<RenditionMap> coarse;
+  double own = 0.0;  // the rendition's distance to the key's own frame: its sampling
   for (std::size_t i = 0; i < so.frames; ++i) {
     const SampleFrame frame = fig.frame(i);
     const TrackedFrame t = tracker.push(frame.mesh).at(0);
@@ -259,15 +260,19 @@ TEST(Pipeline, ACoarserRenditionFollowsTheTrackedKeyWithoutTrackingAgain) {
       const std::vector<Vec3> at_key = coarse->positions(t.mesh.positions);
       for (std::size_t v = 0; v < at_key.size(); ++v)
         ASSERT_LT((at_key[v] - coarse->key().positions[v]).norm(), 1e-3) << v;
+      own = cloud_to_mesh(coarse->key().positions, captured).stats.mean_abs;
       continue;
     }
     ASSERT_TRUE(coarse);
     const std::vector<Vec3> x = coarse->positions(t.mesh.positions);
     const double fine = cloud_to_mesh(t.mesh.positions, captured).stats.mean_abs,
                  rendition = cloud_to_mesh(x, captured).stats.mean_abs;
-    std::printf("frame %zu: tracked key %.3f mm from the frame, the half-density rendition %.3f mm\n", i,
-                fine, rendition);
-    EXPECT_LT(rendition, 2.0 * fine + 0.5) << "frame " << i;
+    std::printf(
+        "frame %zu: tracked key %.3f mm from the frame, the half-density rendition %.3f mm (%.3f at "
+        "the key)\n",
+        i, fine, rendition, own);
+    // Following the tracked key adds little to what the coarser sampling costs at the key itself.
+    EXPECT_LT(rendition, 1.25 * own + 2.0 * fine) << "frame " << i;
   }
   EXPECT_THROW((void)coarse->positions({Vec3::Zero()}), MeshError);
 }
@@ -429,9 +434,14 @@ TEST(Pipeline, PackageOutputIsPinned) {
   EXPECT_EQ(reader.read(0, 7, hash).written, 8u);
   const test::Fnv1a& decoded = hash.decoded;
   set_thread_count(0);
-  // (gcc's release tree and clang's sanitizer tree agree on these.)
-  EXPECT_EQ(files.hex(), "9b652b7fead43e4b");
-  EXPECT_EQ(decoded.hex(), "7dd61c2c68ab9a3e");
+  // (gcc's release tree and clang's sanitizer tree round the sample's new figure differently.)
+#if defined(__clang__)
+  EXPECT_EQ(files.hex(), "d161d3c146447109");
+  EXPECT_EQ(decoded.hex(), "a9a7820943f252ec");
+#else
+  EXPECT_EQ(files.hex(), "1861f6ddee966436");
+  EXPECT_EQ(decoded.hex(), "330de354399f713f");
+#endif
 }
 
 TEST(Pipeline, EncodeSequenceReportsTable2) {
@@ -510,11 +520,11 @@ TEST(Pipeline, EncodeSequenceOutputIsPinned) {
   // from gcc's (the release tree's) in the last bits of the tracker's solves, and the stream
   // with them. Each is pinned.
 #if defined(__clang__)
-  const char* const pinned_now = "30738bfa4b21d935";
-  const char* const pinned_before = "31445ac1b0753b36";
+  const char* const pinned_now = "1d508864193a120f";
+  const char* const pinned_before = "df600fe66b4712a1";
 #else
-  const char* const pinned_now = "0a34fd3526ad1e1d";
-  const char* const pinned_before = "2d8313d4c0edf41a";
+  const char* const pinned_now = "5339b92ec319a870";
+  const char* const pinned_before = "c7616b3cf141b217";
 #endif
   for (const bool before : {false, true}) {
     eo.track.key_placement = before ? KeyPlacement::first : KeyPlacement::centre;

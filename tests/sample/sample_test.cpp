@@ -51,6 +51,61 @@ TEST(Sample, FramesAreClosedManifoldSurfacesNearTheTargetSize) {
   }
 }
 
+TEST(Sample, StaysOneSphereAndItsTrianglesFollowItsPose) {
+  // Over the walk cycle (four frames): no frame bridges the gap between an arm and the body (a bridge is a
+  // handle: the Euler characteristic falls below 2), and every edge the posing stretched was
+  // halved until it is no longer than the grid's spacing, so that a face's middle, mapped to
+  // the rest surface and posed, lies near the face.
+  SampleOptions o = small_options();
+  o.frames = 60;
+  const SampleFigure fig(o);
+  const double h = fig.grid_spacing();
+  double worst_middle = 0.0;
+  for (std::size_t i : {0u, 17u, 34u, 51u}) {
+    const SampleFrame f = fig.frame(i);
+    EXPECT_EQ(analyze_topology(f.mesh).euler_characteristic, 2) << "frame " << i;
+    std::size_t long_edges = 0;
+    for (const Tri& t : f.mesh.faces) {
+      for (int k = 0; k < 3; ++k) {
+        const std::uint32_t a = t[static_cast<std::size_t>(k)], b = t[static_cast<std::size_t>((k + 1) % 3)];
+        const double posed = (f.mesh.positions[a] - f.mesh.positions[b]).norm();
+        long_edges += posed > h && posed > 1.2 * (f.rest[a] - f.rest[b]).norm() + 1e-9;
+      }
+      const Vec3 middle = (f.mesh.positions[t[0]] + f.mesh.positions[t[1]] + f.mesh.positions[t[2]]) / 3.0;
+      const Vec3 rest = (f.rest[t[0]] + f.rest[t[1]] + f.rest[t[2]]) / 3.0;
+      worst_middle = std::max(worst_middle, (fig.pose(rest, i) - middle).norm());
+    }
+    EXPECT_EQ(long_edges, 0u) << "frame " << i;
+  }
+  std::printf("faces' middles posed from rest: at most %.2f mm from the posed face (grid %.1f mm)\n",
+              worst_middle, h);
+  EXPECT_LT(worst_middle, 0.3 * h);  // (15.4 mm before issue 40 split the stretched edges)
+}
+
+TEST(Sample, CoarseFramesAreAFineFigureRemeshed) {
+  // Under 20 000 faces the figure is polygonized at 20 000 and remeshed down: the same grid,
+  // the target's faces, every vertex still its rest point posed, still one sphere.
+  SampleOptions o = small_options();
+  o.target_faces = 3000;
+  const SampleFigure coarse(o), fine(small_options());
+  EXPECT_EQ(coarse.grid_spacing(), fine.grid_spacing());
+  const SampleFrame f = coarse.frame(2);
+  EXPECT_NEAR(static_cast<double>(f.mesh.faces.size()), 3000.0, 0.1 * 3000.0);
+  const TopologyReport t = analyze_topology(f.mesh);
+  EXPECT_TRUE(t.closed() && t.manifold());
+  EXPECT_EQ(t.euler_characteristic, 2);
+  ASSERT_EQ(f.rest.size(), f.mesh.positions.size());
+  double off = 0.0, at_rest = 0.0;
+  for (std::size_t v = 0; v < f.rest.size(); ++v) {
+    off = std::max(off, (coarse.pose(f.rest[v], 2) - f.mesh.positions[v]).norm());
+    at_rest = std::max(at_rest, std::abs(SampleFigure::rest_distance(f.rest[v])));
+  }
+  EXPECT_LT(off, 1e-9);
+  EXPECT_LT(at_rest, 0.05);  // mm: on the rest surface
+  ASSERT_TRUE(f.mesh.has_uvs());
+  EXPECT_EQ(f.mesh.uv_faces.size(), f.mesh.faces.size());
+}
+
 TEST(Sample, EveryFrameIsTriangulatedAnew) {
   const SampleFigure fig(small_options());
   const SampleFrame a = fig.frame(0), b = fig.frame(1);

@@ -39,6 +39,14 @@ TEST(Smooth, MovesAlongTheSurfaceAndAtMostTheLimitAcrossIt) {
     EXPECT_NEAR(frames[t][0].x(), 0.5 * static_cast<double>(t + 1), 1e-12) << "frame " << t + 1;
     EXPECT_NEAR(std::abs(frames[t][0].z() - input[t][0].z()), kLimit, 1e-12) << "frame " << t + 1;
   }
+  // A part moving at a steady speed is not held back anywhere, at the group's ends either
+  // (the window's mean there would put the last frames behind by a share of the speed).
+  std::vector<std::vector<Vec3>> steady;
+  for (int t = 1; t <= 6; ++t) steady.push_back({Vec3(20.0 * t, 0.0, 0.0)});
+  const std::vector<std::vector<Vec3>> steady_input = steady;
+  smooth_along_surface(key, steady, normals, kLimit);
+  for (std::size_t t = 0; t < steady.size(); ++t)
+    EXPECT_NEAR((steady[t][0] - steady_input[t][0]).norm(), 0.0, 1e-12) << "frame " << t + 1;
   // The key is a sample of the window but never moves; a group of one frame is left alone.
   std::vector<std::vector<Vec3>> one = {input[0]};
   smooth_along_surface(key, one, {normals[0]}, kLimit);

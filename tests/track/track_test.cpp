@@ -152,22 +152,16 @@ TEST(Track, ARuleFiringBackwardsOrForwardsCutsTheCentredGroup) {
 }
 
 TEST(Track, FollowsTheSamplesFastSwingWithoutAKeyFrame) {
-  // The default sample's frames 40-44, where arms and legs swing fastest. As the tracker was
-  // before issue 17 (the paper's placement: frame 40 remeshed, deformed forwards; the last
-  // stiffness level 0.03) the error rule fires at frame 42: a few dozen key vertices at a hand
-  // lag beyond the bound. With the defaults (the middle frame remeshed and deformed both ways,
-  // a softer last level) the group holds, every frame within the bound.
+  // The default sample's frames 40-44, where arms and legs swing fastest. With the defaults (the
+  // middle frame remeshed and deformed both ways) the group holds, every frame within the bound.
+  // (Until issue 40 the tracker as it was before issue 17 lost a hand here: the web the sample's
+  // grid bridged between forearm and hip in some frames and not in others, gone since its arms
+  // hang clear of its body.)
   const SampleFigure fig{SampleOptions{}};
   std::vector<Mesh> frames;
   for (std::size_t i = 40; i < 45; ++i) frames.push_back(fig.frame(i).mesh);
   TrackOptions o;
   o.key_interval = 5;
-  o.key_placement = KeyPlacement::first;
-  o.deform.stiffness.back() = 0.03;
-  const auto before = run(frames, o);
-  EXPECT_EQ(before[2].rule, KeyRule::error);
-  o.key_placement = KeyPlacement::centre;
-  o.deform = DeformOptions{};
   const auto f = run(frames, o);
   const TrackedFrame& key = f.at(2);
   ASSERT_TRUE(key.remeshed);

@@ -94,7 +94,7 @@ class Remesher {
     set_length(L);
     RemeshReport::Phases& t = report_.phases;
     for (int it = 0; it < o_.iterations; ++it) {
-      timed(t.split, [&] { split_long(); });
+      timed(t.split, [&] { split_long(/*project=*/it > 0); });
       timed(t.collapse, [&] {
         collapse_short();
         m_.compact();
@@ -261,8 +261,12 @@ class Remesher {
     }
   }
 
-  /// Splits every edge longer than 4/3 L at its midpoint, longest first, until none is left.
-  void split_long() {
+  /// Splits every edge longer than 4/3 L at its midpoint, longest first, until none is left;
+  /// with `project`, a free edge's midpoint farther than L / 10 from the input goes onto it where
+  /// no face turns over. (The first round's edges are the input's own, their midpoints on it; a
+  /// later edge may cut across a curved part two edges wide, a hand or a foot, its midpoint some
+  /// 30 mm inside, where the relaxation's face check would keep it.)
+  void split_long(bool project) {
     std::vector<std::pair<double, Halfedge>> queue;
     for (int round = 0; round < 8; ++round) {
       queue.clear();
@@ -278,7 +282,15 @@ class Remesher {
         if (m_.squared_length(h) <= hi2_) continue;  // an earlier split in this round shortened it
         const bool feature = m_.is_feature(h);
         const Vertex v = m_.split(h, 0.5 * (m_.point(m_.from(h)) + m_.point(m_.to(h))));
-        if (feature) m_.set_on_line(v);
+        if (feature) {
+          m_.set_on_line(v);
+        } else if (project) {
+          const ClosestPoint c = bvh_.get().closest(m_.point(v), m_.tag(v));
+          if (c.distance > 0.1 * L_ && fan_worst_cos(v, c.point) < 2.0) {
+            m_.set_point(v, c.point);
+            m_.set_tag(v, c.face);
+          }
+        }
       }
     }
   }

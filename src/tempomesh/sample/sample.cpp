@@ -6,6 +6,8 @@
 #include "tempomesh/core/parallel.h"
 #include "tempomesh/core/topology.h"
 #include "tempomesh/io/io.h"
+#include "tempomesh/remesh/remesh.h"
+#include "tempomesh/spatial/bvh.h"
 
 #include <fmt/format.h>
 #include <stb_image_write.h>
@@ -38,6 +40,19 @@ struct Capsule {
   int chart;  // atlas tile
 };
 
+/// The arms hang away from the body at rest (an A pose, as a performer stands for a capture),
+/// turned about the shoulder by this angle (radians): the slot between forearm and hip is then
+/// deeper than the polygonizer's grid (75 mm wide), so no frame bridges it where another does
+/// not (a bridge in one frame's triangulation and not in the next left true positions 40 mm off
+/// the next frame's surface).
+constexpr double kArmRestAbduction = 0.17;
+
+/// Rest point `p` of an arm of side `side` (+1 left, -1 right) turned outward about its shoulder.
+Vec3 abducted(const Vec3& p, double side) {
+  const Vec3 shoulder(side * 200, 1370, 0);
+  return shoulder + Eigen::AngleAxisd(side * kArmRestAbduction, Vec3::UnitZ()) * (p - shoulder);
+}
+
 // Bones: 0 root, 1 torso, 2 head, 3/4 left upper/lower arm, 5/6 right arm,
 // 7/8 left thigh/shin, 9/10 right leg.
 const std::array<Bone, 11> kBones = {{
@@ -45,9 +60,9 @@ const std::array<Bone, 11> kBones = {{
     {0, {0, 950, 0}},
     {1, {0, 1450, 0}},
     {1, {200, 1370, 0}},
-    {3, {246, 1112, 0}},
+    {3, abducted({246, 1112, 0}, 1)},
     {1, {-200, 1370, 0}},
-    {5, {-246, 1112, 0}},
+    {5, abducted({-246, 1112, 0}, -1)},
     {0, {95, 950, 0}},
     {7, {100, 520, 0}},
     {0, {-95, 950, 0}},
@@ -68,9 +83,12 @@ std::vector<Capsule> make_capsules() {
     const int arm = side > 0 ? 3 : 5;
     const int leg = side > 0 ? 7 : 9;
     const int tile = side > 0 ? 5 : 10;
-    c.push_back({{s * 200, 1360, 0}, {s * 245, 1120, 0}, 48, arm, tile});          // upper arm
-    c.push_back({{s * 247, 1110, 0}, {s * 290, 880, 5}, 40, arm + 1, tile + 1});   // forearm
-    c.push_back({{s * 298, 830, 15}, {s * 305, 790, 25}, 44, arm + 1, tile + 2});  // hand
+    auto arm_capsule = [&](const Vec3& a, const Vec3& b, double r, int bone, int chart) {
+      c.push_back({abducted(a, s), abducted(b, s), r, bone, chart});
+    };
+    arm_capsule({s * 200, 1360, 0}, {s * 245, 1120, 0}, 48, arm, tile);            // upper arm
+    arm_capsule({s * 247, 1110, 0}, {s * 290, 880, 5}, 40, arm + 1, tile + 1);     // forearm
+    arm_capsule({s * 298, 830, 15}, {s * 305, 790, 25}, 44, arm + 1, tile + 2);    // hand
     c.push_back({{s * 95, 930, 0}, {s * 100, 535, 0}, 72, leg, tile + 3});         // thigh
     c.push_back({{s * 100, 520, 0}, {s * 105, 110, -5}, 52, leg + 1, tile + 4});   // shin
     c.push_back({{s * 105, 60, -30}, {s * 112, 48, 140}, 42, leg + 1, tile + 4});  // foot
@@ -113,15 +131,12 @@ std::array<Affine, kBones.size()> pose_at(double t, double motion) {
   auto aa = [&](double angle, const Vec3& axis) {
     return Eigen::Quaterniond(Eigen::AngleAxisd(motion * angle, axis));
   };
-  // Arms lifted a little further from the body (not scaled by motion).
-  const Eigen::Quaterniond abduct_left(Eigen::AngleAxisd(0.05, Vec3::UnitZ()));
-  const Eigen::Quaterniond abduct_right(Eigen::AngleAxisd(-0.05, Vec3::UnitZ()));
   rot[0] = aa(0.6 * std::sin(0.5 * w), Y);                   // body turning
   rot[1] = aa(0.18 * std::sin(w) + 0.1, X);                  // torso bending forward
   rot[2] = aa(0.25 * std::sin(2 * w), X);                    // head nodding
-  rot[3] = abduct_left * aa(0.7 * std::sin(w), X);           // left shoulder swing
+  rot[3] = aa(0.7 * std::sin(w), X);                         // left shoulder swing
   rot[4] = aa(-0.5 - 0.6 * (1 + std::sin(w + 1.0)) / 2, X);  // left elbow bend
-  rot[5] = abduct_right * aa(-0.7 * std::sin(w), X);         // right shoulder swing
+  rot[5] = aa(-0.7 * std::sin(w), X);                        // right shoulder swing
   rot[6] = aa(-0.5 - 0.6 * (1 + std::sin(w + 1.0 + kPi)) / 2, X);
   rot[7] = aa(-0.5 * std::sin(w), X);                            // left hip swing
   rot[8] = aa(0.2 + 0.6 * std::max(0.0, std::sin(w - 0.5)), X);  // left knee
@@ -587,8 +602,143 @@ void keep_largest_component(Mesh& mesh) {
   mesh = std::move(out);
 }
 
+/// The rest surface's point nearest `q` (Newton steps along the field's gradient).
+Vec3 project_to_rest_surface(Vec3 q, double h) {
+  const double e = 1e-3 * h;
+  for (int step = 0; step < 4; ++step) {
+    const double d = rest_field(q);
+    const Vec3 g((rest_field(q + Vec3(e, 0, 0)) - rest_field(q - Vec3(e, 0, 0))) / (2 * e),
+                 (rest_field(q + Vec3(0, e, 0)) - rest_field(q - Vec3(0, e, 0))) / (2 * e),
+                 (rest_field(q + Vec3(0, 0, e)) - rest_field(q - Vec3(0, 0, e))) / (2 * e));
+    const double g2 = g.squaredNorm();
+    if (!(g2 > 1e-12)) break;
+    q -= (d / g2) * g;
+    if (std::abs(d) < 1e-4 * h) break;
+  }
+  return q;
+}
+
+/// Splits the edges the skinning stretched. A capture polygonizes the posed surface, so its
+/// triangles follow that surface; the rest triangles skinned corner by corner leave it where
+/// the skinning stretches them (up to 6 times across the forearm-hip web as the arms swing),
+/// by tens of millimetres. Each posed edge longer than the grid spacing `h` and than
+/// `kStretch` times its rest length is halved at the rest surface's point nearest its rest
+/// midpoint, posed exactly (so the new vertex's rest point is its ground truth too), round
+/// after round until none is left (at most 6 rounds); a face with one, two or three halved
+/// edges becomes two, three or four.
+void split_stretched_edges(Mesh& mesh, std::vector<Vec3>& rest, const Skinning& skin, double h) {
+  constexpr double kStretch = 1.2;
+  for (int round = 0; round < 6; ++round) {
+    std::unordered_map<std::uint64_t, std::uint32_t> mid;
+    auto key = [](std::uint32_t a, std::uint32_t b) {
+      return (static_cast<std::uint64_t>(std::min(a, b)) << 32) | std::max(a, b);
+    };
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> split;
+    for (const Tri& t : mesh.faces)
+      for (int k = 0; k < 3; ++k) {
+        const std::uint32_t a = t[static_cast<std::size_t>(k)], b = t[static_cast<std::size_t>((k + 1) % 3)];
+        const double posed = (mesh.positions[a] - mesh.positions[b]).norm();
+        if (posed <= h || posed <= kStretch * (rest[a] - rest[b]).norm()) continue;
+        if (mid.emplace(key(a, b), 0).second) split.emplace_back(a, b);
+      }
+    if (split.empty()) return;
+    const std::size_t first = mesh.positions.size();
+    mesh.positions.resize(first + split.size());
+    rest.resize(first + split.size());
+    parallel_for(split.size(), [&](std::size_t i0, std::size_t i1) {
+      for (std::size_t i = i0; i < i1; ++i) {
+        const auto [a, b] = split[i];
+        rest[first + i] = project_to_rest_surface(0.5 * (rest[a] + rest[b]), h);
+        mesh.positions[first + i] = skin(rest[first + i]);
+      }
+    });
+    for (std::size_t i = 0; i < split.size(); ++i)
+      mid[key(split[i].first, split[i].second)] = static_cast<std::uint32_t>(first + i);
+    std::vector<Tri> faces;
+    faces.reserve(mesh.faces.size() + 2 * split.size());
+    for (const Tri& t : mesh.faces) {
+      std::array<std::int64_t, 3> m{};  // the midpoint of edge (t[k], t[k+1]), or -1
+      int count = 0;
+      for (int k = 0; k < 3; ++k) {
+        const auto it =
+            mid.find(key(t[static_cast<std::size_t>(k)], t[static_cast<std::size_t>((k + 1) % 3)]));
+        m[static_cast<std::size_t>(k)] = it == mid.end() ? std::int64_t{-1} : std::int64_t{it->second};
+        count += it != mid.end();
+      }
+      if (count == 0) {
+        faces.push_back(t);
+        continue;
+      }
+      if (count == 3) {
+        const auto m0 = static_cast<std::uint32_t>(m[0]), m1 = static_cast<std::uint32_t>(m[1]),
+                   m2 = static_cast<std::uint32_t>(m[2]);
+        faces.push_back({t[0], m0, m2});
+        faces.push_back({m0, t[1], m1});
+        faces.push_back({m2, m1, t[2]});
+        faces.push_back({m0, m1, m2});
+        continue;
+      }
+      // Turn the face so that edge 0 is halved and, with two, edge 1 too.
+      int r = 0;
+      while (m[static_cast<std::size_t>(r)] < 0 ||
+             (count == 2 && m[static_cast<std::size_t>((r + 1) % 3)] < 0))
+        ++r;
+      const std::uint32_t a = t[static_cast<std::size_t>(r)], b = t[static_cast<std::size_t>((r + 1) % 3)],
+                          c = t[static_cast<std::size_t>((r + 2) % 3)];
+      const auto mab = static_cast<std::uint32_t>(m[static_cast<std::size_t>(r)]);
+      if (count == 1) {
+        faces.push_back({a, mab, c});
+        faces.push_back({mab, b, c});
+        continue;
+      }
+      const auto mbc = static_cast<std::uint32_t>(m[static_cast<std::size_t>((r + 1) % 3)]);
+      faces.push_back({mab, b, mbc});
+      // The quad a, mab, mbc, c cut along its shorter posed diagonal.
+      if ((mesh.positions[a] - mesh.positions[mbc]).squaredNorm() <=
+          (mesh.positions[mab] - mesh.positions[c]).squaredNorm()) {
+        faces.push_back({a, mab, mbc});
+        faces.push_back({a, mbc, c});
+      } else {
+        faces.push_back({a, mab, c});
+        faces.push_back({mab, mbc, c});
+      }
+    }
+    mesh.faces = std::move(faces);
+  }
+}
+
+/// The posed frame remeshed to about `vertices` vertices (a studio reconstructs finely and
+/// decimates; a polygonizer's grid coarser than a forearm would make every frame's shape differ by
+/// tens of millimetres): each new vertex at the rest surface's point nearest the rest point under
+/// it (barycentric in the fine frame's face), posed exactly, so that every vertex is still its
+/// rest point skinned.
+void remesh_down(SampleFrame& frame, const Skinning& skin, std::size_t vertices, double h) {
+  RemeshOptions ro;
+  ro.target_vertices = vertices;
+  Mesh coarse = remesh(frame.mesh, ro).mesh;
+  const TriangleBvh fine(frame.mesh, /*signs=*/false);
+  std::vector<Vec3> rest(coarse.positions.size());
+  parallel_for(coarse.positions.size(), [&](std::size_t v0, std::size_t v1) {
+    for (std::size_t v = v0; v < v1; ++v) {
+      const ClosestPoint c = fine.closest(coarse.positions[v]);
+      const Tri& f = frame.mesh.faces[c.face];
+      rest[v] =
+          project_to_rest_surface(c.barycentric[0] * frame.rest[f[0]] + c.barycentric[1] * frame.rest[f[1]] +
+                                      c.barycentric[2] * frame.rest[f[2]],
+                                  h);
+      coarse.positions[v] = skin(rest[v]);
+    }
+  });
+  frame.mesh = Mesh{};
+  frame.mesh.positions = std::move(coarse.positions);
+  frame.mesh.faces = std::move(coarse.faces);
+  frame.rest = std::move(rest);
+}
+
+/// One frame: the rest shape polygonized on a grid of spacing `h` moved by `shift`, posed by `T`
+/// (stretched edges split), remeshed to about `vertices` vertices when that is not 0.
 SampleFrame make_frame(const std::array<Affine, kBones.size()>& T, double h, const Vec3& shift, double time,
-                       const FrameLayout* layout = nullptr) {
+                       std::size_t vertices, const FrameLayout* layout = nullptr) {
   const auto [lo, hi] = rest_bounds();
   SampleFrame frame;
   frame.mesh = polygonize(lo, hi, h, shift);
@@ -597,6 +747,8 @@ SampleFrame make_frame(const std::array<Affine, kBones.size()>& T, double h, con
   frame.rest = frame.mesh.positions;
   const Skinning skin(T);
   for (Vec3& v : frame.mesh.positions) v = skin(v);
+  split_stretched_edges(frame.mesh, frame.rest, skin, h);
+  if (vertices > 0) remesh_down(frame, skin, vertices, h);
   frame.time = time;
   if (layout)
     assign_layout_uvs(frame.mesh, frame.rest, *layout);
@@ -614,13 +766,15 @@ SampleFigure::SampleFigure(const SampleOptions& options) : options_(options) {
   }
   if (!(options.fps > 0.0)) throw Error("sample: fps must be positive");
   // Faces grow as 1/h^2: measure once on a coarse grid, then scale.
+  // Fewer faces than kPolygonizedFaces: polygonized at that many, remeshed down.
+  const std::size_t polygonized = std::max(options.target_faces, kPolygonizedFaces);
+  remesh_vertices_ = options.target_faces < kPolygonizedFaces ? options.target_faces / 2 + 2 : 0;
   const auto T = pose_at(0.0, 0.0);
   spacing_ = 40.0;
   for (int round = 0; round < 2; ++round) {
-    const SampleFrame f = make_frame(T, spacing_, Vec3::Constant(0.5 * spacing_), 0.0);
+    const SampleFrame f = make_frame(T, spacing_, Vec3::Constant(0.5 * spacing_), 0.0, 0);
     if (f.mesh.faces.empty()) throw Error("sample: calibration produced no surface");
-    spacing_ *=
-        std::sqrt(static_cast<double>(f.mesh.faces.size()) / static_cast<double>(options.target_faces));
+    spacing_ *= std::sqrt(static_cast<double>(f.mesh.faces.size()) / static_cast<double>(polygonized));
   }
 }
 
@@ -628,9 +782,10 @@ SampleFrame SampleFigure::frame(std::size_t index) const {
   const double t = static_cast<double>(index) / options_.fps;
   if (options_.frame_textures) {
     const FrameLayout layout = frame_layout(index);
-    return make_frame(pose_at(t, options_.motion), spacing_, grid_shift(index, spacing_), t, &layout);
+    return make_frame(pose_at(t, options_.motion), spacing_, grid_shift(index, spacing_), t, remesh_vertices_,
+                      &layout);
   }
-  return make_frame(pose_at(t, options_.motion), spacing_, grid_shift(index, spacing_), t);
+  return make_frame(pose_at(t, options_.motion), spacing_, grid_shift(index, spacing_), t, remesh_vertices_);
 }
 
 Vec3 sample_colour(const Vec3& q) {
@@ -730,7 +885,7 @@ Vec3 SampleFigure::pose(const Vec3& rest, std::size_t index) const {
 double SampleFigure::rest_distance(const Vec3& q) { return rest_field(q); }
 
 SampleFrame SampleFigure::rest_frame() const {
-  return make_frame(pose_at(0.0, 0.0), spacing_, Vec3::Constant(0.5 * spacing_), 0.0);
+  return make_frame(pose_at(0.0, 0.0), spacing_, Vec3::Constant(0.5 * spacing_), 0.0, remesh_vertices_);
 }
 
 std::vector<std::uint8_t> sample_texture(std::uint32_t size) {

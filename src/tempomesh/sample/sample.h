@@ -51,11 +51,18 @@ struct SampleFrame {
   double time = 0.0;       ///< Seconds since frame 0.
 };
 
-/// A humanoid made of 20 capsules blended smoothly, on 11 bones. Frame i is
-/// the rest shape polygonized by marching tetrahedra on a grid shifted by a
-/// different sub-cell offset every frame (so vertex count, order and
-/// triangulation differ from frame to frame, as in a real capture), then
-/// posed at time i / fps by linear blend skinning.
+/// Below this many faces per frame the sample is polygonized at this many and remeshed down to
+/// `SampleOptions::target_faces`, as a studio decimates a fine reconstruction (a polygonizer's
+/// grid wider than a forearm would give every frame a shape of its own).
+inline constexpr std::size_t kPolygonizedFaces = 20000;
+
+/// A humanoid made of 20 capsules blended smoothly, on 11 bones, its arms hanging a little
+/// away from its body. Frame i is the rest shape polygonized by marching tetrahedra on a grid
+/// shifted by a different sub-cell offset every frame (so vertex count, order and triangulation
+/// differ from frame to frame, as in a real capture), then posed at time i / fps by linear blend
+/// skinning, the edges the skinning stretched halved (so the frame's triangles follow the posed
+/// surface); with fewer faces than `kPolygonizedFaces`, then remeshed (remesh/remesh.h) to
+/// `target_faces`.
 ///
 /// Each vertex's rest-space point (`SampleFrame::rest`) is its ground truth:
 /// two vertices of different frames with equal rest points correspond, and
@@ -74,13 +81,15 @@ class SampleFigure {
   /// Signed distance (approximately) from rest-space point `q` to the rest
   /// surface, negative inside, mm.
   [[nodiscard]] static double rest_distance(const Vec3& q);
-  /// Grid spacing used by the polygonizer, mm.
+  /// Grid spacing used by the polygonizer, mm (for `kPolygonizedFaces` faces when the target is
+  /// fewer).
   [[nodiscard]] double grid_spacing() const { return spacing_; }
   [[nodiscard]] const SampleOptions& options() const { return options_; }
 
  private:
   SampleOptions options_;
   double spacing_ = 10.0;
+  std::size_t remesh_vertices_ = 0;  // 0: the polygonized frames as they are
 };
 
 /// A frame's own texture (`SampleOptions::frame_textures`): each face's UV

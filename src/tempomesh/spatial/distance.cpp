@@ -27,12 +27,18 @@ DistanceStats distance_stats(const std::vector<double>& distances) {
   double var = 0.0;
   for (double x : distances) var += (x - s.mean) * (x - s.mean);
   s.stddev = std::sqrt(var / n);
+  s.p999_abs = percentile_abs(distances, 0.999);
+  return s;
+}
+
+double percentile_abs(const std::vector<double>& distances, double q) {
+  if (distances.empty()) return 0.0;
   std::vector<double> magnitude(distances.size());
   for (std::size_t i = 0; i < distances.size(); ++i) magnitude[i] = std::abs(distances[i]);
-  const auto rank = static_cast<std::size_t>(std::ceil(0.999 * n)) - 1;
+  const double n = static_cast<double>(distances.size());
+  const auto rank = static_cast<std::size_t>(std::clamp(std::ceil(q * n), 1.0, n)) - 1;
   std::nth_element(magnitude.begin(), magnitude.begin() + static_cast<std::ptrdiff_t>(rank), magnitude.end());
-  s.p999_abs = magnitude[rank];
-  return s;
+  return magnitude[rank];
 }
 
 double share_beyond(const std::vector<double>& distances, double bound) {

@@ -24,6 +24,9 @@ struct DistanceStats {
   double p999_abs = 0.0;
 };
 DistanceStats distance_stats(const std::vector<double>& distances);
+/// The `q` quantile (0..1) of |d| by nearest rank: the smallest magnitude that at least a share
+/// `q` of them do not exceed (`DistanceStats::p999_abs` is q = 0.999); 0 when empty.
+double percentile_abs(const std::vector<double>& distances, double q);
 /// The share of `distances` (0..1) whose magnitude exceeds `bound`.
 double share_beyond(const std::vector<double>& distances, double bound);
 /// The lag checks' rule (`encode`'s and `eval`'s): a frame lags when more than this share of its

@@ -8,7 +8,10 @@
 namespace tempomesh::track {
 
 Coverage measure_coverage(const Mesh& frame, const TriangleBvh& surface, double max_error) {
-  const std::vector<double> dist = cloud_to_mesh(frame.positions, surface).distances;
+  return measure_coverage(frame, cloud_to_mesh(frame.positions, surface).distances, max_error);
+}
+
+Coverage measure_coverage(const Mesh& frame, const std::vector<double>& dist, double max_error) {
   std::vector<bool> far(dist.size());
   Coverage c;
   for (std::size_t v = 0; v < dist.size(); ++v) {
@@ -26,7 +29,7 @@ const Coverage& FrameCheck::coverage() {
     deformed_key.positions = *deformed;
     deformed_key.faces = key.key->faces;
     const TriangleBvh back(deformed_key, /*signs=*/false);
-    coverage_ = measure_coverage(frame, back, key.max_error);
+    coverage_ = measure_coverage(frame, back, key.coverage_bound);
   }
   return *coverage_;
 }

@@ -108,7 +108,12 @@ struct Tracker::Impl {
     // What the key itself leaves uncovered of its frame (debris the remesher
     // dropped, detail finer than its triangles): the coverage rule's baseline.
     const TriangleBvh key_bvh(key, /*signs=*/false);
-    const track::Coverage c = track::measure_coverage(frame, key_bvh, facts.max_error);
+    // How closely the key follows its own frame: a coarse key's chords leave the frame's
+    // vertices on a curved limb farther off than the error bound, more or fewer of them as the
+    // two triangulations fall.
+    const std::vector<double> own = cloud_to_mesh(frame.positions, key_bvh).distances;
+    facts.coverage_bound = std::max(facts.max_error, o.coverage_spread * percentile_abs(own, 0.99));
+    const track::Coverage c = track::measure_coverage(frame, own, facts.coverage_bound);
     facts.uncovered_patch = c.patch_share;
     out.uncovered = c.vertices;
     out.uncovered_patch = c.patch_share;

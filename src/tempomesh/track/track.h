@@ -84,6 +84,13 @@ struct TrackOptions {
   /// of the vertices; tracked frames elsewhere reach 2-4.4 on the sample, the crane, the horse
   /// and the elephant). Default 10; 0 turns it off.
   double lost_part_bounds = 10.0;
+  /// The coverage rule counts a frame's vertex as not reached when it is farther from the deformed
+  /// key than the error bound or than this many times the 99th percentile of the key's own frame's
+  /// distances to the key, whichever is larger: a coarse key's chords leave its own frame's
+  /// vertices on a curved limb beyond the error bound, more or fewer of them as two triangulations
+  /// fall (the sample at 3 000 faces, its key 700 vertices: 19 key frames in 60 by this rule with
+  /// the error bound alone, 2 with this). Default 2; 0 leaves the error bound alone.
+  double coverage_spread = 2.0;
   /// How key frames are remeshed (their connectivity and UVs are what the group shares).
   RemeshOptions remesh;
   /// How the key is deformed onto each frame.

@@ -28,16 +28,21 @@ struct Coverage {
   double patch_share = 0.0;
 };
 Coverage measure_coverage(const Mesh& frame, const TriangleBvh& surface, double max_error);
+/// The same from the frame's vertices' distances to the surface.
+Coverage measure_coverage(const Mesh& frame, const std::vector<double>& distances, double max_error);
 
 /// The key frame the rules compare with: what they need of it, fixed for its group.
 struct KeyFacts {
-  const Mesh* key = nullptr;     ///< The remeshed key (connectivity, UVs, positions at its frame).
-  std::size_t input_faces = 0;   ///< Of its input frame.
-  TopologySignature topology;    ///< Of its input frame, small handles closed.
-  TopologySignature handles;     ///< ... every handle counted.
-  ExtremePoints extremes;        ///< Of the remeshed key.
-  double key_distance = 0.0;     ///< The distance rule's bound (infinite: off).
-  double max_error = 0.0;        ///< The error bound.
+  const Mesh* key = nullptr;    ///< The remeshed key (connectivity, UVs, positions at its frame).
+  std::size_t input_faces = 0;  ///< Of its input frame.
+  TopologySignature topology;   ///< Of its input frame, small handles closed.
+  TopologySignature handles;    ///< ... every handle counted.
+  ExtremePoints extremes;       ///< Of the remeshed key.
+  double key_distance = 0.0;    ///< The distance rule's bound (infinite: off).
+  double max_error = 0.0;       ///< The error bound.
+  /// The coverage rule's bound: the error bound, or farther where the key follows its own frame
+  /// less closely (`TrackOptions::coverage_spread`).
+  double coverage_bound = 0.0;
   double uncovered_patch = 0.0;  ///< The largest patch the key leaves uncovered of its own frame.
 };
 
