@@ -5,7 +5,7 @@
 // coordinates through the original connectivity. Also the built-in sample (exact rest points).
 // Usage: track_ground_truth FRAME_PATTERN FRAMES [KEY_RATIO [FIRST [WOBBLE]]] [FLAGS]   e.g.
 //        /tmp/crane/mesh_%04d.obj 175 1.0
-//        track_ground_truth sample FRAMES [KEY_RATIO] [FLAGS]
+//        track_ground_truth sample FRAMES [KEY_RATIO] [FLAGS]  (--faces N, --frame-textures: the sample's)
 // FIRST: number of the first file, default 0. WOBBLE: each frame's re-triangulation density
 // varies by up to this share, e.g. 0.05 for +-5 %, as reconstruction software's does; default 0.
 // FLAGS: --paper-rules (the paper's 20 cm and 1000-face rules on), --no-topology, --no-predict,
@@ -31,6 +31,8 @@ using namespace tempomesh;
 
 int main(int argc, char** argv) {
   std::vector<std::string> args;
+  std::size_t sample_faces = SampleOptions{}.target_faces;
+  bool sample_textures = false;
   TrackOptions o;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -55,6 +57,10 @@ int main(int argc, char** argv) {
       o.deform.stiffness.back() = std::atof(argv[++i]);
     } else if (a == "--key-interval" && i + 1 < argc) {
       o.key_interval = std::atoi(argv[++i]);
+    } else if (a == "--faces" && i + 1 < argc) {  // the sample's faces per frame
+      sample_faces = static_cast<std::size_t>(std::atol(argv[++i]));
+    } else if (a == "--frame-textures") {  // the sample with a UV layout per frame (seams)
+      sample_textures = true;
     } else if (a == "--key-first") {  // the paper's key placement
       o.key_placement = KeyPlacement::first;
     } else {
@@ -67,7 +73,7 @@ int main(int argc, char** argv) {
         "usage: %s FRAME_PATTERN|sample FRAMES [KEY_RATIO [FIRST [WOBBLE]]] [--paper-rules] "
         "[--no-topology] [--no-predict] [--point-to-plane W] [--fine-stiffness W] [--last-stiffness W] "
         "[--key-first] [--key-interval N] [--claim-ratio R] [--normal-angle DEG] "
-        "[--fine-iterations N]\n",
+        "[--fine-iterations N] [--faces N] [--frame-textures]\n",
         argv[0]);
     return 2;
   }
@@ -81,6 +87,8 @@ int main(int argc, char** argv) {
   const bool sample = source == "sample";
   SampleOptions so;
   so.frames = static_cast<std::size_t>(frames);
+  so.target_faces = sample_faces;
+  so.frame_textures = sample_textures;
   const SampleFigure figure(so);
   try {
     Tracker tracker(o);

@@ -16,10 +16,7 @@ tm=build/apps/tempomesh/tempomesh
 out=${1:-out/sample}
 "$tm" sample -o "$out" --frame-textures -y  # -y: a re-run replaces its own earlier outputs
 "$tm" info "$out/frames/%05d.obj"
-# --max-error-share 0.01: at the default 0.5 % the fit-error rule keys this sample often (its
-# swinging hands lag; the tracking that holds them without a knob is issue 40): 3 keys in 60
-# frames at 1 %, 8 at 0.5 %.
-"$tm" encode "$out/frames" -o "$out/sample.tmv" --audio "$out/audio.wav" --max-error-share 0.01 -y
+"$tm" encode "$out/frames" -o "$out/sample.tmv" --audio "$out/audio.wav" -y
 "$tm" info "$out/sample.tmv"
 "$tm" decode "$out/sample.tmv" -o "$out/decoded" -y
 "$tm" eval --ref "$out/frames/%05d.obj" --test "$out/decoded/%05d.obj" --plot "$out/decoded_error.svg" \
@@ -27,7 +24,7 @@ out=${1:-out/sample}
   --picture "$out/side_by_side.png" --picture-frame 20 -y
 # The same sequence packaged for streaming (a ladder of renditions sharing its key frames), and the
 # web player (the WASM decoder and three.js bundled, all served from this machine).
-"$tm" package "$out/frames" -o "$out/package" --audio "$out/audio.wav" --max-error-share 0.01 -y
+"$tm" package "$out/frames" -o "$out/package" --audio "$out/audio.wav" -y
 bash scripts/build_web.sh
 echo "demo: sample capture in $out (frames/ with a texture per frame, ground truth in rest/, audio.wav)," \
   "stream $out/sample.tmv (geometry, texture and sound tracks), decoded frames, their textures and" \
