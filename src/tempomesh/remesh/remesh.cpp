@@ -267,6 +267,7 @@ class Remesher {
   /// later edge may cut across a curved part two edges wide, a hand or a foot, its midpoint some
   /// 30 mm inside, where the relaxation's face check would keep it.)
   void split_long(bool project) {
+    const TriangleBvh* input = project ? &bvh_.get() : nullptr;
     std::vector<std::pair<double, Halfedge>> queue;
     for (int round = 0; round < 8; ++round) {
       queue.clear();
@@ -284,8 +285,8 @@ class Remesher {
         const Vertex v = m_.split(h, 0.5 * (m_.point(m_.from(h)) + m_.point(m_.to(h))));
         if (feature) {
           m_.set_on_line(v);
-        } else if (project) {
-          const ClosestPoint c = bvh_.get().closest(m_.point(v), m_.tag(v));
+        } else if (input) {
+          const ClosestPoint c = input->closest(m_.point(v), m_.tag(v));
           if (c.distance > 0.1 * L_ && fan_worst_cos(v, c.point) < 2.0) {
             m_.set_point(v, c.point);
             m_.set_tag(v, c.face);

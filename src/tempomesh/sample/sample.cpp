@@ -620,10 +620,10 @@ Vec3 project_to_rest_surface(Vec3 q, double h) {
 
 /// Splits the edges the skinning stretched. A capture polygonizes the posed surface, so its
 /// triangles follow that surface; the rest triangles skinned corner by corner leave it where
-/// the skinning stretches them (up to 6 times across the forearm-hip web as the arms swing),
-/// by tens of millimetres. Each posed edge longer than the grid spacing `h` and than
-/// `kStretch` times its rest length is halved at the rest surface's point nearest its rest
-/// midpoint, posed exactly (so the new vertex's rest point is its ground truth too), round
+/// the skinning stretches them (on the figure before its arms hung clear, up to 6 times across
+/// the forearm-hip web; a face's middle then lay 15 mm off the posed surface). Each posed edge longer than
+/// the grid spacing `h` and than `kStretch` times its rest length is halved at the rest surface's point
+/// nearest its rest midpoint, posed exactly (so the new vertex's rest point is its ground truth too), round
 /// after round until none is left (at most 6 rounds); a face with one, two or three halved
 /// edges becomes two, three or four.
 void split_stretched_edges(Mesh& mesh, std::vector<Vec3>& rest, const Skinning& skin, double h) {
